@@ -1,0 +1,32 @@
+// slvnav SDK: the Earth model shared by simulators and mechanizations, so that a simulated IMU and the INS that
+// integrates it agree exactly (math.md §4: "all include Earth rate, or all omit it").
+//
+// World frame: Earth-fixed local ENU at a reference latitude. Heights are metres above the reference point's
+// ellipsoid height; gravity is evaluated there with a free-air correction.
+#pragma once
+
+#include <slvnav/nav_math.hpp>
+
+namespace slvnav::earth {
+
+inline constexpr double kRotationRate = 7.292115e-5;  ///< WGS-84 Earth rotation rate, rad/s
+inline constexpr double kSemiMajor = 6378137.0;       ///< WGS-84 a, m
+inline constexpr double kEccentricity2 = 6.69437999014e-3;
+
+/// Earth rotation expressed in local ENU at latitude `lat` (rad): Omega * [0, cos L, sin L].
+inline Vec3 rotation_rate_enu(double lat) {
+  return {0.0, kRotationRate * std::cos(lat), kRotationRate * std::sin(lat)};
+}
+
+/// WGS-84 normal gravity magnitude (Somigliana) at latitude `lat` (rad) and ellipsoid height `h` (m), with the
+/// first-order free-air correction. About 9.7863 m/s^2 at 20 deg N, 0 m.
+inline double normal_gravity(double lat, double h) {
+  const double s2 = std::sin(lat) * std::sin(lat);
+  const double g0 = 9.7803253359 * (1.0 + 0.00193185265241 * s2) / std::sqrt(1.0 - kEccentricity2 * s2);
+  return g0 - 3.086e-6 * h;
+}
+
+/// Gravity vector in ENU (pointing down), m/s^2.
+inline Vec3 gravity_enu(double lat, double h) { return {0.0, 0.0, -normal_gravity(lat, h)}; }
+
+}  // namespace slvnav::earth

@@ -1,0 +1,46 @@
+# Test areas: one folder each (tests/<area>/CMakeLists.txt), using the two helpers below.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+if(SLVNAV_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Shared data (EuRoC V1_01) lives beside the repository in ../shared; tests that need it skip when it is absent.
+set(SLVNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared/data (EuRoC)")
+get_filename_component(SLVNAV_SHARED_DIR_ABS "${SLVNAV_SHARED_DIR}" ABSOLUTE)
+
+# slvnav_add_test(<name> SOURCES <src>... [LIBRARIES <lib>...])
+function(slvnav_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main ${ARG_LIBRARIES})
+  target_compile_definitions(${name} PRIVATE
+    SLVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SLVNAV_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    SLVNAV_SHARED_DIR="${SLVNAV_SHARED_DIR_ABS}"
+    SLVNAV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  slvnav_warnings(${name})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# slvnav_add_benchmark(<name> SOURCES <src>... [LIBRARIES <lib>...]); built only with SLVNAV_BUILD_BENCHMARKS.
+function(slvnav_add_benchmark name)
+  if(NOT SLVNAV_BUILD_BENCHMARKS)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark ${ARG_LIBRARIES})
+  target_compile_definitions(${name} PRIVATE
+    SLVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SLVNAV_SHARED_DIR="${SLVNAV_SHARED_DIR_ABS}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/benchmarks)
+endfunction()
+
+file(GLOB test_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+list(SORT test_dirs)
+foreach(dir IN LISTS test_dirs)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
