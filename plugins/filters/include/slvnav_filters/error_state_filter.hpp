@@ -1,0 +1,124 @@
+// slvnav filters: the one error-state Kalman filter behind kalman_filter, sage_husa_filter and
+// adaptive_sage_husa_filter (paper eqs 42-45; math.md §4, §5.4 a, §6, §10.1, §10.7).
+//
+// Who calls what: the engine calls initialize(P0) with the propagator's P0, predict() with the propagator's
+// ErrorTransition before each update, and update() with a measurement model's Linearization; it feeds the returned
+// dx back through Propagator::correct(). The filter is closed-loop: its own error estimate is zero before every
+// update (x = 0, so the innovation is eps = z), and zero again after the feedback.
+//
+// Error state: the SDK's 18 states [phi dv dP eps_b eps_r nabla] (rad, m/s, m, rad/s, rad/s, m/s^2).
+// Measurements: up to 6 channels in the model's units; U (the measurement noise the gain uses) is the model's
+// nominal R times r_scale, adapted by the Sage-Husa estimator when any beta > 0.
+//
+// Stochastic cloning (math.md §5.4 a): when a Linearization sets clone_after_update, the filter copies the rows and
+// columns of [phi, dP] (indices 0-2, 6-8) into a 6-state clone after that update; predict() then carries the
+// cross-covariance P_xc <- Phi P_xc while the clone block stays static, and a later update with uses_clone uses the
+// augmented [H H_clone] on the 24-state covariance. Without clones only the 18-state path runs.
+#pragma once
+
+#include <slvnav_filters/noise_estimator.hpp>
+
+#include <slvnav/nav_state.hpp>
+#include <slvnav/status.hpp>
+
+#include <cstdint>
+
+namespace slvnav::filters {
+
+inline constexpr int kAugDim = kErrorDim + kCloneDim;
+using AugMatrix = Eigen::Matrix<double, kAugDim, kAugDim>;
+/// Error-state indices of the cloned [phi, dP] in clone order.
+inline constexpr int kCloneIndex[kCloneDim] = {err::kAtt, err::kAtt + 1, err::kAtt + 2,
+                                               err::kPos, err::kPos + 1, err::kPos + 2};
+
+/// Order of the innovation gate and the noise adaptation (parameter `gate_order`).
+enum class GateOrder {
+  kAfterAdapt,   ///< math.md §10.1: adapt U first, gate with the adapted U; cannot lock itself out
+  kBeforeAdapt,  ///< math.md §6.3 as first written: gate with the previous U, adapt only accepted epochs
+};
+
+struct FilterConfig {
+  NoiseEstimatorConfig noise;     ///< beta all zero = fixed U (kalman_filter)
+  double gate_probability = 0.999;  ///< chi-square gate probability; 1 disables the gate
+  GateOrder gate_order = GateOrder::kAfterAdapt;
+  double r_scale = 1.0;           ///< U0 = r_scale * Linearization::R
+};
+
+/// Counters over a run (also summed into summary.json by the plugin in stop()).
+struct FilterStats {
+  std::int64_t updates = 0;           ///< update() calls with dim > 0
+  std::int64_t accepted = 0;
+  std::int64_t rejected_gate = 0;     ///< innovation gate
+  std::int64_t skipped_not_pd = 0;    ///< S not positive definite
+  std::int64_t skipped_non_finite = 0;
+  std::int64_t skipped_no_clone = 0;  ///< uses_clone without a clone
+  std::int64_t paper_fallbacks = 0;   ///< paper-mode eq 44 lost PD; robust result used for that step
+  std::int64_t clamped_floor = 0;     ///< channel-epochs clamped at the floor
+  std::int64_t clamped_ceiling = 0;   ///< channel-epochs clamped at the ceiling
+  std::int64_t held_warmup = 0;       ///< channel-epochs held by the warm-up rule
+  std::int64_t noise_blocks_evicted = 0;
+  std::int64_t consecutive_rejections = 0;  ///< current run of gate rejections (lock-out indicator)
+};
+
+/// The chi-square quantile for `dim` degrees of freedom at probability p in (0, 1) (computed, not tabulated).
+double chi_square_quantile(int dim, double p);
+
+class ErrorStateFilter {
+ public:
+  /// Checks cross-parameter constraints; returns an error naming the YAML key.
+  Status configure(const FilterConfig& config);
+  /// P0 must be finite, symmetric and positive definite. Clears clones and adapted noise.
+  Status initialize(const ErrorMatrix& P0);
+  /// Eq 42: P = Phi P Phi^T + Qd (Qd already contains Gamma Q Gamma^T, math.md §4); clone cross-covariance
+  /// P_xc = Phi P_xc.
+  void predict(const ErrorTransition& transition);
+  /// Eqs 43-44 with the chi-square gate and the estimator of FilterConfig. dx gets the 18-state correction on
+  /// acceptance, zero otherwise (the covariance is then unchanged). A Linearization with dim = 0 only serves
+  /// clone_after_update (a model's first epoch).
+  UpdateResult update(const Linearization& measurement, ErrorVector& dx);
+
+  const ErrorMatrix& covariance() const { return P_; }
+  bool has_clone() const { return clone_valid_; }
+  /// [[P, P_xc], [P_xc^T, P_cc]]; the clone part is zero when there is no clone.
+  AugMatrix augmented_covariance() const;
+  const FilterStats& stats() const { return stats_; }
+  const FilterConfig& config() const { return config_; }
+  /// Gate threshold for dim channels (infinity when the gate is off).
+  double gate_threshold(int dim) const { return gate_threshold_[dim]; }
+  /// The adapted U last used for a measurement of this shape (dim and nominal R), or nullptr if none is kept.
+  const MeasMatrix* adapted_noise(const Linearization& measurement) const;
+
+ private:
+  /// Adapted U of one measurement-model channel block. The SDK's Linearization carries no model identity, so a
+  /// block is keyed by its dimension and the bit pattern of its nominal R diagonal (constant for the paper's
+  /// model); see the README for the SDK field this stands in for.
+  struct NoiseBlock {
+    bool used = false;
+    int dim = 0;
+    std::uint64_t key[kMaxMeasDim] = {};
+    MeasMatrix U = MeasMatrix::Zero();
+    int epochs = 0;  ///< epochs with a measurement so far
+    std::uint64_t last_use = 0;
+  };
+  static constexpr int kMaxBlocks = 4;
+
+  template <int N>
+  UpdateResult update_impl(Eigen::Matrix<double, N, N>& P,
+                           const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
+                           const Linearization& m, Eigen::Matrix<double, N, 1>& x);
+  NoiseBlock* find_block(const Linearization& m);
+  const NoiseBlock* find_block_const(const Linearization& m) const;
+  void clone_now();
+
+  FilterConfig config_;
+  double gate_threshold_[kMaxMeasDim + 1] = {};
+  ErrorMatrix P_ = ErrorMatrix::Identity();
+  bool clone_valid_ = false;
+  Eigen::Matrix<double, kErrorDim, kCloneDim> P_xc_ = Eigen::Matrix<double, kErrorDim, kCloneDim>::Zero();
+  Eigen::Matrix<double, kCloneDim, kCloneDim> P_cc_ = Eigen::Matrix<double, kCloneDim, kCloneDim>::Zero();
+  NoiseBlock blocks_[kMaxBlocks];
+  std::uint64_t use_counter_ = 0;
+  FilterStats stats_;
+};
+
+}  // namespace slvnav::filters

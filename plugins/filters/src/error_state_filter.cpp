@@ -1,0 +1,320 @@
+// The shared error-state filter; see error_state_filter.hpp.
+#include <slvnav_filters/error_state_filter.hpp>
+
+#include <Eigen/Cholesky>
+#include <boost/math/distributions/chi_squared.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+namespace slvnav::filters {
+namespace {
+
+using DynMeasMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxMeasDim, kMaxMeasDim>;
+using DynMeasVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxMeasDim, 1>;
+
+std::uint64_t bits_of(double v) {
+  std::uint64_t b = 0;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+
+void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResult& r) {
+  for (int i = 0; i < dim; ++i) {
+    r.innovation_sigma(i) = std::sqrt(std::max(0.0, HPH(i, i) + U(i, i)));
+    r.noise_sigma(i) = std::sqrt(std::max(0.0, U(i, i)));
+  }
+}
+
+}  // namespace
+
+double chi_square_quantile(int dim, double p) {
+  return boost::math::quantile(boost::math::chi_squared_distribution<double>(static_cast<double>(dim)), p);
+}
+
+Status ErrorStateFilter::configure(const FilterConfig& config) {
+  const NoiseEstimatorConfig& n = config.noise;
+  if (!(config.gate_probability > 0.0 && config.gate_probability <= 1.0)) {
+    return Status::error("gate_probability = " + std::to_string(config.gate_probability) +
+                         "; violated constraint: 0 < gate_probability <= 1");
+  }
+  if (!(config.r_scale > 0.0) || !std::isfinite(config.r_scale)) {
+    return Status::error("r_scale = " + std::to_string(config.r_scale) + "; violated constraint: r_scale > 0");
+  }
+  if (n.warmup_updates < 0) return Status::error("warmup_updates must be >= 0");
+  if (!(n.u_min_factor > 0.0)) {
+    return Status::error("u_min_factor = " + std::to_string(n.u_min_factor) +
+                         "; violated constraint: u_min_factor > 0 (U must stay positive definite)");
+  }
+  if (!(n.u_min_factor <= n.u_max_factor)) {
+    return Status::error("u_min_factor = " + std::to_string(n.u_min_factor) + " exceeds u_max_factor = " +
+                         std::to_string(n.u_max_factor) + "; violated constraint: u_min_factor <= u_max_factor");
+  }
+  for (int i = 0; i < kMaxMeasDim; ++i) {
+    if (!(n.beta[i] >= 0.0 && n.beta[i] <= 1.0)) {
+      return Status::error("beta[" + std::to_string(i) + "] = " + std::to_string(n.beta[i]) +
+                           "; violated constraint: 0 <= beta <= 1");
+    }
+    if (n.floor_sigma[i] < 0.0 || n.ceiling_sigma[i] < 0.0) {
+      return Status::error("noise_floor_sigma and noise_ceiling_sigma must be >= 0");
+    }
+    if (n.floor_sigma[i] > 0.0 && n.ceiling_sigma[i] > 0.0 && n.floor_sigma[i] > n.ceiling_sigma[i]) {
+      return Status::error("noise_floor_sigma[" + std::to_string(i) + "] = " + std::to_string(n.floor_sigma[i]) +
+                           " exceeds noise_ceiling_sigma[" + std::to_string(i) + "] = " +
+                           std::to_string(n.ceiling_sigma[i]));
+    }
+  }
+  config_ = config;
+  gate_threshold_[0] = std::numeric_limits<double>::infinity();
+  for (int m = 1; m <= kMaxMeasDim; ++m) {
+    gate_threshold_[m] = config.gate_probability >= 1.0 ? std::numeric_limits<double>::infinity()
+                                                        : chi_square_quantile(m, config.gate_probability);
+  }
+  return Status::ok();
+}
+
+Status ErrorStateFilter::initialize(const ErrorMatrix& P0) {
+  if (!P0.allFinite()) return Status::error("initial covariance P0 is not finite");
+  if ((P0 - P0.transpose()).cwiseAbs().maxCoeff() > 1e-12 * std::max(1.0, P0.cwiseAbs().maxCoeff())) {
+    return Status::error("initial covariance P0 is not symmetric");
+  }
+  Eigen::LLT<ErrorMatrix> llt(P0);
+  if (llt.info() != Eigen::Success) return Status::error("initial covariance P0 is not positive definite");
+  P_ = 0.5 * (P0 + P0.transpose());
+  clone_valid_ = false;
+  P_xc_.setZero();
+  P_cc_.setZero();
+  for (NoiseBlock& b : blocks_) b = NoiseBlock{};
+  stats_ = FilterStats{};
+  return Status::ok();
+}
+
+void ErrorStateFilter::predict(const ErrorTransition& tr) {
+  // eq 42 (with math.md §4: Qd = Gamma (q/T) Gamma^T or Van Loan, supplied by the propagator).
+  ErrorMatrix P = tr.Phi * P_ * tr.Phi.transpose() + tr.Qd;
+  P_ = 0.5 * (P + P.transpose());
+  // The clone is a copy of past states: it does not move, only its correlation with the present does.
+  if (clone_valid_) P_xc_ = tr.Phi * P_xc_;
+}
+
+AugMatrix ErrorStateFilter::augmented_covariance() const {
+  AugMatrix Pa = AugMatrix::Zero();
+  Pa.topLeftCorner<kErrorDim, kErrorDim>() = P_;
+  if (clone_valid_) {
+    Pa.topRightCorner<kErrorDim, kCloneDim>() = P_xc_;
+    Pa.bottomLeftCorner<kCloneDim, kErrorDim>() = P_xc_.transpose();
+    Pa.bottomRightCorner<kCloneDim, kCloneDim>() = P_cc_;
+  }
+  return Pa;
+}
+
+void ErrorStateFilter::clone_now() {
+  // math.md §5.4 a: the clone is [phi, dP] of the corrected estimate at this epoch; its error equals the current
+  // states 0-2 and 6-8, hence the copied rows and columns.
+  for (int j = 0; j < kCloneDim; ++j) {
+    P_xc_.col(j) = P_.col(kCloneIndex[j]);
+    for (int i = 0; i < kCloneDim; ++i) P_cc_(i, j) = P_(kCloneIndex[i], kCloneIndex[j]);
+  }
+  clone_valid_ = true;
+}
+
+ErrorStateFilter::NoiseBlock* ErrorStateFilter::find_block(const Linearization& m) {
+  NoiseBlock* slot = nullptr;
+  for (NoiseBlock& b : blocks_) {
+    if (!b.used || b.dim != m.dim) continue;
+    bool same = true;
+    for (int i = 0; i < m.dim && same; ++i) same = b.key[i] == bits_of(m.R(i, i));
+    if (same) {
+      slot = &b;
+      break;
+    }
+  }
+  if (slot == nullptr) {
+    for (NoiseBlock& b : blocks_) {
+      if (!b.used) {
+        slot = &b;
+        break;
+      }
+    }
+    if (slot == nullptr) {  // all in use: evict the least recently used block
+      slot = &blocks_[0];
+      for (NoiseBlock& b : blocks_) {
+        if (b.last_use < slot->last_use) slot = &b;
+      }
+      ++stats_.noise_blocks_evicted;
+    }
+    *slot = NoiseBlock{};
+    slot->used = true;
+    slot->dim = m.dim;
+    for (int i = 0; i < m.dim; ++i) slot->key[i] = bits_of(m.R(i, i));
+    slot->U.topLeftCorner(m.dim, m.dim) = config_.r_scale * m.R.topLeftCorner(m.dim, m.dim);
+  }
+  slot->last_use = ++use_counter_;
+  return slot;
+}
+
+const ErrorStateFilter::NoiseBlock* ErrorStateFilter::find_block_const(const Linearization& m) const {
+  for (const NoiseBlock& b : blocks_) {
+    if (!b.used || b.dim != m.dim) continue;
+    bool same = true;
+    for (int i = 0; i < m.dim && same; ++i) same = b.key[i] == bits_of(m.R(i, i));
+    if (same) return &b;
+  }
+  return nullptr;
+}
+
+const MeasMatrix* ErrorStateFilter::adapted_noise(const Linearization& m) const {
+  const NoiseBlock* b = find_block_const(m);
+  return b != nullptr ? &b->U : nullptr;
+}
+
+template <int N>
+UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
+                                           const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
+                                           const Linearization& lin, Eigen::Matrix<double, N, 1>& x) {
+  using KMatrix = Eigen::Matrix<double, N, Eigen::Dynamic, 0, N, kMaxMeasDim>;
+  const int m = lin.dim;
+  UpdateResult res;
+  res.dim = m;
+  x.setZero();
+
+  const KMatrix PHt = P * H.transpose();
+  MeasMatrix HPH = MeasMatrix::Zero();
+  HPH.topLeftCorner(m, m) = H * PHt;
+  // Closed-loop filter: the prior error estimate is zero, so the innovation is the residual itself (eq 43).
+  MeasVector eps = MeasVector::Zero();
+  eps.head(m) = lin.z.head(m);
+  res.innovation = eps;
+  MeasMatrix U0 = MeasMatrix::Zero();
+  U0.topLeftCorner(m, m) = config_.r_scale * lin.R.topLeftCorner(m, m);
+
+  NoiseBlock* block = config_.noise.adaptive() ? find_block(lin) : nullptr;
+  const MeasMatrix U_prev = block != nullptr ? block->U : U0;
+  const double threshold = gate_threshold_[m];
+
+  DynMeasMatrix S(m, m);
+  Eigen::LLT<DynMeasMatrix> llt;
+  DynMeasVector Sinv_eps(m);
+  bool pre_gated = false;
+
+  if (config_.gate_order == GateOrder::kBeforeAdapt && block != nullptr) {
+    // math.md §6.3 as first written: the pre-gate uses the previous U; a rejected epoch does not adapt.
+    S = HPH.topLeftCorner(m, m) + U_prev.topLeftCorner(m, m);
+    llt.compute(S);
+    if (llt.info() != Eigen::Success) {
+      fill_sigmas(HPH, U_prev, m, res);
+      ++stats_.skipped_not_pd;
+      res.reason = "not_positive_definite";
+      return res;
+    }
+    Sinv_eps = llt.solve(eps.head(m));
+    res.nis = eps.head(m).dot(Sinv_eps);
+    if (res.nis > threshold) {
+      fill_sigmas(HPH, U_prev, m, res);
+      ++block->epochs;
+      ++stats_.rejected_gate;
+      ++stats_.consecutive_rejections;
+      res.reason = "gate";
+      return res;
+    }
+    pre_gated = true;
+  }
+
+  MeasMatrix U = U0;
+  if (block != nullptr) {
+    NoiseStepInfo info;
+    U = estimate_noise(U_prev, U0, eps, HPH, config_.noise, block->epochs, m, info);
+    ++block->epochs;
+    stats_.clamped_floor += info.clamped_floor;
+    stats_.clamped_ceiling += info.clamped_ceiling;
+    stats_.held_warmup += info.held_warmup;
+    stats_.paper_fallbacks += info.paper_fallback ? 1 : 0;
+  }
+
+  S = HPH.topLeftCorner(m, m) + U.topLeftCorner(m, m);
+  llt.compute(S);
+  fill_sigmas(HPH, U, m, res);
+  if (llt.info() != Eigen::Success) {
+    ++stats_.skipped_not_pd;
+    res.reason = "not_positive_definite";
+    return res;  // U not committed: keep the last definite estimate
+  }
+  Sinv_eps = llt.solve(eps.head(m));
+  res.nis = eps.head(m).dot(Sinv_eps);
+  // math.md §10.1: the adapted U is kept even when the gate rejects this epoch; otherwise a U0 far below the real
+  // noise would never grow and the filter would silently become INS-only.
+  if (block != nullptr) block->U = U;
+  if (!pre_gated && res.nis > threshold) {
+    ++stats_.rejected_gate;
+    ++stats_.consecutive_rejections;
+    res.reason = "gate";
+    return res;
+  }
+
+  // eq 43: K = P H^T S^-1, x = K eps, Joseph form P = (I - K H) P (I - K H)^T + K U K^T, then symmetrised.
+  const KMatrix K = llt.solve(PHt.transpose()).transpose();
+  x = K * eps.head(m);
+  Eigen::Matrix<double, N, N> A = -K * H;
+  A.diagonal().array() += 1.0;
+  const Eigen::Matrix<double, N, N> P_new =
+      A * P * A.transpose() + K * U.topLeftCorner(m, m) * K.transpose();
+  P = 0.5 * (P_new + P_new.transpose());
+  ++stats_.accepted;
+  stats_.consecutive_rejections = 0;
+  res.accepted = true;
+  return res;
+}
+
+UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx) {
+  dx.setZero();
+  UpdateResult res;
+  res.dim = lin.dim;
+  const int m = lin.dim;
+  if (m < 0 || m > kMaxMeasDim) {
+    res.reason = "bad_dimension";
+    return res;
+  }
+  if (m == 0) {
+    if (lin.clone_after_update) clone_now();
+    res.reason = "empty";
+    return res;
+  }
+  ++stats_.updates;
+  const bool finite = lin.z.head(m).allFinite() && lin.R.topLeftCorner(m, m).allFinite() &&
+                      lin.H.topRows(m).allFinite() && (!lin.uses_clone || lin.H_clone.topRows(m).allFinite());
+  if (!finite) {
+    ++stats_.skipped_non_finite;
+    res.reason = "non_finite";
+  } else if (lin.uses_clone && !clone_valid_) {
+    ++stats_.skipped_no_clone;
+    res.reason = "no_clone";
+  } else if (!lin.uses_clone) {
+    using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kErrorDim, 0, kMaxMeasDim, kErrorDim>;
+    const HMatrix H = lin.H.topRows(m);
+    ErrorVector x;
+    res = update_impl<kErrorDim>(P_, H, lin, x);
+    if (res.accepted) dx = x;
+  } else {
+    using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kAugDim, 0, kMaxMeasDim, kAugDim>;
+    HMatrix Ha(m, kAugDim);
+    Ha.leftCols<kErrorDim>() = lin.H.topRows(m);
+    Ha.rightCols<kCloneDim>() = lin.H_clone.topRows(m);
+    AugMatrix Pa = augmented_covariance();
+    Eigen::Matrix<double, kAugDim, 1> x;
+    res = update_impl<kAugDim>(Pa, Ha, lin, x);
+    if (res.accepted) {
+      P_ = Pa.topLeftCorner<kErrorDim, kErrorDim>();
+      P_xc_ = Pa.topRightCorner<kErrorDim, kCloneDim>();
+      P_cc_ = Pa.bottomRightCorner<kCloneDim, kCloneDim>();
+      // The clone's own correction x.tail<6>() is discarded: the models that use a clone re-clone at this epoch
+      // (clone_after_update), which replaces the clone by the corrected present state.
+      dx = x.head<kErrorDim>();
+    }
+  }
+  if (lin.clone_after_update) clone_now();
+  return res;
+}
+
+}  // namespace slvnav::filters

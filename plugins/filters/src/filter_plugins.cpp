@@ -1,0 +1,102 @@
+// The registered filter types; see filter_plugins.hpp.
+#include <slvnav_filters/filter_plugins.hpp>
+
+#include <string>
+
+namespace slvnav::filters {
+namespace {
+
+// A lock-out (math.md §10.1) shows as a long run of gate rejections; warn once per run of this length.
+constexpr std::int64_t kLockoutWarnRun = 50;
+
+Status read_channels(const Params& params, const char* name, ChannelArray& out) {
+  const std::vector<double>& v = params.reals(name);
+  if (v.size() != out.size()) {
+    return Status::error(std::string(name) + " must have " + std::to_string(out.size()) + " elements, got " +
+                         std::to_string(v.size()));
+  }
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = v[i];
+  return Status::ok();
+}
+
+}  // namespace
+
+Status read_filter_config(const Params& params, ErrorStateFilterPlugin::Kind kind, FilterConfig& out) {
+  FilterConfig c;
+  c.gate_probability = params.real("gate_probability");
+  const std::string& order = params.text("gate_order");
+  if (order == "after_adapt") {
+    c.gate_order = GateOrder::kAfterAdapt;
+  } else if (order == "before_adapt") {
+    c.gate_order = GateOrder::kBeforeAdapt;
+  } else {
+    return Status::error("gate_order = '" + order + "'; expected after_adapt or before_adapt");
+  }
+  const std::string& mode = params.text("estimator");
+  if (mode == "robust") {
+    c.noise.mode = EstimatorMode::kRobust;
+  } else if (mode == "paper") {
+    c.noise.mode = EstimatorMode::kPaper;
+  } else {
+    return Status::error("estimator = '" + mode + "'; expected robust or paper");
+  }
+  c.noise.warmup_updates = static_cast<int>(params.integer("warmup_updates"));
+  c.noise.u_min_factor = params.real("u_min_factor");
+  c.noise.u_max_factor = params.real("u_max_factor");
+  if (Status s = read_channels(params, "noise_floor_sigma", c.noise.floor_sigma); !s) return s;
+  if (Status s = read_channels(params, "noise_ceiling_sigma", c.noise.ceiling_sigma); !s) return s;
+  c.r_scale = params.real("r_scale");
+  switch (kind) {
+    case ErrorStateFilterPlugin::Kind::kKalman:
+      c.noise.beta.fill(0.0);
+      break;
+    case ErrorStateFilterPlugin::Kind::kSageHusa:
+      c.noise.beta.fill(params.real("beta"));
+      break;
+    case ErrorStateFilterPlugin::Kind::kAdaptiveSageHusa:
+      if (Status s = read_channels(params, "beta", c.noise.beta); !s) return s;
+      break;
+  }
+  out = c;
+  return Status::ok();
+}
+
+Status ErrorStateFilterPlugin::configure(const Params& params) {
+  FilterConfig config;
+  if (Status s = read_filter_config(params, kind_, config); !s) return s;
+  return filter_.configure(config);
+}
+
+Status ErrorStateFilterPlugin::start(const RunContext& context) {
+  reporter_ = context.reporter;
+  return Status::ok();
+}
+
+UpdateResult ErrorStateFilterPlugin::update(const Linearization& measurement, ErrorVector& dx) {
+  UpdateResult r = filter_.update(measurement, dx);
+  if (reporter_ != nullptr && filter_.stats().consecutive_rejections == kLockoutWarnRun) {
+    reporter_->warn(std::to_string(kLockoutWarnRun) +
+                    " consecutive measurement updates rejected by the innovation gate: the noise U may be far "
+                    "below the real measurement noise (math.md 10.1); check r_scale, u_max_factor, gate_order");
+  }
+  return r;
+}
+
+void ErrorStateFilterPlugin::stop() {
+  if (reporter_ == nullptr) return;
+  const FilterStats& s = filter_.stats();
+  // Counters are summed once here rather than per event, so the update path never builds strings.
+  reporter_->count("updates", s.updates);
+  reporter_->count("updates_accepted", s.accepted);
+  reporter_->count("updates_rejected_gate", s.rejected_gate);
+  reporter_->count("updates_skipped_not_positive_definite", s.skipped_not_pd);
+  reporter_->count("updates_skipped_non_finite", s.skipped_non_finite);
+  reporter_->count("updates_skipped_no_clone", s.skipped_no_clone);
+  reporter_->count("noise_paper_fallbacks", s.paper_fallbacks);
+  reporter_->count("noise_clamped_floor", s.clamped_floor);
+  reporter_->count("noise_clamped_ceiling", s.clamped_ceiling);
+  reporter_->count("noise_held_warmup", s.held_warmup);
+  reporter_->count("noise_blocks_evicted", s.noise_blocks_evicted);
+}
+
+}  // namespace slvnav::filters

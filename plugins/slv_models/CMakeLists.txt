@@ -1,0 +1,9 @@
+# slvnav_slv_models: measurement models for the SLV channel (relative_pose_paper).
+add_library(slvnav_slv_models_core STATIC src/relative_pose_paper.cpp)
+set_target_properties(slvnav_slv_models_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(slvnav_slv_models_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(slvnav_slv_models_core PUBLIC slvnav::sdk)
+slvnav_warnings(slvnav_slv_models_core)
+
+slvnav_add_plugin(slvnav_slv_models SOURCES register.cpp LIBRARIES slvnav_slv_models_core)
+slvnav_warnings(slvnav_slv_models)
