@@ -1,0 +1,139 @@
+// The three node types of the slvnav_cross_light plugin library (registered in register.cpp):
+//   cross_light_simulator  truth (pose)        -> observations (cross_light)
+//   cross_light_solver     observations        -> slv (slv)
+//   slv_chain              slv, initial (pose) -> pose (pose)
+// The engine calls configure() once with SI values, start() with the RunContext (seed, reporter), consume() for
+// each input sample in time order, finish() after the last one and stop(). Counters are accumulated locally and
+// reported at finish() (and at stop() if finish() was not reached), so the per-frame path does not allocate.
+#pragma once
+
+#include <slvnav/plugin.hpp>
+#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_cross_light/random.hpp>
+#include <slvnav_cross_light/slv_chain.hpp>
+#include <slvnav_cross_light/solver.hpp>
+
+#include <array>
+#include <memory>
+
+namespace slvnav::cross_light {
+
+inline constexpr ParamSpec kSimulatorOwnParams[] = {
+    {"pattern", ParamType::kChoice, "", "grid", 0, 0, 0, "grid|segments",
+     "floor pattern: the square grid of grid_spacing, or the list segments_m"},
+    {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, kNoMax, 0, nullptr,
+     "grid: lines x_w = i*s and y_w = j*s, nodes (i*s, j*s) are the segment origins"},
+    {"segments", ParamType::kRealVector, "m", "[0, 0, 1, 0]", kNoMin, kNoMax, 0, nullptr,
+     "pattern = segments: groups of 4 [x1, y1, x2, y2] in world ENU; (x1, y1) is the origin O_o, X_o runs to (x2, y2)"},
+    {"rate", ParamType::kReal, "hz", "10", 1e-3, 1e4, 0, nullptr, "nominal frame rate; frames at t = n / rate"},
+    {"timestamp_jitter", ParamType::kReal, "s", "0.005", 0, kNoMax, 0, nullptr,
+     "exposure time jitter, uniform in [-j, j]; must be < 0.5 / rate"},
+    {"latency", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr,
+     "emitted timestamp = exposure time + latency (the engine, configured with the same latency, subtracts it)"},
+    {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
+     "uniform noise in [-a, a] on each coordinate of each of the four feature pixels"},
+    {"keep_segment", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
+     "keep the previous frame's segment and node while they pass the gates (longer relative chains)"},
+};
+inline constexpr auto kSimulatorParams = concat_params(kSensorParams, kSimulatorOwnParams);
+inline constexpr PortDecl kSimulatorInputs[] = {{"truth", SampleKind::kPose}};
+inline constexpr PortDecl kSimulatorOutputs[] = {{"observations", SampleKind::kCrossLight}};
+
+/// Simulates the cross-light sensor of math.md §3 over the floor pattern from the truth trajectory.
+class CrossLightSimulatorNode final : public MeasurementSource {
+ public:
+  Status configure(const Params& params) override;
+  Status start(const RunContext& context) override;
+  Status consume(int input_port, const Sample& sample, Emitter& out) override;
+  Status finish(Emitter& out) override;
+  void stop() override;
+
+  /// For tests: the model built by configure().
+  const ForwardModel* model() const { return model_.get(); }
+
+ private:
+  void schedule_next();
+  void render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
+  void flush_counters();
+
+  std::unique_ptr<ForwardModel> model_;
+  Timestamp period_ns_ = 100'000'000;
+  double jitter_s_ = 0.0;
+  Timestamp latency_ns_ = 0;
+  double pixel_noise_ = 0.5;
+  bool keep_segment_ = false;
+
+  Reporter* reporter_ = nullptr;
+  Rng rng_;
+  bool have_truth_ = false;
+  PoseSample prev_truth_;
+  std::int64_t next_index_ = 0;
+  Timestamp next_exposure_ = 0;
+  SegmentId last_segment_;
+  std::array<std::int64_t, static_cast<int>(FrameReason::kCount)> reason_counts_{};
+  std::int64_t truth_out_of_order_ = 0;
+  std::int64_t frames_outside_truth_ = 0;
+  bool flushed_ = true;
+};
+
+inline constexpr ParamSpec kSolverOwnParams[] = {
+    {"relative_max_gap", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr,
+     "form relative motion only when the previous frame is at most this old; 0 = no limit"},
+};
+inline constexpr auto kSolverParams = concat_params(kSensorParams, kSolverOwnParams);
+inline constexpr PortDecl kSolverInputs[] = {{"observations", SampleKind::kCrossLight}};
+inline constexpr PortDecl kSolverOutputs[] = {{"slv", SampleKind::kSlv}};
+
+/// Turns cross-light observations into SLV measurements (eqs 1-19 with the errata of math.md §2).
+class CrossLightSolverNode final : public MeasurementSource {
+ public:
+  Status configure(const Params& params) override;
+  Status start(const RunContext& context) override;
+  Status consume(int input_port, const Sample& sample, Emitter& out) override;
+  Status finish(Emitter& out) override;
+  void stop() override;
+
+ private:
+  void flush_counters();
+
+  std::unique_ptr<CrossLightSolver> solver_;
+  Timestamp max_gap_ns_ = 0;
+  Reporter* reporter_ = nullptr;
+  std::array<std::int64_t, static_cast<int>(SolveReason::kCount)> reason_counts_{};
+  std::int64_t relative_ = 0;
+  std::int64_t absolute_only_ = 0;
+  bool flushed_ = true;
+};
+
+inline constexpr ParamSpec kChainParams[] = {
+    {"initial_attitude_error", ParamType::kRealVector, "deg", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr,
+     "phi (world frame): the chain starts at C_bw = Exp(phi) C_bw_true"},
+    {"initial_position_error", ParamType::kRealVector, "m", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr,
+     "the chain starts at p_w = p_w_true + this (world ENU)"},
+};
+inline constexpr PortDecl kChainInputs[] = {{"slv", SampleKind::kSlv}, {"initial", SampleKind::kPose}};
+inline constexpr PortDecl kChainOutputs[] = {{"pose", SampleKind::kPose}};
+
+/// The paper's "SLV only" method (math.md §7).
+class SlvChainNode final : public MeasurementSource {
+ public:
+  Status configure(const Params& params) override;
+  Status start(const RunContext& context) override;
+  Status consume(int input_port, const Sample& sample, Emitter& out) override;
+  Status finish(Emitter& out) override;
+  void stop() override;
+
+ private:
+  void flush_counters();
+
+  Vec3 phi0_ = Vec3::Zero();
+  Vec3 dp0_ = Vec3::Zero();
+  SlvChain chain_;
+  Reporter* reporter_ = nullptr;
+  std::int64_t relative_ = 0;
+  std::int64_t holds_ = 0;
+  std::int64_t before_initial_ = 0;
+  bool flushed_ = true;
+};
+
+}  // namespace slvnav::cross_light

@@ -1,0 +1,156 @@
+// The cross-structured-light sensor shared by cross_light_simulator and cross_light_solver (math.md §1, §3, §2.8):
+// a pinhole camera without distortion, two light planes in camera coordinates, the projector exit point, the
+// camera-to-body extrinsics and the gates of §2.6. Both nodes declare the same parameter list (kSensorParams) so a
+// YAML anchor can hand them the same values; configure() of each calls sensor_settings_from_params() and
+// build_sensor().
+//
+// Frames: camera c is x = image right (+u), y = image down (+v), z = optical axis; body b is FLU; world w is ENU
+// with the floor at z_w = 0. Units: metres, radians, pixels (pixel centres at integer coordinates, the image spans
+// u in [0, width-1], v in [0, height-1]).
+#pragma once
+
+#include <slvnav/params.hpp>
+#include <slvnav/samples.hpp>
+#include <slvnav/status.hpp>
+
+#include <cstddef>
+
+namespace slvnav::cross_light {
+
+using Vec4 = Eigen::Vector4d;
+
+/// Pinhole intrinsics, eq 1: K = [[fx, 0, u0], [0, fy, v0], [0, 0, 1]].
+struct CameraIntrinsics {
+  int width = 640;
+  int height = 480;
+  double fx = 0.0;
+  double fy = 0.0;
+  double u0 = 0.0;
+  double v0 = 0.0;
+};
+
+/// A light plane n . X^c + d = 0 in camera coordinates, stored with |n| = 1 and d < 0 (math.md §1), so that
+/// n . r > 0 for every lit point in front of the camera.
+struct LightPlane {
+  Vec3 n = Vec3::UnitX();
+  double d = -1.0;
+};
+
+/// The §2.6 gates, applied by the simulator to the noise-free features when it picks a segment and by the solver
+/// to the (noisy) observation. Pixel quantities in px, angles in rad.
+struct Gates {
+  double min_b_px = 150.0;       ///< |p1 - p2|
+  double min_h_px = 60.0;        ///< distance of p0 from the image line through p1 and p2
+  double margin_px = 1.0;        ///< every point at least this far inside [0, w-1] x [0, h-1]
+  double min_line_angle = 15.0 * kDegToRad;  ///< image angle between the segment and each laser line
+  double max_tilt = 45.0 * kDegToRad;        ///< solver: Z_o . z_c > cos(max_tilt); simulator: camera tilt
+};
+
+/// Raw, user-facing description of the sensor (the YAML parameters in SI). Defaults are sensor A of math.md §3.
+struct SensorSettings {
+  int width = 640;
+  int height = 480;
+  double hfov = 60.0 * kDegToRad;                 ///< horizontal field of view, rad, in (0, pi)
+  Vec2 principal_point = Vec2(-1.0, -1.0);        ///< px; negative = image centre (w/2, h/2)
+  Vec3 projector_exit_c = Vec3(0.2, 0.0, 0.0);    ///< L in camera coordinates, m; must lie on both planes
+  Vec4 plane_1 = Vec4(0.70710678118654752, -0.70710678118654752, 0.0, -0.14142135623730950);
+  Vec4 plane_2 = Vec4(0.70710678118654752, 0.70710678118654752, 0.0, -0.14142135623730950);
+  Mat3 C_cb = (Mat3() << 0, -1, 0, -1, 0, 0, 0, 0, -1).finished();  ///< camera -> body
+  Vec3 lever_arm_b = Vec3::Zero();                ///< camera centre in body axes, m
+  Gates gates;
+};
+
+/// The derived geometry both nodes work with. Built once in configure(); read-only afterwards.
+struct SensorConfig {
+  CameraIntrinsics camera;
+  LightPlane plane[2];       ///< [0] = s1, [1] = s2
+  Vec3 exit_c;               ///< projector exit L, camera coordinates, m
+  Vec3 axis_c;               ///< unit direction of the laser axis s1 ^ s2, pointing forward (z_c > 0)
+  Vec3 axis_point_c;         ///< L0 = N^T (N N^T)^-1 (-d): the axis point closest to the camera centre (§1)
+  Mat3 C_cb;                 ///< camera -> body
+  Mat3 C_bc;
+  Vec3 lever_arm_b;          ///< camera centre in body axes, m
+  Vec3 lever_arm_c;          ///< the same vector in camera axes, C_bc l^b
+  Gates gates;
+};
+
+/// Sensor A of math.md §3 with the default gates.
+SensorSettings sensor_a_settings();
+/// Sensor B of math.md §8 (cross rotated 30 deg, toed in 3 deg): same camera, other planes.
+SensorSettings sensor_b_settings();
+
+/// Checks the cross-parameter constraints and derives the SensorConfig. Errors name the YAML key:
+/// hfov_deg outside (0, 180), a plane through the camera centre (|d| ~ 0), planes with a zero or parallel normal,
+/// a laser axis not pointing forward, a projector exit off the planes, C_cb not a rotation, image size < 2.
+Status build_sensor(const SensorSettings& settings, SensorConfig& out);
+
+/// Reads the kSensorParams values (already SI) into settings. Errors name the YAML key.
+Status sensor_settings_from_params(const Params& params, SensorSettings& out);
+
+/// The sensor parameters both nodes declare (the YAML keys are name + "_" + unit).
+inline constexpr ParamSpec kSensorParams[] = {
+    {"image_width", ParamType::kInt, "px", "640", 2, 100000, 0, nullptr, "image width"},
+    {"image_height", ParamType::kInt, "px", "480", 2, 100000, 0, nullptr, "image height"},
+    {"hfov", ParamType::kReal, "deg", "60", 0, 180, 0, nullptr,
+     "horizontal field of view, in (0, 180); fx = fy = (width/2) / tan(hfov/2)"},
+    {"principal_point", ParamType::kRealVector, "px", "[-1, -1]", kNoMin, kNoMax, 2, nullptr,
+     "[u0, v0]; negative values mean the image centre [width/2, height/2]"},
+    {"projector_exit", ParamType::kRealVector, "m", "[0.2, 0, 0]", kNoMin, kNoMax, 3, nullptr,
+     "laser exit point L in camera coordinates; must lie on both light planes"},
+    {"plane_1", ParamType::kRealVector, "", "[0.70710678118654752, -0.70710678118654752, 0, -0.14142135623730950]",
+     kNoMin, kNoMax, 4, nullptr, "light plane s1 [a, b, c, d]: a x + b y + c z + d = 0 in camera coordinates (m)"},
+    {"plane_2", ParamType::kRealVector, "", "[0.70710678118654752, 0.70710678118654752, 0, -0.14142135623730950]",
+     kNoMin, kNoMax, 4, nullptr, "light plane s2 [a, b, c, d] in camera coordinates (m)"},
+    {"C_cb", ParamType::kRealVector, "", "[0, -1, 0, -1, 0, 0, 0, 0, -1]", -1, 1, 9, nullptr,
+     "camera-to-body rotation, row-major; its columns are x_c, y_c, z_c in body (FLU) axes"},
+    {"lever_arm", ParamType::kRealVector, "m", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr,
+     "camera centre in body axes"},
+    {"gate_min_b", ParamType::kReal, "px", "150", 0, kNoMax, 0, nullptr, "minimum image distance |p1 - p2|"},
+    {"gate_min_h", ParamType::kReal, "px", "60", 0, kNoMax, 0, nullptr,
+     "minimum image distance of p0 from the segment line"},
+    {"gate_margin", ParamType::kReal, "px", "1", 0, kNoMax, 0, nullptr,
+     "every feature at least this far inside the image"},
+    {"gate_min_angle", ParamType::kReal, "deg", "15", 0, 90, 0, nullptr,
+     "minimum image angle between the segment and each laser line"},
+    {"gate_max_tilt", ParamType::kReal, "deg", "45", 0, 90, 0, nullptr,
+     "largest angle between the optical axis and the floor normal (Z_o . z_c > cos of it)"},
+};
+
+/// A constant-size concatenation of two ParamSpec lists (a node's own parameters after the sensor's).
+template <std::size_t A, std::size_t B>
+struct ParamList {
+  ParamSpec items[A + B];
+};
+template <std::size_t A, std::size_t B>
+constexpr ParamList<A, B> concat_params(const ParamSpec (&a)[A], const ParamSpec (&b)[B]) {
+  ParamList<A, B> list{};
+  for (std::size_t i = 0; i < A; ++i) list.items[i] = a[i];
+  for (std::size_t i = 0; i < B; ++i) list.items[A + i] = b[i];
+  return list;
+}
+
+// ---- small camera helpers (inline: used per feature in the hot path) ----
+
+/// Eq 2: the ray of pixel p, r = K^-1 [u, v, 1]^T (z component 1).
+inline Vec3 pixel_ray(const CameraIntrinsics& k, const Vec2& p) {
+  return {(p.x() - k.u0) / k.fx, (p.y() - k.v0) / k.fy, 1.0};
+}
+
+/// Eq 1: the pixel of camera point P (P.z() must be > 0).
+inline Vec2 project(const CameraIntrinsics& k, const Vec3& P) {
+  return {k.fx * P.x() / P.z() + k.u0, k.fy * P.y() / P.z() + k.v0};
+}
+
+/// True when p lies at least `margin` px inside [0, width-1] x [0, height-1].
+inline bool inside_image(const CameraIntrinsics& k, const Vec2& p, double margin) {
+  return p.x() >= margin && p.x() <= k.width - 1 - margin && p.y() >= margin && p.y() <= k.height - 1 - margin;
+}
+
+/// Why a set of four feature pixels fails the image gates of §2.6 (kOk when it passes).
+enum class ImageGate { kOk, kOutsideImage, kSmallBaseline, kSmallHeight, kLineAngle };
+
+/// The §2.6 image gates on pixels p0 (cross centre), p1, p2 (laser/segment intersections) and the node pixel.
+ImageGate check_image_gates(const SensorConfig& sensor, const Vec2& p0, const Vec2& p1, const Vec2& p2,
+                            const Vec2& node);
+
+}  // namespace slvnav::cross_light

@@ -1,0 +1,67 @@
+// slv_chain node: the paper's "SLV only" method (math.md §7).
+#include <slvnav_cross_light/nodes.hpp>
+
+namespace slvnav::cross_light {
+
+Status SlvChainNode::configure(const Params& params) {
+  const auto& phi = params.reals("initial_attitude_error");
+  const auto& dp = params.reals("initial_position_error");
+  if (phi.size() != 3) return Status::error("initial_attitude_error_deg: needs 3 values");
+  if (dp.size() != 3) return Status::error("initial_position_error_m: needs 3 values");
+  phi0_ = Vec3(phi[0], phi[1], phi[2]);
+  dp0_ = Vec3(dp[0], dp[1], dp[2]);
+  if (!phi0_.allFinite() || !dp0_.allFinite()) return Status::error("initial errors must be finite");
+  return Status::ok();
+}
+
+Status SlvChainNode::start(const RunContext& context) {
+  reporter_ = context.reporter;
+  chain_ = SlvChain{};
+  relative_ = 0;
+  holds_ = 0;
+  before_initial_ = 0;
+  flushed_ = false;
+  return Status::ok();
+}
+
+Status SlvChainNode::consume(int input_port, const Sample& sample, Emitter& out) {
+  if (input_port == 1) {
+    const PoseSample* truth = std::get_if<PoseSample>(&sample);
+    if (truth == nullptr) return Status::error("slv_chain: input 'initial' expects pose samples");
+    // Only the first sample matters; the rest of the stream (often the whole truth trajectory) is ignored.
+    if (!chain_.initialized()) chain_.initialize(so3_exp(phi0_) * truth->C_bw, truth->p_w + dp0_);
+    return Status::ok();
+  }
+  const SlvMeasurement* m = std::get_if<SlvMeasurement>(&sample);
+  if (input_port != 0 || m == nullptr) return Status::error("slv_chain: input 'slv' expects slv samples");
+  if (!chain_.initialized()) {
+    ++before_initial_;
+    return Status::ok();
+  }
+  if (chain_.step(*m)) ++relative_;
+  else ++holds_;
+  PoseSample pose;
+  pose.t = m->t;
+  pose.C_bw = chain_.C_bw();
+  pose.p_w = chain_.p_w();
+  out.emit(0, pose);
+  return Status::ok();
+}
+
+void SlvChainNode::flush_counters() {
+  if (flushed_ || reporter_ == nullptr) return;
+  reporter_->count("epochs_relative", relative_);
+  reporter_->count("holds", holds_);
+  reporter_->count("slv_before_initial", before_initial_);
+  flushed_ = true;
+}
+
+Status SlvChainNode::finish(Emitter& out) {
+  (void)out;
+  flush_counters();
+  return Status::ok();
+}
+
+void SlvChainNode::stop() { flush_counters(); }
+
+}  // namespace slvnav::cross_light

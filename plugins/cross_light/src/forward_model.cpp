@@ -1,0 +1,294 @@
+// Forward model of the cross-light sensor over a floor pattern (math.md §2.5-2.6, §3).
+#include <slvnav_cross_light/forward_model.hpp>
+
+#include <cmath>
+#include <limits>
+#include <utility>
+
+namespace slvnav::cross_light {
+
+namespace {
+
+// Floor points farther than this from the cross centre are never used: it bounds the grid enumeration when the
+// horizon is in view (possible only for wide lenses at large tilt). At 200 m the §2.6 gates fail anyway.
+constexpr double kMaxRange = 200.0;  // m
+constexpr double kMinDepth = 1e-6;   // m, points closer to the camera plane are "behind"
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// Intersects lo <= t <= hi with alpha + beta t >= 0.
+void clip(double alpha, double beta, double& lo, double& hi) {
+  if (std::abs(beta) < 1e-15) {
+    if (alpha < 0.0) {
+      lo = 1.0;
+      hi = 0.0;
+    }
+    return;
+  }
+  const double t = -alpha / beta;
+  if (beta > 0.0) lo = std::max(lo, t);
+  else hi = std::min(hi, t);
+}
+
+Vec3 floor_point(const Vec2& xy) { return {xy.x(), xy.y(), 0.0}; }
+
+}  // namespace
+
+const char* frame_reason_name(FrameReason r) {
+  switch (r) {
+    case FrameReason::kOk: return "frames_emitted";
+    case FrameReason::kCameraNotDown: return "frames_camera_not_down";
+    case FrameReason::kCrossNotVisible: return "frames_cross_not_visible";
+    case FrameReason::kNoSegment: return "frames_no_segment";
+    case FrameReason::kDegenerate: return "frames_degenerate";
+    case FrameReason::kCount: break;
+  }
+  return "frames_unknown";
+}
+
+CameraPose camera_pose_from_body(const SensorConfig& sensor, const Mat3& C_bw, const Vec3& p_w) {
+  CameraPose pose;
+  pose.C_cw = C_bw * sensor.C_cb;
+  pose.p_w = p_w + C_bw * sensor.lever_arm_b;
+  return pose;
+}
+
+FloorPattern FloorPattern::grid(double spacing) {
+  FloorPattern p;
+  p.kind = Kind::kGrid;
+  p.spacing = spacing;
+  return p;
+}
+
+Status FloorPattern::make_segments(const std::vector<double>& xyxy, FloorPattern& out) {
+  if (xyxy.empty()) return Status::error("segments_m: the floor pattern is empty");
+  if (xyxy.size() % 4 != 0) {
+    return Status::error("segments_m: needs groups of 4 numbers [x1, y1, x2, y2], got " +
+                         std::to_string(xyxy.size()) + " numbers");
+  }
+  out.kind = Kind::kSegments;
+  out.segments.clear();
+  for (std::size_t k = 0; k < xyxy.size(); k += 4) {
+    const Vec2 a(xyxy[k], xyxy[k + 1]), b(xyxy[k + 2], xyxy[k + 3]);
+    const double len = (b - a).norm();
+    if (!std::isfinite(len) || len <= 1e-9) {
+      return Status::error("segments_m: segment " + std::to_string(k / 4) + " has zero length or is not finite");
+    }
+    out.segments.push_back(FloorSegment{a, (b - a) / len, 0.0, len});
+  }
+  return Status::ok();
+}
+
+struct ForwardModel::Cross {
+  Vec3 P0_w;
+  Vec2 e[2];          // floor directions of the s1 and s2 laser lines
+  double lo[2], hi[2];  // visible (lit, in front, in image) parameter range along e[i] from P0
+};
+
+ForwardModel::ForwardModel(const SensorConfig& sensor, FloorPattern pattern)
+    : sensor_(sensor), pattern_(std::move(pattern)) {}
+
+bool ForwardModel::cross_on_floor(const CameraPose& pose, Cross& cross) const {
+  const Vec3 a_w = pose.C_cw * sensor_.axis_c;
+  const Vec3 L_w = pose.p_w + pose.C_cw * sensor_.exit_c;
+  if (!(a_w.z() < -1e-12) || !(L_w.z() > 0.0)) return false;  // the laser axis must go down to the floor
+  const double t = -L_w.z() / a_w.z();
+  cross.P0_w = L_w + t * a_w;
+  cross.P0_w.z() = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    const Vec3 n_w = pose.C_cw * sensor_.plane[i].n;
+    const Vec2 e(n_w.y(), -n_w.x());  // n_w x z_w: the plane's trace on the floor
+    const double len = e.norm();
+    if (len < 1e-12) return false;  // light plane parallel to the floor
+    cross.e[i] = e / len;
+  }
+  return true;
+}
+
+bool ForwardModel::visible_interval(const CameraPose& pose, const Vec2& origin, const Vec2& dir, bool lit_only,
+                                    double& lo, double& hi) const {
+  // Camera coordinates of origin + t dir are A + t B; every visibility condition is linear in t once multiplied
+  // by the (positive) depth, so the visible part of a floor line is one interval.
+  const Mat3 C_wc = pose.C_cw.transpose();
+  const Vec3 A = C_wc * (floor_point(origin) - pose.p_w);
+  const Vec3 B = C_wc * Vec3(dir.x(), dir.y(), 0.0);
+  const CameraIntrinsics& k = sensor_.camera;
+  const double m = sensor_.gates.margin_px;
+  lo = -kMaxRange;
+  hi = kMaxRange;
+  clip(A.z() - kMinDepth, B.z(), lo, hi);
+  clip(k.fx * A.x() + (k.u0 - m) * A.z(), k.fx * B.x() + (k.u0 - m) * B.z(), lo, hi);
+  clip((k.width - 1 - m - k.u0) * A.z() - k.fx * A.x(), (k.width - 1 - m - k.u0) * B.z() - k.fx * B.x(), lo, hi);
+  clip(k.fy * A.y() + (k.v0 - m) * A.z(), k.fy * B.y() + (k.v0 - m) * B.z(), lo, hi);
+  clip((k.height - 1 - m - k.v0) * A.z() - k.fy * A.y(), (k.height - 1 - m - k.v0) * B.z() - k.fy * B.y(), lo,
+       hi);
+  if (lit_only) {  // only the half of each light plane in front of the exit point is lit
+    clip((A - sensor_.exit_c).dot(sensor_.axis_c), B.dot(sensor_.axis_c), lo, hi);
+  }
+  return lo <= hi;
+}
+
+bool ForwardModel::fill_features(const CameraPose& pose, const Cross& cross, const FloorSegment& line, double t1,
+                                 double t2, const Vec3& node_w, FrameFeatures& out) const {
+  const Mat3 C_wc = pose.C_cw.transpose();
+  const Vec3 P1_w = cross.P0_w + t1 * Vec3(cross.e[0].x(), cross.e[0].y(), 0.0);
+  const Vec3 P2_w = cross.P0_w + t2 * Vec3(cross.e[1].x(), cross.e[1].y(), 0.0);
+  out.P0_c = C_wc * (cross.P0_w - pose.p_w);
+  out.P1_c = C_wc * (P1_w - pose.p_w);
+  out.P2_c = C_wc * (P2_w - pose.p_w);
+  out.O_c = C_wc * (node_w - pose.p_w);
+  if (out.P0_c.z() < kMinDepth || out.P1_c.z() < kMinDepth || out.P2_c.z() < kMinDepth || out.O_c.z() < kMinDepth) {
+    return false;
+  }
+  const CameraIntrinsics& k = sensor_.camera;
+  out.p0 = project(k, out.P0_c);
+  out.p1 = project(k, out.P1_c);
+  out.p2 = project(k, out.P2_c);
+  out.o = project(k, out.O_c);
+  out.node_w = node_w;
+  out.dir_w = line.dir;
+  const Vec2 p12 = (P1_w - P2_w).head<2>();
+  out.b_m = p12.norm();
+  out.h_m = std::abs(cross2(line.dir, cross.P0_w.head<2>() - P1_w.head<2>()));
+  out.x_sign = p12.dot(line.dir) >= 0.0 ? 1 : -1;
+  return true;
+}
+
+bool ForwardModel::features_on_line(const CameraPose& pose, const FloorSegment& line, const Vec3& node_w,
+                                    FrameFeatures& out) const {
+  Cross cross;
+  if (!cross_on_floor(pose, cross)) return false;
+  double t[2];
+  for (int i = 0; i < 2; ++i) {
+    // P0 + t e_i = origin + s dir
+    const double det = cross2(line.dir, cross.e[i]);
+    if (std::abs(det) < 1e-12) return false;
+    const Vec2 r = line.origin - cross.P0_w.head<2>();
+    t[i] = cross2(line.dir, r) / det;
+  }
+  return fill_features(pose, cross, line, t[0], t[1], node_w, out);
+}
+
+FrameReason ForwardModel::render(const CameraPose& pose, const SegmentId* prefer, FrameFeatures& out) const {
+  if (!(pose.p_w.z() > 0.0) || !(-pose.C_cw(2, 2) > std::cos(sensor_.gates.max_tilt))) {
+    return FrameReason::kCameraNotDown;
+  }
+  Cross cross;
+  if (!cross_on_floor(pose, cross)) return FrameReason::kCrossNotVisible;
+  const Vec3 P0_c = pose.C_cw.transpose() * (cross.P0_w - pose.p_w);
+  if (P0_c.z() < kMinDepth || !inside_image(sensor_.camera, project(sensor_.camera, P0_c), sensor_.gates.margin_px)) {
+    return FrameReason::kCrossNotVisible;
+  }
+  for (int i = 0; i < 2; ++i) {
+    if (!visible_interval(pose, cross.P0_w.head<2>(), cross.e[i], true, cross.lo[i], cross.hi[i])) {
+      return FrameReason::kCrossNotVisible;
+    }
+  }
+
+  bool any_candidate = false;
+  bool have_best = false;
+  double best_score = -1.0;
+  FrameFeatures cand;
+  // Evaluates one candidate; returns true when it is the preferred segment and passes (selection stops there).
+  auto consider = [&](const FloorSegment& line, double t1, double t2, const Vec3& node_w, const SegmentId& id) {
+    if (!fill_features(pose, cross, line, t1, t2, node_w, cand)) return false;
+    if (!inside_image(sensor_.camera, cand.o, sensor_.gates.margin_px)) return false;  // node not in view
+    any_candidate = true;
+    if (check_image_gates(sensor_, cand.p0, cand.p1, cand.p2, cand.o) != ImageGate::kOk) return false;
+    cand.segment = id;
+    const bool preferred = prefer != nullptr && prefer->valid() && *prefer == id;
+    const double score = std::min(cand.b_m, 2.0 * cand.h_m);  // §2.6: the triangle size
+    if (preferred || score > best_score) {
+      best_score = score;
+      out = cand;
+      have_best = true;
+    }
+    return preferred;
+  };
+
+  if (pattern_.kind == FloorPattern::Kind::kGrid) {
+    const double s = pattern_.spacing;
+    for (int family = 0; family < 2; ++family) {
+      // family 0: lines x = i s (coordinate axis 0 fixed, running along +y); family 1: lines y = j s.
+      const int fixed = family == 0 ? 0 : 1;
+      const int along = 1 - fixed;
+      double c_lo = -kInf, c_hi = kInf;
+      bool crossable = true;
+      double t_of_c[2][2];  // per laser line: t = (c - P0[fixed]) / e[fixed]
+      for (int i = 0; i < 2; ++i) {
+        const double ef = cross.e[i](fixed);
+        if (std::abs(ef) < 1e-12) {
+          crossable = false;  // this laser line is parallel to the family
+          break;
+        }
+        const double a = cross.P0_w(fixed) + cross.lo[i] * ef, b = cross.P0_w(fixed) + cross.hi[i] * ef;
+        c_lo = std::max(c_lo, std::min(a, b));
+        c_hi = std::min(c_hi, std::max(a, b));
+        t_of_c[i][0] = cross.P0_w(fixed);
+        t_of_c[i][1] = ef;
+      }
+      if (!crossable || !(c_lo <= c_hi) || std::abs(c_lo) > 1e9 || std::abs(c_hi) > 1e9) continue;
+      const auto first = static_cast<std::int64_t>(std::ceil(c_lo / s));
+      const auto last = static_cast<std::int64_t>(std::floor(c_hi / s));
+      for (std::int64_t line_index = first; line_index <= last; ++line_index) {
+        const double c = static_cast<double>(line_index) * s;
+        FloorSegment line;
+        line.origin = Vec2::Zero();
+        line.origin(fixed) = c;
+        line.dir = Vec2::Zero();
+        line.dir(along) = 1.0;
+        line.s_min = -kInf;
+        line.s_max = kInf;
+        double n_lo, n_hi;
+        if (!visible_interval(pose, line.origin, line.dir, false, n_lo, n_hi)) continue;
+        const auto node_first = static_cast<std::int64_t>(std::ceil(n_lo / s));
+        const auto node_last = static_cast<std::int64_t>(std::floor(n_hi / s));
+        if (node_first > node_last) continue;  // no node in view
+        SegmentId id;
+        id.family = family;
+        id.line = static_cast<std::int32_t>(line_index);
+        std::int64_t node = std::llround(cross.P0_w(along) / s);  // nearest to the foot of P0
+        node = std::min(std::max(node, node_first), node_last);
+        if (prefer != nullptr && prefer->family == family && prefer->line == id.line && prefer->node >= node_first &&
+            prefer->node <= node_last) {
+          node = prefer->node;
+        }
+        id.node = static_cast<std::int32_t>(node);
+        Vec3 node_w = Vec3::Zero();
+        node_w(fixed) = c;
+        node_w(along) = static_cast<double>(node) * s;
+        const double t1 = (c - t_of_c[0][0]) / t_of_c[0][1];
+        const double t2 = (c - t_of_c[1][0]) / t_of_c[1][1];
+        if (consider(line, t1, t2, node_w, id)) return FrameReason::kOk;
+      }
+    }
+  } else {
+    for (std::size_t k = 0; k < pattern_.segments.size(); ++k) {
+      const FloorSegment& seg = pattern_.segments[k];
+      double t[2];
+      bool hit = true;
+      for (int i = 0; i < 2 && hit; ++i) {
+        const double det = cross2(seg.dir, cross.e[i]);
+        if (std::abs(det) < 1e-12) {
+          hit = false;  // laser line parallel to the segment: no intersection
+          break;
+        }
+        const Vec2 r = seg.origin - cross.P0_w.head<2>();
+        t[i] = cross2(seg.dir, r) / det;
+        const double s_on_seg = cross2(cross.e[i], r) / det;
+        hit = t[i] >= cross.lo[i] && t[i] <= cross.hi[i] && s_on_seg >= seg.s_min && s_on_seg <= seg.s_max;
+      }
+      if (!hit) continue;
+      SegmentId id;
+      id.family = kFamilySegments;
+      id.line = static_cast<std::int32_t>(k);
+      id.node = 0;
+      if (consider(seg, t[0], t[1], floor_point(seg.origin), id)) return FrameReason::kOk;
+    }
+  }
+  if (have_best) return FrameReason::kOk;
+  return any_candidate ? FrameReason::kDegenerate : FrameReason::kNoSegment;
+}
+
+}  // namespace slvnav::cross_light

@@ -1,0 +1,173 @@
+// Sensor construction and the image gates (math.md §1, §2.6, §3).
+#include <slvnav_cross_light/sensor.hpp>
+
+#include <cmath>
+#include <string>
+
+namespace slvnav::cross_light {
+
+namespace {
+
+// A plane closer than this to the camera centre cannot triangulate (§2.6 "camera centre on a light plane").
+constexpr double kMinPlaneDistance = 1e-6;  // m
+// The projector exit must lie on both planes to within this (the planes come from a calibration, e.g. 9 digits).
+constexpr double kExitTolerance = 1e-4;  // m
+
+Status normalise_plane(const Vec4& raw, const char* key, LightPlane& out) {
+  const Vec3 n = raw.head<3>();
+  const double s = n.norm();
+  if (!std::isfinite(s) || !std::isfinite(raw(3)) || s < 1e-12) {
+    return Status::error(std::string(key) + ": the normal [a, b, c] must be finite and non-zero");
+  }
+  out.n = n / s;
+  out.d = raw(3) / s;
+  if (std::abs(out.d) < kMinPlaneDistance) {
+    return Status::error(std::string(key) +
+                         ": the light plane passes through the camera centre (|d| / |n| ~ 0), so points on it "
+                         "cannot be triangulated; move the projector exit off the plane (math.md §2.6, §3)");
+  }
+  if (out.d > 0.0) {  // store d < 0 so that n . r > 0 for visible points (§1)
+    out.n = -out.n;
+    out.d = -out.d;
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+SensorSettings sensor_a_settings() { return SensorSettings{}; }
+
+SensorSettings sensor_b_settings() {
+  SensorSettings s;
+  s.plane_1 = Vec4(0.499314767, -0.866025404, 0.026167978, -0.099862953);
+  s.plane_2 = Vec4(0.864838546, 0.5, 0.045324268, -0.172967709);
+  return s;
+}
+
+Status build_sensor(const SensorSettings& s, SensorConfig& out) {
+  if (s.width < 2 || s.height < 2) return Status::error("image_width_px, image_height_px: the image must be >= 2 px");
+  if (!(s.hfov > 0.0 && s.hfov < kPi)) {
+    return Status::error("hfov_deg = " + std::to_string(s.hfov * kRadToDeg) +
+                         "; violated constraint: 0 < hfov_deg < 180");
+  }
+  CameraIntrinsics cam;
+  cam.width = s.width;
+  cam.height = s.height;
+  cam.fx = 0.5 * s.width / std::tan(0.5 * s.hfov);
+  cam.fy = cam.fx;  // square pixels
+  if (s.principal_point.x() < 0.0 || s.principal_point.y() < 0.0) {
+    cam.u0 = 0.5 * s.width;
+    cam.v0 = 0.5 * s.height;
+  } else {
+    cam.u0 = s.principal_point.x();
+    cam.v0 = s.principal_point.y();
+  }
+  out.camera = cam;
+
+  if (Status st = normalise_plane(s.plane_1, "plane_1", out.plane[0]); !st) return st;
+  if (Status st = normalise_plane(s.plane_2, "plane_2", out.plane[1]); !st) return st;
+  const Vec3 cross = out.plane[0].n.cross(out.plane[1].n);
+  if (cross.norm() < 1e-6) return Status::error("plane_1, plane_2: the two light planes are parallel");
+  out.axis_c = cross.normalized();
+  if (std::abs(out.axis_c.z()) < 1e-6) {
+    return Status::error("plane_1, plane_2: the laser axis (their intersection line) is perpendicular to the "
+                         "optical axis, so the cross centre never lies in front of the camera");
+  }
+  if (out.axis_c.z() < 0.0) out.axis_c = -out.axis_c;
+  // L0 = N^T (N N^T)^-1 (-d), §1.
+  Eigen::Matrix<double, 2, 3> N;
+  N.row(0) = out.plane[0].n.transpose();
+  N.row(1) = out.plane[1].n.transpose();
+  const Eigen::Vector2d d(out.plane[0].d, out.plane[1].d);
+  out.axis_point_c = N.transpose() * (N * N.transpose()).inverse() * (-d);
+
+  out.exit_c = s.projector_exit_c;
+  for (int i = 0; i < 2; ++i) {
+    const double off = out.plane[i].n.dot(out.exit_c) + out.plane[i].d;
+    if (!(std::abs(off) <= kExitTolerance)) {
+      return Status::error("projector_exit_m: the exit point is " + std::to_string(off) + " m off plane_" +
+                           std::to_string(i + 1) + "; both light planes must contain the projector exit");
+    }
+  }
+
+  const Mat3& C = s.C_cb;
+  if (!C.allFinite() || (C.transpose() * C - Mat3::Identity()).norm() > 1e-6 || C.determinant() < 0.0) {
+    return Status::error("C_cb: not a rotation matrix (needs C^T C = I to 1e-6 and det = +1)");
+  }
+  out.C_cb = C;
+  out.C_bc = C.transpose();
+  if (!s.lever_arm_b.allFinite()) return Status::error("lever_arm_m: not finite");
+  out.lever_arm_b = s.lever_arm_b;
+  out.lever_arm_c = out.C_bc * s.lever_arm_b;
+
+  const Gates& g = s.gates;
+  if (!(g.min_b_px >= 0.0) || !(g.min_h_px >= 0.0) || !(g.margin_px >= 0.0)) {
+    return Status::error("gate_min_b_px, gate_min_h_px, gate_margin_px: must be >= 0");
+  }
+  if (!(g.min_line_angle >= 0.0 && g.min_line_angle <= 0.5 * kPi)) {
+    return Status::error("gate_min_angle_deg: violated constraint 0 <= gate_min_angle_deg <= 90");
+  }
+  if (!(g.max_tilt > 0.0 && g.max_tilt < 0.5 * kPi)) {
+    return Status::error("gate_max_tilt_deg: violated constraint 0 < gate_max_tilt_deg < 90");
+  }
+  out.gates = g;
+  return Status::ok();
+}
+
+Status sensor_settings_from_params(const Params& p, SensorSettings& s) {
+  s.width = static_cast<int>(p.integer("image_width"));
+  s.height = static_cast<int>(p.integer("image_height"));
+  s.hfov = p.real("hfov");
+  const auto& pp = p.reals("principal_point");
+  const auto& exit = p.reals("projector_exit");
+  const auto& p1 = p.reals("plane_1");
+  const auto& p2 = p.reals("plane_2");
+  const auto& c = p.reals("C_cb");
+  const auto& lever = p.reals("lever_arm");
+  // The engine checks the lengths; check again so a hand-built Params (tests, embedding) cannot index out of range.
+  if (pp.size() != 2) return Status::error("principal_point_px: needs 2 values");
+  if (exit.size() != 3) return Status::error("projector_exit_m: needs 3 values");
+  if (p1.size() != 4) return Status::error("plane_1: needs 4 values [a, b, c, d]");
+  if (p2.size() != 4) return Status::error("plane_2: needs 4 values [a, b, c, d]");
+  if (c.size() != 9) return Status::error("C_cb: needs 9 values (row-major 3x3)");
+  if (lever.size() != 3) return Status::error("lever_arm_m: needs 3 values");
+  s.principal_point = Vec2(pp[0], pp[1]);
+  s.projector_exit_c = Vec3(exit[0], exit[1], exit[2]);
+  s.plane_1 = Vec4(p1[0], p1[1], p1[2], p1[3]);
+  s.plane_2 = Vec4(p2[0], p2[1], p2[2], p2[3]);
+  s.C_cb << c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8];
+  s.lever_arm_b = Vec3(lever[0], lever[1], lever[2]);
+  s.gates.min_b_px = p.real("gate_min_b");
+  s.gates.min_h_px = p.real("gate_min_h");
+  s.gates.margin_px = p.real("gate_margin");
+  s.gates.min_line_angle = p.real("gate_min_angle");
+  s.gates.max_tilt = p.real("gate_max_tilt");
+  return Status::ok();
+}
+
+ImageGate check_image_gates(const SensorConfig& sensor, const Vec2& p0, const Vec2& p1, const Vec2& p2,
+                            const Vec2& node) {
+  const Gates& g = sensor.gates;
+  const CameraIntrinsics& k = sensor.camera;
+  if (!inside_image(k, p0, g.margin_px) || !inside_image(k, p1, g.margin_px) || !inside_image(k, p2, g.margin_px) ||
+      !inside_image(k, node, g.margin_px)) {
+    return ImageGate::kOutsideImage;
+  }
+  const Vec2 seg = p1 - p2;
+  const double b_px = seg.norm();
+  if (!(b_px >= g.min_b_px) || b_px <= 0.0) return ImageGate::kSmallBaseline;
+  const Vec2 w = p0 - p2;
+  const double h_px = std::abs(seg.x() * w.y() - seg.y() * w.x()) / b_px;
+  if (!(h_px >= g.min_h_px) || h_px <= 0.0) return ImageGate::kSmallHeight;
+  // Angle between the segment and laser line i, folded to [0, 90 deg]: sin = |seg x dir| / (|seg| |dir|).
+  const double sin_min = std::sin(g.min_line_angle);
+  const Vec2 l1 = p1 - p0, l2 = p2 - p0;
+  const double n1 = l1.norm(), n2 = l2.norm();
+  if (n1 <= 0.0 || n2 <= 0.0) return ImageGate::kLineAngle;
+  const double s1 = std::abs(seg.x() * l1.y() - seg.y() * l1.x()) / (b_px * n1);
+  const double s2 = std::abs(seg.x() * l2.y() - seg.y() * l2.x()) / (b_px * n2);
+  if (s1 < sin_min || s2 < sin_min) return ImageGate::kLineAngle;
+  return ImageGate::kOk;
+}
+
+}  // namespace slvnav::cross_light

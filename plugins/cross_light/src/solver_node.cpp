@@ -1,0 +1,63 @@
+// cross_light_solver node: cross-light observations -> SLV measurements.
+#include <slvnav_cross_light/nodes.hpp>
+
+namespace slvnav::cross_light {
+
+Status CrossLightSolverNode::configure(const Params& params) {
+  SensorSettings settings;
+  if (Status st = sensor_settings_from_params(params, settings); !st) return st;
+  SensorConfig sensor;
+  if (Status st = build_sensor(settings, sensor); !st) return st;
+  const double gap = params.real("relative_max_gap");
+  if (!(gap >= 0.0) || !std::isfinite(gap)) return Status::error("relative_max_gap_s: must be >= 0");
+  max_gap_ns_ = from_seconds(gap);
+  solver_ = std::make_unique<CrossLightSolver>(sensor);
+  solver_->set_max_gap(max_gap_ns_);
+  return Status::ok();
+}
+
+Status CrossLightSolverNode::start(const RunContext& context) {
+  if (!solver_) return Status::error("cross_light_solver: start() before a successful configure()");
+  reporter_ = context.reporter;
+  solver_->reset();
+  reason_counts_.fill(0);
+  relative_ = 0;
+  absolute_only_ = 0;
+  flushed_ = false;
+  return Status::ok();
+}
+
+Status CrossLightSolverNode::consume(int input_port, const Sample& sample, Emitter& out) {
+  const CrossLightObservation* obs = std::get_if<CrossLightObservation>(&sample);
+  if (input_port != 0 || obs == nullptr) {
+    return Status::error("cross_light_solver: input 'observations' expects cross_light samples");
+  }
+  SlvMeasurement m;
+  const SolveReason reason = solver_->process(*obs, m);
+  ++reason_counts_[static_cast<int>(reason)];
+  if (reason != SolveReason::kOk) return Status::ok();  // a dropped frame is a result, not an error
+  if (m.has_relative) ++relative_;
+  else ++absolute_only_;
+  out.emit(0, m);
+  return Status::ok();
+}
+
+void CrossLightSolverNode::flush_counters() {
+  if (flushed_ || reporter_ == nullptr) return;
+  for (int r = 0; r < static_cast<int>(SolveReason::kCount); ++r) {
+    reporter_->count(solve_reason_name(static_cast<SolveReason>(r)), reason_counts_[r]);
+  }
+  reporter_->count("frames_relative", relative_);
+  reporter_->count("frames_absolute_only", absolute_only_);
+  flushed_ = true;
+}
+
+Status CrossLightSolverNode::finish(Emitter& out) {
+  (void)out;
+  flush_counters();
+  return Status::ok();
+}
+
+void CrossLightSolverNode::stop() { flush_counters(); }
+
+}  // namespace slvnav::cross_light
