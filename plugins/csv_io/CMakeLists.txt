@@ -1,0 +1,18 @@
+# slvnav_csv_io: the imu_csv and mocap_csv readers. Logic in the static library slvnav_csv_io_core (linked by the
+# plugin module and by tests/io); register.cpp only declares the manifest.
+add_library(slvnav_csv_io_core STATIC
+  src/csv_table.cpp
+  src/reader_options.cpp
+  src/imu_csv.cpp
+  src/mocap_csv.cpp)
+target_include_directories(slvnav_csv_io_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(slvnav_csv_io_core PUBLIC slvnav::sdk)
+# Hidden like the module it is linked into, so that the module exports only its two manifest functions.
+set_target_properties(slvnav_csv_io_core PROPERTIES
+  POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+slvnav_warnings(slvnav_csv_io_core)
+
+slvnav_add_plugin(slvnav_csv_io SOURCES register.cpp LIBRARIES slvnav_csv_io_core)
+slvnav_warnings(slvnav_csv_io)

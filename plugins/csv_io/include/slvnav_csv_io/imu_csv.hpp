@@ -1,0 +1,75 @@
+// imu_csv: a MeasurementSource without inputs that replays a recorded IMU log (EuRoC imu0/data.csv or a generic
+// CSV with a column map) on its output port "imu".
+//
+// Lifecycle (engine thread of this node): configure() checks the parameters (sensor_to_body must be a rotation,
+// the column map complete); start() takes the Reporter; generate() reads and parses the whole file and emits one
+// ImuSample per accepted row, in strictly increasing time. Output frame: body. The file's rates and specific forces
+// are in the sensor frame S; they are rotated by C_sb (sensor_to_body, v_b = C_sb v_s) and converted to rad/s and
+// m/s^2. Timestamps are the file's own clock as int64 ns (EuRoC: Unix time); RunContext::t_end does not clip them.
+#pragma once
+
+#include <slvnav_csv_io/csv_table.hpp>
+
+#include <slvnav/plugin.hpp>
+#include <slvnav/samples.hpp>
+
+#include <string>
+#include <vector>
+
+namespace slvnav::csv_io {
+
+// clang-format off
+inline constexpr ParamSpec kImuCsvParams[] = {
+  {"path", ParamType::kPath, "", nullptr, kNoMin, kNoMax, 0, nullptr,
+   "IMU log to read (relative paths are resolved against the YAML file's folder)"},
+  {"format", ParamType::kChoice, "", "euroc", kNoMin, kNoMax, 0, "euroc|generic",
+   "euroc: '#timestamp [ns],w_x,w_y,w_z [rad/s],a_x,a_y,a_z [m/s^2]'; generic: columns/units below"},
+  {"columns", ParamType::kString, "", "t=0,gx=1,gy=2,gz=3,ax=4,ay=5,az=6", kNoMin, kNoMax, 0, nullptr,
+   "generic only: 0-based column of t, gx, gy, gz (rates, sensor frame), ax, ay, az (specific force)"},
+  {"delimiter", ParamType::kChoice, "", "comma", kNoMin, kNoMax, 0, "comma|semicolon|tab|whitespace",
+   "generic only: field separator (whitespace = runs of spaces/tabs)"},
+  {"time_unit", ParamType::kChoice, "", "ns", kNoMin, kNoMax, 0, "ns|us|ms|s",
+   "generic only: unit of the timestamp column (parsed exactly as a decimal)"},
+  {"gyro_unit", ParamType::kChoice, "", "rad_s", kNoMin, kNoMax, 0, "rad_s|deg_s",
+   "generic only: unit of gx, gy, gz"},
+  {"accel_unit", ParamType::kChoice, "", "m_s2", kNoMin, kNoMax, 0, "m_s2|g",
+   "generic only: unit of ax, ay, az (g = 9.80665 m/s^2)"},
+  {"sensor_to_body", ParamType::kRealVector, "", "[1, 0, 0, 0, 1, 0, 0, 0, 1]", kNoMin, kNoMax, 9, nullptr,
+   "row-major 3x3 DCM C_sb, v_b = C_sb v_s (rows: body axes in sensor coordinates)"},
+  {"skip_header_lines", ParamType::kInt, "", "0", 0.0, 1.0e9, 0, nullptr,
+   "lines ignored at the top of the file before '#' comments and data (for headers without '#')"},
+  {"on_bad_row", ParamType::kChoice, "", "skip", kNoMin, kNoMax, 0, "skip|error",
+   "NaN/inf value, backwards or repeated timestamp: skip = drop, count and warn; error = fail the run"},
+};
+// clang-format on
+
+inline constexpr PortDecl kImuCsvOutputs[] = {{"imu", SampleKind::kImu}};
+
+/// What configure() derived from the parameters.
+struct ImuCsvConfig {
+  std::string path;
+  TableLayout layout;  ///< values: gx, gy, gz, ax, ay, az in the file's units, sensor frame
+  double gyro_scale = 1.0;   ///< file unit -> rad/s
+  double accel_scale = 1.0;  ///< file unit -> m/s^2
+  Mat3 C_sb = Mat3::Identity();
+};
+
+class ImuCsvSource : public MeasurementSource {
+ public:
+  Status configure(const Params& params) override;
+  Status start(const RunContext& context) override;
+  /// Reads the file and emits every accepted row on port 0 ("imu").
+  Status generate(Emitter& out) override;
+
+  /// Reads the file into body-frame samples (what generate() emits); bad rows go to `reporter`. For tests and
+  /// benchmarks; needs configure() first.
+  Status read(Reporter& reporter, std::vector<ImuSample>& samples) const;
+  const ImuCsvConfig& config() const { return config_; }
+
+ private:
+  ImuCsvConfig config_;
+  bool configured_ = false;
+  Reporter* reporter_ = nullptr;
+};
+
+}  // namespace slvnav::csv_io

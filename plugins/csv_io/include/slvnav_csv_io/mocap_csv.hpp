@@ -1,0 +1,75 @@
+// mocap_csv: a MeasurementSource without inputs that replays a motion-capture / ground-truth pose file (EuRoC
+// state_groundtruth_estimate0, OpenVINS vicon2gt, TUM, or a generic CSV with a column map) on its port "pose".
+//
+// Lifecycle as imu_csv (imu_csv.hpp). Frames: the file gives the pose of the sensor frame S in the world frame w
+// (EuRoC's R): position p_w of S's origin, and a Hamilton quaternion q_RS whose rotation matrix is C_sw (S -> w),
+// normalised on read. With sensor_to_body C_sb (v_b = C_sb v_s, the same matrix as imu_csv's) the emitted body
+// attitude is C_bw = C_sw * C_bs, C_bs = C_sb^T; the body origin is S's origin (no lever arm); velocity stays in w;
+// gyro/accel biases given in S are rotated into b (bias_b = C_sb bias_s). PoseSample::flags says which of velocity
+// (kHasVelocity) and biases (kHasBias) the format carries.
+#pragma once
+
+#include <slvnav_csv_io/csv_table.hpp>
+
+#include <slvnav/plugin.hpp>
+#include <slvnav/samples.hpp>
+
+#include <string>
+#include <vector>
+
+namespace slvnav::csv_io {
+
+// clang-format off
+inline constexpr ParamSpec kMocapCsvParams[] = {
+  {"path", ParamType::kPath, "", nullptr, kNoMin, kNoMax, 0, nullptr,
+   "pose file to read (relative paths are resolved against the YAML file's folder)"},
+  {"format", ParamType::kChoice, "", nullptr, kNoMin, kNoMax, 0, "euroc_gt|vicon2gt|tum|generic",
+   "euroc_gt: EuRoC state_groundtruth_estimate0/data.csv; vicon2gt: OpenVINS '#time(ns),px,..,baz'; "
+   "tum: 't[s] tx ty tz qx qy qz qw'; generic: columns below"},
+  {"columns", ParamType::kString, "", "t=0,px=1,py=2,pz=3,qw=4,qx=5,qy=6,qz=7", kNoMin, kNoMax, 0, nullptr,
+   "generic only: 0-based column of t, px..pz, qw..qz (required), vx..vz, bwx..bwz, bax..baz (optional groups)"},
+  {"delimiter", ParamType::kChoice, "", "comma", kNoMin, kNoMax, 0, "comma|semicolon|tab|whitespace",
+   "generic only: field separator (whitespace = runs of spaces/tabs)"},
+  {"time_unit", ParamType::kChoice, "", "ns", kNoMin, kNoMax, 0, "ns|us|ms|s",
+   "generic only: unit of the timestamp column (parsed exactly as a decimal)"},
+  {"sensor_to_body", ParamType::kRealVector, "", "[1, 0, 0, 0, 1, 0, 0, 0, 1]", kNoMin, kNoMax, 9, nullptr,
+   "row-major 3x3 DCM C_sb, v_b = C_sb v_s, S = the frame whose pose the file gives"},
+  {"skip_header_lines", ParamType::kInt, "", "0", 0.0, 1.0e9, 0, nullptr,
+   "lines ignored at the top of the file before '#' comments and data (for headers without '#')"},
+  {"on_bad_row", ParamType::kChoice, "", "skip", kNoMin, kNoMax, 0, "skip|error",
+   "NaN/inf value, backwards or repeated timestamp: skip = drop, count and warn; error = fail the run"},
+};
+// clang-format on
+
+inline constexpr PortDecl kMocapCsvOutputs[] = {{"pose", SampleKind::kPose}};
+
+/// What configure() derived from the parameters.
+struct MocapCsvConfig {
+  std::string path;
+  /// values: px, py, pz, qw, qx, qy, qz, then vx, vy, vz when has_velocity, then bwx, bwy, bwz, bax, bay, baz
+  /// when has_bias (whatever the file's column order).
+  TableLayout layout;
+  bool has_velocity = false;
+  bool has_bias = false;
+  Mat3 C_sb = Mat3::Identity();
+};
+
+class MocapCsvSource : public MeasurementSource {
+ public:
+  Status configure(const Params& params) override;
+  Status start(const RunContext& context) override;
+  /// Reads the file and emits every accepted row on port 0 ("pose").
+  Status generate(Emitter& out) override;
+
+  /// Reads the file into body poses (what generate() emits); bad rows go to `reporter`. Needs configure().
+  /// A quaternion of zero norm is an error naming the file and line.
+  Status read(Reporter& reporter, std::vector<PoseSample>& poses) const;
+  const MocapCsvConfig& config() const { return config_; }
+
+ private:
+  MocapCsvConfig config_;
+  bool configured_ = false;
+  Reporter* reporter_ = nullptr;
+};
+
+}  // namespace slvnav::csv_io

@@ -1,0 +1,309 @@
+#include <slvnav_csv_io/csv_table.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <system_error>
+
+#include <sys/stat.h>
+
+namespace slvnav::csv_io {
+namespace {
+
+bool is_blank(char c) { return c == ' ' || c == '\t'; }
+bool is_digit(char c) { return c >= '0' && c <= '9'; }
+
+std::string_view trim(std::string_view s) {
+  std::size_t b = 0;
+  std::size_t e = s.size();
+  while (b < e && is_blank(s[b])) ++b;
+  while (e > b && is_blank(s[e - 1])) --e;
+  return s.substr(b, e - b);
+}
+
+std::string errno_text(int e) { return std::error_code(e, std::generic_category()).message(); }
+
+std::string quoted(std::string_view s) {
+  constexpr std::size_t kMaxShown = 40;  // a runaway field (wrong delimiter) must not flood the log
+  std::string q = "'";
+  q.append(s.substr(0, kMaxShown));
+  if (s.size() > kMaxShown) q += "...";
+  q += "'";
+  return q;
+}
+
+std::string column_text(const Column& c) { return "column " + c.name + " (index " + std::to_string(c.index) + ")"; }
+
+constexpr std::int64_t kPow10[] = {1, 10, 100, 1'000, 10'000, 100'000, 1'000'000, 10'000'000, 100'000'000,
+                                   1'000'000'000};
+
+}  // namespace
+
+std::string where(const std::string& file, std::int64_t line) { return file + ":" + std::to_string(line) + ": "; }
+
+int split_fields(std::string_view line, Delimiter delimiter, std::array<std::string_view, kMaxFields>& fields) {
+  int n = 0;
+  if (delimiter == Delimiter::kWhitespace) {
+    std::size_t i = 0;
+    const std::size_t len = line.size();
+    for (;;) {
+      while (i < len && is_blank(line[i])) ++i;
+      if (i >= len) break;
+      std::size_t j = i;
+      while (j < len && !is_blank(line[j])) ++j;
+      if (n < kMaxFields) fields[static_cast<std::size_t>(n)] = line.substr(i, j - i);
+      ++n;
+      i = j;
+    }
+    return n;
+  }
+  const char sep = delimiter == Delimiter::kComma ? ',' : delimiter == Delimiter::kSemicolon ? ';' : '\t';
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t pos = line.find(sep, start);
+    const std::string_view field =
+        pos == std::string_view::npos ? line.substr(start) : line.substr(start, pos - start);
+    if (n < kMaxFields) fields[static_cast<std::size_t>(n)] = trim(field);
+    ++n;
+    if (pos == std::string_view::npos) break;
+    start = pos + 1;
+  }
+  return n;
+}
+
+ParseResult parse_real(std::string_view text, double& value) {
+  if (text.empty()) return ParseResult::kEmpty;
+  const char* begin = text.data();
+  const char* end = begin + text.size();
+  if (*begin == '+') {  // from_chars follows strtod except for the plus sign
+    ++begin;
+    if (begin == end || *begin == '+' || *begin == '-') return ParseResult::kNotNumber;
+  }
+  const auto [ptr, ec] = std::from_chars(begin, end, value, std::chars_format::general);
+  if (ec == std::errc::result_out_of_range) {
+    // from_chars leaves `value` untouched and does not say which way it failed: the exponent's sign does.
+    const std::string_view s(begin, static_cast<std::size_t>(end - begin));
+    const std::size_t e = s.find_first_of("eE");
+    const bool overflow = e == std::string_view::npos || e + 1 >= s.size() || s[e + 1] != '-';
+    if (ptr != end) return ParseResult::kNotNumber;
+    const double sign = s.front() == '-' ? -1.0 : 1.0;
+    value = overflow ? sign * std::numeric_limits<double>::infinity() : sign * 0.0;
+    return ParseResult::kOk;
+  }
+  if (ec != std::errc() || ptr != end) return ParseResult::kNotNumber;
+  return ParseResult::kOk;
+}
+
+ParseResult parse_timestamp(std::string_view text, int exponent, Timestamp& t_ns) {
+  if (text.empty()) return ParseResult::kEmpty;
+  if (exponent < 0 || exponent > 9) return ParseResult::kOutOfRange;
+  std::size_t i = 0;
+  bool negative = false;
+  if (text[0] == '+' || text[0] == '-') {
+    negative = text[0] == '-';
+    i = 1;
+  }
+  constexpr std::uint64_t kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+  std::uint64_t whole = 0;
+  int whole_digits = 0;
+  for (; i < text.size() && is_digit(text[i]); ++i, ++whole_digits) {
+    const std::uint64_t d = static_cast<std::uint64_t>(text[i] - '0');
+    if (whole > (kMax - d) / 10) return ParseResult::kOutOfRange;
+    whole = whole * 10 + d;
+  }
+  std::uint64_t fraction = 0;  // the first `exponent` fraction digits, as an integer count of ns
+  int fraction_digits = 0;
+  bool any_fraction = false;
+  bool round_up = false;
+  if (i < text.size() && text[i] == '.') {
+    ++i;
+    for (; i < text.size() && is_digit(text[i]); ++i) {
+      const int d = text[i] - '0';
+      if (fraction_digits < exponent) {
+        fraction = fraction * 10 + static_cast<std::uint64_t>(d);
+      } else if (fraction_digits == exponent) {
+        round_up = d >= 5;  // the first digit below 1 ns decides: half away from zero
+      }
+      if (fraction_digits <= exponent) ++fraction_digits;
+      any_fraction = true;
+    }
+  }
+  if (i != text.size() || (whole_digits == 0 && !any_fraction)) return ParseResult::kNotNumber;
+  for (int k = std::min(fraction_digits, exponent); k < exponent; ++k) fraction *= 10;
+  const std::uint64_t scale = static_cast<std::uint64_t>(kPow10[exponent]);
+  const std::uint64_t low = fraction + (round_up ? 1u : 0u);
+  if (whole > (kMax - low) / scale) return ParseResult::kOutOfRange;
+  const std::uint64_t magnitude = whole * scale + low;
+  t_ns = negative ? -static_cast<Timestamp>(magnitude) : static_cast<Timestamp>(magnitude);
+  return ParseResult::kOk;
+}
+
+Status read_text_file(const std::string& path, std::string& contents) {
+  contents.clear();
+  errno = 0;
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return Status::error(path + ": cannot open: " + errno_text(errno));
+  struct stat info {};
+  if (fstat(fileno(f), &info) == 0) {
+    if (S_ISDIR(info.st_mode)) {  // fopen() accepts a directory on POSIX; reading it fails with EISDIR anyway
+      std::fclose(f);
+      return Status::error(path + ": cannot read: " + errno_text(EISDIR));
+    }
+    if (S_ISREG(info.st_mode) && info.st_size > 0) contents.reserve(static_cast<std::size_t>(info.st_size));
+  }
+  char buffer[1 << 16];
+  std::size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof(buffer), f)) > 0) contents.append(buffer, n);
+  const bool failed = std::ferror(f) != 0;
+  const int e = errno;
+  std::fclose(f);
+  if (failed) return Status::error(path + ": cannot read: " + errno_text(e));
+  return Status::ok();
+}
+
+Status parse_numeric_table(std::string_view text, const std::string& file, const TableLayout& layout,
+                           Reporter& reporter, NumericTable& table) {
+  table = NumericTable{};
+  table.width = static_cast<int>(layout.values.size());
+  if (text.empty()) return Status::error(file + ": file is empty");
+  if (text.size() >= 3 && text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte-order mark
+
+  // One reservation for the whole file (memchr is several times faster than std::count over a 4 MB log).
+  std::size_t line_estimate = 1;
+  for (const char* p = text.data(), *end = text.data() + text.size();
+       (p = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)))) != nullptr; ++p) {
+    ++line_estimate;
+  }
+  table.t.reserve(line_estimate);
+  table.lines.reserve(line_estimate);
+  table.values.reserve(line_estimate * layout.values.size());
+
+  std::array<std::string_view, kMaxFields> fields;
+  const std::string expected = std::string("expected ") + (layout.exact ? "" : "at least ") +
+                               std::to_string(layout.columns) + " columns, found ";
+  const int usable = std::min(layout.columns, kMaxFields);
+  bool layout_ok = layout.time.index >= 0 && layout.time.index < usable;
+  for (const Column& c : layout.values) layout_ok = layout_ok && c.index >= 0 && c.index < usable;
+  if (!layout_ok) return Status::error(file + ": internal error: a column index is outside the row layout");
+  std::int64_t line_no = 0;
+  std::int64_t data_rows = 0;
+  std::int64_t rejected = 0;
+  Timestamp last_t = 0;
+  std::int64_t last_line = 0;
+  bool have_last = false;
+  const bool skip = layout.bad_rows == BadRowPolicy::kSkip;
+
+  // A bad row: dropped and reported in skip mode, fatal in error mode. Returns false when fatal.
+  auto bad_row = [&](const char* counter, const std::string& message, Status& fatal) {
+    if (!skip) {
+      fatal = Status::error(message + " (on_bad_row: error; use skip to drop such rows)");
+      return false;
+    }
+    ++rejected;
+    reporter.count(counter, 1);
+    reporter.warn(message + "; row skipped");
+    return true;
+  };
+
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    const std::size_t nl = text.find('\n', pos);
+    std::string_view line = nl == std::string_view::npos ? text.substr(pos) : text.substr(pos, nl - pos);
+    pos = nl == std::string_view::npos ? text.size() : nl + 1;
+    ++line_no;
+    if (line_no <= layout.skip_header_lines) continue;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    const std::string_view content = trim(line);
+    if (content.empty() || content.front() == '#') continue;
+    ++data_rows;
+
+    const int n = split_fields(content, layout.delimiter, fields);
+    if (layout.exact ? n != layout.columns : n < layout.columns) {
+      return Status::error(where(file, line_no) + expected + std::to_string(n));
+    }
+    // A first data row that does not parse is most often an unmarked header line: say so.
+    const char* header_hint =
+        data_rows == 1 ? " (a header line? start it with '#' or set skip_header_lines)" : "";
+
+    Timestamp t = 0;
+    const std::string_view t_text = fields[static_cast<std::size_t>(layout.time.index)];
+    switch (parse_timestamp(t_text, layout.time_exponent, t)) {
+      case ParseResult::kOk: break;
+      case ParseResult::kEmpty:
+        return Status::error(where(file, line_no) + column_text(layout.time) + " is empty");
+      case ParseResult::kNotNumber:
+        return Status::error(where(file, line_no) + column_text(layout.time) + ": " + quoted(t_text) +
+                             " is not a decimal timestamp (digits with an optional fraction, no exponent)" +
+                             header_hint);
+      case ParseResult::kOutOfRange:
+        return Status::error(where(file, line_no) + column_text(layout.time) + ": " + quoted(t_text) +
+                             " is out of the int64 nanosecond range");
+    }
+
+    const std::size_t base = table.values.size();
+    table.values.resize(base + layout.values.size());
+    int nonfinite = -1;
+    for (std::size_t k = 0; k < layout.values.size(); ++k) {
+      const Column& c = layout.values[k];
+      const std::string_view v_text = fields[static_cast<std::size_t>(c.index)];
+      double v = 0.0;
+      const ParseResult r = parse_real(v_text, v);
+      if (r == ParseResult::kEmpty) return Status::error(where(file, line_no) + column_text(c) + " is empty");
+      if (r != ParseResult::kOk) {
+        return Status::error(where(file, line_no) + column_text(c) + ": " + quoted(v_text) + " is not a number" +
+                             header_hint);
+      }
+      table.values[base + k] = v;
+      if (nonfinite < 0 && !std::isfinite(v)) nonfinite = static_cast<int>(k);
+    }
+
+    Status fatal;
+    if (nonfinite >= 0) {
+      const Column& c = layout.values[static_cast<std::size_t>(nonfinite)];
+      const std::string message = where(file, line_no) + column_text(c) + " is not finite (" +
+                                  quoted(fields[static_cast<std::size_t>(c.index)]) + ")";
+      table.values.resize(base);
+      if (!bad_row("rows_rejected_nonfinite", message, fatal)) return fatal;
+      continue;
+    }
+    if (have_last && t <= last_t) {
+      const bool repeated = t == last_t;
+      const std::string message =
+          where(file, line_no) + "timestamp " + std::to_string(t) + " ns " +
+          (repeated ? "repeats the previous row's (line " + std::to_string(last_line) + ")"
+                    : "goes backwards (previous row, line " + std::to_string(last_line) + ", has " +
+                          std::to_string(last_t) + " ns)");
+      table.values.resize(base);
+      if (!bad_row(repeated ? "rows_rejected_repeated" : "rows_rejected_backwards", message, fatal)) return fatal;
+      continue;
+    }
+    table.t.push_back(t);
+    table.lines.push_back(line_no);
+    last_t = t;
+    last_line = line_no;
+    have_last = true;
+  }
+
+  if (data_rows == 0) {
+    return Status::error(file + ": no data rows (" + std::to_string(line_no) +
+                         (line_no == 1 ? " line" : " lines") + " of header, comments or blanks)");
+  }
+  if (table.t.empty()) {
+    return Status::error(file + ": no data rows left: all " + std::to_string(rejected) +
+                         " rows were rejected (see the warnings)");
+  }
+  return Status::ok();
+}
+
+Status read_numeric_table(const std::string& path, const TableLayout& layout, Reporter& reporter,
+                          NumericTable& table) {
+  std::string contents;
+  if (Status s = read_text_file(path, contents); !s) return s;
+  return parse_numeric_table(contents, path, layout, reporter, table);
+}
+
+}  // namespace slvnav::csv_io

@@ -1,0 +1,105 @@
+#include <slvnav_csv_io/imu_csv.hpp>
+#include <slvnav_csv_io/reader_options.hpp>
+
+#include <map>
+
+namespace slvnav::csv_io {
+namespace {
+
+constexpr double kStandardGravity = 9.80665;  // the engine's `g` unit uses the same value
+
+// The EuRoC ASL layout (mav0/imu0/data.csv), names as in its header line.
+TableLayout euroc_layout() {
+  TableLayout l;
+  l.delimiter = Delimiter::kComma;
+  l.columns = 7;
+  l.exact = true;
+  l.time = {0, "timestamp"};
+  l.time_exponent = 0;
+  l.values = {{1, "w_RS_S_x"}, {2, "w_RS_S_y"}, {3, "w_RS_S_z"}, {4, "a_RS_S_x"}, {5, "a_RS_S_y"}, {6, "a_RS_S_z"}};
+  return l;
+}
+
+}  // namespace
+
+Status ImuCsvSource::configure(const Params& params) {
+  const ParamReader p(params, kImuCsvParams);
+  ImuCsvConfig c;
+  std::string format, policy;
+  std::vector<double> C_sb_row_major;
+  if (Status s = p.text("path", c.path); !s) return s;
+  if (Status s = p.text("format", format); !s) return s;
+  if (Status s = p.text("on_bad_row", policy); !s) return s;
+  if (Status s = p.reals("sensor_to_body", C_sb_row_major); !s) return s;
+  if (Status s = rotation_from_row_major(C_sb_row_major, "sensor_to_body", c.C_sb); !s) return s;
+
+  if (format == "euroc") {
+    c.layout = euroc_layout();
+  } else if (format == "generic") {
+    std::string columns, delimiter, time_unit, gyro_unit, accel_unit;
+    if (Status s = p.text("columns", columns); !s) return s;
+    if (Status s = p.text("delimiter", delimiter); !s) return s;
+    if (Status s = p.text("time_unit", time_unit); !s) return s;
+    if (Status s = p.text("gyro_unit", gyro_unit); !s) return s;
+    if (Status s = p.text("accel_unit", accel_unit); !s) return s;
+    const std::vector<std::string> names = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
+    std::map<std::string, int> map;
+    if (Status s = parse_column_map(columns, "columns", names, names, map); !s) return s;
+    if (Status s = delimiter_from_word(delimiter, "delimiter", c.layout.delimiter); !s) return s;
+    if (Status s = time_exponent_from_word(time_unit, "time_unit", c.layout.time_exponent); !s) return s;
+    if (gyro_unit == "rad_s") c.gyro_scale = 1.0;
+    else if (gyro_unit == "deg_s") c.gyro_scale = kDegToRad;
+    else return Status::error("gyro_unit: unknown unit '" + gyro_unit + "' (rad_s, deg_s)");
+    if (accel_unit == "m_s2") c.accel_scale = 1.0;
+    else if (accel_unit == "g") c.accel_scale = kStandardGravity;
+    else return Status::error("accel_unit: unknown unit '" + accel_unit + "' (m_s2, g)");
+    int max_index = 0;
+    for (const auto& [name, index] : map) max_index = std::max(max_index, index);
+    c.layout.columns = max_index + 1;
+    c.layout.exact = false;  // extra columns (temperature, a sequence number) are allowed
+    c.layout.time = {map["t"], "t"};
+    for (const char* name : {"gx", "gy", "gz", "ax", "ay", "az"}) c.layout.values.push_back({map[name], name});
+  } else {
+    return Status::error("format: unknown format '" + format + "' (euroc, generic)");
+  }
+  if (Status s = policy_from_word(policy, "on_bad_row", c.layout.bad_rows); !s) return s;
+  if (Status s = p.integer("skip_header_lines", c.layout.skip_header_lines); !s) return s;
+  if (c.layout.skip_header_lines < 0) return Status::error("skip_header_lines: must be >= 0");
+  config_ = std::move(c);
+  configured_ = true;
+  return Status::ok();
+}
+
+Status ImuCsvSource::start(const RunContext& context) {
+  reporter_ = context.reporter;
+  return Status::ok();
+}
+
+Status ImuCsvSource::read(Reporter& reporter, std::vector<ImuSample>& samples) const {
+  samples.clear();
+  if (!configured_) return Status::error("imu_csv: read() before configure()");
+  NumericTable table;
+  if (Status s = read_numeric_table(config_.path, config_.layout, reporter, table); !s) return s;
+  samples.resize(table.rows());
+  // Rotating once per row with fixed-size Eigen: gyro_b = C_sb gyro_s, accel_b = C_sb accel_s.
+  const Mat3 C_gyro = config_.gyro_scale * config_.C_sb;
+  const Mat3 C_accel = config_.accel_scale * config_.C_sb;
+  for (std::size_t i = 0; i < table.rows(); ++i) {
+    const double* v = table.row(i);
+    ImuSample& s = samples[i];
+    s.t = table.t[i];
+    s.gyro = C_gyro * Vec3(v[0], v[1], v[2]);
+    s.accel = C_accel * Vec3(v[3], v[4], v[5]);
+  }
+  return Status::ok();
+}
+
+Status ImuCsvSource::generate(Emitter& out) {
+  if (reporter_ == nullptr) return Status::error("imu_csv: generate() before start() (no reporter)");
+  std::vector<ImuSample> samples;
+  if (Status s = read(*reporter_, samples); !s) return s;
+  for (const ImuSample& s : samples) out.emit(0, s);
+  return Status::ok();
+}
+
+}  // namespace slvnav::csv_io

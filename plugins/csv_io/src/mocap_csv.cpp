@@ -1,0 +1,158 @@
+#include <slvnav_csv_io/mocap_csv.hpp>
+#include <slvnav_csv_io/reader_options.hpp>
+
+#include <map>
+
+namespace slvnav::csv_io {
+namespace {
+
+// EuRoC's state_groundtruth_estimate0 and OpenVINS' vicon2gt files share one 17-column order:
+// t, p(3), q(w, x, y, z), v(3), b_w(3), b_a(3); they differ in their header names only.
+TableLayout seventeen_column_layout(const char* const (&names)[17]) {
+  TableLayout l;
+  l.delimiter = Delimiter::kComma;
+  l.columns = 17;
+  l.exact = true;
+  l.time = {0, names[0]};
+  l.time_exponent = 0;
+  for (int i = 1; i < 17; ++i) l.values.push_back({i, names[i]});
+  return l;
+}
+
+constexpr const char* kEurocGtNames[17] = {
+    "timestamp",  "p_RS_R_x",   "p_RS_R_y",   "p_RS_R_z",   "q_RS_w",     "q_RS_x",
+    "q_RS_y",     "q_RS_z",     "v_RS_R_x",   "v_RS_R_y",   "v_RS_R_z",   "b_w_RS_S_x",
+    "b_w_RS_S_y", "b_w_RS_S_z", "b_a_RS_S_x", "b_a_RS_S_y", "b_a_RS_S_z"};
+constexpr const char* kVicon2gtNames[17] = {"time(ns)", "px",  "py",  "pz",  "qw",  "qx",  "qy",  "qz", "vx",
+                                            "vy",       "vz",  "bwx", "bwy", "bwz", "bax", "bay", "baz"};
+
+// TUM: "t tx ty tz qx qy qz qw", seconds, whitespace separated; stored in the canonical order p, q(w, x, y, z).
+TableLayout tum_layout() {
+  TableLayout l;
+  l.delimiter = Delimiter::kWhitespace;
+  l.columns = 8;
+  l.exact = true;
+  l.time = {0, "t"};
+  l.time_exponent = 9;
+  l.values = {{1, "tx"}, {2, "ty"}, {3, "tz"}, {7, "qw"}, {4, "qx"}, {5, "qy"}, {6, "qz"}};
+  return l;
+}
+
+}  // namespace
+
+Status MocapCsvSource::configure(const Params& params) {
+  const ParamReader p(params, kMocapCsvParams);
+  MocapCsvConfig c;
+  std::string format, policy;
+  std::vector<double> C_sb_row_major;
+  if (Status s = p.text("path", c.path); !s) return s;
+  if (Status s = p.text("format", format); !s) return s;
+  if (Status s = p.text("on_bad_row", policy); !s) return s;
+  if (Status s = p.reals("sensor_to_body", C_sb_row_major); !s) return s;
+  if (Status s = rotation_from_row_major(C_sb_row_major, "sensor_to_body", c.C_sb); !s) return s;
+
+  if (format == "euroc_gt" || format == "vicon2gt") {
+    c.layout = seventeen_column_layout(format == "euroc_gt" ? kEurocGtNames : kVicon2gtNames);
+    c.has_velocity = true;
+    c.has_bias = true;
+  } else if (format == "tum") {
+    c.layout = tum_layout();
+  } else if (format == "generic") {
+    std::string columns, delimiter, time_unit;
+    if (Status s = p.text("columns", columns); !s) return s;
+    if (Status s = p.text("delimiter", delimiter); !s) return s;
+    if (Status s = p.text("time_unit", time_unit); !s) return s;
+    const std::vector<std::string> required = {"t", "px", "py", "pz", "qw", "qx", "qy", "qz"};
+    const std::vector<std::string> velocity = {"vx", "vy", "vz"};
+    const std::vector<std::string> bias = {"bwx", "bwy", "bwz", "bax", "bay", "baz"};
+    std::vector<std::string> allowed = required;
+    allowed.insert(allowed.end(), velocity.begin(), velocity.end());
+    allowed.insert(allowed.end(), bias.begin(), bias.end());
+    std::map<std::string, int> map;
+    if (Status s = parse_column_map(columns, "columns", allowed, required, map); !s) return s;
+    // An optional group is all or nothing: a partial velocity or bias would be emitted as valid with zeros.
+    auto group = [&](const std::vector<std::string>& names, const char* what, bool& present) -> Status {
+      std::size_t n = 0;
+      for (const std::string& name : names) n += map.count(name);
+      if (n != 0 && n != names.size()) {
+        std::string list;
+        for (const std::string& name : names) list += (list.empty() ? "" : ", ") + name;
+        return Status::error(std::string("columns: ") + what + " needs all of " + list + " or none");
+      }
+      present = n == names.size();
+      return Status::ok();
+    };
+    if (Status s = group(velocity, "velocity", c.has_velocity); !s) return s;
+    if (Status s = group(bias, "bias", c.has_bias); !s) return s;
+    if (Status s = delimiter_from_word(delimiter, "delimiter", c.layout.delimiter); !s) return s;
+    if (Status s = time_exponent_from_word(time_unit, "time_unit", c.layout.time_exponent); !s) return s;
+    int max_index = 0;
+    for (const auto& [name, index] : map) max_index = std::max(max_index, index);
+    c.layout.columns = max_index + 1;
+    c.layout.exact = false;
+    c.layout.time = {map["t"], "t"};
+    std::vector<std::string> order = {"px", "py", "pz", "qw", "qx", "qy", "qz"};
+    if (c.has_velocity) order.insert(order.end(), velocity.begin(), velocity.end());
+    if (c.has_bias) order.insert(order.end(), bias.begin(), bias.end());
+    for (const std::string& name : order) c.layout.values.push_back({map[name], name});
+  } else {
+    return Status::error("format: unknown format '" + format + "' (euroc_gt, vicon2gt, tum, generic)");
+  }
+  if (Status s = policy_from_word(policy, "on_bad_row", c.layout.bad_rows); !s) return s;
+  if (Status s = p.integer("skip_header_lines", c.layout.skip_header_lines); !s) return s;
+  if (c.layout.skip_header_lines < 0) return Status::error("skip_header_lines: must be >= 0");
+  config_ = std::move(c);
+  configured_ = true;
+  return Status::ok();
+}
+
+Status MocapCsvSource::start(const RunContext& context) {
+  reporter_ = context.reporter;
+  return Status::ok();
+}
+
+Status MocapCsvSource::read(Reporter& reporter, std::vector<PoseSample>& poses) const {
+  poses.clear();
+  if (!configured_) return Status::error("mocap_csv: read() before configure()");
+  NumericTable table;
+  if (Status s = read_numeric_table(config_.path, config_.layout, reporter, table); !s) return s;
+  poses.resize(table.rows());
+  const Mat3 C_bs = config_.C_sb.transpose();
+  std::uint32_t flags = 0;
+  if (config_.has_velocity) flags |= PoseSample::kHasVelocity;
+  if (config_.has_bias) flags |= PoseSample::kHasBias;
+  const int v0 = 7;                                // first velocity value
+  const int b0 = config_.has_velocity ? 10 : 7;  // first bias value
+  for (std::size_t i = 0; i < table.rows(); ++i) {
+    const double* v = table.row(i);
+    Eigen::Quaterniond q_RS(v[3], v[4], v[5], v[6]);  // Hamilton (w, x, y, z): rotation matrix = C_sw
+    const double norm = q_RS.norm();
+    if (!(norm > 1e-9)) {
+      return Status::error(where(config_.path, table.lines[i]) + "quaternion (" + config_.layout.values[3].name +
+                           ", " + config_.layout.values[4].name + ", " + config_.layout.values[5].name + ", " +
+                           config_.layout.values[6].name + ") has zero norm");
+    }
+    q_RS.coeffs() /= norm;
+    PoseSample& pose = poses[i];
+    pose.t = table.t[i];
+    pose.C_bw = q_RS.toRotationMatrix() * C_bs;  // C_bw = C_sw C_bs
+    pose.p_w = Vec3(v[0], v[1], v[2]);
+    if (config_.has_velocity) pose.v_w = Vec3(v[v0], v[v0 + 1], v[v0 + 2]);
+    if (config_.has_bias) {
+      pose.bias_gyro = config_.C_sb * Vec3(v[b0], v[b0 + 1], v[b0 + 2]);
+      pose.bias_accel = config_.C_sb * Vec3(v[b0 + 3], v[b0 + 4], v[b0 + 5]);
+    }
+    pose.flags = flags;
+  }
+  return Status::ok();
+}
+
+Status MocapCsvSource::generate(Emitter& out) {
+  if (reporter_ == nullptr) return Status::error("mocap_csv: generate() before start() (no reporter)");
+  std::vector<PoseSample> poses;
+  if (Status s = read(*reporter_, poses); !s) return s;
+  for (const PoseSample& pose : poses) out.emit(0, pose);
+  return Status::ok();
+}
+
+}  // namespace slvnav::csv_io

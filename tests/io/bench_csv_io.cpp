@@ -1,0 +1,74 @@
+// Parsing speed of the real EuRoC imu0.csv (29,120 rows): whole read (file + parse + rotate) and parse only.
+#include <slvnav_csv_io/csv_table.hpp>
+#include <slvnav_csv_io/imu_csv.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <string>
+#include <vector>
+
+namespace {
+
+class NullReporter : public slvnav::Reporter {
+ public:
+  void warn(const std::string&) override {}
+  void count(const std::string&, std::int64_t) override {}
+};
+
+const std::string kImuPath = std::string(SLVNAV_SHARED_DIR) + "/data/euroc/V1_01_easy/imu0.csv";
+
+void BM_ImuCsvEurocRead(benchmark::State& state) {
+  slvnav::Params p;
+  p.set("path", kImuPath);
+  p.set("sensor_to_body", std::vector<double>{0, 0, 1, 0, -1, 0, 1, 0, 0});
+  slvnav::csv_io::ImuCsvSource source;
+  if (!source.configure(p)) {
+    state.SkipWithError("configure failed");
+    return;
+  }
+  NullReporter reporter;
+  std::vector<slvnav::ImuSample> samples;
+  for (auto _ : state) {
+    const slvnav::Status s = source.read(reporter, samples);
+    if (!s) {
+      state.SkipWithError(s.message().c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(samples.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(samples.size()));
+}
+BENCHMARK(BM_ImuCsvEurocRead)->Unit(benchmark::kMillisecond);
+
+void BM_ParseEurocImuInMemory(benchmark::State& state) {
+  std::string text;
+  if (!slvnav::csv_io::read_text_file(kImuPath, text)) {
+    state.SkipWithError("cannot read imu0.csv");
+    return;
+  }
+  slvnav::Params p;
+  p.set("path", kImuPath);
+  slvnav::csv_io::ImuCsvSource source;
+  if (!source.configure(p)) {
+    state.SkipWithError("configure failed");
+    return;
+  }
+  NullReporter reporter;
+  slvnav::csv_io::NumericTable table;
+  for (auto _ : state) {
+    const slvnav::Status s =
+        slvnav::csv_io::parse_numeric_table(text, kImuPath, source.config().layout, reporter, table);
+    if (!s) {
+      state.SkipWithError(s.message().c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(table.values.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(table.rows()));
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(text.size()));
+}
+BENCHMARK(BM_ParseEurocImuInMemory)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
