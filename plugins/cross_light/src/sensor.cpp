@@ -38,9 +38,14 @@ Status normalise_plane(const Vec4& raw, const char* key, LightPlane& out) {
 SensorSettings sensor_a_settings() { return SensorSettings{}; }
 
 SensorSettings sensor_b_settings() {
+  // math.md §8 prints these planes to 9 digits; TV-B was computed from the construction (the cross rotated 30 deg,
+  // toed in 3 deg, both planes through the exit point (0.2, 0, 0)), and 9-digit planes move its pixels by 2e-7 px.
+  const double c3 = std::cos(3.0 * kDegToRad), s3 = std::sin(3.0 * kDegToRad);
+  const double c30 = std::cos(30.0 * kDegToRad), s30 = 0.5;
+  const Vec3 n1(s30 * c3, -c30, s30 * s3), n2(c30 * c3, s30, c30 * s3);
   SensorSettings s;
-  s.plane_1 = Vec4(0.499314767, -0.866025404, 0.026167978, -0.099862953);
-  s.plane_2 = Vec4(0.864838546, 0.5, 0.045324268, -0.172967709);
+  s.plane_1 = Vec4(n1.x(), n1.y(), n1.z(), -0.2 * n1.x());
+  s.plane_2 = Vec4(n2.x(), n2.y(), n2.z(), -0.2 * n2.x());
   return s;
 }
 

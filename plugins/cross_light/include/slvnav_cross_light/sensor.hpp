@@ -76,7 +76,7 @@ struct SensorConfig {
 
 /// Sensor A of math.md §3 with the default gates.
 SensorSettings sensor_a_settings();
-/// Sensor B of math.md §8 (cross rotated 30 deg, toed in 3 deg): same camera, other planes.
+/// Sensor B of math.md §8 (cross rotated 30 deg, toed in 3 deg): same camera, other planes, at full precision.
 SensorSettings sensor_b_settings();
 
 /// Checks the cross-parameter constraints and derives the SensorConfig. Errors name the YAML key:
