@@ -1,0 +1,55 @@
+// Strapdown mechanization in the Earth-fixed local ENU world frame (math.md §0, §4).
+//
+//   dC_bw/dt = C_bw [omega_ib^b x] - [omega_ie^w x] C_bw
+//   dv_w/dt  = C_bw f^b - 2 omega_ie^w x v_w + g_w(z)
+//   dp_w/dt  = v_w
+//
+// Called by InsErrorModel::propagate() once per IMU interval [a.t, b.t]; the readings a and b are taken as the
+// ends of a linearly varying rate and specific force (the engine's own interpolation model), bias-compensated with
+// NavState::bias_gyro / bias_accel. Scheme (local errors for smooth inputs):
+//   * attitude: C(t+T) = Exp(-omega_ie T) C(t) Exp(theta), exact split of the two rotations (omega_ie is constant);
+//     theta = (w_a + w_b) T/2 + (w_a x w_b) T^2/12, the rotation vector of a linearly varying rate to third order
+//     (integrated Bortz equation; the cross term is the coning correction). Local error O(T^4) or better.
+//   * velocity: Simpson's rule on C(s) f(s) with the attitude at the midpoint (same formula at T/2): O(T^5);
+//     gravity at the midpoint height; Coriolis with the mean of v(t) and a predicted v(t+T): O(T^3).
+//   * position: trapezoid with the Euler-Maclaurin end correction -T^2/12 (a(t+T) - a(t)): O(T^5).
+// Globally third order in T for smooth motion (tests/ins checks >= 2nd order by halving the step).
+#pragma once
+
+#include <slvnav/earth_model.hpp>
+#include <slvnav/nav_state.hpp>
+
+namespace slvnav::ins {
+
+/// The Earth model a mechanization uses; must agree with the IMU simulator's (math.md §4 consistency rule).
+struct MechanizationConfig {
+  Vec3 omega_ie_w = Vec3::Zero();  ///< Earth rate in world ENU, rad/s; zero when earth rate is off
+  bool normal_gravity = true;      ///< true: earth::gravity_enu(latitude, reference_height + z); false: constant
+  double latitude = 20.0 * kDegToRad;  ///< rad
+  double reference_height = 10.0;      ///< ellipsoid height of the world origin, m
+  double gravity_constant = 9.80665;   ///< m/s^2, used when normal_gravity is false
+
+  /// Gravity vector in world ENU at world height z (m above the origin), m/s^2.
+  Vec3 gravity_w(double z) const {
+    if (normal_gravity) return earth::gravity_enu(latitude, reference_height + z);
+    return {0.0, 0.0, -gravity_constant};
+  }
+  /// d g_z / d z of the model, 1/s^2.
+  double gravity_gradient() const { return normal_gravity ? 3.086e-6 : 0.0; }
+};
+
+/// What one step hands to the error model: the linearisation point at the step's midpoint (used for F) and at
+/// its end (used by the paper's Q_d, which evaluates F(t_k)).
+struct StepLinearization {
+  double dt = 0.0;                  ///< s
+  Mat3 C_bw_mid = Mat3::Identity();
+  Vec3 f_w_mid = Vec3::Zero();      ///< C_bw f^b at the midpoint, bias-compensated, m/s^2
+  Mat3 C_bw_end = Mat3::Identity();
+  Vec3 f_w_end = Vec3::Zero();
+};
+
+/// Advances x from a.t to b.t (b.t > a.t) in place and fills `lin`. Does not touch x.bias_*; no allocation.
+void strapdown_step(const MechanizationConfig& config, const ImuSample& a, const ImuSample& b, NavState& x,
+                    StepLinearization& lin);
+
+}  // namespace slvnav::ins

@@ -1,0 +1,76 @@
+// Accumulates the discrete error-state transition over several IMU steps between two filter time updates.
+//
+// Called by InsErrorModel: add_step() after every mechanization step, take() from take_transition().
+//
+// Scheme (README "Transition"): per IMU step k of length T, F_k is evaluated at the step's midpoint (C_bw and
+// f_w from the mechanization), held constant over the step, and
+//   Phi_k = sum_{n=0..4} (F_k T)^n / n!                                (block-wise, only non-zero blocks)
+//   Qd_k  = (T/6) [Qc + 4 Phi_k(T/2) Qc Phi_k(T/2)^T + Phi_k Qc Phi_k^T]  (Simpson on the Van Loan integral)
+//   Phi_acc <- Phi_k Phi_acc,  Qd_acc <- Phi_k Qd_acc Phi_k^T + Qd_k.
+// The chain eps -> phi -> v -> P is nilpotent (longest path three edges), so third order already holds every
+// leading term; the fourth keeps the Markov-decay corrections (T/T_g) of the eps_r -> P column. The dropped
+// terms carry (T/T_g)^2, omega_ie T or the gravity gradient: below 1e-10 absolute even at T = 0.1 s. Simpson is exact for the cubic parts
+// of the integrand, which include every leading term but the (v, P) -> P ones, whose share of an accumulated Qd
+// falls as 1/N^4 with the number N of steps. Simpson's Qd_k Phi_k Qc Phi_k^T term is folded into the propagation
+// (Qd_acc + T/6 Qc), so one step costs one extra product with Phi_k(T/2).
+//
+// Sparsity used: eps_b has no process noise, so Qd lives on the 15 states [phi dv dP eps_r nabla]; rows eps_b,
+// eps_r, nabla of Phi_k are (scaled) identities; F_k has ten non-zero 3x3 blocks.
+//
+// qd_method = paper: Phi is accumulated the same way; Qd is the paper's Gamma (q/T) Gamma^T over the whole
+// interval with F at its end (eq 30, zero-order hold; math.md §10.5 explains its bias) and no per-step Qd work.
+#pragma once
+
+#include <slvnav_ins/error_model.hpp>
+#include <slvnav_ins/mechanization.hpp>
+
+namespace slvnav::ins {
+
+enum class QdMethod { kVanLoan, kPaper };
+
+/// Non-zero 3x3 blocks of a matrix with the pattern of expm(F): rows phi, dv, dP (the bias rows are diagonal).
+struct PhiBlocks {
+  // row phi: columns phi, eps_b, eps_r
+  Mat3 aa, ab, ar;
+  // row dv: columns phi, dv, dP, eps_b, eps_r, nabla
+  Mat3 va, vv, vp, vb, vr, vn;
+  // row dP
+  Mat3 pa, pv, pp, pb, pr, pn;
+  double dg = 1.0;  ///< eps_r diagonal
+  double da = 1.0;  ///< nabla diagonal
+};
+
+class TransitionAccumulator {
+ public:
+  using ActiveMatrix = Eigen::Matrix<double, 15, 15>;
+
+  void configure(const ErrorModelParams& params, QdMethod method);
+  /// Starts an empty accumulation at time t (Phi = I, Qd = 0).
+  void reset(Timestamp t);
+  /// Adds one mechanization step ending at t_end.
+  void add_step(const StepLinearization& lin, Timestamp t_end);
+  /// The accumulated transition since the last reset; resets (starting at the returned t_to).
+  ErrorTransition take();
+  /// The accumulated transition without resetting.
+  ErrorTransition peek() const;
+
+  int steps() const { return steps_; }
+
+  /// Phi_k(tau) = sum_{n<=4} (F tau)^n / n! for F at (C_bw, f_w); exposed for tests.
+  PhiBlocks taylor_phi(const Mat3& C_bw, const Vec3& f_w, double tau) const;
+
+ private:
+  void propagate_qd(const PhiBlocks& X, double T, const PhiBlocks& X_half);
+
+  ErrorModelParams params_;
+  QdMethod method_ = QdMethod::kVanLoan;
+  Timestamp t_from_ = 0;
+  Timestamp t_to_ = 0;
+  int steps_ = 0;
+  ErrorMatrix Phi_ = ErrorMatrix::Identity();
+  ActiveMatrix Qd_ = ActiveMatrix::Zero();  ///< over [phi dv dP eps_r nabla]
+  Mat3 C_last_ = Mat3::Identity();          ///< end-of-interval linearisation point (paper method)
+  Vec3 f_last_ = Vec3::Zero();
+};
+
+}  // namespace slvnav::ins

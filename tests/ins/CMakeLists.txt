@@ -1,0 +1,1 @@
+slvnav_add_test(test_ins_error_model SOURCES test_error_model.cpp LIBRARIES slvnav_ins_core)
