@@ -1,0 +1,42 @@
+// slvnav engine: scoring an estimated trajectory against the reference (architecture.md "Evaluation").
+//
+// Errors are estimate minus reference, the reference interpolated to each estimate's time: roll, pitch and
+// heading of the ZYX Euler angles in degrees (each wrapped to (-180, 180]), east, north and height in metres.
+// Where the method has a covariance, NEES of attitude (phi = Log(C_est C_ref^T), world frame) and of position.
+#pragma once
+
+#include <slvnav/engine/runner.hpp>
+
+#include <array>
+#include <vector>
+
+namespace slvnav::engine {
+
+inline constexpr int kNumErrorChannels = 6;
+inline constexpr const char* kErrorChannelNames[kNumErrorChannels] = {"roll", "pitch", "heading", "east", "north", "height"};
+inline constexpr const char* kErrorChannelUnits[kNumErrorChannels] = {"deg", "deg", "deg", "m", "m", "m"};
+
+struct ChannelStats {
+  double rmse = 0.0;
+  double mean = 0.0;
+  double max_abs = 0.0;
+};
+
+struct ErrorSample {
+  Timestamp t = 0;
+  std::array<double, kNumErrorChannels> e{};
+  double nees_att = -1.0;  ///< < 0 when the method has no covariance
+  double nees_pos = -1.0;
+};
+
+struct Evaluation {
+  std::vector<ErrorSample> series;
+  std::array<ChannelStats, kNumErrorChannels> stats{};
+  std::size_t unscored = 0;  ///< estimates outside the reference's time span
+  double mean_nees_att = -1.0;
+  double mean_nees_pos = -1.0;
+};
+
+Evaluation evaluate(const MethodResult& result, const Stream& reference);
+
+}  // namespace slvnav::engine

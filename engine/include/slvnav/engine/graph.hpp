@@ -1,0 +1,110 @@
+// slvnav engine: the validated run description built from a YAML graph.
+//
+// File layout (all keys are checked; values carry units in their key names and are converted to SI here):
+//   schema_version: 1
+//   seed: 42                      # base seed; every node derives its own stream from it and its name
+//   duration_s: 300               # optional crop of all streams (from the earliest sample)
+//   plugin_paths: [dir, ...]      # optional extra plugin folders or files, relative to this file
+//   include: other.yaml           # optional; its keys are merged under this file's
+//   output: {rate_hz: 10}         # trajectory/error output rate (0 = every IMU sample)
+//   scenario:                     # nodes that produce data, linked by name
+//     <node>: {type: <source type>, params: {...}, inputs: {<port>: <node>[.<port>]}}
+//   reference: <channel>          # pose channel that estimates are scored against
+//   methods:
+//     <method>:
+//       inherits: <other method>  # optional: deep-merge the other method's keys, then override
+//       pose_channel: <channel>   # EITHER score a pose channel of the scenario as this method's estimate
+//       propagator: {type: ..., params: {...}}   # OR run a propagator on an IMU channel,
+//       imu: <channel>
+//       initial_state: {from: <pose channel>, attitude_error_deg: [3], velocity_error_m_s: [3],
+//                       position_error_m: [3], bias: reference|zero}
+//       filter: {type: ..., params: {...}}       # optional: a filter fed by the aiding channels
+//       time_update_interval_s: 0.1
+//       aiding:
+//         - {channel: <channel>, model: {type: ..., params: {...}}, latency_s: 0}
+// A channel is `<node>` (when the node has one output) or `<node>.<port>`.
+#pragma once
+
+#include <slvnav/engine/config_tree.hpp>
+#include <slvnav/engine/plugin_registry.hpp>
+#include <slvnav/nav_math.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace slvnav::engine {
+
+/// An output port of a scenario node.
+struct ChannelRef {
+  int node = -1;
+  int port = -1;
+  bool valid() const { return node >= 0; }
+};
+
+struct ScenarioNode {
+  std::string name;
+  const PluginType* type = nullptr;
+  Params params;
+  std::vector<ChannelRef> inputs;  ///< one per declared input port
+  std::uint64_t seed = 0;
+};
+
+struct AidingSpec {
+  std::string channel_name;
+  ChannelRef channel;
+  const PluginType* model = nullptr;
+  Params model_params;
+  double latency_s = 0.0;
+};
+
+struct InitialStateSpec {
+  ChannelRef from;
+  Vec3 attitude_error = Vec3::Zero();  ///< rad, phi convention: C_bw_est = Exp(phi) C_bw_true
+  Vec3 velocity_error = Vec3::Zero();  ///< m/s, v_est = v_true + dv
+  Vec3 position_error = Vec3::Zero();  ///< m, p_est = p_true + dP
+  bool bias_from_reference = false;
+};
+
+struct MethodSpec {
+  std::string name;
+  enum class Kind { kInertial, kPoseChannel } kind = Kind::kInertial;
+  ChannelRef pose_channel;
+  const PluginType* propagator = nullptr;
+  Params propagator_params;
+  ChannelRef imu;
+  InitialStateSpec initial;
+  const PluginType* filter = nullptr;
+  Params filter_params;
+  double time_update_interval_s = 0.1;
+  std::vector<AidingSpec> aiding;
+};
+
+struct RunPlan {
+  std::string file;
+  std::string config_dir;
+  std::string config_hash;  ///< FNV-1a 64 of the merged configuration's canonical text, hex
+  std::uint64_t seed = 0;
+  double duration_s = 0.0;  ///< 0 = no crop
+  double output_rate_hz = 10.0;
+  std::vector<ScenarioNode> nodes;  ///< in dependency order
+  ChannelRef reference;
+  std::string reference_name;
+  std::vector<MethodSpec> methods;
+
+  std::string channel_name(const ChannelRef& c) const;
+};
+
+/// Reads `path`, loads the plugins it needs (plugin_paths, then the registry's defaults) and validates it.
+/// Throws ConfigError with every problem found, or PluginLoadError. No plugin instance is created.
+RunPlan build_plan(const std::string& path, PluginRegistry& registry);
+
+/// The same from an already parsed tree (for tests and embedding). `registry` must be loaded.
+RunPlan build_plan_from_tree(const ConfigNode& root, const std::string& file, const PluginRegistry& registry);
+
+/// Seed of a node: a hash of the base seed and the node's name, so adding a node does not change the others.
+std::uint64_t derive_seed(std::uint64_t base, const std::string& name);
+
+std::uint64_t fnv1a64(const std::string& text);
+
+}  // namespace slvnav::engine

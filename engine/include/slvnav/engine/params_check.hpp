@@ -1,0 +1,28 @@
+// slvnav engine: checks a node's `params:` map against the plugin's declared ParamSpec list and converts the
+// values to SI (the YAML key carries the unit: name + "_" + unit).
+#pragma once
+
+#include <slvnav/engine/config_tree.hpp>
+#include <slvnav/params.hpp>
+
+#include <string>
+#include <vector>
+
+namespace slvnav::engine {
+
+/// Factor that converts a value given in `unit` (a YAML key suffix, e.g. "deg_h") to SI; false if unknown.
+bool unit_to_si(const std::string& unit, double& factor);
+
+/// The YAML key of a parameter: name + "_" + unit, or the bare name without a unit.
+std::string param_key(const ParamSpec& spec);
+
+/// One line describing a parameter for `slvnav plugins`: key, type, default, range, doc.
+std::string describe_param(const ParamSpec& spec);
+
+/// Validates `params` (a map, or null for none) against `specs` for plugin type `type_name`; every problem goes
+/// into `diag` with its mark. Paths are resolved against `config_dir`. Returns the SI values (with defaults).
+Params check_params(const ConfigNode* params, const Mark& owner_mark, const std::string& type_name,
+                    const ParamSpec* specs, std::size_t spec_count, const std::string& config_dir,
+                    Diagnostics& diag);
+
+}  // namespace slvnav::engine

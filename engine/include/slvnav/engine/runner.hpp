@@ -1,0 +1,81 @@
+// slvnav engine: executing a RunPlan. The scenario runs once; its recorded streams are replayed unchanged into
+// every method, so methods differ only in what their configuration says.
+#pragma once
+
+#include <slvnav/engine/graph.hpp>
+#include <slvnav/nav_state.hpp>
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace slvnav::engine {
+
+/// What a node or method reported: counters (summed) and warnings (the first few kept verbatim).
+struct Report {
+  std::map<std::string, std::int64_t> counters;
+  std::vector<std::string> warnings;
+  std::int64_t warnings_total = 0;
+};
+
+/// One recorded output port.
+struct Stream {
+  SampleKind kind = SampleKind::kImu;
+  std::vector<Sample> samples;
+};
+
+/// Everything the scenario produced.
+struct ScenarioData {
+  std::vector<std::vector<Stream>> outputs;  ///< [node][port], nodes in plan order
+  std::vector<Report> reports;               ///< per node (also holds the engine's own drop counters)
+  Timestamp t0 = 0;                          ///< earliest sample time (start of the crop window)
+  const Stream& stream(const ChannelRef& c) const {
+    return outputs[static_cast<std::size_t>(c.node)][static_cast<std::size_t>(c.port)];
+  }
+};
+
+/// One estimated state as written to the outputs.
+struct TrajectoryPoint {
+  Timestamp t = 0;
+  Mat3 C_bw = Mat3::Identity();
+  Vec3 p_w = Vec3::Zero();
+  Vec3 v_w = Vec3::Zero();
+  bool has_covariance = false;
+  Mat3 P_att = Mat3::Zero();  ///< covariance of phi (rad^2), world frame
+  Mat3 P_pos = Mat3::Zero();  ///< covariance of dP (m^2)
+};
+
+/// One aiding epoch as the filter saw it.
+struct UpdateRecord {
+  Timestamp t = 0;
+  int aiding = 0;       ///< index into MethodSpec::aiding
+  bool formed = false;  ///< the model produced a measurement
+  UpdateResult result;
+  std::string reason;   ///< why not formed or not accepted
+};
+
+struct MethodResult {
+  std::string name;
+  std::vector<TrajectoryPoint> trajectory;
+  std::vector<UpdateRecord> updates;
+  Report report;
+};
+
+/// Creates and runs every scenario node in dependency order. `seed` overrides the plan's base seed (Monte Carlo).
+/// Throws RuntimeError naming the node on any plugin failure.
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry);
+
+/// Runs one method on recorded streams. Thread-safe with respect to other methods (own plugin instances).
+/// `progress` (optional) is set to the fraction done.
+MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
+                        const PluginRegistry& registry, std::atomic<double>* progress = nullptr);
+
+/// The plan with another base seed (every node seed re-derived).
+RunPlan with_seed(const RunPlan& plan, std::uint64_t seed);
+
+/// Pose of a pose stream at time t (linear position/velocity, geodesic attitude); false outside its span.
+bool interpolate_pose(const std::vector<Sample>& poses, Timestamp t, PoseSample& out);
+
+}  // namespace slvnav::engine

@@ -1,0 +1,71 @@
+#include <slvnav/engine/evaluation.hpp>
+
+#include <Eigen/Cholesky>
+
+#include <cmath>
+
+namespace slvnav::engine {
+
+namespace {
+
+double nees(const Vec3& e, const Mat3& P) {
+  Eigen::LLT<Mat3> llt(P);
+  if (llt.info() != Eigen::Success) return -1.0;
+  return e.dot(llt.solve(e));
+}
+
+}  // namespace
+
+Evaluation evaluate(const MethodResult& result, const Stream& reference) {
+  Evaluation ev;
+  double sum_att = 0.0, sum_pos = 0.0;
+  std::size_t n_att = 0, n_pos = 0;
+  for (const TrajectoryPoint& tp : result.trajectory) {
+    PoseSample ref;
+    if (!interpolate_pose(reference.samples, tp.t, ref)) {
+      ++ev.unscored;
+      continue;
+    }
+    ErrorSample es;
+    es.t = tp.t;
+    const Vec3 est = euler_from_dcm(tp.C_bw), tru = euler_from_dcm(ref.C_bw);
+    for (int k = 0; k < 3; ++k) es.e[static_cast<std::size_t>(k)] = wrap_pi(est[k] - tru[k]) * kRadToDeg;
+    const Vec3 dp = tp.p_w - ref.p_w;
+    for (int k = 0; k < 3; ++k) es.e[static_cast<std::size_t>(3 + k)] = dp[k];
+    if (tp.has_covariance) {
+      const Vec3 phi = so3_log(tp.C_bw * ref.C_bw.transpose());  // C_est = Exp(phi) C_true
+      es.nees_att = nees(phi, tp.P_att);
+      es.nees_pos = nees(dp, tp.P_pos);
+      if (es.nees_att >= 0) {
+        sum_att += es.nees_att;
+        ++n_att;
+      }
+      if (es.nees_pos >= 0) {
+        sum_pos += es.nees_pos;
+        ++n_pos;
+      }
+    }
+    ev.series.push_back(es);
+  }
+  const double n = static_cast<double>(ev.series.size());
+  for (int k = 0; k < kNumErrorChannels; ++k) {
+    ChannelStats& s = ev.stats[static_cast<std::size_t>(k)];
+    double sum = 0.0, sum2 = 0.0, mx = 0.0;
+    for (const auto& es : ev.series) {
+      const double v = es.e[static_cast<std::size_t>(k)];
+      sum += v;
+      sum2 += v * v;
+      mx = std::max(mx, std::abs(v));
+    }
+    if (n > 0) {
+      s.mean = sum / n;
+      s.rmse = std::sqrt(sum2 / n);
+      s.max_abs = mx;
+    }
+  }
+  if (n_att > 0) ev.mean_nees_att = sum_att / static_cast<double>(n_att);
+  if (n_pos > 0) ev.mean_nees_pos = sum_pos / static_cast<double>(n_pos);
+  return ev;
+}
+
+}  // namespace slvnav::engine

@@ -1,0 +1,549 @@
+#include <slvnav/engine/graph.hpp>
+#include <slvnav/engine/params_check.hpp>
+
+#include <boost/filesystem.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <optional>
+#include <set>
+
+namespace slvnav::engine {
+
+namespace fs = boost::filesystem;
+
+std::uint64_t fnv1a64(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::uint64_t derive_seed(std::uint64_t base, const std::string& name) {
+  // splitmix64 finaliser of the mixed inputs: nearby base seeds give unrelated node seeds.
+  std::uint64_t z = base ^ fnv1a64(name);
+  z += 0x9e3779b97f4a7c15ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+std::string RunPlan::channel_name(const ChannelRef& c) const {
+  if (!c.valid()) return "(none)";
+  const ScenarioNode& n = nodes[static_cast<std::size_t>(c.node)];
+  return n.name + "." + n.type->output(static_cast<std::size_t>(c.port)).name;
+}
+
+namespace {
+
+std::string join(const std::vector<std::string>& v) {
+  std::string out;
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + v[i];
+  return out.empty() ? "(none)" : out;
+}
+
+/// Reports every key of `map` that is not in `allowed`, with a did-you-mean.
+void check_keys(const ConfigNode& map, const std::vector<std::string>& allowed, const std::string& where,
+                Diagnostics& diag) {
+  for (const auto& e : map.entries) {
+    if (std::find(allowed.begin(), allowed.end(), e.key) != allowed.end()) continue;
+    const std::string hint = closest_match(e.key, allowed);
+    diag.error(e.key_mark, "unknown key '" + e.key + "' in " + where +
+                               (hint.empty() ? " (allowed: " + join(allowed) + ")" : "; did you mean '" + hint + "'?"));
+  }
+}
+
+const char* role_article(Role r) {
+  switch (r) {
+    case Role::kSource: return "a source";
+    case Role::kPropagator: return "a propagator";
+    case Role::kFilter: return "a filter";
+    case Role::kMeasurementModel: return "a measurement model";
+  }
+  return "?";
+}
+
+/// Resolves `type:` of a plugin block, checking its role.
+const PluginType* resolve_type(const ConfigNode& block, Role role, const std::string& where,
+                               const PluginRegistry& registry, Diagnostics& diag) {
+  const ConfigNode* type = block.find("type");
+  if (type == nullptr) {
+    diag.error(block.mark, where + ": missing 'type' (" + std::string(role_article(role)) + ": " +
+                               join(registry.type_names(role)) + ")");
+    return nullptr;
+  }
+  if (!type->is_scalar()) {
+    diag.error(type->mark, where + ": 'type' must be a plugin type name");
+    return nullptr;
+  }
+  const PluginType* t = registry.find(type->scalar);
+  const auto names = registry.type_names(role);
+  if (t == nullptr) {
+    const std::string hint = closest_match(type->scalar, names);
+    diag.error(type->mark, "unknown plugin type '" + type->scalar + "' in " + where +
+                               (hint.empty() ? "" : "; did you mean '" + hint + "'?") + " (available " +
+                               role_name(role) + " types: " + join(names) + ")");
+    return nullptr;
+  }
+  if (t->role != role) {
+    diag.error(type->mark, where + ": '" + type->scalar + "' is " + role_article(t->role) + ", expected " +
+                               role_article(role) + " (" + join(names) + ")");
+    return nullptr;
+  }
+  return t;
+}
+
+class PlanBuilder {
+ public:
+  PlanBuilder(const ConfigNode& root, const std::string& file, const PluginRegistry& registry)
+      : root_(root), registry_(registry) {
+    plan_.file = file;
+    plan_.config_dir = fs::path(file).parent_path().string();
+    char buf[17];
+    std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(fnv1a64(canonical_text(root))));
+    plan_.config_hash = buf;
+  }
+
+  RunPlan build() {
+    if (!root_.is_map()) {
+      diag_.error(root_.mark, "the configuration must be a YAML map");
+      throw ConfigError(diag_);
+    }
+    check_keys(root_,
+               {"schema_version", "seed", "duration_s", "plugin_paths", "output", "scenario", "reference", "methods",
+                "description"},
+               "the top level", diag_);
+    top_level();
+    scenario();
+    reference();
+    methods();
+    if (!diag_.empty()) throw ConfigError(diag_);
+    return std::move(plan_);
+  }
+
+ private:
+  void top_level() {
+    static const ParamSpec kTop[] = {
+        {"schema_version", ParamType::kInt, "", nullptr, 1, 1, 0, nullptr, "configuration format version"},
+        {"seed", ParamType::kInt, "", "0", 0, 9.2e18, 0, nullptr, "base random seed"},
+        {"duration", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr, "crop of all streams (0 = none)"},
+    };
+    ConfigNode subset;
+    subset.kind = ConfigNode::Kind::kMap;
+    subset.mark = root_.mark;
+    for (const char* k : {"schema_version", "seed", "duration_s"})
+      if (const ConfigNode::Entry* e = root_.find_entry(k)) subset.entries.push_back(*e);
+    const Params p = check_params(&subset, root_.mark, "the top level", kTop, 3, plan_.config_dir, diag_);
+    if (p.has("seed")) plan_.seed = static_cast<std::uint64_t>(p.integer("seed"));
+    if (p.has("duration")) plan_.duration_s = p.real("duration");
+    if (const ConfigNode* out = root_.find("output")) {
+      static const ParamSpec kOutput[] = {
+          {"rate", ParamType::kReal, "hz", "10", 0, 1e4, 0, nullptr, "trajectory output rate (0 = every IMU sample)"}};
+      const Params op = check_params(out, out->mark, "output", kOutput, 1, plan_.config_dir, diag_);
+      if (op.has("rate")) plan_.output_rate_hz = op.real("rate");
+    }
+  }
+
+  void scenario() {
+    const ConfigNode* sc = root_.find("scenario");
+    if (sc == nullptr || !sc->is_map() || sc->entries.empty()) {
+      diag_.error(sc ? sc->mark : root_.mark, "'scenario' must be a non-empty map of nodes (name: {type, params, inputs})");
+      return;
+    }
+    // Pass 1: types and parameters of every node.
+    std::vector<const ConfigNode::Entry*> entries;
+    for (const auto& e : sc->entries) {
+      ScenarioNode node;
+      node.name = e.key;
+      node.seed = derive_seed(plan_.seed, e.key);
+      if (e.key.find('.') != std::string::npos) diag_.error(e.key_mark, "node name '" + e.key + "' must not contain '.'");
+      if (!e.value.is_map()) {
+        diag_.error(e.value.mark, "scenario node '" + e.key + "' must be a map with 'type'");
+      } else {
+        check_keys(e.value, {"type", "params", "inputs", "description"}, "scenario node '" + e.key + "'", diag_);
+        node.type = resolve_type(e.value, Role::kSource, "scenario node '" + e.key + "'", registry_, diag_);
+        if (node.type)
+          node.params = check_params(e.value.find("params"), e.value.mark, node.type->type_name, node.type->params(),
+                                     node.type->param_count(), plan_.config_dir, diag_);
+      }
+      node_index_[e.key] = static_cast<int>(raw_nodes_.size());
+      raw_nodes_.push_back(std::move(node));
+      entries.push_back(&e);
+    }
+    // Pass 2: inputs, now that every node's outputs are known.
+    std::vector<std::vector<int>> deps(raw_nodes_.size());
+    for (std::size_t i = 0; i < raw_nodes_.size(); ++i) {
+      ScenarioNode& node = raw_nodes_[i];
+      if (!node.type) continue;
+      const ConfigNode* inputs = entries[i]->value.find("inputs");
+      std::vector<std::string> ports;
+      for (std::size_t p = 0; p < node.type->input_count(); ++p) ports.push_back(node.type->input(p).name);
+      if (inputs != nullptr && !inputs->is_map() && !inputs->is_null()) {
+        diag_.error(inputs->mark, "inputs of '" + node.name + "' must be a map (port: channel)");
+        continue;
+      }
+      if (inputs != nullptr && inputs->is_map())
+        check_keys(*inputs, ports, "the inputs of '" + node.name + "' (type " + node.type->type_name + ")", diag_);
+      node.inputs.resize(ports.size());
+      for (std::size_t p = 0; p < ports.size(); ++p) {
+        const ConfigNode* link = inputs ? inputs->find(ports[p]) : nullptr;
+        if (link == nullptr) {
+          diag_.error(inputs ? inputs->mark : entries[i]->value.mark,
+                      "missing input '" + ports[p] + "' of node '" + node.name + "' (type " + node.type->type_name +
+                          " needs a " + kind_name(node.type->input(p).kind) + " channel)");
+          continue;
+        }
+        node.inputs[p] = channel(*link, "input '" + ports[p] + "' of '" + node.name + "'", node.type->input(p).kind);
+        if (node.inputs[p].valid()) deps[i].push_back(node.inputs[p].node);
+      }
+    }
+    order_nodes(deps, entries);
+  }
+
+  /// Topological order (file order among independent nodes); reports cycles with their path.
+  void order_nodes(const std::vector<std::vector<int>>& deps, const std::vector<const ConfigNode::Entry*>& entries) {
+    const std::size_t n = raw_nodes_.size();
+    std::vector<int> state(n, 0), order;  // 0 new, 1 on stack, 2 done
+    std::vector<int> stack;
+    bool cycle = false;
+    std::function<void(int)> visit = [&](int v) {
+      state[v] = 1;
+      stack.push_back(v);
+      for (int d : deps[v]) {
+        if (state[d] == 1 && !cycle) {
+          std::string path;
+          auto it = std::find(stack.begin(), stack.end(), d);
+          for (; it != stack.end(); ++it) path += raw_nodes_[*it].name + " -> ";
+          path += raw_nodes_[d].name;
+          diag_.error(entries[v]->key_mark, "cycle in the scenario graph: " + path);
+          cycle = true;
+        } else if (state[d] == 0) {
+          visit(d);
+        }
+      }
+      stack.pop_back();
+      state[v] = 2;
+      order.push_back(v);
+    };
+    for (std::size_t i = 0; i < n; ++i)
+      if (state[i] == 0) visit(static_cast<int>(i));
+    if (cycle) return;
+    std::vector<int> new_index(n);
+    for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = static_cast<int>(k);
+    for (int v : order) {
+      ScenarioNode node = raw_nodes_[v];
+      for (auto& in : node.inputs)
+        if (in.valid()) in.node = new_index[in.node];
+      plan_.nodes.push_back(std::move(node));
+    }
+    for (auto& kv : node_index_) kv.second = new_index[kv.second];
+    ordered_ = true;
+  }
+
+  /// Resolves "node" or "node.port" to an output port; checks the sample kind when one is expected.
+  ChannelRef channel(const ConfigNode& link, const std::string& what, std::optional<SampleKind> kind) {
+    if (!link.is_scalar() || link.scalar.empty()) {
+      diag_.error(link.mark, what + ": expected a channel name (node or node.port)");
+      return {};
+    }
+    const std::string& s = link.scalar;
+    const std::size_t dot = s.find('.');
+    const std::string node_name = s.substr(0, dot);
+    auto it = node_index_.find(node_name);
+    if (it == node_index_.end()) {
+      std::vector<std::string> names;
+      for (const auto& kv : node_index_) names.push_back(kv.first);
+      const std::string hint = closest_match(node_name, names);
+      diag_.error(link.mark, what + ": no scenario node '" + node_name + "'" +
+                                 (hint.empty() ? " (nodes: " + join(names) + ")" : "; did you mean '" + hint + "'?"));
+      return {};
+    }
+    const ScenarioNode& node = ordered_ ? plan_.nodes[static_cast<std::size_t>(it->second)]
+                                        : raw_nodes_[static_cast<std::size_t>(it->second)];
+    if (!node.type) return {};  // already reported
+    std::vector<std::string> ports;
+    for (std::size_t p = 0; p < node.type->output_count(); ++p) ports.push_back(node.type->output(p).name);
+    int port = -1;
+    if (dot == std::string::npos) {
+      if (ports.size() != 1) {
+        diag_.error(link.mark, what + ": node '" + node_name + "' has outputs " + join(ports) + "; name one as " +
+                                   node_name + ".<port>");
+        return {};
+      }
+      port = 0;
+    } else {
+      const std::string port_name = s.substr(dot + 1);
+      for (std::size_t p = 0; p < ports.size(); ++p)
+        if (ports[p] == port_name) port = static_cast<int>(p);
+      if (port < 0) {
+        const std::string hint = closest_match(port_name, ports);
+        diag_.error(link.mark, what + ": node '" + node_name + "' has no output '" + port_name + "'" +
+                                   (hint.empty() ? " (outputs: " + join(ports) + ")" : "; did you mean '" + hint + "'?"));
+        return {};
+      }
+    }
+    const SampleKind have = node.type->output(static_cast<std::size_t>(port)).kind;
+    if (kind && have != *kind) {
+      diag_.error(link.mark, what + ": channel '" + s + "' carries " + kind_name(have) + " samples, expected " +
+                                 kind_name(*kind));
+      return {};
+    }
+    return ChannelRef{it->second, port};
+  }
+
+  void reference() {
+    const ConfigNode* ref = root_.find("reference");
+    if (ref == nullptr) {
+      diag_.error(root_.mark, "missing 'reference': the pose channel that estimates are scored against");
+      return;
+    }
+    if (!ordered_) return;
+    plan_.reference = channel(*ref, "reference", SampleKind::kPose);
+    plan_.reference_name = ref->is_scalar() ? ref->scalar : "";
+  }
+
+  /// The method's own keys merged over its `inherits:` chain.
+  std::optional<ConfigNode> resolve_inheritance(const ConfigNode& methods, const ConfigNode::Entry& e,
+                                                std::vector<std::string>& chain) {
+    if (!e.value.is_map()) {
+      diag_.error(e.value.mark, "method '" + e.key + "' must be a map");
+      return std::nullopt;
+    }
+    if (std::find(chain.begin(), chain.end(), e.key) != chain.end()) {
+      std::string path;
+      for (const auto& c : chain) path += c + " -> ";
+      diag_.error(e.key_mark, "inheritance cycle: " + path + e.key);
+      return std::nullopt;
+    }
+    ConfigNode own = e.value;
+    const ConfigNode::Entry* inh = own.find_entry("inherits");
+    if (inh == nullptr) return own;
+    if (!inh->value.is_scalar()) {
+      diag_.error(inh->value.mark, "inherits: expected a method name");
+      return std::nullopt;
+    }
+    const ConfigNode::Entry* base = methods.find_entry(inh->value.scalar);
+    if (base == nullptr) {
+      std::vector<std::string> names;
+      for (const auto& m : methods.entries) names.push_back(m.key);
+      const std::string hint = closest_match(inh->value.scalar, names);
+      diag_.error(inh->value.mark, "inherits: no method '" + inh->value.scalar + "'" +
+                                       (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
+      return std::nullopt;
+    }
+    chain.push_back(e.key);
+    std::optional<ConfigNode> merged_base = resolve_inheritance(methods, *base, chain);
+    chain.pop_back();
+    if (!merged_base) return std::nullopt;
+    own.entries.erase(std::remove_if(own.entries.begin(), own.entries.end(),
+                                     [](const ConfigNode::Entry& x) { return x.key == "inherits"; }),
+                      own.entries.end());
+    return merge_config(*merged_base, own);
+  }
+
+  void methods() {
+    const ConfigNode* ms = root_.find("methods");
+    if (ms == nullptr || !ms->is_map() || ms->entries.empty()) {
+      diag_.error(ms ? ms->mark : root_.mark, "'methods' must be a non-empty map of methods");
+      return;
+    }
+    for (const auto& e : ms->entries) {
+      std::vector<std::string> chain;
+      std::optional<ConfigNode> m = resolve_inheritance(*ms, e, chain);
+      if (!m) continue;
+      method(e.key, *m);
+    }
+  }
+
+  void method(const std::string& name, const ConfigNode& m) {
+    const std::string where = "method '" + name + "'";
+    check_keys(m,
+               {"pose_channel", "propagator", "imu", "initial_state", "filter", "time_update_interval_s", "aiding",
+                "description"},
+               where, diag_);
+    MethodSpec spec;
+    spec.name = name;
+    const ConfigNode* pose = m.find("pose_channel");
+    const ConfigNode* prop = m.find("propagator");
+    if ((pose != nullptr) == (prop != nullptr)) {
+      diag_.error(m.mark, where + ": give either 'pose_channel' (score a scenario pose channel) or 'propagator' "
+                                  "(integrate an IMU channel), not " + std::string(pose ? "both" : "neither"));
+      return;
+    }
+    if (pose != nullptr) {
+      spec.kind = MethodSpec::Kind::kPoseChannel;
+      for (const char* k : {"imu", "initial_state", "filter", "aiding"})
+        if (const ConfigNode::Entry* x = m.find_entry(k))
+          diag_.error(x->key_mark, where + ": '" + k + "' has no meaning with 'pose_channel'");
+      if (ordered_) spec.pose_channel = channel(*pose, where + ": pose_channel", SampleKind::kPose);
+      plan_.methods.push_back(std::move(spec));
+      return;
+    }
+    if (!prop->is_map()) {
+      diag_.error(prop->mark, where + ": 'propagator' must be a map {type, params}");
+      return;
+    }
+    check_keys(*prop, {"type", "params"}, where + " propagator", diag_);
+    spec.propagator = resolve_type(*prop, Role::kPropagator, where, registry_, diag_);
+    if (spec.propagator)
+      spec.propagator_params = check_params(prop->find("params"), prop->mark, spec.propagator->type_name,
+                                            spec.propagator->params(), spec.propagator->param_count(),
+                                            plan_.config_dir, diag_);
+    const ConfigNode* imu = m.find("imu");
+    if (imu == nullptr) diag_.error(m.mark, where + ": missing 'imu' (the IMU channel the propagator integrates)");
+    else if (ordered_) spec.imu = channel(*imu, where + ": imu", SampleKind::kImu);
+
+    initial_state(m, where, spec);
+
+    if (const ConfigNode* tu = m.find("time_update_interval_s")) {
+      static const ParamSpec kTu[] = {{"time_update_interval", ParamType::kReal, "s", "0.1", 1e-4, 3600, 0, nullptr, ""}};
+      ConfigNode wrap;
+      wrap.kind = ConfigNode::Kind::kMap;
+      wrap.entries.push_back({"time_update_interval_s", tu->mark, *tu});
+      const Params p = check_params(&wrap, m.mark, where, kTu, 1, plan_.config_dir, diag_);
+      if (p.has("time_update_interval")) spec.time_update_interval_s = p.real("time_update_interval");
+    }
+
+    const ConfigNode* filter = m.find("filter");
+    if (filter != nullptr) {
+      if (!filter->is_map()) {
+        diag_.error(filter->mark, where + ": 'filter' must be a map {type, params}");
+      } else {
+        check_keys(*filter, {"type", "params"}, where + " filter", diag_);
+        spec.filter = resolve_type(*filter, Role::kFilter, where, registry_, diag_);
+        if (spec.filter)
+          spec.filter_params = check_params(filter->find("params"), filter->mark, spec.filter->type_name,
+                                            spec.filter->params(), spec.filter->param_count(), plan_.config_dir, diag_);
+      }
+    }
+    const ConfigNode* aiding = m.find("aiding");
+    if (aiding != nullptr && !aiding->is_sequence()) {
+      diag_.error(aiding->mark, where + ": 'aiding' must be a list of {channel, model, latency_s}");
+      aiding = nullptr;
+    }
+    if (aiding != nullptr) {
+      for (const ConfigNode& a : aiding->items) aiding_entry(a, where, spec);
+    }
+    if (filter != nullptr && (aiding == nullptr || aiding->items.empty()))
+      diag_.error(filter->mark, where + ": the filter has no measurement channel (add 'aiding:' entries, or remove "
+                                        "the filter for an unaided method)");
+    if (filter == nullptr && aiding != nullptr && !aiding->items.empty())
+      diag_.error(aiding->mark, where + ": aiding channels need a filter to fuse them (add 'filter:')");
+    plan_.methods.push_back(std::move(spec));
+  }
+
+  void initial_state(const ConfigNode& m, const std::string& where, MethodSpec& spec) {
+    static const ParamSpec kInit[] = {
+        {"from", ParamType::kString, "", "", 0, 0, 0, nullptr, "pose channel (default: the reference)"},
+        {"attitude_error", ParamType::kRealVector, "deg", "[0, 0, 0]", -180, 180, 3, nullptr, "phi, world frame"},
+        {"velocity_error", ParamType::kRealVector, "m_s", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
+        {"position_error", ParamType::kRealVector, "m", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
+        {"bias", ParamType::kChoice, "", "zero", 0, 0, 0, "zero|reference", "initial IMU bias estimate"},
+    };
+    const ConfigNode* init = m.find("initial_state");
+    const Params p = check_params(init, init ? init->mark : m.mark, where + " initial_state", kInit, 5,
+                                  plan_.config_dir, diag_);
+    if (!ordered_) return;
+    const ConfigNode* from = init ? init->find("from") : nullptr;
+    if (from != nullptr) {
+      spec.initial.from = channel(*from, where + ": initial_state.from", SampleKind::kPose);
+    } else {
+      spec.initial.from = plan_.reference;
+    }
+    if (p.has("attitude_error")) spec.initial.attitude_error = Vec3(p.reals("attitude_error").data());
+    if (p.has("velocity_error")) spec.initial.velocity_error = Vec3(p.reals("velocity_error").data());
+    if (p.has("position_error")) spec.initial.position_error = Vec3(p.reals("position_error").data());
+    spec.initial.bias_from_reference = p.has("bias") && p.text("bias") == "reference";
+  }
+
+  void aiding_entry(const ConfigNode& a, const std::string& where, MethodSpec& spec) {
+    if (!a.is_map()) {
+      diag_.error(a.mark, where + ": each aiding entry must be a map {channel, model, latency_s}");
+      return;
+    }
+    check_keys(a, {"channel", "model", "latency_s"}, where + " aiding entry", diag_);
+    AidingSpec aid;
+    const ConfigNode* ch = a.find("channel");
+    const ConfigNode* model = a.find("model");
+    if (ch == nullptr) diag_.error(a.mark, where + ": aiding entry without 'channel'");
+    if (model == nullptr || !model->is_map()) {
+      diag_.error(model ? model->mark : a.mark, where + ": aiding entry needs 'model: {type, params}' (measurement "
+                                                        "models: " + join(registry_.type_names(Role::kMeasurementModel)) + ")");
+    } else {
+      check_keys(*model, {"type", "params"}, where + " aiding model", diag_);
+      aid.model = resolve_type(*model, Role::kMeasurementModel, where + " aiding model", registry_, diag_);
+      if (aid.model)
+        aid.model_params = check_params(model->find("params"), model->mark, aid.model->type_name, aid.model->params(),
+                                        aid.model->param_count(), plan_.config_dir, diag_);
+    }
+    if (ch != nullptr && ordered_) {
+      aid.channel_name = ch->is_scalar() ? ch->scalar : "";
+      std::optional<SampleKind> want;
+      if (aid.model) want = aid.model->input(0).kind;
+      aid.channel = channel(*ch, where + ": aiding channel", want);
+    }
+    if (const ConfigNode* lat = a.find("latency_s")) {
+      static const ParamSpec kLat[] = {{"latency", ParamType::kReal, "s", "0", 0, 10, 0, nullptr, ""}};
+      ConfigNode wrap;
+      wrap.kind = ConfigNode::Kind::kMap;
+      wrap.entries.push_back({"latency_s", lat->mark, *lat});
+      const Params p = check_params(&wrap, a.mark, where, kLat, 1, plan_.config_dir, diag_);
+      if (p.has("latency")) aid.latency_s = p.real("latency");
+    }
+    spec.aiding.push_back(std::move(aid));
+  }
+
+  const ConfigNode& root_;
+  const PluginRegistry& registry_;
+  Diagnostics diag_;
+  RunPlan plan_;
+  std::vector<ScenarioNode> raw_nodes_;
+  std::map<std::string, int> node_index_;
+  bool ordered_ = false;
+};
+
+}  // namespace
+
+RunPlan build_plan_from_tree(const ConfigNode& root, const std::string& file, const PluginRegistry& registry) {
+  return PlanBuilder(root, file, registry).build();
+}
+
+RunPlan build_plan(const std::string& path, PluginRegistry& registry) {
+  Diagnostics diag;
+  const ConfigNode root = load_config_file(path, diag);
+  if (!diag.empty()) throw ConfigError(diag);
+  const std::string dir = fs::path(path).parent_path().string();
+  if (const ConfigNode* pp = root.find("plugin_paths")) {
+    std::vector<const ConfigNode*> items;
+    if (pp->is_scalar()) items.push_back(pp);
+    else if (pp->is_sequence())
+      for (const auto& i : pp->items) items.push_back(&i);
+    else diag.error(pp->mark, "plugin_paths: expected a folder or a list of folders");
+    std::vector<std::string> extra;
+    for (const ConfigNode* i : items) {
+      if (!i->is_scalar()) {
+        diag.error(i->mark, "plugin_paths: expected a folder path");
+        continue;
+      }
+      fs::path p(i->scalar);
+      if (p.is_relative()) p = fs::path(dir) / p;
+      if (!fs::exists(p)) diag.error(i->mark, "plugin_paths: '" + p.string() + "' does not exist");
+      extra.push_back(p.lexically_normal().string());
+    }
+    if (!diag.empty()) throw ConfigError(diag);
+    // YAML paths come first in discovery order.
+    PluginRegistry reordered;
+    for (const auto& e : extra) reordered.add_search_path(e);
+    for (const auto& s : registry.search_paths()) reordered.add_search_path(s);
+    registry = std::move(reordered);
+  }
+  registry.load();
+  registry.throw_if_errors();
+  return build_plan_from_tree(root, path, registry);
+}
+
+}  // namespace slvnav::engine

@@ -1,0 +1,231 @@
+// The `slvnav` program: run, compare, validate, plugins.
+#include <slvnav/engine/comparison.hpp>
+#include <slvnav/engine/errors.hpp>
+#include <slvnav/engine/graph.hpp>
+#include <slvnav/engine/params_check.hpp>
+#include <slvnav/engine/plugin_registry.hpp>
+
+#include <boost/filesystem.hpp>
+
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+namespace fs = boost::filesystem;
+using namespace slvnav;
+using namespace slvnav::engine;
+
+namespace {
+
+const char* kUsage = R"(slvnav - IMU + cross-structured-light navigation engine
+
+Usage:
+  slvnav compare FILE [options]   run the scenario once and every method of FILE on it; print the tables
+  slvnav run FILE [options]       run one method (the only one, or --method NAME)
+  slvnav validate FILE            check FILE (and the plugins it needs) without running anything
+  slvnav plugins [TYPE]           list the available plugin types, or one type with its parameters
+  slvnav --help | --version
+
+Options:
+  --out DIR          output folder (default: results/<FILE name without .yaml>)
+  --method NAME      with run: the method to run
+  --threads N        methods run in parallel on N threads (default: all cores); results do not depend on N
+  --plugin-path DIR  search DIR for plugins first (repeatable; also SLVNAV_PLUGIN_PATH)
+  --quiet            no progress bar and no tables on stdout
+
+Exit codes: 0 ok, 1 runtime failure, 2 invalid configuration, 3 plugin load failure.
+)";
+
+struct Options {
+  std::string command;
+  std::string file;
+  std::string out;
+  std::string method;
+  std::string type;
+  int threads = 0;
+  bool quiet = false;
+  std::vector<std::string> plugin_paths;
+};
+
+[[noreturn]] void usage_error(const std::string& msg) {
+  std::cerr << "slvnav: " << msg << "\n(see slvnav --help)\n";
+  std::exit(kExitConfig);
+}
+
+Options parse_args(int argc, char** argv) {
+  Options o;
+  std::vector<std::string> positional;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](const char* name) -> std::string {
+      if (i + 1 >= argc) usage_error(std::string(name) + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::cout << kUsage;
+      std::exit(kExitOk);
+    } else if (a == "--version") {
+      std::cout << "slvnav " << SLVNAV_VERSION << " (SDK ABI " << SLVNAV_ABI_VERSION << ", " << SLVNAV_BUILD_FINGERPRINT << ")\n";
+      std::exit(kExitOk);
+    } else if (a == "--out") {
+      o.out = value("--out");
+    } else if (a == "--method") {
+      o.method = value("--method");
+    } else if (a == "--threads") {
+      const std::string v = value("--threads");
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (end == v.c_str() || *end != '\0' || n < 1 || n > 256) usage_error("--threads needs a whole number from 1 to 256, got '" + v + "'");
+      o.threads = static_cast<int>(n);
+    } else if (a == "--plugin-path") {
+      o.plugin_paths.push_back(value("--plugin-path"));
+    } else if (a == "--quiet" || a == "-q") {
+      o.quiet = true;
+    } else if (!a.empty() && a[0] == '-') {
+      usage_error("unknown option '" + a + "'");
+    } else {
+      positional.push_back(a);
+    }
+  }
+  if (positional.empty()) usage_error("no command given");
+  o.command = positional[0];
+  const bool needs_file = o.command == "run" || o.command == "compare" || o.command == "validate";
+  if (needs_file) {
+    if (positional.size() != 2) usage_error(o.command + " needs exactly one FILE");
+    o.file = positional[1];
+  } else if (o.command == "plugins") {
+    if (positional.size() > 2) usage_error("plugins takes at most one TYPE");
+    if (positional.size() == 2) o.type = positional[1];
+  } else {
+    usage_error("unknown command '" + o.command + "'");
+  }
+  if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
+  if (o.threads == 0) o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return o;
+}
+
+PluginRegistry make_registry(const Options& o) {
+  PluginRegistry reg;
+  for (const auto& p : o.plugin_paths) reg.add_search_path(p);
+  reg.add_default_search_paths();
+  return reg;
+}
+
+void print_reports(const std::string& who, const Report& r) {
+  for (const auto& w : r.warnings) std::cerr << "warning: " << who << ": " << w << "\n";
+  if (r.warnings_total > static_cast<std::int64_t>(r.warnings.size()))
+    std::cerr << "warning: " << who << ": (" << (r.warnings_total - static_cast<std::int64_t>(r.warnings.size()))
+              << " more warnings; see summary.json)\n";
+}
+
+int cmd_plugins(const Options& o) {
+  PluginRegistry reg = make_registry(o);
+  reg.load();
+  for (const auto& e : reg.errors()) std::cerr << "plugin error: " << e << "\n";
+  if (!o.type.empty()) {
+    const PluginType* t = reg.find(o.type);
+    if (t == nullptr) {
+      std::vector<std::string> names;
+      for (const auto* x : reg.types()) names.push_back(x->type_name);
+      const std::string hint = closest_match(o.type, names);
+      std::cerr << "slvnav: no plugin type '" << o.type << "'" << (hint.empty() ? "" : "; did you mean '" + hint + "'?") << "\n";
+      return reg.errors().empty() ? kExitConfig : kExitPluginLoad;
+    }
+    std::cout << t->type_name << " (" << role_name(t->role) << ", " << t->library->name << " " << t->library->version
+              << ")\n  " << t->summary << "\n  library: " << t->library->path << "\n";
+    for (std::size_t i = 0; i < t->input_count(); ++i)
+      std::cout << "  input  " << t->input(i).name << ": " << kind_name(t->input(i).kind) << "\n";
+    for (std::size_t i = 0; i < t->output_count(); ++i)
+      std::cout << "  output " << t->output(i).name << ": " << kind_name(t->output(i).kind) << "\n";
+    std::cout << "  parameters:\n";
+    for (std::size_t i = 0; i < t->param_count(); ++i) std::cout << "    " << describe_param(t->params()[i]) << "\n";
+    return reg.errors().empty() ? kExitOk : kExitPluginLoad;
+  }
+  std::cout << "search path:\n";
+  for (const auto& p : reg.search_paths()) std::cout << "  " << p << "\n";
+  for (const PluginType* t : reg.types()) {
+    std::cout << "\n" << t->type_name << " (" << role_name(t->role) << ", " << t->library->name << " "
+              << t->library->version << "): " << t->summary << "\n";
+    for (std::size_t i = 0; i < t->param_count(); ++i) std::cout << "    " << describe_param(t->params()[i]) << "\n";
+  }
+  return reg.errors().empty() ? kExitOk : kExitPluginLoad;
+}
+
+int cmd_run(const Options& o) {
+  PluginRegistry reg = make_registry(o);
+  const RunPlan plan = build_plan(o.file, reg);
+  if (o.command == "validate") {
+    std::cout << o.file << ": ok (" << plan.nodes.size() << " scenario nodes, " << plan.methods.size() << " methods)\n";
+    return kExitOk;
+  }
+  std::vector<int> chosen;
+  if (o.command == "run") {
+    if (o.method.empty()) {
+      if (plan.methods.size() != 1) {
+        std::string names;
+        for (const auto& m : plan.methods) names += " " + m.name;
+        std::cerr << "slvnav: " << o.file << " has " << plan.methods.size() << " methods; choose one with --method (" << names << " ), or use compare\n";
+        return kExitConfig;
+      }
+      chosen.push_back(0);
+    } else {
+      for (std::size_t i = 0; i < plan.methods.size(); ++i)
+        if (plan.methods[i].name == o.method) chosen.push_back(static_cast<int>(i));
+      if (chosen.empty()) {
+        std::vector<std::string> names;
+        for (const auto& m : plan.methods) names.push_back(m.name);
+        const std::string hint = closest_match(o.method, names);
+        std::cerr << "slvnav: " << o.file << " has no method '" << o.method << "'" << (hint.empty() ? "" : "; did you mean '" + hint + "'?") << "\n";
+        return kExitConfig;
+      }
+    }
+  }
+  const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
+  std::function<void(double)> progress;
+  if (tty) {
+    progress = [](double f) {
+      const int width = 40, filled = static_cast<int>(f * width);
+      std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################", width - filled, "",
+                   static_cast<int>(f * 100));
+      std::fflush(stderr);
+    };
+  }
+  const ComparisonResult r = run_comparison(plan, reg, chosen, o.threads, progress);
+  if (tty) std::fprintf(stderr, "\r%60s\r", "");
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
+  for (const auto& m : r.methods) print_reports(m.name, m.report);
+  const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
+  write_outputs(out, plan, reg, r, chosen);
+  if (!o.quiet) {
+    std::cout << format_table(plan, r, chosen, "rmse") << "\n" << format_table(plan, r, chosen, "max") << "\n";
+    std::cout << "outputs: " << fs::absolute(out).lexically_normal().string() << " (summary.json, table.txt, <method>/...)\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_args(argc, argv);
+  try {
+    if (o.command == "plugins") return cmd_plugins(o);
+    return cmd_run(o);
+  } catch (const ConfigError& e) {
+    std::cerr << e.diagnostics().str();
+    std::cerr << "slvnav: " << o.file << ": " << e.diagnostics().size() << " problem(s); nothing was run\n";
+    return kExitConfig;
+  } catch (const PluginLoadError& e) {
+    std::cerr << e.what();
+    return kExitPluginLoad;
+  } catch (const RuntimeError& e) {
+    std::cerr << "slvnav: error: " << e.what() << "\n";
+    return kExitRuntime;
+  } catch (const std::exception& e) {
+    std::cerr << "slvnav: error: " << e.what() << "\n";
+    return kExitRuntime;
+  }
+}

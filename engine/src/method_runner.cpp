@@ -1,0 +1,334 @@
+// Runs one method on the recorded streams: the scheduler of architecture.md. The INS is propagated exactly to
+// each aiding measurement's time (the IMU interval is split there), the filter's time update runs before every
+// measurement update and at least every time_update_interval_s, and every aiding epoch is recorded.
+#include "plugin_call.hpp"
+
+#include <slvnav/engine/runner.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace slvnav::engine {
+
+bool interpolate_pose(const std::vector<Sample>& poses, Timestamp t, PoseSample& out) {
+  if (poses.empty()) return false;
+  auto time = [&](std::size_t i) { return std::get<PoseSample>(poses[i]).t; };
+  if (t < time(0) || t > time(poses.size() - 1)) return false;
+  std::size_t lo = 0, hi = poses.size() - 1;
+  while (hi - lo > 1) {
+    const std::size_t mid = (lo + hi) / 2;
+    (time(mid) <= t ? lo : hi) = mid;
+  }
+  const PoseSample& a = std::get<PoseSample>(poses[lo]);
+  const PoseSample& b = std::get<PoseSample>(poses[hi]);
+  if (a.t == t || hi == lo) {
+    out = a;
+    return true;
+  }
+  if (b.t == t) {
+    out = b;
+    return true;
+  }
+  const double s = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
+  out = a;
+  out.t = t;
+  out.C_bw = interpolate_rotation(a.C_bw, b.C_bw, s);
+  out.p_w = a.p_w + s * (b.p_w - a.p_w);
+  out.v_w = a.v_w + s * (b.v_w - a.v_w);
+  out.omega_b = a.omega_b + s * (b.omega_b - a.omega_b);
+  out.f_b = a.f_b + s * (b.f_b - a.f_b);
+  out.bias_gyro = a.bias_gyro + s * (b.bias_gyro - a.bias_gyro);
+  out.bias_accel = a.bias_accel + s * (b.bias_accel - a.bias_accel);
+  out.flags = a.flags & b.flags;
+  return true;
+}
+
+namespace {
+
+ImuSample interpolate_imu(const ImuSample& a, const ImuSample& b, Timestamp t) {
+  const double s = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
+  return ImuSample{t, a.gyro + s * (b.gyro - a.gyro), a.accel + s * (b.accel - a.accel)};
+}
+
+/// Velocity of a pose stream without velocities, by central difference over about +-0.05 s.
+Vec3 velocity_from_positions(const std::vector<Sample>& poses, Timestamp t) {
+  PoseSample a, b;
+  const Timestamp h = from_seconds(0.05);
+  Timestamp ta = t - h, tb = t + h;
+  if (!interpolate_pose(poses, ta, a)) ta = t;
+  if (!interpolate_pose(poses, tb, b)) tb = t;
+  if (tb == ta || !interpolate_pose(poses, ta, a) || !interpolate_pose(poses, tb, b)) return Vec3::Zero();
+  return (b.p_w - a.p_w) / to_seconds(tb - ta);
+}
+
+struct Aiding {
+  std::shared_ptr<MeasurementModel> model;
+  const std::vector<Sample>* samples = nullptr;
+  Timestamp latency = 0;
+  std::string label;
+};
+
+struct Event {
+  Timestamp t;
+  int aiding;
+  std::size_t index;
+};
+
+class MethodRun {
+ public:
+  MethodRun(const RunPlan& plan, const MethodSpec& spec, const ScenarioData& data, const PluginRegistry& registry,
+            std::atomic<double>* progress)
+      : plan_(plan), spec_(spec), data_(data), registry_(registry), progress_(progress), reporter_(result_.report) {
+    result_.name = spec.name;
+  }
+
+  MethodResult run() {
+    if (spec_.kind == MethodSpec::Kind::kPoseChannel) {
+      score_pose_channel();
+    } else {
+      try {
+        run_inertial();
+      } catch (...) {
+        stop_all();
+        throw;
+      }
+      stop_all();
+    }
+    if (progress_) *progress_ = 1.0;
+    return std::move(result_);
+  }
+
+ private:
+  void score_pose_channel() {
+    const Stream& s = data_.stream(spec_.pose_channel);
+    for (const Sample& x : s.samples) {
+      const PoseSample& p = std::get<PoseSample>(x);
+      TrajectoryPoint tp;
+      tp.t = p.t;
+      tp.C_bw = p.C_bw;
+      tp.p_w = p.p_w;
+      tp.v_w = p.v_w;
+      result_.trajectory.push_back(tp);
+    }
+  }
+
+  RunContext context(const std::string& node) {
+    return RunContext{node, derive_seed(plan_.seed, spec_.name + "/" + node), 0, plan_.config_dir, &reporter_};
+  }
+
+  void start_plugin(Plugin& p, const Params& params, const std::string& label) {
+    check_status(label, "configure", plugin_call(label, "configure", [&] { return p.configure(params); }));
+    const RunContext ctx = context(label);
+    check_status(label, "start", plugin_call(label, "start", [&] { return p.start(ctx); }));
+    started_.push_back(&p);
+  }
+
+  void stop_all() {
+    for (auto it = started_.rbegin(); it != started_.rend(); ++it) {
+      try {
+        (*it)->stop();
+      } catch (...) {
+      }
+    }
+    started_.clear();
+  }
+
+  NavState initial_state(Timestamp t_init) {
+    const Stream& ref = data_.stream(spec_.initial.from);
+    PoseSample truth;
+    if (!interpolate_pose(ref.samples, t_init, truth))
+      throw RuntimeError(spec_.name + ": initial_state: no pose on '" + plan_.channel_name(spec_.initial.from) +
+                         "' at the first IMU time");
+    NavState x0;
+    x0.t = t_init;
+    x0.C_bw = so3_exp(spec_.initial.attitude_error) * truth.C_bw;  // C_est = (I + [phi x]) C_true to first order
+    const Vec3 v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.samples, t_init);
+    x0.v_w = v_true + spec_.initial.velocity_error;
+    x0.p_w = truth.p_w + spec_.initial.position_error;
+    if (spec_.initial.bias_from_reference) {
+      if (!truth.has(PoseSample::kHasBias))
+        throw RuntimeError(spec_.name + ": initial_state.bias is 'reference', but '" +
+                           plan_.channel_name(spec_.initial.from) + "' carries no IMU biases");
+      x0.bias_gyro = truth.bias_gyro;
+      x0.bias_accel = truth.bias_accel;
+    }
+    return x0;
+  }
+
+  void record(const NavState& x) {
+    TrajectoryPoint tp;
+    tp.t = x.t;
+    tp.C_bw = x.C_bw;
+    tp.p_w = x.p_w;
+    tp.v_w = x.v_w;
+    if (filter_) {
+      const ErrorMatrix& P = filter_->covariance();
+      tp.has_covariance = true;
+      tp.P_att = P.block<3, 3>(err::kAtt, err::kAtt);
+      tp.P_pos = P.block<3, 3>(err::kPos, err::kPos);
+    }
+    result_.trajectory.push_back(tp);
+  }
+
+  void check_finite(const NavState& x, const char* after) {
+    if (x.C_bw.allFinite() && x.v_w.allFinite() && x.p_w.allFinite() && x.bias_gyro.allFinite() &&
+        x.bias_accel.allFinite())
+      return;
+    throw RuntimeError(spec_.name + ": the navigation state became non-finite after " + after + " at t=" +
+                       std::to_string(to_seconds(x.t - data_.t0)) + " s");
+  }
+
+  void time_update() {
+    const ErrorTransition tr = plugin_call(spec_.name, "take_transition", [&] { return propagator_->take_transition(); });
+    plugin_call(spec_.name, "predict", [&] { filter_->predict(tr); });
+  }
+
+  void aiding_epoch(const Event& e) {
+    Aiding& a = aiding_[static_cast<std::size_t>(e.aiding)];
+    const Sample& sample = (*a.samples)[e.index];
+    UpdateRecord rec;
+    rec.t = e.t;
+    rec.aiding = e.aiding;
+    if (propagator_->state().t > last_time_update_) {
+      time_update();
+      last_time_update_ = propagator_->state().t;
+    }
+    Linearization lin;
+    const char* reason = "";
+    const bool formed = plugin_call(a.label, "linearize", [&] { return a.model->linearize(sample, propagator_->state(), lin, &reason); });
+    rec.formed = formed;
+    if (formed) {
+      if (lin.dim < 1 || lin.dim > kMaxMeasDim || !lin.z.allFinite() || !lin.H.allFinite() || !lin.R.allFinite()) {
+        reporter_.count("measurements_invalid");
+        rec.reason = "invalid_linearization";
+        rec.formed = false;
+      } else {
+        ErrorVector dx = ErrorVector::Zero();
+        rec.result = plugin_call(spec_.name, "update", [&] { return filter_->update(lin, dx); });
+        if (rec.result.accepted) {
+          plugin_call(spec_.name, "correct", [&] { propagator_->correct(dx); });
+          check_finite(propagator_->state(), "a measurement update");
+          reporter_.count("updates_accepted");
+        } else {
+          rec.reason = rec.result.reason ? rec.result.reason : "rejected";
+          reporter_.count(std::string("updates_rejected_") + rec.reason);
+        }
+      }
+    } else {
+      rec.reason = reason && *reason ? reason : "not_formed";
+      reporter_.count(std::string("measurements_not_formed_") + rec.reason);
+    }
+    plugin_call(a.label, "on_corrected", [&] { a.model->on_corrected(sample, propagator_->state(), rec.result); });
+    result_.updates.push_back(std::move(rec));
+  }
+
+  void run_inertial() {
+    const std::vector<Sample>& imu = data_.stream(spec_.imu).samples;
+    const std::vector<Sample>& ref = data_.stream(spec_.initial.from).samples;
+    if (imu.size() < 2) throw RuntimeError(spec_.name + ": the IMU channel '" + plan_.channel_name(spec_.imu) + "' has fewer than two samples");
+    if (ref.empty()) throw RuntimeError(spec_.name + ": the initial-state channel '" + plan_.channel_name(spec_.initial.from) + "' is empty");
+    // Start at the first IMU sample covered by the initial-state channel.
+    const Timestamp ref_t0 = std::get<PoseSample>(ref.front()).t;
+    std::size_t i0 = 0;
+    while (i0 < imu.size() && std::get<ImuSample>(imu[i0]).t < ref_t0) ++i0;
+    if (i0 + 1 >= imu.size()) throw RuntimeError(spec_.name + ": no IMU samples inside the span of '" + plan_.channel_name(spec_.initial.from) + "'");
+    if (i0 > 0) reporter_.count("imu_samples_before_initial_state", static_cast<std::int64_t>(i0));
+
+    propagator_ = registry_.create_as<Propagator>(*spec_.propagator, spec_.name + " propagator");
+    start_plugin(*propagator_, spec_.propagator_params, spec_.name + " propagator");
+    const NavState x0 = initial_state(std::get<ImuSample>(imu[i0]).t);
+    check_status(spec_.name, "initialize", plugin_call(spec_.name, "initialize", [&] { return propagator_->initialize(x0); }));
+    if (spec_.filter) {
+      filter_ = registry_.create_as<Filter>(*spec_.filter, spec_.name + " filter");
+      start_plugin(*filter_, spec_.filter_params, spec_.name + " filter");
+      const ErrorMatrix P0 = plugin_call(spec_.name, "initial_covariance", [&] { return propagator_->initial_covariance(); });
+      check_status(spec_.name, "filter initialize", plugin_call(spec_.name, "filter initialize", [&] { return filter_->initialize(P0); }));
+    }
+    std::vector<Event> events;
+    for (std::size_t k = 0; k < spec_.aiding.size(); ++k) {
+      const AidingSpec& as = spec_.aiding[k];
+      Aiding a;
+      a.label = spec_.name + " aiding[" + std::to_string(k) + "] (" + as.channel_name + ")";
+      a.model = registry_.create_as<MeasurementModel>(*as.model, a.label);
+      start_plugin(*a.model, as.model_params, a.label);
+      a.samples = &data_.stream(as.channel).samples;
+      a.latency = from_seconds(as.latency_s);
+      for (std::size_t j = 0; j < a.samples->size(); ++j)
+        events.push_back(Event{time_of((*a.samples)[j]) - a.latency, static_cast<int>(k), j});
+      aiding_.push_back(std::move(a));
+    }
+    std::stable_sort(events.begin(), events.end(), [](const Event& x, const Event& y) {
+      return x.t != y.t ? x.t < y.t : x.aiding < y.aiding;
+    });
+
+    const Timestamp period = plan_.output_rate_hz > 0 ? from_seconds(1.0 / plan_.output_rate_hz) : 0;
+    Timestamp next_output = x0.t;
+    last_time_update_ = x0.t;
+    const Timestamp tu_interval = from_seconds(spec_.time_update_interval_s);
+    std::size_t ev = 0;
+    while (ev < events.size() && events[ev].t <= x0.t) ++ev;  // before the first state: nothing to update
+    if (ev > 0) reporter_.count("aiding_before_start", static_cast<std::int64_t>(ev));
+    auto maybe_record = [&](const NavState& x) {
+      if (x.t >= next_output) {
+        record(x);
+        next_output = period > 0 ? next_output + period * ((x.t - next_output) / period + 1) : x.t + 1;
+      }
+    };
+    maybe_record(propagator_->state());
+
+    ImuSample cur = std::get<ImuSample>(imu[i0]);
+    const std::size_t n = imu.size();
+    for (std::size_t i = i0 + 1; i < n; ++i) {
+      const ImuSample& next = std::get<ImuSample>(imu[i]);
+      while (ev < events.size() && events[ev].t <= next.t) {
+        if (filter_) {
+          if (events[ev].t > cur.t) {
+            const ImuSample mid = interpolate_imu(cur, next, events[ev].t);
+            plugin_call(spec_.name, "propagate", [&] { propagator_->propagate(cur, mid); });
+            cur = mid;
+          }
+          aiding_epoch(events[ev]);
+        }
+        ++ev;
+      }
+      if (next.t > cur.t) {
+        plugin_call(spec_.name, "propagate", [&] { propagator_->propagate(cur, next); });
+        cur = next;
+      }
+      const NavState& x = propagator_->state();
+      if (filter_ && x.t - last_time_update_ >= tu_interval) {
+        time_update();
+        last_time_update_ = x.t;
+      }
+      if ((i & 1023) == 0) {
+        check_finite(x, "propagation");
+        if (progress_) *progress_ = static_cast<double>(i) / static_cast<double>(n);
+      }
+      maybe_record(x);
+    }
+    check_finite(propagator_->state(), "propagation");
+    if (ev < events.size()) reporter_.count("aiding_after_end", static_cast<std::int64_t>(events.size() - ev));
+  }
+
+  const RunPlan& plan_;
+  const MethodSpec& spec_;
+  const ScenarioData& data_;
+  const PluginRegistry& registry_;
+  std::atomic<double>* progress_;
+  MethodResult result_;
+  EngineReporter reporter_;
+  std::shared_ptr<Propagator> propagator_;
+  std::shared_ptr<Filter> filter_;
+  std::vector<Aiding> aiding_;
+  std::vector<Plugin*> started_;
+  Timestamp last_time_update_ = 0;
+};
+
+}  // namespace
+
+MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
+                        const PluginRegistry& registry, std::atomic<double>* progress) {
+  return MethodRun(plan, method, data, registry, progress).run();
+}
+
+}  // namespace slvnav::engine

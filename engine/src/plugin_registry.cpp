@@ -1,0 +1,180 @@
+#include <slvnav/engine/errors.hpp>
+#include <slvnav/engine/plugin_registry.hpp>
+
+#include <boost/dll/runtime_symbol_info.hpp>
+#include <boost/dll/shared_library.hpp>
+#include <boost/filesystem.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <set>
+
+namespace slvnav::engine {
+
+namespace fs = boost::filesystem;
+
+std::string executable_dir() {
+  boost::system::error_code ec;
+  const fs::path p = boost::dll::program_location(ec);
+  return ec ? std::string() : p.parent_path().string();
+}
+
+void PluginRegistry::add_search_path(const std::string& path) {
+  if (!path.empty()) search_paths_.push_back(path);
+}
+
+void PluginRegistry::add_default_search_paths() {
+  if (const char* env = std::getenv("SLVNAV_PLUGIN_PATH")) {
+    std::string s = env;
+    std::size_t start = 0;
+    while (start <= s.size()) {
+      const std::size_t end = s.find(':', start);
+      add_search_path(s.substr(start, end == std::string::npos ? std::string::npos : end - start));
+      if (end == std::string::npos) break;
+      start = end + 1;
+    }
+  }
+  const std::string exe = executable_dir();
+  if (exe.empty()) return;
+  // Installed layout first (<prefix>/bin -> <prefix>/lib/slvnav/plugins), then the build tree (bin/ -> plugins/).
+  const fs::path installed = fs::path(exe).parent_path() / SLVNAV_INSTALL_PLUGIN_SUBDIR;
+  const fs::path build = fs::path(exe).parent_path() / "plugins";
+  if (fs::is_directory(installed)) add_search_path(installed.string());
+  else if (fs::is_directory(build)) add_search_path(build.string());
+}
+
+void PluginRegistry::load() {
+  std::set<std::string>& seen = loaded_files_;  // loading twice is harmless: each file is read once
+  for (const auto& sp : search_paths_) {
+    boost::system::error_code ec;
+    const fs::path p(sp);
+    if (fs::is_regular_file(p, ec)) {
+      const std::string canon = fs::canonical(p, ec).string();
+      if (seen.insert(canon).second) load_file(canon);
+      continue;
+    }
+    if (!fs::is_directory(p, ec)) {
+      errors_.push_back(sp + ": plugin path does not exist (fix: correct plugin_paths or SLVNAV_PLUGIN_PATH)");
+      continue;
+    }
+    std::vector<std::string> files;
+    for (fs::directory_iterator it(p, ec), end; !ec && it != end; it.increment(ec)) {
+      if (fs::is_regular_file(it->path()) && it->path().extension() == ".so") files.push_back(it->path().string());
+    }
+    std::sort(files.begin(), files.end());  // deterministic order, so duplicate reports are stable
+    for (const auto& f : files) {
+      const std::string canon = fs::canonical(f, ec).string();
+      if (seen.insert(canon).second) load_file(canon);
+    }
+  }
+}
+
+void PluginRegistry::load_file(const std::string& path) {
+  auto lib = std::make_shared<boost::dll::shared_library>();
+  try {
+    lib->load(path, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
+  } catch (const std::exception& e) {
+    errors_.push_back(path + ": cannot be loaded as a shared library: " + e.what());
+    return;
+  }
+  if (!lib->has("slvnav_plugin_abi") || !lib->has("slvnav_plugin_manifest")) {
+    errors_.push_back(path + ": not a slvnav plugin (it exports no slvnav_plugin_abi/slvnav_plugin_manifest; "
+                             "fix: register its types with SLVNAV_PLUGIN_LIBRARY, or remove it from the plugin path)");
+    return;
+  }
+  const abi::AbiInfo info = lib->get<abi::AbiInfo()>("slvnav_plugin_abi")();
+  if (info.abi_version != SLVNAV_ABI_VERSION || info.manifest_size != sizeof(abi::Manifest)) {
+    errors_.push_back(path + ": built against slvnav SDK ABI " + std::to_string(info.abi_version) + " (manifest size " +
+                      std::to_string(info.manifest_size) + "), this engine uses ABI " +
+                      std::to_string(SLVNAV_ABI_VERSION) + " (manifest size " + std::to_string(sizeof(abi::Manifest)) +
+                      "); fix: rebuild the plugin against this engine's SDK");
+    return;
+  }
+  const abi::Manifest* m = lib->get<const abi::Manifest*()>("slvnav_plugin_manifest")();
+  if (m == nullptr || m->fingerprint == nullptr || std::strcmp(m->fingerprint, SLVNAV_BUILD_FINGERPRINT) != 0) {
+    errors_.push_back(path + ": build fingerprint '" + std::string(m && m->fingerprint ? m->fingerprint : "(none)") +
+                      "' differs from the engine's '" SLVNAV_BUILD_FINGERPRINT
+                      "'; fix: rebuild the plugin with the same compiler family, standard library and Eigen");
+    return;
+  }
+  auto library = std::make_shared<PluginLibrary>();
+  library->path = path;
+  library->name = m->library_name ? m->library_name : "";
+  library->version = m->library_version ? m->library_version : "";
+  library->handle = lib;
+  library->manifest = m;
+  std::vector<PluginType> offered;
+  for (std::uint32_t i = 0; i < m->entry_count; ++i) {
+    const abi::Entry& e = m->entries[i];
+    const int role = static_cast<int>(e.role);
+    if (e.type_name == nullptr || *e.type_name == '\0' || e.create == nullptr || e.destroy == nullptr || role < 0 ||
+        role > static_cast<int>(Role::kMeasurementModel) || (e.param_count > 0 && e.params == nullptr) ||
+        (e.input_count > 0 && e.inputs == nullptr) || (e.output_count > 0 && e.outputs == nullptr)) {
+      errors_.push_back(path + ": manifest entry " + std::to_string(i) + " is malformed (name, role, create/destroy, "
+                                                                         "params or ports missing)");
+      return;
+    }
+    if (e.role == Role::kMeasurementModel && e.input_count != 1) {
+      errors_.push_back(path + ": measurement model '" + e.type_name + "' must declare exactly one input port");
+      return;
+    }
+    offered.push_back(PluginType{e.type_name, e.role, e.summary ? e.summary : "", &e, library});
+  }
+  for (const auto& t : offered) {
+    if (const PluginType* other = find(t.type_name)) {
+      errors_.push_back(path + ": type '" + t.type_name + "' is already registered by " + other->library->path +
+                        "; fix: remove one of the two libraries from the plugin path, or rename the type");
+      return;
+    }
+  }
+  libraries_.push_back(library);
+  for (auto& t : offered) types_.push_back(std::move(t));
+}
+
+void PluginRegistry::throw_if_errors() const {
+  if (errors_.empty()) return;
+  std::string msg;
+  for (const auto& e : errors_) msg += "plugin error: " + e + "\n";
+  throw PluginLoadError(msg);
+}
+
+const PluginType* PluginRegistry::find(const std::string& type_name) const {
+  for (const auto& t : types_)
+    if (t.type_name == type_name) return &t;
+  return nullptr;
+}
+
+std::vector<const PluginType*> PluginRegistry::types() const {
+  std::vector<const PluginType*> out;
+  for (const auto& t : types_) out.push_back(&t);
+  std::sort(out.begin(), out.end(), [](const PluginType* a, const PluginType* b) {
+    return a->role != b->role ? a->role < b->role : a->type_name < b->type_name;
+  });
+  return out;
+}
+
+std::vector<std::string> PluginRegistry::type_names(Role role) const {
+  std::vector<std::string> out;
+  for (const auto& t : types_)
+    if (t.role == role) out.push_back(t.type_name);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::shared_ptr<Plugin> PluginRegistry::create(const PluginType& type, const std::string& node) const {
+  Plugin* raw = nullptr;
+  try {
+    raw = type.entry->create();
+  } catch (const std::exception& e) {
+    throw RuntimeError(node + ": the constructor of '" + type.type_name + "' (" + type.library->path + ") threw: " + e.what());
+  } catch (...) {
+    throw RuntimeError(node + ": the constructor of '" + type.type_name + "' (" + type.library->path + ") threw");
+  }
+  if (raw == nullptr) throw RuntimeError(node + ": '" + type.type_name + "' create() returned null");
+  auto library = type.library;  // keeps the code of destroy() and of the object's vtable loaded
+  auto destroy = type.entry->destroy;
+  return std::shared_ptr<Plugin>(raw, [library, destroy](Plugin* p) { destroy(p); });
+}
+
+}  // namespace slvnav::engine

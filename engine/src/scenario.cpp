@@ -1,0 +1,186 @@
+// Runs the scenario graph once and records every output port.
+#include "plugin_call.hpp"
+
+#include <slvnav/engine/runner.hpp>
+
+#include <algorithm>
+#include <limits>
+
+namespace slvnav::engine {
+
+namespace {
+
+template <typename Derived>
+bool finite(const Eigen::MatrixBase<Derived>& m) {
+  return m.allFinite();
+}
+
+/// Records what a node emits, dropping (and counting) samples that would corrupt a consumer.
+class RecordingEmitter final : public Emitter {
+ public:
+  RecordingEmitter(const std::string& node, const PluginType& type, std::vector<Stream>& outputs, Report& report)
+      : node_(node), type_(type), outputs_(outputs), report_(report), last_(outputs.size(), std::numeric_limits<Timestamp>::min()) {}
+
+  void emit(int port, Sample sample) override {
+    if (port < 0 || static_cast<std::size_t>(port) >= outputs_.size())
+      throw RuntimeError(node_ + ": emitted on port " + std::to_string(port) + ", but type '" + type_.type_name +
+                         "' declares " + std::to_string(outputs_.size()) + " output port(s)");
+    Stream& s = outputs_[static_cast<std::size_t>(port)];
+    if (kind_of(sample) != s.kind)
+      throw RuntimeError(node_ + ": emitted a " + std::string(kind_name(kind_of(sample))) + " sample on port '" +
+                         type_.output(static_cast<std::size_t>(port)).name + "', declared " + kind_name(s.kind));
+    const Timestamp t = time_of(sample);
+    Timestamp& last = last_[static_cast<std::size_t>(port)];
+    const std::string where = node_ + "." + type_.output(static_cast<std::size_t>(port)).name;
+    if (!sample_is_finite(sample)) {
+      drop("samples_dropped_nonfinite", where + ": dropped a sample with a non-finite value at t=" + std::to_string(t) + " ns");
+      return;
+    }
+    if (t <= last) {
+      drop(t == last ? "samples_dropped_repeated" : "samples_dropped_out_of_order",
+           where + ": dropped a sample at t=" + std::to_string(t) + " ns, not after the previous one (" +
+               std::to_string(last) + " ns)");
+      return;
+    }
+    last = t;
+    s.samples.push_back(std::move(sample));
+  }
+
+ private:
+  void drop(const char* counter, const std::string& message) {
+    EngineReporter(report_).count(counter);
+    EngineReporter(report_).warn(message);
+  }
+  const std::string& node_;
+  const PluginType& type_;
+  std::vector<Stream>& outputs_;
+  Report& report_;
+  std::vector<Timestamp> last_;
+};
+
+void crop(std::vector<Stream>& outputs, Timestamp t_max) {
+  for (auto& s : outputs) {
+    auto it = std::find_if(s.samples.begin(), s.samples.end(), [t_max](const Sample& x) { return time_of(x) > t_max; });
+    s.samples.erase(it, s.samples.end());
+  }
+}
+
+}  // namespace
+
+bool sample_is_finite(const Sample& s) {
+  struct Visitor {
+    bool operator()(const ImuSample& v) const { return finite(v.gyro) && finite(v.accel); }
+    bool operator()(const PoseSample& v) const {
+      return finite(v.C_bw) && finite(v.p_w) && finite(v.v_w) && finite(v.omega_b) && finite(v.f_b) &&
+             finite(v.bias_gyro) && finite(v.bias_accel);
+    }
+    bool operator()(const CrossLightObservation& v) const {
+      return finite(v.p0_px) && finite(v.p1_px) && finite(v.p2_px) && finite(v.origin_px);
+    }
+    bool operator()(const SlvMeasurement& v) const {
+      return finite(v.R_oc) && finite(v.T_oc) && std::isfinite(v.height) && finite(v.R_rel_b) && finite(v.d_b) &&
+             std::isfinite(v.height_prev);
+    }
+    bool operator()(const VectorMeasurement& v) const { return finite(v.z) && finite(v.R); }
+    bool operator()(const GrayImage& v) const {
+      return v.width >= 0 && v.height >= 0 && v.stride >= v.width &&
+             v.pixels.size() >= static_cast<std::size_t>(v.stride) * static_cast<std::size_t>(v.height);
+    }
+  };
+  return std::visit(Visitor{}, s);
+}
+
+RunPlan with_seed(const RunPlan& plan, std::uint64_t seed) {
+  RunPlan p = plan;
+  p.seed = seed;
+  for (auto& n : p.nodes) n.seed = derive_seed(seed, n.name);
+  return p;
+}
+
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
+  ScenarioData data;
+  const std::size_t n = plan.nodes.size();
+  data.outputs.resize(n);
+  data.reports.resize(n);
+  const bool cropping = plan.duration_s > 0.0;
+  const Timestamp t_end = cropping ? from_seconds(plan.duration_s) : std::numeric_limits<Timestamp>::max();
+
+  // Instances live until the scenario is recorded; stop() is called on every started node, also on failure.
+  std::vector<std::shared_ptr<MeasurementSource>> sources(n);
+  std::vector<bool> started(n, false);
+  auto stop_all = [&]() {
+    for (std::size_t i = 0; i < n; ++i)
+      if (started[i]) {
+        try {
+          sources[i]->stop();
+        } catch (...) {
+        }
+      }
+  };
+  std::vector<std::unique_ptr<EngineReporter>> reporters;
+  try {
+    // Generators (nodes without inputs) first: they fix t0, the start of the crop window.
+    std::vector<std::size_t> generators, consumers;
+    for (std::size_t i = 0; i < n; ++i) (plan.nodes[i].inputs.empty() ? generators : consumers).push_back(i);
+    auto prepare = [&](std::size_t i) {
+      const ScenarioNode& node = plan.nodes[i];
+      for (std::size_t p = 0; p < node.type->output_count(); ++p) data.outputs[i].push_back(Stream{node.type->output(p).kind, {}});
+      sources[i] = registry.create_as<MeasurementSource>(*node.type, node.name);
+      check_status(node.name, "configure", plugin_call(node.name, "configure", [&] { return sources[i]->configure(node.params); }));
+      reporters.push_back(std::make_unique<EngineReporter>(data.reports[i]));
+      RunContext ctx{node.name, node.seed, t_end, plan.config_dir, reporters.back().get()};
+      check_status(node.name, "start", plugin_call(node.name, "start", [&] { return sources[i]->start(ctx); }));
+      started[i] = true;
+    };
+    for (std::size_t i : generators) {
+      prepare(i);
+      const ScenarioNode& node = plan.nodes[i];
+      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i]);
+      check_status(node.name, "generate", plugin_call(node.name, "generate", [&] { return sources[i]->generate(out); }));
+      check_status(node.name, "finish", plugin_call(node.name, "finish", [&] { return sources[i]->finish(out); }));
+    }
+    Timestamp t0 = std::numeric_limits<Timestamp>::max();
+    for (std::size_t i : generators)
+      for (const auto& s : data.outputs[i])
+        if (!s.samples.empty()) t0 = std::min(t0, time_of(s.samples.front()));
+    data.t0 = t0 == std::numeric_limits<Timestamp>::max() ? 0 : t0;
+    const Timestamp t_max = cropping ? data.t0 + from_seconds(plan.duration_s) : std::numeric_limits<Timestamp>::max();
+    if (cropping)
+      for (std::size_t i : generators) crop(data.outputs[i], t_max);
+
+    // Consumers in dependency order (the plan is sorted so that inputs come first).
+    for (std::size_t i : consumers) {
+      prepare(i);
+      const ScenarioNode& node = plan.nodes[i];
+      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i]);
+      std::vector<const std::vector<Sample>*> ins;
+      for (const auto& c : node.inputs) ins.push_back(&data.stream(c).samples);
+      std::vector<std::size_t> pos(ins.size(), 0);
+      while (true) {  // k-way merge by time, ties in input-port order
+        int best = -1;
+        Timestamp best_t = 0;
+        for (std::size_t k = 0; k < ins.size(); ++k) {
+          if (pos[k] >= ins[k]->size()) continue;
+          const Timestamp t = time_of((*ins[k])[pos[k]]);
+          if (best < 0 || t < best_t) {
+            best = static_cast<int>(k);
+            best_t = t;
+          }
+        }
+        if (best < 0) break;
+        const Sample& s = (*ins[static_cast<std::size_t>(best)])[pos[static_cast<std::size_t>(best)]++];
+        check_status(node.name, "consume",
+                     plugin_call(node.name, "consume", [&] { return sources[i]->consume(best, s, out); }));
+      }
+      check_status(node.name, "finish", plugin_call(node.name, "finish", [&] { return sources[i]->finish(out); }));
+      if (cropping) crop(data.outputs[i], t_max);
+    }
+  } catch (...) {
+    stop_all();
+    throw;
+  }
+  stop_all();
+  return data;
+}
+
+}  // namespace slvnav::engine

@@ -1,0 +1,2 @@
+// An ordinary shared library without the slvnav manifest.
+extern "C" __attribute__((visibility("default"))) int some_function() { return 42; }

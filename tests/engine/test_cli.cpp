@@ -1,0 +1,135 @@
+// The `slvnav` program as a user runs it: exit codes and messages.
+#include "test_support.hpp"
+
+#include <boost/filesystem.hpp>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <sys/wait.h>
+
+namespace slvnav::engine {
+namespace {
+
+namespace fs = boost::filesystem;
+
+struct Outcome {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+Outcome slvnav_env(const std::string& env, const std::string& args) {
+  const std::string cmd = env + " " + std::string(SLVNAV_EXE) + " " + args + " 2>&1";
+  Outcome o;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return o;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.output.append(buf.data(), n);
+  const int status = pclose(p);
+  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return o;
+}
+
+Outcome slvnav(const std::string& args) { return slvnav_env("", args); }
+
+std::string good() { return " --plugin-path " + testing::plugin_dir("good"); }
+
+TEST(Cli, HelpAndVersion) {
+  EXPECT_EQ(slvnav("--help").code, 0);
+  EXPECT_NE(slvnav("--help").output.find("slvnav compare FILE"), std::string::npos);
+  const Outcome v = slvnav("--version");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_NE(v.output.find("SDK ABI"), std::string::npos);
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(slvnav("frobnicate").code, 2);
+  EXPECT_EQ(slvnav("run").code, 2);
+  EXPECT_EQ(slvnav("compare x.yaml --threads zero").code, 2);
+  EXPECT_EQ(slvnav("compare x.yaml --bogus").code, 2);
+}
+
+TEST(Cli, ValidateReportsAllProblemsAndExitsTwo) {
+  const Outcome o = slvnav("validate " + testing::data_file("invalid/many_problems.yaml") + good());
+  EXPECT_EQ(o.code, 2) << o.output;
+  EXPECT_NE(o.output.find("many_problems.yaml:8:1: error: unknown key 'sed'"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("4 problem(s); nothing was run"), std::string::npos) << o.output;
+}
+
+TEST(Cli, ValidateAcceptsAValidFile) {
+  const Outcome o = slvnav("validate " + testing::data_file("valid/basic.yaml") + good());
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_NE(o.output.find("ok (3 scenario nodes, 4 methods)"), std::string::npos) << o.output;
+}
+
+TEST(Cli, MissingConfigFileExitsTwo) {
+  const Outcome o = slvnav("validate /nonexistent/config.yaml" + good());
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.output.find("/nonexistent/config.yaml: error: cannot read the configuration file"), std::string::npos) << o.output;
+}
+
+TEST(Cli, PluginLoadFailuresExitThree) {
+  for (const char* broken : {"wrong_abi", "bad_fingerprint", "not_a_plugin", "garbage", "duplicate_type"}) {
+    const Outcome o = slvnav("validate " + testing::data_file("valid/basic.yaml") + good() + " --plugin-path " +
+                             testing::plugin_dir(broken));
+    EXPECT_EQ(o.code, 3) << broken << ": " << o.output;
+    EXPECT_NE(o.output.find("plugin error: "), std::string::npos) << broken << ": " << o.output;
+  }
+}
+
+TEST(Cli, PluginPathFromEnvironment) {
+  const Outcome o = slvnav_env("SLVNAV_PLUGIN_PATH=" + testing::plugin_dir("good"), "plugins test_truth");
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_NE(o.output.find("test_truth (source, slvnav_test_plugins 0.0.1)"), std::string::npos) << o.output;
+}
+
+TEST(Cli, PluginsListsParametersWithUnitsAndDefaults) {
+  const Outcome o = slvnav("plugins test_truth" + good());
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_NE(o.output.find("rate_hz (number) default 100, 1 <= value <= 1000: sample rate"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("output truth: pose"), std::string::npos) << o.output;
+  EXPECT_EQ(slvnav("plugins test_truht" + good()).code, 2);
+}
+
+TEST(Cli, CompareWritesTheFolderAndPrintsTheTable) {
+  const fs::path out = fs::temp_directory_path() / fs::unique_path("slvnav-cli-%%%%%%");
+  const Outcome o = slvnav("compare " + testing::data_file("valid/basic.yaml") + good() + " --out " + out.string());
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_NE(o.output.find("RMSE"), std::string::npos);
+  EXPECT_NE(o.output.find("Height/m"), std::string::npos);
+  EXPECT_NE(o.output.find("dead_reckoning"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "summary.json"));
+  EXPECT_TRUE(fs::exists(out / "fused" / "trajectory.tum"));
+  // run needs --method when there are several
+  EXPECT_EQ(slvnav("run " + testing::data_file("valid/basic.yaml") + good() + " --out " + out.string()).code, 2);
+  EXPECT_EQ(slvnav("run " + testing::data_file("valid/basic.yaml") + good() + " --method fused --out " + out.string()).code, 0);
+  fs::remove_all(out);
+}
+
+TEST(Cli, UnwritableOutputExitsOne) {
+  const Outcome o = slvnav("compare " + testing::data_file("valid/basic.yaml") + good() + " --out /proc/slvnav-out");
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_NE(o.output.find("slvnav: error: cannot"), std::string::npos) << o.output;
+}
+
+TEST(Cli, RuntimeFailureExitsOneNamingTheNode) {
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-fail-%%%%%%");
+  fs::create_directories(dir);
+  const fs::path cfg = dir / "fail.yaml";
+  {
+    FILE* f = std::fopen(cfg.string().c_str(), "w");
+    std::fputs("schema_version: 1\nscenario:\n  truth: {type: test_truth}\n  bad: {type: test_failing, params: {mode: "
+               "generate_throws}}\nreference: truth\nmethods:\n  m: {pose_channel: truth}\n",
+               f);
+    std::fclose(f);
+  }
+  const Outcome o = slvnav("compare " + cfg.string() + good() + " --out " + (dir / "out").string());
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_NE(o.output.find("bad: generate threw: boom in generate"), std::string::npos) << o.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace slvnav::engine

@@ -1,0 +1,80 @@
+// Graph validation: each invalid fixture in data/invalid states (in "# expect:" lines) the messages it must
+// produce, and optionally (in "# problems: N") how many; the valid graph builds.
+#include "test_support.hpp"
+
+#include <slvnav/engine/errors.hpp>
+#include <slvnav/engine/graph.hpp>
+
+#include <boost/filesystem.hpp>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace slvnav::engine {
+namespace {
+
+namespace fs = boost::filesystem;
+
+TEST(Graph, ValidGraphBuildsWithInheritanceAndUnits) {
+  PluginRegistry r = testing::test_registry();
+  const RunPlan plan = build_plan_from_tree(
+      [] {
+        Diagnostics d;
+        return load_config_file(testing::data_file("valid/basic.yaml"), d);
+      }(),
+      testing::data_file("valid/basic.yaml"), r);
+  ASSERT_EQ(plan.nodes.size(), 3u);
+  EXPECT_EQ(plan.seed, 7u);
+  EXPECT_DOUBLE_EQ(plan.duration_s, 20.0);
+  ASSERT_EQ(plan.methods.size(), 4u);
+  const MethodSpec& fused = plan.methods[1];
+  EXPECT_EQ(fused.name, "fused");
+  ASSERT_NE(fused.filter, nullptr);
+  EXPECT_EQ(fused.filter->type_name, "test_kf");
+  EXPECT_DOUBLE_EQ(fused.initial.position_error.x(), 0.5);  // inherited
+  ASSERT_EQ(fused.aiding.size(), 1u);
+  EXPECT_DOUBLE_EQ(fused.aiding[0].model_params.real("sigma"), 0.05);
+  EXPECT_DOUBLE_EQ(plan.methods[2].aiding[0].latency_s, 0.005);
+  EXPECT_EQ(plan.methods[3].kind, MethodSpec::Kind::kPoseChannel);
+  EXPECT_EQ(plan.channel_name(plan.reference), "truth.truth");
+  EXPECT_NE(plan.nodes[0].seed, plan.nodes[1].seed);
+  EXPECT_EQ(plan.config_hash.size(), 16u);
+}
+
+TEST(Graph, SeedsDependOnNodeNameNotOrder) {
+  EXPECT_EQ(derive_seed(7, "imu"), derive_seed(7, "imu"));
+  EXPECT_NE(derive_seed(7, "imu"), derive_seed(8, "imu"));
+  EXPECT_NE(derive_seed(7, "imu"), derive_seed(7, "slv"));
+}
+
+TEST(Graph, EveryInvalidFixtureProducesItsMessages) {
+  const fs::path dir(testing::data_file("invalid"));
+  int checked = 0;
+  for (fs::directory_iterator it(dir), end; it != end; ++it) {
+    const std::string path = it->path().string();
+    std::ifstream in(path);
+    std::vector<std::string> expects;
+    int problems = -1;
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("# expect: ", 0) == 0) expects.push_back(line.substr(10));
+      if (line.rfind("# problems: ", 0) == 0) problems = std::stoi(line.substr(12));
+    }
+    ASSERT_FALSE(expects.empty()) << path << " states no expected message";
+    PluginRegistry r = testing::test_registry();
+    try {
+      build_plan(path, r);
+      ADD_FAILURE() << path << ": accepted, but it is invalid";
+    } catch (const ConfigError& e) {
+      const std::string text = e.diagnostics().str();
+      for (const auto& x : expects) EXPECT_NE(text.find(x), std::string::npos) << path << "\nexpected: " << x << "\ngot:\n" << text;
+      if (problems >= 0) {
+        EXPECT_EQ(static_cast<int>(e.diagnostics().size()), problems) << path << "\n" << text;
+      }
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 14);
+}
+
+}  // namespace
+}  // namespace slvnav::engine

@@ -1,0 +1,162 @@
+// Scheduler, runner, evaluation and outputs on the engine's test plugins.
+#include "test_support.hpp"
+
+#include <slvnav/engine/comparison.hpp>
+#include <slvnav/engine/errors.hpp>
+#include <slvnav/engine/graph.hpp>
+
+#include <boost/filesystem.hpp>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace slvnav::engine {
+namespace {
+
+namespace fs = boost::filesystem;
+
+RunPlan plan_from_text(const std::string& yaml, const PluginRegistry& r) {
+  Diagnostics d;
+  const ConfigNode root = parse_config_text(yaml, "inline.yaml", d);
+  if (!d.empty()) throw ConfigError(d);
+  return build_plan_from_tree(root, "inline.yaml", r);
+}
+
+RunPlan basic_plan(PluginRegistry& r) {
+  Diagnostics d;
+  const std::string file = testing::data_file("valid/basic.yaml");
+  return build_plan_from_tree(load_config_file(file, d), file, r);
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p.string(), std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Runner, DeadReckoningDriftsAsTheBiasSays) {
+  PluginRegistry r = testing::test_registry();
+  const RunPlan plan = basic_plan(r);
+  const ComparisonResult res = run_comparison(plan, r, {0}, 1);
+  const Evaluation& ev = res.evaluations[0];
+  ASSERT_FALSE(ev.series.empty());
+  // p error = 0.5 m initial + 0.5 * 0.05 m/s^2 * t^2 along east; t ends at the 20 s crop.
+  const ErrorSample& last = ev.series.back();
+  const double t = to_seconds(last.t - res.scenario.t0);
+  EXPECT_NEAR(t, 20.0, 0.1);
+  EXPECT_NEAR(last.e[3], 0.5 + 0.5 * 0.05 * t * t, 1e-6);
+  EXPECT_NEAR(last.e[4], 0.0, 1e-9);
+  // Output decimated to 10 Hz: 20 s -> 201 points.
+  EXPECT_EQ(res.methods[0].trajectory.size(), 201u);
+}
+
+TEST(Runner, FilterFusesFixesAtTheirExactTimes) {
+  PluginRegistry r = testing::test_registry();
+  const RunPlan plan = basic_plan(r);
+  const ComparisonResult res = run_comparison(plan, r, {}, 2);
+  const MethodResult& fused = res.methods[1];
+  const Stream& fixes = res.scenario.outputs[2][0];
+  ASSERT_EQ(fused.updates.size(), fixes.samples.size() - 1);  // the fix at t0 precedes the first state update
+  for (std::size_t k = 0; k < fused.updates.size(); ++k) {
+    EXPECT_EQ(fused.updates[k].t, time_of(fixes.samples[k + 1]));
+    EXPECT_TRUE(fused.updates[k].result.accepted);
+  }
+  // The bias is estimated: the error at the end is far below dead reckoning's 10.5 m.
+  EXPECT_LT(std::abs(res.evaluations[1].series.back().e[3]), 0.05);
+  EXPECT_GT(res.evaluations[1].mean_nees_pos, 0.0);
+  // With 5 ms latency the epochs fall between IMU samples: the engine splits the interval there.
+  const MethodResult& lat = res.methods[2];
+  ASSERT_FALSE(lat.updates.empty());
+  EXPECT_EQ(lat.updates[0].t, time_of(fixes.samples[1]) - from_seconds(0.005));
+  EXPECT_LT(std::abs(res.evaluations[2].series.back().e[3]), 0.1);
+  // Scoring a pose channel: the fixes are truth samples, so every error is zero.
+  EXPECT_EQ(res.evaluations[3].stats[3].max_abs, 0.0);
+}
+
+TEST(Runner, OutputsAreIdenticalWhateverTheThreadCount) {
+  PluginRegistry r = testing::test_registry();
+  const RunPlan plan = basic_plan(r);
+  const fs::path base = fs::temp_directory_path() / fs::unique_path("slvnav-threads-%%%%%%");
+  const ComparisonResult a = run_comparison(plan, r, {}, 1);
+  const ComparisonResult b = run_comparison(plan, r, {}, 3);
+  write_outputs((base / "one").string(), plan, r, a, {});
+  write_outputs((base / "three").string(), plan, r, b, {});
+  int files = 0;
+  for (fs::recursive_directory_iterator it(base / "one"), end; it != end; ++it) {
+    if (!fs::is_regular_file(it->path())) continue;
+    const fs::path rel = fs::relative(it->path(), base / "one");
+    EXPECT_EQ(read(it->path()), read(base / "three" / rel)) << rel;
+    ++files;
+  }
+  EXPECT_GE(files, 1 + 1 + 4 * 3);  // summary, table, per method trajectory.csv/.tum/errors.csv
+  EXPECT_TRUE(fs::exists(base / "one" / "fused" / "updates.csv"));
+  const std::string tum = read(base / "one" / "fused" / "trajectory.tum");
+  EXPECT_EQ(tum.substr(0, 2), "# ");
+  fs::remove_all(base);
+}
+
+TEST(Runner, NonFiniteAndOutOfOrderSamplesAreDroppedAndCounted) {
+  PluginRegistry r = testing::test_registry();
+  for (const std::string kind : {"nan", "repeat", "backwards"}) {
+    const RunPlan plan = plan_from_text(
+        "schema_version: 1\nscenario:\n  truth: {type: test_truth, params: {bad_index: 50, bad_kind: " + kind +
+            ", duration_s: 2}}\nreference: truth\nmethods:\n  m: {pose_channel: truth}\n",
+        r);
+    const ComparisonResult res = run_comparison(plan, r, {}, 1);
+    const auto& counters = res.scenario.reports[0].counters;
+    const std::string key = kind == "nan" ? "samples_dropped_nonfinite"
+                            : kind == "repeat" ? "samples_dropped_repeated" : "samples_dropped_out_of_order";
+    ASSERT_EQ(counters.count(key), 1u) << kind;
+    EXPECT_EQ(counters.at(key), 1) << kind;
+    EXPECT_EQ(res.scenario.outputs[0][0].samples.size(), 200u) << kind;  // 201 emitted, one dropped
+    ASSERT_FALSE(res.scenario.reports[0].warnings.empty());
+    EXPECT_NE(res.scenario.reports[0].warnings[0].find("truth.truth: dropped a sample"), std::string::npos);
+  }
+}
+
+TEST(Runner, PluginFailuresNameTheNode) {
+  PluginRegistry r = testing::test_registry();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"configure_throws", "bad: configure threw: boom in configure"},
+      {"configure_error", "bad: configure: mode_key: refused on purpose"},
+      {"generate_throws", "bad: generate threw: boom in generate"},
+      {"wrong_port", "bad: emitted on port 3, but type 'test_failing' declares 1 output port(s)"},
+      {"wrong_kind", "bad: emitted a pose sample on port 'imu', declared imu"},
+  };
+  for (const auto& [mode, message] : cases) {
+    const RunPlan plan = plan_from_text(
+        "schema_version: 1\nscenario:\n  truth: {type: test_truth}\n  bad: {type: test_failing, params: {mode: " + mode +
+            "}}\nreference: truth\nmethods:\n  m: {pose_channel: truth}\n",
+        r);
+    try {
+      run_comparison(plan, r, {}, 1);
+      ADD_FAILURE() << mode << ": no error";
+    } catch (const RuntimeError& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << mode << ": " << e.what();
+    }
+  }
+}
+
+TEST(Runner, FailedWriteLeavesNoHalfWrittenFolder) {
+  PluginRegistry r = testing::test_registry();
+  const RunPlan plan = basic_plan(r);
+  const ComparisonResult res = run_comparison(plan, r, {3}, 1);
+  const fs::path base = fs::temp_directory_path() / fs::unique_path("slvnav-atomic-%%%%%%");
+  fs::create_directories(base);
+  // A file where the output folder should go: refused, nothing else written.
+  { std::ofstream(base / "taken") << "x"; }
+  EXPECT_THROW(write_outputs((base / "taken").string(), plan, r, res, {3}), RuntimeError);
+  // An existing result is replaced only by a complete one.
+  write_outputs((base / "out").string(), plan, r, res, {3});
+  EXPECT_TRUE(fs::exists(base / "out" / "summary.json"));
+  write_outputs((base / "out").string(), plan, r, res, {3});
+  int entries = 0;
+  for (fs::directory_iterator it(base), end; it != end; ++it) ++entries;
+  EXPECT_EQ(entries, 2);  // "taken" and "out": no temporary or backup folder left behind
+  fs::remove_all(base);
+}
+
+}  // namespace
+}  // namespace slvnav::engine
