@@ -5,3 +5,5 @@ slvnav_add_test(test_imu_simulator SOURCES test_imu_simulator.cpp
                 LIBRARIES slvnav_paper_sim_core yaml-cpp::yaml-cpp)
 slvnav_add_benchmark(bench_paper_sim SOURCES bench_paper_sim.cpp
                      LIBRARIES slvnav_paper_sim_core yaml-cpp::yaml-cpp)
+slvnav_add_test(test_paper_sim_manifest SOURCES test_paper_sim_manifest.cpp LIBRARIES slvnav::sdk ${CMAKE_DL_LIBS})
+add_dependencies(test_paper_sim_manifest slvnav_paper_sim)

@@ -319,6 +319,24 @@ TEST(PaperTrajectoryDefaultFlight, CustomWaypointsAreFollowedExactly) {
   }
 }
 
+TEST(PaperTrajectoryDefaultFlight, ReadmeExampleLegCruisesAtExactlyOneMeterPerSecond) {
+  // plugins/paper_sim/README.md "Changing the flight": ramps of 1 m in 2 s around an 8 m cruise.
+  PaperTrajectory trajectory = configured(
+      {{"waypoints", "[0, 0, 0, 3, 0,   5, 0, 0, 3, 0,   7, 1, 0, 3, 0,   15, 9, 0, 3, 0,   17, 10, 0, 3, 0,   "
+                     "21, 10, 0, 3, 90]"}});
+  const FlightTruth& truth = trajectory.truth();
+  for (double t = 7.0; t <= 15.0; t += 0.01) {
+    const PoseSample s = truth.at(t);
+    EXPECT_NEAR(s.v_w.x(), 1.0, 1e-12) << t;
+    EXPECT_NEAR(s.p_w.x(), t - 6.0, 1e-12) << t;
+    EXPECT_LT(so3_log(s.C_bw).norm(), 1e-12) << t;  // constant velocity: level, yaw 0
+  }
+  double v_max = 0.0;
+  for (double t = 0.0; t <= 21.0; t += 0.01) v_max = std::max(v_max, truth.at(t).v_w.norm());
+  EXPECT_NEAR(v_max, 1.0, 1e-12);  // the ramps never overshoot the cruise speed
+  EXPECT_NEAR(euler_from_dcm(truth.at(21.0).C_bw).z(), 90.0 * kDegToRad, 1e-12);
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 // Bad parameters: each error names the YAML key and the waypoint group.
 
