@@ -1,3 +1,3 @@
 slvnav_add_test(test_cross_light
-  SOURCES test_test_vectors.cpp test_roundtrip.cpp test_noise_statistics.cpp
+  SOURCES test_test_vectors.cpp test_roundtrip.cpp test_noise_statistics.cpp test_nodes.cpp
   LIBRARIES slvnav_cross_light_core)

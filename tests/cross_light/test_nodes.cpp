@@ -1,0 +1,430 @@
+// The three nodes driven the way the engine drives them (configure, start, consume, finish), with a recording
+// Emitter and Reporter: timing, interpolation, latency, determinism, counters, degenerate frames, bad
+// configuration, and the SLV-only chain.
+#include <slvnav_cross_light/nodes.hpp>
+
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+
+namespace slvnav::cross_light {
+namespace {
+
+using test::RecordingEmitter;
+using test::RecordingReporter;
+
+Params simulator_defaults() { return test::defaults(kSimulatorParams.items); }
+Params solver_defaults() { return test::defaults(kSolverParams.items); }
+Params chain_defaults() { return test::defaults(kChainParams); }
+
+using PoseFn = std::function<PoseSample(double)>;
+
+std::vector<PoseSample> truth(const PoseFn& f, double duration, double rate = 50.0) {
+  std::vector<PoseSample> out;
+  const int n = static_cast<int>(std::llround(duration * rate));
+  for (int i = 0; i <= n; ++i) {
+    PoseSample s = f(i / rate);
+    s.t = from_seconds(i / rate);
+    out.push_back(s);
+  }
+  return out;
+}
+
+PoseSample slow_flight(double t) {
+  // 3 m up, drifting 4 cm/s east and 2 cm/s north with gentle attitude motion: stays on one node for ~10 s.
+  PoseSample s;
+  s.C_bw = dcm_from_euler(0.03 * std::sin(0.5 * t), -0.02 * std::cos(0.4 * t), 0.2 + 0.01 * t);
+  s.p_w = Vec3(0.3 + 0.04 * t, 0.45 + 0.02 * t, 3.0 + 0.05 * t);
+  return s;
+}
+
+struct SimRun {
+  std::vector<CrossLightObservation> obs;
+  RecordingReporter reporter;
+};
+
+SimRun run_simulator(const Params& p, const std::vector<PoseSample>& poses, std::uint64_t seed) {
+  SimRun run;
+  CrossLightSimulatorNode sim;
+  const Status st = sim.configure(p);
+  EXPECT_TRUE(st.is_ok()) << st.message();
+  RunContext ctx;
+  ctx.seed = seed;
+  ctx.reporter = &run.reporter;
+  EXPECT_TRUE(sim.start(ctx).is_ok());
+  RecordingEmitter em;
+  for (const PoseSample& s : poses) EXPECT_TRUE(sim.consume(0, s, em).is_ok());
+  EXPECT_TRUE(sim.finish(em).is_ok());
+  sim.stop();
+  for (int port : em.ports) EXPECT_EQ(port, 0);
+  run.obs = em.all<CrossLightObservation>();
+  return run;
+}
+
+std::vector<unsigned char> bytes_of(const std::vector<CrossLightObservation>& obs) {
+  std::vector<unsigned char> b;
+  for (const auto& o : obs) {
+    test::append_bytes(b, o.t);
+    for (const Vec2* v : {&o.p0_px, &o.p1_px, &o.p2_px, &o.origin_px}) {
+      test::append_bytes(b, v->x());
+      test::append_bytes(b, v->y());
+    }
+    test::append_bytes(b, o.segment.family);
+    test::append_bytes(b, o.segment.line);
+    test::append_bytes(b, o.segment.node);
+    test::append_bytes(b, o.x_sign);
+  }
+  return b;
+}
+
+std::int64_t total_frames(const RecordingReporter& r) {
+  return r.get("frames_emitted") + r.get("frames_camera_not_down") + r.get("frames_cross_not_visible") +
+         r.get("frames_no_segment") + r.get("frames_degenerate") + r.get("frames_outside_truth");
+}
+
+TEST(SimulatorNode, SameSeedSameBytesOtherSeedOtherBytes) {
+  const auto poses = truth(slow_flight, 20.0);
+  const Params p = simulator_defaults();
+  const SimRun a = run_simulator(p, poses, 7), b = run_simulator(p, poses, 7), c = run_simulator(p, poses, 8);
+  ASSERT_GT(a.obs.size(), 150u);
+  EXPECT_EQ(bytes_of(a.obs), bytes_of(b.obs));
+  EXPECT_NE(bytes_of(a.obs), bytes_of(c.obs));
+  EXPECT_EQ(a.reporter.counts, b.reporter.counts);
+}
+
+TEST(SimulatorNode, TimingJitterLatencyAndCounters) {
+  const auto poses = truth(slow_flight, 20.0);
+  Params p = simulator_defaults();
+  const SimRun base = run_simulator(p, poses, 3);
+  // 20 s of truth from t = 0: frames n = 0..200 at n / 10 Hz, jitter up to 5 ms; every frame is counted once
+  // (frame 200 exists only when its jitter does not push it past the last truth sample).
+  EXPECT_GE(total_frames(base.reporter), 200);
+  EXPECT_LE(total_frames(base.reporter), 201);
+  EXPECT_EQ(base.reporter.get("frames_emitted"), static_cast<std::int64_t>(base.obs.size()));
+  bool jittered = false;
+  for (std::size_t i = 0; i < base.obs.size(); ++i) {
+    const Timestamp t = base.obs[i].t;
+    const std::int64_t n = (t + 50'000'000) / 100'000'000;
+    EXPECT_LE(std::abs(t - n * 100'000'000), 5'000'000);
+    jittered |= t % 100'000'000 != 0;
+    if (i > 0) {
+      EXPECT_GT(t, base.obs[i - 1].t);
+    }
+  }
+  EXPECT_TRUE(jittered);
+  p.set("latency", 0.03);
+  const SimRun late = run_simulator(p, poses, 3);
+  ASSERT_EQ(late.obs.size(), base.obs.size());
+  for (std::size_t i = 0; i < base.obs.size(); ++i) {
+    EXPECT_EQ(late.obs[i].t - base.obs[i].t, 30'000'000);  // stamped at exposure + latency
+    EXPECT_EQ(late.obs[i].p1_px, base.obs[i].p1_px);      // same exposure, same pose, same noise
+  }
+}
+
+TEST(SimulatorNode, FramesUseTheTruthInterpolatedAtTheExposureTime) {
+  // Height grows linearly (5 cm/s), so the interpolated pose gives the exact height at the jittered time; the
+  // nearest truth sample would be up to 10 ms (0.5 mm) off.
+  const auto poses = truth(slow_flight, 10.0);
+  Params p = simulator_defaults();
+  p.set("pixel_noise", 0.0);
+  const SimRun run = run_simulator(p, poses, 11);
+  ASSERT_GT(run.obs.size(), 50u);
+  SensorConfig sensor;
+  ASSERT_TRUE(build_sensor(sensor_a_settings(), sensor).is_ok());
+  int off_grid = 0;
+  for (const auto& o : run.obs) {
+    SegmentPose s;
+    ASSERT_EQ(solve_frame(sensor, o.p0_px, o.p1_px, o.p2_px, o.origin_px, o.x_sign, s), SolveReason::kOk);
+    const double t = to_seconds(o.t);
+    EXPECT_NEAR(s.height, 3.0 + 0.05 * t, 1e-9);
+    off_grid += std::abs(std::fmod(t, 0.02)) > 1e-3 && std::abs(std::fmod(t, 0.02) - 0.02) > 1e-3;
+  }
+  EXPECT_GT(off_grid, 10);  // the test exercises times between truth samples
+}
+
+TEST(SimulatorNode, DegenerateGeometryIsCountedNeverEmitted) {
+  // Level camera 2 m over (0, 0), yaw 0: the cross centre lands at (0, -0.2); laser lines run along (1, 1) and (1, -1).
+  auto hover = [](const Mat3& C_bw) {
+    return [C_bw](double) {
+      PoseSample s;
+      s.C_bw = C_bw;
+      s.p_w = Vec3(0, 0, 2);
+      return s;
+    };
+  };
+  struct Case {
+    const char* what;
+    std::vector<double> segments;
+    Mat3 C_bw;
+    const char* counter;
+  };
+  const Case cases[] = {
+      {"segment through the cross centre", {-0.5, -0.2, 1.0, -0.2}, Mat3::Identity(), "frames_degenerate"},
+      {"segment parallel to the s1 laser line", {0.3, -0.2, 0.8, 0.3}, Mat3::Identity(), "frames_no_segment"},
+      {"camera looking up", {-0.5, 0.3, 1.0, 0.3}, rot_x(kPi), "frames_camera_not_down"},
+  };
+  for (const Case& c : cases) {
+    Params p = simulator_defaults();
+    p.set("pattern", std::string("segments"));
+    p.set("segments", c.segments);
+    const SimRun run = run_simulator(p, truth(hover(c.C_bw), 1.0), 1);
+    EXPECT_TRUE(run.obs.empty()) << c.what;
+    EXPECT_EQ(run.reporter.get(c.counter), total_frames(run.reporter)) << c.what;
+    EXPECT_GT(run.reporter.get(c.counter), 5) << c.what;
+  }
+  // Control: a segment off the cross centre, crossing both laser lines, is seen.
+  Params p = simulator_defaults();
+  p.set("pattern", std::string("segments"));
+  p.set("segments", std::vector<double>{-0.5, 0.3, 1.0, 0.3});
+  const SimRun run = run_simulator(p, truth(hover(Mat3::Identity()), 1.0), 1);
+  EXPECT_EQ(static_cast<std::int64_t>(run.obs.size()), total_frames(run.reporter));
+  ASSERT_FALSE(run.obs.empty());
+  EXPECT_EQ(run.obs[0].segment.family, kFamilySegments);
+  EXPECT_EQ(run.obs[0].x_sign, 1);  // P2 -> P1 runs along +x_w here
+}
+
+std::string configure_error(CrossLightSimulatorNode& node, const Params& p) {
+  const Status st = node.configure(p);
+  return st.is_ok() ? std::string("<ok>") : st.message();
+}
+
+TEST(Configuration, BadSimulatorParametersNameTheirKey) {
+  struct Case {
+    const char* key;
+    std::function<void(Params&)> edit;
+  };
+  const Case cases[] = {
+      {"plane_1", [](Params& p) { p.set("plane_1", std::vector<double>{0.70710678, -0.70710678, 0.0, 0.0}); }},
+      {"plane_2", [](Params& p) { p.set("plane_2", std::vector<double>{0.70710678, 0.70710678, 0.0, 1e-9}); }},
+      {"hfov_deg", [](Params& p) { p.set("hfov", 0.0); }},
+      {"hfov_deg", [](Params& p) { p.set("hfov", kPi); }},
+      {"segments_m", [](Params& p) { p.set("pattern", std::string("segments")); p.set("segments", std::vector<double>{}); }},
+      {"segments_m", [](Params& p) { p.set("pattern", std::string("segments")); p.set("segments", std::vector<double>{0, 0, 1}); }},
+      {"segments_m", [](Params& p) { p.set("pattern", std::string("segments")); p.set("segments", std::vector<double>{1, 1, 1, 1}); }},
+      {"grid_spacing_m", [](Params& p) { p.set("grid_spacing", 0.0); }},
+      {"pixel_noise_px", [](Params& p) { p.set("pixel_noise", -0.1); }},
+      {"C_cb", [](Params& p) { p.set("C_cb", std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, 2}); }},
+      {"C_cb", [](Params& p) { p.set("C_cb", std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, -1}); }},  // det -1
+      {"timestamp_jitter_s", [](Params& p) { p.set("timestamp_jitter", 0.05); }},
+      {"projector_exit_m", [](Params& p) { p.set("projector_exit", std::vector<double>{0.25, 0, 0}); }},
+  };
+  for (const Case& c : cases) {
+    Params p = simulator_defaults();
+    c.edit(p);
+    CrossLightSimulatorNode node;
+    const std::string msg = configure_error(node, p);
+    EXPECT_NE(msg.find(c.key), std::string::npos) << c.key << ": " << msg;
+  }
+  CrossLightSimulatorNode ok;
+  EXPECT_EQ(configure_error(ok, simulator_defaults()), "<ok>");
+}
+
+TEST(Configuration, SolverAndChainShareTheChecks) {
+  Params p = solver_defaults();
+  p.set("plane_2", std::vector<double>{0.0, 1.0, 0.0, 0.0});
+  CrossLightSolverNode solver;
+  const Status st = solver.configure(p);
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_NE(st.message().find("plane_2"), std::string::npos) << st.message();
+  CrossLightSolverNode good;
+  EXPECT_TRUE(good.configure(solver_defaults()).is_ok());
+  SlvChainNode chain;
+  EXPECT_TRUE(chain.configure(chain_defaults()).is_ok());
+}
+
+TEST(SolverNode, DropsBadFramesWithACountedReasonAndNeverEmitsNaN) {
+  CrossLightSolverNode node;
+  ASSERT_TRUE(node.configure(solver_defaults()).is_ok());
+  RecordingReporter rep;
+  RunContext ctx;
+  ctx.reporter = &rep;
+  ASSERT_TRUE(node.start(ctx).is_ok());
+  RecordingEmitter em;
+  CrossLightObservation o;
+  o.segment = SegmentId{0, 0, 0};
+  o.p0_px = o.p1_px = o.p2_px = Vec2(300, 200);  // segment through the cross centre: b = h = 0
+  o.origin_px = Vec2(100, 100);
+  ASSERT_TRUE(node.consume(0, o, em).is_ok());
+  o.t = 1;
+  o.p1_px = Vec2(std::nan(""), 10);
+  ASSERT_TRUE(node.consume(0, o, em).is_ok());
+  // Random garbage in the image: whatever passes the gates must be finite.
+  Rng rng(5);
+  for (int i = 0; i < 20000; ++i) {
+    o.t = 2 + i;
+    auto px = [&](const Vec2& centre, double spread) -> Vec2 {
+      return centre + Vec2(rng.uniform_symmetric(spread), rng.uniform_symmetric(spread));
+    };
+    if (i % 2 == 0) {  // anywhere in the image
+      o.p0_px = px(Vec2(320, 240), 330);
+      o.p1_px = px(Vec2(320, 240), 330);
+      o.p2_px = px(Vec2(320, 240), 330);
+      o.origin_px = px(Vec2(320, 240), 330);
+    } else {  // TV-A's frame shaken by up to 40 px per coordinate
+      o.p0_px = px(Vec2(363.988146054, 240.0), 40);
+      o.p1_px = px(Vec2(581.856099467, 460.005663128), 40);
+      o.p2_px = px(Vec2(302.173884266, 301.727966004), 40);
+      o.origin_px = px(Vec2(93.232899249, 183.484130157), 40);
+    }
+    o.x_sign = i % 3 - 1;
+    ASSERT_TRUE(node.consume(0, o, em).is_ok());
+  }
+  ASSERT_TRUE(node.finish(em).is_ok());
+  EXPECT_GE(rep.get("dropped_small_baseline"), 1);  // the first frame, at least
+  EXPECT_EQ(rep.get("dropped_non_finite"), 1);
+  std::int64_t total = 0;
+  for (const auto& [name, n] : rep.counts) {
+    if (name.rfind("dropped_", 0) == 0 || name == "frames_solved") total += n;
+  }
+  EXPECT_EQ(total, 20002);
+  const auto out = em.all<SlvMeasurement>();
+  EXPECT_EQ(static_cast<std::int64_t>(out.size()), rep.get("frames_solved"));
+  EXPECT_EQ(rep.get("frames_solved"), rep.get("frames_relative") + rep.get("frames_absolute_only"));
+  EXPECT_GT(rep.get("frames_solved"), 300) << "the finiteness check below must see real outputs";
+  EXPECT_GT(rep.get("frames_relative"), 300);
+  for (const char* gate : {"dropped_outside_image", "dropped_small_height", "dropped_line_angle", "dropped_tilt"}) {
+    EXPECT_GT(rep.get(gate), 0) << gate;
+  }
+  for (const auto& m : out) {
+    ASSERT_TRUE(m.R_oc.allFinite() && m.T_oc.allFinite() && std::isfinite(m.height) && m.R_rel_b.allFinite() &&
+                m.d_b.allFinite());
+  }
+}
+
+// ---- slv_chain ----
+
+SlvMeasurement relative_from_truth(const PoseSample& a, const PoseSample& b) {
+  SlvMeasurement m;
+  m.t = b.t;
+  m.has_relative = true;
+  m.t_prev = a.t;
+  m.R_rel_b = b.C_bw.transpose() * a.C_bw;
+  m.d_b = a.C_bw.transpose() * (b.p_w - a.p_w);
+  m.height = b.p_w.z();
+  m.height_prev = a.p_w.z();
+  return m;
+}
+
+PoseSample spiral(double t) {
+  PoseSample s;
+  s.C_bw = dcm_from_euler(0.1 * std::sin(0.3 * t), 0.08 * std::cos(0.2 * t), 0.4 * t);
+  s.p_w = Vec3(3.0 * std::cos(0.2 * t), 3.0 * std::sin(0.2 * t), 2.0 + 0.02 * t);
+  return s;
+}
+
+struct ChainRun {
+  std::vector<PoseSample> poses;
+  RecordingReporter reporter;
+};
+
+ChainRun run_chain(const Params& p, const PoseSample& initial, const std::vector<SlvMeasurement>& slv) {
+  ChainRun run;
+  SlvChainNode node;
+  EXPECT_TRUE(node.configure(p).is_ok());
+  RunContext ctx;
+  ctx.reporter = &run.reporter;
+  EXPECT_TRUE(node.start(ctx).is_ok());
+  RecordingEmitter em;
+  EXPECT_TRUE(node.consume(1, initial, em).is_ok());
+  for (const auto& m : slv) EXPECT_TRUE(node.consume(0, m, em).is_ok());
+  EXPECT_TRUE(node.finish(em).is_ok());
+  run.poses = em.all<PoseSample>();
+  return run;
+}
+
+TEST(SlvChainNode, NoiseFreeRelativeMeasurementsReproduceTheTruthPath) {
+  const auto path = truth(spiral, 60.0, 10.0);
+  std::vector<SlvMeasurement> slv;
+  for (std::size_t k = 1; k < path.size(); ++k) slv.push_back(relative_from_truth(path[k - 1], path[k]));
+  const ChainRun run = run_chain(chain_defaults(), path[0], slv);
+  ASSERT_EQ(run.poses.size(), slv.size());
+  for (std::size_t k = 0; k < run.poses.size(); ++k) {
+    EXPECT_EQ(run.poses[k].t, path[k + 1].t);
+    EXPECT_LT((run.poses[k].p_w - path[k + 1].p_w).norm(), 1e-9) << k;
+    EXPECT_LT(so3_log(run.poses[k].C_bw * path[k + 1].C_bw.transpose()).norm(), 1e-9) << k;
+  }
+  EXPECT_EQ(run.reporter.get("epochs_relative"), static_cast<std::int64_t>(slv.size()));
+  EXPECT_EQ(run.reporter.get("holds"), 0);
+}
+
+TEST(SlvChainNode, HoldsOnInvalidEpochsAndAppliesInitialErrors) {
+  const auto path = truth(spiral, 2.0, 10.0);
+  std::vector<SlvMeasurement> slv;
+  for (std::size_t k = 1; k < path.size(); ++k) slv.push_back(relative_from_truth(path[k - 1], path[k]));
+  slv[5].has_relative = false;  // identity changed at epoch 6
+  Params p = chain_defaults();
+  const Vec3 phi0 = Vec3(1.0, -2.0, 3.0) * kDegToRad, dp0(0.1, -0.2, 0.3);
+  p.set("initial_attitude_error", std::vector<double>{phi0.x(), phi0.y(), phi0.z()});
+  p.set("initial_position_error", std::vector<double>{dp0.x(), dp0.y(), dp0.z()});
+  const ChainRun run = run_chain(p, path[0], slv);
+  ASSERT_EQ(run.poses.size(), slv.size());
+  EXPECT_EQ(run.reporter.get("holds"), 1);
+  EXPECT_EQ(run.reporter.get("epochs_relative"), static_cast<std::int64_t>(slv.size()) - 1);
+  EXPECT_EQ(run.poses[5].t, slv[5].t);
+  EXPECT_EQ(run.poses[5].p_w, run.poses[4].p_w);  // held
+  EXPECT_EQ(run.poses[5].C_bw, run.poses[4].C_bw);
+  // From the start the chain carries the initial error: C_bw = Exp(phi0) C_bw_true, p = p_true + dp0 (with the
+  // attitude error rotating the later displacements). Epoch 0: one step from the erroneous start.
+  const Mat3 C0 = so3_exp(phi0) * path[0].C_bw;
+  const Vec3 p0 = path[0].p_w + dp0;
+  EXPECT_LT((run.poses[0].C_bw - C0 * slv[0].R_rel_b.transpose()).norm(), 1e-12);
+  Vec3 p1 = p0 + C0 * slv[0].d_b;
+  p1.z() = slv[0].height;
+  EXPECT_LT((run.poses[0].p_w - p1).norm(), 1e-12);
+  // The attitude error stays constant along the chain (it rotates with it): Exp(phi0) C_true at every epoch
+  // before the hold.
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_LT((run.poses[k].C_bw - so3_exp(phi0) * path[k + 1].C_bw).norm(), 1e-12) << k;
+  }
+  // SLV before the initial pose: counted, nothing emitted.
+  SlvChainNode node;
+  ASSERT_TRUE(node.configure(chain_defaults()).is_ok());
+  RecordingReporter rep;
+  RunContext ctx;
+  ctx.reporter = &rep;
+  ASSERT_TRUE(node.start(ctx).is_ok());
+  RecordingEmitter em;
+  ASSERT_TRUE(node.consume(0, slv[0], em).is_ok());
+  ASSERT_TRUE(node.finish(em).is_ok());
+  EXPECT_TRUE(em.samples.empty());
+  EXPECT_EQ(rep.get("slv_before_initial"), 1);
+}
+
+TEST(Pipeline, SimulatorSolverChainNoiseFreeFollowsTheTruth) {
+  // Simulator (no noise, no jitter, keep_segment) -> solver -> chain on a flight that stays on one node: the
+  // chain reproduces the truth at every epoch. Without jitter the frames fall on truth samples, so the analytic
+  // truth applies (with jitter the simulator's geodesic interpolation differs from it by ~1e-7 rad).
+  const auto poses = truth(slow_flight, 10.0);
+  Params sp = simulator_defaults();
+  sp.set("pixel_noise", 0.0);
+  sp.set("timestamp_jitter", 0.0);
+  sp.set("keep_segment", true);
+  const SimRun sim = run_simulator(sp, poses, 1);
+  ASSERT_GT(sim.obs.size(), 90u);
+  CrossLightSolverNode solver;
+  ASSERT_TRUE(solver.configure(solver_defaults()).is_ok());
+  RecordingReporter rep;
+  RunContext ctx;
+  ctx.reporter = &rep;
+  ASSERT_TRUE(solver.start(ctx).is_ok());
+  RecordingEmitter em;
+  for (const auto& o : sim.obs) ASSERT_TRUE(solver.consume(0, o, em).is_ok());
+  ASSERT_TRUE(solver.finish(em).is_ok());
+  const auto slv = em.all<SlvMeasurement>();
+  ASSERT_EQ(slv.size(), sim.obs.size());
+  EXPECT_EQ(rep.get("frames_absolute_only"), 1);  // only the first frame: one segment and node throughout
+  PoseSample first = slow_flight(to_seconds(slv[0].t));
+  first.t = slv[0].t;
+  const ChainRun run = run_chain(chain_defaults(), first, slv);
+  ASSERT_EQ(run.poses.size(), slv.size());
+  for (const PoseSample& est : run.poses) {
+    const PoseSample tru = slow_flight(to_seconds(est.t));
+    EXPECT_LT((est.p_w - tru.p_w).norm(), 1e-8);
+    EXPECT_LT(so3_log(est.C_bw * tru.C_bw.transpose()).norm(), 1e-8);
+  }
+}
+
+}  // namespace
+}  // namespace slvnav::cross_light
