@@ -1,0 +1,73 @@
+// Benchmarks of the cross-light hot paths: one simulated frame (segment selection over the 1 m grid + noise) and
+// one solver call (eqs 1-19 with the relative motion). Run with --benchmark_repetitions=10 for medians.
+#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_cross_light/random.hpp>
+#include <slvnav_cross_light/solver.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+namespace slvnav::cross_light {
+namespace {
+
+SensorConfig sensor_a() {
+  SensorConfig s;
+  if (!build_sensor(sensor_a_settings(), s)) std::abort();
+  return s;
+}
+
+std::vector<CameraPose> poses(const SensorConfig& sensor, double height) {
+  Rng rng(1);
+  std::vector<CameraPose> out;
+  for (int i = 0; i < 256; ++i) {
+    const Mat3 C_bw = dcm_from_euler(rng.uniform_symmetric(0.17), rng.uniform_symmetric(0.17),
+                                     rng.uniform_symmetric(kPi));
+    out.push_back(camera_pose_from_body(sensor, C_bw, Vec3(rng.uniform01(), rng.uniform01(), height)));
+  }
+  return out;
+}
+
+void BM_SimulateFrame(benchmark::State& state) {
+  const SensorConfig sensor = sensor_a();
+  const ForwardModel model(sensor, FloorPattern::grid(1.0));
+  const auto ps = poses(sensor, static_cast<double>(state.range(0)));
+  Rng rng(2);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    FrameFeatures f;
+    const FrameReason r = model.render(ps[i++ & 255], nullptr, f);
+    CrossLightObservation obs;
+    obs.p0_px = f.p0 + Vec2(rng.uniform_symmetric(0.5), rng.uniform_symmetric(0.5));
+    obs.p1_px = f.p1 + Vec2(rng.uniform_symmetric(0.5), rng.uniform_symmetric(0.5));
+    obs.p2_px = f.p2 + Vec2(rng.uniform_symmetric(0.5), rng.uniform_symmetric(0.5));
+    obs.origin_px = f.o + Vec2(rng.uniform_symmetric(0.5), rng.uniform_symmetric(0.5));
+    benchmark::DoNotOptimize(r);
+    benchmark::DoNotOptimize(obs);
+  }
+}
+BENCHMARK(BM_SimulateFrame)->Arg(1)->Arg(5)->Arg(10);
+
+void BM_SolveFrame(benchmark::State& state) {
+  const SensorConfig sensor = sensor_a();
+  CrossLightSolver solver(sensor);
+  CrossLightObservation obs;  // TV-A (math.md §8), same segment every frame: absolute + relative part
+  obs.p0_px = Vec2(363.988146054, 240.0);
+  obs.p1_px = Vec2(581.856099467, 460.005663128);
+  obs.p2_px = Vec2(302.173884266, 301.727966004);
+  obs.origin_px = Vec2(93.232899249, 183.484130157);
+  obs.segment = SegmentId{0, 0, 1};
+  obs.x_sign = -1;
+  SlvMeasurement m;
+  for (auto _ : state) {
+    ++obs.t;
+    benchmark::DoNotOptimize(solver.process(obs, m));
+    benchmark::DoNotOptimize(m);
+  }
+}
+BENCHMARK(BM_SolveFrame);
+
+}  // namespace
+}  // namespace slvnav::cross_light
+
+BENCHMARK_MAIN();
