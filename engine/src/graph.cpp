@@ -115,7 +115,7 @@ class PlanBuilder {
     }
     check_keys(root_,
                {"schema_version", "seed", "duration_s", "plugin_paths", "output", "scenario", "reference", "methods",
-                "description"},
+                "description", "definitions"},
                "the top level", diag_);
     top_level();
     scenario();

@@ -2,6 +2,7 @@
 //
 // File layout (all keys are checked; values carry units in their key names and are converted to SI here):
 //   schema_version: 1
+//   definitions: {...}            # free-form; a place for YAML anchors shared below
 //   seed: 42                      # base seed; every node derives its own stream from it and its name
 //   duration_s: 300               # optional crop of all streams (from the earliest sample)
 //   plugin_paths: [dir, ...]      # optional extra plugin folders or files, relative to this file
