@@ -428,3 +428,33 @@ TEST(Pipeline, SimulatorSolverChainNoiseFreeFollowsTheTruth) {
 
 }  // namespace
 }  // namespace slvnav::cross_light
+
+namespace slvnav::cross_light {
+namespace {
+
+std::int64_t identity_changes(bool keep) {
+  // A 1 m/s pass over the grid at 2 m with a slow yaw turn.
+  auto flight = [](double t) {
+    PoseSample s;
+    s.C_bw = dcm_from_euler(0.0, 0.0, 0.1 + 0.02 * t);
+    s.p_w = Vec3(0.2 + 1.0 * t, 0.3 + 0.3 * t, 2.0);
+    return s;
+  };
+  Params p = simulator_defaults();
+  p.set("keep_segment", keep);
+  const SimRun sim = run_simulator(p, truth(flight, 20.0), 4);
+  std::int64_t changes = 0;
+  for (std::size_t i = 1; i < sim.obs.size(); ++i) changes += sim.obs[i].segment != sim.obs[i - 1].segment;
+  EXPECT_GT(sim.obs.size(), 100u);
+  return changes;
+}
+
+TEST(SimulatorNode, KeepSegmentLengthensRelativeChains) {
+  const std::int64_t free_choice = identity_changes(false), kept = identity_changes(true);
+  std::printf("identity changes over 20 s: %lld with the pure largest-triangle rule, %lld with keep_segment\n",
+              static_cast<long long>(free_choice), static_cast<long long>(kept));
+  EXPECT_LT(kept, free_choice);
+}
+
+}  // namespace
+}  // namespace slvnav::cross_light
