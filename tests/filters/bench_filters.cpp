@@ -1,0 +1,96 @@
+// Benchmarks of the filter's hot paths: the 18-state time update, the 6-dim measurement update with the robust
+// Sage-Husa estimator, and the same update with stochastic cloning (24-state augmented covariance).
+// Report medians: bench_filters --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+#include <slvnav_filters/error_state_filter.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+namespace slvnav::filters {
+namespace {
+
+struct Setup {
+  ErrorTransition tr;
+  Linearization lin;
+  ErrorMatrix P0;
+  Setup() {
+    std::mt19937 gen(1);
+    std::normal_distribution<double> n(0.0, 1.0);
+    ErrorMatrix A;
+    for (int i = 0; i < 18; ++i)
+      for (int j = 0; j < 18; ++j) A(i, j) = n(gen);
+    P0 = 0.01 * A * A.transpose() + 1e-3 * ErrorMatrix::Identity();
+    tr.Phi = ErrorMatrix::Identity() + 0.01 * A;
+    tr.Qd = 1e-6 * ErrorMatrix::Identity();
+    lin.dim = 6;
+    for (int i = 0; i < 6; ++i) {
+      for (int j = 0; j < 18; ++j) lin.H(i, j) = n(gen);
+      for (int j = 0; j < 6; ++j) lin.H_clone(i, j) = n(gen);
+      lin.z(i) = 1e-3 * n(gen);
+      lin.R(i, i) = 1e-2;
+    }
+  }
+};
+
+ErrorStateFilter make(double beta) {
+  FilterConfig c;
+  c.noise.beta.fill(beta);
+  c.gate_probability = 1.0;  // every update takes the full path
+  ErrorStateFilter f;
+  (void)f.configure(c);
+  return f;
+}
+
+void BM_TimeUpdate18(benchmark::State& state) {
+  const Setup s;
+  ErrorStateFilter f = make(0.0);
+  (void)f.initialize(s.P0);
+  ErrorTransition tr = s.tr;
+  tr.Phi = ErrorMatrix::Identity() + 1e-4 * (s.tr.Phi - ErrorMatrix::Identity());  // keep P bounded
+  for (auto _ : state) {
+    f.predict(tr);
+    benchmark::DoNotOptimize(f.covariance().data());
+  }
+}
+BENCHMARK(BM_TimeUpdate18);
+
+void BM_MeasurementUpdate6Robust(benchmark::State& state) {
+  const Setup s;
+  ErrorStateFilter f = make(0.1);
+  ErrorVector dx;
+  for (auto _ : state) {
+    state.PauseTiming();
+    (void)f.initialize(s.P0);
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(f.update(s.lin, dx));
+    benchmark::DoNotOptimize(dx.data());
+  }
+}
+BENCHMARK(BM_MeasurementUpdate6Robust);
+
+void BM_MeasurementUpdate6RobustCloned(benchmark::State& state) {
+  const Setup s;
+  ErrorStateFilter f = make(0.1);
+  Linearization lin = s.lin;
+  lin.uses_clone = true;
+  lin.clone_after_update = true;
+  Linearization first;
+  first.clone_after_update = true;
+  ErrorVector dx;
+  for (auto _ : state) {
+    state.PauseTiming();
+    (void)f.initialize(s.P0);
+    f.update(first, dx);
+    f.predict(s.tr);
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(f.update(lin, dx));
+    benchmark::DoNotOptimize(dx.data());
+  }
+}
+BENCHMARK(BM_MeasurementUpdate6RobustCloned);
+
+}  // namespace
+}  // namespace slvnav::filters
+
+BENCHMARK_MAIN();

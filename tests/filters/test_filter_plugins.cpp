@@ -1,0 +1,107 @@
+// The three registered filter types: declared defaults, how beta is read, cross-parameter errors naming the
+// YAML key, and the counters and lock-out warning reported through the RunContext's Reporter.
+#include <slvnav_filters/filter_plugins.hpp>
+
+#include "param_defaults.hpp"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace slvnav::filters {
+namespace {
+
+using slvnav::test::params_from_defaults;
+
+class FakeReporter : public Reporter {
+ public:
+  void warn(const std::string& message) override { warnings.push_back(message); }
+  void count(const std::string& what, std::int64_t n) override { counts[what] += n; }
+  std::vector<std::string> warnings;
+  std::map<std::string, std::int64_t> counts;
+};
+
+TEST(FilterPlugins, DefaultsConfigureAndSetBetaPerKind) {
+  KalmanFilterPlugin kf;
+  ASSERT_TRUE(kf.configure(params_from_defaults(kKalmanFilterParams)).is_ok());
+  for (double b : kf.core().config().noise.beta) EXPECT_EQ(b, 0.0);
+  EXPECT_DOUBLE_EQ(kf.core().config().gate_probability, 0.999);
+  EXPECT_EQ(kf.core().config().noise.mode, EstimatorMode::kRobust);
+  EXPECT_EQ(kf.core().config().gate_order, GateOrder::kAfterAdapt);
+
+  SageHusaFilterPlugin sh;
+  ASSERT_TRUE(sh.configure(params_from_defaults(kSageHusaFilterParams)).is_ok());
+  for (double b : sh.core().config().noise.beta) EXPECT_DOUBLE_EQ(b, 0.1);
+
+  AdaptiveSageHusaFilterPlugin ash;
+  ASSERT_TRUE(ash.configure(params_from_defaults(kAdaptiveSageHusaFilterParams)).is_ok());
+  const ChannelArray paper = {0.1, 0.1, 0.1, 0.0, 0.0, 0.1};  // paper §4.2 / math.md §7
+  EXPECT_EQ(ash.core().config().noise.beta, paper);
+  EXPECT_DOUBLE_EQ(ash.core().gate_threshold(6), chi_square_quantile(6, 0.999));
+}
+
+TEST(FilterPlugins, CrossParameterErrorsNameTheKey) {
+  Params p = params_from_defaults(kSageHusaFilterParams);
+  p.set("u_min_factor", 10.0);
+  p.set("u_max_factor", 2.0);
+  SageHusaFilterPlugin sh;
+  const Status s = sh.configure(p);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("u_min_factor"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("u_max_factor"), std::string::npos) << s.message();
+
+  Params q = params_from_defaults(kAdaptiveSageHusaFilterParams);
+  q.set("noise_floor_sigma", std::vector<double>{0, 0, 0.5, 0, 0, 0});
+  q.set("noise_ceiling_sigma", std::vector<double>{0, 0, 0.1, 0, 0, 0});
+  AdaptiveSageHusaFilterPlugin ash;
+  const Status t = ash.configure(q);
+  ASSERT_FALSE(t.is_ok());
+  EXPECT_NE(t.message().find("noise_floor_sigma[2]"), std::string::npos) << t.message();
+}
+
+TEST(FilterPlugins, GateOffMeansNoThreshold) {
+  Params p = params_from_defaults(kKalmanFilterParams);
+  p.set("gate_probability", 1.0);
+  KalmanFilterPlugin kf;
+  ASSERT_TRUE(kf.configure(p).is_ok());
+  EXPECT_TRUE(std::isinf(kf.core().gate_threshold(6)));
+}
+
+TEST(FilterPlugins, LockoutIsWarnedAndCountersAreReported) {
+  Params p = params_from_defaults(kSageHusaFilterParams);
+  p.set("gate_order", std::string("before_adapt"));
+  SageHusaFilterPlugin sh;
+  ASSERT_TRUE(sh.configure(p).is_ok());
+  FakeReporter rep;
+  RunContext ctx;
+  ctx.reporter = &rep;
+  ASSERT_TRUE(sh.start(ctx).is_ok());
+  ErrorMatrix P0 = 1e-6 * ErrorMatrix::Identity();
+  ASSERT_TRUE(sh.initialize(P0).is_ok());
+  Linearization lin;
+  lin.dim = 3;
+  lin.H.block<3, 3>(0, 0).setIdentity();
+  lin.R.diagonal().head(3).setConstant(1e-8);  // U0 std 1e-4 against a true noise of 1e-2
+  std::mt19937 gen(1);
+  std::normal_distribution<double> n(0.0, 1e-2);
+  ErrorTransition still;
+  for (int k = 0; k < 120; ++k) {
+    sh.predict(still);
+    for (int i = 0; i < 3; ++i) lin.z(i) = n(gen);
+    ErrorVector dx;
+    sh.update(lin, dx);
+  }
+  sh.stop();
+  ASSERT_EQ(rep.warnings.size(), 1u);
+  EXPECT_NE(rep.warnings[0].find("10.1"), std::string::npos);
+  EXPECT_EQ(rep.counts["updates"], 120);
+  EXPECT_EQ(rep.counts["updates_rejected_gate"], sh.core().stats().rejected_gate);
+  EXPECT_GE(rep.counts["updates_rejected_gate"], 115);
+  EXPECT_EQ(rep.counts["updates_accepted"] + rep.counts["updates_rejected_gate"], 120);
+}
+
+}  // namespace
+}  // namespace slvnav::filters
