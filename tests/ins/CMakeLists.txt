@@ -1,1 +1,2 @@
 slvnav_add_test(test_ins_error_model SOURCES test_error_model.cpp LIBRARIES slvnav_ins_core)
+slvnav_add_test(test_ins_propagator SOURCES test_propagator.cpp LIBRARIES slvnav_ins_core)

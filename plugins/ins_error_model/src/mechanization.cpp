@@ -31,9 +31,11 @@ void strapdown_step(const MechanizationConfig& config, const ImuSample& a, const
   const Vec3 v0 = x.v_w;
   const Vec3 g_w = config.gravity_w(x.p_w.z() + h * v0.z());
   const Vec3 dv_specific = (T / 6.0) * (fw0 + 4.0 * fw_half + fw1);  // Simpson
-  const Vec3 v_pred = v0 + dv_specific + T * g_w;
-  const Vec3 coriolis = -2.0 * omega_ie.cross(0.5 * (v0 + v_pred));
-  const Vec3 v1 = v_pred + T * coriolis;
+  // Coriolis by Simpson as well, with v at the midpoint from the quadratic through fw0, fw_half, fw1 (its integral
+  // over the first half step is T/24 (5 fw0 + 8 fw_half - fw1)) and a predicted v at the end.
+  const Vec3 v_half = v0 + (T / 24.0) * (5.0 * fw0 + 8.0 * fw_half - fw1) + h * (g_w - 2.0 * omega_ie.cross(v0));
+  const Vec3 v_pred = v0 + dv_specific + T * (g_w - 2.0 * omega_ie.cross(v_half));
+  const Vec3 v1 = v0 + dv_specific + T * g_w - (T / 3.0) * omega_ie.cross(v0 + 4.0 * v_half + v_pred);
 
   const Vec3 acc0 = fw0 + g_w - 2.0 * omega_ie.cross(v0);
   const Vec3 acc1 = fw1 + g_w - 2.0 * omega_ie.cross(v1);
@@ -43,6 +45,8 @@ void strapdown_step(const MechanizationConfig& config, const ImuSample& a, const
   x.t = b.t;
 
   lin.dt = T;
+  lin.C_bw_start = C0;
+  lin.f_w_start = fw0;
   lin.C_bw_mid = C_half;
   lin.f_w_mid = fw_half;
   lin.C_bw_end = C1;

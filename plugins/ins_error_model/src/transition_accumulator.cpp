@@ -142,9 +142,33 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
   }
 }
 
+void TransitionAccumulator::add_magnus_correction(const StepLinearization& lin, double T, PhiBlocks& X) const {
+  // Fourth-order Magnus about the midpoint: Omega = F(t_mid) T - (T^3/12) [F(t_mid), F'(t_mid)] + O(T^5), with
+  // F' T = F(end) - F(start). Without it the frozen-F step misses, e.g., -(T^3/12) dS/dt in the (dP, phi) block,
+  // a per-step relative error of order omega T / 6. Only C_bw and f_w vary, so dF has blocks dC (phi,eps),
+  // (dv,nabla) and dS = -[df_w x] (dv,phi); the commutator's non-zero blocks follow.
+  const Mat3 A = -skew(params_.omega_ie_w);
+  const Mat3 S = -skew(lin.f_w_mid);
+  const Mat3& C = lin.C_bw_mid;
+  const Mat3 dC = lin.C_bw_end - lin.C_bw_start;
+  const Mat3 dS = -skew(lin.f_w_end - lin.f_w_start);
+  const double w = -T * T / 12.0;
+  const Mat3 AdC = A * dC;
+  const Mat3 SdC = S * dC - dS * C;
+  X.ab += w * AdC;
+  X.ar += w * (AdC + dC / params_.tau_g);
+  X.va += w * (2.0 * A * dS - dS * A);
+  X.vb += w * SdC;
+  X.vr += w * SdC;
+  X.vn += w * (2.0 * AdC + dC / params_.tau_a);
+  X.pa += w * dS;
+  X.pn += w * dC;
+}
+
 void TransitionAccumulator::add_step(const StepLinearization& lin, Timestamp t_end) {
   const double T = lin.dt;
-  const PhiBlocks X = taylor_phi(lin.C_bw_mid, lin.f_w_mid, T);
+  PhiBlocks X = taylor_phi(lin.C_bw_mid, lin.f_w_mid, T);
+  add_magnus_correction(lin, T, X);
 
   // Phi <- X Phi using X's block rows; the old rows are copied first because the update is in place.
   const Eigen::Matrix<double, 3, kErrorDim> Ra = Phi_.middleRows<3>(err::kAtt);
@@ -176,10 +200,12 @@ ErrorTransition TransitionAccumulator::peek() const {
   out.Phi = Phi_;
   out.Qd.setZero();
   if (steps_ == 0) return out;
+  // The per-step products leave rounding-level asymmetry; filters get an exactly symmetric Qd.
   if (method_ == QdMethod::kVanLoan) {
     for (int i = 0; i < 5; ++i)
       for (int j = 0; j < 5; ++j)
-        out.Qd.block<3, 3>(kActToFull[i], kActToFull[j]) = Qd_.block<3, 3>(3 * i, 3 * j);
+        out.Qd.block<3, 3>(kActToFull[i], kActToFull[j]) =
+            0.5 * (Qd_.block<3, 3>(3 * i, 3 * j) + Qd_.block<3, 3>(3 * j, 3 * i).transpose());
   } else {
     const double T = to_seconds(t_to_ - t_from_);
     const ErrorMatrix F = system_matrix(params_, C_last_, f_last_);

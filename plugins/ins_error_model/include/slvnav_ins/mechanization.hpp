@@ -9,11 +9,13 @@
 // NavState::bias_gyro / bias_accel. Scheme (local errors for smooth inputs):
 //   * attitude: C(t+T) = Exp(-omega_ie T) C(t) Exp(theta), exact split of the two rotations (omega_ie is constant);
 //     theta = (w_a + w_b) T/2 + (w_a x w_b) T^2/12, the rotation vector of a linearly varying rate to third order
-//     (integrated Bortz equation; the cross term is the coning correction). Local error O(T^4) or better.
+//     (integrated Bortz equation; the cross term is the coning correction).
 //   * velocity: Simpson's rule on C(s) f(s) with the attitude at the midpoint (same formula at T/2): O(T^5);
-//     gravity at the midpoint height; Coriolis with the mean of v(t) and a predicted v(t+T): O(T^3).
+//     gravity at the midpoint height; Coriolis by Simpson with a midpoint velocity from the quadratic through
+//     the three C f values and a predicted end velocity: O(T^4) (terms in omega_ie^2 T^3 aside).
 //   * position: trapezoid with the Euler-Maclaurin end correction -T^2/12 (a(t+T) - a(t)): O(T^5).
-// Globally third order in T for smooth motion (tests/ins checks >= 2nd order by halving the step).
+// Measured globally fourth order in T on the engine's (linear) input model (tests/ins halves the step: errors
+// fall 16x). On real, smoothly varying rates the linear input model itself limits the result to second order.
 #pragma once
 
 #include <slvnav/earth_model.hpp>
@@ -38,10 +40,12 @@ struct MechanizationConfig {
   double gravity_gradient() const { return normal_gravity ? 3.086e-6 : 0.0; }
 };
 
-/// What one step hands to the error model: the linearisation point at the step's midpoint (used for F) and at
-/// its end (used by the paper's Q_d, which evaluates F(t_k)).
+/// What one step hands to the error model: the linearisation point at the step's start, midpoint and end (F at
+/// the midpoint, its change over the step for the Magnus correction; the paper's Q_d evaluates F(t_k) at the end).
 struct StepLinearization {
   double dt = 0.0;                  ///< s
+  Mat3 C_bw_start = Mat3::Identity();
+  Vec3 f_w_start = Vec3::Zero();    ///< C_bw f^b at the start, bias-compensated, m/s^2
   Mat3 C_bw_mid = Mat3::Identity();
   Vec3 f_w_mid = Vec3::Zero();      ///< C_bw f^b at the midpoint, bias-compensated, m/s^2
   Mat3 C_bw_end = Mat3::Identity();

@@ -4,12 +4,14 @@
 //
 // Scheme (README "Transition"): per IMU step k of length T, F_k is evaluated at the step's midpoint (C_bw and
 // f_w from the mechanization), held constant over the step, and
-//   Phi_k = sum_{n=0..4} (F_k T)^n / n!                                (block-wise, only non-zero blocks)
+//   Phi_k = sum_{n=0..4} (F_k T)^n / n! - (T^2/12) [F_k, F_end - F_start]   (block-wise, non-zero blocks only)
 //   Qd_k  = (T/6) [Qc + 4 Phi_k(T/2) Qc Phi_k(T/2)^T + Phi_k Qc Phi_k^T]  (Simpson on the Van Loan integral)
 //   Phi_acc <- Phi_k Phi_acc,  Qd_acc <- Phi_k Qd_acc Phi_k^T + Qd_k.
 // The chain eps -> phi -> v -> P is nilpotent (longest path three edges), so third order already holds every
 // leading term; the fourth keeps the Markov-decay corrections (T/T_g) of the eps_r -> P column. The dropped
-// terms carry (T/T_g)^2, omega_ie T or the gravity gradient: below 1e-10 absolute even at T = 0.1 s. Simpson is exact for the cubic parts
+// terms carry (T/T_g)^2, omega_ie T or the gravity gradient: below 1e-10 absolute even at T = 0.1 s. The
+// commutator is the fourth-order Magnus term for F varying within the step (attitude and specific force change);
+// without it the per-step relative error in blocks such as (dP, phi) is about omega T / 6. Simpson is exact for the cubic parts
 // of the integrand, which include every leading term but the (v, P) -> P ones, whose share of an accumulated Qd
 // falls as 1/N^4 with the number N of steps. Simpson's Qd_k Phi_k Qc Phi_k^T term is folded into the propagation
 // (Qd_acc + T/6 Qc), so one step costs one extra product with Phi_k(T/2).
@@ -61,6 +63,7 @@ class TransitionAccumulator {
 
  private:
   void propagate_qd(const PhiBlocks& X, double T, const PhiBlocks& X_half);
+  void add_magnus_correction(const StepLinearization& lin, double T, PhiBlocks& X) const;
 
   ErrorModelParams params_;
   QdMethod method_ = QdMethod::kVanLoan;
