@@ -1,0 +1,217 @@
+// relative_pose_paper against math.md §5.5 (TV-D, poses of TV-C) and its epoch bookkeeping.
+#include <slvnav_slv_models/relative_pose_paper.hpp>
+
+#include "param_defaults.hpp"
+
+#include <gtest/gtest.h>
+
+namespace slvnav::slv_models {
+namespace {
+
+using slvnav::test::params_from_defaults;
+
+constexpr Timestamp kT0 = 1'000'000'000, kT1 = 1'100'000'000;
+
+struct TvD {
+  NavState prev, truth_k, predicted;
+  SlvMeasurement meas;
+  Vec3 phi{0.2 * kDegToRad, -0.1 * kDegToRad, 0.5 * kDegToRad};
+  Vec3 dP{0.03, -0.02, 0.05};
+  TvD() {
+    prev.t = kT0;
+    prev.C_bw = dcm_from_euler(-3.0 * kDegToRad, 4.0 * kDegToRad, 30.0 * kDegToRad);
+    prev.p_w = Vec3(0.37, 0.21, 2.5);
+    truth_k.t = kT1;
+    truth_k.C_bw = dcm_from_euler(-2.9 * kDegToRad, 3.8 * kDegToRad, 30.5 * kDegToRad);
+    truth_k.p_w = Vec3(0.36, 0.18, 2.49);
+    // INS at k with the TV-D errors: C_bw_est = Exp(phi) C_bw (math.md §4 convention), p_est = p + dP.
+    predicted = truth_k;
+    predicted.C_bw = so3_exp(phi) * truth_k.C_bw;
+    predicted.p_w = truth_k.p_w + dP;
+    // Noise-free SLV relative motion (math.md §2.7-2.8, camera at the body origin).
+    meas.t = kT1;
+    meas.segment = SegmentId{0, 0, 1};
+    meas.has_relative = true;
+    meas.t_prev = kT0;
+    meas.R_rel_b = truth_k.C_bw.transpose() * prev.C_bw;
+    meas.d_b = prev.C_bw.transpose() * (truth_k.p_w - prev.p_w);
+    meas.height = 2.49;
+    meas.height_prev = 2.5;
+  }
+  SlvMeasurement first_frame() const {
+    SlvMeasurement m;
+    m.t = kT0;
+    m.segment = meas.segment;
+    m.height = 2.5;
+    return m;
+  }
+};
+
+RelativePosePaperModel configured(bool frame_fix) {
+  Params p = params_from_defaults(kRelativePosePaperParams);
+  p.set("frame_fix", frame_fix);
+  RelativePosePaperModel model;
+  EXPECT_TRUE(model.configure(p).is_ok());
+  EXPECT_TRUE(model.start(RunContext{}).is_ok());
+  return model;
+}
+
+// Runs the first epoch (no relative data) and the TV-D epoch.
+bool run_tvd(RelativePosePaperModel& model, const TvD& tv, Linearization& lin, const char** reason) {
+  Linearization unused;
+  const Sample first = tv.first_frame();
+  EXPECT_FALSE(model.linearize(first, tv.prev, unused, reason));
+  EXPECT_STREQ(*reason, "no_relative");
+  model.on_corrected(first, tv.prev, UpdateResult{});
+  return model.linearize(Sample(tv.meas), tv.predicted, lin, reason);
+}
+
+Eigen::Matrix<double, 18, 1> tvd_state(const TvD& tv) {
+  ErrorVector x = ErrorVector::Zero();
+  x.segment<3>(err::kAtt) = tv.phi;
+  x.segment<3>(err::kPos) = tv.dP;
+  return x;
+}
+
+TEST(RelativePosePaper, TvcInputsMatchPrintedValues) {
+  const TvD tv;
+  Mat3 R_b;
+  R_b << 0.999956007, 0.008512869, 0.003938928, -0.0085174, 0.999963082, 0.001135004, -0.003929121, -0.001168503,
+      0.999991598;
+  EXPECT_LT((tv.meas.R_rel_b - R_b).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((tv.meas.d_b - Vec3(-0.022905054, -0.020343546, -0.012708211)).cwiseAbs().maxCoeff(), 1e-9);
+  Mat3 C_ins;
+  C_ins << 0.855394609, -0.517167053, 0.028953441, 0.514131865, 0.854515585, 0.073969857, -0.062995939,
+      -0.04838753, 0.996840087;
+  EXPECT_LT((tv.predicted.C_bw - C_ins).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(RelativePosePaper, TvdResidualsAndFrameFixedH) {
+  const TvD tv;
+  RelativePosePaperModel model = configured(true);
+  Linearization lin;
+  const char* reason = nullptr;
+  ASSERT_TRUE(run_tvd(model, tv, lin, &reason)) << reason;
+  ASSERT_EQ(lin.dim, 6);
+  const Vec3 z_r = lin.z.head<3>(), z_t = lin.z.tail<3>();
+  EXPECT_LT((z_r - Vec3(0.000769409, -0.001859463, 0.004335518)).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((z_t - Vec3(0.01245401, -0.034944979, 0.049231555)).cwiseAbs().maxCoeff(), 1e-8);
+  // World-frame variant: C_bw_INS(k) z_r = 1/2 phi.
+  const Vec3 z_r_w = tv.predicted.C_bw * z_r;
+  EXPECT_LT((z_r_w - Vec3(0.001745329, -0.000872665, 0.004363323)).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((z_r_w - 0.5 * tv.phi).norm(), 1e-12);
+  // With the frame fix, H x reproduces z (exactly here: Exp(-phi) phi = phi, and the previous epoch is exact).
+  const Linearization::Vector Hx = lin.H * tvd_state(tv);
+  EXPECT_LT((Hx - lin.z).norm(), 1e-12);
+  EXPECT_FALSE(lin.uses_clone);
+  EXPECT_FALSE(lin.clone_after_update);
+}
+
+TEST(RelativePosePaper, PaperHalfIdentityGivesThePrintedWrongValue) {
+  const TvD tv;
+  RelativePosePaperModel model = configured(false);
+  Linearization lin;
+  const char* reason = nullptr;
+  ASSERT_TRUE(run_tvd(model, tv, lin, &reason));
+  // The residual is the same; only H differs. The paper's 1/2 I predicts 1/2 phi, which is not z_r at 30 deg yaw.
+  EXPECT_LT((lin.z.head<3>() - Vec3(0.000769409, -0.001859463, 0.004335518)).cwiseAbs().maxCoeff(), 1e-9);
+  const Linearization::Vector Hx = lin.H * tvd_state(tv);
+  EXPECT_LT((Hx.head<3>() - Vec3(0.001745329, -0.000872665, 0.004363323)).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_GT((Hx.head<3>() - lin.z.head<3>()).norm(), 1e-3);
+  EXPECT_LT((Hx.tail<3>() - lin.z.tail<3>()).norm(), 1e-12);  // the translation block is right as printed
+}
+
+TEST(RelativePosePaper, HeightComesFromTheSlvAtPreviousEpoch) {
+  TvD tv;
+  tv.prev.p_w.z() = 3.7;  // a drifted INS height at k-1 must not matter: P'_{k-1} takes height_prev (§5.3)
+  RelativePosePaperModel model = configured(true);
+  Linearization lin;
+  const char* reason = nullptr;
+  ASSERT_TRUE(run_tvd(model, tv, lin, &reason));
+  EXPECT_LT((lin.z.tail<3>() - Vec3(0.01245401, -0.034944979, 0.049231555)).cwiseAbs().maxCoeff(), 1e-8);
+}
+
+TEST(RelativePosePaper, NominalRIsThePapersRConverted) {
+  const RelativePosePaperModel model = configured(true);
+  const Linearization::Matrix& R = model.nominal_R();
+  const double r0 = 0.5 * 0.3 * kDegToRad, r1 = 0.5 * 1.5 * kDegToRad;
+  EXPECT_NEAR(R(0, 0), r0 * r0, 1e-20);
+  EXPECT_NEAR(R(0, 0), 6.854e-6, 0.5e-9);  // TV-F's U_{k-1}
+  EXPECT_NEAR(R(1, 1), r1 * r1, 1e-20);
+  EXPECT_NEAR(R(2, 2), 1.71347e-4, 0.5e-9);
+  EXPECT_NEAR(R(3, 3), 9e-6, 1e-20);
+  EXPECT_NEAR(R(4, 4), 9e-6, 1e-20);
+  EXPECT_NEAR(R(5, 5), 4.9e-5, 1e-20);
+  EXPECT_EQ((R - Linearization::Matrix(R.diagonal().asDiagonal())).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(RelativePosePaper, EpochBookkeeping) {
+  const TvD tv;
+  const char* reason = nullptr;
+  Linearization lin;
+  {  // no epoch remembered yet
+    RelativePosePaperModel model = configured(true);
+    EXPECT_FALSE(model.linearize(Sample(tv.meas), tv.predicted, lin, &reason));
+    EXPECT_STREQ(reason, "no_previous_epoch");
+  }
+  {  // the solver's k-1 is not the epoch this model holds (a frame it never saw)
+    RelativePosePaperModel model = configured(true);
+    model.on_corrected(Sample(tv.first_frame()), tv.prev, UpdateResult{});
+    SlvMeasurement m = tv.meas;
+    m.t_prev = kT0 + 50'000'000;
+    EXPECT_FALSE(model.linearize(Sample(m), tv.predicted, lin, &reason));
+    EXPECT_STREQ(reason, "no_previous_epoch");
+    // ... and the failed epoch becomes the new k-1, so the next frame pairs with it.
+    SlvMeasurement next = tv.meas;
+    next.t = kT1 + 100'000'000;
+    next.t_prev = kT1;
+    EXPECT_TRUE(model.linearize(Sample(next), tv.predicted, lin, &reason)) << reason;
+  }
+  {  // same t_prev but another segment
+    RelativePosePaperModel model = configured(true);
+    model.on_corrected(Sample(tv.first_frame()), tv.prev, UpdateResult{});
+    SlvMeasurement m = tv.meas;
+    m.segment.node = 2;
+    EXPECT_FALSE(model.linearize(Sample(m), tv.predicted, lin, &reason));
+    EXPECT_STREQ(reason, "segment_changed");
+  }
+  {  // a frame the solver skipped: k pairs with the last valid epoch j when t_prev == j
+    RelativePosePaperModel model = configured(true);
+    model.on_corrected(Sample(tv.first_frame()), tv.prev, UpdateResult{});
+    SlvMeasurement m = tv.meas;
+    m.t = kT1 + 200'000'000;  // two frames later, t_prev still kT0
+    EXPECT_TRUE(model.linearize(Sample(m), tv.predicted, lin, &reason)) << reason;
+  }
+  {  // a gate-rejected update still moves k-1 to this epoch (corrected == predicted then)
+    RelativePosePaperModel model = configured(true);
+    ASSERT_TRUE(run_tvd(model, tv, lin, &reason));
+    UpdateResult rejected;
+    rejected.reason = "gate";
+    model.on_corrected(Sample(tv.meas), tv.predicted, rejected);
+    SlvMeasurement next = tv.meas;
+    next.t = kT1 + 100'000'000;
+    next.t_prev = kT1;
+    next.R_rel_b = Mat3::Identity();
+    next.d_b.setZero();
+    next.height_prev = tv.predicted.p_w.z();
+    EXPECT_TRUE(model.linearize(Sample(next), tv.predicted, lin, &reason));
+    EXPECT_LT(lin.z.norm(), 1e-15);  // same state at both epochs, no motion measured
+  }
+  {  // other sample kinds are refused
+    RelativePosePaperModel model = configured(true);
+    EXPECT_FALSE(model.linearize(Sample(ImuSample{}), tv.predicted, lin, &reason));
+    EXPECT_STREQ(reason, "wrong_sample");
+  }
+}
+
+TEST(RelativePosePaper, ConfigureRejectsZeroSigma) {
+  Params p = params_from_defaults(kRelativePosePaperParams);
+  p.set("translation_sigma", std::vector<double>{0.003, 0.0, 0.007});
+  RelativePosePaperModel model;
+  const Status s = model.configure(p);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("translation_sigma_mm[1]"), std::string::npos) << s.message();
+}
+
+}  // namespace
+}  // namespace slvnav::slv_models
