@@ -1,0 +1,51 @@
+// The built module exports a manifest with the three types, their ports and parameter schemas.
+#include <slvnav/register.hpp>
+
+#include <gtest/gtest.h>
+
+#include <dlfcn.h>
+
+#include <cstring>
+#include <string>
+
+namespace {
+
+TEST(Manifest, ModuleExportsTheThreeTypes) {
+  const std::string path = std::string(SLVNAV_BINARY_DIR) + "/plugins/slvnav_cross_light.so";
+  void* lib = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  ASSERT_NE(lib, nullptr) << dlerror();
+  using AbiFn = slvnav::abi::AbiInfo (*)();
+  using ManifestFn = const slvnav::abi::Manifest* (*)();
+  auto abi = reinterpret_cast<AbiFn>(dlsym(lib, "slvnav_plugin_abi"));
+  auto manifest_fn = reinterpret_cast<ManifestFn>(dlsym(lib, "slvnav_plugin_manifest"));
+  ASSERT_NE(abi, nullptr);
+  ASSERT_NE(manifest_fn, nullptr);
+  EXPECT_EQ(abi().abi_version, static_cast<std::uint32_t>(SLVNAV_ABI_VERSION));
+  const slvnav::abi::Manifest* m = manifest_fn();
+  ASSERT_EQ(m->entry_count, 3u);
+  EXPECT_STREQ(m->fingerprint, SLVNAV_BUILD_FINGERPRINT);
+  const char* names[] = {"cross_light_simulator", "cross_light_solver", "slv_chain"};
+  const std::uint32_t inputs[] = {1, 1, 2}, params[] = {14 + 8, 14 + 1, 2};
+  for (int i = 0; i < 3; ++i) {
+    const slvnav::abi::Entry& e = m->entries[i];
+    EXPECT_STREQ(e.type_name, names[i]);
+    EXPECT_EQ(e.role, slvnav::Role::kSource);
+    EXPECT_EQ(e.input_count, inputs[i]);
+    EXPECT_EQ(e.output_count, 1u);
+    EXPECT_EQ(e.param_count, params[i]);
+    for (std::uint32_t k = 0; k < e.param_count; ++k) {
+      ASSERT_NE(e.params[k].name, nullptr);
+      ASSERT_NE(e.params[k].default_value, nullptr) << e.params[k].name;  // every parameter has a default
+    }
+    slvnav::Plugin* p = e.create();
+    ASSERT_NE(p, nullptr);
+    e.destroy(p);
+  }
+  EXPECT_STREQ(m->entries[0].inputs[0].name, "truth");
+  EXPECT_EQ(m->entries[0].outputs[0].kind, slvnav::SampleKind::kCrossLight);
+  EXPECT_EQ(m->entries[1].outputs[0].kind, slvnav::SampleKind::kSlv);
+  EXPECT_STREQ(m->entries[2].inputs[1].name, "initial");
+  dlclose(lib);
+}
+
+}  // namespace
