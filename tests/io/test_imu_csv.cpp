@@ -110,6 +110,21 @@ TEST(ImuCsv, GenericWithoutSkippingTheHeaderSaysWhy) {
   EXPECT_TRUE(emitter.samples.empty());
 }
 
+TEST(ImuCsv, GenericRowShorterThanTheMapIsAnError) {
+  Params p;
+  p.set("path", data_path("generic_imu.csv"));
+  p.set("format", std::string("generic"));
+  p.set("columns", std::string("t=3,gx=6,gy=5,gz=4,ax=0,ay=1,az=8"));  // the file has 8 columns, 0..7
+  p.set("time_unit", std::string("ms"));
+  p.set("skip_header_lines", std::int64_t{1});
+  ImuCsvSource source;
+  RecordingReporter reporter;
+  RecordingEmitter emitter;
+  const Status s = testing::run_source(source, p, reporter, emitter);
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.message(), data_path("generic_imu.csv") + ":2: expected at least 9 columns, found 8");
+}
+
 TEST(ImuCsv, GenericColumnMapErrorsNameTheKey) {
   struct Case {
     const char* columns;
