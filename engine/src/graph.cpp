@@ -160,6 +160,7 @@ class PlanBuilder {
       ScenarioNode node;
       node.name = e.key;
       node.seed = derive_seed(plan_.seed, e.key);
+      node.mark = e.key_mark;
       if (e.key.find('.') != std::string::npos) diag_.error(e.key_mark, "node name '" + e.key + "' must not contain '.'");
       if (!e.value.is_map()) {
         diag_.error(e.value.mark, "scenario node '" + e.key + "' must be a map with 'type'");
@@ -388,6 +389,7 @@ class PlanBuilder {
       return;
     }
     check_keys(*prop, {"type", "params"}, where + " propagator", diag_);
+    spec.propagator_mark = prop->mark;
     spec.propagator = resolve_type(*prop, Role::kPropagator, where, registry_, diag_);
     if (spec.propagator)
       spec.propagator_params = check_params(prop->find("params"), prop->mark, spec.propagator->type_name,
@@ -414,6 +416,7 @@ class PlanBuilder {
         diag_.error(filter->mark, where + ": 'filter' must be a map {type, params}");
       } else {
         check_keys(*filter, {"type", "params"}, where + " filter", diag_);
+        spec.filter_mark = filter->mark;
         spec.filter = resolve_type(*filter, Role::kFilter, where, registry_, diag_);
         if (spec.filter)
           spec.filter_params = check_params(filter->find("params"), filter->mark, spec.filter->type_name,
@@ -475,6 +478,7 @@ class PlanBuilder {
                                                         "models: " + join(registry_.type_names(Role::kMeasurementModel)) + ")");
     } else {
       check_keys(*model, {"type", "params"}, where + " aiding model", diag_);
+      aid.model_mark = model->mark;
       aid.model = resolve_type(*model, Role::kMeasurementModel, where + " aiding model", registry_, diag_);
       if (aid.model)
         aid.model_params = check_params(model->find("params"), model->mark, aid.model->type_name, aid.model->params(),
@@ -507,6 +511,29 @@ class PlanBuilder {
 };
 
 }  // namespace
+
+void configure_check(const RunPlan& plan, const PluginRegistry& registry) {
+  Diagnostics diag;
+  auto check = [&](const PluginType* type, const Params& params, const Mark& mark, const std::string& who) {
+    if (type == nullptr) return;
+    try {
+      std::shared_ptr<Plugin> p = registry.create(*type, who);
+      const Status s = p->configure(params);
+      if (!s.is_ok()) diag.error(mark, who + " (" + type->type_name + "): " + s.message());
+    } catch (const std::exception& e) {
+      diag.error(mark, who + " (" + type->type_name + "): configure failed: " + e.what());
+    }
+  };
+  for (const auto& n : plan.nodes) check(n.type, n.params, n.mark, "scenario node '" + n.name + "'");
+  for (const auto& m : plan.methods) {
+    check(m.propagator, m.propagator_params, m.propagator_mark, "method '" + m.name + "' propagator");
+    check(m.filter, m.filter_params, m.filter_mark, "method '" + m.name + "' filter");
+    for (std::size_t k = 0; k < m.aiding.size(); ++k)
+      check(m.aiding[k].model, m.aiding[k].model_params, m.aiding[k].model_mark,
+            "method '" + m.name + "' aiding[" + std::to_string(k) + "] model");
+  }
+  if (!diag.empty()) throw ConfigError(diag);
+}
 
 RunPlan build_plan_from_tree(const ConfigNode& root, const std::string& file, const PluginRegistry& registry) {
   return PlanBuilder(root, file, registry).build();

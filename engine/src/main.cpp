@@ -158,6 +158,7 @@ int cmd_plugins(const Options& o) {
 int cmd_run(const Options& o) {
   PluginRegistry reg = make_registry(o);
   const RunPlan plan = build_plan(o.file, reg);
+  configure_check(plan, reg);
   if (o.command == "validate") {
     std::cout << o.file << ": ok (" << plan.nodes.size() << " scenario nodes, " << plan.methods.size() << " methods)\n";
     return kExitOk;

@@ -62,7 +62,8 @@ TEST(Graph, EveryInvalidFixtureProducesItsMessages) {
     ASSERT_FALSE(expects.empty()) << path << " states no expected message";
     PluginRegistry r = testing::test_registry();
     try {
-      build_plan(path, r);
+      const RunPlan plan = build_plan(path, r);
+      configure_check(plan, r);
       ADD_FAILURE() << path << ": accepted, but it is invalid";
     } catch (const ConfigError& e) {
       const std::string text = e.diagnostics().str();
@@ -73,7 +74,7 @@ TEST(Graph, EveryInvalidFixtureProducesItsMessages) {
     }
     ++checked;
   }
-  EXPECT_GE(checked, 14);
+  EXPECT_GE(checked, 15);
 }
 
 }  // namespace

@@ -47,6 +47,7 @@ struct ScenarioNode {
   std::string name;
   const PluginType* type = nullptr;
   Params params;
+  Mark mark;  ///< where the node is written, for errors its plugin reports from configure()
   std::vector<ChannelRef> inputs;  ///< one per declared input port
   std::uint64_t seed = 0;
 };
@@ -56,6 +57,7 @@ struct AidingSpec {
   ChannelRef channel;
   const PluginType* model = nullptr;
   Params model_params;
+  Mark model_mark;
   double latency_s = 0.0;
 };
 
@@ -73,10 +75,12 @@ struct MethodSpec {
   ChannelRef pose_channel;
   const PluginType* propagator = nullptr;
   Params propagator_params;
+  Mark propagator_mark;
   ChannelRef imu;
   InitialStateSpec initial;
   const PluginType* filter = nullptr;
   Params filter_params;
+  Mark filter_mark;
   double time_update_interval_s = 0.1;
   std::vector<AidingSpec> aiding;
 };
@@ -107,5 +111,10 @@ RunPlan build_plan_from_tree(const ConfigNode& root, const std::string& file, co
 std::uint64_t derive_seed(std::uint64_t base, const std::string& name);
 
 std::uint64_t fnv1a64(const std::string& text);
+
+/// The second stage of validation (`slvnav validate`, and before every run): creates each plugin of the plan and
+/// calls configure() only, so that cross-parameter checks inside plugins are reported as configuration errors
+/// (exit 2) with the node's file:line:col. Throws ConfigError with every failure found.
+void configure_check(const RunPlan& plan, const PluginRegistry& registry);
 
 }  // namespace slvnav::engine
