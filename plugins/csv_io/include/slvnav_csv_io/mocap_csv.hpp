@@ -1,12 +1,13 @@
 // mocap_csv: a MeasurementSource without inputs that replays a motion-capture / ground-truth pose file (EuRoC
 // state_groundtruth_estimate0, OpenVINS vicon2gt, TUM, or a generic CSV with a column map) on its port "pose".
 //
-// Lifecycle as imu_csv (imu_csv.hpp). Frames (math.md §0 conventions, C_xy maps x -> y): the file gives the pose of the sensor frame S in the world frame w
-// (EuRoC's R): position p_w of S's origin, and a Hamilton quaternion q_RS whose rotation matrix is C_sw (S -> w),
-// normalised on read. With sensor_to_body C_sb (v_b = C_sb v_s, the same matrix as imu_csv's) the emitted body
-// attitude is C_bw = C_sw * C_bs, C_bs = C_sb^T; the body origin is S's origin (no lever arm); velocity stays in w;
-// gyro/accel biases given in S are rotated into b (bias_b = C_sb bias_s). PoseSample::flags says which of velocity
-// (kHasVelocity) and biases (kHasBias) the format carries.
+// Lifecycle as imu_csv (imu_csv.hpp). Frames (math.md §0: C_xy maps x -> y): the file gives the pose of the
+// sensor frame S in the world frame w (EuRoC's R): position p_w of S's origin, and a Hamilton quaternion q_RS
+// whose rotation matrix is C_sw (S -> w), normalised on read. With sensor_to_body C_sb (v_b = C_sb v_s, the same
+// matrix as imu_csv's) the emitted body attitude is C_bw = C_sw * C_bs, C_bs = C_sb^T; the body origin is S's
+// origin (no lever arm); velocity stays in w; gyro/accel biases given in S are rotated into b
+// (bias_b = C_sb bias_s). PoseSample::flags says which of velocity (kHasVelocity) and biases (kHasBias) the format
+// carries.
 #pragma once
 
 #include <slvnav_csv_io/csv_table.hpp>
