@@ -58,11 +58,10 @@ BENCHMARK(BM_TimeUpdate18);
 void BM_MeasurementUpdate6Robust(benchmark::State& state) {
   const Setup s;
   ErrorStateFilter f = make(0.1);
+  (void)f.initialize(s.P0);
   ErrorVector dx;
+  // Repeated updates of one filter: P and U evolve, the work per update (flops, branches) does not.
   for (auto _ : state) {
-    state.PauseTiming();
-    (void)f.initialize(s.P0);
-    state.ResumeTiming();
     benchmark::DoNotOptimize(f.update(s.lin, dx));
     benchmark::DoNotOptimize(dx.data());
   }
@@ -78,12 +77,11 @@ void BM_MeasurementUpdate6RobustCloned(benchmark::State& state) {
   Linearization first;
   first.clone_after_update = true;
   ErrorVector dx;
+  (void)f.initialize(s.P0);
+  f.update(first, dx);
+  f.predict(s.tr);
+  // Each update uses the clone and re-clones, as a relative model with cloning does at every epoch.
   for (auto _ : state) {
-    state.PauseTiming();
-    (void)f.initialize(s.P0);
-    f.update(first, dx);
-    f.predict(s.tr);
-    state.ResumeTiming();
     benchmark::DoNotOptimize(f.update(lin, dx));
     benchmark::DoNotOptimize(dx.data());
   }
