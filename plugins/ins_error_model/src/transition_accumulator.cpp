@@ -27,9 +27,23 @@ void TransitionAccumulator::reset(Timestamp t) {
   Qd_.setZero();
 }
 
-PhiBlocks TransitionAccumulator::taylor_phi(const Mat3& C, const Vec3& f_w, double tau) const {
-  // Block powers of F (eqs 22-25) to fourth order; see the header for what the truncation drops.
+namespace {
+
+// The fifteen 3x3 blocks of PhiBlocks in one array, so that powers of F can be combined generically.
+constexpr int kBlocks = 15;
+Mat3 PhiBlocks::* const kMembers[kBlocks] = {&PhiBlocks::aa, &PhiBlocks::ab, &PhiBlocks::ar, &PhiBlocks::va,
+                                             &PhiBlocks::vv, &PhiBlocks::vp, &PhiBlocks::vb, &PhiBlocks::vr,
+                                             &PhiBlocks::vn, &PhiBlocks::pa, &PhiBlocks::pv, &PhiBlocks::pp,
+                                             &PhiBlocks::pb, &PhiBlocks::pr, &PhiBlocks::pn};
+
+}  // namespace
+
+void TransitionAccumulator::taylor_phi_pair(const Mat3& C, const Vec3& f_w, double tau1, double tau2,
+                                            PhiBlocks& X1, PhiBlocks* X2) const {
+  // Block powers of F (eqs 22-25) to fourth order, computed once and evaluated at two step lengths; see the
+  // header for what the truncation drops. F1..F4 hold the blocks of F^n (row dP of F^n is row dv of F^(n-1)).
   const Mat3 I = Mat3::Identity();
+  const Mat3 Z = Mat3::Zero();
   const Mat3 A = -skew(params_.omega_ie_w);
   const Mat3 S = -skew(f_w);
   Mat3 K = Mat3::Zero();
@@ -37,46 +51,49 @@ PhiBlocks TransitionAccumulator::taylor_phi(const Mat3& C, const Vec3& f_w, doub
   const double bg = 1.0 / params_.tau_g;
   const double ba = 1.0 / params_.tau_a;
 
-  // F^2 and F^3 rows phi, dv (Q*, R*: row phi / row dv of F^3; row dP of F^n is row dv of F^(n-1)).
   const Mat3 A2 = A * A;
   const Mat3 A3 = A2 * A;
   const Mat3 AC = A * C;
   const Mat3 A2C = A * AC;
+  const Mat3 A3C = A * A2C;
   const Mat3 SC = S * C;
-  const Mat3 P10 = S * A + 2.0 * A * S;  // F^2 (dv, phi)
-  const Mat3 P11 = 4.0 * A2 + K;         // F^2 (dv, dv)
-  const Mat3 P12 = 2.0 * A * K;          // F^2 (dv, dP)
-  const Mat3 P15 = 2.0 * AC - ba * C;    // F^2 (dv, nabla)
+  const Mat3 P10 = S * A + 2.0 * A * S;          // F^2 (dv, phi)
+  const Mat3 P11 = 4.0 * A2 + K;                 // F^2 (dv, dv)
+  const Mat3 P12 = 2.0 * A * K;                  // F^2 (dv, dP)
+  const Mat3 P15 = 2.0 * AC - ba * C;            // F^2 (dv, nabla)
   const Mat3 Q04 = A2C - bg * AC + bg * bg * C;  // F^3 (phi, eps_r)
-  const Mat3 R10 = P10 * A + P11 * S;
+  const Mat3 R10 = P10 * A + P11 * S;            // F^3 row dv
   const Mat3 R11 = 2.0 * P11 * A + P12;
   const Mat3 R12 = P11 * K;
   const Mat3 R13 = P10 * C;
   const Mat3 R14 = R13 - bg * SC;
   const Mat3 R15 = P11 * C - ba * P15;
 
-  const double t1 = tau, t2 = tau * tau / 2.0, t3 = t2 * tau / 3.0, t4 = t3 * tau / 4.0;
+  // Order: aa ab ar | va vv vp vb vr vn | pa pv pp pb pr pn.
+  const Mat3 F1[kBlocks] = {A, C, C, S, 2.0 * A, K, Z, Z, C, Z, I, Z, Z, Z, Z};
+  const Mat3 F2[kBlocks] = {A2, AC, AC - bg * C, P10, P11, P12, SC, SC, P15, S, 2.0 * A, K, Z, Z, C};
+  const Mat3 F3[kBlocks] = {A3, A2C, Q04, R10, R11, R12, R13, R14, R15, P10, P11, P12, SC, SC, P15};
+  const Mat3 F4[kBlocks] = {A3 * A, A3C, A3C - bg * Q04, R10 * A + R11 * S, 2.0 * R11 * A + R12, R11 * K,
+                            R10 * C, R10 * C - bg * R14, R11 * C - ba * R15, R10, R11, R12, R13, R14, R15};
+
+  PhiBlocks* out[2] = {&X1, X2};
+  const double taus[2] = {tau1, tau2};
+  for (int k = 0; k < (X2 != nullptr ? 2 : 1); ++k) {
+    const double tau = taus[k];
+    const double t1 = tau, t2 = tau * tau / 2.0, t3 = t2 * tau / 3.0, t4 = t3 * tau / 4.0;
+    PhiBlocks& X = *out[k];
+    for (int b = 0; b < kBlocks; ++b) X.*kMembers[b] = t1 * F1[b] + t2 * F2[b] + t3 * F3[b] + t4 * F4[b];
+    X.aa += I;
+    X.vv += I;
+    X.pp += I;
+    X.dg = std::exp(-bg * tau);
+    X.da = std::exp(-ba * tau);
+  }
+}
+
+PhiBlocks TransitionAccumulator::taylor_phi(const Mat3& C, const Vec3& f_w, double tau) const {
   PhiBlocks X;
-  X.aa = I + t1 * A + t2 * A2 + t3 * A3 + t4 * (A3 * A);
-  X.ab = t1 * C + t2 * AC + t3 * A2C + t4 * (A3 * C);
-  X.ar = t1 * C + t2 * (AC - bg * C) + t3 * Q04 + t4 * (A3 * C - bg * Q04);
-
-  X.va = t1 * S + t2 * P10 + t3 * R10 + t4 * (R10 * A + R11 * S);
-  X.vv = I + t1 * 2.0 * A + t2 * P11 + t3 * R11 + t4 * (2.0 * R11 * A + R12);
-  X.vp = t1 * K + t2 * P12 + t3 * R12 + t4 * (R11 * K);
-  X.vb = t2 * SC + t3 * R13 + t4 * (R10 * C);
-  X.vr = t2 * SC + t3 * R14 + t4 * (R10 * C - bg * R14);
-  X.vn = t1 * C + t2 * P15 + t3 * R15 + t4 * (R11 * C - ba * R15);
-
-  X.pa = t2 * S + t3 * P10 + t4 * R10;
-  X.pv = t1 * I + t2 * 2.0 * A + t3 * P11 + t4 * R11;
-  X.pp = I + t2 * K + t3 * P12 + t4 * R12;
-  X.pb = t3 * SC + t4 * R13;
-  X.pr = t3 * SC + t4 * R14;
-  X.pn = t2 * C + t3 * P15 + t4 * R15;
-
-  X.dg = std::exp(-bg * tau);
-  X.da = std::exp(-ba * tau);
+  taylor_phi_pair(C, f_w, tau, 0.0, X, nullptr);
   return X;
 }
 
@@ -118,22 +135,32 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
   Qd_.bottomLeftCorner<6, 9>() = Qd_.topRightCorner<9, 6>().transpose();
   Qd_.block<3, 3>(kActN, kActR) = Qd_.block<3, 3>(kActR, kActN).transpose();
 
-  // H Qc H^T from the noise columns of Phi(T/2): w_g via column phi, w_va via dv, w_r via eps_r, w_a via nabla.
-  const double sg = std::sqrt(q_g), sva = std::sqrt(q_va), sr = std::sqrt(q_r), sa = std::sqrt(q_a);
-  Eigen::Matrix<double, 15, 12> B = Eigen::Matrix<double, 15, 12>::Zero();
-  B.block<3, 3>(0, 0) = sg * H.aa;
-  B.block<3, 3>(3, 0) = sg * H.va;
-  B.block<3, 3>(6, 0) = sg * H.pa;
-  B.block<3, 3>(3, 3) = sva * H.vv;
-  B.block<3, 3>(6, 3) = sva * H.pv;
-  B.block<3, 3>(0, 6) = sr * H.ar;
-  B.block<3, 3>(3, 6) = sr * H.vr;
-  B.block<3, 3>(6, 6) = sr * H.pr;
-  B.block<3, 3>(kActR, 6) = (sr * H.dg) * Mat3::Identity();
-  B.block<3, 3>(3, 9) = sa * H.vn;
-  B.block<3, 3>(6, 9) = sa * H.pn;
-  B.block<3, 3>(kActN, 9) = (sa * H.da) * Mat3::Identity();
-  Qd_.noalias() += (2.0 * T / 3.0) * (B * B.transpose());
+  // + 2T/3 H Qc H^T from the noise columns of H = Phi(T/2): w_g via column phi, w_va via dv, w_r via eps_r, w_a
+  // via nabla. Written out by blocks (18 3x3 products instead of a dense 15x12x15 product).
+  const double wh = 2.0 * T / 3.0;
+  const Mat3 g_aa = (wh * q_g) * H.aa, g_va = (wh * q_g) * H.va, g_pa = (wh * q_g) * H.pa;
+  const Mat3 w_vv = (wh * q_va) * H.vv, w_pv = (wh * q_va) * H.pv;
+  const Mat3 r_ar = (wh * q_r) * H.ar, r_vr = (wh * q_r) * H.vr, r_pr = (wh * q_r) * H.pr;
+  const Mat3 a_vn = (wh * q_a) * H.vn, a_pn = (wh * q_a) * H.pn;
+  const auto add_sym = [this](int bi, int bj, const Mat3& U) {
+    Qd_.block<3, 3>(bi, bj) += U;
+    if (bi != bj) Qd_.block<3, 3>(bj, bi) += U.transpose();
+  };
+  add_sym(0, 0, g_aa * H.aa.transpose() + r_ar * H.ar.transpose());
+  add_sym(3, 0, g_va * H.aa.transpose() + r_vr * H.ar.transpose());
+  add_sym(6, 0, g_pa * H.aa.transpose() + r_pr * H.ar.transpose());
+  add_sym(3, 3, g_va * H.va.transpose() + w_vv * H.vv.transpose() + r_vr * H.vr.transpose() + a_vn * H.vn.transpose());
+  add_sym(6, 3, g_pa * H.va.transpose() + w_pv * H.vv.transpose() + r_pr * H.vr.transpose() + a_pn * H.vn.transpose());
+  add_sym(6, 6, g_pa * H.pa.transpose() + w_pv * H.pv.transpose() + r_pr * H.pr.transpose() + a_pn * H.pn.transpose());
+  add_sym(kActR, 0, H.dg * r_ar.transpose());
+  add_sym(kActR, 3, H.dg * r_vr.transpose());
+  add_sym(kActR, 6, H.dg * r_pr.transpose());
+  add_sym(kActN, 3, H.da * a_vn.transpose());
+  add_sym(kActN, 6, H.da * a_pn.transpose());
+  for (int i = 0; i < 3; ++i) {
+    Qd_(kActR + i, kActR + i) += wh * q_r * H.dg * H.dg;
+    Qd_(kActN + i, kActN + i) += wh * q_a * H.da * H.da;
+  }
   for (int i = 0; i < 3; ++i) {
     Qd_(i, i) += w0 * q_g;
     Qd_(3 + i, 3 + i) += w0 * q_va;
@@ -167,7 +194,9 @@ void TransitionAccumulator::add_magnus_correction(const StepLinearization& lin, 
 
 void TransitionAccumulator::add_step(const StepLinearization& lin, Timestamp t_end) {
   const double T = lin.dt;
-  PhiBlocks X = taylor_phi(lin.C_bw_mid, lin.f_w_mid, T);
+  PhiBlocks X, H;
+  // Simpson's midpoint Phi(T/2) is needed only for the per-step Qd.
+  taylor_phi_pair(lin.C_bw_mid, lin.f_w_mid, T, 0.5 * T, X, method_ == QdMethod::kVanLoan ? &H : nullptr);
   add_magnus_correction(lin, T, X);
 
   // Phi <- X Phi using X's block rows; the old rows are copied first because the update is in place.
@@ -183,10 +212,7 @@ void TransitionAccumulator::add_step(const StepLinearization& lin, Timestamp t_e
   Phi_.middleRows<3>(err::kGyroMarkov) *= X.dg;
   Phi_.middleRows<3>(err::kAccelMarkov) *= X.da;
 
-  if (method_ == QdMethod::kVanLoan) {
-    const PhiBlocks H = taylor_phi(lin.C_bw_mid, lin.f_w_mid, 0.5 * T);
-    propagate_qd(X, T, H);
-  }
+  if (method_ == QdMethod::kVanLoan) propagate_qd(X, T, H);
   C_last_ = lin.C_bw_end;
   f_last_ = lin.f_w_end;
   t_to_ = t_end;

@@ -63,6 +63,9 @@ class TransitionAccumulator {
 
  private:
   void propagate_qd(const PhiBlocks& X, double T, const PhiBlocks& X_half);
+  /// Phi(tau1) into X1 and, when X2 is not null, Phi(tau2) into X2, sharing the block powers of F.
+  void taylor_phi_pair(const Mat3& C_bw, const Vec3& f_w, double tau1, double tau2, PhiBlocks& X1,
+                       PhiBlocks* X2) const;
   void add_magnus_correction(const StepLinearization& lin, double T, PhiBlocks& X) const;
 
   ErrorModelParams params_;
