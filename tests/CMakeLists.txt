@@ -1,4 +1,6 @@
 # Test areas: one folder each (tests/<area>/CMakeLists.txt), using the two helpers below.
+# Test plugins (deliberately broken ones among them) are never installed.
+set(SLVNAV_PLUGIN_INSTALL_DIRECTORY "")
 find_package(GTest REQUIRED)
 include(GoogleTest)
 if(SLVNAV_BUILD_BENCHMARKS)

@@ -184,7 +184,11 @@ bool convert_value(const ParamSpec& spec, const ConfigNode& node, const std::str
     case ParamType::kPath: {
       if (!node.is_scalar() || node.scalar.empty()) return scalar_expected();
       boost::filesystem::path p(node.scalar);
-      if (p.is_relative() && !config_dir.empty()) p = boost::filesystem::path(config_dir) / p;
+      // Relative to the file the value was written in (an included file keeps its own folder).
+      std::string base = config_dir;
+      if (node.mark.file && boost::filesystem::is_regular_file(*node.mark.file))
+        base = boost::filesystem::path(*node.mark.file).parent_path().string();
+      if (p.is_relative() && !base.empty()) p = boost::filesystem::path(base) / p;
       p = p.lexically_normal();
       if (!boost::filesystem::exists(p)) {
         diag.error(node.mark, key + ": file '" + p.string() + "' does not exist");

@@ -20,7 +20,8 @@ std::string param_key(const ParamSpec& spec);
 std::string describe_param(const ParamSpec& spec);
 
 /// Validates `params` (a map, or null for none) against `specs` for plugin type `type_name`; every problem goes
-/// into `diag` with its mark. Paths are resolved against `config_dir`. Returns the SI values (with defaults).
+/// into `diag` with its mark. Relative paths are resolved against the folder of the file they are written in
+/// (falling back to `config_dir`). Returns the SI values (with defaults).
 Params check_params(const ConfigNode* params, const Mark& owner_mark, const std::string& type_name,
                     const ParamSpec* specs, std::size_t spec_count, const std::string& config_dir,
                     Diagnostics& diag);
