@@ -7,6 +7,7 @@
 
 #include <boost/filesystem.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
@@ -115,11 +116,18 @@ PluginRegistry make_registry(const Options& o) {
   return reg;
 }
 
+/// Prints a node's or method's warnings: each distinct message once (at most three), then how many there were.
 void print_reports(const std::string& who, const Report& r) {
-  for (const auto& w : r.warnings) std::cerr << "warning: " << who << ": " << w << "\n";
-  if (r.warnings_total > static_cast<std::int64_t>(r.warnings.size()))
-    std::cerr << "warning: " << who << ": (" << (r.warnings_total - static_cast<std::int64_t>(r.warnings.size()))
-              << " more warnings; see summary.json)\n";
+  std::vector<std::string> shown;
+  for (const auto& w : r.warnings) {
+    if (std::find(shown.begin(), shown.end(), w) != shown.end()) continue;
+    if (shown.size() == 3) break;
+    shown.push_back(w);
+    std::cerr << "warning: " << who << ": " << w << "\n";
+  }
+  if (r.warnings_total > static_cast<std::int64_t>(shown.size()))
+    std::cerr << "warning: " << who << ": " << r.warnings_total << " warnings in all (summary.json lists the first "
+              << r.warnings.size() << ")\n";
 }
 
 int cmd_plugins(const Options& o) {

@@ -203,6 +203,7 @@ class MethodRun {
         rec.reason = "invalid_linearization";
         rec.formed = false;
       } else {
+        lin.source = e.aiding;
         ErrorVector dx = ErrorVector::Zero();
         rec.result = plugin_call(spec_.name, "update", [&] { return filter_->update(lin, dx); });
         if (rec.result.accepted) {

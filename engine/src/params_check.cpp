@@ -1,5 +1,6 @@
 #include <slvnav/engine/params_check.hpp>
 
+#include <slvnav/earth_model.hpp>
 #include <slvnav/nav_math.hpp>
 
 #include <boost/filesystem.hpp>
@@ -14,7 +15,7 @@ namespace slvnav::engine {
 
 namespace {
 
-constexpr double kStandardGravity = 9.80665;
+constexpr double kStandardGravity = earth::kStandardGravity;
 
 const std::map<std::string, double>& unit_table() {
   static const std::map<std::string, double> table = {

@@ -1,12 +1,14 @@
 #include <slvnav_csv_io/imu_csv.hpp>
 #include <slvnav_csv_io/reader_options.hpp>
 
+#include <slvnav/earth_model.hpp>
+
 #include <map>
 
 namespace slvnav::csv_io {
 namespace {
 
-constexpr double kStandardGravity = 9.80665;  // the engine's `g` unit uses the same value
+constexpr double kStandardGravity = earth::kStandardGravity;  // the engine's `g` unit uses the same value
 
 // The EuRoC ASL layout (mav0/imu0/data.csv), names as in its header line.
 TableLayout euroc_layout() {

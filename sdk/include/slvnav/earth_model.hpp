@@ -12,6 +12,8 @@ namespace slvnav::earth {
 inline constexpr double kRotationRate = 7.292115e-5;  ///< WGS-84 Earth rotation rate, rad/s
 inline constexpr double kSemiMajor = 6378137.0;       ///< WGS-84 a, m
 inline constexpr double kEccentricity2 = 6.69437999014e-3;
+inline constexpr double kStandardGravity = 9.80665;  ///< 1 g, m/s^2 (unit conversions of mg, ug)
+inline constexpr double kFreeAirGradient = 3.086e-6;  ///< decrease of gravity with height, (m/s^2)/m
 
 /// Earth rotation expressed in local ENU at latitude `lat` (rad): Omega * [0, cos L, sin L].
 inline Vec3 rotation_rate_enu(double lat) {
@@ -23,7 +25,7 @@ inline Vec3 rotation_rate_enu(double lat) {
 inline double normal_gravity(double lat, double h) {
   const double s2 = std::sin(lat) * std::sin(lat);
   const double g0 = 9.7803253359 * (1.0 + 0.00193185265241 * s2) / std::sqrt(1.0 - kEccentricity2 * s2);
-  return g0 - 3.086e-6 * h;
+  return g0 - kFreeAirGradient * h;
 }
 
 /// Gravity vector in ENU (pointing down), m/s^2.

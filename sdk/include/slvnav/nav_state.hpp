@@ -53,6 +53,9 @@ struct Linearization {
   using Vector = Eigen::Matrix<double, kMaxMeasDim, 1>;
   using Matrix = Eigen::Matrix<double, kMaxMeasDim, kMaxMeasDim>;
   int dim = 0;
+  /// Set by the engine before Filter::update(): the index of the method's aiding entry this measurement came
+  /// from. Filters that adapt the noise keep one adapted U per source.
+  int source = 0;
   Vector z = Vector::Zero();  ///< residual (predicted minus measured, the paper's Z), in the model's units
   Matrix R = Matrix::Zero();  ///< nominal measurement noise covariance (a filter may adapt its own copy)
   Eigen::Matrix<double, kMaxMeasDim, kErrorDim> H = Eigen::Matrix<double, kMaxMeasDim, kErrorDim>::Zero();

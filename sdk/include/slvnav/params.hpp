@@ -5,6 +5,9 @@
 // name "gyro_bias", unit "deg_h" -> key `gyro_bias_deg_h`; unit-less parameters use the bare name. The engine
 // validates every value against the spec (type, vector length, range in the YAML unit), converts it to SI once,
 // and hands the plugin a Params object in configure(). Plugins read by name and always get SI values.
+// Every declared parameter has a value in Params (the user's or the declared default), except optional ones:
+// a kPath or kRealVector with default_value "" has no value unless the user gives one (Params::has() is false).
+// kInt values are never converted; a unit on a kInt (e.g. "px") only names the key.
 //
 // Units the engine converts (YAML unit -> SI): m, mm, cm, s, ms, us, ns, hz, deg, rad, deg_s, rad_s, deg_h,
 // deg_sqrt_h, rad_sqrt_s, m_s, m_s2, g, mg, ug, ug_sqrt_hz, m_s_sqrt_h, px, and "" (no unit).

@@ -42,7 +42,10 @@ class SLVNAV_API Reporter {
 struct RunContext {
   std::string node_name;       ///< the node's (or method's) name in the YAML graph
   std::uint64_t seed = 0;      ///< derived from the run's seed and the node name: each node has its own stream
-  Timestamp t_end = 0;         ///< sources produce samples with t in [0, t_end] when they generate data
+  /// Simulating sources (no inputs, no file) produce samples with t in [0, t_end]: a simulated run's clock
+  /// starts at 0. File readers emit their file's own clock; the engine crops every stream to `duration_s` after
+  /// the earliest sample. t_end is the largest int64 when the run sets no duration. Zero for non-source roles.
+  Timestamp t_end = 0;
   std::string config_dir;      ///< folder of the YAML file (paths in Params are already resolved)
   Reporter* reporter = nullptr;  ///< never null when the engine calls start(); owned by the engine
 };
@@ -147,8 +150,9 @@ class SLVNAV_API MeasurementModel : public Plugin {
   /// measurement can be formed (first epoch, identity change, gate in the model); `reason` names why (static text).
   virtual bool linearize(const Sample& sample, const NavState& predicted, Linearization& out,
                          const char** reason) = 0;
-  /// Called after the filter's update and the feedback, with the corrected state at the same epoch, whether or not
-  /// the update was accepted. Relative models remember this state as their next epoch k-1.
+  /// Called after every linearize() of a sample, whether it formed a measurement or not and whether the filter
+  /// accepted it or not, with the state after the update and feedback at the same epoch (the predicted state when
+  /// nothing was fused). Relative models remember this state as their next epoch k-1.
   virtual void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) {
     (void)sample;
     (void)corrected;

@@ -37,7 +37,7 @@ struct MechanizationConfig {
     return {0.0, 0.0, -gravity_constant};
   }
   /// d g_z / d z of the model, 1/s^2.
-  double gravity_gradient() const { return normal_gravity ? 3.086e-6 : 0.0; }
+  double gravity_gradient() const { return normal_gravity ? earth::kFreeAirGradient : 0.0; }
 };
 
 /// What one step hands to the error model: the linearisation point at the step's start, midpoint and end (F at
