@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <string>
@@ -36,6 +37,9 @@ Options:
   --method NAME      with run: the method to run
   --threads N        methods run in parallel on N threads (default: all cores); results do not depend on N
   --plugin-path DIR  search DIR for plugins first (repeatable; also SLVNAV_PLUGIN_PATH)
+  --seeds N          with compare: Monte Carlo over N seeds derived from the file's seed (run 0 = the file's
+                     seed); adds montecarlo.txt/.json/_runs.csv (median and spread) to the output folder
+  --figures          draw the PNG figures into <out>/figures (needs /usr/bin/python3 with matplotlib)
   --quiet            no progress bar and no tables on stdout
 
 Exit codes: 0 ok, 1 runtime failure, 2 invalid configuration, 3 plugin load failure.
@@ -48,7 +52,9 @@ struct Options {
   std::string method;
   std::string type;
   int threads = 0;
+  int seeds = 0;
   bool quiet = false;
+  bool figures = false;
   std::vector<std::string> plugin_paths;
 };
 
@@ -82,6 +88,14 @@ Options parse_args(int argc, char** argv) {
       const long n = std::strtol(v.c_str(), &end, 10);
       if (end == v.c_str() || *end != '\0' || n < 1 || n > 256) usage_error("--threads needs a whole number from 1 to 256, got '" + v + "'");
       o.threads = static_cast<int>(n);
+    } else if (a == "--seeds") {
+      const std::string v = value("--seeds");
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (end == v.c_str() || *end != '\0' || n < 1 || n > 100000) usage_error("--seeds needs a whole number from 1 to 100000, got '" + v + "'");
+      o.seeds = static_cast<int>(n);
+    } else if (a == "--figures") {
+      o.figures = true;
     } else if (a == "--plugin-path") {
       o.plugin_paths.push_back(value("--plugin-path"));
     } else if (a == "--quiet" || a == "-q") {
@@ -105,6 +119,7 @@ Options parse_args(int argc, char** argv) {
     usage_error("unknown command '" + o.command + "'");
   }
   if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
+  if (o.seeds > 0 && o.command != "compare") usage_error("--seeds goes with compare");
   if (o.threads == 0) o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   return o;
 }
@@ -128,6 +143,28 @@ void print_reports(const std::string& who, const Report& r) {
   if (r.warnings_total > static_cast<std::int64_t>(shown.size()))
     std::cerr << "warning: " << who << ": " << r.warnings_total << " warnings in all (summary.json lists the first "
               << r.warnings.size() << ")\n";
+}
+
+/// The plotting script: next to an installed program (<prefix>/share/slvnav), else the source tree's copy.
+std::string plot_script() {
+  if (const char* env = std::getenv("SLVNAV_PLOT_SCRIPT")) return env;
+  const fs::path installed = fs::path(executable_dir()).parent_path() / "share" / "slvnav" / "slvnav_plot.py";
+  if (fs::exists(installed)) return installed.string();
+  return SLVNAV_SOURCE_SCRIPT_DIR "/slvnav_plot.py";
+}
+
+/// Draws the figures into <dir>/figures with Debian's python3 and matplotlib; failure is a runtime error.
+void draw_figures(const std::string& dir) {
+  const std::string script = plot_script();
+  const char* python = "/usr/bin/python3";
+  if (!fs::exists(python) || !fs::exists(script))
+    throw RuntimeError("--figures needs " + std::string(python) + " and the script '" + script +
+                       "' (install python3-matplotlib, or drop --figures)");
+  const std::string cmd = std::string(python) + " '" + script + "' '" + dir + "' >&2";
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0)
+    throw RuntimeError("drawing the figures failed (" + cmd + " exited with " + std::to_string(rc) +
+                       "); the output folder was not written");
 }
 
 int cmd_plugins(const Options& o) {
@@ -208,9 +245,20 @@ int cmd_run(const Options& o) {
   for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
   for (const auto& m : r.methods) print_reports(m.name, m.report);
   const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
-  write_outputs(out, plan, reg, r, chosen);
+  OutputExtras extras;
+  std::string mc_table;
+  if (o.seeds > 0) {
+    const MonteCarloResult mc = run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress);
+    if (tty) std::fprintf(stderr, "\r%60s\r", "");
+    extras = monte_carlo_files(plan, mc, chosen);
+    mc_table = format_monte_carlo_table(plan, mc, chosen);
+  }
+  if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
+  write_outputs(out, plan, reg, r, chosen, extras);
   if (!o.quiet) {
     std::cout << format_table(plan, r, chosen, "rmse") << "\n" << format_table(plan, r, chosen, "max") << "\n";
+    if (!mc_table.empty()) std::cout << mc_table << "\n";
+    if (o.figures) std::cout << "figures: " << fs::absolute(out).lexically_normal().string() << "/figures\n";
     std::cout << "outputs: " << fs::absolute(out).lexically_normal().string() << " (summary.json, table.txt, <method>/...)\n";
   }
   return kExitOk;

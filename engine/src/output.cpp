@@ -154,7 +154,7 @@ std::string format_table(const RunPlan& plan, const ComparisonResult& r, const s
 }
 
 void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
-                   const ComparisonResult& r, const std::vector<int>& chosen) {
+                   const ComparisonResult& r, const std::vector<int>& chosen, const OutputExtras& extras) {
   const std::vector<int> idx = all_or(plan, chosen);
   const fs::path final_dir = fs::absolute(fs::path(dir)).lexically_normal();
   const fs::path parent = final_dir.parent_path();
@@ -242,6 +242,8 @@ void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegi
     write_file(tmp / "summary.json", summary.dump(2) + "\n");
     write_file(tmp / "table.txt", format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
                                       format_table(plan, r, idx, "max"));
+    for (const auto& f : extras.files) write_file(tmp / f.first, f.second);
+    if (extras.before_commit) extras.before_commit(tmp.string());
     // Swap into place: the previous result survives until the new one is complete.
     const bool had_old = fs::exists(final_dir);
     if (had_old) {

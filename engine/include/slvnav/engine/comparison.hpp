@@ -13,7 +13,9 @@
 #include <slvnav/engine/evaluation.hpp>
 #include <slvnav/engine/runner.hpp>
 
+#include <cstdint>
 #include <functional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -38,8 +40,39 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
 std::string format_table(const RunPlan& plan, const ComparisonResult& r, const std::vector<int>& methods,
                          const std::string& what);
 
+/// Monte Carlo over seeds: the comparison repeated with base seeds derived from the plan's seed (run 0 uses the
+/// plan's own seed, so its numbers equal a single `compare`). Only the metrics of each run are kept.
+struct MonteCarloResult {
+  std::vector<std::uint64_t> seeds;
+  /// [run][method]: the evaluation's statistics (series dropped to keep memory flat).
+  std::vector<std::vector<Evaluation>> runs;
+  /// [run][method]: accepted / formed aiding updates.
+  std::vector<std::vector<std::size_t>> accepted, formed;
+};
+
+/// Seed of Monte Carlo run k: the plan's seed for k = 0, then derive_seed(seed, "monte_carlo/<k>").
+std::uint64_t monte_carlo_seed(std::uint64_t base, int k);
+
+/// Runs `n_runs` comparisons on `threads` threads (one run per thread at a time; results in run order).
+MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& methods,
+                                 int n_runs, int threads, const std::function<void(double)>& on_progress = {});
+
+/// Median and spread table of a Monte Carlo result (RMSE per channel: median [25th, 75th percentile]).
+std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& methods);
+
+/// Extra content for the output folder, written inside the same atomic swap.
+struct OutputExtras {
+  std::vector<std::pair<std::string, std::string>> files;  ///< relative path -> content
+  /// Called with the temporary folder once every file is written (e.g. to draw figures); may throw.
+  std::function<void(const std::string& tmp_dir)> before_commit;
+};
+
+/// The files of a Monte Carlo result: montecarlo.json (per method and channel: median, p25, p75, min, max of
+/// RMSE, mean and max |error| over the runs, and NEES), montecarlo_runs.csv (one row per run, method, channel).
+OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& methods);
+
 /// Writes the output folder atomically (see above). Throws RuntimeError naming the folder when it cannot.
 void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
-                   const ComparisonResult& r, const std::vector<int>& methods);
+                   const ComparisonResult& r, const std::vector<int>& methods, const OutputExtras& extras = {});
 
 }  // namespace slvnav::engine

@@ -1,0 +1,190 @@
+// Monte Carlo over seeds: the same comparison with derived seeds, reported as median and spread.
+#include <slvnav/engine/comparison.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <sstream>
+#include <thread>
+
+namespace slvnav::engine {
+
+using Json = nlohmann::ordered_json;
+
+std::uint64_t monte_carlo_seed(std::uint64_t base, int k) {
+  return k == 0 ? base : derive_seed(base, "monte_carlo/" + std::to_string(k));
+}
+
+namespace {
+
+std::vector<int> all_or(const RunPlan& plan, const std::vector<int>& chosen) {
+  if (!chosen.empty()) return chosen;
+  std::vector<int> all;
+  for (std::size_t i = 0; i < plan.methods.size(); ++i) all.push_back(static_cast<int>(i));
+  return all;
+}
+
+/// Linear-interpolated percentile of `v` (p in [0, 1]).
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = p * static_cast<double>(v.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(pos);
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+Json spread(const std::vector<double>& v) {
+  return {{"median", percentile(v, 0.5)}, {"p25", percentile(v, 0.25)}, {"p75", percentile(v, 0.75)},
+          {"min", percentile(v, 0.0)}, {"max", percentile(v, 1.0)}};
+}
+
+}  // namespace
+
+MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& chosen,
+                                 int n_runs, int threads, const std::function<void(double)>& on_progress) {
+  MonteCarloResult mc;
+  const std::size_t n = static_cast<std::size_t>(std::max(1, n_runs));
+  mc.seeds.resize(n);
+  mc.runs.resize(n);
+  mc.accepted.resize(n);
+  mc.formed.resize(n);
+  for (std::size_t k = 0; k < n; ++k) mc.seeds[k] = monte_carlo_seed(plan.seed, static_cast<int>(k));
+  std::vector<std::exception_ptr> failures(n);
+  std::atomic<std::size_t> next{0}, done{0};
+  auto worker = [&]() {
+    for (std::size_t k = next++; k < n; k = next++) {
+      try {
+        const RunPlan p = with_seed(plan, mc.seeds[k]);
+        ComparisonResult r = run_comparison(p, registry, chosen, 1);
+        for (std::size_t m = 0; m < r.methods.size(); ++m) {
+          Evaluation ev = std::move(r.evaluations[m]);
+          ev.series.clear();
+          ev.series.shrink_to_fit();
+          mc.runs[k].push_back(std::move(ev));
+          std::size_t acc = 0, formed = 0;
+          for (const auto& u : r.methods[m].updates) {
+            acc += u.result.accepted ? 1 : 0;
+            formed += u.formed ? 1 : 0;
+          }
+          mc.accepted[k].push_back(acc);
+          mc.formed[k].push_back(formed);
+        }
+      } catch (...) {
+        failures[k] = std::current_exception();
+      }
+      ++done;
+    }
+  };
+  const int nthreads = std::max(1, std::min<int>(threads, static_cast<int>(n)));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < nthreads; ++t) pool.emplace_back(worker);
+  if (on_progress) {
+    while (done.load() < n) {
+      on_progress(static_cast<double>(done.load()) / static_cast<double>(n));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    on_progress(1.0);
+  }
+  for (auto& t : pool) t.join();
+  for (std::size_t k = 0; k < n; ++k)
+    if (failures[k]) std::rethrow_exception(failures[k]);
+  return mc;
+}
+
+std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& chosen) {
+  const std::vector<int> idx = all_or(plan, chosen);
+  std::size_t w = 14;
+  for (int i : idx) w = std::max(w, plan.methods[static_cast<std::size_t>(i)].name.size() + 2);
+  std::ostringstream os;
+  std::string head = "RMSE, median [p25, p75] of " + std::to_string(mc.runs.size()) + " runs";
+  os << head << "\n";
+  std::string h = "";
+  h.resize(w, ' ');
+  os << h;
+  const char* cols[] = {"Roll/deg", "Pitch/deg", "Head/deg", "East/m", "North/m", "Height/m"};
+  for (const char* c : cols) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%24s", c);
+    os << buf;
+  }
+  os << "\n";
+  for (std::size_t m = 0; m < idx.size(); ++m) {
+    std::string name = plan.methods[static_cast<std::size_t>(idx[m])].name;
+    name.resize(w, ' ');
+    os << name;
+    for (int c = 0; c < kNumErrorChannels; ++c) {
+      std::vector<double> v;
+      for (const auto& run : mc.runs) v.push_back(run[m].stats[static_cast<std::size_t>(c)].rmse);
+      char buf[64];
+      const double med = percentile(v, 0.5), lo = percentile(v, 0.25), hi = percentile(v, 0.75);
+      if (std::max(std::abs(med), std::abs(hi)) >= 1000)
+        std::snprintf(buf, sizeof(buf), "%9.3g [%5.3g,%5.3g]", med, lo, hi);
+      else
+        std::snprintf(buf, sizeof(buf), "%8.3f [%6.3f,%6.3f]", med, lo, hi);
+      char cell[64];
+      std::snprintf(cell, sizeof(cell), "%24s", buf);
+      os << cell;
+    }
+    os << "\n";
+  }
+  return os.str();
+}
+
+OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& chosen) {
+  const std::vector<int> idx = all_or(plan, chosen);
+  OutputExtras out;
+  Json j;
+  j["runs"] = mc.runs.size();
+  j["seeds"] = mc.seeds;
+  Json methods = Json::object();
+  std::ostringstream csv;
+  csv << "run,seed,method,channel,rmse,mean,max_abs\n";
+  for (std::size_t m = 0; m < idx.size(); ++m) {
+    const std::string& name = plan.methods[static_cast<std::size_t>(idx[m])].name;
+    Json mj;
+    Json metrics = Json::object();
+    for (int c = 0; c < kNumErrorChannels; ++c) {
+      std::vector<double> rmse, mean, mx;
+      for (const auto& run : mc.runs) {
+        const ChannelStats& s = run[m].stats[static_cast<std::size_t>(c)];
+        rmse.push_back(s.rmse);
+        mean.push_back(s.mean);
+        mx.push_back(s.max_abs);
+      }
+      metrics[kErrorChannelNames[c]] = {{"unit", kErrorChannelUnits[c]}, {"rmse", spread(rmse)}, {"mean", spread(mean)},
+                                        {"max_abs", spread(mx)}};
+    }
+    mj["metrics"] = metrics;
+    std::vector<double> nees_att, nees_pos, acc_frac;
+    for (std::size_t k = 0; k < mc.runs.size(); ++k) {
+      if (mc.runs[k][m].mean_nees_att >= 0) nees_att.push_back(mc.runs[k][m].mean_nees_att);
+      if (mc.runs[k][m].mean_nees_pos >= 0) nees_pos.push_back(mc.runs[k][m].mean_nees_pos);
+      if (mc.formed[k][m] > 0)
+        acc_frac.push_back(static_cast<double>(mc.accepted[k][m]) / static_cast<double>(mc.formed[k][m]));
+    }
+    if (!nees_att.empty()) mj["mean_nees_attitude"] = spread(nees_att);
+    if (!nees_pos.empty()) mj["mean_nees_position"] = spread(nees_pos);
+    if (!acc_frac.empty()) mj["accepted_fraction"] = spread(acc_frac);
+    methods[name] = mj;
+    for (std::size_t k = 0; k < mc.runs.size(); ++k)
+      for (int c = 0; c < kNumErrorChannels; ++c) {
+        const ChannelStats& s = mc.runs[k][m].stats[static_cast<std::size_t>(c)];
+        char buf[128];
+        std::snprintf(buf, sizeof(buf), "%.9g,%.9g,%.9g", s.rmse, s.mean, s.max_abs);
+        csv << k << ',' << mc.seeds[k] << ',' << name << ',' << kErrorChannelNames[c] << ',' << buf << '\n';
+      }
+  }
+  j["methods"] = methods;
+  out.files.push_back({"montecarlo.json", j.dump(2) + "\n"});
+  out.files.push_back({"montecarlo_runs.csv", csv.str()});
+  out.files.push_back({"montecarlo.txt", format_monte_carlo_table(plan, mc, chosen)});
+  return out;
+}
+
+}  // namespace slvnav::engine
