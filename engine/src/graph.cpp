@@ -442,17 +442,35 @@ class PlanBuilder {
   void initial_state(const ConfigNode& m, const std::string& where, MethodSpec& spec) {
     static const ParamSpec kInit[] = {
         {"from", ParamType::kString, "", "", 0, 0, 0, nullptr, "pose channel (default: the reference)"},
+        {"attitude", ParamType::kRealVector, "deg", "", -360, 360, 3, nullptr, "explicit roll, pitch, yaw"},
+        {"velocity", ParamType::kRealVector, "m_s", "", kNoMin, kNoMax, 3, nullptr, "explicit, world frame"},
+        {"position", ParamType::kRealVector, "m", "", kNoMin, kNoMax, 3, nullptr, "explicit, world frame"},
         {"attitude_error", ParamType::kRealVector, "deg", "[0, 0, 0]", -180, 180, 3, nullptr, "phi, world frame"},
         {"velocity_error", ParamType::kRealVector, "m_s", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
         {"position_error", ParamType::kRealVector, "m", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
         {"bias", ParamType::kChoice, "", "zero", 0, 0, 0, "zero|reference", "initial IMU bias estimate"},
     };
     const ConfigNode* init = m.find("initial_state");
-    const Params p = check_params(init, init ? init->mark : m.mark, where + " initial_state", kInit, 5,
+    const Params p = check_params(init, init ? init->mark : m.mark, where + " initial_state", kInit, std::size(kInit),
                                   plan_.config_dir, diag_);
     if (!ordered_) return;
     const ConfigNode* from = init ? init->find("from") : nullptr;
-    if (from != nullptr) {
+    const bool any_explicit = p.has("attitude") || p.has("velocity") || p.has("position");
+    if (any_explicit) {
+      // The initial state written in the YAML: all three parts, no pose channel.
+      if (!(p.has("attitude") && p.has("velocity") && p.has("position")))
+        diag_.error(init->mark, where + ": an explicit initial_state needs attitude_deg, velocity_m_s and position_m");
+      if (from != nullptr) diag_.error(from->mark, where + ": initial_state.from has no meaning with an explicit state");
+      if (p.has("bias") && p.text("bias") == "reference")
+        diag_.error(init->mark, where + ": initial_state.bias 'reference' needs a pose channel, not an explicit state");
+      if (p.has("attitude") && p.has("velocity") && p.has("position")) {
+        spec.initial.explicit_state = true;
+        const Vec3 e(p.reals("attitude").data());
+        spec.initial.C_bw = dcm_from_euler(e.x(), e.y(), e.z());
+        spec.initial.v_w = Vec3(p.reals("velocity").data());
+        spec.initial.p_w = Vec3(p.reals("position").data());
+      }
+    } else if (from != nullptr) {
       spec.initial.from = channel(*from, where + ": initial_state.from", SampleKind::kPose);
     } else {
       spec.initial.from = plan_.reference;

@@ -167,6 +167,21 @@ void draw_figures(const std::string& dir) {
                        "); the output folder was not written");
 }
 
+/// Throws RuntimeError when the output folder could not be created or replaced.
+void check_output_writable(const std::string& out) {
+  fs::path p = fs::absolute(fs::path(out)).lexically_normal();
+  if (fs::exists(p) && !fs::is_directory(p)) throw RuntimeError("output path '" + p.string() + "' exists and is not a folder");
+  fs::path parent = p.parent_path();
+  while (!parent.empty() && !fs::exists(parent)) parent = parent.parent_path();  // the first folder that exists
+  // Probe by creating a folder: access(W_OK) says yes to root even where nothing can be created (/proc).
+  const fs::path probe = parent / (".slvnav-probe-" + std::to_string(::getpid()));
+  boost::system::error_code ec;
+  if (parent.empty() || !fs::create_directory(probe, ec) || ec)
+    throw RuntimeError("cannot write the output folder '" + p.string() + "': '" + parent.string() +
+                       "' is not writable" + (ec ? " (" + ec.message() + ")" : ""));
+  fs::remove(probe, ec);
+}
+
 int cmd_plugins(const Options& o) {
   PluginRegistry reg = make_registry(o);
   reg.load();
@@ -204,8 +219,19 @@ int cmd_run(const Options& o) {
   PluginRegistry reg = make_registry(o);
   const RunPlan plan = build_plan(o.file, reg);
   configure_check(plan, reg);
+  const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
   if (o.command == "validate") {
-    std::cout << o.file << ": ok (" << plan.nodes.size() << " scenario nodes, " << plan.methods.size() << " methods)\n";
+    // Beyond the configuration: run the scenario once (file readers check their data, simulators their geometry)
+    // and check that the output folder could be written.
+    const ScenarioData data = run_scenario(plan, reg);
+    std::size_t samples = 0;
+    for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
+      print_reports(plan.nodes[i].name, data.reports[i]);
+      for (const auto& s : data.outputs[i]) samples += s.samples.size();
+    }
+    check_output_writable(out);
+    std::cout << o.file << ": ok (" << plan.nodes.size() << " scenario nodes producing " << samples << " samples, "
+              << plan.methods.size() << " methods; output folder " << out << " writable)\n";
     return kExitOk;
   }
   std::vector<int> chosen;
@@ -244,7 +270,6 @@ int cmd_run(const Options& o) {
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
   for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
   for (const auto& m : r.methods) print_reports(m.name, m.report);
-  const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
   OutputExtras extras;
   std::string mc_table;
   if (o.seeds > 0) {

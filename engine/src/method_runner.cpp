@@ -134,21 +134,29 @@ class MethodRun {
   }
 
   NavState initial_state(Timestamp t_init) {
-    const Stream& ref = data_.stream(spec_.initial.from);
+    const InitialStateSpec& init = spec_.initial;
     PoseSample truth;
-    if (!interpolate_pose(ref.samples, t_init, truth))
-      throw RuntimeError(spec_.name + ": initial_state: no pose on '" + plan_.channel_name(spec_.initial.from) +
-                         "' at the first IMU time");
+    Vec3 v_true = Vec3::Zero();
+    if (init.explicit_state) {
+      truth.C_bw = init.C_bw;
+      truth.p_w = init.p_w;
+      v_true = init.v_w;
+    } else {
+      const Stream& ref = data_.stream(init.from);
+      if (!interpolate_pose(ref.samples, t_init, truth))
+        throw RuntimeError(spec_.name + ": initial_state: no pose on '" + plan_.channel_name(init.from) +
+                           "' at the first IMU time");
+      v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.samples, t_init);
+    }
     NavState x0;
     x0.t = t_init;
-    x0.C_bw = so3_exp(spec_.initial.attitude_error) * truth.C_bw;  // C_est = (I + [phi x]) C_true to first order
-    const Vec3 v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.samples, t_init);
-    x0.v_w = v_true + spec_.initial.velocity_error;
-    x0.p_w = truth.p_w + spec_.initial.position_error;
-    if (spec_.initial.bias_from_reference) {
+    x0.C_bw = so3_exp(init.attitude_error) * truth.C_bw;  // C_est = (I + [phi x]) C_true to first order
+    x0.v_w = v_true + init.velocity_error;
+    x0.p_w = truth.p_w + init.position_error;
+    if (init.bias_from_reference) {
       if (!truth.has(PoseSample::kHasBias))
-        throw RuntimeError(spec_.name + ": initial_state.bias is 'reference', but '" +
-                           plan_.channel_name(spec_.initial.from) + "' carries no IMU biases");
+        throw RuntimeError(spec_.name + ": initial_state.bias is 'reference', but '" + plan_.channel_name(init.from) +
+                           "' carries no IMU biases");
       x0.bias_gyro = truth.bias_gyro;
       x0.bias_accel = truth.bias_accel;
     }
@@ -199,7 +207,7 @@ class MethodRun {
     rec.formed = formed;
     if (formed) {
       if (lin.dim < 1 || lin.dim > kMaxMeasDim || !lin.z.allFinite() || !lin.H.allFinite() || !lin.R.allFinite()) {
-        reporter_.count("measurements_invalid");
+        reporter_.count("epochs_invalid_linearization");
         rec.reason = "invalid_linearization";
         rec.formed = false;
       } else {
@@ -209,15 +217,15 @@ class MethodRun {
         if (rec.result.accepted) {
           plugin_call(spec_.name, "correct", [&] { propagator_->correct(dx); });
           check_finite(propagator_->state(), "a measurement update");
-          reporter_.count("updates_accepted");
+          reporter_.count("epochs_accepted");
         } else {
           rec.reason = rec.result.reason ? rec.result.reason : "rejected";
-          reporter_.count(std::string("updates_rejected_") + rec.reason);
+          reporter_.count(std::string("epochs_rejected_") + rec.reason);
         }
       }
     } else {
       rec.reason = reason && *reason ? reason : "not_formed";
-      reporter_.count(std::string("measurements_not_formed_") + rec.reason);
+      reporter_.count(std::string("epochs_not_formed_") + rec.reason);
     }
     plugin_call(a.label, "on_corrected", [&] { a.model->on_corrected(sample, propagator_->state(), rec.result); });
     result_.updates.push_back(std::move(rec));
@@ -225,13 +233,15 @@ class MethodRun {
 
   void run_inertial() {
     const std::vector<Sample>& imu = data_.stream(spec_.imu).samples;
-    const std::vector<Sample>& ref = data_.stream(spec_.initial.from).samples;
     if (imu.size() < 2) throw RuntimeError(spec_.name + ": the IMU channel '" + plan_.channel_name(spec_.imu) + "' has fewer than two samples");
-    if (ref.empty()) throw RuntimeError(spec_.name + ": the initial-state channel '" + plan_.channel_name(spec_.initial.from) + "' is empty");
-    // Start at the first IMU sample covered by the initial-state channel.
-    const Timestamp ref_t0 = std::get<PoseSample>(ref.front()).t;
+    // Start at the first IMU sample covered by the initial-state channel (or the first one, for an explicit state).
     std::size_t i0 = 0;
-    while (i0 < imu.size() && std::get<ImuSample>(imu[i0]).t < ref_t0) ++i0;
+    if (!spec_.initial.explicit_state) {
+      const std::vector<Sample>& ref = data_.stream(spec_.initial.from).samples;
+      if (ref.empty()) throw RuntimeError(spec_.name + ": the initial-state channel '" + plan_.channel_name(spec_.initial.from) + "' is empty");
+      const Timestamp ref_t0 = std::get<PoseSample>(ref.front()).t;
+      while (i0 < imu.size() && std::get<ImuSample>(imu[i0]).t < ref_t0) ++i0;
+    }
     if (i0 + 1 >= imu.size()) throw RuntimeError(spec_.name + ": no IMU samples inside the span of '" + plan_.channel_name(spec_.initial.from) + "'");
     if (i0 > 0) reporter_.count("imu_samples_before_initial_state", static_cast<std::int64_t>(i0));
 

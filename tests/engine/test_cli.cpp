@@ -60,7 +60,8 @@ TEST(Cli, ValidateReportsAllProblemsAndExitsTwo) {
 TEST(Cli, ValidateAcceptsAValidFile) {
   const Outcome o = slvnav("validate " + testing::data_file("valid/basic.yaml") + good());
   EXPECT_EQ(o.code, 0) << o.output;
-  EXPECT_NE(o.output.find("ok (3 scenario nodes, 4 methods)"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("ok (3 scenario nodes producing"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("4 methods; output folder"), std::string::npos) << o.output;
 }
 
 TEST(Cli, MissingConfigFileExitsTwo) {
@@ -111,6 +112,12 @@ TEST(Cli, UnwritableOutputExitsOne) {
   const Outcome o = slvnav("compare " + testing::data_file("valid/basic.yaml") + good() + " --out /proc/slvnav-out");
   EXPECT_EQ(o.code, 1) << o.output;
   EXPECT_NE(o.output.find("slvnav: error: cannot"), std::string::npos) << o.output;
+}
+
+TEST(Cli, ValidateChecksTheOutputFolder) {
+  const Outcome o = slvnav("validate " + testing::data_file("valid/basic.yaml") + good() + " --out /proc/slvnav-out");
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_NE(o.output.find("cannot write the output folder '/proc/slvnav-out'"), std::string::npos) << o.output;
 }
 
 TEST(Cli, RuntimeFailureExitsOneNamingTheNode) {

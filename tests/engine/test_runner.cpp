@@ -75,6 +75,28 @@ TEST(Runner, FilterFusesFixesAtTheirExactTimes) {
   EXPECT_EQ(res.evaluations[3].stats[3].max_abs, 0.0);
 }
 
+TEST(Runner, ExplicitInitialStateEqualsTheSameStateFromTheReference) {
+  PluginRegistry r = testing::test_registry();
+  const std::string head =
+      "schema_version: 1\nduration_s: 5\nscenario:\n  truth: {type: test_truth}\n"
+      "  imu: {type: test_imu, inputs: {truth: truth}, params: {accel_bias_m_s2: 0.05}}\nreference: truth\nmethods:\n";
+  const RunPlan plan = plan_from_text(
+      head +
+          "  from_ref: {propagator: {type: test_propagator}, imu: imu, initial_state: {position_error_m: [0.5, 0, 0]}}\n"
+          "  explicit: {propagator: {type: test_propagator}, imu: imu, initial_state: {attitude_deg: [0, 0, 0], "
+          "velocity_m_s: [1, 0, 0], position_m: [0, 0, 1], position_error_m: [0.5, 0, 0]}}\n",
+      r);
+  ASSERT_TRUE(plan.methods[1].initial.explicit_state);
+  const ComparisonResult res = run_comparison(plan, r, {}, 2);
+  ASSERT_EQ(res.methods[0].trajectory.size(), res.methods[1].trajectory.size());
+  for (std::size_t i = 0; i < res.methods[0].trajectory.size(); ++i)
+    EXPECT_LT((res.methods[0].trajectory[i].p_w - res.methods[1].trajectory[i].p_w).norm(), 1e-12);
+  // An incomplete explicit state is a configuration error.
+  EXPECT_THROW(plan_from_text(head + "  m: {propagator: {type: test_propagator}, imu: imu, initial_state: "
+                                     "{attitude_deg: [0, 0, 0]}}\n", r),
+               ConfigError);
+}
+
 TEST(Runner, OutputsAreIdenticalWhateverTheThreadCount) {
   PluginRegistry r = testing::test_registry();
   const RunPlan plan = basic_plan(r);

@@ -19,6 +19,8 @@
 //       imu: <channel>
 //       initial_state: {from: <pose channel>, attitude_error_deg: [3], velocity_error_m_s: [3],
 //                       position_error_m: [3], bias: reference|zero}
+//                      # or an explicit state: {attitude_deg: [roll, pitch, yaw], velocity_m_s: [3],
+//                      #                       position_m: [3], plus the *_error keys}
 //       filter: {type: ..., params: {...}}       # optional: a filter fed by the aiding channels
 //       time_update_interval_s: 0.1
 //       aiding:
@@ -62,7 +64,11 @@ struct AidingSpec {
 };
 
 struct InitialStateSpec {
-  ChannelRef from;
+  ChannelRef from;                     ///< pose channel the initial state is read from (unless explicit_state)
+  bool explicit_state = false;         ///< the state is written in the YAML (attitude_deg, velocity_m_s, position_m)
+  Mat3 C_bw = Mat3::Identity();
+  Vec3 v_w = Vec3::Zero();
+  Vec3 p_w = Vec3::Zero();
   Vec3 attitude_error = Vec3::Zero();  ///< rad, phi convention: C_bw_est = Exp(phi) C_bw_true
   Vec3 velocity_error = Vec3::Zero();  ///< m/s, v_est = v_true + dv
   Vec3 position_error = Vec3::Zero();  ///< m, p_est = p_true + dP
