@@ -473,10 +473,53 @@ TEST(ErrorStateFilter, PaperModeOnLargePCountsFallbackAndStaysDefinite) {
   EXPECT_TRUE(r.accepted);
   EXPECT_EQ(f.stats().paper_fallbacks, 1);
   EXPECT_EQ(f.stats().clamped_floor, 2);
-  const MeasMatrix* U = f.adapted_noise(lin);
+  const MeasMatrix* U = f.adapted_noise(lin.source, lin.dim);
   ASSERT_NE(U, nullptr);
   EXPECT_TRUE(is_positive_definite(*U, 6));
   EXPECT_DOUBLE_EQ(r.noise_sigma(0), std::sqrt(0.25 * u[0]));
+}
+
+// The adapted U belongs to the measurement's source (Linearization::source, set by the engine): two sources with
+// the same nominal R adapt separately, and a source whose nominal R changes every epoch (a sensor-derived R) keeps
+// one adapting U instead of restarting at U0 each time.
+TEST(ErrorStateFilter, AdaptedNoiseIsKeptPerSource) {
+  ErrorMatrix P0 = 1e-6 * ErrorMatrix::Identity();
+  FilterConfig cfg = make_config(0.5);
+  cfg.noise.warmup_updates = 0;
+  cfg.noise.u_max_factor = 1e6;
+  cfg.gate_probability = 1.0;
+  ErrorStateFilter f = make_filter(cfg, P0);
+  Linearization lin;
+  lin.dim = 1;
+  lin.H(0, 0) = 1.0;
+  ErrorVector dx;
+  // Source 0: innovations of 1 with a nominal R that changes every epoch; U must approach eps^2 - HPH ~ 1.
+  for (int k = 0; k < 30; ++k) {
+    lin.source = 0;
+    lin.R(0, 0) = 1e-4 * (1.0 + 0.01 * k);
+    lin.z(0) = (k % 2 == 0) ? 1.0 : -1.0;
+    f.update(lin, dx);
+  }
+  const MeasMatrix* U0 = f.adapted_noise(0, 1);
+  ASSERT_NE(U0, nullptr);
+  EXPECT_GT((*U0)(0, 0), 0.9);
+  // Source 1, same nominal R, zero innovations: its own U falls to the floor, source 0's is untouched.
+  const double u_source0 = (*U0)(0, 0);
+  for (int k = 0; k < 30; ++k) {
+    lin.source = 1;
+    lin.R(0, 0) = 1e-4;
+    lin.z(0) = 0.0;
+    f.update(lin, dx);
+  }
+  const MeasMatrix* U1 = f.adapted_noise(1, 1);
+  ASSERT_NE(U1, nullptr);
+  EXPECT_NEAR((*U1)(0, 0), cfg.noise.u_min_factor * 1e-4, 1e-12);
+  EXPECT_EQ((*f.adapted_noise(0, 1))(0, 0), u_source0);
+  EXPECT_EQ(f.adapted_noise(2, 1), nullptr);
+  EXPECT_EQ(f.adapted_noise(0, 2), nullptr);
+  // A negative source is refused without touching anything.
+  lin.source = -1;
+  EXPECT_STREQ(f.update(lin, dx).reason, "bad_source");
 }
 
 }  // namespace

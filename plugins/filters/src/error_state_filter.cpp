@@ -5,7 +5,6 @@
 #include <boost/math/distributions/chi_squared.hpp>
 
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <string>
 
@@ -14,12 +13,6 @@ namespace {
 
 using DynMeasMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxMeasDim, kMaxMeasDim>;
 using DynMeasVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxMeasDim, 1>;
-
-std::uint64_t bits_of(double v) {
-  std::uint64_t b = 0;
-  std::memcpy(&b, &v, sizeof b);
-  return b;
-}
 
 void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResult& r) {
   for (int i = 0; i < dim; ++i) {
@@ -86,7 +79,7 @@ Status ErrorStateFilter::initialize(const ErrorMatrix& P0) {
   clone_valid_ = false;
   P_xc_.setZero();
   P_cc_.setZero();
-  for (NoiseBlock& b : blocks_) b = NoiseBlock{};
+  blocks_.clear();
   stats_ = FilterStats{};
   return Status::ok();
 }
@@ -121,53 +114,22 @@ void ErrorStateFilter::clone_now() {
 }
 
 ErrorStateFilter::NoiseBlock* ErrorStateFilter::find_block(const Linearization& m) {
-  NoiseBlock* slot = nullptr;
-  for (NoiseBlock& b : blocks_) {
-    if (!b.used || b.dim != m.dim) continue;
-    bool same = true;
-    for (int i = 0; i < m.dim && same; ++i) same = b.key[i] == bits_of(m.R(i, i));
-    if (same) {
-      slot = &b;
-      break;
-    }
+  // update() has checked source >= 0 and 1 <= dim <= 6; the engine numbers a method's aiding entries from 0.
+  const std::size_t index = static_cast<std::size_t>(m.source);
+  if (index >= blocks_.size()) blocks_.resize(index + 1);
+  NoiseBlock& block = blocks_[index][static_cast<std::size_t>(m.dim)];
+  if (!block.used) {
+    block.used = true;
+    block.U.setZero();
+    block.U.topLeftCorner(m.dim, m.dim) = config_.r_scale * m.R.topLeftCorner(m.dim, m.dim);
   }
-  if (slot == nullptr) {
-    for (NoiseBlock& b : blocks_) {
-      if (!b.used) {
-        slot = &b;
-        break;
-      }
-    }
-    if (slot == nullptr) {  // all in use: evict the least recently used block
-      slot = &blocks_[0];
-      for (NoiseBlock& b : blocks_) {
-        if (b.last_use < slot->last_use) slot = &b;
-      }
-      ++stats_.noise_blocks_evicted;
-    }
-    *slot = NoiseBlock{};
-    slot->used = true;
-    slot->dim = m.dim;
-    for (int i = 0; i < m.dim; ++i) slot->key[i] = bits_of(m.R(i, i));
-    slot->U.topLeftCorner(m.dim, m.dim) = config_.r_scale * m.R.topLeftCorner(m.dim, m.dim);
-  }
-  slot->last_use = ++use_counter_;
-  return slot;
+  return &block;
 }
 
-const ErrorStateFilter::NoiseBlock* ErrorStateFilter::find_block_const(const Linearization& m) const {
-  for (const NoiseBlock& b : blocks_) {
-    if (!b.used || b.dim != m.dim) continue;
-    bool same = true;
-    for (int i = 0; i < m.dim && same; ++i) same = b.key[i] == bits_of(m.R(i, i));
-    if (same) return &b;
-  }
-  return nullptr;
-}
-
-const MeasMatrix* ErrorStateFilter::adapted_noise(const Linearization& m) const {
-  const NoiseBlock* b = find_block_const(m);
-  return b != nullptr ? &b->U : nullptr;
+const MeasMatrix* ErrorStateFilter::adapted_noise(int source, int dim) const {
+  if (source < 0 || static_cast<std::size_t>(source) >= blocks_.size() || dim < 1 || dim > kMaxMeasDim) return nullptr;
+  const NoiseBlock& b = blocks_[static_cast<std::size_t>(source)][static_cast<std::size_t>(dim)];
+  return b.used ? &b.U : nullptr;
 }
 
 template <int N>
@@ -274,6 +236,10 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
   const int m = lin.dim;
   if (m < 0 || m > kMaxMeasDim) {
     res.reason = "bad_dimension";
+    return res;
+  }
+  if (lin.source < 0) {
+    res.reason = "bad_source";
     return res;
   }
   if (m == 0) {

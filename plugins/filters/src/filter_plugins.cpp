@@ -96,7 +96,6 @@ void ErrorStateFilterPlugin::stop() {
   reporter_->count("noise_clamped_floor", s.clamped_floor);
   reporter_->count("noise_clamped_ceiling", s.clamped_ceiling);
   reporter_->count("noise_held_warmup", s.held_warmup);
-  reporter_->count("noise_blocks_evicted", s.noise_blocks_evicted);
 }
 
 }  // namespace slvnav::filters

@@ -21,7 +21,9 @@
 #include <slvnav/nav_state.hpp>
 #include <slvnav/status.hpp>
 
+#include <array>
 #include <cstdint>
+#include <vector>
 
 namespace slvnav::filters {
 
@@ -56,7 +58,6 @@ struct FilterStats {
   std::int64_t clamped_floor = 0;     ///< channel-epochs clamped at the floor
   std::int64_t clamped_ceiling = 0;   ///< channel-epochs clamped at the ceiling
   std::int64_t held_warmup = 0;       ///< channel-epochs held by the warm-up rule
-  std::int64_t noise_blocks_evicted = 0;
   std::int64_t consecutive_rejections = 0;  ///< current run of gate rejections (lock-out indicator)
 };
 
@@ -85,29 +86,26 @@ class ErrorStateFilter {
   const FilterConfig& config() const { return config_; }
   /// Gate threshold for dim channels (infinity when the gate is off).
   double gate_threshold(int dim) const { return gate_threshold_[dim]; }
-  /// The adapted U last used for a measurement of this shape (dim and nominal R), or nullptr if none is kept.
-  const MeasMatrix* adapted_noise(const Linearization& measurement) const;
+  /// The adapted U last used for `dim`-channel measurements of this source (Linearization::source, the method's
+  /// aiding entry), or nullptr if none is kept (no adaptive update of that shape yet, or fixed U).
+  const MeasMatrix* adapted_noise(int source, int dim) const;
 
  private:
-  /// Adapted U of one measurement-model channel block. The SDK's Linearization carries no model identity, so a
-  /// block is keyed by its dimension and the bit pattern of its nominal R diagonal (constant for the paper's
-  /// model); see the README for the SDK field this stands in for.
+  /// Adapted U of one aiding source (Linearization::source, set by the engine) and measurement dimension: each
+  /// aiding entry of a method has its own channels, whatever its nominal R does from epoch to epoch; a model that
+  /// emits measurements of two shapes (e.g. relative_pose_clone: 3 rows at a pair's first frame, 6 at its second)
+  /// has one block per shape, because channel i means something else in each.
   struct NoiseBlock {
     bool used = false;
-    int dim = 0;
-    std::uint64_t key[kMaxMeasDim] = {};
     MeasMatrix U = MeasMatrix::Zero();
     int epochs = 0;  ///< epochs with a measurement so far
-    std::uint64_t last_use = 0;
   };
-  static constexpr int kMaxBlocks = 4;
 
   template <int N>
   UpdateResult update_impl(Eigen::Matrix<double, N, N>& P,
                            const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
                            const Linearization& m, Eigen::Matrix<double, N, 1>& x);
   NoiseBlock* find_block(const Linearization& m);
-  const NoiseBlock* find_block_const(const Linearization& m) const;
   void clone_now();
 
   FilterConfig config_;
@@ -116,8 +114,8 @@ class ErrorStateFilter {
   bool clone_valid_ = false;
   Eigen::Matrix<double, kErrorDim, kCloneDim> P_xc_ = Eigen::Matrix<double, kErrorDim, kCloneDim>::Zero();
   Eigen::Matrix<double, kCloneDim, kCloneDim> P_cc_ = Eigen::Matrix<double, kCloneDim, kCloneDim>::Zero();
-  NoiseBlock blocks_[kMaxBlocks];
-  std::uint64_t use_counter_ = 0;
+  using SourceBlocks = std::array<NoiseBlock, kMaxMeasDim + 1>;  ///< indexed by dim
+  std::vector<SourceBlocks> blocks_;  ///< indexed by source; grows only when a new source first appears
   FilterStats stats_;
 };
 
