@@ -120,6 +120,49 @@ TEST(Cli, ValidateChecksTheOutputFolder) {
   EXPECT_NE(o.output.find("cannot write the output folder '/proc/slvnav-out'"), std::string::npos) << o.output;
 }
 
+/// A replay of one of the CSV fixtures with the real csv_io plugin (from the build's plugin folder).
+Outcome validate_csv(const std::string& imu_file, const std::string& policy) {
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-csv-%%%%%%");
+  fs::create_directories(dir);
+  const fs::path cfg = dir / "replay.yaml";
+  FILE* f = std::fopen(cfg.string().c_str(), "w");
+  std::fprintf(f,
+               "schema_version: 1\nscenario:\n  imu: {type: imu_csv, params: {path: %s, on_bad_row: %s}}\n"
+               "  mocap: {type: mocap_csv, params: {path: %s, format: vicon2gt}}\nreference: mocap\nmethods:\n"
+               "  m: {pose_channel: mocap}\n",
+               testing::data_file("csv/" + imu_file).c_str(), policy.c_str(), testing::data_file("csv/gt.csv").c_str());
+  std::fclose(f);
+  const Outcome o = slvnav("validate " + cfg.string() + " --out " + (dir / "out").string());
+  fs::remove_all(dir);
+  return o;
+}
+
+TEST(Cli, ValidateCatchesBadCsvData) {
+  if (!fs::exists(std::string(SLVNAV_BINARY_DIR) + "/plugins/slvnav_csv_io.so")) GTEST_SKIP() << "csv_io not built";
+  struct Case {
+    const char* file;
+    const char* policy;
+    int code;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"imu_missing_column.csv", "skip", 1, "imu_missing_column.csv:4: expected 7 columns, found 5"},
+      {"imu_non_numeric.csv", "skip", 1, "imu_non_numeric.csv:3: column w_RS_S_y (index 2): 'zero' is not a number"},
+      {"imu_empty.csv", "skip", 1, "imu_empty.csv"},
+      {"imu_nan.csv", "skip", 0, "imu_nan.csv:3"},
+      {"imu_nan.csv", "error", 1, "imu_nan.csv:3"},
+      {"imu_backwards.csv", "skip", 0, "imu_backwards.csv:4"},
+      {"imu_backwards.csv", "error", 1, "imu_backwards.csv:4"},
+      {"imu_repeated.csv", "skip", 0, "imu_repeated.csv:4"},
+      {"imu_repeated.csv", "error", 1, "imu_repeated.csv:4"},
+  };
+  for (const Case& c : cases) {
+    const Outcome o = validate_csv(c.file, c.policy);
+    EXPECT_EQ(o.code, c.code) << c.file << " " << c.policy << ": " << o.output;
+    EXPECT_NE(o.output.find(c.message), std::string::npos) << c.file << " " << c.policy << ": " << o.output;
+  }
+}
+
 TEST(Cli, RuntimeFailureExitsOneNamingTheNode) {
   const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-fail-%%%%%%");
   fs::create_directories(dir);
