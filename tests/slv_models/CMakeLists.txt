@@ -2,3 +2,8 @@ slvnav_add_test(test_slv_models_relative_pose_paper SOURCES test_relative_pose_p
   LIBRARIES slvnav_slv_models_core)
 # Shared test helper (builds Params from a ParamSpec's defaults) lives with the filter tests.
 target_include_directories(test_slv_models_relative_pose_paper PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../filters/support)
+
+# The sensor-derived models: the cross_light test helper converts px/m/deg defaults to SI.
+slvnav_add_test(test_slv_models_floor_pattern_pose SOURCES test_floor_pattern_pose.cpp
+  LIBRARIES slvnav_slv_models_core slvnav_filters_core)
+target_include_directories(test_slv_models_floor_pattern_pose PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cross_light)

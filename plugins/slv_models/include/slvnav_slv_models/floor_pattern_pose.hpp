@@ -1,0 +1,95 @@
+// slvnav slv_models: absolute localisation on the known floor pattern (math.md §5.4 b).
+//
+// Who calls what: the engine calls linearize() with an SlvMeasurement (the solver's segment-frame pose R_O^C,
+// T_O^C of one frame) and the nominal state propagated to its time; the filter updates with the Linearization;
+// the engine calls on_corrected() with the filter's result, which the model only counts.
+//
+// Association (the 90 deg and one-cell ambiguities, resolved by the INS prediction, not by the SegmentId):
+//   the segment frame's world attitude C_ow is one of the pattern's line directions (grid: +-x_w, +-y_w; with
+//   use_family only the two of the id's family; segments: each segment's direction, either sign). The candidate
+//   whose camera attitude C_cw = C_ow R_O^C^T is nearest the predicted C_bw C_cb is taken; the node is the
+//   pattern node nearest the predicted node position p_cam + C_cw_pred T_O^C (INS attitude: the SLV attitude error
+//   times the range would move it by a cell at 10 m) (grid: rounded to the spacing; segments:
+//   scored by position distance + 1 m/rad x angle). trust_id: the id's family/line/node and the solver's X_o sign.
+// Measurement (6 channels, world frame, z = predicted - measured):
+//   C_bw_meas = C_ow R_O^C^T C_bc, p_meas = node_w - C_ow R_O^C^T T_O^C - C_bw_meas l^b,
+//   z = [Log(C_bw_pred C_bw_meas^T); p_pred - p_meas] ~ [phi; dP],   H = [I 0 0; 0 0 I] (phi, dP columns).
+// R = J (sigma_px^2 I_8) J^T, J the pixel Jacobian of z through the solver (pixel_noise.hpp), diagonal inflated by
+// (1 + r_inflation) (math.md §10.9). A wrong association (a one-cell jump) shows as a ~1 cell innovation and is
+// rejected by the filter's gate; on_corrected() counts it.
+#pragma once
+
+#include <slvnav_slv_models/pixel_noise.hpp>
+
+#include <slvnav_cross_light/sensor.hpp>
+
+#include <slvnav/plugin.hpp>
+
+namespace slvnav::slv_models {
+
+inline constexpr PortDecl kFloorPatternPoseInputs[] = {{"slv", SampleKind::kSlv}};
+
+inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
+    {"pattern", ParamType::kChoice, "", "grid", 0, 0, 0, "grid|segments",
+     "floor pattern, as cross_light_simulator: the square grid of grid_spacing, or the list segments_m"},
+    {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, kNoMax, 0, nullptr,
+     "grid: lines x_w = i*s and y_w = j*s, nodes (i*s, j*s)"},
+    {"segments", ParamType::kRealVector, "m", "[0, 0, 1, 0]", kNoMin, kNoMax, 0, nullptr,
+     "pattern = segments: groups of 4 [x1, y1, x2, y2] in world ENU; (x1, y1) is the node O_o"},
+    {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
+     "half-width a of the uniform pixel noise the R is derived from (variance a^2/3 per coordinate)"},
+    {"r_inflation", ParamType::kReal, "", "0.1", 0, 100, 0, nullptr,
+     "R_ii *= 1 + r_inflation on the first-order R (math.md 10.9: it is nearly singular)"},
+    {"use_family", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
+     "grid: restrict the line direction to the SegmentId's family (the 180 deg sign still from the INS)"},
+    {"trust_id", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
+     "take line, node and X_o sign from the SegmentId instead of the INS prediction"},
+};
+inline constexpr auto kFloorPatternPoseParams =
+    cross_light::concat_params(cross_light::kSensorParams, kFloorPatternPoseOwnParams);
+
+/// The pattern element a frame was associated with.
+struct Association {
+  Mat3 C_ow = Mat3::Identity();  ///< segment frame -> world
+  Vec3 node_w = Vec3::Zero();    ///< O_o in world, m
+};
+
+class FloorPatternPoseModel final : public MeasurementModel {
+ public:
+  Status configure(const Params& params) override;
+  Status start(const RunContext& context) override;
+  /// False with reason "wrong_sample", "no_segment" (invalid id), "no_association" (segments: none, or trust_id
+  /// with an id outside the pattern) or "noise_model_failed" (the frame could not be re-rendered or re-solved).
+  bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
+  /// Counts association_gated (the filter's gate rejected the frame), association_differs_from_id (the chosen
+  /// node/direction differs from the SegmentId, e.g. the simulator's truth) and its accepted/rejected split.
+  void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
+  void stop() override;
+
+  /// The association of a frame against a predicted body state (public for tests).
+  bool associate(const SlvMeasurement& m, const NavState& predicted, Association& out) const;
+  /// The association the SegmentId names (grid / segment index, X_o = the pattern's positive direction).
+  bool association_of_id(const SegmentId& id, Association& out) const;
+  /// The residual z (6) of a segment-frame pose against a predicted state for a fixed association.
+  Eigen::Matrix<double, 6, 1> residual(const Mat3& R_oc, const Vec3& T_oc, const Association& a,
+                                       const NavState& predicted) const;
+
+  struct Counters {
+    std::int64_t gated = 0, differs_from_id = 0, differs_rejected = 0, differs_accepted = 0;
+  };
+  const Counters& counters() const { return counters_; }
+
+ private:
+  cross_light::SensorConfig sensor_;
+  cross_light::FloorPattern pattern_;
+  PixelNoise noise_;
+  double r_inflation_ = 0.1;
+  bool use_family_ = true;
+  bool trust_id_ = false;
+  bool last_differs_ = false;
+  bool last_formed_ = false;
+  Counters counters_;
+  Reporter* reporter_ = nullptr;
+};
+
+}  // namespace slvnav::slv_models

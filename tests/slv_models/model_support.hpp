@@ -1,0 +1,63 @@
+// Test support for the sensor-derived SLV models: render a frame at a true body pose with the cross-light forward
+// model, solve it with the real solver (optionally with pixel noise), and build model Params from defaults.
+#pragma once
+
+#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_cross_light/solver.hpp>
+
+#include "test_support.hpp"  // tests/cross_light: Params from ParamSpec defaults in SI
+
+#include <random>
+
+namespace slvnav::slv_models::test {
+
+struct FrameRenderer {
+  cross_light::SensorConfig sensor;
+  cross_light::ForwardModel forward;
+  cross_light::CrossLightSolver solver;
+  FrameRenderer()
+      : sensor(make_sensor()), forward(sensor, cross_light::FloorPattern::grid(1.0)), solver(sensor) {}
+  static cross_light::SensorConfig make_sensor() {
+    cross_light::SensorConfig s;
+    (void)cross_light::build_sensor(cross_light::sensor_a_settings(), s);
+    return s;
+  }
+  /// Observation of the body pose (noise-free pixels plus uniform noise of half-width `a` px).
+  bool observe(const Mat3& C_bw, const Vec3& p_w, Timestamp t, double a, std::mt19937& rng,
+               CrossLightObservation& obs, cross_light::FrameFeatures* features = nullptr) const {
+    cross_light::FrameFeatures f;
+    if (forward.render(cross_light::camera_pose_from_body(sensor, C_bw, p_w), nullptr, f) !=
+        cross_light::FrameReason::kOk) {
+      return false;
+    }
+    std::uniform_real_distribution<double> u(-a, a);
+    obs = CrossLightObservation{};
+    obs.t = t;
+    obs.p0_px = f.p0 + Vec2(u(rng), u(rng));
+    obs.p1_px = f.p1 + Vec2(u(rng), u(rng));
+    obs.p2_px = f.p2 + Vec2(u(rng), u(rng));
+    obs.origin_px = f.o + Vec2(u(rng), u(rng));
+    obs.segment = f.segment;
+    obs.x_sign = f.x_sign;
+    if (features != nullptr) *features = f;
+    return true;
+  }
+  /// Solved measurement of the body pose, through a solver that remembers the previous frame.
+  bool measure(const Mat3& C_bw, const Vec3& p_w, Timestamp t, double a, std::mt19937& rng, SlvMeasurement& m,
+               cross_light::FrameFeatures* features = nullptr) {
+    CrossLightObservation obs;
+    if (!observe(C_bw, p_w, t, a, rng, obs, features)) return false;
+    return solver.process(obs, m) == cross_light::SolveReason::kOk;
+  }
+};
+
+/// State x with the error state dx applied the way the propagator's estimate carries it (math.md §4):
+/// C_bw_est = Exp(phi) C_bw, p_est = p + dP.
+inline NavState with_error(const NavState& x, const Vec3& phi, const Vec3& dP) {
+  NavState y = x;
+  y.C_bw = so3_exp(phi) * x.C_bw;
+  y.p_w = x.p_w + dP;
+  return y;
+}
+
+}  // namespace slvnav::slv_models::test
