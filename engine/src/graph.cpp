@@ -486,7 +486,7 @@ class PlanBuilder {
       diag_.error(a.mark, where + ": each aiding entry must be a map {channel, model, latency_s}");
       return;
     }
-    check_keys(a, {"channel", "model", "latency_s"}, where + " aiding entry", diag_);
+    check_keys(a, {"channel", "model", "latency_s", "outages_s"}, where + " aiding entry", diag_);
     AidingSpec aid;
     const ConfigNode* ch = a.find("channel");
     const ConfigNode* model = a.find("model");
@@ -515,6 +515,25 @@ class PlanBuilder {
       wrap.entries.push_back({"latency_s", lat->mark, *lat});
       const Params p = check_params(&wrap, a.mark, where, kLat, 1, plan_.config_dir, diag_);
       if (p.has("latency")) aid.latency_s = p.real("latency");
+    }
+    if (const ConfigNode* out = a.find("outages_s")) {
+      static const ParamSpec kOut[] = {{"outages", ParamType::kRealVector, "s", "", 0, kNoMax, 0, nullptr, ""}};
+      ConfigNode wrap;
+      wrap.kind = ConfigNode::Kind::kMap;
+      wrap.entries.push_back({"outages_s", out->mark, *out});
+      const Params p = check_params(&wrap, a.mark, where, kOut, 1, plan_.config_dir, diag_);
+      if (p.has("outages")) {
+        const std::vector<double>& v = p.reals("outages");
+        if (v.size() % 2 != 0) {
+          diag_.error(out->mark, "outages_s: expected pairs [start, end, ...], found " + std::to_string(v.size()) + " numbers");
+        } else {
+          for (std::size_t i = 0; i + 1 < v.size(); i += 2) {
+            if (v[i + 1] <= v[i])
+              diag_.error(out->mark, "outages_s: outage " + std::to_string(i / 2) + " ends before it starts");
+            aid.outages_s.emplace_back(v[i], v[i + 1]);
+          }
+        }
+      }
     }
     spec.aiding.push_back(std::move(aid));
   }

@@ -264,8 +264,18 @@ class MethodRun {
       start_plugin(*a.model, as.model_params, a.label);
       a.samples = &data_.stream(as.channel).samples;
       a.latency = from_seconds(as.latency_s);
-      for (std::size_t j = 0; j < a.samples->size(); ++j)
-        events.push_back(Event{time_of((*a.samples)[j]) - a.latency, static_cast<int>(k), j});
+      for (std::size_t j = 0; j < a.samples->size(); ++j) {
+        const Timestamp t = time_of((*a.samples)[j]) - a.latency;
+        const double since_start = to_seconds(t - data_.t0);
+        const bool in_outage = std::any_of(as.outages_s.begin(), as.outages_s.end(), [&](const auto& o) {
+          return since_start >= o.first && since_start < o.second;
+        });
+        if (in_outage) {
+          reporter_.count("epochs_in_outage");
+          continue;
+        }
+        events.push_back(Event{t, static_cast<int>(k), j});
+      }
       aiding_.push_back(std::move(a));
     }
     std::stable_sort(events.begin(), events.end(), [](const Event& x, const Event& y) {

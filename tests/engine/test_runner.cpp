@@ -97,6 +97,29 @@ TEST(Runner, ExplicitInitialStateEqualsTheSameStateFromTheReference) {
                ConfigError);
 }
 
+TEST(Runner, OutageDeadReckonsGrowsTheCovarianceAndRecovers) {
+  PluginRegistry r = testing::test_registry();
+  const RunPlan plan = plan_from_text(
+      "schema_version: 1\nduration_s: 20\nscenario:\n  truth: {type: test_truth, params: {duration_s: 30}}\n"
+      "  imu: {type: test_imu, inputs: {truth: truth}, params: {accel_bias_m_s2: 0.05}}\n"
+      "  fixes: {type: test_fix, inputs: {truth: truth}}\nreference: truth\nmethods:\n"
+      "  m: {propagator: {type: test_propagator}, imu: imu, filter: {type: test_kf},\n"
+      "      aiding: [{channel: fixes, model: {type: test_position_model}, outages_s: [5, 12]}]}\n",
+      r);
+  const ComparisonResult res = run_comparison(plan, r, {}, 1);
+  EXPECT_EQ(res.methods[0].report.counters.at("epochs_in_outage"), 70);  // 10 Hz fixes for 7 s
+  auto at = [&](double t) -> const TrajectoryPoint& {
+    for (const auto& p : res.methods[0].trajectory)
+      if (to_seconds(p.t - res.scenario.t0) >= t - 1e-9) return p;
+    return res.methods[0].trajectory.back();
+  };
+  const double sigma_before = std::sqrt(at(4.9).P_pos(0, 0)), sigma_end = std::sqrt(at(11.9).P_pos(0, 0));
+  const double sigma_after = std::sqrt(at(19.9).P_pos(0, 0));
+  EXPECT_GT(sigma_end, 5 * sigma_before);  // dead reckoning: the covariance grows
+  EXPECT_LT(sigma_after, 2 * sigma_before);  // and shrinks again when the fixes return
+  EXPECT_LT(std::abs(res.evaluations[0].series.back().e[3]), 0.05);
+}
+
 TEST(Runner, OutputsAreIdenticalWhateverTheThreadCount) {
   PluginRegistry r = testing::test_registry();
   const RunPlan plan = basic_plan(r);

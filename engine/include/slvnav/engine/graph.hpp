@@ -24,7 +24,8 @@
 //       filter: {type: ..., params: {...}}       # optional: a filter fed by the aiding channels
 //       time_update_interval_s: 0.1
 //       aiding:
-//         - {channel: <channel>, model: {type: ..., params: {...}}, latency_s: 0}
+//         - {channel: <channel>, model: {type: ..., params: {...}}, latency_s: 0,
+//            outages_s: [start, end, ...]}   # optional: pairs of times (s from the run's start) not fused
 // A channel is `<node>` (when the node has one output) or `<node>.<port>`.
 #pragma once
 
@@ -61,6 +62,8 @@ struct AidingSpec {
   Params model_params;
   Mark model_mark;
   double latency_s = 0.0;
+  /// Simulated outages: pairs [start, end) in seconds from the start of the run; epochs inside are not fused.
+  std::vector<std::pair<double, double>> outages_s;
 };
 
 struct InitialStateSpec {

@@ -1,0 +1,777 @@
+#!/usr/bin/env python3
+"""Figures of a `slvnav compare` output folder, in the shape of Wang et al. 2019, Figures 5-7.
+
+    /usr/bin/python3 slvnav_plot.py OUTPUT_FOLDER [--methods a,b,...] [--out DIR] [--scale auto|linear|log]
+
+Reads OUTPUT_FOLDER/summary.json and, per method, <method>/errors.csv and <method>/updates.csv (the formats are
+written by engine/src/output.cpp and described in engine/include/slvnav/engine/comparison.hpp), and writes PNGs into
+OUTPUT_FOLDER/figures/ (or --out):
+
+    fig6_single_systems.png   error time series of the methods without a filter (paper Figure 6 (a), (b))
+    fig7_filters.png          error time series of the filtered methods (paper Figure 7 (a), (b))
+    fig5_mean_rmse.png        mean error and RMSE per channel per method (paper Figure 5, for any set of methods)
+    noise_<method>.png        adapted measurement noise sigma (sqrt U_ii) per channel over time, log scale
+    innovations_<method>.png  innovations with +-3 sigma bounds, accepted vs rejected epochs
+    nees_<method>.png         NEES of attitude and position with the chi-square(3) 95 % interval
+
+Called by `slvnav compare --figures` with /usr/bin/python3 (Debian's python3-matplotlib and python3-numpy); needs
+nothing else. Exit status: 0 on success, 2 when the folder is not a slvnav output folder or an argument is wrong.
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+
+try:
+    import numpy as np
+    import matplotlib
+
+    matplotlib.use("Agg")  # never open a window: the engine runs this without a display
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import FixedFormatter, FixedLocator, NullLocator
+except ImportError as exc:  # pragma: no cover - depends on the interpreter
+    sys.stderr.write(
+        "slvnav_plot: %s\nslvnav_plot: run it with Debian's python3 (/usr/bin/python3) and install "
+        "python3-matplotlib and python3-numpy (apt-get install python3-matplotlib python3-numpy)\n" % exc
+    )
+    sys.exit(2)
+
+# Error channels of errors.csv and summary.json, in the order of the paper's Table 1.
+CHANNELS = [
+    ("roll", "roll_deg", "Roll error", "deg"),
+    ("pitch", "pitch_deg", "Pitch error", "deg"),
+    ("heading", "heading_deg", "Heading error", "deg"),
+    ("east", "east_m", "East error", "m"),
+    ("north", "north_m", "North error", "m"),
+    ("height", "height_m", "Height error", "m"),
+]
+
+# Measurement channels of the paper's relative pose model (relative_pose_paper, math.md §5): the rotation part is
+# the vector part of the relative quaternion (half-angle, rad), the translation part in metres.
+PAPER_MEAS_CHANNELS = [
+    ("rot x", "half-angle rad"),
+    ("rot y", "half-angle rad"),
+    ("rot z", "half-angle rad"),
+    ("trans x", "m"),
+    ("trans y", "m"),
+    ("trans z", "m"),
+]
+
+DPI = 150
+# A channel whose largest |value| exceeds the smallest method's typical size by this factor is drawn on a
+# logarithmic (or, for signed errors, symmetric-logarithmic) axis.
+DECADES_RATIO = 30.0
+NAME_MAX = 36  # legend and title entries are shortened beyond this many characters
+FILE_STEM_MAX = 120
+
+
+class NotSlvnavFolder(Exception):
+    pass
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Reading
+
+
+def load_summary(folder):
+    path = os.path.join(folder, "summary.json")
+    if not os.path.isdir(folder):
+        raise NotSlvnavFolder("'%s' is not a folder" % folder)
+    if not os.path.isfile(path):
+        raise NotSlvnavFolder("'%s' has no summary.json" % folder)
+    try:
+        with open(path, "r", encoding="utf-8") as f:
+            summary = json.load(f)
+    except (OSError, ValueError) as exc:
+        raise NotSlvnavFolder("cannot read '%s': %s" % (path, exc))
+    if not isinstance(summary, dict) or not isinstance(summary.get("methods"), dict):
+        raise NotSlvnavFolder("'%s' has no \"methods\" object" % path)
+    return summary
+
+
+def read_csv(path, text_columns=()):
+    """Reads a slvnav CSV into {column: array}. Numeric columns become float arrays (empty field = NaN); the
+    columns named in text_columns stay lists of str. Returns None when the file is missing or has no header."""
+    try:
+        with open(path, "r", encoding="utf-8", errors="replace") as f:
+            lines = f.read().splitlines()
+    except OSError:
+        return None
+    lines = [ln for ln in lines if ln.strip() and not ln.startswith("#")]
+    if not lines:
+        return None
+    header = [h.strip() for h in lines[0].split(",")]
+    rows = [ln.split(",") for ln in lines[1:]]
+    ncol = len(header)
+    # A truncated last line (a run killed while writing) is padded instead of failing the whole figure.
+    rows = [r + [""] * (ncol - len(r)) if len(r) < ncol else r[:ncol] for r in rows]
+    out = {}
+    if not rows:
+        for h in header:
+            out[h] = [] if h in text_columns else np.empty(0)
+        return out
+    table = np.array(rows, dtype=object)
+    for j, h in enumerate(header):
+        col = table[:, j]
+        if h in text_columns:
+            out[h] = [str(v).strip() for v in col]
+            continue
+        col = np.char.strip(col.astype(str))
+        col[col == ""] = "nan"
+        try:
+            out[h] = col.astype(float)
+        except ValueError:
+            vals = np.full(len(col), np.nan)
+            for i, v in enumerate(col):
+                try:
+                    vals[i] = float(v)
+                except ValueError:
+                    pass
+            out[h] = vals
+    return out
+
+
+def nrows(table):
+    if not table:
+        return 0
+    first = next(iter(table.values()))
+    return len(first)
+
+
+class Method:
+    def __init__(self, name, info, folder):
+        self.name = name
+        self.info = info if isinstance(info, dict) else {}
+        self.filtered = "filter" in self.info
+        self.errors = read_csv(os.path.join(folder, name, "errors.csv"))
+        self.updates = read_csv(os.path.join(folder, name, "updates.csv"), text_columns=("reason",))
+        self.colour = None
+
+    def has_errors(self):
+        return nrows(self.errors) > 0 and "t_s" in self.errors
+
+    def has_updates(self):
+        return nrows(self.updates) > 0 and "t_s" in self.updates
+
+    def metric(self, channel, what):
+        m = self.info.get("metrics", {})
+        v = m.get(channel, {}).get(what) if isinstance(m, dict) and isinstance(m.get(channel), dict) else None
+        if v is None:
+            return math.nan
+        try:
+            return float(v)
+        except (TypeError, ValueError):
+            return math.nan
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Helpers
+
+
+def short(name, n=NAME_MAX):
+    """Middle ellipsis, so two long names that differ only at the end stay distinguishable."""
+    name = str(name)
+    if len(name) <= n:
+        return name
+    keep = n - 1
+    return name[: (keep + 1) // 2] + "\u2026" + name[len(name) - keep // 2:]
+
+
+def file_stem(name):
+    safe = "".join(c if (c.isalnum() or c in "-_.") else "_" for c in name)
+    if len(safe) > FILE_STEM_MAX:
+        import hashlib
+
+        safe = safe[: FILE_STEM_MAX - 9] + "-" + hashlib.sha1(name.encode()).hexdigest()[:8]
+    return safe
+
+
+def run_label(summary):
+    cfg = summary.get("config_file") or "?"
+    cfg = str(cfg)
+    if len(cfg) > 60:
+        cfg = "\u2026" + cfg[-59:]
+    parts = [cfg, "seed %s" % summary.get("seed", "?")]
+    if summary.get("config_hash"):
+        parts.append("config %s" % summary["config_hash"])
+    return ", ".join(parts)
+
+
+def assign_colours(all_names):
+    """One colour per method, from the method order in summary.json, so a method keeps its colour in every figure
+    and whatever --methods selects."""
+    base = list(plt.get_cmap("tab10").colors)
+    extra = list(plt.get_cmap("Dark2").colors) + list(plt.get_cmap("Set1").colors)
+    palette = base + [c for c in extra if c not in base]
+    return {n: palette[i % len(palette)] for i, n in enumerate(all_names)}
+
+
+def finite(a):
+    a = np.asarray(a, dtype=float)
+    return a[np.isfinite(a)]
+
+
+def typical_size(values):
+    """RMS of the finite values (0 when none)."""
+    v = finite(values)
+    return float(np.sqrt(np.mean(v * v))) if v.size else 0.0
+
+
+def set_signed_scale(ax, series, mode):
+    """Linear axis, or symmetric-log when the methods' sizes span decades (the paper's Figure 6 has INS-only position
+    in hundreds of metres next to SLV-only in metres). The linear region is the smallest method's RMS, so that
+    method is still drawn linearly and keeps its sign."""
+    sizes = [typical_size(s) for s in series]
+    sizes = [s for s in sizes if s > 0]
+    peak = max((float(np.max(np.abs(finite(s)))) for s in series if finite(s).size), default=0.0)
+    if mode == "linear" or not sizes or peak <= 0:
+        return False
+    lin = min(sizes)
+    if mode == "log" or peak / lin > DECADES_RATIO:
+        ax.set_yscale("symlog", linthresh=lin, linscale=0.6)
+        symlog_ticks(ax, lin, peak)
+        ax.axhspan(-lin, lin, color="0.93", zorder=0, lw=0)
+        return True
+    return False
+
+
+def tick_text(v):
+    return "0" if v == 0 else ("%g" % v)
+
+
+def symlog_ticks(ax, lin, peak):
+    """0 and +-10^k for the decades above the linear region: matplotlib's default symlog ticks overlap inside the
+    linear region and cost most of the drawing time (minor ticks)."""
+    k0 = int(math.ceil(math.log10(lin)))
+    if 10.0 ** k0 < 2.0 * lin:  # a decade tick too close to the edge of the band crowds the 0 label
+        k0 += 1
+    k1 = int(math.ceil(math.log10(peak)))
+    decades = [10.0 ** k for k in range(k0, max(k0, k1) + 1)]
+    ticks = sorted([-d for d in decades] + [0.0] + decades)
+    ax.yaxis.set_major_locator(FixedLocator(ticks))
+    ax.yaxis.set_major_formatter(FixedFormatter([tick_text(v) for v in ticks]))
+    ax.yaxis.set_minor_locator(NullLocator())
+
+
+def log_ticks(ax, lo, hi):
+    """Decade ticks (plus 2 and 5 when less than two decades are shown), no minor ticks: see symlog_ticks."""
+    lo, hi = max(lo, 1e-300), max(hi, lo * 1.0001)
+    k0, k1 = int(math.floor(math.log10(lo))), int(math.ceil(math.log10(hi)))
+    mult = (1.0, 2.0, 5.0) if k1 - k0 <= 2 else (1.0,)
+    ticks = [m * 10.0 ** k for k in range(k0, k1 + 1) for m in mult if lo <= m * 10.0 ** k <= hi]
+    if len(ticks) < 2:
+        ticks = [lo, hi]
+    ax.yaxis.set_major_locator(FixedLocator(ticks))
+    ax.yaxis.set_major_formatter(FixedFormatter(["%.3g" % v for v in ticks]))
+    ax.yaxis.set_minor_locator(NullLocator())
+
+
+def save(fig, path, written):
+    # zlib level 3 instead of 6: a third of the encoding time for files ~15 % larger.
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 3})
+    plt.close(fig)
+    written.append(path)
+
+
+def empty_axes_note(ax, text):
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.4")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Figures 6 and 7: error time series
+
+
+def fig_time_series(methods, title, path, summary, mode, written):
+    """Two panels side by side: (a) attitude (roll, pitch, heading), (b) position (east, north, height)."""
+    fig, axes = plt.subplots(3, 2, figsize=(13, 8.2), sharex=True)
+    with_data = [m for m in methods if m.has_errors()]
+    without = [m for m in methods if not m.has_errors()]
+    log_note = []
+    for k, (key, col, label, unit) in enumerate(CHANNELS):
+        ax = axes[k % 3, k // 3]
+        series = []
+        for m in with_data:
+            if col not in m.errors:
+                continue
+            t, e = m.errors["t_s"], m.errors[col]
+            ax.plot(t, e, color=m.colour, lw=1.0, label=short(m.name))
+            series.append(e)
+        if not series:
+            empty_axes_note(ax, "no %s error data" % key)
+        elif set_signed_scale(ax, series, mode):
+            log_note.append(key)
+        ax.axhline(0.0, color="0.5", lw=0.6, zorder=1)
+        ax.set_ylabel("%s (%s)" % (label, unit))
+        ax.grid(True, which="major", alpha=0.35)
+    axes[0, 0].set_title("(a) attitude error", fontsize=11)
+    axes[0, 1].set_title("(b) position error", fontsize=11)
+    for ax in axes[2]:
+        ax.set_xlabel("time (s)")
+    handles = [Line2D([], [], color=m.colour, lw=2, label=short(m.name)) for m in with_data]
+    handles += [Line2D([], [], color=m.colour, lw=2, ls=":", label=short(m.name) + " (no errors.csv data)")
+                for m in without]
+    sub = run_label(summary)
+    if log_note:
+        sub += "\nsymmetric-log axis on %s (linear inside the grey band = smallest method's RMS)" % ", ".join(log_note)
+    fig.suptitle("%s\n%s" % (title, sub), fontsize=11)
+    if handles:
+        fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5), frameon=False, fontsize=9)
+    fig.tight_layout(rect=(0, 0.05 if handles else 0, 1, 1))
+    save(fig, path, written)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Figure 5: mean error and RMSE
+
+
+def fmt_value(v):
+    if not math.isfinite(v):
+        return "n/a"
+    a = abs(v)
+    if a >= 1000:
+        return "%.0f" % v
+    if a >= 10:
+        return "%.1f" % v
+    if a >= 0.1:
+        return "%.2f" % v
+    return "%.2g" % v
+
+
+def fig_mean_rmse(methods, path, summary, mode, written):
+    """Per channel: one group per method, the mean error (hatched) and the RMSE (solid) side by side, values
+    printed on the bars. A channel spanning decades gets a log axis; there the mean is drawn as |mean| and its sign
+    is in the printed value."""
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7.6))
+    n = len(methods)
+    width = 0.38
+    x = np.arange(n)
+    log_channels = []
+    for k, (key, col, label, unit) in enumerate(CHANNELS):
+        ax = axes[k // 3, k % 3]
+        means = np.array([m.metric(key, "mean") for m in methods])
+        rmses = np.array([m.metric(key, "rmse") for m in methods])
+        vals = finite(np.concatenate([np.abs(means), rmses]))
+        positive = vals[vals > 0]
+        use_log = mode == "log" or (
+            mode == "auto" and positive.size > 1 and positive.max() / positive.min() > DECADES_RATIO
+        )
+        if use_log:
+            log_channels.append(key)
+        mean_h = np.abs(means) if use_log else means
+        cols = [m.colour for m in methods]
+        b1 = ax.bar(x - width / 2, np.nan_to_num(mean_h), width, color=cols, alpha=0.45, hatch="///",
+                    edgecolor=cols, lw=0.8)
+        b2 = ax.bar(x + width / 2, np.nan_to_num(rmses), width, color=cols, edgecolor="k", lw=0.5)
+        fs = 7 if n <= 6 else 6
+        ax.bar_label(b1, labels=[fmt_value(v) for v in means], fontsize=fs, rotation=90, padding=2)
+        ax.bar_label(b2, labels=[fmt_value(v) for v in rmses], fontsize=fs, rotation=90, padding=2)
+        if use_log and positive.size:
+            ax.set_yscale("log")
+            ax.set_ylim(positive.min() / 3, positive.max() * 30)
+            log_ticks(ax, positive.min() / 3, positive.max() * 30)
+        else:
+            lo = min(0.0, float(np.nanmin(mean_h)) if np.isfinite(mean_h).any() else 0.0)
+            hi = max(float(vals.max()) if vals.size else 1.0, 1e-12)
+            ax.set_ylim(lo * 1.45 if lo < 0 else 0, hi * 1.45)
+            ax.axhline(0, color="0.4", lw=0.6)
+        ax.set_title(label.replace(" error", ""), fontsize=11)
+        ax.set_ylabel("%s (%s)%s" % ("|mean|, RMSE" if use_log else "mean, RMSE", unit, ", log" if use_log else ""))
+        ax.set_xticks(x)
+        ax.set_xticklabels([short(m.name, 14) for m in methods], rotation=30, ha="right", fontsize=8)
+        ax.grid(True, axis="y", which="major", alpha=0.35)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=m.colour, label=short(m.name)) for m in methods]
+    handles += [plt.Rectangle((0, 0), 1, 1, facecolor="0.8", edgecolor="0.3", hatch="///", label="mean error"),
+                plt.Rectangle((0, 0), 1, 1, facecolor="0.5", edgecolor="k", label="RMSE")]
+    sub = run_label(summary)
+    if log_channels:
+        sub += "\nlog axis on %s: bar height |mean|, printed value signed" % ", ".join(log_channels)
+    fig.suptitle("Mean error and RMSE per channel (cf. Wang et al. 2019, Figure 5)\n%s" % sub, fontsize=11)
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), frameon=False, fontsize=9)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    save(fig, path, written)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Per filtered method: noise, innovations, NEES
+
+
+def meas_channel_label(i, dim):
+    if dim == len(PAPER_MEAS_CHANNELS):
+        name, unit = PAPER_MEAS_CHANNELS[i]
+        return "ch %d: %s" % (i, name), unit
+    return "ch %d" % i, "model units"
+
+
+def update_blocks(m):
+    """Splits updates.csv by aiding index: {aiding: row mask}."""
+    u = m.updates
+    aiding = u.get("aiding", np.zeros(nrows(u)))
+    aiding = np.where(np.isfinite(aiding), aiding, -1).astype(int)
+    return {a: aiding == a for a in sorted(set(aiding.tolist())) if a >= 0}
+
+
+def block_dim(u, mask):
+    dims = finite(u.get("dim", np.empty(0))[mask])
+    return int(dims.max()) if dims.size else 0
+
+
+def nominal_noise(m, aiding, dim, by_name):
+    """The nominal measurement noise sigma (sqrt of U0 = r_scale R) to mark on the noise figure.
+
+    summary.json does not record it yet; in order of preference: an explicit "nominal_noise_sigma" of the method
+    (a list, or a list of lists per aiding), else the fixed U of a method in the same folder whose filter is
+    kalman_filter (U = U0 on every epoch) with an aiding of the same dimension. Returns (sigmas or None, label)."""
+    nom = m.info.get("nominal_noise_sigma")
+    if isinstance(nom, list) and nom:
+        if isinstance(nom[0], list):
+            nom = nom[aiding] if aiding < len(nom) else None
+        if nom is not None and len(nom) >= dim:
+            return np.array(nom[:dim], dtype=float), "nominal sigma (summary.json)"
+    for other in by_name.values():
+        if other.info.get("filter") != "kalman_filter" or not other.has_updates():
+            continue
+        u = other.updates
+        blocks = update_blocks(other)
+        mask = blocks.get(aiding)
+        if mask is None or block_dim(u, mask) != dim:
+            continue
+        sig = []
+        for i in range(dim):
+            v = finite(u.get("noise_sigma_%d" % i, np.empty(0))[mask])
+            sig.append(float(np.median(v)) if v.size else math.nan)
+        label = "nominal sigma (fixed U of %s)" % short(other.name, 20)
+        return np.array(sig), label
+    return None, ""
+
+
+def reason_counts(u, mask):
+    formed = u.get("formed", np.zeros(nrows(u)))[mask] == 1
+    accepted = u.get("accepted", np.zeros(nrows(u)))[mask] == 1
+    reasons = np.array(u.get("reason", [""] * nrows(u)), dtype=object)[mask]
+    rejected, not_formed = {}, {}
+    for f, a, r in zip(formed, accepted, reasons):
+        r = r or "unknown"
+        if f and not a:
+            rejected[r] = rejected.get(r, 0) + 1
+        elif not f:
+            not_formed[r] = not_formed.get(r, 0) + 1
+    return int(formed.sum()), int((formed & accepted).sum()), rejected, not_formed
+
+
+def counts_text(n_formed, n_acc, rejected, not_formed):
+    parts = ["accepted %d of %d formed" % (n_acc, n_formed)]
+    if rejected:
+        parts.append("rejected: " + ", ".join("%s %d" % kv for kv in sorted(rejected.items())))
+    if not_formed:
+        parts.append("not formed: " + ", ".join("%s %d" % kv for kv in sorted(not_formed.items())))
+    return "; ".join(parts)
+
+
+def grid_for(dim):
+    cols = 3 if dim > 2 else max(dim, 1)
+    rows = int(math.ceil(max(dim, 1) / cols))
+    return rows, cols
+
+
+def fig_noise(m, aiding, mask, suffix, path, summary, by_name, written):
+    u = m.updates
+    dim = block_dim(u, mask)
+    formed = mask & (u.get("formed", np.zeros(nrows(u))) == 1)
+    rows, cols = grid_for(dim)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.3 * rows + 1.2), squeeze=False, sharex=True)
+    nom, nom_label = nominal_noise(m, aiding, dim, by_name)
+    t = u["t_s"][formed]
+    for i in range(rows * cols):
+        ax = axes[i // cols, i % cols]
+        if i >= dim:
+            ax.set_visible(False)
+            continue
+        s = u.get("noise_sigma_%d" % i, np.full(nrows(u), np.nan))[formed]
+        name, unit = meas_channel_label(i, dim)
+        ok = np.isfinite(s) & (s > 0)
+        has_nom = nom is not None and i < len(nom) and np.isfinite(nom[i]) and nom[i] > 0
+        if has_nom:
+            ax.axhline(nom[i], color="k", ls="--", lw=1.0, label=nom_label)
+        if ok.any():
+            ax.plot(t[ok], s[ok], color=m.colour, lw=1.0, label="adapted sigma = sqrt(U_ii)")
+            ax.set_yscale("log")
+            lo, hi = float(s[ok].min()), float(s[ok].max())
+            if has_nom:
+                lo, hi = min(lo, nom[i]), max(hi, nom[i])
+            lo, hi = lo / 1.6, hi * 1.6
+            ax.set_ylim(lo, hi)
+            log_ticks(ax, lo, hi)
+        else:
+            empty_axes_note(ax, "no positive noise sigma")
+        ax.set_title(name, fontsize=10)
+        ax.set_ylabel("noise sigma (%s)" % unit)
+        ax.grid(True, which="major", alpha=0.3)
+        if i // cols == rows - 1 or i + cols >= dim:
+            ax.set_xlabel("time (s)")
+    handles = [Line2D([], [], color=m.colour, lw=1.5, label="adapted sigma = sqrt(U_ii) at each formed epoch")]
+    if nom is not None:
+        handles.append(Line2D([], [], color="k", ls="--", lw=1.0, label=nom_label))
+    else:
+        handles.append(Line2D([], [], color="none", label="nominal sigma unknown (no kalman_filter method here)"))
+    fig.suptitle("Measurement noise U used by %s%s (filter %s)\n%s" % (
+        short(m.name), suffix, m.info.get("filter", "?"), run_label(summary)), fontsize=11)
+    fig.legend(handles=handles, loc="lower center", ncol=2, frameon=False, fontsize=9)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    save(fig, path, written)
+
+
+def fig_innovations(m, aiding, mask, suffix, path, summary, written):
+    u = m.updates
+    dim = block_dim(u, mask)
+    formed = mask & (u.get("formed", np.zeros(nrows(u))) == 1)
+    accepted = formed & (u.get("accepted", np.zeros(nrows(u))) == 1)
+    rejected = formed & ~accepted
+    n_formed, n_acc, rej, notf = reason_counts(u, mask)
+    rows, cols = grid_for(dim)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.3 * rows + 1.3), squeeze=False, sharex=True)
+    t_all = u["t_s"]
+    sym = []
+    for i in range(rows * cols):
+        ax = axes[i // cols, i % cols]
+        if i >= dim:
+            ax.set_visible(False)
+            continue
+        inn = u.get("innovation_%d" % i, np.full(nrows(u), np.nan))
+        sig = u.get("innovation_sigma_%d" % i, np.full(nrows(u), np.nan))
+        name, unit = meas_channel_label(i, dim)
+        order = np.argsort(t_all[formed], kind="stable")
+        tf, sf = t_all[formed][order], 3.0 * sig[formed][order]
+        ax.fill_between(tf, -sf, sf, color="0.85", lw=0, step="mid", zorder=0)
+        ax.plot(tf, sf, color="0.35", lw=0.7, drawstyle="steps-mid")
+        ax.plot(tf, -sf, color="0.35", lw=0.7, drawstyle="steps-mid")
+        ax.plot(t_all[accepted], inn[accepted], ".", ms=2.5, color=m.colour, zorder=3)
+        ax.plot(t_all[rejected], inn[rejected], "x", ms=3.0, mew=0.7, color="red", zorder=2)
+        # Innovations of a diverged filter reach 100x their sigma: a symmetric-log axis keeps the 3 sigma band
+        # (linear) and the outliers (logarithmic) in one view.
+        band = finite(sf)
+        peak = finite(np.abs(inn[formed]))
+        if band.size and peak.size and np.median(band) > 0 and peak.max() / np.median(band) > DECADES_RATIO:
+            ax.set_yscale("symlog", linthresh=float(np.median(band)), linscale=1.0)
+            symlog_ticks(ax, float(np.median(band)), float(peak.max()))
+            sym.append(str(i))
+        ax.axhline(0, color="0.5", lw=0.5)
+        ax.set_title(name, fontsize=10)
+        ax.set_ylabel("innovation (%s)" % unit)
+        ax.grid(True, alpha=0.3)
+        if i // cols == rows - 1 or i + cols >= dim:
+            ax.set_xlabel("time (s)")
+        if not formed.any():
+            empty_axes_note(ax, "no formed measurement")
+    handles = [
+        Line2D([], [], marker=".", ls="none", ms=7, color=m.colour, label="accepted (%d)" % n_acc),
+        Line2D([], [], marker="x", ls="none", ms=6, color="red", label="rejected (%d)" % (n_formed - n_acc)),
+        plt.Rectangle((0, 0), 1, 1, facecolor="0.85", edgecolor="0.35", label="+-3 innovation sigma"),
+    ]
+    sub = counts_text(n_formed, n_acc, rej, notf)
+    if sym:
+        sub += "\nsymmetric-log axis on ch %s (linear inside the median 3 sigma)" % ", ".join(sym)
+    fig.suptitle("Innovations of %s%s (filter %s)\n%s\n%s" % (
+        short(m.name), suffix, m.info.get("filter", "?"), run_label(summary), sub), fontsize=10.5)
+    fig.legend(handles=handles, loc="lower center", ncol=3, frameon=False, fontsize=9)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    save(fig, path, written)
+
+
+def chi2_3_cdf(x):
+    # Chi-square with 3 degrees of freedom: P(x) = erf(sqrt(x/2)) - sqrt(2x/pi) exp(-x/2).
+    return math.erf(math.sqrt(x / 2.0)) - math.sqrt(2.0 * x / math.pi) * math.exp(-x / 2.0)
+
+
+def chi2_3_quantile(p):
+    lo, hi = 0.0, 100.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if chi2_3_cdf(mid) < p:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def fig_nees(m, path, summary, written):
+    lo, hi = chi2_3_quantile(0.025), chi2_3_quantile(0.975)
+    fig, axes = plt.subplots(2, 1, figsize=(11, 6.6), sharex=True)
+    e = m.errors
+    for ax, col, what, key in ((axes[0], "nees_attitude", "attitude", "mean_nees_attitude"),
+                               (axes[1], "nees_position", "position", "mean_nees_position")):
+        v = e.get(col, np.full(nrows(e), np.nan))
+        ok = np.isfinite(v) & (v > 0)
+        if ok.any():
+            ax.plot(e["t_s"][ok], v[ok], color=m.colour, lw=0.9, label="NEES %s" % what)
+            ax.set_yscale("log")
+            ylo, yhi = min(float(v[ok].min()), lo) / 2, max(float(v[ok].max()), hi) * 2
+            ax.set_ylim(ylo, yhi)
+            log_ticks(ax, ylo, yhi)
+            inside = float(np.mean((v[ok] >= lo) & (v[ok] <= hi)))
+            mean = m.info.get(key)
+            mean_txt = ("%.3g" % mean) if isinstance(mean, (int, float)) else "%.3g" % float(np.mean(v[ok]))
+            ax.set_title("%s: mean NEES %s (consistent: 3), %.0f %% of epochs inside the 95 %% interval"
+                         % (what, mean_txt, 100 * inside), fontsize=10)
+        else:
+            empty_axes_note(ax, "no NEES (no covariance)")
+        ax.axhspan(lo, hi, color="green", alpha=0.12, lw=0)
+        ax.axhline(lo, color="green", ls="--", lw=0.9, label="chi2(3) 95 %% interval [%.3f, %.2f]" % (lo, hi))
+        ax.axhline(hi, color="green", ls="--", lw=0.9)
+        ax.axhline(3.0, color="k", ls=":", lw=0.9, label="expected value 3")
+        ax.set_ylabel("NEES %s (-)" % what)
+        ax.grid(True, which="major", alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
+    axes[1].set_xlabel("time (s)")
+    fig.suptitle("NEES of %s (filter %s)\n%s" % (short(m.name), m.info.get("filter", "?"), run_label(summary)),
+                 fontsize=11)
+    fig.tight_layout()
+    save(fig, path, written)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(
+        prog="slvnav_plot.py",
+        description="Figures of a `slvnav compare` output folder (Wang et al. 2019, Figures 5-7), written as PNG "
+                    "into OUTPUT_FOLDER/figures/.")
+    ap.add_argument("folder", metavar="OUTPUT_FOLDER", help="folder written by `slvnav compare ... --out`")
+    ap.add_argument("--methods", default="", help="comma-separated method names to plot (default: all)")
+    ap.add_argument("--out", default="", help="folder for the PNGs (default: OUTPUT_FOLDER/figures)")
+    ap.add_argument("--scale", choices=("auto", "linear", "log"), default="auto",
+                    help="y axis of the error figures: auto (log/symlog when values span decades), linear, log")
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                    help="worker processes drawing figures in parallel (default: min(2, CPUs))")
+    args = ap.parse_args(argv)
+
+    try:
+        summary = load_summary(args.folder)
+    except NotSlvnavFolder as exc:
+        sys.stderr.write("slvnav_plot: error: not a slvnav output folder: %s "
+                         "(expected summary.json with \"methods\", written by `slvnav compare CONFIG --out "
+                         "FOLDER`)\n" % exc)
+        return 2
+
+    all_names = list(summary["methods"].keys())
+    if args.methods:
+        chosen = [s.strip() for s in args.methods.split(",") if s.strip()]
+        unknown = [c for c in chosen if c not in summary["methods"]]
+        if unknown:
+            sys.stderr.write("slvnav_plot: error: unknown method(s) %s; the folder has: %s\n"
+                             % (", ".join(unknown), ", ".join(all_names) or "(none)"))
+            return 2
+    else:
+        chosen = all_names
+    if not chosen:
+        sys.stderr.write("slvnav_plot: error: '%s' has no methods\n" % args.folder)
+        return 2
+
+    colours = assign_colours(all_names)
+    # Every method is read (a kalman_filter method gives the nominal noise of the others even when not plotted).
+    by_name = {}
+    for n in all_names:
+        m = Method(n, summary["methods"][n], args.folder)
+        m.colour = colours[n]
+        by_name[n] = m
+    methods = [by_name[n] for n in chosen]
+
+    out = args.out or os.path.join(args.folder, "figures")
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as exc:
+        sys.stderr.write("slvnav_plot: error: cannot create '%s': %s\n" % (out, exc))
+        return 2
+
+    plt.rcParams.update({"font.size": 9, "axes.titlesize": 10, "legend.fontsize": 9})
+    notes = []
+    tasks = []  # (function, positional arguments before the trailing `written` list)
+    singles = [m for m in methods if not m.filtered]
+    filters = [m for m in methods if m.filtered]
+    if singles:
+        tasks.append((fig_time_series, (singles, "Single navigation systems: attitude and position error (cf. Figure 6)",
+                                        os.path.join(out, "fig6_single_systems.png"), summary, args.scale)))
+    else:
+        notes.append("no method without a filter: fig6_single_systems.png not written")
+    if filters:
+        tasks.append((fig_time_series, (filters, "Filtered methods: attitude and position error (cf. Figure 7)",
+                                        os.path.join(out, "fig7_filters.png"), summary, args.scale)))
+    else:
+        notes.append("no filtered method: fig7_filters.png not written")
+    tasks.append((fig_mean_rmse, (methods, os.path.join(out, "fig5_mean_rmse.png"), summary, args.scale)))
+    for m in filters:
+        stem = file_stem(m.name)
+        if m.has_updates():
+            blocks = update_blocks(m)
+            for aiding, mask in blocks.items():
+                if block_dim(m.updates, mask) == 0:
+                    notes.append("%s aiding %d: no formed measurement, no noise/innovation figure" % (m.name, aiding))
+                    continue
+                tag = "_aiding%d" % aiding if len(blocks) > 1 else ""
+                suffix = " (aiding %d)" % aiding if len(blocks) > 1 else ""
+                tasks.append((fig_noise, (m, aiding, mask, suffix, os.path.join(out, "noise_%s%s.png" % (stem, tag)),
+                                          summary, by_name)))
+                tasks.append((fig_innovations, (m, aiding, mask, suffix,
+                                                os.path.join(out, "innovations_%s%s.png" % (stem, tag)), summary)))
+        else:
+            notes.append("%s: no updates.csv data, no noise/innovation figure" % m.name)
+        if m.has_errors() and ("nees_attitude" in m.errors or "nees_position" in m.errors):
+            tasks.append((fig_nees, (m, os.path.join(out, "nees_%s.png" % stem), summary)))
+        else:
+            notes.append("%s: no errors.csv data, no NEES figure" % m.name)
+    for n in notes:
+        sys.stderr.write("slvnav_plot: note: %s\n" % n)
+    written, failures = run_tasks(tasks, args.jobs)
+    for p in written:
+        print(p)
+    for f in failures:
+        sys.stderr.write("slvnav_plot: error: %s\n" % f)
+    return 1 if failures else 0
+
+
+_TASKS = []
+
+
+def _run_one(index):
+    """Draws one figure; returns (paths written, error text or None). Runs in a forked worker or in-process."""
+    fn, fargs = _TASKS[index]
+    written = []
+    try:
+        fn(*fargs, written)
+        return written, None
+    except Exception:  # one broken figure must not hide the others; the traceback names the cause
+        import traceback
+
+        plt.close("all")
+        png = next((a for a in fargs if isinstance(a, str) and a.endswith(".png")), fn.__name__)
+        return written, "%s failed:\n%s" % (png, traceback.format_exc())
+
+
+def run_tasks(tasks, jobs):
+    """Each figure costs ~0.4 s of CPU, nearly all inside matplotlib, so figures are drawn in `jobs` forked worker
+    processes (the data is inherited, nothing is pickled but the figure index and the result)."""
+    _TASKS[:] = tasks
+    results = None
+    if jobs > 1 and len(tasks) > 1:
+        try:
+            import multiprocessing as mp
+
+            ctx = mp.get_context("fork")
+            with ctx.Pool(min(jobs, len(tasks))) as pool:
+                results = pool.map(_run_one, range(len(tasks)), chunksize=1)
+        except (OSError, ValueError, ImportError):
+            results = None  # no fork (or no /dev/shm): draw in this process
+    if results is None:
+        results = [_run_one(i) for i in range(len(tasks))]
+    written = [p for paths, _ in results for p in paths]
+    failures = [err for _, err in results if err]
+    return written, failures
+
+
+if __name__ == "__main__":
+    sys.exit(main())
