@@ -203,9 +203,13 @@ def run_label(summary):
 def assign_colours(all_names):
     """One colour per method, from the method order in summary.json, so a method keeps its colour in every figure
     and whatever --methods selects."""
+    # Red is kept out of the palette: it marks rejected measurements in the innovation figures.
+    def reddish(c):
+        return c[0] > 0.6 and c[1] < 0.35 and c[2] < 0.35
+
     base = list(plt.get_cmap("tab10").colors)
-    extra = list(plt.get_cmap("Dark2").colors) + list(plt.get_cmap("Set1").colors)
-    palette = base + [c for c in extra if c not in base]
+    extra = list(plt.get_cmap("Dark2").colors) + list(plt.get_cmap("tab20b").colors)
+    palette = [c for c in base + [c for c in extra if c not in base] if not reddish(c)]
     return {n: palette[i % len(palette)] for i, n in enumerate(all_names)}
 
 
@@ -239,7 +243,12 @@ def set_signed_scale(ax, series, mode):
 
 
 def tick_text(v):
-    return "0" if v == 0 else ("%g" % v)
+    if v == 0:
+        return "0"
+    if 1e-3 <= abs(v) < 1e4:
+        return "%g" % v
+    mant, exp = ("%.0e" % v).split("e")
+    return "%se%d" % (mant, int(exp))
 
 
 def symlog_ticks(ax, lin, peak):
@@ -260,12 +269,15 @@ def log_ticks(ax, lo, hi):
     """Decade ticks (plus 2 and 5 when less than two decades are shown), no minor ticks: see symlog_ticks."""
     lo, hi = max(lo, 1e-300), max(hi, lo * 1.0001)
     k0, k1 = int(math.floor(math.log10(lo))), int(math.ceil(math.log10(hi)))
-    mult = (1.0, 2.0, 5.0) if k1 - k0 <= 2 else (1.0,)
-    ticks = [m * 10.0 ** k for k in range(k0, k1 + 1) for m in mult if lo <= m * 10.0 ** k <= hi]
+    ticks = []
+    for mult in ((1.0,), (1.0, 2.0, 5.0), tuple(float(m) for m in range(1, 10))):
+        ticks = [m * 10.0 ** k for k in range(k0, k1 + 1) for m in mult if lo <= m * 10.0 ** k <= hi]
+        if len(ticks) >= 3 or (len(mult) == 1 and len(ticks) >= 2 and k1 - k0 > 2):
+            break
     if len(ticks) < 2:
-        ticks = [lo, hi]
+        ticks = [lo, math.sqrt(lo * hi), hi]
     ax.yaxis.set_major_locator(FixedLocator(ticks))
-    ax.yaxis.set_major_formatter(FixedFormatter(["%.3g" % v for v in ticks]))
+    ax.yaxis.set_major_formatter(FixedFormatter([tick_text(float("%.3g" % v)) for v in ticks]))
     ax.yaxis.set_minor_locator(NullLocator())
 
 
@@ -549,7 +561,7 @@ def fig_innovations(m, aiding, mask, suffix, path, summary, written):
         ax.fill_between(tf, -sf, sf, color="0.85", lw=0, step="mid", zorder=0)
         ax.plot(tf, sf, color="0.35", lw=0.7, drawstyle="steps-mid")
         ax.plot(tf, -sf, color="0.35", lw=0.7, drawstyle="steps-mid")
-        ax.plot(t_all[accepted], inn[accepted], ".", ms=2.5, color=m.colour, zorder=3)
+        ax.plot(t_all[accepted], inn[accepted], "o", ms=2.0, mew=0, color=m.colour, zorder=3)
         ax.plot(t_all[rejected], inn[rejected], "x", ms=3.0, mew=0.7, color="red", zorder=2)
         # Innovations of a diverged filter reach 100x their sigma: a symmetric-log axis keeps the 3 sigma band
         # (linear) and the outliers (logarithmic) in one view.
@@ -607,7 +619,7 @@ def fig_nees(m, path, summary, written):
         v = e.get(col, np.full(nrows(e), np.nan))
         ok = np.isfinite(v) & (v > 0)
         if ok.any():
-            ax.plot(e["t_s"][ok], v[ok], color=m.colour, lw=0.9, label="NEES %s" % what)
+            ax.plot(e["t_s"][ok], v[ok], color=m.colour, lw=0.9)
             ax.set_yscale("log")
             ylo, yhi = min(float(v[ok].min()), lo) / 2, max(float(v[ok].max()), hi) * 2
             ax.set_ylim(ylo, yhi)
@@ -620,16 +632,20 @@ def fig_nees(m, path, summary, written):
         else:
             empty_axes_note(ax, "no NEES (no covariance)")
         ax.axhspan(lo, hi, color="green", alpha=0.12, lw=0)
-        ax.axhline(lo, color="green", ls="--", lw=0.9, label="chi2(3) 95 %% interval [%.3f, %.2f]" % (lo, hi))
+        ax.axhline(lo, color="green", ls="--", lw=0.9)
         ax.axhline(hi, color="green", ls="--", lw=0.9)
-        ax.axhline(3.0, color="k", ls=":", lw=0.9, label="expected value 3")
+        ax.axhline(3.0, color="k", ls=":", lw=0.9)
         ax.set_ylabel("NEES %s (-)" % what)
         ax.grid(True, which="major", alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
     axes[1].set_xlabel("time (s)")
     fig.suptitle("NEES of %s (filter %s)\n%s" % (short(m.name), m.info.get("filter", "?"), run_label(summary)),
                  fontsize=11)
-    fig.tight_layout()
+    handles = [Line2D([], [], color=m.colour, lw=1.5, label="NEES (3 degrees of freedom)"),
+               plt.Rectangle((0, 0), 1, 1, facecolor=(0, 0.5, 0, 0.12), edgecolor="green", ls="--",
+                             label="chi2(3) 95 %% interval [%.3f, %.2f]" % (lo, hi)),
+               Line2D([], [], color="k", ls=":", lw=1.0, label="expected value 3")]
+    fig.legend(handles=handles, loc="lower center", ncol=3, frameon=False, fontsize=9)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     save(fig, path, written)
 
 

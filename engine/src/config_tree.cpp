@@ -28,6 +28,7 @@ const ConfigNode* ConfigNode::find(const std::string& key) const {
 void ConfigNode::set(const std::string& key, const Mark& key_mark, ConfigNode value) {
   for (auto& e : entries) {
     if (e.key == key) {
+      e.key_mark = key_mark;  // an override points at the line that overrides
       e.value = std::move(value);
       return;
     }
@@ -158,7 +159,7 @@ ConfigNode load_recursive(const fs::path& path, Diagnostics& diag, std::set<std:
       continue;
     }
     fs::path target = fs::path(p->scalar);
-    if (target.is_relative()) target = path.parent_path() / target;
+    if (target.is_relative()) target = (path.parent_path() / target).lexically_normal();
     const std::string canon = fs::weakly_canonical(target).string();
     if (stack.count(canon)) {
       diag.error(p->mark, "include cycle: '" + p->scalar + "' includes itself");
