@@ -561,7 +561,7 @@ def fig_innovations(m, aiding, mask, suffix, path, summary, written):
         ax.fill_between(tf, -sf, sf, color="0.85", lw=0, step="mid", zorder=0)
         ax.plot(tf, sf, color="0.35", lw=0.7, drawstyle="steps-mid")
         ax.plot(tf, -sf, color="0.35", lw=0.7, drawstyle="steps-mid")
-        ax.plot(t_all[accepted], inn[accepted], "o", ms=2.0, mew=0, color=m.colour, zorder=3)
+        ax.plot(t_all[accepted], inn[accepted], "o", ms=2.6, mew=0, color=m.colour, zorder=3)
         ax.plot(t_all[rejected], inn[rejected], "x", ms=3.0, mew=0.7, color="red", zorder=2)
         # Innovations of a diverged filter reach 100x their sigma: a symmetric-log axis keeps the 3 sigma band
         # (linear) and the outliers (logarithmic) in one view.

@@ -431,6 +431,9 @@ class PlanBuilder {
     if (aiding != nullptr) {
       for (const ConfigNode& a : aiding->items) aiding_entry(a, where, spec);
     }
+    for (const auto& a : spec.aiding)
+      if (a.channel.valid() && a.channel.node == plan_.reference.node && a.channel.port == plan_.reference.port)
+        spec.fuses_reference = true;
     if (filter != nullptr && (aiding == nullptr || aiding->items.empty()))
       diag_.error(filter->mark, where + ": the filter has no measurement channel (add 'aiding:' entries, or remove "
                                         "the filter for an unaided method)");

@@ -256,6 +256,10 @@ int cmd_run(const Options& o) {
       }
     }
   }
+  for (const auto& m : plan.methods)
+    if (m.fuses_reference)
+      std::cerr << "WARNING: method '" << m.name << "' fuses the reference channel '" << plan.channel_name(plan.reference)
+                << "' it is scored against: its errors are not an independent measure of accuracy\n";
   const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
   std::function<void(double)> progress;
   if (tty) {

@@ -201,6 +201,7 @@ void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegi
       mj["kind"] = spec.kind == MethodSpec::Kind::kPoseChannel ? "pose_channel" : "inertial";
       if (spec.propagator) mj["propagator"] = spec.propagator->type_name;
       if (spec.filter) mj["filter"] = spec.filter->type_name;
+      if (spec.fuses_reference) mj["fuses_reference"] = true;  // scored against samples it fused
       Json metrics = Json::object();
       for (int c = 0; c < kNumErrorChannels; ++c) {
         const ChannelStats& s = ev.stats[static_cast<std::size_t>(c)];

@@ -39,6 +39,19 @@ TEST(Graph, ValidGraphBuildsWithInheritanceAndUnits) {
   EXPECT_EQ(plan.channel_name(plan.reference), "truth.truth");
   EXPECT_NE(plan.nodes[0].seed, plan.nodes[1].seed);
   EXPECT_EQ(plan.config_hash.size(), 16u);
+  for (const auto& m : plan.methods) EXPECT_FALSE(m.fuses_reference) << m.name;
+}
+
+TEST(Graph, FusingTheReferenceIsMarked) {
+  PluginRegistry r = testing::test_registry();
+  Diagnostics d;
+  const ConfigNode root = parse_config_text(
+      "schema_version: 1\nscenario:\n  truth: {type: test_truth}\n  imu: {type: test_imu, inputs: {truth: truth}}\n"
+      "reference: truth\nmethods:\n  m: {propagator: {type: test_propagator}, imu: imu, filter: {type: test_kf},\n"
+      "      aiding: [{channel: truth, model: {type: test_position_model}}]}\n",
+      "ref.yaml", d);
+  ASSERT_TRUE(d.empty()) << d.str();
+  EXPECT_TRUE(build_plan_from_tree(root, "ref.yaml", r).methods[0].fuses_reference);
 }
 
 TEST(Graph, SeedsDependOnNodeNameNotOrder) {

@@ -92,6 +92,9 @@ struct MethodSpec {
   Mark filter_mark;
   double time_update_interval_s = 0.1;
   std::vector<AidingSpec> aiding;
+  /// An aiding channel is the reference itself: the method is scored against samples it fused. Allowed, but the
+  /// program says so loudly and summary.json marks the method.
+  bool fuses_reference = false;
 };
 
 struct RunPlan {
