@@ -1,0 +1,222 @@
+#!/usr/bin/env python3
+"""Test of engine/scripts/slvnav_plot.py, run by ctest under Debian's /usr/bin/python3.
+
+    check_figures.py SCRIPT FIXTURE_FOLDER
+
+FIXTURE_FOLDER (tests/figures/data/paper_run) is a subsampled `slvnav compare config/paper/compare.yaml` output
+(see data/make_fixture.py). Each case copies it into a temporary folder, damages it where the case says, runs the
+script in a subprocess and checks the PNGs it writes (signature, size in pixels, not blank) and its exit status and
+messages. Exit 0 when every case passes, 1 otherwise, 77 (ctest SKIP_RETURN_CODE) when matplotlib is missing.
+"""
+
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+try:
+    import numpy as np
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.image as mpimg
+except ImportError as exc:
+    print("SKIP: %s (install python3-matplotlib and python3-numpy)" % exc)
+    sys.exit(77)
+
+SCRIPT, FIXTURE = sys.argv[1], sys.argv[2]
+FAILED = []
+PASSED = []
+
+
+def check(cond, what):
+    (PASSED if cond else FAILED).append(what)
+    if not cond:
+        print("FAIL: %s" % what)
+
+
+def run(folder, *args):
+    p = subprocess.run([sys.executable, SCRIPT, folder] + list(args), capture_output=True, text=True, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(24)
+    if head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return None
+    return struct.unpack(">II", head[16:24])
+
+
+def check_png(path, min_w=1200, min_h=800):
+    name = os.path.basename(path)
+    if not os.path.isfile(path):
+        check(False, "%s exists" % name)
+        return
+    size = png_size(path)
+    check(size is not None, "%s is a PNG" % name)
+    if size is None:
+        return
+    w, h = size
+    # 150 dpi on figures of at least 8 x 5.5 inches.
+    check(w >= min_w and h >= min_h, "%s is %dx%d px (>= %dx%d)" % (name, w, h, min_w, min_h))
+    img = mpimg.imread(path)[..., :3]
+    white = np.all(img > 0.97, axis=-1)
+    # A figure with axes, lines and text covers several percent of the canvas; a blank or text-only one does not.
+    inked = 1.0 - float(white.mean())
+    check(inked > 0.03, "%s has content (%.1f %% of pixels not white)" % (name, 100 * inked))
+    coloured = np.ptp(img, axis=-1) > 0.25  # saturated pixels: the method colours, not black text or grey grid
+    check(float(coloured.mean()) > 0.0005, "%s has coloured data (%.2f %%)" % (name, 100 * float(coloured.mean())))
+
+
+def fresh_copy(tmp, name):
+    dst = os.path.join(tmp, name)
+    shutil.copytree(FIXTURE, dst)
+    return dst
+
+
+def case_full(tmp):
+    folder = fresh_copy(tmp, "full")
+    t0 = time.time()
+    rc, out, err = run(folder)
+    dt = time.time() - t0
+    check(rc == 0, "full fixture: exit 0 (got %d; stderr: %s)" % (rc, err.strip()[-400:]))
+    figs = os.path.join(folder, "figures")
+    expected = ["fig6_single_systems.png", "fig7_filters.png", "fig5_mean_rmse.png",
+                "noise_kf.png", "innovations_kf.png", "nees_kf.png",
+                "noise_beta_matrix.png", "innovations_beta_matrix.png", "nees_beta_matrix.png"]
+    for e in expected:
+        check_png(os.path.join(figs, e))
+        check(os.path.join(figs, e) in out.split(), "full fixture: %s listed on stdout" % e)
+    check(sorted(os.listdir(figs)) == sorted(expected), "full fixture: exactly the expected files (%s)"
+          % sorted(os.listdir(figs)))
+    check(dt < 60, "full fixture: finished in %.1f s" % dt)
+
+
+def case_not_slvnav(tmp):
+    empty = os.path.join(tmp, "not_slvnav")
+    os.makedirs(empty)
+    with open(os.path.join(empty, "notes.txt"), "w") as f:
+        f.write("hello\n")
+    rc, out, err = run(empty)
+    check(rc != 0, "folder without summary.json: non-zero exit (got %d)" % rc)
+    check("not a slvnav output folder" in err, "folder without summary.json: message (%s)" % err.strip())
+    check(not os.path.exists(os.path.join(empty, "figures")), "folder without summary.json: no figures/ made")
+
+    bad = os.path.join(tmp, "bad_summary")
+    os.makedirs(bad)
+    with open(os.path.join(bad, "summary.json"), "w") as f:
+        f.write('{"seed": 1}\n')
+    rc, out, err = run(bad)
+    check(rc != 0 and "not a slvnav output folder" in err and '"methods"' in err,
+          "summary.json without methods: non-zero exit with message (rc %d, %s)" % (rc, err.strip()))
+
+    rc, out, err = run(os.path.join(tmp, "does_not_exist"))
+    check(rc != 0 and "not a slvnav output folder" in err, "missing folder: non-zero exit with message")
+
+
+def case_damaged(tmp):
+    """No updates.csv for one filtered method, a header-only errors.csv, NaN, a truncated line, a long name."""
+    folder = fresh_copy(tmp, "damaged")
+    os.remove(os.path.join(folder, "beta_matrix", "updates.csv"))
+    with open(os.path.join(folder, "slv_only", "errors.csv")) as f:
+        header = f.readline()
+    with open(os.path.join(folder, "slv_only", "errors.csv"), "w") as f:
+        f.write(header)
+    path = os.path.join(folder, "kf", "errors.csv")
+    with open(path) as f:
+        lines = f.read().splitlines()
+    for i in range(3, 9):
+        cells = lines[i].split(",")
+        cells[1] = "nan"
+        cells[4] = ""
+        lines[i] = ",".join(cells)
+    lines[-1] = lines[-1][: len(lines[-1]) // 2]
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    long_name = "adaptive_sage_husa_with_a_forgetting_factor_matrix_" * 3 + "end"
+    shutil.copytree(os.path.join(folder, "kf"), os.path.join(folder, long_name))
+    import json
+
+    with open(os.path.join(folder, "summary.json")) as f:
+        summary = json.load(f)
+    summary["methods"][long_name] = dict(summary["methods"]["kf"])
+    summary["methods"]["kf"]["metrics"]["roll"]["rmse"] = None  # nlohmann-json writes NaN as null
+    with open(os.path.join(folder, "summary.json"), "w") as f:
+        json.dump(summary, f)
+    rc, out, err = run(folder)
+    check(rc == 0, "damaged fixture: exit 0 (got %d; stderr: %s)" % (rc, err.strip()[-600:]))
+    figs = os.path.join(folder, "figures")
+    for e in ["fig6_single_systems.png", "fig7_filters.png", "fig5_mean_rmse.png", "noise_kf.png",
+              "nees_beta_matrix.png"]:
+        check_png(os.path.join(figs, e))
+    check(not os.path.exists(os.path.join(figs, "noise_beta_matrix.png")),
+          "damaged fixture: no noise figure for a method without updates.csv")
+    check("beta_matrix: no updates.csv data" in err, "damaged fixture: note about the missing updates.csv")
+    long_pngs = [p for p in os.listdir(figs) if p.startswith("noise_adaptive")]
+    check(len(long_pngs) == 1 and len(long_pngs[0]) < 160, "damaged fixture: long name gives one short file name %s"
+          % long_pngs)
+    if long_pngs:
+        check_png(os.path.join(figs, long_pngs[0]))
+
+
+def case_selection(tmp):
+    folder = fresh_copy(tmp, "single")
+    rc, out, err = run(folder, "--methods", "kf", "--out", os.path.join(tmp, "single_figs"))
+    check(rc == 0, "--methods kf: exit 0 (got %d; %s)" % (rc, err.strip()[-300:]))
+    figs = os.path.join(tmp, "single_figs")
+    made = sorted(os.listdir(figs)) if os.path.isdir(figs) else []
+    check(made == sorted(["fig7_filters.png", "fig5_mean_rmse.png", "noise_kf.png", "innovations_kf.png",
+                          "nees_kf.png"]), "--methods kf: only the kf figures (%s)" % made)
+    check("fig6_single_systems.png not written" in err, "--methods kf: says why fig6 is missing")
+    for p in made:
+        check_png(os.path.join(figs, p))
+    rc, out, err = run(folder, "--methods", "kf,nope")
+    check(rc == 2 and "unknown method" in err and "nope" in err, "--methods with an unknown name: exit 2, named")
+
+
+def case_units(tmp):
+    """The helpers against independent values: chi-square(3) quantiles from the standard tables, and the nominal
+    noise read from the fixed-R KF equal to the paper's R (0.3, 1.5, 1.5 deg as half-angles; 3, 3, 7 mm)."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(SCRIPT)))
+    import slvnav_plot as sp
+
+    lo, hi = sp.chi2_3_quantile(0.025), sp.chi2_3_quantile(0.975)
+    check(abs(lo - 0.2158) < 5e-4 and abs(hi - 9.3484) < 5e-4, "chi2(3) 95 %% interval [%.4f, %.4f]" % (lo, hi))
+    check(abs(sp.chi2_3_quantile(0.5) - 2.3660) < 5e-4, "chi2(3) median")
+    summary = sp.load_summary(FIXTURE)
+    by_name = {n: sp.Method(n, summary["methods"][n], FIXTURE) for n in summary["methods"]}
+    m = by_name["beta_matrix"]
+    blocks = sp.update_blocks(m)
+    nom, label = sp.nominal_noise(m, 0, sp.block_dim(m.updates, blocks[0]), by_name)
+    half = np.deg2rad([0.3, 1.5, 1.5]) / 2.0
+    paper_r = np.concatenate([half, [0.003, 0.003, 0.007]])
+    check(nom is not None and np.allclose(nom, paper_r, rtol=1e-6), "nominal noise of beta_matrix = paper R (%s)"
+          % nom)
+    check("kf" in label, "nominal noise label names the KF it came from (%s)" % label)
+    n_formed, n_acc, rej, notf = sp.reason_counts(m.updates, blocks[0])
+    reasons = m.updates["reason"]
+    formed = m.updates["formed"] == 1
+    check(n_formed == int(formed.sum()) and sum(rej.values()) == int((formed & (m.updates["accepted"] == 0)).sum())
+          and sum(notf.values()) == len(reasons) - n_formed, "reason counts add up (%s, %s)" % (rej, notf))
+
+
+def main():
+    with tempfile.TemporaryDirectory(prefix="slvnav_figures_") as tmp:
+        for case in (case_full, case_not_slvnav, case_damaged, case_selection, case_units):
+            try:
+                case(tmp)
+            except Exception as exc:  # a crash in one case is a failure of that case, the others still run
+                import traceback
+
+                traceback.print_exc()
+                check(False, "%s raised %r" % (case.__name__, exc))
+    print("%d passed, %d failed" % (len(PASSED), len(FAILED)))
+    return 1 if FAILED else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
