@@ -776,11 +776,14 @@ def run_tasks(tasks, jobs):
     if jobs > 1 and len(tasks) > 1:
         try:
             import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+            from concurrent.futures.process import BrokenProcessPool
 
-            ctx = mp.get_context("fork")
-            with ctx.Pool(min(jobs, len(tasks))) as pool:
-                results = pool.map(_run_one, range(len(tasks)), chunksize=1)
-        except (OSError, ValueError, ImportError):
+            # A worker that dies (not an exception: those come back as results) raises BrokenProcessPool here
+            # instead of hanging, and the figures are then drawn in this process.
+            with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=mp.get_context("fork")) as pool:
+                results = list(pool.map(_run_one, range(len(tasks))))
+        except (OSError, ValueError, ImportError, BrokenProcessPool):
             results = None  # no fork (or no /dev/shm): draw in this process
     if results is None:
         results = [_run_one(i) for i in range(len(tasks))]
