@@ -1,5 +1,6 @@
 #include <slvnav/engine/graph.hpp>
 #include <slvnav/engine/params_check.hpp>
+#include <slvnav/random.hpp>
 
 #include <boost/filesystem.hpp>
 
@@ -14,22 +15,12 @@ namespace slvnav::engine {
 
 namespace fs = boost::filesystem;
 
-std::uint64_t fnv1a64(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
+std::uint64_t fnv1a64(const std::string& text) { return slvnav::fnv1a64(text.c_str()); }
 
 std::uint64_t derive_seed(std::uint64_t base, const std::string& name) {
-  // splitmix64 finaliser of the mixed inputs: nearby base seeds give unrelated node seeds.
-  std::uint64_t z = base ^ fnv1a64(name);
-  z += 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
+  // splitmix64 of the mixed inputs: nearby base seeds give unrelated node seeds (the SDK's stream_seed rule).
+  std::uint64_t x = slvnav::stream_seed(base, name.c_str());
+  return slvnav::splitmix64(x);
 }
 
 std::string RunPlan::channel_name(const ChannelRef& c) const {

@@ -1,7 +1,7 @@
 // Benchmarks of the cross-light hot paths: one simulated frame (segment selection over the 1 m grid + noise) and
 // one solver call (eqs 1-19 with the relative motion). Run with --benchmark_repetitions=10 for medians.
 #include <slvnav_cross_light/forward_model.hpp>
-#include <slvnav_cross_light/random.hpp>
+#include <slvnav/random.hpp>
 #include <slvnav_cross_light/solver.hpp>
 
 #include <benchmark/benchmark.h>
@@ -18,7 +18,7 @@ SensorConfig sensor_a() {
 }
 
 std::vector<CameraPose> poses(const SensorConfig& sensor, double height) {
-  Rng rng(1);
+  Xoshiro256 rng(1);
   std::vector<CameraPose> out;
   for (int i = 0; i < 256; ++i) {
     const Mat3 C_bw = dcm_from_euler(rng.uniform_symmetric(0.17), rng.uniform_symmetric(0.17),
@@ -32,7 +32,7 @@ void BM_SimulateFrame(benchmark::State& state) {
   const SensorConfig sensor = sensor_a();
   const ForwardModel model(sensor, FloorPattern::grid(1.0));
   const auto ps = poses(sensor, static_cast<double>(state.range(0)));
-  Rng rng(2);
+  Xoshiro256 rng(2);
   std::size_t i = 0;
   for (auto _ : state) {
     FrameFeatures f;

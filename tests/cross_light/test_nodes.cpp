@@ -251,7 +251,7 @@ TEST(SolverNode, DropsBadFramesWithACountedReasonAndNeverEmitsNaN) {
   o.p1_px = Vec2(std::nan(""), 10);
   ASSERT_TRUE(node.consume(0, o, em).is_ok());
   // Random garbage in the image: whatever passes the gates must be finite.
-  Rng rng(5);
+  Xoshiro256 rng(5);
   for (int i = 0; i < 20000; ++i) {
     o.t = 2 + i;
     auto px = [&](const Vec2& centre, double spread) -> Vec2 {

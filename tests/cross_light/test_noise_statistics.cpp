@@ -2,7 +2,7 @@
 // fixed seed through the forward model, U(-0.5, 0.5) px noise on the four feature pixels, and the solver. The
 // tolerances separate the right noise model from U(-1, 1) (twice the noise) and from Gaussian sigma 0.5 px.
 #include <slvnav_cross_light/forward_model.hpp>
-#include <slvnav_cross_light/random.hpp>
+#include <slvnav/random.hpp>
 #include <slvnav_cross_light/solver.hpp>
 
 #include <gtest/gtest.h>
@@ -26,7 +26,7 @@ Stats monte_carlo(double height, Noise noise, std::uint64_t seed) {
   SensorConfig sensor;
   EXPECT_TRUE(build_sensor(sensor_a_settings(), sensor).is_ok());
   const ForwardModel model(sensor, FloorPattern::grid(1.0));
-  Rng rng(seed);
+  Xoshiro256 rng(seed);
   auto draw = [&]() {
     switch (noise) {
       case Noise::kUniform: return rng.uniform_symmetric(0.5);

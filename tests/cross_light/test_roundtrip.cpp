@@ -2,7 +2,7 @@
 // relative motion, noise-free, for hundreds of random poses, both grid families and two sensor set-ups (sensor A
 // with the default mounting; sensor B with a tilted mounting and a lever arm).
 #include <slvnav_cross_light/forward_model.hpp>
-#include <slvnav_cross_light/random.hpp>
+#include <slvnav/random.hpp>
 #include <slvnav_cross_light/solver.hpp>
 
 #include <gtest/gtest.h>
@@ -17,7 +17,7 @@ struct RandomPose {
   Vec3 p_w;
 };
 
-RandomPose random_pose(Rng& rng, double h_min, double h_max) {
+RandomPose random_pose(Xoshiro256& rng, double h_min, double h_max) {
   const double yaw = rng.uniform_symmetric(kPi);
   const double pitch = rng.uniform_symmetric(10.0 * kDegToRad);
   const double roll = rng.uniform_symmetric(10.0 * kDegToRad);
@@ -52,7 +52,7 @@ TEST(RoundTrip, AbsolutePoseNoiseFree) {
     SensorConfig sensor;
     ASSERT_TRUE(build_sensor(setup.settings, sensor).is_ok()) << setup.name;
     const ForwardModel model(sensor, FloorPattern::grid(1.0));
-    Rng rng(17);
+    Xoshiro256 rng(17);
     int valid = 0, per_family[2] = {0, 0}, negative_sign = 0;
     for (int i = 0; i < 600; ++i) {
       const RandomPose rp = random_pose(rng, 1.0, 10.0);
@@ -85,7 +85,7 @@ TEST(RoundTrip, RelativeMotionNoiseFree) {
     SensorConfig sensor;
     ASSERT_TRUE(build_sensor(setup.settings, sensor).is_ok());
     const ForwardModel model(sensor, FloorPattern::grid(1.0));
-    Rng rng(99);
+    Xoshiro256 rng(99);
     int checked = 0;
     for (int i = 0; i < 600; ++i) {
       const RandomPose a = random_pose(rng, 1.0, 10.0);

@@ -2,7 +2,7 @@
 // f_b with an independent strapdown integrator reproduces its pose), its derivatives match finite differences,
 // the default flight has the shape math.md §3 / §10.3 asks for, and bad waypoints are refused by name.
 #include <slvnav_paper_sim/paper_trajectory.hpp>
-#include <slvnav_paper_sim/random.hpp>
+#include <slvnav/random.hpp>
 
 #include <slvnav/earth_model.hpp>
 

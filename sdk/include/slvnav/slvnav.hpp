@@ -6,6 +6,7 @@
 #include <slvnav/nav_state.hpp>
 #include <slvnav/params.hpp>
 #include <slvnav/plugin.hpp>
+#include <slvnav/random.hpp>
 #include <slvnav/register.hpp>
 #include <slvnav/samples.hpp>
 #include <slvnav/status.hpp>

@@ -9,7 +9,7 @@
 
 #include <slvnav/plugin.hpp>
 #include <slvnav_cross_light/forward_model.hpp>
-#include <slvnav_cross_light/random.hpp>
+#include <slvnav/random.hpp>
 #include <slvnav_cross_light/slv_chain.hpp>
 #include <slvnav_cross_light/solver.hpp>
 
@@ -64,7 +64,7 @@ class CrossLightSimulatorNode final : public MeasurementSource {
   bool keep_segment_ = false;
 
   Reporter* reporter_ = nullptr;
-  Rng rng_;
+  Xoshiro256 rng_;
   bool have_truth_ = false;
   PoseSample prev_truth_;
   std::int64_t next_index_ = 0;

@@ -16,7 +16,7 @@
 #pragma once
 
 #include <slvnav/plugin.hpp>
-#include <slvnav_paper_sim/random.hpp>
+#include <slvnav/random.hpp>
 
 #include <cstdint>
 
