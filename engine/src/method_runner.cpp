@@ -212,6 +212,9 @@ class MethodRun {
         rec.formed = false;
       } else {
         lin.source = e.aiding;
+        std::vector<double>& nominal = result_.nominal_noise_sigma[static_cast<std::size_t>(e.aiding)];
+        nominal.resize(static_cast<std::size_t>(lin.dim));
+        for (int i = 0; i < lin.dim; ++i) nominal[static_cast<std::size_t>(i)] = std::sqrt(lin.R(i, i));
         ErrorVector dx = ErrorVector::Zero();
         rec.result = plugin_call(spec_.name, "update", [&] { return filter_->update(lin, dx); });
         if (rec.result.accepted) {
@@ -255,6 +258,7 @@ class MethodRun {
       const ErrorMatrix P0 = plugin_call(spec_.name, "initial_covariance", [&] { return propagator_->initial_covariance(); });
       check_status(spec_.name, "filter initialize", plugin_call(spec_.name, "filter initialize", [&] { return filter_->initialize(P0); }));
     }
+    result_.nominal_noise_sigma.resize(spec_.aiding.size());
     std::vector<Event> events;
     for (std::size_t k = 0; k < spec_.aiding.size(); ++k) {
       const AidingSpec& as = spec_.aiding[k];

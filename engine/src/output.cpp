@@ -202,6 +202,16 @@ void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegi
       if (spec.propagator) mj["propagator"] = spec.propagator->type_name;
       if (spec.filter) mj["filter"] = spec.filter->type_name;
       if (spec.fuses_reference) mj["fuses_reference"] = true;  // scored against samples it fused
+      if (!spec.aiding.empty()) {
+        Json aiding = Json::array();
+        for (std::size_t a = 0; a < spec.aiding.size(); ++a) {
+          Json aj = {{"channel", plan.channel_name(spec.aiding[a].channel)}, {"model", spec.aiding[a].model->type_name},
+                     {"latency_s", spec.aiding[a].latency_s}};
+          if (a < m.nominal_noise_sigma.size()) aj["nominal_noise_sigma"] = m.nominal_noise_sigma[a];
+          aiding.push_back(aj);
+        }
+        mj["aiding"] = aiding;
+      }
       Json metrics = Json::object();
       for (int c = 0; c < kNumErrorChannels; ++c) {
         const ChannelStats& s = ev.stats[static_cast<std::size_t>(c)];

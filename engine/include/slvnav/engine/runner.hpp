@@ -58,6 +58,9 @@ struct UpdateRecord {
 
 struct MethodResult {
   std::string name;
+  /// Per aiding entry: sqrt(diag R) of the last measurement its model formed (the nominal noise, before any
+  /// adaptation by the filter), in the model's units; empty when it formed none.
+  std::vector<std::vector<double>> nominal_noise_sigma;
   std::vector<TrajectoryPoint> trajectory;
   std::vector<UpdateRecord> updates;
   Report report;
