@@ -111,6 +111,45 @@ TEST_F(PaperComparison, SameSeedSameNumbersAndAnotherSeedOthers) {
   EXPECT_NE(other.methods[0].trajectory.back().p_w, a.back().p_w);
 }
 
+TEST(PaperDropout, AdaptiveFilterDeadReckonsThroughAnOutageAndRecovers) {
+  // A 30 s SLV outage in the middle of the flight (aiding outages_s): the filter dead-reckons, its covariance
+  // grows, and the height is pulled back within the first seconds after the measurements return.
+  PluginRegistry r = registry();
+  const fs::path cfg = fs::temp_directory_path() / fs::unique_path("slvnav-outage-%%%%%%.yaml");
+  {
+    std::ofstream out(cfg.string());
+    out << "include: " << SLVNAV_SOURCE_DIR << "/config/paper/compare.yaml\nmethods:\n  beta_0_1:\n    aiding:\n"
+        << "      - {channel: slv, model: {type: relative_pose_paper}, outages_s: [100, 130]}\n";
+  }
+  const RunPlan plan = build_plan(cfg.string(), r);
+  fs::remove(cfg);
+  int idx = -1;
+  for (std::size_t i = 0; i < plan.methods.size(); ++i)
+    if (plan.methods[i].name == "beta_0_1") idx = static_cast<int>(i);
+  ASSERT_GE(idx, 0);
+  const ComparisonResult res = run_comparison(plan, r, {idx}, 1);
+  const MethodResult& m = res.methods[0];
+  EXPECT_GT(m.report.counters.at("epochs_in_outage"), 250);
+  auto point = [&](double t) -> const TrajectoryPoint& {
+    for (const auto& p : m.trajectory)
+      if (to_seconds(p.t - res.scenario.t0) >= t) return p;
+    return m.trajectory.back();
+  };
+  const auto err = [&](double t) {
+    for (const auto& e : res.evaluations[0].series)
+      if (to_seconds(e.t - res.scenario.t0) >= t) return e.e;
+    return res.evaluations[0].series.back().e;
+  };
+  const double sz_before = std::sqrt(point(99.0).P_pos(2, 2)), sz_end = std::sqrt(point(129.9).P_pos(2, 2));
+  EXPECT_GT(sz_end, 3.0 * sz_before);                     // the covariance grows while dead reckoning
+  EXPECT_LT(std::sqrt(point(140.0).P_pos(2, 2)), sz_end);  // and shrinks when the SLV returns
+  EXPECT_LT(std::abs(err(140.0)[5]), 0.3);                 // the height error is pulled back
+  for (const auto& u : m.updates) {
+    const double t = to_seconds(u.t - res.scenario.t0);
+    EXPECT_FALSE(t >= 100.0 && t < 130.0) << "an epoch inside the outage was fused at " << t;
+  }
+}
+
 TEST(PaperConfig, InvalidVariantsProduceTheirMessages) {
   const fs::path dir = fs::path(SLVNAV_TEST_DATA_DIR) / "invalid";
   int checked = 0;
