@@ -94,9 +94,13 @@ bool FloorPatternPoseModel::associate(const SlvMeasurement& m, const NavState& p
         out.C_ow = C_ow;
       }
     }
-    // The node through the INS attitude, not the measured one: at 10 m a 5 deg SLV attitude error alone moves the
-    // node by a cell, while the INS attitude is good to a fraction of a degree.
-    const Vec3 node_pred = p_cam_pred + C_cw_pred * m.T_oc;
+    // The node through the INS tilt and the SLV heading: at 10 m the SLV tilt error (5-10 deg, math.md §2.9) times
+    // the range moves the node by a cell, while its heading error is ~1 deg; the INS tilt is good to a fraction of
+    // a degree, but its heading may be off by much more (an initial heading error).
+    const Mat3 C_bw_slv = out.C_ow * m.R_oc.transpose() * sensor_.C_bc;
+    const double dyaw = wrap_pi(euler_from_dcm(C_bw_slv).z() - euler_from_dcm(predicted.C_bw).z());
+    const Mat3 C_cw_mixed = rot_z(dyaw) * C_cw_pred;
+    const Vec3 node_pred = p_cam_pred + C_cw_mixed * m.T_oc;
     const double s = pattern_.spacing;
     out.node_w = Vec3(s * std::round(node_pred.x() / s), s * std::round(node_pred.y() / s), 0.0);
     return true;

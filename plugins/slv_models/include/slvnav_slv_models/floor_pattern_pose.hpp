@@ -8,8 +8,9 @@
 //   the segment frame's world attitude C_ow is one of the pattern's line directions (grid: +-x_w, +-y_w; with
 //   use_family only the two of the id's family; segments: each segment's direction, either sign). The candidate
 //   whose camera attitude C_cw = C_ow R_O^C^T is nearest the predicted C_bw C_cb is taken; the node is the
-//   pattern node nearest the predicted node position p_cam + C_cw_pred T_O^C (INS attitude: the SLV attitude error
-//   times the range would move it by a cell at 10 m) (grid: rounded to the spacing; segments:
+//   pattern node nearest the predicted node position p_cam + Rz(dpsi) C_cw_pred T_O^C (the INS tilt with the SLV
+//   heading: the SLV tilt error times the range would move it by a cell at 10 m, an INS heading error of 20 deg
+//   too) (grid: rounded to the spacing; segments:
 //   scored by position distance + 1 m/rad x angle). trust_id: the id's family/line/node and the solver's X_o sign.
 // Measurement (6 channels, world frame, z = predicted - measured):
 //   C_bw_meas = C_ow R_O^C^T C_bc, p_meas = node_w - C_ow R_O^C^T T_O^C - C_bw_meas l^b,

@@ -1,0 +1,162 @@
+// Filter consistency as the falsifiable check (math.md §5.4, §10): over 20 seeds of the first 120 s of the simulated
+// flight, the KF with the consistent models (relative_pose_clone, floor_pattern_pose) keeps its NEES and NIS under
+// their chi-square bounds, while the KF with the paper's relative-as-absolute model does not; the absolute model
+// also recovers from a 0.4 m / 20 deg initial error. Runs the real plugins through run_comparison.
+#include <slvnav/engine/comparison.hpp>
+#include <slvnav/engine/graph.hpp>
+#include <slvnav/engine/plugin_registry.hpp>
+#include <slvnav_filters/error_state_filter.hpp>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace slvnav::engine {
+namespace {
+
+constexpr int kSeeds = 20;
+
+struct Stats {
+  double nees_att_sum = 0.0, nees_pos_sum = 0.0;
+  int runs = 0;
+  std::map<int, double> nis_sum;  ///< per measurement dimension, over every formed update (accepted or gated)
+  std::map<int, long> nis_count;
+  int recovered = 0;  ///< runs whose last 60 s stay within 0.3 deg heading and 0.15 m horizontal error
+  double recovery_heading_max = 0.0, recovery_position_max = 0.0;  ///< over the recovered runs
+};
+
+class Consistency : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    registry_ = new PluginRegistry();
+    registry_->add_search_path(std::string(SLVNAV_BINARY_DIR) + "/plugins");
+    registry_->load();
+    registry_->throw_if_errors();
+    const RunPlan plan = build_plan(std::string(SLVNAV_SOURCE_DIR) + "/tests/consistency/data/consistency.yaml",
+                                    *registry_);
+    stats_ = new std::map<std::string, Stats>();
+    std::vector<int> methods;  // every method but ins_only (only there to be inherited)
+    for (std::size_t i = 0; i < plan.methods.size(); ++i) {
+      if (plan.methods[i].name != "ins_only") methods.push_back(static_cast<int>(i));
+    }
+    for (int k = 0; k < kSeeds; ++k) {
+      const RunPlan p = with_seed(plan, monte_carlo_seed(plan.seed, k));
+      const ComparisonResult r = run_comparison(p, *registry_, methods, 2);
+      for (std::size_t m = 0; m < r.methods.size(); ++m) {
+        Stats& s = (*stats_)[r.methods[m].name];
+        const Evaluation& e = r.evaluations[m];
+        if (e.mean_nees_att < 0.0) continue;
+        s.nees_att_sum += e.mean_nees_att;
+        s.nees_pos_sum += e.mean_nees_pos;
+        ++s.runs;
+        for (const UpdateRecord& u : r.methods[m].updates) {
+          if (!u.formed || u.result.dim == 0) continue;
+          s.nis_sum[u.result.dim] += u.result.nis;
+          ++s.nis_count[u.result.dim];
+        }
+        // Recovery: errors over the last 60 s of the run.
+        const Timestamp t_end = e.series.empty() ? 0 : e.series.back().t;
+        double heading = 0.0, horizontal = 0.0;
+        for (const ErrorSample& x : e.series) {
+          if (x.t < t_end - from_seconds(60.0)) continue;
+          heading = std::max(heading, std::abs(x.e[2]));
+          horizontal = std::max(horizontal, std::hypot(x.e[3], x.e[4]));
+        }
+        if (heading < 0.3 && horizontal < 0.15) {
+          ++s.recovered;
+          s.recovery_heading_max = std::max(s.recovery_heading_max, heading);
+          s.recovery_position_max = std::max(s.recovery_position_max, horizontal);
+        }
+      }
+    }
+  }
+  static void TearDownTestSuite() {
+    delete stats_;
+    delete registry_;
+  }
+  static const Stats& of(const std::string& method) { return stats_->at(method); }
+
+  /// Upper chi-square bound (probability 0.999) of the mean of n independent chi-square(dof) samples.
+  static double mean_upper_bound(int dof, long n) {
+    return filters::chi_square_quantile(static_cast<int>(dof * n), 0.999) / static_cast<double>(n);
+  }
+  /// Lower bound (probability 0.001) likewise.
+  static double mean_lower_bound(int dof, long n) {
+    return filters::chi_square_quantile(static_cast<int>(dof * n), 0.001) / static_cast<double>(n);
+  }
+
+  static PluginRegistry* registry_;
+  static std::map<std::string, Stats>* stats_;
+};
+PluginRegistry* Consistency::registry_ = nullptr;
+std::map<std::string, Stats>* Consistency::stats_ = nullptr;
+
+// NEES: each run's time-averaged NEES (3 dof) is treated as one chi-square(3) sample, the conservative reading
+// (the time samples are strongly correlated); the mean over 20 runs then has the bound chi2_60(p) / 20.
+void expect_nees(const Stats& s, bool consistent, const char* name) {
+  ASSERT_EQ(s.runs, kSeeds) << name;
+  const double att = s.nees_att_sum / s.runs, pos = s.nees_pos_sum / s.runs;
+  const double upper = filters::chi_square_quantile(3 * s.runs, 0.999) / s.runs;
+  std::printf("%-18s mean NEES att %.3f pos %.3f (upper bound %.3f)\n", name, att, pos, upper);
+  if (consistent) {
+    EXPECT_LT(att, upper) << name;
+    EXPECT_LT(pos, upper) << name;
+    // Not degenerate either: a filter whose P is ten times its error says nothing (see the report on the lower
+    // chi-square bound, which these filters miss on the conservative side).
+    EXPECT_GT(att, 0.3) << name;
+    EXPECT_GT(pos, 0.3) << name;
+  } else {
+    EXPECT_TRUE(att > upper || pos > upper) << name;
+  }
+}
+
+TEST_F(Consistency, PaperModelIsInconsistent) {
+  const Stats& s = of("kf");
+  expect_nees(s, false, "kf (paper)");
+  // NIS over every formed 6-channel update (accepted or gated): far above chi2_6.
+  ASSERT_GT(s.nis_count.at(6), 1000);
+  const double nis = s.nis_sum.at(6) / s.nis_count.at(6);
+  std::printf("kf (paper) mean NIS/6 %.2f\n", nis / 6.0);
+  EXPECT_GT(nis, mean_upper_bound(6, s.nis_count.at(6)));
+}
+
+TEST_F(Consistency, CloneModelIsConsistent) {
+  const Stats& s = of("kf_clone");
+  expect_nees(s, true, "kf_clone");
+  for (int dim : {3, 6}) {
+    ASSERT_GT(s.nis_count.at(dim), 1000) << dim;
+    const double nis = s.nis_sum.at(dim) / s.nis_count.at(dim);
+    std::printf("kf_clone mean NIS (dim %d) %.3f, upper bound %.3f\n", dim, nis, mean_upper_bound(dim, s.nis_count.at(dim)));
+    EXPECT_LT(nis, mean_upper_bound(dim, s.nis_count.at(dim))) << dim;
+    EXPECT_GT(nis, 0.3 * dim) << dim;
+  }
+}
+
+TEST_F(Consistency, FloorModelIsConsistent) {
+  const Stats& s = of("kf_floor");
+  expect_nees(s, true, "kf_floor");
+  ASSERT_GT(s.nis_count.at(6), 1000);
+  const double nis = s.nis_sum.at(6) / s.nis_count.at(6);
+  std::printf("kf_floor mean NIS (dim 6) %.3f, upper bound %.3f\n", nis, mean_upper_bound(6, s.nis_count.at(6)));
+  EXPECT_LT(nis, mean_upper_bound(6, s.nis_count.at(6)));
+  EXPECT_GT(nis, 0.3 * 6);
+}
+
+TEST_F(Consistency, FloorModelRecoversFromInitialError) {
+  // 0.4 m horizontal and 20 deg heading at t = 0 (P0 sigmas 0.4 m and 20 deg). A run has recovered when over its
+  // last 60 s the heading error stays below 0.3 deg and the horizontal error below 0.15 m (steady state is a few
+  // hundredths of both). The flight starts at 10 m, where the node position predicted from one frame has a
+  // sigma of ~0.33 m (math.md §2.9) against the 0.5 m half cell: with a 0.4 m INS error a run can lock onto the
+  // neighbouring cell, which every later frame then confirms (1 of these 20 seeds). The claim tested is 18 of 20.
+  const Stats& s = of("kf_floor_recovery");
+  std::printf("recovery: %d of %d seeds; over those, max |heading| %.3f deg, max horizontal %.3f m (last 60 s)\n",
+              s.recovered, s.runs, s.recovery_heading_max, s.recovery_position_max);
+  EXPECT_GE(s.recovered, 18);
+}
+
+}  // namespace
+}  // namespace slvnav::engine
