@@ -60,3 +60,128 @@ TEST(FloorPatternPose, NoiseFreeFrameGivesZeroResidualAndTheIdsAssociation) {
 
 }  // namespace
 }  // namespace slvnav::slv_models
+
+namespace slvnav::slv_models {
+namespace {
+
+// H against central finite differences of the residual with respect to the error state (phi, dP) of the prediction.
+TEST(FloorPatternPose, HMatchesFiniteDifferences) {
+  FloorPatternPoseModel model = configured();
+  FrameRenderer r;
+  std::mt19937 rng(3);
+  const NavState truth = truth_at(25.0, Vec3(0.3, 0.2, 2.5));
+  SlvMeasurement m;
+  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, m));
+  const NavState pred = with_error(truth, Vec3(0.01, -0.02, 0.03), Vec3(0.05, -0.04, 0.02));
+  Association a;
+  ASSERT_TRUE(model.associate(m, pred, a));
+  Linearization lin;
+  const char* reason = "";
+  ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason));
+  const double h = 1e-6;
+  for (int j = 0; j < 6; ++j) {
+    Vec3 dphi = Vec3::Zero(), dp = Vec3::Zero();
+    (j < 3 ? dphi : dp)(j % 3) = h;
+    const auto zp = model.residual(m.R_oc, m.T_oc, a, with_error(pred, dphi, dp));
+    const auto zm = model.residual(m.R_oc, m.T_oc, a, with_error(pred, -dphi, -dp));
+    const auto col = ((zp - zm) / (2 * h)).eval();
+    const int state = j < 3 ? err::kAtt + j : err::kPos + j - 3;
+    // phi enters through Log(Exp(phi) C C_meas^T): the right Jacobian of Log at the residual, ~I to O(|z|).
+    EXPECT_LT((col - lin.H.col(state).head<6>()).norm(), 0.05) << "state " << state;
+    EXPECT_LT((col - lin.H.col(state).head<6>()).norm(), 2.0 * lin.z.head<3>().norm() + 1e-6) << "state " << state;
+  }
+  // R is the pixel noise through the solver: compare its diagonal, taken at the noise-free frame, with the Monte
+  // Carlo scatter of the residual of noisy frames around it.
+  SlvMeasurement m0;
+  r.solver.reset();
+  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m0));
+  ASSERT_TRUE(model.associate(m0, truth, a));
+  ASSERT_TRUE(model.linearize(Sample(m0), truth, lin, &reason));
+  Eigen::Matrix<double, 6, 1> sum_sq = Eigen::Matrix<double, 6, 1>::Zero(), sum = sum_sq;
+  const int n = 4000;
+  for (int k = 0; k < n; ++k) {
+    SlvMeasurement mk;
+    r.solver.reset();
+    ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, mk));
+    const auto z = model.residual(mk.R_oc, mk.T_oc, a, truth);
+    sum += z;
+    sum_sq += z.cwiseProduct(z);
+  }
+  for (int i = 0; i < 6; ++i) {
+    const double var = sum_sq(i) / n - (sum(i) / n) * (sum(i) / n);
+    const double r_first_order = lin.R(i, i) / 1.1;  // without the 10 % inflation
+    EXPECT_NEAR(var / r_first_order, 1.0, 0.1) << "channel " << i;
+  }
+}
+
+// A frame whose node is displaced by 0.6 cell along the line (a detector that put the node pixel near the next
+// node): nearest-node association jumps one cell, the innovation is ~0.4 m against a few cm, the filter's gate
+// rejects it, and the model counts the rejection and the disagreement with the SegmentId.
+TEST(FloorPatternPose, WrongCellAssociationIsGatedAndCounted) {
+  FloorPatternPoseModel model = configured();
+  FrameRenderer r;
+  std::mt19937 rng(5);
+  const NavState truth = truth_at(5.0, Vec3(0.3, 0.25, 2.0));
+  SlvMeasurement m;
+  cross_light::FrameFeatures f;
+  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m, &f));
+  filters::ErrorStateFilter filter;
+  ASSERT_TRUE(filter.configure(filters::FilterConfig{}).is_ok());
+  ErrorMatrix P0 = ErrorMatrix::Identity() * 1e-6;
+  P0.block<3, 3>(err::kPos, err::kPos) = Mat3::Identity() * 0.03 * 0.03;
+  P0.block<3, 3>(err::kAtt, err::kAtt) = Mat3::Identity() * std::pow(0.1 * kDegToRad, 2);
+  ASSERT_TRUE(filter.initialize(P0).is_ok());
+  // The good frame is accepted.
+  Linearization lin;
+  const char* reason = "";
+  ASSERT_TRUE(model.linearize(Sample(m), truth, lin, &reason));
+  ErrorVector dx;
+  UpdateResult res = filter.update(lin, dx);
+  EXPECT_TRUE(res.accepted);
+  model.on_corrected(Sample(m), truth, res);
+  EXPECT_EQ(model.counters().gated, 0);
+  // The corrupted frame: T_oc moved by 0.6 m along the segment (X_o in camera axes).
+  SlvMeasurement bad = m;
+  bad.T_oc += 0.6 * m.R_oc.col(0);
+  Association a, id;
+  ASSERT_TRUE(model.associate(bad, truth, a));
+  ASSERT_TRUE(model.association_of_id(bad.segment, id));
+  EXPECT_NEAR((a.node_w - id.node_w).norm(), 1.0, 1e-9);  // one cell
+  ASSERT_TRUE(model.linearize(Sample(bad), truth, lin, &reason));
+  EXPECT_NEAR(lin.z.segment<3>(3).norm(), 0.4, 0.02);
+  res = filter.update(lin, dx);
+  EXPECT_FALSE(res.accepted);
+  EXPECT_STREQ(res.reason, "gate");
+  model.on_corrected(Sample(bad), truth, res);
+  EXPECT_EQ(model.counters().gated, 1);
+  EXPECT_EQ(model.counters().differs_from_id, 1);
+  EXPECT_EQ(model.counters().differs_rejected, 1);
+}
+
+// The 90 deg ambiguity: without the family the INS heading decides among the four grid directions; a 20 deg
+// heading error still picks the right one, and the residual then measures the 20 deg.
+TEST(FloorPatternPose, HeadingErrorOfTwentyDegreesKeepsTheDirection) {
+  Params p = defaults(kFloorPatternPoseParams.items);
+  p.set("use_family", false);
+  FloorPatternPoseModel model;
+  ASSERT_TRUE(model.configure(p).is_ok());
+  FrameRenderer r;
+  std::mt19937 rng(7);
+  const NavState truth = truth_at(15.0, Vec3(0.6, -0.3, 2.0));
+  SlvMeasurement m;
+  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m));
+  const NavState pred = with_error(truth, Vec3(0, 0, 20.0 * kDegToRad), Vec3(0.3, -0.2, 0.0));
+  Association a, id;
+  ASSERT_TRUE(model.associate(m, pred, a));
+  ASSERT_TRUE(model.association_of_id(m.segment, id));
+  EXPECT_LT((a.C_ow - id.C_ow).norm(), 1e-9);
+  EXPECT_LT((a.node_w - id.node_w).norm(), 1e-9);
+  Linearization lin;
+  const char* reason = "";
+  ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason));
+  EXPECT_NEAR(lin.z(2), 20.0 * kDegToRad, 1e-9);
+  EXPECT_NEAR(lin.z(3), 0.3, 1e-9);
+}
+
+}  // namespace
+}  // namespace slvnav::slv_models
