@@ -1,0 +1,135 @@
+// The cross-light feature detector of paper Section 5 (Figure 10), with the fixes of math.md §1 and §2.5-2.6:
+// one 8-bit downward camera image -> the pixels p0 (laser-cross centre), p1 (segment on the s1 laser line),
+// p2 (segment on the s2 laser line) and the node O_o, plus a frame-to-frame identity of the segment and node.
+//
+// Steps (detect()):
+//   1. Canny edges + probabilistic Hough (cv::HoughLinesP) give line pieces;
+//   2. pieces with the same direction and small offset are merged into lines (the paper's "combined as one line");
+//      each line is then refined to sub-pixel accuracy from the image: at samples along it, the intensity-weighted
+//      centre of the bright ridge across it, then a total-least-squares fit; its brightness is the median ridge
+//      peak (samples at crossings with brighter lines, or where another line runs along the profile, are dropped);
+//   3. the two brightest lines above laser_min_level that intersect inside the image at >= laser_min_angle are
+//      the laser cross (paper step 1); s1 and s2 are told apart by image orientation (math.md §1), not brightness:
+//      the expected image direction of plane i's floor trace for a level camera is (-n_y, n_x);
+//   4. P0 is their intersection (paper step 2);
+//   5. candidates: every other line crossing both laser lines where it is seen, with a node = its crossing with
+//      another (non-parallel) pattern line inside the image, the node nearest to the foot of p0 on the line;
+//   6. selection by math.md §2.5-2.6 (not the paper's closest line): the §2.6 image gates of the sensor, then the
+//      largest triangle min(b, 2|h|) in metres (back-projected with the sensor's planes); with keep_segment the
+//      tracked segment and node of the previous frame win while they pass the gates.
+// Identity: the detector has no pattern knowledge (no heading, no grid index), so SegmentId = {kFamilyTracked,
+// track number, 0}: a new track number whenever the chosen line or node cannot be associated with the previous
+// frame's (image gates below). x_sign is 0 (the solver keeps X_o continuous between frames).
+//
+// Called by the cross_light_detector node once per image and by tests/benchmarks directly. Pixel centres are
+// integer coordinates (sensor.hpp). Work buffers are members: after the first frames no allocation per image.
+#pragma once
+
+#include <slvnav/samples.hpp>
+#include <slvnav_cross_light/sensor.hpp>
+
+#include <memory>
+#include <vector>
+
+namespace slvnav::cross_light_image {
+
+/// Family of the detector's image-tracked identities (the grid families are 0 and 1, the segment list 2).
+inline constexpr std::int32_t kFamilyTracked = 3;
+
+struct DetectorSettings {
+  double canny_low = 40.0;             ///< Canny hysteresis thresholds (Sobel 3x3 gradient, L1 norm)
+  double canny_high = 120.0;
+  int hough_threshold = 30;            ///< accumulator votes
+  double hough_rho_px = 1.0;
+  double hough_theta = 1.0 * kDegToRad;
+  double hough_min_length_px = 25.0;
+  double hough_max_gap_px = 8.0;
+  double merge_angle = 3.0 * kDegToRad;  ///< pieces closer than this in direction ...
+  double merge_distance_px = 4.0;        ///< ... and within this of each other's line are one line
+  double profile_half_width_px = 5.0;    ///< half length of the intensity profile across a line
+  double sample_step_px = 3.0;           ///< spacing of the profiles along a line
+  double min_contrast = 20.0;            ///< grey levels: ridge peak above the profile's minimum
+  double laser_min_level = 170.0;        ///< grey level a laser line's median ridge peak must reach
+  double laser_min_angle = 30.0 * kDegToRad;
+  double support_px = 12.0;            ///< an intersection must lie within this of where a line was seen
+  double node_min_angle = 30.0 * kDegToRad;  ///< a node is a crossing with a line at least this far in angle
+  double track_max_px = 40.0;          ///< largest image motion of the node between frames of one track
+  double track_max_angle = 10.0 * kDegToRad;
+  int track_max_missed = 2;            ///< frames without a detection before the track is dropped
+  bool keep_segment = true;            ///< keep the tracked segment while it passes the gates
+};
+
+/// A refined image line: points centre + s * dir, s in [s_min, s_max] where it was seen.
+struct DetectedLine {
+  Vec2 centre = Vec2::Zero();
+  Vec2 dir = Vec2::UnitX();  ///< unit
+  double s_min = 0.0, s_max = 0.0;
+  double brightness = 0.0;   ///< median ridge peak, grey levels
+  int samples = 0;           ///< profiles used in the fit
+  double rms_px = 0.0;       ///< fit residual
+};
+
+/// Why a frame gave no observation (counted by the node under detect_reason_name()).
+enum class DetectReason : int {
+  kOk = 0,
+  kBadImage,    ///< empty, or not the sensor's size
+  kNoLines,     ///< Hough found nothing usable
+  kNoCross,     ///< no two bright lines crossing inside the image
+  kNoSegment,   ///< no line crossing both laser lines with a node in the image
+  kDegenerate,  ///< candidates, but none passes the §2.6 gates
+  kCount
+};
+const char* detect_reason_name(DetectReason r);
+
+struct Detection {
+  Vec2 p0 = Vec2::Zero(), p1 = Vec2::Zero(), p2 = Vec2::Zero(), origin = Vec2::Zero();
+  int laser[2] = {-1, -1};  ///< indices into lines() of the s1 and s2 laser lines
+  int segment_line = -1;    ///< index of the chosen segment's line
+  int node_line = -1;       ///< index of the line whose crossing is the node
+  SegmentId segment;
+  bool tracked = false;     ///< the identity continues the previous frame's
+  double b_m = 0.0, h_m = 0.0;  ///< triangle size of the choice (back-projected), m
+};
+
+class CrossDetector {
+ public:
+  CrossDetector(const cross_light::SensorConfig& sensor, const DetectorSettings& settings);
+  ~CrossDetector();
+  CrossDetector(const CrossDetector&) = delete;
+  CrossDetector& operator=(const CrossDetector&) = delete;
+
+  /// Detects the features of one frame; on kOk fills `out`. Updates the track (a failed frame counts as missed).
+  DetectReason detect(const GrayImage& image, Detection& out);
+
+  /// The refined lines of the last detect() (for tests and debug images).
+  const std::vector<DetectedLine>& lines() const { return lines_; }
+  /// Forgets the track (the next detection starts a new identity).
+  void reset_track();
+  std::int64_t tracks_started() const { return tracks_started_; }
+
+  const cross_light::SensorConfig& sensor() const { return sensor_; }
+  const DetectorSettings& settings() const { return settings_; }
+
+ private:
+  struct Work;  // OpenCV buffers, kept out of this header
+  void find_lines(const GrayImage& image);
+  bool refine_line(const GrayImage& image, DetectedLine& line);
+
+  cross_light::SensorConfig sensor_;
+  DetectorSettings settings_;
+  Vec2 expected_dir_[2];  ///< image direction of the s1 / s2 floor trace for a level camera
+  std::unique_ptr<Work> work_;
+  std::vector<DetectedLine> lines_;
+
+  // Track of the chosen segment and node.
+  bool track_valid_ = false;
+  int missed_ = 0;
+  Vec2 track_dir_ = Vec2::UnitX(), track_node_ = Vec2::Zero();
+  SegmentId track_id_;
+  std::int64_t tracks_started_ = 0;
+};
+
+/// Checks the cross-parameter constraints of the settings; errors name the YAML key.
+Status check_detector_settings(const DetectorSettings& s);
+
+}  // namespace slvnav::cross_light_image

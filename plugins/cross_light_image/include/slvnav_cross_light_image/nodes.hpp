@@ -1,0 +1,141 @@
+// The two node types of the slvnav_cross_light_image plugin library (registered in register.cpp):
+//   cross_light_renderer  truth (pose)    -> images (image): the downward camera's view at about `rate` Hz
+//   cross_light_detector  images (image)  -> observations (cross_light): paper Section 5 feature extraction
+// Both declare the sensor parameters of cross_light_simulator / cross_light_solver (cross_light::kSensorParams),
+// so one YAML anchor configures the renderer, the detector and the solver alike. The engine calls configure()
+// once with SI values, start() with the RunContext (seed, reporter), consume() per input sample in time order,
+// finish() and stop(). Counters are accumulated locally and reported once, at finish() (or stop()).
+#pragma once
+
+#include <slvnav/plugin.hpp>
+#include <slvnav/random.hpp>
+#include <slvnav_cross_light/nodes.hpp>
+#include <slvnav_cross_light_image/detector.hpp>
+#include <slvnav_cross_light_image/renderer.hpp>
+
+#include <array>
+#include <memory>
+
+namespace slvnav::cross_light_image {
+
+inline constexpr ParamSpec kRendererOwnParams[] = {
+    {"pattern", ParamType::kChoice, "", "grid", 0, 0, 0, "grid|segments",
+     "floor pattern: the square grid of grid_spacing, or the list segments_m (as cross_light_simulator)"},
+    {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, kNoMax, 0, nullptr, "grid: lines x_w = i*s and y_w = j*s"},
+    {"segments", ParamType::kRealVector, "m", "[0, 0, 1, 0]", kNoMin, kNoMax, 0, nullptr,
+     "pattern = segments: groups of 4 [x1, y1, x2, y2] in world ENU"},
+    {"rate", ParamType::kReal, "hz", "10", 1e-3, 1e4, 0, nullptr, "nominal frame rate; frames at t = n / rate"},
+    {"timestamp_jitter", ParamType::kReal, "s", "0.005", 0, kNoMax, 0, nullptr,
+     "exposure time jitter, uniform in [-j, j]; must be < 0.5 / rate"},
+    {"latency", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr, "emitted timestamp = exposure time + latency"},
+    {"floor_level", ParamType::kReal, "", "25", 0, 255, 0, nullptr, "grey level of the floor"},
+    {"grid_level", ParamType::kReal, "", "110", 0, 255, 0, nullptr, "grey level of the pattern lines"},
+    {"laser_level", ParamType::kReal, "", "235", 0, 255, 0, nullptr,
+     "grey level of the laser lines; must exceed grid_level"},
+    {"grid_width", ParamType::kReal, "px", "2.5", 0.5, 50, 0, nullptr, "full width of the pattern lines"},
+    {"laser_width", ParamType::kReal, "px", "3", 0.5, 50, 0, nullptr, "full width of the laser lines"},
+    {"blur_sigma", ParamType::kReal, "px", "0", 0, 20, 0, nullptr, "Gaussian blur sigma before the noise; 0 = none"},
+    {"noise_sigma", ParamType::kReal, "", "0", 0, 100, 0, nullptr,
+     "Gaussian pixel noise sigma in grey levels (one draw per pixel); 0 = none"},
+};
+inline constexpr auto kRendererParams = cross_light::concat_params(cross_light::kSensorParams, kRendererOwnParams);
+inline constexpr PortDecl kRendererInputs[] = {{"truth", SampleKind::kPose}};
+inline constexpr PortDecl kRendererOutputs[] = {{"images", SampleKind::kImage}};
+
+/// Renders the camera image at each frame time from the truth pose interpolated to the exposure time (linear
+/// position, geodesic attitude), like cross_light_simulator.
+class CrossLightRendererNode final : public MeasurementSource {
+ public:
+  Status configure(const Params& params) override;
+  Status start(const RunContext& context) override;
+  Status consume(int input_port, const Sample& sample, Emitter& out) override;
+  Status finish(Emitter& out) override;
+  void stop() override;
+
+  const Renderer* renderer() const { return renderer_.get(); }
+
+ private:
+  void schedule_next();
+  void render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
+  void flush_counters();
+
+  std::unique_ptr<Renderer> renderer_;
+  Timestamp period_ns_ = 100'000'000;
+  double jitter_s_ = 0.0;
+  Timestamp latency_ns_ = 0;
+
+  Reporter* reporter_ = nullptr;
+  Xoshiro256 jitter_rng_;
+  NormalStream noise_;
+  bool have_truth_ = false;
+  PoseSample prev_truth_;
+  std::int64_t next_index_ = 0;
+  Timestamp next_exposure_ = 0;
+  std::int64_t frames_rendered_ = 0;
+  std::int64_t frames_outside_truth_ = 0;
+  std::int64_t truth_out_of_order_ = 0;
+  bool flushed_ = true;
+};
+
+inline constexpr ParamSpec kDetectorOwnParams[] = {
+    {"canny_low", ParamType::kReal, "", "40", 0, kNoMax, 0, nullptr, "Canny lower hysteresis threshold"},
+    {"canny_high", ParamType::kReal, "", "120", 0, kNoMax, 0, nullptr, "Canny upper hysteresis threshold"},
+    {"hough_threshold", ParamType::kInt, "", "30", 1, 100000, 0, nullptr, "HoughLinesP accumulator threshold"},
+    {"hough_rho", ParamType::kReal, "px", "1", 0, 100, 0, nullptr, "HoughLinesP distance resolution"},
+    {"hough_theta", ParamType::kReal, "deg", "1", 0, 90, 0, nullptr, "HoughLinesP angle resolution"},
+    {"hough_min_length", ParamType::kReal, "px", "25", 0, kNoMax, 0, nullptr, "shortest Hough piece"},
+    {"hough_max_gap", ParamType::kReal, "px", "8", 0, kNoMax, 0, nullptr, "largest gap bridged inside a piece"},
+    {"merge_angle", ParamType::kReal, "deg", "3", 0, 45, 0, nullptr,
+     "pieces closer than this in direction and within merge_distance_px are one line"},
+    {"merge_distance", ParamType::kReal, "px", "4", 0, kNoMax, 0, nullptr,
+     "largest offset of a piece's end points from another piece's line to merge them"},
+    {"profile_half_width", ParamType::kReal, "px", "5", 0, 31, 0, nullptr,
+     "half length of the intensity profile across a line (sub-pixel refinement); > merge_distance_px"},
+    {"sample_step", ParamType::kReal, "px", "3", 0, kNoMax, 0, nullptr, "spacing of the profiles along a line"},
+    {"min_contrast", ParamType::kReal, "", "20", 0, 255, 0, nullptr, "least ridge height above its profile's minimum"},
+    {"laser_min_level", ParamType::kReal, "", "170", 0, 255, 0, nullptr,
+     "grey level a laser line's median ridge peak must reach (between the grid and the laser levels)"},
+    {"laser_min_angle", ParamType::kReal, "deg", "30", 0, 90, 0, nullptr, "least angle between the two laser lines"},
+    {"support", ParamType::kReal, "px", "12", 0, kNoMax, 0, nullptr,
+     "an intersection is used only within this of where both lines were seen"},
+    {"node_min_angle", ParamType::kReal, "deg", "30", 0, 90, 0, nullptr,
+     "a node is a crossing of the segment with a line at least this far from it in angle"},
+    {"track_max", ParamType::kReal, "px", "40", 0, kNoMax, 0, nullptr,
+     "largest node motion between frames that keeps the identity (also < 0.4 x the node spacing)"},
+    {"track_max_angle", ParamType::kReal, "deg", "10", 0, 90, 0, nullptr,
+     "largest change of the segment's image direction that keeps the identity"},
+    {"track_max_missed", ParamType::kInt, "", "2", 0, 1000, 0, nullptr,
+     "frames without a detection after which the identity is dropped"},
+    {"keep_segment", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
+     "keep the tracked segment and node while they pass the gates (else: the largest triangle every frame)"},
+};
+inline constexpr auto kDetectorParams = cross_light::concat_params(cross_light::kSensorParams, kDetectorOwnParams);
+inline constexpr PortDecl kDetectorInputs[] = {{"images", SampleKind::kImage}};
+inline constexpr PortDecl kDetectorOutputs[] = {{"observations", SampleKind::kCrossLight}};
+
+/// Reads the detector's own parameters (SI) into settings and checks them; errors name the YAML key.
+Status detector_settings_from_params(const Params& params, DetectorSettings& out);
+
+/// Paper Section 5 on every image: features and an image-tracked identity for cross_light_solver.
+class CrossLightDetectorNode final : public MeasurementSource {
+ public:
+  Status configure(const Params& params) override;
+  Status start(const RunContext& context) override;
+  Status consume(int input_port, const Sample& sample, Emitter& out) override;
+  Status finish(Emitter& out) override;
+  void stop() override;
+
+  CrossDetector* detector() { return detector_.get(); }
+
+ private:
+  void flush_counters();
+
+  std::unique_ptr<CrossDetector> detector_;
+  Reporter* reporter_ = nullptr;
+  std::array<std::int64_t, static_cast<int>(DetectReason::kCount)> reason_counts_{};
+  std::int64_t frames_tracked_ = 0;
+  std::int64_t tracks_at_start_ = 0;
+  bool flushed_ = true;
+};
+
+}  // namespace slvnav::cross_light_image

@@ -1,0 +1,506 @@
+// Cross-light feature detection in one image (paper Section 5 with math.md §1, §2.5-2.6; see detector.hpp).
+#include <slvnav_cross_light_image/detector.hpp>
+
+#include <slvnav_cross_light/solver.hpp>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace slvnav::cross_light_image {
+
+namespace {
+
+double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// |sin| of the angle between two unit directions (lines, so the sign of either is irrelevant).
+double sin_between(const Vec2& a, const Vec2& b) { return std::abs(cross2(a, b)); }
+
+// Intersection of two lines c + s d; false when (nearly) parallel.
+bool intersect(const DetectedLine& a, const DetectedLine& b, Vec2& p, double& s_a, double& s_b) {
+  const double det = cross2(a.dir, b.dir);
+  if (std::abs(det) < 1e-9) return false;
+  const Vec2 r = b.centre - a.centre;
+  s_a = cross2(r, b.dir) / det;
+  s_b = cross2(r, a.dir) / det;
+  p = a.centre + s_a * a.dir;
+  return p.allFinite();
+}
+
+// Bilinear grey level at (u, v); false outside the image.
+inline bool sample(const GrayImage& img, double u, double v, double& value) {
+  if (!(u >= 0.0 && v >= 0.0 && u <= img.width - 1 && v <= img.height - 1)) return false;
+  const int u0 = std::min(static_cast<int>(u), img.width - 2), v0 = std::min(static_cast<int>(v), img.height - 2);
+  const double fu = u - u0, fv = v - v0;
+  const std::uint8_t* row = img.pixels.data() + static_cast<std::size_t>(v0) * static_cast<std::size_t>(img.stride);
+  const double top = row[u0] + fu * (row[u0 + 1] - row[u0]);
+  const double bot = row[u0 + img.stride] + fu * (row[u0 + img.stride + 1] - row[u0 + img.stride]);
+  value = top + fv * (bot - top);
+  return true;
+}
+
+// Total-least-squares line through weighted points: centre and unit direction (the principal axis).
+void fit_line(const std::vector<Vec2>& pts, const std::vector<double>& wts, Vec2& centre, Vec2& dir) {
+  double sw = 0.0;
+  Vec2 c = Vec2::Zero();
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    c += wts[i] * pts[i];
+    sw += wts[i];
+  }
+  c /= sw;
+  double sxx = 0.0, sxy = 0.0, syy = 0.0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Vec2 q = pts[i] - c;
+    sxx += wts[i] * q.x() * q.x();
+    sxy += wts[i] * q.x() * q.y();
+    syy += wts[i] * q.y() * q.y();
+  }
+  const double angle = 0.5 * std::atan2(2.0 * sxy, sxx - syy);
+  centre = c;
+  dir = Vec2(std::cos(angle), std::sin(angle));
+}
+
+}  // namespace
+
+const char* detect_reason_name(DetectReason r) {
+  switch (r) {
+    case DetectReason::kOk: return "frames_detected";
+    case DetectReason::kBadImage: return "frames_bad_image";
+    case DetectReason::kNoLines: return "frames_no_lines";
+    case DetectReason::kNoCross: return "frames_no_cross";
+    case DetectReason::kNoSegment: return "frames_no_segment";
+    case DetectReason::kDegenerate: return "frames_degenerate";
+    case DetectReason::kCount: break;
+  }
+  return "frames_unknown";
+}
+
+Status check_detector_settings(const DetectorSettings& s) {
+  if (!(s.canny_low > 0.0) || !(s.canny_low <= s.canny_high)) {
+    return Status::error("canny_low: violated constraint 0 < canny_low <= canny_high");
+  }
+  if (s.hough_threshold < 1) return Status::error("hough_threshold: must be >= 1");
+  if (!(s.hough_rho_px > 0.0)) return Status::error("hough_rho_px: must be > 0");
+  if (!(s.hough_theta > 0.0)) return Status::error("hough_theta_deg: must be > 0");
+  if (!(s.merge_distance_px > 0.0)) return Status::error("merge_distance_px: must be > 0");
+  if (!(s.profile_half_width_px >= 2.0)) return Status::error("profile_half_width_px: must be >= 2");
+  if (!(s.profile_half_width_px > s.merge_distance_px)) {
+    return Status::error("profile_half_width_px: must exceed merge_distance_px (the profile must span a merged "
+                         "line's uncertainty)");
+  }
+  if (!(s.sample_step_px >= 0.5)) return Status::error("sample_step_px: must be >= 0.5");
+  if (!(s.laser_min_level > s.min_contrast)) {
+    return Status::error("laser_min_level: must exceed min_contrast");
+  }
+  if (!(s.track_max_px > 0.0)) return Status::error("track_max_px: must be > 0");
+  if (s.track_max_missed < 0) return Status::error("track_max_missed: must be >= 0");
+  return Status::ok();
+}
+
+struct CrossDetector::Work {
+  cv::Mat edges;
+  std::vector<cv::Vec4i> pieces;
+  std::vector<int> parent;
+  std::vector<Vec2> pts;
+  std::vector<double> wts;
+  std::vector<double> peaks;
+  std::vector<double> offsets;
+  std::vector<DetectedLine> merged;
+  int find(int i) {
+    while (parent[static_cast<std::size_t>(i)] != i) {
+      parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+      i = parent[static_cast<std::size_t>(i)];
+    }
+    return i;
+  }
+};
+
+CrossDetector::CrossDetector(const cross_light::SensorConfig& sensor, const DetectorSettings& settings)
+    : sensor_(sensor), settings_(settings), work_(std::make_unique<Work>()) {
+  // math.md §1: for a level camera (fx = fy) the floor trace of plane n . X + d = 0 runs along (-n_y, n_x) in the
+  // image at every height; s1 is slope ~ +1 and s2 ~ -1 for sensor A.
+  for (int i = 0; i < 2; ++i) {
+    const Vec3& n = sensor_.plane[i].n;
+    Vec2 e(-n.y() / sensor_.camera.fy, n.x() / sensor_.camera.fx);
+    expected_dir_[i] = e.norm() > 1e-12 ? Vec2(e.normalized()) : Vec2(Vec2::UnitX());
+  }
+  lines_.reserve(64);
+}
+
+CrossDetector::~CrossDetector() = default;
+
+void CrossDetector::reset_track() {
+  track_valid_ = false;
+  missed_ = 0;
+}
+
+bool CrossDetector::refine_line(const GrayImage& image, DetectedLine& line) {
+  // Sub-pixel ridge centre across the line at samples along it (step 2 of detector.hpp), then a TLS fit. Two
+  // passes: the second samples along the refined line.
+  Work& w = *work_;
+  const double R = settings_.profile_half_width_px;
+  const int n_prof = static_cast<int>(std::floor(R / 0.5));  // profile in half-pixel steps
+  for (int pass = 0; pass < 2; ++pass) {
+    const Vec2 n(-line.dir.y(), line.dir.x());
+    w.pts.clear();
+    w.wts.clear();
+    w.peaks.clear();
+    const double len = line.s_max - line.s_min;
+    const int count = std::max(2, static_cast<int>(len / settings_.sample_step_px) + 1);
+    for (int i = 0; i < count; ++i) {
+      const double s = line.s_min + len * static_cast<double>(i) / static_cast<double>(count - 1);
+      const Vec2 q = line.centre + s * line.dir;
+      double prof[64];
+      double lo = 1e9, hi = -1e9;
+      bool inside = true;
+      const int m = std::min(n_prof, 31);
+      for (int k = -m; k <= m && inside; ++k) {
+        const Vec2 p = q + (0.5 * k) * n;
+        inside = sample(image, p.x(), p.y(), prof[k + m]);
+        lo = std::min(lo, prof[k + m]);
+        hi = std::max(hi, prof[k + m]);
+      }
+      if (!inside || hi - lo < settings_.min_contrast) continue;
+      const double half = lo + 0.5 * (hi - lo);
+      // Another line running along the profile (a crossing) leaves no dark flank: skip that sample.
+      if (prof[0] >= half || prof[2 * m] >= half) continue;
+      double sw = 0.0, swk = 0.0;
+      for (int k = -m; k <= m; ++k) {
+        const double wk = prof[k + m] - half;
+        if (wk > 0.0) {
+          sw += wk;
+          swk += wk * (0.5 * k);
+        }
+      }
+      if (sw <= 0.0) continue;
+      w.pts.push_back(q + (swk / sw) * n);
+      w.wts.push_back(1.0);
+      w.peaks.push_back(hi);
+    }
+    if (w.pts.size() < 3) return false;
+    // Brightness: the median ridge peak; samples much brighter (a brighter line crossing) are dropped.
+    w.offsets.assign(w.peaks.begin(), w.peaks.end());
+    std::nth_element(w.offsets.begin(), w.offsets.begin() + static_cast<std::ptrdiff_t>(w.offsets.size() / 2),
+                     w.offsets.end());
+    const double median = w.offsets[w.offsets.size() / 2];
+    for (std::size_t i = 0; i < w.pts.size(); ++i) {
+      if (w.peaks[i] > median + 0.3 * median || w.peaks[i] < 0.6 * median) w.wts[i] = 0.0;
+    }
+    if (std::count_if(w.wts.begin(), w.wts.end(), [](double x) { return x > 0.0; }) < 3) return false;
+    Vec2 c, d;
+    fit_line(w.pts, w.wts, c, d);
+    // One robust pass: drop samples more than 1 px (or 3 sigma) from the fit and refit.
+    double ss = 0.0;
+    int used = 0;
+    for (std::size_t i = 0; i < w.pts.size(); ++i) {
+      if (w.wts[i] <= 0.0) continue;
+      const double r = cross2(d, w.pts[i] - c);
+      ss += r * r;
+      ++used;
+    }
+    const double gate = std::max(0.3, std::min(1.0, 3.0 * std::sqrt(ss / used)));
+    used = 0;
+    ss = 0.0;
+    double s_lo = 1e18, s_hi = -1e18;
+    for (std::size_t i = 0; i < w.pts.size(); ++i) {
+      if (w.wts[i] <= 0.0) continue;
+      const double r = cross2(d, w.pts[i] - c);
+      if (std::abs(r) > gate) {
+        w.wts[i] = 0.0;
+        continue;
+      }
+      ++used;
+    }
+    if (used < 3) return false;
+    fit_line(w.pts, w.wts, c, d);
+    for (std::size_t i = 0; i < w.pts.size(); ++i) {
+      if (w.wts[i] <= 0.0) continue;
+      const double r = cross2(d, w.pts[i] - c);
+      ss += r * r;
+      const double s = (w.pts[i] - c).dot(d);
+      s_lo = std::min(s_lo, s);
+      s_hi = std::max(s_hi, s);
+    }
+    line.centre = c;
+    line.dir = d;
+    line.s_min = s_lo;
+    line.s_max = s_hi;
+    line.brightness = median;
+    line.samples = used;
+    line.rms_px = std::sqrt(ss / used);
+    if (pass == 0) {
+      // Extend the sampled range to the image border for the second pass: Hough pieces often stop short of a
+      // crossing or the border, and the extent decides which intersections the line supports.
+      const double ext = 2.0 * settings_.support_px;
+      line.s_min -= ext;
+      line.s_max += ext;
+    }
+  }
+  return true;
+}
+
+void CrossDetector::find_lines(const GrayImage& image) {
+  Work& w = *work_;
+  const cv::Mat view(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()),
+                     static_cast<std::size_t>(image.stride));
+  cv::Canny(view, w.edges, settings_.canny_low, settings_.canny_high, 3, false);
+  cv::HoughLinesP(w.edges, w.pieces, settings_.hough_rho_px, settings_.hough_theta, settings_.hough_threshold,
+                  settings_.hough_min_length_px, settings_.hough_max_gap_px);
+  const int n = static_cast<int>(w.pieces.size());
+  w.parent.resize(static_cast<std::size_t>(n));
+  std::iota(w.parent.begin(), w.parent.end(), 0);
+  const double sin_merge = std::sin(settings_.merge_angle);
+  auto piece_a = [&](int i) { return Vec2(w.pieces[static_cast<std::size_t>(i)][0], w.pieces[static_cast<std::size_t>(i)][1]); };
+  auto piece_b = [&](int i) { return Vec2(w.pieces[static_cast<std::size_t>(i)][2], w.pieces[static_cast<std::size_t>(i)][3]); };
+  // Paper Section 5: pieces of the same slope within a distance threshold are one line (both edges of a stripe,
+  // and the pieces a crossing breaks it into).
+  for (int i = 0; i < n; ++i) {
+    const Vec2 ai = piece_a(i), bi = piece_b(i);
+    const double li = (bi - ai).norm();
+    if (li < 1e-9) continue;
+    const Vec2 di = (bi - ai) / li;
+    for (int j = i + 1; j < n; ++j) {
+      const Vec2 aj = piece_a(j), bj = piece_b(j);
+      const double lj = (bj - aj).norm();
+      if (lj < 1e-9) continue;
+      const Vec2 dj = (bj - aj) / lj;
+      if (sin_between(di, dj) > sin_merge) continue;
+      // Both end points of the shorter piece within merge_distance of the longer piece's line.
+      const bool i_long = li >= lj;
+      const Vec2 la = i_long ? ai : aj, ld = i_long ? di : dj;
+      const Vec2 sa = i_long ? aj : ai, sb = i_long ? bj : bi;
+      if (std::abs(cross2(ld, sa - la)) > settings_.merge_distance_px ||
+          std::abs(cross2(ld, sb - la)) > settings_.merge_distance_px) {
+        continue;
+      }
+      const int ri = w.find(i), rj = w.find(j);
+      if (ri != rj) w.parent[static_cast<std::size_t>(rj)] = ri;
+    }
+  }
+  w.merged.clear();
+  lines_.clear();
+  for (int root = 0; root < n; ++root) {
+    if (w.find(root) != root) continue;
+    w.pts.clear();
+    w.wts.clear();
+    for (int i = 0; i < n; ++i) {
+      if (w.find(i) != root) continue;
+      const double len = (piece_b(i) - piece_a(i)).norm();
+      w.pts.push_back(piece_a(i));
+      w.wts.push_back(len + 1.0);
+      w.pts.push_back(piece_b(i));
+      w.wts.push_back(len + 1.0);
+    }
+    DetectedLine line;
+    fit_line(w.pts, w.wts, line.centre, line.dir);
+    line.s_min = 1e18;
+    line.s_max = -1e18;
+    for (const Vec2& p : w.pts) {
+      const double s = (p - line.centre).dot(line.dir);
+      line.s_min = std::min(line.s_min, s);
+      line.s_max = std::max(line.s_max, s);
+    }
+    w.merged.push_back(line);
+  }
+  for (DetectedLine& line : w.merged) {
+    if (!refine_line(image, line)) continue;
+    // Two groups may refine to the same ridge: keep the better supported one, with the union of both extents.
+    bool duplicate = false;
+    for (DetectedLine& other : lines_) {
+      if (sin_between(other.dir, line.dir) >= sin_merge || std::abs(cross2(other.dir, line.centre - other.centre)) >= 1.0) {
+        continue;
+      }
+      DetectedLine kept = line.samples > other.samples ? line : other;
+      const DetectedLine& dropped = line.samples > other.samples ? other : line;
+      for (double s : {dropped.s_min, dropped.s_max}) {
+        const double t = (dropped.centre + s * dropped.dir - kept.centre).dot(kept.dir);
+        kept.s_min = std::min(kept.s_min, t);
+        kept.s_max = std::max(kept.s_max, t);
+      }
+      other = kept;
+      duplicate = true;
+      break;
+    }
+    if (!duplicate) lines_.push_back(line);
+  }
+}
+
+DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
+  const auto fail = [&](DetectReason r) {
+    if (track_valid_ && ++missed_ > settings_.track_max_missed) track_valid_ = false;
+    return r;
+  };
+  const cross_light::CameraIntrinsics& k = sensor_.camera;
+  if (image.width != k.width || image.height != k.height || image.stride < image.width ||
+      image.pixels.size() < static_cast<std::size_t>(image.stride) * static_cast<std::size_t>(image.height)) {
+    lines_.clear();
+    return fail(DetectReason::kBadImage);
+  }
+  find_lines(image);
+  if (lines_.size() < 2) return fail(lines_.empty() ? DetectReason::kNoLines : DetectReason::kNoCross);
+
+  const double support = settings_.support_px;
+  const double margin = sensor_.gates.margin_px;
+  auto seen_at = [&](const DetectedLine& l, double s) { return s >= l.s_min - support && s <= l.s_max + support; };
+
+  // Paper step 1 (math.md §1): the two brightest lines above laser_min_level crossing inside the image.
+  const double sin_laser = std::sin(settings_.laser_min_angle);
+  int best_a = -1, best_b = -1;
+  double best_level = -1.0;
+  Vec2 p0 = Vec2::Zero();
+  const int n = static_cast<int>(lines_.size());
+  for (int a = 0; a < n; ++a) {
+    const DetectedLine& la = lines_[static_cast<std::size_t>(a)];
+    if (la.brightness < settings_.laser_min_level) continue;
+    for (int b = a + 1; b < n; ++b) {
+      const DetectedLine& lb = lines_[static_cast<std::size_t>(b)];
+      if (lb.brightness < settings_.laser_min_level || sin_between(la.dir, lb.dir) < sin_laser) continue;
+      Vec2 p;
+      double sa, sb;
+      if (!intersect(la, lb, p, sa, sb) || !cross_light::inside_image(k, p, margin) || !seen_at(la, sa) ||
+          !seen_at(lb, sb)) {
+        continue;
+      }
+      const double level = std::min(la.brightness, lb.brightness);
+      if (level > best_level) {
+        best_level = level;
+        best_a = a;
+        best_b = b;
+        p0 = p;
+      }
+    }
+  }
+  if (best_a < 0) return fail(DetectReason::kNoCross);
+  // s1 / s2 by orientation: the assignment that best matches the expected directions (lines are unsigned).
+  const Vec2& da = lines_[static_cast<std::size_t>(best_a)].dir;
+  const Vec2& db = lines_[static_cast<std::size_t>(best_b)].dir;
+  const double keep = std::abs(da.dot(expected_dir_[0])) + std::abs(db.dot(expected_dir_[1]));
+  const double swap = std::abs(db.dot(expected_dir_[0])) + std::abs(da.dot(expected_dir_[1]));
+  const int laser1 = keep >= swap ? best_a : best_b;
+  const int laser2 = keep >= swap ? best_b : best_a;
+  const DetectedLine& L1 = lines_[static_cast<std::size_t>(laser1)];
+  const DetectedLine& L2 = lines_[static_cast<std::size_t>(laser2)];
+
+  // Steps 5-6: candidates, gates, the largest triangle (math.md §2.5-2.6) or the tracked segment.
+  const double sin_gate = std::sin(std::max(1.0 * kDegToRad, sensor_.gates.min_line_angle));
+  const double sin_node = std::sin(settings_.node_min_angle);
+  bool any_candidate = false, have_best = false, best_tracked = false;
+  double best_score = -1.0;
+  Detection best;
+  for (int c = 0; c < n; ++c) {
+    if (c == laser1 || c == laser2) continue;
+    const DetectedLine& S = lines_[static_cast<std::size_t>(c)];
+    if (sin_between(S.dir, L1.dir) < sin_gate * 0.5 || sin_between(S.dir, L2.dir) < sin_gate * 0.5) continue;
+    Vec2 p1, p2;
+    double s1, t1, s2, t2;
+    if (!intersect(S, L1, p1, s1, t1) || !intersect(S, L2, p2, s2, t2)) continue;
+    if (!seen_at(S, s1) || !seen_at(S, s2) || !seen_at(L1, t1) || !seen_at(L2, t2)) continue;
+    if (!cross_light::inside_image(k, p1, margin) || !cross_light::inside_image(k, p2, margin)) continue;
+    // Nodes: crossings of S with the other pattern lines, inside the image and seen on both lines.
+    const double s_foot = (p0 - S.centre).dot(S.dir);
+    int node_line = -1;
+    Vec2 node = Vec2::Zero();
+    double node_key = 1e18;
+    double node_s_prev = 0.0;
+    double spacing = 1e18;  // smallest distance between two nodes on S (tracking ambiguity)
+    bool have_any_node = false;
+    bool tracked = false;
+    const bool track_here = track_valid_ && std::abs(S.dir.dot(track_dir_)) > std::cos(settings_.track_max_angle);
+    for (int m = 0; m < n; ++m) {
+      if (m == c || m == laser1 || m == laser2) continue;
+      const DetectedLine& M = lines_[static_cast<std::size_t>(m)];
+      if (sin_between(S.dir, M.dir) < sin_node) continue;
+      Vec2 q;
+      double sq, tq;
+      if (!intersect(S, M, q, sq, tq) || !seen_at(S, sq) || !seen_at(M, tq) || !cross_light::inside_image(k, q, margin)) {
+        continue;
+      }
+      if (have_any_node) spacing = std::min(spacing, std::abs(sq - node_s_prev));
+      node_s_prev = sq;
+      have_any_node = true;
+      const double key = track_here ? (q - track_node_).norm() : std::abs(sq - s_foot);
+      if (key < node_key) {
+        node_key = key;
+        node = q;
+        node_line = m;
+      }
+    }
+    if (node_line < 0) continue;
+    any_candidate = true;
+    if (track_here) {
+      // The same node within the gate, which stays below half the node spacing so that a neighbour cannot be
+      // taken for it; the line must pass near the previous node too (a parallel neighbour is a spacing away).
+      const double gate = std::min(settings_.track_max_px, 0.4 * spacing);
+      tracked = node_key < gate && std::abs(cross2(S.dir, track_node_ - S.centre)) < gate;
+      if (!tracked) {
+        // Not the tracked node: fall back to the node nearest to the foot of p0.
+        node_key = 1e18;
+        for (int m = 0; m < n; ++m) {
+          if (m == c || m == laser1 || m == laser2) continue;
+          const DetectedLine& M = lines_[static_cast<std::size_t>(m)];
+          if (sin_between(S.dir, M.dir) < sin_node) continue;
+          Vec2 q;
+          double sq, tq;
+          if (!intersect(S, M, q, sq, tq) || !seen_at(S, sq) || !seen_at(M, tq) ||
+              !cross_light::inside_image(k, q, margin)) {
+            continue;
+          }
+          if (std::abs(sq - s_foot) < node_key) {
+            node_key = std::abs(sq - s_foot);
+            node = q;
+            node_line = m;
+          }
+        }
+      }
+    }
+    if (cross_light::check_image_gates(sensor_, p0, p1, p2, node) != cross_light::ImageGate::kOk) continue;
+    // The triangle size in metres (math.md §2.6): back-project with the sensor's planes (§1).
+    Vec3 P0, P1, P2;
+    if (!cross_light::back_project_axis(sensor_, p0, P0) ||
+        !cross_light::back_project(sensor_, sensor_.plane[0], p1, P1) ||
+        !cross_light::back_project(sensor_, sensor_.plane[1], p2, P2)) {
+      continue;
+    }
+    const double b = (P1 - P2).norm();
+    if (!(b > 0.0)) continue;
+    const double h = (P0 - P1).cross(P1 - P2).norm() / b;
+    const double score = std::min(b, 2.0 * h);
+    // keep_segment: a tracked candidate beats every untracked one; otherwise (and among equals) the larger triangle.
+    const int rank = settings_.keep_segment && tracked ? 1 : 0;
+    const int best_rank = settings_.keep_segment && best_tracked ? 1 : 0;
+    const bool wins = !have_best || rank > best_rank || (rank == best_rank && score > best_score);
+    if (!wins) continue;
+    best_score = score;
+    best_tracked = tracked;
+    have_best = true;
+    best.p0 = p0;
+    best.p1 = p1;
+    best.p2 = p2;
+    best.origin = node;
+    best.segment_line = c;
+    best.node_line = node_line;
+    best.tracked = tracked;
+    best.b_m = b;
+    best.h_m = h;
+  }
+  if (!have_best) return fail(any_candidate ? DetectReason::kDegenerate : DetectReason::kNoSegment);
+
+  best.laser[0] = laser1;
+  best.laser[1] = laser2;
+  if (!best.tracked) {
+    ++tracks_started_;
+    track_id_ = SegmentId{kFamilyTracked, static_cast<std::int32_t>(tracks_started_ & 0x7fffffff), 0};
+  }
+  best.segment = track_id_;
+  const DetectedLine& S = lines_[static_cast<std::size_t>(best.segment_line)];
+  track_valid_ = true;
+  missed_ = 0;
+  track_dir_ = S.dir;
+  track_node_ = best.origin;
+  out = best;
+  return DetectReason::kOk;
+}
+
+}  // namespace slvnav::cross_light_image

@@ -1,0 +1,90 @@
+// cross_light_detector node: camera images -> cross-light observations (paper Section 5, math.md §1, §2.5-2.6).
+#include <slvnav_cross_light_image/nodes.hpp>
+
+namespace slvnav::cross_light_image {
+
+Status detector_settings_from_params(const Params& p, DetectorSettings& s) {
+  s.canny_low = p.real("canny_low");
+  s.canny_high = p.real("canny_high");
+  s.hough_threshold = static_cast<int>(p.integer("hough_threshold"));
+  s.hough_rho_px = p.real("hough_rho");
+  s.hough_theta = p.real("hough_theta");
+  s.hough_min_length_px = p.real("hough_min_length");
+  s.hough_max_gap_px = p.real("hough_max_gap");
+  s.merge_angle = p.real("merge_angle");
+  s.merge_distance_px = p.real("merge_distance");
+  s.profile_half_width_px = p.real("profile_half_width");
+  s.sample_step_px = p.real("sample_step");
+  s.min_contrast = p.real("min_contrast");
+  s.laser_min_level = p.real("laser_min_level");
+  s.laser_min_angle = p.real("laser_min_angle");
+  s.support_px = p.real("support");
+  s.node_min_angle = p.real("node_min_angle");
+  s.track_max_px = p.real("track_max");
+  s.track_max_angle = p.real("track_max_angle");
+  s.track_max_missed = static_cast<int>(p.integer("track_max_missed"));
+  s.keep_segment = p.boolean("keep_segment");
+  return check_detector_settings(s);
+}
+
+Status CrossLightDetectorNode::configure(const Params& params) {
+  cross_light::SensorSettings settings;
+  if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
+  cross_light::SensorConfig sensor;
+  if (Status st = cross_light::build_sensor(settings, sensor); !st) return st;
+  DetectorSettings ds;
+  if (Status st = detector_settings_from_params(params, ds); !st) return st;
+  detector_ = std::make_unique<CrossDetector>(sensor, ds);
+  return Status::ok();
+}
+
+Status CrossLightDetectorNode::start(const RunContext& context) {
+  if (!detector_) return Status::error("cross_light_detector: start() before a successful configure()");
+  reporter_ = context.reporter;
+  detector_->reset_track();
+  reason_counts_.fill(0);
+  frames_tracked_ = 0;
+  tracks_at_start_ = detector_->tracks_started();
+  flushed_ = false;
+  return Status::ok();
+}
+
+Status CrossLightDetectorNode::consume(int input_port, const Sample& sample, Emitter& out) {
+  const GrayImage* image = std::get_if<GrayImage>(&sample);
+  if (input_port != 0 || image == nullptr) return Status::error("cross_light_detector: input 'images' expects images");
+  Detection d;
+  const DetectReason reason = detector_->detect(*image, d);
+  ++reason_counts_[static_cast<int>(reason)];
+  if (reason != DetectReason::kOk) return Status::ok();
+  if (d.tracked) ++frames_tracked_;
+  CrossLightObservation obs;
+  obs.t = image->t;
+  obs.p0_px = d.p0;
+  obs.p1_px = d.p1;
+  obs.p2_px = d.p2;
+  obs.origin_px = d.origin;
+  obs.segment = d.segment;
+  obs.x_sign = 0;  // no pattern knowledge: the solver keeps X_o continuous (solver.hpp)
+  out.emit(0, obs);
+  return Status::ok();
+}
+
+void CrossLightDetectorNode::flush_counters() {
+  if (flushed_ || reporter_ == nullptr) return;
+  for (int r = 0; r < static_cast<int>(DetectReason::kCount); ++r) {
+    reporter_->count(detect_reason_name(static_cast<DetectReason>(r)), reason_counts_[r]);
+  }
+  reporter_->count("frames_tracked", frames_tracked_);
+  reporter_->count("tracks_started", detector_->tracks_started() - tracks_at_start_);
+  flushed_ = true;
+}
+
+Status CrossLightDetectorNode::finish(Emitter& out) {
+  (void)out;
+  flush_counters();
+  return Status::ok();
+}
+
+void CrossLightDetectorNode::stop() { flush_counters(); }
+
+}  // namespace slvnav::cross_light_image
