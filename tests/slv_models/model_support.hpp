@@ -24,9 +24,10 @@ struct FrameRenderer {
   }
   /// Observation of the body pose (noise-free pixels plus uniform noise of half-width `a` px).
   bool observe(const Mat3& C_bw, const Vec3& p_w, Timestamp t, double a, std::mt19937& rng,
-               CrossLightObservation& obs, cross_light::FrameFeatures* features = nullptr) const {
+               CrossLightObservation& obs, cross_light::FrameFeatures* features = nullptr,
+               const SegmentId* prefer = nullptr) const {
     cross_light::FrameFeatures f;
-    if (forward.render(cross_light::camera_pose_from_body(sensor, C_bw, p_w), nullptr, f) !=
+    if (forward.render(cross_light::camera_pose_from_body(sensor, C_bw, p_w), prefer, f) !=
         cross_light::FrameReason::kOk) {
       return false;
     }
@@ -43,10 +44,11 @@ struct FrameRenderer {
     return true;
   }
   /// Solved measurement of the body pose, through a solver that remembers the previous frame.
+  /// `prefer`: keep this segment and node while they pass the gates (the simulator's keep_segment).
   bool measure(const Mat3& C_bw, const Vec3& p_w, Timestamp t, double a, std::mt19937& rng, SlvMeasurement& m,
-               cross_light::FrameFeatures* features = nullptr) {
+               cross_light::FrameFeatures* features = nullptr, const SegmentId* prefer = nullptr) {
     CrossLightObservation obs;
-    if (!observe(C_bw, p_w, t, a, rng, obs, features)) return false;
+    if (!observe(C_bw, p_w, t, a, rng, obs, features, prefer)) return false;
     return solver.process(obs, m) == cross_light::SolveReason::kOk;
   }
 };
