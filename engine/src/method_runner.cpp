@@ -206,7 +206,9 @@ class MethodRun {
     const bool formed = plugin_call(a.label, "linearize", [&] { return a.model->linearize(sample, propagator_->state(), lin, &reason); });
     rec.formed = formed;
     if (formed) {
-      if (lin.dim < 1 || lin.dim > kMaxMeasDim || !lin.z.allFinite() || !lin.H.allFinite() || !lin.R.allFinite()) {
+      // dim = 0 is valid only as a clone request (a model starting a chain of relative measurements).
+      const bool dim_ok = (lin.dim >= 1 && lin.dim <= kMaxMeasDim) || (lin.dim == 0 && lin.clone_after_update);
+      if (!dim_ok || !lin.z.allFinite() || !lin.H.allFinite() || !lin.R.allFinite()) {
         reporter_.count("epochs_invalid_linearization");
         rec.reason = "invalid_linearization";
         rec.formed = false;

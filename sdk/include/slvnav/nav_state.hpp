@@ -64,6 +64,7 @@ struct Linearization {
   bool uses_clone = false;
   Eigen::Matrix<double, kMaxMeasDim, kCloneDim> H_clone = Eigen::Matrix<double, kMaxMeasDim, kCloneDim>::Zero();
   /// Ask the filter to (re)clone [phi, dP] after this update, so the next measurement can refer to this epoch.
+  /// With dim = 0 the filter only clones (the engine accepts dim = 0 only together with this flag).
   bool clone_after_update = false;
 };
 
