@@ -13,6 +13,7 @@ namespace {
 
 struct Stats {
   int frames = 0, detected = 0, simulator_ok = 0, wrong_node = 0;
+  int missed[static_cast<int>(DetectReason::kCount)] = {};  // simulator valid, detector not, by reason
   double ss[4] = {0, 0, 0, 0};
   double worst = 0.0;
 };
@@ -43,8 +44,16 @@ Stats run_height(double H, const RenderStyle& style, std::uint64_t seed, int fra
     Detection d;
     ++st.frames;
     cross_light::FrameFeatures sim;
-    if (model.render(pose, nullptr, sim) == cross_light::FrameReason::kOk) ++st.simulator_ok;
-    if (detector.detect(img, d) != DetectReason::kOk) continue;
+    const bool sim_ok = model.render(pose, nullptr, sim) == cross_light::FrameReason::kOk;
+    if (sim_ok) ++st.simulator_ok;
+    const DetectReason reason = detector.detect(img, d);
+    if (reason != DetectReason::kOk) {
+      if (sim_ok) {
+        ++st.missed[static_cast<int>(reason)];
+        write_debug_png(img, std::string("missed_") + detect_reason_name(reason) + "_H" + std::to_string(H) + "_" + std::to_string(i));
+      }
+      continue;
+    }
     ++st.detected;
     cross_light::FrameFeatures f;
     double miss = 0.0;
@@ -68,19 +77,36 @@ Stats run_height(double H, const RenderStyle& style, std::uint64_t seed, int fra
 
 double rms(const Stats& s, int k) { return std::sqrt(s.ss[k] / std::max(1, s.detected - s.wrong_node)); }
 
-TEST(Accuracy, CleanRendersGiveSubPixelFeaturesAtOneToFourMetres) {
-  for (double H : {1.0, 2.0, 3.0, 4.0}) {
-    const Stats s = run_height(H, RenderStyle{}, 100 + static_cast<std::uint64_t>(H), 300);
-    std::printf("H = %.0f m: frames %d, simulator valid %d, detected %d, wrong node %d, RMS px p0 %.3f p1 %.3f "
-                "p2 %.3f O %.3f, worst %.2f\n",
-                H, s.frames, s.simulator_ok, s.detected, s.wrong_node, rms(s, 0), rms(s, 1), rms(s, 2), rms(s, 3),
-                s.worst);
-    EXPECT_EQ(s.wrong_node, 0) << "H = " << H;
-    // Detected at least 80 % as often as the geometric simulator finds a valid frame (same gates).
-    EXPECT_GE(s.detected, static_cast<int>(0.8 * s.simulator_ok)) << "H = " << H;
-    for (int k = 0; k < 4; ++k) EXPECT_LT(rms(s, k), 0.5) << "H = " << H << " feature " << k;
-    EXPECT_LT(s.worst, 2.0) << "H = " << H;
+void check_height(double H, const RenderStyle& style, double rms_tol, double worst_tol, double detected_fraction) {
+  const Stats s = run_height(H, style, 100 + static_cast<std::uint64_t>(H), 300);
+  std::printf("H = %.0f m: frames %d, simulator valid %d, detected %d, wrong node %d, RMS px p0 %.3f p1 %.3f "
+              "p2 %.3f O %.3f, worst %.2f\n",
+              H, s.frames, s.simulator_ok, s.detected, s.wrong_node, rms(s, 0), rms(s, 1), rms(s, 2), rms(s, 3),
+              s.worst);
+  for (int r = 1; r < static_cast<int>(DetectReason::kCount); ++r) {
+    if (s.missed[r] > 0) {
+      std::printf("  simulator valid, detector %s: %d\n", detect_reason_name(static_cast<DetectReason>(r)), s.missed[r]);
+    }
   }
+  EXPECT_EQ(s.wrong_node, 0) << "H = " << H;
+  // The detector finds (nearly) every frame the geometric simulator finds valid with the same gates.
+  EXPECT_GE(s.detected, static_cast<int>(detected_fraction * s.simulator_ok)) << "H = " << H;
+  for (int k = 0; k < 4; ++k) EXPECT_LT(rms(s, k), rms_tol) << "H = " << H << " feature " << k;
+  EXPECT_LT(s.worst, worst_tol) << "H = " << H;
+}
+
+// Tolerance for clean renders: 0.1 px RMS per feature, 0.5 px worst (8-bit quantisation of the anti-aliased
+// stripes is the only error source left).
+TEST(Accuracy, CleanRendersGiveSubPixelFeaturesAtOneToFourMetres) {
+  for (double H : {1.0, 2.0, 3.0, 4.0}) check_height(H, RenderStyle{}, 0.1, 0.5, 0.95);
+}
+
+// Blur sigma 0.8 px and Gaussian noise sigma 4 grey levels: the same tolerances.
+TEST(Accuracy, NoisyBlurredRendersGiveSubPixelFeatures) {
+  RenderStyle style;
+  style.blur_sigma_px = 0.8;
+  style.noise_sigma = 4.0;
+  for (double H : {1.0, 2.0, 4.0}) check_height(H, style, 0.1, 0.5, 0.95);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <string>
 
 namespace slvnav::cross_light_image {
 
@@ -81,6 +82,10 @@ Status check_detector_settings(const DetectorSettings& s) {
   if (!(s.canny_low > 0.0) || !(s.canny_low <= s.canny_high)) {
     return Status::error("canny_low: violated constraint 0 < canny_low <= canny_high");
   }
+  if (s.pyramid_levels < 0 || s.pyramid_levels > kMaxPyramidLevels) {
+    return Status::error("pyramid_levels: violated constraint 0 <= pyramid_levels <= " +
+                         std::to_string(kMaxPyramidLevels));
+  }
   if (s.hough_threshold < 1) return Status::error("hough_threshold: must be >= 1");
   if (!(s.hough_rho_px > 0.0)) return Status::error("hough_rho_px: must be > 0");
   if (!(s.hough_theta > 0.0)) return Status::error("hough_theta_deg: must be > 0");
@@ -100,6 +105,7 @@ Status check_detector_settings(const DetectorSettings& s) {
 }
 
 struct CrossDetector::Work {
+  cv::Mat pyramid[kMaxPyramidLevels];
   cv::Mat edges;
   std::vector<cv::Vec4i> pieces;
   std::vector<int> parent;
@@ -231,23 +237,86 @@ bool CrossDetector::refine_line(const GrayImage& image, DetectedLine& line) {
     line.samples = used;
     line.rms_px = std::sqrt(ss / used);
     if (pass == 0) {
-      // Extend the sampled range to the image border for the second pass: Hough pieces often stop short of a
-      // crossing or the border, and the extent decides which intersections the line supports.
-      const double ext = 2.0 * settings_.support_px;
-      line.s_min -= ext;
-      line.s_max += ext;
+      // The second pass samples the line across the whole image: Hough pieces often stop short of a crossing or
+      // the border, and the extent decides which intersections the line supports. Where there is no ridge (the end
+      // of a finite segment) the profiles fail the contrast test, so the extent stays honest.
+      double lo, hi;
+      if (image_span(image, line, lo, hi)) {
+        line.s_min = std::min(line.s_min, lo);
+        line.s_max = std::max(line.s_max, hi);
+      }
     }
   }
+  extend_to_border(image, line);
   return true;
+}
+
+bool CrossDetector::image_span(const GrayImage& image, const DetectedLine& line, double& lo, double& hi) {
+  lo = -1e18;
+  hi = 1e18;
+  const double bounds[2] = {static_cast<double>(image.width - 1), static_cast<double>(image.height - 1)};
+  for (int axis = 0; axis < 2; ++axis) {
+    const double d = line.dir(axis);
+    if (std::abs(d) < 1e-12) {
+      if (line.centre(axis) < 0.0 || line.centre(axis) > bounds[axis]) return false;
+      continue;
+    }
+    const double s0 = -line.centre(axis) / d, s1 = (bounds[axis] - line.centre(axis)) / d;
+    lo = std::max(lo, std::min(s0, s1));
+    hi = std::min(hi, std::max(s0, s1));
+  }
+  return lo < hi;
+}
+
+void CrossDetector::extend_to_border(const GrayImage& image, DetectedLine& line) const {
+  // Profiles that leave the image are skipped, so a line stops being sampled a little before the border. When its
+  // extent ends that close to where it leaves the image, it is seen up to the border.
+  const double R = settings_.profile_half_width_px;
+  const Vec2 n(-line.dir.y(), line.dir.x());
+  double lo = -1e18, hi = 1e18, reach_lo = 0.0, reach_hi = 0.0;
+  if (!image_span(image, line, lo, hi)) return;
+  lo = -1e18;
+  hi = 1e18;
+  const double bounds[2] = {static_cast<double>(image.width - 1), static_cast<double>(image.height - 1)};
+  for (int axis = 0; axis < 2; ++axis) {
+    const double d = line.dir(axis);
+    if (std::abs(d) < 1e-9) continue;
+    // Along the line, profiles of half width R stop |n_axis| R / |d_axis| before this border.
+    const double reach = settings_.support_px + std::abs(n(axis)) * R / std::max(std::abs(d), 0.1);
+    const double s0 = (0.0 - line.centre(axis)) / d, s1 = (bounds[axis] - line.centre(axis)) / d;
+    const double a = std::min(s0, s1), b = std::max(s0, s1);
+    if (a > lo) {
+      lo = a;
+      reach_lo = reach;
+    }
+    if (b < hi) {
+      hi = b;
+      reach_hi = reach;
+    }
+  }
+  if (line.s_min > lo && line.s_min - lo < reach_lo) line.s_min = lo;
+  if (line.s_max < hi && hi - line.s_max < reach_hi) line.s_max = hi;
 }
 
 void CrossDetector::find_lines(const GrayImage& image) {
   Work& w = *work_;
   const cv::Mat view(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()),
                      static_cast<std::size_t>(image.stride));
-  cv::Canny(view, w.edges, settings_.canny_low, settings_.canny_high, 3, false);
+  // Edges and Hough on a pyramid level (cost ~ edge pixels x angles); the refinement below works on the full image,
+  // so the pieces only need to be within the profile's reach of the true lines.
+  const cv::Mat* edge_input = &view;
+  for (int level = 0; level < settings_.pyramid_levels; ++level) {
+    cv::pyrDown(*edge_input, w.pyramid[level]);
+    edge_input = &w.pyramid[level];
+  }
+  const double scale = std::ldexp(1.0, settings_.pyramid_levels);  // full-resolution px per level px
+  cv::Canny(*edge_input, w.edges, settings_.canny_low, settings_.canny_high, 3, false);
   cv::HoughLinesP(w.edges, w.pieces, settings_.hough_rho_px, settings_.hough_theta, settings_.hough_threshold,
-                  settings_.hough_min_length_px, settings_.hough_max_gap_px);
+                  settings_.hough_min_length_px / scale, settings_.hough_max_gap_px / scale);
+  for (cv::Vec4i& piece : w.pieces) {
+    // Level pixel centres (x + 0.5) * scale - 0.5 in full-resolution coordinates; rounded, as Hough gives integers.
+    for (int c = 0; c < 4; ++c) piece[c] = static_cast<int>(std::lround((piece[c] + 0.5) * scale - 0.5));
+  }
   const int n = static_cast<int>(w.pieces.size());
   w.parent.resize(static_cast<std::size_t>(n));
   std::iota(w.parent.begin(), w.parent.end(), 0);
@@ -343,7 +412,12 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
 
   const double support = settings_.support_px;
   const double margin = sensor_.gates.margin_px;
-  auto seen_at = [&](const DetectedLine& l, double s) { return s >= l.s_min - support && s <= l.s_max + support; };
+  // A line is "seen at" s when s lies within support_px of its sampled extent, widened near a crossing with another
+  // line: the refinement drops the profiles that touch the crossing line, over about half_width / sin(angle).
+  auto seen_at = [&](const DetectedLine& l, double s, double sin_angle = 1.0) {
+    const double tol = support + settings_.profile_half_width_px / std::max(sin_angle, 0.1);
+    return s >= l.s_min - tol && s <= l.s_max + tol;
+  };
 
   // Paper step 1 (math.md §1): the two brightest lines above laser_min_level crossing inside the image.
   const double sin_laser = std::sin(settings_.laser_min_angle);
@@ -359,8 +433,9 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
       if (lb.brightness < settings_.laser_min_level || sin_between(la.dir, lb.dir) < sin_laser) continue;
       Vec2 p;
       double sa, sb;
-      if (!intersect(la, lb, p, sa, sb) || !cross_light::inside_image(k, p, margin) || !seen_at(la, sa) ||
-          !seen_at(lb, sb)) {
+      const double sin_ab = sin_between(la.dir, lb.dir);
+      if (!intersect(la, lb, p, sa, sb) || !cross_light::inside_image(k, p, margin) || !seen_at(la, sa, sin_ab) ||
+          !seen_at(lb, sb, sin_ab)) {
         continue;
       }
       const double level = std::min(la.brightness, lb.brightness);
@@ -396,7 +471,8 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
     Vec2 p1, p2;
     double s1, t1, s2, t2;
     if (!intersect(S, L1, p1, s1, t1) || !intersect(S, L2, p2, s2, t2)) continue;
-    if (!seen_at(S, s1) || !seen_at(S, s2) || !seen_at(L1, t1) || !seen_at(L2, t2)) continue;
+    const double sin1 = sin_between(S.dir, L1.dir), sin2 = sin_between(S.dir, L2.dir);
+    if (!seen_at(S, s1, sin1) || !seen_at(S, s2, sin2) || !seen_at(L1, t1, sin1) || !seen_at(L2, t2, sin2)) continue;
     if (!cross_light::inside_image(k, p1, margin) || !cross_light::inside_image(k, p2, margin)) continue;
     // Nodes: crossings of S with the other pattern lines, inside the image and seen on both lines.
     const double s_foot = (p0 - S.centre).dot(S.dir);
@@ -414,7 +490,9 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
       if (sin_between(S.dir, M.dir) < sin_node) continue;
       Vec2 q;
       double sq, tq;
-      if (!intersect(S, M, q, sq, tq) || !seen_at(S, sq) || !seen_at(M, tq) || !cross_light::inside_image(k, q, margin)) {
+      const double sin_sm = sin_between(S.dir, M.dir);
+      if (!intersect(S, M, q, sq, tq) || !seen_at(S, sq, sin_sm) || !seen_at(M, tq, sin_sm) ||
+          !cross_light::inside_image(k, q, margin)) {
         continue;
       }
       if (have_any_node) spacing = std::min(spacing, std::abs(sq - node_s_prev));
@@ -443,7 +521,8 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
           if (sin_between(S.dir, M.dir) < sin_node) continue;
           Vec2 q;
           double sq, tq;
-          if (!intersect(S, M, q, sq, tq) || !seen_at(S, sq) || !seen_at(M, tq) ||
+          const double sin_sm = sin_between(S.dir, M.dir);
+          if (!intersect(S, M, q, sq, tq) || !seen_at(S, sq, sin_sm) || !seen_at(M, tq, sin_sm) ||
               !cross_light::inside_image(k, q, margin)) {
             continue;
           }

@@ -4,6 +4,7 @@
 namespace slvnav::cross_light_image {
 
 Status detector_settings_from_params(const Params& p, DetectorSettings& s) {
+  s.pyramid_levels = static_cast<int>(p.integer("pyramid_levels"));
   s.canny_low = p.real("canny_low");
   s.canny_high = p.real("canny_high");
   s.hough_threshold = static_cast<int>(p.integer("hough_threshold"));

@@ -3,7 +3,7 @@
 // p2 (segment on the s2 laser line) and the node O_o, plus a frame-to-frame identity of the segment and node.
 //
 // Steps (detect()):
-//   1. Canny edges + probabilistic Hough (cv::HoughLinesP) give line pieces;
+//   1. Canny edges + probabilistic Hough (cv::HoughLinesP) give line pieces (on a pyramid level, for speed);
 //   2. pieces with the same direction and small offset are merged into lines (the paper's "combined as one line");
 //      each line is then refined to sub-pixel accuracy from the image: at samples along it, the intensity-weighted
 //      centre of the bright ridge across it, then a total-least-squares fit; its brightness is the median ridge
@@ -36,7 +36,10 @@ namespace slvnav::cross_light_image {
 /// Family of the detector's image-tracked identities (the grid families are 0 and 1, the segment list 2).
 inline constexpr std::int32_t kFamilyTracked = 3;
 
+inline constexpr int kMaxPyramidLevels = 3;
+
 struct DetectorSettings {
+  int pyramid_levels = 1;              ///< edges + Hough on the image halved this many times (refinement: full)
   double canny_low = 40.0;             ///< Canny hysteresis thresholds (Sobel 3x3 gradient, L1 norm)
   double canny_high = 120.0;
   int hough_threshold = 30;            ///< accumulator votes
@@ -114,6 +117,9 @@ class CrossDetector {
   struct Work;  // OpenCV buffers, kept out of this header
   void find_lines(const GrayImage& image);
   bool refine_line(const GrayImage& image, DetectedLine& line);
+  void extend_to_border(const GrayImage& image, DetectedLine& line) const;
+  /// The part of the line inside the image, as a parameter range; false if it misses the image.
+  static bool image_span(const GrayImage& image, const DetectedLine& line, double& lo, double& hi);
 
   cross_light::SensorConfig sensor_;
   DetectorSettings settings_;

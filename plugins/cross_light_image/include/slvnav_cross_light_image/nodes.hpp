@@ -78,6 +78,8 @@ class CrossLightRendererNode final : public MeasurementSource {
 };
 
 inline constexpr ParamSpec kDetectorOwnParams[] = {
+    {"pyramid_levels", ParamType::kInt, "", "1", 0, kMaxPyramidLevels, 0, nullptr,
+     "Canny + Hough on the image halved this many times (speed); the sub-pixel refinement uses the full image"},
     {"canny_low", ParamType::kReal, "", "40", 0, kNoMax, 0, nullptr, "Canny lower hysteresis threshold"},
     {"canny_high", ParamType::kReal, "", "120", 0, kNoMax, 0, nullptr, "Canny upper hysteresis threshold"},
     {"hough_threshold", ParamType::kInt, "", "30", 1, 100000, 0, nullptr, "HoughLinesP accumulator threshold"},
