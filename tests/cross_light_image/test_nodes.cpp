@@ -1,0 +1,263 @@
+// Node behaviour: degenerate frames give no observation and a counted reason (never NaN), bad parameters are
+// configuration errors naming the key, the renderer gives the same bytes for the same seed, and the module exports
+// its manifest.
+#include "../cross_light/test_support.hpp"
+#include "image_test_support.hpp"
+
+#include <slvnav/register.hpp>
+#include <slvnav_cross_light_image/nodes.hpp>
+
+#include <gtest/gtest.h>
+
+#include <dlfcn.h>
+
+#include <cstring>
+
+namespace slvnav::cross_light_image::test {
+namespace {
+
+using cross_light::test::defaults;
+using cross_light::test::RecordingEmitter;
+using cross_light::test::RecordingReporter;
+
+GrayImage render_with(const Params& params, const Mat3& C_bw, const Vec3& p_w) {
+  CrossLightRendererNode node;
+  EXPECT_TRUE(node.configure(params).is_ok());
+  GrayImage img;
+  NormalStream noise(1);
+  const_cast<Renderer*>(node.renderer())
+      ->render(cross_light::camera_pose_from_body(node.renderer()->sensor(), C_bw, p_w), &noise, img);
+  return img;
+}
+
+// Runs one image through a detector node; returns the observations and the counters.
+std::vector<CrossLightObservation> detect_one(const Params& params, const GrayImage& img, RecordingReporter& rep) {
+  CrossLightDetectorNode node;
+  EXPECT_TRUE(node.configure(params).is_ok());
+  RunContext ctx;
+  ctx.reporter = &rep;
+  EXPECT_TRUE(node.start(ctx).is_ok());
+  RecordingEmitter out;
+  EXPECT_TRUE(node.consume(0, img, out).is_ok());
+  EXPECT_TRUE(node.finish(out).is_ok());
+  return out.all<CrossLightObservation>();
+}
+
+TEST(Degenerate, BlankImageHasNoLines) {
+  Params rp = defaults(kRendererParams.items);
+  GrayImage img = render_with(rp, Mat3::Identity(), Vec3(0, 0, -1.0));  // below the floor: nothing to see
+  RecordingReporter rep;
+  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
+  EXPECT_EQ(rep.get("frames_no_lines"), 1);
+  EXPECT_EQ(rep.get("frames_detected"), 0);
+}
+
+TEST(Degenerate, WrongImageSizeIsCounted) {
+  GrayImage img;
+  img.width = 320;
+  img.height = 240;
+  img.stride = 320;
+  img.pixels.assign(320 * 240, 0);
+  RecordingReporter rep;
+  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
+  EXPECT_EQ(rep.get("frames_bad_image"), 1);
+}
+
+TEST(Degenerate, GridWithoutABrightCrossHasNoCross) {
+  // A laser as dim as the grid cannot be told from it (paper step 1 needs the two brightest lines).
+  Params rp = defaults(kRendererParams.items);
+  rp.set("laser_level", 120.0);
+  const GrayImage img = render_with(rp, dcm_from_euler(0, 0, 0.2), Vec3(0.3, 0.4, 2.0));
+  RecordingReporter rep;
+  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
+  EXPECT_EQ(rep.get("frames_no_cross"), 1);
+}
+
+TEST(Degenerate, CrossWithoutSegmentHasNoSegment) {
+  // Only a segment far outside the view: the detector sees the laser cross and nothing else.
+  Params rp = defaults(kRendererParams.items);
+  rp.set("pattern", std::string("segments"));
+  rp.set("segments", std::vector<double>{50, 50, 51, 50});
+  const GrayImage img = render_with(rp, dcm_from_euler(0, 0, 0.2), Vec3(0.3, 0.4, 2.0));
+  RecordingReporter rep;
+  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
+  EXPECT_EQ(rep.get("frames_no_segment"), 1);
+}
+
+TEST(Degenerate, SegmentThroughTheCrossCentreIsDegenerate) {
+  // Level camera at 2 m, yaw 0: P0 is on the floor 0.2 m along camera x, i.e. at body -y (C_cb of math.md §0), so
+  // a world line through P0 has h = 0; a short crossing piece 0.5 m away gives it a node without itself reaching
+  // the laser lines (which are 0.5 m away from that line there, at 45 deg).
+  const cross_light::SensorConfig sensor = sensor_a();
+  const Mat3 C_bw = Mat3::Identity();
+  const Vec3 p_w(0.0, 0.0, 2.0);
+  const cross_light::CameraPose pose = cross_light::camera_pose_from_body(sensor, C_bw, p_w);
+  const Vec3 L_w = pose.p_w + pose.C_cw * sensor.exit_c;
+  const Vec3 a_w = pose.C_cw * sensor.axis_c;
+  const Vec3 P0_w = L_w + (-L_w.z() / a_w.z()) * a_w;
+  Params rp = defaults(kRendererParams.items);
+  rp.set("pattern", std::string("segments"));
+  rp.set("segments", std::vector<double>{P0_w.x() - 2.0, P0_w.y(), P0_w.x() + 2.0, P0_w.y(),  // through P0
+                                         P0_w.x() + 0.5, P0_w.y() - 0.3, P0_w.x() + 0.5, P0_w.y() + 0.3});
+  const GrayImage img = render_with(rp, C_bw, p_w);
+  RecordingReporter rep;
+  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
+  EXPECT_EQ(rep.get("frames_degenerate"), 1);
+}
+
+TEST(Degenerate, ManyRandomPosesNeverGiveNonFiniteFeatures) {
+  // Heights 0.3-12 m, tilts up to 50 deg: whatever the detector emits is finite and inside the image.
+  const cross_light::SensorConfig sensor = sensor_a();
+  Renderer renderer(sensor, cross_light::FloorPattern::grid(1.0), RenderStyle{});
+  CrossDetector detector(sensor, DetectorSettings{});
+  Xoshiro256 rng(5);
+  GrayImage img;
+  int counts[static_cast<int>(DetectReason::kCount)] = {};
+  for (int i = 0; i < 300; ++i) {
+    const BodyPose b = random_pose(rng, 0.3 + 11.7 * rng.uniform01(), 50.0);
+    renderer.render(cross_light::camera_pose_from_body(sensor, b.C_bw, b.p_w), nullptr, img);
+    Detection d;
+    const DetectReason r = detector.detect(img, d);
+    ++counts[static_cast<int>(r)];
+    if (r != DetectReason::kOk) continue;
+    for (const Vec2& p : {d.p0, d.p1, d.p2, d.origin}) {
+      ASSERT_TRUE(p.allFinite());
+      EXPECT_TRUE(cross_light::inside_image(sensor.camera, p, 0.0));
+    }
+    EXPECT_TRUE(d.segment.valid());
+  }
+  EXPECT_GT(counts[0], 30);  // some frames are usable ...
+  EXPECT_GT(counts[static_cast<int>(DetectReason::kNoCross)] + counts[static_cast<int>(DetectReason::kDegenerate)] +
+                counts[static_cast<int>(DetectReason::kNoSegment)],
+            30);  // ... and many are not, for counted reasons
+}
+
+template <typename Node, std::size_t N>
+std::string configure_error(const ParamSpec (&specs)[N], const std::string& name, Params::Value value) {
+  Params p = defaults(specs);
+  p.set(name, std::move(value));
+  Node node;
+  const Status st = node.configure(p);
+  return st.is_ok() ? std::string("<ok>") : st.message();
+}
+
+TEST(Params, BadRendererParametersNameTheKey) {
+  const auto& specs = kRendererParams.items;
+  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "laser_level", 100.0).find("laser_level"), std::string::npos);
+  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "grid_level", 10.0).find("grid_level"), std::string::npos);
+  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "timestamp_jitter", 0.06).find("timestamp_jitter_s"),
+            std::string::npos);
+  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "grid_spacing", 0.0).find("grid_spacing_m"),
+            std::string::npos);
+  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "hfov", 0.0).find("hfov_deg"), std::string::npos);
+  EXPECT_EQ(configure_error<CrossLightRendererNode>(specs, "noise_sigma", 3.0), "<ok>");
+}
+
+TEST(Params, BadDetectorParametersNameTheKey) {
+  const auto& specs = kDetectorParams.items;
+  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "canny_low", 200.0).find("canny_low"), std::string::npos);
+  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "profile_half_width", 3.0).find("profile_half_width_px"),
+            std::string::npos);
+  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "pyramid_levels", std::int64_t{5}).find("pyramid_levels"),
+            std::string::npos);
+  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "hough_theta", 0.0).find("hough_theta_deg"),
+            std::string::npos);
+  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "laser_min_level", 10.0).find("laser_min_level"),
+            std::string::npos);
+  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "plane_1", std::vector<double>{1, 0, 0, 0}).find("plane_1"),
+            std::string::npos);
+  EXPECT_EQ(configure_error<CrossLightDetectorNode>(specs, "keep_segment", false), "<ok>");
+}
+
+std::vector<GrayImage> render_run(std::uint64_t seed) {
+  CrossLightRendererNode node;
+  Params p = defaults(kRendererParams.items);
+  p.set("noise_sigma", 5.0);
+  p.set("blur_sigma", 0.7);
+  EXPECT_TRUE(node.configure(p).is_ok());
+  RecordingReporter rep;
+  RunContext ctx;
+  ctx.seed = seed;
+  ctx.reporter = &rep;
+  EXPECT_TRUE(node.start(ctx).is_ok());
+  RecordingEmitter out;
+  for (int k = 0; k <= 25; ++k) {
+    PoseSample truth;
+    truth.t = k * (kNanosPerSecond / 50);
+    truth.C_bw = rot_z(0.1 + 0.01 * k);
+    truth.p_w = Vec3(0.02 * k, 0.3, 2.0);
+    EXPECT_TRUE(node.consume(0, truth, out).is_ok());
+  }
+  EXPECT_TRUE(node.finish(out).is_ok());
+  EXPECT_EQ(rep.get("frames_rendered"), static_cast<std::int64_t>(out.samples.size()));
+  return out.all<GrayImage>();
+}
+
+TEST(Renderer, SameSeedSameBytesOtherSeedOtherNoise) {
+  const std::vector<GrayImage> a = render_run(42), b = render_run(42), c = render_run(43);
+  ASSERT_EQ(a.size(), 5u);  // t = 0, 0.1, ..., 0.4 s (jitter 5 ms keeps them inside [0, 0.5 s])
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].t, b[i].t);
+    EXPECT_EQ(a[i].pixels, b[i].pixels) << "frame " << i;
+    EXPECT_EQ(a[i].width, 640);
+    EXPECT_EQ(a[i].height, 480);
+    EXPECT_EQ(a[i].stride, 640);
+  }
+  ASSERT_EQ(c.size(), a.size());
+  EXPECT_NE(a[0].pixels, c[0].pixels);
+}
+
+TEST(Renderer, LinesAreDrawnWhereTheForwardModelProjectsThem) {
+  // Independent of the detector: at the noise-free pixels of p0, p1, p2 and O_o the image is a bright line (laser
+  // or crossing), and 6 px beside a grid line it is the floor.
+  const cross_light::SensorConfig sensor = sensor_a();
+  const cross_light::ForwardModel model(sensor, cross_light::FloorPattern::grid(1.0));
+  Renderer renderer(sensor, cross_light::FloorPattern::grid(1.0), RenderStyle{});
+  const cross_light::CameraPose pose =
+      cross_light::camera_pose_from_body(sensor, dcm_from_euler(0.05, -0.03, 0.3), Vec3(0.4, 0.2, 2.0));
+  cross_light::FrameFeatures f;
+  ASSERT_EQ(model.render(pose, nullptr, f), cross_light::FrameReason::kOk);
+  GrayImage img;
+  renderer.render(pose, nullptr, img);
+  auto at = [&](const Vec2& p) {
+    return img.pixels[static_cast<std::size_t>(std::lround(p.y())) * 640 + static_cast<std::size_t>(std::lround(p.x()))];
+  };
+  const RenderStyle style;
+  EXPECT_GE(at(f.p0), style.laser_level - 40);
+  EXPECT_GE(at(f.p1), style.laser_level - 40);
+  EXPECT_GE(at(f.p2), style.laser_level - 40);
+  EXPECT_GE(at(f.o), style.grid_level - 25);
+  EXPECT_LT(at(f.o), style.laser_level - 40);  // a grid crossing, not a laser
+  // Beside the node, off both grid lines through it (along the diagonal between them).
+  const Vec2 beside = f.o + Vec2(6.0, 6.0);
+  EXPECT_LE(at(beside), style.floor_level + 1);
+}
+
+TEST(Manifest, ModuleExportsTheTwoTypes) {
+  const std::string path = std::string(SLVNAV_BINARY_DIR) + "/plugins/slvnav_cross_light_image.so";
+  void* lib = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  ASSERT_NE(lib, nullptr) << dlerror();
+  using ManifestFn = const abi::Manifest* (*)();
+  auto manifest_fn = reinterpret_cast<ManifestFn>(dlsym(lib, "slvnav_plugin_manifest"));
+  ASSERT_NE(manifest_fn, nullptr);
+  const abi::Manifest* m = manifest_fn();
+  ASSERT_EQ(m->entry_count, 2u);
+  EXPECT_STREQ(m->fingerprint, SLVNAV_BUILD_FINGERPRINT);
+  EXPECT_STREQ(m->entries[0].type_name, "cross_light_renderer");
+  EXPECT_STREQ(m->entries[1].type_name, "cross_light_detector");
+  EXPECT_EQ(m->entries[0].outputs[0].kind, SampleKind::kImage);
+  EXPECT_EQ(m->entries[1].inputs[0].kind, SampleKind::kImage);
+  EXPECT_EQ(m->entries[1].outputs[0].kind, SampleKind::kCrossLight);
+  EXPECT_EQ(m->entries[0].param_count, std::size(kRendererParams.items));
+  EXPECT_EQ(m->entries[1].param_count, std::size(kDetectorParams.items));
+  for (std::uint32_t e = 0; e < 2; ++e) {
+    Plugin* p = m->entries[e].create();
+    ASSERT_NE(p, nullptr);
+    m->entries[e].destroy(p);
+  }
+  dlclose(lib);
+}
+
+}  // namespace
+}  // namespace slvnav::cross_light_image::test
