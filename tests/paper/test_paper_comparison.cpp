@@ -150,6 +150,22 @@ TEST(PaperDropout, AdaptiveFilterDeadReckonsThroughAnOutageAndRecovers) {
   }
 }
 
+TEST(PaperConfig, ConsistentComparisonKeepsThePaperScenarioAndMethods) {
+  // config/consistent/compare_all.yaml copies the paper's scenario and five methods (YAML anchors cannot cross an
+  // include): the copy must stay identical.
+  Diagnostics d;
+  const ConfigNode paper = load_config_file(std::string(SLVNAV_SOURCE_DIR) + "/config/paper/compare.yaml", d);
+  const ConfigNode all = load_config_file(std::string(SLVNAV_SOURCE_DIR) + "/config/consistent/compare_all.yaml", d);
+  ASSERT_TRUE(d.empty()) << d.str();
+  for (const char* key : {"schema_version", "seed", "duration_s", "output", "scenario", "reference"})
+    EXPECT_EQ(canonical_text(*paper.find(key)), canonical_text(*all.find(key))) << key;
+  for (const auto& m : paper.find("methods")->entries) {
+    const ConfigNode* copy = all.find("methods")->find(m.key);
+    ASSERT_NE(copy, nullptr) << m.key;
+    EXPECT_EQ(canonical_text(m.value), canonical_text(*copy)) << m.key;
+  }
+}
+
 TEST(PaperConfig, InvalidVariantsProduceTheirMessages) {
   const fs::path dir = fs::path(SLVNAV_TEST_DATA_DIR) / "invalid";
   int checked = 0;
