@@ -11,4 +11,6 @@ slvnav_add_test(test_slv_models_relative_pose_clone SOURCES test_relative_pose_c
   LIBRARIES slvnav_slv_models_core slvnav_filters_core)
 target_include_directories(test_slv_models_relative_pose_clone PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cross_light)
 slvnav_add_benchmark(bench_slv_models SOURCES bench_slv_models.cpp LIBRARIES slvnav_slv_models_core slvnav_filters_core)
-target_include_directories(bench_slv_models PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cross_light)
+if(TARGET bench_slv_models)  # absent when SLVNAV_BUILD_BENCHMARKS is OFF
+  target_include_directories(bench_slv_models PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cross_light)
+endif()
