@@ -160,7 +160,8 @@ void draw_figures(const std::string& dir) {
   if (!fs::exists(python) || !fs::exists(script))
     throw RuntimeError("--figures needs " + std::string(python) + " and the script '" + script +
                        "' (install python3-matplotlib, or drop --figures)");
-  const std::string cmd = std::string(python) + " '" + script + "' '" + dir + "' >&2";
+  // The script lists the files it wrote on stdout (temporary paths here): keep only its messages on stderr.
+  const std::string cmd = std::string(python) + " '" + script + "' '" + dir + "' >/dev/null";
   const int rc = std::system(cmd.c_str());
   if (rc != 0)
     throw RuntimeError("drawing the figures failed (" + cmd + " exited with " + std::to_string(rc) +
