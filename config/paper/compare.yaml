@@ -23,12 +23,12 @@ definitions:   # shared through YAML anchors; the engine ignores this key
     projector_exit_m: [0.2, 0, 0]
     plane_1: [0.70710678, -0.70710678, 0, -0.14142136]
     plane_2: [0.70710678, 0.70710678, 0, -0.14142136]
-  # The same initial state error for every method (about 1 sigma of math.md §4's P0).
   # Ceiling of the adapted noise from the sensor's own noise, not from the paper's R (math.md §10.7): about 3x the
   # worst relative-measurement sigma of this flight (heights up to 10 m, math.md §2.9 and §10.2): rotation
   # half-angle ~0.12 rad, horizontal translation ~1.2 m (tilt sigma x range to the node x sqrt 2), height ~0.66 m.
   # (rot x, rot y, rot z in rad; trans x, y, z in m.) The floor stays the filters' default, 0.25 x the paper's R.
   noise_ceiling: &noise_ceiling [0.35, 0.35, 0.35, 3.5, 3.5, 2.0]
+  # The same initial state error for every method (about 1 sigma of math.md §4's P0).
   initial_error: &initial_error
     attitude_error_deg: [0.1, -0.1, 0.5]
     velocity_error_m_s: [0.05, -0.05, 0.0]
