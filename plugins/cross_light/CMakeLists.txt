@@ -5,6 +5,7 @@ add_library(slvnav_cross_light_core STATIC
   src/forward_model.cpp
   src/solver.cpp
   src/slv_chain.cpp
+  src/exposure_clock.cpp
   src/simulator_node.cpp
   src/solver_node.cpp
   src/chain_node.cpp)

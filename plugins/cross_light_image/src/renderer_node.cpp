@@ -21,18 +21,7 @@ Status CrossLightRendererNode::configure(const Params& params) {
     pattern = cross_light::FloorPattern::grid(s);
   }
 
-  const double rate = params.real("rate");
-  if (!(rate > 0.0) || !std::isfinite(rate)) return Status::error("rate_hz: must be > 0");
-  period_ns_ = std::llround(1e9 / rate);
-  if (period_ns_ < 1) return Status::error("rate_hz: too high (period below 1 ns)");
-  jitter_s_ = params.real("timestamp_jitter");
-  if (!(jitter_s_ >= 0.0) || !(jitter_s_ * 1e9 < 0.5 * static_cast<double>(period_ns_))) {
-    return Status::error("timestamp_jitter_s = " + std::to_string(jitter_s_) +
-                         "; violated constraint: 0 <= timestamp_jitter_s < 0.5 / rate_hz (frames must stay in order)");
-  }
-  const double latency = params.real("latency");
-  if (!(latency >= 0.0) || !std::isfinite(latency)) return Status::error("latency_s: must be >= 0");
-  latency_ns_ = from_seconds(latency);
+  if (Status st = clock_.configure(params); !st) return st;
 
   RenderStyle style;
   style.floor_level = params.real("floor_level");
@@ -66,23 +55,16 @@ Status CrossLightRendererNode::start(const RunContext& context) {
   // Independent streams (random.hpp): switching the noise on or off leaves the frame times unchanged.
   jitter_rng_.reseed(stream_seed(context.seed, "timestamp_jitter"));
   noise_.reseed(stream_seed(context.seed, "pixel_noise"));
-  have_truth_ = false;
+  clock_.start(jitter_rng_);
   frames_rendered_ = 0;
-  frames_outside_truth_ = 0;
-  truth_out_of_order_ = 0;
   flushed_ = false;
   return Status::ok();
-}
-
-void CrossLightRendererNode::schedule_next() {
-  const double jitter = jitter_s_ > 0.0 ? jitter_rng_.uniform_symmetric(jitter_s_) : 0.0;
-  next_exposure_ = next_index_ * period_ns_ + std::llround(jitter * 1e9);
 }
 
 void CrossLightRendererNode::render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out) {
   GrayImage image;
   renderer_->render(cross_light::camera_pose_from_body(renderer_->sensor(), C_bw, p_w), &noise_, image);
-  image.t = t_exposure + latency_ns_;
+  image.t = t_exposure + clock_.latency_ns();
   ++frames_rendered_;
   out.emit(0, std::move(image));
 }
@@ -90,39 +72,17 @@ void CrossLightRendererNode::render_at(Timestamp t_exposure, const Mat3& C_bw, c
 Status CrossLightRendererNode::consume(int input_port, const Sample& sample, Emitter& out) {
   const PoseSample* truth = std::get_if<PoseSample>(&sample);
   if (input_port != 0 || truth == nullptr) return Status::error("cross_light_renderer: input 'truth' expects pose samples");
-  if (!have_truth_) {
-    have_truth_ = true;
-    prev_truth_ = *truth;
-    // The first frame is the first multiple of the period at or after the first truth sample.
-    next_index_ = truth->t >= 0 ? (truth->t + period_ns_ - 1) / period_ns_ : -((-truth->t) / period_ns_);
-    schedule_next();
-  } else if (truth->t < prev_truth_.t) {
-    ++truth_out_of_order_;
-    return Status::ok();
-  }
-  const PoseSample& a = prev_truth_;
-  const PoseSample& b = *truth;
-  while (next_exposure_ <= b.t) {
-    if (next_exposure_ < a.t) {
-      ++frames_outside_truth_;
-    } else if (b.t == a.t) {
-      render_at(next_exposure_, b.C_bw, b.p_w, out);
-    } else {
-      const double s = static_cast<double>(next_exposure_ - a.t) / static_cast<double>(b.t - a.t);
-      render_at(next_exposure_, interpolate_rotation(a.C_bw, b.C_bw, s), a.p_w + s * (b.p_w - a.p_w), out);
-    }
-    ++next_index_;
-    schedule_next();
-  }
-  prev_truth_ = b;
+  clock_.advance(*truth, [&](Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w) {
+    render_at(t_exposure, C_bw, p_w, out);
+  });
   return Status::ok();
 }
 
 void CrossLightRendererNode::flush_counters() {
   if (flushed_ || reporter_ == nullptr) return;
   reporter_->count("frames_rendered", frames_rendered_);
-  reporter_->count("frames_outside_truth", frames_outside_truth_);
-  reporter_->count("truth_out_of_order", truth_out_of_order_);
+  reporter_->count("frames_outside_truth", clock_.frames_outside_truth());
+  reporter_->count("truth_out_of_order", clock_.truth_out_of_order());
   flushed_ = true;
 }
 

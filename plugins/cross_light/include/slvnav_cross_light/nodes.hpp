@@ -8,8 +8,9 @@
 #pragma once
 
 #include <slvnav/plugin.hpp>
-#include <slvnav_cross_light/forward_model.hpp>
 #include <slvnav/random.hpp>
+#include <slvnav_cross_light/exposure_clock.hpp>
+#include <slvnav_cross_light/forward_model.hpp>
 #include <slvnav_cross_light/slv_chain.hpp>
 #include <slvnav_cross_light/solver.hpp>
 
@@ -52,27 +53,18 @@ class CrossLightSimulatorNode final : public MeasurementSource {
   const ForwardModel* model() const { return model_.get(); }
 
  private:
-  void schedule_next();
   void render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
   void flush_counters();
 
   std::unique_ptr<ForwardModel> model_;
-  Timestamp period_ns_ = 100'000'000;
-  double jitter_s_ = 0.0;
-  Timestamp latency_ns_ = 0;
+  ExposureClock clock_;
   double pixel_noise_ = 0.5;
   bool keep_segment_ = false;
 
   Reporter* reporter_ = nullptr;
   Xoshiro256 rng_;
-  bool have_truth_ = false;
-  PoseSample prev_truth_;
-  std::int64_t next_index_ = 0;
-  Timestamp next_exposure_ = 0;
   SegmentId last_segment_;
   std::array<std::int64_t, static_cast<int>(FrameReason::kCount)> reason_counts_{};
-  std::int64_t truth_out_of_order_ = 0;
-  std::int64_t frames_outside_truth_ = 0;
   bool flushed_ = true;
 };
 

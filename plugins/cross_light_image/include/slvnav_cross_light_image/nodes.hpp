@@ -9,6 +9,7 @@
 
 #include <slvnav/plugin.hpp>
 #include <slvnav/random.hpp>
+#include <slvnav_cross_light/exposure_clock.hpp>
 #include <slvnav_cross_light/nodes.hpp>
 #include <slvnav_cross_light_image/detector.hpp>
 #include <slvnav_cross_light_image/renderer.hpp>
@@ -55,25 +56,16 @@ class CrossLightRendererNode final : public MeasurementSource {
   const Renderer* renderer() const { return renderer_.get(); }
 
  private:
-  void schedule_next();
   void render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
   void flush_counters();
 
   std::unique_ptr<Renderer> renderer_;
-  Timestamp period_ns_ = 100'000'000;
-  double jitter_s_ = 0.0;
-  Timestamp latency_ns_ = 0;
+  cross_light::ExposureClock clock_;
 
   Reporter* reporter_ = nullptr;
   Xoshiro256 jitter_rng_;
   NormalStream noise_;
-  bool have_truth_ = false;
-  PoseSample prev_truth_;
-  std::int64_t next_index_ = 0;
-  Timestamp next_exposure_ = 0;
   std::int64_t frames_rendered_ = 0;
-  std::int64_t frames_outside_truth_ = 0;
-  std::int64_t truth_out_of_order_ = 0;
   bool flushed_ = true;
 };
 

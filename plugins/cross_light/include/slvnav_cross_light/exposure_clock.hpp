@@ -1,0 +1,78 @@
+// Frame times of a simulated camera fed by a truth trajectory, shared by cross_light_simulator (cross_light) and
+// cross_light_renderer (cross_light_image): exposures at t_n = n / rate + jitter_n, jitter_n uniform in [-j, j],
+// the first at the first multiple of the period at or after the first truth sample; the body pose at each exposure
+// is interpolated between the two truth samples around it (linear position, geodesic attitude, nav_math.hpp).
+//
+// The node calls configure() from its configure(), start() from its start() with the generator the jitter is
+// drawn from, and advance() for every truth sample; advance() calls back (t_exposure ns, C_bw body->world,
+// p_w world ENU m) for each exposure up to that sample's time. Random order: one jitter draw at the first truth
+// sample, then one after each frame's callback has returned, so a node that draws its own noise from the same
+// generator inside the callback keeps a fixed interleaving. Allocates nothing per sample.
+#pragma once
+
+#include <slvnav/params.hpp>
+#include <slvnav/random.hpp>
+#include <slvnav/samples.hpp>
+#include <slvnav/status.hpp>
+
+#include <cstdint>
+
+namespace slvnav::cross_light {
+
+class ExposureClock {
+ public:
+  /// Reads rate (Hz), timestamp_jitter (s) and latency (s) and checks them; errors name the YAML key.
+  Status configure(const Params& params);
+
+  /// Starts a run: forgets the previous truth, zeroes the counters; jitter is drawn from *jitter_rng from now on.
+  void start(Xoshiro256& jitter_rng);
+
+  /// Takes the next truth sample; calls on_exposure(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w) for
+  /// every exposure in (previous sample, this sample]. A sample older than the previous one is counted and skipped.
+  template <class OnExposure>
+  void advance(const PoseSample& truth, OnExposure&& on_exposure);
+
+  /// Emitted timestamp = exposure time + latency (the engine, configured with the same latency, subtracts it).
+  Timestamp latency_ns() const { return latency_ns_; }
+  /// Exposures jittered before the first truth sample (no pose to take).
+  std::int64_t frames_outside_truth() const { return frames_outside_truth_; }
+  std::int64_t truth_out_of_order() const { return truth_out_of_order_; }
+
+ private:
+  bool accept(const PoseSample& truth);
+  void schedule_next();
+  static void pose_at(const PoseSample& a, const PoseSample& b, Timestamp t, Mat3& C_bw, Vec3& p_w);
+
+  Timestamp period_ns_ = 100'000'000;
+  double jitter_s_ = 0.0;
+  Timestamp latency_ns_ = 0;
+
+  Xoshiro256* jitter_rng_ = nullptr;
+  bool have_truth_ = false;
+  PoseSample prev_truth_;
+  std::int64_t next_index_ = 0;
+  Timestamp next_exposure_ = 0;
+  std::int64_t frames_outside_truth_ = 0;
+  std::int64_t truth_out_of_order_ = 0;
+};
+
+template <class OnExposure>
+void ExposureClock::advance(const PoseSample& truth, OnExposure&& on_exposure) {
+  if (!accept(truth)) return;
+  const PoseSample& a = prev_truth_;
+  Mat3 C_bw;
+  Vec3 p_w;
+  while (next_exposure_ <= truth.t) {
+    if (next_exposure_ < a.t) {
+      ++frames_outside_truth_;
+    } else {
+      pose_at(a, truth, next_exposure_, C_bw, p_w);
+      on_exposure(next_exposure_, C_bw, p_w);
+    }
+    ++next_index_;
+    schedule_next();
+  }
+  prev_truth_ = truth;
+}
+
+}  // namespace slvnav::cross_light
