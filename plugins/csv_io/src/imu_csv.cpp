@@ -55,18 +55,11 @@ Status ImuCsvSource::configure(const Params& params) {
     if (accel_unit == "m_s2") c.accel_scale = 1.0;
     else if (accel_unit == "g") c.accel_scale = kStandardGravity;
     else return Status::error("accel_unit: unknown unit '" + accel_unit + "' (m_s2, g)");
-    int max_index = 0;
-    for (const auto& [name, index] : map) max_index = std::max(max_index, index);
-    c.layout.columns = max_index + 1;
-    c.layout.exact = false;  // extra columns (temperature, a sequence number) are allowed
-    c.layout.time = {map["t"], "t"};
-    for (const char* name : {"gx", "gy", "gz", "ax", "ay", "az"}) c.layout.values.push_back({map[name], name});
+    generic_layout_columns(map, {"gx", "gy", "gz", "ax", "ay", "az"}, c.layout);
   } else {
     return Status::error("format: unknown format '" + format + "' (euroc, generic)");
   }
-  if (Status s = policy_from_word(policy, "on_bad_row", c.layout.bad_rows); !s) return s;
-  if (Status s = p.integer("skip_header_lines", c.layout.skip_header_lines); !s) return s;
-  if (c.layout.skip_header_lines < 0) return Status::error("skip_header_lines: must be >= 0");
+  if (Status s = read_table_options(p, policy, c.layout); !s) return s;
   config_ = std::move(c);
   configured_ = true;
   return Status::ok();

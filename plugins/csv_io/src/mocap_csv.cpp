@@ -86,21 +86,14 @@ Status MocapCsvSource::configure(const Params& params) {
     if (Status s = group(bias, "bias", c.has_bias); !s) return s;
     if (Status s = delimiter_from_word(delimiter, "delimiter", c.layout.delimiter); !s) return s;
     if (Status s = time_exponent_from_word(time_unit, "time_unit", c.layout.time_exponent); !s) return s;
-    int max_index = 0;
-    for (const auto& [name, index] : map) max_index = std::max(max_index, index);
-    c.layout.columns = max_index + 1;
-    c.layout.exact = false;
-    c.layout.time = {map["t"], "t"};
     std::vector<std::string> order = {"px", "py", "pz", "qw", "qx", "qy", "qz"};
     if (c.has_velocity) order.insert(order.end(), velocity.begin(), velocity.end());
     if (c.has_bias) order.insert(order.end(), bias.begin(), bias.end());
-    for (const std::string& name : order) c.layout.values.push_back({map[name], name});
+    generic_layout_columns(map, order, c.layout);
   } else {
     return Status::error("format: unknown format '" + format + "' (euroc_gt, vicon2gt, tum, generic)");
   }
-  if (Status s = policy_from_word(policy, "on_bad_row", c.layout.bad_rows); !s) return s;
-  if (Status s = p.integer("skip_header_lines", c.layout.skip_header_lines); !s) return s;
-  if (c.layout.skip_header_lines < 0) return Status::error("skip_header_lines: must be >= 0");
+  if (Status s = read_table_options(p, policy, c.layout); !s) return s;
   config_ = std::move(c);
   configured_ = true;
   return Status::ok();

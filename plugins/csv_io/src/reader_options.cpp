@@ -2,6 +2,7 @@
 
 #include <Eigen/SVD>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -190,6 +191,23 @@ Status time_exponent_from_word(const std::string& word, const std::string& key, 
   else if (word == "ms") out = 6;
   else if (word == "s") out = 9;
   else return Status::error(key + ": unknown time unit '" + word + "' (ns, us, ms, s)");
+  return Status::ok();
+}
+
+void generic_layout_columns(std::map<std::string, int>& map, const std::vector<std::string>& values,
+                            TableLayout& layout) {
+  int max_index = 0;
+  for (const auto& [name, index] : map) max_index = std::max(max_index, index);
+  layout.columns = max_index + 1;
+  layout.exact = false;
+  layout.time = {map["t"], "t"};
+  for (const std::string& name : values) layout.values.push_back({map[name], name});
+}
+
+Status read_table_options(const ParamReader& p, const std::string& policy, TableLayout& layout) {
+  if (Status s = policy_from_word(policy, "on_bad_row", layout.bad_rows); !s) return s;
+  if (Status s = p.integer("skip_header_lines", layout.skip_header_lines); !s) return s;
+  if (layout.skip_header_lines < 0) return Status::error("skip_header_lines: must be >= 0");
   return Status::ok();
 }
 

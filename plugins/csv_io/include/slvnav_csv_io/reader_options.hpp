@@ -50,6 +50,15 @@ Status rotation_from_row_major(const std::vector<double>& v, const std::string& 
 Status parse_column_map(const std::string& text, const std::string& key, const std::vector<std::string>& allowed,
                         const std::vector<std::string>& required, std::map<std::string, int>& columns);
 
+/// The generic format's layout from a parsed column map: as many columns as the highest index + 1, extra columns
+/// allowed (temperature, a sequence number), the timestamp in column "t", then `values` in that order (the
+/// order the reader's row loop expects, whatever the file's column order).
+void generic_layout_columns(std::map<std::string, int>& map, const std::vector<std::string>& values,
+                            TableLayout& layout);
+
+/// The options every reader shares after its format: on_bad_row (the word already read) and skip_header_lines.
+Status read_table_options(const ParamReader& p, const std::string& policy, TableLayout& layout);
+
 /// Choice words -> enums. The engine has already checked the word against the ParamSpec's choices.
 Status delimiter_from_word(const std::string& word, const std::string& key, Delimiter& out);
 Status policy_from_word(const std::string& word, const std::string& key, BadRowPolicy& out);
