@@ -20,6 +20,14 @@ namespace {
 
 constexpr int kSeeds = 20;
 
+/// Chi-square bounds (probabilities 0.999 and 0.001) of the mean of n independent chi-square(dof) samples.
+double mean_upper_bound_of(int dof, long n) {
+  return filters::chi_square_quantile(static_cast<int>(dof * n), 0.999) / static_cast<double>(n);
+}
+double mean_lower_bound_of(int dof, long n) {
+  return filters::chi_square_quantile(static_cast<int>(dof * n), 0.001) / static_cast<double>(n);
+}
+
 struct Stats {
   double nees_att_sum = 0.0, nees_pos_sum = 0.0;
   int runs = 0;
@@ -80,15 +88,6 @@ class Consistency : public ::testing::Test {
   }
   static const Stats& of(const std::string& method) { return stats_->at(method); }
 
-  /// Upper chi-square bound (probability 0.999) of the mean of n independent chi-square(dof) samples.
-  static double mean_upper_bound(int dof, long n) {
-    return filters::chi_square_quantile(static_cast<int>(dof * n), 0.999) / static_cast<double>(n);
-  }
-  /// Lower bound (probability 0.001) likewise.
-  static double mean_lower_bound(int dof, long n) {
-    return filters::chi_square_quantile(static_cast<int>(dof * n), 0.001) / static_cast<double>(n);
-  }
-
   static PluginRegistry* registry_;
   static std::map<std::string, Stats>* stats_;
 };
@@ -96,22 +95,36 @@ PluginRegistry* Consistency::registry_ = nullptr;
 std::map<std::string, Stats>* Consistency::stats_ = nullptr;
 
 // NEES: each run's time-averaged NEES (3 dof) is treated as one chi-square(3) sample, the conservative reading
-// (the time samples are strongly correlated); the mean over 20 runs then has the bound chi2_60(p) / 20.
+// (the time samples are strongly correlated); the mean over 20 runs then has the bounds chi2_60(p) / 20. The
+// consistent models must sit inside both (0.001 and 0.999): with the old R (diagonal inflated by 10 %, no
+// eigenvalue floor) the floor model's position NEES was 1.47, under the lower bound 1.58.
 void expect_nees(const Stats& s, bool consistent, const char* name) {
   ASSERT_EQ(s.runs, kSeeds) << name;
   const double att = s.nees_att_sum / s.runs, pos = s.nees_pos_sum / s.runs;
   const double upper = filters::chi_square_quantile(3 * s.runs, 0.999) / s.runs;
-  std::printf("%-18s mean NEES att %.3f pos %.3f (upper bound %.3f)\n", name, att, pos, upper);
+  const double lower = filters::chi_square_quantile(3 * s.runs, 0.001) / s.runs;
+  std::printf("%-18s mean NEES att %.3f pos %.3f (bounds %.3f .. %.3f)\n", name, att, pos, lower, upper);
   if (consistent) {
     EXPECT_LT(att, upper) << name;
     EXPECT_LT(pos, upper) << name;
-    // Not degenerate either: a filter whose P is ten times its error says nothing (see the report on the lower
-    // chi-square bound, which these filters miss on the conservative side).
-    EXPECT_GT(att, 0.3) << name;
-    EXPECT_GT(pos, 0.3) << name;
+    EXPECT_GT(att, lower) << name;
+    EXPECT_GT(pos, lower) << name;
   } else {
     EXPECT_TRUE(att > upper || pos > upper) << name;
   }
+}
+
+// NIS over thousands of updates has chi-square bounds within ~2 % of the dof, which a first-order R cannot meet
+// (R at the noisy frame overstates yaw and height ~2x at 10 m; the nearly null directions need the floor). The
+// upper bound is asserted; below, the mean must exceed half the dof (the old R gave 0.48 x dof for the floor model).
+void expect_nis(const Stats& s, int dim, const char* name) {
+  ASSERT_GT(s.nis_count.at(dim), 1000) << name << " dim " << dim;
+  const long n = s.nis_count.at(dim);
+  const double nis = s.nis_sum.at(dim) / n;
+  std::printf("%-18s mean NIS (dim %d) %.3f (chi-square bounds %.3f .. %.3f, %ld updates)\n", name, dim, nis,
+              mean_lower_bound_of(dim, n), mean_upper_bound_of(dim, n), n);
+  EXPECT_LT(nis, mean_upper_bound_of(dim, n)) << name << " dim " << dim;
+  EXPECT_GT(nis, 0.5 * dim) << name << " dim " << dim;
 }
 
 TEST_F(Consistency, PaperModelIsInconsistent) {
@@ -121,29 +134,19 @@ TEST_F(Consistency, PaperModelIsInconsistent) {
   ASSERT_GT(s.nis_count.at(6), 1000);
   const double nis = s.nis_sum.at(6) / s.nis_count.at(6);
   std::printf("kf (paper) mean NIS/6 %.2f\n", nis / 6.0);
-  EXPECT_GT(nis, mean_upper_bound(6, s.nis_count.at(6)));
+  EXPECT_GT(nis, mean_upper_bound_of(6, s.nis_count.at(6)));
 }
 
 TEST_F(Consistency, CloneModelIsConsistent) {
   const Stats& s = of("kf_clone");
   expect_nees(s, true, "kf_clone");
-  for (int dim : {3, 6}) {
-    ASSERT_GT(s.nis_count.at(dim), 1000) << dim;
-    const double nis = s.nis_sum.at(dim) / s.nis_count.at(dim);
-    std::printf("kf_clone mean NIS (dim %d) %.3f, upper bound %.3f\n", dim, nis, mean_upper_bound(dim, s.nis_count.at(dim)));
-    EXPECT_LT(nis, mean_upper_bound(dim, s.nis_count.at(dim))) << dim;
-    EXPECT_GT(nis, 0.3 * dim) << dim;
-  }
+  for (int dim : {3, 6}) expect_nis(s, dim, "kf_clone");
 }
 
 TEST_F(Consistency, FloorModelIsConsistent) {
   const Stats& s = of("kf_floor");
   expect_nees(s, true, "kf_floor");
-  ASSERT_GT(s.nis_count.at(6), 1000);
-  const double nis = s.nis_sum.at(6) / s.nis_count.at(6);
-  std::printf("kf_floor mean NIS (dim 6) %.3f, upper bound %.3f\n", nis, mean_upper_bound(6, s.nis_count.at(6)));
-  EXPECT_LT(nis, mean_upper_bound(6, s.nis_count.at(6)));
-  EXPECT_GT(nis, 0.3 * 6);
+  expect_nis(s, 6, "kf_floor");
 }
 
 TEST_F(Consistency, FloorModelRecoversFromInitialError) {

@@ -16,9 +16,14 @@ using cross_light::test::defaults;
 using test::FrameRenderer;
 using test::with_error;
 
-FloorPatternPoseModel configured(bool trust_id = false) {
+/// `first_order`: R without conditioning (r_floor = r_inflation = 0), for the Monte Carlo checks of R itself.
+FloorPatternPoseModel configured(bool trust_id = false, bool first_order = false) {
   Params p = defaults(kFloorPatternPoseParams.items);
   p.set("trust_id", trust_id);
+  if (first_order) {
+    p.set("r_floor", 0.0);
+    p.set("r_inflation", 0.0);
+  }
   FloorPatternPoseModel model;
   EXPECT_TRUE(model.configure(p).is_ok());
   EXPECT_TRUE(model.start(RunContext{}).is_ok());
@@ -92,11 +97,12 @@ TEST(FloorPatternPose, HMatchesFiniteDifferences) {
   }
   // R is the pixel noise through the solver: compare its diagonal, taken at the noise-free frame, with the Monte
   // Carlo scatter of the residual of noisy frames around it.
+  FloorPatternPoseModel first_order = configured(false, true);
   SlvMeasurement m0;
   r.solver.reset();
   ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m0));
-  ASSERT_TRUE(model.associate(m0, truth, a));
-  ASSERT_TRUE(model.linearize(Sample(m0), truth, lin, &reason));
+  ASSERT_TRUE(first_order.associate(m0, truth, a));
+  ASSERT_TRUE(first_order.linearize(Sample(m0), truth, lin, &reason));
   Eigen::Matrix<double, 6, 1> sum_sq = Eigen::Matrix<double, 6, 1>::Zero(), sum = sum_sq;
   const int n = 4000;
   for (int k = 0; k < n; ++k) {
@@ -109,7 +115,7 @@ TEST(FloorPatternPose, HMatchesFiniteDifferences) {
   }
   for (int i = 0; i < 6; ++i) {
     const double var = sum_sq(i) / n - (sum(i) / n) * (sum(i) / n);
-    const double r_first_order = lin.R(i, i) / 1.1;  // without the 10 % inflation
+    const double r_first_order = lin.R(i, i);
     EXPECT_NEAR(var / r_first_order, 1.0, 0.1) << "channel " << i;
   }
 }
@@ -181,6 +187,83 @@ TEST(FloorPatternPose, HeadingErrorOfTwentyDegreesKeepsTheDirection) {
   ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason));
   EXPECT_NEAR(lin.z(2), 20.0 * kDegToRad, 1e-9);
   EXPECT_NEAR(lin.z(3), 0.3, 1e-9);
+}
+
+}  // namespace
+}  // namespace slvnav::slv_models
+
+namespace slvnav::slv_models {
+namespace {
+
+// condition_covariance (math.md §10.9): the correlation eigenvalues end at or above the floor, a well-conditioned
+// R is untouched, and the result scales with the channels' units (R -> S R S gives S R' S).
+TEST(ConditionCovariance, FloorsCorrelationEigenvaluesOnly) {
+  Eigen::Matrix<double, 3, 3> A;
+  A << 1.0, 0.2, 0.0, 0.2, 2.0, 0.3, 0.0, 0.3, 0.5;
+  Eigen::Matrix<double, 3, 3> R = A;
+  condition_covariance<3>(R, 0.0, 0.03);  // correlation eigenvalues of A are all well above 0.03
+  EXPECT_LT((R - A).norm(), 1e-12);
+  // Nearly singular: two channels almost perfectly correlated, in different units.
+  const Vec3 sigma(0.01, 2.0, 0.3);
+  Eigen::Matrix<double, 3, 3> C;
+  C << 1.0, 0.9999, 0.1, 0.9999, 1.0, 0.1, 0.1, 0.1, 1.0;
+  const Eigen::Matrix<double, 3, 3> R0 = sigma.asDiagonal() * C * sigma.asDiagonal();
+  R = R0;
+  condition_covariance<3>(R, 0.0, 0.03);
+  const Vec3 inv = R.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::Matrix<double, 3, 3> C_out = inv.asDiagonal() * R * inv.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 3, 3>> before(C), after(C_out);
+  EXPECT_LT(before.eigenvalues()(0), 1e-3);
+  EXPECT_GT(after.eigenvalues()(0), 0.03 / 1.02);  // the floor, up to the re-normalised diagonal (+1.5 %)
+  EXPECT_NEAR(R(0, 0) / R0(0, 0), 1.015, 0.01);     // diagonal grows by about floor / 2 for the lifted pair
+  const Vec3 scale(1000.0, 0.01, 3.0);  // another choice of units
+  Eigen::Matrix<double, 3, 3> R_scaled = scale.asDiagonal() * R0 * scale.asDiagonal();
+  condition_covariance<3>(R_scaled, 0.0, 0.03);
+  EXPECT_LT((R_scaled - scale.asDiagonal() * R * scale.asDiagonal()).norm(), 1e-9 * R_scaled.norm());
+  // The inflation multiplies the diagonal.
+  Eigen::Matrix<double, 3, 3> R_infl = A;
+  condition_covariance<3>(R_infl, 0.1, 0.0);
+  EXPECT_LT((R_infl.diagonal() - 1.1 * A.diagonal()).norm(), 1e-12);
+}
+
+// The measured NIS of R alone (prediction = truth, so P = 0): z^T R^-1 z over noisy frames through the real solver,
+// with R evaluated at each noisy frame as in the filter. The first-order R leaves the nearly null directions
+// uncovered at 10 m (mean NIS/6 >> 1: the gate would reject those frames); the default floor (0.03) covers them
+// while at 3 m, where the solver is nearly linear, the mean NIS/6 stays near 1 (the old 10 % diagonal inflation:
+// 0.59 there).
+double mean_nis_of_r(const FloorPatternPoseModel& model, double height, int n) {
+  FrameRenderer r;
+  std::mt19937 rng(11);
+  const NavState truth = truth_at(25.0, Vec3(0.3, 0.2, height));
+  double sum = 0.0;
+  int used = 0;
+  for (int k = 0; k < n; ++k) {
+    SlvMeasurement mk;
+    r.solver.reset();
+    if (!r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, mk)) continue;
+    Linearization lin;
+    const char* reason = "";
+    FloorPatternPoseModel copy = model;
+    if (!copy.linearize(Sample(mk), truth, lin, &reason)) continue;
+    const Eigen::Matrix<double, 6, 6> R = lin.R.topLeftCorner<6, 6>();
+    const Eigen::Matrix<double, 6, 1> z = lin.z.head<6>();
+    sum += z.dot(R.ldlt().solve(z));
+    ++used;
+  }
+  EXPECT_GT(used, n / 2);
+  return sum / used / 6.0;
+}
+
+TEST(FloorPatternPose, ConditionedRCoversTheNearlyNullDirections) {
+  const FloorPatternPoseModel first_order = configured(false, true), conditioned = configured();
+  const double high_first = mean_nis_of_r(first_order, 10.0, 2000);
+  const double high = mean_nis_of_r(conditioned, 10.0, 2000);
+  const double low = mean_nis_of_r(conditioned, 3.0, 2000);
+  std::printf("mean NIS/6 of R alone: first order at 10 m %.2f; conditioned at 10 m %.2f, at 3 m %.3f\n",
+              high_first, high, low);
+  EXPECT_GT(high_first, 20.0);
+  EXPECT_LT(high, 3.5);
+  EXPECT_NEAR(low, 1.0, 0.1);
 }
 
 }  // namespace

@@ -16,9 +16,14 @@ using test::with_error;
 
 constexpr Timestamp kTa = 1'000'000'000, kTb = 1'100'000'000;
 
-RelativePoseCloneModel configured(bool decorrelate) {
+/// `first_order`: R without conditioning (r_floor = r_inflation = 0), for the Monte Carlo checks of R itself.
+RelativePoseCloneModel configured(bool decorrelate, bool first_order = false) {
   Params p = defaults(kRelativePoseCloneParams.items);
   p.set("decorrelate", decorrelate);
+  if (first_order) {
+    p.set("r_floor", 0.0);
+    p.set("r_inflation", 0.0);
+  }
   RelativePoseCloneModel model;
   EXPECT_TRUE(model.configure(p).is_ok());
   EXPECT_TRUE(model.start(RunContext{}).is_ok());
@@ -164,7 +169,7 @@ TEST(RelativePoseClone, ZeroLengthIntervalReducesToAPlainUpdate) {
 // vanishes with it, and the pair rows' scatter matches their R.
 TEST(RelativePoseClone, DecorrelatedPairRowsAreUncorrelatedWithFrameA) {
   const Pair truth_pair(0.0);
-  RelativePoseCloneModel raw = configured(false), dec = configured(true);
+  RelativePoseCloneModel raw = configured(false, true), dec = configured(true, true);
   const int n = 3000;
   Eigen::Matrix<double, 6, 3> cross_raw = Eigen::Matrix<double, 6, 3>::Zero(), cross_dec = cross_raw;
   Eigen::Matrix<double, 6, 1> var_dec = Eigen::Matrix<double, 6, 1>::Zero();
@@ -211,7 +216,7 @@ TEST(RelativePoseClone, DecorrelatedPairRowsAreUncorrelatedWithFrameA) {
   EXPECT_GT(max_raw, 0.3);
   EXPECT_LT(max_dec, 0.1);  // 3000 draws: sampling sd ~ 0.018
   for (int i = 0; i < 6; ++i) {
-    EXPECT_NEAR(var_dec(i) / (lin_dec_ref.R(i, i) / 1.1), 1.0, 0.25) << "channel " << i;
+    EXPECT_NEAR(var_dec(i) / lin_dec_ref.R(i, i), 1.0, 0.25) << "channel " << i;
   }
 }
 

@@ -35,6 +35,7 @@ Status FloorPatternPoseModel::configure(const Params& params) {
     return Status::error("pixel_noise_px: must be > 0 (R is derived from it and must be positive definite)");
   }
   r_inflation_ = params.real("r_inflation");
+  r_floor_ = params.real("r_floor");
   use_family_ = params.boolean("use_family");
   trust_id_ = params.boolean("trust_id");
   return Status::ok();
@@ -169,8 +170,9 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
   out = Linearization{};
   out.dim = 6;
   out.z.head<6>() = residual(m->R_oc, m->T_oc, a, predicted);
-  out.R = noise_.pixel_variance() * J * J.transpose();
-  out.R.diagonal() *= 1.0 + r_inflation_;
+  Eigen::Matrix<double, 6, 6> R = noise_.pixel_variance() * J * J.transpose();
+  condition_covariance<6>(R, r_inflation_, r_floor_);
+  out.R = R;
   out.H.block<3, 3>(0, err::kAtt).setIdentity();
   out.H.block<3, 3>(3, err::kPos).setIdentity();
   Association from_id;

@@ -16,6 +16,7 @@ Status RelativePoseCloneModel::configure(const Params& params) {
   }
   if (Status st = noise_.configure(sensor_, params.real("pixel_noise")); !st) return st;
   r_inflation_ = params.real("r_inflation");
+  r_floor_ = params.real("r_floor");
   decorrelate_ = params.boolean("decorrelate");
   return Status::ok();
 }
@@ -130,7 +131,7 @@ bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& pre
       R -= G * cov_ba.transpose();
       R = 0.5 * (R + R.transpose());
     }
-    R.diagonal() *= 1.0 + r_inflation_;
+    condition_covariance<6>(R, r_inflation_, r_floor_);
     out.dim = 6;
     out.z.head<6>() = z;
     out.R = R;
@@ -157,8 +158,9 @@ bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& pre
   }
   out.dim = 3;
   out.z.head<3>() = absolute_rows(m->R_oc, m->height, predicted);
-  out.R.topLeftCorner<3, 3>() = var_px * C_b * C_b.transpose();
-  out.R.diagonal().head<3>() *= 1.0 + r_inflation_;
+  Mat3 R_abs = var_px * C_b * C_b.transpose();
+  condition_covariance<3>(R_abs, r_inflation_, r_floor_);
+  out.R.topLeftCorner<3, 3>() = R_abs;
   out.H(0, err::kAtt + 1) = -1.0;
   out.H(1, err::kAtt) = 1.0;
   out.H(2, err::kPos + 2) = 1.0;

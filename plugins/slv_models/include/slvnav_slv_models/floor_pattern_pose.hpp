@@ -15,8 +15,9 @@
 // Measurement (6 channels, world frame, z = predicted - measured):
 //   C_bw_meas = C_ow R_O^C^T C_bc, p_meas = node_w - C_ow R_O^C^T T_O^C - C_bw_meas l^b,
 //   z = [Log(C_bw_pred C_bw_meas^T); p_pred - p_meas] ~ [phi; dP],   H = [I 0 0; 0 0 I] (phi, dP columns).
-// R = J (sigma_px^2 I_8) J^T, J the pixel Jacobian of z through the solver (pixel_noise.hpp), diagonal inflated by
-// (1 + r_inflation) (math.md §10.9). A wrong association (a one-cell jump) shows as a ~1 cell innovation and is
+// R = J (sigma_px^2 I_8) J^T, J the pixel Jacobian of z through the solver (pixel_noise.hpp), conditioned by
+// condition_covariance (correlation eigenvalues floored at r_floor, then the diagonal times 1 + r_inflation;
+// math.md §10.9). A wrong association (a one-cell jump) shows as a ~1 cell innovation and is
 // rejected by the filter's gate; on_corrected() counts it.
 #pragma once
 
@@ -39,8 +40,10 @@ inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
      "pattern = segments: groups of 4 [x1, y1, x2, y2] in world ENU; (x1, y1) is the node O_o"},
     {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
      "half-width a of the uniform pixel noise the R is derived from (variance a^2/3 per coordinate)"},
-    {"r_inflation", ParamType::kReal, "", "0.1", 0, 100, 0, nullptr,
-     "R_ii *= 1 + r_inflation on the first-order R (math.md 10.9: it is nearly singular)"},
+    {"r_inflation", ParamType::kReal, "", "0", 0, 100, 0, nullptr,
+     "R_ii *= 1 + r_inflation after the r_floor conditioning (math.md 10.9)"},
+    {"r_floor", ParamType::kReal, "", "0.03", 0, 1, 0, nullptr,
+     "eigenvalue floor of the first-order R's correlation matrix (applied before r_inflation; 0: none)"},
     {"use_family", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
      "grid: restrict the line direction to the SegmentId's family (the 180 deg sign still from the INS)"},
     {"trust_id", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
@@ -84,7 +87,8 @@ class FloorPatternPoseModel final : public MeasurementModel {
   cross_light::SensorConfig sensor_;
   cross_light::FloorPattern pattern_;
   PixelNoise noise_;
-  double r_inflation_ = 0.1;
+  double r_inflation_ = 0.0;
+  double r_floor_ = 0.03;
   bool use_family_ = true;
   bool trust_id_ = false;
   bool last_differs_ = false;

@@ -17,6 +17,11 @@
 
 #include <slvnav/status.hpp>
 
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+
 namespace slvnav::slv_models {
 
 /// The four feature pixels of one frame in the solver's order: p0 (cross centre), p1 (s1 line), p2 (s2 line), node.
@@ -69,5 +74,28 @@ class PixelNoise {
   cross_light::ForwardModel forward_{cross_light::SensorConfig{}, cross_light::FloorPattern::grid(1.0)};
   double pixel_variance_ = 1.0 / 12.0;
 };
+
+/// Conditions a first-order R (math.md §10.9: nearly singular) in place, in the correlation space of its diagonal
+/// D: R = D^1/2 C D^1/2, the eigenvalues of C (unit-free, summing to N) are floored at `floor`, then the diagonal
+/// is multiplied by 1 + inflation. Only the nearly null directions of C change with the floor, and in proportion
+/// to each channel's own sigma, so the result does not depend on the mix of rad and m. Called by the models per
+/// frame; fixed-size, no allocation.
+template <int N>
+void condition_covariance(Eigen::Matrix<double, N, N>& R, double inflation, double floor) {
+  if (floor > 0.0) {
+    const Eigen::Matrix<double, N, 1> sigma = R.diagonal().cwiseMax(0.0).cwiseSqrt();
+    if ((sigma.array() > 0.0).all()) {
+      const Eigen::Matrix<double, N, 1> inv = sigma.cwiseInverse();
+      Eigen::Matrix<double, N, N> C = inv.asDiagonal() * R * inv.asDiagonal();
+      C = 0.5 * (C + C.transpose());
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(C);
+      const Eigen::Matrix<double, N, 1> lambda = eig.eigenvalues().cwiseMax(floor);
+      C = eig.eigenvectors() * lambda.asDiagonal() * eig.eigenvectors().transpose();
+      R = sigma.asDiagonal() * C * sigma.asDiagonal();
+      R = 0.5 * (R + R.transpose());
+    }
+  }
+  R.diagonal() *= 1.0 + inflation;
+}
 
 }  // namespace slvnav::slv_models

@@ -18,7 +18,8 @@
 //    (dp = p(b) - p(a), estimates). The noise of a enters both updates; with `decorrelate` the pair rows are
 //    replaced by z - G z_a, G = Cov(w_b, w_a) R_a^-1 (z_a = frame a's rows re-evaluated at a's corrected state,
 //    a measurement of the clone), which is uncorrelated with frame a's update: H_clone -= G H_a, R -= G Cov^T.
-// R: first-order pixel noise through the solver (pixel_noise.hpp), diagonal inflated by (1 + r_inflation).
+// R: first-order pixel noise through the solver (pixel_noise.hpp), conditioned by condition_covariance (correlation
+// eigenvalues floored at r_floor, then the diagonal times 1 + r_inflation; math.md §10.9).
 #pragma once
 
 #include <slvnav_slv_models/pixel_noise.hpp>
@@ -34,8 +35,10 @@ inline constexpr PortDecl kRelativePoseCloneInputs[] = {{"slv", SampleKind::kSlv
 inline constexpr ParamSpec kRelativePoseCloneOwnParams[] = {
     {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
      "half-width a of the uniform pixel noise the R is derived from (variance a^2/3 per coordinate)"},
-    {"r_inflation", ParamType::kReal, "", "0.1", 0, 100, 0, nullptr,
-     "R_ii *= 1 + r_inflation on the first-order R (math.md 10.9)"},
+    {"r_inflation", ParamType::kReal, "", "0", 0, 100, 0, nullptr,
+     "R_ii *= 1 + r_inflation after the r_floor conditioning (math.md 10.9)"},
+    {"r_floor", ParamType::kReal, "", "0.03", 0, 1, 0, nullptr,
+     "eigenvalue floor of the first-order R's correlation matrix (applied before r_inflation; 0: none)"},
     {"decorrelate", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
      "remove from the pair rows the part of frame a's noise already used in frame a's update"},
 };
@@ -75,7 +78,8 @@ class RelativePoseCloneModel final : public MeasurementModel {
 
   cross_light::SensorConfig sensor_;
   PixelNoise noise_;
-  double r_inflation_ = 0.1;
+  double r_inflation_ = 0.0;
+  double r_floor_ = 0.03;
   bool decorrelate_ = true;
   Anchor anchor_;
   Anchor pending_;
