@@ -152,13 +152,13 @@ TEST_F(Consistency, FloorModelIsConsistent) {
 TEST_F(Consistency, FloorModelRecoversFromInitialError) {
   // 0.4 m horizontal and 20 deg heading at t = 0 (P0 sigmas 0.4 m and 20 deg). A run has recovered when over its
   // last 60 s the heading error stays below 0.3 deg and the horizontal error below 0.15 m (steady state is a few
-  // hundredths of both). The flight starts at 10 m, where the node position predicted from one frame has a
-  // sigma of ~0.33 m (math.md §2.9) against the 0.5 m half cell: with a 0.4 m INS error a run can lock onto the
-  // neighbouring cell, which every later frame then confirms (1 of these 20 seeds). The claim tested is 18 of 20.
+  // hundredths of both). The flight starts at 10 m, where nearest-node association from one frame can take the
+  // neighbouring cell with a 0.4 m INS error, which every later frame then confirms (1 of these 20 seeds with
+  // association_hold: false). With the hold (the cell offset averaged over the first frames) all 20 recover.
   const Stats& s = of("kf_floor_recovery");
   std::printf("recovery: %d of %d seeds; over those, max |heading| %.3f deg, max horizontal %.3f m (last 60 s)\n",
               s.recovered, s.runs, s.recovery_heading_max, s.recovery_position_max);
-  EXPECT_GE(s.recovered, 18);
+  EXPECT_EQ(s.recovered, kSeeds);
 }
 
 }  // namespace

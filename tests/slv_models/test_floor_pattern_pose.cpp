@@ -17,9 +17,11 @@ using test::FrameRenderer;
 using test::with_error;
 
 /// `first_order`: R without conditioning (r_floor = r_inflation = 0), for the Monte Carlo checks of R itself.
-FloorPatternPoseModel configured(bool trust_id = false, bool first_order = false) {
+/// `hold`: association_hold (off by default here: these tests are about one frame's 6 rows).
+FloorPatternPoseModel configured(bool trust_id = false, bool first_order = false, bool hold = false) {
   Params p = defaults(kFloorPatternPoseParams.items);
   p.set("trust_id", trust_id);
+  p.set("association_hold", hold);
   if (first_order) {
     p.set("r_floor", 0.0);
     p.set("r_inflation", 0.0);
@@ -264,6 +266,56 @@ TEST(FloorPatternPose, ConditionedRCoversTheNearlyNullDirections) {
   EXPECT_GT(high_first, 20.0);
   EXPECT_LT(high, 3.5);
   EXPECT_NEAR(low, 1.0, 0.1);
+}
+
+}  // namespace
+}  // namespace slvnav::slv_models
+
+namespace slvnav::slv_models {
+namespace {
+
+// association_hold: at 10 m with the INS 0.42 m off along x (near the half cell), the first frames fuse attitude
+// and height only (dim 4); the commit frame's horizontal rows are the averaged INS error (z = p_pred - p_true),
+// within 3 sigma of its R, and from then on the frames are the ordinary 6 rows.
+TEST(FloorPatternPose, AssociationHoldAveragesTheCellOffsetBeforeCommitting) {
+  FloorPatternPoseModel model = configured(false, false, true);
+  FrameRenderer r;
+  std::mt19937 rng(21);
+  const NavState truth = truth_at(25.0, Vec3(0.3, 0.2, 10.0));
+  const Vec3 error(0.42, -0.1, 0.0);
+  const NavState pred = with_error(truth, Vec3::Zero(), error);
+  int held = 0, committed_at = -1;
+  for (int k = 0; k < 60 && committed_at < 0; ++k) {
+    SlvMeasurement m;
+    if (!r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, m)) continue;
+    Linearization lin;
+    const char* reason = "";
+    ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason)) << reason;
+    model.on_corrected(Sample(m), pred, UpdateResult{});
+    if (lin.dim == 4) {
+      ++held;
+      EXPECT_EQ(lin.H(3, err::kPos + 2), 1.0);
+      EXPECT_EQ(lin.H.row(3).sum(), 1.0);
+      continue;
+    }
+    ASSERT_EQ(lin.dim, 6);
+    committed_at = k;
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(lin.z(3 + i), error(i), 3.0 * std::sqrt(lin.R(3 + i, 3 + i))) << "axis " << i;
+      EXPECT_LT(std::sqrt(lin.R(3 + i, 3 + i)), 0.051);
+    }
+  }
+  EXPECT_GE(held, 1);
+  ASSERT_GE(committed_at, 0);
+  EXPECT_EQ(model.counters().held, held);
+  // Committed: the next frame is the ordinary 6-row measurement.
+  SlvMeasurement m;
+  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, m));
+  Linearization lin;
+  const char* reason = "";
+  ASSERT_TRUE(model.linearize(Sample(m), truth, lin, &reason));
+  EXPECT_EQ(lin.dim, 6);
+  EXPECT_EQ(model.counters().held, held);
 }
 
 }  // namespace

@@ -38,12 +38,14 @@ Status FloorPatternPoseModel::configure(const Params& params) {
   r_floor_ = params.real("r_floor");
   use_family_ = params.boolean("use_family");
   trust_id_ = params.boolean("trust_id");
+  hold_ = params.boolean("association_hold");
   return Status::ok();
 }
 
 Status FloorPatternPoseModel::start(const RunContext& context) {
   reporter_ = context.reporter;
   counters_ = Counters{};
+  hold_state_ = Hold{};
   return Status::ok();
 }
 
@@ -98,10 +100,7 @@ bool FloorPatternPoseModel::associate(const SlvMeasurement& m, const NavState& p
     // The node through the INS tilt and the SLV heading: at 10 m the SLV tilt error (5-10 deg, math.md §2.9) times
     // the range moves the node by a cell, while its heading error is ~1 deg; the INS tilt is good to a fraction of
     // a degree, but its heading may be off by much more (an initial heading error).
-    const Mat3 C_bw_slv = out.C_ow * m.R_oc.transpose() * sensor_.C_bc;
-    const double dyaw = wrap_pi(euler_from_dcm(C_bw_slv).z() - euler_from_dcm(predicted.C_bw).z());
-    const Mat3 C_cw_mixed = rot_z(dyaw) * C_cw_pred;
-    const Vec3 node_pred = p_cam_pred + C_cw_mixed * m.T_oc;
+    const Vec3 node_pred = predicted_node(m.R_oc, m.T_oc, out.C_ow, predicted);
     const double s = pattern_.spacing;
     out.node_w = Vec3(s * std::round(node_pred.x() / s), s * std::round(node_pred.y() / s), 0.0);
     return true;
@@ -124,6 +123,15 @@ bool FloorPatternPoseModel::associate(const SlvMeasurement& m, const NavState& p
     }
   }
   return std::isfinite(best);
+}
+
+Vec3 FloorPatternPoseModel::predicted_node(const Mat3& R_oc, const Vec3& T_oc, const Mat3& C_ow,
+                                           const NavState& predicted) const {
+  const Mat3 C_cw_pred = predicted.C_bw * sensor_.C_cb;
+  const Vec3 p_cam_pred = predicted.p_w + predicted.C_bw * sensor_.lever_arm_b;
+  const Mat3 C_bw_slv = C_ow * R_oc.transpose() * sensor_.C_bc;
+  const double dyaw = wrap_pi(euler_from_dcm(C_bw_slv).z() - euler_from_dcm(predicted.C_bw).z());
+  return p_cam_pred + rot_z(dyaw) * C_cw_pred * T_oc;
 }
 
 Eigen::Matrix<double, 6, 1> FloorPatternPoseModel::residual(const Mat3& R_oc, const Vec3& T_oc, const Association& a,
@@ -175,6 +183,68 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
   out.R = R;
   out.H.block<3, 3>(0, err::kAtt).setIdentity();
   out.H.block<3, 3>(3, err::kPos).setIdentity();
+  if (hold_ && !trust_id_ && !hold_state_.committed && pattern_.kind == cross_light::FloorPattern::Kind::kGrid) {
+    // Association hold: the node one frame predicts has a sigma of ~0.33 m at 10 m against the 0.5 m half cell,
+    // so with an INS error of a few tenths of a metre nearest-node can take the neighbouring cell, which every
+    // later frame confirms. The frames agree on the INS horizontal error e modulo the cell: average the wrapped
+    // offsets of node_pred (= true node + e + frame noise) until that mean is known to kCommitSigma, taking the
+    // representative nearest zero (|e| < half a cell, the INS prior). Meanwhile only attitude and height are fused;
+    // at the commit the horizontal rows are the averaged e itself (z = p_pred - p_true), after which nearest-node
+    // association runs with a small P.
+    constexpr double kCommitSigma = 0.05;  // cells
+    const double s = pattern_.spacing;
+    Eigen::Matrix<double, 2, kPixelDim> J_node;
+    auto node_of = [&](const cross_light::SegmentPose& pose, Eigen::Vector2d& n) {
+      n = predicted_node(pose.R_oc, pose.T_oc, a.C_ow, predicted).head<2>() / s;
+      return true;
+    };
+    if (!noise_.jacobian<2>(pixels, node_of, J_node)) {
+      *reason = "noise_model_failed";
+      return false;
+    }
+    const Eigen::Matrix2d cov_node = noise_.pixel_variance() * J_node * J_node.transpose();
+    const Eigen::Vector2d node = predicted_node(m->R_oc, m->T_oc, a.C_ow, predicted).head<2>() / s;
+    Hold& h = hold_state_;
+    for (int i = 0; i < 2; ++i) {
+      double w = node(i) - std::round(node(i));  // wrapped offset, cells
+      if (h.info(i) > 0.0) w += std::round(h.weighted(i) / h.info(i) - w);  // unwrap against the running mean
+      h.info(i) += 1.0 / cov_node(i, i);
+      h.weighted(i) += w / cov_node(i, i);
+    }
+    const Eigen::Vector2d sigma_mean = h.info.cwiseSqrt().cwiseInverse();
+    Linearization rows;
+    rows.z = out.z;
+    rows.R = out.R;
+    rows.H = out.H;
+    if (sigma_mean.maxCoeff() > kCommitSigma) {
+      // Attitude and height only: rows (phi E, N, U, dP U).
+      constexpr int kKeep[4] = {0, 1, 2, 5};
+      out.dim = 4;
+      for (int r = 0; r < 4; ++r) {
+        out.z(r) = rows.z(kKeep[r]);
+        out.H.row(r) = rows.H.row(kKeep[r]);
+        for (int c = 0; c < 4; ++c) out.R(r, c) = rows.R(kKeep[r], kKeep[c]);
+      }
+      for (int r = 4; r < 6; ++r) {
+        out.z(r) = 0.0;
+        out.H.row(r).setZero();
+        out.R.row(r).setZero();
+        out.R.col(r).setZero();
+      }
+      ++counters_.held;
+    } else {
+      // Commit: horizontal rows replaced by the averaged error (frame's own horizontal noise dropped, it is in
+      // the mean), R from the mean's information per axis.
+      Eigen::Vector2d mean = h.weighted.cwiseQuotient(h.info);
+      for (int i = 0; i < 2; ++i) mean(i) -= std::round(mean(i));
+      out.z.segment<2>(3) = mean * s;
+      out.R.block<2, 6>(3, 0).setZero();
+      out.R.block<6, 2>(0, 3).setZero();
+      out.R(3, 3) = std::pow(sigma_mean(0) * s, 2);
+      out.R(4, 4) = std::pow(sigma_mean(1) * s, 2);
+      h.committed = true;
+    }
+  }
   Association from_id;
   if (association_of_id(m->segment, from_id)) {
     last_differs_ = (from_id.node_w - a.node_w).norm() > 1e-6 || (from_id.C_ow - a.C_ow).norm() > 1e-6;
@@ -205,6 +275,7 @@ void FloorPatternPoseModel::stop() {
   reporter_->count("association_differs_from_id", counters_.differs_from_id);
   reporter_->count("association_differs_rejected", counters_.differs_rejected);
   reporter_->count("association_differs_accepted", counters_.differs_accepted);
+  reporter_->count("association_frames_held", counters_.held);
 }
 
 }  // namespace slvnav::slv_models

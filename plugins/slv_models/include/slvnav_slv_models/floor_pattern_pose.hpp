@@ -17,7 +17,9 @@
 //   z = [Log(C_bw_pred C_bw_meas^T); p_pred - p_meas] ~ [phi; dP],   H = [I 0 0; 0 0 I] (phi, dP columns).
 // R = J (sigma_px^2 I_8) J^T, J the pixel Jacobian of z through the solver (pixel_noise.hpp), conditioned by
 // condition_covariance (correlation eigenvalues floored at r_floor, then the diagonal times 1 + r_inflation;
-// math.md §10.9). A wrong association (a one-cell jump) shows as a ~1 cell innovation and is
+// math.md §10.9). association_hold (grid): from the start, 4 rows (phi; dP U) until the frames' wrapped node
+// offsets average to the INS error modulo the cell within 0.05 cell; the committing frame's horizontal rows are that
+// averaged error. A wrong association (a one-cell jump) shows as a ~1 cell innovation and is
 // rejected by the filter's gate; on_corrected() counts it.
 #pragma once
 
@@ -44,6 +46,8 @@ inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
      "R_ii *= 1 + r_inflation after the r_floor conditioning (math.md 10.9)"},
     {"r_floor", ParamType::kReal, "", "0.03", 0, 1, 0, nullptr,
      "eigenvalue floor of the first-order R's correlation matrix (applied before r_inflation; 0: none)"},
+    {"association_hold", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
+     "grid: from the start, hold the horizontal rows until the cell offset is averaged over frames (see README)"},
     {"use_family", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
      "grid: restrict the line direction to the SegmentId's family (the 180 deg sign still from the INS)"},
     {"trust_id", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
@@ -78,8 +82,12 @@ class FloorPatternPoseModel final : public MeasurementModel {
   Eigen::Matrix<double, 6, 1> residual(const Mat3& R_oc, const Vec3& T_oc, const Association& a,
                                        const NavState& predicted) const;
 
+  /// The continuous node position a frame predicts from the INS tilt and the SLV heading (grid association).
+  Vec3 predicted_node(const Mat3& R_oc, const Vec3& T_oc, const Mat3& C_ow, const NavState& predicted) const;
+
   struct Counters {
     std::int64_t gated = 0, differs_from_id = 0, differs_rejected = 0, differs_accepted = 0;
+    std::int64_t held = 0;  ///< frames whose horizontal rows were held back (association_hold)
   };
   const Counters& counters() const { return counters_; }
 
@@ -91,6 +99,13 @@ class FloorPatternPoseModel final : public MeasurementModel {
   double r_floor_ = 0.03;
   bool use_family_ = true;
   bool trust_id_ = false;
+  bool hold_ = true;
+  /// Sequential estimate of the INS horizontal error modulo the cell (association_hold): information-weighted
+  /// sums of the frames' wrapped node offsets, in cells, per axis.
+  struct Hold {
+    bool committed = false;
+    Eigen::Vector2d info = Eigen::Vector2d::Zero(), weighted = Eigen::Vector2d::Zero();
+  } hold_state_;
   bool last_differs_ = false;
   bool last_formed_ = false;
   Counters counters_;
