@@ -214,12 +214,19 @@ class MethodRun {
         rec.formed = false;
       } else {
         lin.source = e.aiding;
-        std::vector<double>& nominal = result_.nominal_noise_sigma[static_cast<std::size_t>(e.aiding)];
-        nominal.resize(static_cast<std::size_t>(lin.dim));
-        for (int i = 0; i < lin.dim; ++i) nominal[static_cast<std::size_t>(i)] = std::sqrt(lin.R(i, i));
+        if (lin.dim > 0) {  // the last formed update's nominal sigmas (clone requests have none)
+          std::vector<double>& nominal = result_.nominal_noise_sigma[static_cast<std::size_t>(e.aiding)];
+          nominal.resize(static_cast<std::size_t>(lin.dim));
+          for (int i = 0; i < lin.dim; ++i) nominal[static_cast<std::size_t>(i)] = std::sqrt(lin.R(i, i));
+        }
         ErrorVector dx = ErrorVector::Zero();
         rec.result = plugin_call(spec_.name, "update", [&] { return filter_->update(lin, dx); });
-        if (rec.result.accepted) {
+        if (lin.dim == 0) {
+          // A clone request only: no measurement was formed, so it counts neither as accepted nor as rejected.
+          rec.formed = false;
+          rec.reason = "clone_only";
+          reporter_.count("epochs_clone_only");
+        } else if (rec.result.accepted) {
           plugin_call(spec_.name, "correct", [&] { propagator_->correct(dx); });
           check_finite(propagator_->state(), "a measurement update");
           reporter_.count("epochs_accepted");

@@ -79,7 +79,7 @@ bool sample_is_finite(const Sample& s) {
     }
     bool operator()(const SlvMeasurement& v) const {
       return finite(v.R_oc) && finite(v.T_oc) && std::isfinite(v.height) && finite(v.R_rel_b) && finite(v.d_b) &&
-             std::isfinite(v.height_prev);
+             std::isfinite(v.height_prev) && (*this)(v.observation);
     }
     bool operator()(const VectorMeasurement& v) const { return finite(v.z) && finite(v.R); }
     bool operator()(const GrayImage& v) const {

@@ -6,6 +6,7 @@
 #include <slvnav/engine/graph.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
 #include <slvnav_filters/error_state_filter.hpp>
+#include <slvnav_slv_models/relative_pose_clone.hpp>
 
 #include <gtest/gtest.h>
 
@@ -17,6 +18,10 @@
 
 namespace slvnav::engine {
 namespace {
+
+using slv_models::kFramePixels;
+using slv_models::kPairRows;
+using slv_models::kSingleRows;
 
 constexpr int kSeeds = 20;
 
@@ -96,8 +101,7 @@ std::map<std::string, Stats>* Consistency::stats_ = nullptr;
 
 // NEES: each run's time-averaged NEES (3 dof) is treated as one chi-square(3) sample, the conservative reading
 // (the time samples are strongly correlated); the mean over 20 runs then has the bounds chi2_60(p) / 20. The
-// consistent models must sit inside both (0.001 and 0.999): with the old R (diagonal inflated by 10 %, no
-// eigenvalue floor) the floor model's position NEES was 1.47, under the lower bound 1.58.
+// consistent models must sit inside both (0.001 and 0.999).
 void expect_nees(const Stats& s, bool consistent, const char* name) {
   ASSERT_EQ(s.runs, kSeeds) << name;
   const double att = s.nees_att_sum / s.runs, pos = s.nees_pos_sum / s.runs;
@@ -114,9 +118,9 @@ void expect_nees(const Stats& s, bool consistent, const char* name) {
   }
 }
 
-// NIS over thousands of updates has chi-square bounds within ~2 % of the dof, which a first-order R cannot meet
-// (R at the noisy frame overstates yaw and height ~2x at 10 m; the nearly null directions need the floor). The
-// upper bound is asserted; below, the mean must exceed half the dof (the old R gave 0.48 x dof for the floor model).
+// NIS over thousands of updates (white innovations: each frame's noise enters one update) has chi-square bounds
+// within ~1 % of the dof; the pixel-space rows, whose R is the pixel noise itself, must meet both. (The earlier
+// pose-space rows, with a first-order R conditioned by an eigenvalue floor, gave 0.55-0.65 of the dof.)
 void expect_nis(const Stats& s, int dim, const char* name) {
   ASSERT_GT(s.nis_count.at(dim), 1000) << name << " dim " << dim;
   const long n = s.nis_count.at(dim);
@@ -124,7 +128,7 @@ void expect_nis(const Stats& s, int dim, const char* name) {
   std::printf("%-18s mean NIS (dim %d) %.3f (chi-square bounds %.3f .. %.3f, %ld updates)\n", name, dim, nis,
               mean_lower_bound_of(dim, n), mean_upper_bound_of(dim, n), n);
   EXPECT_LT(nis, mean_upper_bound_of(dim, n)) << name << " dim " << dim;
-  EXPECT_GT(nis, 0.5 * dim) << name << " dim " << dim;
+  EXPECT_GT(nis, mean_lower_bound_of(dim, n)) << name << " dim " << dim;
 }
 
 TEST_F(Consistency, PaperModelIsInconsistent) {
@@ -140,13 +144,14 @@ TEST_F(Consistency, PaperModelIsInconsistent) {
 TEST_F(Consistency, CloneModelIsConsistent) {
   const Stats& s = of("kf_clone");
   expect_nees(s, true, "kf_clone");
-  for (int dim : {3, 6}) expect_nis(s, dim, "kf_clone");
+  // 13 rows: the pairs; 5 rows: an open frame whose next frame saw another segment or node.
+  for (int dim : {kPairRows, kSingleRows}) expect_nis(s, dim, "kf_clone");
 }
 
 TEST_F(Consistency, FloorModelIsConsistent) {
   const Stats& s = of("kf_floor");
   expect_nees(s, true, "kf_floor");
-  expect_nis(s, 6, "kf_floor");
+  expect_nis(s, kFramePixels, "kf_floor");  // (the few 6-row frames of the association hold are not tested here)
 }
 
 TEST_F(Consistency, FloorModelRecoversFromInitialError) {

@@ -54,9 +54,9 @@ struct LinearSystem {
     Q_sqrt = 0.05 * rng.mat<18, 18>();
     tr.Qd = Q_sqrt * Q_sqrt.transpose();
     lin.dim = 6;
-    lin.H = rng.mat<6, 18>();
+    lin.H.topRows<6>() = rng.mat<6, 18>();
     R_sqrt = 0.3 * rng.mat<6, 6>() + 0.5 * Eigen::Matrix<double, 6, 6>::Identity();
-    lin.R = R_sqrt * R_sqrt.transpose();
+    lin.R.topLeftCorner<6, 6>() = R_sqrt * R_sqrt.transpose();
   }
 };
 
@@ -128,7 +128,7 @@ struct ClosedLoop {
     Eigen::Matrix<double, 6, 1> v;
     for (int i = 0; i < 6; ++i) v(i) = rng();
     Linearization lin = sys.lin;
-    lin.z = sys.lin.H * e + sys.R_sqrt * v + Eigen::Matrix<double, 6, 1>::Constant(outlier);
+    lin.z.head<6>() = sys.lin.H.topRows<6>() * e + sys.R_sqrt * v + Eigen::Matrix<double, 6, 1>::Constant(outlier);
     return lin;
   }
 };
@@ -319,8 +319,8 @@ TEST(ErrorStateFilter, GateBeforeAdaptLocksOut) {
 
 // The clone's columns in the 18-state: H_eff = H + H_clone S, S selecting [phi, dP].
 Eigen::Matrix<double, 6, 18> scatter_clone(const Linearization& lin) {
-  Eigen::Matrix<double, 6, 18> H = lin.H;
-  for (int j = 0; j < kCloneDim; ++j) H.col(kCloneIndex[j]) += lin.H_clone.col(j);
+  Eigen::Matrix<double, 6, 18> H = lin.H.topRows<6>();
+  for (int j = 0; j < kCloneDim; ++j) H.col(kCloneIndex[j]) += lin.H_clone.topRows<6>().col(j);
   return H;
 }
 
@@ -345,14 +345,14 @@ TEST(ErrorStateFilter, CloneWithZeroIntervalReducesToPlainUpdate) {
 
   Linearization lin;
   lin.dim = 6;
-  lin.H = rng.mat<6, 18>();
-  lin.H_clone = rng.mat<6, 6>();
+  lin.H.topRows<6>() = rng.mat<6, 18>();
+  lin.H_clone.topRows<6>() = rng.mat<6, 6>();
   lin.uses_clone = true;
-  lin.R = 0.2 * Eigen::Matrix<double, 6, 6>::Identity();
-  lin.z = 0.3 * rng.mat<6, 1>();
+  lin.R.topLeftCorner<6, 6>() = 0.2 * Eigen::Matrix<double, 6, 6>::Identity();
+  lin.z.head<6>() = 0.3 * rng.mat<6, 1>();
   Linearization flat = lin;
   flat.uses_clone = false;
-  flat.H = scatter_clone(lin);
+  flat.H.topRows<6>() = scatter_clone(lin);
   flat.H_clone.setZero();
 
   ErrorVector dx_c, dx_p;
@@ -406,15 +406,15 @@ TEST(ErrorStateFilter, AugmentedCovarianceMatchesDirect24StateComputation) {
   Linearization rel;
   rel.dim = 6;
   rel.uses_clone = true;
-  rel.H = rng.mat<6, 18>();
-  rel.H_clone = rng.mat<6, 6>();
-  rel.R = 0.05 * Eigen::Matrix<double, 6, 6>::Identity();
-  rel.z = 0.1 * rng.mat<6, 1>();
+  rel.H.topRows<6>() = rng.mat<6, 18>();
+  rel.H_clone.topRows<6>() = rng.mat<6, 6>();
+  rel.R.topLeftCorner<6, 6>() = 0.05 * Eigen::Matrix<double, 6, 6>::Identity();
+  rel.z.head<6>() = 0.1 * rng.mat<6, 1>();
   MatrixXd Ha(6, 24);
-  Ha << MatrixXd(rel.H), MatrixXd(rel.H_clone);
-  const MatrixXd S = Ha * Pa * Ha.transpose() + MatrixXd(rel.R);
+  Ha << MatrixXd(rel.H.topRows<6>()), MatrixXd(rel.H_clone.topRows<6>());
+  const MatrixXd S = Ha * Pa * Ha.transpose() + MatrixXd(rel.R.topLeftCorner<6, 6>());
   const MatrixXd K = Pa * Ha.transpose() * S.inverse();
-  const Eigen::VectorXd x = K * Eigen::VectorXd(rel.z);
+  const Eigen::VectorXd x = K * Eigen::VectorXd(rel.z.head<6>());
   const MatrixXd Pa_post = (MatrixXd::Identity(24, 24) - K * Ha) * Pa;
   ASSERT_TRUE(f.update(rel, dx).accepted);
   EXPECT_LT((Eigen::VectorXd(dx) - x.head(18)).norm(), 1e-10 * x.norm());
@@ -426,7 +426,7 @@ TEST(ErrorStateFilter, CloneRequiredButAbsentIsSkipped) {
   Linearization rel;
   rel.dim = 6;
   rel.uses_clone = true;
-  rel.R = Eigen::Matrix<double, 6, 6>::Identity();
+  rel.R.topLeftCorner<6, 6>() = Eigen::Matrix<double, 6, 6>::Identity();
   ErrorVector dx;
   const UpdateResult r = f.update(rel, dx);
   EXPECT_FALSE(r.accepted);
@@ -462,7 +462,7 @@ TEST(ErrorStateFilter, PaperModeOnLargePCountsFallbackAndStaysDefinite) {
     lin.H(j, j) = 1.0;
     lin.R(j, j) = u[j];
   }
-  lin.z << 1e-4, -1e-4, 1e-4, 0.0, 0.0, 1e-4;
+  lin.z.head<6>() << 1e-4, -1e-4, 1e-4, 0.0, 0.0, 1e-4;
   FilterConfig cfg;
   cfg.noise.beta = {0.1, 0.1, 0.1, 0.0, 0.0, 0.1};
   cfg.noise.warmup_updates = 0;

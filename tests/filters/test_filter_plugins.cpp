@@ -38,7 +38,10 @@ TEST(FilterPlugins, DefaultsConfigureAndSetBetaPerKind) {
 
   AdaptiveSageHusaFilterPlugin ash;
   ASSERT_TRUE(ash.configure(params_from_defaults(kAdaptiveSageHusaFilterParams)).is_ok());
-  const ChannelArray paper = {0.1, 0.1, 0.1, 0.0, 0.0, 0.1};  // paper §4.2 / math.md §7
+  // paper §4.2 / math.md §7; rows past the sixth (pixel-space measurements) take the sixth's.
+  ChannelArray paper;
+  paper.fill(0.1);
+  paper[3] = paper[4] = 0.0;
   EXPECT_EQ(ash.core().config().noise.beta, paper);
   EXPECT_DOUBLE_EQ(ash.core().gate_threshold(6), chi_square_quantile(6, 0.999));
 }

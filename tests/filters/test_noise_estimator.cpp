@@ -13,18 +13,18 @@ namespace {
 // TV-F inputs (math.md §6.4).
 MeasMatrix tvf_U_prev() {
   const double r0 = 0.5 * 0.3 * kDegToRad, r1 = 0.5 * 1.5 * kDegToRad;
-  MeasVector d;
-  d << r0 * r0, r1 * r1, r1 * r1, 0.003 * 0.003, 0.003 * 0.003, 0.007 * 0.007;
+  MeasVector d = MeasVector::Zero();  // rows past the six of the paper's measurement unused
+  d.head<6>() << r0 * r0, r1 * r1, r1 * r1, 0.003 * 0.003, 0.003 * 0.003, 0.007 * 0.007;
   return d.asDiagonal();
 }
 
 ChannelArray tvf_beta() { return {0.1, 0.1, 0.1, 0.0, 0.0, 0.1}; }
 
 TEST(SageHusaEq44, TvfOneStepMatchesPrintedValues) {
-  MeasVector eps;
-  eps << 1e-3, -2e-3, 5e-3, 0.004, -0.001, 0.012;
+  MeasVector eps = MeasVector::Zero();
+  eps.head<6>() << 1e-3, -2e-3, 5e-3, 0.004, -0.001, 0.012;
   MeasMatrix HPH = MeasMatrix::Zero();
-  HPH.diagonal() << 1e-6, 2e-6, 4e-6, 1e-5, 1e-5, 2e-5;
+  HPH.diagonal().head<6>() << 1e-6, 2e-6, 4e-6, 1e-5, 1e-5, 2e-5;
   HPH(0, 1) = HPH(1, 0) = 5e-7;
   HPH(2, 5) = HPH(5, 2) = 1e-6;
   const MeasMatrix U = sage_husa_eq44(tvf_U_prev(), eps, HPH, tvf_beta(), 6);
@@ -52,17 +52,18 @@ TEST(SageHusaEq44, TvfOneStepMatchesPrintedValues) {
     }
   }
   EXPECT_EQ((U - U.transpose()).cwiseAbs().maxCoeff(), 0.0);
-  const double eig_min = Eigen::SelfAdjointEigenSolver<MeasMatrix>(U).eigenvalues().minCoeff();
+  const Eigen::Matrix<double, 6, 6> U6 = U.topLeftCorner<6, 6>();
+  const double eig_min = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(U6).eigenvalues().minCoeff();
   EXPECT_NEAR(eig_min, 6.139e-6, 0.5e-9);
   EXPECT_TRUE(is_positive_definite(U, 6));
 }
 
 struct LargeP {
-  MeasVector eps;
+  MeasVector eps = MeasVector::Zero();
   MeasMatrix HPH = MeasMatrix::Zero();
   LargeP() {
-    eps << 1e-4, -1e-4, 1e-4, 0.0, 0.0, 1e-4;
-    HPH.diagonal() << 1e-4, 1e-4, 1e-4, 1e-5, 1e-5, 1e-3;
+    eps.head<6>() << 1e-4, -1e-4, 1e-4, 0.0, 0.0, 1e-4;
+    HPH.diagonal().head<6>() << 1e-4, 1e-4, 1e-4, 1e-5, 1e-5, 1e-3;
   }
 };
 

@@ -1,12 +1,12 @@
-// floor_pattern_pose: association on the grid (90 deg / one-cell ambiguities from the INS), H against finite
-// differences, R against the Monte Carlo scatter of the solver, and a wrong cell association rejected by the filter
-// gate and counted.
+// floor_pattern_pose: association on the grid (90 deg / one-cell ambiguities from the INS), the pixel rows against
+// their first-order expansion and the pixel noise, a wrong cell association rejected by the filter gate and counted,
+// a 20 deg heading error corrected by the first frames, and the association hold.
 #include <slvnav_slv_models/floor_pattern_pose.hpp>
 #include <slvnav_filters/error_state_filter.hpp>
 
 #include "model_support.hpp"
 
-#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 namespace slvnav::slv_models {
@@ -16,20 +16,36 @@ using cross_light::test::defaults;
 using test::FrameRenderer;
 using test::with_error;
 
-/// `first_order`: R without conditioning (r_floor = r_inflation = 0), for the Monte Carlo checks of R itself.
-/// `hold`: association_hold (off by default here: these tests are about one frame's 6 rows).
-FloorPatternPoseModel configured(bool trust_id = false, bool first_order = false, bool hold = false) {
+/// `hold`: association_hold (off by default here: these tests are about one frame's 8 rows).
+FloorPatternPoseModel configured(bool trust_id = false, bool hold = false) {
   Params p = defaults(kFloorPatternPoseParams.items);
   p.set("trust_id", trust_id);
   p.set("association_hold", hold);
-  if (first_order) {
-    p.set("r_floor", 0.0);
-    p.set("r_inflation", 0.0);
-  }
   FloorPatternPoseModel model;
   EXPECT_TRUE(model.configure(p).is_ok());
   EXPECT_TRUE(model.start(RunContext{}).is_ok());
   return model;
+}
+
+ErrorMatrix small_prior() {
+  ErrorMatrix P0 = ErrorMatrix::Identity() * 1e-6;
+  P0.block<3, 3>(err::kPos, err::kPos) = Mat3::Identity() * 0.03 * 0.03;
+  P0.block<3, 3>(err::kAtt, err::kAtt) = Mat3::Identity() * std::pow(0.1 * kDegToRad, 2);
+  return P0;
+}
+
+/// The error state [phi, dP] of `estimate` against `truth` (estimate = truth with it applied, as with_error).
+Eigen::Matrix<double, 6, 1> error_of(const NavState& estimate, const NavState& truth) {
+  Eigen::Matrix<double, 6, 1> e;
+  e << so3_log(estimate.C_bw * truth.C_bw.transpose()), estimate.p_w - truth.p_w;
+  return e;
+}
+
+/// H restricted to the [phi, dP] columns, for the model's dim rows.
+Eigen::MatrixXd h_of(const Linearization& lin) {
+  Eigen::MatrixXd H(lin.dim, 6);
+  H << lin.H.block(0, err::kAtt, lin.dim, 3), lin.H.block(0, err::kPos, lin.dim, 3);
+  return H;
 }
 
 NavState truth_at(double yaw_deg, const Vec3& p) {
@@ -59,7 +75,8 @@ TEST(FloorPatternPose, NoiseFreeFrameGivesZeroResidualAndTheIdsAssociation) {
       Linearization lin;
       const char* reason = "";
       ASSERT_TRUE(model.linearize(Sample(m), truth, lin, &reason)) << reason;
-      EXPECT_LT(lin.z.head<6>().norm(), 1e-8);
+      ASSERT_EQ(lin.dim, 8);
+      EXPECT_LT(lin.z.head<8>().norm(), 1e-8);  // px
     }
   }
   EXPECT_GE(frames, 8);
@@ -72,54 +89,52 @@ namespace slvnav::slv_models {
 namespace {
 
 // H against central finite differences of the residual with respect to the error state (phi, dP) of the prediction.
-TEST(FloorPatternPose, HMatchesFiniteDifferences) {
+TEST(FloorPatternPose, PixelRowsAreTheirFirstOrderExpansionWithThePixelNoise) {
   FloorPatternPoseModel model = configured();
   FrameRenderer r;
   std::mt19937 rng(3);
   const NavState truth = truth_at(25.0, Vec3(0.3, 0.2, 2.5));
-  SlvMeasurement m;
-  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, m));
-  const NavState pred = with_error(truth, Vec3(0.01, -0.02, 0.03), Vec3(0.05, -0.04, 0.02));
-  Association a;
-  ASSERT_TRUE(model.associate(m, pred, a));
+  SlvMeasurement m0;
+  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m0));
+  // Noise-free frame, prediction off by a typical steady-state error: z = H dx to second order.
+  const NavState pred = with_error(truth, Vec3(0.001, -0.002, 0.003), Vec3(0.02, -0.015, 0.01));
   Linearization lin;
   const char* reason = "";
-  ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason));
-  const double h = 1e-6;
-  for (int j = 0; j < 6; ++j) {
-    Vec3 dphi = Vec3::Zero(), dp = Vec3::Zero();
-    (j < 3 ? dphi : dp)(j % 3) = h;
-    const auto zp = model.residual(m.R_oc, m.T_oc, a, with_error(pred, dphi, dp));
-    const auto zm = model.residual(m.R_oc, m.T_oc, a, with_error(pred, -dphi, -dp));
-    const auto col = ((zp - zm) / (2 * h)).eval();
-    const int state = j < 3 ? err::kAtt + j : err::kPos + j - 3;
-    // phi enters through Log(Exp(phi) C C_meas^T): the right Jacobian of Log at the residual, ~I to O(|z|).
-    EXPECT_LT((col - lin.H.col(state).head<6>()).norm(), 0.05) << "state " << state;
-    EXPECT_LT((col - lin.H.col(state).head<6>()).norm(), 2.0 * lin.z.head<3>().norm() + 1e-6) << "state " << state;
-  }
-  // R is the pixel noise through the solver: compare its diagonal, taken at the noise-free frame, with the Monte
-  // Carlo scatter of the residual of noisy frames around it.
-  FloorPatternPoseModel first_order = configured(false, true);
-  SlvMeasurement m0;
-  r.solver.reset();
-  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m0));
-  ASSERT_TRUE(first_order.associate(m0, truth, a));
-  ASSERT_TRUE(first_order.linearize(Sample(m0), truth, lin, &reason));
-  Eigen::Matrix<double, 6, 1> sum_sq = Eigen::Matrix<double, 6, 1>::Zero(), sum = sum_sq;
+  ASSERT_TRUE(model.linearize(Sample(m0), pred, lin, &reason)) << reason;
+  ASSERT_EQ(lin.dim, 8);
+  const Eigen::VectorXd Hdx = h_of(lin) * error_of(pred, truth);
+  EXPECT_GT(Hdx.norm(), 5.0);                                   // px: the error is well visible
+  EXPECT_LT((lin.z.head<8>() - Hdx).norm(), 0.02 * Hdx.norm());  // and the expansion holds
+  // R is the pixel noise, and the residual at the truth scatters with it: the rows are the observed pixels
+  // themselves (re-rendered pixels from the solved pose would leave two directions without noise).
+  EXPECT_DOUBLE_EQ(lin.R(0, 0), 0.25 / 3.0);
+  EXPECT_TRUE((lin.R.topLeftCorner<8, 8>() - lin.R(0, 0) * Eigen::Matrix<double, 8, 8>::Identity()).isZero(0.0));
+  Eigen::Matrix<double, 8, 8> scatter = Eigen::Matrix<double, 8, 8>::Zero();
   const int n = 4000;
   for (int k = 0; k < n; ++k) {
     SlvMeasurement mk;
     r.solver.reset();
-    ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, mk));
-    const auto z = model.residual(mk.R_oc, mk.T_oc, a, truth);
-    sum += z;
-    sum_sq += z.cwiseProduct(z);
+    ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, mk, nullptr, &m0.segment));
+    ASSERT_TRUE(model.linearize(Sample(mk), truth, lin, &reason)) << reason;
+    scatter += lin.z.head<8>() * lin.z.head<8>().transpose() / n;
   }
-  for (int i = 0; i < 6; ++i) {
-    const double var = sum_sq(i) / n - (sum(i) / n) * (sum(i) / n);
-    const double r_first_order = lin.R(i, i);
-    EXPECT_NEAR(var / r_first_order, 1.0, 0.1) << "channel " << i;
-  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 8, 8>> eig(scatter / (0.25 / 3.0));
+  EXPECT_GT(eig.eigenvalues().minCoeff(), 0.85);
+  EXPECT_LT(eig.eigenvalues().maxCoeff(), 1.15);
+}
+
+TEST(FloorPatternPose, MeasurementWithoutPixelsIsNotFormed) {
+  FloorPatternPoseModel model = configured();
+  FrameRenderer r;
+  std::mt19937 rng(4);
+  const NavState truth = truth_at(25.0, Vec3(0.3, 0.2, 2.5));
+  SlvMeasurement m;
+  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m));
+  m.has_observation = false;  // e.g. a third-party source that publishes only the pose
+  Linearization lin;
+  const char* reason = "";
+  EXPECT_FALSE(model.linearize(Sample(m), truth, lin, &reason));
+  EXPECT_STREQ(reason, "no_pixels");
 }
 
 // A frame whose node is displaced by 0.6 cell along the line (a detector that put the node pixel near the next
@@ -135,10 +150,7 @@ TEST(FloorPatternPose, WrongCellAssociationIsGatedAndCounted) {
   ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m, &f));
   filters::ErrorStateFilter filter;
   ASSERT_TRUE(filter.configure(filters::FilterConfig{}).is_ok());
-  ErrorMatrix P0 = ErrorMatrix::Identity() * 1e-6;
-  P0.block<3, 3>(err::kPos, err::kPos) = Mat3::Identity() * 0.03 * 0.03;
-  P0.block<3, 3>(err::kAtt, err::kAtt) = Mat3::Identity() * std::pow(0.1 * kDegToRad, 2);
-  ASSERT_TRUE(filter.initialize(P0).is_ok());
+  ASSERT_TRUE(filter.initialize(small_prior()).is_ok());
   // The good frame is accepted.
   Linearization lin;
   const char* reason = "";
@@ -148,15 +160,22 @@ TEST(FloorPatternPose, WrongCellAssociationIsGatedAndCounted) {
   EXPECT_TRUE(res.accepted);
   model.on_corrected(Sample(m), truth, res);
   EXPECT_EQ(model.counters().gated, 0);
-  // The corrupted frame: T_oc moved by 0.6 m along the segment (X_o in camera axes).
-  SlvMeasurement bad = m;
-  bad.T_oc += 0.6 * m.R_oc.col(0);
+  // The corrupted frame: the node pixel moved to the image of a point 0.6 m further along the segment, and the
+  // frame solved again from it (as the solver would).
+  CrossLightObservation obs = m.observation;
+  const Vec3 moved_w = f.node_w + 0.6 * Vec3(f.dir_w.x(), f.dir_w.y(), 0.0);
+  const cross_light::CameraPose cam = cross_light::camera_pose_from_body(r.sensor, truth.C_bw, truth.p_w);
+  obs.origin_px = cross_light::project(r.sensor.camera, cam.C_cw.transpose() * (moved_w - cam.p_w));
+  SlvMeasurement bad;
+  r.solver.reset();
+  ASSERT_EQ(r.solver.process(obs, bad), cross_light::SolveReason::kOk);
   Association a, id;
   ASSERT_TRUE(model.associate(bad, truth, a));
   ASSERT_TRUE(model.association_of_id(bad.segment, id));
   EXPECT_NEAR((a.node_w - id.node_w).norm(), 1.0, 1e-9);  // one cell
   ASSERT_TRUE(model.linearize(Sample(bad), truth, lin, &reason));
-  EXPECT_NEAR(lin.z.segment<3>(3).norm(), 0.4, 0.02);
+  // The node pixel is predicted 0.4 m from where it is seen: ~90 px at 2 m, against 0.29 px of noise.
+  EXPECT_GT(lin.z.segment<2>(6).norm(), 50.0);
   res = filter.update(lin, dx);
   EXPECT_FALSE(res.accepted);
   EXPECT_STREQ(res.reason, "gate");
@@ -166,18 +185,21 @@ TEST(FloorPatternPose, WrongCellAssociationIsGatedAndCounted) {
   EXPECT_EQ(model.counters().differs_rejected, 1);
 }
 
-// The 90 deg ambiguity: without the family the INS heading decides among the four grid directions; a 20 deg
-// heading error still picks the right one, and the residual then measures the 20 deg.
-TEST(FloorPatternPose, HeadingErrorOfTwentyDegreesKeepsTheDirection) {
+// The 90 deg ambiguity: without the family the INS heading decides among the four grid directions, and a 20 deg
+// heading error still picks the right one. 20 deg is far outside the pixels' linear range, so the rows are expanded
+// about the frame's own SLV heading: one such frame brings the filter's heading from 20 deg to within the SLV's own
+// accuracy (at 2 m one frame also fixes the cell: the hold commits at once).
+TEST(FloorPatternPose, HeadingErrorOfTwentyDegreesKeepsTheDirectionAndIsCorrected) {
   Params p = defaults(kFloorPatternPoseParams.items);
   p.set("use_family", false);
   FloorPatternPoseModel model;
   ASSERT_TRUE(model.configure(p).is_ok());
+  ASSERT_TRUE(model.start(RunContext{}).is_ok());
   FrameRenderer r;
   std::mt19937 rng(7);
   const NavState truth = truth_at(15.0, Vec3(0.6, -0.3, 2.0));
   SlvMeasurement m;
-  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m));
+  ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, m));
   const NavState pred = with_error(truth, Vec3(0, 0, 20.0 * kDegToRad), Vec3(0.3, -0.2, 0.0));
   Association a, id;
   ASSERT_TRUE(model.associate(m, pred, a));
@@ -186,86 +208,21 @@ TEST(FloorPatternPose, HeadingErrorOfTwentyDegreesKeepsTheDirection) {
   EXPECT_LT((a.node_w - id.node_w).norm(), 1e-9);
   Linearization lin;
   const char* reason = "";
-  ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason));
-  EXPECT_NEAR(lin.z(2), 20.0 * kDegToRad, 1e-9);
-  EXPECT_NEAR(lin.z(3), 0.3, 1e-9);
-}
-
-}  // namespace
-}  // namespace slvnav::slv_models
-
-namespace slvnav::slv_models {
-namespace {
-
-// condition_covariance (math.md §10.9): the correlation eigenvalues end at or above the floor, a well-conditioned
-// R is untouched, and the result scales with the channels' units (R -> S R S gives S R' S).
-TEST(ConditionCovariance, FloorsCorrelationEigenvaluesOnly) {
-  Eigen::Matrix<double, 3, 3> A;
-  A << 1.0, 0.2, 0.0, 0.2, 2.0, 0.3, 0.0, 0.3, 0.5;
-  Eigen::Matrix<double, 3, 3> R = A;
-  condition_covariance<3>(R, 0.0, 0.03);  // correlation eigenvalues of A are all well above 0.03
-  EXPECT_LT((R - A).norm(), 1e-12);
-  // Nearly singular: two channels almost perfectly correlated, in different units.
-  const Vec3 sigma(0.01, 2.0, 0.3);
-  Eigen::Matrix<double, 3, 3> C;
-  C << 1.0, 0.9999, 0.1, 0.9999, 1.0, 0.1, 0.1, 0.1, 1.0;
-  const Eigen::Matrix<double, 3, 3> R0 = sigma.asDiagonal() * C * sigma.asDiagonal();
-  R = R0;
-  condition_covariance<3>(R, 0.0, 0.03);
-  const Vec3 inv = R.diagonal().cwiseSqrt().cwiseInverse();
-  const Eigen::Matrix<double, 3, 3> C_out = inv.asDiagonal() * R * inv.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 3, 3>> before(C), after(C_out);
-  EXPECT_LT(before.eigenvalues()(0), 1e-3);
-  EXPECT_GT(after.eigenvalues()(0), 0.03 / 1.02);  // the floor, up to the re-normalised diagonal (+1.5 %)
-  EXPECT_NEAR(R(0, 0) / R0(0, 0), 1.015, 0.01);     // diagonal grows by about floor / 2 for the lifted pair
-  const Vec3 scale(1000.0, 0.01, 3.0);  // another choice of units
-  Eigen::Matrix<double, 3, 3> R_scaled = scale.asDiagonal() * R0 * scale.asDiagonal();
-  condition_covariance<3>(R_scaled, 0.0, 0.03);
-  EXPECT_LT((R_scaled - scale.asDiagonal() * R * scale.asDiagonal()).norm(), 1e-9 * R_scaled.norm());
-  // The inflation multiplies the diagonal.
-  Eigen::Matrix<double, 3, 3> R_infl = A;
-  condition_covariance<3>(R_infl, 0.1, 0.0);
-  EXPECT_LT((R_infl.diagonal() - 1.1 * A.diagonal()).norm(), 1e-12);
-}
-
-// The measured NIS of R alone (prediction = truth, so P = 0): z^T R^-1 z over noisy frames through the real solver,
-// with R evaluated at each noisy frame as in the filter. The first-order R leaves the nearly null directions
-// uncovered at 10 m (mean NIS/6 >> 1: the gate would reject those frames); the default floor (0.03) covers them
-// while at 3 m, where the solver is nearly linear, the mean NIS/6 stays near 1 (the old 10 % diagonal inflation:
-// 0.59 there).
-double mean_nis_of_r(const FloorPatternPoseModel& model, double height, int n) {
-  FrameRenderer r;
-  std::mt19937 rng(11);
-  const NavState truth = truth_at(25.0, Vec3(0.3, 0.2, height));
-  double sum = 0.0;
-  int used = 0;
-  for (int k = 0; k < n; ++k) {
-    SlvMeasurement mk;
-    r.solver.reset();
-    if (!r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, mk)) continue;
-    Linearization lin;
-    const char* reason = "";
-    FloorPatternPoseModel copy = model;
-    if (!copy.linearize(Sample(mk), truth, lin, &reason)) continue;
-    const Eigen::Matrix<double, 6, 6> R = lin.R.topLeftCorner<6, 6>();
-    const Eigen::Matrix<double, 6, 1> z = lin.z.head<6>();
-    sum += z.dot(R.ldlt().solve(z));
-    ++used;
-  }
-  EXPECT_GT(used, n / 2);
-  return sum / used / 6.0;
-}
-
-TEST(FloorPatternPose, ConditionedRCoversTheNearlyNullDirections) {
-  const FloorPatternPoseModel first_order = configured(false, true), conditioned = configured();
-  const double high_first = mean_nis_of_r(first_order, 10.0, 2000);
-  const double high = mean_nis_of_r(conditioned, 10.0, 2000);
-  const double low = mean_nis_of_r(conditioned, 3.0, 2000);
-  std::printf("mean NIS/6 of R alone: first order at 10 m %.2f; conditioned at 10 m %.2f, at 3 m %.3f\n",
-              high_first, high, low);
-  EXPECT_GT(high_first, 20.0);
-  EXPECT_LT(high, 3.5);
-  EXPECT_NEAR(low, 1.0, 0.1);
+  ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason)) << reason;
+  ASSERT_EQ(lin.dim, 8);
+  filters::ErrorStateFilter filter;
+  ASSERT_TRUE(filter.configure(filters::FilterConfig{}).is_ok());
+  ErrorMatrix P0 = small_prior();
+  P0(err::kAtt + 2, err::kAtt + 2) = std::pow(20.0 * kDegToRad, 2);
+  P0.block<2, 2>(err::kPos, err::kPos) = Eigen::Matrix2d::Identity() * 0.4 * 0.4;
+  ASSERT_TRUE(filter.initialize(P0).is_ok());
+  ErrorVector dx;
+  const UpdateResult res = filter.update(lin, dx);
+  ASSERT_TRUE(res.accepted) << res.reason << " nis " << res.nis;
+  EXPECT_LT(res.nis, 30.0);
+  // The estimate after the update: pred with the correction dx removed (C_true ~ Exp(-phi_hat) C_pred).
+  const double heading_after = (20.0 * kDegToRad - dx(err::kAtt + 2)) / kDegToRad;
+  EXPECT_LT(std::abs(heading_after), 1.0) << "heading error after one frame, deg";
 }
 
 }  // namespace
@@ -275,10 +232,11 @@ namespace slvnav::slv_models {
 namespace {
 
 // association_hold: at 10 m with the INS 0.42 m off along x (near the half cell), the first frames fuse attitude
-// and height only (dim 4); the commit frame's horizontal rows are the averaged INS error (z = p_pred - p_true),
-// within 3 sigma of its R, and from then on the frames are the ordinary 6 rows.
+// and height only (6 rows, orthogonal to the horizontal position); the commit frame takes the node the averaged
+// offset points to (the true one: its 8 rows are the first-order expansion of the 0.42 m error, not of a one-cell
+// jump), and from then on the frames are the ordinary 8 rows.
 TEST(FloorPatternPose, AssociationHoldAveragesTheCellOffsetBeforeCommitting) {
-  FloorPatternPoseModel model = configured(false, false, true);
+  FloorPatternPoseModel model = configured(false, true);
   FrameRenderer r;
   std::mt19937 rng(21);
   const NavState truth = truth_at(25.0, Vec3(0.3, 0.2, 10.0));
@@ -292,29 +250,29 @@ TEST(FloorPatternPose, AssociationHoldAveragesTheCellOffsetBeforeCommitting) {
     const char* reason = "";
     ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason)) << reason;
     model.on_corrected(Sample(m), pred, UpdateResult{});
-    if (lin.dim == 4) {
+    const Eigen::MatrixXd H = h_of(lin);
+    if (lin.dim == 6) {
       ++held;
-      EXPECT_EQ(lin.H(3, err::kPos + 2), 1.0);
-      EXPECT_EQ(lin.H.row(3).sum(), 1.0);
+      EXPECT_LT(H.middleCols<2>(3).norm(), 1e-9 * H.norm());  // no horizontal position in the held rows
+      EXPECT_GT(H.col(5).norm(), 1.0);                        // px/m: the height is in them
       continue;
     }
-    ASSERT_EQ(lin.dim, 6);
+    ASSERT_EQ(lin.dim, 8);
     committed_at = k;
-    for (int i = 0; i < 2; ++i) {
-      EXPECT_NEAR(lin.z(3 + i), error(i), 3.0 * std::sqrt(lin.R(3 + i, 3 + i))) << "axis " << i;
-      EXPECT_LT(std::sqrt(lin.R(3 + i, 3 + i)), 0.051);
-    }
+    const Eigen::VectorXd Hdx = H * error_of(pred, truth);
+    EXPECT_GT(Hdx.norm(), 15.0);                     // px: 0.42 m at 10 m
+    EXPECT_LT((lin.z.head<8>() - Hdx).norm(), 5.0);  // a one-cell jump would leave ~50 px
   }
   EXPECT_GE(held, 1);
   ASSERT_GE(committed_at, 0);
   EXPECT_EQ(model.counters().held, held);
-  // Committed: the next frame is the ordinary 6-row measurement.
+  // Committed: the next frame is the ordinary 8-row measurement.
   SlvMeasurement m;
   ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, m));
   Linearization lin;
   const char* reason = "";
   ASSERT_TRUE(model.linearize(Sample(m), truth, lin, &reason));
-  EXPECT_EQ(lin.dim, 6);
+  EXPECT_EQ(lin.dim, 8);
   EXPECT_EQ(model.counters().held, held);
 }
 

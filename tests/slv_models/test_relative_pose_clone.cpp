@@ -1,5 +1,7 @@
-// relative_pose_clone: H and H_clone against finite differences at both epochs, the zero-length interval reducing
-// to a plain update, and the decorrelation of the pair rows from frame a's rows (Monte Carlo through the solver).
+// relative_pose_clone: the sequence of what each frame forms (clone request, 13 pair rows, 5 rows of an unpaired
+// frame), H and H_clone against the change of the rows with each epoch's state (which also moves the estimated floor
+// line, so it checks that the line is projected out), the zero-length interval reducing to a plain update, and the
+// NIS of the pair rows over noisy frames (R = sigma^2 I with the line estimated from noisy pixels).
 #include <slvnav_slv_models/relative_pose_clone.hpp>
 #include <slvnav_filters/error_state_filter.hpp>
 
@@ -16,207 +18,201 @@ using test::with_error;
 
 constexpr Timestamp kTa = 1'000'000'000, kTb = 1'100'000'000;
 
-/// `first_order`: R without conditioning (r_floor = r_inflation = 0), for the Monte Carlo checks of R itself.
-RelativePoseCloneModel configured(bool decorrelate, bool first_order = false) {
-  Params p = defaults(kRelativePoseCloneParams.items);
-  p.set("decorrelate", decorrelate);
-  if (first_order) {
-    p.set("r_floor", 0.0);
-    p.set("r_inflation", 0.0);
-  }
+RelativePoseCloneModel configured() {
   RelativePoseCloneModel model;
-  EXPECT_TRUE(model.configure(p).is_ok());
+  EXPECT_TRUE(model.configure(defaults(kRelativePoseCloneParams.items)).is_ok());
   EXPECT_TRUE(model.start(RunContext{}).is_ok());
   return model;
 }
 
+/// Two consecutive frames of one segment and node: truth states a, b and their solved measurements.
 struct Pair {
   NavState a, b;
   SlvMeasurement ma, mb;
-  cross_light::SegmentPose pa, pb;
-  explicit Pair(double a_px, unsigned seed = 11, double step = 0.08) {
+  Pair(double a_px, std::mt19937& rng, double height = 2.5, double step = 0.08) {
     a.t = kTa;
-    a.C_bw = dcm_from_euler(2.0 * kDegToRad, -3.0 * kDegToRad, 10.0 * kDegToRad);
-    a.p_w = Vec3(0.3, 0.2, 2.5);
+    a.C_bw = dcm_from_euler(2.0 * kDegToRad, -3.0 * kDegToRad, 25.0 * kDegToRad);
+    a.p_w = Vec3(0.3, 0.2, height);
     b.t = kTb;
-    b.C_bw = dcm_from_euler(2.3 * kDegToRad, -2.8 * kDegToRad, 10.6 * kDegToRad);
+    b.C_bw = dcm_from_euler(2.3 * kDegToRad, -2.8 * kDegToRad, 25.6 * kDegToRad);
     b.p_w = a.p_w + Vec3(step, 0.02, -0.01);
     FrameRenderer r;
-    std::mt19937 rng(seed);
-    EXPECT_TRUE(r.measure(a.C_bw, a.p_w, kTa, a_px, rng, ma));
-    EXPECT_TRUE(r.measure(b.C_bw, b.p_w, kTb, a_px, rng, mb, nullptr, &ma.segment));
-    EXPECT_TRUE(mb.has_relative);
-    for (auto [m, p] : {std::pair{&ma, &pa}, std::pair{&mb, &pb}}) {
-      p->R_oc = m->R_oc;
-      p->T_oc = m->T_oc;
-      p->height = m->height;
-    }
+    ok = r.measure(a.C_bw, a.p_w, kTa, a_px, rng, ma) &&
+         r.measure(b.C_bw, b.p_w, kTb, a_px, rng, mb, nullptr, &ma.segment) && mb.has_relative;
   }
+  bool ok = false;  ///< both frames solved, on one segment and node
 };
 
-// Runs frame a (3 absolute rows + clone) then frame b; returns b's Linearization.
+/// Frame a (a clone request) at state a_est, then frame b at b_pred; returns b's Linearization.
 Linearization run_pair(RelativePoseCloneModel& model, const Pair& p, const NavState& a_est, const NavState& b_pred) {
   Linearization lin_a, lin_b;
   const char* reason = "";
-  EXPECT_TRUE(model.linearize(Sample(p.ma), a_est, lin_a, &reason));
-  EXPECT_EQ(lin_a.dim, 3);
+  EXPECT_TRUE(model.linearize(Sample(p.ma), a_est, lin_a, &reason)) << reason;
+  EXPECT_EQ(lin_a.dim, 0);
   EXPECT_TRUE(lin_a.clone_after_update);
+  EXPECT_EQ(model.last_kind(), RelativePoseCloneModel::Kind::kCloneOnly);
   model.on_corrected(Sample(p.ma), a_est, UpdateResult{});
-  EXPECT_TRUE(model.linearize(Sample(p.mb), b_pred, lin_b, &reason));
-  EXPECT_EQ(lin_b.dim, 6);
+  EXPECT_TRUE(model.linearize(Sample(p.mb), b_pred, lin_b, &reason)) << reason;
+  EXPECT_EQ(model.last_kind(), RelativePoseCloneModel::Kind::kPair);
+  model.on_corrected(Sample(p.mb), b_pred, UpdateResult{});
+  EXPECT_EQ(lin_b.dim, kPairRows);
   EXPECT_TRUE(lin_b.uses_clone);
   EXPECT_FALSE(lin_b.clone_after_update);
-  EXPECT_TRUE(model.last_was_pair());
   return lin_b;
 }
 
-// H is the first-order expansion in the error states about the current residual; Log's Jacobian and the measured
-// (not nominal) floor normal make it differ from the exact derivative by O(|z|), so noise-free frames are used and
-// the tolerance is |z| (the residual here is the state errors only, ~0.01).
-TEST(RelativePoseClone, HAndHCloneMatchFiniteDifferencesAtBothEpochs) {
-  const Pair p(0.0);
-  RelativePoseCloneModel model = configured(false);
-  const NavState a_est = with_error(p.a, Vec3(0.004, -0.003, 0.01), Vec3(0.03, -0.02, 0.01));
-  const NavState b_pred = with_error(p.b, Vec3(0.005, -0.002, 0.012), Vec3(0.05, -0.01, 0.02));
-  const Linearization lin = run_pair(model, p, a_est, b_pred);
-  const double h = 1e-6;
-  for (int j = 0; j < 6; ++j) {
-    Vec3 dphi = Vec3::Zero(), dp = Vec3::Zero();
-    (j < 3 ? dphi : dp)(j % 3) = h;
-    const Vec6 db = (model.pair_rows(p.pa, p.pb, a_est, with_error(b_pred, dphi, dp)) -
-                     model.pair_rows(p.pa, p.pb, a_est, with_error(b_pred, -dphi, -dp))) / (2 * h);
-    const Vec6 da = (model.pair_rows(p.pa, p.pb, with_error(a_est, dphi, dp), b_pred) -
-                     model.pair_rows(p.pa, p.pb, with_error(a_est, -dphi, -dp), b_pred)) / (2 * h);
-    const int state = j < 3 ? err::kAtt + j : err::kPos + j - 3;
-    const double tol = lin.z.head<6>().norm();
-    EXPECT_LT((db - lin.H.col(state).head<6>()).norm(), tol) << "epoch b, state " << state;
-    EXPECT_LT((da - lin.H_clone.col(j).head<6>()).norm(), tol) << "epoch a (clone), state " << j;
-  }
-  // The attitude coupling of the translation rows is the [dp x] term (about 0.08 m here): present and checked.
-  EXPECT_GT((lin.H_clone.block<2, 3>(3, 0).norm()), 0.05);
+Eigen::Matrix<double, kPairRows, 1> rows_of(const Linearization& lin) { return lin.z.head<kPairRows>(); }
+
+TEST(RelativePoseClone, NoiseFreePairAtTheTruthGivesZeroRowsAndThePixelNoise) {
+  std::mt19937 rng(11);
+  const Pair p(0.0, rng);
+  ASSERT_TRUE(p.ok);
+  RelativePoseCloneModel model = configured();
+  const Linearization lin = run_pair(model, p, p.a, p.b);
+  EXPECT_LT(rows_of(lin).norm(), 1e-8);  // px
+  const Eigen::Matrix<double, kPairRows, kPairRows> R = lin.R.topLeftCorner<kPairRows, kPairRows>();
+  EXPECT_TRUE((R - (0.25 / 3.0) * Eigen::Matrix<double, kPairRows, kPairRows>::Identity()).isZero(0.0));
+  // The next frame opens a new pair (disjoint pairs): a clone request again.
+  Linearization next;
+  const char* reason = "";
+  SlvMeasurement mc = p.mb;
+  mc.t = kTb + 100'000'000;
+  mc.t_prev = kTb;
+  ASSERT_TRUE(model.linearize(Sample(mc), p.b, next, &reason));
+  EXPECT_EQ(next.dim, 0);
+  EXPECT_TRUE(next.clone_after_update);
 }
 
-TEST(RelativePoseClone, AbsoluteRowsMatchFiniteDifferences) {
-  const Pair p(0.0);
-  RelativePoseCloneModel model = configured(true);
-  const NavState x = with_error(p.a, Vec3(0.004, -0.003, 0.01), Vec3(0.03, -0.02, 0.01));
+// Each epoch's state error moves the rows by H dx_b + H_clone dx_a to second order. Moving the anchor's state also
+// moves the floor line the model estimates from it, so this holds only if the line is projected out.
+TEST(RelativePoseClone, HAndHCloneAreTheRowsFirstOrderChangeAtBothEpochs) {
+  std::mt19937 rng(12);
+  const Pair p(0.0, rng);
+  ASSERT_TRUE(p.ok);
+  RelativePoseCloneModel model = configured();
+  const Linearization at_truth = run_pair(model, p, p.a, p.b);
+  Eigen::Matrix<double, 6, 1> da, db;
+  da << 0.002, -0.001, 0.004, 0.02, -0.01, 0.015;
+  db << -0.001, 0.002, -0.003, -0.015, 0.02, -0.01;
+  Eigen::Matrix<double, kPairRows, 6> H_b, H_a;
+  H_b << at_truth.H.block<kPairRows, 3>(0, err::kAtt), at_truth.H.block<kPairRows, 3>(0, err::kPos);
+  H_a = at_truth.H_clone.topRows<kPairRows>();
+  // The remainder |rows - H dx| of a correct H is second order: relative to |H dx| it halves when dx is halved
+  // (a wrong H leaves a first-order remainder, whose relative size stays).
+  auto remainder = [&](bool epoch_a, double scale) {
+    const Eigen::Matrix<double, 6, 1> d = scale * (epoch_a ? da : db);
+    const NavState a_est = epoch_a ? with_error(p.a, d.head<3>(), d.tail<3>()) : p.a;
+    const NavState b_pred = epoch_a ? p.b : with_error(p.b, d.head<3>(), d.tail<3>());
+    RelativePoseCloneModel m = configured();
+    const Linearization moved = run_pair(m, p, a_est, b_pred);
+    const Eigen::Matrix<double, kPairRows, 1> expect = (epoch_a ? H_a : H_b) * d;
+    EXPECT_GT(expect.norm(), 1.0) << epoch_a;  // px
+    return (rows_of(moved) - expect).norm() / expect.norm();
+  };
+  for (bool epoch_a : {false, true}) {
+    const double full = remainder(epoch_a, 1.0), half = remainder(epoch_a, 0.5);
+    EXPECT_LT(full, 0.05) << epoch_a;
+    EXPECT_LT(half, 0.6 * full) << epoch_a;  // relative remainder: ~0.5x for second order, ~1x for first
+  }
+  // A rigid motion of both epochs along the floor (a turn by theta about the vertical through a's position and a
+  // shift t) is the same as moving the floor line the other way: the rows must not see it (the segment's place on
+  // the floor is not known to this model), while each epoch alone sees it well.
+  const double theta = 0.004;
+  const Vec3 t(0.03, -0.02, 0.0);
+  Eigen::Matrix<double, 6, 1> common_a, common_b;
+  common_a << 0.0, 0.0, theta, t;
+  common_b << 0.0, 0.0, theta, t + theta * Vec3::UnitZ().cross(p.b.p_w - p.a.p_w);
+  const Eigen::Matrix<double, kPairRows, 1> seen = H_a * common_a + H_b * common_b;
+  EXPECT_GT((H_b * common_b).norm(), 5.0);
+  EXPECT_LT(seen.norm(), 1e-6 * (H_b * common_b).norm());
+}
+
+TEST(RelativePoseClone, FrameThatDoesNotPairUsesTheOpenFrameAloneAndOpensTheNext) {
+  std::mt19937 rng(13);
+  const Pair p(0.0, rng);
+  ASSERT_TRUE(p.ok);
+  RelativePoseCloneModel model = configured();
   Linearization lin;
   const char* reason = "";
-  ASSERT_TRUE(model.linearize(Sample(p.ma), x, lin, &reason));
-  const double h = 1e-6;
-  for (int j = 0; j < 6; ++j) {
-    Vec3 dphi = Vec3::Zero(), dp = Vec3::Zero();
-    (j < 3 ? dphi : dp)(j % 3) = h;
-    const Vec3 d = (model.absolute_rows(p.pa.R_oc, p.pa.height, with_error(x, dphi, dp)) -
-                    model.absolute_rows(p.pa.R_oc, p.pa.height, with_error(x, -dphi, -dp))) / (2 * h);
-    const int state = j < 3 ? err::kAtt + j : err::kPos + j - 3;
-    EXPECT_LT((d - lin.H.col(state).head<3>()).norm(), lin.z.head<3>().norm()) << state;
-  }
+  ASSERT_TRUE(model.linearize(Sample(p.ma), p.a, lin, &reason));
+  model.on_corrected(Sample(p.ma), p.a, UpdateResult{});
+  SlvMeasurement other = p.mb;
+  other.has_relative = false;  // another segment, or a gap
+  ASSERT_TRUE(model.linearize(Sample(other), p.b, lin, &reason));
+  EXPECT_EQ(model.last_kind(), RelativePoseCloneModel::Kind::kSingle);
+  EXPECT_EQ(lin.dim, kSingleRows);
+  EXPECT_TRUE(lin.uses_clone);
+  EXPECT_TRUE(lin.clone_after_update);
+  EXPECT_LT(lin.H.topRows<kSingleRows>().norm(), 1e-15);  // frame a's rows: the clone only
+  EXPECT_LT(lin.z.head<kSingleRows>().norm(), 1e-8);
+  // Frame a's rows see its tilt and height, not its heading or horizontal position (the line is unknown).
+  const Eigen::Matrix<double, kSingleRows, 6> H_a = lin.H_clone.topRows<kSingleRows>();
+  EXPECT_LT(H_a.col(2).norm() + H_a.col(3).norm() + H_a.col(4).norm(), 1e-3 * H_a.norm());
+  EXPECT_GT(H_a.col(5).norm(), 1.0);
+  model.on_corrected(Sample(other), p.b, UpdateResult{});
+  // The unpaired frame is now the open frame of the next pair.
+  SlvMeasurement next = p.mb;
+  next.t = kTb + 100'000'000;
+  next.t_prev = kTb;
+  ASSERT_TRUE(model.linearize(Sample(next), p.b, lin, &reason));
+  EXPECT_EQ(model.last_kind(), RelativePoseCloneModel::Kind::kPair);
+  EXPECT_EQ(lin.dim, kPairRows);
 }
 
-// Zero-length interval: b is the same pose as a (same frame solved twice). The relative rows then carry no state
-// information (H + H_clone scattered into the [phi, dP] columns is zero except the absolute height row), and the
-// cloned 24-state update equals a plain 18-state update with that scattered H.
 TEST(RelativePoseClone, ZeroLengthIntervalReducesToAPlainUpdate) {
-  const Pair p(0.5, 11, 0.0);
-  for (bool decorrelate : {false, true}) {
-    RelativePoseCloneModel model = configured(decorrelate);
-    // b's frame re-solved at a's pose: the same truth pose, noisy pixels of its own.
-    Pair q(0.5, 11, 0.0);
-    q.b = q.a;
-    q.b.t = kTb;
-    FrameRenderer r;
-    std::mt19937 rng(12);
-    ASSERT_TRUE(r.measure(q.a.C_bw, q.a.p_w, kTa, 0.5, rng, q.ma));
-    ASSERT_TRUE(r.measure(q.a.C_bw, q.a.p_w, kTb, 0.5, rng, q.mb, nullptr, &q.ma.segment));
-    const NavState x = with_error(q.a, Vec3(0.004, -0.003, 0.01), Vec3(0.03, -0.02, 0.01));
-    NavState xb = x;
-    xb.t = kTb;
-    const Linearization lin = run_pair(model, q, x, xb);
-    Linearization plain = lin;
-    plain.uses_clone = false;
-    for (int c = 0; c < kCloneDim; ++c) plain.H.col(filters::kCloneIndex[c]) += lin.H_clone.col(c);
-    if (!decorrelate) {
-      EXPECT_LT(plain.H.topRows<5>().norm(), 1e-12);
-      EXPECT_DOUBLE_EQ(plain.H(5, err::kPos + 2), 1.0);
-    }
-    // Same covariance in both filters; a clone taken now (no propagation between clone and update).
-    ErrorMatrix P0 = ErrorMatrix::Identity() * 1e-6;
-    P0.block<3, 3>(err::kPos, err::kPos) = Mat3::Identity() * 0.01;
-    P0.block<3, 3>(err::kAtt, err::kAtt) = Mat3::Identity() * 1e-4;
-    filters::ErrorStateFilter fc, fp;
-    filters::FilterConfig cfg;
-    cfg.gate_probability = 1.0;
-    ASSERT_TRUE(fc.configure(cfg).is_ok());
-    ASSERT_TRUE(fp.configure(cfg).is_ok());
-    ASSERT_TRUE(fc.initialize(P0).is_ok());
-    ASSERT_TRUE(fp.initialize(P0).is_ok());
-    Linearization clone_only;  // a dim-0 linearisation: only the clone
-    clone_only.clone_after_update = true;
-    ErrorVector dx_c, dx_p;
-    fc.update(clone_only, dx_c);
-    const UpdateResult rc = fc.update(lin, dx_c);
-    const UpdateResult rp = fp.update(plain, dx_p);
-    ASSERT_TRUE(rc.accepted && rp.accepted);
-    EXPECT_LT((dx_c - dx_p).norm(), 1e-12) << decorrelate;
-    EXPECT_LT((fc.covariance() - fp.covariance()).norm(), 1e-12) << decorrelate;
-    EXPECT_NEAR(rc.nis, rp.nis, 1e-9);
-  }
+  std::mt19937 rng(14);
+  const Pair p(0.5, rng);
+  ASSERT_TRUE(p.ok);
+  const NavState x = with_error(p.a, Vec3(0.004, -0.003, 0.01), Vec3(0.03, -0.02, 0.01));
+  const NavState xb = with_error(p.b, Vec3(0.004, -0.003, 0.01), Vec3(0.03, -0.02, 0.01));
+  RelativePoseCloneModel model = configured();
+  const Linearization lin = run_pair(model, p, x, xb);
+  Linearization plain = lin;
+  plain.uses_clone = false;
+  for (int c = 0; c < kCloneDim; ++c) plain.H.col(filters::kCloneIndex[c]) += lin.H_clone.col(c);
+  // Same covariance in both filters; a clone taken now (no propagation between clone and update).
+  ErrorMatrix P0 = ErrorMatrix::Identity() * 1e-6;
+  P0.block<3, 3>(err::kPos, err::kPos) = Mat3::Identity() * 0.01;
+  P0.block<3, 3>(err::kAtt, err::kAtt) = Mat3::Identity() * 1e-4;
+  filters::ErrorStateFilter fc, fp;
+  filters::FilterConfig cfg;
+  cfg.gate_probability = 1.0;
+  ASSERT_TRUE(fc.configure(cfg).is_ok());
+  ASSERT_TRUE(fp.configure(cfg).is_ok());
+  ASSERT_TRUE(fc.initialize(P0).is_ok());
+  ASSERT_TRUE(fp.initialize(P0).is_ok());
+  Linearization clone_only;  // a dim-0 linearisation: only the clone
+  clone_only.clone_after_update = true;
+  ErrorVector dx_c, dx_p;
+  fc.update(clone_only, dx_c);
+  const UpdateResult rc = fc.update(lin, dx_c);
+  const UpdateResult rp = fp.update(plain, dx_p);
+  ASSERT_TRUE(rc.accepted && rp.accepted);
+  EXPECT_LT((dx_c - dx_p).norm(), 1e-12);
+  EXPECT_LT((fc.covariance() - fp.covariance()).norm(), 1e-12);
+  EXPECT_NEAR(rc.nis, rp.nis, 1e-9);
 }
 
-// The MA(1) handling: frame a's noise enters a's 3 absolute rows and b's pair rows. Over noise draws through the
-// real solver, the cross-covariance between the two residual noises is clearly non-zero without decorrelation and
-// vanishes with it, and the pair rows' scatter matches their R.
-TEST(RelativePoseClone, DecorrelatedPairRowsAreUncorrelatedWithFrameA) {
-  const Pair truth_pair(0.0);
-  RelativePoseCloneModel raw = configured(false, true), dec = configured(true, true);
-  const int n = 3000;
-  Eigen::Matrix<double, 6, 3> cross_raw = Eigen::Matrix<double, 6, 3>::Zero(), cross_dec = cross_raw;
-  Eigen::Matrix<double, 6, 1> var_dec = Eigen::Matrix<double, 6, 1>::Zero();
-  Eigen::Matrix<double, 3, 1> var_a = Eigen::Matrix<double, 3, 1>::Zero();
-  Linearization lin_dec_ref;
-  FrameRenderer r;
-  std::mt19937 rng(99);
-  for (int k = 0; k < n; ++k) {
-    Pair p(0.0);
-    r.solver.reset();
-    ASSERT_TRUE(r.measure(p.a.C_bw, p.a.p_w, kTa, 0.5, rng, p.ma));
-    ASSERT_TRUE(r.measure(p.b.C_bw, p.b.p_w, kTb, 0.5, rng, p.mb, nullptr, &p.ma.segment));
-    Linearization la, lb_raw, lb_dec;
-    const char* reason = "";
-    // States exact: the residuals are pure noise.
-    ASSERT_TRUE(raw.linearize(Sample(p.ma), p.a, la, &reason));
-    raw.on_corrected(Sample(p.ma), p.a, UpdateResult{});
-    ASSERT_TRUE(raw.linearize(Sample(p.mb), p.b, lb_raw, &reason));
-    Linearization tmp;
-    ASSERT_TRUE(dec.linearize(Sample(p.ma), p.a, tmp, &reason));
-    dec.on_corrected(Sample(p.ma), p.a, UpdateResult{});
-    ASSERT_TRUE(dec.linearize(Sample(p.mb), p.b, lb_dec, &reason));
-    const Vec3 wa = la.z.head<3>();
-    cross_raw += lb_raw.z.head<6>() * wa.transpose();
-    cross_dec += lb_dec.z.head<6>() * wa.transpose();
-    var_dec += lb_dec.z.head<6>().cwiseProduct(lb_dec.z.head<6>());
-    var_a += wa.cwiseProduct(wa);
-    if (k == 0) lin_dec_ref = lb_dec;
-  }
-  cross_raw /= n;
-  cross_dec /= n;
-  var_dec /= n;
-  var_a /= n;
-  // Correlation coefficients.
-  double max_raw = 0.0, max_dec = 0.0;
-  for (int i = 0; i < 6; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      const double s = std::sqrt(var_dec(i) * var_a(j));
-      max_dec = std::max(max_dec, std::abs(cross_dec(i, j)) / s);
-      max_raw = std::max(max_raw, std::abs(cross_raw(i, j)) / s);
+// R alone (both states at the truth, so P = 0): z^T R^-1 z of the 13 rows over noisy frames through the real
+// solver, with the line estimated from frame a's noisy pixels. Its mean is 13 when R = sigma^2 I describes the rows,
+// at 2.5 m and at 10 m alike (the pose-space rows' first-order R was off by two orders of magnitude at 10 m).
+TEST(RelativePoseClone, PairRowsHaveTheNisOfTheirDimension) {
+  for (double height : {2.5, 10.0}) {
+    std::mt19937 rng(15);
+    double sum = 0.0;
+    int n = 0;
+    for (int k = 0; k < 2000; ++k) {
+      const Pair p(0.5, rng, height);
+      if (!p.ok) continue;  // a noisy frame failed the solver's gates
+      RelativePoseCloneModel model = configured();
+      const Linearization lin = run_pair(model, p, p.a, p.b);
+      sum += rows_of(lin).squaredNorm() / lin.R(0, 0);
+      ++n;
     }
-  }
-  std::printf("max |corr| with frame a's rows: raw %.3f, decorrelated %.3f\n", max_raw, max_dec);
-  EXPECT_GT(max_raw, 0.3);
-  EXPECT_LT(max_dec, 0.1);  // 3000 draws: sampling sd ~ 0.018
-  for (int i = 0; i < 6; ++i) {
-    EXPECT_NEAR(var_dec(i) / lin_dec_ref.R(i, i), 1.0, 0.25) << "channel " << i;
+    const double mean = sum / n;
+    // chi2(13) mean over n draws: sigma = sqrt(26 / n) ~ 0.11; 4 sigma plus the second-order part.
+    std::printf("height %.1f m: mean NIS of R alone %.3f over %d pairs (dof 13)\n", height, mean, n);
+    EXPECT_NEAR(mean, 13.0, 4.0 * std::sqrt(26.0 / n) + 0.1) << height;
   }
 }
 

@@ -93,7 +93,7 @@ TEST(RelativePosePaper, TvdResidualsAndFrameFixedH) {
   const char* reason = nullptr;
   ASSERT_TRUE(run_tvd(model, tv, lin, &reason)) << reason;
   ASSERT_EQ(lin.dim, 6);
-  const Vec3 z_r = lin.z.head<3>(), z_t = lin.z.tail<3>();
+  const Vec3 z_r = lin.z.head<3>(), z_t = lin.z.segment<3>(3);
   EXPECT_LT((z_r - Vec3(0.000769409, -0.001859463, 0.004335518)).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_LT((z_t - Vec3(0.01245401, -0.034944979, 0.049231555)).cwiseAbs().maxCoeff(), 1e-8);
   // World-frame variant: C_bw_INS(k) z_r = 1/2 phi.
@@ -118,7 +118,7 @@ TEST(RelativePosePaper, PaperHalfIdentityGivesThePrintedWrongValue) {
   const Linearization::Vector Hx = lin.H * tvd_state(tv);
   EXPECT_LT((Hx.head<3>() - Vec3(0.001745329, -0.000872665, 0.004363323)).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_GT((Hx.head<3>() - lin.z.head<3>()).norm(), 1e-3);
-  EXPECT_LT((Hx.tail<3>() - lin.z.tail<3>()).norm(), 1e-12);  // the translation block is right as printed
+  EXPECT_LT((Hx.segment<3>(3) - lin.z.segment<3>(3)).norm(), 1e-12);  // the translation block is right as printed
 }
 
 TEST(RelativePosePaper, HeightComesFromTheSlvAtPreviousEpoch) {
@@ -128,7 +128,7 @@ TEST(RelativePosePaper, HeightComesFromTheSlvAtPreviousEpoch) {
   Linearization lin;
   const char* reason = nullptr;
   ASSERT_TRUE(run_tvd(model, tv, lin, &reason));
-  EXPECT_LT((lin.z.tail<3>() - Vec3(0.01245401, -0.034944979, 0.049231555)).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_LT((lin.z.segment<3>(3) - Vec3(0.01245401, -0.034944979, 0.049231555)).cwiseAbs().maxCoeff(), 1e-8);
 }
 
 TEST(RelativePosePaper, NominalRIsThePapersRConverted) {

@@ -116,6 +116,8 @@ SolveReason CrossLightSolver::process(const CrossLightObservation& obs, SlvMeasu
   out.R_oc = pose.R_oc;
   out.T_oc = pose.T_oc;
   out.height = pose.height;
+  out.has_observation = true;
+  out.observation = obs;
   if (has_prev_ && obs.segment.valid() && obs.segment == prev_id_ && (max_gap_ <= 0 || obs.t - prev_t_ <= max_gap_)) {
     const RelativeMotion m = relative_motion(sensor_, prev_, pose);
     out.has_relative = true;

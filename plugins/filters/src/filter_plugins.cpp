@@ -1,6 +1,7 @@
 // The registered filter types; see filter_plugins.hpp.
 #include <slvnav_filters/filter_plugins.hpp>
 
+#include <algorithm>
 #include <string>
 
 namespace slvnav::filters {
@@ -10,12 +11,14 @@ namespace {
 constexpr std::int64_t kLockoutWarnRun = 50;
 
 Status read_channels(const Params& params, const char* name, ChannelArray& out) {
+  // One entry per measurement row (the engine checks the six of the paper's rows); rows past the list take its
+  // last entry, so the same six also configure the longer pixel-space measurements, whose rows are all alike.
   const std::vector<double>& v = params.reals(name);
-  if (v.size() != out.size()) {
-    return Status::error(std::string(name) + " must have " + std::to_string(out.size()) + " elements, got " +
+  if (v.empty() || v.size() > out.size()) {
+    return Status::error(std::string(name) + " must have 1 to " + std::to_string(out.size()) + " elements, got " +
                          std::to_string(v.size()));
   }
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = v[i];
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = v[std::min(i, v.size() - 1)];
   return Status::ok();
 }
 

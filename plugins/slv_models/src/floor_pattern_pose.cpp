@@ -30,12 +30,8 @@ Status FloorPatternPoseModel::configure(const Params& params) {
     if (!(s > 0.0) || !std::isfinite(s)) return Status::error("grid_spacing_m: must be > 0");
     pattern_ = cross_light::FloorPattern::grid(s);
   }
+  if (Status st = pixels_.configure(sensor_, params.real("pixel_noise")); !st) return st;
   if (Status st = noise_.configure(sensor_, params.real("pixel_noise")); !st) return st;
-  if (!(params.real("pixel_noise") > 0.0)) {
-    return Status::error("pixel_noise_px: must be > 0 (R is derived from it and must be positive definite)");
-  }
-  r_inflation_ = params.real("r_inflation");
-  r_floor_ = params.real("r_floor");
   use_family_ = params.boolean("use_family");
   trust_id_ = params.boolean("trust_id");
   hold_ = params.boolean("association_hold");
@@ -129,22 +125,17 @@ Vec3 FloorPatternPoseModel::predicted_node(const Mat3& R_oc, const Vec3& T_oc, c
                                            const NavState& predicted) const {
   const Mat3 C_cw_pred = predicted.C_bw * sensor_.C_cb;
   const Vec3 p_cam_pred = predicted.p_w + predicted.C_bw * sensor_.lever_arm_b;
-  const Mat3 C_bw_slv = C_ow * R_oc.transpose() * sensor_.C_bc;
-  const double dyaw = wrap_pi(euler_from_dcm(C_bw_slv).z() - euler_from_dcm(predicted.C_bw).z());
-  return p_cam_pred + rot_z(dyaw) * C_cw_pred * T_oc;
+  return p_cam_pred + rot_z(slv_heading_offset(R_oc, C_ow, predicted)) * C_cw_pred * T_oc;
 }
 
-Eigen::Matrix<double, 6, 1> FloorPatternPoseModel::residual(const Mat3& R_oc, const Vec3& T_oc, const Association& a,
-                                                            const NavState& predicted) const {
-  // math.md §2.1: C_cw = C_ow R_O^C^T; §2.8 extrinsics: C_bw = C_cw C_bc, body = camera centre - C_bw l^b.
-  const Mat3 C_cw = a.C_ow * R_oc.transpose();
-  const Mat3 C_bw_meas = C_cw * sensor_.C_bc;
-  const Vec3 p_meas = a.node_w - C_cw * T_oc - C_bw_meas * sensor_.lever_arm_b;
-  Eigen::Matrix<double, 6, 1> z;
-  // C_bw_pred = (I + [phi x]) C_bw (math.md §4), so Log(C_bw_pred C_bw_meas^T) ~ phi (world frame).
-  z.head<3>() = so3_log(predicted.C_bw * C_bw_meas.transpose());
-  z.tail<3>() = predicted.p_w - p_meas;
-  return z;
+double FloorPatternPoseModel::slv_heading_offset(const Mat3& R_oc, const Mat3& C_ow, const NavState& predicted) const {
+  const Mat3 C_bw_slv = C_ow * R_oc.transpose() * sensor_.C_bc;
+  return wrap_pi(euler_from_dcm(C_bw_slv).z() - euler_from_dcm(predicted.C_bw).z());
+}
+
+FloorLine FloorPatternPoseModel::line_of(const Association& a) {
+  // X_o in the world is column 0 of C_ow; the node is on the floor.
+  return FloorLine{a.node_w.head<2>(), std::atan2(a.C_ow(1, 0), a.C_ow(0, 0))};
 }
 
 bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
@@ -160,46 +151,33 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     *reason = "no_segment";
     return false;
   }
+  if (!m->has_observation) {
+    *reason = "no_pixels";
+    return false;
+  }
   Association a;
   if (!associate(*m, predicted, a)) {
     *reason = "no_association";
     return false;
   }
-  FramePixels pixels;
-  Eigen::Matrix<double, 6, kPixelDim> J;
-  auto f = [&](const cross_light::SegmentPose& pose, Eigen::Matrix<double, 6, 1>& z) {
-    z = residual(pose.R_oc, pose.T_oc, a, predicted);
-    return true;
-  };
-  if (!noise_.pixels_of(m->R_oc, m->T_oc, pixels) || !noise_.jacobian<6>(pixels, f, J)) {
-    *reason = "noise_model_failed";
-    return false;
-  }
-  out = Linearization{};
-  out.dim = 6;
-  out.z.head<6>() = residual(m->R_oc, m->T_oc, a, predicted);
-  Eigen::Matrix<double, 6, 6> R = noise_.pixel_variance() * J * J.transpose();
-  condition_covariance<6>(R, r_inflation_, r_floor_);
-  out.R = R;
-  out.H.block<3, 3>(0, err::kAtt).setIdentity();
-  out.H.block<3, 3>(3, err::kPos).setIdentity();
+  bool horizontal_held = false;
   if (hold_ && !trust_id_ && !hold_state_.committed && pattern_.kind == cross_light::FloorPattern::Kind::kGrid) {
     // Association hold: the node one frame predicts has a sigma of ~0.33 m at 10 m against the 0.5 m half cell,
     // so with an INS error of a few tenths of a metre nearest-node can take the neighbouring cell, which every
     // later frame confirms. The frames agree on the INS horizontal error e modulo the cell: average the wrapped
     // offsets of node_pred (= true node + e + frame noise) until that mean is known to kCommitSigma, taking the
-    // representative nearest zero (|e| < half a cell, the INS prior). Meanwhile only attitude and height are fused;
-    // at the commit the horizontal rows are the averaged e itself (z = p_pred - p_true), after which nearest-node
-    // association runs with a small P.
+    // representative nearest zero (|e| < half a cell, the INS prior). Meanwhile the horizontal position is
+    // projected out of the rows; the committing frame takes the node the averaged e points to.
     constexpr double kCommitSigma = 0.05;  // cells
     const double s = pattern_.spacing;
+    FramePixels solved;
     Eigen::Matrix<double, 2, kPixelDim> J_node;
     auto node_of = [&](const cross_light::SegmentPose& pose, Eigen::Vector2d& n) {
       n = predicted_node(pose.R_oc, pose.T_oc, a.C_ow, predicted).head<2>() / s;
       return true;
     };
-    if (!noise_.jacobian<2>(pixels, node_of, J_node)) {
-      *reason = "noise_model_failed";
+    if (!noise_.pixels_of(m->R_oc, m->T_oc, solved) || !noise_.jacobian<2>(solved, node_of, J_node)) {
+      *reason = "prediction_failed";
       return false;
     }
     const Eigen::Matrix2d cov_node = noise_.pixel_variance() * J_node * J_node.transpose();
@@ -211,40 +189,54 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
       h.info(i) += 1.0 / cov_node(i, i);
       h.weighted(i) += w / cov_node(i, i);
     }
-    const Eigen::Vector2d sigma_mean = h.info.cwiseSqrt().cwiseInverse();
-    Linearization rows;
-    rows.z = out.z;
-    rows.R = out.R;
-    rows.H = out.H;
-    if (sigma_mean.maxCoeff() > kCommitSigma) {
-      // Attitude and height only: rows (phi E, N, U, dP U).
-      constexpr int kKeep[4] = {0, 1, 2, 5};
-      out.dim = 4;
-      for (int r = 0; r < 4; ++r) {
-        out.z(r) = rows.z(kKeep[r]);
-        out.H.row(r) = rows.H.row(kKeep[r]);
-        for (int c = 0; c < 4; ++c) out.R(r, c) = rows.R(kKeep[r], kKeep[c]);
-      }
-      for (int r = 4; r < 6; ++r) {
-        out.z(r) = 0.0;
-        out.H.row(r).setZero();
-        out.R.row(r).setZero();
-        out.R.col(r).setZero();
-      }
+    if (h.info.cwiseSqrt().cwiseInverse().maxCoeff() > kCommitSigma) {
+      horizontal_held = true;
       ++counters_.held;
     } else {
-      // Commit: horizontal rows replaced by the averaged error (frame's own horizontal noise dropped, it is in
-      // the mean), R from the mean's information per axis.
       Eigen::Vector2d mean = h.weighted.cwiseQuotient(h.info);
       for (int i = 0; i < 2; ++i) mean(i) -= std::round(mean(i));
-      out.z.segment<2>(3) = mean * s;
-      out.R.block<2, 6>(3, 0).setZero();
-      out.R.block<6, 2>(0, 3).setZero();
-      out.R(3, 3) = std::pow(sigma_mean(0) * s, 2);
-      out.R(4, 4) = std::pow(sigma_mean(1) * s, 2);
+      const Eigen::Vector2d cell = (node - mean).array().round();
+      a.node_w = Vec3(cell.x() * s, cell.y() * s, 0.0);
       h.committed = true;
     }
   }
+  const FloorLine line = line_of(a);
+  // The pixels are linearised at the prediction, unless the INS heading is far off (an initial heading error):
+  // at 20 deg a pixel moves half as far as H predicts, and at 1 deg the second-order part is already ~1 sigma.
+  // When the frame's own SLV heading (good to ~0.75 deg at 10 m) differs from the INS by more than
+  // kRelinearizeHeading (~7 sigma of it, so a good INS is never overruled by a noisy frame), the expansion point
+  // takes it: z = h(x_lin) - observed + H(x_lin) (x_pred - x_lin), the same first-order innovation about a point
+  // nearer the truth.
+  constexpr double kRelinearizeHeading = 5.0 * kDegToRad;
+  NavState x_lin = predicted;
+  const double heading_offset = slv_heading_offset(m->R_oc, a.C_ow, predicted);
+  const bool relinearize = std::abs(heading_offset) > kRelinearizeHeading;
+  if (relinearize) x_lin.C_bw = rot_z(heading_offset) * predicted.C_bw;
+  FrameVector predicted_px;
+  Eigen::Matrix<double, kFramePixels, 6> H;
+  if (!pixels_.predict(x_lin, line, predicted_px) || !pixels_.jacobian_state(x_lin, line, H)) {
+    *reason = "prediction_failed";
+    return false;
+  }
+  FrameVector z = predicted_px - PixelMeasurement::observed(m->observation);
+  if (relinearize) z += H.leftCols<3>() * so3_log(predicted.C_bw * x_lin.C_bw.transpose());
+  out = Linearization{};
+  if (horizontal_held) {
+    // Rows orthogonal to the columns of dP_E, dP_N: attitude and height only, to first order (R stays sigma^2 I).
+    const Eigen::Matrix<double, kFramePixels, 2> H_horizontal = H.block<kFramePixels, 2>(0, 3);
+    const Eigen::Matrix<double, kFramePixels, kFramePixels - 2> N = left_null_space<kFramePixels, 2>(H_horizontal);
+    out.dim = kFramePixels - 2;
+    out.z.head(out.dim) = N.transpose() * z;
+    const Eigen::Matrix<double, kFramePixels - 2, 6> H_held = N.transpose() * H;
+    out.H.block(0, err::kAtt, out.dim, 3) = H_held.leftCols<3>();
+    out.H.block(0, err::kPos, out.dim, 3) = H_held.rightCols<3>();
+  } else {
+    out.dim = kFramePixels;
+    out.z.head<kFramePixels>() = z;
+    out.H.block<kFramePixels, 3>(0, err::kAtt) = H.leftCols<3>();
+    out.H.block<kFramePixels, 3>(0, err::kPos) = H.rightCols<3>();
+  }
+  out.R.diagonal().head(out.dim).setConstant(pixels_.pixel_variance());
   Association from_id;
   if (association_of_id(m->segment, from_id)) {
     last_differs_ = (from_id.node_w - a.node_w).norm() > 1e-6 || (from_id.C_ow - a.C_ow).norm() > 1e-6;

@@ -1,9 +1,5 @@
-// Relative SLV motion with stochastic cloning; see relative_pose_clone.hpp.
+// Relative SLV measurement with stochastic cloning, in pixel space; see relative_pose_clone.hpp.
 #include <slvnav_slv_models/relative_pose_clone.hpp>
-
-#include <Eigen/Cholesky>
-
-#include <cmath>
 
 namespace slvnav::slv_models {
 
@@ -11,42 +7,35 @@ Status RelativePoseCloneModel::configure(const Params& params) {
   cross_light::SensorSettings settings;
   if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
   if (Status st = cross_light::build_sensor(settings, sensor_); !st) return st;
-  if (!(params.real("pixel_noise") > 0.0)) {
-    return Status::error("pixel_noise_px: must be > 0 (R is derived from it and must be positive definite)");
-  }
-  if (Status st = noise_.configure(sensor_, params.real("pixel_noise")); !st) return st;
-  r_inflation_ = params.real("r_inflation");
-  r_floor_ = params.real("r_floor");
-  decorrelate_ = params.boolean("decorrelate");
-  return Status::ok();
+  return pixels_.configure(sensor_, params.real("pixel_noise"));
 }
 
 Status RelativePoseCloneModel::start(const RunContext& context) {
   reporter_ = context.reporter;
   anchor_ = Anchor{};
   pending_ = Anchor{};
-  pairs_ = anchors_ = 0;
+  last_kind_ = Kind::kNone;
+  pairs_ = clone_only_ = single_ = 0;
   return Status::ok();
 }
 
-Vec3 RelativePoseCloneModel::absolute_rows(const Mat3& R_oc, double height, const NavState& x) const {
-  // Z_o (column 3 of R_O^C) is the floor normal pointing down (math.md §0), so in the world it must be -z_w; with
-  // C_bw_est = (I + [phi x]) C_bw its horizontal part is (-phi_y, phi_x).
-  const Vec3 down_w = x.C_bw * (sensor_.C_cb * R_oc.col(2));
-  return {down_w.x(), down_w.y(), x.p_w.z() - height};
-}
-
-Vec6 RelativePoseCloneModel::pair_rows(const cross_light::SegmentPose& pose_a, const cross_light::SegmentPose& pose_b,
-                                       const NavState& x_a, const NavState& x_b) const {
-  // Eq 18, corrected eq 19 and §2.8 (the solver's own relative_motion, so R and z use one definition).
-  const cross_light::RelativeMotion rel = cross_light::relative_motion(sensor_, pose_a, pose_b);
-  const Mat3 R_ins = x_b.C_bw.transpose() * x_a.C_bw;
-  Vec6 z;
-  z.head<3>() = 0.5 * so3_log(rel.R_rel_b * R_ins.transpose());  // §5.2
-  const Vec3 T_ins = x_a.C_bw.transpose() * (x_b.p_w - x_a.p_w);  // §5.3 without the CO substitution
-  z.segment<2>(3) = (T_ins - rel.d_b).head<2>();
-  z(5) = x_b.p_w.z() - pose_b.height;
-  return z;
+bool RelativePoseCloneModel::single_rows(Linearization& out) const {
+  const Anchor& a = anchor_;
+  FloorLine line;
+  FrameVector predicted_px;
+  Eigen::Matrix<double, kFramePixels, 6> H;
+  Eigen::Matrix<double, kFramePixels, kLineDim> J;
+  if (!pixels_.line_from_pixels(a.state, a.pixels, line) || !pixels_.predict(a.state, line, predicted_px) ||
+      !pixels_.jacobian_state(a.state, line, H) || !pixels_.jacobian_line(a.state, line, J)) {
+    return false;
+  }
+  const Eigen::Matrix<double, kFramePixels, kSingleRows> N = left_null_space<kFramePixels, kLineDim>(J);
+  out.dim = kSingleRows;
+  out.z.head<kSingleRows>() = N.transpose() * (predicted_px - a.pixels);
+  out.uses_clone = true;
+  out.H_clone.topRows<kSingleRows>() = N.transpose() * H;
+  out.R.diagonal().head<kSingleRows>().setConstant(pixels_.pixel_variance());
+  return true;
 }
 
 bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
@@ -58,120 +47,78 @@ bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& pre
     *reason = "wrong_sample";
     return false;
   }
-  FramePixels pixels_b;
-  cross_light::SegmentPose pose_b;
-  const Eigen::Matrix<double, kPixelDim, 1> zero = Eigen::Matrix<double, kPixelDim, 1>::Zero();
-  if (!noise_.pixels_of(m->R_oc, m->T_oc, pixels_b) || !noise_.solve(pixels_b, zero, pose_b)) {
+  if (!m->has_observation) {
     anchor_.valid = false;
-    *reason = "noise_model_failed";
+    *reason = "no_pixels";
     return false;
   }
-  // The measured values themselves (not the re-rendered ones) enter z.
-  pose_b.R_oc = m->R_oc;
-  pose_b.T_oc = m->T_oc;
-  pose_b.height = m->height;
-  const double var_px = noise_.pixel_variance();
+  const FrameVector px_b = PixelMeasurement::observed(m->observation);
   out = Linearization{};
+  // Whatever this frame forms, unless it closes a pair it opens the next one.
+  pending_.valid = true;
+  pending_.t = m->t;
+  pending_.segment = m->segment;
+  pending_.pixels = px_b;
 
-  const bool pair = anchor_.valid && m->has_relative && m->t_prev == anchor_.t && m->segment == anchor_.segment;
+  const bool pair = anchor_.valid && m->has_relative && m->t_prev == anchor_.t && m->segment.valid() &&
+                    m->segment == anchor_.segment;
   if (pair) {
     const Anchor& a = anchor_;
-    Eigen::Matrix<double, 6, kPixelDim> J_a, J_b;
-    Eigen::Matrix<double, 3, kPixelDim> C_a;
-    const bool ok =
-        noise_.jacobian<6>(a.pixels,
-                           [&](const cross_light::SegmentPose& p, Vec6& z) {
-                             z = pair_rows(p, pose_b, a.corrected, predicted);
-                             return true;
-                           },
-                           J_a) &&
-        noise_.jacobian<6>(pixels_b,
-                           [&](const cross_light::SegmentPose& p, Vec6& z) {
-                             z = pair_rows(a.pose, p, a.corrected, predicted);
-                             return true;
-                           },
-                           J_b) &&
-        noise_.jacobian<3>(a.pixels,
-                           [&](const cross_light::SegmentPose& p, Vec3& z) {
-                             z = absolute_rows(p.R_oc, p.height, a.corrected);
-                             return true;
-                           },
-                           C_a);
-    if (!ok) {
+    FloorLine line;
+    FrameVector pred_a, pred_b;
+    Eigen::Matrix<double, kFramePixels, 6> H_a, H_b;
+    Eigen::Matrix<double, 2 * kFramePixels, kLineDim> J;
+    Eigen::Matrix<double, kFramePixels, kLineDim> J_a, J_b;
+    if (!pixels_.line_from_pixels(a.state, a.pixels, line) || !pixels_.predict(a.state, line, pred_a) ||
+        !pixels_.predict(predicted, line, pred_b) || !pixels_.jacobian_state(a.state, line, H_a) ||
+        !pixels_.jacobian_state(predicted, line, H_b) || !pixels_.jacobian_line(a.state, line, J_a) ||
+        !pixels_.jacobian_line(predicted, line, J_b)) {
       anchor_.valid = false;
-      *reason = "noise_model_failed";
+      pending_ = Anchor{};
+      *reason = "prediction_failed";
       return false;
     }
-    Vec6 z = pair_rows(a.pose, pose_b, a.corrected, predicted);
-    Eigen::Matrix<double, 6, 6> R = var_px * (J_a * J_a.transpose() + J_b * J_b.transpose());
-
-    const Mat3 C_wb_b = predicted.C_bw.transpose();
-    const Mat3 C_wb_a = a.corrected.C_bw.transpose();
-    const Vec3 dp_w = predicted.p_w - a.corrected.p_w;
-    out.H.block<3, 3>(0, err::kAtt) = 0.5 * C_wb_b;
-    out.H.block<2, 3>(3, err::kPos) = C_wb_a.topRows<2>();
-    out.H(5, err::kPos + 2) = 1.0;
-    Eigen::Matrix<double, 6, kCloneDim> H_clone = Eigen::Matrix<double, 6, kCloneDim>::Zero();
-    H_clone.block<3, 3>(0, 0) = -0.5 * C_wb_b;
-    H_clone.block<2, 3>(3, 0) = (C_wb_a * skew(dp_w)).topRows<2>();  // attitude error at a tilts T^INS
-    H_clone.block<2, 3>(3, 3) = -C_wb_a.topRows<2>();
-
-    if (decorrelate_) {
-      // Frame a's noise w_a = C_a n_a was used in a's update; remove its projection from the pair rows.
-      const Eigen::Matrix<double, 6, 3> cov_ba = var_px * J_a * C_a.transpose();
-      const Mat3 R_a = var_px * C_a * C_a.transpose();
-      const Eigen::LDLT<Mat3> ldlt(R_a);
-      const Eigen::Matrix<double, 6, 3> G = ldlt.solve(cov_ba.transpose()).transpose();
-      Eigen::Matrix<double, 3, kCloneDim> H_a = Eigen::Matrix<double, 3, kCloneDim>::Zero();
-      H_a(0, 1) = -1.0;
-      H_a(1, 0) = 1.0;
-      H_a(2, 5) = 1.0;
-      z -= G * absolute_rows(a.pose.R_oc, a.pose.height, a.corrected);
-      H_clone -= G * H_a;
-      R -= G * cov_ba.transpose();
-      R = 0.5 * (R + R.transpose());
-    }
-    condition_covariance<6>(R, r_inflation_, r_floor_);
-    out.dim = 6;
-    out.z.head<6>() = z;
-    out.R = R;
+    J << J_a, J_b;
+    Eigen::Matrix<double, 2 * kFramePixels, 1> z16;
+    z16 << pred_a - a.pixels, pred_b - px_b;
+    const Eigen::Matrix<double, 2 * kFramePixels, kPairRows> N = left_null_space<2 * kFramePixels, kLineDim>(J);
+    const auto N_a = N.topRows<kFramePixels>();
+    const auto N_b = N.bottomRows<kFramePixels>();
+    out.dim = kPairRows;
+    out.z.head<kPairRows>() = N.transpose() * z16;
+    const Eigen::Matrix<double, kPairRows, 6> H_now = N_b.transpose() * H_b;
+    out.H.block<kPairRows, 3>(0, err::kAtt) = H_now.leftCols<3>();
+    out.H.block<kPairRows, 3>(0, err::kPos) = H_now.rightCols<3>();
     out.uses_clone = true;
-    out.H_clone = H_clone;
+    out.H_clone.topRows<kPairRows>() = N_a.transpose() * H_a;
+    out.R.diagonal().head<kPairRows>().setConstant(pixels_.pixel_variance());
     out.clone_after_update = false;  // disjoint pairs: b's noise must not enter another update
     anchor_.valid = false;
+    pending_ = Anchor{};
     last_kind_ = Kind::kPair;
     *reason = "";
     return true;
   }
 
-  // First frame of a pair: absolute tilt and height, and clone [phi, dP] for the pair's second frame.
-  Eigen::Matrix<double, 3, kPixelDim> C_b;
-  if (!noise_.jacobian<3>(pixels_b,
-                          [&](const cross_light::SegmentPose& p, Vec3& z) {
-                            z = absolute_rows(p.R_oc, p.height, predicted);
-                            return true;
-                          },
-                          C_b)) {
+  if (anchor_.valid) {
+    // The open frame a did not pair: its own rows against the clone, then this frame opens the next pair.
+    if (!single_rows(out)) {
+      anchor_.valid = false;
+      out = Linearization{};
+      out.clone_after_update = true;
+      last_kind_ = Kind::kCloneOnly;
+      *reason = "";
+      return true;
+    }
+    out.clone_after_update = true;
     anchor_.valid = false;
-    *reason = "noise_model_failed";
-    return false;
+    last_kind_ = Kind::kSingle;
+    *reason = "";
+    return true;
   }
-  out.dim = 3;
-  out.z.head<3>() = absolute_rows(m->R_oc, m->height, predicted);
-  Mat3 R_abs = var_px * C_b * C_b.transpose();
-  condition_covariance<3>(R_abs, r_inflation_, r_floor_);
-  out.R.topLeftCorner<3, 3>() = R_abs;
-  out.H(0, err::kAtt + 1) = -1.0;
-  out.H(1, err::kAtt) = 1.0;
-  out.H(2, err::kPos + 2) = 1.0;
+  out.dim = 0;  // a clone request only
   out.clone_after_update = true;
-  anchor_.valid = false;
-  pending_.valid = true;
-  pending_.t = m->t;
-  pending_.segment = m->segment;
-  pending_.pose = pose_b;
-  pending_.pixels = pixels_b;
-  last_kind_ = Kind::kAnchor;
+  last_kind_ = Kind::kCloneOnly;
   *reason = "";
   return true;
 }
@@ -180,12 +127,15 @@ void RelativePoseCloneModel::on_corrected(const Sample& sample, const NavState& 
                                           const UpdateResult& result) {
   (void)sample;
   (void)result;  // accepted or gated, the filter cloned after the update: the clone is this corrected state
-  if (last_kind_ == Kind::kAnchor && pending_.valid) {
+  switch (last_kind_) {
+    case Kind::kCloneOnly: ++clone_only_; break;
+    case Kind::kSingle: ++single_; break;
+    case Kind::kPair: ++pairs_; break;
+    case Kind::kNone: break;
+  }
+  if (pending_.valid) {
     anchor_ = pending_;
-    anchor_.corrected = corrected;
-    ++anchors_;
-  } else if (last_kind_ == Kind::kPair) {
-    ++pairs_;
+    anchor_.state = corrected;
   }
   pending_ = Anchor{};
   last_kind_ = Kind::kNone;
@@ -193,8 +143,9 @@ void RelativePoseCloneModel::on_corrected(const Sample& sample, const NavState& 
 
 void RelativePoseCloneModel::stop() {
   if (reporter_ == nullptr) return;
-  reporter_->count("pair_first_frames", anchors_);
   reporter_->count("pair_updates", pairs_);
+  reporter_->count("pair_first_frames", clone_only_ + single_);
+  reporter_->count("unpaired_frame_updates", single_);
 }
 
 }  // namespace slvnav::slv_models

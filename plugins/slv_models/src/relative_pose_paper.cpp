@@ -79,7 +79,7 @@ bool RelativePosePaperModel::linearize(const Sample& sample, const NavState& pre
   out = Linearization{};
   out.dim = 6;
   out.z.head<3>() = z_r;
-  out.z.tail<3>() = z_t;
+  out.z.segment<3>(3) = z_t;
   out.R = R_;
   out.H.block<3, 3>(0, err::kAtt) = frame_fix_ ? Mat3(0.5 * C_wb_k) : Mat3(0.5 * Mat3::Identity());
   out.H.block<3, 3>(3, err::kPos) = C_wb_prev;

@@ -23,8 +23,9 @@ inline constexpr int kAccelMarkov = 15;  ///< nabla: first-order Markov accelero
 
 /// Size of the part of the error state a measurement model may ask the filter to clone: [phi, dP] (math.md §5.4 a).
 inline constexpr int kCloneDim = 6;
-/// Largest measurement dimension a filter must accept in one update.
-inline constexpr int kMaxMeasDim = 6;
+/// Largest measurement dimension a filter must accept in one update: the pixel rows of two cross-light frames
+/// (relative_pose_clone: 16 pixels less the 3 floor-segment unknowns projected out = 13).
+inline constexpr int kMaxMeasDim = 16;
 
 using ErrorVector = Eigen::Matrix<double, kErrorDim, 1>;
 using ErrorMatrix = Eigen::Matrix<double, kErrorDim, kErrorDim>;

@@ -87,6 +87,11 @@ struct SlvMeasurement {
   Mat3 R_rel_b = Mat3::Identity();  ///< R^b_{k,k-1} = C_wb(k) C_bw(k-1), math.md §2.8
   Vec3 d_b = Vec3::Zero();          ///< body displacement from k-1 to k in b(k-1), m (corrected eq 19)
   double height_prev = 0.0;         ///< SLV height at k-1, m
+  /// The features this frame was solved from (the solver copies its input): pixel-space measurement models
+  /// (floor_pattern_pose, relative_pose_clone) use the pixels themselves, whose noise is known, rather than the
+  /// pose, whose noise is a strongly nonlinear function of it at large heights (math.md §10.9).
+  bool has_observation = false;
+  CrossLightObservation observation;
 };
 
 /// A generic vector measurement of up to 6 components with its noise covariance, for third-party sensors that

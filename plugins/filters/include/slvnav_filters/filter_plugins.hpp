@@ -2,7 +2,8 @@
 //
 //   kalman_filter              fixed U = r_scale * R (beta = 0 on every channel)
 //   sage_husa_filter           eq 44 with one forgetting factor beta for all channels
-//   adaptive_sage_husa_filter  eq 44 with the forgetting-factor matrix diag(beta_1..beta_6) (eq 45, 6 entries)
+//   adaptive_sage_husa_filter  eq 44 with the forgetting-factor matrix diag(beta_1..beta_6) (eq 45, 6 entries; the
+//                              rows of a longer measurement, e.g. pixel rows, past the sixth take beta_6)
 //
 // The engine calls configure() once, start(), initialize(P0) with the propagator's P0, then predict()/update() in
 // time order from one thread, and stop(). stop() adds the run's counters to the node's summary.json entry.
@@ -29,9 +30,9 @@ namespace slvnav::filters {
       ParamSpec{"u_max_factor", ParamType::kReal, "", "10000", 1e-12, 1e16, 0, nullptr,                          \
                 "ceiling of each adapted U_ii as a multiple of the nominal r_scale*R_ii; set from the sensor's noise"}, \
       ParamSpec{"noise_floor_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr,  \
-                "absolute std floor per channel in the model's units (0 = unused); floor = max(factor, sigma^2)"}, \
+                "absolute std floor per row in the model's units (0 = unused; rows past the sixth: the sixth's)"}, \
       ParamSpec{"noise_ceiling_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr, \
-                "absolute std ceiling per channel in the model's units (0 = unused); ceiling = max(factor, sigma^2)"}, \
+                "absolute std ceiling per row in the model's units (0 = unused; rows past the sixth: the sixth's)"}, \
       ParamSpec{"r_scale", ParamType::kReal, "", "1", 1e-12, 1e12, 0, nullptr,                                   \
                 "multiplies the model's nominal R (variance) to give U0"}
 
@@ -43,7 +44,7 @@ inline constexpr ParamSpec kSageHusaFilterParams[] = {
 inline constexpr ParamSpec kAdaptiveSageHusaFilterParams[] = {
     SLVNAV_FILTER_COMMON_PARAMS,
     ParamSpec{"beta", ParamType::kRealVector, "", "[0.1, 0.1, 0.1, 0, 0, 0.1]", 0.0, 1.0, 6, nullptr,
-              "forgetting factors per channel (rot x, rot y, rot z, trans x, trans y, trans z), eq 45"}};
+              "forgetting factor per row, eq 45 (rot x, y, z, trans x, y, z); rows past the sixth take the sixth's"}};
 
 #undef SLVNAV_FILTER_COMMON_PARAMS
 

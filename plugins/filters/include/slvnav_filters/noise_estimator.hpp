@@ -1,7 +1,7 @@
 // slvnav filters: the Sage-Husa measurement-noise estimators (paper eq 44; math.md §6, §10.1, §10.7).
 //
 // Called by ErrorStateFilter::update() once per epoch that has a measurement, before the gain is formed (eq 43
-// order). All matrices are the leading dim x dim block of 6 x 6 fixed-size storage, in the measurement model's
+// order). All matrices are the leading dim x dim block of kMaxMeasDim-square fixed-size storage, in the model's
 // channel units (e.g. rad of half-angle and m for relative_pose_paper). Nothing here allocates.
 #pragma once
 
@@ -11,8 +11,8 @@
 
 namespace slvnav::filters {
 
-using MeasVector = Linearization::Vector;  ///< 6 x 1, rows beyond dim unused
-using MeasMatrix = Linearization::Matrix;  ///< 6 x 6, rows/cols beyond dim unused
+using MeasVector = Linearization::Vector;  ///< kMaxMeasDim x 1, rows beyond dim unused
+using MeasMatrix = Linearization::Matrix;  ///< kMaxMeasDim square, rows/cols beyond dim unused
 using ChannelArray = std::array<double, kMaxMeasDim>;
 
 /// How U is adapted (parameter `estimator`).

@@ -12,17 +12,19 @@
 //   heading: the SLV tilt error times the range would move it by a cell at 10 m, an INS heading error of 20 deg
 //   too) (grid: rounded to the spacing; segments:
 //   scored by position distance + 1 m/rad x angle). trust_id: the id's family/line/node and the solver's X_o sign.
-// Measurement (6 channels, world frame, z = predicted - measured):
-//   C_bw_meas = C_ow R_O^C^T C_bc, p_meas = node_w - C_ow R_O^C^T T_O^C - C_bw_meas l^b,
-//   z = [Log(C_bw_pred C_bw_meas^T); p_pred - p_meas] ~ [phi; dP],   H = [I 0 0; 0 0 I] (phi, dP columns).
-// R = J (sigma_px^2 I_8) J^T, J the pixel Jacobian of z through the solver (pixel_noise.hpp), conditioned by
-// condition_covariance (correlation eigenvalues floored at r_floor, then the diagonal times 1 + r_inflation;
-// math.md §10.9). association_hold (grid): from the start, 4 rows (phi; dP U) until the frames' wrapped node
-// offsets average to the INS error modulo the cell within 0.05 cell; the committing frame's horizontal rows are that
-// averaged error. A wrong association (a one-cell jump) shows as a ~1 cell innovation and is
-// rejected by the filter's gate; on_corrected() counts it.
+// Measurement (8 pixel rows, z = predicted - measured): the frame's four feature pixels predicted from the INS
+//   state and the associated floor line and node (pixel_measurement.hpp), minus the observed pixels;
+//   H = d pixels / d [phi, dP] at the prediction, R = sigma_px^2 I_8 (sigma_px^2 = a^2/3). The pose the solver
+//   made of the same pixels serves only the association: its noise is a strongly nonlinear function of the pixels
+//   at 10 m (math.md §10.9), which no first-order R describes. association_hold (grid): from the start, the rows
+//   with the horizontal position projected out to first order (6 rows: attitude and height) until the frames'
+//   wrapped node offsets average to the INS error modulo the cell within 0.05 cell; the committing frame is
+//   associated with the node that averaged error points to, and from then on nearest-node. A wrong association (a
+//   one-cell jump) shows as an innovation of tens of pixels and is rejected by the filter's gate; on_corrected()
+//   counts it.
 #pragma once
 
+#include <slvnav_slv_models/pixel_measurement.hpp>
 #include <slvnav_slv_models/pixel_noise.hpp>
 
 #include <slvnav_cross_light/sensor.hpp>
@@ -41,11 +43,7 @@ inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
     {"segments", ParamType::kRealVector, "m", "[0, 0, 1, 0]", kNoMin, kNoMax, 0, nullptr,
      "pattern = segments: groups of 4 [x1, y1, x2, y2] in world ENU; (x1, y1) is the node O_o"},
     {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
-     "half-width a of the uniform pixel noise the R is derived from (variance a^2/3 per coordinate)"},
-    {"r_inflation", ParamType::kReal, "", "0", 0, 100, 0, nullptr,
-     "R_ii *= 1 + r_inflation after the r_floor conditioning (math.md 10.9)"},
-    {"r_floor", ParamType::kReal, "", "0.03", 0, 1, 0, nullptr,
-     "eigenvalue floor of the first-order R's correlation matrix (applied before r_inflation; 0: none)"},
+     "half-width a of the uniform pixel noise: R = (a^2/3) I on the 8 pixel rows"},
     {"association_hold", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
      "grid: from the start, hold the horizontal rows until the cell offset is averaged over frames (see README)"},
     {"use_family", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
@@ -66,8 +64,10 @@ class FloorPatternPoseModel final : public MeasurementModel {
  public:
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
-  /// False with reason "wrong_sample", "no_segment" (invalid id), "no_association" (segments: none, or trust_id
-  /// with an id outside the pattern) or "noise_model_failed" (the frame could not be re-rendered or re-solved).
+  /// False with reason "wrong_sample", "no_pixels" (the measurement does not carry its observation), "no_segment"
+  /// (invalid id), "no_association" (segments: none, or trust_id with an id outside the pattern) or
+  /// "prediction_failed" (the associated line cannot be seen from the predicted state, or the frame could not be
+  /// re-solved for the hold's node offset).
   bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
   /// Counts association_gated (the filter's gate rejected the frame), association_differs_from_id (the chosen
   /// node/direction differs from the SegmentId, e.g. the simulator's truth) and its accepted/rejected split.
@@ -78,12 +78,13 @@ class FloorPatternPoseModel final : public MeasurementModel {
   bool associate(const SlvMeasurement& m, const NavState& predicted, Association& out) const;
   /// The association the SegmentId names (grid / segment index, X_o = the pattern's positive direction).
   bool association_of_id(const SegmentId& id, Association& out) const;
-  /// The residual z (6) of a segment-frame pose against a predicted state for a fixed association.
-  Eigen::Matrix<double, 6, 1> residual(const Mat3& R_oc, const Vec3& T_oc, const Association& a,
-                                       const NavState& predicted) const;
+  /// The floor line (through its node) of an association, as the pixel model takes it.
+  static FloorLine line_of(const Association& a);
 
   /// The continuous node position a frame predicts from the INS tilt and the SLV heading (grid association).
   Vec3 predicted_node(const Mat3& R_oc, const Vec3& T_oc, const Mat3& C_ow, const NavState& predicted) const;
+  /// The frame's SLV heading minus the predicted heading, rad in (-pi, pi].
+  double slv_heading_offset(const Mat3& R_oc, const Mat3& C_ow, const NavState& predicted) const;
 
   struct Counters {
     std::int64_t gated = 0, differs_from_id = 0, differs_rejected = 0, differs_accepted = 0;
@@ -94,9 +95,8 @@ class FloorPatternPoseModel final : public MeasurementModel {
  private:
   cross_light::SensorConfig sensor_;
   cross_light::FloorPattern pattern_;
-  PixelNoise noise_;
-  double r_inflation_ = 0.0;
-  double r_floor_ = 0.03;
+  PixelMeasurement pixels_;
+  PixelNoise noise_;  ///< the node offset's scatter for the association hold (through the solver)
   bool use_family_ = true;
   bool trust_id_ = false;
   bool hold_ = true;

@@ -1,12 +1,13 @@
-// slvnav slv_models: first-order propagation of the cross-light pixel noise (math.md §2.9, §10.9) through the
-// solver of plugins/cross_light (eqs 1-17), for the measurement models whose R comes from the sensor
-// (relative_pose_clone, floor_pattern_pose).
+// slvnav slv_models: first-order propagation of the cross-light pixel noise (math.md §2.9) through the solver of
+// plugins/cross_light (eqs 1-17), for quantities derived from a frame's solved pose: floor_pattern_pose's
+// association hold weighs each frame's predicted node offset by its scatter. (The measurement rows themselves are
+// in pixel space, pixel_measurement.hpp: a first-order covariance of the pose is nearly singular at 10 m and misses
+// the scatter there, math.md §10.9.)
 //
 // Who calls what: a model calls configure() once with the sensor the solver used, then per frame pixels_of() with
-// the frame's solved segment-frame pose (R_O^C, T_O^C from its SlvMeasurement; the pixels are not on the slv
-// channel), and jacobian() with a function of the re-solved SegmentPose (its residual). The covariance of that
-// residual is then J (sigma_px^2 I_8) J^T, sigma_px^2 = a^2 / 3 for pixel noise uniform in [-a, a] (1/12 px^2 for
-// a = 0.5 px).
+// the frame's solved segment-frame pose (R_O^C, T_O^C from its SlvMeasurement), and jacobian() with a function of
+// the re-solved SegmentPose. The covariance of that function is then J (sigma_px^2 I_8) J^T, sigma_px^2 = a^2 / 3
+// for pixel noise uniform in [-a, a] (1/12 px^2 for a = 0.5 px).
 //
 // Frames: camera c (x right, y down, z optical axis), segment frame o (X_o along the segment, Z_o down into the
 // floor, origin at the node). Pixels in px, poses in m.
@@ -16,11 +17,6 @@
 #include <slvnav_cross_light/solver.hpp>
 
 #include <slvnav/status.hpp>
-
-#include <Eigen/Eigenvalues>
-
-#include <algorithm>
-#include <cmath>
 
 namespace slvnav::slv_models {
 
@@ -74,28 +70,5 @@ class PixelNoise {
   cross_light::ForwardModel forward_{cross_light::SensorConfig{}, cross_light::FloorPattern::grid(1.0)};
   double pixel_variance_ = 1.0 / 12.0;
 };
-
-/// Conditions a first-order R (math.md §10.9: nearly singular) in place, in the correlation space of its diagonal
-/// D: R = D^1/2 C D^1/2, the eigenvalues of C (unit-free, summing to N) are floored at `floor`, then the diagonal
-/// is multiplied by 1 + inflation. Only the nearly null directions of C change with the floor, and in proportion
-/// to each channel's own sigma, so the result does not depend on the mix of rad and m. Called by the models per
-/// frame; fixed-size, no allocation.
-template <int N>
-void condition_covariance(Eigen::Matrix<double, N, N>& R, double inflation, double floor) {
-  if (floor > 0.0) {
-    const Eigen::Matrix<double, N, 1> sigma = R.diagonal().cwiseMax(0.0).cwiseSqrt();
-    if ((sigma.array() > 0.0).all()) {
-      const Eigen::Matrix<double, N, 1> inv = sigma.cwiseInverse();
-      Eigen::Matrix<double, N, N> C = inv.asDiagonal() * R * inv.asDiagonal();
-      C = 0.5 * (C + C.transpose());
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(C);
-      const Eigen::Matrix<double, N, 1> lambda = eig.eigenvalues().cwiseMax(floor);
-      C = eig.eigenvectors() * lambda.asDiagonal() * eig.eigenvectors().transpose();
-      R = sigma.asDiagonal() * C * sigma.asDiagonal();
-      R = 0.5 * (R + R.transpose());
-    }
-  }
-  R.diagonal() *= 1.0 + inflation;
-}
 
 }  // namespace slvnav::slv_models

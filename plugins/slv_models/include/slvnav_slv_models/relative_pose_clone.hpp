@@ -1,28 +1,28 @@
-// slvnav slv_models: the relative SLV motion with stochastic cloning (math.md §5.4 a), with the frame noise handled
-// so that consecutive measurements are uncorrelated.
+// slvnav slv_models: the relative SLV measurement with stochastic cloning (math.md §5.4 a), in pixel space, with
+// each frame's noise in exactly one update so that successive updates are uncorrelated.
 //
-// Who calls what: the engine calls linearize() with an SlvMeasurement and the nominal state at its time, the
-// filter updates (and clones [phi, dP] when asked), then the engine calls on_corrected() with the corrected state,
-// which the model keeps for the pair's first frame.
+// Who calls what: the engine calls linearize() with an SlvMeasurement (which carries the pixels it was solved
+// from) and the nominal state at its time, the filter updates (and clones [phi, dP] when asked), then the engine
+// calls on_corrected() with the corrected state, which the model keeps as the state of the cloned epoch.
 //
-// Frames are used in disjoint pairs (a, b) of consecutive solver frames of one segment and node, so each frame's
-// pixel noise enters at most the two updates of its own pair (the MA(1) correlation of chained relative
-// measurements, math.md §2.9, never arises):
-//  * frame a (no pair open): 3 absolute rows, world frame, with clone_after_update:
-//      tilt: (C_bw_pred g_b)_xy, g_b = C_cb Z_o the measured floor normal (down) in body ~ (-phi_y, phi_x);
-//      height: p_pred_z - h_SLV ~ dP_z.
-//  * frame b (has_relative, t_prev = a, same SegmentId): 6 rows against the clone of a:
-//      z_r = 1/2 Log(R^SLV (R^INS)^T), R^INS = C_bw(b)^T C_bw(a)       ~ 1/2 C_wb(b) (phi_b - phi_a)   [body b]
-//      z_t = [C_wb(a) (p(b) - p(a)) - d_b]_xy                          ~ [C_wb(a)(dP_b - dP_a) + C_wb(a)[dp x] phi_a]_xy
-//      z_h = p_z(b) - h_SLV(b)                                          ~ dP_b,z (the absolute CO, math.md §5.4)
-//    (dp = p(b) - p(a), estimates). The noise of a enters both updates; with `decorrelate` the pair rows are
-//    replaced by z - G z_a, G = Cov(w_b, w_a) R_a^-1 (z_a = frame a's rows re-evaluated at a's corrected state,
-//    a measurement of the clone), which is uncorrelated with frame a's update: H_clone -= G H_a, R -= G Cov^T.
-// R: first-order pixel noise through the solver (pixel_noise.hpp), conditioned by condition_covariance (correlation
-// eigenvalues floored at r_floor, then the diagonal times 1 + r_inflation; math.md §10.9).
+// The model knows the floor is the plane z_w = 0 but not where the segment lies on it. Frames are used in disjoint
+// pairs (a, b) of consecutive frames of one segment and node:
+//  * frame a (no pair open): no rows; the filter clones [phi, dP] (dim 0 with clone_after_update).
+//  * frame b (has_relative, t_prev = a, same SegmentId): 13 rows against the clone of a. The 16 pixels of both
+//    frames are predicted (pixel_measurement.hpp) from a's state (the clone), b's predicted state and the common
+//    floor line l = (node x, node y, direction), estimated from a's pixels and state; z16 = predicted - observed,
+//    z16 ~ [H_a dx_a; H_b dx_b] + [J_a; J_b] dl + noise. The rows z = N^T z16, N the orthonormal left null space
+//    of [J_a; J_b] (16 x 3), do not depend on the line to first order (the null-space projection of the
+//    multi-state constraint Kalman filter, Mourikis and Roumeliotis, ICRA 2007), and R = sigma^2 I_13 exactly.
+//    They observe both frames' tilt and height against the floor, and the yaw and horizontal motion from a to b.
+//  * a frame that does not pair with the open frame a (another segment or node, a gap): a's 8 pixels with its own
+//    line projected out (5 rows, H on the clone only: a's tilt and height), and the frame opens the next pair
+//    (re-clone after the update).
+// Correlation: relative measurements chained frame to frame share a frame's noise (the MA(1) correlation of
+// math.md §2.9); disjoint pairs never do, so the filter's assumption of white measurement noise holds as it is.
 #pragma once
 
-#include <slvnav_slv_models/pixel_noise.hpp>
+#include <slvnav_slv_models/pixel_measurement.hpp>
 
 #include <slvnav_cross_light/sensor.hpp>
 
@@ -34,57 +34,46 @@ inline constexpr PortDecl kRelativePoseCloneInputs[] = {{"slv", SampleKind::kSlv
 
 inline constexpr ParamSpec kRelativePoseCloneOwnParams[] = {
     {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
-     "half-width a of the uniform pixel noise the R is derived from (variance a^2/3 per coordinate)"},
-    {"r_inflation", ParamType::kReal, "", "0", 0, 100, 0, nullptr,
-     "R_ii *= 1 + r_inflation after the r_floor conditioning (math.md 10.9)"},
-    {"r_floor", ParamType::kReal, "", "0.03", 0, 1, 0, nullptr,
-     "eigenvalue floor of the first-order R's correlation matrix (applied before r_inflation; 0: none)"},
-    {"decorrelate", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
-     "remove from the pair rows the part of frame a's noise already used in frame a's update"},
+     "half-width a of the uniform pixel noise: R = (a^2/3) I on the pixel rows"},
 };
 inline constexpr auto kRelativePoseCloneParams =
     cross_light::concat_params(cross_light::kSensorParams, kRelativePoseCloneOwnParams);
 
-using Vec6 = Eigen::Matrix<double, 6, 1>;
+inline constexpr int kPairRows = 2 * kFramePixels - kLineDim;  ///< 13
+inline constexpr int kSingleRows = kFramePixels - kLineDim;    ///< 5
 
 class RelativePoseCloneModel final : public MeasurementModel {
  public:
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
-  /// Always forms a measurement for a solved frame (3 absolute rows + clone, or the 6 pair rows); false only with
-  /// "wrong_sample" or "noise_model_failed".
+  /// Forms a clone request (dim 0), the 13 pair rows or the 5 rows of an unpaired frame; false with "wrong_sample",
+  /// "no_pixels" (the measurement does not carry its observation) or "prediction_failed" (the line cannot be
+  /// located from frame a's pixels, or a frame's features cannot be predicted from its state).
   bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
   void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
   void stop() override;
 
-  /// Frame a's absolute rows (tilt E, tilt N, height) for a segment pose and a state.
-  Vec3 absolute_rows(const Mat3& R_oc, double height, const NavState& x) const;
-  /// The pair rows for the poses of a and b, a's (corrected) state and b's predicted state.
-  Vec6 pair_rows(const cross_light::SegmentPose& pose_a, const cross_light::SegmentPose& pose_b,
-                 const NavState& x_a, const NavState& x_b) const;
-  /// True when the last linearize() formed the pair rows (used the clone).
-  bool last_was_pair() const { return last_kind_ == Kind::kPair; }
+  /// What the last linearize() formed.
+  enum class Kind { kNone, kCloneOnly, kPair, kSingle };
+  Kind last_kind() const { return last_kind_; }
 
  private:
-  enum class Kind { kNone, kAnchor, kPair };
   struct Anchor {
     bool valid = false;
     Timestamp t = 0;
     SegmentId segment;
-    cross_light::SegmentPose pose;
-    FramePixels pixels;
-    NavState corrected;
+    FrameVector pixels = FrameVector::Zero();
+    NavState state;  ///< the corrected state of the cloned epoch
   };
+  /// The rows of the open frame a alone (kSingleRows), H on the clone; false if a's features cannot be predicted.
+  bool single_rows(Linearization& out) const;
 
   cross_light::SensorConfig sensor_;
-  PixelNoise noise_;
-  double r_inflation_ = 0.0;
-  double r_floor_ = 0.03;
-  bool decorrelate_ = true;
+  PixelMeasurement pixels_;
   Anchor anchor_;
   Anchor pending_;
   Kind last_kind_ = Kind::kNone;
-  std::int64_t pairs_ = 0, anchors_ = 0;
+  std::int64_t pairs_ = 0, clone_only_ = 0, single_ = 0;
   Reporter* reporter_ = nullptr;
 };
 
