@@ -116,9 +116,10 @@ class MethodRun {
     return RunContext{node, derive_seed(plan_.seed, spec_.name + "/" + node), 0, plan_.config_dir, &reporter_};
   }
 
-  void start_plugin(Plugin& p, const Params& params, const std::string& label) {
+  void start_plugin(Plugin& p, const Params& params, const std::string& label, bool transitions_used = true) {
     check_status(label, "configure", plugin_call(label, "configure", [&] { return p.configure(params); }));
-    const RunContext ctx = context(label);
+    RunContext ctx = context(label);
+    ctx.transitions_used = transitions_used;
     check_status(label, "start", plugin_call(label, "start", [&] { return p.start(ctx); }));
     started_.push_back(&p);
   }
@@ -258,7 +259,8 @@ class MethodRun {
     if (i0 > 0) reporter_.count("imu_samples_before_initial_state", static_cast<std::int64_t>(i0));
 
     propagator_ = registry_.create_as<Propagator>(*spec_.propagator, spec_.name + " propagator");
-    start_plugin(*propagator_, spec_.propagator_params, spec_.name + " propagator");
+    // Without a filter nothing takes the error-state transition: the propagator may skip its Q_d.
+    start_plugin(*propagator_, spec_.propagator_params, spec_.name + " propagator", spec_.filter != nullptr);
     const NavState x0 = initial_state(std::get<ImuSample>(imu[i0]).t);
     check_status(spec_.name, "initialize", plugin_call(spec_.name, "initialize", [&] { return propagator_->initialize(x0); }));
     if (spec_.filter) {

@@ -31,11 +31,15 @@ std::vector<ImuSample> readings(int n, double dt) {
   return out;
 }
 
-InsErrorModel make(QdMethod method) {
+/// `transitions_used` = false: a method without a filter (RunContext::transitions_used), no Q_d accumulated.
+InsErrorModel make(QdMethod method, bool transitions_used = true) {
   InsConfig c;
   c.qd_method = method;
   InsErrorModel ins;
   if (!ins.configure(c).is_ok()) std::abort();
+  slvnav::RunContext ctx;
+  ctx.transitions_used = transitions_used;
+  if (!ins.start(ctx).is_ok()) std::abort();
   NavState x0;
   x0.v_w = Vec3(1.0, -0.5, 0.2);
   if (!ins.initialize(x0).is_ok()) std::abort();
@@ -45,14 +49,16 @@ InsErrorModel make(QdMethod method) {
 // A long stream so that timestamps keep increasing; the propagator is re-initialised when it runs out.
 constexpr int kStream = 1 << 16;
 
+// Arg 0: the Q_d method; arg 1: 1 = transitions used (a filter is attached), 0 = INS only.
 void BM_Propagate(benchmark::State& state) {
   const auto imu = readings(kStream, 0.02);
-  InsErrorModel ins = make(static_cast<QdMethod>(state.range(0)));
+  const bool used = state.range(1) != 0;
+  InsErrorModel ins = make(static_cast<QdMethod>(state.range(0)), used);
   std::size_t k = 0;
   for (auto _ : state) {
     if (k + 1 >= imu.size()) {
       state.PauseTiming();
-      ins = make(static_cast<QdMethod>(state.range(0)));
+      ins = make(static_cast<QdMethod>(state.range(0)), used);
       k = 0;
       state.ResumeTiming();
     }
@@ -61,7 +67,10 @@ void BM_Propagate(benchmark::State& state) {
     benchmark::DoNotOptimize(ins.state());
   }
 }
-BENCHMARK(BM_Propagate)->Arg(static_cast<int>(QdMethod::kVanLoan))->Arg(static_cast<int>(QdMethod::kPaper));
+BENCHMARK(BM_Propagate)
+    ->Args({static_cast<int>(QdMethod::kVanLoan), 1})
+    ->Args({static_cast<int>(QdMethod::kPaper), 1})
+    ->Args({static_cast<int>(QdMethod::kVanLoan), 0});
 
 // One filter interval at 50 Hz / 10 Hz: five propagate() calls and the take_transition() that ends it.
 void BM_FiveStepsAndTakeTransition(benchmark::State& state) {

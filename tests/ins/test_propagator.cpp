@@ -417,6 +417,27 @@ TEST(InsTransition, TakeResetsAndConsecutiveTakesCompose) {
   EXPECT_GT((t2.Phi - t1.Phi).cwiseAbs().maxCoeff(), 1e-3);
 }
 
+// A method without a filter (RunContext::transitions_used = false) skips the accumulation: the nominal state is
+// bit-for-bit the same, and nothing is accumulated.
+TEST(InsTransition, WithoutAFilterTheNominalStateIsUnchangedAndNothingAccumulates) {
+  const InsConfig c = noisy_config();
+  const NavState x0 = moving_state();
+  InsErrorModel with = make_ins(c, x0);
+  InsErrorModel without;
+  ASSERT_TRUE(without.configure(c).is_ok());
+  RunContext ctx;
+  ctx.transitions_used = false;
+  ASSERT_TRUE(without.start(ctx).is_ok());
+  ASSERT_TRUE(without.initialize(x0).is_ok());
+  run(with, manoeuvre_imu, 0.0, 0.02, 10);
+  run(without, manoeuvre_imu, 0.0, 0.02, 10);
+  EXPECT_EQ(with.state().C_bw, without.state().C_bw);
+  EXPECT_EQ(with.state().v_w, without.state().v_w);
+  EXPECT_EQ(with.state().p_w, without.state().p_w);
+  EXPECT_GT(with.peek_transition().Qd.norm(), 0.0);
+  EXPECT_EQ(without.peek_transition().Qd.norm(), 0.0);
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 // Closed-loop feedback
 

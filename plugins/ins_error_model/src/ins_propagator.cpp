@@ -128,6 +128,7 @@ Status InsErrorModel::configure(const InsConfig& config) {
 
 Status InsErrorModel::start(const RunContext& context) {
   reporter_ = context.reporter;
+  accumulate_ = context.transitions_used;
   return Status::ok();
 }
 
@@ -152,7 +153,7 @@ void InsErrorModel::propagate(const ImuSample& a, const ImuSample& b) {
   if (a.t != state_.t && reporter_ != nullptr) reporter_->count("imu_interval_start_mismatch");
   StepLinearization lin;
   strapdown_step(mech_, a, b, state_, lin);
-  accumulator_.add_step(lin, b.t);
+  if (accumulate_) accumulator_.add_step(lin, b.t);  // nearly all of the step: 2.4 us with it, 0.16 us without
   // The attitude update multiplies exact rotations, so only rounding drifts from SO(3); a periodic projection
   // keeps it at machine precision without paying for it every step.
   if (++steps_since_orthonormalize_ >= config_.orthonormalize_every) {

@@ -48,6 +48,9 @@ struct RunContext {
   Timestamp t_end = 0;
   std::string config_dir;      ///< folder of the YAML file (paths in Params are already resolved)
   Reporter* reporter = nullptr;  ///< never null when the engine calls start(); owned by the engine
+  /// Propagators only: false when nothing in this run calls take_transition() (a method without a filter), so the
+  /// error-state transition and its Q_d need not be accumulated.
+  bool transitions_used = true;
 };
 
 enum class Role : int { kSource = 0, kPropagator = 1, kFilter = 2, kMeasurementModel = 3 };
@@ -130,7 +133,7 @@ class SLVNAV_API Propagator : public Plugin {
   /// measurement's timestamp, b is linearly interpolated between the two real samples.
   virtual void propagate(const ImuSample& a, const ImuSample& b) = 0;
   /// The error-state transition accumulated since the previous call (or initialize()); resets the accumulation.
-  /// Called by the engine just before each filter time update.
+  /// Called by the engine just before each filter time update, never when start() had transitions_used = false.
   virtual ErrorTransition take_transition() = 0;
   /// The current nominal state.
   virtual const NavState& state() const = 0;

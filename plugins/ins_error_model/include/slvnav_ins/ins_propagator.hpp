@@ -68,6 +68,7 @@ class InsErrorModel final : public Propagator {
   NavState state_;
   Reporter* reporter_ = nullptr;
   int steps_since_orthonormalize_ = 0;
+  bool accumulate_ = true;  ///< RunContext::transitions_used: skip the error-state accumulation when nobody takes it
 };
 
 }  // namespace slvnav::ins
