@@ -2,7 +2,11 @@
 # truth -> cross_light_renderer (640x480 camera images at 10 Hz) -> cross_light_detector (Canny + Hough, laser
 # cross, largest-triangle segment, image-tracked identity) -> cross_light_solver -> the Sage-Husa filter with
 # beta = 0.1 (method beta_0_1 of compare.yaml, copied). beta_0_1_geometric is the same method on the geometric
-# simulator of compare.yaml (pixel noise U(-0.5, 0.5) px, pattern identities), for comparison.
+# simulator of compare.yaml (pixel noise U(-0.5, 0.5) px, pattern identities), for comparison. kf_floor_images and
+# kf_clone_images are the consistent pixel-space models (plugins/slv_models) on the detector's features, with R from
+# +-0.5 px: conservative, as the detector is more precise on these renders (their mean NIS is ~0.14 on 8 rows, and
+# fitting R to that scatter, a = 0.07 px, makes them overconfident, NEES position ~6: the detector's errors are
+# correlated between features, not white per pixel).
 #
 #   slvnav compare config/paper/images.yaml --out /tmp/images
 schema_version: 1
@@ -83,3 +87,21 @@ methods:
     aiding:
       - channel: slv
         model: {type: relative_pose_paper}
+
+  kf_floor_images:
+    propagator:
+      type: ins_error_model
+      params:
+        <<: *earth
+    imu: imu
+    initial_state: *initial_error
+    filter: {type: kalman_filter}
+    aiding:
+      - channel: slv_images
+        model: {type: floor_pattern_pose, params: {<<: *sensor, pattern: grid, grid_spacing_m: 1, pixel_noise_px: 0.5}}
+
+  kf_clone_images:
+    inherits: kf_floor_images
+    aiding:
+      - channel: slv_images
+        model: {type: relative_pose_clone, params: {<<: *sensor, pixel_noise_px: 0.5}}
