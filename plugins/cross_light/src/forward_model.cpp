@@ -80,6 +80,14 @@ Status FloorPattern::make_segments(const std::vector<double>& xyxy, FloorPattern
   return Status::ok();
 }
 
+Status floor_pattern_from_params(const Params& params, FloorPattern& out) {
+  if (params.text("pattern") == "segments") return FloorPattern::make_segments(params.reals("segments"), out);
+  const double s = params.real("grid_spacing");
+  if (!(s > 0.0) || !std::isfinite(s)) return Status::error("grid_spacing_m: must be > 0 (an empty pattern)");
+  out = FloorPattern::grid(s);
+  return Status::ok();
+}
+
 struct ForwardModel::Cross {
   Vec3 P0_w;
   Vec2 e[2];          // floor directions of the s1 and s2 laser lines

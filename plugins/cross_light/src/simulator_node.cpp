@@ -13,14 +13,7 @@ Status CrossLightSimulatorNode::configure(const Params& params) {
   if (Status st = build_sensor(settings, sensor); !st) return st;
 
   FloorPattern pattern;
-  if (params.text("pattern") == "segments") {
-    if (Status st = FloorPattern::make_segments(params.reals("segments"), pattern); !st) return st;
-  } else {
-    const double s = params.real("grid_spacing");
-    if (!(s > 0.0) || !std::isfinite(s)) return Status::error("grid_spacing_m: must be > 0 (an empty pattern)");
-    pattern = FloorPattern::grid(s);
-  }
-
+  if (Status st = floor_pattern_from_params(params, pattern); !st) return st;
   if (Status st = clock_.configure(params); !st) return st;
   pixel_noise_ = params.real("pixel_noise");
   if (!(pixel_noise_ >= 0.0) || !std::isfinite(pixel_noise_)) {

@@ -13,14 +13,7 @@ Status CrossLightRendererNode::configure(const Params& params) {
   if (Status st = cross_light::build_sensor(settings, sensor); !st) return st;
 
   cross_light::FloorPattern pattern;
-  if (params.text("pattern") == "segments") {
-    if (Status st = cross_light::FloorPattern::make_segments(params.reals("segments"), pattern); !st) return st;
-  } else {
-    const double s = params.real("grid_spacing");
-    if (!(s > 0.0) || !std::isfinite(s)) return Status::error("grid_spacing_m: must be > 0 (an empty pattern)");
-    pattern = cross_light::FloorPattern::grid(s);
-  }
-
+  if (Status st = cross_light::floor_pattern_from_params(params, pattern); !st) return st;
   if (Status st = clock_.configure(params); !st) return st;
 
   RenderStyle style;

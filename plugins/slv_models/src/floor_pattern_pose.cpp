@@ -23,13 +23,7 @@ Status FloorPatternPoseModel::configure(const Params& params) {
   cross_light::SensorSettings settings;
   if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
   if (Status st = cross_light::build_sensor(settings, sensor_); !st) return st;
-  if (params.text("pattern") == "segments") {
-    if (Status st = cross_light::FloorPattern::make_segments(params.reals("segments"), pattern_); !st) return st;
-  } else {
-    const double s = params.real("grid_spacing");
-    if (!(s > 0.0) || !std::isfinite(s)) return Status::error("grid_spacing_m: must be > 0");
-    pattern_ = cross_light::FloorPattern::grid(s);
-  }
+  if (Status st = cross_light::floor_pattern_from_params(params, pattern_); !st) return st;
   if (Status st = pixels_.configure(sensor_, params.real("pixel_noise")); !st) return st;
   if (Status st = noise_.configure(sensor_, params.real("pixel_noise")); !st) return st;
   use_family_ = params.boolean("use_family");

@@ -19,6 +19,15 @@
 
 namespace slvnav::cross_light {
 
+/// The clock's parameters, shared by cross_light_simulator and cross_light_renderer; configure() reads them.
+inline constexpr ParamSpec kExposureClockParams[] = {
+    {"rate", ParamType::kReal, "hz", "10", 1e-3, 1e4, 0, nullptr, "nominal frame rate; frames at t = n / rate"},
+    {"timestamp_jitter", ParamType::kReal, "s", "0.005", 0, kNoMax, 0, nullptr,
+     "exposure time jitter, uniform in [-j, j]; must be < 0.5 / rate"},
+    {"latency", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr,
+     "emitted timestamp = exposure time + latency (the engine, configured with the same latency, subtracts it)"},
+};
+
 class ExposureClock {
  public:
   /// Reads rate (Hz), timestamp_jitter (s) and latency (s) and checks them; errors name the YAML key.

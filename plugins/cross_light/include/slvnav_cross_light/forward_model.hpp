@@ -8,6 +8,8 @@
 
 #include <slvnav_cross_light/sensor.hpp>
 
+#include <slvnav/params.hpp>
+
 #include <vector>
 
 namespace slvnav::cross_light {
@@ -45,6 +47,19 @@ struct FloorPattern {
   /// From groups of four numbers [x1, y1, x2, y2] (m); empty or zero-length pieces are rejected by make_segments.
   static Status make_segments(const std::vector<double>& xyxy, FloorPattern& out);
 };
+
+/// The floor pattern's parameters, shared by every node that knows the floor (cross_light_simulator,
+/// cross_light_renderer, floor_pattern_pose); floor_pattern_from_params() reads them.
+inline constexpr ParamSpec kFloorPatternParams[] = {
+    {"pattern", ParamType::kChoice, "", "grid", 0, 0, 0, "grid|segments",
+     "floor pattern: the square grid of grid_spacing, or the list segments_m"},
+    {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, kNoMax, 0, nullptr,
+     "grid: lines x_w = i*s and y_w = j*s, nodes (i*s, j*s) are the segment origins"},
+    {"segments", ParamType::kRealVector, "m", "[0, 0, 1, 0]", kNoMin, kNoMax, 0, nullptr,
+     "pattern = segments: groups of 4 [x1, y1, x2, y2] in world ENU; (x1, y1) is the origin O_o, X_o runs to (x2, y2)"},
+};
+/// The pattern kFloorPatternParams describe; errors name the YAML key.
+Status floor_pattern_from_params(const Params& params, FloorPattern& out);
 
 inline constexpr std::int32_t kFamilyGridX = 0;     ///< grid lines x_w = const
 inline constexpr std::int32_t kFamilyGridY = 1;     ///< grid lines y_w = const

@@ -20,23 +20,13 @@
 namespace slvnav::cross_light {
 
 inline constexpr ParamSpec kSimulatorOwnParams[] = {
-    {"pattern", ParamType::kChoice, "", "grid", 0, 0, 0, "grid|segments",
-     "floor pattern: the square grid of grid_spacing, or the list segments_m"},
-    {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, kNoMax, 0, nullptr,
-     "grid: lines x_w = i*s and y_w = j*s, nodes (i*s, j*s) are the segment origins"},
-    {"segments", ParamType::kRealVector, "m", "[0, 0, 1, 0]", kNoMin, kNoMax, 0, nullptr,
-     "pattern = segments: groups of 4 [x1, y1, x2, y2] in world ENU; (x1, y1) is the origin O_o, X_o runs to (x2, y2)"},
-    {"rate", ParamType::kReal, "hz", "10", 1e-3, 1e4, 0, nullptr, "nominal frame rate; frames at t = n / rate"},
-    {"timestamp_jitter", ParamType::kReal, "s", "0.005", 0, kNoMax, 0, nullptr,
-     "exposure time jitter, uniform in [-j, j]; must be < 0.5 / rate"},
-    {"latency", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr,
-     "emitted timestamp = exposure time + latency (the engine, configured with the same latency, subtracts it)"},
     {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
      "uniform noise in [-a, a] on each coordinate of each of the four feature pixels"},
     {"keep_segment", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
      "keep the previous frame's segment and node while they pass the gates (longer relative chains)"},
 };
-inline constexpr auto kSimulatorParams = concat_params(kSensorParams, kSimulatorOwnParams);
+inline constexpr auto kSimulatorParams =
+    concat_params(kSensorParams, kFloorPatternParams, kExposureClockParams, kSimulatorOwnParams);
 inline constexpr PortDecl kSimulatorInputs[] = {{"truth", SampleKind::kPose}};
 inline constexpr PortDecl kSimulatorOutputs[] = {{"observations", SampleKind::kCrossLight}};
 

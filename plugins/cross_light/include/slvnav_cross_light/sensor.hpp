@@ -116,17 +116,22 @@ inline constexpr ParamSpec kSensorParams[] = {
      "largest angle between the optical axis and the floor normal (Z_o . z_c > cos of it)"},
 };
 
-/// A constant-size concatenation of two ParamSpec lists (a node's own parameters after the sensor's).
-template <std::size_t A, std::size_t B>
+/// A constant-size concatenation of ParamSpec lists (a node's parameters: the sensor's, then shared groups such as
+/// the floor pattern's or the exposure clock's, then its own).
+template <std::size_t N>
 struct ParamList {
-  ParamSpec items[A + B];
+  ParamSpec items[N];
 };
-template <std::size_t A, std::size_t B>
-constexpr ParamList<A, B> concat_params(const ParamSpec (&a)[A], const ParamSpec (&b)[B]) {
-  ParamList<A, B> list{};
-  for (std::size_t i = 0; i < A; ++i) list.items[i] = a[i];
-  for (std::size_t i = 0; i < B; ++i) list.items[A + i] = b[i];
-  return list;
+template <std::size_t N, std::size_t M>
+constexpr void append_params(ParamList<N>& out, std::size_t& k, const ParamSpec (&list)[M]) {
+  for (std::size_t i = 0; i < M; ++i) out.items[k++] = list[i];
+}
+template <std::size_t... Ns>
+constexpr ParamList<(Ns + ...)> concat_params(const ParamSpec (&... lists)[Ns]) {
+  ParamList<(Ns + ...)> out{};
+  std::size_t k = 0;
+  (append_params(out, k, lists), ...);
+  return out;
 }
 
 // ---- small camera helpers (inline: used per feature in the hot path) ----

@@ -20,15 +20,6 @@
 namespace slvnav::cross_light_image {
 
 inline constexpr ParamSpec kRendererOwnParams[] = {
-    {"pattern", ParamType::kChoice, "", "grid", 0, 0, 0, "grid|segments",
-     "floor pattern: the square grid of grid_spacing, or the list segments_m (as cross_light_simulator)"},
-    {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, kNoMax, 0, nullptr, "grid: lines x_w = i*s and y_w = j*s"},
-    {"segments", ParamType::kRealVector, "m", "[0, 0, 1, 0]", kNoMin, kNoMax, 0, nullptr,
-     "pattern = segments: groups of 4 [x1, y1, x2, y2] in world ENU"},
-    {"rate", ParamType::kReal, "hz", "10", 1e-3, 1e4, 0, nullptr, "nominal frame rate; frames at t = n / rate"},
-    {"timestamp_jitter", ParamType::kReal, "s", "0.005", 0, kNoMax, 0, nullptr,
-     "exposure time jitter, uniform in [-j, j]; must be < 0.5 / rate"},
-    {"latency", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr, "emitted timestamp = exposure time + latency"},
     {"floor_level", ParamType::kReal, "", "25", 0, 255, 0, nullptr, "grey level of the floor"},
     {"grid_level", ParamType::kReal, "", "110", 0, 255, 0, nullptr, "grey level of the pattern lines"},
     {"laser_level", ParamType::kReal, "", "235", 0, 255, 0, nullptr,
@@ -39,7 +30,8 @@ inline constexpr ParamSpec kRendererOwnParams[] = {
     {"noise_sigma", ParamType::kReal, "", "0", 0, 100, 0, nullptr,
      "Gaussian pixel noise sigma in grey levels (one draw per pixel); 0 = none"},
 };
-inline constexpr auto kRendererParams = cross_light::concat_params(cross_light::kSensorParams, kRendererOwnParams);
+inline constexpr auto kRendererParams = cross_light::concat_params(
+    cross_light::kSensorParams, cross_light::kFloorPatternParams, cross_light::kExposureClockParams, kRendererOwnParams);
 inline constexpr PortDecl kRendererInputs[] = {{"truth", SampleKind::kPose}};
 inline constexpr PortDecl kRendererOutputs[] = {{"images", SampleKind::kImage}};
 

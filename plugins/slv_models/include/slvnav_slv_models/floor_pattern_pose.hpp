@@ -36,12 +36,6 @@ namespace slvnav::slv_models {
 inline constexpr PortDecl kFloorPatternPoseInputs[] = {{"slv", SampleKind::kSlv}};
 
 inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
-    {"pattern", ParamType::kChoice, "", "grid", 0, 0, 0, "grid|segments",
-     "floor pattern, as cross_light_simulator: the square grid of grid_spacing, or the list segments_m"},
-    {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, kNoMax, 0, nullptr,
-     "grid: lines x_w = i*s and y_w = j*s, nodes (i*s, j*s)"},
-    {"segments", ParamType::kRealVector, "m", "[0, 0, 1, 0]", kNoMin, kNoMax, 0, nullptr,
-     "pattern = segments: groups of 4 [x1, y1, x2, y2] in world ENU; (x1, y1) is the node O_o"},
     {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
      "half-width a of the uniform pixel noise: R = (a^2/3) I on the 8 pixel rows"},
     {"association_hold", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
@@ -52,7 +46,7 @@ inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
      "take line, node and X_o sign from the SegmentId instead of the INS prediction"},
 };
 inline constexpr auto kFloorPatternPoseParams =
-    cross_light::concat_params(cross_light::kSensorParams, kFloorPatternPoseOwnParams);
+    cross_light::concat_params(cross_light::kSensorParams, cross_light::kFloorPatternParams, kFloorPatternPoseOwnParams);
 
 /// The pattern element a frame was associated with.
 struct Association {
