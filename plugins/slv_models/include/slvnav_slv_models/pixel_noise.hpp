@@ -13,6 +13,8 @@
 // floor, origin at the node). Pixels in px, poses in m.
 #pragma once
 
+#include <slvnav_slv_models/pixel_measurement.hpp>
+
 #include <slvnav_cross_light/forward_model.hpp>
 #include <slvnav_cross_light/solver.hpp>
 
@@ -25,8 +27,7 @@ struct FramePixels {
   Vec2 px[4] = {Vec2::Zero(), Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
   int x_sign = 1;  ///< the solver's X_o orientation for these pixels (+1: P2 -> P1)
 };
-inline constexpr int kPixelDim = 8;
-using PixelJacobianRow = Eigen::Matrix<double, 1, kPixelDim>;
+inline constexpr int kPixelDim = kFramePixels;  ///< the 8 pixel coordinates, in pixel_measurement.hpp's order
 
 class PixelNoise {
  public:
