@@ -1,6 +1,6 @@
 // floor_pattern_pose: association on the grid (90 deg / one-cell ambiguities from the INS), the pixel rows against
 // their first-order expansion and the pixel noise, a wrong cell association rejected by the filter gate and counted,
-// a 20 deg heading error corrected by the first frames, and the association hold.
+// a 20 deg heading error corrected by the first frames, the association hold, and a pattern of finite segments.
 #include <slvnav_slv_models/floor_pattern_pose.hpp>
 #include <slvnav_filters/error_state_filter.hpp>
 
@@ -79,6 +79,7 @@ TEST(FloorPatternPose, NoiseFreeFrameGivesZeroResidualAndTheIdsAssociation) {
       EXPECT_LT(lin.z.head<8>().norm(), 1e-8);  // px
     }
   }
+  std::printf("segments pattern: %d of 200 poses gave a frame\n", frames);
   EXPECT_GE(frames, 8);
 }
 
@@ -274,6 +275,73 @@ TEST(FloorPatternPose, AssociationHoldAveragesTheCellOffsetBeforeCommitting) {
   ASSERT_TRUE(model.linearize(Sample(m), truth, lin, &reason));
   EXPECT_EQ(lin.dim, 8);
   EXPECT_EQ(model.counters().held, held);
+}
+
+}  // namespace
+}  // namespace slvnav::slv_models
+
+namespace slvnav::slv_models {
+namespace {
+
+// Any pattern in YAML (pattern: segments): a non-square layout of finite segments. Frames rendered over it are
+// associated with the segment the simulator used (even from an INS 0.3 m and 5 deg off), and at the truth the 8
+// pixel rows vanish; from the INS error, they are its first-order expansion.
+TEST(FloorPatternPose, SegmentsPatternAssociatesAndPredictsThePixels) {
+  const std::vector<double> layout = {0.0, 0.0, 4.0, 0.0,  0.0, 0.0, 0.5, 3.5,  4.0, 0.0, 4.5, 3.0,
+                                      0.5, 3.5, 4.5, 3.0,  1.0, 1.5, 3.5, 2.0};
+  Params p = defaults(kFloorPatternPoseParams.items);
+  p.set("pattern", std::string("segments"));
+  p.set("segments", layout);
+  FloorPatternPoseModel model;
+  ASSERT_TRUE(model.configure(p).is_ok());
+  ASSERT_TRUE(model.start(RunContext{}).is_ok());
+  const cross_light::SensorConfig sensor = FrameRenderer::make_sensor();
+  cross_light::FloorPattern pattern;
+  ASSERT_TRUE(cross_light::FloorPattern::make_segments(layout, pattern).is_ok());
+  const cross_light::ForwardModel forward(sensor, pattern);
+  cross_light::CrossLightSolver solver(sensor);
+  int frames = 0;
+  for (int k = 0; k < 200; ++k) {  // positions spread over the layout (golden-ratio sequences), 2-3.5 m, any heading
+    {
+      auto frac = [k](double g) { return k * g - std::floor(k * g); };
+      const Vec3 position(-0.5 + 5.5 * frac(0.6180339887), -0.5 + 4.5 * frac(0.7548776662), 2.0 + 1.5 * frac(0.5698402910));
+      const double yaw = 360.0 * frac(0.4142135624);
+      const NavState truth = truth_at(yaw, position);
+      cross_light::FrameFeatures f;
+      const cross_light::FrameReason why =
+          forward.render(cross_light::camera_pose_from_body(sensor, truth.C_bw, truth.p_w), nullptr, f);
+      if (why != cross_light::FrameReason::kOk) continue;  // degenerate or no segment in view
+      CrossLightObservation obs;
+      obs.p0_px = f.p0;
+      obs.p1_px = f.p1;
+      obs.p2_px = f.p2;
+      obs.origin_px = f.o;
+      obs.segment = f.segment;
+      obs.x_sign = f.x_sign;
+      SlvMeasurement m;
+      solver.reset();
+      ASSERT_EQ(solver.process(obs, m), cross_light::SolveReason::kOk);
+      ++frames;
+      const NavState pred = with_error(truth, Vec3(0.002, -0.001, 5.0 * kDegToRad), Vec3(0.2, -0.22, 0.03));
+      Association a, id;
+      ASSERT_TRUE(model.associate(m, pred, a));
+      ASSERT_TRUE(model.association_of_id(m.segment, id));
+      EXPECT_LT((a.node_w - id.node_w).norm(), 1e-9) << "yaw " << yaw << " at " << position.transpose();
+      EXPECT_LT((a.C_ow - id.C_ow).norm(), 1e-9) << "yaw " << yaw << " at " << position.transpose();
+      Linearization lin;
+      const char* reason = "";
+      ASSERT_TRUE(model.linearize(Sample(m), truth, lin, &reason)) << reason;
+      ASSERT_EQ(lin.dim, 8);
+      EXPECT_LT(lin.z.head<8>().norm(), 1e-8);
+      const Eigen::Matrix<double, 6, 1> dx = (Eigen::Matrix<double, 6, 1>() << 0.001, -0.001, 0.002, 0.01, -0.01, 0.005).finished();
+      const NavState near = with_error(truth, dx.head<3>(), dx.tail<3>());
+      ASSERT_TRUE(model.linearize(Sample(m), near, lin, &reason)) << reason;
+      const Eigen::VectorXd Hdx = h_of(lin) * dx;
+      EXPECT_LT((lin.z.head<8>() - Hdx).norm(), 0.02 * Hdx.norm() + 1e-6);
+    }
+  }
+  std::printf("segments pattern: %d of 200 poses gave a frame\n", frames);
+  EXPECT_GE(frames, 20);
 }
 
 }  // namespace
