@@ -17,20 +17,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
-// Intersects lo <= t <= hi with alpha + beta t >= 0.
-void clip(double alpha, double beta, double& lo, double& hi) {
-  if (std::abs(beta) < 1e-15) {
-    if (alpha < 0.0) {
-      lo = 1.0;
-      hi = 0.0;
-    }
-    return;
-  }
-  const double t = -alpha / beta;
-  if (beta > 0.0) lo = std::max(lo, t);
-  else hi = std::min(hi, t);
-}
-
 Vec3 floor_point(const Vec2& xy) { return {xy.x(), xy.y(), 0.0}; }
 
 }  // namespace
@@ -125,14 +111,14 @@ bool ForwardModel::visible_interval(const CameraPose& pose, const Vec2& origin, 
   const double m = sensor_.gates.margin_px;
   lo = -kMaxRange;
   hi = kMaxRange;
-  clip(A.z() - kMinDepth, B.z(), lo, hi);
-  clip(k.fx * A.x() + (k.u0 - m) * A.z(), k.fx * B.x() + (k.u0 - m) * B.z(), lo, hi);
-  clip((k.width - 1 - m - k.u0) * A.z() - k.fx * A.x(), (k.width - 1 - m - k.u0) * B.z() - k.fx * B.x(), lo, hi);
-  clip(k.fy * A.y() + (k.v0 - m) * A.z(), k.fy * B.y() + (k.v0 - m) * B.z(), lo, hi);
-  clip((k.height - 1 - m - k.v0) * A.z() - k.fy * A.y(), (k.height - 1 - m - k.v0) * B.z() - k.fy * B.y(), lo,
+  clip_interval(A.z() - kMinDepth, B.z(), lo, hi);
+  clip_interval(k.fx * A.x() + (k.u0 - m) * A.z(), k.fx * B.x() + (k.u0 - m) * B.z(), lo, hi);
+  clip_interval((k.width - 1 - m - k.u0) * A.z() - k.fx * A.x(), (k.width - 1 - m - k.u0) * B.z() - k.fx * B.x(), lo, hi);
+  clip_interval(k.fy * A.y() + (k.v0 - m) * A.z(), k.fy * B.y() + (k.v0 - m) * B.z(), lo, hi);
+  clip_interval((k.height - 1 - m - k.v0) * A.z() - k.fy * A.y(), (k.height - 1 - m - k.v0) * B.z() - k.fy * B.y(), lo,
        hi);
   if (lit_only) {  // only the half of each light plane in front of the exit point is lit
-    clip((A - sensor_.exit_c).dot(sensor_.axis_c), B.dot(sensor_.axis_c), lo, hi);
+    clip_interval((A - sensor_.exit_c).dot(sensor_.axis_c), B.dot(sensor_.axis_c), lo, hi);
   }
   return lo <= hi;
 }

@@ -13,25 +13,12 @@ namespace slvnav::cross_light_image {
 namespace {
 
 using cross_light::CameraPose;
+using cross_light::clip_interval;
 using cross_light::FloorPattern;
 
 constexpr double kMinDepth = 1e-3;   // m: floor points closer to the camera plane are not drawn
 constexpr double kMaxRange = 500.0;  // m: bound of an infinite grid line (only reached with the horizon in view)
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// Intersects lo <= t <= hi with alpha + beta t >= 0.
-void clip(double alpha, double beta, double& lo, double& hi) {
-  if (std::abs(beta) < 1e-15) {
-    if (alpha < 0.0) {
-      lo = 1.0;
-      hi = 0.0;
-    }
-    return;
-  }
-  const double t = -alpha / beta;
-  if (beta > 0.0) lo = std::max(lo, t);
-  else hi = std::min(hi, t);
-}
 
 double clamp01(double x) { return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x); }
 
@@ -86,12 +73,12 @@ void Renderer::draw_floor_line(const CameraPose& pose, const Vec2& origin, const
   const cross_light::CameraIntrinsics& k = sensor_.camera;
   const double m = 0.5 * width + 2.0;  // draw a little beyond the border so the stripe's edge is complete
   double lo = std::max(t_min, -kMaxRange), hi = std::min(t_max, kMaxRange);
-  clip(A.z() - kMinDepth, B.z(), lo, hi);
-  clip(k.fx * A.x() + (k.u0 + m) * A.z(), k.fx * B.x() + (k.u0 + m) * B.z(), lo, hi);
-  clip((k.width - 1 + m - k.u0) * A.z() - k.fx * A.x(), (k.width - 1 + m - k.u0) * B.z() - k.fx * B.x(), lo, hi);
-  clip(k.fy * A.y() + (k.v0 + m) * A.z(), k.fy * B.y() + (k.v0 + m) * B.z(), lo, hi);
-  clip((k.height - 1 + m - k.v0) * A.z() - k.fy * A.y(), (k.height - 1 + m - k.v0) * B.z() - k.fy * B.y(), lo, hi);
-  if (lit_only) clip((A - sensor_.exit_c).dot(sensor_.axis_c), B.dot(sensor_.axis_c), lo, hi);
+  clip_interval(A.z() - kMinDepth, B.z(), lo, hi);
+  clip_interval(k.fx * A.x() + (k.u0 + m) * A.z(), k.fx * B.x() + (k.u0 + m) * B.z(), lo, hi);
+  clip_interval((k.width - 1 + m - k.u0) * A.z() - k.fx * A.x(), (k.width - 1 + m - k.u0) * B.z() - k.fx * B.x(), lo, hi);
+  clip_interval(k.fy * A.y() + (k.v0 + m) * A.z(), k.fy * B.y() + (k.v0 + m) * B.z(), lo, hi);
+  clip_interval((k.height - 1 + m - k.v0) * A.z() - k.fy * A.y(), (k.height - 1 + m - k.v0) * B.z() - k.fy * B.y(), lo, hi);
+  if (lit_only) clip_interval((A - sensor_.exit_c).dot(sensor_.axis_c), B.dot(sensor_.axis_c), lo, hi);
   if (!(lo < hi)) return;
   draw_stripe(cross_light::project(k, A + lo * B), cross_light::project(k, A + hi * B), width, level, pixels);
 }

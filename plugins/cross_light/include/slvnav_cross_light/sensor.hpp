@@ -13,6 +13,8 @@
 #include <slvnav/samples.hpp>
 #include <slvnav/status.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 
 namespace slvnav::cross_light {
@@ -144,6 +146,21 @@ inline Vec3 pixel_ray(const CameraIntrinsics& k, const Vec2& p) {
 /// Eq 1: the pixel of camera point P (P.z() must be > 0).
 inline Vec2 project(const CameraIntrinsics& k, const Vec3& P) {
   return {k.fx * P.x() / P.z() + k.u0, k.fy * P.y() / P.z() + k.v0};
+}
+
+/// Intersects the parameter interval lo <= t <= hi with the half-line alpha + beta t >= 0 (an empty result has
+/// lo > hi). Used to clip floor lines to the image, the camera's front and the projector's front.
+inline void clip_interval(double alpha, double beta, double& lo, double& hi) {
+  if (std::abs(beta) < 1e-15) {
+    if (alpha < 0.0) {
+      lo = 1.0;
+      hi = 0.0;
+    }
+    return;
+  }
+  const double t = -alpha / beta;
+  if (beta > 0.0) lo = std::max(lo, t);
+  else hi = std::min(hi, t);
 }
 
 /// True when p lies at least `margin` px inside [0, width-1] x [0, height-1].
