@@ -5,7 +5,9 @@
 #   slvnav compare config/paper/compare.yaml
 #
 # The scenario runs once; its streams are replayed bit-identically into every method. Every filtered method
-# inherits `ins_only` (same INS, same initial error) and changes only what the paper changes.
+# inherits `ins_only` (same INS, same initial error) and changes only what the paper changes. The methods are the
+# paper's as published (no innovation gate, eq 44 as printed, fixed R); our safeguarded variants of the same
+# filters run beside them in config/consistent/compare_all.yaml.
 # The Figure 5 sweep over beta is sweep_beta.yaml (it includes this file).
 schema_version: 1
 seed: 2019
@@ -23,11 +25,6 @@ definitions:   # shared through YAML anchors; the engine ignores this key
     projector_exit_m: [0.2, 0, 0]
     plane_1: [0.70710678, -0.70710678, 0, -0.14142136]
     plane_2: [0.70710678, 0.70710678, 0, -0.14142136]
-  # Ceiling of the adapted noise from the sensor's own noise, not from the paper's R (math.md §10.7): about 3x the
-  # worst relative-measurement sigma of this flight (heights up to 10 m, math.md §2.9 and §10.2): rotation
-  # half-angle ~0.12 rad, horizontal translation ~1.2 m (tilt sigma x range to the node x sqrt 2), height ~0.66 m.
-  # (rot x, rot y, rot z in rad; trans x, y, z in m.) The floor stays the filters' default, 0.25 x the paper's R.
-  noise_ceiling: &noise_ceiling [0.35, 0.35, 0.35, 3.5, 3.5, 2.0]
   # The same initial state error for every method (about 1 sigma of math.md §4's P0).
   initial_error: &initial_error
     attitude_error_deg: [0.1, -0.1, 0.5]
@@ -76,17 +73,23 @@ methods:
   slv_only:
     pose_channel: slv_chain
 
+  # The three filters as published: no innovation gate (gate_probability: 1; the filters' default gate is our
+  # safeguard, not the paper's), fixed R0 = the paper's R, and for the Sage-Husa filters eq 44 itself on the full
+  # matrix (estimator: paper): no floor, ceiling or warm-up. The one addition is the PD guard (math.md §6.1: eq 44
+  # can make U indefinite, and then the update is impossible): only when eq 44's U is not positive definite, its
+  # non-positive eigenvalues are raised to 1e-9 x its largest |eigenvalue|; counted in summary.json as
+  # noise_eq44_pd_guard (plugins/filters/README.md).
   kf:
     inherits: ins_only
-    filter: {type: kalman_filter}          # fixed R: the paper's diag[0.3 deg, 1.5 deg, 1.5 deg, 3 mm, 3 mm, 7 mm]^2
+    filter: {type: kalman_filter, params: {gate_probability: 1}}   # fixed R: the paper's diag[0.3 deg, 1.5 deg, 1.5 deg, 3 mm, 3 mm, 7 mm]^2
     aiding:
       - channel: slv
         model: {type: relative_pose_paper}   # eqs 31-41 with the errata of math.md §5
 
   beta_0_1:
     inherits: kf
-    filter: {type: sage_husa_filter, params: {beta: 0.1, noise_ceiling_sigma: *noise_ceiling}}
+    filter: {type: sage_husa_filter, params: {beta: 0.1, estimator: paper, gate_probability: 1}}
 
   beta_matrix:
     inherits: kf
-    filter: {type: adaptive_sage_husa_filter, params: {beta: [0.1, 0.1, 0.1, 0, 0, 0.1], noise_ceiling_sigma: *noise_ceiling}}
+    filter: {type: adaptive_sage_husa_filter, params: {beta: [0.1, 0.1, 0.1, 0, 0, 0.1], estimator: paper, gate_probability: 1}}

@@ -147,7 +147,7 @@ class Method:
         self.info = info if isinstance(info, dict) else {}
         self.filtered = "filter" in self.info
         self.errors = read_csv(os.path.join(folder, name, "errors.csv"))
-        self.updates = read_csv(os.path.join(folder, name, "updates.csv"), text_columns=("reason",))
+        self.updates = read_csv(os.path.join(folder, name, "updates.csv"), text_columns=("reason", "model_state"))
         self.colour = None
 
     def has_errors(self):

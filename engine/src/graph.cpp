@@ -5,8 +5,10 @@
 #include <boost/filesystem.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -120,16 +122,15 @@ class PlanBuilder {
   void top_level() {
     static const ParamSpec kTop[] = {
         {"schema_version", ParamType::kInt, "", nullptr, 1, 1, 0, nullptr, "configuration format version"},
-        {"seed", ParamType::kInt, "", "0", 0, 9.2e18, 0, nullptr, "base random seed"},
         {"duration", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr, "crop of all streams (0 = none)"},
     };
     ConfigNode subset;
     subset.kind = ConfigNode::Kind::kMap;
     subset.mark = root_.mark;
-    for (const char* k : {"schema_version", "seed", "duration_s"})
+    for (const char* k : {"schema_version", "duration_s"})
       if (const ConfigNode::Entry* e = root_.find_entry(k)) subset.entries.push_back(*e);
-    const Params p = check_params(&subset, root_.mark, "the top level", kTop, 3, plan_.config_dir, diag_);
-    if (p.has("seed")) plan_.seed = static_cast<std::uint64_t>(p.integer("seed"));
+    const Params p = check_params(&subset, root_.mark, "the top level", kTop, std::size(kTop), plan_.config_dir, diag_);
+    if (const ConfigNode* s = root_.find("seed")) read_seed(*s);
     if (p.has("duration")) plan_.duration_s = p.real("duration");
     if (const ConfigNode* out = root_.find("output")) {
       static const ParamSpec kOutput[] = {
@@ -137,6 +138,26 @@ class PlanBuilder {
       const Params op = check_params(out, out->mark, "output", kOutput, 1, plan_.config_dir, diag_);
       if (op.has("rate")) plan_.output_rate_hz = op.real("rate");
     }
+  }
+
+  /// `seed`: any unsigned 64-bit value, read exactly from the text as written (not through a double or an int64,
+  /// so that every seed a Monte Carlo derives can be written back into a file).
+  void read_seed(const ConfigNode& node) {
+    std::uint64_t v = 0;
+    bool ok = node.is_scalar() && !node.scalar.empty();
+    if (ok) {
+      const char* begin = node.scalar.data();
+      const char* end = begin + node.scalar.size();
+      const auto [ptr, ec] = std::from_chars(begin, end, v, 10);
+      ok = ec == std::errc() && ptr == end;
+    }
+    if (!ok) {
+      diag_.error(node.mark, "seed must be a whole number from 0 to " +
+                                 std::to_string(std::numeric_limits<std::uint64_t>::max()) + ", got " +
+                                 (node.is_scalar() ? "'" + node.scalar + "'" : std::string(node.kind_name())));
+      return;
+    }
+    plan_.seed = v;
   }
 
   void scenario() {
@@ -261,12 +282,20 @@ class PlanBuilder {
     for (std::size_t p = 0; p < node.type->output_count(); ++p) ports.push_back(node.type->output(p).name);
     int port = -1;
     if (dot == std::string::npos) {
-      if (ports.size() != 1) {
+      // A bare node name means its one output that is not evaluation-only (a simulator's truth port beside
+      // its measurement port does not make the name ambiguous).
+      std::vector<int> readable;
+      for (std::size_t p = 0; p < ports.size(); ++p)
+        if (!evaluation_only(node.type->output(p).kind)) readable.push_back(static_cast<int>(p));
+      if (readable.size() == 1 && ports.size() > 1) {
+        port = readable[0];
+      } else if (ports.size() != 1) {
         diag_.error(link.mark, what + ": node '" + node_name + "' has outputs " + join(ports) + "; name one as " +
                                    node_name + ".<port>");
         return {};
+      } else {
+        port = 0;
       }
-      port = 0;
     } else {
       const std::string port_name = s.substr(dot + 1);
       for (std::size_t p = 0; p < ports.size(); ++p)
@@ -279,6 +308,14 @@ class PlanBuilder {
       }
     }
     const SampleKind have = node.type->output(static_cast<std::size_t>(port)).kind;
+    if (evaluation_only(have)) {
+      // Every caller of channel() is a consumer (a node input, the reference, a method's imu, aiding or pose
+      // channel): none of them may read the truth a real sensor would not give (samples.hpp, FeatureTruth).
+      diag_.error(link.mark, what + ": channel '" + s + "' carries " + kind_name(have) +
+                                 " samples, which are for evaluation only (the simulator's truth of what a frame "
+                                 "shows); no node, model, filter or method may read them");
+      return {};
+    }
     if (kind && have != *kind) {
       diag_.error(link.mark, what + ": channel '" + s + "' carries " + kind_name(have) + " samples, expected " +
                                  kind_name(*kind));

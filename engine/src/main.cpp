@@ -38,7 +38,10 @@ Options:
   --threads N        methods run in parallel on N threads (default: all cores); results do not depend on N
   --plugin-path DIR  search DIR for plugins first (repeatable; also SLVNAV_PLUGIN_PATH)
   --seeds N          with compare: Monte Carlo over N seeds derived from the file's seed (run 0 = the file's
-                     seed); adds montecarlo.txt/.json/_runs.csv (median and spread) to the output folder
+                     seed); adds montecarlo.txt/.json/_runs.csv (median and spread) to the output folder;
+                     montecarlo_runs.csv lists each run's seed
+  --run K            with --seeds N: re-run Monte Carlo run K (0 <= K < N) alone, as a plain compare with that
+                     run's seed (the same outputs as a copy of FILE with `seed:` set to it); prints the seed
   --figures          draw the PNG figures into <out>/figures (needs /usr/bin/python3 with matplotlib)
   --quiet            no progress bar and no tables on stdout
 
@@ -53,6 +56,7 @@ struct Options {
   std::string type;
   int threads = 0;
   int seeds = 0;
+  int run = -1;  ///< --run K: the Monte Carlo run to re-run alone (-1 = none)
   bool quiet = false;
   bool figures = false;
   std::vector<std::string> plugin_paths;
@@ -94,6 +98,12 @@ Options parse_args(int argc, char** argv) {
       const long n = std::strtol(v.c_str(), &end, 10);
       if (end == v.c_str() || *end != '\0' || n < 1 || n > 100000) usage_error("--seeds needs a whole number from 1 to 100000, got '" + v + "'");
       o.seeds = static_cast<int>(n);
+    } else if (a == "--run") {
+      const std::string v = value("--run");
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (end == v.c_str() || *end != '\0' || n < 0 || n >= 100000) usage_error("--run needs a whole number from 0 to 99999, got '" + v + "'");
+      o.run = static_cast<int>(n);
     } else if (a == "--figures") {
       o.figures = true;
     } else if (a == "--plugin-path") {
@@ -120,6 +130,10 @@ Options parse_args(int argc, char** argv) {
   }
   if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
   if (o.seeds > 0 && o.command != "compare") usage_error("--seeds goes with compare");
+  if (o.run >= 0 && o.seeds == 0) usage_error("--run K goes with --seeds N (the Monte Carlo whose run K to re-run)");
+  if (o.run >= o.seeds)
+    usage_error("--run " + std::to_string(o.run) + " is out of range: with --seeds " + std::to_string(o.seeds) +
+                " the runs are 0 to " + std::to_string(o.seeds - 1));
   if (o.threads == 0) o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   return o;
 }
@@ -218,7 +232,9 @@ int cmd_plugins(const Options& o) {
 
 int cmd_run(const Options& o) {
   PluginRegistry reg = make_registry(o);
-  const RunPlan plan = build_plan(o.file, reg);
+  RunPlan plan = build_plan(o.file, reg);
+  const std::uint64_t file_seed = plan.seed;
+  if (o.run >= 0) plan = with_seed(plan, monte_carlo_seed(file_seed, o.run));  // exactly run K's plan
   configure_check(plan, reg);
   const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
   if (o.command == "validate") {
@@ -261,6 +277,9 @@ int cmd_run(const Options& o) {
     if (m.fuses_reference)
       std::cerr << "WARNING: method '" << m.name << "' fuses the reference channel '" << plan.channel_name(plan.reference)
                 << "' it is scored against: its errors are not an independent measure of accuracy\n";
+  if (o.run >= 0 && !o.quiet)
+    std::cout << "Monte Carlo run " << o.run << " of " << o.seeds << " alone: seed " << plan.seed << " (the file's seed "
+              << file_seed << " is run 0)\n";
   const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
   std::function<void(double)> progress;
   if (tty) {
@@ -277,7 +296,7 @@ int cmd_run(const Options& o) {
   for (const auto& m : r.methods) print_reports(m.name, m.report);
   OutputExtras extras;
   std::string mc_table;
-  if (o.seeds > 0) {
+  if (o.seeds > 0 && o.run < 0) {
     const MonteCarloResult mc = run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress);
     if (tty) std::fprintf(stderr, "\r%60s\r", "");
     extras = monte_carlo_files(plan, mc, chosen);
@@ -287,7 +306,9 @@ int cmd_run(const Options& o) {
   write_outputs(out, plan, reg, r, chosen, extras);
   if (!o.quiet) {
     std::cout << format_table(plan, r, chosen, "rmse") << "\n" << format_table(plan, r, chosen, "max") << "\n";
-    if (!mc_table.empty()) std::cout << mc_table << "\n";
+    if (!mc_table.empty())
+      std::cout << mc_table << "each run's seed: montecarlo_runs.csv; re-run run K alone: slvnav compare " << o.file
+                << " --seeds " << o.seeds << " --run K\n\n";
     if (o.figures) std::cout << "figures: " << fs::absolute(out).lexically_normal().string() << "/figures\n";
     std::cout << "outputs: " << fs::absolute(out).lexically_normal().string() << " (summary.json, table.txt, <method>/...)\n";
   }

@@ -202,6 +202,9 @@ class MethodRun {
       time_update();
       last_time_update_ = propagator_->state().t;
     }
+    if (filter_) {
+      plugin_call(a.label, "prior_covariance", [&] { a.model->prior_covariance(filter_->covariance()); });
+    }
     Linearization lin;
     const char* reason = "";
     const bool formed = plugin_call(a.label, "linearize", [&] { return a.model->linearize(sample, propagator_->state(), lin, &reason); });
@@ -241,6 +244,8 @@ class MethodRun {
       reporter_.count(std::string("epochs_not_formed_") + rec.reason);
     }
     plugin_call(a.label, "on_corrected", [&] { a.model->on_corrected(sample, propagator_->state(), rec.result); });
+    rec.model_state = plugin_call(a.label, "state_label", [&] { return a.model->state_label(); });
+    if (rec.model_state == nullptr) rec.model_state = "";
     result_.updates.push_back(std::move(rec));
   }
 

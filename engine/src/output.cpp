@@ -95,14 +95,14 @@ std::string updates_csv(const MethodResult& m, Timestamp t0) {
   for (int i = 0; i < kMaxMeasDim; ++i) os << ",innovation_" << i;
   for (int i = 0; i < kMaxMeasDim; ++i) os << ",innovation_sigma_" << i;
   for (int i = 0; i < kMaxMeasDim; ++i) os << ",noise_sigma_" << i;
-  os << '\n';
+  os << ",model_state\n";
   for (const auto& u : m.updates) {
     os << fixed(to_seconds(u.t - t0), 6) << ',' << u.aiding << ',' << (u.formed ? 1 : 0) << ','
        << (u.result.accepted ? 1 : 0) << ',' << u.reason << ',' << u.result.dim << ',' << sci(u.result.nis);
     for (int i = 0; i < kMaxMeasDim; ++i) os << ',' << (i < u.result.dim ? sci(u.result.innovation[i]) : "");
     for (int i = 0; i < kMaxMeasDim; ++i) os << ',' << (i < u.result.dim ? sci(u.result.innovation_sigma[i]) : "");
     for (int i = 0; i < kMaxMeasDim; ++i) os << ',' << (i < u.result.dim ? sci(u.result.noise_sigma[i]) : "");
-    os << '\n';
+    os << ',' << u.model_state << '\n';
   }
   return os.str();
 }

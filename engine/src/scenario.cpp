@@ -86,6 +86,7 @@ bool sample_is_finite(const Sample& s) {
       return v.width >= 0 && v.height >= 0 && v.stride >= v.width &&
              v.pixels.size() >= static_cast<std::size_t>(v.stride) * static_cast<std::size_t>(v.height);
     }
+    bool operator()(const FeatureTruth& v) const { return finite(v.node_w) && std::isfinite(v.direction); }
   };
   return std::visit(Visitor{}, s);
 }

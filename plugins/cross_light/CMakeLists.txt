@@ -3,6 +3,7 @@
 add_library(slvnav_cross_light_core STATIC
   src/sensor.cpp
   src/forward_model.cpp
+  src/feature_track.cpp
   src/solver.cpp
   src/slv_chain.cpp
   src/exposure_clock.cpp

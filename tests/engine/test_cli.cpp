@@ -6,6 +6,8 @@
 
 #include <array>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <sys/wait.h>
 
 namespace slvnav::engine {
@@ -106,6 +108,95 @@ TEST(Cli, CompareWritesTheFolderAndPrintsTheTable) {
   EXPECT_EQ(slvnav("run " + testing::data_file("valid/basic.yaml") + good() + " --out " + out.string()).code, 2);
   EXPECT_EQ(slvnav("run " + testing::data_file("valid/basic.yaml") + good() + " --method fused --out " + out.string()).code, 0);
   fs::remove_all(out);
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p.string(), std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream out(p.string(), std::ios::binary);
+  out << text;
+}
+
+/// summary.json without the lines that name the configuration file (path and hash), which differ between copies.
+std::string summary_without_file(const fs::path& p) {
+  std::istringstream in(read_text(p));
+  std::string out;
+  for (std::string line; std::getline(in, line);)
+    if (line.find("\"config_file\"") == std::string::npos && line.find("\"config_hash\"") == std::string::npos)
+      out += line + "\n";
+  return out;
+}
+
+TEST(Cli, RunMisuseExitsTwo) {
+  const std::string file = testing::data_file("valid/basic.yaml") + good();
+  const Outcome no_seeds = slvnav("compare " + file + " --run 1");
+  EXPECT_EQ(no_seeds.code, 2) << no_seeds.output;
+  EXPECT_NE(no_seeds.output.find("--run K goes with --seeds N"), std::string::npos) << no_seeds.output;
+  const Outcome too_far = slvnav("compare " + file + " --seeds 3 --run 3");
+  EXPECT_EQ(too_far.code, 2) << too_far.output;
+  EXPECT_NE(too_far.output.find("--run 3 is out of range: with --seeds 3 the runs are 0 to 2"), std::string::npos)
+      << too_far.output;
+  EXPECT_EQ(slvnav("compare " + file + " --seeds 3 --run -1").code, 2);
+  EXPECT_EQ(slvnav("compare " + file + " --seeds 3 --run two").code, 2);
+  EXPECT_EQ(slvnav("validate " + file + " --run 0").code, 2);
+  EXPECT_NE(slvnav("--help").output.find("--run K"), std::string::npos);
+}
+
+/// `--seeds 3 --run 2` is Monte Carlo run 2 alone: its seed is the one montecarlo_runs.csv gives run 2, and its
+/// outputs are those of a plain compare of a copy of the file with that seed. The real simulator and INS plugins
+/// (from the build's plugin folder) are used so that the seed changes the numbers.
+TEST(Cli, RunAloneReproducesOneMonteCarloRun) {
+  for (const char* lib : {"slvnav_paper_sim.so", "slvnav_ins.so"})
+    if (!fs::exists(std::string(SLVNAV_BINARY_DIR) + "/plugins/" + lib)) GTEST_SKIP() << lib << " not built";
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-run-%%%%%%");
+  fs::create_directories(dir);
+  auto config = [](const std::string& seed) {
+    return "schema_version: 1\nseed: " + seed +
+           "\nduration_s: 20\noutput: {rate_hz: 10}\nscenario:\n"
+           "  truth: {type: paper_trajectory, params: {rate_hz: 50}}\n"
+           "  imu: {type: imu_simulator, inputs: {truth: truth}}\n"
+           "reference: truth\nmethods:\n"
+           "  ins_only:\n    propagator: {type: ins_error_model}\n    imu: imu\n"
+           "    initial_state: {attitude_error_deg: [0.1, -0.1, 0.5], position_error_m: [0.1, -0.1, 0.05]}\n";
+  };
+  write_text(dir / "mc.yaml", config("2019"));
+  const Outcome mc = slvnav("compare " + (dir / "mc.yaml").string() + " --seeds 3 --quiet --out " + (dir / "mc").string());
+  ASSERT_EQ(mc.code, 0) << mc.output;
+  std::string seed2;
+  {
+    std::istringstream csv(read_text(dir / "mc" / "montecarlo_runs.csv"));
+    for (std::string line; std::getline(csv, line);)
+      if (line.rfind("2,", 0) == 0) {
+        seed2 = line.substr(2, line.find(',', 2) - 2);
+        break;
+      }
+  }
+  ASSERT_FALSE(seed2.empty()) << read_text(dir / "mc" / "montecarlo_runs.csv");
+  EXPECT_EQ(seed2.find_first_not_of("0123456789"), std::string::npos) << seed2;  // unsigned, never negative
+
+  const Outcome alone = slvnav("compare " + (dir / "mc.yaml").string() + " --seeds 3 --run 2 --out " + (dir / "run2").string());
+  ASSERT_EQ(alone.code, 0) << alone.output;
+  EXPECT_NE(alone.output.find("Monte Carlo run 2 of 3 alone: seed " + seed2), std::string::npos) << alone.output;
+  EXPECT_NE(read_text(dir / "run2" / "summary.json").find("\"seed\": " + seed2 + ","), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "run2" / "montecarlo_runs.csv"));
+
+  write_text(dir / "copy.yaml", config(seed2));
+  const Outcome copy = slvnav("compare " + (dir / "copy.yaml").string() + " --quiet --out " + (dir / "copy").string());
+  ASSERT_EQ(copy.code, 0) << copy.output;
+  EXPECT_EQ(read_text(dir / "run2" / "table.txt"), read_text(dir / "copy" / "table.txt"));
+  EXPECT_EQ(summary_without_file(dir / "run2" / "summary.json"), summary_without_file(dir / "copy" / "summary.json"));
+  for (const char* f : {"trajectory.csv", "trajectory.tum", "errors.csv", "updates.csv"})
+    EXPECT_EQ(read_text(dir / "run2" / "ins_only" / f), read_text(dir / "copy" / "ins_only" / f)) << f;
+  // The seed matters: run 0 (the file's own seed) gives another table.
+  const Outcome run0 = slvnav("compare " + (dir / "mc.yaml").string() + " --quiet --out " + (dir / "run0").string());
+  ASSERT_EQ(run0.code, 0) << run0.output;
+  EXPECT_NE(read_text(dir / "run0" / "table.txt"), read_text(dir / "run2" / "table.txt"));
+  fs::remove_all(dir);
 }
 
 TEST(Cli, UnwritableOutputExitsOne) {

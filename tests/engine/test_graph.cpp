@@ -60,6 +60,50 @@ TEST(Graph, SeedsDependOnNodeNameNotOrder) {
   EXPECT_NE(derive_seed(7, "imu"), derive_seed(7, "slv"));
 }
 
+/// A minimal graph with the given text after `seed:` (on line 2, so the value is at 2:7).
+std::string seed_graph(const std::string& seed) {
+  return "schema_version: 1\nseed: " + seed + "\nscenario:\n  truth: {type: test_truth}\nreference: truth\n"
+         "methods:\n  m: {pose_channel: truth}\n";
+}
+
+TEST(Graph, SeedTakesEveryUnsigned64BitValueExactly) {
+  PluginRegistry r = testing::test_registry();
+  const std::pair<const char*, std::uint64_t> cases[] = {
+      {"0", 0u},
+      {"18446744073709551615", 18446744073709551615ull},  // 2^64 - 1: a double would round it to 2^64
+      {"12345678901234567890", 12345678901234567890ull},  // above 2^63, not a multiple of a double's spacing
+      {"9223372036854775809", 9223372036854775809ull},    // 2^63 + 1
+  };
+  for (const auto& [text, value] : cases) {
+    Diagnostics d;
+    const ConfigNode root = parse_config_text(seed_graph(text), "seed.yaml", d);
+    ASSERT_TRUE(d.empty()) << d.str();
+    const RunPlan plan = build_plan_from_tree(root, "seed.yaml", r);
+    EXPECT_EQ(plan.seed, value) << text;
+    EXPECT_EQ(plan.nodes[0].seed, derive_seed(value, "truth")) << text;
+  }
+}
+
+TEST(Graph, BadSeedsAreRefusedSayingWhatIsAllowed) {
+  PluginRegistry r = testing::test_registry();
+  for (const char* text : {"-1", "1.5", "18446744073709551616", "abc", "1e3", "0x10", "[1, 2]"}) {
+    Diagnostics d;
+    const ConfigNode root = parse_config_text(seed_graph(text), "seed.yaml", d);
+    ASSERT_TRUE(d.empty()) << d.str();
+    try {
+      (void)build_plan_from_tree(root, "seed.yaml", r);
+      ADD_FAILURE() << "seed: " << text << " was accepted";
+    } catch (const ConfigError& e) {
+      const std::string msg = e.diagnostics().str();
+      const std::string got = std::string(text) == "[1, 2]" ? "got a list" : "got '" + std::string(text) + "'";
+      EXPECT_NE(msg.find("seed.yaml:2:7: error: seed must be a whole number from 0 to 18446744073709551615, " + got),
+                std::string::npos)
+          << msg;
+      EXPECT_EQ(e.diagnostics().size(), 1u) << msg;
+    }
+  }
+}
+
 TEST(Graph, EveryInvalidFixtureProducesItsMessages) {
   const fs::path dir(testing::data_file("invalid"));
   int checked = 0;

@@ -449,7 +449,7 @@ TEST(ErrorStateFilter, NonPositiveDefiniteInnovationCovarianceIsSkipped) {
   EXPECT_TRUE((f.covariance().array() == P_before.array()).all());
 }
 
-TEST(ErrorStateFilter, PaperModeOnLargePCountsFallbackAndStaysDefinite) {
+TEST(ErrorStateFilter, PaperModeOnLargePCountsThePdGuardAndStaysDefinite) {
   // TV-F large-P case through the filter: H = I on 6 states with P giving that HPH.
   ErrorMatrix P0 = ErrorMatrix::Identity();
   const double hph[6] = {1e-4, 1e-4, 1e-4, 1e-5, 1e-5, 1e-3};
@@ -471,12 +471,28 @@ TEST(ErrorStateFilter, PaperModeOnLargePCountsFallbackAndStaysDefinite) {
   ErrorVector dx;
   const UpdateResult r = f.update(lin, dx);
   EXPECT_TRUE(r.accepted);
-  EXPECT_EQ(f.stats().paper_fallbacks, 1);
-  EXPECT_EQ(f.stats().clamped_floor, 2);
+  EXPECT_EQ(f.stats().eq44_pd_guard, 1);
+  EXPECT_GE(f.stats().eq44_pd_guard_eigenvalues, 2);
+  EXPECT_EQ(f.stats().clamped_floor, 0);  // no robust-mode floor in the paper mode
   const MeasMatrix* U = f.adapted_noise(lin.source, lin.dim);
   ASSERT_NE(U, nullptr);
   EXPECT_TRUE(is_positive_definite(*U, 6));
-  EXPECT_DOUBLE_EQ(r.noise_sigma(0), std::sqrt(0.25 * u[0]));
+  // The committed U is eq 44 with the guard, nothing else.
+  MeasMatrix U_prev = MeasMatrix::Zero(), HPH = MeasMatrix::Zero();
+  for (int j = 0; j < 6; ++j) {
+    U_prev(j, j) = u[j];
+    HPH(j, j) = hph[j];
+  }
+  MeasVector eps = MeasVector::Zero();
+  eps.head<6>() = lin.z.head<6>();
+  MeasMatrix expected = sage_husa_eq44(U_prev, eps, HPH, cfg.noise.beta, 6);
+  int raised = 0;
+  ASSERT_TRUE(eq44_pd_guard(expected, 6, raised));
+  EXPECT_EQ(*U, expected);
+  // A second, definite step (small HPH after the update, ordinary innovation) leaves the counter at 1.
+  lin.z.head<6>() << 2e-3, -2e-3, 2e-3, 0.0, 0.0, 2e-2;
+  f.update(lin, dx);
+  EXPECT_EQ(f.stats().eq44_pd_guard, 1);
 }
 
 // The adapted U belongs to the measurement's source (Linearization::source, set by the engine): two sources with

@@ -5,7 +5,9 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 namespace slvnav::filters {
 namespace {
@@ -79,23 +81,133 @@ TEST(SageHusaEq44, TvfLargePGoesIndefinite) {
   EXPECT_FALSE(is_positive_definite(U, 6));
 }
 
-TEST(SageHusaEstimator, PaperModeFallsBackAndRobustClampsOnLargeP) {
+TEST(SageHusaEstimator, PdGuardLeavesTvfUntouched) {
+  // TV-F (math.md §6.4) is positive definite: the paper mode returns eq 44's result bit for bit, the guard does
+  // not fire.
+  MeasVector eps = MeasVector::Zero();
+  eps.head<6>() << 1e-3, -2e-3, 5e-3, 0.004, -0.001, 0.012;
+  MeasMatrix HPH = MeasMatrix::Zero();
+  HPH.diagonal().head<6>() << 1e-6, 2e-6, 4e-6, 1e-5, 1e-5, 2e-5;
+  HPH(0, 1) = HPH(1, 0) = 5e-7;
+  HPH(2, 5) = HPH(5, 2) = 1e-6;
+  const MeasMatrix U_prev = tvf_U_prev();
+  NoiseEstimatorConfig cfg;
+  cfg.beta = tvf_beta();
+  cfg.mode = EstimatorMode::kPaper;
+  NoiseStepInfo info;
+  const MeasMatrix U = estimate_noise(U_prev, U_prev, eps, HPH, cfg, 0, 6, info);
+  EXPECT_FALSE(info.pd_guard);
+  EXPECT_EQ(info.pd_guard_eigenvalues, 0);
+  EXPECT_EQ(U, sage_husa_eq44(U_prev, eps, HPH, cfg.beta, 6));
+  EXPECT_EQ(info.clamped_floor + info.clamped_ceiling + info.held_warmup, 0);  // no robust-mode rule applied
+  MeasMatrix V = sage_husa_eq44(U_prev, eps, HPH, cfg.beta, 6);
+  int raised = -1;
+  EXPECT_FALSE(eq44_pd_guard(V, 6, raised));
+  EXPECT_EQ(raised, 0);
+  EXPECT_EQ(V, U);
+}
+
+TEST(SageHusaEstimator, PdGuardMakesLargePDefiniteAndChangesOnlyTheBadDirections) {
+  const LargeP c;
+  const MeasMatrix U_prev = tvf_U_prev();
+  NoiseEstimatorConfig cfg;
+  cfg.beta = tvf_beta();
+  cfg.mode = EstimatorMode::kPaper;
+  cfg.warmup_updates = 20;  // robust-mode settings must have no effect in the paper mode
+  cfg.u_min_factor = 0.25;
+  NoiseStepInfo info;
+  const MeasMatrix eq44 = sage_husa_eq44(U_prev, c.eps, c.HPH, cfg.beta, 6);
+  ASSERT_FALSE(is_positive_definite(eq44, 6));
+  const MeasMatrix U = estimate_noise(U_prev, U_prev, c.eps, c.HPH, cfg, 0, 6, info);
+  EXPECT_TRUE(info.pd_guard);
+  EXPECT_TRUE(is_positive_definite(U, 6));
+  EXPECT_EQ(info.clamped_floor + info.clamped_ceiling + info.held_warmup, 0);
+  EXPECT_EQ((U - U.transpose()).cwiseAbs().maxCoeff(), 0.0);
+
+  using M6 = Eigen::Matrix<double, 6, 6>;
+  const Eigen::SelfAdjointEigenSolver<M6> before(M6(eq44.topLeftCorner<6, 6>()));
+  const Eigen::SelfAdjointEigenSolver<M6> after(M6(U.topLeftCorner<6, 6>()));
+  const double scale = before.eigenvalues().cwiseAbs().maxCoeff();
+  const double f = kEq44PdGuardRelativeFloor * scale;
+  int negative = 0;
+  for (int i = 0; i < 6; ++i) negative += before.eigenvalues()(i) < f ? 1 : 0;
+  EXPECT_EQ(info.pd_guard_eigenvalues, negative);
+  EXPECT_GE(negative, 2);  // at least the directions of entries 0 and 5 (negative diagonals)
+  // The raised eigenvalues sit at the margin, the others are eq 44's (to rounding).
+  for (int i = 0; i < 6; ++i) {
+    const double expected = std::max(before.eigenvalues()(i), f);
+    EXPECT_NEAR(after.eigenvalues()(i), expected, 1e-14 * scale) << i;
+  }
+  EXPECT_GT(after.eigenvalues().minCoeff(), 0.5 * f);
+  // The PD directions of eq 44 are untouched: U v = lambda v for every eigenvector with lambda >= f.
+  for (int i = 0; i < 6; ++i) {
+    if (before.eigenvalues()(i) < f) continue;
+    const Eigen::Matrix<double, 6, 1> v = before.eigenvectors().col(i);
+    EXPECT_NEAR((M6(U.topLeftCorner<6, 6>()) * v - before.eigenvalues()(i) * v).norm(), 0.0, 1e-14 * scale) << i;
+  }
+  // The beta = 0 channels keep U0 (they are decoupled from the adapted ones).
+  EXPECT_NEAR(U(3, 3), U_prev(3, 3), 1e-15 * scale);
+  EXPECT_NEAR(U(4, 4), U_prev(4, 4), 1e-15 * scale);
+}
+
+TEST(SageHusaEstimator, PdGuardFiresExactlyWhenEq44IsNotDefinite) {
+  // Random steps around the §6.1 threshold (HPH from 0.1x to 30x U): the paper mode returns eq 44 bit for bit
+  // whenever it is positive definite, and a definite U whenever it is not; both cases occur.
+  std::mt19937_64 rng(44);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  NoiseEstimatorConfig cfg;
+  cfg.beta = tvf_beta();
+  cfg.mode = EstimatorMode::kPaper;
+  const MeasMatrix U_prev = tvf_U_prev();
+  int fired = 0, untouched = 0;
+  for (int k = 0; k < 2000; ++k) {
+    MeasMatrix HPH = MeasMatrix::Zero();
+    MeasVector eps = MeasVector::Zero();
+    for (int i = 0; i < 6; ++i) {
+      HPH(i, i) = U_prev(i, i) * std::pow(10.0, -1.0 + 2.5 * unit(rng));
+      eps(i) = normal(rng) * std::sqrt(HPH(i, i) + U_prev(i, i));
+    }
+    HPH(0, 1) = HPH(1, 0) = 0.3 * std::sqrt(HPH(0, 0) * HPH(1, 1));
+    const MeasMatrix eq44 = sage_husa_eq44(U_prev, eps, HPH, cfg.beta, 6);
+    NoiseStepInfo info;
+    const MeasMatrix U = estimate_noise(U_prev, U_prev, eps, HPH, cfg, k, 6, info);
+    ASSERT_TRUE(is_positive_definite(U, 6)) << k;
+    if (is_positive_definite(eq44, 6)) {
+      ASSERT_FALSE(info.pd_guard) << k;
+      ASSERT_EQ(U, eq44) << k;
+      ++untouched;
+    } else {
+      ASSERT_TRUE(info.pd_guard) << k;
+      ASSERT_GE(info.pd_guard_eigenvalues, 1) << k;
+      ++fired;
+    }
+  }
+  EXPECT_GT(fired, 100);
+  EXPECT_GT(untouched, 100);
+}
+
+TEST(SageHusaEstimator, PdGuardOnAnAllNegativeEstimate) {
+  // One channel, eq 44 negative: the guard raises it to the margin of its own magnitude.
+  MeasMatrix U = MeasMatrix::Zero();
+  U(0, 0) = -2e-6;
+  int raised = 0;
+  EXPECT_TRUE(eq44_pd_guard(U, 1, raised));
+  EXPECT_EQ(raised, 1);
+  EXPECT_NEAR(U(0, 0), kEq44PdGuardRelativeFloor * 2e-6, 1e-15 * 2e-6);  // (to the rounding of -2e-6 + (f + 2e-6))
+  EXPECT_TRUE(is_positive_definite(U, 1));
+}
+
+TEST(SageHusaEstimator, RobustClampsOnLargeP) {
   const LargeP c;
   const MeasMatrix U_prev = tvf_U_prev();
   NoiseEstimatorConfig cfg;
   cfg.beta = tvf_beta();
   cfg.warmup_updates = 0;
-
-  cfg.mode = EstimatorMode::kPaper;
-  NoiseStepInfo paper_info;
-  const MeasMatrix U_paper = estimate_noise(U_prev, U_prev, c.eps, c.HPH, cfg, 10, 6, paper_info);
-  EXPECT_TRUE(paper_info.paper_fallback);
-  EXPECT_TRUE(is_positive_definite(U_paper, 6));
-
   cfg.mode = EstimatorMode::kRobust;
   NoiseStepInfo robust_info;
   const MeasMatrix U_robust = estimate_noise(U_prev, U_prev, c.eps, c.HPH, cfg, 10, 6, robust_info);
-  EXPECT_FALSE(robust_info.paper_fallback);
+  EXPECT_FALSE(robust_info.pd_guard);
   EXPECT_TRUE(is_positive_definite(U_robust, 6));
   EXPECT_EQ(robust_info.clamped_floor, 2);  // channels 0 and 5
   EXPECT_DOUBLE_EQ(U_robust(0, 0), 0.25 * U_prev(0, 0));
@@ -103,7 +215,6 @@ TEST(SageHusaEstimator, PaperModeFallsBackAndRobustClampsOnLargeP) {
   // Unclamped channels follow the per-channel recursion, identical to eq 44's diagonal.
   EXPECT_NEAR(U_robust(1, 1), 1.44214e-4, 0.5e-9);
   EXPECT_EQ(U_robust(3, 3), U_prev(3, 3));
-  EXPECT_EQ(U_paper, U_robust);  // the fallback is exactly the robust result
 }
 
 TEST(SageHusaEstimator, WarmupHoldsOnlyWhileHphDominates) {

@@ -164,7 +164,17 @@ bool ForwardModel::features_on_line(const CameraPose& pose, const FloorSegment& 
   return fill_features(pose, cross, line, t[0], t[1], node_w, out);
 }
 
-FrameReason ForwardModel::render(const CameraPose& pose, const SegmentId* prefer, FrameFeatures& out) const {
+TrackCandidate FrameFeatures::track_candidate() const {
+  TrackCandidate c;
+  c.line_point = p1;  // p1 and p2 both lie on the segment's image line
+  c.line_dir = (p1 - p2).norm() > 0.0 ? Vec2((p1 - p2).normalized()) : Vec2::UnitX();
+  c.node = o;
+  c.node_spacing_px = node_spacing_px;
+  return c;
+}
+
+FrameReason ForwardModel::render(const CameraPose& pose, const FeatureTracker* track, FrameFeatures& out) const {
+  if (track != nullptr && !track->active()) track = nullptr;
   if (!(pose.p_w.z() > 0.0) || !(-pose.C_cw(2, 2) > std::cos(sensor_.gates.max_tilt))) {
     return FrameReason::kCameraNotDown;
   }
@@ -185,13 +195,15 @@ FrameReason ForwardModel::render(const CameraPose& pose, const SegmentId* prefer
   double best_score = -1.0;
   FrameFeatures cand;
   // Evaluates one candidate; returns true when it is the preferred segment and passes (selection stops there).
-  auto consider = [&](const FloorSegment& line, double t1, double t2, const Vec3& node_w, const SegmentId& id) {
+  auto consider = [&](const FloorSegment& line, double t1, double t2, const Vec3& node_w, const SegmentId& id,
+                      double node_spacing_px) {
     if (!fill_features(pose, cross, line, t1, t2, node_w, cand)) return false;
     if (!inside_image(sensor_.camera, cand.o, sensor_.gates.margin_px)) return false;  // node not in view
     any_candidate = true;
     if (check_image_gates(sensor_, cand.p0, cand.p1, cand.p2, cand.o) != ImageGate::kOk) return false;
     cand.segment = id;
-    const bool preferred = prefer != nullptr && prefer->valid() && *prefer == id;
+    cand.node_spacing_px = node_spacing_px;
+    const bool preferred = track != nullptr && track->continues(cand.track_candidate());
     const double score = std::min(cand.b_m, 2.0 * cand.h_m);  // §2.6: the triangle size
     if (preferred || score > best_score) {
       best_score = score;
@@ -242,19 +254,45 @@ FrameReason ForwardModel::render(const CameraPose& pose, const SegmentId* prefer
         SegmentId id;
         id.family = family;
         id.line = static_cast<std::int32_t>(line_index);
+        auto node_point = [&](std::int64_t node) {
+          Vec3 w = Vec3::Zero();
+          w(fixed) = c;
+          w(along) = static_cast<double>(node) * s;
+          return w;
+        };
+        auto node_pixel = [&](std::int64_t node, Vec2& px) {
+          const Vec3 q = pose.C_cw.transpose() * (node_point(node) - pose.p_w);
+          if (q.z() < kMinDepth) return false;
+          px = project(sensor_.camera, q);
+          return true;
+        };
         std::int64_t node = std::llround(cross.P0_w(along) / s);  // nearest to the foot of P0
         node = std::min(std::max(node, node_first), node_last);
-        if (prefer != nullptr && prefer->family == family && prefer->line == id.line && prefer->node >= node_first &&
-            prefer->node <= node_last) {
-          node = prefer->node;
+        if (track != nullptr) {
+          // keep_segment: on this line, the in-view node nearest the tracked node pixel (the detector's rule).
+          double best_px = kInf;
+          for (std::int64_t k = node_first; k <= node_last && k - node_first < 4096; ++k) {
+            Vec2 px;
+            if (node_pixel(k, px) && (px - track->node()).norm() < best_px) {
+              best_px = (px - track->node()).norm();
+              node = k;
+            }
+          }
+        }
+        // What keeps a neighbour from passing as this node in the tracker: the image distance to the next
+        // in-view node along the line (infinity when it is the only one).
+        double spacing_px = kInf;
+        Vec2 px_node;
+        if (node_pixel(node, px_node)) {
+          for (std::int64_t k : {node - 1, node + 1}) {
+            Vec2 px;
+            if (k >= node_first && k <= node_last && node_pixel(k, px)) spacing_px = std::min(spacing_px, (px - px_node).norm());
+          }
         }
         id.node = static_cast<std::int32_t>(node);
-        Vec3 node_w = Vec3::Zero();
-        node_w(fixed) = c;
-        node_w(along) = static_cast<double>(node) * s;
         const double t1 = (c - t_of_c[0][0]) / t_of_c[0][1];
         const double t2 = (c - t_of_c[1][0]) / t_of_c[1][1];
-        if (consider(line, t1, t2, node_w, id)) return FrameReason::kOk;
+        if (consider(line, t1, t2, node_point(node), id, spacing_px)) return FrameReason::kOk;
       }
     }
   } else {
@@ -278,7 +316,7 @@ FrameReason ForwardModel::render(const CameraPose& pose, const SegmentId* prefer
       id.family = kFamilySegments;
       id.line = static_cast<std::int32_t>(k);
       id.node = 0;
-      if (consider(seg, t[0], t[1], floor_point(seg.origin), id)) return FrameReason::kOk;
+      if (consider(seg, t[0], t[1], floor_point(seg.origin), id, kInf)) return FrameReason::kOk;
     }
   }
   if (have_best) return FrameReason::kOk;

@@ -20,6 +20,7 @@ Status CrossLightSimulatorNode::configure(const Params& params) {
     return Status::error("pixel_noise_px = " + std::to_string(pixel_noise_) + "; violated constraint: pixel_noise_px >= 0");
   }
   keep_segment_ = params.boolean("keep_segment");
+  if (Status st = track_gates_from_params(params, track_gates_); !st) return st;
   model_ = std::make_unique<ForwardModel>(sensor, std::move(pattern));
   return Status::ok();
 }
@@ -30,7 +31,7 @@ Status CrossLightSimulatorNode::start(const RunContext& context) {
   // One generator for the frame-time jitter and the pixel noise (the clock draws between frames).
   rng_.reseed(context.seed);
   clock_.start(rng_);
-  last_segment_ = SegmentId{};
+  tracker_ = FeatureTracker(track_gates_);
   reason_counts_.fill(0);
   flushed_ = false;
   return Status::ok();
@@ -42,19 +43,33 @@ void CrossLightSimulatorNode::render_at(Timestamp t_exposure, const Mat3& C_bw, 
   for (double& n : noise) n = pixel_noise_ > 0.0 ? rng_.uniform_symmetric(pixel_noise_) : 0.0;
   const CameraPose pose = camera_pose_from_body(model_->sensor(), C_bw, p_w);
   FrameFeatures f;
-  const FrameReason reason = model_->render(pose, keep_segment_ ? &last_segment_ : nullptr, f);
+  const FrameReason reason = model_->render(pose, keep_segment_ ? &tracker_ : nullptr, f);
   ++reason_counts_[static_cast<int>(reason)];
-  if (reason != FrameReason::kOk) return;
-  last_segment_ = f.segment;
+  if (reason != FrameReason::kOk) {
+    tracker_.miss();
+    return;
+  }
   CrossLightObservation obs;
   obs.t = t_exposure + clock_.latency_ns();
   obs.p0_px = f.p0 + Vec2(noise[0], noise[1]);
   obs.p1_px = f.p1 + Vec2(noise[2], noise[3]);
   obs.p2_px = f.p2 + Vec2(noise[4], noise[5]);
   obs.origin_px = f.o + Vec2(noise[6], noise[7]);
-  obs.segment = f.segment;
-  obs.x_sign = f.x_sign;
+  // The track from the pixels the camera delivers, as the detector makes it.
+  FrameFeatures seen = f;
+  seen.p1 = obs.p1_px;
+  seen.p2 = obs.p2_px;
+  seen.o = obs.origin_px;
+  obs.track = tracker_.accept(seen.track_candidate());
+  FeatureTruth truth;
+  truth.t = obs.t;
+  truth.segment = f.segment;
+  truth.x_sign = f.x_sign;
+  truth.node_w = f.node_w.head<2>();
+  truth.direction = std::atan2(f.dir_w.y(), f.dir_w.x());
+  truth.track = obs.track;
   out.emit(0, obs);
+  out.emit(1, truth);
 }
 
 Status CrossLightSimulatorNode::consume(int input_port, const Sample& sample, Emitter& out) {

@@ -101,24 +101,24 @@ RelativeMotion relative_motion(const SensorConfig& sensor, const SegmentPose& pr
 }
 
 SolveReason CrossLightSolver::process(const CrossLightObservation& obs, SlvMeasurement& out) {
-  int x_sign = obs.x_sign;
   SegmentPose pose;
-  SolveReason reason = solve_frame(sensor_, obs.p0_px, obs.p1_px, obs.p2_px, obs.origin_px, x_sign, pose);
+  SolveReason reason = solve_frame(sensor_, obs.p0_px, obs.p1_px, obs.p2_px, obs.origin_px, 0, pose);
   if (reason != SolveReason::kOk) return reason;
-  if (x_sign == 0 && has_prev_ && pose.R_oc.col(0).dot(prev_.R_oc.col(0)) < 0.0) {
-    // No identity sign: keep X_o continuous across frames (valid while the camera turns < 90 deg per frame).
+  if (has_prev_ && pose.R_oc.col(0).dot(prev_.R_oc.col(0)) < 0.0) {
+    // A camera does not know the segment's pattern direction: keep X_o continuous across frames (valid while the
+    // camera turns < 90 deg per frame); the models resolve the sign against the INS (math.md §2.5 rule 1).
     pose.R_oc.col(0) = -pose.R_oc.col(0);
     pose.R_oc.col(1) = -pose.R_oc.col(1);
   }
   out = SlvMeasurement{};
   out.t = obs.t;
-  out.segment = obs.segment;
+  out.track = obs.track;
   out.R_oc = pose.R_oc;
   out.T_oc = pose.T_oc;
   out.height = pose.height;
   out.has_observation = true;
   out.observation = obs;
-  if (has_prev_ && obs.segment.valid() && obs.segment == prev_id_ && (max_gap_ <= 0 || obs.t - prev_t_ <= max_gap_)) {
+  if (has_prev_ && obs.track != 0 && obs.track == prev_track_ && (max_gap_ <= 0 || obs.t - prev_t_ <= max_gap_)) {
     const RelativeMotion m = relative_motion(sensor_, prev_, pose);
     out.has_relative = true;
     out.t_prev = prev_t_;
@@ -132,7 +132,7 @@ SolveReason CrossLightSolver::process(const CrossLightObservation& obs, SlvMeasu
     return SolveReason::kNonFinite;
   }
   has_prev_ = true;
-  prev_id_ = obs.segment;
+  prev_track_ = obs.track;
   prev_t_ = obs.t;
   prev_ = pose;
   return SolveReason::kOk;

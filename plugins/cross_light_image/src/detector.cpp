@@ -99,8 +99,8 @@ Status check_detector_settings(const DetectorSettings& s) {
   if (!(s.laser_min_level > s.min_contrast)) {
     return Status::error("laser_min_level: must exceed min_contrast");
   }
-  if (!(s.track_max_px > 0.0)) return Status::error("track_max_px: must be > 0");
-  if (s.track_max_missed < 0) return Status::error("track_max_missed: must be >= 0");
+  if (!(s.track.max_px > 0.0)) return Status::error("track_max_px: must be > 0");
+  if (s.track.max_missed < 0) return Status::error("track_max_missed: must be >= 0");
   return Status::ok();
 }
 
@@ -124,7 +124,7 @@ struct CrossDetector::Work {
 };
 
 CrossDetector::CrossDetector(const cross_light::SensorConfig& sensor, const DetectorSettings& settings)
-    : sensor_(sensor), settings_(settings), work_(std::make_unique<Work>()) {
+    : sensor_(sensor), settings_(settings), work_(std::make_unique<Work>()), tracker_(settings.track) {
   // math.md §1: for a level camera (fx = fy) the floor trace of plane n . X + d = 0 runs along (-n_y, n_x) in the
   // image at every height; s1 is slope ~ +1 and s2 ~ -1 for sensor A.
   for (int i = 0; i < 2; ++i) {
@@ -137,10 +137,7 @@ CrossDetector::CrossDetector(const cross_light::SensorConfig& sensor, const Dete
 
 CrossDetector::~CrossDetector() = default;
 
-void CrossDetector::reset_track() {
-  track_valid_ = false;
-  missed_ = 0;
-}
+void CrossDetector::reset_track() { tracker_.reset(); }
 
 bool CrossDetector::refine_line(const GrayImage& image, DetectedLine& line) {
   // Sub-pixel ridge centre across the line at samples along it (step 2 of detector.hpp), then a TLS fit. Two
@@ -398,7 +395,7 @@ void CrossDetector::find_lines(const GrayImage& image) {
 
 DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
   const auto fail = [&](DetectReason r) {
-    if (track_valid_ && ++missed_ > settings_.track_max_missed) track_valid_ = false;
+    tracker_.miss();
     return r;
   };
   const cross_light::CameraIntrinsics& k = sensor_.camera;
@@ -462,7 +459,7 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
   const double sin_gate = std::sin(std::max(1.0 * kDegToRad, sensor_.gates.min_line_angle));
   const double sin_node = std::sin(settings_.node_min_angle);
   bool any_candidate = false, have_best = false, best_tracked = false;
-  double best_score = -1.0;
+  double best_score = -1.0, best_spacing = 1e18;
   Detection best;
   for (int c = 0; c < n; ++c) {
     if (c == laser1 || c == laser2) continue;
@@ -483,7 +480,7 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
     double spacing = 1e18;  // smallest distance between two nodes on S (tracking ambiguity)
     bool have_any_node = false;
     bool tracked = false;
-    const bool track_here = track_valid_ && std::abs(S.dir.dot(track_dir_)) > std::cos(settings_.track_max_angle);
+    const bool track_here = tracker_.active() && std::abs(S.dir.dot(tracker_.dir())) > std::cos(settings_.track.max_angle);
     for (int m = 0; m < n; ++m) {
       if (m == c || m == laser1 || m == laser2) continue;
       const DetectedLine& M = lines_[static_cast<std::size_t>(m)];
@@ -498,7 +495,7 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
       if (have_any_node) spacing = std::min(spacing, std::abs(sq - node_s_prev));
       node_s_prev = sq;
       have_any_node = true;
-      const double key = track_here ? (q - track_node_).norm() : std::abs(sq - s_foot);
+      const double key = track_here ? (q - tracker_.node()).norm() : std::abs(sq - s_foot);
       if (key < node_key) {
         node_key = key;
         node = q;
@@ -510,8 +507,7 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
     if (track_here) {
       // The same node within the gate, which stays below half the node spacing so that a neighbour cannot be
       // taken for it; the line must pass near the previous node too (a parallel neighbour is a spacing away).
-      const double gate = std::min(settings_.track_max_px, 0.4 * spacing);
-      tracked = node_key < gate && std::abs(cross2(S.dir, track_node_ - S.centre)) < gate;
+      tracked = tracker_.continues(cross_light::TrackCandidate{S.centre, S.dir, node, spacing});
       if (!tracked) {
         // Not the tracked node: fall back to the node nearest to the foot of p0.
         node_key = 1e18;
@@ -552,6 +548,7 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
     const bool wins = !have_best || rank > best_rank || (rank == best_rank && score > best_score);
     if (!wins) continue;
     best_score = score;
+    best_spacing = spacing;
     best_tracked = tracked;
     have_best = true;
     best.p0 = p0;
@@ -568,16 +565,8 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
 
   best.laser[0] = laser1;
   best.laser[1] = laser2;
-  if (!best.tracked) {
-    ++tracks_started_;
-    track_id_ = SegmentId{kFamilyTracked, static_cast<std::int32_t>(tracks_started_ & 0x7fffffff), 0};
-  }
-  best.segment = track_id_;
   const DetectedLine& S = lines_[static_cast<std::size_t>(best.segment_line)];
-  track_valid_ = true;
-  missed_ = 0;
-  track_dir_ = S.dir;
-  track_node_ = best.origin;
+  best.track = tracker_.accept(cross_light::TrackCandidate{S.centre, S.dir, best.origin, best_spacing});
   out = best;
   return DetectReason::kOk;
 }

@@ -21,9 +21,7 @@ Status detector_settings_from_params(const Params& p, DetectorSettings& s) {
   s.laser_min_angle = p.real("laser_min_angle");
   s.support_px = p.real("support");
   s.node_min_angle = p.real("node_min_angle");
-  s.track_max_px = p.real("track_max");
-  s.track_max_angle = p.real("track_max_angle");
-  s.track_max_missed = static_cast<int>(p.integer("track_max_missed"));
+  if (Status st = cross_light::track_gates_from_params(p, s.track); !st) return st;
   s.keep_segment = p.boolean("keep_segment");
   return check_detector_settings(s);
 }
@@ -64,8 +62,7 @@ Status CrossLightDetectorNode::consume(int input_port, const Sample& sample, Emi
   obs.p1_px = d.p1;
   obs.p2_px = d.p2;
   obs.origin_px = d.origin;
-  obs.segment = d.segment;
-  obs.x_sign = 0;  // no pattern knowledge: the solver keeps X_o continuous (solver.hpp)
+  obs.track = d.track;  // image continuity only; the solver keeps X_o continuous along the track (solver.hpp)
   out.emit(0, obs);
   return Status::ok();
 }

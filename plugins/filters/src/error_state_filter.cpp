@@ -192,7 +192,8 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
     stats_.clamped_floor += info.clamped_floor;
     stats_.clamped_ceiling += info.clamped_ceiling;
     stats_.held_warmup += info.held_warmup;
-    stats_.paper_fallbacks += info.paper_fallback ? 1 : 0;
+    stats_.eq44_pd_guard += info.pd_guard ? 1 : 0;
+    stats_.eq44_pd_guard_eigenvalues += info.pd_guard_eigenvalues;
   }
 
   S = HPH.topLeftCorner(m, m) + U.topLeftCorner(m, m);

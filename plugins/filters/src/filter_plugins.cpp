@@ -95,7 +95,8 @@ void ErrorStateFilterPlugin::stop() {
   reporter_->count("updates_skipped_not_positive_definite", s.skipped_not_pd);
   reporter_->count("updates_skipped_non_finite", s.skipped_non_finite);
   reporter_->count("updates_skipped_no_clone", s.skipped_no_clone);
-  reporter_->count("noise_paper_fallbacks", s.paper_fallbacks);
+  reporter_->count("noise_eq44_pd_guard", s.eq44_pd_guard);
+  reporter_->count("noise_eq44_pd_guard_eigenvalues", s.eq44_pd_guard_eigenvalues);
   reporter_->count("noise_clamped_floor", s.clamped_floor);
   reporter_->count("noise_clamped_ceiling", s.clamped_ceiling);
   reporter_->count("noise_held_warmup", s.held_warmup);

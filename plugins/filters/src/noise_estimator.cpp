@@ -2,6 +2,7 @@
 #include <slvnav_filters/noise_estimator.hpp>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -84,13 +85,37 @@ bool is_positive_definite(const MeasMatrix& A, int dim) {
   return llt.info() == Eigen::Success;
 }
 
+bool eq44_pd_guard(MeasMatrix& U, int dim, int& raised) {
+  raised = 0;
+  if (dim <= 0 || is_positive_definite(U, dim)) return false;  // eq 44's result stands as it is
+  using Block = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxMeasDim, kMaxMeasDim>;
+  const Block a = U.topLeftCorner(dim, dim);
+  if (!a.allFinite()) return false;  // nothing to project; the filter skips the update (S not definite)
+  const Eigen::SelfAdjointEigenSolver<Block> es(a);
+  const auto& lambda = es.eigenvalues();
+  const double scale = lambda.cwiseAbs().maxCoeff();
+  if (!(scale > 0.0)) return false;  // U = 0: no scale to set a margin from (cannot happen with R0 > 0)
+  const double f = kEq44PdGuardRelativeFloor * scale;
+  Block correction = Block::Zero(dim, dim);
+  for (int i = 0; i < dim; ++i) {
+    if (lambda(i) >= f) continue;
+    correction.noalias() += (f - lambda(i)) * es.eigenvectors().col(i) * es.eigenvectors().col(i).transpose();
+    ++raised;
+  }
+  Block b = a + correction;
+  U.topLeftCorner(dim, dim) = 0.5 * (b + b.transpose());
+  return true;
+}
+
 MeasMatrix estimate_noise(const MeasMatrix& U_prev, const MeasMatrix& U0, const MeasVector& eps,
                           const MeasMatrix& HPH, const NoiseEstimatorConfig& config, int epochs, int dim,
                           NoiseStepInfo& info) {
   if (config.mode == EstimatorMode::kPaper) {
-    const MeasMatrix U = sage_husa_eq44(U_prev, eps, HPH, config.beta, dim);
-    if (is_positive_definite(U, dim)) return U;
-    info.paper_fallback = true;  // math.md §6.3: chol(U) fails -> robust_diag result for this step
+    // The paper's eq 44 and nothing else of ours: no floor, ceiling or warm-up; only the PD guard, when eq 44's
+    // result is not positive definite (math.md §6.1).
+    MeasMatrix U = sage_husa_eq44(U_prev, eps, HPH, config.beta, dim);
+    info.pd_guard = eq44_pd_guard(U, dim, info.pd_guard_eigenvalues);
+    return U;
   }
   return sage_husa_robust(U_prev, U0, eps, HPH, config, epochs, dim, info);
 }

@@ -1,11 +1,25 @@
-// Absolute localisation on the known floor pattern; see floor_pattern_pose.hpp.
+// Absolute localisation on the known floor pattern, with its data association; see floor_pattern_pose.hpp.
 #include <slvnav_slv_models/floor_pattern_pose.hpp>
 
+#include <boost/math/distributions/chi_squared.hpp>
+
+#include <Eigen/Cholesky>
+
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace slvnav::slv_models {
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Hypotheses farther than this many prior sigmas from the INS contribute nothing a double can hold.
+constexpr double kPriorSigmas = 6.0;
+// A prior wider than this many cells per side is not resolvable by the grid at any ratio we would accept.
+constexpr int kMaxCellsPerSide = 40;
+// The INS heading is used for the node's ray unless the frame's SLV heading differs from it by more than this
+// (an initial heading error): then the expansion point takes the SLV heading (see form_rows()).
+constexpr double kRelinearizeHeading = 5.0 * kDegToRad;
 
 /// C_ow of a segment frame whose X_o runs along the floor direction (dx, dy): Z_o = -z_w (down, math.md §0),
 /// Y_o = Z_o x X_o = (dy, -dx, 0). For a line along +E this is diag(1, -1, -1) (math.md §2.1).
@@ -15,7 +29,36 @@ Mat3 segment_to_world(double dx, double dy) {
   return C;
 }
 
-double angle_between(const Mat3& A, const Mat3& B) { return so3_log(A * B.transpose()).norm(); }
+double chi_square(int dof, double p) {
+  if (p >= 1.0) return kInf;
+  return boost::math::quantile(boost::math::chi_squared_distribution<double>(static_cast<double>(dof)), p);
+}
+
+const char* loss_name(FloorPatternPoseModel::LossCause c) {
+  switch (c) {
+    case FloorPatternPoseModel::LossCause::kGateRun: return "gate_run";
+    case FloorPatternPoseModel::LossCause::kInnovationWindow: return "innovation_window";
+    case FloorPatternPoseModel::LossCause::kPriorUncertain: return "prior_uncertain";
+    case FloorPatternPoseModel::LossCause::kNone: break;
+  }
+  return "none";
+}
+
+/// Sum over the hypotheses of exp(l - l_best), less the best's own 1: how much of the posterior the others hold
+/// relative to the best.
+struct LikelihoodSum {
+  double best = -kInf;
+  double sum = 0.0;  ///< sum of exp(l - best) over all hypotheses seen so far
+  void add(double l) {
+    if (l > best) {
+      sum = sum * std::exp(best - l) + 1.0;
+      best = l;
+    } else {
+      sum += std::exp(l - best);
+    }
+  }
+  double others() const { return sum - 1.0; }
+};
 
 }  // namespace
 
@@ -25,101 +68,99 @@ Status FloorPatternPoseModel::configure(const Params& params) {
   if (Status st = cross_light::build_sensor(settings, sensor_); !st) return st;
   if (Status st = cross_light::floor_pattern_from_params(params, pattern_); !st) return st;
   if (Status st = pixels_.configure(sensor_, params.real("pixel_noise")); !st) return st;
-  if (Status st = noise_.configure(sensor_, params.real("pixel_noise")); !st) return st;
-  use_family_ = params.boolean("use_family");
-  trust_id_ = params.boolean("trust_id");
-  hold_ = params.boolean("association_hold");
+  commit_ratio_ = params.real("commit_ratio");
+  acquire_frames_ = static_cast<int>(params.integer("acquire_frames"));
+  acquire_window_ = from_seconds(params.real("acquire_window"));
+  gate_probability_ = params.real("association_gate_probability");
+  loss_gate_run_ = static_cast<int>(params.integer("loss_gate_run"));
+  loss_window_ = static_cast<int>(params.integer("loss_window"));
+  loss_window_probability_ = params.real("loss_window_probability");
+  gate_threshold_8_ = chi_square(kFramePixels, gate_probability_);
+  window_threshold_ = chi_square(kFramePixels * loss_window_, loss_window_probability_);
   return Status::ok();
 }
 
 Status FloorPatternPoseModel::start(const RunContext& context) {
   reporter_ = context.reporter;
+  have_prior_ = false;
+  P_.setZero();
+  state_ = State::kAcquiring;
+  window_.clear();
+  nis_window_.clear();
+  gate_run_ = 0;
+  corrections_.setZero();
+  last_formed_ = false;
+  acquiring_since_ = 0;
+  acquiring_warned_ = false;
+  started_ = false;
   counters_ = Counters{};
-  hold_state_ = Hold{};
   return Status::ok();
 }
 
-bool FloorPatternPoseModel::association_of_id(const SegmentId& id, Association& out) const {
-  if (!id.valid()) return false;
-  if (pattern_.kind == cross_light::FloorPattern::Kind::kGrid) {
-    const double s = pattern_.spacing;
-    if (id.family == cross_light::kFamilyGridX) {  // line x_w = line*s, direction +y_w, node y_w = node*s
-      out.C_ow = segment_to_world(0.0, 1.0);
-      out.node_w = Vec3(id.line * s, id.node * s, 0.0);
-      return true;
-    }
-    if (id.family == cross_light::kFamilyGridY) {  // line y_w = line*s, direction +x_w, node x_w = node*s
-      out.C_ow = segment_to_world(1.0, 0.0);
-      out.node_w = Vec3(id.node * s, id.line * s, 0.0);
-      return true;
-    }
-    return false;
-  }
-  if (id.family != cross_light::kFamilySegments || id.line < 0 ||
-      static_cast<std::size_t>(id.line) >= pattern_.segments.size()) {
-    return false;
-  }
-  const cross_light::FloorSegment& seg = pattern_.segments[static_cast<std::size_t>(id.line)];
-  out.C_ow = segment_to_world(seg.dir.x(), seg.dir.y());
-  out.node_w = Vec3(seg.origin.x(), seg.origin.y(), 0.0);
-  return true;
+void FloorPatternPoseModel::prior_covariance(const ErrorMatrix& P) {
+  P_ = P;
+  have_prior_ = P.allFinite();
 }
 
-bool FloorPatternPoseModel::associate(const SlvMeasurement& m, const NavState& predicted, Association& out) const {
-  if (trust_id_) return association_of_id(m.segment, out);
-  const Mat3 C_cw_pred = predicted.C_bw * sensor_.C_cb;
-  const Vec3 p_cam_pred = predicted.p_w + predicted.C_bw * sensor_.lever_arm_b;
-  if (pattern_.kind == cross_light::FloorPattern::Kind::kGrid) {
-    // The grid is invariant under 90 deg turns and one-cell shifts: pick the direction nearest the INS attitude,
-    // then the node nearest the INS-predicted node position.
-    static const double kDirs[4][2] = {{1.0, 0.0}, {0.0, 1.0}, {-1.0, 0.0}, {0.0, -1.0}};
-    double best = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < 4; ++i) {
-      const bool along_y = kDirs[i][0] == 0.0;
-      if (use_family_ && m.segment.valid()) {
-        if (m.segment.family == cross_light::kFamilyGridX && !along_y) continue;
-        if (m.segment.family == cross_light::kFamilyGridY && along_y) continue;
-      }
-      const Mat3 C_ow = segment_to_world(kDirs[i][0], kDirs[i][1]);
-      const double a = angle_between(C_ow * m.R_oc.transpose(), C_cw_pred);
-      if (a < best) {
-        best = a;
-        out.C_ow = C_ow;
-      }
-    }
-    // The node through the INS tilt and the SLV heading: at 10 m the SLV tilt error (5-10 deg, math.md §2.9) times
-    // the range moves the node by a cell, while its heading error is ~1 deg; the INS tilt is good to a fraction of
-    // a degree, but its heading may be off by much more (an initial heading error).
-    const Vec3 node_pred = predicted_node(m.R_oc, m.T_oc, out.C_ow, predicted);
-    const double s = pattern_.spacing;
-    out.node_w = Vec3(s * std::round(node_pred.x() / s), s * std::round(node_pred.y() / s), 0.0);
-    return true;
+const char* FloorPatternPoseModel::state_label() const {
+  switch (state_) {
+    case State::kAcquiring: return "acquiring";
+    case State::kTracking: return "tracking";
+    case State::kLost: return "lost";
   }
-  // Segments: every segment, either sign; score = position distance^2 + (1 m/rad x angle)^2.
-  double best = std::numeric_limits<double>::infinity();
-  for (const cross_light::FloorSegment& seg : pattern_.segments) {
-    for (double sign : {1.0, -1.0}) {
-      const Mat3 C_ow = segment_to_world(sign * seg.dir.x(), sign * seg.dir.y());
-      const Mat3 C_cw = C_ow * m.R_oc.transpose();
-      const Vec3 node_w(seg.origin.x(), seg.origin.y(), 0.0);
-      const Vec3 p_cam = node_w - C_cw_pred * m.T_oc;
-      const double a = angle_between(C_cw, C_cw_pred);
-      const double score = (p_cam - p_cam_pred).squaredNorm() + a * a;
-      if (score < best) {
-        best = score;
-        out.C_ow = C_ow;
-        out.node_w = node_w;
-      }
-    }
-  }
-  return std::isfinite(best);
+  return "";
 }
 
-Vec3 FloorPatternPoseModel::predicted_node(const Mat3& R_oc, const Vec3& T_oc, const Mat3& C_ow,
-                                           const NavState& predicted) const {
-  const Mat3 C_cw_pred = predicted.C_bw * sensor_.C_cb;
-  const Vec3 p_cam_pred = predicted.p_w + predicted.C_bw * sensor_.lever_arm_b;
-  return p_cam_pred + rot_z(slv_heading_offset(R_oc, C_ow, predicted)) * C_cw_pred * T_oc;
+bool FloorPatternPoseModel::node_on_floor(const NavState& x, double dpsi, const Vec2& node_px, Vec2& out) const {
+  const Mat3 C_cw = rot_z(dpsi) * x.C_bw * sensor_.C_cb;
+  const Vec3 p_cam = x.p_w + x.C_bw * sensor_.lever_arm_b;
+  const Vec3 ray = C_cw * cross_light::pixel_ray(sensor_.camera, node_px);
+  if (!(ray.z() < -1e-9) || !(p_cam.z() > 0.0)) return false;
+  out = (p_cam + (-p_cam.z() / ray.z()) * ray).head<2>();
+  return out.allFinite();
+}
+
+void FloorPatternPoseModel::node_covariance(const NavState& x, double dpsi, const Vec2& node_px,
+                                            Eigen::Matrix2d& cov_pixels, Eigen::Matrix2d& cov_ins) const {
+  // Central differences: the node's place is a smooth function of its pixel and of the INS attitude and height.
+  constexpr double kPx = 0.5, kAngle = 1e-4, kHeight = 1e-3;
+  Eigen::Matrix2d J_px;
+  for (int i = 0; i < 2; ++i) {
+    Vec2 a, b;
+    Vec2 d = Vec2::Zero();
+    d(i) = kPx;
+    if (!node_on_floor(x, dpsi, node_px + d, a) || !node_on_floor(x, dpsi, node_px - d, b)) {
+      cov_pixels = Eigen::Matrix2d::Identity() * kInf;
+      cov_ins.setZero();
+      return;
+    }
+    J_px.col(i) = (a - b) / (2.0 * kPx);
+  }
+  cov_pixels = pixels_.pixel_variance() * J_px * J_px.transpose();
+  cov_ins.setZero();
+  if (!have_prior_) return;
+  Eigen::Matrix<double, 2, 4> J;
+  for (int i = 0; i < 4; ++i) {
+    NavState plus = x, minus = x;
+    const double h = i < 3 ? kAngle : kHeight;
+    if (i < 3) {
+      Vec3 phi = Vec3::Zero();
+      phi(i) = h;
+      plus.C_bw = so3_exp(phi) * x.C_bw;
+      minus.C_bw = so3_exp(-phi) * x.C_bw;
+    } else {
+      plus.p_w.z() += h;
+      minus.p_w.z() -= h;
+    }
+    Vec2 a, b;
+    if (!node_on_floor(plus, dpsi, node_px, a) || !node_on_floor(minus, dpsi, node_px, b)) return;
+    J.col(i) = (a - b) / (2.0 * h);
+  }
+  Eigen::Matrix4d P4;
+  const int idx[4] = {err::kAtt, err::kAtt + 1, err::kAtt + 2, err::kPos + 2};
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) P4(r, c) = P_(idx[r], idx[c]);
+  cov_ins = J * P4 * J.transpose();
 }
 
 double FloorPatternPoseModel::slv_heading_offset(const Mat3& R_oc, const Mat3& C_ow, const NavState& predicted) const {
@@ -132,68 +173,175 @@ FloorLine FloorPatternPoseModel::line_of(const Association& a) {
   return FloorLine{a.node_w.head<2>(), std::atan2(a.C_ow(1, 0), a.C_ow(0, 0))};
 }
 
-bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
-                                      const char** reason) {
-  last_formed_ = false;
-  last_differs_ = false;
-  const SlvMeasurement* m = std::get_if<SlvMeasurement>(&sample);
-  if (m == nullptr) {
-    *reason = "wrong_sample";
-    return false;
-  }
-  if (!m->segment.valid() && (trust_id_ || pattern_.kind == cross_light::FloorPattern::Kind::kSegments)) {
-    *reason = "no_segment";
-    return false;
-  }
-  if (!m->has_observation) {
-    *reason = "no_pixels";
-    return false;
-  }
-  Association a;
-  if (!associate(*m, predicted, a)) {
-    *reason = "no_association";
-    return false;
-  }
-  bool horizontal_held = false;
-  if (hold_ && !trust_id_ && !hold_state_.committed && pattern_.kind == cross_light::FloorPattern::Kind::kGrid) {
-    // Association hold: the node one frame predicts has a sigma of ~0.33 m at 10 m against the 0.5 m half cell,
-    // so with an INS error of a few tenths of a metre nearest-node can take the neighbouring cell, which every
-    // later frame confirms. The frames agree on the INS horizontal error e modulo the cell: average the wrapped
-    // offsets of node_pred (= true node + e + frame noise) until that mean is known to kCommitSigma, taking the
-    // representative nearest zero (|e| < half a cell, the INS prior). Meanwhile the horizontal position is
-    // projected out of the rows; the committing frame takes the node the averaged e points to.
-    constexpr double kCommitSigma = 0.05;  // cells
-    const double s = pattern_.spacing;
-    FramePixels solved;
-    Eigen::Matrix<double, 2, kPixelDim> J_node;
-    auto node_of = [&](const cross_light::SegmentPose& pose, Eigen::Vector2d& n) {
-      n = predicted_node(pose.R_oc, pose.T_oc, a.C_ow, predicted).head<2>() / s;
-      return true;
-    };
-    if (!noise_.pixels_of(m->R_oc, m->T_oc, solved) || !noise_.jacobian<2>(solved, node_of, J_node)) {
-      *reason = "prediction_failed";
-      return false;
+bool FloorPatternPoseModel::choose_direction(const SlvMeasurement& m, const NavState& predicted, double height,
+                                             Mat3& C_ow, double& heading_offset) {
+  // The grid's four directions (X_o sign and the 90 deg symmetry): scored by the frame's SLV heading against the
+  // INS heading, whose sigma (the prior's, plus the SLV heading noise of math.md §2.9, ~0.13 deg per metre of
+  // height, taken with margin) decides whether a second direction cannot be excluded.
+  static const double kDirs[4][2] = {{1.0, 0.0}, {0.0, 1.0}, {-1.0, 0.0}, {0.0, -1.0}};
+  const double slv_sigma = (0.5 + 0.2 * std::max(height, 0.0)) * kDegToRad;
+  const double var = slv_sigma * slv_sigma + (have_prior_ ? std::max(P_(err::kAtt + 2, err::kAtt + 2), 0.0) : 0.0);
+  LikelihoodSum sum;
+  for (const auto& d : kDirs) {
+    const Mat3 C = segment_to_world(d[0], d[1]);
+    const double off = slv_heading_offset(m.R_oc, C, predicted);
+    const double l = -0.5 * off * off / var;
+    if (l > sum.best) {
+      C_ow = C;
+      heading_offset = off;
     }
-    const Eigen::Matrix2d cov_node = noise_.pixel_variance() * J_node * J_node.transpose();
-    const Eigen::Vector2d node = predicted_node(m->R_oc, m->T_oc, a.C_ow, predicted).head<2>() / s;
-    Hold& h = hold_state_;
-    for (int i = 0; i < 2; ++i) {
-      double w = node(i) - std::round(node(i));  // wrapped offset, cells
-      if (h.info(i) > 0.0) w += std::round(h.weighted(i) / h.info(i) - w);  // unwrap against the running mean
-      h.info(i) += 1.0 / cov_node(i, i);
-      h.weighted(i) += w / cov_node(i, i);
-    }
-    if (h.info.cwiseSqrt().cwiseInverse().maxCoeff() > kCommitSigma) {
-      horizontal_held = true;
-      ++counters_.held;
-    } else {
-      Eigen::Vector2d mean = h.weighted.cwiseQuotient(h.info);
-      for (int i = 0; i < 2; ++i) mean(i) -= std::round(mean(i));
-      const Eigen::Vector2d cell = (node - mean).array().round();
-      a.node_w = Vec3(cell.x() * s, cell.y() * s, 0.0);
-      h.committed = true;
+    sum.add(l);
+  }
+  return sum.others() * commit_ratio_ <= 1.0;
+}
+
+FloorPatternPoseModel::Hypotheses FloorPatternPoseModel::grid_hypotheses(const Eigen::Vector2d& e_mod,
+                                                                         const Eigen::Matrix2d& cov) const {
+  Hypotheses h;
+  h.e = e_mod;
+  if (!have_prior_) {  // the prior taken as exact: the nearest cell
+    h.decided = true;
+    return h;
+  }
+  const double s = pattern_.spacing;
+  const Eigen::Matrix2d total = P_.block<2, 2>(err::kPos, err::kPos) + cov;
+  const Eigen::LDLT<Eigen::Matrix2d> ldlt(total);
+  const double sigma_max = std::sqrt(std::max(total.diagonal().maxCoeff(), 0.0));
+  if (ldlt.info() != Eigen::Success || !std::isfinite(sigma_max) || !(total.determinant() > 0.0)) {
+    h.others = kInf;
+    return h;
+  }
+  const int K = static_cast<int>(std::ceil(kPriorSigmas * sigma_max / s)) + 1;
+  if (K > kMaxCellsPerSide) {
+    h.others = kInf;
+    return h;
+  }
+  LikelihoodSum sum;
+  for (int i = -K; i <= K; ++i) {
+    for (int j = -K; j <= K; ++j) {
+      const Eigen::Vector2d e = e_mod - s * Eigen::Vector2d(i, j);
+      const double l = -0.5 * e.dot(ldlt.solve(e));
+      if (l > sum.best) h.e = e;
+      sum.add(l);
     }
   }
+  h.others = sum.others();
+  h.decided = h.others * commit_ratio_ <= 1.0;
+  return h;
+}
+
+FloorPatternPoseModel::Hypotheses FloorPatternPoseModel::segment_hypotheses(
+    const Vec2& node_pred, const Eigen::Matrix2d& cov, const SlvMeasurement& m, const NavState& predicted,
+    double heading_var, Association& best) const {
+  // Every segment with either sign: its node against the node the frame shows (prior + frame covariance) and its
+  // direction's SLV heading against the INS heading.
+  Hypotheses h;
+  const Eigen::Matrix2d total = (have_prior_ ? Eigen::Matrix2d(P_.block<2, 2>(err::kPos, err::kPos)) : Eigen::Matrix2d::Zero()) +
+                                cov + 1e-12 * Eigen::Matrix2d::Identity();
+  const Eigen::LDLT<Eigen::Matrix2d> ldlt(total);
+  LikelihoodSum sum;
+  for (std::size_t k = 0; k < pattern_.segments.size(); ++k) {
+    const cross_light::FloorSegment& seg = pattern_.segments[k];
+    for (int sign : {1, -1}) {
+      const Mat3 C_ow = segment_to_world(sign * seg.dir.x(), sign * seg.dir.y());
+      const double off = slv_heading_offset(m.R_oc, C_ow, predicted);
+      const Eigen::Vector2d d = node_pred - seg.origin;
+      const double l = -0.5 * d.dot(ldlt.solve(d)) - 0.5 * off * off / heading_var;
+      if (l > sum.best) {
+        best.C_ow = C_ow;
+        best.node_w = Vec3(seg.origin.x(), seg.origin.y(), 0.0);
+        h.best = static_cast<int>(2 * k + (sign < 0 ? 1 : 0));
+      }
+      sum.add(l);
+    }
+  }
+  h.others = sum.others();
+  h.decided = h.best >= 0 && h.others * commit_ratio_ <= 1.0;
+  return h;
+}
+
+bool FloorPatternPoseModel::window_mean(const WindowFrame& f, const Eigen::Matrix2d& cov_ins, Eigen::Vector2d& mean,
+                                        Eigen::Matrix2d& cov) {
+  // Frames agree on the INS horizontal error modulo the cell: each frame's wrapped node offset, moved by the
+  // horizontal corrections the filter made since, unwrapped against the newest frame. The INS drifts between
+  // frames by its velocity error: the prior's velocity sigma times the age enters each frame's covariance.
+  const double s = pattern_.spacing;
+  while (!window_.empty() && (f.t - window_.front().t > acquire_window_ || window_.size() >= 64)) window_.pop_front();
+  window_.push_back(f);
+  const Eigen::Matrix2d P_vel = have_prior_ ? Eigen::Matrix2d(P_.block<2, 2>(err::kVel, err::kVel)) : Eigen::Matrix2d::Zero();
+  auto unwrapped = [&](const WindowFrame& g) {
+    Eigen::Vector2d x = g.offset + (corrections_ - g.corrections);
+    const Eigen::Vector2d ref = f.offset;
+    for (int i = 0; i < 2; ++i) x(i) += s * std::round((ref(i) - x(i)) / s);
+    return x;
+  };
+  auto weight = [&](const WindowFrame& g) {
+    const double age = to_seconds(f.t - g.t);
+    return Eigen::Matrix2d((g.cov_pixels + cov_ins + age * age * P_vel).inverse());
+  };
+  Eigen::Matrix2d info = Eigen::Matrix2d::Zero(), info_pixels = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d weighted = Eigen::Vector2d::Zero();
+  for (const WindowFrame& g : window_) {
+    const Eigen::Matrix2d W = weight(g);
+    info += W;
+    info_pixels += g.cov_pixels.inverse();
+    weighted += W * unwrapped(g);
+  }
+  mean = info.inverse() * weighted;
+  double chi2 = 0.0;
+  for (const WindowFrame& g : window_) {
+    const Eigen::Vector2d r = unwrapped(g) - mean;
+    chi2 += r.dot(weight(g) * r);
+  }
+  const int n = static_cast<int>(window_.size());
+  if (n > 1 && chi2 > chi_square(2 * (n - 1), 0.999)) {
+    // The frames disagree (an outlier, or a direction flip): start the window again from this frame.
+    ++counters_.inconsistent_windows;
+    window_.clear();
+    window_.push_back(f);
+    mean = f.offset;
+    cov = f.cov_pixels + cov_ins;
+    return false;
+  }
+  // The INS attitude and height errors are common to the frames: averaging does not reduce their part.
+  cov = info_pixels.inverse() + cov_ins;
+  for (int i = 0; i < 2; ++i) mean(i) -= s * std::round(mean(i) / s);
+  return n >= acquire_frames_;
+}
+
+void FloorPatternPoseModel::declare_lost(LossCause cause, Timestamp t, const std::string& detail) {
+  state_ = State::kLost;
+  ++counters_.lost[static_cast<int>(cause)];
+  window_.clear();
+  nis_window_.clear();
+  gate_run_ = 0;
+  if (reporter_ != nullptr) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "floor association lost at t = %.2f s (%s): ", to_seconds(t), loss_name(cause));
+    reporter_->warn(buf + detail + "; re-acquiring");
+  }
+}
+
+double FloorPatternPoseModel::model_nis(const Linearization& lin) const {
+  // S = H P H^T + R over [phi, dP] (the rows' only columns).
+  const int idx[6] = {err::kAtt, err::kAtt + 1, err::kAtt + 2, err::kPos, err::kPos + 1, err::kPos + 2};
+  Eigen::Matrix<double, 6, 6> P6;
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 6; ++c) P6(r, c) = P_(idx[r], idx[c]);
+  Eigen::Matrix<double, kFramePixels, 6> H;
+  for (int r = 0; r < kFramePixels; ++r)
+    for (int c = 0; c < 6; ++c) H(r, c) = lin.H(r, idx[c]);
+  const Eigen::Matrix<double, kFramePixels, kFramePixels> S =
+      H * P6 * H.transpose() + Eigen::Matrix<double, kFramePixels, kFramePixels>(lin.R.topLeftCorner<kFramePixels, kFramePixels>());
+  const Eigen::LDLT<Eigen::Matrix<double, kFramePixels, kFramePixels>> ldlt(S);
+  if (ldlt.info() != Eigen::Success) return kInf;
+  const FrameVector z = lin.z.head<kFramePixels>();
+  return z.dot(ldlt.solve(z));
+}
+
+bool FloorPatternPoseModel::form_rows(const SlvMeasurement& m, const NavState& predicted, const Association& a,
+                                      double heading_offset, bool horizontal_held, Linearization& out,
+                                      const char** reason) const {
   const FloorLine line = line_of(a);
   // The pixels are linearised at the prediction, unless the INS heading is far off (an initial heading error):
   // at 20 deg a pixel moves half as far as H predicts, and at 1 deg the second-order part is already ~1 sigma.
@@ -201,9 +349,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
   // kRelinearizeHeading (~7 sigma of it, so a good INS is never overruled by a noisy frame), the expansion point
   // takes it: z = h(x_lin) - observed + H(x_lin) (x_pred - x_lin), the same first-order innovation about a point
   // nearer the truth.
-  constexpr double kRelinearizeHeading = 5.0 * kDegToRad;
   NavState x_lin = predicted;
-  const double heading_offset = slv_heading_offset(m->R_oc, a.C_ow, predicted);
   const bool relinearize = std::abs(heading_offset) > kRelinearizeHeading;
   if (relinearize) x_lin.C_bw = rot_z(heading_offset) * predicted.C_bw;
   FrameVector predicted_px;
@@ -212,7 +358,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     *reason = "prediction_failed";
     return false;
   }
-  FrameVector z = predicted_px - PixelMeasurement::observed(m->observation);
+  FrameVector z = predicted_px - PixelMeasurement::observed(m.observation);
   if (relinearize) z += H.leftCols<3>() * so3_log(predicted.C_bw * x_lin.C_bw.transpose());
   out = Linearization{};
   if (horizontal_held) {
@@ -231,9 +377,185 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     out.H.block<kFramePixels, 3>(0, err::kPos) = H.rightCols<3>();
   }
   out.R.diagonal().head(out.dim).setConstant(pixels_.pixel_variance());
-  Association from_id;
-  if (association_of_id(m->segment, from_id)) {
-    last_differs_ = (from_id.node_w - a.node_w).norm() > 1e-6 || (from_id.C_ow - a.C_ow).norm() > 1e-6;
+  return true;
+}
+
+bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
+                                      const char** reason) {
+  last_formed_ = false;
+  last_predicted_p_ = predicted.p_w;
+  const SlvMeasurement* m = std::get_if<SlvMeasurement>(&sample);
+  if (m == nullptr) {
+    *reason = "wrong_sample";
+    return false;
+  }
+  if (!m->has_observation) {
+    *reason = "no_pixels";
+    return false;
+  }
+  if (!started_ || state_ == State::kLost) {
+    state_ = State::kAcquiring;
+    window_.clear();
+    acquiring_since_ = m->t;
+    acquiring_warned_ = false;
+    started_ = true;
+  }
+  const double height = predicted.p_w.z();
+  const double slv_sigma = (0.5 + 0.2 * std::max(height, 0.0)) * kDegToRad;
+  const double heading_var =
+      slv_sigma * slv_sigma + (have_prior_ ? std::max(P_(err::kAtt + 2, err::kAtt + 2), 0.0) : 0.0);
+  const Vec2& node_px = m->observation.origin_px;
+  const bool grid = pattern_.kind == cross_light::FloorPattern::Kind::kGrid;
+
+  Association a;
+  double heading_offset = 0.0;
+  if (grid && !choose_direction(*m, predicted, height, a.C_ow, heading_offset)) {
+    ++counters_.direction_ambiguous;
+    *reason = "direction_ambiguous";
+    return false;
+  }
+  if (!grid) {
+    // The heading offset of the nearest-heading segment direction decides where the node ray is cast from.
+    double best = kInf;
+    for (const cross_light::FloorSegment& seg : pattern_.segments) {
+      for (int sign : {1, -1}) {
+        const double off = slv_heading_offset(m->R_oc, segment_to_world(sign * seg.dir.x(), sign * seg.dir.y()), predicted);
+        if (std::abs(off) < best) {
+          best = std::abs(off);
+          heading_offset = off;
+        }
+      }
+    }
+  }
+  const double dpsi = std::abs(heading_offset) > kRelinearizeHeading ? heading_offset : 0.0;
+  Vec2 node_pred;
+  if (!node_on_floor(predicted, dpsi, node_px, node_pred)) {
+    *reason = "prediction_failed";
+    return false;
+  }
+  Eigen::Matrix2d cov_pixels, cov_ins;
+  node_covariance(predicted, dpsi, node_px, cov_pixels, cov_ins);
+  if (!cov_pixels.allFinite()) {
+    *reason = "prediction_failed";
+    return false;
+  }
+
+  bool held = true;
+  if (grid) {
+    const double s = pattern_.spacing;
+    const Eigen::Vector2d offset = node_pred - s * (node_pred / s).array().round().matrix();
+    Hypotheses h;
+    if (state_ == State::kTracking) {
+      h = grid_hypotheses(offset, cov_pixels + cov_ins);
+      if (!h.decided) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf,
+                      "the INS horizontal sigma (%.3f m) no longer singles out one cell of the %.3g m grid",
+                      std::sqrt(std::max(P_(err::kPos, err::kPos), P_(err::kPos + 1, err::kPos + 1))), s);
+        declare_lost(LossCause::kPriorUncertain, m->t, buf);
+        *reason = "association_lost";
+        return false;
+      }
+      held = false;
+    } else {
+      WindowFrame f;
+      f.t = m->t;
+      f.offset = offset;
+      f.cov_pixels = cov_pixels;
+      f.corrections = corrections_;
+      Eigen::Vector2d mean;
+      Eigen::Matrix2d cov;
+      const bool enough = window_mean(f, cov_ins, mean, cov);
+      h = grid_hypotheses(mean, cov);
+      if (enough && h.decided) {
+        state_ = State::kTracking;
+        ++counters_.commits;
+        window_.clear();
+        nis_window_.clear();
+        gate_run_ = 0;
+        held = false;
+      }
+    }
+    // This frame's node: where the node the INS sees lies once the (hypothesised) INS error is taken off.
+    const Eigen::Vector2d node = s * ((node_pred - h.e) / s).array().round().matrix();
+    a.node_w = Vec3(node.x(), node.y(), 0.0);
+  } else {
+    const Hypotheses h = segment_hypotheses(node_pred, cov_pixels + cov_ins, *m, predicted, heading_var, a);
+    if (h.best < 0) {
+      *reason = "no_association";
+      return false;
+    }
+    if (state_ == State::kTracking) {
+      if (!h.decided) {
+        declare_lost(LossCause::kPriorUncertain, m->t, "the INS prior no longer singles out one segment");
+        *reason = "association_lost";
+        return false;
+      }
+      held = false;
+    } else {
+      // A window of consecutive decided frames (each segment is unique: no modulo to average).
+      if (!h.decided) window_.clear();
+      else window_.push_back(WindowFrame{m->t, Eigen::Vector2d::Zero(), Eigen::Matrix2d::Identity(), corrections_});
+      if (static_cast<int>(window_.size()) >= acquire_frames_) {
+        state_ = State::kTracking;
+        ++counters_.commits;
+        window_.clear();
+        nis_window_.clear();
+        gate_run_ = 0;
+        held = false;
+      }
+    }
+  }
+
+  if (!form_rows(*m, predicted, a, heading_offset, held, out, reason)) return false;
+  if (state_ == State::kTracking) {
+    if (have_prior_) {
+      // The association's own validation: the 8 rows' innovation against the prior, before the filter sees them.
+      const double nis = model_nis(out);
+      if (!(nis <= gate_threshold_8_)) {
+        ++counters_.gated;
+        if (++gate_run_ >= loss_gate_run_) {
+          char buf[160];
+          std::snprintf(buf, sizeof buf, "%d frames in a row failed the association gate (last NIS %.3g on 8 rows)",
+                        gate_run_, nis);
+          declare_lost(LossCause::kGateRun, m->t, buf);
+          *reason = "association_lost";
+        } else {
+          *reason = "association_gate";
+        }
+        out = Linearization{};
+        return false;
+      }
+      gate_run_ = 0;
+      nis_window_.push_back(nis);
+      if (static_cast<int>(nis_window_.size()) > loss_window_) nis_window_.pop_front();
+      if (static_cast<int>(nis_window_.size()) == loss_window_) {
+        double sum = 0.0;
+        for (double v : nis_window_) sum += v;
+        if (sum > window_threshold_) {
+          char buf[160];
+          std::snprintf(buf, sizeof buf, "the last %d frames' NIS sum %.4g exceeds its chi-square bound %.4g",
+                        loss_window_, sum, window_threshold_);
+          declare_lost(LossCause::kInnovationWindow, m->t, buf);
+          *reason = "association_lost";
+          out = Linearization{};
+          return false;
+        }
+      }
+    }
+    ++counters_.tracking;
+  } else {
+    ++counters_.acquiring;
+    if (!acquiring_warned_ && m->t - acquiring_since_ > 10 * kNanosPerSecond && reporter_ != nullptr) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "no floor cell acquired for 10 s since t = %.2f s: the INS horizontal sigma (%.3f m) does not "
+                    "single out one cell of the pattern; horizontal position unobserved until it does",
+                    to_seconds(acquiring_since_),
+                    have_prior_ ? std::sqrt(std::max(P_(err::kPos, err::kPos), P_(err::kPos + 1, err::kPos + 1))) : 0.0);
+      reporter_->warn(buf);
+      acquiring_warned_ = true;
+    }
   }
   last_formed_ = true;
   *reason = "";
@@ -243,25 +565,25 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
 void FloorPatternPoseModel::on_corrected(const Sample& sample, const NavState& corrected,
                                          const UpdateResult& result) {
   (void)sample;
-  (void)corrected;
+  corrections_ += (corrected.p_w - last_predicted_p_).head<2>();
+  last_predicted_p_ = corrected.p_w;
   if (!last_formed_) return;
-  const bool gated = !result.accepted && result.reason != nullptr && std::string(result.reason) == "gate";
-  counters_.gated += gated ? 1 : 0;
-  if (last_differs_) {
-    ++counters_.differs_from_id;
-    counters_.differs_rejected += result.accepted ? 0 : 1;
-    counters_.differs_accepted += result.accepted ? 1 : 0;
-  }
+  if (!result.accepted && result.reason != nullptr && std::string(result.reason) == "gate") ++counters_.filter_gated;
   last_formed_ = false;
 }
 
 void FloorPatternPoseModel::stop() {
   if (reporter_ == nullptr) return;
+  reporter_->count("association_frames_acquiring", counters_.acquiring);
+  reporter_->count("association_frames_tracking", counters_.tracking);
+  reporter_->count("association_commits", counters_.commits);
+  for (LossCause c : {LossCause::kGateRun, LossCause::kInnovationWindow, LossCause::kPriorUncertain}) {
+    reporter_->count(std::string("association_lost_") + loss_name(c), counters_.lost[static_cast<int>(c)]);
+  }
   reporter_->count("association_gated", counters_.gated);
-  reporter_->count("association_differs_from_id", counters_.differs_from_id);
-  reporter_->count("association_differs_rejected", counters_.differs_rejected);
-  reporter_->count("association_differs_accepted", counters_.differs_accepted);
-  reporter_->count("association_frames_held", counters_.held);
+  reporter_->count("association_filter_gated", counters_.filter_gated);
+  reporter_->count("association_direction_ambiguous", counters_.direction_ambiguous);
+  reporter_->count("association_windows_restarted", counters_.inconsistent_windows);
 }
 
 }  // namespace slvnav::slv_models

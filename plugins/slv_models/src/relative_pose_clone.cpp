@@ -57,11 +57,11 @@ bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& pre
   // Whatever this frame forms, unless it closes a pair it opens the next one.
   pending_.valid = true;
   pending_.t = m->t;
-  pending_.segment = m->segment;
+  pending_.track = m->track;
   pending_.pixels = px_b;
 
-  const bool pair = anchor_.valid && m->has_relative && m->t_prev == anchor_.t && m->segment.valid() &&
-                    m->segment == anchor_.segment;
+  const bool pair = anchor_.valid && m->has_relative && m->t_prev == anchor_.t && m->track != 0 &&
+                    m->track == anchor_.track;
   if (pair) {
     const Anchor& a = anchor_;
     FloorLine line;

@@ -34,7 +34,7 @@ Status RelativePosePaperModel::start(const RunContext& context) {
 void RelativePosePaperModel::remember(const SlvMeasurement& m, const NavState& x) {
   has_prev_ = true;
   t_prev_ = m.t;
-  segment_prev_ = m.segment;
+  track_prev_ = m.track;
   C_bw_prev_ = x.C_bw;
   p_w_prev_ = x.p_w;
 }
@@ -50,11 +50,11 @@ bool RelativePosePaperModel::linearize(const Sample& sample, const NavState& pre
   if (!m->has_relative) {
     why = "no_relative";
   } else if (!has_prev_ || m->t_prev != t_prev_) {
-    // The solver pairs consecutive valid frames of one segment; only when its k-1 is the epoch whose corrected
+    // The solver pairs consecutive valid frames of one track; only when its k-1 is the epoch whose corrected
     // state we hold can eq 34/35 be formed.
     why = "no_previous_epoch";
-  } else if (m->segment != segment_prev_) {
-    why = "segment_changed";
+  } else if (m->track != track_prev_) {
+    why = "track_changed";
   }
   if (why != nullptr) {
     remember(*m, predicted);  // no update happens, so the predicted state is this epoch's corrected state

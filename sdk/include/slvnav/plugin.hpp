@@ -149,6 +149,10 @@ class SLVNAV_API MeasurementModel : public Plugin {
  public:
   // The sample kind a model accepts is its entry's single declared input port; the engine refuses to wire any
   // other channel to it.
+  /// Called by the engine just before each linearize() of a method that has a filter, with the filter's 18-state
+  /// error covariance after the time update to the sample's time: the prior's uncertainty, for models whose data
+  /// association depends on it (which floor cells the INS cannot exclude). Default: ignored.
+  virtual void prior_covariance(const ErrorMatrix& P) { (void)P; }
   /// Called by the engine with the nominal state propagated exactly to the sample's time. Returns false when no
   /// measurement can be formed (first epoch, identity change, gate in the model); `reason` names why (static text).
   virtual bool linearize(const Sample& sample, const NavState& predicted, Linearization& out,
@@ -161,6 +165,9 @@ class SLVNAV_API MeasurementModel : public Plugin {
     (void)corrected;
     (void)result;
   }
+  /// The model's own state after the last on_corrected() (e.g. a data association's "acquiring", "tracking",
+  /// "lost"), static text; the engine writes it per epoch in updates.csv (column model_state). Default: empty.
+  virtual const char* state_label() const { return ""; }
 };
 
 /// A filter owns the error-state covariance (and any noise estimator). It never sees the nominal state: the

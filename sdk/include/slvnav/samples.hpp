@@ -47,12 +47,31 @@ struct PoseSample {
   bool has(Flags f) const { return (flags & f) != 0; }
 };
 
-/// Identity of the floor segment and node a structured-light frame used. Two frames form a relative-motion
-/// measurement only when their identities are equal (math.md §2.5 rule 2).
+/// Frame-to-frame identity of what a structured-light frame used, from image continuity alone: frames with the
+/// same non-zero track show the same floor segment and node (the tracker's image gates,
+/// slvnav_cross_light/feature_track.hpp); 0 = no identity. Two frames form a relative-motion measurement only when
+/// their tracks are equal (math.md §2.5 rule 2). A track says nothing about where the segment lies on the floor.
+using TrackId = std::uint32_t;
+
+/// Image-plane features of one structured-light frame (math.md §1-2): pixel coordinates of the laser-cross
+/// centre p0, of the laser/segment intersections p1 (on light plane s1) and p2 (on light plane s2), and of the
+/// segment origin O_o, with the frame's track. This is all a camera gives: no line index, node index, family or
+/// X_o sign (math.md §11); the solver keeps X_o continuous along a track, the models infer the rest.
+struct CrossLightObservation {
+  Timestamp t = 0;
+  Vec2 p0_px = Vec2::Zero();
+  Vec2 p1_px = Vec2::Zero();
+  Vec2 p2_px = Vec2::Zero();
+  Vec2 origin_px = Vec2::Zero();
+  TrackId track = 0;
+};
+
+/// Identity of a floor-pattern element: for the grid, family 0 = line x_w = line*s (node y_w = node*s), family 1 =
+/// line y_w = line*s (node x_w = node*s); the segment list is family 2 (line = list index, node 0).
 struct SegmentId {
-  std::int32_t family = -1;  ///< pattern-defined; for the grid: 0 = line x_w = const, 1 = line y_w = const
-  std::int32_t line = 0;     ///< index of the line within its family
-  std::int32_t node = 0;     ///< index of the node (segment origin O_o) along the line
+  std::int32_t family = -1;
+  std::int32_t line = 0;
+  std::int32_t node = 0;
   bool valid() const { return family >= 0; }
   friend bool operator==(const SegmentId& a, const SegmentId& b) {
     return a.family == b.family && a.line == b.line && a.node == b.node;
@@ -60,25 +79,24 @@ struct SegmentId {
   friend bool operator!=(const SegmentId& a, const SegmentId& b) { return !(a == b); }
 };
 
-/// Image-plane features of one structured-light frame (math.md §1-2): pixel coordinates of the laser-cross
-/// centre p0, of the laser/segment intersections p1 (on light plane s1) and p2 (on light plane s2), and of the
-/// segment origin O_o. `x_sign` = +1 when X_o (from P2 to P1) runs along the segment's positive pattern direction,
-/// -1 otherwise; 0 if unknown (a detector without pattern knowledge).
-struct CrossLightObservation {
-  Timestamp t = 0;
-  Vec2 p0_px = Vec2::Zero();
-  Vec2 p1_px = Vec2::Zero();
-  Vec2 p2_px = Vec2::Zero();
-  Vec2 origin_px = Vec2::Zero();
-  SegmentId segment;
-  std::int32_t x_sign = 0;
+/// EVALUATION ONLY: the truth of a simulated frame (which pattern element it shows, where, with which X_o sign),
+/// published by a simulator on its own port so that diagnostics and tests can score an association. A real sensor
+/// never knows it; the graph refuses to wire a channel of this kind into any node, model, filter or method
+/// (evaluation_only()), so no estimate can rest on it.
+struct FeatureTruth {
+  Timestamp t = 0;               ///< the observation's timestamp
+  SegmentId segment;             ///< the pattern element (family, line, node)
+  std::int32_t x_sign = 0;       ///< +1 when P2 -> P1 runs along the element's positive pattern direction
+  Vec2 node_w = Vec2::Zero();    ///< O_o on the floor (world x, y), m
+  double direction = 0.0;        ///< the element's positive direction in the floor, atan2(dy, dx), rad
+  TrackId track = 0;             ///< the track the observation was given
 };
 
 /// The structured-light pose measurement of one frame (eqs 5-19 with the errata of math.md §2), and, when the
-/// previous valid frame saw the same segment and node, the relative motion between the two frames.
+/// previous valid frame has the same track (the same segment and node), the relative motion between the two frames.
 struct SlvMeasurement {
   Timestamp t = 0;
-  SegmentId segment;
+  TrackId track = 0;             ///< the observation's track (0 = none)
   Mat3 R_oc = Mat3::Identity();  ///< R_O^C: segment frame -> camera
   Vec3 T_oc = Vec3::Zero();      ///< T_O^C: segment origin in camera coordinates, m
   double height = 0.0;           ///< body height above the floor (CO corrected for extrinsics), m
@@ -115,10 +133,14 @@ struct GrayImage {
 };
 
 /// Anything that travels on a channel. A channel carries one alternative only (its SampleKind).
-using Sample = std::variant<ImuSample, PoseSample, CrossLightObservation, SlvMeasurement, VectorMeasurement, GrayImage>;
+using Sample = std::variant<ImuSample, PoseSample, CrossLightObservation, SlvMeasurement, VectorMeasurement, GrayImage,
+                            FeatureTruth>;
 
 /// The alternative index of Sample, used to type channels and ports.
-enum class SampleKind : int { kImu = 0, kPose, kCrossLight, kSlv, kVector, kImage };
+enum class SampleKind : int { kImu = 0, kPose, kCrossLight, kSlv, kVector, kImage, kFeatureTruth };
+
+/// Kinds that only evaluation may read: the engine refuses every other consumer (see FeatureTruth).
+inline bool evaluation_only(SampleKind k) { return k == SampleKind::kFeatureTruth; }
 
 inline SampleKind kind_of(const Sample& s) { return static_cast<SampleKind>(s.index()); }
 inline Timestamp time_of(const Sample& s) {
@@ -132,6 +154,7 @@ inline const char* kind_name(SampleKind k) {
     case SampleKind::kSlv: return "slv";
     case SampleKind::kVector: return "vector";
     case SampleKind::kImage: return "image";
+    case SampleKind::kFeatureTruth: return "feature_truth";
   }
   return "?";
 }

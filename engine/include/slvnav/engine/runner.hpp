@@ -54,6 +54,7 @@ struct UpdateRecord {
   bool formed = false;  ///< the model produced a measurement
   UpdateResult result;
   std::string reason;   ///< why not formed or not accepted
+  const char* model_state = "";  ///< MeasurementModel::state_label() after the epoch (static text)
 };
 
 struct MethodResult {

@@ -6,6 +6,7 @@
 // segment). Works in world ENU metres and camera coordinates; allocates nothing per call.
 #pragma once
 
+#include <slvnav_cross_light/feature_track.hpp>
 #include <slvnav_cross_light/sensor.hpp>
 
 #include <slvnav/params.hpp>
@@ -65,7 +66,8 @@ inline constexpr std::int32_t kFamilyGridX = 0;     ///< grid lines x_w = const
 inline constexpr std::int32_t kFamilyGridY = 1;     ///< grid lines y_w = const
 inline constexpr std::int32_t kFamilySegments = 2;  ///< the segment list
 
-/// What one frame of the forward model saw. Points in camera coordinates (m), pixels noise-free.
+/// What one frame of the forward model saw. Points in camera coordinates (m), pixels noise-free. `segment`,
+/// `x_sign`, `node_w` and `dir_w` are the truth: the simulator publishes them only on its evaluation-only port.
 struct FrameFeatures {
   Vec3 P0_c = Vec3::Zero(), P1_c = Vec3::Zero(), P2_c = Vec3::Zero(), O_c = Vec3::Zero();
   Vec2 p0 = Vec2::Zero(), p1 = Vec2::Zero(), p2 = Vec2::Zero(), o = Vec2::Zero();
@@ -75,6 +77,9 @@ struct FrameFeatures {
   std::int32_t x_sign = 0;      ///< +1 when P2 -> P1 runs along dir_w
   double b_m = 0.0;             ///< |P1 - P2|, m
   double h_m = 0.0;             ///< distance of P0 from the segment line, m (unsigned)
+  double node_spacing_px = 0.0; ///< smallest image distance from the node to a neighbouring in-view node on its line
+  /// The frame in the tracker's image terms (feature_track.hpp), from these pixels.
+  TrackCandidate track_candidate() const;
 };
 
 /// Why a frame produced no features (the simulator counts each under the name returned by frame_reason_name()).
@@ -95,9 +100,10 @@ class ForwardModel {
 
   /// Picks the segment of math.md §2.5-2.6: among the pattern lines that cross both laser lines inside the image
   /// and have a node in the image, the one passing all §2.6 gates that maximises min(b, 2|h|) (metres). The node
-  /// is the in-image node nearest to the foot of P0 on the line. With `prefer` valid (keep_segment), that segment
-  /// and node are kept while they still pass the gates. Returns kOk and fills `out`, or the reason.
-  FrameReason render(const CameraPose& pose, const SegmentId* prefer, FrameFeatures& out) const;
+  /// is the in-image node nearest to the foot of P0 on the line. With `track` (keep_segment), the candidate that continues the image track (feature_track.hpp) wins while it
+  /// passes the gates, and on each line the node nearest the tracked node pixel is tried first: the preference is
+  /// the detector's, made from pixels, never from the truth. Returns kOk and fills `out`, or the reason.
+  FrameReason render(const CameraPose& pose, const FeatureTracker* track, FrameFeatures& out) const;
 
   /// Features of one given floor line and node, without selection or gates (test vectors of math.md §8). Returns
   /// false when a laser line misses the segment line, a point is behind the camera, or P0 misses the floor.

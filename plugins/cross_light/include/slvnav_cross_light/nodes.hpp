@@ -1,5 +1,5 @@
 // The three node types of the slvnav_cross_light plugin library (registered in register.cpp):
-//   cross_light_simulator  truth (pose)        -> observations (cross_light)
+//   cross_light_simulator  truth (pose)        -> observations (cross_light), feature_truth (evaluation only)
 //   cross_light_solver     observations        -> slv (slv)
 //   slv_chain              slv, initial (pose) -> pose (pose)
 // The engine calls configure() once with SI values, start() with the RunContext (seed, reporter), consume() for
@@ -23,14 +23,19 @@ inline constexpr ParamSpec kSimulatorOwnParams[] = {
     {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
      "uniform noise in [-a, a] on each coordinate of each of the four feature pixels"},
     {"keep_segment", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
-     "keep the previous frame's segment and node while they pass the gates (longer relative chains)"},
+     "keep the image-tracked segment and node while they pass the gates (longer relative chains)"},
 };
 inline constexpr auto kSimulatorParams =
-    concat_params(kSensorParams, kFloorPatternParams, kExposureClockParams, kSimulatorOwnParams);
+    concat_params(kSensorParams, kFloorPatternParams, kExposureClockParams, kTrackParams, kSimulatorOwnParams);
 inline constexpr PortDecl kSimulatorInputs[] = {{"truth", SampleKind::kPose}};
-inline constexpr PortDecl kSimulatorOutputs[] = {{"observations", SampleKind::kCrossLight}};
+/// `observations` carry what a camera gives (pixels and an image track); `feature_truth` (one sample per
+/// observation, same timestamp) is the truth of what each frame shows, for evaluation only: the graph refuses to
+/// wire it into any node or method.
+inline constexpr PortDecl kSimulatorOutputs[] = {{"observations", SampleKind::kCrossLight},
+                                                 {"feature_truth", SampleKind::kFeatureTruth}};
 
-/// Simulates the cross-light sensor of math.md §3 over the floor pattern from the truth trajectory.
+/// Simulates the cross-light sensor of math.md §3 over the floor pattern from the truth trajectory. The frame's
+/// track comes from the image-continuity tracker the detector uses (feature_track.hpp), over the noisy pixels.
 class CrossLightSimulatorNode final : public MeasurementSource {
  public:
   Status configure(const Params& params) override;
@@ -53,7 +58,8 @@ class CrossLightSimulatorNode final : public MeasurementSource {
 
   Reporter* reporter_ = nullptr;
   Xoshiro256 rng_;
-  SegmentId last_segment_;
+  TrackGates track_gates_;
+  FeatureTracker tracker_;
   std::array<std::int64_t, static_cast<int>(FrameReason::kCount)> reason_counts_{};
   bool flushed_ = true;
 };

@@ -60,8 +60,8 @@ class CrossLightSolver {
   explicit CrossLightSolver(const SensorConfig& sensor) : sensor_(sensor) {}
 
   /// Solves one observation. On kOk fills `out` (absolute part always; has_relative when the previous valid
-  /// frame had the same valid SegmentId) and makes this frame the new k-1. A dropped frame leaves the state alone.
-  /// With x_sign = 0 (identity unknown) X_o is chosen to agree with the previous frame's X_o in camera axes.
+  /// frame had the same non-zero track) and makes this frame the new k-1. A dropped frame leaves the state alone.
+  /// X_o is chosen to agree with the previous frame's X_o in camera axes (a camera knows no pattern direction).
   SolveReason process(const CrossLightObservation& obs, SlvMeasurement& out);
 
   /// Relative motion only when the previous valid frame is at most `gap` ns older (0 = no limit).
@@ -73,7 +73,7 @@ class CrossLightSolver {
   SensorConfig sensor_;
   Timestamp max_gap_ = 0;
   bool has_prev_ = false;
-  SegmentId prev_id_;
+  TrackId prev_track_ = 0;
   Timestamp prev_t_ = 0;
   SegmentPose prev_;
 };

@@ -17,24 +17,22 @@
 //   6. selection by math.md §2.5-2.6 (not the paper's closest line): the §2.6 image gates of the sensor, then the
 //      largest triangle min(b, 2|h|) in metres (back-projected with the sensor's planes); with keep_segment the
 //      tracked segment and node of the previous frame win while they pass the gates.
-// Identity: the detector has no pattern knowledge (no heading, no grid index), so SegmentId = {kFamilyTracked,
-// track number, 0}: a new track number whenever the chosen line or node cannot be associated with the previous
-// frame's (image gates below). x_sign is 0 (the solver keeps X_o continuous between frames).
+// Identity: the detector has no pattern knowledge (no heading, no grid index): the frame's TrackId comes from the
+// image-continuity tracker shared with cross_light_simulator (slvnav_cross_light/feature_track.hpp), a new track
+// whenever the chosen line or node cannot be associated with the previous frame's.
 //
 // Called by the cross_light_detector node once per image and by tests/benchmarks directly. Pixel centres are
 // integer coordinates (sensor.hpp). Work buffers are members: after the first frames no allocation per image.
 #pragma once
 
 #include <slvnav/samples.hpp>
+#include <slvnav_cross_light/feature_track.hpp>
 #include <slvnav_cross_light/sensor.hpp>
 
 #include <memory>
 #include <vector>
 
 namespace slvnav::cross_light_image {
-
-/// Family of the detector's image-tracked identities (the grid families are 0 and 1, the segment list 2).
-inline constexpr std::int32_t kFamilyTracked = 3;
 
 inline constexpr int kMaxPyramidLevels = 3;
 
@@ -56,9 +54,7 @@ struct DetectorSettings {
   double laser_min_angle = 30.0 * kDegToRad;
   double support_px = 12.0;            ///< an intersection must lie within this of where a line was seen
   double node_min_angle = 30.0 * kDegToRad;  ///< a node is a crossing with a line at least this far in angle
-  double track_max_px = 40.0;          ///< largest image motion of the node between frames of one track
-  double track_max_angle = 10.0 * kDegToRad;
-  int track_max_missed = 2;            ///< frames without a detection before the track is dropped
+  cross_light::TrackGates track;       ///< the frame-to-frame identity's image gates
   bool keep_segment = true;            ///< keep the tracked segment while it passes the gates
 };
 
@@ -89,8 +85,8 @@ struct Detection {
   int laser[2] = {-1, -1};  ///< indices into lines() of the s1 and s2 laser lines
   int segment_line = -1;    ///< index of the chosen segment's line
   int node_line = -1;       ///< index of the line whose crossing is the node
-  SegmentId segment;
-  bool tracked = false;     ///< the identity continues the previous frame's
+  TrackId track = 0;        ///< the frame's track (feature_track.hpp)
+  bool tracked = false;     ///< the track continues the previous frame's
   double b_m = 0.0, h_m = 0.0;  ///< triangle size of the choice (back-projected), m
 };
 
@@ -108,7 +104,7 @@ class CrossDetector {
   const std::vector<DetectedLine>& lines() const { return lines_; }
   /// Forgets the track (the next detection starts a new identity).
   void reset_track();
-  std::int64_t tracks_started() const { return tracks_started_; }
+  std::int64_t tracks_started() const { return tracker_.tracks_started(); }
 
   const cross_light::SensorConfig& sensor() const { return sensor_; }
   const DetectorSettings& settings() const { return settings_; }
@@ -127,12 +123,7 @@ class CrossDetector {
   std::unique_ptr<Work> work_;
   std::vector<DetectedLine> lines_;
 
-  // Track of the chosen segment and node.
-  bool track_valid_ = false;
-  int missed_ = 0;
-  Vec2 track_dir_ = Vec2::UnitX(), track_node_ = Vec2::Zero();
-  SegmentId track_id_;
-  std::int64_t tracks_started_ = 0;
+  cross_light::FeatureTracker tracker_;  ///< track of the chosen segment and node
 };
 
 /// Checks the cross-parameter constraints of the settings; errors name the YAML key.

@@ -86,16 +86,11 @@ inline constexpr ParamSpec kDetectorOwnParams[] = {
      "an intersection is used only within this of where both lines were seen"},
     {"node_min_angle", ParamType::kReal, "deg", "30", 0, 90, 0, nullptr,
      "a node is a crossing of the segment with a line at least this far from it in angle"},
-    {"track_max", ParamType::kReal, "px", "40", 0, kNoMax, 0, nullptr,
-     "largest node motion between frames that keeps the identity (also < 0.4 x the node spacing)"},
-    {"track_max_angle", ParamType::kReal, "deg", "10", 0, 90, 0, nullptr,
-     "largest change of the segment's image direction that keeps the identity"},
-    {"track_max_missed", ParamType::kInt, "", "2", 0, 1000, 0, nullptr,
-     "frames without a detection after which the identity is dropped"},
     {"keep_segment", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
      "keep the tracked segment and node while they pass the gates (else: the largest triangle every frame)"},
 };
-inline constexpr auto kDetectorParams = cross_light::concat_params(cross_light::kSensorParams, kDetectorOwnParams);
+inline constexpr auto kDetectorParams =
+    cross_light::concat_params(cross_light::kSensorParams, kDetectorOwnParams, cross_light::kTrackParams);
 inline constexpr PortDecl kDetectorInputs[] = {{"images", SampleKind::kImage}};
 inline constexpr PortDecl kDetectorOutputs[] = {{"observations", SampleKind::kCrossLight}};
 

@@ -41,7 +41,9 @@ enum class GateOrder {
 
 struct FilterConfig {
   NoiseEstimatorConfig noise;     ///< beta all zero = fixed U (kalman_filter)
-  double gate_probability = 0.999;  ///< chi-square gate probability; 1 disables the gate
+  /// Chi-square gate probability; 1 disables the gate. The gate is OUR safeguard, not the paper's (its KF and
+  /// Sage-Husa filters have none; config/paper sets 1); the default keeps it on for every other use.
+  double gate_probability = 0.999;
   GateOrder gate_order = GateOrder::kAfterAdapt;
   double r_scale = 1.0;           ///< U0 = r_scale * Linearization::R
 };
@@ -54,7 +56,8 @@ struct FilterStats {
   std::int64_t skipped_not_pd = 0;    ///< S not positive definite
   std::int64_t skipped_non_finite = 0;
   std::int64_t skipped_no_clone = 0;  ///< uses_clone without a clone
-  std::int64_t paper_fallbacks = 0;   ///< paper-mode eq 44 lost PD; robust result used for that step
+  std::int64_t eq44_pd_guard = 0;     ///< paper mode: epochs whose eq 44 result was not PD (the guard fired)
+  std::int64_t eq44_pd_guard_eigenvalues = 0;  ///< eigenvalues the PD guard raised, over those epochs
   std::int64_t clamped_floor = 0;     ///< channel-epochs clamped at the floor
   std::int64_t clamped_ceiling = 0;   ///< channel-epochs clamped at the ceiling
   std::int64_t held_warmup = 0;       ///< channel-epochs held by the warm-up rule

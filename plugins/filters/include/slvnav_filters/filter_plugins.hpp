@@ -18,21 +18,23 @@ namespace slvnav::filters {
 /// Parameters every type accepts (YAML keys = names; all are unit-less or in the model's channel units).
 #define SLVNAV_FILTER_COMMON_PARAMS                                                                              \
   ParamSpec{"gate_probability", ParamType::kReal, "", "0.999", 0.5, 1.0, 0, nullptr,                             \
-            "chi-square innovation gate probability for the measurement's dimension; 1 disables the gate"},      \
+            "OUR safeguard, not the paper's: chi-square innovation gate probability for the measurement's "      \
+            "dimension; 1 = no gate (the paper's methods, config/paper)"},                                       \
       ParamSpec{"gate_order", ParamType::kChoice, "", "after_adapt", 0, 0, 0, "after_adapt|before_adapt",        \
-                "after_adapt: gate with the adapted U (math.md 10.1); before_adapt: 6.3 as first written (can lock out)"}, \
+                "with the gate (ours): after_adapt gates with the adapted U (math.md 10.1); before_adapt: 6.3 as first written (can lock out)"}, \
       ParamSpec{"estimator", ParamType::kChoice, "", "robust", 0, 0, 0, "robust|paper",                          \
-                "robust: clamped per-channel Sage-Husa; paper: eq 44 on the full matrix with a PD fallback"},    \
+                "robust (ours): clamped per-channel Sage-Husa with warm-up; paper: eq 44 on the full matrix, "   \
+                "plus only an eigenvalue floor when its result is not positive definite"},                       \
       ParamSpec{"warmup_updates", ParamType::kInt, "", "20", 0, 1e9, 0, nullptr,                                 \
-                "N_w: epochs during which a channel is not adapted while H P H^T > (1-beta)/beta U"},           \
+                "robust only (ours): N_w, epochs during which a channel is not adapted while H P H^T > (1-beta)/beta U"}, \
       ParamSpec{"u_min_factor", ParamType::kReal, "", "0.25", 1e-12, 1e12, 0, nullptr,                           \
-                "floor of each adapted U_ii as a multiple of the nominal r_scale*R_ii"},                         \
+                "robust only (ours): floor of each adapted U_ii as a multiple of the nominal r_scale*R_ii"},     \
       ParamSpec{"u_max_factor", ParamType::kReal, "", "10000", 1e-12, 1e16, 0, nullptr,                          \
-                "ceiling of each adapted U_ii as a multiple of the nominal r_scale*R_ii; set from the sensor's noise"}, \
+                "robust only (ours): ceiling of each adapted U_ii as a multiple of the nominal r_scale*R_ii"},   \
       ParamSpec{"noise_floor_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr,  \
-                "absolute std floor per row in the model's units (0 = unused; rows past the sixth: the sixth's)"}, \
+                "robust only (ours): absolute std floor per row in the model's units (0 = unused; rows past the sixth: the sixth's)"}, \
       ParamSpec{"noise_ceiling_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr, \
-                "absolute std ceiling per row in the model's units (0 = unused; rows past the sixth: the sixth's)"}, \
+                "robust only (ours): absolute std ceiling per row, model's units (0 = unused; rows past the sixth: the sixth's)"}, \
       ParamSpec{"r_scale", ParamType::kReal, "", "1", 1e-12, 1e12, 0, nullptr,                                   \
                 "multiplies the model's nominal R (variance) to give U0"}
 

@@ -18,10 +18,17 @@ using ChannelArray = std::array<double, kMaxMeasDim>;
 /// How U is adapted (parameter `estimator`).
 enum class EstimatorMode {
   kRobust,  ///< diagonal, per channel, clamped between floor and ceiling (math.md §6.2 PSINS style, §6.3)
-  kPaper,   ///< eq 44 exactly on the full matrix, PD check, robust result as the fallback for that step
+  kPaper,   ///< eq 44 exactly on the full matrix (the paper's method); only when its result is not positive
+            ///< definite, the PD guard (eq44_pd_guard) raises its non-positive eigenvalues. No floor, ceiling or
+            ///< warm-up: those are the robust mode's (ours).
 };
 
-/// Settings shared by both modes. beta_i = 0 means channel i is never adapted and stays at the nominal U0.
+/// The PD guard's eigenvalue margin, relative to the largest |eigenvalue| of eq 44's result: a numerical margin
+/// (U's condition number stays <= 1e9, so its Cholesky succeeds in double precision), not a noise level.
+inline constexpr double kEq44PdGuardRelativeFloor = 1e-13;
+
+/// Settings of both modes (warmup_updates, the factors and the sigmas are used by the robust mode only).
+/// beta_i = 0 means channel i is never adapted and stays at the nominal U0.
 struct NoiseEstimatorConfig {
   EstimatorMode mode = EstimatorMode::kRobust;
   ChannelArray beta{};            ///< forgetting factors, each in [0, 1] (eq 45 with 6 entries, math.md §5.1)
@@ -41,10 +48,11 @@ struct NoiseEstimatorConfig {
 
 /// What one estimator step did, for the filter's counters.
 struct NoiseStepInfo {
-  int clamped_floor = 0;     ///< channels whose estimate fell below the floor (robust mode or fallback)
+  int clamped_floor = 0;     ///< channels whose estimate fell below the floor (robust mode)
   int clamped_ceiling = 0;   ///< channels whose estimate rose above the ceiling
   int held_warmup = 0;       ///< channels not adapted because of the warm-up rule
-  bool paper_fallback = false;  ///< paper mode lost positive definiteness; the robust result was used
+  bool pd_guard = false;     ///< paper mode: eq 44's result was not positive definite and the PD guard fired
+  int pd_guard_eigenvalues = 0;  ///< eigenvalues the guard raised (0 when it did not fire)
 };
 
 /// Eq 44 elementwise with diagonal beta (math.md §6):
@@ -63,7 +71,15 @@ MeasMatrix sage_husa_robust(const MeasMatrix& U_prev, const MeasMatrix& U0, cons
                             const MeasMatrix& HPH, const NoiseEstimatorConfig& config, int epochs, int dim,
                             NoiseStepInfo& info);
 
-/// The mode's estimate: robust, or eq 44 with a Cholesky check and the robust result as fallback.
+/// The PD guard, the one addition to the paper's eq 44 (math.md §6.1: eq 44 can make U indefinite, and then S =
+/// HPH + U need not be positive definite and the update is impossible). If the leading dim x dim block of U passes
+/// the Cholesky test it is left untouched (bit for bit) and false is returned. Otherwise every eigenvalue below
+/// f = kEq44PdGuardRelativeFloor * max|lambda| is raised to f, U <- U + sum_i (f - lambda_i) v_i v_i^T (the
+/// Frobenius-nearest matrix with eigenvalues >= f, Higham 1988; the eigen-directions above f are not changed),
+/// symmetrised; `raised` gets the number of eigenvalues raised, and true is returned.
+bool eq44_pd_guard(MeasMatrix& U, int dim, int& raised);
+
+/// The mode's estimate: robust, or eq 44 followed by the PD guard (paper).
 MeasMatrix estimate_noise(const MeasMatrix& U_prev, const MeasMatrix& U0, const MeasVector& eps,
                           const MeasMatrix& HPH, const NoiseEstimatorConfig& config, int epochs, int dim,
                           NoiseStepInfo& info);

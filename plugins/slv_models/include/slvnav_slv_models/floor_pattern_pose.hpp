@@ -1,35 +1,50 @@
-// slvnav slv_models: absolute localisation on the known floor pattern (math.md §5.4 b).
+// slvnav slv_models: absolute localisation on the known floor pattern (math.md §5.4 b), with the data association
+// (which line, which node) made from the data and the INS prior alone, as an explicit, reported process.
 //
-// Who calls what: the engine calls linearize() with an SlvMeasurement (the solver's segment-frame pose R_O^C,
-// T_O^C of one frame) and the nominal state propagated to its time; the filter updates with the Linearization;
-// the engine calls on_corrected() with the filter's result, which the model only counts.
+// Who calls what: the engine calls prior_covariance() with the filter's error covariance at the frame's time,
+// linearize() with an SlvMeasurement (the pixels of one frame and the solver's segment-frame pose) and the nominal
+// state propagated to its time; the filter updates with the Linearization; the engine calls on_corrected() with
+// the result and reads state_label() ("acquiring", "tracking", "lost") into updates.csv.
 //
-// Association (the 90 deg and one-cell ambiguities, resolved by the INS prediction, not by the SegmentId):
-//   the segment frame's world attitude C_ow is one of the pattern's line directions (grid: +-x_w, +-y_w; with
-//   use_family only the two of the id's family; segments: each segment's direction, either sign). The candidate
-//   whose camera attitude C_cw = C_ow R_O^C^T is nearest the predicted C_bw C_cb is taken; the node is the
-//   pattern node nearest the predicted node position p_cam + Rz(dpsi) C_cw_pred T_O^C (the INS tilt with the SLV
-//   heading: the SLV tilt error times the range would move it by a cell at 10 m, an INS heading error of 20 deg
-//   too) (grid: rounded to the spacing; segments:
-//   scored by position distance + 1 m/rad x angle). trust_id: the id's family/line/node and the solver's X_o sign.
-// Measurement (8 pixel rows, z = predicted - measured): the frame's four feature pixels predicted from the INS
-//   state and the associated floor line and node (pixel_measurement.hpp), minus the observed pixels;
-//   H = d pixels / d [phi, dP] at the prediction, R = sigma_px^2 I_8 (sigma_px^2 = a^2/3). The pose the solver
-//   made of the same pixels serves only the association: its noise is a strongly nonlinear function of the pixels
-//   at 10 m (math.md §10.9), which no first-order R describes. association_hold (grid): from the start, the rows
-//   with the horizontal position projected out to first order (6 rows: attitude and height) until the frames'
-//   wrapped node offsets average to the INS error modulo the cell within 0.05 cell; the committing frame is
-//   associated with the node that averaged error points to, and from then on nearest-node. A wrong association (a
-//   one-cell jump) shows as an innovation of tens of pixels and is rejected by the filter's gate; on_corrected()
-//   counts it.
+// What a frame tells about the floor: its node pixel's ray, cut with the floor z_w = 0 using the INS attitude and
+// height (good to a fraction of a degree and a few centimetres once the tilt and height rows have run), gives the
+// node's place as the INS sees it, node_pred = true node + e + noise, where e is the INS horizontal position error
+// (the error state's dP_E, dP_N). Its covariance: the pixel noise through the ray, plus the INS attitude and height
+// uncertainty from the prior. The pattern is invariant under its symmetries (the grid: 90 deg turns and one-cell
+// shifts), so the frame alone says e only modulo the cell; the INS prior N(0, P_hh) decides between the cells.
+//
+// Association, per frame (the X_o sign and the 90 deg ambiguity: the pattern direction whose SLV heading is nearest
+// the INS heading, unless the INS heading sigma leaves a second direction within commit_ratio; then no rows):
+//   acquiring  the hypotheses are every cell shift k the prior does not exclude (|e| up to 5 sigma; grid: e = e_bar
+//              - k s, e_bar the mean of a window of frames' wrapped offsets, adjusted for the filter's horizontal
+//              corrections since each frame; segments: every segment and sign), scored by the prior
+//              N(0, P_hh + Sigma_e). The model commits when at least acquire_frames consistent frames are in the
+//              window and the best hypothesis is commit_ratio times likelier than all others together. Until then
+//              it forms the 6 rows that do not depend on the cell (the 8 pixel rows with the horizontal position
+//              projected out to first order: attitude and height).
+//   tracking   each frame is associated with the likeliest cell; it must still win by commit_ratio (else the prior
+//              no longer singles out a cell, e.g. after an outage: -> lost, cause prior_uncertain), and its 8 rows
+//              must pass the model's own gate on the innovation with the prior (NIS against chi-square at
+//              association_gate_probability; else the frame is not used). A run of loss_gate_run such frames
+//              (cause gate_run: a wrong cell, or the INS drifted past a cell boundary), or the last loss_window
+//              frames' NIS sum above its chi-square bound (cause innovation_window), -> lost.
+//   lost       the epoch at which a loss is declared (no rows); the next frame starts acquiring afresh.
+// Every transition is counted (association_commits, association_lost_<cause>) and warned with its time and cause.
+// Without a prior (no filter, or a test that calls linearize() alone) the prior is taken as exact: the nearest cell.
+//
+// Measurement (8 pixel rows, z = predicted - measured): the four feature pixels predicted from the INS state and the
+// associated floor line and node (pixel_measurement.hpp), minus the observed pixels; H = d pixels / d [phi, dP] at
+// the prediction, R = sigma_px^2 I_8 (sigma_px^2 = a^2/3). The solver's pose serves only the heading of the frame
+// (association, and the relinearisation about the SLV heading when the INS heading is far off).
 #pragma once
 
 #include <slvnav_slv_models/pixel_measurement.hpp>
-#include <slvnav_slv_models/pixel_noise.hpp>
 
 #include <slvnav_cross_light/sensor.hpp>
 
 #include <slvnav/plugin.hpp>
+
+#include <deque>
 
 namespace slvnav::slv_models {
 
@@ -38,12 +53,20 @@ inline constexpr PortDecl kFloorPatternPoseInputs[] = {{"slv", SampleKind::kSlv}
 inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
     {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
      "half-width a of the uniform pixel noise: R = (a^2/3) I on the 8 pixel rows"},
-    {"association_hold", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
-     "grid: from the start, hold the horizontal rows until the cell offset is averaged over frames (see README)"},
-    {"use_family", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
-     "grid: restrict the line direction to the SegmentId's family (the 180 deg sign still from the INS)"},
-    {"trust_id", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
-     "take line, node and X_o sign from the SegmentId instead of the INS prediction"},
+    {"commit_ratio", ParamType::kReal, "", "1000", 1, kNoMax, 0, nullptr,
+     "likelihood ratio by which the best association hypothesis must beat all others together (commit, keep)"},
+    {"acquire_frames", ParamType::kInt, "", "3", 1, 1000, 0, nullptr,
+     "consistent frames in the acquisition window before a commit"},
+    {"acquire_window", ParamType::kReal, "s", "2", 0, kNoMax, 0, nullptr,
+     "frames older than this leave the acquisition window"},
+    {"association_gate_probability", ParamType::kReal, "", "0.9999", 0.5, 1, 0, nullptr,
+     "tracking: a frame whose NIS with the prior exceeds this chi-square quantile is not used; 1 = no gate"},
+    {"loss_gate_run", ParamType::kInt, "", "5", 1, 1000000, 0, nullptr,
+     "tracking: this many gated frames in a row declare the association lost"},
+    {"loss_window", ParamType::kInt, "", "20", 1, 1000, 0, nullptr,
+     "tracking: frames in the windowed innovation test"},
+    {"loss_window_probability", ParamType::kReal, "", "0.999", 0.5, 1, 0, nullptr,
+     "tracking: the window's NIS sum above this chi-square quantile declares the association lost; 1 = off"},
 };
 inline constexpr auto kFloorPatternPoseParams =
     cross_light::concat_params(cross_light::kSensorParams, cross_light::kFloorPatternParams, kFloorPatternPoseOwnParams);
@@ -56,52 +79,100 @@ struct Association {
 
 class FloorPatternPoseModel final : public MeasurementModel {
  public:
+  enum class State { kAcquiring, kTracking, kLost };
+  /// Why a tracking association was declared lost.
+  enum class LossCause { kNone, kGateRun, kInnovationWindow, kPriorUncertain };
+
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
-  /// False with reason "wrong_sample", "no_pixels" (the measurement does not carry its observation), "no_segment"
-  /// (invalid id), "no_association" (segments: none, or trust_id with an id outside the pattern) or
-  /// "prediction_failed" (the associated line cannot be seen from the predicted state, or the frame could not be
-  /// re-solved for the hold's node offset).
+  void prior_covariance(const ErrorMatrix& P) override;
+  /// False with reason "wrong_sample", "no_pixels" (the measurement does not carry its observation),
+  /// "direction_ambiguous", "no_association" (no pattern element can be associated), "prediction_failed" (the
+  /// associated line cannot be seen from the predicted state), "association_gate" (tracking: the innovation fails
+  /// the model's gate) or "association_lost" (the epoch of a loss).
   bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
-  /// Counts association_gated (the filter's gate rejected the frame), association_differs_from_id (the chosen
-  /// node/direction differs from the SegmentId, e.g. the simulator's truth) and its accepted/rejected split.
+  /// Takes the filter's horizontal correction into the acquisition window; counts gate rejections by the filter.
   void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
+  const char* state_label() const override;
   void stop() override;
 
-  /// The association of a frame against a predicted body state (public for tests).
-  bool associate(const SlvMeasurement& m, const NavState& predicted, Association& out) const;
-  /// The association the SegmentId names (grid / segment index, X_o = the pattern's positive direction).
-  bool association_of_id(const SegmentId& id, Association& out) const;
+  State state() const { return state_; }
+  /// The frame's node as the INS sees it: its node pixel's ray (with the INS attitude, turned by dpsi about the
+  /// vertical) cut with the floor; false when the ray misses the floor. World x, y in m.
+  bool node_on_floor(const NavState& x, double dpsi, const Vec2& node_px, Vec2& out) const;
+  /// The frame's SLV heading for segment-frame direction C_ow minus the predicted heading, rad in (-pi, pi].
+  double slv_heading_offset(const Mat3& R_oc, const Mat3& C_ow, const NavState& predicted) const;
   /// The floor line (through its node) of an association, as the pixel model takes it.
   static FloorLine line_of(const Association& a);
 
-  /// The continuous node position a frame predicts from the INS tilt and the SLV heading (grid association).
-  Vec3 predicted_node(const Mat3& R_oc, const Vec3& T_oc, const Mat3& C_ow, const NavState& predicted) const;
-  /// The frame's SLV heading minus the predicted heading, rad in (-pi, pi].
-  double slv_heading_offset(const Mat3& R_oc, const Mat3& C_ow, const NavState& predicted) const;
-
   struct Counters {
-    std::int64_t gated = 0, differs_from_id = 0, differs_rejected = 0, differs_accepted = 0;
-    std::int64_t held = 0;  ///< frames whose horizontal rows were held back (association_hold)
+    std::int64_t acquiring = 0, tracking = 0;  ///< frames in each state
+    std::int64_t commits = 0;
+    std::int64_t lost[4] = {0, 0, 0, 0};       ///< by LossCause
+    std::int64_t gated = 0;                    ///< tracking frames refused by the model's gate
+    std::int64_t filter_gated = 0;             ///< formed frames the filter's own gate rejected
+    std::int64_t direction_ambiguous = 0;
+    std::int64_t inconsistent_windows = 0;     ///< acquisition windows restarted by the consistency test
   };
   const Counters& counters() const { return counters_; }
 
  private:
+  /// One acquisition frame: the wrapped node offset (m) and its covariance, and the horizontal corrections the
+  /// filter had applied when it was taken.
+  struct WindowFrame {
+    Timestamp t = 0;
+    Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+    Eigen::Matrix2d cov_pixels = Eigen::Matrix2d::Identity();
+    Eigen::Vector2d corrections = Eigen::Vector2d::Zero();
+  };
+  struct Hypotheses {
+    bool decided = false;     ///< the best wins by commit_ratio
+    double others = 0.0;      ///< sum of the other hypotheses' likelihoods relative to the best
+    Eigen::Vector2d e = Eigen::Vector2d::Zero();  ///< grid: the best hypothesis' INS error
+    int best = -1;            ///< segments: index*2 + (sign < 0)
+  };
+
+  bool choose_direction(const SlvMeasurement& m, const NavState& predicted, double height, Mat3& C_ow,
+                        double& heading_offset);
+  /// Covariance of node_on_floor() from the pixel noise and (if a prior is set) the INS attitude and height.
+  void node_covariance(const NavState& x, double dpsi, const Vec2& node_px, Eigen::Matrix2d& cov_pixels,
+                       Eigen::Matrix2d& cov_ins) const;
+  Hypotheses grid_hypotheses(const Eigen::Vector2d& e_mod, const Eigen::Matrix2d& cov) const;
+  Hypotheses segment_hypotheses(const Vec2& node_pred, const Eigen::Matrix2d& cov, const SlvMeasurement& m,
+                                const NavState& predicted, double heading_var, Association& best) const;
+  /// Adds the frame to the acquisition window; the window's mean INS error modulo the cell and its covariance.
+  bool window_mean(const WindowFrame& f, const Eigen::Matrix2d& cov_ins, Eigen::Vector2d& mean, Eigen::Matrix2d& cov);
+  void declare_lost(LossCause cause, Timestamp t, const std::string& detail);
+  bool form_rows(const SlvMeasurement& m, const NavState& predicted, const Association& a, double heading_offset,
+                 bool horizontal_held, Linearization& out, const char** reason) const;
+  double model_nis(const Linearization& lin) const;
+
   cross_light::SensorConfig sensor_;
   cross_light::FloorPattern pattern_;
   PixelMeasurement pixels_;
-  PixelNoise noise_;  ///< the node offset's scatter for the association hold (through the solver)
-  bool use_family_ = true;
-  bool trust_id_ = false;
-  bool hold_ = true;
-  /// Sequential estimate of the INS horizontal error modulo the cell (association_hold): information-weighted
-  /// sums of the frames' wrapped node offsets, in cells, per axis.
-  struct Hold {
-    bool committed = false;
-    Eigen::Vector2d info = Eigen::Vector2d::Zero(), weighted = Eigen::Vector2d::Zero();
-  } hold_state_;
-  bool last_differs_ = false;
+  double commit_ratio_ = 1000.0;
+  int acquire_frames_ = 3;
+  Timestamp acquire_window_ = 2 * kNanosPerSecond;
+  double gate_probability_ = 0.9999;
+  int loss_gate_run_ = 5;
+  int loss_window_ = 20;
+  double loss_window_probability_ = 0.999;
+  double gate_threshold_8_ = 0.0;       ///< chi-square at gate_probability_ for 8 rows (infinity: off)
+  double window_threshold_ = 0.0;       ///< chi-square at loss_window_probability_ for 8 x loss_window rows
+
+  // Per-run state.
+  bool have_prior_ = false;
+  ErrorMatrix P_ = ErrorMatrix::Zero();
+  State state_ = State::kAcquiring;
+  std::deque<WindowFrame> window_;
+  std::deque<double> nis_window_;
+  int gate_run_ = 0;
+  Eigen::Vector2d corrections_ = Eigen::Vector2d::Zero();  ///< sum of the filter's horizontal corrections
+  Vec3 last_predicted_p_ = Vec3::Zero();
   bool last_formed_ = false;
+  Timestamp acquiring_since_ = 0;
+  bool acquiring_warned_ = false;
+  bool started_ = false;
   Counters counters_;
   Reporter* reporter_ = nullptr;
 };

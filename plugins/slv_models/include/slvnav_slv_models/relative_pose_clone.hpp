@@ -8,7 +8,7 @@
 // The model knows the floor is the plane z_w = 0 but not where the segment lies on it. Frames are used in disjoint
 // pairs (a, b) of consecutive frames of one segment and node:
 //  * frame a (no pair open): no rows; the filter clones [phi, dP] (dim 0 with clone_after_update).
-//  * frame b (has_relative, t_prev = a, same SegmentId): 13 rows against the clone of a. The 16 pixels of both
+//  * frame b (has_relative, t_prev = a, same track): 13 rows against the clone of a. The 16 pixels of both
 //    frames are predicted (pixel_measurement.hpp) from a's state (the clone), b's predicted state and the common
 //    floor line l = (node x, node y, direction), estimated from a's pixels and state; z16 = predicted - observed,
 //    z16 ~ [H_a dx_a; H_b dx_b] + [J_a; J_b] dl + noise. The rows z = N^T z16, N the orthonormal left null space
@@ -61,7 +61,7 @@ class RelativePoseCloneModel final : public MeasurementModel {
   struct Anchor {
     bool valid = false;
     Timestamp t = 0;
-    SegmentId segment;
+    TrackId track = 0;
     FrameVector pixels = FrameVector::Zero();
     NavState state;  ///< the corrected state of the cloned epoch
   };

@@ -38,7 +38,7 @@ class RelativePosePaperModel final : public MeasurementModel {
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   /// Returns false with reason "wrong_sample", "no_relative", "no_previous_epoch" (no remembered epoch, or the
-  /// solver's t_prev is not the epoch remembered) or "segment_changed" (t_prev matches but the segment identity
+  /// solver's t_prev is not the epoch remembered) or "track_changed" (t_prev matches but the image track
   /// differs). On false the predicted state is remembered as this epoch, so a model also works if the engine
   /// skips on_corrected() after a failed linearize(); on_corrected() overwrites it with the corrected state.
   bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
@@ -54,7 +54,7 @@ class RelativePosePaperModel final : public MeasurementModel {
   bool frame_fix_ = true;
   bool has_prev_ = false;
   Timestamp t_prev_ = 0;
-  SegmentId segment_prev_;
+  TrackId track_prev_ = 0;
   Mat3 C_bw_prev_ = Mat3::Identity();
   Vec3 p_w_prev_ = Vec3::Zero();
 };

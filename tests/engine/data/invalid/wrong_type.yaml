@@ -1,5 +1,5 @@
 # expect: wrong_type.yaml:6:23: error: rate_hz: expected a number, found 'fast'
-# expect: wrong_type.yaml:9:7: error: seed: expected an integer, found 'abc'
+# expect: wrong_type.yaml:9:7: error: seed must be a whole number from 0 to 18446744073709551615, got 'abc'
 schema_version: 1
 scenario:
   truth:
