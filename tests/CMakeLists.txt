@@ -11,9 +11,13 @@ endif()
 set(SLVNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared/data (EuRoC)")
 get_filename_component(SLVNAV_SHARED_DIR_ABS "${SLVNAV_SHARED_DIR}" ABSOLUTE)
 
-# slvnav_add_test(<name> SOURCES <src>... [LIBRARIES <lib>...])
+# slvnav_add_test(<name> SOURCES <src>... [LIBRARIES <lib>...] [LABELS <label>...])
+# Every test gets the label "unit" unless LABELS names others (ctest -L association runs one group alone).
 function(slvnav_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest_main ${ARG_LIBRARIES})
   target_compile_definitions(${name} PRIVATE
@@ -23,7 +27,8 @@ function(slvnav_add_test name)
     SLVNAV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
   slvnav_warnings(${name})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 
 # slvnav_add_benchmark(<name> SOURCES <src>... [LIBRARIES <lib>...]); built only with SLVNAV_BUILD_BENCHMARKS.

@@ -68,6 +68,7 @@ Status FloorPatternPoseModel::configure(const Params& params) {
   if (Status st = cross_light::build_sensor(settings, sensor_); !st) return st;
   if (Status st = cross_light::floor_pattern_from_params(params, pattern_); !st) return st;
   if (Status st = pixels_.configure(sensor_, params.real("pixel_noise")); !st) return st;
+  if (Status st = relative_.configure(params); !st) return st;
   commit_ratio_ = params.real("commit_ratio");
   acquire_frames_ = static_cast<int>(params.integer("acquire_frames"));
   acquire_window_ = from_seconds(params.real("acquire_window"));
@@ -82,6 +83,11 @@ Status FloorPatternPoseModel::configure(const Params& params) {
 
 Status FloorPatternPoseModel::start(const RunContext& context) {
   reporter_ = context.reporter;
+  relative_context_ = context;
+  relative_context_.reporter = nullptr;
+  if (Status st = relative_.start(relative_context_); !st) return st;
+  last_relative_ = false;
+  relative_chain_ = false;
   have_prior_ = false;
   P_.setZero();
   state_ = State::kAcquiring;
@@ -163,6 +169,13 @@ void FloorPatternPoseModel::node_covariance(const NavState& x, double dpsi, cons
   cov_ins = J * P4 * J.transpose();
 }
 
+double FloorPatternPoseModel::slv_heading_sigma(double height) const {
+  // math.md §2.9: the largest-triangle frame's heading sigma is ~0.13 deg per metre of height at +-0.5 px; taken
+  // with margin, and in proportion to the pixel noise (a = sqrt(3 variance)).
+  const double a = std::sqrt(3.0 * pixels_.pixel_variance());
+  return (0.5 + 0.2 * std::max(height, 0.0)) * std::max(1.0, a / 0.5) * kDegToRad;
+}
+
 double FloorPatternPoseModel::slv_heading_offset(const Mat3& R_oc, const Mat3& C_ow, const NavState& predicted) const {
   const Mat3 C_bw_slv = C_ow * R_oc.transpose() * sensor_.C_bc;
   return wrap_pi(euler_from_dcm(C_bw_slv).z() - euler_from_dcm(predicted.C_bw).z());
@@ -179,7 +192,7 @@ bool FloorPatternPoseModel::choose_direction(const SlvMeasurement& m, const NavS
   // INS heading, whose sigma (the prior's, plus the SLV heading noise of math.md §2.9, ~0.13 deg per metre of
   // height, taken with margin) decides whether a second direction cannot be excluded.
   static const double kDirs[4][2] = {{1.0, 0.0}, {0.0, 1.0}, {-1.0, 0.0}, {0.0, -1.0}};
-  const double slv_sigma = (0.5 + 0.2 * std::max(height, 0.0)) * kDegToRad;
+  const double slv_sigma = slv_heading_sigma(height);
   const double var = slv_sigma * slv_sigma + (have_prior_ ? std::max(P_(err::kAtt + 2, err::kAtt + 2), 0.0) : 0.0);
   LikelihoodSum sum;
   for (const auto& d : kDirs) {
@@ -311,6 +324,8 @@ bool FloorPatternPoseModel::window_mean(const WindowFrame& f, const Eigen::Matri
 
 void FloorPatternPoseModel::declare_lost(LossCause cause, Timestamp t, const std::string& detail) {
   state_ = State::kLost;
+  relative_.start(relative_context_);
+  relative_chain_ = false;
   ++counters_.lost[static_cast<int>(cause)];
   window_.clear();
   nis_window_.clear();
@@ -320,6 +335,21 @@ void FloorPatternPoseModel::declare_lost(LossCause cause, Timestamp t, const std
     std::snprintf(buf, sizeof buf, "floor association lost at t = %.2f s (%s): ", to_seconds(t), loss_name(cause));
     reporter_->warn(buf + detail + "; re-acquiring");
   }
+}
+
+bool FloorPatternPoseModel::misfit(Timestamp t, const char* what, const char** reason) {
+  ++counters_.misfits;
+  if (++gate_run_ >= loss_gate_run_) {
+    char buf[192];
+    std::snprintf(buf, sizeof buf,
+                  "%d frames in a row failed the association gate or were ambiguous (last: %s): a wrong cell, or the "
+                  "INS drifted past a cell boundary", gate_run_, what);
+    declare_lost(LossCause::kGateRun, t, buf);
+    *reason = "association_lost";
+  } else {
+    *reason = "association_misfit";
+  }
+  return false;
 }
 
 double FloorPatternPoseModel::model_nis(const Linearization& lin) const {
@@ -350,7 +380,7 @@ bool FloorPatternPoseModel::form_rows(const SlvMeasurement& m, const NavState& p
   // takes it: z = h(x_lin) - observed + H(x_lin) (x_pred - x_lin), the same first-order innovation about a point
   // nearer the truth.
   NavState x_lin = predicted;
-  const bool relinearize = std::abs(heading_offset) > kRelinearizeHeading;
+  const bool relinearize = heading_offset != 0.0;  // the caller passes 0 unless the INS heading is far off
   if (relinearize) x_lin.C_bw = rot_z(heading_offset) * predicted.C_bw;
   FrameVector predicted_px;
   Eigen::Matrix<double, kFramePixels, 6> H;
@@ -383,6 +413,7 @@ bool FloorPatternPoseModel::form_rows(const SlvMeasurement& m, const NavState& p
 bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
                                       const char** reason) {
   last_formed_ = false;
+  last_relative_ = false;
   last_predicted_p_ = predicted.p_w;
   const SlvMeasurement* m = std::get_if<SlvMeasurement>(&sample);
   if (m == nullptr) {
@@ -401,7 +432,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     started_ = true;
   }
   const double height = predicted.p_w.z();
-  const double slv_sigma = (0.5 + 0.2 * std::max(height, 0.0)) * kDegToRad;
+  const double slv_sigma = slv_heading_sigma(height);
   const double heading_var =
       slv_sigma * slv_sigma + (have_prior_ ? std::max(P_(err::kAtt + 2, err::kAtt + 2), 0.0) : 0.0);
   const Vec2& node_px = m->observation.origin_px;
@@ -427,7 +458,12 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
       }
     }
   }
-  const double dpsi = std::abs(heading_offset) > kRelinearizeHeading ? heading_offset : 0.0;
+  // The frame's SLV heading becomes the expansion point only when it differs from the INS heading by more than
+  // kRelinearizeHeading and by more than five of its own sigmas (a noisy high frame must not turn a good INS).
+  const bool heading_far_off = std::abs(heading_offset) > std::max(kRelinearizeHeading, 5.0 * slv_sigma);
+  if (!heading_far_off) relinearize_heading_ = 0.0;
+  else relinearize_heading_ = heading_offset;
+  const double dpsi = relinearize_heading_;
   Vec2 node_pred;
   if (!node_on_floor(predicted, dpsi, node_px, node_pred)) {
     *reason = "prediction_failed";
@@ -446,8 +482,10 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     const Eigen::Vector2d offset = node_pred - s * (node_pred / s).array().round().matrix();
     Hypotheses h;
     if (state_ == State::kTracking) {
-      h = grid_hypotheses(offset, cov_pixels + cov_ins);
-      if (!h.decided) {
+      // Two questions: does the prior alone still single out the cell the INS is in (else the association is
+      // lost: after an outage, say), and does this frame single out one (else it is skipped as ambiguous, a
+      // frame that does not fit the committed cell, and counts towards the gate run)?
+      if (!grid_hypotheses(Eigen::Vector2d::Zero(), Eigen::Matrix2d::Zero()).decided) {
         char buf[160];
         std::snprintf(buf, sizeof buf,
                       "the INS horizontal sigma (%.3f m) no longer singles out one cell of the %.3g m grid",
@@ -456,6 +494,8 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
         *reason = "association_lost";
         return false;
       }
+      h = grid_hypotheses(offset, cov_pixels + cov_ins);
+      if (!h.decided) return misfit(m->t, "ambiguous frame", reason);
       held = false;
     } else {
       WindowFrame f;
@@ -486,11 +526,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
       return false;
     }
     if (state_ == State::kTracking) {
-      if (!h.decided) {
-        declare_lost(LossCause::kPriorUncertain, m->t, "the INS prior no longer singles out one segment");
-        *reason = "association_lost";
-        return false;
-      }
+      if (!h.decided) return misfit(m->t, "ambiguous frame", reason);
       held = false;
     } else {
       // A window of consecutive decided frames (each segment is unique: no modulo to average).
@@ -507,24 +543,33 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     }
   }
 
-  if (!form_rows(*m, predicted, a, heading_offset, held, out, reason)) return false;
+  if (held) {
+    // Acquiring: the rows that do not depend on the cell. Pairs of frames of one track against the clone of the
+    // first (relative_pose_clone) also observe the motion, which keeps the horizontal prior from growing while
+    // the cell is open; the epoch is counted as acquiring whatever relative_ forms.
+    ++counters_.acquiring;
+    ++counters_.relative;
+    warn_if_acquiring_long(m->t);
+    last_relative_ = true;
+    relative_chain_ = true;
+    return relative_.linearize(sample, predicted, out, reason);
+  }
+  if (relative_chain_) {
+    // The relative chain ends with the commit; a later acquisition starts a new one.
+    relative_.start(relative_context_);
+    relative_chain_ = false;
+  }
+  if (!form_rows(*m, predicted, a, relinearize_heading_, held, out, reason)) return false;
   if (state_ == State::kTracking) {
     if (have_prior_) {
       // The association's own validation: the 8 rows' innovation against the prior, before the filter sees them.
       const double nis = model_nis(out);
       if (!(nis <= gate_threshold_8_)) {
         ++counters_.gated;
-        if (++gate_run_ >= loss_gate_run_) {
-          char buf[160];
-          std::snprintf(buf, sizeof buf, "%d frames in a row failed the association gate (last NIS %.3g on 8 rows)",
-                        gate_run_, nis);
-          declare_lost(LossCause::kGateRun, m->t, buf);
-          *reason = "association_lost";
-        } else {
-          *reason = "association_gate";
-        }
         out = Linearization{};
-        return false;
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "NIS %.3g on 8 rows", nis);
+        return misfit(m->t, buf, reason);
       }
       gate_run_ = 0;
       nis_window_.push_back(nis);
@@ -544,27 +589,27 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
       }
     }
     ++counters_.tracking;
-  } else {
-    ++counters_.acquiring;
-    if (!acquiring_warned_ && m->t - acquiring_since_ > 10 * kNanosPerSecond && reporter_ != nullptr) {
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "no floor cell acquired for 10 s since t = %.2f s: the INS horizontal sigma (%.3f m) does not "
-                    "single out one cell of the pattern; horizontal position unobserved until it does",
-                    to_seconds(acquiring_since_),
-                    have_prior_ ? std::sqrt(std::max(P_(err::kPos, err::kPos), P_(err::kPos + 1, err::kPos + 1))) : 0.0);
-      reporter_->warn(buf);
-      acquiring_warned_ = true;
-    }
   }
   last_formed_ = true;
   *reason = "";
   return true;
 }
 
+void FloorPatternPoseModel::warn_if_acquiring_long(Timestamp t) {
+  if (acquiring_warned_ || t - acquiring_since_ <= 10 * kNanosPerSecond || reporter_ == nullptr) return;
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "no floor cell acquired for 10 s since t = %.2f s: the INS horizontal sigma (%.3f m) does not single "
+                "out one cell of the pattern; only cell-independent rows (tilt, height, relative motion) are used",
+                to_seconds(acquiring_since_),
+                have_prior_ ? std::sqrt(std::max(P_(err::kPos, err::kPos), P_(err::kPos + 1, err::kPos + 1))) : 0.0);
+  reporter_->warn(buf);
+  acquiring_warned_ = true;
+}
+
 void FloorPatternPoseModel::on_corrected(const Sample& sample, const NavState& corrected,
                                          const UpdateResult& result) {
-  (void)sample;
+  if (last_relative_) relative_.on_corrected(sample, corrected, result);
   corrections_ += (corrected.p_w - last_predicted_p_).head<2>();
   last_predicted_p_ = corrected.p_w;
   if (!last_formed_) return;
@@ -581,9 +626,11 @@ void FloorPatternPoseModel::stop() {
     reporter_->count(std::string("association_lost_") + loss_name(c), counters_.lost[static_cast<int>(c)]);
   }
   reporter_->count("association_gated", counters_.gated);
+  reporter_->count("association_misfits", counters_.misfits);
   reporter_->count("association_filter_gated", counters_.filter_gated);
   reporter_->count("association_direction_ambiguous", counters_.direction_ambiguous);
   reporter_->count("association_windows_restarted", counters_.inconsistent_windows);
+  reporter_->count("association_frames_relative", counters_.relative);
 }
 
 }  // namespace slvnav::slv_models

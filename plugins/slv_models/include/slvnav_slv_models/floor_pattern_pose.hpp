@@ -20,14 +20,17 @@
 //              corrections since each frame; segments: every segment and sign), scored by the prior
 //              N(0, P_hh + Sigma_e). The model commits when at least acquire_frames consistent frames are in the
 //              window and the best hypothesis is commit_ratio times likelier than all others together. Until then
-//              it forms the 6 rows that do not depend on the cell (the 8 pixel rows with the horizontal position
-//              projected out to first order: attitude and height).
-//   tracking   each frame is associated with the likeliest cell; it must still win by commit_ratio (else the prior
-//              no longer singles out a cell, e.g. after an outage: -> lost, cause prior_uncertain), and its 8 rows
-//              must pass the model's own gate on the innovation with the prior (NIS against chi-square at
-//              association_gate_probability; else the frame is not used). A run of loss_gate_run such frames
-//              (cause gate_run: a wrong cell, or the INS drifted past a cell boundary), or the last loss_window
-//              frames' NIS sum above its chi-square bound (cause innovation_window), -> lost.
+//              it forms the rows that do not depend on the cell: those of relative_pose_clone (pairs of frames of
+//              one track with the floor line projected out: tilt, height and the motion between the frames, so
+//              the horizontal uncertainty stops growing), or, for a frame that pairs with nothing, the 8 pixel
+//              rows with the horizontal position projected out to first order (attitude and height).
+//   tracking   the prior alone must still single out the cell the INS is in by commit_ratio (else, e.g. after an
+//              outage, -> lost, cause prior_uncertain); each frame is associated with its likeliest cell, which must
+//              win by commit_ratio, and its 8 rows must pass the model's own gate on the innovation with the prior
+//              (NIS against chi-square at association_gate_probability); a frame that fails either is a misfit and
+//              is not used. A run of loss_gate_run misfits (cause gate_run: a wrong cell, or the INS drifted past a
+//              cell boundary), or the last loss_window frames' NIS sum above its chi-square bound (cause
+//              innovation_window), -> lost.
 //   lost       the epoch at which a loss is declared (no rows); the next frame starts acquiring afresh.
 // Every transition is counted (association_commits, association_lost_<cause>) and warned with its time and cause.
 // Without a prior (no filter, or a test that calls linearize() alone) the prior is taken as exact: the nearest cell.
@@ -39,6 +42,7 @@
 #pragma once
 
 #include <slvnav_slv_models/pixel_measurement.hpp>
+#include <slvnav_slv_models/relative_pose_clone.hpp>
 
 #include <slvnav_cross_light/sensor.hpp>
 
@@ -65,7 +69,7 @@ inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
      "tracking: this many gated frames in a row declare the association lost"},
     {"loss_window", ParamType::kInt, "", "20", 1, 1000, 0, nullptr,
      "tracking: frames in the windowed innovation test"},
-    {"loss_window_probability", ParamType::kReal, "", "0.999", 0.5, 1, 0, nullptr,
+    {"loss_window_probability", ParamType::kReal, "", "0.99999", 0.5, 1, 0, nullptr,
      "tracking: the window's NIS sum above this chi-square quantile declares the association lost; 1 = off"},
 };
 inline constexpr auto kFloorPatternPoseParams =
@@ -88,8 +92,8 @@ class FloorPatternPoseModel final : public MeasurementModel {
   void prior_covariance(const ErrorMatrix& P) override;
   /// False with reason "wrong_sample", "no_pixels" (the measurement does not carry its observation),
   /// "direction_ambiguous", "no_association" (no pattern element can be associated), "prediction_failed" (the
-  /// associated line cannot be seen from the predicted state), "association_gate" (tracking: the innovation fails
-  /// the model's gate) or "association_lost" (the epoch of a loss).
+  /// associated line cannot be seen from the predicted state), "association_misfit" (tracking: the frame is
+  /// ambiguous or its innovation fails the model's gate) or "association_lost" (the epoch of a loss).
   bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
   /// Takes the filter's horizontal correction into the acquisition window; counts gate rejections by the filter.
   void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
@@ -102,6 +106,8 @@ class FloorPatternPoseModel final : public MeasurementModel {
   bool node_on_floor(const NavState& x, double dpsi, const Vec2& node_px, Vec2& out) const;
   /// The frame's SLV heading for segment-frame direction C_ow minus the predicted heading, rad in (-pi, pi].
   double slv_heading_offset(const Mat3& R_oc, const Mat3& C_ow, const NavState& predicted) const;
+  /// The SLV heading's sigma of one frame at this height (rad), for the association's heading tests.
+  double slv_heading_sigma(double height) const;
   /// The floor line (through its node) of an association, as the pixel model takes it.
   static FloorLine line_of(const Association& a);
 
@@ -110,9 +116,11 @@ class FloorPatternPoseModel final : public MeasurementModel {
     std::int64_t commits = 0;
     std::int64_t lost[4] = {0, 0, 0, 0};       ///< by LossCause
     std::int64_t gated = 0;                    ///< tracking frames refused by the model's gate
+    std::int64_t misfits = 0;                  ///< tracking frames gated or ambiguous (not used)
     std::int64_t filter_gated = 0;             ///< formed frames the filter's own gate rejected
     std::int64_t direction_ambiguous = 0;
     std::int64_t inconsistent_windows = 0;     ///< acquisition windows restarted by the consistency test
+    std::int64_t relative = 0;                 ///< acquiring frames given to the relative (clone) rows
   };
   const Counters& counters() const { return counters_; }
 
@@ -143,6 +151,9 @@ class FloorPatternPoseModel final : public MeasurementModel {
   /// Adds the frame to the acquisition window; the window's mean INS error modulo the cell and its covariance.
   bool window_mean(const WindowFrame& f, const Eigen::Matrix2d& cov_ins, Eigen::Vector2d& mean, Eigen::Matrix2d& cov);
   void declare_lost(LossCause cause, Timestamp t, const std::string& detail);
+  void warn_if_acquiring_long(Timestamp t);
+  /// A tracking frame that does not fit the committed cell (gated or ambiguous): not used; a run of them is a loss.
+  bool misfit(Timestamp t, const char* what, const char** reason);
   bool form_rows(const SlvMeasurement& m, const NavState& predicted, const Association& a, double heading_offset,
                  bool horizontal_held, Linearization& out, const char** reason) const;
   double model_nis(const Linearization& lin) const;
@@ -150,13 +161,15 @@ class FloorPatternPoseModel final : public MeasurementModel {
   cross_light::SensorConfig sensor_;
   cross_light::FloorPattern pattern_;
   PixelMeasurement pixels_;
+  RelativePoseCloneModel relative_;  ///< the cell-independent rows while acquiring
+  RunContext relative_context_;      ///< its context (no reporter: this model reports)
   double commit_ratio_ = 1000.0;
   int acquire_frames_ = 3;
   Timestamp acquire_window_ = 2 * kNanosPerSecond;
   double gate_probability_ = 0.9999;
   int loss_gate_run_ = 5;
   int loss_window_ = 20;
-  double loss_window_probability_ = 0.999;
+  double loss_window_probability_ = 0.99999;
   double gate_threshold_8_ = 0.0;       ///< chi-square at gate_probability_ for 8 rows (infinity: off)
   double window_threshold_ = 0.0;       ///< chi-square at loss_window_probability_ for 8 x loss_window rows
 
@@ -170,6 +183,9 @@ class FloorPatternPoseModel final : public MeasurementModel {
   Eigen::Vector2d corrections_ = Eigen::Vector2d::Zero();  ///< sum of the filter's horizontal corrections
   Vec3 last_predicted_p_ = Vec3::Zero();
   bool last_formed_ = false;
+  bool last_relative_ = false;       ///< this epoch's linearize() was relative_'s
+  double relinearize_heading_ = 0.0; ///< this epoch's SLV heading offset taken as the expansion point (0: none)
+  bool relative_chain_ = false;      ///< relative_ holds a pair in progress
   Timestamp acquiring_since_ = 0;
   bool acquiring_warned_ = false;
   bool started_ = false;
