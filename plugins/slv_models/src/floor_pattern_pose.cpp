@@ -166,6 +166,13 @@ void FloorPatternPoseModel::node_covariance(const NavState& x, double dpsi, cons
   const int idx[4] = {err::kAtt, err::kAtt + 1, err::kAtt + 2, err::kPos + 2};
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) P4(r, c) = P_(idx[r], idx[c]);
+  if (dpsi != 0.0) {
+    // The ray was cast with the frame's SLV heading, not the INS heading: its heading sigma is the SLV's.
+    const double s = slv_heading_sigma(x.p_w.z());
+    P4.row(2).setZero();
+    P4.col(2).setZero();
+    P4(2, 2) = s * s;
+  }
   cov_ins = J * P4 * J.transpose();
 }
 
@@ -352,21 +359,64 @@ bool FloorPatternPoseModel::misfit(Timestamp t, const char* what, const char** r
   return false;
 }
 
-double FloorPatternPoseModel::model_nis(const Linearization& lin) const {
-  // S = H P H^T + R over [phi, dP] (the rows' only columns).
+double FloorPatternPoseModel::association_cost(const SlvMeasurement& m, const NavState& predicted,
+                                               const Association& a, const Linearization& lin) const {
+  // The NIS z^T S^-1 z (S = H P H^T + R over [phi, dP]) is the least cost min_d |z - H d|^2_R + |d|^2_P of the
+  // linear model. Over a large prior error the pixels are not linear (a few decimetres at 2 m leave ~10 px of
+  // second-order residual against 0.29 px of noise), so when the NIS fails the gate the cost is minimised
+  // properly before the frame is judged: Gauss-Newton on J(d) = |h(x0 - d) - observed|^2_R + |d|^2_P (the
+  // iterated EKF's cost), from the expansion point the rows used. For a linear model it is the NIS.
   const int idx[6] = {err::kAtt, err::kAtt + 1, err::kAtt + 2, err::kPos, err::kPos + 1, err::kPos + 2};
   Eigen::Matrix<double, 6, 6> P6;
   for (int r = 0; r < 6; ++r)
     for (int c = 0; c < 6; ++c) P6(r, c) = P_(idx[r], idx[c]);
-  Eigen::Matrix<double, kFramePixels, 6> H;
+  const double var = pixels_.pixel_variance();
+  using Mat8 = Eigen::Matrix<double, kFramePixels, kFramePixels>;
+  using H8 = Eigen::Matrix<double, kFramePixels, 6>;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  auto nis = [&](const H8& H, const FrameVector& z, Vec6* d) {
+    const Mat8 S = H * P6 * H.transpose() + var * Mat8::Identity();
+    const Eigen::LDLT<Mat8> ldlt(S);
+    if (ldlt.info() != Eigen::Success) return kInf;
+    const FrameVector w = ldlt.solve(z);
+    if (d != nullptr) *d = P6 * H.transpose() * w;
+    return z.dot(w);
+  };
+  H8 H;
   for (int r = 0; r < kFramePixels; ++r)
     for (int c = 0; c < 6; ++c) H(r, c) = lin.H(r, idx[c]);
-  const Eigen::Matrix<double, kFramePixels, kFramePixels> S =
-      H * P6 * H.transpose() + Eigen::Matrix<double, kFramePixels, kFramePixels>(lin.R.topLeftCorner<kFramePixels, kFramePixels>());
-  const Eigen::LDLT<Eigen::Matrix<double, kFramePixels, kFramePixels>> ldlt(S);
-  if (ldlt.info() != Eigen::Success) return kInf;
-  const FrameVector z = lin.z.head<kFramePixels>();
-  return z.dot(ldlt.solve(z));
+  const double linear = nis(H, lin.z.head<kFramePixels>(), nullptr);
+  if (linear <= gate_threshold_8_) return linear;
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> prior(P6);
+  if (prior.info() != Eigen::Success) return linear;
+  const FloorLine line = line_of(a);
+  const FrameVector observed = PixelMeasurement::observed(m.observation);
+  auto state_at = [&](const Vec6& d) {
+    NavState x = predicted;
+    x.C_bw = so3_exp(-Vec3(d.head<3>())) * predicted.C_bw;
+    x.p_w = predicted.p_w - d.tail<3>();
+    return x;
+  };
+  Vec6 d = Vec6::Zero();
+  d(2) = -relinearize_heading_;  // the rows' expansion point (0 unless the INS heading is far off)
+  double cost = linear;
+  for (int iteration = 0; iteration < 6; ++iteration) {
+    const NavState x = state_at(d);
+    FrameVector px;
+    if (!pixels_.predict(x, line, px) || !pixels_.jacobian_state(x, line, H)) return cost;
+    const FrameVector r = px - observed;
+    cost = std::min(cost, r.squaredNorm() / var + d.dot(prior.solve(d)));
+    Vec6 next;
+    if (!std::isfinite(nis(H, r + H * d, &next))) return cost;
+    const bool converged = (next - d).norm() < 1e-9;
+    d = next;
+    if (converged) break;
+  }
+  FrameVector px;
+  if (pixels_.predict(state_at(d), line, px)) {
+    cost = std::min(cost, (px - observed).squaredNorm() / var + d.dot(prior.solve(d)));
+  }
+  return cost;
 }
 
 bool FloorPatternPoseModel::form_rows(const SlvMeasurement& m, const NavState& predicted, const Association& a,
@@ -543,6 +593,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     }
   }
 
+  last_association_ = a;
   if (held) {
     // Acquiring: the rows that do not depend on the cell. Pairs of frames of one track against the clone of the
     // first (relative_pose_clone) also observe the motion, which keeps the horizontal prior from growing while
@@ -563,7 +614,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
   if (state_ == State::kTracking) {
     if (have_prior_) {
       // The association's own validation: the 8 rows' innovation against the prior, before the filter sees them.
-      const double nis = model_nis(out);
+      const double nis = association_cost(*m, predicted, a, out);
       if (!(nis <= gate_threshold_8_)) {
         ++counters_.gated;
         out = Linearization{};

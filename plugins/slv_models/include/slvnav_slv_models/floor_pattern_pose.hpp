@@ -101,6 +101,8 @@ class FloorPatternPoseModel final : public MeasurementModel {
   void stop() override;
 
   State state() const { return state_; }
+  /// The pattern element the last formed 8-row (or held) frame was associated with (tests, diagnostics).
+  const Association& last_association() const { return last_association_; }
   /// The frame's node as the INS sees it: its node pixel's ray (with the INS attitude, turned by dpsi about the
   /// vertical) cut with the floor; false when the ray misses the floor. World x, y in m.
   bool node_on_floor(const NavState& x, double dpsi, const Vec2& node_px, Vec2& out) const;
@@ -156,7 +158,9 @@ class FloorPatternPoseModel final : public MeasurementModel {
   bool misfit(Timestamp t, const char* what, const char** reason);
   bool form_rows(const SlvMeasurement& m, const NavState& predicted, const Association& a, double heading_offset,
                  bool horizontal_held, Linearization& out, const char** reason) const;
-  double model_nis(const Linearization& lin) const;
+  /// The 8 rows' NIS against the prior, evaluated one Gauss-Newton step into the update (see the .cpp).
+  double association_cost(const SlvMeasurement& m, const NavState& predicted, const Association& a,
+                          const Linearization& lin) const;
 
   cross_light::SensorConfig sensor_;
   cross_light::FloorPattern pattern_;
@@ -183,6 +187,7 @@ class FloorPatternPoseModel final : public MeasurementModel {
   Eigen::Vector2d corrections_ = Eigen::Vector2d::Zero();  ///< sum of the filter's horizontal corrections
   Vec3 last_predicted_p_ = Vec3::Zero();
   bool last_formed_ = false;
+  Association last_association_;
   bool last_relative_ = false;       ///< this epoch's linearize() was relative_'s
   double relinearize_heading_ = 0.0; ///< this epoch's SLV heading offset taken as the expansion point (0: none)
   bool relative_chain_ = false;      ///< relative_ holds a pair in progress
