@@ -1,8 +1,10 @@
 # The paper's flight (Section 4.1) with the image pipeline of Section 5 in place of the geometric simulator:
 # truth -> cross_light_renderer (640x480 camera images at 10 Hz) -> cross_light_detector (Canny + Hough, laser
 # cross, largest-triangle segment, image-tracked identity) -> cross_light_solver -> the Sage-Husa filter with
-# beta = 0.1 (method beta_0_1 of compare.yaml, copied). beta_0_1_geometric is the same method on the geometric
-# simulator of compare.yaml (pixel noise U(-0.5, 0.5) px, pattern identities), for comparison. kf_floor_images and
+# beta = 0.1 as published (method beta_0_1 of compare.yaml, copied: eq 44 with only the PD guard, no gate, fixed
+# R0). beta_0_1_geometric is the same method on the geometric simulator of compare.yaml (pixel noise U(-0.5, 0.5)
+# px), for comparison; beta_0_1_safeguarded is the same filter on the images with our safeguards (gate 0.999,
+# robust estimator, ceiling from the sensor's noise; beta_0_1_safeguarded of compare_all.yaml). kf_floor_images and
 # kf_clone_images are the consistent pixel-space models (plugins/slv_models) on the detector's features, with R from
 # +-0.5 px: conservative, as the detector is more precise on these renders (their mean NIS is ~0.14 on 8 rows, and
 # fitting R to that scatter, a = 0.07 px, makes them overconfident, NEES position ~6: the detector's errors are
@@ -77,10 +79,14 @@ methods:
         <<: *earth
     imu: imu
     initial_state: *initial_error
-    filter: {type: sage_husa_filter, params: {beta: 0.1, noise_ceiling_sigma: *noise_ceiling}}
+    filter: {type: sage_husa_filter, params: {beta: 0.1, estimator: paper, gate_probability: 1}}
     aiding:
       - channel: slv_images
         model: {type: relative_pose_paper}
+
+  beta_0_1_safeguarded:   # ours, not the paper's
+    inherits: beta_0_1
+    filter: {type: sage_husa_filter, params: {beta: 0.1, estimator: robust, gate_probability: 0.999, noise_ceiling_sigma: *noise_ceiling}}
 
   beta_0_1_geometric:
     inherits: beta_0_1

@@ -3,7 +3,8 @@
 #
 #   slvnav compare config/paper/sweep_beta.yaml --seeds 20 --figures
 #
-# It includes the five-method comparison; each further beta is one line.
+# It includes the five-method comparison; each further beta is one line and, like beta_0_1, is the paper's method
+# as published (eq 44 on the full matrix with only the PD guard, no innovation gate, fixed R0; see compare.yaml).
 include: compare.yaml
 
 methods:

@@ -1,7 +1,8 @@
 // Filter consistency as the falsifiable check (math.md §5.4, §10): over 20 seeds of the first 120 s of the simulated
 // flight, the KF with the consistent models (relative_pose_clone, floor_pattern_pose) keeps its NEES and NIS under
 // their chi-square bounds, while the KF with the paper's relative-as-absolute model does not; the absolute model
-// also recovers from a 0.4 m / 20 deg initial error. Runs the real plugins through run_comparison.
+// also recovers from a 0.4 m / 20 deg initial error when its prior singles out the cell, and declines (saying so)
+// when it does not. Runs the real plugins through run_comparison.
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/graph.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
@@ -39,6 +40,11 @@ struct Stats {
   std::map<int, double> nis_sum;  ///< per measurement dimension, over every formed update (accepted or gated)
   std::map<int, long> nis_count;
   int recovered = 0;  ///< runs whose last 60 s stay within 0.3 deg heading and 0.15 m horizontal error
+  int heading_recovered = 0;  ///< runs whose last 60 s stay within 0.3 deg heading error
+  std::int64_t commits = 0;   ///< floor_pattern_pose's association commits over all runs
+  int warned = 0;             ///< runs with a warning that no floor cell was acquired
+  int committed_unrecovered = 0;  ///< runs that committed a cell and did not recover (a wrong cell kept)
+  int declined_warned = 0;        ///< runs that never committed, with the warning
   double recovery_heading_max = 0.0, recovery_position_max = 0.0;  ///< over the recovered runs
 };
 
@@ -79,6 +85,18 @@ class Consistency : public ::testing::Test {
           heading = std::max(heading, std::abs(x.e[2]));
           horizontal = std::max(horizontal, std::hypot(x.e[3], x.e[4]));
         }
+        if (heading < 0.3) ++s.heading_recovered;
+        const auto& counters = r.methods[m].report.counters;
+        std::int64_t commits = 0;
+        if (auto it = counters.find("association_commits"); it != counters.end()) commits = it->second;
+        s.commits += commits;
+        bool warned = false;
+        for (const std::string& w : r.methods[m].report.warnings)
+          if (w.find("no floor cell acquired") != std::string::npos) warned = true;
+        s.warned += warned ? 1 : 0;
+        const bool recovered = heading < 0.3 && horizontal < 0.15;
+        if (commits > 0 && !recovered) ++s.committed_unrecovered;
+        if (commits == 0 && warned) ++s.declined_warned;
         if (heading < 0.3 && horizontal < 0.15) {
           ++s.recovered;
           s.recovery_heading_max = std::max(s.recovery_heading_max, heading);
@@ -155,15 +173,30 @@ TEST_F(Consistency, FloorModelIsConsistent) {
 }
 
 TEST_F(Consistency, FloorModelRecoversFromInitialError) {
-  // 0.4 m horizontal and 20 deg heading at t = 0 (P0 sigmas 0.4 m and 20 deg). A run has recovered when over its
-  // last 60 s the heading error stays below 0.3 deg and the horizontal error below 0.15 m (steady state is a few
-  // hundredths of both). The flight starts at 10 m, where nearest-node association from one frame can take the
-  // neighbouring cell with a 0.4 m INS error, which every later frame then confirms (1 of these 20 seeds with
-  // association_hold: false). With the hold (the cell offset averaged over the first frames) all 20 recover.
+  // 0.4 m horizontal and 20 deg heading at t = 0, P0 sigmas 0.15 m per axis and 15 deg. A run has recovered when
+  // over its last 60 s the heading error stays below 0.3 deg and the horizontal error below 0.15 m (steady state
+  // is a few hundredths of both). The association sees the frames' INS error modulo the cell and lets the prior
+  // pick the cell; the start at 10 m needs a few frames for that.
+  // The error is 2 sigma of the prior on each axis, so a run may also decline to commit (the neighbouring cell
+  // keeps more than 1/commit_ratio of the posterior); it must then say so. A committed run must recover.
   const Stats& s = of("kf_floor_recovery");
-  std::printf("recovery: %d of %d seeds; over those, max |heading| %.3f deg, max horizontal %.3f m (last 60 s)\n",
-              s.recovered, s.runs, s.recovery_heading_max, s.recovery_position_max);
-  EXPECT_EQ(s.recovered, kSeeds);
+  std::printf("recovery: %d of %d seeds (%d declined with a warning); over those, max |heading| %.3f deg, max "
+              "horizontal %.3f m (last 60 s)\n",
+              s.recovered, s.runs, s.declined_warned, s.recovery_heading_max, s.recovery_position_max);
+  EXPECT_EQ(s.committed_unrecovered, 0) << "a committed cell that did not recover: a wrong cell kept";
+  EXPECT_EQ(s.recovered + s.declined_warned, kSeeds);
+  EXPECT_GE(s.recovered, 3 * kSeeds / 4);
+}
+
+TEST_F(Consistency, FloorModelDeclinesACellThePriorCannotSingleOut) {
+  // The same error with P0 0.4 m per axis: the neighbouring cells keep too much of the posterior, so the model
+  // never commits, warns in every run, and still corrects the heading with the cell-independent rows.
+  const Stats& s = of("kf_floor_wide_prior");
+  std::printf("wide prior: %lld commits over %d runs, %d warned, heading recovered in %d\n",
+              static_cast<long long>(s.commits), s.runs, s.warned, s.heading_recovered);
+  EXPECT_EQ(s.commits, 0);
+  EXPECT_EQ(s.warned, kSeeds);
+  EXPECT_EQ(s.heading_recovered, kSeeds);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
+# test_nodes drives the simulator over the paper's flight too (plugins/paper_sim's truth, linked directly).
 slvnav_add_test(test_cross_light
-  SOURCES test_test_vectors.cpp test_roundtrip.cpp test_noise_statistics.cpp test_nodes.cpp
-  LIBRARIES slvnav_cross_light_core)
+  SOURCES test_test_vectors.cpp test_roundtrip.cpp test_noise_statistics.cpp test_nodes.cpp test_feature_track.cpp
+  LIBRARIES slvnav_cross_light_core slvnav_paper_sim_core)
 # The module's manifest, loaded from the build's plugin folder.
 slvnav_add_test(test_cross_light_manifest
   SOURCES test_manifest.cpp

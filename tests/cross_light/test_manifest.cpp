@@ -1,4 +1,5 @@
-// The built module exports a manifest with the three types, their ports and parameter schemas.
+// The built module exports a manifest with the three types, their ports (the simulator's evaluation-only
+// feature_truth beside its observations) and parameter schemas (the simulator's with the tracker's gates).
 #include <slvnav/register.hpp>
 
 #include <gtest/gtest.h>
@@ -25,13 +26,14 @@ TEST(Manifest, ModuleExportsTheThreeTypes) {
   ASSERT_EQ(m->entry_count, 3u);
   EXPECT_STREQ(m->fingerprint, SLVNAV_BUILD_FINGERPRINT);
   const char* names[] = {"cross_light_simulator", "cross_light_solver", "slv_chain"};
-  const std::uint32_t inputs[] = {1, 1, 2}, params[] = {14 + 8, 14 + 1, 2};
+  // The simulator: 14 sensor + 8 own + 3 track parameters (the tracker's, feature_track.hpp) and two outputs.
+  const std::uint32_t inputs[] = {1, 1, 2}, outputs[] = {2, 1, 1}, params[] = {14 + 8 + 3, 14 + 1, 2};
   for (int i = 0; i < 3; ++i) {
     const slvnav::abi::Entry& e = m->entries[i];
     EXPECT_STREQ(e.type_name, names[i]);
     EXPECT_EQ(e.role, slvnav::Role::kSource);
     EXPECT_EQ(e.input_count, inputs[i]);
-    EXPECT_EQ(e.output_count, 1u);
+    EXPECT_EQ(e.output_count, outputs[i]);
     EXPECT_EQ(e.param_count, params[i]);
     for (std::uint32_t k = 0; k < e.param_count; ++k) {
       ASSERT_NE(e.params[k].name, nullptr);
@@ -42,7 +44,17 @@ TEST(Manifest, ModuleExportsTheThreeTypes) {
     e.destroy(p);
   }
   EXPECT_STREQ(m->entries[0].inputs[0].name, "truth");
+  EXPECT_STREQ(m->entries[0].outputs[0].name, "observations");
   EXPECT_EQ(m->entries[0].outputs[0].kind, slvnav::SampleKind::kCrossLight);
+  EXPECT_STREQ(m->entries[0].outputs[1].name, "feature_truth");  // evaluation only: the graph refuses consumers
+  EXPECT_EQ(m->entries[0].outputs[1].kind, slvnav::SampleKind::kFeatureTruth);
+  EXPECT_TRUE(slvnav::evaluation_only(m->entries[0].outputs[1].kind));
+  EXPECT_FALSE(slvnav::evaluation_only(m->entries[0].outputs[0].kind));
+  for (const char* key : {"track_max", "track_max_angle", "track_max_missed"}) {
+    bool found = false;
+    for (std::uint32_t k = 0; k < m->entries[0].param_count; ++k) found |= std::strcmp(m->entries[0].params[k].name, key) == 0;
+    EXPECT_TRUE(found) << key;
+  }
   EXPECT_EQ(m->entries[1].outputs[0].kind, slvnav::SampleKind::kSlv);
   EXPECT_STREQ(m->entries[2].inputs[1].name, "initial");
   dlclose(lib);

@@ -2,12 +2,18 @@
 // Emitter and Reporter: timing, interpolation, latency, determinism, counters, degenerate frames, bad
 // configuration, and the SLV-only chain.
 #include <slvnav_cross_light/nodes.hpp>
+#include <slvnav_paper_sim/paper_trajectory.hpp>
 
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <functional>
+#include <iterator>
+#include <limits>
+#include <string>
+#include <variant>
 
 namespace slvnav::cross_light {
 namespace {
@@ -41,7 +47,9 @@ PoseSample slow_flight(double t) {
 }
 
 struct SimRun {
-  std::vector<CrossLightObservation> obs;
+  std::vector<CrossLightObservation> obs;  ///< port 0, `observations`
+  std::vector<FeatureTruth> truth;         ///< port 1, `feature_truth` (evaluation only)
+  std::vector<int> ports;                  ///< the port of every emitted sample, in emission order
   RecordingReporter reporter;
 };
 
@@ -58,8 +66,17 @@ SimRun run_simulator(const Params& p, const std::vector<PoseSample>& poses, std:
   for (const PoseSample& s : poses) EXPECT_TRUE(sim.consume(0, s, em).is_ok());
   EXPECT_TRUE(sim.finish(em).is_ok());
   sim.stop();
-  for (int port : em.ports) EXPECT_EQ(port, 0);
+  // Observations on port 0, their truth on port 1, nothing else.
+  for (std::size_t i = 0; i < em.samples.size(); ++i) {
+    const int expect = std::holds_alternative<CrossLightObservation>(em.samples[i]) ? 0 : 1;
+    EXPECT_TRUE(std::holds_alternative<CrossLightObservation>(em.samples[i]) ||
+                std::holds_alternative<FeatureTruth>(em.samples[i]))
+        << i;
+    EXPECT_EQ(em.ports[i], expect) << i;
+  }
+  run.ports = em.ports;
   run.obs = em.all<CrossLightObservation>();
+  run.truth = em.all<FeatureTruth>();
   return run;
 }
 
@@ -71,10 +88,7 @@ std::vector<unsigned char> bytes_of(const std::vector<CrossLightObservation>& ob
       test::append_bytes(b, v->x());
       test::append_bytes(b, v->y());
     }
-    test::append_bytes(b, o.segment.family);
-    test::append_bytes(b, o.segment.line);
-    test::append_bytes(b, o.segment.node);
-    test::append_bytes(b, o.x_sign);
+    test::append_bytes(b, o.track);
   }
   return b;
 }
@@ -136,7 +150,7 @@ TEST(SimulatorNode, FramesUseTheTruthInterpolatedAtTheExposureTime) {
   int off_grid = 0;
   for (const auto& o : run.obs) {
     SegmentPose s;
-    ASSERT_EQ(solve_frame(sensor, o.p0_px, o.p1_px, o.p2_px, o.origin_px, o.x_sign, s), SolveReason::kOk);
+    ASSERT_EQ(solve_frame(sensor, o.p0_px, o.p1_px, o.p2_px, o.origin_px, 0, s), SolveReason::kOk);
     const double t = to_seconds(o.t);
     EXPECT_NEAR(s.height, 3.0 + 0.05 * t, 1e-9);
     off_grid += std::abs(std::fmod(t, 0.02)) > 1e-3 && std::abs(std::fmod(t, 0.02) - 0.02) > 1e-3;
@@ -181,8 +195,12 @@ TEST(SimulatorNode, DegenerateGeometryIsCountedNeverEmitted) {
   const SimRun run = run_simulator(p, truth(hover(Mat3::Identity()), 1.0), 1);
   EXPECT_EQ(static_cast<std::int64_t>(run.obs.size()), total_frames(run.reporter));
   ASSERT_FALSE(run.obs.empty());
-  EXPECT_EQ(run.obs[0].segment.family, kFamilySegments);
-  EXPECT_EQ(run.obs[0].x_sign, 1);  // P2 -> P1 runs along +x_w here
+  ASSERT_EQ(run.truth.size(), run.obs.size());
+  EXPECT_NE(run.obs[0].track, 0u);
+  EXPECT_EQ(run.truth[0].segment, (SegmentId{kFamilySegments, 0, 0}));  // the evaluation port knows which
+  EXPECT_EQ(run.truth[0].x_sign, 1);  // P2 -> P1 runs along +x_w here
+  EXPECT_DOUBLE_EQ(run.truth[0].direction, 0.0);
+  EXPECT_EQ(run.truth[0].node_w, Vec2(-0.5, 0.3));
 }
 
 std::string configure_error(CrossLightSimulatorNode& node, const Params& p) {
@@ -243,7 +261,7 @@ TEST(SolverNode, DropsBadFramesWithACountedReasonAndNeverEmitsNaN) {
   ASSERT_TRUE(node.start(ctx).is_ok());
   RecordingEmitter em;
   CrossLightObservation o;
-  o.segment = SegmentId{0, 0, 0};
+  o.track = 1;  // one track throughout: every frame after a valid one can pair
   o.p0_px = o.p1_px = o.p2_px = Vec2(300, 200);  // segment through the cross centre: b = h = 0
   o.origin_px = Vec2(100, 100);
   ASSERT_TRUE(node.consume(0, o, em).is_ok());
@@ -268,7 +286,6 @@ TEST(SolverNode, DropsBadFramesWithACountedReasonAndNeverEmitsNaN) {
       o.p2_px = px(Vec2(302.173884266, 301.727966004), 40);
       o.origin_px = px(Vec2(93.232899249, 183.484130157), 40);
     }
-    o.x_sign = i % 3 - 1;
     ASSERT_TRUE(node.consume(0, o, em).is_ok());
   }
   ASSERT_TRUE(node.finish(em).is_ok());
@@ -353,7 +370,7 @@ TEST(SlvChainNode, HoldsOnInvalidEpochsAndAppliesInitialErrors) {
   const auto path = truth(spiral, 2.0, 10.0);
   std::vector<SlvMeasurement> slv;
   for (std::size_t k = 1; k < path.size(); ++k) slv.push_back(relative_from_truth(path[k - 1], path[k]));
-  slv[5].has_relative = false;  // identity changed at epoch 6
+  slv[5].has_relative = false;  // track changed at epoch 6
   Params p = chain_defaults();
   const Vec3 phi0 = Vec3(1.0, -2.0, 3.0) * kDegToRad, dp0(0.1, -0.2, 0.3);
   p.set("initial_attitude_error", std::vector<double>{phi0.x(), phi0.y(), phi0.z()});
@@ -432,28 +449,202 @@ TEST(Pipeline, SimulatorSolverChainNoiseFreeFollowsTheTruth) {
 namespace slvnav::cross_light {
 namespace {
 
-std::int64_t identity_changes(bool keep) {
-  // A 1 m/s pass over the grid at 2 m with a slow yaw turn.
-  auto flight = [](double t) {
-    PoseSample s;
-    s.C_bw = dcm_from_euler(0.0, 0.0, 0.1 + 0.02 * t);
-    s.p_w = Vec3(0.2 + 1.0 * t, 0.3 + 0.3 * t, 2.0);
-    return s;
-  };
+PoseSample pass_flight(double t) {
+  // A 1 m/s pass over the grid at 2 m with a slow yaw turn: crosses a grid line or changes node every second or so.
+  PoseSample s;
+  s.C_bw = dcm_from_euler(0.0, 0.0, 0.1 + 0.02 * t);
+  s.p_w = Vec3(0.2 + 1.0 * t, 0.3 + 0.3 * t, 2.0);
+  return s;
+}
+
+std::int64_t track_changes(bool keep) {
   Params p = simulator_defaults();
   p.set("keep_segment", keep);
-  const SimRun sim = run_simulator(p, truth(flight, 20.0), 4);
+  const SimRun sim = run_simulator(p, truth(pass_flight, 20.0), 4);
   std::int64_t changes = 0;
-  for (std::size_t i = 1; i < sim.obs.size(); ++i) changes += sim.obs[i].segment != sim.obs[i - 1].segment;
+  for (std::size_t i = 1; i < sim.obs.size(); ++i) changes += sim.obs[i].track != sim.obs[i - 1].track;
   EXPECT_GT(sim.obs.size(), 100u);
   return changes;
 }
 
 TEST(SimulatorNode, KeepSegmentLengthensRelativeChains) {
-  const std::int64_t free_choice = identity_changes(false), kept = identity_changes(true);
-  std::printf("identity changes over 20 s: %lld with the pure largest-triangle rule, %lld with keep_segment\n",
+  const std::int64_t free_choice = track_changes(false), kept = track_changes(true);
+  std::printf("track changes over 20 s: %lld with the pure largest-triangle rule, %lld with keep_segment\n",
               static_cast<long long>(free_choice), static_cast<long long>(kept));
   EXPECT_LT(kept, free_choice);
+}
+
+// ---- what the observations carry, and the evaluation-only truth beside them ----
+
+/// Consecutive observations of a run, sorted by whether their image tracks and their truth (feature_truth's
+/// family, line and node) agree.
+struct TrackAgreement {
+  std::int64_t pairs = 0;            ///< consecutive observations
+  std::int64_t kept = 0;             ///< same track, same pattern element
+  std::int64_t changed = 0;          ///< new track, another pattern element
+  std::int64_t wrong = 0;            ///< same track, another pattern element: a wrong association
+  std::int64_t split_after_gap = 0;  ///< new track, same element, more than max_missed frames without features between
+  std::int64_t split = 0;            ///< new track, same element, no such gap: image continuity lost the node
+  std::int64_t kept_across_gap = 0;  ///< same track across such a gap (the track must have ended)
+  std::int64_t disagreements() const { return wrong + split_after_gap + split; }
+};
+
+TrackAgreement compare_tracks(const SimRun& run, double rate_hz = 10.0, int max_missed = TrackGates{}.max_missed) {
+  TrackAgreement a;
+  EXPECT_EQ(run.truth.size(), run.obs.size());
+  const std::size_t n = std::min(run.truth.size(), run.obs.size());
+  // A gap of more than max_missed frames (frame times jitter by less than half a period).
+  const Timestamp gap = from_seconds((max_missed + 1.5) / rate_hz);
+  for (std::size_t i = 1; i < n; ++i) {
+    ++a.pairs;
+    const bool same_track = run.obs[i].track == run.obs[i - 1].track;
+    const bool same_truth = run.truth[i].segment == run.truth[i - 1].segment;
+    const bool after_gap = run.obs[i].t - run.obs[i - 1].t > gap;
+    a.kept_across_gap += same_track && after_gap;
+    if (same_track && same_truth) {
+      ++a.kept;
+    } else if (!same_track && !same_truth) {
+      ++a.changed;
+    } else if (same_track) {
+      ++a.wrong;
+    } else if (after_gap) {
+      ++a.split_after_gap;
+    } else {
+      ++a.split;
+    }
+  }
+  return a;
+}
+
+void print_agreement(const char* what, const TrackAgreement& a) {
+  std::printf("%s: %lld consecutive pairs, %lld kept, %lld changed with the truth; %lld wrong associations, %lld "
+              "splits after a gap of more than track_max_missed frames, %lld splits without one\n",
+              what, static_cast<long long>(a.pairs), static_cast<long long>(a.kept), static_cast<long long>(a.changed),
+              static_cast<long long>(a.wrong), static_cast<long long>(a.split_after_gap),
+              static_cast<long long>(a.split));
+}
+
+TEST(SimulatorNode, ObservationsCarryATrackAndTheTruthGoesOnlyToTheEvaluationPort) {
+  // The outputs as declared: observations (cross_light) on port 0, feature_truth (evaluation only) on port 1.
+  ASSERT_EQ(std::size(kSimulatorOutputs), 2u);
+  EXPECT_STREQ(kSimulatorOutputs[0].name, "observations");
+  EXPECT_EQ(kSimulatorOutputs[0].kind, SampleKind::kCrossLight);
+  EXPECT_FALSE(evaluation_only(kSimulatorOutputs[0].kind));
+  EXPECT_STREQ(kSimulatorOutputs[1].name, "feature_truth");
+  EXPECT_EQ(kSimulatorOutputs[1].kind, SampleKind::kFeatureTruth);
+  EXPECT_TRUE(evaluation_only(kSimulatorOutputs[1].kind));
+  struct Flight {
+    const char* name;
+    PoseFn f;
+  };
+  for (const Flight& flight : {Flight{"slow", slow_flight}, Flight{"pass", pass_flight}}) {
+    for (bool keep : {false, true}) {
+      Params p = simulator_defaults();
+      p.set("keep_segment", keep);
+      const SimRun run = run_simulator(p, truth(flight.f, 20.0), 5);
+      const std::string what = std::string(flight.name) + (keep ? " keep_segment" : "");
+      ASSERT_GT(run.obs.size(), 120u) << what;  // of 200 frames (the pass has degenerate ones)
+      // One truth per observation, emitted right after it, at the same timestamp and with the same track.
+      ASSERT_EQ(run.truth.size(), run.obs.size()) << what;
+      ASSERT_EQ(run.ports.size(), 2 * run.obs.size()) << what;
+      for (std::size_t i = 0; i < run.ports.size(); ++i) ASSERT_EQ(run.ports[i], static_cast<int>(i % 2)) << what << " " << i;
+      for (std::size_t i = 0; i < run.obs.size(); ++i) {
+        EXPECT_NE(run.obs[i].track, 0u) << what << " " << i;
+        EXPECT_EQ(run.truth[i].t, run.obs[i].t) << what << " " << i;
+        EXPECT_EQ(run.truth[i].track, run.obs[i].track) << what << " " << i;
+        EXPECT_TRUE(run.truth[i].segment.valid()) << what << " " << i;
+        EXPECT_TRUE(run.truth[i].x_sign == 1 || run.truth[i].x_sign == -1) << what << " " << i;
+      }
+      // Consecutive observations share a track exactly when they show the same line and node, except across more
+      // than track_max_missed frames without features, after which the track has ended (by design: continuity
+      // cannot span the gap), whatever the truth.
+      const TrackAgreement a = compare_tracks(run);
+      print_agreement(what.c_str(), a);
+      EXPECT_EQ(a.wrong, 0) << what;
+      EXPECT_EQ(a.split, 0) << what;
+      EXPECT_EQ(a.kept_across_gap, 0) << what;
+      if (std::string(flight.name) == "pass") {
+        EXPECT_GT(a.changed, 5) << what << ": the pass must change segment or node";
+      }
+      EXPECT_GT(a.kept, 60) << what;
+    }
+  }
+}
+
+TEST(SimulatorNode, FeatureTruthIsTheSegmentFrameTheObservationShows) {
+  // Noise-free, jitter-free frames: the observation's pixels solved with the truth's X_o sign give the truth's
+  // element direction and node on the floor (what an evaluation compares a model's association with).
+  Params p = simulator_defaults();
+  p.set("pixel_noise", 0.0);
+  p.set("timestamp_jitter", 0.0);
+  const SimRun run = run_simulator(p, truth(pass_flight, 10.0), 2);
+  ASSERT_GT(run.obs.size(), 60u);
+  ASSERT_EQ(run.truth.size(), run.obs.size());
+  SensorConfig sensor;
+  ASSERT_TRUE(build_sensor(sensor_a_settings(), sensor).is_ok());
+  int families[2] = {0, 0};
+  for (std::size_t i = 0; i < run.obs.size(); ++i) {
+    const CrossLightObservation& o = run.obs[i];
+    const FeatureTruth& tr = run.truth[i];
+    const PoseSample body = pass_flight(to_seconds(o.t));
+    const CameraPose cam = camera_pose_from_body(sensor, body.C_bw, body.p_w);
+    SegmentPose s;
+    ASSERT_EQ(solve_frame(sensor, o.p0_px, o.p1_px, o.p2_px, o.origin_px, tr.x_sign, s), SolveReason::kOk) << i;
+    const Vec3 x_o = cam.C_cw * s.R_oc.col(0);
+    EXPECT_LT((x_o - Vec3(std::cos(tr.direction), std::sin(tr.direction), 0.0)).norm(), 1e-9) << i;
+    const Vec3 node = cam.p_w + cam.C_cw * s.T_oc;
+    EXPECT_LT((node - Vec3(tr.node_w.x(), tr.node_w.y(), 0.0)).norm(), 1e-9) << i;
+    // The grid's numbering (samples.hpp): family 0 = line x_w = line, direction +y_w, node at y_w = node.
+    ASSERT_TRUE(tr.segment.family == kFamilyGridX || tr.segment.family == kFamilyGridY) << i;
+    ++families[tr.segment.family];
+    const double line = tr.segment.line, node_index = tr.segment.node;  // grid spacing 1 m
+    const Vec2 expect_node = tr.segment.family == kFamilyGridX ? Vec2(line, node_index) : Vec2(node_index, line);
+    EXPECT_LT((tr.node_w - expect_node).norm(), 1e-12) << i;
+    EXPECT_NEAR(tr.direction, tr.segment.family == kFamilyGridX ? kPi / 2 : 0.0, 1e-12) << i;
+  }
+  EXPECT_GT(families[0], 5);  // both families are seen
+  EXPECT_GT(families[1], 5);
+}
+
+TEST(SimulatorNode, ImageTracksAgreeWithTheTruthOnThePaperFlight) {
+  // The paper's 300 s flight (plugins/paper_sim defaults, 50 Hz truth) through the simulator as
+  // config/paper/compare.yaml sets it up (sensor A, 10 Hz, 5 ms jitter, 0.5 px noise: the defaults), with the
+  // default gates: the tracks, made from the noisy pixels alone, split and join exactly where the true line or node
+  // changes. Also with keep_segment, and over a few seeds.
+  paper_sim::PaperTrajectory trajectory;
+  ASSERT_TRUE(trajectory.configure(test::defaults(paper_sim::PaperTrajectory::kParams)).is_ok());
+  RunContext ctx;
+  ctx.t_end = std::numeric_limits<Timestamp>::max();
+  ASSERT_TRUE(trajectory.start(ctx).is_ok());
+  RecordingEmitter em;
+  ASSERT_TRUE(trajectory.generate(em).is_ok());
+  const std::vector<PoseSample> poses = em.all<PoseSample>();
+  ASSERT_GT(poses.size(), 14000u);
+  TrackAgreement total;
+  for (bool keep : {false, true}) {
+    for (std::uint64_t seed : {2019u, 1u, 2u}) {
+      Params p = simulator_defaults();
+      p.set("keep_segment", keep);
+      const SimRun run = run_simulator(p, poses, seed);
+      ASSERT_GT(run.obs.size(), 2000u);
+      ASSERT_EQ(run.truth.size(), run.obs.size());
+      for (const auto& o : run.obs) ASSERT_NE(o.track, 0u);
+      const TrackAgreement a = compare_tracks(run);
+      const std::string what = "paper flight, seed " + std::to_string(seed) + (keep ? ", keep_segment" : "");
+      print_agreement(what.c_str(), a);
+      EXPECT_EQ(a.wrong, 0) << what;
+      EXPECT_EQ(a.split, 0) << what;
+      EXPECT_EQ(a.split_after_gap, 0) << what;  // no gap of more than track_max_missed frames on one node
+      EXPECT_EQ(a.kept_across_gap, 0) << what;
+      EXPECT_GT(a.changed, 50) << what;
+      total.pairs += a.pairs;
+      total.wrong += a.wrong;
+      total.split += a.split;
+      total.split_after_gap += a.split_after_gap;
+    }
+  }
+  std::printf("paper flight, 6 runs: %lld of %lld consecutive pairs disagree with the truth\n",
+              static_cast<long long>(total.disagreements()), static_cast<long long>(total.pairs));
 }
 
 }  // namespace

@@ -116,7 +116,7 @@ TEST(RoundTrip, RelativeMotionNoiseFree) {
   }
 }
 
-TEST(RoundTrip, SolverStreamFormsRelativeOnlyForTheSameIdentity) {
+TEST(RoundTrip, SolverStreamFormsRelativeOnlyForTheSameTrack) {
   SensorConfig sensor;
   ASSERT_TRUE(build_sensor(sensor_a_settings(), sensor).is_ok());
   const ForwardModel model(sensor, FloorPattern::grid(1.0));
@@ -130,22 +130,24 @@ TEST(RoundTrip, SolverStreamFormsRelativeOnlyForTheSameIdentity) {
   obs.p1_px = f.p1;
   obs.p2_px = f.p2;
   obs.origin_px = f.o;
-  obs.segment = f.segment;
-  obs.x_sign = f.x_sign;
+  obs.track = 7;
   SlvMeasurement m;
   ASSERT_EQ(solver.process(obs, m), SolveReason::kOk);
   EXPECT_FALSE(m.has_relative);  // first frame
+  EXPECT_EQ(m.track, 7u);
   obs.t = 200;
   ASSERT_EQ(solver.process(obs, m), SolveReason::kOk);
   ASSERT_TRUE(m.has_relative);
+  EXPECT_EQ(m.track, 7u);
   EXPECT_EQ(m.t_prev, 100);
   EXPECT_LT((m.R_rel_b - Mat3::Identity()).norm(), 1e-12);
   EXPECT_LT(m.d_b.norm(), 1e-12);
   EXPECT_NEAR(m.height_prev, 2.0, 1e-9);
   obs.t = 300;
-  obs.segment.node += 1;  // another node: the identity changed
+  obs.track = 8;  // a new track: the same pixels, but the source could not tell it is the same node
   ASSERT_EQ(solver.process(obs, m), SolveReason::kOk);
   EXPECT_FALSE(m.has_relative);
+  EXPECT_EQ(m.track, 8u);
   // A dropped frame (cross centre on the segment line) does not become k-1.
   CrossLightObservation bad = obs;
   bad.t = 400;
@@ -155,40 +157,66 @@ TEST(RoundTrip, SolverStreamFormsRelativeOnlyForTheSameIdentity) {
   ASSERT_EQ(solver.process(obs, m), SolveReason::kOk);
   ASSERT_TRUE(m.has_relative);
   EXPECT_EQ(m.t_prev, 300);
-  // Without an identity the solver forms no relative motion.
-  obs.segment = SegmentId{};
+  // Without a track (0) the solver forms no relative motion, not even between two such frames.
+  obs.track = 0;
   obs.t = 600;
   ASSERT_EQ(solver.process(obs, m), SolveReason::kOk);
+  EXPECT_FALSE(m.has_relative);
   obs.t = 700;
   ASSERT_EQ(solver.process(obs, m), SolveReason::kOk);
   EXPECT_FALSE(m.has_relative);
+  EXPECT_EQ(m.track, 0u);
 }
 
-TEST(RoundTrip, UnknownSignKeepsXoContinuous) {
-  // x_sign = 0: X_o is chosen to agree with the previous frame, so a P1/P2 swap does not put 180 deg into R_rel.
+TEST(RoundTrip, XoStaysContinuousAlongATrackWhenP2ToP1Reverses) {
+  // The solver knows no pattern direction: it builds X_o from P2 to P1 and keeps it within 90 deg of the previous
+  // frame's. Frame pairs on one floor line and node where the camera turned 40-80 deg about the vertical so that
+  // P2 -> P1 runs the other way along the line (the truth's x_sign flips): X_o stays the same floor direction and
+  // the relative rotation is the true one, not 180 deg off. Without the continuity X_o would reverse.
   SensorConfig sensor;
   ASSERT_TRUE(build_sensor(sensor_a_settings(), sensor).is_ok());
-  CrossLightSolver solver(sensor);
-  const Vec2 p0(363.988146054, 240.0), p1(581.856099467, 460.005663128), p2(302.173884266, 301.727966004),
-      o(93.232899249, 183.484130157);
-  CrossLightObservation obs;
-  obs.segment = SegmentId{0, 0, 1};
-  obs.p0_px = p0;
-  obs.p1_px = p1;
-  obs.p2_px = p2;
-  obs.origin_px = o;
-  SlvMeasurement m;
-  ASSERT_EQ(solver.process(obs, m), SolveReason::kOk);
-  const Mat3 R_first = m.R_oc;
-  // The same frame again, but with the detector's sign flipped: as if P1 and P2 had traded places.
-  obs.t = 1;
-  obs.x_sign = 0;
-  SegmentPose flipped;
-  ASSERT_EQ(solve_frame(sensor, p0, p1, p2, o, -1, flipped), SolveReason::kOk);
-  EXPECT_GT((flipped.R_oc - R_first).norm(), 1.0);
-  ASSERT_EQ(solver.process(obs, m), SolveReason::kOk);
-  EXPECT_LT((m.R_oc - R_first).norm(), 1e-12);
-  EXPECT_LT((m.R_rel_b - Mat3::Identity()).norm(), 1e-12);
+  const ForwardModel model(sensor, FloorPattern::grid(1.0));
+  Xoshiro256 rng(31);
+  int checked = 0;
+  for (int i = 0; i < 4000 && checked < 40; ++i) {
+    const RandomPose a = random_pose(rng, 1.5, 6.0);
+    const CameraPose cam_a = camera_pose_from_body(sensor, a.C_bw, a.p_w);
+    FrameFeatures fa;
+    if (model.render(cam_a, nullptr, fa) != FrameReason::kOk) continue;
+    const double turn = (rng.uniform01() < 0.5 ? -1.0 : 1.0) * (40.0 + 40.0 * rng.uniform01()) * kDegToRad;
+    const RandomPose b{rot_z(turn) * a.C_bw, a.p_w + Vec3(rng.uniform_symmetric(0.05), rng.uniform_symmetric(0.05), 0.0)};
+    const CameraPose cam_b = camera_pose_from_body(sensor, b.C_bw, b.p_w);
+    const FloorSegment line{fa.node_w.head<2>(), fa.dir_w, -1e9, 1e9};
+    FrameFeatures fb;
+    if (!model.features_on_line(cam_b, line, fa.node_w, fb) || fb.x_sign != -fa.x_sign) continue;
+    SegmentPose raw_b;
+    if (solve_frame(sensor, fb.p0, fb.p1, fb.p2, fb.o, 0, raw_b) != SolveReason::kOk) continue;
+    CrossLightSolver solver(sensor);
+    CrossLightObservation oa;
+    oa.t = 0;
+    oa.p0_px = fa.p0;
+    oa.p1_px = fa.p1;
+    oa.p2_px = fa.p2;
+    oa.origin_px = fa.o;
+    oa.track = 3;
+    CrossLightObservation ob = oa;
+    ob.t = 100'000'000;
+    ob.p0_px = fb.p0;
+    ob.p1_px = fb.p1;
+    ob.p2_px = fb.p2;
+    ob.origin_px = fb.o;
+    SlvMeasurement ma, mb;
+    ASSERT_EQ(solver.process(oa, ma), SolveReason::kOk);
+    ASSERT_EQ(solver.process(ob, mb), SolveReason::kOk);
+    ASSERT_TRUE(mb.has_relative);
+    const Vec3 x_a = cam_a.C_cw * ma.R_oc.col(0), x_b = cam_b.C_cw * mb.R_oc.col(0);
+    EXPECT_LT((x_b - x_a).norm(), 1e-9) << i << ": X_o must stay the same floor direction";
+    EXPECT_LT((cam_b.C_cw * raw_b.R_oc.col(0) + x_a).norm(), 1e-9) << i << ": P2 -> P1 alone reverses it";
+    EXPECT_LT((mb.R_rel_b - b.C_bw.transpose() * a.C_bw).cwiseAbs().maxCoeff(), kTol) << i;
+    EXPECT_LT((mb.d_b - a.C_bw.transpose() * (b.p_w - a.p_w)).cwiseAbs().maxCoeff(), kTol * a.p_w.z()) << i;
+    ++checked;
+  }
+  EXPECT_GE(checked, 40);
 }
 
 }  // namespace

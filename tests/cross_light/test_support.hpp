@@ -17,7 +17,7 @@ namespace slvnav::cross_light::test {
 
 inline double unit_factor(const std::string& unit) {
   if (unit == "deg") return kDegToRad;
-  if (unit == "" || unit == "m" || unit == "s" || unit == "px" || unit == "hz") return 1.0;
+  if (unit == "" || unit == "m" || unit == "s" || unit == "px" || unit == "hz" || unit == "m_s2") return 1.0;
   throw std::logic_error("test_support: unit '" + unit + "' not handled");
 }
 

@@ -1,6 +1,6 @@
-// Node behaviour: degenerate frames give no observation and a counted reason (never NaN), bad parameters are
-// configuration errors naming the key, the renderer gives the same bytes for the same seed, and the module exports
-// its manifest.
+// Node behaviour: degenerate frames give no observation and a counted reason (never NaN), the detector's image
+// tracks against the truth, bad parameters are configuration errors naming the key, the renderer gives the same
+// bytes for the same seed, and the module exports its manifest.
 #include "../cross_light/test_support.hpp"
 #include "image_test_support.hpp"
 
@@ -11,7 +11,9 @@
 
 #include <dlfcn.h>
 
+#include <cstdio>
 #include <cstring>
+#include <vector>
 
 namespace slvnav::cross_light_image::test {
 namespace {
@@ -124,12 +126,75 @@ TEST(Degenerate, ManyRandomPosesNeverGiveNonFiniteFeatures) {
       ASSERT_TRUE(p.allFinite());
       EXPECT_TRUE(cross_light::inside_image(sensor.camera, p, 0.0));
     }
-    EXPECT_TRUE(d.segment.valid());
+    EXPECT_NE(d.track, 0u);
   }
   EXPECT_GT(counts[0], 30);  // some frames are usable ...
   EXPECT_GT(counts[static_cast<int>(DetectReason::kNoCross)] + counts[static_cast<int>(DetectReason::kDegenerate)] +
                 counts[static_cast<int>(DetectReason::kNoSegment)],
             30);  // ... and many are not, for counted reasons
+}
+
+TEST(Detector, TracksFollowImageContinuityAndAgreeWithTheTruth) {
+  // A 1 m/s pass at 2 m with a slow yaw turn, clean renders at 10 Hz: every detection has a non-zero track
+  // (cross_light::FeatureTracker, the simulator's), and consecutive detections share a track exactly when the grid
+  // line and node they show (identified from the truth pose, image_test_support.hpp) are the same, except across
+  // more than track_max_missed frames without a detection, after which the track has ended whatever the truth.
+  const cross_light::SensorConfig sensor = sensor_a();
+  const cross_light::ForwardModel model(sensor, cross_light::FloorPattern::grid(1.0));
+  Renderer renderer(sensor, cross_light::FloorPattern::grid(1.0), RenderStyle{});
+  for (bool keep : {true, false}) {
+    DetectorSettings ds;
+    ds.keep_segment = keep;
+    CrossDetector detector(sensor, ds);
+    GrayImage img;
+    struct Seen {
+      int frame;
+      TrackId track;
+      Vec3 key;  // node x, node y, family (0: line x = const, 1: line y = const)
+      bool tracked;
+    };
+    std::vector<Seen> seen;
+    for (int k = 0; k < 150; ++k) {
+      const double t = 0.1 * k;
+      const Mat3 C_bw = dcm_from_euler(0.02, -0.01, 0.1 + 0.02 * t);
+      const Vec3 p_w(0.2 + 1.0 * t, 0.3 + 0.3 * t, 2.0);
+      const cross_light::CameraPose pose = cross_light::camera_pose_from_body(sensor, C_bw, p_w);
+      renderer.render(pose, nullptr, img);
+      Detection d;
+      if (detector.detect(img, d) != DetectReason::kOk) continue;
+      ASSERT_NE(d.track, 0u) << k;
+      cross_light::FrameFeatures f;
+      double miss = 0.0;
+      ASSERT_TRUE(truth_for_detection(model, pose, d, detector.lines(), f, miss)) << k;
+      ASSERT_LT(miss, 0.05) << k << ": the detection is on a grid node";
+      const double family = std::abs(f.dir_w.y()) > std::abs(f.dir_w.x()) ? 0.0 : 1.0;
+      seen.push_back({k, d.track, Vec3(std::round(f.node_w.x()), std::round(f.node_w.y()), family), d.tracked});
+    }
+    ASSERT_GT(seen.size(), 120u) << keep;
+    int kept = 0, changed = 0, after_gap = 0;
+    for (std::size_t i = 1; i < seen.size(); ++i) {
+      const bool same_track = seen[i].track == seen[i - 1].track;
+      const bool same_truth = seen[i].key == seen[i - 1].key;
+      const bool gap = seen[i].frame - seen[i - 1].frame > ds.track.max_missed + 1;
+      after_gap += gap;
+      if (gap) {
+        EXPECT_FALSE(same_track) << "keep " << keep << " frame " << seen[i].frame << ": the track outlived the gap";
+      } else {
+        EXPECT_EQ(same_track, same_truth) << "keep " << keep << " frame " << seen[i].frame << ": tracks "
+                                          << seen[i - 1].track << " -> " << seen[i].track;
+      }
+      EXPECT_EQ(seen[i].tracked, same_track) << i;
+      kept += same_track;
+      changed += !same_track;
+    }
+    std::printf("detector, keep_segment %d: %d detections of 150 frames, %d kept, %d new tracks (%d after a gap of "
+                "more than track_max_missed frames); tracks started %lld\n",
+                static_cast<int>(keep), static_cast<int>(seen.size()), kept, changed, after_gap,
+                static_cast<long long>(detector.tracks_started()));
+    EXPECT_GT(changed, 5) << keep;
+    EXPECT_GT(kept, 50) << keep;
+    EXPECT_EQ(detector.tracks_started(), changed + 1) << keep;
+  }
 }
 
 template <typename Node, std::size_t N>

@@ -102,7 +102,7 @@ void check_against_truth(const Flight& flight, const PipelineRun& r, double heig
   EXPECT_LT(worst_h, height_tol);
   EXPECT_LT(worst_rot, rot_tol_deg);
   EXPECT_LT(worst_d, disp_tol);
-  // The image-tracked identity keeps the chain: most solved frames carry relative motion.
+  // The image track keeps the chain: most solved frames carry relative motion.
   EXPECT_GE(relative, static_cast<int>(0.7 * static_cast<double>(r.slv.size())));
   EXPECT_EQ(r.detector_counts.get("frames_detected"), static_cast<std::int64_t>(r.observations));
   EXPECT_EQ(r.renderer_counts.get("frames_rendered"), static_cast<std::int64_t>(r.images));

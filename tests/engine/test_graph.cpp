@@ -134,5 +134,82 @@ TEST(Graph, EveryInvalidFixtureProducesItsMessages) {
   EXPECT_GE(checked, 15);
 }
 
+// ---- evaluation-only channels (the simulator's feature_truth), with the real plugins ----
+
+/// The real plugins of this build (as tests/paper loads them): cross_light_simulator declares the feature_truth port.
+PluginRegistry real_plugins() {
+  PluginRegistry r;
+  r.add_search_path(std::string(SLVNAV_BINARY_DIR) + "/plugins");
+  r.load();
+  return r;
+}
+
+TEST(Graph, EvaluationOnlyChannelsAreRefusedToEveryConsumer) {
+  // Each fixture in data/evaluation_only wires slv_sim.feature_truth into one kind of consumer (an aiding model, a
+  // scenario node's input, the reference, a method's imu, initial state and pose channel); each must be refused at
+  // the file:line:col of the link, saying the channel is for evaluation only, and nothing else may be wrong.
+  const fs::path dir(testing::data_file("evaluation_only"));
+  int checked = 0;
+  for (fs::directory_iterator it(dir), end; it != end; ++it) {
+    const std::string path = it->path().string();
+    std::ifstream in(path);
+    std::vector<std::string> expects;
+    int problems = -1;
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("# expect: ", 0) == 0) expects.push_back(line.substr(10));
+      if (line.rfind("# problems: ", 0) == 0) problems = std::stoi(line.substr(12));
+    }
+    ASSERT_FALSE(expects.empty()) << path << " states no expected message";
+    for (const auto& x : expects) EXPECT_NE(x.find("for evaluation only"), std::string::npos) << path << ": " << x;
+    PluginRegistry r = real_plugins();
+    ASSERT_NE(r.find("cross_light_simulator"), nullptr) << "the real plugins are not built in " SLVNAV_BINARY_DIR "/plugins";
+    try {
+      const RunPlan plan = build_plan(path, r);
+      configure_check(plan, r);
+      ADD_FAILURE() << path << ": accepted, but it wires the evaluation-only channel into a consumer";
+    } catch (const ConfigError& e) {
+      const std::string text = e.diagnostics().str();
+      for (const auto& x : expects) EXPECT_NE(text.find(x), std::string::npos) << path << "\nexpected: " << x << "\ngot:\n" << text;
+      if (problems >= 0) {
+        EXPECT_EQ(static_cast<int>(e.diagnostics().size()), problems) << path << "\n" << text;
+      }
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 4);
+}
+
+TEST(Graph, ABareSimulatorNameMeansItsObservationsNotItsTruth) {
+  // config/paper/compare.yaml writes `observations: slv_sim`: with feature_truth beside observations the bare name
+  // is still the one port a consumer may read. The simulator node has both ports; no channel of the plan is the
+  // evaluation-only one.
+  PluginRegistry r = real_plugins();
+  const RunPlan plan = build_plan(std::string(SLVNAV_SOURCE_DIR) + "/config/paper/compare.yaml", r);
+  int simulators = 0, solvers = 0;
+  for (const ScenarioNode& node : plan.nodes) {
+    if (node.type->type_name == "cross_light_simulator") {
+      ++simulators;
+      ASSERT_EQ(node.type->output_count(), 2u);
+      EXPECT_EQ(node.type->output(0).kind, SampleKind::kCrossLight);
+      EXPECT_STREQ(node.type->output(1).name, "feature_truth");
+      EXPECT_TRUE(evaluation_only(node.type->output(1).kind));
+    }
+    if (node.name == "slv") {
+      ++solvers;
+      ASSERT_EQ(node.inputs.size(), 1u);
+      EXPECT_EQ(plan.channel_name(node.inputs[0]), "slv_sim.observations");
+    }
+    for (const ChannelRef& in : node.inputs) {
+      EXPECT_FALSE(evaluation_only(plan.nodes[static_cast<std::size_t>(in.node)].type->output(static_cast<std::size_t>(in.port)).kind))
+          << node.name << " reads " << plan.channel_name(in);
+    }
+  }
+  EXPECT_EQ(simulators, 1);
+  EXPECT_EQ(solvers, 1);
+  for (const MethodSpec& m : plan.methods) {
+    for (const AidingSpec& a : m.aiding) EXPECT_NE(plan.channel_name(a.channel), "slv_sim.feature_truth") << m.name;
+  }
+}
+
 }  // namespace
 }  // namespace slvnav::engine

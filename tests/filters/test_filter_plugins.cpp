@@ -106,5 +106,42 @@ TEST(FilterPlugins, LockoutIsWarnedAndCountersAreReported) {
   EXPECT_EQ(rep.counts["updates_accepted"] + rep.counts["updates_rejected_gate"], 120);
 }
 
+TEST(FilterPlugins, PaperSettingsReportThePdGuardAndNoSafeguard) {
+  // The paper's Sage-Husa filter (estimator: paper, no gate) started with P0 far above U0 (math.md §6.1, high-risk
+  // situation 1): eq 44 loses definiteness at the first epoch, the PD guard fires and summary.json counts it; no
+  // gate rejection, floor, ceiling or warm-up hold is ever reported.
+  Params p = params_from_defaults(kSageHusaFilterParams);
+  p.set("estimator", std::string("paper"));
+  p.set("gate_probability", 1.0);
+  SageHusaFilterPlugin sh;
+  ASSERT_TRUE(sh.configure(p).is_ok());
+  FakeReporter rep;
+  RunContext ctx;
+  ctx.reporter = &rep;
+  ASSERT_TRUE(sh.start(ctx).is_ok());
+  ASSERT_TRUE(sh.initialize(1e-2 * ErrorMatrix::Identity()).is_ok());  // HPH = 1e-2 >> 9 U0 = 9e-6
+  Linearization lin;
+  lin.dim = 3;
+  lin.H.block<3, 3>(0, 0).setIdentity();
+  lin.R.diagonal().head(3).setConstant(1e-6);
+  std::mt19937 gen(3);
+  std::normal_distribution<double> n(0.0, 1e-3);
+  ErrorTransition still;
+  for (int k = 0; k < 50; ++k) {
+    sh.predict(still);
+    for (int i = 0; i < 3; ++i) lin.z(i) = (k == 0 ? 1e-4 : n(gen));  // a small first innovation
+    ErrorVector dx;
+    EXPECT_TRUE(sh.update(lin, dx).accepted) << k;
+  }
+  sh.stop();
+  EXPECT_GE(rep.counts["noise_eq44_pd_guard"], 1);
+  EXPECT_EQ(rep.counts["noise_eq44_pd_guard"], sh.core().stats().eq44_pd_guard);
+  EXPECT_GE(rep.counts["noise_eq44_pd_guard_eigenvalues"], rep.counts["noise_eq44_pd_guard"]);
+  EXPECT_EQ(rep.counts["updates_accepted"], 50);
+  for (const char* c : {"updates_rejected_gate", "noise_clamped_floor", "noise_clamped_ceiling", "noise_held_warmup"})
+    EXPECT_EQ(rep.counts[c], 0) << c;
+  EXPECT_TRUE(rep.warnings.empty());
+}
+
 }  // namespace
 }  // namespace slvnav::filters

@@ -1,6 +1,7 @@
-// The paper's comparison end to end (config/paper/compare.yaml, real plugins): orderings with margins that a
-// broken filter, sensor or INS cannot pass, the lock-out of the fixed-R KF made visible, and invalid variants of
-// the configuration, each with the message it must produce.
+// The paper's comparison end to end (config/paper/compare.yaml, real plugins): the paper's methods as published
+// (no innovation gate, eq 44, fixed R) with margins that a broken filter, sensor or INS cannot pass; beside them our
+// safeguarded variants (config/consistent/compare_all.yaml), where the gated fixed-R KF's lock-out is made visible;
+// and invalid variants of the configuration, each with the message it must produce.
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/graph.hpp>
@@ -8,8 +9,11 @@
 #include <boost/filesystem.hpp>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <map>
+#include <string>
 
 namespace slvnav::engine {
 namespace {
@@ -73,7 +77,7 @@ TEST_F(PaperComparison, SlvOnlyAttitudeWandersButHeightIsAbsolute) {
 }
 
 TEST_F(PaperComparison, AdaptiveFilterBeatsBothSingleSystems) {
-  // beta = 0.1 on all channels, robust estimator (the default): far better than INS only in position and than SLV
+  // beta = 0.1 on all channels, eq 44 as published (no gate): far better than INS only in position and than SLV
   // only in attitude, with a bounded height while INS-only height diverges.
   EXPECT_LT(horizontal_rmse("beta_0_1"), horizontal_rmse("ins_only") / 3.0);
   for (int c = 0; c < 2; ++c) EXPECT_LT(stat("beta_0_1", c).rmse, stat("slv_only", c).rmse / 20.0) << c;
@@ -82,12 +86,91 @@ TEST_F(PaperComparison, AdaptiveFilterBeatsBothSingleSystems) {
   EXPECT_GT(accepted_fraction("beta_0_1"), 0.6);
 }
 
-TEST_F(PaperComparison, FixedPaperNoiseLocksTheGateAndThatIsVisible) {
-  // The paper's fixed R is far below the real relative-motion noise (math.md §2.9, §10.1-10.2): the KF and the
-  // beta matrix (horizontal channels fixed at 3 mm) reject most epochs. The summary must show it.
-  EXPECT_LT(accepted_fraction("kf"), 0.1);
-  EXPECT_LT(accepted_fraction("beta_matrix"), 0.2);
-  const auto& counters = result_->methods[index("kf")].report.counters;
+TEST_F(PaperComparison, PaperMethodsAreAsPublished) {
+  // The paper's filters have no innovation gate, fixed R0 = the paper's R and eq 44 itself (math.md §7, §11).
+  for (const char* m : {"kf", "beta_0_1", "beta_matrix"}) {
+    const Params& p = plan_->methods[index(m)].filter_params;
+    EXPECT_EQ(p.real("gate_probability"), 1.0) << m;
+    EXPECT_EQ(p.real("r_scale"), 1.0) << m;
+    if (std::string(m) != "kf") {
+      EXPECT_EQ(p.text("estimator"), "paper") << m;
+    }
+  }
+}
+
+TEST_F(PaperComparison, NoGateMeansEveryFormedEpochIsFusedAndThatIsVisible) {
+  // Without the gate nothing is rejected: every formed SLV measurement is fused, and the counters say so.
+  for (const char* m : {"kf", "beta_0_1", "beta_matrix"}) {
+    EXPECT_EQ(accepted_fraction(m), 1.0) << m;
+    const auto& counters = result_->methods[index(m)].report.counters;
+    ASSERT_TRUE(counters.count("updates_rejected_gate")) << m;
+    EXPECT_EQ(counters.at("updates_rejected_gate"), 0) << m;
+    EXPECT_GT(counters.at("updates_accepted"), 2000) << m;
+    // None of the robust estimator's rules (ours) acts in the paper's methods.
+    for (const char* c : {"noise_clamped_floor", "noise_clamped_ceiling", "noise_held_warmup"}) {
+      ASSERT_TRUE(counters.count(c)) << m << " " << c;
+      EXPECT_EQ(counters.at(c), 0) << m << " " << c;
+    }
+  }
+}
+
+TEST_F(PaperComparison, FixedPaperNoiseWithoutGateWrecksTheAttitude) {
+  // The paper's fixed R is far below the real relative-motion noise (math.md §2.9, §10.2): fused without a gate,
+  // the KF's tilt error grows an order of magnitude above INS only and its heading error far above the initial
+  // 0.5 deg; the beta matrix (horizontal channels fixed at 3 mm, eq 44 on the others) diverges outright.
+  EXPECT_GT(std::max(stat("kf", 0).rmse, stat("kf", 1).rmse), 10.0 * stat("ins_only", 0).rmse);
+  EXPECT_GT(stat("kf", 2).rmse, 5.0);
+  EXPECT_GT(stat("beta_matrix", 0).rmse, 10.0);
+  EXPECT_GT(horizontal_rmse("beta_matrix"), horizontal_rmse("ins_only"));
+  // beta = 0.1 adapts all six channels to the real noise and is the one of the three that works.
+  EXPECT_LT(stat("beta_0_1", 0).rmse, stat("kf", 0).rmse / 10.0);
+  EXPECT_LT(stat("beta_0_1", 2).rmse, 1.0);
+}
+
+TEST_F(PaperComparison, Eq44PdGuardIsCountedAndRare) {
+  // The one addition to eq 44: the PD guard fires only when eq 44's U is not positive definite. It does at
+  // start-up, where P0 (e.g. 0.1 m position) dwarfs the paper's U0 (3-7 mm): HPH_ii > (1-beta)/beta U_ii
+  // (math.md §6.1, high-risk situation 1). It must stay the exception, not the method.
+  const auto& counters = result_->methods[index("beta_0_1")].report.counters;
+  ASSERT_TRUE(counters.count("noise_eq44_pd_guard"));
+  EXPECT_GE(counters.at("noise_eq44_pd_guard"), 1);
+  EXPECT_LT(counters.at("noise_eq44_pd_guard"), counters.at("updates") / 100);
+  EXPECT_GE(counters.at("noise_eq44_pd_guard_eigenvalues"), counters.at("noise_eq44_pd_guard"));
+  EXPECT_EQ(result_->methods[index("kf")].report.counters.at("noise_eq44_pd_guard"), 0);  // beta = 0: no eq 44
+}
+
+// Our safeguards beside the paper's methods (config/consistent/compare_all.yaml): with the chi-square gate, the
+// fixed-R KF and the beta matrix (horizontal channels fixed at 3 mm) reject most epochs and lock out, and the
+// summary shows it; the robust beta = 0.1 adapts and accepts nearly all.
+TEST(SafeguardedVariants, GatedFixedNoiseLocksOutAndThatIsVisible) {
+  PluginRegistry r = registry();
+  const RunPlan plan = build_plan(std::string(SLVNAV_SOURCE_DIR) + "/config/consistent/compare_all.yaml", r);
+  std::map<std::string, int> idx;
+  for (std::size_t i = 0; i < plan.methods.size(); ++i) idx[plan.methods[i].name] = static_cast<int>(i);
+  for (const char* m : {"kf_gated", "beta_0_1_safeguarded", "beta_matrix_safeguarded"}) {
+    ASSERT_TRUE(idx.count(m)) << m;
+    const Params& p = plan.methods[static_cast<std::size_t>(idx[m])].filter_params;
+    EXPECT_LT(p.real("gate_probability"), 1.0) << m;
+    if (std::string(m) != "kf_gated") {
+      EXPECT_EQ(p.text("estimator"), "robust") << m;
+    }
+  }
+  const ComparisonResult res =
+      run_comparison(plan, r, {idx["kf_gated"], idx["beta_0_1_safeguarded"], idx["beta_matrix_safeguarded"]}, 2);
+  const auto accepted = [&](std::size_t k) {
+    std::size_t formed = 0, ok = 0;
+    for (const auto& u : res.methods[k].updates) {
+      formed += u.formed;
+      ok += u.result.accepted;
+    }
+    return formed ? static_cast<double>(ok) / static_cast<double>(formed) : 0.0;
+  };
+  ASSERT_EQ(res.methods.size(), 3u);
+  EXPECT_EQ(res.methods[0].name, "kf_gated");
+  EXPECT_LT(accepted(0), 0.1);
+  EXPECT_GT(accepted(1), 0.6);
+  EXPECT_LT(accepted(2), 0.2);
+  const auto& counters = res.methods[0].report.counters;
   ASSERT_TRUE(counters.count("epochs_rejected_gate"));
   EXPECT_GT(counters.at("epochs_rejected_gate"), 1000);
 }
@@ -159,11 +242,14 @@ TEST(PaperConfig, ConsistentComparisonKeepsThePaperScenarioAndMethods) {
   ASSERT_TRUE(d.empty()) << d.str();
   for (const char* key : {"schema_version", "seed", "duration_s", "output", "scenario", "reference"})
     EXPECT_EQ(canonical_text(*paper.find(key)), canonical_text(*all.find(key))) << key;
+  int methods = 0;
   for (const auto& m : paper.find("methods")->entries) {
     const ConfigNode* copy = all.find("methods")->find(m.key);
     ASSERT_NE(copy, nullptr) << m.key;
     EXPECT_EQ(canonical_text(m.value), canonical_text(*copy)) << m.key;
+    ++methods;
   }
+  EXPECT_EQ(methods, 5);  // the paper's five, as published
 }
 
 TEST(PaperConfig, InvalidVariantsProduceTheirMessages) {

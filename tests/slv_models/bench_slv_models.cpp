@@ -81,7 +81,8 @@ void BM_LinearizeRelativePoseClonePair(benchmark::State& state) {
   b.C_bw = dcm_from_euler(0.021, -0.029, 0.205);
   b.p_w = a.p_w + Vec3(0.08, 0.02, -0.01);
   SlvMeasurement ma, mb;
-  if (!r.measure(a.C_bw, a.p_w, 0, 0.5, rng, ma) || !r.measure(b.C_bw, b.p_w, 1, 0.5, rng, mb, nullptr, &ma.segment)) {
+  if (!r.measure(a.C_bw, a.p_w, 0, 0.5, rng, ma) || !r.measure(b.C_bw, b.p_w, 1, 0.5, rng, mb, nullptr, true) ||
+      !mb.has_relative) {
     state.SkipWithError("no frame pair");
     return;
   }

@@ -215,13 +215,14 @@ TEST(FloorPatternPose, APriorTooWideForTheCellIsALossAndAcquisitionUsesRelativeR
     model.on_corrected(Sample(m), truth, UpdateResult{});
     return formed;
   };
-  // Acquiring: a clone request, the pair against it (13 rows, the floor line projected out), then the commit.
+  // Acquiring: a clone request, the pair against it (14 rows: the grid's direction is decided, only the node is
+  // projected out), then the commit.
   ASSERT_TRUE(next(prior(0.05)));
   EXPECT_EQ(lin.dim, 0);
   EXPECT_TRUE(lin.clone_after_update);
   EXPECT_STREQ(model.state_label(), "acquiring");
   ASSERT_TRUE(next(prior(0.05)));
-  EXPECT_EQ(lin.dim, 13);
+  EXPECT_EQ(lin.dim, 14);
   EXPECT_TRUE(lin.uses_clone);
   ASSERT_TRUE(next(prior(0.05)));
   EXPECT_EQ(lin.dim, 8);

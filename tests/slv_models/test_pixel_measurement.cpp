@@ -28,12 +28,15 @@ struct Fixture {
     EXPECT_TRUE(r.observe(truth.C_bw, truth.p_w, 0, 0.0, rng, obs, &f));
     line = FloorLine{f.node_w.head<2>(), std::atan2(f.dir_w.y(), f.dir_w.x())};
   }
-  /// The renderer's noise-free pixels of the body state x, keeping the fixture's segment.
+  /// The renderer's noise-free pixels of the body state x, keeping the fixture's segment and node (keep_segment:
+  /// the image track prefers them; the forward model's truth confirms it is the fixture's line and node).
   FrameVector rendered(const NavState& x) {
     std::mt19937 rng(1);
     CrossLightObservation o;
-    EXPECT_TRUE(r.observe(x.C_bw, x.p_w, 0, 0.0, rng, o, nullptr, &f.segment));
-    EXPECT_EQ(o.segment, f.segment);
+    cross_light::FrameFeatures g;
+    EXPECT_TRUE(r.observe(x.C_bw, x.p_w, 0, 0.0, rng, o, &g, true));
+    EXPECT_EQ(g.segment, f.segment);
+    EXPECT_EQ(o.track, obs.track);
     return PixelMeasurement::observed(o);
   }
 };

@@ -37,10 +37,18 @@ struct Pair {
     b.C_bw = dcm_from_euler(2.3 * kDegToRad, -2.8 * kDegToRad, 25.6 * kDegToRad);
     b.p_w = a.p_w + Vec3(step, 0.02, -0.01);
     FrameRenderer r;
-    ok = r.measure(a.C_bw, a.p_w, kTa, a_px, rng, ma) &&
-         r.measure(b.C_bw, b.p_w, kTb, a_px, rng, mb, nullptr, &ma.segment) && mb.has_relative;
+    cross_light::FrameFeatures fa, fb;
+    // Frame b keeps frame a's segment and node (keep_segment); the pair is formed from the image track alone, and
+    // the forward model's truth confirms that both frames show one line and node.
+    ok = r.measure(a.C_bw, a.p_w, kTa, a_px, rng, ma, &fa) && r.measure(b.C_bw, b.p_w, kTb, a_px, rng, mb, &fb, true) &&
+         mb.has_relative;
+    if (ok) {
+      EXPECT_NE(ma.track, 0u);
+      EXPECT_EQ(mb.track, ma.track);
+      EXPECT_EQ(fb.segment, fa.segment);
+    }
   }
-  bool ok = false;  ///< both frames solved, on one segment and node
+  bool ok = false;  ///< both frames solved, on one track (one segment and node)
 };
 
 /// Frame a (a clone request) at state a_est, then frame b at b_pred; returns b's Linearization.

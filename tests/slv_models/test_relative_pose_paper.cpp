@@ -30,7 +30,7 @@ struct TvD {
     predicted.p_w = truth_k.p_w + dP;
     // Noise-free SLV relative motion (math.md §2.7-2.8, camera at the body origin).
     meas.t = kT1;
-    meas.segment = SegmentId{0, 0, 1};
+    meas.track = 4;
     meas.has_relative = true;
     meas.t_prev = kT0;
     meas.R_rel_b = truth_k.C_bw.transpose() * prev.C_bw;
@@ -41,7 +41,7 @@ struct TvD {
   SlvMeasurement first_frame() const {
     SlvMeasurement m;
     m.t = kT0;
-    m.segment = meas.segment;
+    m.track = meas.track;
     m.height = 2.5;
     return m;
   }
@@ -167,13 +167,18 @@ TEST(RelativePosePaper, EpochBookkeeping) {
     next.t_prev = kT1;
     EXPECT_TRUE(model.linearize(Sample(next), tv.predicted, lin, &reason)) << reason;
   }
-  {  // same t_prev but another segment
+  {  // same t_prev but another track (the solver would not pair them; the model checks it too)
     RelativePosePaperModel model = configured(true);
     model.on_corrected(Sample(tv.first_frame()), tv.prev, UpdateResult{});
     SlvMeasurement m = tv.meas;
-    m.segment.node = 2;
+    m.track = 5;
     EXPECT_FALSE(model.linearize(Sample(m), tv.predicted, lin, &reason));
-    EXPECT_STREQ(reason, "segment_changed");
+    EXPECT_STREQ(reason, "track_changed");
+    // ... and that epoch is the new k-1: the next frame of track 5 pairs with it.
+    SlvMeasurement next = m;
+    next.t = kT1 + 100'000'000;
+    next.t_prev = kT1;
+    EXPECT_TRUE(model.linearize(Sample(next), tv.predicted, lin, &reason)) << reason;
   }
   {  // a frame the solver skipped: k pairs with the last valid epoch j when t_prev == j
     RelativePosePaperModel model = configured(true);

@@ -594,7 +594,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
   }
 
   last_association_ = a;
-  if (held) {
+  if (held && relinearize_heading_ == 0.0) {
     // Acquiring: the rows that do not depend on the cell. Pairs of frames of one track against the clone of the
     // first (relative_pose_clone) also observe the motion, which keeps the horizontal prior from growing while
     // the cell is open; the epoch is counted as acquiring whatever relative_ forms.
@@ -603,10 +603,16 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     warn_if_acquiring_long(m->t);
     last_relative_ = true;
     relative_chain_ = true;
+    // The grid's direction is decided even while the cell is not: the pairs then keep the absolute heading.
+    relative_.set_known_direction(grid, line_of(a).psi);
     return relative_.linearize(sample, predicted, out, reason);
   }
+  if (held) {  // the INS heading is far off: this frame's own rows about its SLV heading
+    ++counters_.acquiring;
+    warn_if_acquiring_long(m->t);
+  }
   if (relative_chain_) {
-    // The relative chain ends with the commit; a later acquisition starts a new one.
+    // The relative chain ends with the commit (or a frame of the model's own); a later frame starts a new one.
     relative_.start(relative_context_);
     relative_chain_ = false;
   }

@@ -2,6 +2,41 @@
 #include <slvnav_slv_models/relative_pose_clone.hpp>
 
 namespace slvnav::slv_models {
+namespace {
+
+/// Rows N^T z of stacked pixel residuals z (M) ~ H_now dx + H_clone dx_clone + J_K dl + noise, N the orthonormal
+/// left null space of the first K columns of J (the floor line's unknown parameters): R stays sigma^2 I.
+template <int M, int K>
+void project_rows(const Eigen::Matrix<double, M, kLineDim>& J, const Eigen::Matrix<double, M, 1>& z,
+                  const Eigen::Matrix<double, M, 6>* H_now, const Eigen::Matrix<double, M, 6>& H_clone, double var,
+                  Linearization& out) {
+  constexpr int rows = M - K;
+  const Eigen::Matrix<double, M, K> J_unknown = J.template leftCols<K>();
+  const Eigen::Matrix<double, M, rows> N = left_null_space<M, K>(J_unknown);
+  out.dim = rows;
+  out.z.template head<rows>() = N.transpose() * z;
+  if (H_now != nullptr) {
+    const Eigen::Matrix<double, rows, 6> H = N.transpose() * *H_now;
+    out.H.template block<rows, 3>(0, err::kAtt) = H.template leftCols<3>();
+    out.H.template block<rows, 3>(0, err::kPos) = H.template rightCols<3>();
+  }
+  out.uses_clone = true;
+  out.H_clone.template topRows<rows>() = N.transpose() * H_clone;
+  out.R.diagonal().template head<rows>().setConstant(var);
+}
+
+}  // namespace
+
+void RelativePoseCloneModel::set_known_direction(bool known, double psi) {
+  known_direction_ = known;
+  known_psi_ = psi;
+}
+
+bool RelativePoseCloneModel::line_of(const Anchor& a, FloorLine& line) const {
+  if (!pixels_.line_from_pixels(a.state, a.pixels, line)) return false;
+  if (a.known_direction) line.psi = a.psi;  // the pattern's direction: only the node stays unknown
+  return true;
+}
 
 Status RelativePoseCloneModel::configure(const Params& params) {
   cross_light::SensorSettings settings;
@@ -25,16 +60,13 @@ bool RelativePoseCloneModel::single_rows(Linearization& out) const {
   FrameVector predicted_px;
   Eigen::Matrix<double, kFramePixels, 6> H;
   Eigen::Matrix<double, kFramePixels, kLineDim> J;
-  if (!pixels_.line_from_pixels(a.state, a.pixels, line) || !pixels_.predict(a.state, line, predicted_px) ||
-      !pixels_.jacobian_state(a.state, line, H) || !pixels_.jacobian_line(a.state, line, J)) {
+  if (!line_of(a, line) || !pixels_.predict(a.state, line, predicted_px) || !pixels_.jacobian_state(a.state, line, H) ||
+      !pixels_.jacobian_line(a.state, line, J)) {
     return false;
   }
-  const Eigen::Matrix<double, kFramePixels, kSingleRows> N = left_null_space<kFramePixels, kLineDim>(J);
-  out.dim = kSingleRows;
-  out.z.head<kSingleRows>() = N.transpose() * (predicted_px - a.pixels);
-  out.uses_clone = true;
-  out.H_clone.topRows<kSingleRows>() = N.transpose() * H;
-  out.R.diagonal().head<kSingleRows>().setConstant(pixels_.pixel_variance());
+  const FrameVector z = predicted_px - a.pixels;
+  if (a.known_direction) project_rows<kFramePixels, 2>(J, z, nullptr, H, pixels_.pixel_variance(), out);
+  else project_rows<kFramePixels, kLineDim>(J, z, nullptr, H, pixels_.pixel_variance(), out);
   return true;
 }
 
@@ -58,6 +90,8 @@ bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& pre
   pending_.valid = true;
   pending_.t = m->t;
   pending_.track = m->track;
+  pending_.known_direction = known_direction_;
+  pending_.psi = known_psi_;
   pending_.pixels = px_b;
 
   const bool pair = anchor_.valid && m->has_relative && m->t_prev == anchor_.t && m->track != 0 &&
@@ -67,31 +101,25 @@ bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& pre
     FloorLine line;
     FrameVector pred_a, pred_b;
     Eigen::Matrix<double, kFramePixels, 6> H_a, H_b;
-    Eigen::Matrix<double, 2 * kFramePixels, kLineDim> J;
     Eigen::Matrix<double, kFramePixels, kLineDim> J_a, J_b;
-    if (!pixels_.line_from_pixels(a.state, a.pixels, line) || !pixels_.predict(a.state, line, pred_a) ||
-        !pixels_.predict(predicted, line, pred_b) || !pixels_.jacobian_state(a.state, line, H_a) ||
-        !pixels_.jacobian_state(predicted, line, H_b) || !pixels_.jacobian_line(a.state, line, J_a) ||
-        !pixels_.jacobian_line(predicted, line, J_b)) {
+    if (!line_of(a, line) || !pixels_.predict(a.state, line, pred_a) || !pixels_.predict(predicted, line, pred_b) ||
+        !pixels_.jacobian_state(a.state, line, H_a) || !pixels_.jacobian_state(predicted, line, H_b) ||
+        !pixels_.jacobian_line(a.state, line, J_a) || !pixels_.jacobian_line(predicted, line, J_b)) {
       anchor_.valid = false;
       pending_ = Anchor{};
       *reason = "prediction_failed";
       return false;
     }
+    Eigen::Matrix<double, 2 * kFramePixels, kLineDim> J;
     J << J_a, J_b;
     Eigen::Matrix<double, 2 * kFramePixels, 1> z16;
     z16 << pred_a - a.pixels, pred_b - px_b;
-    const Eigen::Matrix<double, 2 * kFramePixels, kPairRows> N = left_null_space<2 * kFramePixels, kLineDim>(J);
-    const auto N_a = N.topRows<kFramePixels>();
-    const auto N_b = N.bottomRows<kFramePixels>();
-    out.dim = kPairRows;
-    out.z.head<kPairRows>() = N.transpose() * z16;
-    const Eigen::Matrix<double, kPairRows, 6> H_now = N_b.transpose() * H_b;
-    out.H.block<kPairRows, 3>(0, err::kAtt) = H_now.leftCols<3>();
-    out.H.block<kPairRows, 3>(0, err::kPos) = H_now.rightCols<3>();
-    out.uses_clone = true;
-    out.H_clone.topRows<kPairRows>() = N_a.transpose() * H_a;
-    out.R.diagonal().head<kPairRows>().setConstant(pixels_.pixel_variance());
+    Eigen::Matrix<double, 2 * kFramePixels, 6> H_now = Eigen::Matrix<double, 2 * kFramePixels, 6>::Zero();
+    Eigen::Matrix<double, 2 * kFramePixels, 6> H_clone = Eigen::Matrix<double, 2 * kFramePixels, 6>::Zero();
+    H_now.bottomRows<kFramePixels>() = H_b;
+    H_clone.topRows<kFramePixels>() = H_a;
+    if (a.known_direction) project_rows<2 * kFramePixels, 2>(J, z16, &H_now, H_clone, pixels_.pixel_variance(), out);
+    else project_rows<2 * kFramePixels, kLineDim>(J, z16, &H_now, H_clone, pixels_.pixel_variance(), out);
     out.clone_after_update = false;  // disjoint pairs: b's noise must not enter another update
     anchor_.valid = false;
     pending_ = Anchor{};

@@ -53,7 +53,7 @@ bool RelativePosePaperModel::linearize(const Sample& sample, const NavState& pre
     // The solver pairs consecutive valid frames of one track; only when its k-1 is the epoch whose corrected
     // state we hold can eq 34/35 be formed.
     why = "no_previous_epoch";
-  } else if (m->track != track_prev_) {
+  } else if (m->track == 0 || m->track != track_prev_) {
     why = "track_changed";
   }
   if (why != nullptr) {

@@ -88,16 +88,25 @@ methods:
       - channel: slv
         model: {type: floor_pattern_pose, params: {<<: *sensor, pattern: grid, grid_spacing_m: 1, pixel_noise_px: 0.5}}
 
-  # Recovery: 0.4 m horizontal and 20 deg heading initial error, with P0 sigmas that cover it.
+  # Recovery: 0.4 m horizontal and 20 deg heading initial error, with P0 sigmas that cover it: 0.15 m per axis
+  # (the error is 2 sigma on each) and 15 deg (20 deg is 1.3 sigma; a 20 deg sigma would leave the grid's 90 deg
+  # turns within the ratio the association demands).
   kf_floor_recovery:
     inherits: kf_floor
     propagator:
       type: ins_error_model
       params:
         <<: *earth
-        initial_attitude_sigma_deg: [0.1, 0.1, 20]
-        initial_position_sigma_m: 0.4
+        initial_attitude_sigma_deg: [0.1, 0.1, 15]
+        initial_position_sigma_m: 0.15
     initial_state:
       attitude_error_deg: [0.1, -0.1, 20]
       velocity_error_m_s: [0.05, -0.05, 0.0]
       position_error_m: [0.3, -0.264575, 0.05]
+
+  # The same error with a prior of 0.4 m per axis: no data can tell a 1 m cell then (the INS error may be a cell
+  # off with a probability far above 1/commit_ratio); the model declines to commit and says so, while the
+  # cell-independent rows still correct the heading.
+  kf_floor_wide_prior:
+    inherits: kf_floor_recovery
+    propagator: {params: {initial_position_sigma_m: 0.4}}

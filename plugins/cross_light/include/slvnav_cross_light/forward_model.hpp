@@ -77,7 +77,7 @@ struct FrameFeatures {
   std::int32_t x_sign = 0;      ///< +1 when P2 -> P1 runs along dir_w
   double b_m = 0.0;             ///< |P1 - P2|, m
   double h_m = 0.0;             ///< distance of P0 from the segment line, m (unsigned)
-  double node_spacing_px = 0.0; ///< smallest image distance from the node to a neighbouring in-view node on its line
+  double node_spacing_px = std::numeric_limits<double>::infinity();  ///< image distance to the nearest in-view neighbour node on the line
   /// The frame in the tracker's image terms (feature_track.hpp), from these pixels.
   TrackCandidate track_candidate() const;
 };

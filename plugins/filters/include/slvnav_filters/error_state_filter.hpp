@@ -76,9 +76,9 @@ class ErrorStateFilter {
   /// Eq 42: P = Phi P Phi^T + Qd (Qd already contains Gamma Q Gamma^T, math.md §4); clone cross-covariance
   /// P_xc = Phi P_xc.
   void predict(const ErrorTransition& transition);
-  /// Eqs 43-44 with the chi-square gate and the estimator of FilterConfig. dx gets the 18-state correction on
-  /// acceptance, zero otherwise (the covariance is then unchanged). A Linearization with dim = 0 only serves
-  /// clone_after_update (a model's first epoch).
+  /// Eqs 43-44 with the estimator of FilterConfig and the chi-square gate (ours; none when gate_probability = 1).
+  /// dx gets the 18-state correction on acceptance, zero otherwise (the covariance is then unchanged). A
+  /// Linearization with dim = 0 only serves clone_after_update (a model's first epoch).
   UpdateResult update(const Linearization& measurement, ErrorVector& dx);
 
   const ErrorMatrix& covariance() const { return P_; }

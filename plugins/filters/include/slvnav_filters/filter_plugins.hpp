@@ -30,7 +30,7 @@ namespace slvnav::filters {
       ParamSpec{"u_min_factor", ParamType::kReal, "", "0.25", 1e-12, 1e12, 0, nullptr,                           \
                 "robust only (ours): floor of each adapted U_ii as a multiple of the nominal r_scale*R_ii"},     \
       ParamSpec{"u_max_factor", ParamType::kReal, "", "10000", 1e-12, 1e16, 0, nullptr,                          \
-                "robust only (ours): ceiling of each adapted U_ii as a multiple of the nominal r_scale*R_ii"},   \
+                "robust only (ours): ceiling of each adapted U_ii as a multiple of r_scale*R_ii; set from the sensor (10.7)"}, \
       ParamSpec{"noise_floor_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr,  \
                 "robust only (ours): absolute std floor per row in the model's units (0 = unused; rows past the sixth: the sixth's)"}, \
       ParamSpec{"noise_ceiling_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr, \

@@ -25,7 +25,7 @@ enum class EstimatorMode {
 
 /// The PD guard's eigenvalue margin, relative to the largest |eigenvalue| of eq 44's result: a numerical margin
 /// (U's condition number stays <= 1e9, so its Cholesky succeeds in double precision), not a noise level.
-inline constexpr double kEq44PdGuardRelativeFloor = 1e-13;
+inline constexpr double kEq44PdGuardRelativeFloor = 1e-9;
 
 /// Settings of both modes (warmup_updates, the factors and the sigmas are used by the robust mode only).
 /// beta_i = 0 means channel i is never adapted and stays at the nominal U0.

@@ -20,10 +20,13 @@
 //              corrections since each frame; segments: every segment and sign), scored by the prior
 //              N(0, P_hh + Sigma_e). The model commits when at least acquire_frames consistent frames are in the
 //              window and the best hypothesis is commit_ratio times likelier than all others together. Until then
-//              it forms the rows that do not depend on the cell: those of relative_pose_clone (pairs of frames of
-//              one track with the floor line projected out: tilt, height and the motion between the frames, so
-//              the horizontal uncertainty stops growing), or, for a frame that pairs with nothing, the 8 pixel
-//              rows with the horizontal position projected out to first order (attitude and height).
+//              it forms the rows that do not depend on the cell, through relative_pose_clone with the grid's
+//              direction known: pairs of frames of one track with only the node projected out (14 rows: both
+//              frames' attitude, heading included, and height, and the motion between them, so the horizontal
+//              uncertainty stops growing), and for a frame that pairs with nothing its 8 rows with the node
+//              projected out (6 rows: attitude and height). Segments: the line is projected out whole. While
+//              the INS heading is far off (see below), the frame's own 8 rows with the node projected out, about
+//              its SLV heading, instead (the relative rows would be expanded about a heading tens of degrees off).
 //   tracking   the prior alone must still single out the cell the INS is in by commit_ratio (else, e.g. after an
 //              outage, -> lost, cause prior_uncertain); each frame is associated with its likeliest cell, which must
 //              win by commit_ratio, and its 8 rows must pass the model's own gate on the innovation with the prior

@@ -53,6 +53,11 @@ class RelativePoseCloneModel final : public MeasurementModel {
   void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
   void stop() override;
 
+  /// floor_pattern_pose, while it acquires: the floor line the next frame shows has this direction psi (rad; the
+  /// grid's, decided), only its node is unknown. Pairs opened by that frame then project out the node alone (14
+  /// rows, 6 for an unpaired frame) and keep the absolute heading and tilt. known = false: the line is unknown.
+  void set_known_direction(bool known, double psi);
+
   /// What the last linearize() formed.
   enum class Kind { kNone, kCloneOnly, kPair, kSingle };
   Kind last_kind() const { return last_kind_; }
@@ -62,16 +67,22 @@ class RelativePoseCloneModel final : public MeasurementModel {
     bool valid = false;
     Timestamp t = 0;
     TrackId track = 0;
+    bool known_direction = false;  ///< set_known_direction() at this frame
+    double psi = 0.0;
     FrameVector pixels = FrameVector::Zero();
     NavState state;  ///< the corrected state of the cloned epoch
   };
   /// The rows of the open frame a alone (kSingleRows), H on the clone; false if a's features cannot be predicted.
   bool single_rows(Linearization& out) const;
+  /// The floor line of the pair opened by `a`: from a's pixels and state, with the known direction if any.
+  bool line_of(const Anchor& a, FloorLine& line) const;
 
   cross_light::SensorConfig sensor_;
   PixelMeasurement pixels_;
   Anchor anchor_;
   Anchor pending_;
+  bool known_direction_ = false;
+  double known_psi_ = 0.0;
   Kind last_kind_ = Kind::kNone;
   std::int64_t pairs_ = 0, clone_only_ = 0, single_ = 0;
   Reporter* reporter_ = nullptr;
