@@ -6,6 +6,7 @@
 #include <slvnav/engine/runner.hpp>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 
 namespace slvnav::engine {
@@ -66,7 +67,11 @@ struct Aiding {
   const std::vector<Sample>* samples = nullptr;
   Timestamp latency = 0;
   std::string label;
+  Timestamp last_epoch = -1;  ///< time of the previous epoch of this entry (-1: none yet)
 };
+
+/// A gap between aiding epochs longer than this is warned as what it is: no usable data, dead reckoning.
+constexpr Timestamp kAidingGapWarning = 10 * kNanosPerSecond;
 
 struct Event {
   Timestamp t;
@@ -194,6 +199,15 @@ class MethodRun {
 
   void aiding_epoch(const Event& e) {
     Aiding& a = aiding_[static_cast<std::size_t>(e.aiding)];
+    const Timestamp since = a.last_epoch < 0 ? data_.t0 : a.last_epoch;
+    if (e.t - since > kAidingGapWarning) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "no usable data from t = %.2f s to %.2f s (%.1f s, dead reckoning): ",
+                    to_seconds(since - data_.t0), to_seconds(e.t - data_.t0), to_seconds(e.t - since));
+      reporter_.warn(buf + a.label);
+      reporter_.count("aiding_gaps_over_10s");
+    }
+    a.last_epoch = e.t;
     const Sample& sample = (*a.samples)[e.index];
     UpdateRecord rec;
     rec.t = e.t;
