@@ -1,6 +1,8 @@
 // The registered filter types; see filter_plugins.hpp.
 #include <slvnav_filters/filter_plugins.hpp>
 
+#include <cstdio>
+
 #include <algorithm>
 #include <string>
 
@@ -78,9 +80,15 @@ Status ErrorStateFilterPlugin::start(const RunContext& context) {
 UpdateResult ErrorStateFilterPlugin::update(const Linearization& measurement, ErrorVector& dx) {
   UpdateResult r = filter_.update(measurement, dx);
   if (reporter_ != nullptr && filter_.stats().consecutive_rejections == kLockoutWarnRun) {
-    reporter_->warn(std::to_string(kLockoutWarnRun) +
-                    " consecutive measurement updates rejected by the innovation gate: the noise U may be far "
-                    "below the real measurement noise (math.md 10.1); check r_scale, u_max_factor, gate_order");
+    // The filter cannot tell the two causes apart; it names both, with the figures that tell a user which.
+    char figures[96];
+    std::snprintf(figures, sizeof figures, " (last NIS %.4g on %d rows, gate %.4g)", r.nis, r.dim,
+                  filter_.gate_threshold(r.dim));
+    reporter_->warn(std::to_string(kLockoutWarnRun) + " consecutive measurement updates rejected by the innovation gate" +
+                    figures +
+                    ": the measurements no longer fit the state. Either the noise U is far below the real "
+                    "measurement noise (math.md 10.1; check r_scale, u_max_factor, gate_order), or the model's "
+                    "data association is wrong or lost (see its counters in summary.json)");
   }
   return r;
 }
