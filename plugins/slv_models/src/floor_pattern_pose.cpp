@@ -329,6 +329,14 @@ bool FloorPatternPoseModel::window_mean(const WindowFrame& f, const Eigen::Matri
   return n >= acquire_frames_;
 }
 
+void FloorPatternPoseModel::commit() {
+  state_ = State::kTracking;
+  ++counters_.commits;
+  window_.clear();
+  nis_window_.clear();
+  gate_run_ = 0;
+}
+
 void FloorPatternPoseModel::declare_lost(LossCause cause, Timestamp t, const std::string& detail) {
   state_ = State::kLost;
   relative_.start(relative_context_);
@@ -558,11 +566,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
       const bool enough = window_mean(f, cov_ins, mean, cov);
       h = grid_hypotheses(mean, cov);
       if (enough && h.decided) {
-        state_ = State::kTracking;
-        ++counters_.commits;
-        window_.clear();
-        nis_window_.clear();
-        gate_run_ = 0;
+        commit();
         held = false;
       }
     }
@@ -583,11 +587,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
       if (!h.decided) window_.clear();
       else window_.push_back(WindowFrame{m->t, Eigen::Vector2d::Zero(), Eigen::Matrix2d::Identity(), corrections_});
       if (static_cast<int>(window_.size()) >= acquire_frames_) {
-        state_ = State::kTracking;
-        ++counters_.commits;
-        window_.clear();
-        nis_window_.clear();
-        gate_run_ = 0;
+        commit();
         held = false;
       }
     }

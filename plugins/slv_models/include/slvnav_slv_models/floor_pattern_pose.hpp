@@ -155,6 +155,7 @@ class FloorPatternPoseModel final : public MeasurementModel {
                                 const NavState& predicted, double heading_var, Association& best) const;
   /// Adds the frame to the acquisition window; the window's mean INS error modulo the cell and its covariance.
   bool window_mean(const WindowFrame& f, const Eigen::Matrix2d& cov_ins, Eigen::Vector2d& mean, Eigen::Matrix2d& cov);
+  void commit();  ///< acquiring -> tracking
   void declare_lost(LossCause cause, Timestamp t, const std::string& detail);
   void warn_if_acquiring_long(Timestamp t);
   /// A tracking frame that does not fit the committed cell (gated or ambiguous): not used; a run of them is a loss.
