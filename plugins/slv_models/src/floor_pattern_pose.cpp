@@ -231,11 +231,12 @@ FloorPatternPoseModel::Hypotheses FloorPatternPoseModel::grid_hypotheses(const E
     h.others = kInf;
     return h;
   }
-  const int K = static_cast<int>(std::ceil(kPriorSigmas * sigma_max / s)) + 1;
-  if (K > kMaxCellsPerSide) {
+  const double cells = std::ceil(kPriorSigmas * sigma_max / s) + 1.0;  // compared as a double: no overflowing cast
+  if (!(cells <= kMaxCellsPerSide)) {
     h.others = kInf;
     return h;
   }
+  const int K = static_cast<int>(cells);
   LikelihoodSum sum;
   for (int i = -K; i <= K; ++i) {
     for (int j = -K; j <= K; ++j) {
