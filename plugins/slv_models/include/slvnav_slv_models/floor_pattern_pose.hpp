@@ -69,7 +69,7 @@ inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
     {"association_gate_probability", ParamType::kReal, "", "0.9999", 0.5, 1, 0, nullptr,
      "tracking: a frame whose NIS with the prior exceeds this chi-square quantile is not used; 1 = no gate"},
     {"loss_gate_run", ParamType::kInt, "", "5", 1, 1000000, 0, nullptr,
-     "tracking: this many gated frames in a row declare the association lost"},
+     "tracking: this many misfits in a row (frames gated or ambiguous) declare the association lost"},
     {"loss_window", ParamType::kInt, "", "20", 1, 1000, 0, nullptr,
      "tracking: frames in the windowed innovation test"},
     {"loss_window_probability", ParamType::kReal, "", "0.99999", 0.5, 1, 0, nullptr,
