@@ -3,7 +3,7 @@
 // File layout (all keys are checked; values carry units in their key names and are converted to SI here):
 //   schema_version: 1
 //   definitions: {...}            # free-form; a place for YAML anchors shared below
-//   seed: 42                      # base seed; every node derives its own stream from it and its name
+//   seed: 42                      # base seed, 0 .. 2^64-1; every node derives its own stream from it and its name
 //   duration_s: 300               # optional crop of all streams (from the earliest sample)
 //   plugin_paths: [dir, ...]      # optional extra plugin folders or files, relative to this file
 //   include: other.yaml           # optional; its keys are merged under this file's
