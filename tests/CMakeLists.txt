@@ -11,10 +11,12 @@ endif()
 set(SLVNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared/data (EuRoC)")
 get_filename_component(SLVNAV_SHARED_DIR_ABS "${SLVNAV_SHARED_DIR}" ABSOLUTE)
 
-# slvnav_add_test(<name> SOURCES <src>... [LIBRARIES <lib>...] [LABELS <label>...])
+# slvnav_add_test(<name> SOURCES <src>... [LIBRARIES <lib>...] [LABELS <label>...] [ONE_PROCESS])
 # Every test gets the label "unit" unless LABELS names others (ctest -L association runs one group alone).
+# ONE_PROCESS: one ctest entry for the whole executable instead of one per test case, for suites whose expensive
+# SetUpTestSuite (a 20-seed Monte Carlo) every case shares: ctest would otherwise run it once per case.
 function(slvnav_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "ONE_PROCESS" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)
   endif()
@@ -27,8 +29,13 @@ function(slvnav_add_test name)
     SLVNAV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
   slvnav_warnings(${name})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS "${ARG_LABELS}")
+  if(ARG_ONE_PROCESS)
+    add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+    set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS "${ARG_LABELS}")
+  endif()
 endfunction()
 
 # slvnav_add_benchmark(<name> SOURCES <src>... [LIBRARIES <lib>...]); built only with SLVNAV_BUILD_BENCHMARKS.
