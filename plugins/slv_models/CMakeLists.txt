@@ -3,7 +3,6 @@
 # slvnav_cross_light_core (sensor, forward model, solver) instead of copying it.
 add_library(slvnav_slv_models_core STATIC
   src/relative_pose_paper.cpp
-  src/pixel_noise.cpp
   src/relative_pose_clone.cpp
   src/floor_pattern_pose.cpp
   src/pixel_measurement.cpp)

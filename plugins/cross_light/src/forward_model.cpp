@@ -1,6 +1,7 @@
 // Forward model of the cross-light sensor over a floor pattern (math.md §2.5-2.6, §3).
 #include <slvnav_cross_light/forward_model.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -270,12 +271,22 @@ FrameReason ForwardModel::render(const CameraPose& pose, const FeatureTracker* t
         node = std::min(std::max(node, node_first), node_last);
         if (track != nullptr) {
           // keep_segment: on this line, the in-view node nearest the tracked node pixel (the detector's rule).
-          double best_px = kInf;
-          for (std::int64_t k = node_first; k <= node_last && k - node_first < 4096; ++k) {
-            Vec2 px;
-            if (node_pixel(k, px) && (px - track->node()).norm() < best_px) {
-              best_px = (px - track->node()).norm();
-              node = k;
+          // The pixel's ray cut with the floor gives the candidate; its neighbours are compared in pixels, since
+          // the projection can make another node the nearer one in the image.
+          const Vec3 ray = pose.C_cw * pixel_ray(sensor_.camera, track->node());
+          if (ray.z() < -1e-12) {
+            const double along_m = pose.p_w(along) - pose.p_w.z() / ray.z() * ray(along);
+            const std::int64_t k0 = std::min(std::max(static_cast<std::int64_t>(std::llround(
+                                                          std::clamp(along_m / s, -1e12, 1e12))),
+                                                      node_first),
+                                             node_last);
+            double best_px = kInf;
+            for (std::int64_t k = std::max(k0 - 1, node_first); k <= std::min(k0 + 1, node_last); ++k) {
+              Vec2 px;
+              if (node_pixel(k, px) && (px - track->node()).norm() < best_px) {
+                best_px = (px - track->node()).norm();
+                node = k;
+              }
             }
           }
         }

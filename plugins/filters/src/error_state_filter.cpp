@@ -2,7 +2,6 @@
 #include <slvnav_filters/error_state_filter.hpp>
 
 #include <Eigen/Cholesky>
-#include <boost/math/distributions/chi_squared.hpp>
 
 #include <cmath>
 #include <limits>
@@ -22,10 +21,6 @@ void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResu
 }
 
 }  // namespace
-
-double chi_square_quantile(int dim, double p) {
-  return boost::math::quantile(boost::math::chi_squared_distribution<double>(static_cast<double>(dim)), p);
-}
 
 Status ErrorStateFilter::configure(const FilterConfig& config) {
   const NoiseEstimatorConfig& n = config.noise;
@@ -62,8 +57,7 @@ Status ErrorStateFilter::configure(const FilterConfig& config) {
   config_ = config;
   gate_threshold_[0] = std::numeric_limits<double>::infinity();
   for (int m = 1; m <= kMaxMeasDim; ++m) {
-    gate_threshold_[m] = config.gate_probability >= 1.0 ? std::numeric_limits<double>::infinity()
-                                                        : chi_square_quantile(m, config.gate_probability);
+    gate_threshold_[m] = chi_square_quantile(m, config.gate_probability);  // infinity at 1: no gate
   }
   return Status::ok();
 }

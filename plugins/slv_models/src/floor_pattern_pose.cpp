@@ -1,7 +1,7 @@
 // Absolute localisation on the known floor pattern, with its data association; see floor_pattern_pose.hpp.
 #include <slvnav_slv_models/floor_pattern_pose.hpp>
 
-#include <boost/math/distributions/chi_squared.hpp>
+#include <slvnav/chi_square.hpp>
 
 #include <Eigen/Cholesky>
 
@@ -27,11 +27,6 @@ Mat3 segment_to_world(double dx, double dy) {
   Mat3 C;
   C << dx, dy, 0.0, dy, -dx, 0.0, 0.0, 0.0, -1.0;
   return C;
-}
-
-double chi_square(int dof, double p) {
-  if (p >= 1.0) return kInf;
-  return boost::math::quantile(boost::math::chi_squared_distribution<double>(static_cast<double>(dof)), p);
 }
 
 const char* loss_name(FloorPatternPoseModel::LossCause c) {
@@ -76,8 +71,8 @@ Status FloorPatternPoseModel::configure(const Params& params) {
   loss_gate_run_ = static_cast<int>(params.integer("loss_gate_run"));
   loss_window_ = static_cast<int>(params.integer("loss_window"));
   loss_window_probability_ = params.real("loss_window_probability");
-  gate_threshold_8_ = chi_square(kFramePixels, gate_probability_);
-  window_threshold_ = chi_square(kFramePixels * loss_window_, loss_window_probability_);
+  gate_threshold_8_ = chi_square_quantile(kFramePixels, gate_probability_);
+  window_threshold_ = chi_square_quantile(kFramePixels * loss_window_, loss_window_probability_);
   return Status::ok();
 }
 
@@ -193,14 +188,12 @@ FloorLine FloorPatternPoseModel::line_of(const Association& a) {
   return FloorLine{a.node_w.head<2>(), std::atan2(a.C_ow(1, 0), a.C_ow(0, 0))};
 }
 
-bool FloorPatternPoseModel::choose_direction(const SlvMeasurement& m, const NavState& predicted, double height,
+bool FloorPatternPoseModel::choose_direction(const SlvMeasurement& m, const NavState& predicted, double var,
                                              Mat3& C_ow, double& heading_offset) {
   // The grid's four directions (X_o sign and the 90 deg symmetry): scored by the frame's SLV heading against the
-  // INS heading, whose sigma (the prior's, plus the SLV heading noise of math.md §2.9, ~0.13 deg per metre of
-  // height, taken with margin) decides whether a second direction cannot be excluded.
+  // INS heading; `var` (the prior's heading variance plus the frame's, slv_heading_sigma) decides whether a second
+  // direction cannot be excluded.
   static const double kDirs[4][2] = {{1.0, 0.0}, {0.0, 1.0}, {-1.0, 0.0}, {0.0, -1.0}};
-  const double slv_sigma = slv_heading_sigma(height);
-  const double var = slv_sigma * slv_sigma + (have_prior_ ? std::max(P_(err::kAtt + 2, err::kAtt + 2), 0.0) : 0.0);
   LikelihoodSum sum;
   for (const auto& d : kDirs) {
     const Mat3 C = segment_to_world(d[0], d[1]);
@@ -315,7 +308,7 @@ bool FloorPatternPoseModel::window_mean(const WindowFrame& f, const Eigen::Matri
     chi2 += r.dot(weight(g) * r);
   }
   const int n = static_cast<int>(window_.size());
-  if (n > 1 && chi2 > chi_square(2 * (n - 1), 0.999)) {
+  if (n > 1 && chi2 > chi_square_quantile(2 * (n - 1), 0.999)) {
     // The frames disagree (an outlier, or a direction flip): start the window again from this frame.
     ++counters_.inconsistent_windows;
     window_.clear();
@@ -434,10 +427,10 @@ bool FloorPatternPoseModel::form_rows(const SlvMeasurement& m, const NavState& p
   const FloorLine line = line_of(a);
   // The pixels are linearised at the prediction, unless the INS heading is far off (an initial heading error):
   // at 20 deg a pixel moves half as far as H predicts, and at 1 deg the second-order part is already ~1 sigma.
-  // When the frame's own SLV heading (good to ~0.75 deg at 10 m) differs from the INS by more than
-  // kRelinearizeHeading (~7 sigma of it, so a good INS is never overruled by a noisy frame), the expansion point
-  // takes it: z = h(x_lin) - observed + H(x_lin) (x_pred - x_lin), the same first-order innovation about a point
-  // nearer the truth.
+  // `heading_offset` is then the frame's SLV heading minus the INS heading (linearize() passes it only beyond
+  // kRelinearizeHeading and five of the frame's heading sigmas, else 0), and the expansion point takes it:
+  // z = h(x_lin) - observed + H(x_lin) (x_pred - x_lin), the same first-order innovation about a point nearer
+  // the truth.
   NavState x_lin = predicted;
   const bool relinearize = heading_offset != 0.0;  // the caller passes 0 unless the INS heading is far off
   if (relinearize) x_lin.C_bw = rot_z(heading_offset) * predicted.C_bw;
@@ -499,7 +492,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
 
   Association a;
   double heading_offset = 0.0;
-  if (grid && !choose_direction(*m, predicted, height, a.C_ow, heading_offset)) {
+  if (grid && !choose_direction(*m, predicted, heading_var, a.C_ow, heading_offset)) {
     ++counters_.direction_ambiguous;
     *reason = "direction_ambiguous";
     return false;
@@ -520,8 +513,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
   // The frame's SLV heading becomes the expansion point only when it differs from the INS heading by more than
   // kRelinearizeHeading and by more than five of its own sigmas (a noisy high frame must not turn a good INS).
   const bool heading_far_off = std::abs(heading_offset) > std::max(kRelinearizeHeading, 5.0 * slv_sigma);
-  if (!heading_far_off) relinearize_heading_ = 0.0;
-  else relinearize_heading_ = heading_offset;
+  relinearize_heading_ = heading_far_off ? heading_offset : 0.0;
   const double dpsi = relinearize_heading_;
   Vec2 node_pred;
   if (!node_on_floor(predicted, dpsi, node_px, node_pred)) {

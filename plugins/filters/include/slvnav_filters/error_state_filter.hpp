@@ -18,6 +18,7 @@
 
 #include <slvnav_filters/noise_estimator.hpp>
 
+#include <slvnav/chi_square.hpp>
 #include <slvnav/nav_state.hpp>
 #include <slvnav/status.hpp>
 
@@ -64,8 +65,8 @@ struct FilterStats {
   std::int64_t consecutive_rejections = 0;  ///< current run of gate rejections (lock-out indicator)
 };
 
-/// The chi-square quantile for `dim` degrees of freedom at probability p in (0, 1) (computed, not tabulated).
-double chi_square_quantile(int dim, double p);
+/// The chi-square quantile (slvnav/chi_square.hpp), also as filters::chi_square_quantile.
+using slvnav::chi_square_quantile;
 
 class ErrorStateFilter {
  public:

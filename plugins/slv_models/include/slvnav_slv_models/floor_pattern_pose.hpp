@@ -145,7 +145,7 @@ class FloorPatternPoseModel final : public MeasurementModel {
     int best = -1;            ///< segments: index*2 + (sign < 0)
   };
 
-  bool choose_direction(const SlvMeasurement& m, const NavState& predicted, double height, Mat3& C_ow,
+  bool choose_direction(const SlvMeasurement& m, const NavState& predicted, double heading_var, Mat3& C_ow,
                         double& heading_offset);
   /// Covariance of node_on_floor() from the pixel noise and (if a prior is set) the INS attitude and height.
   void node_covariance(const NavState& x, double dpsi, const Vec2& node_px, Eigen::Matrix2d& cov_pixels,
