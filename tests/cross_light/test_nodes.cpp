@@ -158,6 +158,69 @@ TEST(SimulatorNode, FramesUseTheTruthInterpolatedAtTheExposureTime) {
   EXPECT_GT(off_grid, 10);  // the test exercises times between truth samples
 }
 
+TEST(SimulatorNode, FramesAtSamplesSitExactlyOnEveryDecimatedPoseSample) {
+  // A 20 Hz pose stream with irregular times (a measured reference): frames = samples, decimation 2 puts a frame
+  // on the 1st, 3rd, 5th, ... sample, at its own time and pose, whatever rate_hz and the jitter say.
+  std::vector<PoseSample> poses;
+  for (int i = 0; i < 400; ++i) {
+    const double t = i * 0.05 + 0.0003 * std::sin(1.7 * i);
+    PoseSample s = slow_flight(t);
+    s.t = from_seconds(t);
+    poses.push_back(s);
+  }
+  Params p = simulator_defaults();
+  p.set("pixel_noise", 0.0);
+  p.set("frames", std::string("samples"));
+  p.set("decimation", std::int64_t{2});
+  p.set("rate", 3.0);
+  p.set("timestamp_jitter", 0.1);
+  const SimRun run = run_simulator(p, poses, 5);
+  ASSERT_GT(run.obs.size(), 100u);
+  SensorConfig sensor;
+  ASSERT_TRUE(build_sensor(sensor_a_settings(), sensor).is_ok());
+  for (const auto& o : run.obs) {
+    std::size_t i = 0;
+    while (i < poses.size() && poses[i].t != o.t) ++i;
+    ASSERT_LT(i, poses.size()) << "frame at " << o.t << " is on no pose sample";
+    EXPECT_EQ(i % 2, 0u) << i;
+    SegmentPose sp;
+    ASSERT_EQ(solve_frame(sensor, o.p0_px, o.p1_px, o.p2_px, o.origin_px, 0, sp), SolveReason::kOk);
+    EXPECT_NEAR(sp.height, poses[i].p_w.z(), 1e-9);  // the sample's own pose, not an interpolation
+  }
+  // Every decimated sample is a frame attempt: emitted plus counted reasons.
+  EXPECT_EQ(total_frames(run.reporter), 200);
+}
+
+TEST(SimulatorNode, AMountingErrorPassesIntoTheSolvedAttitudeAndNothingElseKnowsIt) {
+  // The solver is configured with the nominal C_cb; the simulated head is turned by 0.3 deg about body x. The
+  // solved camera attitude then differs from the nominal one by that rotation (noise-free frames).
+  const auto poses = truth(slow_flight, 4.0);
+  Params p = simulator_defaults();
+  p.set("pixel_noise", 0.0);
+  Params q = p;
+  q.set("mounting_error", std::vector<double>{0.3 * kDegToRad, 0.0, 0.0});
+  const SimRun nominal = run_simulator(p, poses, 3);
+  const SimRun turned = run_simulator(q, poses, 3);
+  ASSERT_EQ(nominal.obs.size(), turned.obs.size());
+  ASSERT_GT(nominal.obs.size(), 20u);
+  SensorConfig sensor;
+  ASSERT_TRUE(build_sensor(sensor_a_settings(), sensor).is_ok());
+  for (std::size_t k = 0; k < nominal.obs.size(); ++k) {
+    const auto& a = nominal.obs[k];
+    const auto& b = turned.obs[k];
+    SegmentPose sa, sb;
+    ASSERT_EQ(solve_frame(sensor, a.p0_px, a.p1_px, a.p2_px, a.origin_px, 0, sa), SolveReason::kOk);
+    ASSERT_EQ(solve_frame(sensor, b.p0_px, b.p1_px, b.p2_px, b.origin_px, 0, sb), SolveReason::kOk);
+    // Camera attitude in the segment frame: R_oc; the two differ by the camera's rotation, 0.3 deg.
+    const double angle = so3_log(sa.R_oc.transpose() * sb.R_oc).norm();
+    EXPECT_NEAR(angle * kRadToDeg, 0.3, 1e-6) << k;
+  }
+  Params bad = p;
+  bad.set("mounting_error", std::vector<double>{0.0, 0.0});
+  CrossLightSimulatorNode node;
+  EXPECT_NE(node.configure(bad).message().find("mounting_error_deg"), std::string::npos);
+}
+
 TEST(SimulatorNode, DegenerateGeometryIsCountedNeverEmitted) {
   // Level camera 2 m over (0, 0), yaw 0: the cross centre lands at (0, -0.2); laser lines run along (1, 1) and (1, -1).
   auto hover = [](const Mat3& C_bw) {

@@ -159,6 +159,31 @@ TEST(InsMechanization, StationaryWithoutEarthRateDoesNotDrift) {
   EXPECT_LT(e.pos, 1e-7);
 }
 
+TEST(InsMechanization, ATiltedGravityIsFollowedAndIgnoringItDrifts) {
+  // A motion-capture world frame leaning 0.22 deg against gravity: a body at rest in it measures the tilted
+  // gravity. With gravity_tilt set the INS stays at rest; with the level default it slides ~0.2 m in 5 s.
+  InsConfig tilted;
+  tilted.earth_rate = false;
+  tilted.gravity_tilt = Vec2(0.22, -0.05) * kDegToRad;
+  const MechanizationConfig mech = tilted.mechanization();
+  EXPECT_NEAR(mech.up_w.norm(), 1.0, 1e-15);
+  EXPECT_NEAR(std::atan2(mech.up_w.x(), mech.up_w.z()), 0.22 * kDegToRad, 1e-15);
+  EXPECT_NEAR(std::atan2(mech.up_w.y(), mech.up_w.z()), -0.05 * kDegToRad, 1e-15);
+  NavState x0;
+  x0.C_bw = dcm_from_euler(2.0 * kDegToRad, -1.0 * kDegToRad, 80.0 * kDegToRad);
+  const Vec3 f_b = x0.C_bw.transpose() * (-mech.gravity_w(0.0));
+  const auto imu = [&](double t) { return ImuSample{from_seconds(t), Vec3::Zero(), f_b}; };
+  InsErrorModel follows = make_ins(tilted, x0);
+  run(follows, imu, 0.0, 0.005, 1000);
+  EXPECT_LT(errors(follows.state(), x0).pos, 1e-9);
+  InsConfig level = tilted;
+  level.gravity_tilt = Vec2::Zero();
+  InsErrorModel slides = make_ins(level, x0);
+  run(slides, imu, 0.0, 0.005, 1000);
+  const double expected = 0.5 * 9.78 * std::sin(0.2256 * kDegToRad) * 25.0;  // 0.5 g sin(tilt) t^2
+  EXPECT_NEAR(errors(slides.state(), x0).pos, expected, 0.01 * expected);
+}
+
 TEST(InsMechanization, EarthRateMismatchIsVisible) {
   // The same stationary readings (which contain Earth rate) integrated with earth_rate off must drift: the
   // consistency rule of math.md §4 matters, and the stationary tests above are not vacuous.
@@ -518,6 +543,7 @@ Params default_params_si() {
   p.set("gravity", std::string("normal"));
   p.set("gravity_constant", 9.80665);
   p.set("gravity_height_coupling", false);
+  p.set("gravity_tilt", std::vector<double>{0.0, 0.0});
   p.set("gyro_arw", 0.05 * kDegToRad / 60.0);
   p.set("gyro_bias_sigma", kDegToRad / 3600.0);
   p.set("gyro_markov_sigma", kDegToRad / 3600.0);

@@ -21,12 +21,16 @@ Status ExposureClock::configure(const Params& params) {
   const double latency = params.real("latency");
   if (!(latency >= 0.0) || !std::isfinite(latency)) return Status::error("latency_s: must be >= 0");
   latency_ns_ = from_seconds(latency);
+  at_samples_ = params.text("frames") == "samples";
+  decimation_ = params.integer("decimation");
+  if (decimation_ < 1) return Status::error("decimation: must be >= 1");
   return Status::ok();
 }
 
 void ExposureClock::start(Xoshiro256& jitter_rng) {
   jitter_rng_ = &jitter_rng;
   have_truth_ = false;
+  samples_seen_ = 0;
   frames_outside_truth_ = 0;
   truth_out_of_order_ = 0;
 }
@@ -45,7 +49,8 @@ bool ExposureClock::accept(const PoseSample& truth) {
     schedule_next();
     return true;
   }
-  if (truth.t < prev_truth_.t) {
+  // frames = samples: a repeated time would give two frames at one instant.
+  if (truth.t < prev_truth_.t || (at_samples_ && truth.t == prev_truth_.t)) {
     ++truth_out_of_order_;
     return false;
   }

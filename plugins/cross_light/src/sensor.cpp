@@ -1,6 +1,8 @@
 // Sensor construction and the image gates (math.md §1, §2.6, §3).
 #include <slvnav_cross_light/sensor.hpp>
 
+#include <slvnav/nav_math.hpp>
+
 #include <cmath>
 #include <string>
 
@@ -147,6 +149,18 @@ Status sensor_settings_from_params(const Params& p, SensorSettings& s) {
   s.gates.margin_px = p.real("gate_margin");
   s.gates.min_line_angle = p.real("gate_min_angle");
   s.gates.max_tilt = p.real("gate_max_tilt");
+  return Status::ok();
+}
+
+Status apply_mounting_error(const Params& p, SensorConfig& sensor) {
+  const auto& e = p.reals("mounting_error");
+  if (e.size() != 3) return Status::error("mounting_error_deg: needs 3 values");
+  const Vec3 phi(e[0], e[1], e[2]);
+  if (!phi.allFinite()) return Status::error("mounting_error_deg: not finite");
+  // The head turns rigidly about the camera centre: planes and exit stay fixed in camera axes, the lever arm in body.
+  sensor.C_cb = so3_exp(phi) * sensor.C_cb;
+  sensor.C_bc = sensor.C_cb.transpose();
+  sensor.lever_arm_c = sensor.C_bc * sensor.lever_arm_b;
   return Status::ok();
 }
 

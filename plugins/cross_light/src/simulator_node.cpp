@@ -11,6 +11,7 @@ Status CrossLightSimulatorNode::configure(const Params& params) {
   if (Status st = sensor_settings_from_params(params, settings); !st) return st;
   SensorConfig sensor;
   if (Status st = build_sensor(settings, sensor); !st) return st;
+  if (Status st = apply_mounting_error(params, sensor); !st) return st;
 
   FloorPattern pattern;
   if (Status st = floor_pattern_from_params(params, pattern); !st) return st;

@@ -11,6 +11,7 @@ Status CrossLightRendererNode::configure(const Params& params) {
   if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
   cross_light::SensorConfig sensor;
   if (Status st = cross_light::build_sensor(settings, sensor); !st) return st;
+  if (Status st = cross_light::apply_mounting_error(params, sensor); !st) return st;
 
   cross_light::FloorPattern pattern;
   if (Status st = cross_light::floor_pattern_from_params(params, pattern); !st) return st;

@@ -18,6 +18,8 @@ Status InsConfig::validate() const {
   if (!std::isfinite(reference_height)) return Status::error("reference_height_m must be finite");
   if (!normal_gravity && !(gravity_constant > 0.0 && std::isfinite(gravity_constant)))
     return Status::error("gravity_constant_m_s2 must be > 0 when gravity = constant");
+  if (!gravity_tilt.allFinite() || gravity_tilt.cwiseAbs().maxCoeff() > 5.0 * kDegToRad)
+    return Status::error("gravity_tilt_deg entries must lie in [-5, 5]");
   if (gravity_height_coupling && !normal_gravity)
     return Status::error(
         "gravity_height_coupling = true needs gravity = normal (constant gravity has no height gradient)");
@@ -45,6 +47,7 @@ MechanizationConfig InsConfig::mechanization() const {
   m.latitude = latitude;
   m.reference_height = reference_height;
   m.gravity_constant = gravity_constant;
+  m.up_w = Vec3(std::tan(gravity_tilt.x()), std::tan(gravity_tilt.y()), 1.0).normalized();
   return m;
 }
 
@@ -83,6 +86,10 @@ Status read_config(const Params& params, InsConfig& c) {
     return Status::error("gravity = '" + gravity + "'; expected normal or constant");
   c.normal_gravity = gravity == "normal";
   if (!(s = real("gravity_constant", "gravity_constant_m_s2", c.gravity_constant))) return s;
+  if (!params.has("gravity_tilt")) return missing("gravity_tilt_deg");
+  const std::vector<double>& tilt = params.reals("gravity_tilt");
+  if (tilt.size() != 2) return Status::error("gravity_tilt_deg must have 2 entries, got " + std::to_string(tilt.size()));
+  c.gravity_tilt = Vec2(tilt[0], tilt[1]);
   if (!(s = flag("gravity_height_coupling", c.gravity_height_coupling))) return s;
   if (!(s = real("gyro_arw", "gyro_arw_deg_sqrt_h", c.gyro_arw))) return s;
   if (!(s = real("gyro_bias_sigma", "gyro_bias_sigma_deg_h", c.gyro_bias_sigma))) return s;

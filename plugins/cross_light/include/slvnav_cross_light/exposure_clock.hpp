@@ -1,7 +1,13 @@
-// Frame times of a simulated camera fed by a truth trajectory, shared by cross_light_simulator (cross_light) and
-// cross_light_renderer (cross_light_image): exposures at t_n = n / rate + jitter_n, jitter_n uniform in [-j, j],
-// the first at the first multiple of the period at or after the first truth sample; the body pose at each exposure
-// is interpolated between the two truth samples around it (linear position, geodesic attitude, nav_math.hpp).
+// Frame times of a simulated camera fed by a pose stream, shared by cross_light_simulator (cross_light) and
+// cross_light_renderer (cross_light_image). Two schedules (`frames`):
+//  * clock: exposures at t_n = n / rate + jitter_n, jitter_n uniform in [-j, j], the first at the first multiple of
+//    the period at or after the first pose sample; the body pose at each exposure is interpolated between the two
+//    pose samples around it (linear position, geodesic attitude, nav_math.hpp). Right for a dense simulated truth
+//    (the paper's 50 Hz trajectory, where the interpolation error is nil).
+//  * samples: an exposure exactly at every `decimation`-th pose sample (the 1st, the 1+d-th, ...), with that sample's
+//    pose; rate_hz and timestamp_jitter_s are not used. Right for a measured pose stream (motion capture at 20 Hz):
+//    interpolating its attitude to other times errs by more than the pixel noise at 50 deg/s (a 20 Hz vicon2gt
+//    stream: 0.05 deg RMS, 0.2 deg max), so frames go where the reference is exact.
 //
 // The node calls configure() from its configure(), start() from its start() with the generator the jitter is
 // drawn from, and advance() for every truth sample; advance() calls back (t_exposure ns, C_bw body->world,
@@ -26,6 +32,11 @@ inline constexpr ParamSpec kExposureClockParams[] = {
      "exposure time jitter, uniform in [-j, j]; must be < 0.5 / rate"},
     {"latency", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr,
      "emitted timestamp = exposure time + latency (the engine, configured with the same latency, subtracts it)"},
+    {"frames", ParamType::kChoice, "", "clock", 0, 0, 0, "clock|samples",
+     "clock: frames at n / rate_hz + jitter, pose interpolated; samples: a frame at every decimation-th pose sample, "
+     "exactly at its time and pose (rate_hz and timestamp_jitter_s unused)"},
+    {"decimation", ParamType::kInt, "", "1", 1, 1e6, 0, nullptr,
+     "frames = samples: one frame per this many pose samples (a 20 Hz reference and 2 give 10 Hz)"},
 };
 
 class ExposureClock {
@@ -37,7 +48,8 @@ class ExposureClock {
   void start(Xoshiro256& jitter_rng);
 
   /// Takes the next truth sample; calls on_exposure(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w) for
-  /// every exposure in (previous sample, this sample]. A sample older than the previous one is counted and skipped.
+  /// every exposure in (previous sample, this sample] (frames = samples: at this sample, when it is one of the
+  /// decimated ones). A sample not newer than the previous one is counted and skipped.
   template <class OnExposure>
   void advance(const PoseSample& truth, OnExposure&& on_exposure);
 
@@ -52,6 +64,9 @@ class ExposureClock {
   void schedule_next();
   static void pose_at(const PoseSample& a, const PoseSample& b, Timestamp t, Mat3& C_bw, Vec3& p_w);
 
+  bool at_samples_ = false;
+  std::int64_t decimation_ = 1;
+  std::int64_t samples_seen_ = 0;
   Timestamp period_ns_ = 100'000'000;
   double jitter_s_ = 0.0;
   Timestamp latency_ns_ = 0;
@@ -68,6 +83,11 @@ class ExposureClock {
 template <class OnExposure>
 void ExposureClock::advance(const PoseSample& truth, OnExposure&& on_exposure) {
   if (!accept(truth)) return;
+  if (at_samples_) {
+    if (samples_seen_++ % decimation_ == 0) on_exposure(truth.t, truth.C_bw, truth.p_w);
+    prev_truth_ = truth;
+    return;
+  }
   const PoseSample& a = prev_truth_;
   Mat3 C_bw;
   Vec3 p_w;

@@ -26,7 +26,8 @@ inline constexpr ParamSpec kSimulatorOwnParams[] = {
      "keep the image-tracked segment and node while they pass the gates (longer relative chains)"},
 };
 inline constexpr auto kSimulatorParams =
-    concat_params(kSensorParams, kFloorPatternParams, kExposureClockParams, kTrackParams, kSimulatorOwnParams);
+    concat_params(kSensorParams, kMountingErrorParams, kFloorPatternParams, kExposureClockParams, kTrackParams,
+                  kSimulatorOwnParams);
 inline constexpr PortDecl kSimulatorInputs[] = {{"truth", SampleKind::kPose}};
 /// `observations` carry what a camera gives (pixels and an image track); `feature_truth` (one sample per
 /// observation, same timestamp) is the truth of what each frame shows, for evaluation only: the graph refuses to

@@ -118,6 +118,17 @@ inline constexpr ParamSpec kSensorParams[] = {
      "largest angle between the optical axis and the floor normal (Z_o . z_c > cos of it)"},
 };
 
+/// The sensor as mounted, for the nodes that make data (cross_light_simulator, cross_light_renderer) only: the real
+/// camera-and-projector head may sit rotated against the C_cb the solver and the models are configured with. Nothing
+/// downstream knows it; it passes into the measured attitude as a constant bias (a calibration error).
+inline constexpr ParamSpec kMountingErrorParams[] = {
+    {"mounting_error", ParamType::kRealVector, "deg", "[0, 0, 0]", -30, 30, 3, nullptr,
+     "rotation vector, in body axes, of the real sensor head against C_cb (C_cb_real = Exp(e) C_cb); "
+     "unknown to the solver and models"},
+};
+/// Applies kMountingErrorParams to a built sensor (C_cb, C_bc and the lever arm in camera axes); errors name the key.
+Status apply_mounting_error(const Params& params, SensorConfig& sensor);
+
 /// A constant-size concatenation of ParamSpec lists (a node's parameters: the sensor's, then shared groups such as
 /// the floor pattern's or the exposure clock's, then its own).
 template <std::size_t N>

@@ -31,7 +31,8 @@ inline constexpr ParamSpec kRendererOwnParams[] = {
      "Gaussian pixel noise sigma in grey levels (one draw per pixel); 0 = none"},
 };
 inline constexpr auto kRendererParams = cross_light::concat_params(
-    cross_light::kSensorParams, cross_light::kFloorPatternParams, cross_light::kExposureClockParams, kRendererOwnParams);
+    cross_light::kSensorParams, cross_light::kMountingErrorParams, cross_light::kFloorPatternParams,
+    cross_light::kExposureClockParams, kRendererOwnParams);
 inline constexpr PortDecl kRendererInputs[] = {{"truth", SampleKind::kPose}};
 inline constexpr PortDecl kRendererOutputs[] = {{"images", SampleKind::kImage}};
 

@@ -19,6 +19,7 @@ struct InsConfig {
   bool earth_rate = true;
   bool normal_gravity = true;
   double gravity_constant = 9.80665;   ///< m/s^2
+  Vec2 gravity_tilt = Vec2::Zero();      ///< rad: up (-g) leans from z_w by these angles towards +x_w, +y_w
   bool gravity_height_coupling = false;  ///< add d g_z/d z to F (the paper omits it)
   double gyro_arw = 0.05 * kDegToRad / 60.0;       ///< rad/sqrt(s)
   double gyro_bias_sigma = kDegToRad / 3600.0;     ///< rad/s, P0 of eps_b

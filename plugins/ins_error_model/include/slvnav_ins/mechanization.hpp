@@ -30,11 +30,13 @@ struct MechanizationConfig {
   double latitude = 20.0 * kDegToRad;  ///< rad
   double reference_height = 10.0;      ///< ellipsoid height of the world origin, m
   double gravity_constant = 9.80665;   ///< m/s^2, used when normal_gravity is false
+  /// Unit up direction (-g) in world axes: z_w unless the world frame is not levelled (a motion-capture room).
+  Vec3 up_w = Vec3::UnitZ();
 
   /// Gravity vector in world ENU at world height z (m above the origin), m/s^2.
   Vec3 gravity_w(double z) const {
-    if (normal_gravity) return earth::gravity_enu(latitude, reference_height + z);
-    return {0.0, 0.0, -gravity_constant};
+    const double g = normal_gravity ? earth::normal_gravity(latitude, reference_height + z) : gravity_constant;
+    return -g * up_w;
   }
   /// d g_z / d z of the model, 1/s^2.
   double gravity_gradient() const { return normal_gravity ? earth::kFreeAirGradient : 0.0; }

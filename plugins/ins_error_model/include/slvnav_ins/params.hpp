@@ -19,6 +19,9 @@ inline constexpr ParamSpec kInsErrorModelParams[] = {
      "normal: WGS-84 normal gravity at reference_height + z_w; constant: gravity_constant"},
     {"gravity_constant", ParamType::kReal, "m_s2", "9.80665", 0.0, 30.0, 0, nullptr,
      "gravity magnitude when gravity = constant"},
+    {"gravity_tilt", ParamType::kRealVector, "deg", "[0, 0]", -5.0, 5.0, 2, nullptr,
+     "angles of the up direction (-g) from z_w towards +x_w and +y_w, for a world frame not levelled with gravity "
+     "(a motion-capture room's: V1_01's vicon frame, about [0.22, 0])"},
     {"gravity_height_coupling", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
      "add the delta-g/height term d g_z/d z to F (the paper omits it)"},
     {"gyro_arw", ParamType::kReal, "deg_sqrt_h", "0.05", 0.0, 1.0e3, 0, nullptr,
