@@ -283,10 +283,13 @@ class PlanBuilder {
     int port = -1;
     if (dot == std::string::npos) {
       // A bare node name means its one output that is not evaluation-only (a simulator's truth port beside
-      // its measurement port does not make the name ambiguous).
+      // its measurement port does not make the name ambiguous) and, where the consumer says what it reads, of
+      // that kind (the simulator's observations and floor_features are told apart by their kinds).
       std::vector<int> readable;
-      for (std::size_t p = 0; p < ports.size(); ++p)
-        if (!evaluation_only(node.type->output(p).kind)) readable.push_back(static_cast<int>(p));
+      for (std::size_t p = 0; p < ports.size(); ++p) {
+        const SampleKind k = node.type->output(p).kind;
+        if (!evaluation_only(k) && (!kind || k == *kind)) readable.push_back(static_cast<int>(p));
+      }
       if (readable.size() == 1 && ports.size() > 1) {
         port = readable[0];
       } else if (ports.size() != 1) {

@@ -87,6 +87,14 @@ bool sample_is_finite(const Sample& s) {
              v.pixels.size() >= static_cast<std::size_t>(v.stride) * static_cast<std::size_t>(v.height);
     }
     bool operator()(const FeatureTruth& v) const { return finite(v.node_w) && std::isfinite(v.direction); }
+    bool operator()(const FloorFeatures& v) const {
+      if (v.has_centre && !finite(v.centre_px)) return false;
+      for (const Vec2& n : v.nodes_px)
+        if (!finite(n)) return false;
+      for (const FloorFeatures::Crossing& c : v.crossings)
+        if (!finite(c.px) || (c.laser != 0 && c.laser != 1)) return false;
+      return true;
+    }
   };
   return std::visit(Visitor{}, s);
 }

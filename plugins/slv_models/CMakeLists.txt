@@ -5,6 +5,7 @@ add_library(slvnav_slv_models_core STATIC
   src/relative_pose_paper.cpp
   src/relative_pose_clone.cpp
   src/floor_pattern_pose.cpp
+  src/floor_features_pose.cpp
   src/pixel_measurement.cpp)
 set_target_properties(slvnav_slv_models_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(slvnav_slv_models_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,4 +1,5 @@
 // The slvnav_slv_models module: measurement models for the structured-light (SLV) channel (see README.md).
+#include <slvnav_slv_models/floor_features_pose.hpp>
 #include <slvnav_slv_models/floor_pattern_pose.hpp>
 #include <slvnav_slv_models/relative_pose_clone.hpp>
 #include <slvnav_slv_models/relative_pose_paper.hpp>
@@ -21,4 +22,10 @@ SLVNAV_PLUGIN_LIBRARY(
         "floor_pattern_pose",
         "absolute attitude and position on the known floor pattern, INS-resolved association (math.md 5.4 b)")
         .with_params(slvnav::slv_models::kFloorPatternPoseParams.items)
-        .with_inputs(slvnav::slv_models::kFloorPatternPoseInputs))
+        .with_inputs(slvnav::slv_models::kFloorPatternPoseInputs),
+    slvnav::make_entry<slvnav::slv_models::FloorFeaturesPoseModel>(
+        "floor_features_pose",
+        "absolute pose from every floor-grid feature in view (nodes, laser/grid crossings, centre), pixel-space fit, "
+        "INS-resolved association (beyond the paper, math.md 5.4 c)")
+        .with_params(slvnav::slv_models::kFloorFeaturesPoseParams.items)
+        .with_inputs(slvnav::slv_models::kFloorFeaturesPoseInputs))

@@ -49,6 +49,7 @@ PoseSample slow_flight(double t) {
 struct SimRun {
   std::vector<CrossLightObservation> obs;  ///< port 0, `observations`
   std::vector<FeatureTruth> truth;         ///< port 1, `feature_truth` (evaluation only)
+  std::vector<FloorFeatures> features;     ///< port 2, `floor_features`
   std::vector<int> ports;                  ///< the port of every emitted sample, in emission order
   RecordingReporter reporter;
 };
@@ -66,14 +67,18 @@ SimRun run_simulator(const Params& p, const std::vector<PoseSample>& poses, std:
   for (const PoseSample& s : poses) EXPECT_TRUE(sim.consume(0, s, em).is_ok());
   EXPECT_TRUE(sim.finish(em).is_ok());
   sim.stop();
-  // Observations on port 0, their truth on port 1, nothing else.
+  // Observations on port 0, their truth on port 1, floor features on port 2, nothing else.
   for (std::size_t i = 0; i < em.samples.size(); ++i) {
-    const int expect = std::holds_alternative<CrossLightObservation>(em.samples[i]) ? 0 : 1;
+    const int expect = std::holds_alternative<CrossLightObservation>(em.samples[i]) ? 0
+                       : std::holds_alternative<FeatureTruth>(em.samples[i])        ? 1
+                                                                                    : 2;
     EXPECT_TRUE(std::holds_alternative<CrossLightObservation>(em.samples[i]) ||
-                std::holds_alternative<FeatureTruth>(em.samples[i]))
+                std::holds_alternative<FeatureTruth>(em.samples[i]) ||
+                std::holds_alternative<FloorFeatures>(em.samples[i]))
         << i;
     EXPECT_EQ(em.ports[i], expect) << i;
   }
+  run.features = em.all<FloorFeatures>();
   run.ports = em.ports;
   run.obs = em.all<CrossLightObservation>();
   run.truth = em.all<FeatureTruth>();
@@ -588,8 +593,12 @@ void print_agreement(const char* what, const TrackAgreement& a) {
 }
 
 TEST(SimulatorNode, ObservationsCarryATrackAndTheTruthGoesOnlyToTheEvaluationPort) {
-  // The outputs as declared: observations (cross_light) on port 0, feature_truth (evaluation only) on port 1.
-  ASSERT_EQ(std::size(kSimulatorOutputs), 2u);
+  // The outputs as declared: observations (cross_light) on port 0, feature_truth (evaluation only) on port 1,
+  // floor_features (every grid feature, pixels only) on port 2.
+  ASSERT_EQ(std::size(kSimulatorOutputs), 3u);
+  EXPECT_STREQ(kSimulatorOutputs[2].name, "floor_features");
+  EXPECT_EQ(kSimulatorOutputs[2].kind, SampleKind::kFloorFeatures);
+  EXPECT_FALSE(evaluation_only(kSimulatorOutputs[2].kind));
   EXPECT_STREQ(kSimulatorOutputs[0].name, "observations");
   EXPECT_EQ(kSimulatorOutputs[0].kind, SampleKind::kCrossLight);
   EXPECT_FALSE(evaluation_only(kSimulatorOutputs[0].kind));

@@ -7,6 +7,8 @@ target_include_directories(test_slv_models_relative_pose_paper PRIVATE ${CMAKE_C
 slvnav_add_test(test_slv_models_floor_pattern_pose SOURCES test_floor_pattern_pose.cpp
   LIBRARIES slvnav_slv_models_core slvnav_filters_core)
 target_include_directories(test_slv_models_floor_pattern_pose PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cross_light)
+slvnav_add_test(test_slv_models_floor_features_pose SOURCES test_floor_features_pose.cpp LIBRARIES slvnav_slv_models_core)
+target_include_directories(test_slv_models_floor_features_pose PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cross_light)
 slvnav_add_test(test_slv_models_pixel_measurement SOURCES test_pixel_measurement.cpp LIBRARIES slvnav_slv_models_core)
 target_include_directories(test_slv_models_pixel_measurement PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cross_light)
 slvnav_add_test(test_slv_models_relative_pose_clone SOURCES test_relative_pose_clone.cpp

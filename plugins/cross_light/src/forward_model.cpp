@@ -165,6 +165,69 @@ bool ForwardModel::features_on_line(const CameraPose& pose, const FloorSegment& 
   return fill_features(pose, cross, line, t[0], t[1], node_w, out);
 }
 
+bool ForwardModel::visible_point(const CameraPose& pose, const Vec3& X_w, double cos_max_incidence, Vec2& px) const {
+  const Vec3 ray_w = X_w - pose.p_w;
+  const Vec3 X_c = pose.C_cw.transpose() * ray_w;
+  if (X_c.z() < kMinDepth || -ray_w.z() < cos_max_incidence * ray_w.norm()) return false;
+  px = project(sensor_.camera, X_c);
+  return inside_image(sensor_.camera, px, sensor_.gates.margin_px);
+}
+
+bool ForwardModel::floor_features(const CameraPose& pose, double max_incidence, double node_clearance,
+                                  FloorFeatures& out) const {
+  out.has_centre = false;
+  out.nodes_px.clear();
+  out.crossings.clear();
+  if (pattern_.kind != FloorPattern::Kind::kGrid) return false;
+  if (!(pose.p_w.z() > 0.0) || !(-pose.C_cw(2, 2) > std::cos(sensor_.gates.max_tilt))) return false;
+  const double s = pattern_.spacing;
+  const double c_inc = std::cos(max_incidence);
+  // Floor points beyond this horizontal distance from the camera are past the incidence limit.
+  const double reach = std::min(kMaxRange, pose.p_w.z() * std::tan(max_incidence));
+  const auto index_range = [&](double centre, std::int64_t& first, std::int64_t& last) {
+    first = static_cast<std::int64_t>(std::ceil((centre - reach) / s));
+    last = static_cast<std::int64_t>(std::floor((centre + reach) / s));
+  };
+  std::int64_t i0, i1, j0, j1;
+  index_range(pose.p_w.x(), i0, i1);
+  index_range(pose.p_w.y(), j0, j1);
+  Vec2 px;
+  for (std::int64_t i = i0; i <= i1; ++i) {
+    double lo, hi;  // the visible part of the line x_w = i s, parametrised by y_w
+    if (!visible_interval(pose, Vec2(i * s, 0.0), Vec2::UnitY(), false, lo, hi)) continue;
+    for (std::int64_t j = std::max(j0, static_cast<std::int64_t>(std::ceil(lo / s)));
+         j <= std::min(j1, static_cast<std::int64_t>(std::floor(hi / s))); ++j) {
+      if (visible_point(pose, floor_point(Vec2(i * s, j * s)), c_inc, px)) out.nodes_px.push_back(px);
+    }
+  }
+  Cross cross;
+  if (!cross_on_floor(pose, cross)) return true;
+  if (visible_point(pose, cross.P0_w, c_inc, px)) {
+    out.has_centre = true;
+    out.centre_px = px;
+  }
+  for (int laser = 0; laser < 2; ++laser) {
+    double lo, hi;
+    if (!visible_interval(pose, cross.P0_w.head<2>(), cross.e[laser], true, lo, hi)) continue;
+    const Vec2 e = cross.e[laser];
+    const Vec2 P0 = cross.P0_w.head<2>();
+    for (int axis = 0; axis < 2; ++axis) {  // lines x_w = k s (axis 0), y_w = k s (axis 1)
+      if (std::abs(e[axis]) < 1e-9) continue;
+      // P0 + t e crosses coordinate `axis` = k s at t = (k s - P0[axis]) / e[axis], for t in [lo, hi].
+      const double a = (P0[axis] + lo * e[axis]) / s, b = (P0[axis] + hi * e[axis]) / s;
+      for (std::int64_t k = static_cast<std::int64_t>(std::ceil(std::min(a, b)));
+           k <= static_cast<std::int64_t>(std::floor(std::max(a, b))); ++k) {
+        const double t = (k * s - P0[axis]) / e[axis];
+        const Vec2 q = P0 + t * e;
+        const double other = q[1 - axis];
+        if (std::abs(other - s * std::round(other / s)) < node_clearance) continue;
+        if (visible_point(pose, floor_point(q), c_inc, px)) out.crossings.push_back({px, laser});
+      }
+    }
+  }
+  return true;
+}
+
 TrackCandidate FrameFeatures::track_candidate() const {
   TrackCandidate c;
   c.line_point = p1;  // p1 and p2 both lie on the segment's image line

@@ -21,6 +21,15 @@ Status CrossLightSimulatorNode::configure(const Params& params) {
     return Status::error("pixel_noise_px = " + std::to_string(pixel_noise_) + "; violated constraint: pixel_noise_px >= 0");
   }
   keep_segment_ = params.boolean("keep_segment");
+  floor_features_ = params.boolean("floor_features");
+  feature_max_incidence_ = params.real("feature_max_incidence");
+  feature_node_clearance_ = params.real("feature_node_clearance");
+  if (!(feature_max_incidence_ > 0.0 && feature_max_incidence_ < 0.5 * kPi)) {
+    return Status::error("feature_max_incidence_deg: violated constraint 0 < feature_max_incidence_deg < 90");
+  }
+  if (!(feature_node_clearance_ >= 0.0) || !std::isfinite(feature_node_clearance_)) {
+    return Status::error("feature_node_clearance_m: violated constraint feature_node_clearance_m >= 0");
+  }
   if (Status st = track_gates_from_params(params, track_gates_); !st) return st;
   model_ = std::make_unique<ForwardModel>(sensor, std::move(pattern));
   return Status::ok();
@@ -31,6 +40,8 @@ Status CrossLightSimulatorNode::start(const RunContext& context) {
   reporter_ = context.reporter;
   // One generator for the frame-time jitter and the pixel noise (the clock draws between frames).
   rng_.reseed(context.seed);
+  feature_rng_.reseed(stream_seed(context.seed, "floor_features"));
+  feature_frames_ = 0;
   clock_.start(rng_);
   tracker_ = FeatureTracker(track_gates_);
   reason_counts_.fill(0);
@@ -43,6 +54,7 @@ void CrossLightSimulatorNode::render_at(Timestamp t_exposure, const Mat3& C_bw, 
   double noise[8];
   for (double& n : noise) n = pixel_noise_ > 0.0 ? rng_.uniform_symmetric(pixel_noise_) : 0.0;
   const CameraPose pose = camera_pose_from_body(model_->sensor(), C_bw, p_w);
+  if (floor_features_) emit_floor_features(t_exposure, pose, out);
   FrameFeatures f;
   const FrameReason reason = model_->render(pose, keep_segment_ ? &tracker_ : nullptr, f);
   ++reason_counts_[static_cast<int>(reason)];
@@ -73,6 +85,23 @@ void CrossLightSimulatorNode::render_at(Timestamp t_exposure, const Mat3& C_bw, 
   out.emit(1, truth);
 }
 
+void CrossLightSimulatorNode::emit_floor_features(Timestamp t_exposure, const CameraPose& pose, Emitter& out) {
+  FloorFeatures ff;
+  if (!model_->floor_features(pose, feature_max_incidence_, feature_node_clearance_, ff)) return;
+  if (ff.nodes_px.empty() && ff.crossings.empty() && !ff.has_centre) return;
+  const auto noisy = [&](Vec2& p) {
+    if (pixel_noise_ <= 0.0) return;
+    p.x() += feature_rng_.uniform_symmetric(pixel_noise_);
+    p.y() += feature_rng_.uniform_symmetric(pixel_noise_);
+  };
+  ff.t = t_exposure + clock_.latency_ns();
+  if (ff.has_centre) noisy(ff.centre_px);
+  for (Vec2& n : ff.nodes_px) noisy(n);
+  for (FloorFeatures::Crossing& c : ff.crossings) noisy(c.px);
+  ++feature_frames_;
+  out.emit(2, std::move(ff));
+}
+
 Status CrossLightSimulatorNode::consume(int input_port, const Sample& sample, Emitter& out) {
   const PoseSample* truth = std::get_if<PoseSample>(&sample);
   if (input_port != 0 || truth == nullptr) {
@@ -90,6 +119,7 @@ void CrossLightSimulatorNode::flush_counters() {
     reporter_->count(frame_reason_name(static_cast<FrameReason>(r)), reason_counts_[r]);
   }
   reporter_->count("frames_outside_truth", clock_.frames_outside_truth());
+  reporter_->count("floor_feature_frames", feature_frames_);
   reporter_->count("truth_out_of_order", clock_.truth_out_of_order());
   flushed_ = true;
 }

@@ -92,6 +92,23 @@ struct FeatureTruth {
   TrackId track = 0;             ///< the track the observation was given
 };
 
+/// Every floor-pattern feature one structured-light frame shows, beyond the paper's one segment (math.md §5.4 c):
+/// the image of each pattern node (line intersection) in view, each crossing of a laser line with a pattern line,
+/// and the laser-cross centre. Like CrossLightObservation this is what a camera gives: pixels, and for a crossing
+/// which of the two laser lines it lies on (the two lines are told apart in the image); no node index, no line
+/// index, no family. Producers: cross_light_simulator (port `floor_features`); consumer: floor_features_pose.
+struct FloorFeatures {
+  struct Crossing {
+    Vec2 px = Vec2::Zero();
+    std::int32_t laser = 0;      ///< 0 = light plane s1, 1 = s2
+  };
+  Timestamp t = 0;
+  bool has_centre = false;       ///< centre_px is valid (the laser axis meets the floor inside the image)
+  Vec2 centre_px = Vec2::Zero();
+  std::vector<Vec2> nodes_px;    ///< pattern nodes in view, in no particular order
+  std::vector<Crossing> crossings;
+};
+
 /// The structured-light pose measurement of one frame (eqs 5-19 with the errata of math.md §2), and, when the
 /// previous valid frame has the same track (the same segment and node), the relative motion between the two frames.
 struct SlvMeasurement {
@@ -134,10 +151,10 @@ struct GrayImage {
 
 /// Anything that travels on a channel. A channel carries one alternative only (its SampleKind).
 using Sample = std::variant<ImuSample, PoseSample, CrossLightObservation, SlvMeasurement, VectorMeasurement, GrayImage,
-                            FeatureTruth>;
+                            FeatureTruth, FloorFeatures>;
 
 /// The alternative index of Sample, used to type channels and ports.
-enum class SampleKind : int { kImu = 0, kPose, kCrossLight, kSlv, kVector, kImage, kFeatureTruth };
+enum class SampleKind : int { kImu = 0, kPose, kCrossLight, kSlv, kVector, kImage, kFeatureTruth, kFloorFeatures };
 
 /// Kinds that only evaluation may read: the engine refuses every other consumer (see FeatureTruth).
 inline bool evaluation_only(SampleKind k) { return k == SampleKind::kFeatureTruth; }
@@ -155,6 +172,7 @@ inline const char* kind_name(SampleKind k) {
     case SampleKind::kVector: return "vector";
     case SampleKind::kImage: return "image";
     case SampleKind::kFeatureTruth: return "feature_truth";
+    case SampleKind::kFloorFeatures: return "floor_features";
   }
   return "?";
 }

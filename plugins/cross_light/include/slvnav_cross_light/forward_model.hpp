@@ -109,6 +109,13 @@ class ForwardModel {
   /// false when a laser line misses the segment line, a point is behind the camera, or P0 misses the floor.
   bool features_on_line(const CameraPose& pose, const FloorSegment& line, const Vec3& node_w, FrameFeatures& out) const;
 
+  /// Every grid feature in view (beyond the paper, math.md §5.4 c), noise-free: the nodes whose image lies at least
+  /// gate_margin inside the image and whose ray meets the floor within `max_incidence` (rad) of the floor normal,
+  /// the crossings of each lit laser line with the grid lines (same rules; points within `node_clearance` (m) of a
+  /// node are left out: there the crossing's line is ambiguous), and the cross centre when it is in the image.
+  /// Grid pattern only (returns false for `segments`, or when the camera is not above the floor looking down).
+  bool floor_features(const CameraPose& pose, double max_incidence, double node_clearance, FloorFeatures& out) const;
+
   const SensorConfig& sensor() const { return sensor_; }
   const FloorPattern& pattern() const { return pattern_; }
 
@@ -117,6 +124,7 @@ class ForwardModel {
   bool cross_on_floor(const CameraPose& pose, Cross& cross) const;
   bool visible_interval(const CameraPose& pose, const Vec2& origin, const Vec2& dir, bool lit_only, double& lo,
                         double& hi) const;
+  bool visible_point(const CameraPose& pose, const Vec3& X_w, double cos_max_incidence, Vec2& px) const;
   bool fill_features(const CameraPose& pose, const Cross& cross, const FloorSegment& line, double t1, double t2,
                      const Vec3& node_w, FrameFeatures& out) const;
 

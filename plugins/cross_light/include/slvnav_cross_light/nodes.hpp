@@ -24,6 +24,12 @@ inline constexpr ParamSpec kSimulatorOwnParams[] = {
      "uniform noise in [-a, a] on each coordinate of each of the four feature pixels"},
     {"keep_segment", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
      "keep the image-tracked segment and node while they pass the gates (longer relative chains)"},
+    {"floor_features", ParamType::kBool, "", "false", 0, 0, 0, nullptr,
+     "fill the floor_features port with every grid feature of each frame (for floor_features_pose; off: empty)"},
+    {"feature_max_incidence", ParamType::kReal, "deg", "60", 1, 89, 0, nullptr,
+     "floor_features: a node or crossing is seen only when its ray meets the floor within this angle of the normal"},
+    {"feature_node_clearance", ParamType::kReal, "m", "0.05", 0, kNoMax, 0, nullptr,
+     "floor_features: laser/grid crossings closer than this to a node are left out (their grid line is ambiguous)"},
 };
 inline constexpr auto kSimulatorParams =
     concat_params(kSensorParams, kMountingErrorParams, kFloorPatternParams, kExposureClockParams, kTrackParams,
@@ -33,10 +39,13 @@ inline constexpr PortDecl kSimulatorInputs[] = {{"truth", SampleKind::kPose}};
 /// observation, same timestamp) is the truth of what each frame shows, for evaluation only: the graph refuses to
 /// wire it into any node or method.
 inline constexpr PortDecl kSimulatorOutputs[] = {{"observations", SampleKind::kCrossLight},
-                                                 {"feature_truth", SampleKind::kFeatureTruth}};
+                                                 {"feature_truth", SampleKind::kFeatureTruth},
+                                                 {"floor_features", SampleKind::kFloorFeatures}};
 
 /// Simulates the cross-light sensor of math.md §3 over the floor pattern from the truth trajectory. The frame's
 /// track comes from the image-continuity tracker the detector uses (feature_track.hpp), over the noisy pixels.
+/// Port `floor_features` carries every grid feature of each frame (ForwardModel::floor_features) with the same
+/// pixel noise, drawn from its own random stream so that the `observations` do not change when it is used.
 class CrossLightSimulatorNode final : public MeasurementSource {
  public:
   Status configure(const Params& params) override;
@@ -50,12 +59,18 @@ class CrossLightSimulatorNode final : public MeasurementSource {
 
  private:
   void render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
+  void emit_floor_features(Timestamp t_exposure, const CameraPose& pose, Emitter& out);
   void flush_counters();
 
   std::unique_ptr<ForwardModel> model_;
   ExposureClock clock_;
   double pixel_noise_ = 0.5;
   bool keep_segment_ = false;
+  bool floor_features_ = false;
+  double feature_max_incidence_ = 1.0;
+  double feature_node_clearance_ = 0.05;
+  Xoshiro256 feature_rng_;
+  std::int64_t feature_frames_ = 0;
 
   Reporter* reporter_ = nullptr;
   Xoshiro256 rng_;

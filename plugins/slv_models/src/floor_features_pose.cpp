@@ -1,0 +1,425 @@
+// floor_features_pose: every grid feature of a frame, associated from the INS prior, fitted in pixel space (see
+// floor_features_pose.hpp).
+#include <slvnav_slv_models/floor_features_pose.hpp>
+
+#include <slvnav/chi_square.hpp>
+#include <slvnav/nav_math.hpp>
+
+#include <Eigen/Cholesky>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace slvnav::slv_models {
+namespace {
+
+constexpr double kTwoPi = 2.0 * kPi;
+constexpr double kSigmaRange = 5.0;  // hypotheses out to this many prior sigmas
+constexpr int kFitIterations = 8;
+constexpr double kFdStep = 1e-6;     // rad / m, central differences
+
+double wrap_to_cell(double v, double s) { return v - s * std::round(v / s); }
+
+/// Circular mean of values modulo s, in [-s/2, s/2), and its resultant length in [0, 1].
+void circular_mean(const std::vector<double>& v, double s, double& mean, double& resultant) {
+  double c = 0.0, si = 0.0;
+  for (double x : v) {
+    c += std::cos(kTwoPi * x / s);
+    si += std::sin(kTwoPi * x / s);
+  }
+  mean = s * std::atan2(si, c) / kTwoPi;
+  resultant = std::hypot(c, si) / static_cast<double>(v.size());
+}
+
+std::string time_text(Timestamp t) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.2f s", to_seconds(t));
+  return buf;
+}
+
+}  // namespace
+
+Status FloorFeaturesPoseModel::configure(const Params& params) {
+  cross_light::SensorSettings settings;
+  if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
+  if (Status st = cross_light::build_sensor(settings, sensor_); !st) return st;
+  spacing_ = params.real("grid_spacing");
+  const double a = params.real("pixel_noise");
+  if (!(spacing_ > 0.0) || !std::isfinite(spacing_)) return Status::error("grid_spacing_m: must be > 0");
+  if (!(a > 0.0) || !std::isfinite(a)) return Status::error("pixel_noise_px: must be > 0 (R = a^2/3)");
+  pixel_variance_ = a * a / 3.0;
+  use_crossings_ = params.boolean("use_crossings");
+  use_centre_ = params.boolean("use_centre");
+  min_nodes_ = static_cast<int>(params.integer("min_nodes"));
+  commit_ratio_ = params.real("commit_ratio");
+  acquire_frames_ = static_cast<int>(params.integer("acquire_frames"));
+  gate_probability_ = params.real("association_gate_probability");
+  loss_gate_run_ = static_cast<int>(params.integer("loss_gate_run"));
+  return Status::ok();
+}
+
+Status FloorFeaturesPoseModel::start(const RunContext& context) {
+  reporter_ = context.reporter;
+  have_prior_ = false;
+  state_ = State::kAcquiring;
+  agreeing_ = 0;
+  misfit_run_ = 0;
+  formed_ = false;
+  counters_ = Counters{};
+  flushed_ = false;
+  return Status::ok();
+}
+
+void FloorFeaturesPoseModel::prior_covariance(const ErrorMatrix& P) {
+  prior_ = P;
+  have_prior_ = true;
+}
+
+bool FloorFeaturesPoseModel::ray_to_floor(const Mat3& C_cw, const Vec3& p_c, const Vec2& px, Vec2& out) const {
+  const Vec3 r = C_cw * cross_light::pixel_ray(sensor_.camera, px);
+  if (!(r.z() < -1e-9)) return false;
+  const double t = -p_c.z() / r.z();
+  out = (p_c + t * r).head<2>();
+  return true;
+}
+
+bool FloorFeaturesPoseModel::predict(const Feature& f, const Mat3& C_bw, const Vec3& p_w, Vec2& px) const {
+  const cross_light::CameraPose cam = cross_light::camera_pose_from_body(sensor_, C_bw, p_w);
+  Vec3 X_w = Vec3::Zero();
+  switch (f.kind) {
+    case Feature::Kind::kNode: X_w = Vec3(f.node.x(), f.node.y(), 0.0); break;
+    case Feature::Kind::kCrossing: {
+      // The light plane n_c . X_c + d = 0 in world: n_w . (X_w - p_c) + d = 0, with z_w = 0 and X_w[axis] = value.
+      const Vec3 n_w = cam.C_cw * sensor_.plane[f.laser].n;
+      const int other = 1 - f.axis;
+      if (std::abs(n_w[other]) < 1e-12) return false;
+      X_w.setZero();
+      X_w[f.axis] = f.value;
+      X_w[other] = cam.p_w[other] -
+                   (n_w[f.axis] * (f.value - cam.p_w[f.axis]) - n_w.z() * cam.p_w.z() + sensor_.plane[f.laser].d) /
+                       n_w[other];
+      break;
+    }
+    case Feature::Kind::kCentre: {
+      const Vec3 a_w = cam.C_cw * sensor_.axis_c;
+      const Vec3 L_w = cam.p_w + cam.C_cw * sensor_.axis_point_c;
+      if (!(a_w.z() < -1e-12)) return false;
+      X_w = L_w - (L_w.z() / a_w.z()) * a_w;
+      break;
+    }
+  }
+  const Vec3 X_c = cam.C_cw.transpose() * (X_w - cam.p_w);
+  if (!(X_c.z() > 1e-6)) return false;
+  px = cross_light::project(sensor_.camera, X_c);
+  return true;
+}
+
+bool FloorFeaturesPoseModel::fit_pose(const std::vector<Feature>& features, const NavState& x, Fit& fit) const {
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  const auto pose_of = [&](const Vec6& d, Mat3& C, Vec3& p) {
+    C = so3_exp(d.head<3>()) * x.C_bw;  // the error-state convention: C_est = Exp(phi) C
+    p = x.p_w + d.tail<3>();
+  };
+  Vec6 delta = Vec6::Zero();
+  const int n = static_cast<int>(features.size());
+  if (2 * n < 6) return false;
+  Mat6 Lambda;
+  double chi2 = 0.0;
+  for (int iter = 0; iter < kFitIterations; ++iter) {
+    Mat3 C;
+    Vec3 p;
+    pose_of(delta, C, p);
+    Lambda.setZero();
+    Vec6 b = Vec6::Zero();
+    chi2 = 0.0;
+    for (const Feature& f : features) {
+      Vec2 h;
+      if (!predict(f, C, p, h)) return false;
+      const Vec2 r = f.px - h;  // measured minus predicted: what delta must explain
+      Eigen::Matrix<double, 2, 6> J;
+      for (int k = 0; k < 6; ++k) {
+        Vec6 dp = delta, dm = delta;
+        dp[k] += kFdStep;
+        dm[k] -= kFdStep;
+        Mat3 Cp, Cm;
+        Vec3 pp, pm;
+        pose_of(dp, Cp, pp);
+        pose_of(dm, Cm, pm);
+        Vec2 hp, hm;
+        if (!predict(f, Cp, pp, hp) || !predict(f, Cm, pm, hm)) return false;
+        J.col(k) = (hp - hm) / (2.0 * kFdStep);
+      }
+      Lambda += J.transpose() * J / pixel_variance_;
+      b += J.transpose() * r / pixel_variance_;
+      chi2 += r.squaredNorm() / pixel_variance_;
+    }
+    const Eigen::LDLT<Mat6> ldlt(Lambda);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return false;
+    const Vec6 step = ldlt.solve(b);
+    if (!step.allFinite()) return false;
+    delta += step;
+    if (step.head<3>().norm() < 1e-9 && step.tail<3>().norm() < 1e-8) {
+      // Converged: chi2 above is at the previous point; the step is negligible, so it is the residual's.
+      break;
+    }
+    if (iter == kFitIterations - 1) return false;
+  }
+  const Mat6 cov = Lambda.inverse();
+  if (!cov.allFinite()) return false;
+  fit.delta = delta;
+  fit.covariance = 0.5 * (cov + cov.transpose());
+  fit.residual_chi2 = chi2;
+  fit.residual_dof = 2 * n - 6;
+  return true;
+}
+
+bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
+                                       const char** reason) {
+  formed_ = false;
+  const FloorFeatures* ff = std::get_if<FloorFeatures>(&sample);
+  if (ff == nullptr) {
+    *reason = "wrong_sample";
+    return false;
+  }
+  if (state_ == State::kLost) state_ = State::kAcquiring;
+  (state_ == State::kTracking ? counters_.tracking : counters_.acquiring)++;
+  const cross_light::CameraPose cam = cross_light::camera_pose_from_body(sensor_, predicted.C_bw, predicted.p_w);
+  const double s = spacing_;
+
+  // 1. The nodes on the floor as the INS sees them, and the cell offset they share.
+  std::vector<Vec2> floor_nodes;
+  floor_nodes.reserve(ff->nodes_px.size());
+  for (const Vec2& px : ff->nodes_px) {
+    Vec2 q;
+    if (ray_to_floor(cam.C_cw, cam.p_w, px, q)) floor_nodes.push_back(q);
+  }
+  if (static_cast<int>(floor_nodes.size()) < min_nodes_) {
+    ++counters_.too_few_nodes;
+    *reason = "too_few_nodes";
+    return false;
+  }
+  const Eigen::Matrix2d P_hh = have_prior_ ? Eigen::Matrix2d(prior_.block<2, 2>(err::kPos, err::kPos))
+                                           : Eigen::Matrix2d::Zero();
+  const double sigma_psi = have_prior_ ? std::sqrt(std::max(prior_(err::kAtt + 2, err::kAtt + 2), 0.0)) : 0.0;
+  double reach = 0.0;
+  for (const Vec2& q : floor_nodes) reach = std::max(reach, (q - cam.p_w.head<2>()).norm());
+  if (3.0 * sigma_psi * reach > 0.25 * s) {
+    ++counters_.heading_uncertain;
+    *reason = "heading_uncertain";
+    return false;
+  }
+  Vec2 m;
+  double resultant[2];
+  for (int axis = 0; axis < 2; ++axis) {
+    std::vector<double> w;
+    w.reserve(floor_nodes.size());
+    for (const Vec2& q : floor_nodes) w.push_back(q[axis]);
+    circular_mean(w, s, m[axis], resultant[axis]);
+  }
+  // Hypotheses e = m + s (a, b), scored by the prior N(0, P_hh + Sigma_m). Sigma_m: the INS tilt and height
+  // uncertainty moving every floor point together (height x tilt sigma, per axis) plus the pixel noise averaged.
+  const double h = cam.p_w.z();
+  const double tilt_var = have_prior_ ? std::max(prior_(err::kAtt, err::kAtt), prior_(err::kAtt + 1, err::kAtt + 1))
+                                      : 0.0;
+  const double pix_floor = h / sensor_.camera.fx;
+  const double sigma_m2 =
+      h * h * tilt_var + pix_floor * pix_floor * pixel_variance_ / static_cast<double>(floor_nodes.size());
+  const Eigen::Matrix2d S = P_hh + sigma_m2 * Eigen::Matrix2d::Identity();
+  const Eigen::Matrix2d S_inv = S.inverse();
+  Vec2 best_e = m;
+  double best_w = -1.0, total_w = 0.0;
+  if (have_prior_ && S_inv.allFinite()) {
+    const int ka = static_cast<int>(std::ceil(kSigmaRange * std::sqrt(S(0, 0)) / s)) + 1;
+    const int kb = static_cast<int>(std::ceil(kSigmaRange * std::sqrt(S(1, 1)) / s)) + 1;
+    if (ka > 1000 || kb > 1000) {
+      best_w = 0.0;  // the prior covers too many cells to list: undecided
+    } else {
+      for (int a = -ka; a <= ka; ++a) {
+        for (int b = -kb; b <= kb; ++b) {
+          const Vec2 e = m + s * Vec2(a, b);
+          const double wgt = std::exp(-0.5 * e.dot(S_inv * e));
+          total_w += wgt;
+          if (wgt > best_w) {
+            best_w = wgt;
+            best_e = e;
+          }
+        }
+      }
+    }
+  } else {
+    best_w = 1.0;  // no prior: the nearest cell
+    total_w = 1.0;
+  }
+  const double others = total_w - best_w;
+  const bool decided = best_w > 0.0 && others * commit_ratio_ <= best_w;
+  fit_.offset = best_e;
+
+  // 2. Labels: nodes by the grid node of n_k - e; crossings by the grid line through their floor point minus e.
+  features_.clear();
+  for (std::size_t k = 0; k < ff->nodes_px.size(); ++k) {
+    Vec2 q;
+    if (!ray_to_floor(cam.C_cw, cam.p_w, ff->nodes_px[k], q)) continue;
+    const Vec2 node = s * ((q - best_e) / s).array().round().matrix();
+    Feature f;
+    f.kind = Feature::Kind::kNode;
+    f.px = ff->nodes_px[k];
+    f.node = node;
+    features_.push_back(f);
+  }
+  fit_.nodes = static_cast<int>(features_.size());
+  fit_.crossings = 0;
+  fit_.centre = 0;
+  if (use_crossings_) {
+    for (const FloorFeatures::Crossing& c : ff->crossings) {
+      const Vec3 r_c = cross_light::pixel_ray(sensor_.camera, c.px);
+      const cross_light::LightPlane& pl = sensor_.plane[c.laser];
+      const double nr = pl.n.dot(r_c);
+      if (std::abs(nr) < 1e-12) continue;
+      const Vec3 X_w = cam.p_w + cam.C_cw * ((-pl.d / nr) * r_c);
+      const Vec2 q = X_w.head<2>() - best_e;
+      const double dx = std::abs(wrap_to_cell(q.x(), s)), dy = std::abs(wrap_to_cell(q.y(), s));
+      if (std::min(dx, dy) > 0.1 * s || std::max(dx, dy) < 0.25 * s) continue;  // on no line, or near a node
+      Feature f;
+      f.kind = Feature::Kind::kCrossing;
+      f.px = c.px;
+      f.laser = c.laser;
+      f.axis = dx < dy ? 0 : 1;
+      f.value = s * std::round(q[f.axis] / s);
+      features_.push_back(f);
+      ++fit_.crossings;
+    }
+  }
+  if (use_centre_ && ff->has_centre) {
+    Feature f;
+    f.kind = Feature::Kind::kCentre;
+    f.px = ff->centre_px;
+    features_.push_back(f);
+    fit_.centre = 1;
+  }
+
+  // 3. The frame's own pose fit, and the check of its labels.
+  if (!fit_pose(features_, predicted, fit_)) {
+    ++counters_.fit_failed;
+    *reason = "fit_failed";
+    return false;
+  }
+  const bool fits = gate_probability_ >= 1.0 || fit_.residual_dof <= 0 ||
+                    fit_.residual_chi2 <= chi_square_quantile(fit_.residual_dof, gate_probability_);
+
+  if (state_ == State::kTracking) {
+    if (!decided) {
+      declare_lost(ff->t, "prior_uncertain");
+      ++counters_.lost_prior;
+      *reason = "association_lost";
+      return false;
+    }
+    if (!fits) {
+      ++counters_.misfits;
+      if (++misfit_run_ >= loss_gate_run_) {
+        declare_lost(ff->t, "gate_run");
+        ++counters_.lost_gate_run;
+        *reason = "association_lost";
+      } else {
+        *reason = "association_misfit";
+      }
+      return false;
+    }
+  } else {
+    if (!fits) {
+      agreeing_ = 0;
+      ++counters_.misfits;
+      *reason = "association_misfit";
+      return false;
+    }
+    agreeing_ = decided ? agreeing_ + 1 : 0;
+    if (agreeing_ >= acquire_frames_) {
+      state_ = State::kTracking;
+      misfit_run_ = 0;
+      ++counters_.commits;
+    } else if (!decided) {
+      ++counters_.undecided;
+    }
+  }
+
+  // 4. Rows: z = predicted - measured = -delta, H = I on the pose components, R = the fit's covariance. While
+  // acquiring only attitude and height (the cell shift moves dP_E, dP_N alone).
+  const bool full = state_ == State::kTracking;
+  static constexpr int kFull[6] = {err::kAtt, err::kAtt + 1, err::kAtt + 2, err::kPos, err::kPos + 1, err::kPos + 2};
+  static constexpr int kTiltHeight[4] = {0, 1, 2, 5};
+  const int dim = full ? 6 : 4;
+  out.dim = dim;
+  for (int r = 0; r < dim; ++r) {
+    const int i = full ? r : kTiltHeight[r];
+    out.z[r] = -fit_.delta[i];
+    out.H(r, kFull[i]) = 1.0;
+    for (int c = 0; c < dim; ++c) out.R(r, c) = fit_.covariance(i, full ? c : kTiltHeight[c]);
+  }
+  counters_.nodes += fit_.nodes;
+  counters_.crossings += fit_.crossings;
+  counters_.centres += fit_.centre;
+  formed_ = true;
+  return true;
+}
+
+void FloorFeaturesPoseModel::declare_lost(Timestamp t, const char* cause) {
+  state_ = State::kLost;
+  agreeing_ = 0;
+  misfit_run_ = 0;
+  if (reporter_ != nullptr) {
+    reporter_->warn("floor grid association lost at t = " + time_text(t) + " (" + cause +
+                    (std::string(cause) == "prior_uncertain"
+                         ? "): the INS horizontal uncertainty no longer singles out one grid cell; re-acquiring"
+                         : "): the frames' features stopped fitting one grid cell; re-acquiring"));
+  }
+}
+
+void FloorFeaturesPoseModel::on_corrected(const Sample& sample, const NavState& corrected,
+                                          const UpdateResult& result) {
+  (void)sample;
+  (void)corrected;
+  if (!formed_) return;
+  if (result.accepted) {
+    if (state_ == State::kTracking) misfit_run_ = 0;
+    return;
+  }
+  ++counters_.filter_gated;
+  if (state_ == State::kTracking && ++misfit_run_ >= loss_gate_run_) {
+    declare_lost(time_of(sample), "gate_run");
+    ++counters_.lost_gate_run;
+  }
+}
+
+const char* FloorFeaturesPoseModel::state_label() const {
+  switch (state_) {
+    case State::kAcquiring: return "acquiring";
+    case State::kTracking: return "tracking";
+    case State::kLost: return "lost";
+  }
+  return "";
+}
+
+void FloorFeaturesPoseModel::stop() {
+  if (flushed_ || reporter_ == nullptr) return;
+  flushed_ = true;
+  const std::pair<const char*, std::int64_t> counts[] = {
+      {"association_frames_acquiring", counters_.acquiring},
+      {"association_frames_tracking", counters_.tracking},
+      {"association_commits", counters_.commits},
+      {"association_lost_prior_uncertain", counters_.lost_prior},
+      {"association_lost_gate_run", counters_.lost_gate_run},
+      {"association_misfits", counters_.misfits},
+      {"association_filter_gated", counters_.filter_gated},
+      {"association_undecided", counters_.undecided},
+      {"frames_heading_uncertain", counters_.heading_uncertain},
+      {"frames_too_few_nodes", counters_.too_few_nodes},
+      {"frames_fit_failed", counters_.fit_failed},
+      {"features_nodes", counters_.nodes},
+      {"features_crossings", counters_.crossings},
+      {"features_centres", counters_.centres},
+  };
+  for (const auto& [name, n] : counts) reporter_->count(name, n);
+}
+
+}  // namespace slvnav::slv_models
