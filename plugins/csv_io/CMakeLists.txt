@@ -4,9 +4,11 @@ add_library(slvnav_csv_io_core STATIC
   src/csv_table.cpp
   src/reader_options.cpp
   src/imu_csv.cpp
-  src/mocap_csv.cpp)
+  src/mocap_csv.cpp
+  src/euroc_layout.cpp)
 target_include_directories(slvnav_csv_io_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(slvnav_csv_io_core PUBLIC slvnav::sdk)
+# yaml-cpp reads EuRoC's sensor.yaml (T_BS) when a reader is pointed at an EuRoC folder.
+target_link_libraries(slvnav_csv_io_core PUBLIC slvnav::sdk PRIVATE yaml-cpp::yaml-cpp)
 # Hidden like the module it is linked into, so that the module exports only its two manifest functions.
 set_target_properties(slvnav_csv_io_core PROPERTIES
   POSITION_INDEPENDENT_CODE ON

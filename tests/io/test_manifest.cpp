@@ -63,10 +63,10 @@ TEST_F(ModuleTest, EntriesAreSourcesWithOneOutputAndDeclaredParameters) {
   const Expected expected[] = {
       {"imu_csv", "imu", slvnav::SampleKind::kImu,
        {"path", "format", "columns", "delimiter", "time_unit", "gyro_unit", "accel_unit", "sensor_to_body",
-        "skip_header_lines", "on_bad_row"}},
+        "skip_header_lines", "on_bad_row", "sensor_yaml", "gap_warn_factor", "max_gap"}},
       {"mocap_csv", "pose", slvnav::SampleKind::kPose,
        {"path", "format", "columns", "delimiter", "time_unit", "sensor_to_body", "skip_header_lines",
-        "on_bad_row"}},
+        "on_bad_row", "sensor_yaml", "time_offset"}},
   };
   for (const Expected& e : expected) {
     const slvnav::abi::Entry* entry = find_entry(m, e.type);

@@ -299,6 +299,64 @@ Status parse_numeric_table(std::string_view text, const std::string& file, const
   return Status::ok();
 }
 
+namespace {
+
+std::string duration_text(Timestamp ns) {
+  char buffer[48];
+  const double s = static_cast<double>(ns) * 1e-9;
+  if (s < 1.0) std::snprintf(buffer, sizeof(buffer), "%.2f ms", s * 1e3);
+  else std::snprintf(buffer, sizeof(buffer), "%.3f s", s);
+  return buffer;
+}
+
+}  // namespace
+
+Status check_sampling_gaps(const NumericTable& table, const std::string& file, const GapPolicy& policy,
+                           Reporter& reporter) {
+  const std::size_t n = table.rows();
+  if (n < 3) return Status::ok();
+  std::vector<Timestamp> steps(n - 1);
+  for (std::size_t i = 1; i < n; ++i) steps[i - 1] = table.t[i] - table.t[i - 1];
+  // The median, not the mean: a few long gaps must not raise the nominal period they are judged against.
+  std::vector<Timestamp> sorted = steps;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  const Timestamp median = sorted[sorted.size() / 2];
+  const double threshold = policy.warn_factor * static_cast<double>(median);
+  std::int64_t first_fatal = -1;
+  std::int64_t fatal_count = 0;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const Timestamp dt = steps[i];
+    if (static_cast<double>(dt) <= threshold) continue;
+    const double ratio = static_cast<double>(dt) / static_cast<double>(median);
+    const std::int64_t missing = std::max<std::int64_t>(0, std::llround(ratio) - 1);
+    if (policy.max_gap_ns > 0 && dt > policy.max_gap_ns) {
+      if (first_fatal < 0) first_fatal = static_cast<std::int64_t>(i);
+      ++fatal_count;
+      continue;
+    }
+    reporter.count("imu_gaps", 1);
+    reporter.count("imu_samples_missing", missing);
+    char factor[32];
+    std::snprintf(factor, sizeof(factor), "%.1f", ratio);
+    reporter.warn(where(file, table.lines[i + 1]) + "gap of " + duration_text(dt) +
+                  " before this row (previous row: line " + std::to_string(table.lines[i]) + "), " + factor +
+                  " times the median step of " + duration_text(median) + " (about " + std::to_string(missing) +
+                  " samples missing)");
+  }
+  if (first_fatal >= 0) {
+    const std::size_t i = static_cast<std::size_t>(first_fatal);
+    char limit[32];
+    std::snprintf(limit, sizeof(limit), "%g", static_cast<double>(policy.max_gap_ns) * 1e-9);
+    return Status::error(where(file, table.lines[i + 1]) + "gap of " + duration_text(steps[i]) +
+                         " before this row (previous row: line " + std::to_string(table.lines[i]) + ") exceeds " +
+                         policy.max_key + " = " + limit + " (median step " + duration_text(median) + ")" +
+                         (fatal_count > 1 ? "; " + std::to_string(fatal_count) + " gaps exceed it" : "") +
+                         ": the INS would integrate blind across it; cut the log there, or raise " + policy.max_key +
+                         " (0 = no limit)");
+  }
+  return Status::ok();
+}
+
 Status read_numeric_table(const std::string& path, const TableLayout& layout, Reporter& reporter,
                           NumericTable& table) {
   std::string contents;

@@ -1,8 +1,11 @@
+#include <slvnav_csv_io/euroc_layout.hpp>
 #include <slvnav_csv_io/imu_csv.hpp>
 #include <slvnav_csv_io/reader_options.hpp>
 
 #include <slvnav/earth_model.hpp>
 
+#include <cmath>
+#include <cstdio>
 #include <map>
 
 namespace slvnav::csv_io {
@@ -35,9 +38,27 @@ Status ImuCsvSource::configure(const Params& params) {
   if (Status s = p.reals("sensor_to_body", C_sb_row_major); !s) return s;
   if (Status s = rotation_from_row_major(C_sb_row_major, "sensor_to_body", c.C_sb); !s) return s;
 
+  std::string sensor_yaml;
+  if (Status s = p.text("sensor_yaml", sensor_yaml); !s) return s;
+  double gap_warn_factor = 0.0, max_gap_s = 0.0;
+  if (Status s = p.real("gap_warn_factor", gap_warn_factor); !s) return s;
+  if (Status s = p.real("max_gap", max_gap_s); !s) return s;
+  if (!(gap_warn_factor >= 1.0)) return Status::error("gap_warn_factor: must be >= 1 (a multiple of the median step)");
+  if (!(max_gap_s >= 0.0)) return Status::error("max_gap_s: must be >= 0 (0 = no limit)");
+  c.gaps.warn_factor = gap_warn_factor;
+  c.gaps.max_gap_ns = static_cast<Timestamp>(std::llround(max_gap_s * 1e9));
+  c.gaps.max_key = "max_gap_s";
+
+  DataLocation location;
   if (format == "euroc") {
     c.layout = euroc_layout();
+    if (Status s = locate_data_file(c.path, "imu0", "path", "", location); !s) return s;
   } else if (format == "generic") {
+    if (Status s = locate_data_file(c.path, nullptr, "path",
+                                    "format generic needs a file (a folder is read with format euroc)", location);
+        !s) {
+      return s;
+    }
     std::string columns, delimiter, time_unit, gyro_unit, accel_unit;
     if (Status s = p.text("columns", columns); !s) return s;
     if (Status s = p.text("delimiter", delimiter); !s) return s;
@@ -59,6 +80,16 @@ Status ImuCsvSource::configure(const Params& params) {
   } else {
     return Status::error("format: unknown format '" + format + "' (euroc, generic)");
   }
+  c.path = location.data_file;
+  if (sensor_yaml == "auto" && !location.sensor_yaml.empty()) {
+    SensorExtrinsics extrinsics;
+    if (Status s = read_sensor_extrinsics(location.sensor_yaml, extrinsics); !s) return s;
+    c.C_sb = c.C_sb * extrinsics.R_BS;  // v_b = C_sb (R_BS v_s): S -> EuRoC's B -> slvnav's b
+    c.sensor_yaml = location.sensor_yaml;
+    c.t_BS = extrinsics.t_BS;
+  } else if (sensor_yaml != "auto" && sensor_yaml != "ignore") {
+    return Status::error("sensor_yaml: unknown choice '" + sensor_yaml + "' (auto, ignore)");
+  }
   if (Status s = read_table_options(p, policy, c.layout); !s) return s;
   config_ = std::move(c);
   configured_ = true;
@@ -75,6 +106,16 @@ Status ImuCsvSource::read(Reporter& reporter, std::vector<ImuSample>& samples) c
   if (!configured_) return Status::error("imu_csv: read() before configure()");
   NumericTable table;
   if (Status s = read_numeric_table(config_.path, config_.layout, reporter, table); !s) return s;
+  if (Status s = check_sampling_gaps(table, config_.path, config_.gaps, reporter); !s) return s;
+  if (!config_.sensor_yaml.empty()) {
+    reporter.count("sensor_yaml_applied", 1);
+    if (config_.t_BS.norm() > 0.0) {
+      char text[96];
+      std::snprintf(text, sizeof(text), "(%.4g, %.4g, %.4g) m", config_.t_BS.x(), config_.t_BS.y(), config_.t_BS.z());
+      reporter.warn(config_.sensor_yaml + ": T_BS translates the IMU by " + text +
+                    " from the body origin; its readings are rotated only (no lever-arm correction)");
+    }
+  }
   samples.resize(table.rows());
   // Rotating once per row with fixed-size Eigen: gyro_b = C_sb gyro_s, accel_b = C_sb accel_s.
   const Mat3 C_gyro = config_.gyro_scale * config_.C_sb;

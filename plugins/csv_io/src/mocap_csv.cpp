@@ -1,6 +1,9 @@
+#include <slvnav_csv_io/euroc_layout.hpp>
 #include <slvnav_csv_io/mocap_csv.hpp>
 #include <slvnav_csv_io/reader_options.hpp>
 
+#include <cmath>
+#include <limits>
 #include <map>
 
 namespace slvnav::csv_io {
@@ -25,6 +28,19 @@ constexpr const char* kEurocGtNames[17] = {
     "b_w_RS_S_y", "b_w_RS_S_z", "b_a_RS_S_x", "b_a_RS_S_y", "b_a_RS_S_z"};
 constexpr const char* kVicon2gtNames[17] = {"time(ns)", "px",  "py",  "pz",  "qw",  "qx",  "qy",  "qz", "vx",
                                             "vy",       "vz",  "bwx", "bwy", "bwz", "bax", "bay", "baz"};
+
+// EuRoC's vicon0/data.csv: t, p(3), q(w, x, y, z); names as in its header line.
+TableLayout vicon0_layout() {
+  TableLayout l;
+  l.delimiter = Delimiter::kComma;
+  l.columns = 8;
+  l.exact = true;
+  l.time = {0, "timestamp"};
+  l.time_exponent = 0;
+  l.values = {{1, "p_RS_R_x"}, {2, "p_RS_R_y"}, {3, "p_RS_R_z"}, {4, "q_RS_w"},
+              {5, "q_RS_x"},   {6, "q_RS_y"},   {7, "q_RS_z"}};
+  return l;
+}
 
 // TUM: "t tx ty tz qx qy qz qw", seconds, whitespace separated; stored in the canonical order p, q(w, x, y, z).
 TableLayout tum_layout() {
@@ -51,10 +67,32 @@ Status MocapCsvSource::configure(const Params& params) {
   if (Status s = p.reals("sensor_to_body", C_sb_row_major); !s) return s;
   if (Status s = rotation_from_row_major(C_sb_row_major, "sensor_to_body", c.C_sb); !s) return s;
 
+  std::string sensor_yaml;
+  double time_offset_s = 0.0;
+  if (Status s = p.text("sensor_yaml", sensor_yaml); !s) return s;
+  if (Status s = p.real("time_offset", time_offset_s); !s) return s;
+  if (!std::isfinite(time_offset_s) || std::abs(time_offset_s) > 1.0e6) {
+    return Status::error("time_offset_s: must be finite and within +-1e6 s");
+  }
+  c.time_offset_ns = static_cast<Timestamp>(std::llround(time_offset_s * 1e9));
+
+  // A folder is read for the formats that EuRoC's mav0 layout holds; the others need their file.
+  const char* sensor = format == "euroc_gt" ? "state_groundtruth_estimate0" : format == "vicon0" ? "vicon0" : nullptr;
+  DataLocation location;
+  if (Status s = locate_data_file(c.path, sensor, "path",
+                                  "format " + format +
+                                      " needs a file (a folder is read with formats euroc_gt and vicon0, EuRoC's "
+                                      "mav0 layout)",
+                                  location);
+      !s) {
+    return s;
+  }
   if (format == "euroc_gt" || format == "vicon2gt") {
     c.layout = seventeen_column_layout(format == "euroc_gt" ? kEurocGtNames : kVicon2gtNames);
     c.has_velocity = true;
     c.has_bias = true;
+  } else if (format == "vicon0") {
+    c.layout = vicon0_layout();
   } else if (format == "tum") {
     c.layout = tum_layout();
   } else if (format == "generic") {
@@ -91,7 +129,23 @@ Status MocapCsvSource::configure(const Params& params) {
     if (c.has_bias) order.insert(order.end(), bias.begin(), bias.end());
     generic_layout_columns(map, order, c.layout);
   } else {
-    return Status::error("format: unknown format '" + format + "' (euroc_gt, vicon2gt, tum, generic)");
+    return Status::error("format: unknown format '" + format + "' (euroc_gt, vicon0, vicon2gt, tum, generic)");
+  }
+  c.path = location.data_file;
+  if (sensor_yaml == "auto" && !location.sensor_yaml.empty()) {
+    SensorExtrinsics extrinsics;
+    if (Status s = read_sensor_extrinsics(location.sensor_yaml, extrinsics); !s) return s;
+    if (c.has_velocity && extrinsics.t_BS.norm() > 0.0) {
+      return Status::error(location.sensor_yaml +
+                           ": T_BS has a translation, and the velocity column would need the lever arm's rate, "
+                           "which this reader does not apply; set sensor_yaml: ignore (and give the rotation in "
+                           "sensor_to_body) to read the file as it is");
+    }
+    c.C_sb = c.C_sb * extrinsics.R_BS;  // v_b = C_sb (R_BS v_s): S -> EuRoC's B -> slvnav's b
+    c.t_SB = -(extrinsics.R_BS.transpose() * extrinsics.t_BS);
+    c.sensor_yaml = location.sensor_yaml;
+  } else if (sensor_yaml != "auto" && sensor_yaml != "ignore") {
+    return Status::error("sensor_yaml: unknown choice '" + sensor_yaml + "' (auto, ignore)");
   }
   if (Status s = read_table_options(p, policy, c.layout); !s) return s;
   config_ = std::move(c);
@@ -109,6 +163,7 @@ Status MocapCsvSource::read(Reporter& reporter, std::vector<PoseSample>& poses) 
   if (!configured_) return Status::error("mocap_csv: read() before configure()");
   NumericTable table;
   if (Status s = read_numeric_table(config_.path, config_.layout, reporter, table); !s) return s;
+  if (!config_.sensor_yaml.empty()) reporter.count("sensor_yaml_applied", 1);
   poses.resize(table.rows());
   const Mat3 C_bs = config_.C_sb.transpose();
   std::uint32_t flags = 0;
@@ -128,8 +183,17 @@ Status MocapCsvSource::read(Reporter& reporter, std::vector<PoseSample>& poses) 
     q_RS.coeffs() /= norm;
     PoseSample& pose = poses[i];
     pose.t = table.t[i];
-    pose.C_bw = q_RS.toRotationMatrix() * C_bs;  // C_bw = C_sw C_bs
-    pose.p_w = Vec3(v[0], v[1], v[2]);
+    if (config_.time_offset_ns != 0) {
+      Timestamp shifted = 0;
+      if (__builtin_add_overflow(pose.t, config_.time_offset_ns, &shifted)) {
+        return Status::error(where(config_.path, table.lines[i]) + "timestamp " + std::to_string(pose.t) +
+                             " ns plus time_offset_s leaves the int64 nanosecond range");
+      }
+      pose.t = shifted;
+    }
+    const Mat3 C_sw = q_RS.toRotationMatrix();
+    pose.C_bw = C_sw * C_bs;  // C_bw = C_sw C_bs
+    pose.p_w = Vec3(v[0], v[1], v[2]) + C_sw * config_.t_SB;  // t_SB = 0 unless a sensor.yaml moved the origin
     if (config_.has_velocity) pose.v_w = Vec3(v[v0], v[v0 + 1], v[v0 + 2]);
     if (config_.has_bias) {
       pose.bias_gyro = config_.C_sb * Vec3(v[b0], v[b0 + 1], v[b0 + 2]);

@@ -67,6 +67,24 @@ Status ParamReader::integer(const char* name, std::int64_t& out) const {
   return Status::ok();
 }
 
+Status ParamReader::real(const char* name, double& out) const {
+  const ParamSpec* spec = find(name);
+  if (spec == nullptr) return Status::error(std::string(name) + ": parameter not declared (internal error)");
+  if (params_.has(name)) {
+    out = params_.real(name);
+    return Status::ok();
+  }
+  if (spec->default_value == nullptr) return Status::error(yaml_key(*spec) + ": required parameter is missing");
+  const std::string unit = spec->unit == nullptr ? "" : spec->unit;
+  if (unit != "" && unit != "s") {  // the engine's unit table is not linked here: only SI defaults are read
+    return Status::error(yaml_key(*spec) + ": declared default in a non-SI unit (internal error)");
+  }
+  if (parse_real(trim(spec->default_value), out) != ParseResult::kOk) {
+    return Status::error(yaml_key(*spec) + ": declared default is not a number (internal error)");
+  }
+  return Status::ok();
+}
+
 Status ParamReader::reals(const char* name, std::vector<double>& out) const {
   const ParamSpec* spec = find(name);
   if (spec == nullptr) return Status::error(std::string(name) + ": parameter not declared (internal error)");

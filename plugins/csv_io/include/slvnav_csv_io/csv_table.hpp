@@ -95,6 +95,21 @@ Status parse_numeric_table(std::string_view text, const std::string& file, const
 Status read_numeric_table(const std::string& path, const TableLayout& layout, Reporter& reporter,
                           NumericTable& table);
 
+/// How check_sampling_gaps() judges the steps between accepted rows.
+struct GapPolicy {
+  double warn_factor = 1.5;  ///< a step longer than this multiple of the median step is a gap (counted, warned)
+  Timestamp max_gap_ns = 0;  ///< a gap longer than this fails the file; 0 = no limit
+  std::string max_key;       ///< the YAML key of the limit, named in the refusal ("max_gap_s")
+};
+
+/// Gaps in a table that should be sampled at a constant rate (an IMU log). The median step of the accepted rows
+/// is the nominal period; every step above warn_factor times it is counted ("imu_gaps", and "imu_samples_missing"
+/// = the whole periods missing) and warned with the line after the gap and the line before it. A gap above
+/// max_gap_ns is an error naming the first such line (the INS would integrate across it blind). Rows skipped as
+/// bad rows leave gaps too, and are judged the same way. Fewer than 3 rows: nothing to judge.
+Status check_sampling_gaps(const NumericTable& table, const std::string& file, const GapPolicy& policy,
+                           Reporter& reporter);
+
 /// "<file>:<line>: ", the prefix of every row message.
 std::string where(const std::string& file, std::int64_t line);
 

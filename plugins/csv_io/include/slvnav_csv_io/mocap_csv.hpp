@@ -1,5 +1,7 @@
 // mocap_csv: a MeasurementSource without inputs that replays a motion-capture / ground-truth pose file (EuRoC
-// state_groundtruth_estimate0, OpenVINS vicon2gt, TUM, or a generic CSV with a column map) on its port "pose".
+// state_groundtruth_estimate0 or vicon0, OpenVINS vicon2gt, TUM, or a generic CSV with a column map) on its port
+// "pose". With formats euroc_gt and vicon0, `path` may name an EuRoC folder (the sequence, mav0 or the sensor's
+// folder; euroc_layout.hpp).
 //
 // Lifecycle as imu_csv (imu_csv.hpp). Frames (math.md §0: C_xy maps x -> y): the file gives the pose of the
 // sensor frame S in the world frame w (EuRoC's R): position p_w of S's origin, and a Hamilton quaternion q_RS
@@ -8,6 +10,15 @@
 // origin (no lever arm); velocity stays in w; gyro/accel biases given in S are rotated into b
 // (bias_b = C_sb bias_s). PoseSample::flags says which of velocity (kHasVelocity) and biases (kHasBias) the format
 // carries.
+//
+// EuRoC extrinsics (sensor_yaml: auto, a sensor.yaml beside EuRoC's data.csv): the file's pose is of the sensor S
+// (vicon0: the marker body); T_BS turns it into the pose of EuRoC's body B (the IMU) before sensor_to_body, which
+// then maps B to slvnav's body: C_Bw = C_sw R_BS^T, p_w(B) = p_w(S) + C_sw t_SB with t_SB = -R_BS^T t_BS (the
+// lever arm), biases in S rotated by R_BS. A translation with a velocity column is refused (the velocity would
+// need the lever arm's rate).
+//
+// Time: time_offset_s is added to every timestamp of the file, exactly in integer ns (a known clock offset, or
+// an injected one to test `slvnav time-offset`).
 #pragma once
 
 #include <slvnav_csv_io/csv_table.hpp>
@@ -23,10 +34,10 @@ namespace slvnav::csv_io {
 // clang-format off
 inline constexpr ParamSpec kMocapCsvParams[] = {
   {"path", ParamType::kPath, "", nullptr, kNoMin, kNoMax, 0, nullptr,
-   "pose file to read (relative paths are resolved against the YAML file's folder)"},
-  {"format", ParamType::kChoice, "", nullptr, kNoMin, kNoMax, 0, "euroc_gt|vicon2gt|tum|generic",
-   "euroc_gt: EuRoC state_groundtruth_estimate0/data.csv; vicon2gt: OpenVINS '#time(ns),px,..,baz'; "
-   "tum: 't[s] tx ty tz qx qy qz qw'; generic: columns below"},
+   "pose file to read, or (euroc_gt, vicon0) an EuRoC sequence, mav0 or sensor folder; relative to the YAML file"},
+  {"format", ParamType::kChoice, "", nullptr, kNoMin, kNoMax, 0, "euroc_gt|vicon0|vicon2gt|tum|generic",
+   "euroc_gt: EuRoC state_groundtruth_estimate0/data.csv; vicon0: EuRoC vicon0/data.csv (t, p, q w-first); "
+   "vicon2gt: OpenVINS '#time(ns),px,..,baz'; tum: 't[s] tx ty tz qx qy qz qw'; generic: columns below"},
   {"columns", ParamType::kString, "", "t=0,px=1,py=2,pz=3,qw=4,qx=5,qy=6,qz=7", kNoMin, kNoMax, 0, nullptr,
    "generic only: 0-based column of t, px..pz, qw..qz (required), vx..vz, bwx..bwz, bax..baz (optional groups)"},
   {"delimiter", ParamType::kChoice, "", "comma", kNoMin, kNoMax, 0, "comma|semicolon|tab|whitespace",
@@ -39,6 +50,10 @@ inline constexpr ParamSpec kMocapCsvParams[] = {
    "lines ignored at the top of the file before '#' comments and data (for headers without '#')"},
   {"on_bad_row", ParamType::kChoice, "", "skip", kNoMin, kNoMax, 0, "skip|error",
    "NaN/inf value, backwards or repeated timestamp: skip = drop, count and warn; error = fail the run"},
+  {"sensor_yaml", ParamType::kChoice, "", "auto", kNoMin, kNoMax, 0, "auto|ignore",
+   "auto: apply T_BS of the sensor.yaml beside an EuRoC data.csv when there is one (pose of S -> pose of B)"},
+  {"time_offset", ParamType::kReal, "s", "0", -1.0e6, 1.0e6, 0, nullptr,
+   "added to every timestamp of the file (s): a known clock offset, or an injected one"},
 };
 // clang-format on
 
@@ -46,13 +61,16 @@ inline constexpr PortDecl kMocapCsvOutputs[] = {{"pose", SampleKind::kPose}};
 
 /// What configure() derived from the parameters.
 struct MocapCsvConfig {
-  std::string path;
+  std::string path;  ///< the data file (resolved from a folder when `path` named one)
   /// values: px, py, pz, qw, qx, qy, qz, then vx, vy, vz when has_velocity, then bwx, bwy, bwz, bax, bay, baz
   /// when has_bias (whatever the file's column order).
   TableLayout layout;
   bool has_velocity = false;
   bool has_bias = false;
-  Mat3 C_sb = Mat3::Identity();
+  Mat3 C_sb = Mat3::Identity();  ///< sensor_to_body, times R_BS when a sensor.yaml was applied
+  Vec3 t_SB = Vec3::Zero();      ///< EuRoC body origin in S coordinates (m) from sensor.yaml, else 0
+  std::string sensor_yaml;       ///< the sensor.yaml applied ("" = none)
+  Timestamp time_offset_ns = 0;  ///< added to every timestamp
 };
 
 class MocapCsvSource : public MeasurementSource {

@@ -31,6 +31,9 @@ class ParamReader {
   /// kString, kChoice, kPath.
   Status text(const char* name, std::string& out) const;
   Status integer(const char* name, std::int64_t& out) const;
+  /// kReal, in SI (the engine converted the YAML unit; a declared default is converted here the same way only
+  /// for the units these readers use: "" and "s").
+  Status real(const char* name, double& out) const;
   Status reals(const char* name, std::vector<double>& out) const;
 
  private:
