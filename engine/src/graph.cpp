@@ -395,7 +395,7 @@ class PlanBuilder {
     const std::string where = "method '" + name + "'";
     check_keys(m,
                {"pose_channel", "propagator", "imu", "initial_state", "filter", "time_update_interval_s", "aiding",
-                "description"},
+                "score_against_aiding_source", "description"},
                where, diag_);
     MethodSpec spec;
     spec.name = name;
@@ -408,7 +408,7 @@ class PlanBuilder {
     }
     if (pose != nullptr) {
       spec.kind = MethodSpec::Kind::kPoseChannel;
-      for (const char* k : {"imu", "initial_state", "filter", "aiding"})
+      for (const char* k : {"imu", "initial_state", "filter", "aiding", "score_against_aiding_source"})
         if (const ConfigNode::Entry* x = m.find_entry(k))
           diag_.error(x->key_mark, where + ": '" + k + "' has no meaning with 'pose_channel'");
       if (ordered_) spec.pose_channel = channel(*pose, where + ": pose_channel", SampleKind::kPose);
@@ -462,15 +462,106 @@ class PlanBuilder {
     if (aiding != nullptr) {
       for (const ConfigNode& a : aiding->items) aiding_entry(a, where, spec);
     }
-    for (const auto& a : spec.aiding)
-      if (a.channel.valid() && a.channel.node == plan_.reference.node && a.channel.port == plan_.reference.port)
-        spec.fuses_reference = true;
+    aiding_against_reference(m, where, spec);
     if (filter != nullptr && (aiding == nullptr || aiding->items.empty()))
       diag_.error(filter->mark, where + ": the filter has no measurement channel (add 'aiding:' entries, or remove "
                                         "the filter for an unaided method)");
     if (filter == nullptr && aiding != nullptr && !aiding->items.empty())
       diag_.error(aiding->mark, where + ": aiding channels need a filter to fuse them (add 'filter:')");
     plan_.methods.push_back(std::move(spec));
+  }
+
+  using ChannelKey = std::pair<int, int>;  // (node, port) of plan_.nodes
+
+  /// The channels whose samples `c` carries, each mapped to the channel it was reached from ({-1, -1} for `c`):
+  /// `c` itself and, while the channels are poses, every pose input of the node that computes it, transitively.
+  /// Why poses only: see MethodSpec::fuses_reference (a pose computed from a pose is a copy of its samples; an IMU or
+  /// a structured-light frame computed from a pose is a synthesised measurement).
+  std::map<ChannelKey, ChannelKey> pose_lineage(const ChannelRef& c) const {
+    std::map<ChannelKey, ChannelKey> from;
+    if (!c.valid()) return from;
+    std::vector<ChannelKey> todo{{c.node, c.port}};
+    from[todo.front()] = {-1, -1};
+    while (!todo.empty()) {
+      const ChannelKey k = todo.back();
+      todo.pop_back();
+      const ScenarioNode& n = plan_.nodes[static_cast<std::size_t>(k.first)];
+      if (n.type == nullptr || n.type->output(static_cast<std::size_t>(k.second)).kind != SampleKind::kPose) continue;
+      for (std::size_t p = 0; p < n.inputs.size() && p < n.type->input_count(); ++p) {
+        const ChannelRef& in = n.inputs[p];
+        if (!in.valid() || n.type->input(p).kind != SampleKind::kPose) continue;
+        const ChannelKey ik{in.node, in.port};
+        if (from.emplace(ik, k).second) todo.push_back(ik);
+      }
+    }
+    return from;
+  }
+
+  /// "'a' <- 'b' <- 'x'": the chain from the start of a lineage up to `x`.
+  std::string lineage_text(const std::map<ChannelKey, ChannelKey>& from, ChannelKey x) const {
+    std::vector<std::string> up;
+    for (; x.first >= 0; x = from.at(x)) up.push_back("'" + plan_.channel_name(ChannelRef{x.first, x.second}) + "'");
+    std::string out;
+    for (auto it = up.rbegin(); it != up.rend(); ++it) out += (out.empty() ? "" : " <- ") + *it;
+    return out;
+  }
+
+  /// architecture.md: the same samples are never fused and scored without the file saying so. Refuses an aiding
+  /// channel that carries the reference's samples (MethodSpec::fuses_reference) unless the method sets
+  /// `score_against_aiding_source: true`, and refuses that key where nothing needs it (it would mark honest scores).
+  void aiding_against_reference(const ConfigNode& m, const std::string& where, MethodSpec& spec) {
+    bool allowed = false;
+    const ConfigNode* allow = m.find("score_against_aiding_source");
+    if (allow != nullptr) {
+      static const ParamSpec kAllow[] = {{"score_against_aiding_source", ParamType::kBool, "", "false", 0, 0, 0,
+                                          nullptr, "score against the samples the method fuses"}};
+      ConfigNode wrap;
+      wrap.kind = ConfigNode::Kind::kMap;
+      wrap.entries.push_back({"score_against_aiding_source", allow->mark, *allow});
+      const Params p = check_params(&wrap, m.mark, where, kAllow, 1, plan_.config_dir, diag_);
+      allowed = p.has("score_against_aiding_source") && p.boolean("score_against_aiding_source");
+    }
+    if (!ordered_ || !plan_.reference.valid()) return;
+    const std::map<ChannelKey, ChannelKey> ref = pose_lineage(plan_.reference);
+    const ChannelKey ref_key{plan_.reference.node, plan_.reference.port};
+    const std::string ref_name = "'" + plan_.channel_name(plan_.reference) + "'";
+    for (const AidingSpec& a : spec.aiding) {
+      const std::map<ChannelKey, ChannelKey> mine = pose_lineage(a.channel);
+      // The channel both carry: the reference itself when the aiding channel derives from it, else the first shared.
+      std::optional<ChannelKey> shared;
+      if (mine.count(ref_key)) shared = ref_key;
+      for (auto it = mine.begin(); !shared && it != mine.end(); ++it)
+        if (ref.count(it->first)) shared = it->first;
+      if (!shared) continue;
+      std::string how;
+      if (*shared == ref_key && mine.at(ref_key).first < 0) {
+        how = "it is the reference " + ref_name + " itself";
+      } else if (*shared == ref_key) {
+        how = "it is computed from the reference: " + lineage_text(mine, ref_key);
+      } else {
+        how = "it and the reference come from the same samples: " + lineage_text(mine, *shared) + " and " +
+              lineage_text(ref, *shared);
+      }
+      if (!allowed) {
+        diag_.error(a.channel_mark,
+                    where + ": aiding channel '" + a.channel_name + "' carries the samples of the reference " +
+                        ref_name + " (" + how + "), so its errors against the reference would measure only what "
+                        "was added to those samples, not the method's accuracy; set 'score_against_aiding_source: "
+                        "true' in " + where + " to score it anyway (summary.json and the table then say so), or "
+                        "score against an independent reference");
+        continue;
+      }
+      if (!spec.fuses_reference) {
+        spec.fuses_reference = true;
+        spec.fused_reference_lineage = "aiding channel '" + a.channel_name + "': " + how;
+      }
+    }
+    const bool all_resolved = std::all_of(spec.aiding.begin(), spec.aiding.end(),
+                                          [](const AidingSpec& a) { return a.channel.valid(); });
+    if (allowed && !spec.fuses_reference && all_resolved)  // an unresolved channel is reported already
+      diag_.error(allow->mark, where + ": score_against_aiding_source is true, but no aiding channel carries the "
+                                       "samples of the reference " + ref_name + "; remove the key (it would mark "
+                                       "independent scores as dependent)");
   }
 
   void initial_state(const ConfigNode& m, const std::string& where, MethodSpec& spec) {
@@ -482,11 +573,25 @@ class PlanBuilder {
         {"attitude_error", ParamType::kRealVector, "deg", "[0, 0, 0]", -180, 180, 3, nullptr, "phi, world frame"},
         {"velocity_error", ParamType::kRealVector, "m_s", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
         {"position_error", ParamType::kRealVector, "m", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
-        {"bias", ParamType::kChoice, "", "zero", 0, 0, 0, "zero|reference", "initial IMU bias estimate"},
+        {"bias", ParamType::kChoice, "", "zero", 0, 0, 0, "zero|reference|rest", "initial IMU bias estimate"},
+        {"roll_pitch", ParamType::kChoice, "", "pose", 0, 0, 0, "pose|rest",
+         "initial roll and pitch: the pose's, or levelled on the rest segment (the heading stays the pose's)"},
+        {"imu_noise", ParamType::kChoice, "", "propagator", 0, 0, 0, "propagator|rest",
+         "the propagator's white-noise densities, or the rest segment's"},
+        // A map, checked on its own below; declared here so that a misspelt key is told about it.
+        {"rest", ParamType::kString, "", "", 0, 0, 0, nullptr, "rest-segment detection parameters"},
     };
     const ConfigNode* init = m.find("initial_state");
-    const Params p = check_params(init, init ? init->mark : m.mark, where + " initial_state", kInit, std::size(kInit),
-                                  plan_.config_dir, diag_);
+    const ConfigNode::Entry* rest_entry = init ? init->find_entry("rest") : nullptr;
+    ConfigNode init_without_rest;
+    if (rest_entry != nullptr) {
+      init_without_rest = *init;
+      auto& en = init_without_rest.entries;
+      en.erase(std::remove_if(en.begin(), en.end(), [](const ConfigNode::Entry& x) { return x.key == "rest"; }), en.end());
+    }
+    const Params p = check_params(rest_entry ? &init_without_rest : init, init ? init->mark : m.mark,
+                                  where + " initial_state", kInit, std::size(kInit), plan_.config_dir, diag_);
+    rest_options(init, rest_entry, p, where, spec);
     if (!ordered_) return;
     const ConfigNode* from = init ? init->find("from") : nullptr;
     const bool any_explicit = p.has("attitude") || p.has("velocity") || p.has("position");
@@ -515,6 +620,93 @@ class PlanBuilder {
     spec.initial.bias_from_reference = p.has("bias") && p.text("bias") == "reference";
   }
 
+  /// The rest-segment options of initial_state (rest_init.hpp): bias / roll_pitch / imu_noise: rest and the `rest`
+  /// map. What the engine will hand to or read from the propagator must be declared by its type (by name, SI):
+  /// gyro_arw and accel_white (imu_noise: rest), gravity and gravity_constant (rest.gravity: rest), its gravity
+  /// model (latitude, reference_height, gravity, gravity_constant; for bias: rest with rest.gravity: propagator).
+  void rest_options(const ConfigNode* init, const ConfigNode::Entry* rest_entry, const Params& p,
+                    const std::string& where, MethodSpec& spec) {
+    static const ParamSpec kRest[] = {
+        {"window", ParamType::kReal, "s", "0.25", 0.005, 60, 0, nullptr, "length of the test windows"},
+        {"gyro_threshold", ParamType::kReal, "deg_s", "2", 1e-3, 1000, 0, nullptr,
+         "a window whose mean rate leaves the rest's mean by more ends the rest"},
+        {"accel_threshold", ParamType::kReal, "m_s2", "0.2", 1e-4, 100, 0, nullptr,
+         "a window whose mean specific force leaves the rest's mean by more ends the rest"},
+        {"min_duration", ParamType::kReal, "s", "1", 0, 1e6, 0, nullptr, "a shorter rest is refused"},
+        {"max_duration", ParamType::kReal, "s", "0", 0, 1e6, 0, nullptr, "use at most this much (0 = all of it)"},
+        {"noise_inflation", ParamType::kReal, "", "1", 0.01, 1000, 0, nullptr,
+         "factor on the rest's noise densities given to the propagator (imu_noise: rest)"},
+        {"gravity", ParamType::kChoice, "", "propagator", 0, 0, 0, "propagator|rest",
+         "g from the propagator's model (the vertical accelerometer bias is |f| - g), or g = |f| (no vertical bias)"},
+    };
+    auto num = [](double v) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%g", v);
+      return std::string(buf);
+    };
+    InitialStateSpec& is = spec.initial;
+    is.bias_from_rest = p.has("bias") && p.text("bias") == "rest";
+    is.roll_pitch_from_rest = p.has("roll_pitch") && p.text("roll_pitch") == "rest";
+    is.imu_noise_from_rest = p.has("imu_noise") && p.text("imu_noise") == "rest";
+    const ConfigNode* rest = rest_entry ? &rest_entry->value : nullptr;
+    if (rest != nullptr && !rest->is_map() && !rest->is_null()) {
+      diag_.error(rest->mark, where + ": initial_state.rest must be a map of rest-segment parameters (" +
+                                  std::string(rest->kind_name()) + " given)");
+      rest = nullptr;
+    }
+    const Params r = check_params(rest, rest ? rest->mark : (init ? init->mark : Mark{}),
+                                  where + " initial_state.rest", kRest, std::size(kRest), plan_.config_dir, diag_);
+    if (rest_entry != nullptr && !is.uses_rest())
+      diag_.error(rest_entry->key_mark, where + ": initial_state.rest is given, but nothing uses it (set bias, "
+                                                "roll_pitch or imu_noise to 'rest')");
+    if (!is.uses_rest()) return;
+    const Mark& rest_mark = rest ? rest->mark : init->mark;
+    RestDetectionConfig& c = is.rest;
+    if (r.has("window")) c.window_s = r.real("window");
+    if (r.has("gyro_threshold")) c.gyro_threshold = r.real("gyro_threshold");
+    if (r.has("accel_threshold")) c.accel_threshold = r.real("accel_threshold");
+    if (r.has("min_duration")) c.min_duration_s = r.real("min_duration");
+    if (r.has("max_duration")) c.max_duration_s = r.real("max_duration");
+    if (r.has("noise_inflation")) is.noise_inflation = r.real("noise_inflation");
+    is.gravity_from_rest = r.has("gravity") && r.text("gravity") == "rest";
+    // The statistics need two whole windows (a scatter between windows); a rest of one window has none.
+    if (c.min_duration_s < 2.0 * c.window_s - 1e-12)
+      diag_.error(rest_mark, where + ": initial_state.rest: min_duration_s = " + num(c.min_duration_s) +
+                                 " is shorter than two windows (window_s = " + num(c.window_s) + ")");
+    if (c.max_duration_s > 0 && c.max_duration_s < c.min_duration_s)
+      diag_.error(rest_mark, where + ": initial_state.rest: max_duration_s = " + num(c.max_duration_s) +
+                                 " is below min_duration_s = " + num(c.min_duration_s) + " (0 = no limit)");
+    const ConfigNode* where_noise = init->find("imu_noise");
+    const ConfigNode* where_bias = init->find("bias");
+    if (is.gravity_from_rest && !is.bias_from_rest)
+      diag_.error(rest->find("gravity")->mark, where + ": initial_state.rest.gravity 'rest' takes g = |mean f|, "
+                                               "which only means something with bias: rest (the bias along gravity "
+                                               "is then zero); use gravity: propagator");
+    if (spec.propagator == nullptr) return;  // its type is reported already
+    const PluginType& prop = *spec.propagator;
+    auto declares = [&](const char* name, ParamType type) {
+      for (std::size_t i = 0; i < prop.param_count(); ++i)
+        if (std::string(prop.params()[i].name) == name && prop.params()[i].type == type) return true;
+      return false;
+    };
+    if (is.imu_noise_from_rest)
+      for (const char* name : {"gyro_arw", "accel_white"})
+        if (!declares(name, ParamType::kReal))
+          diag_.error(where_noise->mark, where + ": initial_state.imu_noise 'rest' replaces the propagator's "
+                                         "white-noise densities 'gyro_arw' and 'accel_white', but propagator type '" +
+                                         prop.type_name + "' declares no real parameter '" + name + "'");
+    if (is.gravity_from_rest && !(declares("gravity", ParamType::kChoice) && declares("gravity_constant", ParamType::kReal)))
+      diag_.error(rest->find("gravity")->mark, where + ": initial_state.rest.gravity 'rest' sets the propagator's "
+                                               "'gravity' to constant and 'gravity_constant' to |mean f|, but "
+                                               "propagator type '" + prop.type_name + "' declares no such parameters");
+    if (is.bias_from_rest && !is.gravity_from_rest && !declares("latitude", ParamType::kReal) &&
+        !declares("gravity_constant", ParamType::kReal))
+      diag_.error(where_bias->mark, where + ": initial_state.bias 'rest' needs the magnitude of gravity to separate "
+                                    "the accelerometer bias along it, but propagator type '" + prop.type_name +
+                                    "' declares no gravity model (latitude, gravity_constant); set "
+                                    "initial_state.rest.gravity: rest (g = |mean f|)");
+  }
+
   void aiding_entry(const ConfigNode& a, const std::string& where, MethodSpec& spec) {
     if (!a.is_map()) {
       diag_.error(a.mark, where + ": each aiding entry must be a map {channel, model, latency_s}");
@@ -538,6 +730,7 @@ class PlanBuilder {
     }
     if (ch != nullptr && ordered_) {
       aid.channel_name = ch->is_scalar() ? ch->scalar : "";
+      aid.channel_mark = ch->mark;
       std::optional<SampleKind> want;
       if (aid.model) want = aid.model->input(0).kind;
       aid.channel = channel(*ch, where + ": aiding channel", want);

@@ -1,9 +1,10 @@
-// The `slvnav` program: run, compare, validate, plugins.
+// The `slvnav` program: run, compare, validate, plugins, time-offset.
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/graph.hpp>
 #include <slvnav/engine/params_check.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
+#include <slvnav/engine/time_offset.hpp>
 
 #include <boost/filesystem.hpp>
 
@@ -30,6 +31,10 @@ Usage:
   slvnav run FILE [options]       run one method (the only one, or --method NAME)
   slvnav validate FILE            check FILE (and the plugins it needs) without running anything
   slvnav plugins [TYPE]           list the available plugin types, or one type with its parameters
+  slvnav time-offset FILE [--pose CHANNEL] [--imu CHANNEL] [--range S] [--interval S] [--fixed-frames]
+                                  run the scenario of FILE and estimate the constant time offset of a pose
+                                  channel (default: the reference) against an IMU channel (default: the only
+                                  one, or the first method's), with its uncertainty
   slvnav --help | --version
 
 Options:
@@ -44,6 +49,10 @@ Options:
                      run's seed (the same outputs as a copy of FILE with `seed:` set to it); prints the seed
   --figures          draw the PNG figures into <out>/figures (needs /usr/bin/python3 with matplotlib)
   --quiet            no progress bar and no tables on stdout
+  --pose, --imu      with time-offset: the channels to compare (node or node.port)
+  --range S          with time-offset: search the offset in [-S, S] seconds (default 0.5)
+  --interval S       with time-offset: pose interval for the attitude rate, whole pose steps (default 0.05)
+  --fixed-frames     with time-offset: assume both body frames equal instead of fitting their rotation
 
 Exit codes: 0 ok, 1 runtime failure, 2 invalid configuration, 3 plugin load failure.
 )";
@@ -59,6 +68,9 @@ struct Options {
   int run = -1;  ///< --run K: the Monte Carlo run to re-run alone (-1 = none)
   bool quiet = false;
   bool figures = false;
+  std::string pose_channel, imu_channel;  ///< time-offset
+  double range_s = 0.5, interval_s = 0.05;
+  bool fixed_frames = false;
   std::vector<std::string> plugin_paths;
 };
 
@@ -70,6 +82,7 @@ struct Options {
 Options parse_args(int argc, char** argv) {
   Options o;
   std::vector<std::string> positional;
+  std::vector<std::string> time_offset_options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> std::string {
@@ -104,6 +117,21 @@ Options parse_args(int argc, char** argv) {
       const long n = std::strtol(v.c_str(), &end, 10);
       if (end == v.c_str() || *end != '\0' || n < 0 || n >= 100000) usage_error("--run needs a whole number from 0 to 99999, got '" + v + "'");
       o.run = static_cast<int>(n);
+    } else if (a == "--pose") {
+      o.pose_channel = value("--pose");
+    } else if (a == "--imu") {
+      o.imu_channel = value("--imu");
+    } else if (a == "--range" || a == "--interval") {
+      const std::string v = value(a.c_str());
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(x > 0.0) || !(x <= 10.0))
+        usage_error(a + " needs a number of seconds in (0, 10], got '" + v + "'");
+      (a == "--range" ? o.range_s : o.interval_s) = x;
+      time_offset_options.push_back(a);
+    } else if (a == "--fixed-frames") {
+      o.fixed_frames = true;
+      time_offset_options.push_back(a);
     } else if (a == "--figures") {
       o.figures = true;
     } else if (a == "--plugin-path") {
@@ -118,7 +146,8 @@ Options parse_args(int argc, char** argv) {
   }
   if (positional.empty()) usage_error("no command given");
   o.command = positional[0];
-  const bool needs_file = o.command == "run" || o.command == "compare" || o.command == "validate";
+  const bool needs_file =
+      o.command == "run" || o.command == "compare" || o.command == "validate" || o.command == "time-offset";
   if (needs_file) {
     if (positional.size() != 2) usage_error(o.command + " needs exactly one FILE");
     o.file = positional[1];
@@ -129,6 +158,11 @@ Options parse_args(int argc, char** argv) {
     usage_error("unknown command '" + o.command + "'");
   }
   if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
+  if (o.command != "time-offset") {
+    if (!o.pose_channel.empty()) time_offset_options.push_back("--pose");
+    if (!o.imu_channel.empty()) time_offset_options.push_back("--imu");
+    if (!time_offset_options.empty()) usage_error(time_offset_options.front() + " goes with time-offset");
+  }
   if (o.seeds > 0 && o.command != "compare") usage_error("--seeds goes with compare");
   if (o.run >= 0 && o.seeds == 0) usage_error("--run K goes with --seeds N (the Monte Carlo whose run K to re-run)");
   if (o.run >= o.seeds)
@@ -230,6 +264,38 @@ int cmd_plugins(const Options& o) {
   return reg.errors().empty() ? kExitOk : kExitPluginLoad;
 }
 
+/// `slvnav time-offset FILE`: the scenario once, then the offset between two of its channels (time_offset.hpp).
+int cmd_time_offset(const Options& o) {
+  PluginRegistry reg = make_registry(o);
+  const RunPlan plan = build_plan(o.file, reg);
+  configure_check(plan, reg);
+  // The channels are resolved before anything runs: a typo costs no scenario run.
+  const ChannelRef pose = o.pose_channel.empty() ? default_pose_channel(plan)
+                                                 : find_channel(plan, o.pose_channel, SampleKind::kPose, "--pose");
+  const ChannelRef imu = o.imu_channel.empty() ? default_imu_channel(plan)
+                                               : find_channel(plan, o.imu_channel, SampleKind::kImu, "--imu");
+  if (!pose.valid() || !imu.valid()) {
+    std::cerr << "slvnav: " << o.file << ": no " << (pose.valid() ? "IMU" : "pose") << " channel to use; name one with "
+              << (pose.valid() ? "--imu" : "--pose") << "\n";
+    return kExitConfig;
+  }
+  const ScenarioData data = run_scenario(plan, reg);
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, data.reports[i]);
+  std::vector<PoseSample> poses;
+  std::vector<ImuSample> samples;
+  for (const Sample& s : data.stream(pose).samples) poses.push_back(std::get<PoseSample>(s));
+  for (const Sample& s : data.stream(imu).samples) samples.push_back(std::get<ImuSample>(s));
+  TimeOffsetOptions options;
+  options.range_s = o.range_s;
+  options.interval_s = o.interval_s;
+  options.fit_rotation = !o.fixed_frames;
+  const TimeOffsetResult r =
+      estimate_time_offset(poses, samples, options, plan.channel_name(pose), plan.channel_name(imu));
+  std::cout << format_time_offset(plan, pose, imu, r, options);
+  // An optimum at the edge of the range is no estimate: say so in the exit code too.
+  return r.all.at_edge ? kExitRuntime : kExitOk;
+}
+
 int cmd_run(const Options& o) {
   PluginRegistry reg = make_registry(o);
   RunPlan plan = build_plan(o.file, reg);
@@ -321,6 +387,7 @@ int main(int argc, char** argv) {
   const Options o = parse_args(argc, argv);
   try {
     if (o.command == "plugins") return cmd_plugins(o);
+    if (o.command == "time-offset") return cmd_time_offset(o);
     return cmd_run(o);
   } catch (const ConfigError& e) {
     std::cerr << e.diagnostics().str();

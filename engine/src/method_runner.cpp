@@ -3,7 +3,9 @@
 // measurement update and at least every time_update_interval_s, and every aiding epoch is recorded.
 #include "plugin_call.hpp"
 
+#include <slvnav/engine/params_check.hpp>
 #include <slvnav/engine/runner.hpp>
+#include <slvnav/earth_model.hpp>
 
 #include <algorithm>
 #include <cstdio>
@@ -169,6 +171,151 @@ class MethodRun {
     return x0;
   }
 
+  /// Detects the rest segment on the IMU samples from i0 and measures it (rest_init.hpp), or refuses the method.
+  /// The samples are copied in growing prefixes: the detection reads the stream from its start and stops at the
+  /// rest's end, so a prefix that holds the whole rest gives the same result as the whole stream.
+  void find_rest(const std::vector<Sample>& imu, std::size_t i0) {
+    const InitialStateSpec& init = spec_.initial;
+    std::vector<ImuSample> prefix;
+    RestSegment seg;
+    for (std::size_t take = 4096;; take *= 2) {
+      const std::size_t upto = std::min(imu.size(), i0 + take);
+      prefix.clear();
+      for (std::size_t i = i0; i < upto; ++i) prefix.push_back(std::get<ImuSample>(imu[i]));
+      seg = detect_rest(prefix, init.rest);
+      if (upto == imu.size() || seg.ended_by != "end_of_data") break;
+    }
+    if (!seg.found) {
+      std::string uses;
+      if (init.bias_from_rest) uses += "bias: rest";
+      if (init.roll_pitch_from_rest) uses += std::string(uses.empty() ? "" : ", ") + "roll_pitch: rest";
+      if (init.imu_noise_from_rest) uses += std::string(uses.empty() ? "" : ", ") + "imu_noise: rest";
+      char at[64];
+      std::snprintf(at, sizeof at, "%.3f s", to_seconds(std::get<ImuSample>(imu[i0]).t - data_.t0));
+      throw RuntimeError(spec_.name + ": initial_state (" + uses + "): no rest segment at the start of the IMU "
+                         "channel '" + plan_.channel_name(spec_.imu) + "' (from t = " + at + "): " + seg.why +
+                         ". Relax initial_state.rest (gyro_threshold_deg_s, accel_threshold_m_s2, window_s, "
+                         "min_duration_s) if the vehicle was at rest, or, for a moving start, take the initial state "
+                         "from the pose source: roll_pitch: pose, bias: reference (or zero), imu_noise: propagator");
+    }
+    RestInitReport rep;
+    rep.segment = seg;
+    rep.stats = rest_statistics(prefix, seg, init.rest.window_s);
+    rep.gravity_from_rest = init.gravity_from_rest;
+    rep.noise_inflation = init.noise_inflation;
+    rest_ = std::move(rep);
+  }
+
+  /// imu_noise: rest and rest.gravity: rest hand the rest's values to the propagator through its declared
+  /// parameters (graph.cpp checked that they are declared), in SI like every Params value, within their ranges.
+  void override_propagator_params(Params& params) {
+    const PluginType& type = *spec_.propagator;
+    auto set_real = [&](const char* name, double si) {
+      for (std::size_t i = 0; i < type.param_count(); ++i) {
+        const ParamSpec& ps = type.params()[i];
+        if (std::string(ps.name) != name) continue;
+        double factor = 1.0;
+        unit_to_si(ps.unit ? ps.unit : "", factor);
+        const double v = si / factor;  // in the YAML unit, where the range is declared
+        if (!(v >= ps.min && v <= ps.max)) {
+          char buf[256];
+          std::snprintf(buf, sizeof buf, "%s = %.6g from the rest segment is outside the propagator's range [%g, %g]",
+                        param_key(ps).c_str(), v, ps.min, ps.max);
+          throw RuntimeError(spec_.name + ": initial_state: " + buf);
+        }
+        params.set(name, si);
+        return;
+      }
+      throw RuntimeError(spec_.name + ": initial_state: propagator type '" + type.type_name + "' declares no '" + name + "'");
+    };
+    RestInitReport& rep = *rest_;
+    if (spec_.initial.imu_noise_from_rest) {
+      rep.noise_applied = true;
+      rep.gyro_arw = isotropic_density(rep.stats.gyro_density) * rep.noise_inflation;
+      rep.accel_white = isotropic_density(rep.stats.accel_density) * rep.noise_inflation;
+      set_real("gyro_arw", rep.gyro_arw);
+      set_real("accel_white", rep.accel_white);
+    }
+    if (spec_.initial.gravity_from_rest) {
+      params.set("gravity", std::string("constant"));
+      set_real("gravity_constant", rep.stats.mean_accel.norm());
+    }
+  }
+
+  /// The rest initialisation's inputs from the pose-based x0 and the propagator's parameters, read by name: its
+  /// Earth rate (`earth_rate`, `latitude`), gravity (`gravity`, `gravity_constant`, `latitude`,
+  /// `reference_height`, as slvnav::earth::normal_gravity at the start height) and up direction (`gravity_tilt`).
+  RestInitInputs rest_inputs(const NavState& x0, const Params& prop) const {
+    const InitialStateSpec& init = spec_.initial;
+    RestInitInputs in;
+    in.level = init.roll_pitch_from_rest;
+    in.estimate_bias = init.bias_from_rest;
+    in.C_bw_pose = x0.C_bw;
+    in.bias_gyro = x0.bias_gyro;
+    in.bias_accel = x0.bias_accel;
+    auto real_or = [&](const char* name, double fallback) {
+      return prop.has(name) && std::holds_alternative<double>(prop.values().at(name)) ? prop.real(name) : fallback;
+    };
+    const double lat = real_or("latitude", 0.0);
+    if (prop.has("earth_rate") && std::holds_alternative<bool>(prop.values().at("earth_rate")) &&
+        prop.boolean("earth_rate") && prop.has("latitude"))
+      in.earth_rate_w = earth::rotation_rate_enu(lat);
+    const bool constant = prop.has("gravity") && std::holds_alternative<std::string>(prop.values().at("gravity")) &&
+                          prop.text("gravity") == "constant";
+    if (constant || !prop.has("latitude"))
+      in.gravity = real_or("gravity_constant", earth::kStandardGravity);
+    else
+      in.gravity = earth::normal_gravity(lat, real_or("reference_height", 0.0) + x0.p_w.z());
+    if (prop.has("gravity_tilt") && std::holds_alternative<std::vector<double>>(prop.values().at("gravity_tilt")) &&
+        prop.reals("gravity_tilt").size() == 2) {
+      const std::vector<double>& tilt = prop.reals("gravity_tilt");
+      in.up_w = Vec3(std::tan(tilt[0]), std::tan(tilt[1]), 1.0).normalized();
+    }
+    return in;
+  }
+
+  /// Puts the rest's covariance into P0 (rest_init.cpp derives it): [phi, nabla] with their cross terms when roll
+  /// and pitch or the biases come from the rest; [eps_b, eps_r] such that their sum has the mean rate's standard
+  /// error when the gyro bias does (below). Records it all.
+  void rest_covariance(RestInitInputs in, ErrorMatrix& P0) {
+    RestInitReport& rep = *rest_;
+    const InitialStateSpec& init = spec_.initial;
+    in.P_att = P0.block<3, 3>(err::kAtt, err::kAtt);
+    in.P_accel_bias = P0.block<3, 3>(err::kAccelMarkov, err::kAccelMarkov);
+    rep.result = rest_initialise(rep.stats, in);
+    rep.gravity = init.gravity_from_rest ? rep.stats.mean_accel.norm() : in.gravity;
+    if (init.roll_pitch_from_rest || init.bias_from_rest) {
+      const int idx[2] = {err::kAtt, err::kAccelMarkov};
+      for (int a : idx) {
+        P0.middleRows<3>(a).setZero();
+        P0.middleCols<3>(a).setZero();
+      }
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 2; ++c) P0.block<3, 3>(idx[r], idx[c]) = rep.result.P_att_accel.block<3, 3>(3 * r, 3 * c);
+    }
+    if (init.bias_from_rest) {
+      // The rest measured the sum eps_b + eps_r (to P_gyro_bias). The Markov part keeps its stationary prior P_r and
+      // the constant part is the sum less it: P(eps_b) = P_gyro_bias + P_r, P(eps_b, eps_r) = -P_r, so that the
+      // sum's variance is P_gyro_bias and P0 stays positive definite.
+      const Mat3 P_r = P0.block<3, 3>(err::kGyroMarkov, err::kGyroMarkov);
+      for (int a : {err::kGyroBias, err::kGyroMarkov}) {
+        P0.middleRows<3>(a).setZero();
+        P0.middleCols<3>(a).setZero();
+      }
+      P0.block<3, 3>(err::kGyroBias, err::kGyroBias) = rep.result.P_gyro_bias + P_r;
+      P0.block<3, 3>(err::kGyroMarkov, err::kGyroMarkov) = P_r;
+      P0.block<3, 3>(err::kGyroBias, err::kGyroMarkov) = -P_r;
+      P0.block<3, 3>(err::kGyroMarkov, err::kGyroBias) = -P_r;
+    }
+    const ErrorVector d = P0.diagonal().cwiseMax(0.0).cwiseSqrt();
+    rep.p0_sigma_attitude = d.segment<3>(err::kAtt);
+    // The compensated gyro bias is eps_b + eps_r: its sigma includes their covariance.
+    const Mat3 P_sum = P0.block<3, 3>(err::kGyroBias, err::kGyroBias) + P0.block<3, 3>(err::kGyroMarkov, err::kGyroMarkov) +
+                       P0.block<3, 3>(err::kGyroBias, err::kGyroMarkov) + P0.block<3, 3>(err::kGyroMarkov, err::kGyroBias);
+    rep.p0_sigma_gyro_bias = P_sum.diagonal().cwiseMax(0.0).cwiseSqrt();
+    rep.p0_sigma_accel_bias = d.segment<3>(err::kAccelMarkov);
+  }
+
   void record(const NavState& x) {
     TrajectoryPoint tp;
     tp.t = x.t;
@@ -277,17 +424,35 @@ class MethodRun {
     if (i0 + 1 >= imu.size()) throw RuntimeError(spec_.name + ": no IMU samples inside the span of '" + plan_.channel_name(spec_.initial.from) + "'");
     if (i0 > 0) reporter_.count("imu_samples_before_initial_state", static_cast<std::int64_t>(i0));
 
+    // A rest segment at the start (initial_state: bias / roll_pitch / imu_noise: rest) is found and measured before
+    // the propagator starts, because imu_noise: rest and rest.gravity: rest change its parameters.
+    if (spec_.initial.uses_rest()) find_rest(imu, i0);
+    Params propagator_params = spec_.propagator_params;
+    if (rest_) override_propagator_params(propagator_params);
+
     propagator_ = registry_.create_as<Propagator>(*spec_.propagator, spec_.name + " propagator");
     // Without a filter nothing takes the error-state transition: the propagator may skip its Q_d.
-    start_plugin(*propagator_, spec_.propagator_params, spec_.name + " propagator", spec_.filter != nullptr);
-    const NavState x0 = initial_state(std::get<ImuSample>(imu[i0]).t);
-    check_status(spec_.name, "initialize", plugin_call(spec_.name, "initialize", [&] { return propagator_->initialize(x0); }));
-    if (spec_.filter) {
-      filter_ = registry_.create_as<Filter>(*spec_.filter, spec_.name + " filter");
-      start_plugin(*filter_, spec_.filter_params, spec_.name + " filter");
-      const ErrorMatrix P0 = plugin_call(spec_.name, "initial_covariance", [&] { return propagator_->initial_covariance(); });
-      check_status(spec_.name, "filter initialize", plugin_call(spec_.name, "filter initialize", [&] { return filter_->initialize(P0); }));
+    start_plugin(*propagator_, propagator_params, spec_.name + " propagator", spec_.filter != nullptr);
+    NavState x0 = initial_state(std::get<ImuSample>(imu[i0]).t);
+    RestInitInputs rest_in;
+    if (rest_) {
+      rest_in = rest_inputs(x0, propagator_params);
+      const RestInitResult est = rest_initialise(rest_->stats, rest_in);  // the estimates need no covariance
+      x0.C_bw = est.C_bw;
+      x0.bias_gyro = est.bias_gyro;
+      x0.bias_accel = est.bias_accel;
     }
+    check_status(spec_.name, "initialize", plugin_call(spec_.name, "initialize", [&] { return propagator_->initialize(x0); }));
+    if (spec_.filter || rest_) {
+      ErrorMatrix P0 = plugin_call(spec_.name, "initial_covariance", [&] { return propagator_->initial_covariance(); });
+      if (rest_) rest_covariance(rest_in, P0);
+      if (spec_.filter) {
+        filter_ = registry_.create_as<Filter>(*spec_.filter, spec_.name + " filter");
+        start_plugin(*filter_, spec_.filter_params, spec_.name + " filter");
+        check_status(spec_.name, "filter initialize", plugin_call(spec_.name, "filter initialize", [&] { return filter_->initialize(P0); }));
+      }
+    }
+    if (rest_) result_.rest_init = std::move(*rest_);
     result_.nominal_noise_sigma.resize(spec_.aiding.size());
     std::vector<Event> events;
     for (std::size_t k = 0; k < spec_.aiding.size(); ++k) {
@@ -377,6 +542,7 @@ class MethodRun {
   std::vector<Aiding> aiding_;
   std::vector<Plugin*> started_;
   Timestamp last_time_update_ = 0;
+  std::optional<RestInitReport> rest_;  ///< between find_rest() and the end of the initialisation
 };
 
 }  // namespace

@@ -1,6 +1,7 @@
 // Tables, CSV/TUM trajectories, summary.json, and the atomic output folder.
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
+#include <slvnav/earth_model.hpp>
 
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
@@ -116,13 +117,81 @@ Json report_json(const Report& r) {
   return j;
 }
 
+Json vec_json(const Vec3& v, double scale = 1.0) { return Json::array({v.x() * scale, v.y() * scale, v.z() * scale}); }
+
+/// The rest-segment initialisation of one method (rest_init.hpp): what was detected, estimated and handed on.
+/// Vectors are body-frame x, y, z (gyro, accelerometer) or world E, N, U (attitude sigma); times from the run's t0.
+Json rest_init_json(const MethodSpec& spec, const RestInitReport& r, Timestamp t0) {
+  const InitialStateSpec& init = spec.initial;
+  const RestSegment& seg = r.segment;
+  const RestStatistics& st = r.stats;
+  const RestInitResult& res = r.result;
+  constexpr double kDegH = kRadToDeg * 3600.0;        // rad/s -> deg/h
+  constexpr double kDegSqrtH = kRadToDeg * 60.0;      // rad/sqrt(s) -> deg/sqrt(h)
+  constexpr double kUgSqrtHz = 1e6 / earth::kStandardGravity;  // (m/s^2)/sqrt(Hz) -> ug/sqrt(Hz)
+  Json j;
+  j["uses"] = {{"bias", init.bias_from_rest ? "rest" : init.bias_from_reference ? "reference" : "zero"},
+               {"roll_pitch", init.roll_pitch_from_rest ? "rest" : "pose"},
+               {"imu_noise", init.imu_noise_from_rest ? "rest" : "propagator"}};
+  j["detection"] = {{"window_s", init.rest.window_s},
+                    {"gyro_threshold_deg_s", init.rest.gyro_threshold * kRadToDeg},
+                    {"accel_threshold_m_s2", init.rest.accel_threshold},
+                    {"min_duration_s", init.rest.min_duration_s},
+                    {"max_duration_s", init.rest.max_duration_s}};
+  j["t_start_s"] = to_seconds(seg.t_begin - t0);
+  j["t_end_s"] = to_seconds(seg.t_end - t0);
+  j["duration_s"] = st.duration_s;
+  j["samples"] = st.samples;
+  j["windows"] = st.windows;
+  j["ended_by"] = seg.ended_by;
+  if (seg.ended_by == "motion") {
+    j["motion_from_s"] = to_seconds(seg.t_motion - t0);
+    j["motion_gyro_change_deg_s"] = seg.gyro_change * kRadToDeg;
+    j["motion_accel_change_m_s2"] = seg.accel_change;
+  }
+  j["rest_gyro_change_max_deg_s"] = seg.gyro_change_max_rest * kRadToDeg;
+  j["rest_accel_change_max_m_s2"] = seg.accel_change_max_rest;
+  j["mean_gyro_rad_s"] = vec_json(st.mean_gyro);
+  j["mean_specific_force_m_s2"] = vec_json(st.mean_accel);
+  j["specific_force_norm_m_s2"] = res.specific_force_norm;
+  j["gravity_m_s2"] = r.gravity;
+  j["gravity_from"] = r.gravity_from_rest ? "rest" : "propagator";
+  const Vec3 e = euler_from_dcm(res.C_bw) * kRadToDeg;
+  j["roll_deg"] = e.x();
+  j["pitch_deg"] = e.y();
+  j["heading_deg"] = e.z();
+  j["gyro_bias_rad_s"] = vec_json(res.bias_gyro);
+  j["gyro_bias_deg_h"] = vec_json(res.bias_gyro, kDegH);
+  j["accel_bias_m_s2"] = vec_json(res.bias_accel);
+  j["gyro_sigma_deg_s"] = vec_json(st.sigma_gyro, kRadToDeg);
+  j["accel_sigma_m_s2"] = vec_json(st.sigma_accel);
+  j["gyro_mean_sem_deg_h"] = vec_json(st.sem_gyro, kDegH);
+  j["accel_mean_sem_m_s2"] = vec_json(st.sem_accel);
+  j["gyro_arw_deg_sqrt_h"] = vec_json(st.gyro_density, kDegSqrtH);
+  j["accel_white_ug_sqrt_hz"] = vec_json(st.accel_density, kUgSqrtHz);
+  j["gyro_arw_isotropic_deg_sqrt_h"] = isotropic_density(st.gyro_density) * kDegSqrtH;
+  j["accel_white_isotropic_ug_sqrt_hz"] = isotropic_density(st.accel_density) * kUgSqrtHz;
+  if (r.noise_applied) {
+    j["noise_inflation"] = r.noise_inflation;
+    j["propagator_gyro_arw_deg_sqrt_h"] = r.gyro_arw * kDegSqrtH;
+    j["propagator_accel_white_ug_sqrt_hz"] = r.accel_white * kUgSqrtHz;
+  }
+  j["p0_sigma"] = {{"attitude_deg", vec_json(r.p0_sigma_attitude, kRadToDeg)},
+                   {"gyro_bias_deg_h", vec_json(r.p0_sigma_gyro_bias, kDegH)},
+                   {"accel_bias_m_s2", vec_json(r.p0_sigma_accel_bias)}};
+  return j;
+}
+
 }  // namespace
 
 std::string format_table(const RunPlan& plan, const ComparisonResult& r, const std::vector<int>& chosen,
                          const std::string& what) {
   const std::vector<int> idx = all_or(plan, chosen);
   std::size_t w = 14;
-  for (int i : idx) w = std::max(w, plan.methods[static_cast<std::size_t>(i)].name.size() + 2);
+  for (int i : idx) {
+    const MethodSpec& spec = plan.methods[static_cast<std::size_t>(i)];
+    w = std::max(w, spec.name.size() + (spec.fuses_reference ? 4 : 2));  // room for the mark " *" (below)
+  }
   std::ostringstream os;
   const char* title = what == "rmse" ? "RMSE" : what == "mean" ? "Mean error" : "Max |error|";
   std::string head = title;
@@ -135,8 +204,12 @@ std::string format_table(const RunPlan& plan, const ComparisonResult& r, const s
     os << buf;
   }
   os << '\n';
+  bool any_marked = false;
   for (std::size_t k = 0; k < idx.size(); ++k) {
-    std::string name = plan.methods[static_cast<std::size_t>(idx[k])].name;
+    const MethodSpec& spec = plan.methods[static_cast<std::size_t>(idx[k])];
+    // A method scored against the samples it fuses is marked on its row and explained below the table.
+    std::string name = spec.name + (spec.fuses_reference ? " *" : "");
+    any_marked = any_marked || spec.fuses_reference;
     name.resize(w, ' ');
     os << name;
     const Evaluation& ev = r.evaluations[k];
@@ -150,6 +223,8 @@ std::string format_table(const RunPlan& plan, const ComparisonResult& r, const s
     }
     os << '\n';
   }
+  if (any_marked)
+    os << "* scored against the samples it fuses (score_against_aiding_source: true): not an independent accuracy\n";
   return os.str();
 }
 
@@ -201,7 +276,14 @@ void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegi
       mj["kind"] = spec.kind == MethodSpec::Kind::kPoseChannel ? "pose_channel" : "inertial";
       if (spec.propagator) mj["propagator"] = spec.propagator->type_name;
       if (spec.filter) mj["filter"] = spec.filter->type_name;
-      if (spec.fuses_reference) mj["fuses_reference"] = true;  // scored against samples it fused
+      if (spec.fuses_reference) {
+        // Allowed by the file (graph.cpp refuses it otherwise): say so where the numbers are read.
+        mj["scored_against_aiding_source"] = true;
+        mj["scored_against_aiding_source_note"] =
+            "score_against_aiding_source: true: this method fuses the samples it is scored against (" +
+            spec.fused_reference_lineage + "); its errors measure how well it removes the noise added to those "
+            "samples, not its accuracy against an independent reference, and the reference's own error is invisible";
+      }
       if (!spec.aiding.empty()) {
         Json aiding = Json::array();
         for (std::size_t a = 0; a < spec.aiding.size(); ++a) {
@@ -239,6 +321,7 @@ void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegi
       mj["counters"] = rep["counters"];
       mj["warnings_total"] = rep["warnings_total"];
       mj["warnings_first"] = rep["warnings_first"];
+      if (m.rest_init) mj["initial_state_rest"] = rest_init_json(spec, *m.rest_init, r.scenario.t0);
       methods[spec.name] = mj;
 
       const fs::path md = tmp / spec.name;

@@ -4,6 +4,7 @@
 #include <slvnav/engine/runner.hpp>
 
 #include <algorithm>
+#include <cstdio>
 #include <limits>
 
 namespace slvnav::engine {
@@ -62,6 +63,69 @@ void crop(std::vector<Stream>& outputs, Timestamp t_max) {
   for (auto& s : outputs) {
     auto it = std::find_if(s.samples.begin(), s.samples.end(), [t_max](const Sample& x) { return time_of(x) > t_max; });
     s.samples.erase(it, s.samples.end());
+  }
+}
+
+/// "'imu.imu' (file V1_01_easy/imu0.csv)": a channel and, for a file reader, its file.
+std::string describe_channel(const RunPlan& plan, const ChannelRef& c) {
+  std::string text = "'" + plan.channel_name(c) + "'";
+  const Params& params = plan.nodes[static_cast<std::size_t>(c.node)].params;
+  if (params.has("path")) {
+    if (const auto* path = std::get_if<std::string>(&params.values().at("path"))) text += " (file " + *path + ")";
+  }
+  return text;
+}
+
+std::string span_text(const Stream& s) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "[%.3f, %.3f] s", to_seconds(time_of(s.samples.front())),
+                to_seconds(time_of(s.samples.back())));
+  return buf;
+}
+
+/// Every method's IMU (or scored pose channel) must meet the reference in time, or nothing it estimates can be
+/// scored: a reader pointed at another sequence's file, or two clocks, would otherwise give an empty evaluation
+/// (an RMSE of nothing). No overlap is refused naming both channels and files; an overlap below 90 % of the
+/// method's stream is warned on the reference's node (its estimates outside are counted as unscored).
+void check_reference_overlap(const RunPlan& plan, ScenarioData& data) {
+  if (!plan.reference.valid()) return;
+  const Stream& ref = data.stream(plan.reference);
+  std::vector<std::pair<ChannelRef, const char*>> checked;  // each channel once, whatever number of methods use it
+  for (const MethodSpec& m : plan.methods) {
+    const bool inertial = m.kind == MethodSpec::Kind::kInertial;
+    const ChannelRef c = inertial ? m.imu : m.pose_channel;
+    if (!c.valid()) continue;
+    const bool seen = std::any_of(checked.begin(), checked.end(), [&](const auto& x) {
+      return x.first.node == c.node && x.first.port == c.port;
+    });
+    if (seen) continue;
+    checked.emplace_back(c, inertial ? "IMU" : "pose channel");
+    const Stream& s = data.stream(c);
+    const std::string who = "method '" + m.name + "': its " + (inertial ? "IMU " : "pose channel ") +
+                            describe_channel(plan, c);
+    const std::string reference = "the reference " + describe_channel(plan, plan.reference);
+    if (ref.samples.empty() || s.samples.empty()) {
+      throw RuntimeError(who + " and " + reference + ": " + (s.samples.empty() ? "the first" : "the reference") +
+                         " has no samples" + (plan.duration_s > 0 ? " (after the duration_s crop)" : ""));
+    }
+    const Timestamp a0 = time_of(s.samples.front()), a1 = time_of(s.samples.back());
+    const Timestamp r0 = time_of(ref.samples.front()), r1 = time_of(ref.samples.back());
+    const Timestamp overlap = std::min(a1, r1) - std::max(a0, r0);
+    if (overlap < 0 || (overlap == 0 && a0 != a1)) {
+      throw RuntimeError(who + " spans " + span_text(s) + " and " + reference + " spans " + span_text(ref) +
+                         " (times on the files' clocks): they do not overlap, so nothing could be scored; do both "
+                         "files come from one sequence and one clock? (mocap_csv's time_offset_s shifts a pose "
+                         "file's clock)");
+    }
+    const double share = a1 > a0 ? static_cast<double>(overlap) / static_cast<double>(a1 - a0) : 1.0;
+    if (share < 0.9) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.0f %%", 100.0 * share);
+      Report& report = data.reports[static_cast<std::size_t>(plan.reference.node)];
+      EngineReporter(report).count("reference_partial_overlap");
+      EngineReporter(report).warn(reference + " covers only " + buf + " of " + who + " (" + span_text(ref) +
+                                  " against " + span_text(s) + "); estimates outside it are not scored");
+    }
   }
 }
 
@@ -184,6 +248,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
       check_status(node.name, "finish", plugin_call(node.name, "finish", [&] { return sources[i]->finish(out); }));
       if (cropping) crop(data.outputs[i], t_max);
     }
+    check_reference_overlap(plan, data);
   } catch (...) {
     stop_all();
     throw;

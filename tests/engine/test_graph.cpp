@@ -39,19 +39,86 @@ TEST(Graph, ValidGraphBuildsWithInheritanceAndUnits) {
   EXPECT_EQ(plan.channel_name(plan.reference), "truth.truth");
   EXPECT_NE(plan.nodes[0].seed, plan.nodes[1].seed);
   EXPECT_EQ(plan.config_hash.size(), 16u);
-  for (const auto& m : plan.methods) EXPECT_FALSE(m.fuses_reference) << m.name;
+  // fused (and fused_latency, inheriting it) fuse copies of the reference's samples and say so explicitly.
+  EXPECT_FALSE(plan.methods[0].fuses_reference);
+  EXPECT_TRUE(plan.methods[1].fuses_reference);
+  EXPECT_TRUE(plan.methods[2].fuses_reference);
+  EXPECT_FALSE(plan.methods[3].fuses_reference);
+  EXPECT_EQ(plan.methods[1].fused_reference_lineage,
+            "aiding channel 'fixes': it is computed from the reference: 'fixes.fix' <- 'truth.truth'");
 }
 
-TEST(Graph, FusingTheReferenceIsMarked) {
+/// A method fusing `aiding` with the reference `reference`; `extra` adds method keys after the aiding list.
+std::string fusing_graph(const std::string& aiding, const std::string& reference, const std::string& extra) {
+  return "schema_version: 1\nscenario:\n  truth: {type: test_truth}\n  imu: {type: test_imu, inputs: {truth: truth}}\n"
+         "  fix: {type: test_fix, inputs: {truth: truth}}\n  fix2: {type: test_fix, inputs: {truth: fix}}\n"
+         "  other: {type: test_fix, inputs: {truth: truth}, params: {every: 3}}\n"
+         "reference: " + reference + "\nmethods:\n"
+         "  m: {propagator: {type: test_propagator}, imu: imu, filter: {type: test_kf},\n"
+         "      aiding: [{channel: " + aiding + ", model: {type: test_position_model}}]" + extra + "}\n";
+}
+
+RunPlan plan_of(const std::string& text) {
   PluginRegistry r = testing::test_registry();
   Diagnostics d;
-  const ConfigNode root = parse_config_text(
-      "schema_version: 1\nscenario:\n  truth: {type: test_truth}\n  imu: {type: test_imu, inputs: {truth: truth}}\n"
-      "reference: truth\nmethods:\n  m: {propagator: {type: test_propagator}, imu: imu, filter: {type: test_kf},\n"
-      "      aiding: [{channel: truth, model: {type: test_position_model}}]}\n",
-      "ref.yaml", d);
-  ASSERT_TRUE(d.empty()) << d.str();
-  EXPECT_TRUE(build_plan_from_tree(root, "ref.yaml", r).methods[0].fuses_reference);
+  const ConfigNode root = parse_config_text(text, "ref.yaml", d);
+  EXPECT_TRUE(d.empty()) << d.str();
+  return build_plan_from_tree(root, "ref.yaml", r);
+}
+
+std::string refusal_of(const std::string& text) {
+  try {
+    (void)plan_of(text);
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.diagnostics().size(), 1u) << e.diagnostics().str();
+    return e.diagnostics().str();
+  }
+  ADD_FAILURE() << "accepted:\n" << text;
+  return "";
+}
+
+TEST(Graph, FusingTheReferencesSamplesIsRefusedWithoutTheExplicitKey) {
+  // The reference itself, a copy of it, a copy of a copy, and a sibling copy as the reference: each is the same
+  // samples. Refused at the aiding channel's file:line:col (line 11, after "aiding: [{channel: "), naming the
+  // method, the channel, the reference, how they are related and the key to set.
+  const std::string key = "set 'score_against_aiding_source: true' in method 'm' to score it anyway";
+  const std::string self = refusal_of(fusing_graph("truth", "truth", ""));
+  EXPECT_NE(self.find("ref.yaml:11:26: error: method 'm': aiding channel 'truth' carries the samples of the reference "
+                      "'truth.truth' (it is the reference 'truth.truth' itself)"), std::string::npos) << self;
+  EXPECT_NE(self.find(key), std::string::npos) << self;
+  const std::string copy = refusal_of(fusing_graph("fix2", "truth", ""));
+  EXPECT_NE(copy.find("ref.yaml:11:26: error: method 'm': aiding channel 'fix2' carries the samples of the reference "
+                      "'truth.truth' (it is computed from the reference: 'fix2.fix' <- 'fix.fix' <- 'truth.truth')"),
+            std::string::npos) << copy;
+  EXPECT_NE(copy.find(key), std::string::npos) << copy;
+  const std::string sibling = refusal_of(fusing_graph("fix", "other", ""));
+  EXPECT_NE(sibling.find("(it and the reference come from the same samples: 'fix.fix' <- 'truth.truth' and "
+                         "'other.fix' <- 'truth.truth')"), std::string::npos) << sibling;
+  // The reference derived from the aiding channel is the same samples too.
+  EXPECT_NE(refusal_of(fusing_graph("truth", "fix", "")).find("carries the samples of the reference 'fix.fix'"),
+            std::string::npos);
+  // An explicit false is the default: still refused.
+  EXPECT_NE(refusal_of(fusing_graph("fix", "truth", ", score_against_aiding_source: false")).find(key),
+            std::string::npos);
+}
+
+TEST(Graph, FusingTheReferencesSamplesIsAcceptedAndMarkedWithTheKey) {
+  const RunPlan plan = plan_of(fusing_graph("fix2", "truth", ", score_against_aiding_source: true"));
+  ASSERT_EQ(plan.methods.size(), 1u);
+  EXPECT_TRUE(plan.methods[0].fuses_reference);
+  EXPECT_EQ(plan.methods[0].fused_reference_lineage,
+            "aiding channel 'fix2': it is computed from the reference: 'fix2.fix' <- 'fix.fix' <- 'truth.truth'");
+}
+
+TEST(Graph, TheKeyIsRefusedWhereNothingNeedsIt) {
+  // The mark would call independent scores dependent: the key must not be left on a method that needs none.
+  const std::string text = "schema_version: 1\nscenario:\n  truth: {type: test_truth}\n"
+                           "  imu: {type: test_imu, inputs: {truth: truth}}\nreference: truth\nmethods:\n"
+                           "  m: {propagator: {type: test_propagator}, imu: imu, score_against_aiding_source: true}\n";
+  const std::string msg = refusal_of(text);
+  EXPECT_NE(msg.find("ref.yaml:7:83: error: method 'm': score_against_aiding_source is true, but no aiding channel "
+                     "carries the samples of the reference 'truth.truth'; remove the key"),
+            std::string::npos) << msg;
 }
 
 TEST(Graph, SeedsDependOnNodeNameNotOrder) {
@@ -179,20 +246,36 @@ TEST(Graph, EvaluationOnlyChannelsAreRefusedToEveryConsumer) {
   EXPECT_GE(checked, 4);
 }
 
+TEST(Graph, ChannelsOfAnotherKindMadeFromTheReferenceAreNotItsSamples) {
+  // The paper's simulation fuses structured-light frames computed from its truth and scores against that truth:
+  // synthesised measurements, not the reference's samples, so no method needs score_against_aiding_source.
+  PluginRegistry r = real_plugins();
+  for (const char* file : {"/config/paper/compare.yaml", "/config/consistent/compare_all.yaml"}) {
+    const RunPlan plan = build_plan(std::string(SLVNAV_SOURCE_DIR) + file, r);
+    int aided = 0;
+    for (const MethodSpec& m : plan.methods) {
+      EXPECT_FALSE(m.fuses_reference) << file << ": " << m.name;
+      aided += m.aiding.empty() ? 0 : 1;
+    }
+    EXPECT_GE(aided, 3) << file;
+  }
+}
+
 TEST(Graph, ABareSimulatorNameMeansItsObservationsNotItsTruth) {
-  // config/paper/compare.yaml writes `observations: slv_sim`: with feature_truth beside observations the bare name
-  // is still the one port a consumer may read. The simulator node has both ports; no channel of the plan is the
-  // evaluation-only one.
+  // config/paper/compare.yaml writes `observations: slv_sim`: with feature_truth (evaluation only) and
+  // floor_features (another kind) beside observations the bare name is still the one port of the consumer's kind
+  // it may read. No channel of the plan is the evaluation-only one.
   PluginRegistry r = real_plugins();
   const RunPlan plan = build_plan(std::string(SLVNAV_SOURCE_DIR) + "/config/paper/compare.yaml", r);
   int simulators = 0, solvers = 0;
   for (const ScenarioNode& node : plan.nodes) {
     if (node.type->type_name == "cross_light_simulator") {
       ++simulators;
-      ASSERT_EQ(node.type->output_count(), 2u);
+      ASSERT_EQ(node.type->output_count(), 3u);
       EXPECT_EQ(node.type->output(0).kind, SampleKind::kCrossLight);
       EXPECT_STREQ(node.type->output(1).name, "feature_truth");
       EXPECT_TRUE(evaluation_only(node.type->output(1).kind));
+      EXPECT_EQ(node.type->output(2).kind, SampleKind::kFloorFeatures);
     }
     if (node.name == "slv") {
       ++solvers;

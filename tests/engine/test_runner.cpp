@@ -103,7 +103,7 @@ TEST(Runner, OutageDeadReckonsGrowsTheCovarianceAndRecovers) {
       "schema_version: 1\nduration_s: 20\nscenario:\n  truth: {type: test_truth, params: {duration_s: 30}}\n"
       "  imu: {type: test_imu, inputs: {truth: truth}, params: {accel_bias_m_s2: 0.05}}\n"
       "  fixes: {type: test_fix, inputs: {truth: truth}}\nreference: truth\nmethods:\n"
-      "  m: {propagator: {type: test_propagator}, imu: imu, filter: {type: test_kf},\n"
+      "  m: {propagator: {type: test_propagator}, imu: imu, filter: {type: test_kf}, score_against_aiding_source: true,\n"
       "      aiding: [{channel: fixes, model: {type: test_position_model}, outages_s: [5, 12]}]}\n",
       r);
   const ComparisonResult res = run_comparison(plan, r, {}, 1);

@@ -18,11 +18,18 @@
 //       propagator: {type: ..., params: {...}}   # OR run a propagator on an IMU channel,
 //       imu: <channel>
 //       initial_state: {from: <pose channel>, attitude_error_deg: [3], velocity_error_m_s: [3],
-//                       position_error_m: [3], bias: reference|zero}
+//                       position_error_m: [3], bias: zero|reference|rest}
 //                      # or an explicit state: {attitude_deg: [roll, pitch, yaw], velocity_m_s: [3],
 //                      #                       position_m: [3], plus the *_error keys}
+//                      # From a rest segment at the start of the IMU stream (rest_init.hpp), with either:
+//                      #   bias: rest (gyro and accelerometer biases), roll_pitch: pose|rest (levelling; the
+//                      #   heading stays the pose's), imu_noise: propagator|rest (white-noise densities), and
+//                      #   rest: {window_s: 0.25, gyro_threshold_deg_s: 2, accel_threshold_m_s2: 0.2,
+//                      #          min_duration_s: 1, max_duration_s: 0, noise_inflation: 1,
+//                      #          gravity: propagator|rest}
 //       filter: {type: ..., params: {...}}       # optional: a filter fed by the aiding channels
 //       time_update_interval_s: 0.1
+//       score_against_aiding_source: false   # true allows scoring against the samples it fuses (fuses_reference)
 //       aiding:
 //         - {channel: <channel>, model: {type: ..., params: {...}}, latency_s: 0,
 //            outages_s: [start, end, ...]}   # optional: pairs of times (s from the run's start) not fused
@@ -31,6 +38,7 @@
 
 #include <slvnav/engine/config_tree.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
+#include <slvnav/engine/rest_init.hpp>
 #include <slvnav/nav_math.hpp>
 
 #include <cstdint>
@@ -58,6 +66,7 @@ struct ScenarioNode {
 struct AidingSpec {
   std::string channel_name;
   ChannelRef channel;
+  Mark channel_mark;  ///< where `channel:` is written, for the graph's errors about it
   const PluginType* model = nullptr;
   Params model_params;
   Mark model_mark;
@@ -76,6 +85,16 @@ struct InitialStateSpec {
   Vec3 velocity_error = Vec3::Zero();  ///< m/s, v_est = v_true + dv
   Vec3 position_error = Vec3::Zero();  ///< m, p_est = p_true + dP
   bool bias_from_reference = false;
+  /// From a rest segment at the start of the IMU stream (initial_state.rest; applied by the method runner):
+  bool bias_from_rest = false;        ///< bias: rest
+  bool roll_pitch_from_rest = false;  ///< roll_pitch: rest (levelling)
+  bool imu_noise_from_rest = false;   ///< imu_noise: rest: the propagator's declared `gyro_arw` and `accel_white`
+                                      ///< are replaced by the rest's densities times noise_inflation before start
+  bool gravity_from_rest = false;     ///< rest.gravity: rest: g = |mean f|, the propagator's `gravity` becomes
+                                      ///< `constant` with `gravity_constant` = g (else g is the propagator's model)
+  RestDetectionConfig rest;
+  double noise_inflation = 1.0;       ///< factor on the rest's densities handed to the propagator
+  bool uses_rest() const { return bias_from_rest || roll_pitch_from_rest || imu_noise_from_rest; }
 };
 
 struct MethodSpec {
@@ -92,9 +111,16 @@ struct MethodSpec {
   Mark filter_mark;
   double time_update_interval_s = 0.1;
   std::vector<AidingSpec> aiding;
-  /// An aiding channel is the reference itself: the method is scored against samples it fused. Allowed, but the
-  /// program says so loudly and summary.json marks the method.
+  /// An aiding channel carries the reference's samples: it is the reference, or it and the reference come through
+  /// pose channels only from one pose channel (a copy, a decimation, a degraded copy such as pose_degrader's:
+  /// the reference's samples plus noise). Channels of another kind computed from the reference (a simulated IMU,
+  /// structured-light frames) are measurements synthesised from it, not its samples, and do not count. The graph
+  /// refuses such a method unless it says `score_against_aiding_source: true`; then this is true, the program
+  /// warns, summary.json marks the method with a sentence, and the printed table marks its row.
   bool fuses_reference = false;
+  /// With fuses_reference: how the first such aiding channel derives from the reference, e.g. "aiding channel
+  /// 'mocap_link': it is computed from the reference: 'mocap_link.pose' <- 'mocap.pose'".
+  std::string fused_reference_lineage;
 };
 
 struct RunPlan {

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,8 +58,29 @@ struct UpdateRecord {
   const char* model_state = "";  ///< MeasurementModel::state_label() after the epoch (static text)
 };
 
+/// What the rest-segment initialisation found and chose (initial_state with bias, roll_pitch or imu_noise: rest),
+/// for summary.json. Filled by the method runner.
+struct RestInitReport {
+  RestSegment segment;    ///< sample indices count from the method's first IMU sample
+  RestStatistics stats;   ///< body frame, SI
+  RestInitResult result;  ///< the initial attitude and biases (NavState conventions) and their covariance
+  double gravity = 0.0;   ///< g used for the accelerometer bias along gravity, m/s^2
+  bool gravity_from_rest = false;
+  /// imu_noise: rest: the densities handed to the propagator (isotropic density x noise_inflation), SI.
+  bool noise_applied = false;
+  double noise_inflation = 1.0;
+  double gyro_arw = 0.0;     ///< rad/sqrt(s)
+  double accel_white = 0.0;  ///< (m/s^2)/sqrt(Hz)
+  /// sqrt(diag P0) after the rest's blocks were put in (phi world, rad; eps_b + eps_r, rad/s; nabla, m/s^2).
+  Vec3 p0_sigma_attitude = Vec3::Zero();
+  Vec3 p0_sigma_gyro_bias = Vec3::Zero();
+  Vec3 p0_sigma_accel_bias = Vec3::Zero();
+};
+
 struct MethodResult {
   std::string name;
+  /// Set when the method's initial state used a rest segment.
+  std::optional<RestInitReport> rest_init;
   /// Per aiding entry: sqrt(diag R) of the last measurement its model formed (the nominal noise, before any
   /// adaptation by the filter), in the model's units; empty when it formed none.
   std::vector<std::vector<double>> nominal_noise_sigma;

@@ -24,6 +24,9 @@ methods:
   fused:
     inherits: dead_reckoning
     filter: {type: test_kf}
+    # The fixes are the reference's own samples (test_fix keeps every n-th truth pose): scoring against them must
+    # be allowed explicitly (graph.cpp); fused_latency inherits it.
+    score_against_aiding_source: true
     aiding:
       - channel: fixes
         model: {type: test_position_model, params: {sigma_m: 0.05}}

@@ -1,0 +1,130 @@
+// Real logs through the program: a raw EuRoC folder named by its sequence folder (the readers find each sensor's
+// file by format), and a reference that does not overlap the IMU (or a scored pose channel) in time, refused
+// before any method runs, naming both channels and files; a partial overlap is warned. The overlap check is the
+// scenario's (scenario.cpp), so `validate`, `run` and `compare` all make it.
+#include "test_support.hpp"
+
+#include <boost/filesystem.hpp>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <sys/wait.h>
+
+namespace slvnav::engine {
+namespace {
+
+namespace fs = boost::filesystem;
+
+struct Outcome {
+  int code = -1;
+  std::string output;
+};
+
+Outcome slvnav(const std::string& args) {
+  const std::string cmd = std::string(SLVNAV_EXE) + " " + args + " 2>&1";
+  Outcome o;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return o;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.output.append(buf.data(), n);
+  const int status = pclose(p);
+  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return o;
+}
+
+/// A replay of an IMU fixture against tests/engine/data/csv/gt.csv (1.00 to 1.01 s), dead reckoning from an
+/// explicit initial state (so nothing but the scoring needs the reference), and a method scoring a pose file.
+Outcome replay(const std::string& command, const std::string& imu_file, const std::string& pose_file) {
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-overlap-%%%%%%");
+  fs::create_directories(dir);
+  const fs::path cfg = dir / "replay.yaml";
+  FILE* f = std::fopen(cfg.string().c_str(), "w");
+  std::fprintf(f,
+               "schema_version: 1\nscenario:\n"
+               "  imu: {type: imu_csv, params: {path: %s}}\n"
+               "  mocap: {type: mocap_csv, params: {path: %s, format: vicon2gt}}\n"
+               "  other: {type: mocap_csv, params: {path: %s, format: vicon2gt}}\n"
+               "reference: mocap\nmethods:\n"
+               "  dr:\n    propagator: {type: test_propagator}\n    imu: imu\n"
+               "    initial_state: {attitude_deg: [0, 0, 0], velocity_m_s: [0, 0, 0], position_m: [0, 0, 1]}\n"
+               "  scored: {pose_channel: other}\n",
+               testing::data_file("csv/" + imu_file).c_str(), testing::data_file("csv/gt.csv").c_str(),
+               testing::data_file("csv/" + pose_file).c_str());
+  std::fclose(f);
+  const Outcome o = slvnav(command + " " + cfg.string() + " --plugin-path " + testing::plugin_dir("good") + " --out " +
+                           (dir / "out").string());
+  fs::remove_all(dir);
+  return o;
+}
+
+class ReferenceOverlap : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!fs::exists(std::string(SLVNAV_BINARY_DIR) + "/plugins/slvnav_csv_io.so")) GTEST_SKIP() << "csv_io not built";
+  }
+};
+
+TEST_F(ReferenceOverlap, OverlappingStreamsPass) {
+  const Outcome o = replay("validate", "imu_nan.csv", "gt.csv");
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_EQ(o.output.find("covers only"), std::string::npos) << o.output;
+  EXPECT_EQ(o.output.find("do not overlap"), std::string::npos) << o.output;
+}
+
+TEST_F(ReferenceOverlap, AnImuAfterTheReferenceIsRefusedNamingBoth) {
+  for (const char* command : {"validate", "compare"}) {
+    const Outcome o = replay(command, "imu_later.csv", "gt.csv");
+    EXPECT_EQ(o.code, 1) << command << ": " << o.output;
+    EXPECT_NE(o.output.find("slvnav: error: method 'dr': its IMU 'imu.imu' (file " + testing::data_file("csv/imu_later.csv") +
+                                ") spans [5.000, 5.020] s and the reference 'mocap.pose' (file " +
+                                testing::data_file("csv/gt.csv") +
+                                ") spans [1.000, 1.010] s (times on the files' clocks): they do not overlap"),
+              std::string::npos)
+        << command << ": " << o.output;
+  }
+}
+
+TEST_F(ReferenceOverlap, AScoredPoseChannelOutsideTheReferenceIsRefused) {
+  const Outcome o = replay("validate", "imu_nan.csv", "gt_later.csv");
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_NE(o.output.find("slvnav: error: method 'scored': its pose channel 'other.pose' (file " +
+                              testing::data_file("csv/gt_later.csv") + ") spans [5.000, 5.010] s and the reference "
+                              "'mocap.pose'"),
+            std::string::npos)
+      << o.output;
+}
+
+TEST_F(ReferenceOverlap, APartialOverlapIsWarned) {
+  const Outcome o = replay("validate", "imu_partial.csv", "gt.csv");  // IMU 1.00 to 1.05 s, reference to 1.01 s
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_NE(o.output.find("warning: mocap: the reference 'mocap.pose' (file " + testing::data_file("csv/gt.csv") +
+                              ") covers only 20 % of method 'dr': its IMU 'imu.imu'"),
+            std::string::npos)
+      << o.output;
+}
+
+TEST_F(ReferenceOverlap, AnEurocSequenceFolderIsReadByPathAlone) {
+  // tests/io/data/euroc_seq: 6 IMU rows, 4 ground-truth rows, 4 vicon0 rows (CRLF, sensor.yaml per sensor).
+  const std::string seq = std::string(SLVNAV_SOURCE_DIR) + "/tests/io/data/euroc_seq/";  // a trailing slash too
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-euroc-%%%%%%");
+  fs::create_directories(dir);
+  const fs::path cfg = dir / "euroc.yaml";
+  FILE* f = std::fopen(cfg.string().c_str(), "w");
+  std::fprintf(f,
+               "schema_version: 1\nscenario:\n"
+               "  imu: {type: imu_csv, params: {path: %s}}\n"
+               "  gt: {type: mocap_csv, params: {path: %s, format: euroc_gt}}\n"
+               "  vicon: {type: mocap_csv, params: {path: %smav0, format: vicon0}}\n"
+               "reference: gt\nmethods:\n  vicon: {pose_channel: vicon}\n",
+               seq.c_str(), seq.c_str(), seq.c_str());
+  std::fclose(f);
+  const Outcome o = slvnav("validate " + cfg.string() + " --out " + (dir / "out").string());
+  fs::remove_all(dir);
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_NE(o.output.find("ok (3 scenario nodes producing 14 samples, 1 methods"), std::string::npos) << o.output;
+}
+
+}  // namespace
+}  // namespace slvnav::engine
