@@ -1,5 +1,5 @@
 // The built module exports a manifest with the three types, their ports (the simulator's evaluation-only
-// feature_truth beside its observations) and parameter schemas (the simulator's with the tracker's gates).
+// feature_truth and its floor_features beside its observations) and parameter schemas (the simulator's with the tracker's gates).
 #include <slvnav/register.hpp>
 
 #include <gtest/gtest.h>
@@ -26,8 +26,9 @@ TEST(Manifest, ModuleExportsTheThreeTypes) {
   ASSERT_EQ(m->entry_count, 3u);
   EXPECT_STREQ(m->fingerprint, SLVNAV_BUILD_FINGERPRINT);
   const char* names[] = {"cross_light_simulator", "cross_light_solver", "slv_chain"};
-  // The simulator: 14 sensor + 8 own + 3 track parameters (the tracker's, feature_track.hpp) and two outputs.
-  const std::uint32_t inputs[] = {1, 1, 2}, outputs[] = {2, 1, 1}, params[] = {14 + 8 + 3, 14 + 1, 2};
+  // The simulator: 14 sensor + 1 mounting error + 3 floor pattern + 5 exposure clock + 3 track (the tracker's,
+  // feature_track.hpp) + 5 own parameters, and three outputs.
+  const std::uint32_t inputs[] = {1, 1, 2}, outputs[] = {3, 1, 1}, params[] = {14 + 1 + 3 + 5 + 3 + 5, 14 + 1, 2};
   for (int i = 0; i < 3; ++i) {
     const slvnav::abi::Entry& e = m->entries[i];
     EXPECT_STREQ(e.type_name, names[i]);
@@ -50,6 +51,8 @@ TEST(Manifest, ModuleExportsTheThreeTypes) {
   EXPECT_EQ(m->entries[0].outputs[1].kind, slvnav::SampleKind::kFeatureTruth);
   EXPECT_TRUE(slvnav::evaluation_only(m->entries[0].outputs[1].kind));
   EXPECT_FALSE(slvnav::evaluation_only(m->entries[0].outputs[0].kind));
+  EXPECT_STREQ(m->entries[0].outputs[2].name, "floor_features");
+  EXPECT_EQ(m->entries[0].outputs[2].kind, slvnav::SampleKind::kFloorFeatures);
   for (const char* key : {"track_max", "track_max_angle", "track_max_missed"}) {
     bool found = false;
     for (std::uint32_t k = 0; k < m->entries[0].param_count; ++k) found |= std::strcmp(m->entries[0].params[k].name, key) == 0;
