@@ -1,4 +1,4 @@
-// Whole-run benchmarks: the EuRoC INS replay and the paper's five-method comparison, each on one thread,
+// Whole-run benchmarks: the EuRoC INS replay, the paper's five-method comparison and the real flight's 13 methods, each on one thread,
 // including the scenario (file parsing or simulation) and the evaluation; output writing excluded.
 //   build/benchmarks/bench_engine --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <slvnav/engine/comparison.hpp>
@@ -22,9 +22,11 @@ void run_file(benchmark::State& state, const char* rel) {
 
 void BM_EurocInsReplay(benchmark::State& state) { run_file(state, "config/euroc/v1_01_ins_only.yaml"); }
 void BM_PaperFiveMethods(benchmark::State& state) { run_file(state, "config/paper/compare.yaml"); }
+void BM_EurocRealFlightAllMethods(benchmark::State& state) { run_file(state, "config/euroc/v1_01_compare.yaml"); }
 
 BENCHMARK(BM_EurocInsReplay)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK(BM_PaperFiveMethods)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK(BM_EurocRealFlightAllMethods)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 }  // namespace
 

@@ -17,7 +17,10 @@ namespace {
 constexpr double kTwoPi = 2.0 * kPi;
 constexpr double kSigmaRange = 5.0;  // hypotheses out to this many prior sigmas
 constexpr int kFitIterations = 8;
-constexpr double kFdStep = 1e-6;     // rad / m, central differences
+// A prior wider than this many cells each way (5 sigma > 10 cells) cannot single one out by any commit ratio
+// worth the name: its hypotheses are not listed.
+constexpr int kMaxCellsPerAxis = 11;
+constexpr double kFdStep = 1e-7;     // rad / m, forward differences
 
 double wrap_to_cell(double v, double s) { return v - s * std::round(v / s); }
 
@@ -84,8 +87,7 @@ bool FloorFeaturesPoseModel::ray_to_floor(const Mat3& C_cw, const Vec3& p_c, con
   return true;
 }
 
-bool FloorFeaturesPoseModel::predict(const Feature& f, const Mat3& C_bw, const Vec3& p_w, Vec2& px) const {
-  const cross_light::CameraPose cam = cross_light::camera_pose_from_body(sensor_, C_bw, p_w);
+bool FloorFeaturesPoseModel::predict(const Feature& f, const cross_light::CameraPose& cam, Vec2& px) const {
   Vec3 X_w = Vec3::Zero();
   switch (f.kind) {
     case Feature::Kind::kNode: X_w = Vec3(f.node.x(), f.node.y(), 0.0); break;
@@ -94,7 +96,6 @@ bool FloorFeaturesPoseModel::predict(const Feature& f, const Mat3& C_bw, const V
       const Vec3 n_w = cam.C_cw * sensor_.plane[f.laser].n;
       const int other = 1 - f.axis;
       if (std::abs(n_w[other]) < 1e-12) return false;
-      X_w.setZero();
       X_w[f.axis] = f.value;
       X_w[other] = cam.p_w[other] -
                    (n_w[f.axis] * (f.value - cam.p_w[f.axis]) - n_w.z() * cam.p_w.z() + sensor_.plane[f.laser].d) /
@@ -118,52 +119,55 @@ bool FloorFeaturesPoseModel::predict(const Feature& f, const Mat3& C_bw, const V
 bool FloorFeaturesPoseModel::fit_pose(const std::vector<Feature>& features, const NavState& x, Fit& fit) const {
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   using Mat6 = Eigen::Matrix<double, 6, 6>;
-  const auto pose_of = [&](const Vec6& d, Mat3& C, Vec3& p) {
-    C = so3_exp(d.head<3>()) * x.C_bw;  // the error-state convention: C_est = Exp(phi) C
-    p = x.p_w + d.tail<3>();
+  // The camera pose of the body pose x with the error-state increment d applied (C = Exp(phi) C_bw, p = p_w + dP).
+  const auto camera_at = [&](const Vec6& d) {
+    return cross_light::camera_pose_from_body(sensor_, so3_exp(d.head<3>()) * x.C_bw, x.p_w + d.tail<3>());
   };
-  Vec6 delta = Vec6::Zero();
   const int n = static_cast<int>(features.size());
   if (2 * n < 6) return false;
+  std::vector<Vec2>& h0 = predicted_;
+  std::vector<Eigen::Matrix<double, 2, 6>>& J = jacobians_;
+  h0.resize(features.size());
+  J.resize(features.size());
+  Vec6 delta = Vec6::Zero();
   Mat6 Lambda;
   double chi2 = 0.0;
   for (int iter = 0; iter < kFitIterations; ++iter) {
-    Mat3 C;
-    Vec3 p;
-    pose_of(delta, C, p);
+    // One camera pose per evaluation point, every feature predicted from it; forward differences (the step's
+    // truncation error, ~1e-7 relative, is far below what the covariance needs).
+    const cross_light::CameraPose cam = camera_at(delta);
+    for (int i = 0; i < n; ++i)
+      if (!predict(features[static_cast<std::size_t>(i)], cam, h0[static_cast<std::size_t>(i)])) return false;
+    for (int k = 0; k < 6; ++k) {
+      Vec6 dp = delta;
+      dp[k] += kFdStep;
+      const cross_light::CameraPose cam_k = camera_at(dp);
+      for (int i = 0; i < n; ++i) {
+        Vec2 hk;
+        if (!predict(features[static_cast<std::size_t>(i)], cam_k, hk)) return false;
+        J[static_cast<std::size_t>(i)].col(k) = (hk - h0[static_cast<std::size_t>(i)]) / kFdStep;
+      }
+    }
     Lambda.setZero();
     Vec6 b = Vec6::Zero();
     chi2 = 0.0;
-    for (const Feature& f : features) {
-      Vec2 h;
-      if (!predict(f, C, p, h)) return false;
-      const Vec2 r = f.px - h;  // measured minus predicted: what delta must explain
-      Eigen::Matrix<double, 2, 6> J;
-      for (int k = 0; k < 6; ++k) {
-        Vec6 dp = delta, dm = delta;
-        dp[k] += kFdStep;
-        dm[k] -= kFdStep;
-        Mat3 Cp, Cm;
-        Vec3 pp, pm;
-        pose_of(dp, Cp, pp);
-        pose_of(dm, Cm, pm);
-        Vec2 hp, hm;
-        if (!predict(f, Cp, pp, hp) || !predict(f, Cm, pm, hm)) return false;
-        J.col(k) = (hp - hm) / (2.0 * kFdStep);
-      }
-      Lambda += J.transpose() * J / pixel_variance_;
-      b += J.transpose() * r / pixel_variance_;
-      chi2 += r.squaredNorm() / pixel_variance_;
+    for (int i = 0; i < n; ++i) {
+      const auto& Ji = J[static_cast<std::size_t>(i)];
+      const Vec2 r = features[static_cast<std::size_t>(i)].px - h0[static_cast<std::size_t>(i)];  // what delta must explain
+      Lambda.noalias() += Ji.transpose() * Ji;
+      b.noalias() += Ji.transpose() * r;
+      chi2 += r.squaredNorm();
     }
+    Lambda /= pixel_variance_;
+    b /= pixel_variance_;
+    chi2 /= pixel_variance_;
     const Eigen::LDLT<Mat6> ldlt(Lambda);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return false;
     const Vec6 step = ldlt.solve(b);
     if (!step.allFinite()) return false;
     delta += step;
-    if (step.head<3>().norm() < 1e-9 && step.tail<3>().norm() < 1e-8) {
-      // Converged: chi2 above is at the previous point; the step is negligible, so it is the residual's.
-      break;
-    }
+    // Converged: the step is negligible, so chi2 (at the point before it) is the residual's.
+    if (step.head<3>().norm() < 1e-9 && step.tail<3>().norm() < 1e-8) break;
     if (iter == kFitIterations - 1) return false;
   }
   const Mat6 cov = Lambda.inverse();
@@ -233,8 +237,8 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   if (have_prior_ && S_inv.allFinite()) {
     const int ka = static_cast<int>(std::ceil(kSigmaRange * std::sqrt(S(0, 0)) / s)) + 1;
     const int kb = static_cast<int>(std::ceil(kSigmaRange * std::sqrt(S(1, 1)) / s)) + 1;
-    if (ka > 1000 || kb > 1000) {
-      best_w = 0.0;  // the prior covers too many cells to list: undecided
+    if (ka > kMaxCellsPerAxis || kb > kMaxCellsPerAxis) {
+      best_w = 0.0;  // the prior spans so many cells that none can win by commit_ratio: undecided, unlisted
     } else {
       for (int a = -ka; a <= ka; ++a) {
         for (int b = -kb; b <= kb; ++b) {

@@ -29,7 +29,7 @@
 // frame's pixels are predicted from a body pose (nodes projected; crossings: the laser plane, the floor and the grid
 // line meet in one point; centre: the laser axis meets the floor) and a Gauss-Newton fit of the 6 pose error
 // components [phi, dP] to them alone (no prior) gives delta with covariance Lambda^-1, Lambda = sum H^T H / sigma^2,
-// H = d pixels / d [phi, dP] by central differences. That fit is the frame's pose measurement, compressed without
+// H = d pixels / d [phi, dP] by forward differences. That fit is the frame's pose measurement, compressed without
 // loss of first-order information from 2N pixel rows to 6 (or 4) rows: z = -delta (the filter's residual is
 // predicted minus measured, and delta moves the prediction onto the measurement), H = I on [phi, dP], R = Lambda^-1.
 // The fit's residual chi-square (2N - 6 dof) checks the labels: above the association_gate_probability quantile the
@@ -104,7 +104,7 @@ class FloorFeaturesPoseModel final : public MeasurementModel {
     int axis = 0;              // kCrossing: 0 = line x_w = value, 1 = line y_w = value
     double value = 0.0;        // kCrossing: the line's coordinate (m)
   };
-  bool predict(const Feature& f, const Mat3& C_bw, const Vec3& p_w, Vec2& px) const;
+  bool predict(const Feature& f, const cross_light::CameraPose& cam, Vec2& px) const;
   bool fit_pose(const std::vector<Feature>& features, const NavState& x, Fit& fit) const;
   bool ray_to_floor(const Mat3& C_cw, const Vec3& p_c, const Vec2& px, Vec2& out) const;
   void declare_lost(Timestamp t, const char* cause);
@@ -128,6 +128,8 @@ class FloorFeaturesPoseModel final : public MeasurementModel {
   bool formed_ = false;     // the last linearize() formed rows (for on_corrected)
   Fit fit_;
   std::vector<Feature> features_;  // reused per frame
+  mutable std::vector<Vec2> predicted_;                              // fit_pose's work space
+  mutable std::vector<Eigen::Matrix<double, 2, 6>> jacobians_;
   struct Counters {
     std::int64_t acquiring = 0, tracking = 0, commits = 0, lost_prior = 0, lost_gate_run = 0, misfits = 0,
                  filter_gated = 0, heading_uncertain = 0, too_few_nodes = 0, fit_failed = 0, undecided = 0, nodes = 0,
