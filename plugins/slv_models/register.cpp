@@ -26,6 +26,6 @@ SLVNAV_PLUGIN_LIBRARY(
     slvnav::make_entry<slvnav::slv_models::FloorFeaturesPoseModel>(
         "floor_features_pose",
         "absolute pose from every floor-grid feature in view (nodes, laser/grid crossings, centre), pixel-space fit, "
-        "INS-resolved association (beyond the paper, math.md 5.4 c)")
+        "INS-resolved association (ours, beyond the paper)")
         .with_params(slvnav::slv_models::kFloorFeaturesPoseParams.items)
         .with_inputs(slvnav::slv_models::kFloorFeaturesPoseInputs))

@@ -20,6 +20,7 @@ constexpr int kFitIterations = 8;
 // A prior wider than this many cells each way (5 sigma > 10 cells) cannot single one out by any commit ratio
 // worth the name: its hypotheses are not listed.
 constexpr int kMaxCellsPerAxis = 11;
+const double kMinCrossingSine = std::sin(15.0 * kDegToRad);
 constexpr double kFdStep = 1e-7;     // rad / m, forward differences
 
 double wrap_to_cell(double v, double s) { return v - s * std::round(v / s); }
@@ -277,19 +278,24 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   fit_.centre = 0;
   if (use_crossings_) {
     for (const FloorFeatures::Crossing& c : ff->crossings) {
-      const Vec3 r_c = cross_light::pixel_ray(sensor_.camera, c.px);
-      const cross_light::LightPlane& pl = sensor_.plane[c.laser];
-      const double nr = pl.n.dot(r_c);
-      if (std::abs(nr) < 1e-12) continue;
-      const Vec3 X_w = cam.p_w + cam.C_cw * ((-pl.d / nr) * r_c);
-      const Vec2 q = X_w.head<2>() - best_e;
+      // The crossing's floor point from its camera ray, as for the nodes: the laser plane's triangulation would be
+      // off by Z^2 / (f b) per pixel along the laser line (0.3 m at 10 m), enough to pick the wrong grid line.
+      Vec2 floor_point;
+      if (!ray_to_floor(cam.C_cw, cam.p_w, c.px, floor_point)) continue;
+      const Vec2 q = floor_point - best_e;
       const double dx = std::abs(wrap_to_cell(q.x(), s)), dy = std::abs(wrap_to_cell(q.y(), s));
       if (std::min(dx, dy) > 0.1 * s || std::max(dx, dy) < 0.25 * s) continue;  // on no line, or near a node
+      const int axis = dx < dy ? 0 : 1;
+      // A laser line nearly along its grid line meets it far off and ill-conditioned: keep crossings at >= 15 deg.
+      // The laser's trace on the floor is n_w x z_w; the grid line x_w = const (axis 0) runs along y_w.
+      const Vec3 n_w = cam.C_cw * sensor_.plane[c.laser].n;
+      const Vec2 trace = Vec2(n_w.y(), -n_w.x()).normalized();
+      if (!(std::abs(trace[axis]) > kMinCrossingSine)) continue;
       Feature f;
       f.kind = Feature::Kind::kCrossing;
       f.px = c.px;
       f.laser = c.laser;
-      f.axis = dx < dy ? 0 : 1;
+      f.axis = axis;
       f.value = s * std::round(q[f.axis] / s);
       features_.push_back(f);
       ++fit_.crossings;

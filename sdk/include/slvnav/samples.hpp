@@ -92,7 +92,7 @@ struct FeatureTruth {
   TrackId track = 0;             ///< the track the observation was given
 };
 
-/// Every floor-pattern feature one structured-light frame shows, beyond the paper's one segment (math.md §5.4 c):
+/// Every floor-pattern feature one structured-light frame shows, beyond the paper's one segment (ours, an extension of math.md §5.4 b):
 /// the image of each pattern node (line intersection) in view, each crossing of a laser line with a pattern line,
 /// and the laser-cross centre. Like CrossLightObservation this is what a camera gives: pixels, and for a crossing
 /// which of the two laser lines it lies on (the two lines are told apart in the image); no node index, no line

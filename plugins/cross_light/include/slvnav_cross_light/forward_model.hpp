@@ -109,7 +109,7 @@ class ForwardModel {
   /// false when a laser line misses the segment line, a point is behind the camera, or P0 misses the floor.
   bool features_on_line(const CameraPose& pose, const FloorSegment& line, const Vec3& node_w, FrameFeatures& out) const;
 
-  /// Every grid feature in view (beyond the paper, math.md §5.4 c), noise-free: the nodes whose image lies at least
+  /// Every grid feature in view (ours, beyond the paper), noise-free: the nodes whose image lies at least
   /// gate_margin inside the image and whose ray meets the floor within `max_incidence` (rad) of the floor normal,
   /// the crossings of each lit laser line with the grid lines (same rules; points within `node_clearance` (m) of a
   /// node are left out: there the crossing's line is ambiguous), and the cross centre when it is in the image.
