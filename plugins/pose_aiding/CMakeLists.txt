@@ -3,7 +3,8 @@
 # tests/pose_aiding); register.cpp only declares the plugin library.
 add_library(slvnav_pose_aiding_core STATIC
   src/pose_degrader.cpp
-  src/absolute_pose.cpp)
+  src/absolute_pose.cpp
+  src/pose_gyro_bridge.cpp)
 # Hidden like the module it is linked into, so the module exports only its manifest functions.
 set_target_properties(slvnav_pose_aiding_core PROPERTIES
   POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)

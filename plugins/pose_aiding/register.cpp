@@ -1,6 +1,7 @@
 // The slvnav_pose_aiding module: motion capture as an aiding source (see README.md).
 #include <slvnav_pose_aiding/absolute_pose.hpp>
 #include <slvnav_pose_aiding/pose_degrader.hpp>
+#include <slvnav_pose_aiding/pose_gyro_bridge.hpp>
 
 #include <slvnav/register.hpp>
 
@@ -15,4 +16,10 @@ SLVNAV_PLUGIN_LIBRARY(
     slvnav::make_entry<slvnav::pose_aiding::AbsolutePoseModel>(
         "absolute_pose", "an absolute pose fix (attitude and position, world frame) with R from its configured noise")
         .with_params(slvnav::pose_aiding::kAbsolutePoseParams)
-        .with_inputs(slvnav::pose_aiding::kAbsolutePoseInputs))
+        .with_inputs(slvnav::pose_aiding::kAbsolutePoseInputs),
+    slvnav::make_entry<slvnav::pose_aiding::PoseGyroBridge>(
+        "pose_gyro_bridge",
+        "poses of a measured pose stream at other times, the attitude bridged by the real gyro (never interpolated)")
+        .with_params(slvnav::pose_aiding::kPoseGyroBridgeParams)
+        .with_inputs(slvnav::pose_aiding::kPoseGyroBridgeInputs)
+        .with_outputs(slvnav::pose_aiding::kPoseGyroBridgeOutputs))
