@@ -98,6 +98,7 @@ scenario:
     params: {<<: *wide_sensor, grid_spacing_m: 0.5, frames: samples, decimation: 2, pixel_noise_px: 0.5, floor_features: true,
              mounting_error_deg: *mounting_error}
   slv_paper: {type: cross_light_solver, inputs: {observations: sim_paper}, params: *paper_sensor}
+  slv_paper_mount: {type: cross_light_solver, inputs: {observations: sim_paper_mount}, params: *paper_sensor}
   slv_wide: {type: cross_light_solver, inputs: {observations: sim_wide}, params: *wide_sensor}
   slv_wide_mount: {type: cross_light_solver, inputs: {observations: sim_wide_mount}, params: *wide_sensor}
   slv_chain:                        # the paper's "SLV only": relative motions chained from the initial pose
@@ -159,6 +160,11 @@ methods:
     filter: {type: kalman_filter}
     aiding:
       - channel: slv_paper
+        model: {type: floor_pattern_pose, params: {<<: *paper_sensor, grid_spacing_m: 1, pixel_noise_px: 0.5}}
+  segment_paper_mount:
+    inherits: segment_paper
+    aiding:
+      - channel: slv_paper_mount
         model: {type: floor_pattern_pose, params: {<<: *paper_sensor, grid_spacing_m: 1, pixel_noise_px: 0.5}}
   features_paper:
     inherits: ins_only

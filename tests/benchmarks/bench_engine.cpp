@@ -1,4 +1,5 @@
-// Whole-run benchmarks: the EuRoC INS replay, the paper's five-method comparison and the real flight's 13 methods, each on one thread,
+// Whole-run benchmarks: the EuRoC INS replay, the paper's five-method comparison and the real flight's 14 methods
+// (config/euroc/v1_01_compare.yaml), each on one thread,
 // including the scenario (file parsing or simulation) and the evaluation; output writing excluded.
 //   build/benchmarks/bench_engine --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <slvnav/engine/comparison.hpp>
