@@ -2,6 +2,8 @@
 #include "test_support.hpp"
 
 #include <boost/filesystem.hpp>
+#include "cli_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -15,23 +17,9 @@ namespace {
 
 namespace fs = boost::filesystem;
 
-struct Outcome {
-  int code = -1;
-  std::string output;  // stdout and stderr
-};
+using testing::Outcome;
 
-Outcome slvnav_env(const std::string& env, const std::string& args) {
-  const std::string cmd = env + " " + std::string(SLVNAV_EXE) + " " + args + " 2>&1";
-  Outcome o;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return o;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.output.append(buf.data(), n);
-  const int status = pclose(p);
-  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return o;
-}
+Outcome slvnav_env(const std::string& env, const std::string& args) { return testing::run_slvnav(env, args); }
 
 Outcome slvnav(const std::string& args) { return slvnav_env("", args); }
 

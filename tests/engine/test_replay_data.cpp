@@ -5,6 +5,8 @@
 #include "test_support.hpp"
 
 #include <boost/filesystem.hpp>
+#include "cli_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -16,23 +18,9 @@ namespace {
 
 namespace fs = boost::filesystem;
 
-struct Outcome {
-  int code = -1;
-  std::string output;
-};
+using testing::Outcome;
 
-Outcome slvnav(const std::string& args) {
-  const std::string cmd = std::string(SLVNAV_EXE) + " " + args + " 2>&1";
-  Outcome o;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return o;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.output.append(buf.data(), n);
-  const int status = pclose(p);
-  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return o;
-}
+Outcome slvnav(const std::string& args) { return testing::run_slvnav("", args); }
 
 /// A replay of an IMU fixture against tests/engine/data/csv/gt.csv (1.00 to 1.01 s), dead reckoning from an
 /// explicit initial state (so nothing but the scoring needs the reference), and a method scoring a pose file.

@@ -1,6 +1,8 @@
 // `slvnav time-offset` on the shipped EuRoC V1_01 data (config/euroc/V1_01_easy: the real 200 Hz IMU and the
 // 20 Hz vicon2gt reference), with offsets injected through mocap_csv's time_offset_s.
 #include <boost/filesystem.hpp>
+#include "cli_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -12,23 +14,9 @@ namespace {
 
 namespace fs = boost::filesystem;
 
-struct Outcome {
-  int code = -1;
-  std::string output;
-};
+using slvnav::engine::testing::Outcome;
 
-Outcome run(const std::string& args) {
-  const std::string cmd = std::string(SLVNAV_EXE) + " " + args + " 2>&1";
-  Outcome o;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return o;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.output.append(buf.data(), n);
-  const int status = pclose(p);
-  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return o;
-}
+Outcome run(const std::string& args) { return slvnav::engine::testing::run_slvnav("", args); }
 
 /// A replay of V1_01 with `time_offset_s` on the motion capture, in a scratch folder.
 class TimeOffsetCli : public ::testing::Test {

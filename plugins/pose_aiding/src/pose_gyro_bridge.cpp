@@ -70,10 +70,7 @@ Mat3 PoseGyroBridge::bridge_attitude(const PoseSample& a, const PoseSample& b, c
 
 void PoseGyroBridge::emit_interval(const PoseSample& a, const PoseSample& b, Emitter& out) {
   if (b.t <= a.t) return;
-  // First output time after a.t.
-  std::int64_t n = a.t >= 0 ? a.t / period_ + 1 : -((-a.t) / period_);
-  while (n * period_ <= a.t) ++n;
-  next_index_ = std::max(next_index_, n);
+  // next_index_ is the first output time after a.t: set at the first pose, advanced below.
   bool counted = false;
   const double T = to_seconds(b.t - a.t);
   const bool hermite = (a.flags & PoseSample::kHasVelocity) && (b.flags & PoseSample::kHasVelocity);
@@ -123,13 +120,11 @@ Status PoseGyroBridge::consume(int input_port, const Sample& sample, Emitter& ou
       ++next_index_;
     }
   } else {
-    // The IMU samples of (prev_.t, p->t] are in (imu first at ties); keep one before prev_.t for the linear rate.
-    std::vector<ImuSample> span;
-    for (std::size_t i = 0; i < imu_.size(); ++i) {
-      const bool last_before = imu_[i].t <= prev_.t && (i + 1 == imu_.size() || imu_[i + 1].t > prev_.t);
-      if (last_before || (imu_[i].t > prev_.t)) span.push_back(imu_[i]);
-    }
-    imu_.swap(span);
+    // The IMU samples of (prev_.t, p->t] are in (imu first at ties); drop the older ones but the last at or before
+    // prev_.t, which the linear rate at prev_.t needs (in place: no allocation per pose sample).
+    std::size_t keep = 0;
+    while (keep + 1 < imu_.size() && imu_[keep + 1].t <= prev_.t) ++keep;
+    imu_.erase(imu_.begin(), imu_.begin() + static_cast<std::ptrdiff_t>(keep));
     emit_interval(prev_, *p, out);
   }
   prev_ = *p;

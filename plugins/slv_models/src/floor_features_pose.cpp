@@ -25,15 +25,16 @@ constexpr double kFdStep = 1e-7;     // rad / m, forward differences
 
 double wrap_to_cell(double v, double s) { return v - s * std::round(v / s); }
 
-/// Circular mean of values modulo s, in [-s/2, s/2), and its resultant length in [0, 1].
-void circular_mean(const std::vector<double>& v, double s, double& mean, double& resultant) {
-  double c = 0.0, si = 0.0;
-  for (double x : v) {
-    c += std::cos(kTwoPi * x / s);
-    si += std::sin(kTwoPi * x / s);
+/// Per axis, the circular mean modulo s, in [-s/2, s/2), of the floor points' coordinates.
+Vec2 circular_mean(const std::vector<FloorFeaturesPoseModel::FloorNode>& nodes, double s) {
+  Vec2 c = Vec2::Zero(), si = Vec2::Zero();
+  for (const auto& n : nodes) {
+    for (int axis = 0; axis < 2; ++axis) {
+      c[axis] += std::cos(kTwoPi * n.floor[axis] / s);
+      si[axis] += std::sin(kTwoPi * n.floor[axis] / s);
+    }
   }
-  mean = s * std::atan2(si, c) / kTwoPi;
-  resultant = std::hypot(c, si) / static_cast<double>(v.size());
+  return Vec2(s * std::atan2(si.x(), c.x()) / kTwoPi, s * std::atan2(si.y(), c.y()) / kTwoPi);
 }
 
 std::string time_text(Timestamp t) {
@@ -194,11 +195,11 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   const double s = spacing_;
 
   // 1. The nodes on the floor as the INS sees them, and the cell offset they share.
-  std::vector<Vec2> floor_nodes;
-  floor_nodes.reserve(ff->nodes_px.size());
+  std::vector<FloorNode>& floor_nodes = floor_nodes_;  // reused per frame
+  floor_nodes.clear();
   for (const Vec2& px : ff->nodes_px) {
     Vec2 q;
-    if (ray_to_floor(cam.C_cw, cam.p_w, px, q)) floor_nodes.push_back(q);
+    if (ray_to_floor(cam.C_cw, cam.p_w, px, q)) floor_nodes.push_back({px, q});
   }
   if (static_cast<int>(floor_nodes.size()) < min_nodes_) {
     ++counters_.too_few_nodes;
@@ -209,20 +210,13 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
                                            : Eigen::Matrix2d::Zero();
   const double sigma_psi = have_prior_ ? std::sqrt(std::max(prior_(err::kAtt + 2, err::kAtt + 2), 0.0)) : 0.0;
   double reach = 0.0;
-  for (const Vec2& q : floor_nodes) reach = std::max(reach, (q - cam.p_w.head<2>()).norm());
+  for (const FloorNode& n : floor_nodes) reach = std::max(reach, (n.floor - cam.p_w.head<2>()).norm());
   if (3.0 * sigma_psi * reach > 0.25 * s) {
     ++counters_.heading_uncertain;
     *reason = "heading_uncertain";
     return false;
   }
-  Vec2 m;
-  double resultant[2];
-  for (int axis = 0; axis < 2; ++axis) {
-    std::vector<double> w;
-    w.reserve(floor_nodes.size());
-    for (const Vec2& q : floor_nodes) w.push_back(q[axis]);
-    circular_mean(w, s, m[axis], resultant[axis]);
-  }
+  const Vec2 m = circular_mean(floor_nodes, s);
   // Hypotheses e = m + s (a, b), scored by the prior N(0, P_hh + Sigma_m). Sigma_m: the INS tilt and height
   // uncertainty moving every floor point together (height x tilt sigma, per axis) plus the pixel noise averaged.
   const double h = cam.p_w.z();
@@ -263,14 +257,11 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
 
   // 2. Labels: nodes by the grid node of n_k - e; crossings by the grid line through their floor point minus e.
   features_.clear();
-  for (std::size_t k = 0; k < ff->nodes_px.size(); ++k) {
-    Vec2 q;
-    if (!ray_to_floor(cam.C_cw, cam.p_w, ff->nodes_px[k], q)) continue;
-    const Vec2 node = s * ((q - best_e) / s).array().round().matrix();
+  for (const FloorNode& n : floor_nodes) {
     Feature f;
     f.kind = Feature::Kind::kNode;
-    f.px = ff->nodes_px[k];
-    f.node = node;
+    f.px = n.px;
+    f.node = s * ((n.floor - best_e) / s).array().round().matrix();
     features_.push_back(f);
   }
   fit_.nodes = static_cast<int>(features_.size());

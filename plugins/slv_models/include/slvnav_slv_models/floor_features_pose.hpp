@@ -1,7 +1,7 @@
 // slvnav slv_models: absolute pose from every floor-grid feature a frame shows (ours, beyond the paper; the all-feature extension of math.md §5.4 b):
 // the grid nodes in view, the crossings of the two laser lines with the grid lines, and the laser-cross centre, all
 // in pixel space. The paper's one-segment rule (floor_pattern_pose) uses four pixels of a frame; at 1-2 m over a
-// 0.5 m grid a frame shows some 10-30 nodes and 5-15 crossings, so the attitude and position it gives are several
+// 0.5 m grid a frame shows about 25 nodes and 6 crossings (V1_01), so the attitude and position it gives are several
 // times sharper.
 //
 // Who calls what: the engine calls prior_covariance() with the filter's error covariance at the frame's time,
@@ -95,6 +95,12 @@ class FloorFeaturesPoseModel final : public MeasurementModel {
   State state() const { return state_; }
   const Fit& last_fit() const { return fit_; }
 
+  /// A node pixel and where its ray meets the floor with the INS pose (world x, y, m).
+  struct FloorNode {
+    Vec2 px = Vec2::Zero();
+    Vec2 floor = Vec2::Zero();
+  };
+
  private:
   struct Feature {  // one observed feature with its label
     enum class Kind { kNode, kCrossing, kCentre } kind = Kind::kNode;
@@ -127,7 +133,8 @@ class FloorFeaturesPoseModel final : public MeasurementModel {
   int misfit_run_ = 0;      // tracking: misfits in a row
   bool formed_ = false;     // the last linearize() formed rows (for on_corrected)
   Fit fit_;
-  std::vector<Feature> features_;  // reused per frame
+  std::vector<Feature> features_;       // reused per frame
+  std::vector<FloorNode> floor_nodes_;  // reused per frame
   mutable std::vector<Vec2> predicted_;                              // fit_pose's work space
   mutable std::vector<Eigen::Matrix<double, 2, 6>> jacobians_;
   struct Counters {
