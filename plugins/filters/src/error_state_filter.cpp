@@ -20,6 +20,27 @@ void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResu
   }
 }
 
+bool has_diagonal_bias_rows(const ErrorMatrix& Phi) {
+  // Rows 9-17 (eps_b, eps_r, nabla) of a transition from eqs 22-25 are diagonal: the biases evolve on their own.
+  // Checked on every transition (162 comparisons, a few percent of the dense product it saves) so that a
+  // propagator with another error model still gets the exact dense update.
+  constexpr int kB = err::kGyroBias;
+  constexpr int kNb = kErrorDim - kB;
+  if (!Phi.bottomLeftCorner<kNb, kB>().isZero(0.0)) return false;
+  for (int j = 0; j < kNb; ++j)
+    for (int i = 0; i < kNb; ++i)
+      if (i != j && Phi(kB + i, kB + j) != 0.0) return false;
+  return true;
+}
+
+// Eq 42 for any Phi (a propagator whose bias rows are not diagonal): the plain dense products.
+void predict_general(const ErrorMatrix& Phi, const ErrorMatrix& Qd, ErrorMatrix& P,
+                     Eigen::Matrix<double, kErrorDim, kCloneDim>* P_xc) {
+  const ErrorMatrix P_new = Phi * P * Phi.transpose() + Qd;
+  P = 0.5 * (P_new + P_new.transpose());
+  if (P_xc != nullptr) *P_xc = (Phi * *P_xc).eval();
+}
+
 }  // namespace
 
 Status ErrorStateFilter::configure(const FilterConfig& config) {
@@ -80,10 +101,43 @@ Status ErrorStateFilter::initialize(const ErrorMatrix& P0) {
 
 void ErrorStateFilter::predict(const ErrorTransition& tr) {
   // eq 42 (with math.md §4: Qd = Gamma (q/T) Gamma^T or Van Loan, supplied by the propagator).
-  ErrorMatrix P = tr.Phi * P_ * tr.Phi.transpose() + tr.Qd;
-  P_ = 0.5 * (P + P.transpose());
-  // The clone is a copy of past states: it does not move, only its correlation with the present does.
-  if (clone_valid_) P_xc_ = tr.Phi * P_xc_;
+  // The clone is a copy of past states: it does not move, only its correlation with the present does (P_xc).
+  if (!has_diagonal_bias_rows(tr.Phi)) {
+    predict_general(tr.Phi, tr.Qd, P_, clone_valid_ ? &P_xc_ : nullptr);
+    return;
+  }
+  // Phi = [[A, B], [0, D]] on [nav (phi dv dP) | biases], D diagonal; with P = [[P11, P12], [P12^T, P22]]:
+  //   Phi P Phi^T = [[M1 A^T + M2 B^T, M2 D], [., D P22 D]],  M1 = A P11 + B P12^T,  M2 = A P12 + B P22,
+  // three 9x9x9 products instead of two 18x18x18. Only the upper triangle is formed; the lower is its transpose,
+  // so P stays exactly symmetric.
+  constexpr int kN = err::kGyroBias;  // 9 navigation states
+  constexpr int kB = kErrorDim - kN;  // 9 bias states
+  using NavMatrix = Eigen::Matrix<double, kN, kN>;
+  const auto A = tr.Phi.topLeftCorner<kN, kN>();
+  const auto B = tr.Phi.topRightCorner<kN, kB>();
+  const Eigen::Matrix<double, kB, 1> d = tr.Phi.bottomRightCorner<kB, kB>().diagonal();
+  const NavMatrix P11 = P_.topLeftCorner<kN, kN>();
+  const NavMatrix P12 = P_.topRightCorner<kN, kB>();
+  const NavMatrix P22 = P_.bottomRightCorner<kB, kB>();
+  // lazyProduct: at 9x9x9 Eigen's default picks its blocked GEMM path, whose packing costs more than the product.
+  const NavMatrix M1 = A.lazyProduct(P11) + B.lazyProduct(P12.transpose());
+  const NavMatrix M2 = A.lazyProduct(P12) + B.lazyProduct(P22);
+  const NavMatrix T11 = M1.lazyProduct(A.transpose()) + M2.lazyProduct(B.transpose());
+  const NavMatrix T12 = M2 * d.asDiagonal();
+  const NavMatrix T22 = d.asDiagonal() * P22 * d.asDiagonal();
+  const auto Q = tr.Qd;
+  P_.topLeftCorner<kN, kN>() = 0.5 * (T11 + T11.transpose()) + 0.5 * (Q.topLeftCorner<kN, kN>() +
+                                                                     Q.topLeftCorner<kN, kN>().transpose());
+  P_.topRightCorner<kN, kB>() = T12 + 0.5 * (Q.topRightCorner<kN, kB>() + Q.bottomLeftCorner<kB, kN>().transpose());
+  P_.bottomRightCorner<kB, kB>() = 0.5 * (T22 + T22.transpose()) + 0.5 * (Q.bottomRightCorner<kB, kB>() +
+                                                                         Q.bottomRightCorner<kB, kB>().transpose());
+  P_.bottomLeftCorner<kB, kN>() = P_.topRightCorner<kN, kB>().transpose();
+  if (clone_valid_) {
+    const Eigen::Matrix<double, kN, kCloneDim> X1 = P_xc_.topRows<kN>();
+    const Eigen::Matrix<double, kB, kCloneDim> X2 = P_xc_.bottomRows<kB>();
+    P_xc_.topRows<kN>() = A.lazyProduct(X1) + B.lazyProduct(X2);
+    P_xc_.bottomRows<kB>() = d.asDiagonal() * X2;
+  }
 }
 
 AugMatrix ErrorStateFilter::augmented_covariance() const {

@@ -3,15 +3,49 @@
 #include <cmath>
 
 namespace slvnav::ins {
-namespace {
 
-// Offsets in the 15-state active space [phi dv dP eps_r nabla] that carries process noise.
-constexpr int kActR = 9;
-constexpr int kActN = 12;
-// Full-state offset of each active 3-block.
-constexpr int kActToFull[5] = {err::kAtt, err::kVel, err::kPos, err::kGyroMarkov, err::kAccelMarkov};
+PhiBlocks PhiBlocks::identity() {
+  PhiBlocks X;
+  for (Mat3* b : {&X.ab, &X.ar, &X.va, &X.vp, &X.vb, &X.vr, &X.vn, &X.pa, &X.pv, &X.pb, &X.pr, &X.pn}) b->setZero();
+  X.aa.setIdentity();
+  X.vv.setIdentity();
+  X.pp.setIdentity();
+  X.dg = 1.0;
+  X.da = 1.0;
+  return X;
+}
 
-}  // namespace
+ErrorMatrix PhiBlocks::matrix() const {
+  ErrorMatrix Phi = ErrorMatrix::Zero();
+  const auto put = [&Phi](int row, int col, const Mat3& b) { Phi.block<3, 3>(row, col) = b; };
+  put(err::kAtt, err::kAtt, aa);
+  put(err::kAtt, err::kGyroBias, ab);
+  put(err::kAtt, err::kGyroMarkov, ar);
+  put(err::kVel, err::kAtt, va);
+  put(err::kVel, err::kVel, vv);
+  put(err::kVel, err::kPos, vp);
+  put(err::kVel, err::kGyroBias, vb);
+  put(err::kVel, err::kGyroMarkov, vr);
+  put(err::kVel, err::kAccelMarkov, vn);
+  put(err::kPos, err::kAtt, pa);
+  put(err::kPos, err::kVel, pv);
+  put(err::kPos, err::kPos, pp);
+  put(err::kPos, err::kGyroBias, pb);
+  put(err::kPos, err::kGyroMarkov, pr);
+  put(err::kPos, err::kAccelMarkov, pn);
+  Phi.block<3, 3>(err::kGyroBias, err::kGyroBias).setIdentity();
+  Phi.block<3, 3>(err::kGyroMarkov, err::kGyroMarkov).diagonal().setConstant(dg);
+  Phi.block<3, 3>(err::kAccelMarkov, err::kAccelMarkov).diagonal().setConstant(da);
+  return Phi;
+}
+
+QdBlocks QdBlocks::zero() {
+  QdBlocks Q;
+  for (Mat3* b : {&Q.aa, &Q.av, &Q.ap, &Q.vv, &Q.vp, &Q.pp, &Q.ar, &Q.vr, &Q.pr, &Q.vn, &Q.pn}) b->setZero();
+  Q.rr = 0.0;
+  Q.nn = 0.0;
+  return Q;
+}
 
 void TransitionAccumulator::configure(const ErrorModelParams& params, QdMethod method) {
   params_ = params;
@@ -23,8 +57,8 @@ void TransitionAccumulator::reset(Timestamp t) {
   t_from_ = t;
   t_to_ = t;
   steps_ = 0;
-  Phi_.setIdentity();
-  Qd_.setZero();
+  Phi_ = PhiBlocks::identity();
+  Qd_ = QdBlocks::zero();
 }
 
 namespace {
@@ -99,74 +133,80 @@ PhiBlocks TransitionAccumulator::taylor_phi(const Mat3& C, const Vec3& f_w, doub
 
 void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const PhiBlocks& H) {
   const double q_g = params_.q_g, q_r = params_.q_r, q_a = params_.q_a, q_va = params_.q_va;
+  const Mat3 I = Mat3::Identity();
 
-  // Simpson, with its end term folded in: Qd <- X (Qd + T/6 Qc) X^T + T/6 Qc + 2T/3 H Qc H^T.
-  ActiveMatrix Q = Qd_;
+  // Simpson, with its end term folded in: Qd <- X (Qd + T/6 Qc) X^T + T/6 Qc + 2T/3 H Qc H^T, where Qc is
+  // diag(q_g, q_va, 0, q_r, q_a) on [phi dv dP eps_r nabla] (C_bw q C_bw^T = q I).
   const double w0 = T / 6.0;
-  for (int i = 0; i < 3; ++i) {
-    Q(i, i) += w0 * q_g;
-    Q(3 + i, 3 + i) += w0 * q_va;
-    Q(kActR + i, kActR + i) += w0 * q_r;
-    Q(kActN + i, kActN + i) += w0 * q_a;
-  }
+  QdBlocks Q = Qd_;
+  Q.aa.diagonal().array() += w0 * q_g;
+  Q.vv.diagonal().array() += w0 * q_va;
+  Q.rr += w0 * q_r;
+  Q.nn += w0 * q_a;
 
-  // Rows phi, dv, dP of X on the active columns (the eps_b column meets zero rows of Qd).
-  Eigen::Matrix<double, 9, 15> Xt = Eigen::Matrix<double, 9, 15>::Zero();
-  Xt.block<3, 3>(0, 0) = X.aa;
-  Xt.block<3, 3>(0, kActR) = X.ar;
-  Xt.block<3, 3>(3, 0) = X.va;
-  Xt.block<3, 3>(3, 3) = X.vv;
-  Xt.block<3, 3>(3, 6) = X.vp;
-  Xt.block<3, 3>(3, kActR) = X.vr;
-  Xt.block<3, 3>(3, kActN) = X.vn;
-  Xt.block<3, 3>(6, 0) = X.pa;
-  Xt.block<3, 3>(6, 3) = X.pv;
-  Xt.block<3, 3>(6, 6) = X.pp;
-  Xt.block<3, 3>(6, kActR) = X.pr;
-  Xt.block<3, 3>(6, kActN) = X.pn;
+  // M = X Q for the rows phi, dv, dP (the rows eps_r, nabla of X are scalars). Q's lower blocks are the
+  // transposes of the stored upper ones; its zero blocks (phi, nabla), (eps_r, nabla) drop out.
+  const Mat3 M_aa = X.aa * Q.aa + X.ar * Q.ar.transpose();
+  const Mat3 M_av = X.aa * Q.av + X.ar * Q.vr.transpose();
+  const Mat3 M_ap = X.aa * Q.ap + X.ar * Q.pr.transpose();
+  const Mat3 M_ar = X.aa * Q.ar + Q.rr * X.ar;
+  const auto row = [&Q](const Mat3& Xa, const Mat3& Xv, const Mat3& Xp, const Mat3& Xr, const Mat3& Xn, Mat3& Ma,
+                        Mat3& Mv, Mat3& Mp, Mat3& Mr, Mat3& Mn) {
+    Ma.noalias() = Xa * Q.aa + Xv * Q.av.transpose() + Xp * Q.ap.transpose() + Xr * Q.ar.transpose();
+    Mv.noalias() = Xa * Q.av + Xv * Q.vv + Xp * Q.vp.transpose() + Xr * Q.vr.transpose() + Xn * Q.vn.transpose();
+    Mp.noalias() = Xa * Q.ap + Xv * Q.vp + Xp * Q.pp + Xr * Q.pr.transpose() + Xn * Q.pn.transpose();
+    Mr.noalias() = Xa * Q.ar + Xv * Q.vr + Xp * Q.pr + Q.rr * Xr;
+    Mn.noalias() = Xv * Q.vn + Xp * Q.pn + Q.nn * Xn;
+  };
+  Mat3 M_va, M_vv, M_vp, M_vr, M_vn, M_pa, M_pv, M_pp, M_pr, M_pn;
+  row(X.va, X.vv, X.vp, X.vr, X.vn, M_va, M_vv, M_vp, M_vr, M_vn);
+  row(X.pa, X.pv, X.pp, X.pr, X.pn, M_pa, M_pv, M_pp, M_pr, M_pn);
 
-  const Eigen::Matrix<double, 9, 15> M = Xt * Q;
-  Qd_.topLeftCorner<9, 9>().noalias() = M * Xt.transpose();
-  Qd_.block<9, 3>(0, kActR) = X.dg * M.middleCols<3>(kActR);
-  Qd_.block<9, 3>(0, kActN) = X.da * M.middleCols<3>(kActN);
-  Qd_.block<3, 3>(kActR, kActR) = (X.dg * X.dg) * Q.block<3, 3>(kActR, kActR);
-  Qd_.block<3, 3>(kActR, kActN) = (X.dg * X.da) * Q.block<3, 3>(kActR, kActN);
-  Qd_.block<3, 3>(kActN, kActN) = (X.da * X.da) * Q.block<3, 3>(kActN, kActN);
-  Qd_.bottomLeftCorner<6, 9>() = Qd_.topRightCorner<9, 6>().transpose();
-  Qd_.block<3, 3>(kActN, kActR) = Qd_.block<3, 3>(kActR, kActN).transpose();
+  // Qd = M X^T, upper blocks only (M's (phi, nabla) block is zero).
+  Qd_.aa.noalias() = M_aa * X.aa.transpose() + M_ar * X.ar.transpose();
+  Qd_.av.noalias() = M_aa * X.va.transpose() + M_av * X.vv.transpose() + M_ap * X.vp.transpose() +
+                     M_ar * X.vr.transpose();
+  Qd_.ap.noalias() = M_aa * X.pa.transpose() + M_av * X.pv.transpose() + M_ap * X.pp.transpose() +
+                     M_ar * X.pr.transpose();
+  Qd_.vv.noalias() = M_va * X.va.transpose() + M_vv * X.vv.transpose() + M_vp * X.vp.transpose() +
+                     M_vr * X.vr.transpose() + M_vn * X.vn.transpose();
+  Qd_.vp.noalias() = M_va * X.pa.transpose() + M_vv * X.pv.transpose() + M_vp * X.pp.transpose() +
+                     M_vr * X.pr.transpose() + M_vn * X.pn.transpose();
+  Qd_.pp.noalias() = M_pa * X.pa.transpose() + M_pv * X.pv.transpose() + M_pp * X.pp.transpose() +
+                     M_pr * X.pr.transpose() + M_pn * X.pn.transpose();
+  Qd_.ar = X.dg * M_ar;
+  Qd_.vr = X.dg * M_vr;
+  Qd_.pr = X.dg * M_pr;
+  Qd_.vn = X.da * M_vn;
+  Qd_.pn = X.da * M_pn;
+  Qd_.rr = X.dg * X.dg * Q.rr;
+  Qd_.nn = X.da * X.da * Q.nn;
 
   // + 2T/3 H Qc H^T from the noise columns of H = Phi(T/2): w_g via column phi, w_va via dv, w_r via eps_r, w_a
-  // via nabla. Written out by blocks (18 3x3 products instead of a dense 15x12x15 product).
+  // via nabla.
   const double wh = 2.0 * T / 3.0;
   const Mat3 g_aa = (wh * q_g) * H.aa, g_va = (wh * q_g) * H.va, g_pa = (wh * q_g) * H.pa;
   const Mat3 w_vv = (wh * q_va) * H.vv, w_pv = (wh * q_va) * H.pv;
   const Mat3 r_ar = (wh * q_r) * H.ar, r_vr = (wh * q_r) * H.vr, r_pr = (wh * q_r) * H.pr;
   const Mat3 a_vn = (wh * q_a) * H.vn, a_pn = (wh * q_a) * H.pn;
-  const auto add_sym = [this](int bi, int bj, const Mat3& U) {
-    Qd_.block<3, 3>(bi, bj) += U;
-    if (bi != bj) Qd_.block<3, 3>(bj, bi) += U.transpose();
-  };
-  add_sym(0, 0, g_aa * H.aa.transpose() + r_ar * H.ar.transpose());
-  add_sym(3, 0, g_va * H.aa.transpose() + r_vr * H.ar.transpose());
-  add_sym(6, 0, g_pa * H.aa.transpose() + r_pr * H.ar.transpose());
-  add_sym(3, 3, g_va * H.va.transpose() + w_vv * H.vv.transpose() + r_vr * H.vr.transpose() + a_vn * H.vn.transpose());
-  add_sym(6, 3, g_pa * H.va.transpose() + w_pv * H.vv.transpose() + r_pr * H.vr.transpose() + a_pn * H.vn.transpose());
-  add_sym(6, 6, g_pa * H.pa.transpose() + w_pv * H.pv.transpose() + r_pr * H.pr.transpose() + a_pn * H.pn.transpose());
-  add_sym(kActR, 0, H.dg * r_ar.transpose());
-  add_sym(kActR, 3, H.dg * r_vr.transpose());
-  add_sym(kActR, 6, H.dg * r_pr.transpose());
-  add_sym(kActN, 3, H.da * a_vn.transpose());
-  add_sym(kActN, 6, H.da * a_pn.transpose());
-  for (int i = 0; i < 3; ++i) {
-    Qd_(kActR + i, kActR + i) += wh * q_r * H.dg * H.dg;
-    Qd_(kActN + i, kActN + i) += wh * q_a * H.da * H.da;
-  }
-  for (int i = 0; i < 3; ++i) {
-    Qd_(i, i) += w0 * q_g;
-    Qd_(3 + i, 3 + i) += w0 * q_va;
-    Qd_(kActR + i, kActR + i) += w0 * q_r;
-    Qd_(kActN + i, kActN + i) += w0 * q_a;
-  }
+  Qd_.aa.noalias() += g_aa * H.aa.transpose() + r_ar * H.ar.transpose();
+  Qd_.av.noalias() += g_aa * H.va.transpose() + r_ar * H.vr.transpose();
+  Qd_.ap.noalias() += g_aa * H.pa.transpose() + r_ar * H.pr.transpose();
+  Qd_.vv.noalias() +=
+      g_va * H.va.transpose() + w_vv * H.vv.transpose() + r_vr * H.vr.transpose() + a_vn * H.vn.transpose();
+  Qd_.vp.noalias() +=
+      g_va * H.pa.transpose() + w_vv * H.pv.transpose() + r_vr * H.pr.transpose() + a_vn * H.pn.transpose();
+  Qd_.pp.noalias() +=
+      g_pa * H.pa.transpose() + w_pv * H.pv.transpose() + r_pr * H.pr.transpose() + a_pn * H.pn.transpose();
+  Qd_.ar += H.dg * r_ar;
+  Qd_.vr += H.dg * r_vr;
+  Qd_.pr += H.dg * r_pr;
+  Qd_.vn += H.da * a_vn;
+  Qd_.pn += H.da * a_pn;
+  Qd_.rr += wh * q_r * H.dg * H.dg + w0 * q_r;
+  Qd_.nn += wh * q_a * H.da * H.da + w0 * q_a;
+  Qd_.aa += (w0 * q_g) * I;
+  Qd_.vv += (w0 * q_va) * I;
 }
 
 void TransitionAccumulator::add_magnus_correction(const StepLinearization& lin, double T, PhiBlocks& X) const {
@@ -199,18 +239,31 @@ void TransitionAccumulator::add_step(const StepLinearization& lin, Timestamp t_e
   taylor_phi_pair(lin.C_bw_mid, lin.f_w_mid, T, 0.5 * T, X, method_ == QdMethod::kVanLoan ? &H : nullptr);
   add_magnus_correction(lin, T, X);
 
-  // Phi <- X Phi using X's block rows; the old rows are copied first because the update is in place.
-  const Eigen::Matrix<double, 3, kErrorDim> Ra = Phi_.middleRows<3>(err::kAtt);
-  const Eigen::Matrix<double, 3, kErrorDim> Rv = Phi_.middleRows<3>(err::kVel);
-  const Eigen::Matrix<double, 3, kErrorDim> Rp = Phi_.middleRows<3>(err::kPos);
-  const auto Rb = Phi_.middleRows<3>(err::kGyroBias);
-  const auto Rr = Phi_.middleRows<3>(err::kGyroMarkov);
-  const auto Rn = Phi_.middleRows<3>(err::kAccelMarkov);
-  Phi_.middleRows<3>(err::kAtt).noalias() = X.aa * Ra + X.ab * Rb + X.ar * Rr;
-  Phi_.middleRows<3>(err::kVel).noalias() = X.va * Ra + X.vv * Rv + X.vp * Rp + X.vb * Rb + X.vr * Rr + X.vn * Rn;
-  Phi_.middleRows<3>(err::kPos).noalias() = X.pa * Ra + X.pv * Rv + X.pp * Rp + X.pb * Rb + X.pr * Rr + X.pn * Rn;
-  Phi_.middleRows<3>(err::kGyroMarkov) *= X.dg;
-  Phi_.middleRows<3>(err::kAccelMarkov) *= X.da;
+  // Phi <- X Phi on the blocks of expm(F)'s pattern (file comment of the header): X's row phi meets Phi's rows
+  // phi, eps_b (I), eps_r (dg I); X's rows dv, dP meet every row of Phi.
+  PhiBlocks& P = Phi_;
+  const auto row = [&P](const Mat3& Xa, const Mat3& Xv, const Mat3& Xp, const Mat3& Xb, const Mat3& Xr,
+                        const Mat3& Xn, Mat3& a, Mat3& v, Mat3& p, Mat3& b, Mat3& r, Mat3& n) {
+    // Outputs may alias P's blocks of the same row only; every right-hand side reads P's other rows or is
+    // evaluated into a temporary before the row is overwritten.
+    const Mat3 a_new = Xa * P.aa + Xv * P.va + Xp * P.pa;
+    const Mat3 v_new = Xv * P.vv + Xp * P.pv;
+    const Mat3 p_new = Xv * P.vp + Xp * P.pp;
+    const Mat3 b_new = Xa * P.ab + Xv * P.vb + Xp * P.pb + Xb;
+    const Mat3 r_new = Xa * P.ar + Xv * P.vr + Xp * P.pr + P.dg * Xr;
+    const Mat3 n_new = Xv * P.vn + Xp * P.pn + P.da * Xn;
+    a = a_new, v = v_new, p = p_new, b = b_new, r = r_new, n = n_new;
+  };
+  // Rows dv and dP first: they read Phi's row phi, which the last step overwrites.
+  Mat3 va, vv, vp, vb, vr, vn;
+  row(X.va, X.vv, X.vp, X.vb, X.vr, X.vn, va, vv, vp, vb, vr, vn);
+  row(X.pa, X.pv, X.pp, X.pb, X.pr, X.pn, P.pa, P.pv, P.pp, P.pb, P.pr, P.pn);
+  P.va = va, P.vv = vv, P.vp = vp, P.vb = vb, P.vr = vr, P.vn = vn;
+  P.ab = X.aa * P.ab + X.ab;
+  P.ar = X.aa * P.ar + P.dg * X.ar;
+  P.aa = X.aa * P.aa;
+  P.dg *= X.dg;
+  P.da *= X.da;
 
   if (method_ == QdMethod::kVanLoan) propagate_qd(X, T, H);
   C_last_ = lin.C_bw_end;
@@ -223,15 +276,32 @@ ErrorTransition TransitionAccumulator::peek() const {
   ErrorTransition out;
   out.t_from = t_from_;
   out.t_to = t_to_;
-  out.Phi = Phi_;
+  out.Phi = Phi_.matrix();
   out.Qd.setZero();
   if (steps_ == 0) return out;
-  // The per-step products leave rounding-level asymmetry; filters get an exactly symmetric Qd.
   if (method_ == QdMethod::kVanLoan) {
-    for (int i = 0; i < 5; ++i)
-      for (int j = 0; j < 5; ++j)
-        out.Qd.block<3, 3>(kActToFull[i], kActToFull[j]) =
-            0.5 * (Qd_.block<3, 3>(3 * i, 3 * j) + Qd_.block<3, 3>(3 * j, 3 * i).transpose());
+    // Each off-diagonal block is stored once, so the full Qd is symmetric by construction; the per-step products
+    // leave rounding-level asymmetry inside the diagonal blocks, and filters get an exactly symmetric Qd.
+    const auto put = [&out](int row, int col, const Mat3& b) {
+      out.Qd.block<3, 3>(row, col) = b;
+      out.Qd.block<3, 3>(col, row) = b.transpose();
+    };
+    const auto put_diagonal = [&out](int at, const Mat3& b) {
+      out.Qd.block<3, 3>(at, at) = 0.5 * (b + b.transpose());
+    };
+    put_diagonal(err::kAtt, Qd_.aa);
+    put_diagonal(err::kVel, Qd_.vv);
+    put_diagonal(err::kPos, Qd_.pp);
+    put(err::kAtt, err::kVel, Qd_.av);
+    put(err::kAtt, err::kPos, Qd_.ap);
+    put(err::kVel, err::kPos, Qd_.vp);
+    put(err::kAtt, err::kGyroMarkov, Qd_.ar);
+    put(err::kVel, err::kGyroMarkov, Qd_.vr);
+    put(err::kPos, err::kGyroMarkov, Qd_.pr);
+    put(err::kVel, err::kAccelMarkov, Qd_.vn);
+    put(err::kPos, err::kAccelMarkov, Qd_.pn);
+    out.Qd.block<3, 3>(err::kGyroMarkov, err::kGyroMarkov).diagonal().setConstant(Qd_.rr);
+    out.Qd.block<3, 3>(err::kAccelMarkov, err::kAccelMarkov).diagonal().setConstant(Qd_.nn);
   } else {
     const double T = to_seconds(t_to_ - t_from_);
     const ErrorMatrix F = system_matrix(params_, C_last_, f_last_);

@@ -75,7 +75,9 @@ class ErrorStateFilter {
   /// P0 must be finite, symmetric and positive definite. Clears clones and adapted noise.
   Status initialize(const ErrorMatrix& P0);
   /// Eq 42: P = Phi P Phi^T + Qd (Qd already contains Gamma Q Gamma^T, math.md §4); clone cross-covariance
-  /// P_xc = Phi P_xc.
+  /// P_xc = Phi P_xc. When rows 9-17 of Phi are diagonal (eqs 22-25: the biases evolve on their own, as in every
+  /// ins_error_model transition) the products run on the 9x9 blocks with a diagonal bias block; any other Phi
+  /// takes the dense products. P is exactly symmetric afterwards, Qd is symmetrised.
   void predict(const ErrorTransition& transition);
   /// Eqs 43-44 with the estimator of FilterConfig and the chi-square gate (ours; none when gate_probability = 1).
   /// dx gets the 18-state correction on acceptance, zero otherwise (the covariance is then unchanged). A

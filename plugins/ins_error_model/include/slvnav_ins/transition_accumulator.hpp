@@ -16,8 +16,15 @@
 // falls as 1/N^4 with the number N of steps. Simpson's Qd_k Phi_k Qc Phi_k^T term is folded into the propagation
 // (Qd_acc + T/6 Qc), so one step costs one extra product with Phi_k(T/2).
 //
-// Sparsity used: eps_b has no process noise, so Qd lives on the 15 states [phi dv dP eps_r nabla]; rows eps_b,
-// eps_r, nabla of Phi_k are (scaled) identities; F_k has ten non-zero 3x3 blocks.
+// Structure used (every product is a fixed-size 3x3 one; no 18x18 or 9x15 product is formed):
+// - Phi_k and the accumulated Phi share the pattern of expm(F): row phi has blocks only in columns phi, eps_b,
+//   eps_r; rows dv and dP in all six; row eps_b is I, rows eps_r and nabla are scalar multiples of I. Both are
+//   kept as PhiBlocks, so Phi_acc <- Phi_k Phi_acc is 33 block products instead of three 3x18 rows times 3x3.
+// - eps_b has no process noise, so Qd lives on the 15 states [phi dv dP eps_r nabla] (QdBlocks). Its (eps_r,
+//   eps_r) and (nabla, nabla) blocks are scalar multiples of I, and its (phi, nabla) and (eps_r, nabla) blocks are
+//   zero: no noise input reaches both ends of such a pair (eq 27), and Phi_k couples nabla into no row but dv, dP.
+// F_k has ten non-zero 3x3 blocks. The dense form of the same scheme (18x18 products from system_matrix() and
+// continuous_noise()) is the tests' oracle: tests/ins/dense_transition_reference.hpp.
 //
 // qd_method = paper: Phi is accumulated the same way; Qd is the paper's Gamma (q/T) Gamma^T over the whole
 // interval with F at its end (eq 30, zero-order hold; math.md §10.5 explains its bias) and no per-step Qd work.
@@ -40,12 +47,27 @@ struct PhiBlocks {
   Mat3 pa, pv, pp, pb, pr, pn;
   double dg = 1.0;  ///< eps_r diagonal
   double da = 1.0;  ///< nabla diagonal
+
+  /// The identity transition (diagonal blocks I, all others zero).
+  static PhiBlocks identity();
+  /// The 18x18 matrix (row eps_b is I).
+  ErrorMatrix matrix() const;
+};
+
+/// The accumulated Qd over [phi dv dP eps_r nabla] by its non-zero 3x3 blocks (upper triangle; the pattern is
+/// explained in the file comment). Units: those of the error states squared (rad^2, m^2/s^2, ...).
+struct QdBlocks {
+  Mat3 aa, av, ap, vv, vp, pp;  ///< among phi, dv, dP (aa, vv, pp symmetric up to rounding)
+  Mat3 ar, vr, pr;              ///< (phi|dv|dP, eps_r)
+  Mat3 vn, pn;                  ///< (dv|dP, nabla); (phi, nabla) is zero
+  double rr = 0.0;              ///< (eps_r, eps_r) = rr I
+  double nn = 0.0;              ///< (nabla, nabla) = nn I; (eps_r, nabla) is zero
+
+  static QdBlocks zero();
 };
 
 class TransitionAccumulator {
  public:
-  using ActiveMatrix = Eigen::Matrix<double, 15, 15>;
-
   void configure(const ErrorModelParams& params, QdMethod method);
   /// Starts an empty accumulation at time t (Phi = I, Qd = 0).
   void reset(Timestamp t);
@@ -73,9 +95,9 @@ class TransitionAccumulator {
   Timestamp t_from_ = 0;
   Timestamp t_to_ = 0;
   int steps_ = 0;
-  ErrorMatrix Phi_ = ErrorMatrix::Identity();
-  ActiveMatrix Qd_ = ActiveMatrix::Zero();  ///< over [phi dv dP eps_r nabla]
-  Mat3 C_last_ = Mat3::Identity();          ///< end-of-interval linearisation point (paper method)
+  PhiBlocks Phi_ = PhiBlocks::identity();
+  QdBlocks Qd_ = QdBlocks::zero();  ///< over [phi dv dP eps_r nabla]
+  Mat3 C_last_ = Mat3::Identity();  ///< end-of-interval linearisation point (paper method)
   Vec3 f_last_ = Vec3::Zero();
 };
 
