@@ -1,6 +1,10 @@
 // Benchmarks of the filter's hot paths: the 18-state time update, the 6-dim measurement update with the robust
 // Sage-Husa estimator, and the same update with stochastic cloning (24-state augmented covariance).
+// BM_TimeUpdate18Structured / BM_TimeUpdate18DenseReference: predict() on a transition with diagonal bias rows
+// (as ins_error_model produces) against the dense oracle (dense_predict_reference.hpp), both with a clone.
 // Report medians: bench_filters --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+#include "dense_predict_reference.hpp"
+
 #include <slvnav_filters/error_state_filter.hpp>
 
 #include <benchmark/benchmark.h>
@@ -53,7 +57,45 @@ void BM_TimeUpdate18(benchmark::State& state) {
     benchmark::DoNotOptimize(f.covariance().data());
   }
 }
-BENCHMARK(BM_TimeUpdate18);
+BENCHMARK(BM_TimeUpdate18);  // dense random Phi: the general path
+
+// A transition of the structured case: rows 9-17 diagonal (Markov decay), the rest as in Setup.
+ErrorTransition structured(const Setup& s) {
+  ErrorTransition tr = s.tr;
+  tr.Phi = ErrorMatrix::Identity() + 1e-4 * (s.tr.Phi - ErrorMatrix::Identity());
+  tr.Phi.bottomRows<9>().setZero();
+  tr.Phi.bottomRightCorner<9, 9>().diagonal().setConstant(0.9999);
+  return tr;
+}
+
+void BM_TimeUpdate18Structured(benchmark::State& state) {
+  const Setup s;
+  ErrorStateFilter f = make(0.0);
+  (void)f.initialize(s.P0);
+  Linearization first;
+  first.clone_after_update = true;
+  ErrorVector dx;
+  f.update(first, dx);  // with a clone, P_xc is carried too
+  const ErrorTransition tr = structured(s);
+  for (auto _ : state) {
+    f.predict(tr);
+    benchmark::DoNotOptimize(f.covariance().data());
+  }
+}
+BENCHMARK(BM_TimeUpdate18Structured);
+
+void BM_TimeUpdate18DenseReference(benchmark::State& state) {
+  const Setup s;
+  const ErrorTransition tr = structured(s);
+  ErrorMatrix P = s.P0;
+  Eigen::Matrix<double, kErrorDim, kCloneDim> P_xc = s.P0.leftCols<kCloneDim>();
+  for (auto _ : state) {
+    test::dense_predict_reference(tr, P, &P_xc);
+    benchmark::DoNotOptimize(P.data());
+    benchmark::DoNotOptimize(P_xc.data());
+  }
+}
+BENCHMARK(BM_TimeUpdate18DenseReference);
 
 void BM_MeasurementUpdate6Robust(benchmark::State& state) {
   const Setup s;

@@ -1,6 +1,10 @@
 // Benchmarks of the ins_error_model hot path: one mechanization step with its share of the transition, the
 // transition taken after five 50 Hz steps, and a dense 18-state covariance time update for comparison.
+// BM_AccumulateStructured / BM_AccumulateDenseReference: the accumulator's per-step Phi and Qd work against its
+// dense oracle (dense_transition_reference.hpp) on the same recorded linearisations; report the ratio of medians.
 // Run: bench_ins --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include "dense_transition_reference.hpp"
+
 #include <slvnav_ins/ins_propagator.hpp>
 
 #include <benchmark/benchmark.h>
@@ -126,6 +130,47 @@ void BM_DenseCovarianceTimeUpdate(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_DenseCovarianceTimeUpdate);
+
+// The linearisations of 1000 consecutive 50 Hz steps, recorded once, so that both accumulations see the same
+// inputs and the mechanization is not timed. One iteration = one step; a take every five steps (10 Hz filter).
+std::vector<slvnav::ins::StepLinearization> recorded_steps() {
+  const auto imu = readings(1001, 0.02);
+  const InsConfig c;
+  const slvnav::ins::MechanizationConfig mech = c.mechanization();
+  NavState x;
+  x.v_w = Vec3(1.0, -0.5, 0.2);
+  std::vector<slvnav::ins::StepLinearization> out(1000);
+  for (std::size_t k = 0; k < out.size(); ++k) slvnav::ins::strapdown_step(mech, imu[k], imu[k + 1], x, out[k]);
+  return out;
+}
+
+void BM_AccumulateStructured(benchmark::State& state) {
+  const auto steps = recorded_steps();
+  slvnav::ins::TransitionAccumulator acc;
+  acc.configure(InsConfig{}.error_model(), QdMethod::kVanLoan);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    acc.add_step(steps[k], 0);
+    if (++k % 5 == 0) benchmark::DoNotOptimize(acc.take());
+    if (k == steps.size()) k = 0;
+  }
+}
+BENCHMARK(BM_AccumulateStructured);
+
+void BM_AccumulateDenseReference(benchmark::State& state) {
+  const auto steps = recorded_steps();
+  slvnav::ins::test::DenseTransitionReference ref(InsConfig{}.error_model());
+  std::size_t k = 0;
+  for (auto _ : state) {
+    ref.add_step(steps[k]);
+    if (++k % 5 == 0) {
+      benchmark::DoNotOptimize(ref.Qd().data());
+      ref.reset();
+    }
+    if (k == steps.size()) k = 0;
+  }
+}
+BENCHMARK(BM_AccumulateDenseReference);
 
 }  // namespace
 
