@@ -1,17 +1,13 @@
-# Structured-light measurement: sensor geometry, floor pattern, forward model and solver in one static library
-# (linked by the tests and benchmarks), plus the plugin module that registers the three node types.
+# Structured-light measurement nodes: the simulator, the solver and the SLV-only chain in one static library
+# (linked by the tests and benchmarks) on top of slvnav_slv_geometry (sensor, forward model, solver), plus the
+# plugin module that registers the three node types.
 add_library(slvnav_cross_light_core STATIC
-  src/sensor.cpp
-  src/forward_model.cpp
-  src/feature_track.cpp
-  src/solver.cpp
   src/slv_chain.cpp
-  src/exposure_clock.cpp
   src/simulator_node.cpp
   src/solver_node.cpp
   src/chain_node.cpp)
 set_target_properties(slvnav_cross_light_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_link_libraries(slvnav_cross_light_core PUBLIC slvnav::sdk)
+target_link_libraries(slvnav_cross_light_core PUBLIC slvnav::sdk slvnav_slv_geometry)
 target_include_directories(slvnav_cross_light_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 slvnav_warnings(slvnav_cross_light_core)
 

@@ -1,5 +1,5 @@
 # Image pipeline of paper Section 5: a renderer of the downward camera's view and the line/cross detector, in one
-# static library (linked by tests and benchmarks) on top of slvnav_cross_light_core, plus the plugin module.
+# static library (linked by tests and benchmarks) on top of slvnav_slv_geometry, plus the plugin module.
 # OpenCV (core, imgproc) is linked into this library only.
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/SlvnavOpenCV.cmake)
 add_library(slvnav_cross_light_image_core STATIC
@@ -8,7 +8,7 @@ add_library(slvnav_cross_light_image_core STATIC
   src/renderer_node.cpp
   src/detector_node.cpp)
 set_target_properties(slvnav_cross_light_image_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_link_libraries(slvnav_cross_light_image_core PUBLIC slvnav::sdk slvnav_cross_light_core
+target_link_libraries(slvnav_cross_light_image_core PUBLIC slvnav::sdk slvnav_slv_geometry
   PRIVATE slvnav_opencv::core slvnav_opencv::imgproc)
 target_include_directories(slvnav_cross_light_image_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 slvnav_warnings(slvnav_cross_light_image_core)

@@ -9,4 +9,4 @@ slvnav_add_test(test_cross_light_manifest
 add_dependencies(test_cross_light_manifest slvnav_cross_light)
 slvnav_add_benchmark(bench_cross_light
   SOURCES bench_cross_light.cpp
-  LIBRARIES slvnav_cross_light_core)
+  LIBRARIES slvnav_slv_geometry)

@@ -1,9 +1,9 @@
 // Benchmarks of the cross-light hot paths: one simulated frame (segment selection over the 1 m grid + noise + the
 // image track, with and without keep_segment) and one solver call (eqs 1-19 with the relative motion). Run with
 // --benchmark_repetitions=10 for medians.
-#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
 #include <slvnav/random.hpp>
-#include <slvnav_cross_light/solver.hpp>
+#include <slvnav_slv_geometry/solver.hpp>
 
 #include <benchmark/benchmark.h>
 

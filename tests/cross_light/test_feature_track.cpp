@@ -3,8 +3,8 @@
 // track_max_angle, either sign), what starts a new one (a larger motion, a parallel line one spacing away, a
 // perpendicular line through the same node, max_missed frames without features), that ids are never 0, the
 // parameters, and the forward model's candidate in the tracker's terms.
-#include <slvnav_cross_light/feature_track.hpp>
-#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_slv_geometry/feature_track.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
 #include <slvnav/random.hpp>
 
 #include "test_support.hpp"

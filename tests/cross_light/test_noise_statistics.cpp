@@ -1,9 +1,9 @@
 // Per-frame error statistics against height (math.md §2.9, "recommended selection + gates"): Monte Carlo with a
 // fixed seed through the forward model, U(-0.5, 0.5) px noise on the four feature pixels, and the solver. The
 // tolerances separate the right noise model from U(-1, 1) (twice the noise) and from Gaussian sigma 0.5 px.
-#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
 #include <slvnav/random.hpp>
-#include <slvnav_cross_light/solver.hpp>
+#include <slvnav_slv_geometry/solver.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,9 @@
 // Forward model followed by the solver recovers the true pose in the segment frame, the body height and the
 // relative motion, noise-free, for hundreds of random poses, both grid families and two sensor set-ups (sensor A
 // with the default mounting; sensor B with a tilted mounting and a lever arm).
-#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
 #include <slvnav/random.hpp>
-#include <slvnav_cross_light/solver.hpp>
+#include <slvnav_slv_geometry/solver.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // math.md §8 test vectors TV-A, TV-B, TV-C through the forward model and the solver, and proof that the printed
 // (wrong) formulas of eq 9 and eq 19 fail on them.
-#include <slvnav_cross_light/forward_model.hpp>
-#include <slvnav_cross_light/solver.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
+#include <slvnav_slv_geometry/solver.hpp>
 
 #include <gtest/gtest.h>
 

@@ -3,7 +3,7 @@
 #pragma once
 
 #include <slvnav/random.hpp>
-#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
 #include <slvnav_cross_light_image/detector.hpp>
 #include <slvnav_cross_light_image/renderer.hpp>
 

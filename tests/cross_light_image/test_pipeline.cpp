@@ -4,6 +4,7 @@
 #include "../cross_light/test_support.hpp"
 #include "image_test_support.hpp"
 
+#include <slvnav_cross_light/nodes.hpp>
 #include <slvnav_cross_light_image/nodes.hpp>
 
 #include <gtest/gtest.h>

@@ -3,9 +3,9 @@
 // defaults.
 #pragma once
 
-#include <slvnav_cross_light/feature_track.hpp>
-#include <slvnav_cross_light/forward_model.hpp>
-#include <slvnav_cross_light/solver.hpp>
+#include <slvnav_slv_geometry/feature_track.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
+#include <slvnav_slv_geometry/solver.hpp>
 
 #include "test_support.hpp"  // tests/cross_light: Params from ParamSpec defaults in SI
 

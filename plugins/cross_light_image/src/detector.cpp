@@ -1,7 +1,7 @@
 // Cross-light feature detection in one image (paper Section 5 with math.md §1, §2.5-2.6; see detector.hpp).
 #include <slvnav_cross_light_image/detector.hpp>
 
-#include <slvnav_cross_light/solver.hpp>
+#include <slvnav_slv_geometry/solver.hpp>
 
 #include <opencv2/imgproc.hpp>
 

@@ -49,7 +49,7 @@ struct PoseSample {
 
 /// Frame-to-frame identity of what a structured-light frame used, from image continuity alone: frames with the
 /// same non-zero track show the same floor segment and node (the tracker's image gates,
-/// slvnav_cross_light/feature_track.hpp); 0 = no identity. Two frames form a relative-motion measurement only when
+/// slvnav_slv_geometry/feature_track.hpp); 0 = no identity. Two frames form a relative-motion measurement only when
 /// their tracks are equal (math.md §2.5 rule 2). A track says nothing about where the segment lies on the floor.
 using TrackId = std::uint32_t;
 

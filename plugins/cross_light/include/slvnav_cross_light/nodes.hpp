@@ -9,10 +9,10 @@
 
 #include <slvnav/plugin.hpp>
 #include <slvnav/random.hpp>
-#include <slvnav_cross_light/exposure_clock.hpp>
-#include <slvnav_cross_light/forward_model.hpp>
 #include <slvnav_cross_light/slv_chain.hpp>
-#include <slvnav_cross_light/solver.hpp>
+#include <slvnav_slv_geometry/exposure_clock.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
+#include <slvnav_slv_geometry/solver.hpp>
 
 #include <array>
 #include <memory>

@@ -18,7 +18,7 @@
 //      largest triangle min(b, 2|h|) in metres (back-projected with the sensor's planes); with keep_segment the
 //      tracked segment and node of the previous frame win while they pass the gates.
 // Identity: the detector has no pattern knowledge (no heading, no grid index): the frame's TrackId comes from the
-// image-continuity tracker shared with cross_light_simulator (slvnav_cross_light/feature_track.hpp), a new track
+// image-continuity tracker shared with cross_light_simulator (slvnav_slv_geometry/feature_track.hpp), a new track
 // whenever the chosen line or node cannot be associated with the previous frame's.
 //
 // Called by the cross_light_detector node once per image and by tests/benchmarks directly. Pixel centres are
@@ -26,8 +26,8 @@
 #pragma once
 
 #include <slvnav/samples.hpp>
-#include <slvnav_cross_light/feature_track.hpp>
-#include <slvnav_cross_light/sensor.hpp>
+#include <slvnav_slv_geometry/feature_track.hpp>
+#include <slvnav_slv_geometry/sensor.hpp>
 
 #include <memory>
 #include <vector>

@@ -9,8 +9,9 @@
 
 #include <slvnav/plugin.hpp>
 #include <slvnav/random.hpp>
-#include <slvnav_cross_light/exposure_clock.hpp>
-#include <slvnav_cross_light/nodes.hpp>
+#include <slvnav_slv_geometry/exposure_clock.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
+#include <slvnav_slv_geometry/sensor.hpp>
 #include <slvnav_cross_light_image/detector.hpp>
 #include <slvnav_cross_light_image/renderer.hpp>
 

@@ -10,7 +10,7 @@
 
 #include <slvnav/random.hpp>
 #include <slvnav/samples.hpp>
-#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
 
 
 namespace slvnav::cross_light_image {

@@ -36,8 +36,8 @@
 // frame is a misfit and forms no rows.
 #pragma once
 
-#include <slvnav_cross_light/forward_model.hpp>
-#include <slvnav_cross_light/sensor.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
+#include <slvnav_slv_geometry/sensor.hpp>
 
 #include <slvnav/plugin.hpp>
 

@@ -16,7 +16,7 @@
 // in the solver's order p0 (cross centre), p1 (laser line 1 on the segment), p2 (laser line 2), node.
 #pragma once
 
-#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
 
 #include <slvnav/nav_state.hpp>
 #include <slvnav/samples.hpp>

@@ -24,7 +24,7 @@
 
 #include <slvnav_slv_models/pixel_measurement.hpp>
 
-#include <slvnav_cross_light/sensor.hpp>
+#include <slvnav_slv_geometry/sensor.hpp>
 
 #include <slvnav/plugin.hpp>
 

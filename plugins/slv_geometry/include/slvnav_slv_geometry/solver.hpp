@@ -6,7 +6,7 @@
 // Eigen only, no allocation. Inputs in pixels, outputs in metres and camera / body axes.
 #pragma once
 
-#include <slvnav_cross_light/sensor.hpp>
+#include <slvnav_slv_geometry/sensor.hpp>
 
 namespace slvnav::cross_light {
 

@@ -1,5 +1,5 @@
 // Image-continuity tracking of the floor segment and node; see feature_track.hpp.
-#include <slvnav_cross_light/feature_track.hpp>
+#include <slvnav_slv_geometry/feature_track.hpp>
 
 #include <algorithm>
 #include <cmath>

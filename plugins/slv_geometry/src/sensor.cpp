@@ -1,5 +1,5 @@
 // Sensor construction and the image gates (math.md §1, §2.6, §3).
-#include <slvnav_cross_light/sensor.hpp>
+#include <slvnav_slv_geometry/sensor.hpp>
 
 #include <slvnav/nav_math.hpp>
 

@@ -1,5 +1,5 @@
 // Forward model of the cross-light sensor over a floor pattern (math.md §2.5-2.6, §3).
-#include <slvnav_cross_light/forward_model.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -6,8 +6,8 @@
 // segment). Works in world ENU metres and camera coordinates; allocates nothing per call.
 #pragma once
 
-#include <slvnav_cross_light/feature_track.hpp>
-#include <slvnav_cross_light/sensor.hpp>
+#include <slvnav_slv_geometry/feature_track.hpp>
+#include <slvnav_slv_geometry/sensor.hpp>
 
 #include <slvnav/params.hpp>
 

@@ -1,5 +1,5 @@
 // ExposureClock: frame scheduling and truth interpolation of the simulated cameras (see exposure_clock.hpp).
-#include <slvnav_cross_light/exposure_clock.hpp>
+#include <slvnav_slv_geometry/exposure_clock.hpp>
 
 #include <slvnav/nav_math.hpp>
 

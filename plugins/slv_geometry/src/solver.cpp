@@ -1,5 +1,5 @@
 // Cross-light solver: eqs 1-19 with the errata and conventions of math.md §1-2.
-#include <slvnav_cross_light/solver.hpp>
+#include <slvnav_slv_geometry/solver.hpp>
 
 #include <cmath>
 
