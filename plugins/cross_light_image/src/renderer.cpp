@@ -102,11 +102,12 @@ void Renderer::render(const CameraPose& pose, NormalStream* noise, GrayImage& im
       bool bounded = true;
       for (const Vec2& c : corners) {
         const Vec3 r_w = pose.C_cw * cross_light::pixel_ray(k, c);
-        if (!(r_w.z() < -1e-9) || -pose.p_w.z() / r_w.z() > kMaxRange) {
+        double t = 0.0;
+        if (!cross_light::floor_cut(pose.p_w, r_w, t) || t > kMaxRange) {
           bounded = false;
           break;
         }
-        const Vec3 X = pose.p_w + (-pose.p_w.z() / r_w.z()) * r_w;
+        const Vec3 X = pose.p_w + t * r_w;
         x_lo = std::min(x_lo, X.x());
         x_hi = std::max(x_hi, X.x());
         y_lo = std::min(y_lo, X.y());

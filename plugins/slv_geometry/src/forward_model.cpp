@@ -87,9 +87,7 @@ ForwardModel::ForwardModel(const SensorConfig& sensor, FloorPattern pattern)
 bool ForwardModel::cross_on_floor(const CameraPose& pose, Cross& cross) const {
   const Vec3 a_w = pose.C_cw * sensor_.axis_c;
   const Vec3 L_w = pose.p_w + pose.C_cw * sensor_.exit_c;
-  if (!(a_w.z() < -1e-12) || !(L_w.z() > 0.0)) return false;  // the laser axis must go down to the floor
-  const double t = -L_w.z() / a_w.z();
-  cross.P0_w = L_w + t * a_w;
+  if (!floor_point(L_w, a_w, cross.P0_w)) return false;  // the laser axis must go down to the floor
   cross.P0_w.z() = 0.0;
   for (int i = 0; i < 2; ++i) {
     const Vec3 n_w = pose.C_cw * sensor_.plane[i].n;
@@ -336,9 +334,9 @@ FrameReason ForwardModel::render(const CameraPose& pose, const FeatureTracker* t
           // keep_segment: on this line, the in-view node nearest the tracked node pixel (the detector's rule).
           // The pixel's ray cut with the floor gives the candidate; its neighbours are compared in pixels, since
           // the projection can make another node the nearer one in the image.
-          const Vec3 ray = pose.C_cw * pixel_ray(sensor_.camera, track->node());
-          if (ray.z() < -1e-12) {
-            const double along_m = pose.p_w(along) - pose.p_w.z() / ray.z() * ray(along);
+          Vec3 tracked_w;
+          if (pixel_floor_point(sensor_.camera, pose.C_cw, pose.p_w, track->node(), tracked_w)) {
+            const double along_m = tracked_w(along);
             const std::int64_t k0 = std::min(std::max(static_cast<std::int64_t>(std::llround(
                                                           std::clamp(along_m / s, -1e12, 1e12))),
                                                       node_first),

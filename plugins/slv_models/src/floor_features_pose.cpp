@@ -81,14 +81,6 @@ void FloorFeaturesPoseModel::prior_covariance(const ErrorMatrix& P) {
   have_prior_ = true;
 }
 
-bool FloorFeaturesPoseModel::ray_to_floor(const Mat3& C_cw, const Vec3& p_c, const Vec2& px, Vec2& out) const {
-  const Vec3 r = C_cw * cross_light::pixel_ray(sensor_.camera, px);
-  if (!(r.z() < -1e-9)) return false;
-  const double t = -p_c.z() / r.z();
-  out = (p_c + t * r).head<2>();
-  return true;
-}
-
 bool FloorFeaturesPoseModel::predict(const Feature& f, const cross_light::CameraPose& cam, Vec2& px) const {
   Vec3 X_w = Vec3::Zero();
   switch (f.kind) {
@@ -107,8 +99,7 @@ bool FloorFeaturesPoseModel::predict(const Feature& f, const cross_light::Camera
     case Feature::Kind::kCentre: {
       const Vec3 a_w = cam.C_cw * sensor_.axis_c;
       const Vec3 L_w = cam.p_w + cam.C_cw * sensor_.axis_point_c;
-      if (!(a_w.z() < -1e-12)) return false;
-      X_w = L_w - (L_w.z() / a_w.z()) * a_w;
+      if (!cross_light::floor_point(L_w, a_w, X_w)) return false;
       break;
     }
   }
@@ -198,8 +189,10 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   std::vector<FloorNode>& floor_nodes = floor_nodes_;  // reused per frame
   floor_nodes.clear();
   for (const Vec2& px : ff->nodes_px) {
-    Vec2 q;
-    if (ray_to_floor(cam.C_cw, cam.p_w, px, q)) floor_nodes.push_back({px, q});
+    Vec3 q;
+    if (cross_light::pixel_floor_point(sensor_.camera, cam.C_cw, cam.p_w, px, q)) {
+      floor_nodes.push_back({px, q.head<2>()});
+    }
   }
   if (static_cast<int>(floor_nodes.size()) < min_nodes_) {
     ++counters_.too_few_nodes;
@@ -271,9 +264,9 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
     for (const FloorFeatures::Crossing& c : ff->crossings) {
       // The crossing's floor point from its camera ray, as for the nodes: the laser plane's triangulation would be
       // off by Z^2 / (f b) per pixel along the laser line (0.3 m at 10 m), enough to pick the wrong grid line.
-      Vec2 floor_point;
-      if (!ray_to_floor(cam.C_cw, cam.p_w, c.px, floor_point)) continue;
-      const Vec2 q = floor_point - best_e;
+      Vec3 floor_point;
+      if (!cross_light::pixel_floor_point(sensor_.camera, cam.C_cw, cam.p_w, c.px, floor_point)) continue;
+      const Vec2 q = floor_point.head<2>() - best_e;
       const double dx = std::abs(wrap_to_cell(q.x(), s)), dy = std::abs(wrap_to_cell(q.y(), s));
       if (std::min(dx, dy) > 0.1 * s || std::max(dx, dy) < 0.25 * s) continue;  // on no line, or near a node
       const int axis = dx < dy ? 0 : 1;

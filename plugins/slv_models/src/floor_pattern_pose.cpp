@@ -115,9 +115,9 @@ const char* FloorPatternPoseModel::state_label() const {
 bool FloorPatternPoseModel::node_on_floor(const NavState& x, double dpsi, const Vec2& node_px, Vec2& out) const {
   const Mat3 C_cw = rot_z(dpsi) * x.C_bw * sensor_.C_cb;
   const Vec3 p_cam = x.p_w + x.C_bw * sensor_.lever_arm_b;
-  const Vec3 ray = C_cw * cross_light::pixel_ray(sensor_.camera, node_px);
-  if (!(ray.z() < -1e-9) || !(p_cam.z() > 0.0)) return false;
-  out = (p_cam + (-p_cam.z() / ray.z()) * ray).head<2>();
+  Vec3 X_w;
+  if (!cross_light::pixel_floor_point(sensor_.camera, C_cw, p_cam, node_px, X_w)) return false;
+  out = X_w.head<2>();
   return out.allFinite();
 }
 

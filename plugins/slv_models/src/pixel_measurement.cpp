@@ -93,11 +93,11 @@ bool PixelMeasurement::line_from_pixels(const NavState& x, const FrameVector& px
   Vec2 floor[3];
   const int pixel_index[3] = {1, 2, 3};  // p1, p2, node
   for (int k = 0; k < 3; ++k) {
-    const Vec3 ray_w = pose.C_cw * cross_light::pixel_ray(sensor_.camera, px.segment<2>(2 * pixel_index[k]));
-    if (!(ray_w.z() < 0.0)) return false;  // the ray must point down to the floor
-    const double range = -pose.p_w.z() / ray_w.z();
-    if (!(range > 0.0)) return false;
-    floor[k] = (pose.p_w + range * ray_w).head<2>();
+    Vec3 X_w;
+    if (!cross_light::pixel_floor_point(sensor_.camera, pose.C_cw, pose.p_w, px.segment<2>(2 * pixel_index[k]), X_w)) {
+      return false;
+    }
+    floor[k] = X_w.head<2>();
   }
   const Vec2 d = floor[0] - floor[1];
   if (!(d.norm() > 0.0)) return false;

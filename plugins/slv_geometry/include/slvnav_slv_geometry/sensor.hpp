@@ -154,6 +154,34 @@ inline Vec3 pixel_ray(const CameraIntrinsics& k, const Vec2& p) {
   return {(p.x() - k.u0) / k.fx, (p.y() - k.v0) / k.fy, 1.0};
 }
 
+/// Least downward slope (-dir_w.z() per unit of the ray parameter) of a ray that floor_cut() takes to the floor: a
+/// flatter one would meet it more than 1e9 heights away. The callers' rays are pixel rays (|r| >= 1) or unit vectors.
+inline constexpr double kMinFloorDescent = 1e-9;
+
+/// The ray/floor cut, world ENU metres: the t > 0 that puts origin_w + t dir_w on the floor z_w = 0. False when the
+/// ray does not go down (dir_w.z() >= -kMinFloorDescent) or its origin is not above the floor. The one place this
+/// is computed: the forward model (laser axis, tracked node), the renderer (image footprint) and the floor models
+/// (node, feature and cross-centre rays) all call it, directly or through floor_point() / pixel_floor_point().
+inline bool floor_cut(const Vec3& origin_w, const Vec3& dir_w, double& t) {
+  if (!(dir_w.z() < -kMinFloorDescent) || !(origin_w.z() > 0.0)) return false;
+  t = -origin_w.z() / dir_w.z();
+  return true;
+}
+
+/// floor_cut()'s point origin_w + t dir_w (world ENU, m; its z is 0 up to rounding).
+inline bool floor_point(const Vec3& origin_w, const Vec3& dir_w, Vec3& X_w) {
+  double t = 0.0;
+  if (!floor_cut(origin_w, dir_w, t)) return false;
+  X_w = origin_w + t * dir_w;
+  return true;
+}
+
+/// Where the ray of pixel p (eq 2) of a camera at p_w (world ENU, m) with attitude C_cw (camera -> world) meets the
+/// floor; false as floor_cut().
+inline bool pixel_floor_point(const CameraIntrinsics& k, const Mat3& C_cw, const Vec3& p_w, const Vec2& p, Vec3& X_w) {
+  return floor_point(p_w, C_cw * pixel_ray(k, p), X_w);
+}
+
 /// Eq 1: the pixel of camera point P (P.z() must be > 0).
 inline Vec2 project(const CameraIntrinsics& k, const Vec3& P) {
   return {k.fx * P.x() / P.z() + k.u0, k.fy * P.y() / P.z() + k.v0};

@@ -112,7 +112,6 @@ class FloorFeaturesPoseModel final : public MeasurementModel {
   };
   bool predict(const Feature& f, const cross_light::CameraPose& cam, Vec2& px) const;
   bool fit_pose(const std::vector<Feature>& features, const NavState& x, Fit& fit) const;
-  bool ray_to_floor(const Mat3& C_cw, const Vec3& p_c, const Vec2& px, Vec2& out) const;
   void declare_lost(Timestamp t, const char* cause);
 
   cross_light::SensorConfig sensor_;
