@@ -165,14 +165,11 @@ Status read_text_file(const std::string& path, std::string& contents) {
   return Status::ok();
 }
 
-Status parse_numeric_table(std::string_view text, const std::string& file, const TableLayout& layout,
-                           Reporter& reporter, NumericTable& table) {
-  table = NumericTable{};
-  table.width = static_cast<int>(layout.values.size());
-  if (text.empty()) return Status::error(file + ": file is empty");
-  if (text.size() >= 3 && text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte-order mark
+namespace {
 
-  // One reservation for the whole file (memchr is several times faster than std::count over a 4 MB log).
+// One reservation for the whole file: as many rows as `text` has lines (memchr is several times faster than
+// std::count over a 4 MB log).
+void reserve_rows(std::string_view text, const TableLayout& layout, NumericTable& table) {
   std::size_t line_estimate = 1;
   for (const char* p = text.data(), *end = text.data() + text.size();
        (p = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)))) != nullptr; ++p) {
@@ -181,122 +178,183 @@ Status parse_numeric_table(std::string_view text, const std::string& file, const
   table.t.reserve(line_estimate);
   table.lines.reserve(line_estimate);
   table.values.reserve(line_estimate * layout.values.size());
+}
 
-  std::array<std::string_view, kMaxFields> fields;
-  const std::string expected = std::string("expected ") + (layout.exact ? "" : "at least ") +
-                               std::to_string(layout.columns) + " columns, found ";
+// Every column index of the layout lies inside the fields a row is split into.
+bool layout_fits_rows(const TableLayout& layout) {
   const int usable = std::min(layout.columns, kMaxFields);
-  bool layout_ok = layout.time.index >= 0 && layout.time.index < usable;
-  for (const Column& c : layout.values) layout_ok = layout_ok && c.index >= 0 && c.index < usable;
-  if (!layout_ok) return Status::error(file + ": internal error: a column index is outside the row layout");
-  std::int64_t line_no = 0;
-  std::int64_t data_rows = 0;
-  std::int64_t rejected = 0;
-  Timestamp last_t = 0;
-  std::int64_t last_line = 0;
-  bool have_last = false;
-  const bool skip = layout.bad_rows == BadRowPolicy::kSkip;
+  bool ok = layout.time.index >= 0 && layout.time.index < usable;
+  for (const Column& c : layout.values) ok = ok && c.index >= 0 && c.index < usable;
+  return ok;
+}
 
-  // A bad row: dropped and reported in skip mode, fatal in error mode. Returns false when fatal.
-  auto bad_row = [&](const char* counter, const std::string& message, Status& fatal) {
-    if (!skip) {
-      fatal = Status::error(message + " (on_bad_row: error; use skip to drop such rows)");
-      return false;
+// The line of `text` that starts at `pos` (without its '\n'); moves `pos` to the next line's start.
+std::string_view next_line(std::string_view text, std::size_t& pos) {
+  const std::size_t nl = text.find('\n', pos);
+  const std::string_view line = nl == std::string_view::npos ? text.substr(pos) : text.substr(pos, nl - pos);
+  pos = nl == std::string_view::npos ? text.size() : nl + 1;
+  return line;
+}
+
+// The data rows of one file, one at a time (parse_numeric_table()'s state and steps): each row is split, its
+// timestamp and values parsed (format errors are fatal), then accepted or, as a bad row, rejected by the policy.
+class RowParser {
+ public:
+  RowParser(const std::string& file, const TableLayout& layout, Reporter& reporter, NumericTable& table)
+      : file_(file),
+        layout_(layout),
+        reporter_(reporter),
+        table_(table),
+        expected_(std::string("expected ") + (layout.exact ? "" : "at least ") + std::to_string(layout.columns) +
+                  " columns, found ") {}
+
+  // One data row: `content` is its line, trimmed, neither blank nor a comment.
+  Status row(std::string_view content, std::int64_t line_no) {
+    ++data_rows_;
+    const int n = split_fields(content, layout_.delimiter, fields_);
+    if (layout_.exact ? n != layout_.columns : n < layout_.columns) {
+      return Status::error(where(file_, line_no) + expected_ + std::to_string(n));
     }
-    ++rejected;
-    reporter.count(counter, 1);
-    reporter.warn(message + "; row skipped");
-    return true;
-  };
+    Timestamp t = 0;
+    if (Status s = parse_time(line_no, t); !s) return s;
+    const std::size_t base = table_.values.size();
+    int nonfinite = -1;
+    if (Status s = parse_values(line_no, base, nonfinite); !s) return s;
+    return keep_or_reject(t, nonfinite, line_no, base);
+  }
 
+  // After the last line (`lines` of them in all): a file without accepted rows is an error.
+  Status finish(std::int64_t lines) const {
+    if (data_rows_ == 0) {
+      return Status::error(file_ + ": no data rows (" + std::to_string(lines) + (lines == 1 ? " line" : " lines") +
+                           " of header, comments or blanks)");
+    }
+    if (table_.t.empty()) {
+      return Status::error(file_ + ": no data rows left: all " + std::to_string(rejected_) +
+                           " rows were rejected (see the warnings)");
+    }
+    return Status::ok();
+  }
+
+ private:
+  // A first data row that does not parse is most often an unmarked header line: say so.
+  const char* header_hint() const {
+    return data_rows_ == 1 ? " (a header line? start it with '#' or set skip_header_lines)" : "";
+  }
+
+  Status parse_time(std::int64_t line_no, Timestamp& t) const {
+    const std::string_view t_text = fields_[static_cast<std::size_t>(layout_.time.index)];
+    switch (parse_timestamp(t_text, layout_.time_exponent, t)) {
+      case ParseResult::kOk: break;
+      case ParseResult::kEmpty:
+        return Status::error(where(file_, line_no) + column_text(layout_.time) + " is empty");
+      case ParseResult::kNotNumber:
+        return Status::error(where(file_, line_no) + column_text(layout_.time) + ": " + quoted(t_text) +
+                             " is not a decimal timestamp (digits with an optional fraction, no exponent)" +
+                             header_hint());
+      case ParseResult::kOutOfRange:
+        return Status::error(where(file_, line_no) + column_text(layout_.time) + ": " + quoted(t_text) +
+                             " is out of the int64 nanosecond range");
+    }
+    return Status::ok();
+  }
+
+  // Appends the row's values to the table from index `base` on; `nonfinite` = the index (in layout.values) of the
+  // first NaN/inf, or -1.
+  Status parse_values(std::int64_t line_no, std::size_t base, int& nonfinite) {
+    table_.values.resize(base + layout_.values.size());
+    for (std::size_t k = 0; k < layout_.values.size(); ++k) {
+      const Column& c = layout_.values[k];
+      const std::string_view v_text = fields_[static_cast<std::size_t>(c.index)];
+      double v = 0.0;
+      const ParseResult r = parse_real(v_text, v);
+      if (r == ParseResult::kEmpty) return Status::error(where(file_, line_no) + column_text(c) + " is empty");
+      if (r != ParseResult::kOk) {
+        return Status::error(where(file_, line_no) + column_text(c) + ": " + quoted(v_text) + " is not a number" +
+                             header_hint());
+      }
+      table_.values[base + k] = v;
+      if (nonfinite < 0 && !std::isfinite(v)) nonfinite = static_cast<int>(k);
+    }
+    return Status::ok();
+  }
+
+  // Keeps the parsed row (its values start at `base`) unless it is a bad row: a NaN/inf value, or a timestamp not
+  // later than the last kept row's.
+  Status keep_or_reject(Timestamp t, int nonfinite, std::int64_t line_no, std::size_t base) {
+    if (nonfinite >= 0) {
+      const Column& c = layout_.values[static_cast<std::size_t>(nonfinite)];
+      table_.values.resize(base);
+      return bad_row("rows_rejected_nonfinite", where(file_, line_no) + column_text(c) + " is not finite (" +
+                                                    quoted(fields_[static_cast<std::size_t>(c.index)]) + ")");
+    }
+    if (have_last_ && t <= last_t_) {
+      const bool repeated = t == last_t_;
+      const std::string message =
+          where(file_, line_no) + "timestamp " + std::to_string(t) + " ns " +
+          (repeated ? "repeats the previous row's (line " + std::to_string(last_line_) + ")"
+                    : "goes backwards (previous row, line " + std::to_string(last_line_) + ", has " +
+                          std::to_string(last_t_) + " ns)");
+      table_.values.resize(base);
+      return bad_row(repeated ? "rows_rejected_repeated" : "rows_rejected_backwards", message);
+    }
+    table_.t.push_back(t);
+    table_.lines.push_back(line_no);
+    last_t_ = t;
+    last_line_ = line_no;
+    have_last_ = true;
+    return Status::ok();
+  }
+
+  // A bad row: dropped and reported in skip mode, fatal in error mode.
+  Status bad_row(const char* counter, const std::string& message) {
+    if (layout_.bad_rows != BadRowPolicy::kSkip) {
+      return Status::error(message + " (on_bad_row: error; use skip to drop such rows)");
+    }
+    ++rejected_;
+    reporter_.count(counter, 1);
+    reporter_.warn(message + "; row skipped");
+    return Status::ok();
+  }
+
+  const std::string& file_;
+  const TableLayout& layout_;
+  Reporter& reporter_;
+  NumericTable& table_;
+  const std::string expected_;
+  std::array<std::string_view, kMaxFields> fields_;
+  std::int64_t data_rows_ = 0;
+  std::int64_t rejected_ = 0;
+  Timestamp last_t_ = 0;
+  std::int64_t last_line_ = 0;
+  bool have_last_ = false;
+};
+
+}  // namespace
+
+Status parse_numeric_table(std::string_view text, const std::string& file, const TableLayout& layout,
+                           Reporter& reporter, NumericTable& table) {
+  table = NumericTable{};
+  table.width = static_cast<int>(layout.values.size());
+  if (text.empty()) return Status::error(file + ": file is empty");
+  if (text.size() >= 3 && text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte-order mark
+  reserve_rows(text, layout, table);
+  if (!layout_fits_rows(layout)) {
+    return Status::error(file + ": internal error: a column index is outside the row layout");
+  }
+  RowParser rows(file, layout, reporter, table);
+  std::int64_t line_no = 0;
   std::size_t pos = 0;
   while (pos < text.size()) {
-    const std::size_t nl = text.find('\n', pos);
-    std::string_view line = nl == std::string_view::npos ? text.substr(pos) : text.substr(pos, nl - pos);
-    pos = nl == std::string_view::npos ? text.size() : nl + 1;
+    std::string_view line = next_line(text, pos);
     ++line_no;
     if (line_no <= layout.skip_header_lines) continue;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     const std::string_view content = trim(line);
     if (content.empty() || content.front() == '#') continue;
-    ++data_rows;
-
-    const int n = split_fields(content, layout.delimiter, fields);
-    if (layout.exact ? n != layout.columns : n < layout.columns) {
-      return Status::error(where(file, line_no) + expected + std::to_string(n));
-    }
-    // A first data row that does not parse is most often an unmarked header line: say so.
-    const char* header_hint =
-        data_rows == 1 ? " (a header line? start it with '#' or set skip_header_lines)" : "";
-
-    Timestamp t = 0;
-    const std::string_view t_text = fields[static_cast<std::size_t>(layout.time.index)];
-    switch (parse_timestamp(t_text, layout.time_exponent, t)) {
-      case ParseResult::kOk: break;
-      case ParseResult::kEmpty:
-        return Status::error(where(file, line_no) + column_text(layout.time) + " is empty");
-      case ParseResult::kNotNumber:
-        return Status::error(where(file, line_no) + column_text(layout.time) + ": " + quoted(t_text) +
-                             " is not a decimal timestamp (digits with an optional fraction, no exponent)" +
-                             header_hint);
-      case ParseResult::kOutOfRange:
-        return Status::error(where(file, line_no) + column_text(layout.time) + ": " + quoted(t_text) +
-                             " is out of the int64 nanosecond range");
-    }
-
-    const std::size_t base = table.values.size();
-    table.values.resize(base + layout.values.size());
-    int nonfinite = -1;
-    for (std::size_t k = 0; k < layout.values.size(); ++k) {
-      const Column& c = layout.values[k];
-      const std::string_view v_text = fields[static_cast<std::size_t>(c.index)];
-      double v = 0.0;
-      const ParseResult r = parse_real(v_text, v);
-      if (r == ParseResult::kEmpty) return Status::error(where(file, line_no) + column_text(c) + " is empty");
-      if (r != ParseResult::kOk) {
-        return Status::error(where(file, line_no) + column_text(c) + ": " + quoted(v_text) + " is not a number" +
-                             header_hint);
-      }
-      table.values[base + k] = v;
-      if (nonfinite < 0 && !std::isfinite(v)) nonfinite = static_cast<int>(k);
-    }
-
-    Status fatal;
-    if (nonfinite >= 0) {
-      const Column& c = layout.values[static_cast<std::size_t>(nonfinite)];
-      const std::string message = where(file, line_no) + column_text(c) + " is not finite (" +
-                                  quoted(fields[static_cast<std::size_t>(c.index)]) + ")";
-      table.values.resize(base);
-      if (!bad_row("rows_rejected_nonfinite", message, fatal)) return fatal;
-      continue;
-    }
-    if (have_last && t <= last_t) {
-      const bool repeated = t == last_t;
-      const std::string message =
-          where(file, line_no) + "timestamp " + std::to_string(t) + " ns " +
-          (repeated ? "repeats the previous row's (line " + std::to_string(last_line) + ")"
-                    : "goes backwards (previous row, line " + std::to_string(last_line) + ", has " +
-                          std::to_string(last_t) + " ns)");
-      table.values.resize(base);
-      if (!bad_row(repeated ? "rows_rejected_repeated" : "rows_rejected_backwards", message, fatal)) return fatal;
-      continue;
-    }
-    table.t.push_back(t);
-    table.lines.push_back(line_no);
-    last_t = t;
-    last_line = line_no;
-    have_last = true;
+    if (Status s = rows.row(content, line_no); !s) return s;
   }
-
-  if (data_rows == 0) {
-    return Status::error(file + ": no data rows (" + std::to_string(line_no) +
-                         (line_no == 1 ? " line" : " lines") + " of header, comments or blanks)");
-  }
-  if (table.t.empty()) {
-    return Status::error(file + ": no data rows left: all " + std::to_string(rejected) +
-                         " rows were rejected (see the warnings)");
-  }
-  return Status::ok();
+  return rows.finish(line_no);
 }
 
 namespace {
