@@ -462,6 +462,149 @@ bool FloorPatternPoseModel::form_rows(const SlvMeasurement& m, const NavState& p
   return true;
 }
 
+void FloorPatternPoseModel::begin_acquiring_if_lost(Timestamp t) {
+  if (started_ && state_ != State::kLost) return;
+  state_ = State::kAcquiring;
+  window_.clear();
+  acquiring_since_ = t;
+  acquiring_warned_ = false;
+  started_ = true;
+}
+
+bool FloorPatternPoseModel::pattern_heading(const SlvMeasurement& m, const NavState& predicted, double heading_var,
+                                            Association& a, double& heading_offset) {
+  if (pattern_.kind == cross_light::FloorPattern::Kind::kGrid) {
+    return choose_direction(m, predicted, heading_var, a.C_ow, heading_offset);
+  }
+  // The heading offset of the nearest-heading segment direction decides where the node ray is cast from.
+  double best = kInf;
+  for (const cross_light::FloorSegment& seg : pattern_.segments) {
+    for (int sign : {1, -1}) {
+      const double off = slv_heading_offset(m.R_oc, segment_to_world(sign * seg.dir.x(), sign * seg.dir.y()), predicted);
+      if (std::abs(off) < best) {
+        best = std::abs(off);
+        heading_offset = off;
+      }
+    }
+  }
+  return true;
+}
+
+bool FloorPatternPoseModel::predict_node(const NavState& predicted, double dpsi, const Vec2& node_px,
+                                         NodePrediction& node) const {
+  if (!node_on_floor(predicted, dpsi, node_px, node.floor)) return false;
+  node_covariance(predicted, dpsi, node_px, node.cov_pixels, node.cov_ins);
+  return node.cov_pixels.allFinite();
+}
+
+bool FloorPatternPoseModel::associate_grid(const SlvMeasurement& m, const NodePrediction& node, Association& a,
+                                           bool& held, const char** reason) {
+  const double s = pattern_.spacing;
+  const Eigen::Vector2d offset = node.floor - s * (node.floor / s).array().round().matrix();
+  Hypotheses h;
+  if (state_ == State::kTracking) {
+    // Two questions: does the prior alone still single out the cell the INS is in (else the association is
+    // lost: after an outage, say), and does this frame single out one (else it is skipped as ambiguous, a
+    // frame that does not fit the committed cell, and counts towards the gate run)?
+    if (!grid_hypotheses(Eigen::Vector2d::Zero(), Eigen::Matrix2d::Zero()).decided) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "the INS horizontal sigma (%.3f m) no longer singles out one cell of the %.3g m grid",
+                    std::sqrt(std::max(P_(err::kPos, err::kPos), P_(err::kPos + 1, err::kPos + 1))), s);
+      declare_lost(LossCause::kPriorUncertain, m.t, buf);
+      *reason = "association_lost";
+      return false;
+    }
+    h = grid_hypotheses(offset, node.cov_pixels + node.cov_ins);
+    if (!h.decided) return misfit(m.t, "ambiguous frame", reason);
+    held = false;
+  } else {
+    WindowFrame f;
+    f.t = m.t;
+    f.offset = offset;
+    f.cov_pixels = node.cov_pixels;
+    f.corrections = corrections_;
+    Eigen::Vector2d mean;
+    Eigen::Matrix2d cov;
+    const bool enough = window_mean(f, node.cov_ins, mean, cov);
+    h = grid_hypotheses(mean, cov);
+    if (enough && h.decided) {
+      commit();
+      held = false;
+    }
+  }
+  // This frame's node: where the node the INS sees lies once the (hypothesised) INS error is taken off.
+  const Eigen::Vector2d node_w = s * ((node.floor - h.e) / s).array().round().matrix();
+  a.node_w = Vec3(node_w.x(), node_w.y(), 0.0);
+  return true;
+}
+
+bool FloorPatternPoseModel::associate_segments(const SlvMeasurement& m, const NavState& predicted, double heading_var,
+                                               const NodePrediction& node, Association& a, bool& held,
+                                               const char** reason) {
+  const Hypotheses h = segment_hypotheses(node.floor, node.cov_pixels + node.cov_ins, m, predicted, heading_var, a);
+  if (h.best < 0) {
+    *reason = "no_association";
+    return false;
+  }
+  if (state_ == State::kTracking) {
+    if (!h.decided) return misfit(m.t, "ambiguous frame", reason);
+    held = false;
+  } else {
+    // A window of consecutive decided frames (each segment is unique: no modulo to average).
+    if (!h.decided) window_.clear();
+    else window_.push_back(WindowFrame{m.t, Eigen::Vector2d::Zero(), Eigen::Matrix2d::Identity(), corrections_});
+    if (static_cast<int>(window_.size()) >= acquire_frames_) {
+      commit();
+      held = false;
+    }
+  }
+  return true;
+}
+
+bool FloorPatternPoseModel::linearize_relative(const Sample& sample, Timestamp t, const NavState& predicted,
+                                               const Association& a, Linearization& out, const char** reason) {
+  // Acquiring: the rows that do not depend on the cell. Pairs of frames of one track against the clone of the
+  // first (relative_pose_clone) also observe the motion, which keeps the horizontal prior from growing while
+  // the cell is open; the epoch is counted as acquiring whatever relative_ forms.
+  ++counters_.acquiring;
+  ++counters_.relative;
+  warn_if_acquiring_long(t);
+  last_relative_ = true;
+  relative_chain_ = true;
+  // The grid's direction is decided even while the cell is not: the pairs then keep the absolute heading.
+  relative_.set_known_direction(pattern_.kind == cross_light::FloorPattern::Kind::kGrid, line_of(a).psi);
+  return relative_.linearize(sample, predicted, out, reason);
+}
+
+bool FloorPatternPoseModel::check_tracking_frame(const SlvMeasurement& m, const NavState& predicted,
+                                                 const Association& a, Linearization& out, const char** reason) {
+  if (!have_prior_) return true;
+  // The association's own validation: the 8 rows' innovation against the prior, before the filter sees them.
+  const double nis = association_cost(m, predicted, a, out);
+  if (!(nis <= gate_threshold_8_)) {
+    ++counters_.gated;
+    out = Linearization{};
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "NIS %.3g on 8 rows", nis);
+    return misfit(m.t, buf, reason);
+  }
+  gate_run_ = 0;
+  nis_window_.push_back(nis);
+  if (static_cast<int>(nis_window_.size()) > loss_window_) nis_window_.pop_front();
+  if (static_cast<int>(nis_window_.size()) < loss_window_) return true;
+  double sum = 0.0;
+  for (double v : nis_window_) sum += v;
+  if (!(sum > window_threshold_)) return true;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "the last %d frames' NIS sum %.4g exceeds its chi-square bound %.4g", loss_window_,
+                sum, window_threshold_);
+  declare_lost(LossCause::kInnovationWindow, m.t, buf);
+  *reason = "association_lost";
+  out = Linearization{};
+  return false;
+}
+
 bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
                                       const char** reason) {
   last_formed_ = false;
@@ -476,130 +619,33 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     *reason = "no_pixels";
     return false;
   }
-  if (!started_ || state_ == State::kLost) {
-    state_ = State::kAcquiring;
-    window_.clear();
-    acquiring_since_ = m->t;
-    acquiring_warned_ = false;
-    started_ = true;
-  }
-  const double height = predicted.p_w.z();
-  const double slv_sigma = slv_heading_sigma(height);
+  begin_acquiring_if_lost(m->t);
+  const double slv_sigma = slv_heading_sigma(predicted.p_w.z());
   const double heading_var =
       slv_sigma * slv_sigma + (have_prior_ ? std::max(P_(err::kAtt + 2, err::kAtt + 2), 0.0) : 0.0);
-  const Vec2& node_px = m->observation.origin_px;
-  const bool grid = pattern_.kind == cross_light::FloorPattern::Kind::kGrid;
-
   Association a;
   double heading_offset = 0.0;
-  if (grid && !choose_direction(*m, predicted, heading_var, a.C_ow, heading_offset)) {
+  if (!pattern_heading(*m, predicted, heading_var, a, heading_offset)) {
     ++counters_.direction_ambiguous;
     *reason = "direction_ambiguous";
     return false;
-  }
-  if (!grid) {
-    // The heading offset of the nearest-heading segment direction decides where the node ray is cast from.
-    double best = kInf;
-    for (const cross_light::FloorSegment& seg : pattern_.segments) {
-      for (int sign : {1, -1}) {
-        const double off = slv_heading_offset(m->R_oc, segment_to_world(sign * seg.dir.x(), sign * seg.dir.y()), predicted);
-        if (std::abs(off) < best) {
-          best = std::abs(off);
-          heading_offset = off;
-        }
-      }
-    }
   }
   // The frame's SLV heading becomes the expansion point only when it differs from the INS heading by more than
   // kRelinearizeHeading and by more than five of its own sigmas (a noisy high frame must not turn a good INS).
   const bool heading_far_off = std::abs(heading_offset) > std::max(kRelinearizeHeading, 5.0 * slv_sigma);
   relinearize_heading_ = heading_far_off ? heading_offset : 0.0;
-  const double dpsi = relinearize_heading_;
-  Vec2 node_pred;
-  if (!node_on_floor(predicted, dpsi, node_px, node_pred)) {
+  NodePrediction node;
+  if (!predict_node(predicted, relinearize_heading_, m->observation.origin_px, node)) {
     *reason = "prediction_failed";
     return false;
   }
-  Eigen::Matrix2d cov_pixels, cov_ins;
-  node_covariance(predicted, dpsi, node_px, cov_pixels, cov_ins);
-  if (!cov_pixels.allFinite()) {
-    *reason = "prediction_failed";
-    return false;
-  }
-
   bool held = true;
-  if (grid) {
-    const double s = pattern_.spacing;
-    const Eigen::Vector2d offset = node_pred - s * (node_pred / s).array().round().matrix();
-    Hypotheses h;
-    if (state_ == State::kTracking) {
-      // Two questions: does the prior alone still single out the cell the INS is in (else the association is
-      // lost: after an outage, say), and does this frame single out one (else it is skipped as ambiguous, a
-      // frame that does not fit the committed cell, and counts towards the gate run)?
-      if (!grid_hypotheses(Eigen::Vector2d::Zero(), Eigen::Matrix2d::Zero()).decided) {
-        char buf[160];
-        std::snprintf(buf, sizeof buf,
-                      "the INS horizontal sigma (%.3f m) no longer singles out one cell of the %.3g m grid",
-                      std::sqrt(std::max(P_(err::kPos, err::kPos), P_(err::kPos + 1, err::kPos + 1))), s);
-        declare_lost(LossCause::kPriorUncertain, m->t, buf);
-        *reason = "association_lost";
-        return false;
-      }
-      h = grid_hypotheses(offset, cov_pixels + cov_ins);
-      if (!h.decided) return misfit(m->t, "ambiguous frame", reason);
-      held = false;
-    } else {
-      WindowFrame f;
-      f.t = m->t;
-      f.offset = offset;
-      f.cov_pixels = cov_pixels;
-      f.corrections = corrections_;
-      Eigen::Vector2d mean;
-      Eigen::Matrix2d cov;
-      const bool enough = window_mean(f, cov_ins, mean, cov);
-      h = grid_hypotheses(mean, cov);
-      if (enough && h.decided) {
-        commit();
-        held = false;
-      }
-    }
-    // This frame's node: where the node the INS sees lies once the (hypothesised) INS error is taken off.
-    const Eigen::Vector2d node = s * ((node_pred - h.e) / s).array().round().matrix();
-    a.node_w = Vec3(node.x(), node.y(), 0.0);
-  } else {
-    const Hypotheses h = segment_hypotheses(node_pred, cov_pixels + cov_ins, *m, predicted, heading_var, a);
-    if (h.best < 0) {
-      *reason = "no_association";
-      return false;
-    }
-    if (state_ == State::kTracking) {
-      if (!h.decided) return misfit(m->t, "ambiguous frame", reason);
-      held = false;
-    } else {
-      // A window of consecutive decided frames (each segment is unique: no modulo to average).
-      if (!h.decided) window_.clear();
-      else window_.push_back(WindowFrame{m->t, Eigen::Vector2d::Zero(), Eigen::Matrix2d::Identity(), corrections_});
-      if (static_cast<int>(window_.size()) >= acquire_frames_) {
-        commit();
-        held = false;
-      }
-    }
-  }
-
+  const bool associated = pattern_.kind == cross_light::FloorPattern::Kind::kGrid
+                              ? associate_grid(*m, node, a, held, reason)
+                              : associate_segments(*m, predicted, heading_var, node, a, held, reason);
+  if (!associated) return false;
   last_association_ = a;
-  if (held && relinearize_heading_ == 0.0) {
-    // Acquiring: the rows that do not depend on the cell. Pairs of frames of one track against the clone of the
-    // first (relative_pose_clone) also observe the motion, which keeps the horizontal prior from growing while
-    // the cell is open; the epoch is counted as acquiring whatever relative_ forms.
-    ++counters_.acquiring;
-    ++counters_.relative;
-    warn_if_acquiring_long(m->t);
-    last_relative_ = true;
-    relative_chain_ = true;
-    // The grid's direction is decided even while the cell is not: the pairs then keep the absolute heading.
-    relative_.set_known_direction(grid, line_of(a).psi);
-    return relative_.linearize(sample, predicted, out, reason);
-  }
+  if (held && relinearize_heading_ == 0.0) return linearize_relative(sample, m->t, predicted, a, out, reason);
   if (held) {  // the INS heading is far off: this frame's own rows about its SLV heading
     ++counters_.acquiring;
     warn_if_acquiring_long(m->t);
@@ -611,33 +657,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
   }
   if (!form_rows(*m, predicted, a, relinearize_heading_, held, out, reason)) return false;
   if (state_ == State::kTracking) {
-    if (have_prior_) {
-      // The association's own validation: the 8 rows' innovation against the prior, before the filter sees them.
-      const double nis = association_cost(*m, predicted, a, out);
-      if (!(nis <= gate_threshold_8_)) {
-        ++counters_.gated;
-        out = Linearization{};
-        char buf[64];
-        std::snprintf(buf, sizeof buf, "NIS %.3g on 8 rows", nis);
-        return misfit(m->t, buf, reason);
-      }
-      gate_run_ = 0;
-      nis_window_.push_back(nis);
-      if (static_cast<int>(nis_window_.size()) > loss_window_) nis_window_.pop_front();
-      if (static_cast<int>(nis_window_.size()) == loss_window_) {
-        double sum = 0.0;
-        for (double v : nis_window_) sum += v;
-        if (sum > window_threshold_) {
-          char buf[160];
-          std::snprintf(buf, sizeof buf, "the last %d frames' NIS sum %.4g exceeds its chi-square bound %.4g",
-                        loss_window_, sum, window_threshold_);
-          declare_lost(LossCause::kInnovationWindow, m->t, buf);
-          *reason = "association_lost";
-          out = Linearization{};
-          return false;
-        }
-      }
-    }
+    if (!check_tracking_frame(*m, predicted, a, out, reason)) return false;
     ++counters_.tracking;
   }
   last_formed_ = true;

@@ -166,6 +166,35 @@ class FloorPatternPoseModel final : public MeasurementModel {
   double association_cost(const SlvMeasurement& m, const NavState& predicted, const Association& a,
                           const Linearization& lin) const;
 
+  // linearize()'s steps, in order.
+  /// The node as the INS sees it (node_on_floor) and that place's covariance (node_covariance).
+  struct NodePrediction {
+    Vec2 floor = Vec2::Zero();
+    Eigen::Matrix2d cov_pixels = Eigen::Matrix2d::Zero();
+    Eigen::Matrix2d cov_ins = Eigen::Matrix2d::Zero();
+  };
+  /// A new acquisition at the first frame of a run and after a loss.
+  void begin_acquiring_if_lost(Timestamp t);
+  /// The frame's SLV heading minus the INS heading for the pattern direction it shows (grid: choose_direction(),
+  /// which also sets a.C_ow; false when the direction is ambiguous), or for the nearest segment direction.
+  bool pattern_heading(const SlvMeasurement& m, const NavState& predicted, double heading_var, Association& a,
+                       double& heading_offset);
+  /// False when the node's ray misses the floor or its covariance is not finite.
+  bool predict_node(const NavState& predicted, double dpsi, const Vec2& node_px, NodePrediction& node) const;
+  /// The grid cell of the frame's node (a.node_w): tracking, from this frame against the committed cell; acquiring,
+  /// from the window, committing when it decides. `held` is cleared when the cell is known. False: not formed.
+  bool associate_grid(const SlvMeasurement& m, const NodePrediction& node, Association& a, bool& held,
+                      const char** reason);
+  /// The same for a segment list (a.node_w and a.C_ow from segment_hypotheses()).
+  bool associate_segments(const SlvMeasurement& m, const NavState& predicted, double heading_var,
+                          const NodePrediction& node, Association& a, bool& held, const char** reason);
+  /// Acquiring with the INS heading: the cell-independent rows of relative_ (relative_pose_clone).
+  bool linearize_relative(const Sample& sample, Timestamp t, const NavState& predicted, const Association& a,
+                          Linearization& out, const char** reason);
+  /// Tracking: the model's own gate on the formed rows and the NIS window that declares a loss.
+  bool check_tracking_frame(const SlvMeasurement& m, const NavState& predicted, const Association& a,
+                            Linearization& out, const char** reason);
+
   cross_light::SensorConfig sensor_;
   cross_light::FloorPattern pattern_;
   PixelMeasurement pixels_;
