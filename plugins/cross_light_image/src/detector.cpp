@@ -393,34 +393,24 @@ void CrossDetector::find_lines(const GrayImage& image) {
   }
 }
 
-DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
-  const auto fail = [&](DetectReason r) {
-    tracker_.miss();
-    return r;
-  };
+bool CrossDetector::image_fits_sensor(const GrayImage& image) const {
   const cross_light::CameraIntrinsics& k = sensor_.camera;
-  if (image.width != k.width || image.height != k.height || image.stride < image.width ||
-      image.pixels.size() < static_cast<std::size_t>(image.stride) * static_cast<std::size_t>(image.height)) {
-    lines_.clear();
-    return fail(DetectReason::kBadImage);
-  }
-  find_lines(image);
-  if (lines_.size() < 2) return fail(lines_.empty() ? DetectReason::kNoLines : DetectReason::kNoCross);
+  return image.width == k.width && image.height == k.height && image.stride >= image.width &&
+         image.pixels.size() >= static_cast<std::size_t>(image.stride) * static_cast<std::size_t>(image.height);
+}
 
-  const double support = settings_.support_px;
-  const double margin = sensor_.gates.margin_px;
-  // A line is "seen at" s when s lies within support_px of its sampled extent, widened near a crossing with another
-  // line: the refinement drops the profiles that touch the crossing line, over about half_width / sin(angle).
-  auto seen_at = [&](const DetectedLine& l, double s, double sin_angle = 1.0) {
-    const double tol = support + settings_.profile_half_width_px / std::max(sin_angle, 0.1);
-    return s >= l.s_min - tol && s <= l.s_max + tol;
-  };
+bool CrossDetector::seen_at(const DetectedLine& l, double s, double sin_angle) const {
+  // Within support_px of the sampled extent, widened near a crossing with another line: the refinement drops the
+  // profiles that touch the crossing line, over about half_width / sin(angle).
+  const double tol = settings_.support_px + settings_.profile_half_width_px / std::max(sin_angle, 0.1);
+  return s >= l.s_min - tol && s <= l.s_max + tol;
+}
 
+bool CrossDetector::find_cross(LaserCross& cross) const {
   // Paper step 1 (math.md §1): the two brightest lines above laser_min_level crossing inside the image.
   const double sin_laser = std::sin(settings_.laser_min_angle);
   int best_a = -1, best_b = -1;
   double best_level = -1.0;
-  Vec2 p0 = Vec2::Zero();
   const int n = static_cast<int>(lines_.size());
   for (int a = 0; a < n; ++a) {
     const DetectedLine& la = lines_[static_cast<std::size_t>(a)];
@@ -431,8 +421,8 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
       Vec2 p;
       double sa, sb;
       const double sin_ab = sin_between(la.dir, lb.dir);
-      if (!intersect(la, lb, p, sa, sb) || !cross_light::inside_image(k, p, margin) || !seen_at(la, sa, sin_ab) ||
-          !seen_at(lb, sb, sin_ab)) {
+      if (!intersect(la, lb, p, sa, sb) || !cross_light::inside_image(sensor_.camera, p, sensor_.gates.margin_px) ||
+          !seen_at(la, sa, sin_ab) || !seen_at(lb, sb, sin_ab)) {
         continue;
       }
       const double level = std::min(la.brightness, lb.brightness);
@@ -440,134 +430,162 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
         best_level = level;
         best_a = a;
         best_b = b;
-        p0 = p;
+        cross.p0 = p;
       }
     }
   }
-  if (best_a < 0) return fail(DetectReason::kNoCross);
+  if (best_a < 0) return false;
   // s1 / s2 by orientation: the assignment that best matches the expected directions (lines are unsigned).
   const Vec2& da = lines_[static_cast<std::size_t>(best_a)].dir;
   const Vec2& db = lines_[static_cast<std::size_t>(best_b)].dir;
   const double keep = std::abs(da.dot(expected_dir_[0])) + std::abs(db.dot(expected_dir_[1]));
   const double swap = std::abs(db.dot(expected_dir_[0])) + std::abs(da.dot(expected_dir_[1]));
-  const int laser1 = keep >= swap ? best_a : best_b;
-  const int laser2 = keep >= swap ? best_b : best_a;
-  const DetectedLine& L1 = lines_[static_cast<std::size_t>(laser1)];
-  const DetectedLine& L2 = lines_[static_cast<std::size_t>(laser2)];
+  cross.laser[0] = keep >= swap ? best_a : best_b;
+  cross.laser[1] = keep >= swap ? best_b : best_a;
+  return true;
+}
 
-  // Steps 5-6: candidates, gates, the largest triangle (math.md §2.5-2.6) or the tracked segment.
+bool CrossDetector::laser_crossings(const DetectedLine& S, const LaserCross& cross, Vec2& p1, Vec2& p2) const {
+  const DetectedLine& L1 = lines_[static_cast<std::size_t>(cross.laser[0])];
+  const DetectedLine& L2 = lines_[static_cast<std::size_t>(cross.laser[1])];
   const double sin_gate = std::sin(std::max(1.0 * kDegToRad, sensor_.gates.min_line_angle));
+  if (sin_between(S.dir, L1.dir) < sin_gate * 0.5 || sin_between(S.dir, L2.dir) < sin_gate * 0.5) return false;
+  double s1, t1, s2, t2;
+  if (!intersect(S, L1, p1, s1, t1) || !intersect(S, L2, p2, s2, t2)) return false;
+  const double sin1 = sin_between(S.dir, L1.dir), sin2 = sin_between(S.dir, L2.dir);
+  if (!seen_at(S, s1, sin1) || !seen_at(S, s2, sin2) || !seen_at(L1, t1, sin1) || !seen_at(L2, t2, sin2)) return false;
+  const double margin = sensor_.gates.margin_px;
+  return cross_light::inside_image(sensor_.camera, p1, margin) && cross_light::inside_image(sensor_.camera, p2, margin);
+}
+
+CrossDetector::NodeChoice CrossDetector::nearest_node(int c, const LaserCross& cross, bool to_tracked,
+                                                      double s_foot) const {
+  // Nodes: crossings of S with the other pattern lines at >= node_min_angle, inside the image and seen on both lines.
+  const DetectedLine& S = lines_[static_cast<std::size_t>(c)];
   const double sin_node = std::sin(settings_.node_min_angle);
-  bool any_candidate = false, have_best = false, best_tracked = false;
-  double best_score = -1.0, best_spacing = 1e18;
-  Detection best;
-  for (int c = 0; c < n; ++c) {
-    if (c == laser1 || c == laser2) continue;
-    const DetectedLine& S = lines_[static_cast<std::size_t>(c)];
-    if (sin_between(S.dir, L1.dir) < sin_gate * 0.5 || sin_between(S.dir, L2.dir) < sin_gate * 0.5) continue;
-    Vec2 p1, p2;
-    double s1, t1, s2, t2;
-    if (!intersect(S, L1, p1, s1, t1) || !intersect(S, L2, p2, s2, t2)) continue;
-    const double sin1 = sin_between(S.dir, L1.dir), sin2 = sin_between(S.dir, L2.dir);
-    if (!seen_at(S, s1, sin1) || !seen_at(S, s2, sin2) || !seen_at(L1, t1, sin1) || !seen_at(L2, t2, sin2)) continue;
-    if (!cross_light::inside_image(k, p1, margin) || !cross_light::inside_image(k, p2, margin)) continue;
-    // Nodes: crossings of S with the other pattern lines, inside the image and seen on both lines.
-    const double s_foot = (p0 - S.centre).dot(S.dir);
-    int node_line = -1;
-    Vec2 node = Vec2::Zero();
-    double node_key = 1e18;
-    double node_s_prev = 0.0;
-    double spacing = 1e18;  // smallest distance between two nodes on S (tracking ambiguity)
-    bool have_any_node = false;
-    bool tracked = false;
-    const bool track_here = tracker_.active() && std::abs(S.dir.dot(tracker_.dir())) > std::cos(settings_.track.max_angle);
-    for (int m = 0; m < n; ++m) {
-      if (m == c || m == laser1 || m == laser2) continue;
-      const DetectedLine& M = lines_[static_cast<std::size_t>(m)];
-      if (sin_between(S.dir, M.dir) < sin_node) continue;
-      Vec2 q;
-      double sq, tq;
-      const double sin_sm = sin_between(S.dir, M.dir);
-      if (!intersect(S, M, q, sq, tq) || !seen_at(S, sq, sin_sm) || !seen_at(M, tq, sin_sm) ||
-          !cross_light::inside_image(k, q, margin)) {
-        continue;
-      }
-      if (have_any_node) spacing = std::min(spacing, std::abs(sq - node_s_prev));
-      node_s_prev = sq;
-      have_any_node = true;
-      const double key = track_here ? (q - tracker_.node()).norm() : std::abs(sq - s_foot);
-      if (key < node_key) {
-        node_key = key;
-        node = q;
-        node_line = m;
-      }
-    }
-    if (node_line < 0) continue;
-    any_candidate = true;
-    if (track_here) {
-      // The same node within the gate, which stays below half the node spacing so that a neighbour cannot be
-      // taken for it; the line must pass near the previous node too (a parallel neighbour is a spacing away).
-      tracked = tracker_.continues(cross_light::TrackCandidate{S.centre, S.dir, node, spacing});
-      if (!tracked) {
-        // Not the tracked node: fall back to the node nearest to the foot of p0.
-        node_key = 1e18;
-        for (int m = 0; m < n; ++m) {
-          if (m == c || m == laser1 || m == laser2) continue;
-          const DetectedLine& M = lines_[static_cast<std::size_t>(m)];
-          if (sin_between(S.dir, M.dir) < sin_node) continue;
-          Vec2 q;
-          double sq, tq;
-          const double sin_sm = sin_between(S.dir, M.dir);
-          if (!intersect(S, M, q, sq, tq) || !seen_at(S, sq, sin_sm) || !seen_at(M, tq, sin_sm) ||
-              !cross_light::inside_image(k, q, margin)) {
-            continue;
-          }
-          if (std::abs(sq - s_foot) < node_key) {
-            node_key = std::abs(sq - s_foot);
-            node = q;
-            node_line = m;
-          }
-        }
-      }
-    }
-    if (cross_light::check_image_gates(sensor_, p0, p1, p2, node) != cross_light::ImageGate::kOk) continue;
-    // The triangle size in metres (math.md §2.6): back-project with the sensor's planes (§1).
-    Vec3 P0, P1, P2;
-    if (!cross_light::back_project_axis(sensor_, p0, P0) ||
-        !cross_light::back_project(sensor_, sensor_.plane[0], p1, P1) ||
-        !cross_light::back_project(sensor_, sensor_.plane[1], p2, P2)) {
+  NodeChoice best;
+  double best_key = 1e18;
+  double s_prev = 0.0;
+  bool have_any = false;
+  const int n = static_cast<int>(lines_.size());
+  for (int m = 0; m < n; ++m) {
+    if (m == c || m == cross.laser[0] || m == cross.laser[1]) continue;
+    const DetectedLine& M = lines_[static_cast<std::size_t>(m)];
+    if (sin_between(S.dir, M.dir) < sin_node) continue;
+    Vec2 q;
+    double sq, tq;
+    const double sin_sm = sin_between(S.dir, M.dir);
+    if (!intersect(S, M, q, sq, tq) || !seen_at(S, sq, sin_sm) || !seen_at(M, tq, sin_sm) ||
+        !cross_light::inside_image(sensor_.camera, q, sensor_.gates.margin_px)) {
       continue;
     }
-    const double b = (P1 - P2).norm();
-    if (!(b > 0.0)) continue;
-    const double h = (P0 - P1).cross(P1 - P2).norm() / b;
-    const double score = std::min(b, 2.0 * h);
-    // keep_segment: a tracked candidate beats every untracked one; otherwise (and among equals) the larger triangle.
-    const int rank = settings_.keep_segment && tracked ? 1 : 0;
-    const int best_rank = settings_.keep_segment && best_tracked ? 1 : 0;
-    const bool wins = !have_best || rank > best_rank || (rank == best_rank && score > best_score);
-    if (!wins) continue;
-    best_score = score;
-    best_spacing = spacing;
-    best_tracked = tracked;
-    have_best = true;
-    best.p0 = p0;
-    best.p1 = p1;
-    best.p2 = p2;
-    best.origin = node;
-    best.segment_line = c;
-    best.node_line = node_line;
-    best.tracked = tracked;
-    best.b_m = b;
-    best.h_m = h;
+    if (have_any) best.spacing = std::min(best.spacing, std::abs(sq - s_prev));
+    s_prev = sq;
+    have_any = true;
+    const double key = to_tracked ? (q - tracker_.node()).norm() : std::abs(sq - s_foot);
+    if (key < best_key) {
+      best_key = key;
+      best.px = q;
+      best.line = m;
+    }
   }
-  if (!have_best) return fail(any_candidate ? DetectReason::kDegenerate : DetectReason::kNoSegment);
+  return best;
+}
 
-  best.laser[0] = laser1;
-  best.laser[1] = laser2;
-  const DetectedLine& S = lines_[static_cast<std::size_t>(best.segment_line)];
-  best.track = tracker_.accept(cross_light::TrackCandidate{S.centre, S.dir, best.origin, best_spacing});
-  out = best;
+bool CrossDetector::triangle_size(const Vec2& p0, const Vec2& p1, const Vec2& p2, double& b, double& h) const {
+  // The triangle size in metres (math.md §2.6): back-project with the sensor's planes (§1).
+  Vec3 P0, P1, P2;
+  if (!cross_light::back_project_axis(sensor_, p0, P0) ||
+      !cross_light::back_project(sensor_, sensor_.plane[0], p1, P1) ||
+      !cross_light::back_project(sensor_, sensor_.plane[1], p2, P2)) {
+    return false;
+  }
+  b = (P1 - P2).norm();
+  if (!(b > 0.0)) return false;
+  h = (P0 - P1).cross(P1 - P2).norm() / b;
+  return true;
+}
+
+CrossDetector::CandidateResult CrossDetector::evaluate_candidate(int c, const LaserCross& cross,
+                                                                 Candidate& out) const {
+  const DetectedLine& S = lines_[static_cast<std::size_t>(c)];
+  Vec2 p1, p2;
+  if (!laser_crossings(S, cross, p1, p2)) return CandidateResult::kNone;
+  const double s_foot = (cross.p0 - S.centre).dot(S.dir);
+  const bool track_here =
+      tracker_.active() && std::abs(S.dir.dot(tracker_.dir())) > std::cos(settings_.track.max_angle);
+  NodeChoice node = nearest_node(c, cross, track_here, s_foot);
+  if (node.line < 0) return CandidateResult::kNone;
+  bool tracked = false;
+  if (track_here) {
+    // The same node within the gate, which stays below half the node spacing so that a neighbour cannot be
+    // taken for it; the line must pass near the previous node too (a parallel neighbour is a spacing away).
+    tracked = tracker_.continues(cross_light::TrackCandidate{S.centre, S.dir, node.px, node.spacing});
+    // Not the tracked node: fall back to the node nearest to the foot of p0 (the spacing is the line's, the same).
+    if (!tracked) node = nearest_node(c, cross, false, s_foot);
+  }
+  if (cross_light::check_image_gates(sensor_, cross.p0, p1, p2, node.px) != cross_light::ImageGate::kOk) {
+    return CandidateResult::kRejected;
+  }
+  double b = 0.0, h = 0.0;
+  if (!triangle_size(cross.p0, p1, p2, b, h)) return CandidateResult::kRejected;
+  out.detection.p0 = cross.p0;
+  out.detection.p1 = p1;
+  out.detection.p2 = p2;
+  out.detection.origin = node.px;
+  out.detection.segment_line = c;
+  out.detection.node_line = node.line;
+  out.detection.tracked = tracked;
+  out.detection.b_m = b;
+  out.detection.h_m = h;
+  out.score = std::min(b, 2.0 * h);
+  out.spacing = node.spacing;
+  return CandidateResult::kValid;
+}
+
+DetectReason CrossDetector::choose_segment(const LaserCross& cross, Candidate& best) const {
+  // Steps 5-6: candidates, gates, the largest triangle (math.md §2.5-2.6) or the tracked segment.
+  bool any_candidate = false, have_best = false;
+  const int n = static_cast<int>(lines_.size());
+  for (int c = 0; c < n; ++c) {
+    if (c == cross.laser[0] || c == cross.laser[1]) continue;
+    Candidate candidate;
+    const CandidateResult result = evaluate_candidate(c, cross, candidate);
+    if (result == CandidateResult::kNone) continue;
+    any_candidate = true;
+    if (result != CandidateResult::kValid) continue;
+    // keep_segment: a tracked candidate beats every untracked one; otherwise (and among equals) the larger triangle.
+    const int rank = settings_.keep_segment && candidate.detection.tracked ? 1 : 0;
+    const int best_rank = settings_.keep_segment && best.detection.tracked ? 1 : 0;
+    if (have_best && !(rank > best_rank || (rank == best_rank && candidate.score > best.score))) continue;
+    best = candidate;
+    have_best = true;
+  }
+  if (have_best) return DetectReason::kOk;
+  return any_candidate ? DetectReason::kDegenerate : DetectReason::kNoSegment;
+}
+
+DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
+  const auto fail = [&](DetectReason r) {
+    tracker_.miss();
+    return r;
+  };
+  if (!image_fits_sensor(image)) {
+    lines_.clear();
+    return fail(DetectReason::kBadImage);
+  }
+  find_lines(image);
+  if (lines_.size() < 2) return fail(lines_.empty() ? DetectReason::kNoLines : DetectReason::kNoCross);
+  LaserCross cross;
+  if (!find_cross(cross)) return fail(DetectReason::kNoCross);
+  Candidate best;
+  if (const DetectReason r = choose_segment(cross, best); r != DetectReason::kOk) return fail(r);
+  best.detection.laser[0] = cross.laser[0];
+  best.detection.laser[1] = cross.laser[1];
+  const DetectedLine& S = lines_[static_cast<std::size_t>(best.detection.segment_line)];
+  best.detection.track =
+      tracker_.accept(cross_light::TrackCandidate{S.centre, S.dir, best.detection.origin, best.spacing});
+  out = best.detection;
   return DetectReason::kOk;
 }
 

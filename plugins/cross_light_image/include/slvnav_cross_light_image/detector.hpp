@@ -117,6 +117,42 @@ class CrossDetector {
   /// The part of the line inside the image, as a parameter range; false if it misses the image.
   static bool image_span(const GrayImage& image, const DetectedLine& line, double& lo, double& hi);
 
+  // detect()'s steps, in order, on the lines find_lines() left in lines_ (pixels throughout).
+  /// The laser cross: P0's pixel and the indices into lines_ of the s1 and s2 laser lines.
+  struct LaserCross {
+    Vec2 p0 = Vec2::Zero();
+    int laser[2] = {-1, -1};
+  };
+  /// A node on a candidate line: the index of the line crossing it there, its pixel, and the smallest distance
+  /// between two nodes on the candidate (1e18 when it has one node): the tracker's ambiguity bound.
+  struct NodeChoice {
+    int line = -1;
+    Vec2 px = Vec2::Zero();
+    double spacing = 1e18;
+  };
+  /// A candidate segment that passed the gates, with its score min(b, 2h) (m).
+  struct Candidate {
+    Detection detection;
+    double score = -1.0;
+    double spacing = 1e18;
+  };
+  enum class CandidateResult { kNone, kRejected, kValid };  ///< no segment with a node / fails a gate / usable
+  bool image_fits_sensor(const GrayImage& image) const;
+  /// Whether line l is seen at parameter s, where another line crosses it at an angle of |sin| sin_angle.
+  bool seen_at(const DetectedLine& l, double s, double sin_angle) const;
+  /// Paper step 1-2: the two brightest lines crossing inside the image, told apart as s1 / s2 by orientation.
+  bool find_cross(LaserCross& cross) const;
+  /// Where S crosses the laser lines (p1 on s1, p2 on s2); false unless both are seen there and inside the image.
+  bool laser_crossings(const DetectedLine& S, const LaserCross& cross, Vec2& p1, Vec2& p2) const;
+  /// The node of line c nearest the tracked node pixel (to_tracked) or, along c, to the foot s_foot of p0.
+  NodeChoice nearest_node(int c, const LaserCross& cross, bool to_tracked, double s_foot) const;
+  /// The back-projected triangle (math.md §2.6): b = |P1 - P2| and the height h of P0 over P1 P2, m.
+  bool triangle_size(const Vec2& p0, const Vec2& p1, const Vec2& p2, double& b, double& h) const;
+  /// Line c as the segment: its crossings, node (the tracked one first), gates and triangle.
+  CandidateResult evaluate_candidate(int c, const LaserCross& cross, Candidate& out) const;
+  /// Steps 5-6: the best candidate (tracked first with keep_segment, then the largest triangle), or why none.
+  DetectReason choose_segment(const LaserCross& cross, Candidate& best) const;
+
   cross_light::SensorConfig sensor_;
   DetectorSettings settings_;
   Vec2 expected_dir_[2];  ///< image direction of the s1 / s2 floor trace for a level camera
