@@ -36,8 +36,8 @@
 // frame is a misfit and forms no rows.
 #pragma once
 
-#include <slvnav_cross_light/forward_model.hpp>
-#include <slvnav_cross_light/sensor.hpp>
+#include <slvnav_slv_geometry/forward_model.hpp>
+#include <slvnav_slv_geometry/sensor.hpp>
 
 #include <slvnav/plugin.hpp>
 
@@ -112,7 +112,6 @@ class FloorFeaturesPoseModel final : public MeasurementModel {
   };
   bool predict(const Feature& f, const cross_light::CameraPose& cam, Vec2& px) const;
   bool fit_pose(const std::vector<Feature>& features, const NavState& x, Fit& fit) const;
-  bool ray_to_floor(const Mat3& C_cw, const Vec3& p_c, const Vec2& px, Vec2& out) const;
   void declare_lost(Timestamp t, const char* cause);
 
   cross_light::SensorConfig sensor_;
