@@ -1,4 +1,6 @@
 // Monte Carlo over seeds: the same comparison with derived seeds, reported as median and spread.
+#include "text_format.hpp"
+
 #include <slvnav/engine/comparison.hpp>
 
 #include <nlohmann/json.hpp>
@@ -143,8 +145,8 @@ OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, 
   j["runs"] = mc.runs.size();
   j["seeds"] = mc.seeds;
   Json methods = Json::object();
-  std::ostringstream csv;
-  csv << "run,seed,method,channel,rmse,mean,max_abs\n";
+  TextBuffer csv;
+  csv.put("run,seed,method,channel,rmse,mean,max_abs\n");
   for (std::size_t m = 0; m < idx.size(); ++m) {
     const std::string& name = plan.methods[static_cast<std::size_t>(idx[m])].name;
     Json mj;
@@ -175,14 +177,13 @@ OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, 
     for (std::size_t k = 0; k < mc.runs.size(); ++k)
       for (int c = 0; c < kNumErrorChannels; ++c) {
         const ChannelStats& s = mc.runs[k][m].stats[static_cast<std::size_t>(c)];
-        char buf[128];
-        std::snprintf(buf, sizeof(buf), "%.9g,%.9g,%.9g", s.rmse, s.mean, s.max_abs);
-        csv << k << ',' << mc.seeds[k] << ',' << name << ',' << kErrorChannelNames[c] << ',' << buf << '\n';
+        csv.integer(k).put(',').integer(mc.seeds[k]).put(',').put(name).put(',').put(kErrorChannelNames[c]).put(',');
+        csv.general9(s.rmse).put(',').general9(s.mean).put(',').general9(s.max_abs).put('\n');
       }
   }
   j["methods"] = methods;
   out.files.push_back({"montecarlo.json", j.dump(2) + "\n"});
-  out.files.push_back({"montecarlo_runs.csv", csv.str()});
+  out.files.push_back({"montecarlo_runs.csv", csv.take()});
   out.files.push_back({"montecarlo.txt", format_monte_carlo_table(plan, mc, chosen)});
   return out;
 }

@@ -6,6 +6,8 @@
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
 
+#include "text_format.hpp"
+
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -18,18 +20,6 @@ using Json = nlohmann::ordered_json;
 
 namespace {
 
-std::string fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
-}
-
-std::string sci(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.9g", v);
-  return buf;
-}
-
 std::vector<int> all_or(const RunPlan& plan, const std::vector<int>& chosen) {
   if (!chosen.empty()) return chosen;
   std::vector<int> all;
@@ -41,71 +31,92 @@ std::vector<int> all_or(const RunPlan& plan, const std::vector<int>& chosen) {
 void write_file(const fs::path& path, const std::string& content) {
   std::ofstream out(path.string(), std::ios::binary | std::ios::trunc);
   if (!out) throw RuntimeError("cannot write '" + path.string() + "'");
-  out << content;
+  out.write(content.data(), static_cast<std::streamsize>(content.size()));
   out.close();
   if (!out) throw RuntimeError("cannot write '" + path.string() + "' (disk full?)");
 }
 
+/// q_bw of an estimate with w >= 0 (one sign for the same rotation in every file).
+Eigen::Quaterniond positive_quaternion(const Mat3& C_bw) {
+  Eigen::Quaterniond q(C_bw);
+  q.normalize();
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  return q;
+}
+
+// The per-sample files. Row sizes (bytes) reserve each file once: about 190 for a trajectory row, 110 for TUM,
+// 90 for errors; updates rows vary with the measurement's dimension.
+
 std::string trajectory_csv(const MethodResult& m, Timestamp t0) {
-  std::ostringstream os;
-  os << "t_ns,t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,up_m,v_east_m_s,v_north_m_s,v_up_m_s,qw,qx,qy,qz\n";
+  TextBuffer b;
+  b.reserve(200 * (m.trajectory.size() + 1));
+  b.put("t_ns,t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,up_m,v_east_m_s,v_north_m_s,v_up_m_s,qw,qx,qy,qz\n");
   for (const auto& p : m.trajectory) {
     const Vec3 e = euler_from_dcm(p.C_bw) * kRadToDeg;
-    Eigen::Quaterniond q(p.C_bw);
-    q.normalize();
-    if (q.w() < 0) q.coeffs() = -q.coeffs();
-    os << p.t << ',' << fixed(to_seconds(p.t - t0), 6);
-    for (int k = 0; k < 3; ++k) os << ',' << fixed(e[k], 6);
-    for (int k = 0; k < 3; ++k) os << ',' << fixed(p.p_w[k], 6);
-    for (int k = 0; k < 3; ++k) os << ',' << fixed(p.v_w[k], 6);
-    os << ',' << fixed(q.w(), 9) << ',' << fixed(q.x(), 9) << ',' << fixed(q.y(), 9) << ',' << fixed(q.z(), 9) << '\n';
+    const Eigen::Quaterniond q = positive_quaternion(p.C_bw);
+    b.integer(p.t).put(',').fixed(to_seconds(p.t - t0), 6);
+    for (int k = 0; k < 3; ++k) b.put(',').fixed(e[k], 6);
+    for (int k = 0; k < 3; ++k) b.put(',').fixed(p.p_w[k], 6);
+    for (int k = 0; k < 3; ++k) b.put(',').fixed(p.v_w[k], 6);
+    b.put(',').fixed(q.w(), 9).put(',').fixed(q.x(), 9).put(',').fixed(q.y(), 9).put(',').fixed(q.z(), 9).put('\n');
   }
-  return os.str();
+  return b.take();
 }
 
 std::string trajectory_tum(const MethodResult& m) {
-  std::ostringstream os;
-  os << "# timestamp tx ty tz qx qy qz qw\n";
+  TextBuffer b;
+  b.reserve(120 * (m.trajectory.size() + 1));
+  b.put("# timestamp tx ty tz qx qy qz qw\n");
   for (const auto& p : m.trajectory) {
-    Eigen::Quaterniond q(p.C_bw);
-    q.normalize();
-    if (q.w() < 0) q.coeffs() = -q.coeffs();
-    char ts[48];
-    std::snprintf(ts, sizeof(ts), "%lld.%09lld", static_cast<long long>(p.t / kNanosPerSecond),
-                  static_cast<long long>(p.t % kNanosPerSecond));
-    os << ts << ' ' << fixed(p.p_w.x(), 6) << ' ' << fixed(p.p_w.y(), 6) << ' ' << fixed(p.p_w.z(), 6) << ' '
-       << fixed(q.x(), 9) << ' ' << fixed(q.y(), 9) << ' ' << fixed(q.z(), 9) << ' ' << fixed(q.w(), 9) << '\n';
+    const Eigen::Quaterniond q = positive_quaternion(p.C_bw);
+    // Seconds with all nine nanosecond digits, from the integer time (no rounding through a double).
+    b.integer(p.t / kNanosPerSecond).put('.').zero_padded(p.t % kNanosPerSecond, 9);
+    for (int k = 0; k < 3; ++k) b.put(' ').fixed(p.p_w[k], 6);
+    b.put(' ').fixed(q.x(), 9).put(' ').fixed(q.y(), 9).put(' ').fixed(q.z(), 9).put(' ').fixed(q.w(), 9).put('\n');
   }
-  return os.str();
+  return b.take();
 }
 
 std::string errors_csv(const Evaluation& ev, Timestamp t0) {
-  std::ostringstream os;
-  os << "t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,height_m,nees_attitude,nees_position\n";
+  TextBuffer b;
+  b.reserve(100 * (ev.series.size() + 1));
+  b.put("t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,height_m,nees_attitude,nees_position\n");
   for (const auto& s : ev.series) {
-    os << fixed(to_seconds(s.t - t0), 6);
-    for (int k = 0; k < kNumErrorChannels; ++k) os << ',' << fixed(s.e[static_cast<std::size_t>(k)], k < 3 ? 6 : 6);
-    os << ',' << (s.nees_att >= 0 ? sci(s.nees_att) : "") << ',' << (s.nees_pos >= 0 ? sci(s.nees_pos) : "") << '\n';
+    b.fixed(to_seconds(s.t - t0), 6);
+    for (int k = 0; k < kNumErrorChannels; ++k) b.put(',').fixed(s.e[static_cast<std::size_t>(k)], 6);
+    b.put(',');
+    if (s.nees_att >= 0) b.general9(s.nees_att);  // empty where the method has no covariance
+    b.put(',');
+    if (s.nees_pos >= 0) b.general9(s.nees_pos);
+    b.put('\n');
   }
-  return os.str();
+  return b.take();
 }
 
 std::string updates_csv(const MethodResult& m, Timestamp t0) {
-  std::ostringstream os;
-  os << "t_s,aiding,formed,accepted,reason,dim,nis";
-  for (int i = 0; i < kMaxMeasDim; ++i) os << ",innovation_" << i;
-  for (int i = 0; i < kMaxMeasDim; ++i) os << ",innovation_sigma_" << i;
-  for (int i = 0; i < kMaxMeasDim; ++i) os << ",noise_sigma_" << i;
-  os << ",model_state\n";
+  TextBuffer b;
+  b.reserve(160 * (m.updates.size() + 1));
+  b.put("t_s,aiding,formed,accepted,reason,dim,nis");
+  for (const char* column : {",innovation_", ",innovation_sigma_", ",noise_sigma_"})
+    for (int i = 0; i < kMaxMeasDim; ++i) b.put(column).integer(i);
+  b.put(",model_state\n");
+  // Columns beyond the measurement's dimension stay empty.
+  auto columns = [&](const UpdateResult& r, const Linearization::Vector& v) {
+    for (int i = 0; i < kMaxMeasDim; ++i) {
+      b.put(',');
+      if (i < r.dim) b.general9(v[i]);
+    }
+  };
   for (const auto& u : m.updates) {
-    os << fixed(to_seconds(u.t - t0), 6) << ',' << u.aiding << ',' << (u.formed ? 1 : 0) << ','
-       << (u.result.accepted ? 1 : 0) << ',' << u.reason << ',' << u.result.dim << ',' << sci(u.result.nis);
-    for (int i = 0; i < kMaxMeasDim; ++i) os << ',' << (i < u.result.dim ? sci(u.result.innovation[i]) : "");
-    for (int i = 0; i < kMaxMeasDim; ++i) os << ',' << (i < u.result.dim ? sci(u.result.innovation_sigma[i]) : "");
-    for (int i = 0; i < kMaxMeasDim; ++i) os << ',' << (i < u.result.dim ? sci(u.result.noise_sigma[i]) : "");
-    os << ',' << u.model_state << '\n';
+    b.fixed(to_seconds(u.t - t0), 6).put(',').integer(u.aiding).put(',').put(u.formed ? '1' : '0').put(',');
+    b.put(u.result.accepted ? '1' : '0').put(',').put(u.reason).put(',').integer(u.result.dim).put(',');
+    b.general9(u.result.nis);
+    columns(u.result, u.result.innovation);
+    columns(u.result, u.result.innovation_sigma);
+    columns(u.result, u.result.noise_sigma);
+    b.put(',').put(u.model_state).put('\n');
   }
-  return os.str();
+  return b.take();
 }
 
 Json report_json(const Report& r) {
@@ -182,6 +193,165 @@ Json rest_init_json(const MethodSpec& spec, const RestInitReport& r, Timestamp t
   return j;
 }
 
+
+Json plugins_json(const PluginRegistry& registry) {
+  Json libs = Json::array();
+  for (const auto& lib : registry.libraries())
+    libs.push_back({{"library", lib->name}, {"version", lib->version}, {"path", lib->path}});
+  return libs;
+}
+
+/// Per scenario node: its type, counters, warnings and how many samples each output port produced.
+Json scenario_json(const RunPlan& plan, const ScenarioData& scenario) {
+  Json nodes = Json::object();
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
+    Json node = report_json(scenario.reports[i]);
+    node["type"] = plan.nodes[i].type->type_name;
+    Json samples = Json::object();
+    for (std::size_t p = 0; p < scenario.outputs[i].size(); ++p)
+      samples[plan.nodes[i].type->output(p).name] = scenario.outputs[i][p].samples.size();
+    node["samples"] = samples;
+    nodes[plan.nodes[i].name] = node;
+  }
+  return nodes;
+}
+
+/// One method's entry of summary.json: what it is made of, its metrics, its aiding epochs and its reports.
+Json method_json(const RunPlan& plan, const MethodSpec& spec, const MethodResult& m, const Evaluation& ev,
+                 Timestamp t0) {
+  Json mj;
+  mj["kind"] = spec.kind == MethodSpec::Kind::kPoseChannel ? "pose_channel" : "inertial";
+  if (spec.propagator) mj["propagator"] = spec.propagator->type_name;
+  if (spec.filter) mj["filter"] = spec.filter->type_name;
+  if (spec.fuses_reference) {
+    // Allowed by the file (graph.cpp refuses it otherwise): say so where the numbers are read.
+    mj["scored_against_aiding_source"] = true;
+    mj["scored_against_aiding_source_note"] =
+        "score_against_aiding_source: true: this method fuses the samples it is scored against (" +
+        spec.fused_reference_lineage + "); its errors measure how well it removes the noise added to those "
+        "samples, not its accuracy against an independent reference, and the reference's own error is invisible";
+  }
+  if (!spec.aiding.empty()) {
+    Json aiding = Json::array();
+    for (std::size_t a = 0; a < spec.aiding.size(); ++a) {
+      Json aj = {{"channel", plan.channel_name(spec.aiding[a].channel)}, {"model", spec.aiding[a].model->type_name},
+                 {"latency_s", spec.aiding[a].latency_s}};
+      if (a < m.nominal_noise_sigma.size()) aj["nominal_noise_sigma"] = m.nominal_noise_sigma[a];
+      aiding.push_back(aj);
+    }
+    mj["aiding"] = aiding;
+  }
+  Json metrics = Json::object();
+  for (int c = 0; c < kNumErrorChannels; ++c) {
+    const ChannelStats& s = ev.stats[static_cast<std::size_t>(c)];
+    metrics[kErrorChannelNames[c]] = {{"unit", kErrorChannelUnits[c]}, {"rmse", s.rmse}, {"mean", s.mean}, {"max_abs", s.max_abs}};
+  }
+  mj["metrics"] = metrics;
+  mj["samples_scored"] = ev.series.size();
+  mj["samples_outside_reference"] = ev.unscored;
+  if (ev.mean_nees_att >= 0) mj["mean_nees_attitude"] = ev.mean_nees_att;
+  if (ev.mean_nees_pos >= 0) mj["mean_nees_position"] = ev.mean_nees_pos;
+  std::size_t accepted = 0, formed = 0;
+  double nis_sum = 0.0;
+  for (const auto& u : m.updates) {
+    formed += u.formed ? 1 : 0;
+    if (u.result.accepted) {
+      ++accepted;
+      nis_sum += u.result.nis;
+    }
+  }
+  mj["aiding_epochs"] = m.updates.size();
+  mj["updates_formed"] = formed;
+  mj["updates_accepted"] = accepted;
+  if (accepted > 0) mj["mean_nis_accepted"] = nis_sum / static_cast<double>(accepted);
+  const Json rep = report_json(m.report);
+  mj["counters"] = rep["counters"];
+  mj["warnings_total"] = rep["warnings_total"];
+  mj["warnings_first"] = rep["warnings_first"];
+  if (m.rest_init) mj["initial_state_rest"] = rest_init_json(spec, *m.rest_init, t0);
+  return mj;
+}
+
+/// summary.json: the run's provenance (version, file, hash, seed, plugin libraries), the scenario and every method.
+Json summary_json(const RunPlan& plan, const PluginRegistry& registry, const ComparisonResult& r,
+                  const std::vector<int>& idx) {
+  Json summary;
+  summary["slvnav_version"] = SLVNAV_VERSION;
+  summary["config_file"] = plan.file;
+  summary["config_hash"] = plan.config_hash;
+  summary["seed"] = plan.seed;
+  summary["duration_s"] = plan.duration_s;
+  summary["reference"] = plan.channel_name(plan.reference);
+  summary["plugins"] = plugins_json(registry);
+  summary["scenario"] = scenario_json(plan, r.scenario);
+  Json methods = Json::object();
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const MethodSpec& spec = plan.methods[static_cast<std::size_t>(idx[k])];
+    methods[spec.name] = method_json(plan, spec, r.methods[k], r.evaluations[k], r.scenario.t0);
+  }
+  summary["methods"] = methods;
+  return summary;
+}
+
+/// <method>/: trajectory.csv, trajectory.tum, errors.csv, and updates.csv when it had aiding epochs.
+void write_method_files(const fs::path& dir, const MethodResult& m, const Evaluation& ev, Timestamp t0) {
+  boost::system::error_code ec;
+  fs::create_directory(dir, ec);
+  if (ec) throw RuntimeError("cannot create '" + dir.string() + "': " + ec.message());
+  write_file(dir / "trajectory.csv", trajectory_csv(m, t0));
+  write_file(dir / "trajectory.tum", trajectory_tum(m));
+  write_file(dir / "errors.csv", errors_csv(ev, t0));
+  if (!m.updates.empty()) write_file(dir / "updates.csv", updates_csv(m, t0));
+}
+
+/// The output folder written atomically: files go into a hidden temporary sibling, which commit() swaps into
+/// place (the previous result survives until the new one is complete); destroyed uncommitted, it is removed.
+class StagedFolder {
+ public:
+  explicit StagedFolder(const std::string& dir) : final_(fs::absolute(fs::path(dir)).lexically_normal()) {
+    const fs::path parent = final_.parent_path();
+    boost::system::error_code ec;
+    fs::create_directories(parent, ec);
+    if (ec) throw RuntimeError("cannot create the output folder's parent '" + parent.string() + "': " + ec.message());
+    if (fs::exists(final_) && !fs::is_directory(final_))
+      throw RuntimeError("output path '" + final_.string() + "' exists and is not a folder");
+    const std::string stem = final_.filename().string();
+    tmp_ = parent / ("." + stem + ".tmp-" + std::to_string(::getpid()));
+    old_ = parent / ("." + stem + ".old-" + std::to_string(::getpid()));
+    fs::remove_all(tmp_, ec);
+    fs::create_directory(tmp_, ec);
+    if (ec) throw RuntimeError("cannot write the output folder '" + final_.string() + "': " + ec.message());
+  }
+  StagedFolder(const StagedFolder&) = delete;
+  StagedFolder& operator=(const StagedFolder&) = delete;
+  ~StagedFolder() {
+    boost::system::error_code ec;
+    if (!committed_) fs::remove_all(tmp_, ec);
+  }
+
+  const fs::path& path() const { return tmp_; }
+
+  void commit() {
+    boost::system::error_code ec;
+    const bool had_old = fs::exists(final_);
+    if (had_old) {
+      fs::remove_all(old_, ec);
+      fs::rename(final_, old_, ec);
+      if (ec) throw RuntimeError("cannot replace the output folder '" + final_.string() + "': " + ec.message());
+    }
+    fs::rename(tmp_, final_, ec);
+    if (ec) {
+      if (had_old) fs::rename(old_, final_, ec);
+      throw RuntimeError("cannot move the output into '" + final_.string() + "': " + ec.message());
+    }
+    committed_ = true;
+    if (had_old) fs::remove_all(old_, ec);
+  }
+
+ private:
+  fs::path final_, tmp_, old_;
+  bool committed_ = false;
+};
 }  // namespace
 
 std::string format_table(const RunPlan& plan, const ComparisonResult& r, const std::vector<int>& chosen,
@@ -231,130 +401,17 @@ std::string format_table(const RunPlan& plan, const ComparisonResult& r, const s
 void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
                    const ComparisonResult& r, const std::vector<int>& chosen, const OutputExtras& extras) {
   const std::vector<int> idx = all_or(plan, chosen);
-  const fs::path final_dir = fs::absolute(fs::path(dir)).lexically_normal();
-  const fs::path parent = final_dir.parent_path();
-  boost::system::error_code ec;
-  fs::create_directories(parent, ec);
-  if (ec) throw RuntimeError("cannot create the output folder's parent '" + parent.string() + "': " + ec.message());
-  if (fs::exists(final_dir) && !fs::is_directory(final_dir))
-    throw RuntimeError("output path '" + final_dir.string() + "' exists and is not a folder");
-  const std::string stem = final_dir.filename().string();
-  const fs::path tmp = parent / ("." + stem + ".tmp-" + std::to_string(::getpid()));
-  const fs::path old = parent / ("." + stem + ".old-" + std::to_string(::getpid()));
-  fs::remove_all(tmp, ec);
-  fs::create_directory(tmp, ec);
-  if (ec) throw RuntimeError("cannot write the output folder '" + final_dir.string() + "': " + ec.message());
-  try {
-    Json summary;
-    summary["slvnav_version"] = SLVNAV_VERSION;
-    summary["config_file"] = plan.file;
-    summary["config_hash"] = plan.config_hash;
-    summary["seed"] = plan.seed;
-    summary["duration_s"] = plan.duration_s;
-    summary["reference"] = plan.channel_name(plan.reference);
-    Json libs = Json::array();
-    for (const auto& lib : registry.libraries())
-      libs.push_back({{"library", lib->name}, {"version", lib->version}, {"path", lib->path}});
-    summary["plugins"] = libs;
-    Json scenario = Json::object();
-    for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
-      Json node = report_json(r.scenario.reports[i]);
-      node["type"] = plan.nodes[i].type->type_name;
-      Json samples = Json::object();
-      for (std::size_t p = 0; p < r.scenario.outputs[i].size(); ++p)
-        samples[plan.nodes[i].type->output(p).name] = r.scenario.outputs[i][p].samples.size();
-      node["samples"] = samples;
-      scenario[plan.nodes[i].name] = node;
-    }
-    summary["scenario"] = scenario;
-    Json methods = Json::object();
-    for (std::size_t k = 0; k < idx.size(); ++k) {
-      const MethodSpec& spec = plan.methods[static_cast<std::size_t>(idx[k])];
-      const MethodResult& m = r.methods[k];
-      const Evaluation& ev = r.evaluations[k];
-      Json mj;
-      mj["kind"] = spec.kind == MethodSpec::Kind::kPoseChannel ? "pose_channel" : "inertial";
-      if (spec.propagator) mj["propagator"] = spec.propagator->type_name;
-      if (spec.filter) mj["filter"] = spec.filter->type_name;
-      if (spec.fuses_reference) {
-        // Allowed by the file (graph.cpp refuses it otherwise): say so where the numbers are read.
-        mj["scored_against_aiding_source"] = true;
-        mj["scored_against_aiding_source_note"] =
-            "score_against_aiding_source: true: this method fuses the samples it is scored against (" +
-            spec.fused_reference_lineage + "); its errors measure how well it removes the noise added to those "
-            "samples, not its accuracy against an independent reference, and the reference's own error is invisible";
-      }
-      if (!spec.aiding.empty()) {
-        Json aiding = Json::array();
-        for (std::size_t a = 0; a < spec.aiding.size(); ++a) {
-          Json aj = {{"channel", plan.channel_name(spec.aiding[a].channel)}, {"model", spec.aiding[a].model->type_name},
-                     {"latency_s", spec.aiding[a].latency_s}};
-          if (a < m.nominal_noise_sigma.size()) aj["nominal_noise_sigma"] = m.nominal_noise_sigma[a];
-          aiding.push_back(aj);
-        }
-        mj["aiding"] = aiding;
-      }
-      Json metrics = Json::object();
-      for (int c = 0; c < kNumErrorChannels; ++c) {
-        const ChannelStats& s = ev.stats[static_cast<std::size_t>(c)];
-        metrics[kErrorChannelNames[c]] = {{"unit", kErrorChannelUnits[c]}, {"rmse", s.rmse}, {"mean", s.mean}, {"max_abs", s.max_abs}};
-      }
-      mj["metrics"] = metrics;
-      mj["samples_scored"] = ev.series.size();
-      mj["samples_outside_reference"] = ev.unscored;
-      if (ev.mean_nees_att >= 0) mj["mean_nees_attitude"] = ev.mean_nees_att;
-      if (ev.mean_nees_pos >= 0) mj["mean_nees_position"] = ev.mean_nees_pos;
-      std::size_t accepted = 0, formed = 0;
-      double nis_sum = 0.0;
-      for (const auto& u : m.updates) {
-        formed += u.formed ? 1 : 0;
-        if (u.result.accepted) {
-          ++accepted;
-          nis_sum += u.result.nis;
-        }
-      }
-      mj["aiding_epochs"] = m.updates.size();
-      mj["updates_formed"] = formed;
-      mj["updates_accepted"] = accepted;
-      if (accepted > 0) mj["mean_nis_accepted"] = nis_sum / static_cast<double>(accepted);
-      const Json rep = report_json(m.report);
-      mj["counters"] = rep["counters"];
-      mj["warnings_total"] = rep["warnings_total"];
-      mj["warnings_first"] = rep["warnings_first"];
-      if (m.rest_init) mj["initial_state_rest"] = rest_init_json(spec, *m.rest_init, r.scenario.t0);
-      methods[spec.name] = mj;
-
-      const fs::path md = tmp / spec.name;
-      fs::create_directory(md, ec);
-      if (ec) throw RuntimeError("cannot create '" + md.string() + "': " + ec.message());
-      write_file(md / "trajectory.csv", trajectory_csv(m, r.scenario.t0));
-      write_file(md / "trajectory.tum", trajectory_tum(m));
-      write_file(md / "errors.csv", errors_csv(ev, r.scenario.t0));
-      if (!m.updates.empty()) write_file(md / "updates.csv", updates_csv(m, r.scenario.t0));
-    }
-    summary["methods"] = methods;
-    write_file(tmp / "summary.json", summary.dump(2) + "\n");
-    write_file(tmp / "table.txt", format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
-                                      format_table(plan, r, idx, "max"));
-    for (const auto& f : extras.files) write_file(tmp / f.first, f.second);
-    if (extras.before_commit) extras.before_commit(tmp.string());
-    // Swap into place: the previous result survives until the new one is complete.
-    const bool had_old = fs::exists(final_dir);
-    if (had_old) {
-      fs::remove_all(old, ec);
-      fs::rename(final_dir, old, ec);
-      if (ec) throw RuntimeError("cannot replace the output folder '" + final_dir.string() + "': " + ec.message());
-    }
-    fs::rename(tmp, final_dir, ec);
-    if (ec) {
-      if (had_old) fs::rename(old, final_dir);
-      throw RuntimeError("cannot move the output into '" + final_dir.string() + "': " + ec.message());
-    }
-    if (had_old) fs::remove_all(old, ec);
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+  StagedFolder folder(dir);
+  const fs::path& tmp = folder.path();
+  for (std::size_t k = 0; k < idx.size(); ++k)
+    write_method_files(tmp / plan.methods[static_cast<std::size_t>(idx[k])].name, r.methods[k], r.evaluations[k],
+                       r.scenario.t0);
+  write_file(tmp / "summary.json", summary_json(plan, registry, r, idx).dump(2) + "\n");
+  write_file(tmp / "table.txt", format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
+                                    format_table(plan, r, idx, "max"));
+  for (const auto& f : extras.files) write_file(tmp / f.first, f.second);
+  if (extras.before_commit) extras.before_commit(tmp.string());
+  folder.commit();
 }
 
 }  // namespace slvnav::engine

@@ -18,6 +18,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <ostream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -33,6 +34,8 @@ struct Case {
   const char* config;   ///< relative to the source tree
   const char* args;    ///< extra command-line options
 };
+
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }  // gtest's name of a failing case
 
 /// FNV-1a 64: stable across platforms and builds, and enough to see any change of a byte (not a security hash).
 std::uint64_t fnv1a64(const std::string& bytes) {
