@@ -803,6 +803,17 @@ RunPlan build_plan_from_tree(const ConfigNode& root, const std::string& file, co
   return PlanBuilder(root, file, registry).build();
 }
 
+namespace {
+
+/// Every scalar of a configuration tree: the plugin type names it can use are among them (PluginRegistry::load_for).
+void collect_scalars(const ConfigNode& node, std::set<std::string>& out) {
+  if (node.is_scalar()) out.insert(node.scalar);
+  for (const auto& i : node.items) collect_scalars(i, out);
+  for (const auto& e : node.entries) collect_scalars(e.value, out);
+}
+
+}  // namespace
+
 RunPlan build_plan(const std::string& path, PluginRegistry& registry) {
   Diagnostics diag;
   const ConfigNode root = load_config_file(path, diag);
@@ -832,7 +843,9 @@ RunPlan build_plan(const std::string& path, PluginRegistry& registry) {
     for (const auto& s : registry.search_paths()) reordered.add_search_path(s);
     registry = std::move(reordered);
   }
-  registry.load();
+  std::set<std::string> words;
+  collect_scalars(root, words);
+  registry.load_for(words);
   registry.throw_if_errors();
   return build_plan_from_tree(root, path, registry);
 }

@@ -31,6 +31,9 @@ Usage:
   slvnav run FILE [options]       run one method (the only one, or --method NAME)
   slvnav validate FILE            check FILE (and the plugins it needs) without running anything
   slvnav plugins [TYPE]           list the available plugin types, or one type with its parameters
+  slvnav plugins --write-index DIR
+                                  write DIR/slvnav_plugins.index (the build and the install do): later runs load
+                                  from DIR only the libraries whose types their file names
   slvnav time-offset FILE [--pose CHANNEL] [--imu CHANNEL] [--range S] [--interval S] [--fixed-frames]
                                   run the scenario of FILE and estimate the constant time offset of a pose
                                   channel (default: the reference) against an IMU channel (default: the only
@@ -63,6 +66,7 @@ struct Options {
   std::string out;
   std::string method;
   std::string type;
+  std::string write_index;  ///< plugins --write-index DIR
   int threads = 0;
   int seeds = 0;
   int run = -1;  ///< --run K: the Monte Carlo run to re-run alone (-1 = none)
@@ -134,6 +138,8 @@ Options parse_args(int argc, char** argv) {
       time_offset_options.push_back(a);
     } else if (a == "--figures") {
       o.figures = true;
+    } else if (a == "--write-index") {
+      o.write_index = value("--write-index");
     } else if (a == "--plugin-path") {
       o.plugin_paths.push_back(value("--plugin-path"));
     } else if (a == "--quiet" || a == "-q") {
@@ -158,6 +164,8 @@ Options parse_args(int argc, char** argv) {
     usage_error("unknown command '" + o.command + "'");
   }
   if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
+  if (!o.write_index.empty() && (o.command != "plugins" || !o.type.empty()))
+    usage_error("--write-index DIR goes with plugins, without a TYPE");
   if (o.command != "time-offset") {
     if (!o.pose_channel.empty()) time_offset_options.push_back("--pose");
     if (!o.imu_channel.empty()) time_offset_options.push_back("--imu");
@@ -232,6 +240,11 @@ void check_output_writable(const std::string& out) {
 }
 
 int cmd_plugins(const Options& o) {
+  if (!o.write_index.empty()) {
+    write_plugin_index(o.write_index);
+    if (!o.quiet) std::cout << "wrote " << (fs::path(o.write_index) / kPluginIndexFile).string() << "\n";
+    return kExitOk;
+  }
   PluginRegistry reg = make_registry(o);
   reg.load();
   for (const auto& e : reg.errors()) std::cerr << "plugin error: " << e << "\n";

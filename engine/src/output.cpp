@@ -196,8 +196,10 @@ Json rest_init_json(const MethodSpec& spec, const RestInitReport& r, Timestamp t
 
 Json plugins_json(const PluginRegistry& registry) {
   Json libs = Json::array();
-  for (const auto& lib : registry.libraries())
-    libs.push_back({{"library", lib->name}, {"version", lib->version}, {"path", lib->path}});
+  // Every library found, also those a plugin index kept from loading (plugin_registry.hpp): the same list as
+  // when every library was loaded.
+  for (const auto& lib : registry.known_libraries())
+    libs.push_back({{"library", lib.name}, {"version", lib.version}, {"path", lib.path}});
   return libs;
 }
 

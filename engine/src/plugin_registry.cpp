@@ -8,7 +8,11 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <set>
+#include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace slvnav::engine {
 
@@ -44,29 +48,73 @@ void PluginRegistry::add_default_search_paths() {
   else if (fs::is_directory(build)) add_search_path(build.string());
 }
 
-void PluginRegistry::load() {
+void PluginRegistry::load() { load_search_paths(nullptr); }
+
+void PluginRegistry::load_for(const std::set<std::string>& wanted) { load_search_paths(&wanted); }
+
+void PluginRegistry::load_search_paths(const std::set<std::string>* wanted) {
   std::set<std::string>& seen = loaded_files_;  // loading twice is harmless: each file is read once
   for (const auto& sp : search_paths_) {
     boost::system::error_code ec;
     const fs::path p(sp);
     if (fs::is_regular_file(p, ec)) {
       const std::string canon = fs::canonical(p, ec).string();
-      if (seen.insert(canon).second) load_file(canon);
+      if (seen.insert(canon).second) load_cataloged(canon);
       continue;
     }
     if (!fs::is_directory(p, ec)) {
       errors_.push_back(sp + ": plugin path does not exist (fix: correct plugin_paths or SLVNAV_PLUGIN_PATH)");
       continue;
     }
-    std::vector<std::string> files;
-    for (fs::directory_iterator it(p, ec), end; !ec && it != end; it.increment(ec)) {
-      if (fs::is_regular_file(it->path()) && it->path().extension() == ".so") files.push_back(it->path().string());
+    const std::vector<std::string> files = plugin_files(p.string());
+    if (wanted != nullptr) {
+      if (const std::optional<std::vector<IndexedLibrary>> index = read_current_index(p.string(), files)) {
+        for (const IndexedLibrary& lib : *index) {
+          const std::string canon = fs::canonical(p / lib.file, ec).string();
+          if (!seen.insert(canon).second) continue;
+          const bool used = std::any_of(lib.types.begin(), lib.types.end(),
+                                        [&](const auto& t) { return wanted->count(t.second) > 0; });
+          if (used) load_cataloged(canon);
+          else add_unloaded(canon, lib);
+        }
+        continue;
+      }
     }
-    std::sort(files.begin(), files.end());  // deterministic order, so duplicate reports are stable
     for (const auto& f : files) {
       const std::string canon = fs::canonical(f, ec).string();
-      if (seen.insert(canon).second) load_file(canon);
+      if (seen.insert(canon).second) load_cataloged(canon);
     }
+  }
+  check_unloaded_duplicates();
+}
+
+void PluginRegistry::load_cataloged(const std::string& path) {
+  const std::size_t before = libraries_.size();
+  load_file(path);
+  if (libraries_.size() > before) {
+    const PluginLibrary& lib = *libraries_.back();
+    known_.push_back(KnownLibrary{lib.path, lib.name, lib.version, true});
+  }
+}
+
+void PluginRegistry::add_unloaded(const std::string& path, const IndexedLibrary& lib) {
+  known_.push_back(KnownLibrary{path, lib.name, lib.version, false});
+  for (const auto& t : lib.types) unloaded_types_.push_back(UnloadedType{t.second, t.first, path});
+}
+
+void PluginRegistry::check_unloaded_duplicates() {
+  // load_file() refuses a type offered twice among loaded libraries; an indexed library that was not loaded must
+  // not hide the same conflict (whichever way round the two were found).
+  std::set<std::string> names;
+  for (const auto& t : types_) names.insert(t.type_name);
+  for (const auto& t : unloaded_types_) {
+    if (names.insert(t.type_name).second) continue;
+    std::string other;
+    if (const PluginType* loaded = find(t.type_name)) other = loaded->library->path;
+    for (const auto& u : unloaded_types_)
+      if (other.empty() && u.type_name == t.type_name && u.library_path != t.library_path) other = u.library_path;
+    errors_.push_back(t.library_path + ": type '" + t.type_name + "' is already registered by " + other +
+                      "; fix: remove one of the two libraries from the plugin path, or rename the type");
   }
 }
 
@@ -158,6 +206,8 @@ std::vector<std::string> PluginRegistry::type_names(Role role) const {
   std::vector<std::string> out;
   for (const auto& t : types_)
     if (t.role == role) out.push_back(t.type_name);
+  for (const auto& t : unloaded_types_)
+    if (t.role == role) out.push_back(t.type_name);
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -175,6 +225,135 @@ std::shared_ptr<Plugin> PluginRegistry::create(const PluginType& type, const std
   auto library = type.library;  // keeps the code of destroy() and of the object's vtable loaded
   auto destroy = type.entry->destroy;
   return std::shared_ptr<Plugin>(raw, [library, destroy](Plugin* p) { destroy(p); });
+}
+
+// The plugin index (plugin_registry.hpp): one line per field, tab-separated, so that names with spaces survive.
+//   slvnav-plugin-index <TAB> 1
+//   engine  <TAB> <SDK ABI version> <TAB> <build fingerprint>
+//   library <TAB> <file name> <TAB> <size, bytes> <TAB> <modification time, ns> <TAB> <name> <TAB> <version>
+//   type    <TAB> <role number> <TAB> <type name>          (the types of the library line above)
+
+namespace {
+
+constexpr const char* kIndexMagic = "slvnav-plugin-index";
+constexpr int kIndexVersion = 1;
+
+/// Size and modification time (ns) of a file: what tells an index entry from a rebuilt library.
+bool file_stamp(const std::string& path, std::int64_t& size, std::int64_t& mtime_ns) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return false;
+  size = static_cast<std::int64_t>(st.st_size);
+  mtime_ns = static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1000000000 + static_cast<std::int64_t>(st.st_mtim.tv_nsec);
+  return true;
+}
+
+std::vector<std::string> split_tabs(const std::string& line) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t end = line.find('\t', start);
+    out.push_back(line.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) return out;
+    start = end + 1;
+  }
+}
+
+std::string engine_line() {
+  return std::string("engine\t") + std::to_string(SLVNAV_ABI_VERSION) + "\t" + SLVNAV_BUILD_FINGERPRINT;
+}
+
+}  // namespace
+
+std::vector<std::string> PluginRegistry::plugin_files(const std::string& folder) {
+  std::vector<std::string> files;
+  boost::system::error_code ec;
+  for (fs::directory_iterator it(fs::path(folder), ec), end; !ec && it != end; it.increment(ec)) {
+    if (fs::is_regular_file(it->path()) && it->path().extension() == ".so") files.push_back(it->path().string());
+  }
+  std::sort(files.begin(), files.end());  // deterministic order, so duplicate reports are stable
+  return files;
+}
+
+std::optional<std::vector<PluginRegistry::IndexedLibrary>> PluginRegistry::read_current_index(
+    const std::string& folder, const std::vector<std::string>& files) {
+  std::ifstream in((fs::path(folder) / kPluginIndexFile).string());
+  if (!in) return std::nullopt;
+  std::string line;
+  if (!std::getline(in, line) || line != std::string(kIndexMagic) + "\t" + std::to_string(kIndexVersion))
+    return std::nullopt;
+  // Written by another engine build: its libraries may not even load here.
+  if (!std::getline(in, line) || line != engine_line()) return std::nullopt;
+  std::vector<IndexedLibrary> libs;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = split_tabs(line);
+    if (f.size() == 6 && f[0] == "library") {
+      IndexedLibrary lib;
+      lib.file = f[1];
+      lib.name = f[4];
+      lib.version = f[5];
+      try {
+        lib.size = std::stoll(f[2]);
+        lib.mtime_ns = std::stoll(f[3]);
+      } catch (const std::exception&) {
+        return std::nullopt;
+      }
+      libs.push_back(std::move(lib));
+    } else if (f.size() == 3 && f[0] == "type" && !libs.empty()) {
+      int role = -1;
+      try {
+        role = std::stoi(f[1]);
+      } catch (const std::exception&) {
+        return std::nullopt;
+      }
+      if (role < 0 || role > static_cast<int>(Role::kMeasurementModel) || f[2].empty()) return std::nullopt;
+      libs.back().types.emplace_back(static_cast<Role>(role), f[2]);
+    } else {
+      return std::nullopt;  // not written by write_plugin_index(): do not trust any of it
+    }
+  }
+  // Current only when it names exactly the libraries of the folder, each unchanged since it was written: a new,
+  // removed, rebuilt or replaced library makes the whole folder load as if there were no index.
+  if (libs.size() != files.size()) return std::nullopt;
+  for (std::size_t i = 0; i < libs.size(); ++i) {
+    std::int64_t size = 0, mtime_ns = 0;
+    if (fs::path(files[i]).filename().string() != libs[i].file || !file_stamp(files[i], size, mtime_ns) ||
+        size != libs[i].size || mtime_ns != libs[i].mtime_ns)
+      return std::nullopt;
+  }
+  return libs;
+}
+
+void write_plugin_index(const std::string& folder) {
+  if (!fs::is_directory(fs::path(folder))) throw RuntimeError("plugin index: '" + folder + "' is not a folder");
+  PluginRegistry reg;
+  reg.add_search_path(folder);
+  reg.load();
+  reg.throw_if_errors();  // an index lists only libraries that load; a broken one must be fixed or removed first
+  std::ostringstream os;
+  os << kIndexMagic << '\t' << kIndexVersion << '\n' << engine_line() << '\n';
+  for (const auto& lib : reg.libraries()) {
+    std::int64_t size = 0, mtime_ns = 0;
+    if (!file_stamp(lib->path, size, mtime_ns)) throw RuntimeError("plugin index: cannot stat '" + lib->path + "'");
+    os << "library\t" << fs::path(lib->path).filename().string() << '\t' << size << '\t' << mtime_ns << '\t'
+       << lib->name << '\t' << lib->version << '\n';
+    for (const PluginType* t : reg.types())
+      if (t->library == lib) os << "type\t" << static_cast<int>(t->role) << '\t' << t->type_name << '\n';
+  }
+  // Written beside and renamed over the old one: a concurrent reader sees the old index or the new, never half.
+  const fs::path target = fs::path(folder) / kPluginIndexFile;
+  const fs::path tmp = fs::path(folder) / (std::string(kPluginIndexFile) + ".tmp-" + std::to_string(::getpid()));
+  {
+    std::ofstream out(tmp.string(), std::ios::binary | std::ios::trunc);
+    out << os.str();
+    out.close();
+    if (!out) throw RuntimeError("plugin index: cannot write '" + tmp.string() + "'");
+  }
+  boost::system::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw RuntimeError("plugin index: cannot write '" + target.string() + "'");
+  }
 }
 
 }  // namespace slvnav::engine

@@ -10,13 +10,21 @@ file(MAKE_DIRECTORY ${test_plugin_root}/garbage)
 file(WRITE ${test_plugin_root}/garbage/garbage.so "this is not an ELF file\n")
 
 slvnav_add_test(test_engine
-  SOURCES test_config_tree.cpp test_params_check.cpp test_registry.cpp test_graph.cpp test_runner.cpp test_cli.cpp
+  SOURCES test_config_tree.cpp test_params_check.cpp test_registry.cpp test_plugin_index.cpp test_graph.cpp
+          test_runner.cpp test_cli.cpp
   LIBRARIES slvnav::engine Boost::filesystem)
 target_compile_definitions(test_engine PRIVATE
   SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}"
   SLVNAV_EXE="$<TARGET_FILE:slvnav>")
 add_dependencies(test_engine slvnav slvnav_test_plugins broken_wrong_abi broken_bad_fingerprint broken_not_a_plugin
                  broken_duplicate_type)
+# test_plugin_index.cpp works on a copy of this build's plugin folder (it skips with fewer than two libraries), and
+# lists the indexed folder itself.
+foreach(plugin slvnav_paper_sim slvnav_ins slvnav_filters slvnav_csv_io slvnav_plugin_index)
+  if(TARGET ${plugin})
+    add_dependencies(test_engine ${plugin})
+  endif()
+endforeach()
 
 # Rest-segment initialisation (engine/src/rest_init.cpp): synthetic segments, refusals, the initial_state keys, and
 # the shipped EuRoC V1_01 replay, which needs the csv_io and ins_error_model plugins of this build.

@@ -5,6 +5,9 @@ slvnav_add_test(test_output_digests SOURCES test_output_digests.cpp LIBRARIES Bo
 target_compile_definitions(test_output_digests PRIVATE SLVNAV_EXE="$<TARGET_FILE:slvnav>")
 # Every plugin library of this build: the shipped configurations use them all between them.
 add_dependencies(test_output_digests slvnav)
+if(TARGET slvnav_plugin_index)
+  add_dependencies(test_output_digests slvnav_plugin_index)  # the runs load only what they use, as a user's do
+endif()
 foreach(plugin slvnav_paper_sim slvnav_ins slvnav_filters slvnav_slv_models slvnav_cross_light slvnav_pose_aiding
                slvnav_csv_io slvnav_cross_light_image)
   if(TARGET ${plugin})
