@@ -369,18 +369,21 @@ int cmd_run(const Options& o) {
       std::fflush(stderr);
     };
   }
-  const ComparisonResult r = run_comparison(plan, reg, chosen, o.threads, progress);
-  if (tty) std::fprintf(stderr, "\r%60s\r", "");
-  for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
-  for (const auto& m : r.methods) print_reports(m.name, m.report);
+  // A Monte Carlo's run 0 is the plain comparison of the file: it runs once, as one of the runs, and its whole
+  // result is the output folder's comparison.
+  ComparisonResult r;
   OutputExtras extras;
   std::string mc_table;
   if (o.seeds > 0 && o.run < 0) {
-    const MonteCarloResult mc = run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress);
-    if (tty) std::fprintf(stderr, "\r%60s\r", "");
+    const MonteCarloResult mc = run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress, &r);
     extras = monte_carlo_files(plan, mc, chosen);
     mc_table = format_monte_carlo_table(plan, mc, chosen);
+  } else {
+    r = run_comparison(plan, reg, chosen, o.threads, progress);
   }
+  if (tty) std::fprintf(stderr, "\r%60s\r", "");
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
+  for (const auto& m : r.methods) print_reports(m.name, m.report);
   if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
   write_outputs(out, plan, reg, r, chosen, extras);
   if (!o.quiet) {

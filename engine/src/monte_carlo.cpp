@@ -49,7 +49,8 @@ Json spread(const std::vector<double>& v) {
 }  // namespace
 
 MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& chosen,
-                                 int n_runs, int threads, const std::function<void(double)>& on_progress) {
+                                 int n_runs, int threads, const std::function<void(double)>& on_progress,
+                                 ComparisonResult* first) {
   MonteCarloResult mc;
   const std::size_t n = static_cast<std::size_t>(std::max(1, n_runs));
   mc.seeds.resize(n);
@@ -64,8 +65,9 @@ MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& regi
       try {
         const RunPlan p = with_seed(plan, mc.seeds[k]);
         ComparisonResult r = run_comparison(p, registry, chosen, 1);
+        const bool keep = k == 0 && first != nullptr;  // run 0 whole, for the output folder
         for (std::size_t m = 0; m < r.methods.size(); ++m) {
-          Evaluation ev = std::move(r.evaluations[m]);
+          Evaluation ev = keep ? r.evaluations[m] : std::move(r.evaluations[m]);
           ev.series.clear();
           ev.series.shrink_to_fit();
           mc.runs[k].push_back(std::move(ev));
@@ -77,6 +79,7 @@ MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& regi
           mc.accepted[k].push_back(acc);
           mc.formed[k].push_back(formed);
         }
+        if (keep) *first = std::move(r);
       } catch (...) {
         failures[k] = std::current_exception();
       }

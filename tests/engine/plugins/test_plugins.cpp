@@ -2,6 +2,8 @@
 // dead-reckoning propagator, a Kalman filter on position, and a position measurement model.
 #include <slvnav/slvnav.hpp>
 
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace {
@@ -23,6 +25,13 @@ class TestTruth final : public MeasurementSource {
   }
   Status start(const RunContext& c) override {
     t_end_ = c.t_end;
+    // Counts scenario runs for the engine tests (test_monte_carlo_cli.cpp): one line per start, appended.
+    if (const char* log = std::getenv("SLVNAV_TEST_START_LOG")) {
+      if (std::FILE* f = std::fopen(log, "a")) {
+        std::fputs("test_truth start\n", f);
+        std::fclose(f);
+      }
+    }
     return Status::ok();
   }
   Status generate(Emitter& out) override {

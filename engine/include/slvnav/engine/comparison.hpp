@@ -53,9 +53,12 @@ struct MonteCarloResult {
 /// Seed of Monte Carlo run k: the plan's seed for k = 0, then derive_seed(seed, "monte_carlo/<k>").
 std::uint64_t monte_carlo_seed(std::uint64_t base, int k);
 
-/// Runs `n_runs` comparisons on `threads` threads (one run per thread at a time; results in run order).
+/// Runs `n_runs` comparisons on `threads` threads (one run per thread at a time; results in run order), each seed
+/// once. `first` (optional) receives run 0's whole comparison, which is the plain `compare` of the plan (its output
+/// folder): the caller needs no separate run_comparison() for it.
 MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& methods,
-                                 int n_runs, int threads, const std::function<void(double)>& on_progress = {});
+                                 int n_runs, int threads, const std::function<void(double)>& on_progress = {},
+                                 ComparisonResult* first = nullptr);
 
 /// Median and spread table of a Monte Carlo result (RMSE per channel: median [25th, 75th percentile]).
 std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& methods);
