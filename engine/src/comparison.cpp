@@ -21,6 +21,8 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
     for (std::size_t i = 0; i < plan.methods.size(); ++i) idx.push_back(static_cast<int>(i));
   const std::size_t n = idx.size();
   r.methods.resize(n);
+  r.evaluations.resize(n);
+  const Stream& ref = r.scenario.stream(plan.reference);
   std::vector<std::atomic<double>> progress(n);
   for (auto& p : progress) p = 0.0;
   std::vector<std::exception_ptr> failures(n);
@@ -29,6 +31,8 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
     for (std::size_t k = next++; k < n; k = next++) {
       try {
         r.methods[k] = run_method(plan, plan.methods[static_cast<std::size_t>(idx[k])], r.scenario, registry, &progress[k]);
+        // Scored by the same worker: evaluate() only reads the reference and this method's result.
+        r.evaluations[k] = evaluate(r.methods[k], ref);
       } catch (...) {
         failures[k] = std::current_exception();
       }
@@ -57,8 +61,6 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
   for (std::size_t k = 0; k < n; ++k)
     if (failures[k]) std::rethrow_exception(failures[k]);  // the first failing method, in method order
   const auto t2 = Clock::now();
-  const Stream& ref = r.scenario.stream(plan.reference);
-  for (const auto& m : r.methods) r.evaluations.push_back(evaluate(m, ref));
   r.seconds_scenario = std::chrono::duration<double>(t1 - t0).count();
   r.seconds_methods = std::chrono::duration<double>(t2 - t1).count();
   return r;

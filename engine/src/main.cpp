@@ -385,7 +385,7 @@ int cmd_run(const Options& o) {
   for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
   for (const auto& m : r.methods) print_reports(m.name, m.report);
   if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
-  write_outputs(out, plan, reg, r, chosen, extras);
+  write_outputs(out, plan, reg, r, chosen, extras, o.threads);
   if (!o.quiet) {
     std::cout << format_table(plan, r, chosen, "rmse") << "\n" << format_table(plan, r, chosen, "max") << "\n";
     if (!mc_table.empty())

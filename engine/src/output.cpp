@@ -8,9 +8,13 @@
 
 #include "text_format.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <sstream>
+#include <thread>
 #include <unistd.h>
 
 namespace slvnav::engine {
@@ -400,17 +404,52 @@ std::string format_table(const RunPlan& plan, const ComparisonResult& r, const s
   return os.str();
 }
 
-void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
-                   const ComparisonResult& r, const std::vector<int>& chosen, const OutputExtras& extras) {
-  const std::vector<int> idx = all_or(plan, chosen);
-  StagedFolder folder(dir);
-  const fs::path& tmp = folder.path();
-  for (std::size_t k = 0; k < idx.size(); ++k)
-    write_method_files(tmp / plan.methods[static_cast<std::size_t>(idx[k])].name, r.methods[k], r.evaluations[k],
-                       r.scenario.t0);
+namespace {
+
+/// summary.json and table.txt (the calling thread's share of write_outputs).
+void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const PluginRegistry& registry,
+                              const ComparisonResult& r, const std::vector<int>& idx) {
   write_file(tmp / "summary.json", summary_json(plan, registry, r, idx).dump(2) + "\n");
   write_file(tmp / "table.txt", format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
                                     format_table(plan, r, idx, "max"));
+}
+
+}  // namespace
+
+void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
+                   const ComparisonResult& r, const std::vector<int>& chosen, const OutputExtras& extras,
+                   int threads) {
+  const std::vector<int> idx = all_or(plan, chosen);
+  StagedFolder folder(dir);
+  const fs::path& tmp = folder.path();
+  // The per-sample files are most of the bytes and of the formatting: one method at a time per thread, each into
+  // its own folder. The calling thread writes summary.json and the tables first, then joins in: `threads` in all.
+  const std::size_t n = idx.size();
+  std::vector<std::exception_ptr> failures(n);
+  std::atomic<std::size_t> next{0};
+  auto worker = [&]() {
+    for (std::size_t k = next++; k < n; k = next++) {
+      try {
+        write_method_files(tmp / plan.methods[static_cast<std::size_t>(idx[k])].name, r.methods[k], r.evaluations[k],
+                           r.scenario.t0);
+      } catch (...) {
+        failures[k] = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min<int>(threads, static_cast<int>(n) + 1); ++t) pool.emplace_back(worker);
+  std::exception_ptr own;
+  try {
+    write_summary_and_tables(tmp, plan, registry, r, idx);
+  } catch (...) {
+    own = std::current_exception();  // thrown once the workers are joined: they write into the folder
+  }
+  worker();
+  for (auto& t : pool) t.join();
+  for (const auto& f : failures)
+    if (f) std::rethrow_exception(f);
+  if (own) std::rethrow_exception(own);
   for (const auto& f : extras.files) write_file(tmp / f.first, f.second);
   if (extras.before_commit) extras.before_commit(tmp.string());
   folder.commit();

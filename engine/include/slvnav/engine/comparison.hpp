@@ -29,8 +29,9 @@ struct ComparisonResult {
   double seconds_methods = 0.0;
 };
 
-/// Runs the scenario once, then the chosen methods (indices into plan.methods; empty = all) on `threads` threads.
-/// Results are in method order whatever the thread count, so the outputs are byte-identical.
+/// Runs the scenario once, then the chosen methods (indices into plan.methods; empty = all) on `threads` threads,
+/// each method scored against the reference by the thread that ran it. Results are in method order whatever the
+/// thread count, so the outputs are byte-identical.
 /// `on_progress` (optional) is called from the calling thread with the overall fraction done.
 ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& methods,
                                 int threads, const std::function<void(double)>& on_progress = {});
@@ -75,7 +76,11 @@ struct OutputExtras {
 OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& methods);
 
 /// Writes the output folder atomically (see above). Throws RuntimeError naming the folder when it cannot.
+/// The methods' files are formatted and written on `threads` threads in all, one method per thread at a time (the
+/// calling thread writes summary.json and the tables first, then joins in); the bytes do not depend on `threads`. On a failure the first
+/// failing method's error (in method order) is thrown and nothing is left behind.
 void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
-                   const ComparisonResult& r, const std::vector<int>& methods, const OutputExtras& extras = {});
+                   const ComparisonResult& r, const std::vector<int>& methods, const OutputExtras& extras = {},
+                   int threads = 1);
 
 }  // namespace slvnav::engine
