@@ -1,4 +1,6 @@
 // Monte Carlo over seeds: the same comparison with derived seeds, reported as median and spread.
+#include "text_format.hpp"
+
 #include <slvnav/engine/comparison.hpp>
 
 #include <nlohmann/json.hpp>
@@ -47,7 +49,8 @@ Json spread(const std::vector<double>& v) {
 }  // namespace
 
 MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& chosen,
-                                 int n_runs, int threads, const std::function<void(double)>& on_progress) {
+                                 int n_runs, int threads, const std::function<void(double)>& on_progress,
+                                 ComparisonResult* first) {
   MonteCarloResult mc;
   const std::size_t n = static_cast<std::size_t>(std::max(1, n_runs));
   mc.seeds.resize(n);
@@ -62,8 +65,9 @@ MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& regi
       try {
         const RunPlan p = with_seed(plan, mc.seeds[k]);
         ComparisonResult r = run_comparison(p, registry, chosen, 1);
+        const bool keep = k == 0 && first != nullptr;  // run 0 whole, for the output folder
         for (std::size_t m = 0; m < r.methods.size(); ++m) {
-          Evaluation ev = std::move(r.evaluations[m]);
+          Evaluation ev = keep ? r.evaluations[m] : std::move(r.evaluations[m]);
           ev.series.clear();
           ev.series.shrink_to_fit();
           mc.runs[k].push_back(std::move(ev));
@@ -75,6 +79,7 @@ MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& regi
           mc.accepted[k].push_back(acc);
           mc.formed[k].push_back(formed);
         }
+        if (keep) *first = std::move(r);
       } catch (...) {
         failures[k] = std::current_exception();
       }
@@ -143,8 +148,8 @@ OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, 
   j["runs"] = mc.runs.size();
   j["seeds"] = mc.seeds;
   Json methods = Json::object();
-  std::ostringstream csv;
-  csv << "run,seed,method,channel,rmse,mean,max_abs\n";
+  TextBuffer csv;
+  csv.put("run,seed,method,channel,rmse,mean,max_abs\n");
   for (std::size_t m = 0; m < idx.size(); ++m) {
     const std::string& name = plan.methods[static_cast<std::size_t>(idx[m])].name;
     Json mj;
@@ -175,14 +180,13 @@ OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, 
     for (std::size_t k = 0; k < mc.runs.size(); ++k)
       for (int c = 0; c < kNumErrorChannels; ++c) {
         const ChannelStats& s = mc.runs[k][m].stats[static_cast<std::size_t>(c)];
-        char buf[128];
-        std::snprintf(buf, sizeof(buf), "%.9g,%.9g,%.9g", s.rmse, s.mean, s.max_abs);
-        csv << k << ',' << mc.seeds[k] << ',' << name << ',' << kErrorChannelNames[c] << ',' << buf << '\n';
+        csv.integer(k).put(',').integer(mc.seeds[k]).put(',').put(name).put(',').put(kErrorChannelNames[c]).put(',');
+        csv.general9(s.rmse).put(',').general9(s.mean).put(',').general9(s.max_abs).put('\n');
       }
   }
   j["methods"] = methods;
   out.files.push_back({"montecarlo.json", j.dump(2) + "\n"});
-  out.files.push_back({"montecarlo_runs.csv", csv.str()});
+  out.files.push_back({"montecarlo_runs.csv", csv.take()});
   out.files.push_back({"montecarlo.txt", format_monte_carlo_table(plan, mc, chosen)});
   return out;
 }
