@@ -18,4 +18,5 @@ configure_package_config_file(cmake/slvnavConfig.cmake.in ${CMAKE_CURRENT_BINARY
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/slvnavConfigVersion.cmake
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/slvnavConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/slvnavConfigVersion.cmake
-  cmake/SlvnavPlugin.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slvnav)
+  cmake/SlvnavPlugin.cmake cmake/SlvnavCheckExports.cmake cmake/slvnav_plugin_exports.map
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slvnav)

@@ -14,6 +14,30 @@ namespace slvnav::engine {
 
 namespace fs = boost::filesystem;
 
+namespace {
+
+/// The engine's own size table (register.hpp, SLVNAV_ABI_STRUCTS), compared element by element with a library's.
+constexpr std::uint32_t kEngineStructSizes[] = {SLVNAV_ABI_STRUCTS(SLVNAV_ABI_STRUCT_SIZE)};
+static_assert(sizeof(kEngineStructSizes) / sizeof(kEngineStructSizes[0]) == abi::kStructCount);
+
+/// Why a library's struct-size table differs from the engine's (one clause per struct), or "" when it agrees.
+/// Called once the Manifest's own size is known to agree, before any other part of the library is read.
+std::string struct_size_mismatches(const abi::Manifest& m) {
+  if (m.struct_size_count != abi::kStructCount || m.struct_sizes == nullptr)
+    return "its struct-size table has " + std::to_string(m.struct_sizes ? m.struct_size_count : 0) +
+           " entries, this engine's " + std::to_string(abi::kStructCount);
+  std::string out;
+  for (std::uint32_t i = 0; i < abi::kStructCount; ++i) {
+    if (m.struct_sizes[i] == kEngineStructSizes[i]) continue;
+    out += std::string(out.empty() ? "" : "; ") + "struct " + abi::kStructNames[i] + " is " +
+           std::to_string(m.struct_sizes[i]) + " bytes in the plugin, " + std::to_string(kEngineStructSizes[i]) +
+           " bytes in this engine";
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string executable_dir() {
   boost::system::error_code ec;
   const fs::path p = boost::dll::program_location(ec);
@@ -92,8 +116,18 @@ void PluginRegistry::load_file(const std::string& path) {
     return;
   }
   const abi::Manifest* m = lib->get<const abi::Manifest*()>("slvnav_plugin_manifest")();
-  if (m == nullptr || m->fingerprint == nullptr || std::strcmp(m->fingerprint, SLVNAV_BUILD_FINGERPRINT) != 0) {
-    errors_.push_back(path + ": build fingerprint '" + std::string(m && m->fingerprint ? m->fingerprint : "(none)") +
+  if (m == nullptr) {
+    errors_.push_back(path + ": slvnav_plugin_manifest() returned no manifest; fix: register the library's types "
+                             "with SLVNAV_PLUGIN_LIBRARY");
+    return;
+  }
+  if (const std::string why = struct_size_mismatches(*m); !why.empty()) {
+    errors_.push_back(path + ": built against an SDK whose struct layouts differ from this engine's (" + why +
+                      "); fix: rebuild the plugin against this engine's SDK with the same compiler flags");
+    return;
+  }
+  if (m->fingerprint == nullptr || std::strcmp(m->fingerprint, SLVNAV_BUILD_FINGERPRINT) != 0) {
+    errors_.push_back(path + ": build fingerprint '" + std::string(m->fingerprint ? m->fingerprint : "(none)") +
                       "' differs from the engine's '" SLVNAV_BUILD_FINGERPRINT
                       "'; fix: rebuild the plugin with the same compiler family, standard library and Eigen");
     return;

@@ -9,11 +9,7 @@ add_library(slvnav_csv_io_core STATIC
 target_include_directories(slvnav_csv_io_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # yaml-cpp reads EuRoC's sensor.yaml (T_BS) when a reader is pointed at an EuRoC folder.
 target_link_libraries(slvnav_csv_io_core PUBLIC slvnav::sdk PRIVATE yaml-cpp::yaml-cpp)
-# Hidden like the module it is linked into, so that the module exports only its two manifest functions.
-set_target_properties(slvnav_csv_io_core PROPERTIES
-  POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden
-  VISIBILITY_INLINES_HIDDEN ON)
+set_target_properties(slvnav_csv_io_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 slvnav_warnings(slvnav_csv_io_core)
 
 slvnav_add_plugin(slvnav_csv_io SOURCES register.cpp LIBRARIES slvnav_csv_io_core)

@@ -4,9 +4,7 @@ add_library(slvnav_paper_sim_core STATIC
   src/waypoint_curve.cpp
   src/paper_trajectory.cpp
   src/imu_simulator.cpp)
-# Hidden like the module it is linked into, so the module exports only its manifest functions.
-set_target_properties(slvnav_paper_sim_core PROPERTIES
-  POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+set_target_properties(slvnav_paper_sim_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(slvnav_paper_sim_core PUBLIC slvnav::sdk)
 target_include_directories(slvnav_paper_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 slvnav_warnings(slvnav_paper_sim_core)

@@ -5,9 +5,7 @@ add_library(slvnav_pose_aiding_core STATIC
   src/pose_degrader.cpp
   src/absolute_pose.cpp
   src/pose_gyro_bridge.cpp)
-# Hidden like the module it is linked into, so the module exports only its manifest functions.
-set_target_properties(slvnav_pose_aiding_core PROPERTIES
-  POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+set_target_properties(slvnav_pose_aiding_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(slvnav_pose_aiding_core PUBLIC slvnav::sdk)
 target_include_directories(slvnav_pose_aiding_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 slvnav_warnings(slvnav_pose_aiding_core)

@@ -2,9 +2,16 @@
 # broken libraries), scheduler, outputs, and the `slvnav` program's exit codes.
 set(test_plugin_root ${PROJECT_BINARY_DIR}/tests/plugins)
 slvnav_add_plugin(slvnav_test_plugins SOURCES plugins/test_plugins.cpp OUTPUT_DIRECTORY ${test_plugin_root}/good)
-foreach(broken wrong_abi bad_fingerprint not_a_plugin duplicate_type)
+set(broken_plugins wrong_abi bad_fingerprint struct_size debug_containers duplicate_type)
+foreach(broken IN LISTS broken_plugins)
   slvnav_add_plugin(broken_${broken} SOURCES plugins/${broken}.cpp OUTPUT_DIRECTORY ${test_plugin_root}/${broken})
 endforeach()
+# libstdc++'s debug containers: other std::vector and std::map layouts, the same ABI version and fingerprint.
+target_compile_definitions(broken_debug_containers PRIVATE _GLIBCXX_DEBUG)
+# Not built with slvnav_add_plugin(), whose export check would refuse it: it exports some_function only.
+add_library(broken_not_a_plugin MODULE plugins/not_a_plugin.cpp)
+set_target_properties(broken_not_a_plugin PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${test_plugin_root}/not_a_plugin)
+list(APPEND broken_plugins not_a_plugin)
 # A file that only looks like a library.
 file(MAKE_DIRECTORY ${test_plugin_root}/garbage)
 file(WRITE ${test_plugin_root}/garbage/garbage.so "this is not an ELF file\n")
@@ -15,8 +22,18 @@ slvnav_add_test(test_engine
 target_compile_definitions(test_engine PRIVATE
   SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}"
   SLVNAV_EXE="$<TARGET_FILE:slvnav>")
-add_dependencies(test_engine slvnav slvnav_test_plugins broken_wrong_abi broken_bad_fingerprint broken_not_a_plugin
-                 broken_duplicate_type)
+add_dependencies(test_engine slvnav slvnav_test_plugins)
+foreach(broken IN LISTS broken_plugins)
+  add_dependencies(test_engine broken_${broken})
+endforeach()
+
+# The export check that slvnav_add_plugin() runs after each link (sdk/cmake/SlvnavCheckExports.cmake) accepts a
+# plugin and refuses a library that exports another symbol (export_check.cmake).
+add_test(NAME sdk.plugin_export_check
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DCHECK=${PROJECT_SOURCE_DIR}/sdk/cmake/SlvnavCheckExports.cmake
+          -DGOOD=$<TARGET_FILE:slvnav_test_plugins> -DBAD=$<TARGET_FILE:broken_not_a_plugin>
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/export_check.cmake)
+set_tests_properties(sdk.plugin_export_check PROPERTIES LABELS unit)
 
 # Rest-segment initialisation (engine/src/rest_init.cpp): synthetic segments, refusals, the initial_state keys, and
 # the shipped EuRoC V1_01 replay, which needs the csv_io and ins_error_model plugins of this build.

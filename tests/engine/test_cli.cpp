@@ -61,7 +61,7 @@ TEST(Cli, MissingConfigFileExitsTwo) {
 }
 
 TEST(Cli, PluginLoadFailuresExitThree) {
-  for (const char* broken : {"wrong_abi", "bad_fingerprint", "not_a_plugin", "garbage", "duplicate_type"}) {
+  for (const char* broken : {"wrong_abi", "bad_fingerprint", "struct_size", "not_a_plugin", "garbage", "duplicate_type"}) {
     const Outcome o = slvnav("validate " + testing::data_file("valid/basic.yaml") + good() + " --plugin-path " +
                              testing::plugin_dir(broken));
     EXPECT_EQ(o.code, 3) << broken << ": " << o.output;

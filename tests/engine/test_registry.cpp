@@ -40,6 +40,33 @@ TEST(Registry, RefusesAnotherAbiVersionNamingBothValues) {
   EXPECT_NE(e.find("fix: rebuild the plugin"), std::string::npos) << e;
 }
 
+TEST(Registry, RefusesAnotherStructSizeNamingTheStructAndBothSizes) {
+  PluginRegistry r;
+  const std::string e = load_errors({plugin_dir("struct_size")}, &r);
+  EXPECT_NE(e.find("broken_struct_size.so: built against an SDK whose struct layouts differ from this engine's"),
+            std::string::npos) << e;
+  EXPECT_NE(e.find("struct ParamSpec is " + std::to_string(sizeof(ParamSpec) + 8) + " bytes in the plugin, " +
+                   std::to_string(sizeof(ParamSpec)) + " bytes in this engine"),
+            std::string::npos) << e;
+  EXPECT_EQ(e.find("struct Entry"), std::string::npos) << e;  // only the struct that differs is named
+  EXPECT_NE(e.find("fix: rebuild the plugin"), std::string::npos) << e;
+  EXPECT_EQ(r.find("struct_size_source"), nullptr);  // refused before its entries were read
+}
+
+TEST(Registry, RefusesDebugContainersThatTheFingerprintCannotSee) {
+#if !defined(__GLIBCXX__)
+  GTEST_SKIP() << "_GLIBCXX_DEBUG changes layouts only with libstdc++";
+#endif
+  const std::string e = load_errors({plugin_dir("debug_containers")});
+  EXPECT_NE(e.find("broken_debug_containers.so: built against an SDK whose struct layouts differ"), std::string::npos)
+      << e;
+  // std::map (Params) and std::vector (GrayImage) have other layouts; the sample structs without containers do not.
+  EXPECT_NE(e.find("struct Params is "), std::string::npos) << e;
+  EXPECT_NE(e.find("struct GrayImage is "), std::string::npos) << e;
+  EXPECT_NE(e.find(std::to_string(sizeof(Params)) + " bytes in this engine"), std::string::npos) << e;
+  EXPECT_EQ(e.find("struct ImuSample"), std::string::npos) << e;
+}
+
 TEST(Registry, RefusesAnotherBuildFingerprint) {
   const std::string e = load_errors({plugin_dir("bad_fingerprint")});
   EXPECT_NE(e.find("build fingerprint 'gcc-itanium eigen=3.3.7 novec' differs from the engine's"), std::string::npos) << e;

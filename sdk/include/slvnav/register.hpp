@@ -7,12 +7,20 @@
 //           .with_params(kMySourceParams).with_inputs(kMySourceInputs).with_outputs(kMySourceOutputs),
 //       slvnav::make_entry<MyFilter>("my_filter", "one-line summary").with_params(kMyFilterParams))
 //
-// which exports two extern "C" functions:
+// which exports two extern "C" functions (and nothing else: slvnav_add_plugin() builds with hidden visibility and
+// an export list, sdk/cmake/SlvnavPlugin.cmake):
 //   slvnav_plugin_abi()      -> {SDK ABI version, sizeof(Manifest)}: plain integers, read first, so that a library
-//                               built against another SDK is refused before any struct of it is trusted;
-//   slvnav_plugin_manifest() -> the Manifest: build fingerprint (compiler ABI, Eigen version and alignment),
-//                               library name and version, and the entries.
-// The engine compares both against its own values and refuses a mismatch with a message naming the file.
+//                               built against another SDK is refused before any struct of it is trusted. This
+//                               function and AbiInfo never change, so that any engine can read any library's values;
+//   slvnav_plugin_manifest() -> the Manifest: first the struct-size table (sizeof, in bytes, of every struct that
+//                               crosses the boundary, in the order of SLVNAV_ABI_STRUCTS), then the build
+//                               fingerprint (compiler ABI, Eigen version and alignment), library name and version,
+//                               and the entries.
+// The engine (engine/src/plugin_registry.cpp, at load) checks them in that order against its own values: the
+// version and the Manifest's size, then every size of the table, then the fingerprint, and only then reads the
+// entries; it refuses a mismatch with a message naming the file, the struct and both values. The size table catches
+// what the version number cannot: a library built against an edited SDK whose version was not bumped, or with
+// flags that change a layout (e.g. -D_GLIBCXX_DEBUG, which changes std::vector and std::map).
 // Instances are created and destroyed by the entry's functions, i.e. inside the library that owns their code.
 #pragma once
 
@@ -29,6 +37,32 @@
 
 /// Bump on any change to a type that crosses the plugin boundary (samples, states, roles, manifest).
 #define SLVNAV_ABI_VERSION 4
+
+/// Every struct that crosses the plugin boundary, by value, pointer or reference (X(name, type)), in the order of
+/// the Manifest's size table. Append only; a change of this list is a change of the ABI (bump the version).
+/// Polymorphic interfaces (Plugin and the roles, Reporter, Emitter) are not listed: they cross as pointers to
+/// vtables, whose layout the ABI version covers; Eigen types are covered by the build fingerprint.
+#define SLVNAV_ABI_STRUCTS(X)                                \
+  X("Manifest", ::slvnav::abi::Manifest)                     \
+  X("Entry", ::slvnav::abi::Entry)                           \
+  X("ParamSpec", ::slvnav::ParamSpec)                        \
+  X("PortDecl", ::slvnav::PortDecl)                          \
+  X("Params", ::slvnav::Params)                              \
+  X("Status", ::slvnav::Status)                              \
+  X("RunContext", ::slvnav::RunContext)                      \
+  X("ImuSample", ::slvnav::ImuSample)                        \
+  X("PoseSample", ::slvnav::PoseSample)                      \
+  X("CrossLightObservation", ::slvnav::CrossLightObservation) \
+  X("FeatureTruth", ::slvnav::FeatureTruth)                  \
+  X("FloorFeatures", ::slvnav::FloorFeatures)                \
+  X("SlvMeasurement", ::slvnav::SlvMeasurement)              \
+  X("VectorMeasurement", ::slvnav::VectorMeasurement)        \
+  X("GrayImage", ::slvnav::GrayImage)                        \
+  X("Sample", ::slvnav::Sample)                              \
+  X("NavState", ::slvnav::NavState)                          \
+  X("ErrorTransition", ::slvnav::ErrorTransition)            \
+  X("Linearization", ::slvnav::Linearization)                \
+  X("UpdateResult", ::slvnav::UpdateResult)
 
 #define SLVNAV_STR2(x) #x
 #define SLVNAV_STR(x) SLVNAV_STR2(x)
@@ -69,6 +103,12 @@ struct AbiInfo {
   std::uint32_t manifest_size;
 };
 
+/// The struct names of SLVNAV_ABI_STRUCTS, for the engine's messages (index = position in the size table).
+#define SLVNAV_ABI_STRUCT_NAME(name, type) name,
+inline constexpr const char* kStructNames[] = {SLVNAV_ABI_STRUCTS(SLVNAV_ABI_STRUCT_NAME)};
+#undef SLVNAV_ABI_STRUCT_NAME
+inline constexpr std::uint32_t kStructCount = static_cast<std::uint32_t>(sizeof(kStructNames) / sizeof(kStructNames[0]));
+
 /// One type a library offers.
 struct Entry {
   const char* type_name;  ///< the `type:` used in YAML; unique across all loaded libraries
@@ -106,6 +146,10 @@ struct Entry {
 struct Manifest {
   std::uint32_t abi_version;
   std::uint32_t manifest_size;
+  /// sizeof() of each struct of SLVNAV_ABI_STRUCTS as the library was compiled, in bytes; read by the engine
+  /// right after the two values above, before anything else of the library is trusted.
+  std::uint32_t struct_size_count;
+  const std::uint32_t* struct_sizes;
   const char* fingerprint;
   const char* library_name;
   const char* library_version;
@@ -138,6 +182,9 @@ abi::Entry make_entry(const char* type_name, const char* summary) {
 
 }  // namespace slvnav
 
+/// One element of a size table: sizeof(type) in bytes.
+#define SLVNAV_ABI_STRUCT_SIZE(name, type) static_cast<std::uint32_t>(sizeof(type)),
+
 #define SLVNAV_PLUGIN_LIBRARY(library_name, library_version, ...)                                        \
   extern "C" SLVNAV_EXPORT ::slvnav::abi::AbiInfo slvnav_plugin_abi() {                                 \
     return ::slvnav::abi::AbiInfo{SLVNAV_ABI_VERSION,                                                   \
@@ -145,8 +192,11 @@ abi::Entry make_entry(const char* type_name, const char* summary) {
   }                                                                                                     \
   extern "C" SLVNAV_EXPORT const ::slvnav::abi::Manifest* slvnav_plugin_manifest() {                    \
     static const ::slvnav::abi::Entry entries[] = {__VA_ARGS__};                                        \
+    static const std::uint32_t struct_sizes[] = {SLVNAV_ABI_STRUCTS(SLVNAV_ABI_STRUCT_SIZE)};           \
     static const ::slvnav::abi::Manifest manifest{SLVNAV_ABI_VERSION,                                   \
                                                   static_cast<std::uint32_t>(sizeof(::slvnav::abi::Manifest)), \
+                                                  ::slvnav::abi::kStructCount,                          \
+                                                  struct_sizes,                                         \
                                                   SLVNAV_BUILD_FINGERPRINT,                             \
                                                   library_name,                                         \
                                                   library_version,                                      \
