@@ -2,12 +2,30 @@
 # `slvnav` command-line program.
 file(GLOB engine_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 list(FILTER engine_sources EXCLUDE REGEX ".*/main\\.cpp$")
+# The parameter checker and the YAML reader: the engine's, and the SDK test kit's (slvnav::testing), so that a
+# plugin's unit test sees the values and messages a user would.
+set(params_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/config_tree.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/params_check.cpp
+                   ${CMAKE_CURRENT_SOURCE_DIR}/src/errors.cpp)
+list(REMOVE_ITEM engine_sources ${params_sources})
 if(engine_sources)
+  add_library(slvnav_params STATIC ${params_sources})
+  set_target_properties(slvnav_params PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME params)
+  target_include_directories(slvnav_params PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  target_link_libraries(slvnav_params PUBLIC slvnav::sdk PRIVATE yaml-cpp::yaml-cpp Boost::filesystem)
+  slvnav_warnings(slvnav_params)
+
+  add_library(slvnav_testing STATIC ${CMAKE_CURRENT_SOURCE_DIR}/testing/testing.cpp)
+  add_library(slvnav::testing ALIAS slvnav_testing)
+  set_target_properties(slvnav_testing PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME testing)
+  target_link_libraries(slvnav_testing PUBLIC slvnav::sdk PRIVATE slvnav_params)
+  slvnav_warnings(slvnav_testing)
+  install(TARGETS slvnav_params slvnav_testing EXPORT slvnavTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+
   add_library(slvnav_engine STATIC ${engine_sources})
   add_library(slvnav::engine ALIAS slvnav_engine)
   target_include_directories(slvnav_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_link_libraries(slvnav_engine PUBLIC slvnav::sdk
+  target_link_libraries(slvnav_engine PUBLIC slvnav::sdk slvnav_params
                                       PRIVATE yaml-cpp::yaml-cpp Boost::filesystem nlohmann_json::nlohmann_json
                                               Threads::Threads ${CMAKE_DL_LIBS})
   target_compile_definitions(slvnav_engine PRIVATE

@@ -5,6 +5,7 @@
 
 #include <boost/filesystem.hpp>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -107,135 +108,267 @@ std::string fmt(double v) {
   return os.str();
 }
 
+bool min_exclusive(const ParamSpec& s) { return (s.flags & kMinExclusive) != 0; }
+bool max_exclusive(const ParamSpec& s) { return (s.flags & kMaxExclusive) != 0; }
+
 std::string range_text(const ParamSpec& s, const std::string& what) {
   const bool lo = s.min > kNoMin, hi = s.max < kNoMax;
-  if (lo && hi) return fmt(s.min) + " <= " + what + " <= " + fmt(s.max);
-  if (lo) return what + " >= " + fmt(s.min);
-  if (hi) return what + " <= " + fmt(s.max);
+  const char* lo_op = min_exclusive(s) ? " < " : " <= ";
+  const char* hi_op = max_exclusive(s) ? " < " : " <= ";
+  if (lo && hi) return fmt(s.min) + lo_op + what + hi_op + fmt(s.max);
+  if (lo) return what + (min_exclusive(s) ? " > " : " >= ") + fmt(s.min);
+  if (hi) return what + hi_op + fmt(s.max);
   return "";
+}
+
+bool in_range(const ParamSpec& s, double v) {
+  if (s.min > kNoMin && (min_exclusive(s) ? !(v > s.min) : !(v >= s.min))) return false;
+  if (s.max < kNoMax && (max_exclusive(s) ? !(v < s.max) : !(v <= s.max))) return false;
+  return true;
+}
+
+/// One value node checked against its spec: the shared context of the per-type converters below.
+struct ValueCheck {
+  const ParamSpec& spec;
+  const ConfigNode& node;
+  const std::string& key;
+  Diagnostics& diag;
+
+  bool fail(const Mark& mark, const std::string& message) const {
+    diag.error(mark, message);
+    return false;
+  }
+  bool scalar_expected() const {
+    return fail(node.mark, key + ": expected a " + std::string(type_word(spec.type)) + ", found " + node.kind_name());
+  }
+  bool check_range(const Mark& mark, double v, const std::string& what) const {
+    if (in_range(spec, v)) return true;
+    return fail(mark, what + " = " + fmt(v) + "; violated constraint: " + range_text(spec, what));
+  }
+};
+
+bool convert_real(const ValueCheck& c, double si_factor, Params::Value& out) {
+  double v;
+  if (!c.node.is_scalar()) return c.scalar_expected();
+  if (!parse_double(c.node.scalar, v)) return c.fail(c.node.mark, c.key + ": expected a number, found '" + c.node.scalar + "'");
+  if (!c.check_range(c.node.mark, v, c.key)) return false;
+  out = v * si_factor;
+  return true;
+}
+
+bool convert_int(const ValueCheck& c, Params::Value& out) {
+  std::int64_t v;
+  if (!c.node.is_scalar()) return c.scalar_expected();
+  if (!parse_int(c.node.scalar, v)) return c.fail(c.node.mark, c.key + ": expected an integer, found '" + c.node.scalar + "'");
+  if (!c.check_range(c.node.mark, static_cast<double>(v), c.key)) return false;
+  out = v;
+  return true;
+}
+
+bool convert_bool(const ValueCheck& c, Params::Value& out) {
+  if (!c.node.is_scalar()) return c.scalar_expected();
+  const std::string& w = c.node.scalar;
+  if (w == "true" || w == "True" || w == "yes") {
+    out = true;
+  } else if (w == "false" || w == "False" || w == "no") {
+    out = false;
+  } else {
+    return c.fail(c.node.mark, c.key + ": expected true or false, found '" + w + "'");
+  }
+  return true;
+}
+
+bool convert_choice(const ValueCheck& c, Params::Value& out) {
+  if (!c.node.is_scalar()) return c.scalar_expected();
+  const auto choices = split_choices(c.spec.choices);
+  for (std::size_t i = 0; i < choices.size(); ++i) {
+    if (choices[i] == c.node.scalar) {
+      out = ChoiceValue{static_cast<std::int64_t>(i), c.node.scalar};
+      return true;
+    }
+  }
+  const std::string hint = closest_match(c.node.scalar, choices);
+  return c.fail(c.node.mark, c.key + ": '" + c.node.scalar + "' is not one of " + join(choices, ", ") +
+                                 (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
+}
+
+bool convert_path(const ValueCheck& c, const std::string& config_dir, Params::Value& out) {
+  if (!c.node.is_scalar() || c.node.scalar.empty()) return c.scalar_expected();
+  boost::filesystem::path p(c.node.scalar);
+  // Relative to the file the value was written in (an included file keeps its own folder).
+  std::string base = config_dir;
+  if (c.node.mark.file && boost::filesystem::is_regular_file(*c.node.mark.file))
+    base = boost::filesystem::path(*c.node.mark.file).parent_path().string();
+  if (p.is_relative() && !base.empty()) p = boost::filesystem::path(base) / p;
+  p = p.lexically_normal();
+  if (!boost::filesystem::exists(p)) return c.fail(c.node.mark, c.key + ": file '" + p.string() + "' does not exist");
+  out = p.string();
+  return true;
+}
+
+bool convert_vector(const ValueCheck& c, double si_factor, Params::Value& out) {
+  if (c.node.is_scalar())
+    return c.fail(c.node.mark, c.key + ": expected a list of numbers like [1, 2, 3], found '" + c.node.scalar + "'");
+  if (!c.node.is_sequence()) return c.scalar_expected();
+  std::vector<double> values;
+  bool ok = true;
+  for (std::size_t i = 0; i < c.node.items.size(); ++i) {
+    const ConfigNode& item = c.node.items[i];
+    const std::string what = c.key + "[" + std::to_string(i) + "]";
+    double v;
+    if (!item.is_scalar() || !parse_double(item.scalar, v)) {
+      ok = c.fail(item.mark, what + ": expected a number");
+    } else if (!c.check_range(item.mark, v, what)) {
+      ok = false;
+    } else {
+      values.push_back(v * si_factor);
+    }
+  }
+  if (c.spec.length > 0 && static_cast<int>(c.node.items.size()) != c.spec.length) {
+    ok = c.fail(c.node.mark, c.key + ": expected " + std::to_string(c.spec.length) + " numbers, found " +
+                                 std::to_string(c.node.items.size()));
+  } else if (c.node.items.empty()) {
+    ok = c.fail(c.node.mark, c.key + ": expected at least one number");
+  }
+  if (!ok) return false;
+  out = std::move(values);
+  return true;
 }
 
 /// Checks and converts one value node. Returns false (with a diagnostic) when it is invalid.
 bool convert_value(const ParamSpec& spec, const ConfigNode& node, const std::string& key,
                    const std::string& config_dir, double si_factor, Params::Value& out, Diagnostics& diag) {
-  auto scalar_expected = [&]() {
-    diag.error(node.mark, key + ": expected a " + std::string(type_word(spec.type)) + ", found " + node.kind_name());
-    return false;
-  };
-  auto check_range = [&](double v, const std::string& what) {
-    if ((spec.min > kNoMin && v < spec.min) || (spec.max < kNoMax && v > spec.max)) {
-      diag.error(node.mark, what + " = " + fmt(v) + "; violated constraint: " + range_text(spec, what));
-      return false;
-    }
-    return true;
-  };
+  const ValueCheck c{spec, node, key, diag};
   switch (spec.type) {
-    case ParamType::kReal: {
-      double v;
-      if (!node.is_scalar()) return scalar_expected();
-      if (!parse_double(node.scalar, v)) {
-        diag.error(node.mark, key + ": expected a number, found '" + node.scalar + "'");
-        return false;
-      }
-      if (!check_range(v, key)) return false;
-      out = v * si_factor;
-      return true;
-    }
-    case ParamType::kInt: {
-      std::int64_t v;
-      if (!node.is_scalar()) return scalar_expected();
-      if (!parse_int(node.scalar, v)) {
-        diag.error(node.mark, key + ": expected an integer, found '" + node.scalar + "'");
-        return false;
-      }
-      if (!check_range(static_cast<double>(v), key)) return false;
-      out = v;
-      return true;
-    }
-    case ParamType::kBool: {
-      if (!node.is_scalar()) return scalar_expected();
-      if (node.scalar == "true" || node.scalar == "True" || node.scalar == "yes") {
-        out = true;
-      } else if (node.scalar == "false" || node.scalar == "False" || node.scalar == "no") {
-        out = false;
-      } else {
-        diag.error(node.mark, key + ": expected true or false, found '" + node.scalar + "'");
-        return false;
-      }
-      return true;
-    }
+    case ParamType::kReal: return convert_real(c, si_factor, out);
+    case ParamType::kInt: return convert_int(c, out);
+    case ParamType::kBool: return convert_bool(c, out);
     case ParamType::kString:
-      if (!node.is_scalar()) return scalar_expected();
+      if (!node.is_scalar()) return c.scalar_expected();
       out = node.scalar;
       return true;
-    case ParamType::kChoice: {
-      if (!node.is_scalar()) return scalar_expected();
-      const auto choices = split_choices(spec.choices);
-      for (const auto& c : choices) {
-        if (c == node.scalar) {
-          out = node.scalar;
-          return true;
-        }
-      }
-      std::string hint = closest_match(node.scalar, choices);
-      diag.error(node.mark, key + ": '" + node.scalar + "' is not one of " + join(choices, ", ") +
-                                (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
-      return false;
-    }
-    case ParamType::kPath: {
-      if (!node.is_scalar() || node.scalar.empty()) return scalar_expected();
-      boost::filesystem::path p(node.scalar);
-      // Relative to the file the value was written in (an included file keeps its own folder).
-      std::string base = config_dir;
-      if (node.mark.file && boost::filesystem::is_regular_file(*node.mark.file))
-        base = boost::filesystem::path(*node.mark.file).parent_path().string();
-      if (p.is_relative() && !base.empty()) p = boost::filesystem::path(base) / p;
-      p = p.lexically_normal();
-      if (!boost::filesystem::exists(p)) {
-        diag.error(node.mark, key + ": file '" + p.string() + "' does not exist");
-        return false;
-      }
-      out = p.string();
-      return true;
-    }
-    case ParamType::kRealVector: {
-      std::vector<double> values;
-      if (node.is_scalar()) {
-        diag.error(node.mark, key + ": expected a list of numbers like [1, 2, 3], found '" + node.scalar + "'");
-        return false;
-      }
-      if (!node.is_sequence()) return scalar_expected();
-      bool ok = true;
-      for (std::size_t i = 0; i < node.items.size(); ++i) {
-        const ConfigNode& item = node.items[i];
-        double v;
-        const std::string what = key + "[" + std::to_string(i) + "]";
-        if (!item.is_scalar() || !parse_double(item.scalar, v)) {
-          diag.error(item.mark, what + ": expected a number");
-          ok = false;
-          continue;
-        }
-        if ((spec.min > kNoMin && v < spec.min) || (spec.max < kNoMax && v > spec.max)) {
-          diag.error(item.mark, what + " = " + fmt(v) + "; violated constraint: " + range_text(spec, what));
-          ok = false;
-          continue;
-        }
-        values.push_back(v * si_factor);
-      }
-      if (spec.length > 0 && static_cast<int>(node.items.size()) != spec.length) {
-        diag.error(node.mark, key + ": expected " + std::to_string(spec.length) + " numbers, found " +
-                                  std::to_string(node.items.size()));
-        ok = false;
-      } else if (node.items.empty()) {
-        diag.error(node.mark, key + ": expected at least one number");
-        ok = false;
-      }
-      if (!ok) return false;
-      out = std::move(values);
-      return true;
+    case ParamType::kChoice: return convert_choice(c, out);
+    case ParamType::kPath: return convert_path(c, config_dir, out);
+    case ParamType::kRealVector: return convert_vector(c, si_factor, out);
+  }
+  return false;
+}
+
+// --- Cross-parameter rules (ParamSpec::rule) -------------------------------------------------------------------
+
+/// A parsed rule: "<op> other" (numeric) or "when W: other = V".
+struct Rule {
+  enum class Kind { kCompare, kWhen } kind = Kind::kCompare;
+  std::string op;     ///< kCompare: "<", "<=", ">", ">="
+  std::string other;  ///< the other parameter's name (no unit)
+  std::string when;   ///< kWhen: this parameter's word that triggers the rule
+  std::string must;   ///< kWhen: the word `other` must have then
+};
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(' ');
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(' ') - b + 1);
+}
+
+bool parse_rule(const char* text, Rule& r) {
+  const std::string t = trim(text);
+  if (t.rfind("when ", 0) == 0) {
+    const auto colon = t.find(':');
+    const auto eq = t.find('=', colon == std::string::npos ? 0 : colon);
+    if (colon == std::string::npos || eq == std::string::npos) return false;
+    r.kind = Rule::Kind::kWhen;
+    r.when = trim(t.substr(5, colon - 5));
+    r.other = trim(t.substr(colon + 1, eq - colon - 1));
+    r.must = trim(t.substr(eq + 1));
+    return !r.when.empty() && !r.other.empty() && !r.must.empty();
+  }
+  for (const char* op : {"<=", ">=", "<", ">"}) {
+    if (t.rfind(op, 0) == 0) {
+      r.kind = Rule::Kind::kCompare;
+      r.op = op;
+      r.other = trim(t.substr(std::string(op).size()));
+      return !r.other.empty();
     }
   }
   return false;
+}
+
+/// The YAML word of a bool or choice value, for "when" rules.
+std::string value_word(const Params::Value& v) {
+  if (const bool* b = std::get_if<bool>(&v)) return *b ? "true" : "false";
+  if (const ChoiceValue* c = std::get_if<ChoiceValue>(&v)) return c->word;
+  if (const std::string* s = std::get_if<std::string>(&v)) return *s;
+  return "";
+}
+
+/// The numbers of a real, integer or vector value (SI), for comparison rules.
+std::vector<double> value_numbers(const Params::Value& v) {
+  if (const double* d = std::get_if<double>(&v)) return {*d};
+  if (const std::int64_t* i = std::get_if<std::int64_t>(&v)) return {static_cast<double>(*i)};
+  if (const std::vector<double>* w = std::get_if<std::vector<double>>(&v)) return *w;
+  return {};
+}
+
+bool compare(double a, const std::string& op, double b) {
+  if (op == "<") return a < b;
+  if (op == "<=") return a <= b;
+  if (op == ">") return a > b;
+  return a >= b;
+}
+
+/// Where a parameter's value was written (its key's mark), or the owner's when it took its default.
+struct Given {
+  std::vector<const Mark*> marks;  ///< per spec index; nullptr = default
+  const Mark& owner;
+  const Mark& at(std::size_t i) const { return marks[i] ? *marks[i] : owner; }
+};
+
+void check_rule(const ParamSpec* specs, std::size_t count, std::size_t i, const Params& values, const Given& given,
+                const std::string& type_name, Diagnostics& diag) {
+  const ParamSpec& s = specs[i];
+  Rule r;
+  std::size_t j = count;
+  if (parse_rule(s.rule, r)) {
+    for (std::size_t k = 0; k < count; ++k)
+      if (r.other == specs[k].name) j = k;
+  }
+  if (j == count) {
+    diag.error(given.owner, "plugin type '" + type_name + "' declares an invalid rule for " + param_key(s) + ": '" +
+                                s.rule + "'");
+    return;
+  }
+  if (!values.has(s.name) || !values.has(specs[j].name)) return;
+  const auto& a = values.values().at(s.name);
+  const auto& b = values.values().at(specs[j].name);
+  const std::string key_a = param_key(s), key_b = param_key(specs[j]);
+  if (r.kind == Rule::Kind::kWhen) {
+    if (value_word(a) != r.when || value_word(b) == r.must) return;
+    diag.error(given.at(i), key_a + " = " + r.when + " needs " + key_b + " = " + r.must + " (found " + value_word(b) +
+                                "); violated constraint: when " + key_a + " = " + r.when + ": " + key_b + " = " +
+                                r.must);
+    return;
+  }
+  const std::vector<double> x = value_numbers(a), y = value_numbers(b);
+  if (x.empty() || y.empty() || (x.size() != y.size() && x.size() != 1 && y.size() != 1)) {
+    diag.error(given.owner, "plugin type '" + type_name + "' declares rule '" + s.rule + "' on " + key_a +
+                                " between values that cannot be compared");
+    return;
+  }
+  // Compared in SI, reported in the YAML units (each value's own factor).
+  double fa = 1.0, fb = 1.0;
+  unit_to_si(s.unit ? s.unit : "", fa);
+  unit_to_si(specs[j].unit ? specs[j].unit : "", fb);
+  const std::size_t n = std::max(x.size(), y.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const double xa = x[x.size() == 1 ? 0 : k], yb = y[y.size() == 1 ? 0 : k];
+    if (compare(xa, r.op, yb)) continue;
+    const std::string ia = x.size() > 1 ? "[" + std::to_string(k) + "]" : "";
+    const std::string ib = y.size() > 1 ? "[" + std::to_string(k) + "]" : "";
+    diag.error(given.at(i), key_a + ia + " = " + fmt(xa / fa) + " and " + key_b + ib + " = " + fmt(yb / fb) +
+                                "; violated constraint: " + key_a + " " + r.op + " " + key_b);
+    return;
+  }
 }
 
 }  // namespace
@@ -264,9 +397,51 @@ std::string describe_param(const ParamSpec& spec) {
     const std::string r = range_text(spec, "value");
     if (!r.empty()) s += ", " + r;
   }
+  if (spec.rule && *spec.rule) s += ", " + std::string(spec.rule);
   if (spec.doc && *spec.doc) s += ": " + std::string(spec.doc);
   return s;
 }
+
+namespace {
+
+/// The message for a key no spec declares: a unit hint when the name is known, else the closest key.
+std::string unknown_key_message(const std::string& key, const std::string& type_name, const ParamSpec* specs,
+                                const std::vector<std::string>& keys) {
+  std::string unit_hint;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const std::string name = specs[i].name;
+    if (key.rfind(name + "_", 0) == 0 || key == name)
+      unit_hint = "'" + name + "' is given in " + (specs[i].unit && *specs[i].unit ? specs[i].unit : "no unit") +
+                  ": write " + keys[i];
+  }
+  std::string msg = "unknown parameter '" + key + "' for type '" + type_name + "'";
+  if (!unit_hint.empty()) return msg + "; " + unit_hint;
+  const std::string hint = closest_match(key, keys);
+  if (!hint.empty()) return msg + "; did you mean '" + hint + "'?";
+  return msg + " (known: " + join(keys, ", ") + ")";
+}
+
+/// The declared default of spec i, checked like a user's value (a bad default is the plugin's bug).
+void take_default(const ParamSpec& spec, const std::string& key, const Mark& owner_mark, const std::string& type_name,
+                  const std::string& config_dir, Params& out, Diagnostics& diag) {
+  Diagnostics local;
+  ConfigNode value = parse_config_text(spec.default_value, "<default of " + type_name + "." + key + ">", local);
+  double factor = 1.0;
+  unit_to_si(spec.unit ? spec.unit : "", factor);
+  if (value.is_null() && spec.type == ParamType::kString) {
+    value.kind = ConfigNode::Kind::kScalar;
+    value.scalar.clear();
+  }
+  Params::Value v;
+  if (local.empty() && convert_value(spec, value, key, config_dir, factor, v, local)) {
+    out.set(spec.name, std::move(v));
+  } else {
+    for (const auto& d : local.items())
+      diag.error(owner_mark, "plugin type '" + type_name + "' has an invalid default: " + d.message);
+  }
+}
+
+}  // namespace
 
 Params check_params(const ConfigNode* params, const Mark& owner_mark, const std::string& type_name,
                     const ParamSpec* specs, std::size_t spec_count, const std::string& config_dir,
@@ -279,33 +454,17 @@ Params check_params(const ConfigNode* params, const Mark& owner_mark, const std:
     diag.error(params->mark, "params: expected a map of parameter keys, found " + std::string(params->kind_name()));
     params = nullptr;
   }
-  std::vector<bool> given(spec_count, false);
-  if (params != nullptr && params->is_map()) {
+  const bool have_map = params != nullptr && params->is_map();
+  Given given{std::vector<const Mark*>(spec_count, nullptr), have_map ? params->mark : owner_mark};
+  if (have_map) {
     for (const auto& e : params->entries) {
-      std::size_t idx = spec_count;
-      for (std::size_t i = 0; i < spec_count; ++i)
-        if (keys[i] == e.key) idx = i;
-      if (idx == spec_count) {
-        // A known name with another unit suffix gets a precise hint.
-        std::string unit_hint;
-        for (std::size_t i = 0; i < spec_count; ++i) {
-          const std::string name = specs[i].name;
-          if (e.key.rfind(name + "_", 0) == 0 || e.key == name)
-            unit_hint = "'" + name + "' is given in " + (specs[i].unit && *specs[i].unit ? specs[i].unit : "no unit") +
-                        ": write " + keys[i];
-        }
-        std::string msg = "unknown parameter '" + e.key + "' for type '" + type_name + "'";
-        if (!unit_hint.empty()) {
-          msg += "; " + unit_hint;
-        } else {
-          const std::string hint = closest_match(e.key, keys);
-          if (!hint.empty()) msg += "; did you mean '" + hint + "'?";
-          else msg += " (known: " + join(keys, ", ") + ")";
-        }
-        diag.error(e.key_mark, msg);
+      const auto it = std::find(keys.begin(), keys.end(), e.key);
+      if (it == keys.end()) {
+        diag.error(e.key_mark, unknown_key_message(e.key, type_name, specs, keys));
         continue;
       }
-      given[idx] = true;
+      const std::size_t idx = static_cast<std::size_t>(it - keys.begin());
+      given.marks[idx] = &e.value.mark;
       double factor = 1.0;
       if (!unit_to_si(specs[idx].unit ? specs[idx].unit : "", factor)) {
         diag.error(e.key_mark, "plugin type '" + type_name + "' declares unknown unit '" + specs[idx].unit + "'");
@@ -316,33 +475,18 @@ Params check_params(const ConfigNode* params, const Mark& owner_mark, const std:
     }
   }
   for (std::size_t i = 0; i < spec_count; ++i) {
-    if (given[i]) continue;
+    if (given.marks[i] != nullptr) continue;
     if (specs[i].default_value == nullptr) {
-      diag.error(params && params->is_map() ? params->mark : owner_mark,
-                 "missing required parameter '" + keys[i] + "' of type '" + type_name + "'");
-      continue;
-    }
-    if (*specs[i].default_value == '\0' &&
-        (specs[i].type == ParamType::kPath || specs[i].type == ParamType::kRealVector)) {
-      continue;  // optional without a value: Params::has() is false
-    }
-    Diagnostics local;
-    const ConfigNode def = parse_config_text(specs[i].default_value, "<default of " + type_name + "." + keys[i] + ">", local);
-    double factor = 1.0;
-    unit_to_si(specs[i].unit ? specs[i].unit : "", factor);
-    Params::Value v;
-    ConfigNode value = def;
-    if (value.is_null() && specs[i].type == ParamType::kString) {
-      value.kind = ConfigNode::Kind::kScalar;
-      value.scalar.clear();
-    }
-    if (local.empty() && convert_value(specs[i], value, keys[i], config_dir, factor, v, local)) {
-      out.set(specs[i].name, std::move(v));
+      diag.error(given.owner, "missing required parameter '" + keys[i] + "' of type '" + type_name + "'");
+    } else if (*specs[i].default_value == '\0' &&
+               (specs[i].type == ParamType::kPath || specs[i].type == ParamType::kRealVector)) {
+      // optional without a value: Params::has() is false
     } else {
-      for (const auto& d : local.items())
-        diag.error(owner_mark, "plugin type '" + type_name + "' has an invalid default: " + d.message);
+      take_default(specs[i], keys[i], owner_mark, type_name, config_dir, out, diag);
     }
   }
+  for (std::size_t i = 0; i < spec_count; ++i)
+    if (specs[i].rule != nullptr) check_rule(specs, spec_count, i, out, given, type_name, diag);
   return out;
 }
 

@@ -6,11 +6,8 @@ namespace slvnav::cross_light {
 Status SlvChainNode::configure(const Params& params) {
   const auto& phi = params.reals("initial_attitude_error");
   const auto& dp = params.reals("initial_position_error");
-  if (phi.size() != 3) return Status::error("initial_attitude_error_deg: needs 3 values");
-  if (dp.size() != 3) return Status::error("initial_position_error_m: needs 3 values");
   phi0_ = Vec3(phi[0], phi[1], phi[2]);
   dp0_ = Vec3(dp[0], dp[1], dp[2]);
-  if (!phi0_.allFinite() || !dp0_.allFinite()) return Status::error("initial errors must be finite");
   return Status::ok();
 }
 

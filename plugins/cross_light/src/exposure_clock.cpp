@@ -9,21 +9,17 @@
 namespace slvnav::cross_light {
 
 Status ExposureClock::configure(const Params& params) {
-  const double rate = params.real("rate");
-  if (!(rate > 0.0) || !std::isfinite(rate)) return Status::error("rate_hz: must be > 0");
-  period_ns_ = std::llround(1e9 / rate);
-  if (period_ns_ < 1) return Status::error("rate_hz: too high (period below 1 ns)");
+  // rate_hz <= 1e4 (declared): the period is at least 1e5 ns.
+  period_ns_ = std::llround(1e9 / params.real("rate"));
   jitter_s_ = params.real("timestamp_jitter");
-  if (!(jitter_s_ >= 0.0) || !(jitter_s_ * 1e9 < 0.5 * static_cast<double>(period_ns_))) {
+  // The one rule no declaration can say: it ties the jitter to the rate's period.
+  if (!(jitter_s_ * 1e9 < 0.5 * static_cast<double>(period_ns_))) {
     return Status::error("timestamp_jitter_s = " + std::to_string(jitter_s_) +
                          "; violated constraint: 0 <= timestamp_jitter_s < 0.5 / rate_hz (frames must stay in order)");
   }
-  const double latency = params.real("latency");
-  if (!(latency >= 0.0) || !std::isfinite(latency)) return Status::error("latency_s: must be >= 0");
-  latency_ns_ = from_seconds(latency);
-  at_samples_ = params.text("frames") == "samples";
+  latency_ns_ = from_seconds(params.real("latency"));
+  at_samples_ = params.choice<int>("frames") == choice_index(kFramesChoices, "samples");
   decimation_ = params.integer("decimation");
-  if (decimation_ < 1) return Status::error("decimation: must be >= 1");
   return Status::ok();
 }
 

@@ -6,12 +6,12 @@
 
 namespace slvnav::cross_light {
 
-Status track_gates_from_params(const Params& params, TrackGates& out) {
+TrackGates track_gates_from_params(const Params& params) {
+  TrackGates out;
   out.max_px = params.real("track_max");
   out.max_angle = params.real("track_max_angle");
   out.max_missed = static_cast<int>(params.integer("track_max_missed"));
-  if (!(out.max_px > 0.0)) return Status::error("track_max_px: must be > 0");
-  return Status::ok();
+  return out;
 }
 
 bool FeatureTracker::continues(const TrackCandidate& c) const {

@@ -68,10 +68,8 @@ Status FloorPattern::make_segments(const std::vector<double>& xyxy, FloorPattern
 }
 
 Status floor_pattern_from_params(const Params& params, FloorPattern& out) {
-  if (params.text("pattern") == "segments") return FloorPattern::make_segments(params.reals("segments"), out);
-  const double s = params.real("grid_spacing");
-  if (!(s > 0.0) || !std::isfinite(s)) return Status::error("grid_spacing_m: must be > 0 (an empty pattern)");
-  out = FloorPattern::grid(s);
+  if (params.choice<int>("pattern") == choice_index(kPatternChoices, "segments")) return FloorPattern::make_segments(params.reals("segments"), out);
+  out = FloorPattern::grid(params.real("grid_spacing"));
   return Status::ok();
 }
 

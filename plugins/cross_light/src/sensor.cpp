@@ -52,11 +52,6 @@ SensorSettings sensor_b_settings() {
 }
 
 Status build_sensor(const SensorSettings& s, SensorConfig& out) {
-  if (s.width < 2 || s.height < 2) return Status::error("image_width_px, image_height_px: the image must be >= 2 px");
-  if (!(s.hfov > 0.0 && s.hfov < kPi)) {
-    return Status::error("hfov_deg = " + std::to_string(s.hfov * kRadToDeg) +
-                         "; violated constraint: 0 < hfov_deg < 180");
-  }
   CameraIntrinsics cam;
   cam.width = s.width;
   cam.height = s.height;
@@ -103,25 +98,15 @@ Status build_sensor(const SensorSettings& s, SensorConfig& out) {
   }
   out.C_cb = C;
   out.C_bc = C.transpose();
-  if (!s.lever_arm_b.allFinite()) return Status::error("lever_arm_m: not finite");
   out.lever_arm_b = s.lever_arm_b;
   out.lever_arm_c = out.C_bc * s.lever_arm_b;
 
-  const Gates& g = s.gates;
-  if (!(g.min_b_px >= 0.0) || !(g.min_h_px >= 0.0) || !(g.margin_px >= 0.0)) {
-    return Status::error("gate_min_b_px, gate_min_h_px, gate_margin_px: must be >= 0");
-  }
-  if (!(g.min_line_angle >= 0.0 && g.min_line_angle <= 0.5 * kPi)) {
-    return Status::error("gate_min_angle_deg: violated constraint 0 <= gate_min_angle_deg <= 90");
-  }
-  if (!(g.max_tilt > 0.0 && g.max_tilt < 0.5 * kPi)) {
-    return Status::error("gate_max_tilt_deg: violated constraint 0 < gate_max_tilt_deg < 90");
-  }
-  out.gates = g;
+  out.gates = s.gates;
   return Status::ok();
 }
 
-Status sensor_settings_from_params(const Params& p, SensorSettings& s) {
+SensorSettings sensor_settings_from_params(const Params& p) {
+  SensorSettings s;
   s.width = static_cast<int>(p.integer("image_width"));
   s.height = static_cast<int>(p.integer("image_height"));
   s.hfov = p.real("hfov");
@@ -131,13 +116,6 @@ Status sensor_settings_from_params(const Params& p, SensorSettings& s) {
   const auto& p2 = p.reals("plane_2");
   const auto& c = p.reals("C_cb");
   const auto& lever = p.reals("lever_arm");
-  // The engine checks the lengths; check again so a hand-built Params (tests, embedding) cannot index out of range.
-  if (pp.size() != 2) return Status::error("principal_point_px: needs 2 values");
-  if (exit.size() != 3) return Status::error("projector_exit_m: needs 3 values");
-  if (p1.size() != 4) return Status::error("plane_1: needs 4 values [a, b, c, d]");
-  if (p2.size() != 4) return Status::error("plane_2: needs 4 values [a, b, c, d]");
-  if (c.size() != 9) return Status::error("C_cb: needs 9 values (row-major 3x3)");
-  if (lever.size() != 3) return Status::error("lever_arm_m: needs 3 values");
   s.principal_point = Vec2(pp[0], pp[1]);
   s.projector_exit_c = Vec3(exit[0], exit[1], exit[2]);
   s.plane_1 = Vec4(p1[0], p1[1], p1[2], p1[3]);
@@ -149,19 +127,16 @@ Status sensor_settings_from_params(const Params& p, SensorSettings& s) {
   s.gates.margin_px = p.real("gate_margin");
   s.gates.min_line_angle = p.real("gate_min_angle");
   s.gates.max_tilt = p.real("gate_max_tilt");
-  return Status::ok();
+  return s;
 }
 
-Status apply_mounting_error(const Params& p, SensorConfig& sensor) {
+void apply_mounting_error(const Params& p, SensorConfig& sensor) {
   const auto& e = p.reals("mounting_error");
-  if (e.size() != 3) return Status::error("mounting_error_deg: needs 3 values");
   const Vec3 phi(e[0], e[1], e[2]);
-  if (!phi.allFinite()) return Status::error("mounting_error_deg: not finite");
   // The head turns rigidly about the camera centre: planes and exit stay fixed in camera axes, the lever arm in body.
   sensor.C_cb = so3_exp(phi) * sensor.C_cb;
   sensor.C_bc = sensor.C_cb.transpose();
   sensor.lever_arm_c = sensor.C_bc * sensor.lever_arm_b;
-  return Status::ok();
 }
 
 ImageGate check_image_gates(const SensorConfig& sensor, const Vec2& p0, const Vec2& p1, const Vec2& p2,

@@ -7,30 +7,20 @@
 namespace slvnav::cross_light {
 
 Status CrossLightSimulatorNode::configure(const Params& params) {
-  SensorSettings settings;
-  if (Status st = sensor_settings_from_params(params, settings); !st) return st;
+  const SensorSettings settings = sensor_settings_from_params(params);
   SensorConfig sensor;
   if (Status st = build_sensor(settings, sensor); !st) return st;
-  if (Status st = apply_mounting_error(params, sensor); !st) return st;
+  apply_mounting_error(params, sensor);
 
   FloorPattern pattern;
   if (Status st = floor_pattern_from_params(params, pattern); !st) return st;
   if (Status st = clock_.configure(params); !st) return st;
   pixel_noise_ = params.real("pixel_noise");
-  if (!(pixel_noise_ >= 0.0) || !std::isfinite(pixel_noise_)) {
-    return Status::error("pixel_noise_px = " + std::to_string(pixel_noise_) + "; violated constraint: pixel_noise_px >= 0");
-  }
   keep_segment_ = params.boolean("keep_segment");
   floor_features_ = params.boolean("floor_features");
   feature_max_incidence_ = params.real("feature_max_incidence");
   feature_node_clearance_ = params.real("feature_node_clearance");
-  if (!(feature_max_incidence_ > 0.0 && feature_max_incidence_ < 0.5 * kPi)) {
-    return Status::error("feature_max_incidence_deg: violated constraint 0 < feature_max_incidence_deg < 90");
-  }
-  if (!(feature_node_clearance_ >= 0.0) || !std::isfinite(feature_node_clearance_)) {
-    return Status::error("feature_node_clearance_m: violated constraint feature_node_clearance_m >= 0");
-  }
-  if (Status st = track_gates_from_params(params, track_gates_); !st) return st;
+  track_gates_ = track_gates_from_params(params);
   model_ = std::make_unique<ForwardModel>(sensor, std::move(pattern));
   return Status::ok();
 }

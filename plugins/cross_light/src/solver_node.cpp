@@ -4,13 +4,10 @@
 namespace slvnav::cross_light {
 
 Status CrossLightSolverNode::configure(const Params& params) {
-  SensorSettings settings;
-  if (Status st = sensor_settings_from_params(params, settings); !st) return st;
+  const SensorSettings settings = sensor_settings_from_params(params);
   SensorConfig sensor;
   if (Status st = build_sensor(settings, sensor); !st) return st;
-  const double gap = params.real("relative_max_gap");
-  if (!(gap >= 0.0) || !std::isfinite(gap)) return Status::error("relative_max_gap_s: must be >= 0");
-  max_gap_ns_ = from_seconds(gap);
+  max_gap_ns_ = from_seconds(params.real("relative_max_gap"));
   solver_ = std::make_unique<CrossLightSolver>(sensor);
   solver_->set_max_gap(max_gap_ns_);
   return Status::ok();

@@ -78,32 +78,6 @@ const char* detect_reason_name(DetectReason r) {
   return "frames_unknown";
 }
 
-Status check_detector_settings(const DetectorSettings& s) {
-  if (!(s.canny_low > 0.0) || !(s.canny_low <= s.canny_high)) {
-    return Status::error("canny_low: violated constraint 0 < canny_low <= canny_high");
-  }
-  if (s.pyramid_levels < 0 || s.pyramid_levels > kMaxPyramidLevels) {
-    return Status::error("pyramid_levels: violated constraint 0 <= pyramid_levels <= " +
-                         std::to_string(kMaxPyramidLevels));
-  }
-  if (s.hough_threshold < 1) return Status::error("hough_threshold: must be >= 1");
-  if (!(s.hough_rho_px > 0.0)) return Status::error("hough_rho_px: must be > 0");
-  if (!(s.hough_theta > 0.0)) return Status::error("hough_theta_deg: must be > 0");
-  if (!(s.merge_distance_px > 0.0)) return Status::error("merge_distance_px: must be > 0");
-  if (!(s.profile_half_width_px >= 2.0)) return Status::error("profile_half_width_px: must be >= 2");
-  if (!(s.profile_half_width_px > s.merge_distance_px)) {
-    return Status::error("profile_half_width_px: must exceed merge_distance_px (the profile must span a merged "
-                         "line's uncertainty)");
-  }
-  if (!(s.sample_step_px >= 0.5)) return Status::error("sample_step_px: must be >= 0.5");
-  if (!(s.laser_min_level > s.min_contrast)) {
-    return Status::error("laser_min_level: must exceed min_contrast");
-  }
-  if (!(s.track.max_px > 0.0)) return Status::error("track_max_px: must be > 0");
-  if (s.track.max_missed < 0) return Status::error("track_max_missed: must be >= 0");
-  return Status::ok();
-}
-
 struct CrossDetector::Work {
   cv::Mat pyramid[kMaxPyramidLevels];
   cv::Mat edges;

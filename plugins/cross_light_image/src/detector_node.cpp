@@ -3,7 +3,8 @@
 
 namespace slvnav::cross_light_image {
 
-Status detector_settings_from_params(const Params& p, DetectorSettings& s) {
+DetectorSettings detector_settings_from_params(const Params& p) {
+  DetectorSettings s;
   s.pyramid_levels = static_cast<int>(p.integer("pyramid_levels"));
   s.canny_low = p.real("canny_low");
   s.canny_high = p.real("canny_high");
@@ -21,19 +22,16 @@ Status detector_settings_from_params(const Params& p, DetectorSettings& s) {
   s.laser_min_angle = p.real("laser_min_angle");
   s.support_px = p.real("support");
   s.node_min_angle = p.real("node_min_angle");
-  if (Status st = cross_light::track_gates_from_params(p, s.track); !st) return st;
+  s.track = cross_light::track_gates_from_params(p);
   s.keep_segment = p.boolean("keep_segment");
-  return check_detector_settings(s);
+  return s;
 }
 
 Status CrossLightDetectorNode::configure(const Params& params) {
-  cross_light::SensorSettings settings;
-  if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
+  const cross_light::SensorSettings settings = cross_light::sensor_settings_from_params(params);
   cross_light::SensorConfig sensor;
   if (Status st = cross_light::build_sensor(settings, sensor); !st) return st;
-  DetectorSettings ds;
-  if (Status st = detector_settings_from_params(params, ds); !st) return st;
-  detector_ = std::make_unique<CrossDetector>(sensor, ds);
+  detector_ = std::make_unique<CrossDetector>(sensor, detector_settings_from_params(params));
   return Status::ok();
 }
 

@@ -7,11 +7,10 @@
 namespace slvnav::cross_light_image {
 
 Status CrossLightRendererNode::configure(const Params& params) {
-  cross_light::SensorSettings settings;
-  if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
+  const cross_light::SensorSettings settings = cross_light::sensor_settings_from_params(params);
   cross_light::SensorConfig sensor;
   if (Status st = cross_light::build_sensor(settings, sensor); !st) return st;
-  if (Status st = cross_light::apply_mounting_error(params, sensor); !st) return st;
+  cross_light::apply_mounting_error(params, sensor);
 
   cross_light::FloorPattern pattern;
   if (Status st = cross_light::floor_pattern_from_params(params, pattern); !st) return st;
@@ -25,20 +24,6 @@ Status CrossLightRendererNode::configure(const Params& params) {
   style.laser_width_px = params.real("laser_width");
   style.blur_sigma_px = params.real("blur_sigma");
   style.noise_sigma = params.real("noise_sigma");
-  if (!(style.laser_level > style.grid_level)) {
-    return Status::error("laser_level = " + std::to_string(style.laser_level) +
-                         "; violated constraint: laser_level > grid_level (the laser lines are the brightest)");
-  }
-  if (!(style.grid_level > style.floor_level)) {
-    return Status::error("grid_level = " + std::to_string(style.grid_level) +
-                         "; violated constraint: grid_level > floor_level (bright lines on a dark floor)");
-  }
-  if (!(style.grid_width_px > 0.0) || !(style.laser_width_px > 0.0)) {
-    return Status::error("grid_width_px, laser_width_px: must be > 0");
-  }
-  if (!(style.blur_sigma_px >= 0.0) || !(style.noise_sigma >= 0.0)) {
-    return Status::error("blur_sigma_px, noise_sigma: must be >= 0");
-  }
   renderer_ = std::make_unique<Renderer>(sensor, std::move(pattern), style);
   return Status::ok();
 }

@@ -28,69 +28,42 @@ TableLayout euroc_layout() {
 }  // namespace
 
 Status ImuCsvSource::configure(const Params& params) {
-  const ParamReader p(params, kImuCsvParams);
   ImuCsvConfig c;
-  std::string format, policy;
-  std::vector<double> C_sb_row_major;
-  if (Status s = p.text("path", c.path); !s) return s;
-  if (Status s = p.text("format", format); !s) return s;
-  if (Status s = p.text("on_bad_row", policy); !s) return s;
-  if (Status s = p.reals("sensor_to_body", C_sb_row_major); !s) return s;
-  if (Status s = rotation_from_row_major(C_sb_row_major, "sensor_to_body", c.C_sb); !s) return s;
-
-  std::string sensor_yaml;
-  if (Status s = p.text("sensor_yaml", sensor_yaml); !s) return s;
-  double gap_warn_factor = 0.0, max_gap_s = 0.0;
-  if (Status s = p.real("gap_warn_factor", gap_warn_factor); !s) return s;
-  if (Status s = p.real("max_gap", max_gap_s); !s) return s;
-  if (!(gap_warn_factor >= 1.0)) return Status::error("gap_warn_factor: must be >= 1 (a multiple of the median step)");
-  if (!(max_gap_s >= 0.0)) return Status::error("max_gap_s: must be >= 0 (0 = no limit)");
-  c.gaps.warn_factor = gap_warn_factor;
-  c.gaps.max_gap_ns = static_cast<Timestamp>(std::llround(max_gap_s * 1e9));
+  c.path = params.text("path");
+  if (Status s = rotation_from_row_major(params.reals("sensor_to_body"), "sensor_to_body", c.C_sb); !s) return s;
+  c.gaps.warn_factor = params.real("gap_warn_factor");
+  c.gaps.max_gap_ns = static_cast<Timestamp>(std::llround(params.real("max_gap") * 1e9));
   c.gaps.max_key = "max_gap_s";
 
   DataLocation location;
-  if (format == "euroc") {
+  if (params.choice<ImuFormat>("format") == ImuFormat::kEuroc) {
     c.layout = euroc_layout();
     if (Status s = locate_data_file(c.path, "imu0", "path", "", location); !s) return s;
-  } else if (format == "generic") {
+  } else {
     if (Status s = locate_data_file(c.path, nullptr, "path",
                                     "format generic needs a file (a folder is read with format euroc)", location);
         !s) {
       return s;
     }
-    std::string columns, delimiter, time_unit, gyro_unit, accel_unit;
-    if (Status s = p.text("columns", columns); !s) return s;
-    if (Status s = p.text("delimiter", delimiter); !s) return s;
-    if (Status s = p.text("time_unit", time_unit); !s) return s;
-    if (Status s = p.text("gyro_unit", gyro_unit); !s) return s;
-    if (Status s = p.text("accel_unit", accel_unit); !s) return s;
     const std::vector<std::string> names = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
     std::map<std::string, int> map;
-    if (Status s = parse_column_map(columns, "columns", names, names, map); !s) return s;
-    if (Status s = delimiter_from_word(delimiter, "delimiter", c.layout.delimiter); !s) return s;
-    if (Status s = time_exponent_from_word(time_unit, "time_unit", c.layout.time_exponent); !s) return s;
-    if (gyro_unit == "rad_s") c.gyro_scale = 1.0;
-    else if (gyro_unit == "deg_s") c.gyro_scale = kDegToRad;
-    else return Status::error("gyro_unit: unknown unit '" + gyro_unit + "' (rad_s, deg_s)");
-    if (accel_unit == "m_s2") c.accel_scale = 1.0;
-    else if (accel_unit == "g") c.accel_scale = kStandardGravity;
-    else return Status::error("accel_unit: unknown unit '" + accel_unit + "' (m_s2, g)");
+    if (Status s = parse_column_map(params.text("columns"), "columns", names, names, map); !s) return s;
+    read_generic_format(params, c.layout);
+    constexpr double kGyroScale[] = {1.0, kDegToRad};           // kGyroUnitChoices' order
+    constexpr double kAccelScale[] = {1.0, kStandardGravity};   // kAccelUnitChoices' order
+    c.gyro_scale = kGyroScale[params.choice<int>("gyro_unit")];
+    c.accel_scale = kAccelScale[params.choice<int>("accel_unit")];
     generic_layout_columns(map, {"gx", "gy", "gz", "ax", "ay", "az"}, c.layout);
-  } else {
-    return Status::error("format: unknown format '" + format + "' (euroc, generic)");
   }
   c.path = location.data_file;
-  if (sensor_yaml == "auto" && !location.sensor_yaml.empty()) {
+  if (sensor_yaml_auto(params) && !location.sensor_yaml.empty()) {
     SensorExtrinsics extrinsics;
     if (Status s = read_sensor_extrinsics(location.sensor_yaml, extrinsics); !s) return s;
     c.C_sb = c.C_sb * extrinsics.R_BS;  // v_b = C_sb (R_BS v_s): S -> EuRoC's B -> slvnav's b
     c.sensor_yaml = location.sensor_yaml;
     c.t_BS = extrinsics.t_BS;
-  } else if (sensor_yaml != "auto" && sensor_yaml != "ignore") {
-    return Status::error("sensor_yaml: unknown choice '" + sensor_yaml + "' (auto, ignore)");
   }
-  if (Status s = read_table_options(p, policy, c.layout); !s) return s;
+  read_table_options(params, c.layout);
   config_ = std::move(c);
   configured_ = true;
   return Status::ok();

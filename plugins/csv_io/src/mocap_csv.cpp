@@ -57,49 +57,35 @@ TableLayout tum_layout() {
 }  // namespace
 
 Status MocapCsvSource::configure(const Params& params) {
-  const ParamReader p(params, kMocapCsvParams);
   MocapCsvConfig c;
-  std::string format, policy;
-  std::vector<double> C_sb_row_major;
-  if (Status s = p.text("path", c.path); !s) return s;
-  if (Status s = p.text("format", format); !s) return s;
-  if (Status s = p.text("on_bad_row", policy); !s) return s;
-  if (Status s = p.reals("sensor_to_body", C_sb_row_major); !s) return s;
-  if (Status s = rotation_from_row_major(C_sb_row_major, "sensor_to_body", c.C_sb); !s) return s;
-
-  std::string sensor_yaml;
-  double time_offset_s = 0.0;
-  if (Status s = p.text("sensor_yaml", sensor_yaml); !s) return s;
-  if (Status s = p.real("time_offset", time_offset_s); !s) return s;
-  if (!std::isfinite(time_offset_s) || std::abs(time_offset_s) > 1.0e6) {
-    return Status::error("time_offset_s: must be finite and within +-1e6 s");
-  }
-  c.time_offset_ns = static_cast<Timestamp>(std::llround(time_offset_s * 1e9));
+  c.path = params.text("path");
+  if (Status s = rotation_from_row_major(params.reals("sensor_to_body"), "sensor_to_body", c.C_sb); !s) return s;
+  c.time_offset_ns = static_cast<Timestamp>(std::llround(params.real("time_offset") * 1e9));
+  const MocapFormat format = params.choice<MocapFormat>("format");
+  const std::string& format_word = params.text("format");
 
   // A folder is read for the formats that EuRoC's mav0 layout holds; the others need their file.
-  const char* sensor = format == "euroc_gt" ? "state_groundtruth_estimate0" : format == "vicon0" ? "vicon0" : nullptr;
+  const char* sensor = format == MocapFormat::kEurocGt ? "state_groundtruth_estimate0"
+                       : format == MocapFormat::kVicon0 ? "vicon0"
+                                                         : nullptr;
   DataLocation location;
   if (Status s = locate_data_file(c.path, sensor, "path",
-                                  "format " + format +
+                                  "format " + format_word +
                                       " needs a file (a folder is read with formats euroc_gt and vicon0, EuRoC's "
                                       "mav0 layout)",
                                   location);
       !s) {
     return s;
   }
-  if (format == "euroc_gt" || format == "vicon2gt") {
-    c.layout = seventeen_column_layout(format == "euroc_gt" ? kEurocGtNames : kVicon2gtNames);
+  if (format == MocapFormat::kEurocGt || format == MocapFormat::kVicon2gt) {
+    c.layout = seventeen_column_layout(format == MocapFormat::kEurocGt ? kEurocGtNames : kVicon2gtNames);
     c.has_velocity = true;
     c.has_bias = true;
-  } else if (format == "vicon0") {
+  } else if (format == MocapFormat::kVicon0) {
     c.layout = vicon0_layout();
-  } else if (format == "tum") {
+  } else if (format == MocapFormat::kTum) {
     c.layout = tum_layout();
-  } else if (format == "generic") {
-    std::string columns, delimiter, time_unit;
-    if (Status s = p.text("columns", columns); !s) return s;
-    if (Status s = p.text("delimiter", delimiter); !s) return s;
-    if (Status s = p.text("time_unit", time_unit); !s) return s;
+  } else {
     const std::vector<std::string> required = {"t", "px", "py", "pz", "qw", "qx", "qy", "qz"};
     const std::vector<std::string> velocity = {"vx", "vy", "vz"};
     const std::vector<std::string> bias = {"bwx", "bwy", "bwz", "bax", "bay", "baz"};
@@ -107,7 +93,7 @@ Status MocapCsvSource::configure(const Params& params) {
     allowed.insert(allowed.end(), velocity.begin(), velocity.end());
     allowed.insert(allowed.end(), bias.begin(), bias.end());
     std::map<std::string, int> map;
-    if (Status s = parse_column_map(columns, "columns", allowed, required, map); !s) return s;
+    if (Status s = parse_column_map(params.text("columns"), "columns", allowed, required, map); !s) return s;
     // An optional group is all or nothing: a partial velocity or bias would be emitted as valid with zeros.
     auto group = [&](const std::vector<std::string>& names, const char* what, bool& present) -> Status {
       std::size_t n = 0;
@@ -122,17 +108,14 @@ Status MocapCsvSource::configure(const Params& params) {
     };
     if (Status s = group(velocity, "velocity", c.has_velocity); !s) return s;
     if (Status s = group(bias, "bias", c.has_bias); !s) return s;
-    if (Status s = delimiter_from_word(delimiter, "delimiter", c.layout.delimiter); !s) return s;
-    if (Status s = time_exponent_from_word(time_unit, "time_unit", c.layout.time_exponent); !s) return s;
+    read_generic_format(params, c.layout);
     std::vector<std::string> order = {"px", "py", "pz", "qw", "qx", "qy", "qz"};
     if (c.has_velocity) order.insert(order.end(), velocity.begin(), velocity.end());
     if (c.has_bias) order.insert(order.end(), bias.begin(), bias.end());
     generic_layout_columns(map, order, c.layout);
-  } else {
-    return Status::error("format: unknown format '" + format + "' (euroc_gt, vicon0, vicon2gt, tum, generic)");
   }
   c.path = location.data_file;
-  if (sensor_yaml == "auto" && !location.sensor_yaml.empty()) {
+  if (sensor_yaml_auto(params) && !location.sensor_yaml.empty()) {
     SensorExtrinsics extrinsics;
     if (Status s = read_sensor_extrinsics(location.sensor_yaml, extrinsics); !s) return s;
     if (c.has_velocity && extrinsics.t_BS.norm() > 0.0) {
@@ -144,10 +127,8 @@ Status MocapCsvSource::configure(const Params& params) {
     c.C_sb = c.C_sb * extrinsics.R_BS;  // v_b = C_sb (R_BS v_s): S -> EuRoC's B -> slvnav's b
     c.t_SB = -(extrinsics.R_BS.transpose() * extrinsics.t_BS);
     c.sensor_yaml = location.sensor_yaml;
-  } else if (sensor_yaml != "auto" && sensor_yaml != "ignore") {
-    return Status::error("sensor_yaml: unknown choice '" + sensor_yaml + "' (auto, ignore)");
   }
-  if (Status s = read_table_options(p, policy, c.layout); !s) return s;
+  read_table_options(params, c.layout);
   config_ = std::move(c);
   configured_ = true;
   return Status::ok();

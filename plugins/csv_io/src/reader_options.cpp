@@ -26,92 +26,6 @@ std::string join(const std::vector<std::string>& words) {
 
 }  // namespace
 
-std::string yaml_key(const ParamSpec& spec) {
-  std::string key = spec.name;
-  if (spec.unit != nullptr && spec.unit[0] != '\0') key += std::string("_") + spec.unit;
-  return key;
-}
-
-const ParamSpec* ParamReader::find(const char* name) const {
-  for (std::size_t i = 0; i < count_; ++i) {
-    if (std::strcmp(specs_[i].name, name) == 0) return &specs_[i];
-  }
-  return nullptr;
-}
-
-Status ParamReader::text(const char* name, std::string& out) const {
-  const ParamSpec* spec = find(name);
-  if (spec == nullptr) return Status::error(std::string(name) + ": parameter not declared (internal error)");
-  if (params_.has(name)) {
-    out = params_.text(name);
-    return Status::ok();
-  }
-  if (spec->default_value == nullptr) return Status::error(yaml_key(*spec) + ": required parameter is missing");
-  out = spec->default_value;
-  return Status::ok();
-}
-
-Status ParamReader::integer(const char* name, std::int64_t& out) const {
-  const ParamSpec* spec = find(name);
-  if (spec == nullptr) return Status::error(std::string(name) + ": parameter not declared (internal error)");
-  if (params_.has(name)) {
-    out = params_.integer(name);
-    return Status::ok();
-  }
-  if (spec->default_value == nullptr) return Status::error(yaml_key(*spec) + ": required parameter is missing");
-  const std::string_view d = trim(spec->default_value);
-  const auto [ptr, ec] = std::from_chars(d.data(), d.data() + d.size(), out);
-  if (ec != std::errc() || ptr != d.data() + d.size()) {
-    return Status::error(yaml_key(*spec) + ": declared default is not an integer (internal error)");
-  }
-  return Status::ok();
-}
-
-Status ParamReader::real(const char* name, double& out) const {
-  const ParamSpec* spec = find(name);
-  if (spec == nullptr) return Status::error(std::string(name) + ": parameter not declared (internal error)");
-  if (params_.has(name)) {
-    out = params_.real(name);
-    return Status::ok();
-  }
-  if (spec->default_value == nullptr) return Status::error(yaml_key(*spec) + ": required parameter is missing");
-  const std::string unit = spec->unit == nullptr ? "" : spec->unit;
-  if (unit != "" && unit != "s") {  // the engine's unit table is not linked here: only SI defaults are read
-    return Status::error(yaml_key(*spec) + ": declared default in a non-SI unit (internal error)");
-  }
-  if (parse_real(trim(spec->default_value), out) != ParseResult::kOk) {
-    return Status::error(yaml_key(*spec) + ": declared default is not a number (internal error)");
-  }
-  return Status::ok();
-}
-
-Status ParamReader::reals(const char* name, std::vector<double>& out) const {
-  const ParamSpec* spec = find(name);
-  if (spec == nullptr) return Status::error(std::string(name) + ": parameter not declared (internal error)");
-  if (params_.has(name)) {
-    out = params_.reals(name);
-    return Status::ok();
-  }
-  if (spec->default_value == nullptr) return Status::error(yaml_key(*spec) + ": required parameter is missing");
-  // The declared default is a YAML flow sequence of plain numbers, "[1, 0, 0]"; the same tokenizer reads it.
-  std::string_view d = trim(spec->default_value);
-  if (d.size() < 2 || d.front() != '[' || d.back() != ']') {
-    return Status::error(yaml_key(*spec) + ": declared default is not a list (internal error)");
-  }
-  d = d.substr(1, d.size() - 2);
-  std::array<std::string_view, kMaxFields> fields;
-  const int n = split_fields(d, Delimiter::kComma, fields);
-  out.clear();
-  for (int i = 0; i < n && i < kMaxFields; ++i) {
-    double v = 0.0;
-    if (parse_real(fields[static_cast<std::size_t>(i)], v) != ParseResult::kOk) {
-      return Status::error(yaml_key(*spec) + ": declared default is not a list of numbers (internal error)");
-    }
-    out.push_back(v);
-  }
-  return Status::ok();
-}
-
 Status rotation_from_row_major(const std::vector<double>& v, const std::string& key, Mat3& C_sb) {
   if (v.size() != 9) {
     return Status::error(key + ": expected 9 numbers (a row-major 3x3 rotation matrix), got " +
@@ -187,31 +101,6 @@ Status parse_column_map(const std::string& text, const std::string& key, const s
   return Status::ok();
 }
 
-Status delimiter_from_word(const std::string& word, const std::string& key, Delimiter& out) {
-  if (word == "comma") out = Delimiter::kComma;
-  else if (word == "semicolon") out = Delimiter::kSemicolon;
-  else if (word == "tab") out = Delimiter::kTab;
-  else if (word == "whitespace") out = Delimiter::kWhitespace;
-  else return Status::error(key + ": unknown delimiter '" + word + "' (comma, semicolon, tab, whitespace)");
-  return Status::ok();
-}
-
-Status policy_from_word(const std::string& word, const std::string& key, BadRowPolicy& out) {
-  if (word == "skip") out = BadRowPolicy::kSkip;
-  else if (word == "error") out = BadRowPolicy::kError;
-  else return Status::error(key + ": unknown policy '" + word + "' (skip, error)");
-  return Status::ok();
-}
-
-Status time_exponent_from_word(const std::string& word, const std::string& key, int& out) {
-  if (word == "ns") out = 0;
-  else if (word == "us") out = 3;
-  else if (word == "ms") out = 6;
-  else if (word == "s") out = 9;
-  else return Status::error(key + ": unknown time unit '" + word + "' (ns, us, ms, s)");
-  return Status::ok();
-}
-
 void generic_layout_columns(std::map<std::string, int>& map, const std::vector<std::string>& values,
                             TableLayout& layout) {
   int max_index = 0;
@@ -222,11 +111,27 @@ void generic_layout_columns(std::map<std::string, int>& map, const std::vector<s
   for (const std::string& name : values) layout.values.push_back({map[name], name});
 }
 
-Status read_table_options(const ParamReader& p, const std::string& policy, TableLayout& layout) {
-  if (Status s = policy_from_word(policy, "on_bad_row", layout.bad_rows); !s) return s;
-  if (Status s = p.integer("skip_header_lines", layout.skip_header_lines); !s) return s;
-  if (layout.skip_header_lines < 0) return Status::error("skip_header_lines: must be >= 0");
-  return Status::ok();
+static_assert(choice_index(kDelimiterChoices, "comma") == static_cast<int>(Delimiter::kComma));
+static_assert(choice_index(kDelimiterChoices, "semicolon") == static_cast<int>(Delimiter::kSemicolon));
+static_assert(choice_index(kDelimiterChoices, "tab") == static_cast<int>(Delimiter::kTab));
+static_assert(choice_index(kDelimiterChoices, "whitespace") == static_cast<int>(Delimiter::kWhitespace));
+static_assert(choice_index(kBadRowChoices, "skip") == static_cast<int>(BadRowPolicy::kSkip));
+static_assert(choice_index(kBadRowChoices, "error") == static_cast<int>(BadRowPolicy::kError));
+static_assert(choice_index(kTimeUnitChoices, "s") == 3);
+
+void read_table_options(const Params& params, TableLayout& layout) {
+  layout.bad_rows = params.choice<BadRowPolicy>("on_bad_row");
+  layout.skip_header_lines = params.integer("skip_header_lines");
+}
+
+void read_generic_format(const Params& params, TableLayout& layout) {
+  constexpr int kTimeExponent[] = {0, 3, 6, 9};  // kTimeUnitChoices' order
+  layout.delimiter = params.choice<Delimiter>("delimiter");
+  layout.time_exponent = kTimeExponent[params.choice<int>("time_unit")];
+}
+
+bool sensor_yaml_auto(const Params& params) {
+  return params.choice<int>("sensor_yaml") == choice_index(kSensorYamlChoices, "auto");
 }
 
 }  // namespace slvnav::csv_io

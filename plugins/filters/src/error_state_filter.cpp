@@ -23,37 +23,6 @@ void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResu
 }  // namespace
 
 Status ErrorStateFilter::configure(const FilterConfig& config) {
-  const NoiseEstimatorConfig& n = config.noise;
-  if (!(config.gate_probability > 0.0 && config.gate_probability <= 1.0)) {
-    return Status::error("gate_probability = " + std::to_string(config.gate_probability) +
-                         "; violated constraint: 0 < gate_probability <= 1");
-  }
-  if (!(config.r_scale > 0.0) || !std::isfinite(config.r_scale)) {
-    return Status::error("r_scale = " + std::to_string(config.r_scale) + "; violated constraint: r_scale > 0");
-  }
-  if (n.warmup_updates < 0) return Status::error("warmup_updates must be >= 0");
-  if (!(n.u_min_factor > 0.0)) {
-    return Status::error("u_min_factor = " + std::to_string(n.u_min_factor) +
-                         "; violated constraint: u_min_factor > 0 (U must stay positive definite)");
-  }
-  if (!(n.u_min_factor <= n.u_max_factor)) {
-    return Status::error("u_min_factor = " + std::to_string(n.u_min_factor) + " exceeds u_max_factor = " +
-                         std::to_string(n.u_max_factor) + "; violated constraint: u_min_factor <= u_max_factor");
-  }
-  for (int i = 0; i < kMaxMeasDim; ++i) {
-    if (!(n.beta[i] >= 0.0 && n.beta[i] <= 1.0)) {
-      return Status::error("beta[" + std::to_string(i) + "] = " + std::to_string(n.beta[i]) +
-                           "; violated constraint: 0 <= beta <= 1");
-    }
-    if (n.floor_sigma[i] < 0.0 || n.ceiling_sigma[i] < 0.0) {
-      return Status::error("noise_floor_sigma and noise_ceiling_sigma must be >= 0");
-    }
-    if (n.floor_sigma[i] > 0.0 && n.ceiling_sigma[i] > 0.0 && n.floor_sigma[i] > n.ceiling_sigma[i]) {
-      return Status::error("noise_floor_sigma[" + std::to_string(i) + "] = " + std::to_string(n.floor_sigma[i]) +
-                           " exceeds noise_ceiling_sigma[" + std::to_string(i) + "] = " +
-                           std::to_string(n.ceiling_sigma[i]));
-    }
-  }
   config_ = config;
   gate_threshold_[0] = std::numeric_limits<double>::infinity();
   for (int m = 1; m <= kMaxMeasDim; ++m) {

@@ -12,16 +12,16 @@ namespace {
 // A lock-out (math.md §10.1) shows as a long run of gate rejections; warn once per run of this length.
 constexpr std::int64_t kLockoutWarnRun = 50;
 
-Status read_channels(const Params& params, const char* name, ChannelArray& out) {
-  // One entry per measurement row (the engine checks the six of the paper's rows); rows past the list take its
-  // last entry, so the same six also configure the longer pixel-space measurements, whose rows are all alike.
+static_assert(choice_index(kGateOrderChoices, "after_adapt") == static_cast<int>(GateOrder::kAfterAdapt));
+static_assert(choice_index(kGateOrderChoices, "before_adapt") == static_cast<int>(GateOrder::kBeforeAdapt));
+static_assert(choice_index(kEstimatorChoices, "robust") == static_cast<int>(EstimatorMode::kRobust));
+static_assert(choice_index(kEstimatorChoices, "paper") == static_cast<int>(EstimatorMode::kPaper));
+
+void read_channels(const Params& params, const char* name, ChannelArray& out) {
+  // One entry per measurement row (the declaration fixes the six of the paper's rows); rows past the list take
+  // its last entry, so the same six also configure the longer pixel-space measurements, whose rows are all alike.
   const std::vector<double>& v = params.reals(name);
-  if (v.empty() || v.size() > out.size()) {
-    return Status::error(std::string(name) + " must have 1 to " + std::to_string(out.size()) + " elements, got " +
-                         std::to_string(v.size()));
-  }
   for (std::size_t i = 0; i < out.size(); ++i) out[i] = v[std::min(i, v.size() - 1)];
-  return Status::ok();
 }
 
 }  // namespace
@@ -29,27 +29,20 @@ Status read_channels(const Params& params, const char* name, ChannelArray& out) 
 Status read_filter_config(const Params& params, ErrorStateFilterPlugin::Kind kind, FilterConfig& out) {
   FilterConfig c;
   c.gate_probability = params.real("gate_probability");
-  const std::string& order = params.text("gate_order");
-  if (order == "after_adapt") {
-    c.gate_order = GateOrder::kAfterAdapt;
-  } else if (order == "before_adapt") {
-    c.gate_order = GateOrder::kBeforeAdapt;
-  } else {
-    return Status::error("gate_order = '" + order + "'; expected after_adapt or before_adapt");
-  }
-  const std::string& mode = params.text("estimator");
-  if (mode == "robust") {
-    c.noise.mode = EstimatorMode::kRobust;
-  } else if (mode == "paper") {
-    c.noise.mode = EstimatorMode::kPaper;
-  } else {
-    return Status::error("estimator = '" + mode + "'; expected robust or paper");
-  }
+  c.gate_order = params.choice<GateOrder>("gate_order");
+  c.noise.mode = params.choice<EstimatorMode>("estimator");
   c.noise.warmup_updates = static_cast<int>(params.integer("warmup_updates"));
   c.noise.u_min_factor = params.real("u_min_factor");
   c.noise.u_max_factor = params.real("u_max_factor");
-  if (Status s = read_channels(params, "noise_floor_sigma", c.noise.floor_sigma); !s) return s;
-  if (Status s = read_channels(params, "noise_ceiling_sigma", c.noise.ceiling_sigma); !s) return s;
+  read_channels(params, "noise_floor_sigma", c.noise.floor_sigma);
+  read_channels(params, "noise_ceiling_sigma", c.noise.ceiling_sigma);
+  for (std::size_t i = 0; i < c.noise.floor_sigma.size(); ++i) {
+    const double lo = c.noise.floor_sigma[i], hi = c.noise.ceiling_sigma[i];
+    if (lo > 0.0 && hi > 0.0 && lo > hi) {
+      return Status::error("noise_floor_sigma[" + std::to_string(i) + "] = " + std::to_string(lo) +
+                           " exceeds noise_ceiling_sigma[" + std::to_string(i) + "] = " + std::to_string(hi));
+    }
+  }
   c.r_scale = params.real("r_scale");
   switch (kind) {
     case ErrorStateFilterPlugin::Kind::kKalman:
@@ -59,7 +52,7 @@ Status read_filter_config(const Params& params, ErrorStateFilterPlugin::Kind kin
       c.noise.beta.fill(params.real("beta"));
       break;
     case ErrorStateFilterPlugin::Kind::kAdaptiveSageHusa:
-      if (Status s = read_channels(params, "beta", c.noise.beta); !s) return s;
+      read_channels(params, "beta", c.noise.beta);
       break;
   }
   out = c;

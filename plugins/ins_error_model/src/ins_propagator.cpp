@@ -1,44 +1,15 @@
 #include <slvnav_ins/ins_propagator.hpp>
+#include <slvnav_ins/params.hpp>
 
 #include <cmath>
 #include <string>
 
 namespace slvnav::ins {
-namespace {
 
-Status missing(const std::string& key) { return Status::error("ins_error_model: parameter '" + key + "' has no value"); }
-
-bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
-
-}  // namespace
-
-Status InsConfig::validate() const {
-  if (!std::isfinite(latitude) || std::abs(latitude) > 0.5 * kPi + 1e-12)
-    return Status::error("latitude_deg must lie in [-90, 90]");
-  if (!std::isfinite(reference_height)) return Status::error("reference_height_m must be finite");
-  if (!normal_gravity && !(gravity_constant > 0.0 && std::isfinite(gravity_constant)))
-    return Status::error("gravity_constant_m_s2 must be > 0 when gravity = constant");
-  if (!gravity_tilt.allFinite() || gravity_tilt.cwiseAbs().maxCoeff() > 5.0 * kDegToRad)
-    return Status::error("gravity_tilt_deg entries must lie in [-5, 5]");
-  if (gravity_height_coupling && !normal_gravity)
-    return Status::error(
-        "gravity_height_coupling = true needs gravity = normal (constant gravity has no height gradient)");
-  if (!(gyro_markov_tau > 0.0 && std::isfinite(gyro_markov_tau))) return Status::error("gyro_markov_tau_s must be > 0");
-  if (!(accel_markov_tau > 0.0 && std::isfinite(accel_markov_tau)))
-    return Status::error("accel_markov_tau_s must be > 0");
-  if (!finite_nonnegative(gyro_arw)) return Status::error("gyro_arw_deg_sqrt_h must be >= 0");
-  if (!finite_nonnegative(gyro_bias_sigma)) return Status::error("gyro_bias_sigma_deg_h must be >= 0");
-  if (!finite_nonnegative(gyro_markov_sigma)) return Status::error("gyro_markov_sigma_deg_h must be >= 0");
-  if (!finite_nonnegative(accel_markov_sigma)) return Status::error("accel_markov_sigma_mg must be >= 0");
-  if (!finite_nonnegative(accel_white)) return Status::error("accel_white_ug_sqrt_hz must be >= 0");
-  for (int i = 0; i < 3; ++i)
-    if (!finite_nonnegative(initial_attitude_sigma[i]))
-      return Status::error("initial_attitude_sigma_deg entries must be >= 0");
-  if (!finite_nonnegative(initial_velocity_sigma)) return Status::error("initial_velocity_sigma_m_s must be >= 0");
-  if (!finite_nonnegative(initial_position_sigma)) return Status::error("initial_position_sigma_m must be >= 0");
-  if (orthonormalize_every < 1) return Status::error("orthonormalize_every must be >= 1");
-  return Status::ok();
-}
+// The declared choice words and the enums they become.
+static_assert(choice_index(kQdMethodChoices, "van_loan") == static_cast<int>(QdMethod::kVanLoan));
+static_assert(choice_index(kQdMethodChoices, "paper") == static_cast<int>(QdMethod::kPaper));
+static_assert(choice_index(kGravityChoices, "normal") == 0 && choice_index(kGravityChoices, "constant") == 1);
 
 MechanizationConfig InsConfig::mechanization() const {
   MechanizationConfig m;
@@ -64,69 +35,36 @@ ErrorModelParams InsConfig::error_model() const {
   return p;
 }
 
-Status read_config(const Params& params, InsConfig& c) {
-  const auto real = [&](const char* name, const char* key, double& out) -> Status {
-    if (!params.has(name)) return missing(key);
-    out = params.real(name);
-    return Status::ok();
-  };
-  const auto flag = [&](const char* name, bool& out) -> Status {
-    if (!params.has(name)) return missing(name);
-    out = params.boolean(name);
-    return Status::ok();
-  };
-  Status s;
-  if (!(s = real("latitude", "latitude_deg", c.latitude))) return s;
-  if (!(s = real("longitude", "longitude_deg", c.longitude))) return s;
-  if (!(s = real("reference_height", "reference_height_m", c.reference_height))) return s;
-  if (!(s = flag("earth_rate", c.earth_rate))) return s;
-  if (!params.has("gravity")) return missing("gravity");
-  const std::string& gravity = params.text("gravity");
-  if (gravity != "normal" && gravity != "constant")
-    return Status::error("gravity = '" + gravity + "'; expected normal or constant");
-  c.normal_gravity = gravity == "normal";
-  if (!(s = real("gravity_constant", "gravity_constant_m_s2", c.gravity_constant))) return s;
-  if (!params.has("gravity_tilt")) return missing("gravity_tilt_deg");
-  const std::vector<double>& tilt = params.reals("gravity_tilt");
-  if (tilt.size() != 2) return Status::error("gravity_tilt_deg must have 2 entries, got " + std::to_string(tilt.size()));
-  c.gravity_tilt = Vec2(tilt[0], tilt[1]);
-  if (!(s = flag("gravity_height_coupling", c.gravity_height_coupling))) return s;
-  if (!(s = real("gyro_arw", "gyro_arw_deg_sqrt_h", c.gyro_arw))) return s;
-  if (!(s = real("gyro_bias_sigma", "gyro_bias_sigma_deg_h", c.gyro_bias_sigma))) return s;
-  if (!(s = real("gyro_markov_sigma", "gyro_markov_sigma_deg_h", c.gyro_markov_sigma))) return s;
-  if (!(s = real("gyro_markov_tau", "gyro_markov_tau_s", c.gyro_markov_tau))) return s;
-  if (!(s = real("accel_markov_sigma", "accel_markov_sigma_mg", c.accel_markov_sigma))) return s;
-  if (!(s = real("accel_markov_tau", "accel_markov_tau_s", c.accel_markov_tau))) return s;
-  if (!(s = real("accel_white", "accel_white_ug_sqrt_hz", c.accel_white))) return s;
-  if (!params.has("qd_method")) return missing("qd_method");
-  const std::string& qd = params.text("qd_method");
-  if (qd == "van_loan") c.qd_method = QdMethod::kVanLoan;
-  else if (qd == "paper") c.qd_method = QdMethod::kPaper;
-  else return Status::error("qd_method = '" + qd + "'; expected van_loan or paper");
-  if (!params.has("initial_attitude_sigma")) return missing("initial_attitude_sigma_deg");
-  const std::vector<double>& att = params.reals("initial_attitude_sigma");
-  if (att.size() != 3)
-    return Status::error("initial_attitude_sigma_deg must have 3 entries, got " + std::to_string(att.size()));
+InsConfig read_config(const Params& params) {
+  const auto vec = [&](const char* name) -> const std::vector<double>& { return params.reals(name); };
+  InsConfig c;
+  c.latitude = params.real("latitude");
+  c.longitude = params.real("longitude");
+  c.reference_height = params.real("reference_height");
+  c.earth_rate = params.boolean("earth_rate");
+  c.normal_gravity = params.choice<int>("gravity") == choice_index(kGravityChoices, "normal");
+  c.gravity_constant = params.real("gravity_constant");
+  c.gravity_tilt = Vec2(vec("gravity_tilt")[0], vec("gravity_tilt")[1]);
+  c.gravity_height_coupling = params.boolean("gravity_height_coupling");
+  c.gyro_arw = params.real("gyro_arw");
+  c.gyro_bias_sigma = params.real("gyro_bias_sigma");
+  c.gyro_markov_sigma = params.real("gyro_markov_sigma");
+  c.gyro_markov_tau = params.real("gyro_markov_tau");
+  c.accel_markov_sigma = params.real("accel_markov_sigma");
+  c.accel_markov_tau = params.real("accel_markov_tau");
+  c.accel_white = params.real("accel_white");
+  c.qd_method = params.choice<QdMethod>("qd_method");
+  const std::vector<double>& att = vec("initial_attitude_sigma");
   c.initial_attitude_sigma = Vec3(att[0], att[1], att[2]);
-  if (!(s = real("initial_velocity_sigma", "initial_velocity_sigma_m_s", c.initial_velocity_sigma))) return s;
-  if (!(s = real("initial_position_sigma", "initial_position_sigma_m", c.initial_position_sigma))) return s;
-  if (!params.has("orthonormalize_every")) return missing("orthonormalize_every");
-  const std::int64_t every = params.integer("orthonormalize_every");
-  if (every < 1 || every > 1000000000) return Status::error("orthonormalize_every must lie in [1, 1e9]");
-  c.orthonormalize_every = static_cast<int>(every);
-  return c.validate();
+  c.initial_velocity_sigma = params.real("initial_velocity_sigma");
+  c.initial_position_sigma = params.real("initial_position_sigma");
+  c.orthonormalize_every = static_cast<int>(params.integer("orthonormalize_every"));
+  return c;
 }
 
-Status InsErrorModel::configure(const Params& params) {
-  InsConfig c;
-  Status s = read_config(params, c);
-  if (!s) return s;
-  return configure(c);
-}
+Status InsErrorModel::configure(const Params& params) { return configure(read_config(params)); }
 
 Status InsErrorModel::configure(const InsConfig& config) {
-  Status s = config.validate();
-  if (!s) return s;
   config_ = config;
   mech_ = config.mechanization();
   accumulator_.configure(config.error_model(), config.qd_method);

@@ -46,8 +46,6 @@ Status ImuSimulator::configure(const Params& params) {
   config_.gyro_bias_sigma = params.real("gyro_bias_sigma");
   const std::vector<double>& gb = params.reals("gyro_bias_fixed");
   const std::vector<double>& ab = params.reals("accel_bias_fixed");
-  if (gb.size() != 3) return Status::error("gyro_bias_fixed_deg_h: needs 3 values (x, y, z body axes)");
-  if (ab.size() != 3) return Status::error("accel_bias_fixed_mg: needs 3 values (x, y, z body axes)");
   config_.gyro_bias_fixed = Vec3(gb[0], gb[1], gb[2]);
   config_.gyro_markov_sigma = params.real("gyro_markov_sigma");
   config_.gyro_markov_tau = params.real("gyro_markov_tau");
@@ -59,9 +57,6 @@ Status ImuSimulator::configure(const Params& params) {
   config_.accel_white = params.real("accel_white");
   ideal_ = params.boolean("ideal");
   decimation_ = params.integer("decimation");
-  if (decimation_ < 1) return Status::error("decimation: must be >= 1, got " + std::to_string(decimation_));
-  if (!(config_.gyro_markov_tau > 0.0)) return Status::error("gyro_markov_tau_s: must be > 0");
-  if (!(config_.accel_markov_tau > 0.0)) return Status::error("accel_markov_tau_s: must be > 0");
   return Status::ok();
 }
 

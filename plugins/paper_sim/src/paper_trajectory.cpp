@@ -93,12 +93,8 @@ Status PaperTrajectory::configure(const Params& params) {
   earth.latitude = params.real("latitude");
   earth.reference_height = params.real("reference_height");
   earth.earth_rate = params.boolean("earth_rate");
-  earth.constant_gravity = params.text("gravity") == "constant";
+  earth.constant_gravity = params.choice<int>("gravity") == choice_index(kGravityChoices, "constant");
   earth.gravity_constant = params.real("gravity_constant");
-  if (!(rate_hz_ > 0.0)) return Status::error("rate_hz: must be > 0, got " + std::to_string(rate_hz_));
-  if (earth.constant_gravity && !(earth.gravity_constant > 0.0)) {
-    return Status::error("gravity_constant_m_s2: must be > 0 when gravity = constant");
-  }
   WaypointCurve curve;
   if (Status s = WaypointCurve::from_flat(params.reals("waypoints"), "waypoints", curve); !s) return s;
   truth_ = FlightTruth(std::move(curve), earth);

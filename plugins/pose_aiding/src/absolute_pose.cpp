@@ -16,9 +16,9 @@ Mat3 so3_left_jacobian_inverse(const Vec3& theta) {
 }
 
 Status AbsolutePoseModel::configure(const Params& params) {
-  const std::string rows = params.text("rows");
-  use_attitude_ = rows != "position";
-  use_position_ = rows != "attitude";
+  const int rows = params.choice<int>("rows");
+  use_attitude_ = rows != choice_index(kRowsChoices, "position");
+  use_position_ = rows != choice_index(kRowsChoices, "attitude");
   const std::vector<double>& att = params.reals("attitude_sigma");
   const std::vector<double>& pos = params.reals("position_sigma");
   attitude_sigma_ = Vec3(att[0], att[1], att[2]);

@@ -19,10 +19,7 @@ Status PoseDegrader::configure(const Params& params) {
                          " both select samples; give one of them (decimation: every n-th sample, exact on the "
                          "input's own sample times; rate_hz: the sample nearest to each tick)");
   }
-  rate_period_ = rate > 0.0 ? from_seconds(1.0 / rate) : 0;
-  if (rate > 0.0 && rate_period_ <= 0) {
-    return Status::error("rate_hz = " + std::to_string(rate) + " is above 1 GHz: its period rounds to 0 ns");
-  }
+  rate_period_ = rate > 0.0 ? from_seconds(1.0 / rate) : 0;  // rate_hz <= 1e6 (declared): at least 1000 ns
   dropout_probability_ = params.real("dropout_probability");
   windows_.clear();
   if (params.has("dropout_windows")) {

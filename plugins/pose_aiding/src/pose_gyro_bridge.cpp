@@ -37,10 +37,7 @@ Mat3 integrate(const std::vector<ImuSample>& imu, const Vec3& bias, Timestamp t0
 }  // namespace
 
 Status PoseGyroBridge::configure(const Params& params) {
-  const double rate = params.real("rate");
-  if (!(rate > 0.0) || !std::isfinite(rate)) return Status::error("rate_hz: must be > 0");
-  period_ = std::llround(1e9 / rate);
-  if (period_ < 1) return Status::error("rate_hz: too high (period below 1 ns)");
+  period_ = std::llround(1e9 / params.real("rate"));  // rate_hz <= 1e4 (declared): at least 1e5 ns
   return Status::ok();
 }
 

@@ -46,13 +46,10 @@ std::string time_text(Timestamp t) {
 }  // namespace
 
 Status FloorFeaturesPoseModel::configure(const Params& params) {
-  cross_light::SensorSettings settings;
-  if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
+  const cross_light::SensorSettings settings = cross_light::sensor_settings_from_params(params);
   if (Status st = cross_light::build_sensor(settings, sensor_); !st) return st;
   spacing_ = params.real("grid_spacing");
   const double a = params.real("pixel_noise");
-  if (!(spacing_ > 0.0) || !std::isfinite(spacing_)) return Status::error("grid_spacing_m: must be > 0");
-  if (!(a > 0.0) || !std::isfinite(a)) return Status::error("pixel_noise_px: must be > 0 (R = a^2/3)");
   pixel_variance_ = a * a / 3.0;
   use_crossings_ = params.boolean("use_crossings");
   use_centre_ = params.boolean("use_centre");

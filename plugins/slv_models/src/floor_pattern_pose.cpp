@@ -58,11 +58,10 @@ struct LikelihoodSum {
 }  // namespace
 
 Status FloorPatternPoseModel::configure(const Params& params) {
-  cross_light::SensorSettings settings;
-  if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
+  const cross_light::SensorSettings settings = cross_light::sensor_settings_from_params(params);
   if (Status st = cross_light::build_sensor(settings, sensor_); !st) return st;
   if (Status st = cross_light::floor_pattern_from_params(params, pattern_); !st) return st;
-  if (Status st = pixels_.configure(sensor_, params.real("pixel_noise")); !st) return st;
+  pixels_.configure(sensor_, params.real("pixel_noise"));
   if (Status st = relative_.configure(params); !st) return st;
   commit_ratio_ = params.real("commit_ratio");
   acquire_frames_ = static_cast<int>(params.integer("acquire_frames"));

@@ -38,14 +38,10 @@ bool difference(const PixelMeasurement& pm, const NavState& x, const FloorLine& 
 
 }  // namespace
 
-Status PixelMeasurement::configure(const cross_light::SensorConfig& sensor, double pixel_noise) {
-  if (!(pixel_noise > 0.0) || !std::isfinite(pixel_noise)) {
-    return Status::error("pixel_noise_px: must be > 0 (R is derived from it and must be positive definite)");
-  }
+void PixelMeasurement::configure(const cross_light::SensorConfig& sensor, double pixel_noise) {
   sensor_ = sensor;
   forward_ = cross_light::ForwardModel(sensor_, cross_light::FloorPattern::grid(1.0));
   pixel_variance_ = pixel_noise * pixel_noise / 3.0;
-  return Status::ok();
 }
 
 FrameVector PixelMeasurement::observed(const CrossLightObservation& obs) {

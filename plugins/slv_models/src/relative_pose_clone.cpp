@@ -39,10 +39,10 @@ bool RelativePoseCloneModel::line_of(const Anchor& a, FloorLine& line) const {
 }
 
 Status RelativePoseCloneModel::configure(const Params& params) {
-  cross_light::SensorSettings settings;
-  if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
+  const cross_light::SensorSettings settings = cross_light::sensor_settings_from_params(params);
   if (Status st = cross_light::build_sensor(settings, sensor_); !st) return st;
-  return pixels_.configure(sensor_, params.real("pixel_noise"));
+  pixels_.configure(sensor_, params.real("pixel_noise"));
+  return Status::ok();
 }
 
 Status RelativePoseCloneModel::start(const RunContext& context) {

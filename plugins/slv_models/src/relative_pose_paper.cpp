@@ -9,12 +9,8 @@ namespace slvnav::slv_models {
 Status RelativePosePaperModel::configure(const Params& params) {
   const std::vector<double>& rot = params.reals("rotation_sigma");
   const std::vector<double>& trans = params.reals("translation_sigma");
-  if (rot.size() != 3) return Status::error("rotation_sigma_deg must have 3 elements");
-  if (trans.size() != 3) return Status::error("translation_sigma_mm must have 3 elements");
   R_.setZero();
   for (int i = 0; i < 3; ++i) {
-    if (!(rot[i] > 0.0)) return Status::error("rotation_sigma_deg[" + std::to_string(i) + "] must be > 0");
-    if (!(trans[i] > 0.0)) return Status::error("translation_sigma_mm[" + std::to_string(i) + "] must be > 0");
     // math.md §5.2: z_r is half the rotation-vector error, so its variance is a quarter of the angle variance.
     const double half = 0.5 * rot[i];
     R_(i, i) = half * half;

@@ -26,14 +26,15 @@ struct TrackGates {
 /// The gates' parameters, shared by every source that tracks (cross_light_simulator, cross_light_detector).
 inline constexpr ParamSpec kTrackParams[] = {
     {"track_max", ParamType::kReal, "px", "40", 0, kNoMax, 0, nullptr,
-     "largest node motion between frames that keeps the track (also < 0.4 x the node spacing in the image)"},
+     "largest node motion between frames that keeps the track (also < 0.4 x the node spacing in the image)",
+     kMinExclusive},
     {"track_max_angle", ParamType::kReal, "deg", "10", 0, 90, 0, nullptr,
      "largest change of the segment's image direction that keeps the track"},
     {"track_max_missed", ParamType::kInt, "", "2", 0, 1000, 0, nullptr,
      "frames in a row without features after which the track ends"},
 };
 /// The gates kTrackParams describe.
-Status track_gates_from_params(const Params& params, TrackGates& out);
+TrackGates track_gates_from_params(const Params& params);
 
 /// One candidate of a frame in image terms: a point on the segment's image line, the line's direction (either
 /// sign), the node pixel, and the smallest image distance between two nodes along the line (infinity when one

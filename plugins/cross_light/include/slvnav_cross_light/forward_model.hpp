@@ -51,8 +51,9 @@ struct FloorPattern {
 
 /// The floor pattern's parameters, shared by every node that knows the floor (cross_light_simulator,
 /// cross_light_renderer, floor_pattern_pose); floor_pattern_from_params() reads them.
+inline constexpr const char* kPatternChoices = "grid|segments";  ///< words of `pattern`
 inline constexpr ParamSpec kFloorPatternParams[] = {
-    {"pattern", ParamType::kChoice, "", "grid", 0, 0, 0, "grid|segments",
+    {"pattern", ParamType::kChoice, "", "grid", 0, 0, 0, kPatternChoices,
      "floor pattern: the square grid of grid_spacing, or the list segments_m"},
     {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, kNoMax, 0, nullptr,
      "grid: lines x_w = i*s and y_w = j*s, nodes (i*s, j*s) are the segment origins"},

@@ -81,20 +81,21 @@ SensorSettings sensor_a_settings();
 /// Sensor B of math.md §8 (cross rotated 30 deg, toed in 3 deg): same camera, other planes, at full precision.
 SensorSettings sensor_b_settings();
 
-/// Checks the cross-parameter constraints and derives the SensorConfig. Errors name the YAML key:
-/// hfov_deg outside (0, 180), a plane through the camera centre (|d| ~ 0), planes with a zero or parallel normal,
-/// a laser axis not pointing forward, a projector exit off the planes, C_cb not a rotation, image size < 2.
+/// Derives the SensorConfig from settings within kSensorParams' declaration (the engine checks YAML against it),
+/// checking what no declaration can say; errors name the YAML key: a plane through the camera centre (|d| ~ 0),
+/// planes with a zero or parallel normal, a laser axis not pointing forward, a projector exit off the planes,
+/// C_cb not a rotation.
 Status build_sensor(const SensorSettings& settings, SensorConfig& out);
 
-/// Reads the kSensorParams values (already SI) into settings. Errors name the YAML key.
-Status sensor_settings_from_params(const Params& params, SensorSettings& out);
+/// Reads the kSensorParams values (checked and SI) into settings.
+SensorSettings sensor_settings_from_params(const Params& params);
 
 /// The sensor parameters both nodes declare (the YAML keys are name + "_" + unit).
 inline constexpr ParamSpec kSensorParams[] = {
     {"image_width", ParamType::kInt, "px", "640", 2, 100000, 0, nullptr, "image width"},
     {"image_height", ParamType::kInt, "px", "480", 2, 100000, 0, nullptr, "image height"},
     {"hfov", ParamType::kReal, "deg", "60", 0, 180, 0, nullptr,
-     "horizontal field of view, in (0, 180); fx = fy = (width/2) / tan(hfov/2)"},
+     "horizontal field of view; fx = fy = (width/2) / tan(hfov/2)", kMinExclusive | kMaxExclusive},
     {"principal_point", ParamType::kRealVector, "px", "[-1, -1]", kNoMin, kNoMax, 2, nullptr,
      "[u0, v0]; negative values mean the image centre [width/2, height/2]"},
     {"projector_exit", ParamType::kRealVector, "m", "[0.2, 0, 0]", kNoMin, kNoMax, 3, nullptr,
@@ -115,7 +116,8 @@ inline constexpr ParamSpec kSensorParams[] = {
     {"gate_min_angle", ParamType::kReal, "deg", "15", 0, 90, 0, nullptr,
      "minimum image angle between the segment and each laser line"},
     {"gate_max_tilt", ParamType::kReal, "deg", "45", 0, 90, 0, nullptr,
-     "largest angle between the optical axis and the floor normal (Z_o . z_c > cos of it)"},
+     "largest angle between the optical axis and the floor normal (Z_o . z_c > cos of it)",
+     kMinExclusive | kMaxExclusive},
 };
 
 /// The sensor as mounted, for the nodes that make data (cross_light_simulator, cross_light_renderer) only: the real
@@ -126,8 +128,8 @@ inline constexpr ParamSpec kMountingErrorParams[] = {
      "rotation vector, in body axes, of the real sensor head against C_cb (C_cb_real = Exp(e) C_cb); "
      "unknown to the solver and models"},
 };
-/// Applies kMountingErrorParams to a built sensor (C_cb, C_bc and the lever arm in camera axes); errors name the key.
-Status apply_mounting_error(const Params& params, SensorConfig& sensor);
+/// Applies kMountingErrorParams to a built sensor (C_cb, C_bc and the lever arm in camera axes).
+void apply_mounting_error(const Params& params, SensorConfig& sensor);
 
 /// A constant-size concatenation of ParamSpec lists (a node's parameters: the sensor's, then shared groups such as
 /// the floor pattern's or the exposure clock's, then its own).

@@ -126,7 +126,5 @@ class CrossDetector {
   cross_light::FeatureTracker tracker_;  ///< track of the chosen segment and node
 };
 
-/// Checks the cross-parameter constraints of the settings; errors name the YAML key.
-Status check_detector_settings(const DetectorSettings& s);
 
 }  // namespace slvnav::cross_light_image

@@ -21,9 +21,10 @@ namespace slvnav::cross_light_image {
 
 inline constexpr ParamSpec kRendererOwnParams[] = {
     {"floor_level", ParamType::kReal, "", "25", 0, 255, 0, nullptr, "grey level of the floor"},
-    {"grid_level", ParamType::kReal, "", "110", 0, 255, 0, nullptr, "grey level of the pattern lines"},
+    {"grid_level", ParamType::kReal, "", "110", 0, 255, 0, nullptr,
+     "grey level of the pattern lines (bright lines on a dark floor)", 0, "> floor_level"},
     {"laser_level", ParamType::kReal, "", "235", 0, 255, 0, nullptr,
-     "grey level of the laser lines; must exceed grid_level"},
+     "grey level of the laser lines (the brightest)", 0, "> grid_level"},
     {"grid_width", ParamType::kReal, "px", "2.5", 0.5, 50, 0, nullptr, "full width of the pattern lines"},
     {"laser_width", ParamType::kReal, "px", "3", 0.5, 50, 0, nullptr, "full width of the laser lines"},
     {"blur_sigma", ParamType::kReal, "px", "0", 0, 20, 0, nullptr, "Gaussian blur sigma before the noise; 0 = none"},
@@ -65,23 +66,26 @@ class CrossLightRendererNode final : public MeasurementSource {
 inline constexpr ParamSpec kDetectorOwnParams[] = {
     {"pyramid_levels", ParamType::kInt, "", "1", 0, kMaxPyramidLevels, 0, nullptr,
      "Canny + Hough on the image halved this many times (speed); the sub-pixel refinement uses the full image"},
-    {"canny_low", ParamType::kReal, "", "40", 0, kNoMax, 0, nullptr, "Canny lower hysteresis threshold"},
+    {"canny_low", ParamType::kReal, "", "40", 0, kNoMax, 0, nullptr, "Canny lower hysteresis threshold",
+     kMinExclusive, "<= canny_high"},
     {"canny_high", ParamType::kReal, "", "120", 0, kNoMax, 0, nullptr, "Canny upper hysteresis threshold"},
     {"hough_threshold", ParamType::kInt, "", "30", 1, 100000, 0, nullptr, "HoughLinesP accumulator threshold"},
-    {"hough_rho", ParamType::kReal, "px", "1", 0, 100, 0, nullptr, "HoughLinesP distance resolution"},
-    {"hough_theta", ParamType::kReal, "deg", "1", 0, 90, 0, nullptr, "HoughLinesP angle resolution"},
+    {"hough_rho", ParamType::kReal, "px", "1", 0, 100, 0, nullptr, "HoughLinesP distance resolution", kMinExclusive},
+    {"hough_theta", ParamType::kReal, "deg", "1", 0, 90, 0, nullptr, "HoughLinesP angle resolution", kMinExclusive},
     {"hough_min_length", ParamType::kReal, "px", "25", 0, kNoMax, 0, nullptr, "shortest Hough piece"},
     {"hough_max_gap", ParamType::kReal, "px", "8", 0, kNoMax, 0, nullptr, "largest gap bridged inside a piece"},
     {"merge_angle", ParamType::kReal, "deg", "3", 0, 45, 0, nullptr,
      "pieces closer than this in direction and within merge_distance_px are one line"},
     {"merge_distance", ParamType::kReal, "px", "4", 0, kNoMax, 0, nullptr,
-     "largest offset of a piece's end points from another piece's line to merge them"},
-    {"profile_half_width", ParamType::kReal, "px", "5", 0, 31, 0, nullptr,
-     "half length of the intensity profile across a line (sub-pixel refinement); > merge_distance_px"},
-    {"sample_step", ParamType::kReal, "px", "3", 0, kNoMax, 0, nullptr, "spacing of the profiles along a line"},
+     "largest offset of a piece's end points from another piece's line to merge them", kMinExclusive},
+    {"profile_half_width", ParamType::kReal, "px", "5", 2, 31, 0, nullptr,
+     "half length of the intensity profile across a line (sub-pixel refinement); it must span a merged line's "
+     "uncertainty", 0, "> merge_distance"},
+    {"sample_step", ParamType::kReal, "px", "3", 0.5, kNoMax, 0, nullptr, "spacing of the profiles along a line"},
     {"min_contrast", ParamType::kReal, "", "20", 0, 255, 0, nullptr, "least ridge height above its profile's minimum"},
     {"laser_min_level", ParamType::kReal, "", "170", 0, 255, 0, nullptr,
-     "grey level a laser line's median ridge peak must reach (between the grid and the laser levels)"},
+     "grey level a laser line's median ridge peak must reach (between the grid and the laser levels)", 0,
+     "> min_contrast"},
     {"laser_min_angle", ParamType::kReal, "deg", "30", 0, 90, 0, nullptr, "least angle between the two laser lines"},
     {"support", ParamType::kReal, "px", "12", 0, kNoMax, 0, nullptr,
      "an intersection is used only within this of where both lines were seen"},
@@ -95,8 +99,8 @@ inline constexpr auto kDetectorParams =
 inline constexpr PortDecl kDetectorInputs[] = {{"images", SampleKind::kImage}};
 inline constexpr PortDecl kDetectorOutputs[] = {{"observations", SampleKind::kCrossLight}};
 
-/// Reads the detector's own parameters (SI) into settings and checks them; errors name the YAML key.
-Status detector_settings_from_params(const Params& params, DetectorSettings& out);
+/// Reads the detector's own parameters (checked and SI by the engine, kDetectorParams) into settings.
+DetectorSettings detector_settings_from_params(const Params& params);
 
 /// Paper Section 5 on every image: features and an image-tracked identity for cross_light_solver.
 class CrossLightDetectorNode final : public MeasurementSource {

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <slvnav_csv_io/csv_table.hpp>
+#include <slvnav_csv_io/reader_options.hpp>
 
 #include <slvnav/plugin.hpp>
 #include <slvnav/samples.hpp>
@@ -24,29 +25,36 @@
 
 namespace slvnav::csv_io {
 
+/// `format`, in the order of kImuFormatChoices.
+enum class ImuFormat { kEuroc, kGeneric };
+inline constexpr const char* kImuFormatChoices = "euroc|generic";
+inline constexpr const char* kGyroUnitChoices = "rad_s|deg_s";
+inline constexpr const char* kAccelUnitChoices = "m_s2|g";
+static_assert(choice_index(kImuFormatChoices, "generic") == static_cast<int>(ImuFormat::kGeneric));
+
 // clang-format off
 inline constexpr ParamSpec kImuCsvParams[] = {
   {"path", ParamType::kPath, "", nullptr, kNoMin, kNoMax, 0, nullptr,
    "IMU log to read, or (format euroc) an EuRoC sequence, mav0 or imu0 folder; relative to the YAML file's folder"},
-  {"format", ParamType::kChoice, "", "euroc", kNoMin, kNoMax, 0, "euroc|generic",
+  {"format", ParamType::kChoice, "", "euroc", kNoMin, kNoMax, 0, kImuFormatChoices,
    "euroc: '#timestamp [ns],w_x,w_y,w_z [rad/s],a_x,a_y,a_z [m/s^2]'; generic: columns/units below"},
   {"columns", ParamType::kString, "", "t=0,gx=1,gy=2,gz=3,ax=4,ay=5,az=6", kNoMin, kNoMax, 0, nullptr,
    "generic only: 0-based column of t, gx, gy, gz (rates, sensor frame), ax, ay, az (specific force)"},
-  {"delimiter", ParamType::kChoice, "", "comma", kNoMin, kNoMax, 0, "comma|semicolon|tab|whitespace",
+  {"delimiter", ParamType::kChoice, "", "comma", kNoMin, kNoMax, 0, kDelimiterChoices,
    "generic only: field separator (whitespace = runs of spaces/tabs)"},
-  {"time_unit", ParamType::kChoice, "", "ns", kNoMin, kNoMax, 0, "ns|us|ms|s",
+  {"time_unit", ParamType::kChoice, "", "ns", kNoMin, kNoMax, 0, kTimeUnitChoices,
    "generic only: unit of the timestamp column (parsed exactly as a decimal)"},
-  {"gyro_unit", ParamType::kChoice, "", "rad_s", kNoMin, kNoMax, 0, "rad_s|deg_s",
+  {"gyro_unit", ParamType::kChoice, "", "rad_s", kNoMin, kNoMax, 0, kGyroUnitChoices,
    "generic only: unit of gx, gy, gz"},
-  {"accel_unit", ParamType::kChoice, "", "m_s2", kNoMin, kNoMax, 0, "m_s2|g",
+  {"accel_unit", ParamType::kChoice, "", "m_s2", kNoMin, kNoMax, 0, kAccelUnitChoices,
    "generic only: unit of ax, ay, az (g = 9.80665 m/s^2)"},
   {"sensor_to_body", ParamType::kRealVector, "", "[1, 0, 0, 0, 1, 0, 0, 0, 1]", kNoMin, kNoMax, 9, nullptr,
    "row-major 3x3 DCM C_sb, v_b = C_sb v_s (rows: body axes in sensor coordinates)"},
   {"skip_header_lines", ParamType::kInt, "", "0", 0.0, 1.0e9, 0, nullptr,
    "lines ignored at the top of the file before '#' comments and data (for headers without '#')"},
-  {"on_bad_row", ParamType::kChoice, "", "skip", kNoMin, kNoMax, 0, "skip|error",
+  {"on_bad_row", ParamType::kChoice, "", "skip", kNoMin, kNoMax, 0, kBadRowChoices,
    "NaN/inf value, backwards or repeated timestamp: skip = drop, count and warn; error = fail the run"},
-  {"sensor_yaml", ParamType::kChoice, "", "auto", kNoMin, kNoMax, 0, "auto|ignore",
+  {"sensor_yaml", ParamType::kChoice, "", "auto", kNoMin, kNoMax, 0, kSensorYamlChoices,
    "auto: rotate by R_BS of the sensor.yaml beside an EuRoC data.csv when there is one; ignore: do not read it"},
   {"gap_warn_factor", ParamType::kReal, "", "1.5", 1.0, 1.0e6, 0, nullptr,
    "a step longer than this multiple of the median step is a gap: counted (imu_gaps) and warned"},

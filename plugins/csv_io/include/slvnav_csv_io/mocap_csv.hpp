@@ -22,6 +22,7 @@
 #pragma once
 
 #include <slvnav_csv_io/csv_table.hpp>
+#include <slvnav_csv_io/reader_options.hpp>
 
 #include <slvnav/plugin.hpp>
 #include <slvnav/samples.hpp>
@@ -31,26 +32,34 @@
 
 namespace slvnav::csv_io {
 
+/// `format`, in the order of kMocapFormatChoices.
+enum class MocapFormat { kEurocGt, kVicon0, kVicon2gt, kTum, kGeneric };
+inline constexpr const char* kMocapFormatChoices = "euroc_gt|vicon0|vicon2gt|tum|generic";
+static_assert(choice_index(kMocapFormatChoices, "vicon0") == static_cast<int>(MocapFormat::kVicon0));
+static_assert(choice_index(kMocapFormatChoices, "vicon2gt") == static_cast<int>(MocapFormat::kVicon2gt));
+static_assert(choice_index(kMocapFormatChoices, "tum") == static_cast<int>(MocapFormat::kTum));
+static_assert(choice_index(kMocapFormatChoices, "generic") == static_cast<int>(MocapFormat::kGeneric));
+
 // clang-format off
 inline constexpr ParamSpec kMocapCsvParams[] = {
   {"path", ParamType::kPath, "", nullptr, kNoMin, kNoMax, 0, nullptr,
    "pose file to read, or (euroc_gt, vicon0) an EuRoC sequence, mav0 or sensor folder; relative to the YAML file"},
-  {"format", ParamType::kChoice, "", nullptr, kNoMin, kNoMax, 0, "euroc_gt|vicon0|vicon2gt|tum|generic",
+  {"format", ParamType::kChoice, "", nullptr, kNoMin, kNoMax, 0, kMocapFormatChoices,
    "euroc_gt: EuRoC state_groundtruth_estimate0/data.csv; vicon0: EuRoC vicon0/data.csv (t, p, q w-first); "
    "vicon2gt: OpenVINS '#time(ns),px,..,baz'; tum: 't[s] tx ty tz qx qy qz qw'; generic: columns below"},
   {"columns", ParamType::kString, "", "t=0,px=1,py=2,pz=3,qw=4,qx=5,qy=6,qz=7", kNoMin, kNoMax, 0, nullptr,
    "generic only: 0-based column of t, px..pz, qw..qz (required), vx..vz, bwx..bwz, bax..baz (optional groups)"},
-  {"delimiter", ParamType::kChoice, "", "comma", kNoMin, kNoMax, 0, "comma|semicolon|tab|whitespace",
+  {"delimiter", ParamType::kChoice, "", "comma", kNoMin, kNoMax, 0, kDelimiterChoices,
    "generic only: field separator (whitespace = runs of spaces/tabs)"},
-  {"time_unit", ParamType::kChoice, "", "ns", kNoMin, kNoMax, 0, "ns|us|ms|s",
+  {"time_unit", ParamType::kChoice, "", "ns", kNoMin, kNoMax, 0, kTimeUnitChoices,
    "generic only: unit of the timestamp column (parsed exactly as a decimal)"},
   {"sensor_to_body", ParamType::kRealVector, "", "[1, 0, 0, 0, 1, 0, 0, 0, 1]", kNoMin, kNoMax, 9, nullptr,
    "row-major 3x3 DCM C_sb, v_b = C_sb v_s, S = the frame whose pose the file gives"},
   {"skip_header_lines", ParamType::kInt, "", "0", 0.0, 1.0e9, 0, nullptr,
    "lines ignored at the top of the file before '#' comments and data (for headers without '#')"},
-  {"on_bad_row", ParamType::kChoice, "", "skip", kNoMin, kNoMax, 0, "skip|error",
+  {"on_bad_row", ParamType::kChoice, "", "skip", kNoMin, kNoMax, 0, kBadRowChoices,
    "NaN/inf value, backwards or repeated timestamp: skip = drop, count and warn; error = fail the run"},
-  {"sensor_yaml", ParamType::kChoice, "", "auto", kNoMin, kNoMax, 0, "auto|ignore",
+  {"sensor_yaml", ParamType::kChoice, "", "auto", kNoMin, kNoMax, 0, kSensorYamlChoices,
    "auto: apply T_BS of the sensor.yaml beside an EuRoC data.csv when there is one (pose of S -> pose of B)"},
   {"time_offset", ParamType::kReal, "s", "0", -1.0e6, 1.0e6, 0, nullptr,
    "added to every timestamp of the file (s): a known clock offset, or an injected one"},

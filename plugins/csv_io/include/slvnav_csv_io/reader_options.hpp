@@ -1,5 +1,6 @@
-// Parameter handling shared by imu_csv and mocap_csv: reading values with the entry's declared default as the
-// fallback, the sensor_to_body rotation, the generic column map, and the choice words.
+// Parameter handling shared by imu_csv and mocap_csv: the sensor_to_body rotation, the generic column map, and the
+// choices both declare. The engine has checked every declared value (choices, bounds, lengths); what is checked
+// here is what no declaration can say (a rotation matrix, a column map).
 //
 // Called from the readers' configure(). Every error names the YAML key (name + "_" + unit, or the bare name).
 #pragma once
@@ -18,30 +19,11 @@
 
 namespace slvnav::csv_io {
 
-/// The YAML key of a declared parameter: name + "_" + unit, or the bare name for unit-less parameters.
-std::string yaml_key(const ParamSpec& spec);
-
-/// Reads parameters by name. When a value is absent (a host that passes only what the YAML set, or a test), the
-/// entry's declared default_value is parsed instead, so the default lives in one place: the ParamSpec array.
-class ParamReader {
- public:
-  template <std::size_t N>
-  ParamReader(const Params& params, const ParamSpec (&specs)[N]) : params_(params), specs_(specs), count_(N) {}
-
-  /// kString, kChoice, kPath.
-  Status text(const char* name, std::string& out) const;
-  Status integer(const char* name, std::int64_t& out) const;
-  /// kReal, in SI (the engine converted the YAML unit; a declared default is converted here the same way only
-  /// for the units these readers use: "" and "s").
-  Status real(const char* name, double& out) const;
-  Status reals(const char* name, std::vector<double>& out) const;
-
- private:
-  const ParamSpec* find(const char* name) const;
-  const Params& params_;
-  const ParamSpec* specs_;
-  std::size_t count_;
-};
+/// Words of the kChoice parameters both readers declare, in the order of the enums they become.
+inline constexpr const char* kDelimiterChoices = "comma|semicolon|tab|whitespace";  ///< Delimiter
+inline constexpr const char* kTimeUnitChoices = "ns|us|ms|s";                        ///< time_exponent_of()
+inline constexpr const char* kBadRowChoices = "skip|error";                          ///< BadRowPolicy
+inline constexpr const char* kSensorYamlChoices = "auto|ignore";
 
 /// sensor_to_body: 9 reals, row-major C_sb (v_b = C_sb v_s). Checked orthonormal (max |C C^T - I| <= 1e-4) with
 /// det +1, then replaced by the nearest rotation (polar factor) so that typed-in digits (0.70711) do not scale
@@ -59,13 +41,14 @@ Status parse_column_map(const std::string& text, const std::string& key, const s
 void generic_layout_columns(std::map<std::string, int>& map, const std::vector<std::string>& values,
                             TableLayout& layout);
 
-/// The options every reader shares after its format: on_bad_row (the word already read) and skip_header_lines.
-Status read_table_options(const ParamReader& p, const std::string& policy, TableLayout& layout);
+/// The options every reader shares: on_bad_row and skip_header_lines (checked by the engine).
+void read_table_options(const Params& params, TableLayout& layout);
 
-/// Choice words -> enums. The engine has already checked the word against the ParamSpec's choices.
-Status delimiter_from_word(const std::string& word, const std::string& key, Delimiter& out);
-Status policy_from_word(const std::string& word, const std::string& key, BadRowPolicy& out);
-/// "ns" -> 0, "us" -> 3, "ms" -> 6, "s" -> 9 (powers of ten of nanoseconds).
-Status time_exponent_from_word(const std::string& word, const std::string& key, int& out);
+/// The generic format's delimiter and time unit ("ns" -> 0, "us" -> 3, "ms" -> 6, "s" -> 9: powers of ten of
+/// nanoseconds).
+void read_generic_format(const Params& params, TableLayout& layout);
+
+/// sensor_yaml = auto.
+bool sensor_yaml_auto(const Params& params);
 
 }  // namespace slvnav::csv_io

@@ -70,7 +70,8 @@ using slvnav::chi_square_quantile;
 
 class ErrorStateFilter {
  public:
-  /// Checks cross-parameter constraints; returns an error naming the YAML key.
+  /// Takes a configuration within kKalmanFilterParams' declaration (read_filter_config() reads one from checked
+  /// parameters); computes the gate thresholds.
   Status configure(const FilterConfig& config);
   /// P0 must be finite, symmetric and positive definite. Clears clones and adapted noise.
   Status initialize(const ErrorMatrix& P0);

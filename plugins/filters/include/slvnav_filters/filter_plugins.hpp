@@ -15,20 +15,25 @@
 
 namespace slvnav::filters {
 
+/// Words of the kChoice parameters, in the order of GateOrder and EstimatorMode (checked in filter_plugins.cpp).
+inline constexpr const char* kGateOrderChoices = "after_adapt|before_adapt";
+inline constexpr const char* kEstimatorChoices = "robust|paper";
+
 /// Parameters every type accepts (YAML keys = names; all are unit-less or in the model's channel units).
 #define SLVNAV_FILTER_COMMON_PARAMS                                                                              \
   ParamSpec{"gate_probability", ParamType::kReal, "", "0.999", 0.5, 1.0, 0, nullptr,                             \
             "OUR safeguard, not the paper's: chi-square innovation gate probability for the measurement's "      \
             "dimension; 1 = no gate (the paper's methods, config/paper)"},                                       \
-      ParamSpec{"gate_order", ParamType::kChoice, "", "after_adapt", 0, 0, 0, "after_adapt|before_adapt",        \
+      ParamSpec{"gate_order", ParamType::kChoice, "", "after_adapt", 0, 0, 0, kGateOrderChoices,                 \
                 "with the gate (ours): after_adapt gates with the adapted U (math.md 10.1); before_adapt: 6.3 as first written (can lock out)"}, \
-      ParamSpec{"estimator", ParamType::kChoice, "", "robust", 0, 0, 0, "robust|paper",                          \
+      ParamSpec{"estimator", ParamType::kChoice, "", "robust", 0, 0, 0, kEstimatorChoices,                       \
                 "robust (ours): clamped per-channel Sage-Husa with warm-up; paper: eq 44 on the full matrix, "   \
                 "plus only an eigenvalue floor when its result is not positive definite"},                       \
       ParamSpec{"warmup_updates", ParamType::kInt, "", "20", 0, 1e9, 0, nullptr,                                 \
                 "robust only (ours): N_w, epochs during which a channel is not adapted while H P H^T > (1-beta)/beta U"}, \
       ParamSpec{"u_min_factor", ParamType::kReal, "", "0.25", 1e-12, 1e12, 0, nullptr,                           \
-                "robust only (ours): floor of each adapted U_ii as a multiple of the nominal r_scale*R_ii"},     \
+                "robust only (ours): floor of each adapted U_ii as a multiple of the nominal r_scale*R_ii", 0,   \
+                "<= u_max_factor"},                                                                              \
       ParamSpec{"u_max_factor", ParamType::kReal, "", "10000", 1e-12, 1e16, 0, nullptr,                          \
                 "robust only (ours): ceiling of each adapted U_ii as a multiple of r_scale*R_ii; set from the sensor (10.7)"}, \
       ParamSpec{"noise_floor_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr,  \
@@ -90,7 +95,9 @@ class AdaptiveSageHusaFilterPlugin final : public ErrorStateFilterPlugin {
   AdaptiveSageHusaFilterPlugin() : ErrorStateFilterPlugin(Kind::kAdaptiveSageHusa) {}
 };
 
-/// Reads the common parameters and beta (per kind) into a FilterConfig; errors name the YAML key.
+/// Reads the common parameters and beta (per kind) into a FilterConfig. The engine has checked everything the
+/// declarations above say; the one rule they cannot say (a floor above its ceiling, where 0 means unused) is
+/// checked here, and the error names the YAML key.
 Status read_filter_config(const Params& params, ErrorStateFilterPlugin::Kind kind, FilterConfig& out);
 
 }  // namespace slvnav::filters

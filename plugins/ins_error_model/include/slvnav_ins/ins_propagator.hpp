@@ -11,7 +11,8 @@
 
 namespace slvnav::ins {
 
-/// The propagator's configuration in SI, as read from its parameters (see kInsErrorModelParams).
+/// The propagator's configuration in SI, as read from its parameters (see kInsErrorModelParams). The values must
+/// satisfy that declaration (the engine checks YAML against it); configure(const InsConfig&) trusts them.
 struct InsConfig {
   double latitude = 20.0 * kDegToRad;  ///< rad
   double longitude = 110.0 * kDegToRad;  ///< rad, informative only (ENU is local)
@@ -34,14 +35,12 @@ struct InsConfig {
   double initial_position_sigma = 0.1;   ///< m
   int orthonormalize_every = 100;        ///< steps between re-orthonormalisations of C_bw
 
-  /// Checks cross-parameter constraints; the message names the YAML key.
-  Status validate() const;
   MechanizationConfig mechanization() const;
   ErrorModelParams error_model() const;
 };
 
 /// Reads an InsConfig from engine-validated SI parameters (names as in kInsErrorModelParams).
-Status read_config(const Params& params, InsConfig& config);
+InsConfig read_config(const Params& params);
 
 class InsErrorModel final : public Propagator {
  public:

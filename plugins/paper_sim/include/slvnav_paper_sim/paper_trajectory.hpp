@@ -93,6 +93,7 @@ class FlightTruth {
 /// The `paper_trajectory` source. Parameters: kParams below (README lists them with their meaning).
 class PaperTrajectory final : public MeasurementSource {
  public:
+  static constexpr const char* kGravityChoices = "normal|constant";  ///< words of `gravity`
   static constexpr ParamSpec kParams[] = {
       {"rate", ParamType::kReal, "hz", "50", 1e-3, 1e5, 0, nullptr, "truth sample rate"},
       {"latitude", ParamType::kReal, "deg", "20", -89.0, 89.0, 0, nullptr,
@@ -103,10 +104,10 @@ class PaperTrajectory final : public MeasurementSource {
        "ellipsoid height of the world origin on the floor; gravity is evaluated at reference_height + p_w.z"},
       {"earth_rate", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
        "include Earth rotation in omega_b and the Coriolis term in f_b (the INS must match)"},
-      {"gravity", ParamType::kChoice, "", "normal", 0, 0, 0, "normal|constant",
+      {"gravity", ParamType::kChoice, "", "normal", 0, 0, 0, kGravityChoices,
        "normal: WGS-84 normal gravity with free-air correction; constant: gravity_constant"},
       {"gravity_constant", ParamType::kReal, "m_s2", "9.80665", 0.0, 100.0, 0, nullptr,
-       "gravity magnitude used when gravity = constant"},
+       "gravity magnitude used when gravity = constant", kMinExclusive},
       {"waypoints", ParamType::kRealVector, "", kPaperFlightWaypoints, kNoMin, kNoMax, 0, nullptr,
        "flat groups of 5 [t_s, east_m, north_m, height_m, yaw_deg]; first t = 0, t increasing, height > 0"},
   };

@@ -28,12 +28,13 @@ namespace slvnav::pose_aiding {
 
 inline constexpr PortDecl kAbsolutePoseInputs[] = {{"pose", SampleKind::kPose}};
 
+inline constexpr const char* kRowsChoices = "pose|attitude|position";  ///< words of `rows`
 inline constexpr ParamSpec kAbsolutePoseParams[] = {
     {"attitude_sigma", ParamType::kRealVector, "deg", nullptr, 0, 180, 3, nullptr,
      "1-sigma of the fix's attitude error about world E, N, U (rotation vector): R's attitude block"},
     {"position_sigma", ParamType::kRealVector, "mm", nullptr, 0, 1e9, 3, nullptr,
      "1-sigma of the fix's position error along world E, N, U: R's position block"},
-    {"rows", ParamType::kChoice, "", "pose", 0, 0, 0, "pose|attitude|position",
+    {"rows", ParamType::kChoice, "", "pose", 0, 0, 0, kRowsChoices,
      "which rows to fuse: pose = attitude (3) then position (3); attitude or position alone (3)"},
 };
 

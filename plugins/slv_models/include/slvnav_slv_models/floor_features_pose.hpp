@@ -48,10 +48,10 @@ namespace slvnav::slv_models {
 inline constexpr PortDecl kFloorFeaturesPoseInputs[] = {{"features", SampleKind::kFloorFeatures}};
 
 inline constexpr ParamSpec kFloorFeaturesPoseOwnParams[] = {
-    {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, kNoMax, 0, nullptr,
+    {"grid_spacing", ParamType::kReal, "m", "1", 1e-3, 1e6, 0, nullptr,
      "the floor grid: lines x_w = i*s and y_w = j*s"},
-    {"pixel_noise", ParamType::kReal, "px", "0.5", 1e-6, kNoMax, 0, nullptr,
-     "half-width a of the uniform pixel noise of every feature coordinate: sigma^2 = a^2/3"},
+    {"pixel_noise", ParamType::kReal, "px", "0.5", 0.0, 1e6, 0, nullptr,
+     "half-width a of the uniform pixel noise of every feature coordinate: sigma^2 = a^2/3", kMinExclusive},
     {"use_crossings", ParamType::kBool, "", "true", 0, 0, 0, nullptr, "fit the laser/grid-line crossings"},
     {"use_centre", ParamType::kBool, "", "true", 0, 0, 0, nullptr, "fit the laser-cross centre"},
     {"min_nodes", ParamType::kInt, "", "3", 1, 1000, 0, nullptr,

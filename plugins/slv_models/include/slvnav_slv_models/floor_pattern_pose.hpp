@@ -58,8 +58,8 @@ namespace slvnav::slv_models {
 inline constexpr PortDecl kFloorPatternPoseInputs[] = {{"slv", SampleKind::kSlv}};
 
 inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
-    {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
-     "half-width a of the uniform pixel noise: R = (a^2/3) I on the 8 pixel rows"},
+    {"pixel_noise", ParamType::kReal, "px", "0.5", 0.0, 1e6, 0, nullptr,
+     "half-width a of the uniform pixel noise: R = (a^2/3) I on the 8 pixel rows", kMinExclusive},
     {"commit_ratio", ParamType::kReal, "", "1000", 1, kNoMax, 0, nullptr,
      "likelihood ratio by which the best association hypothesis must beat all others together (commit, keep)"},
     {"acquire_frames", ParamType::kInt, "", "3", 1, 1000, 0, nullptr,

@@ -39,7 +39,8 @@ inline constexpr int kLineDim = 3;  ///< (node x, node y, psi) in the Jacobians
 
 class PixelMeasurement {
  public:
-  Status configure(const cross_light::SensorConfig& sensor, double pixel_noise);
+  /// `pixel_noise` is the half-width a > 0 of the uniform pixel noise (the models declare it so): R = (a^2/3) I.
+  void configure(const cross_light::SensorConfig& sensor, double pixel_noise);
 
   /// The 8 measured pixels of a frame.
   static FrameVector observed(const CrossLightObservation& obs);

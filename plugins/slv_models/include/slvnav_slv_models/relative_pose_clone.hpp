@@ -33,8 +33,8 @@ namespace slvnav::slv_models {
 inline constexpr PortDecl kRelativePoseCloneInputs[] = {{"slv", SampleKind::kSlv}};
 
 inline constexpr ParamSpec kRelativePoseCloneOwnParams[] = {
-    {"pixel_noise", ParamType::kReal, "px", "0.5", 0, kNoMax, 0, nullptr,
-     "half-width a of the uniform pixel noise: R = (a^2/3) I on the pixel rows"},
+    {"pixel_noise", ParamType::kReal, "px", "0.5", 0.0, 1e6, 0, nullptr,
+     "half-width a of the uniform pixel noise: R = (a^2/3) I on the pixel rows", kMinExclusive},
 };
 inline constexpr auto kRelativePoseCloneParams =
     cross_light::concat_params(cross_light::kSensorParams, kRelativePoseCloneOwnParams);

@@ -25,9 +25,10 @@ inline constexpr PortDecl kRelativePosePaperInputs[] = {{"slv", SampleKind::kSlv
 
 inline constexpr ParamSpec kRelativePosePaperParams[] = {
     {"rotation_sigma", ParamType::kRealVector, "deg", "[0.3, 1.5, 1.5]", 0.0, 180.0, 3, nullptr,
-     "1-sigma of the relative rotation about body x, y, z (paper R: roll, pitch, head); halved for z_r"},
+     "1-sigma of the relative rotation about body x, y, z (paper R: roll, pitch, head); halved for z_r",
+     kMinExclusive},
     {"translation_sigma", ParamType::kRealVector, "mm", "[3, 3, 7]", 0.0, kNoMax, 3, nullptr,
-     "1-sigma of the relative translation d_b along body(k-1) x, y, z (paper R: 3, 3, 7 mm)"},
+     "1-sigma of the relative translation d_b along body(k-1) x, y, z (paper R: 3, 3, 7 mm)", kMinExclusive},
     {"frame_fix", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
      "true: attitude block of H = 1/2 C_wb(k) (math.md 5.2); false: the paper's 1/2 I as printed (wrong)"},
 };
