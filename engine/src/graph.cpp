@@ -684,9 +684,12 @@ class PlanBuilder {
                                                "is then zero); use gravity: propagator");
     if (spec.propagator == nullptr) return;  // its type is reported already
     const PluginType& prop = *spec.propagator;
-    auto declares = [&](const char* name, ParamType type) {
-      for (std::size_t i = 0; i < prop.param_count(); ++i)
-        if (std::string(prop.params()[i].name) == name && prop.params()[i].type == type) return true;
+    auto declares = [&](const char* name, ParamType type, const char* word = nullptr) {
+      for (std::size_t i = 0; i < prop.param_count(); ++i) {
+        const ParamSpec& ps = prop.params()[i];
+        if (std::string(ps.name) == name && ps.type == type)
+          return word == nullptr || (ps.choices != nullptr && choice_index(ps.choices, word) >= 0);
+      }
       return false;
     };
     if (is.imu_noise_from_rest)
@@ -695,7 +698,8 @@ class PlanBuilder {
           diag_.error(where_noise->mark, where + ": initial_state.imu_noise 'rest' replaces the propagator's "
                                          "white-noise densities 'gyro_arw' and 'accel_white', but propagator type '" +
                                          prop.type_name + "' declares no real parameter '" + name + "'");
-    if (is.gravity_from_rest && !(declares("gravity", ParamType::kChoice) && declares("gravity_constant", ParamType::kReal)))
+    if (is.gravity_from_rest &&
+        !(declares("gravity", ParamType::kChoice, "constant") && declares("gravity_constant", ParamType::kReal)))
       diag_.error(rest->find("gravity")->mark, where + ": initial_state.rest.gravity 'rest' sets the propagator's "
                                                "'gravity' to constant and 'gravity_constant' to |mean f|, but "
                                                "propagator type '" + prop.type_name + "' declares no such parameters");

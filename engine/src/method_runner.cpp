@@ -216,12 +216,13 @@ class MethodRun {
         if (std::string(ps.name) != name) continue;
         double factor = 1.0;
         unit_to_si(ps.unit ? ps.unit : "", factor);
-        const double v = si / factor;  // in the YAML unit, where the range is declared
-        if (!(v >= ps.min && v <= ps.max)) {
-          char buf[256];
-          std::snprintf(buf, sizeof buf, "%s = %.6g from the rest segment is outside the propagator's range [%g, %g]",
-                        param_key(ps).c_str(), v, ps.min, ps.max);
-          throw RuntimeError(spec_.name + ": initial_state: " + buf);
+        const double v = si / factor;  // in the YAML unit, where the bounds are declared
+        if (!within_bounds(ps, v)) {
+          char buf[96];
+          std::snprintf(buf, sizeof buf, "%.6g", v);
+          throw RuntimeError(spec_.name + ": initial_state: " + param_key(ps) + " = " + buf +
+                             " from the rest segment is outside the propagator's declaration: " +
+                             bounds_text(ps, param_key(ps)));
         }
         params.set(name, si);
         return;
@@ -237,7 +238,12 @@ class MethodRun {
       set_real("accel_white", rep.accel_white);
     }
     if (spec_.initial.gravity_from_rest) {
-      params.set("gravity", std::string("constant"));
+      // graph.cpp checked that `gravity` is a declared choice with the word `constant`.
+      for (std::size_t i = 0; i < type.param_count(); ++i) {
+        const ParamSpec& ps = type.params()[i];
+        if (std::string(ps.name) == "gravity" && ps.choices != nullptr)
+          params.set("gravity", ChoiceValue{choice_index(ps.choices, "constant"), "constant"});
+      }
       set_real("gravity_constant", rep.stats.mean_accel.norm());
     }
   }
@@ -260,7 +266,7 @@ class MethodRun {
     if (prop.has("earth_rate") && std::holds_alternative<bool>(prop.values().at("earth_rate")) &&
         prop.boolean("earth_rate") && prop.has("latitude"))
       in.earth_rate_w = earth::rotation_rate_enu(lat);
-    const bool constant = prop.has("gravity") && std::holds_alternative<std::string>(prop.values().at("gravity")) &&
+    const bool constant = prop.has("gravity") && std::holds_alternative<ChoiceValue>(prop.values().at("gravity")) &&
                           prop.text("gravity") == "constant";
     if (constant || !prop.has("latitude"))
       in.gravity = real_or("gravity_constant", earth::kStandardGravity);
@@ -367,15 +373,16 @@ class MethodRun {
       plugin_call(a.label, "prior_covariance", [&] { a.model->prior_covariance(filter_->covariance()); });
     }
     Linearization lin;
-    const char* reason = "";
-    const bool formed = plugin_call(a.label, "linearize", [&] { return a.model->linearize(sample, propagator_->state(), lin, &reason); });
+    const Outcome formed_as =
+        plugin_call(a.label, "linearize", [&] { return a.model->linearize(sample, propagator_->state(), lin); });
+    const bool formed = formed_as == Outcome::kOk;
     rec.formed = formed;
     if (formed) {
       // dim = 0 is valid only as a clone request (a model starting a chain of relative measurements).
       const bool dim_ok = (lin.dim >= 1 && lin.dim <= kMaxMeasDim) || (lin.dim == 0 && lin.clone_after_update);
       if (!dim_ok || !lin.z.allFinite() || !lin.H.allFinite() || !lin.R.allFinite()) {
         reporter_.count("epochs_invalid_linearization");
-        rec.reason = "invalid_linearization";
+        rec.reason = outcome_name(Outcome::kInvalidLinearization);
         rec.formed = false;
       } else {
         lin.source = e.aiding;
@@ -389,19 +396,19 @@ class MethodRun {
         if (lin.dim == 0) {
           // A clone request only: no measurement was formed, so it counts neither as accepted nor as rejected.
           rec.formed = false;
-          rec.reason = "clone_only";
+          rec.reason = outcome_name(Outcome::kCloneOnly);
           reporter_.count("epochs_clone_only");
         } else if (rec.result.accepted) {
           plugin_call(spec_.name, "correct", [&] { propagator_->correct(dx); });
           check_finite(propagator_->state(), "a measurement update");
           reporter_.count("epochs_accepted");
         } else {
-          rec.reason = rec.result.reason ? rec.result.reason : "rejected";
+          rec.reason = outcome_name(rec.result.outcome == Outcome::kOk ? Outcome::kRejected : rec.result.outcome);
           reporter_.count(std::string("epochs_rejected_") + rec.reason);
         }
       }
     } else {
-      rec.reason = reason && *reason ? reason : "not_formed";
+      rec.reason = outcome_name(formed_as);
       reporter_.count(std::string("epochs_not_formed_") + rec.reason);
     }
     plugin_call(a.label, "on_corrected", [&] { a.model->on_corrected(sample, propagator_->state(), rec.result); });

@@ -373,6 +373,10 @@ void check_rule(const ParamSpec* specs, std::size_t count, std::size_t i, const 
 
 }  // namespace
 
+bool within_bounds(const ParamSpec& spec, double value) { return in_range(spec, value); }
+
+std::string bounds_text(const ParamSpec& spec, const std::string& what) { return range_text(spec, what); }
+
 bool unit_to_si(const std::string& unit, double& factor) {
   const auto& t = unit_table();
   auto it = t.find(unit);

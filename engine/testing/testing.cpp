@@ -57,7 +57,7 @@ std::vector<ModelEpoch> run_model(MeasurementModel& model, const Params& params,
   for (const auto& [sample, state] : epochs) {
     ModelEpoch e;
     if (prior != nullptr) model.prior_covariance(*prior);
-    e.formed = model.linearize(sample, state, e.measurement, &e.reason);
+    e.outcome = model.linearize(sample, state, e.measurement);
     UpdateResult none;
     model.on_corrected(sample, state, none);
     out.push_back(std::move(e));

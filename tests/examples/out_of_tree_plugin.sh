@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs slvnav from the build tree into a temporary prefix, builds examples/baro_height against it with
-# find_package(slvnav), loads the plugin into the installed engine, and checks that fusing the barometer bounds
-# the INS height error on the EuRoC replay.
+# find_package(slvnav), runs its unit test (written with the installed SDK test kit, slvnav::testing), loads the
+# plugin into the installed engine, and checks that fusing the barometer bounds the INS height error on the EuRoC
+# replay.
 set -euo pipefail
 src=$1 build=$2 cxx=$3
 work=$(mktemp -d)
@@ -11,6 +12,7 @@ cmake -S "$src/examples/baro_height" -B "$work/build" -DCMAKE_PREFIX_PATH="$work
       -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$work/build" >/dev/null
 test -f "$work/build/slvnav_baro_height.so"
+ctest --test-dir "$work/build" --output-on-failure >/dev/null
 "$work/prefix/bin/slvnav" plugins baro_height --plugin-path "$work/build" | grep -q "baro_height (source, slvnav_baro_height 1.0.0)"
 "$work/prefix/bin/slvnav" compare "$src/examples/baro_height/euroc_baro.yaml" --plugin-path "$work/build" \
       --out "$work/out" --quiet

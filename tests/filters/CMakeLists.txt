@@ -1,5 +1,4 @@
 slvnav_add_test(test_filters_noise_estimator SOURCES test_noise_estimator.cpp LIBRARIES slvnav_filters_core)
 slvnav_add_test(test_filters_error_state_filter SOURCES test_error_state_filter.cpp LIBRARIES slvnav_filters_core)
-slvnav_add_test(test_filters_plugins SOURCES test_filter_plugins.cpp LIBRARIES slvnav_filters_core)
-target_include_directories(test_filters_plugins PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+slvnav_add_test(test_filters_plugins SOURCES test_filter_plugins.cpp LIBRARIES slvnav_filters_core slvnav::testing)
 slvnav_add_benchmark(bench_filters SOURCES bench_filters.cpp LIBRARIES slvnav_filters_core)

@@ -180,7 +180,7 @@ TEST(ErrorStateFilter, OutlierBurstIsRejectedAndCovarianceUnchanged) {
     const UpdateResult r = kf.update(lin, dx);
     if (burst) {
       EXPECT_FALSE(r.accepted) << k;
-      EXPECT_STREQ(r.reason, "gate");
+      EXPECT_EQ(r.outcome, Outcome::kGate);
       EXPECT_GT(r.nis, kf.gate_threshold(6));
     }
     if (!r.accepted) {
@@ -430,7 +430,7 @@ TEST(ErrorStateFilter, CloneRequiredButAbsentIsSkipped) {
   ErrorVector dx;
   const UpdateResult r = f.update(rel, dx);
   EXPECT_FALSE(r.accepted);
-  EXPECT_STREQ(r.reason, "no_clone");
+  EXPECT_EQ(r.outcome, Outcome::kNoClone);
   EXPECT_EQ(f.stats().skipped_no_clone, 1);
 }
 
@@ -445,7 +445,7 @@ TEST(ErrorStateFilter, NonPositiveDefiniteInnovationCovarianceIsSkipped) {
   const ErrorMatrix P_before = f.covariance();
   const UpdateResult r = f.update(lin, dx);
   EXPECT_FALSE(r.accepted);
-  EXPECT_STREQ(r.reason, "not_positive_definite");
+  EXPECT_EQ(r.outcome, Outcome::kNotPositiveDefinite);
   EXPECT_TRUE((f.covariance().array() == P_before.array()).all());
 }
 
@@ -535,7 +535,7 @@ TEST(ErrorStateFilter, AdaptedNoiseIsKeptPerSource) {
   EXPECT_EQ(f.adapted_noise(0, 2), nullptr);
   // A negative source is refused without touching anything.
   lin.source = -1;
-  EXPECT_STREQ(f.update(lin, dx).reason, "bad_source");
+  EXPECT_EQ(f.update(lin, dx).outcome, Outcome::kBadSource);
 }
 
 }  // namespace

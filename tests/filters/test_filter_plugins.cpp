@@ -2,7 +2,7 @@
 // YAML key, and the counters and lock-out warning reported through the RunContext's Reporter.
 #include <slvnav_filters/filter_plugins.hpp>
 
-#include "param_defaults.hpp"
+#include <slvnav/testing.hpp>
 
 #include <gtest/gtest.h>
 
@@ -14,30 +14,24 @@
 namespace slvnav::filters {
 namespace {
 
-using slvnav::test::params_from_defaults;
-
-class FakeReporter : public Reporter {
- public:
-  void warn(const std::string& message) override { warnings.push_back(message); }
-  void count(const std::string& what, std::int64_t n) override { counts[what] += n; }
-  std::vector<std::string> warnings;
-  std::map<std::string, std::int64_t> counts;
-};
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
+using FakeReporter = slvnav::testing::RecordingReporter;
 
 TEST(FilterPlugins, DefaultsConfigureAndSetBetaPerKind) {
   KalmanFilterPlugin kf;
-  ASSERT_TRUE(kf.configure(params_from_defaults(kKalmanFilterParams)).is_ok());
+  ASSERT_TRUE(kf.configure(params_from_yaml(kKalmanFilterParams)).is_ok());
   for (double b : kf.core().config().noise.beta) EXPECT_EQ(b, 0.0);
   EXPECT_DOUBLE_EQ(kf.core().config().gate_probability, 0.999);
   EXPECT_EQ(kf.core().config().noise.mode, EstimatorMode::kRobust);
   EXPECT_EQ(kf.core().config().gate_order, GateOrder::kAfterAdapt);
 
   SageHusaFilterPlugin sh;
-  ASSERT_TRUE(sh.configure(params_from_defaults(kSageHusaFilterParams)).is_ok());
+  ASSERT_TRUE(sh.configure(params_from_yaml(kSageHusaFilterParams)).is_ok());
   for (double b : sh.core().config().noise.beta) EXPECT_DOUBLE_EQ(b, 0.1);
 
   AdaptiveSageHusaFilterPlugin ash;
-  ASSERT_TRUE(ash.configure(params_from_defaults(kAdaptiveSageHusaFilterParams)).is_ok());
+  ASSERT_TRUE(ash.configure(params_from_yaml(kAdaptiveSageHusaFilterParams)).is_ok());
   // paper §4.2 / math.md §7; rows past the sixth (pixel-space measurements) take the sixth's.
   ChannelArray paper;
   paper.fill(0.1);
@@ -47,18 +41,17 @@ TEST(FilterPlugins, DefaultsConfigureAndSetBetaPerKind) {
 }
 
 TEST(FilterPlugins, CrossParameterErrorsNameTheKey) {
-  Params p = params_from_defaults(kSageHusaFilterParams);
-  p.set("u_min_factor", 10.0);
-  p.set("u_max_factor", 2.0);
-  SageHusaFilterPlugin sh;
-  const Status s = sh.configure(p);
-  ASSERT_FALSE(s.is_ok());
-  EXPECT_NE(s.message().find("u_min_factor"), std::string::npos) << s.message();
-  EXPECT_NE(s.message().find("u_max_factor"), std::string::npos) << s.message();
+  // Declared (u_min_factor's rule): the engine refuses it with the file position and both keys.
+  const std::string e = param_errors(kSageHusaFilterParams, "u_min_factor: 10\nu_max_factor: 2");
+  EXPECT_NE(e.find("<test params>:1:15: error: u_min_factor = 10 and u_max_factor = 2; violated constraint: "
+                   "u_min_factor <= u_max_factor"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(param_errors(kSageHusaFilterParams, "u_min_factor: 2\nu_max_factor: 2"), "");
 
-  Params q = params_from_defaults(kAdaptiveSageHusaFilterParams);
-  q.set("noise_floor_sigma", std::vector<double>{0, 0, 0.5, 0, 0, 0});
-  q.set("noise_ceiling_sigma", std::vector<double>{0, 0, 0.1, 0, 0, 0});
+  // Not declarable (0 means "unused"): the plugin checks it and names the key.
+  const Params q = params_from_yaml(kAdaptiveSageHusaFilterParams,
+                                    "noise_floor_sigma: [0, 0, 0.5, 0, 0, 0]\nnoise_ceiling_sigma: [0, 0, 0.1, 0, 0, 0]");
   AdaptiveSageHusaFilterPlugin ash;
   const Status t = ash.configure(q);
   ASSERT_FALSE(t.is_ok());
@@ -66,16 +59,14 @@ TEST(FilterPlugins, CrossParameterErrorsNameTheKey) {
 }
 
 TEST(FilterPlugins, GateOffMeansNoThreshold) {
-  Params p = params_from_defaults(kKalmanFilterParams);
-  p.set("gate_probability", 1.0);
+  const Params p = params_from_yaml(kKalmanFilterParams, "gate_probability: 1");
   KalmanFilterPlugin kf;
   ASSERT_TRUE(kf.configure(p).is_ok());
   EXPECT_TRUE(std::isinf(kf.core().gate_threshold(6)));
 }
 
 TEST(FilterPlugins, LockoutIsWarnedAndCountersAreReported) {
-  Params p = params_from_defaults(kSageHusaFilterParams);
-  p.set("gate_order", std::string("before_adapt"));
+  const Params p = params_from_yaml(kSageHusaFilterParams, "gate_order: before_adapt");
   SageHusaFilterPlugin sh;
   ASSERT_TRUE(sh.configure(p).is_ok());
   FakeReporter rep;
@@ -100,19 +91,17 @@ TEST(FilterPlugins, LockoutIsWarnedAndCountersAreReported) {
   sh.stop();
   ASSERT_EQ(rep.warnings.size(), 1u);
   EXPECT_NE(rep.warnings[0].find("10.1"), std::string::npos);
-  EXPECT_EQ(rep.counts["updates"], 120);
-  EXPECT_EQ(rep.counts["updates_rejected_gate"], sh.core().stats().rejected_gate);
-  EXPECT_GE(rep.counts["updates_rejected_gate"], 115);
-  EXPECT_EQ(rep.counts["updates_accepted"] + rep.counts["updates_rejected_gate"], 120);
+  EXPECT_EQ(rep.counters["updates"], 120);
+  EXPECT_EQ(rep.counters["updates_rejected_gate"], sh.core().stats().rejected_gate);
+  EXPECT_GE(rep.counters["updates_rejected_gate"], 115);
+  EXPECT_EQ(rep.counters["updates_accepted"] + rep.counters["updates_rejected_gate"], 120);
 }
 
 TEST(FilterPlugins, PaperSettingsReportThePdGuardAndNoSafeguard) {
   // The paper's Sage-Husa filter (estimator: paper, no gate) started with P0 far above U0 (math.md §6.1, high-risk
   // situation 1): eq 44 loses definiteness at the first epoch, the PD guard fires and summary.json counts it; no
   // gate rejection, floor, ceiling or warm-up hold is ever reported.
-  Params p = params_from_defaults(kSageHusaFilterParams);
-  p.set("estimator", std::string("paper"));
-  p.set("gate_probability", 1.0);
+  const Params p = params_from_yaml(kSageHusaFilterParams, "estimator: paper\ngate_probability: 1");
   SageHusaFilterPlugin sh;
   ASSERT_TRUE(sh.configure(p).is_ok());
   FakeReporter rep;
@@ -134,12 +123,12 @@ TEST(FilterPlugins, PaperSettingsReportThePdGuardAndNoSafeguard) {
     EXPECT_TRUE(sh.update(lin, dx).accepted) << k;
   }
   sh.stop();
-  EXPECT_GE(rep.counts["noise_eq44_pd_guard"], 1);
-  EXPECT_EQ(rep.counts["noise_eq44_pd_guard"], sh.core().stats().eq44_pd_guard);
-  EXPECT_GE(rep.counts["noise_eq44_pd_guard_eigenvalues"], rep.counts["noise_eq44_pd_guard"]);
-  EXPECT_EQ(rep.counts["updates_accepted"], 50);
+  EXPECT_GE(rep.counters["noise_eq44_pd_guard"], 1);
+  EXPECT_EQ(rep.counters["noise_eq44_pd_guard"], sh.core().stats().eq44_pd_guard);
+  EXPECT_GE(rep.counters["noise_eq44_pd_guard_eigenvalues"], rep.counters["noise_eq44_pd_guard"]);
+  EXPECT_EQ(rep.counters["updates_accepted"], 50);
   for (const char* c : {"updates_rejected_gate", "noise_clamped_floor", "noise_clamped_ceiling", "noise_held_warmup"})
-    EXPECT_EQ(rep.counts[c], 0) << c;
+    EXPECT_EQ(rep.counters[c], 0) << c;
   EXPECT_TRUE(rep.warnings.empty());
 }
 

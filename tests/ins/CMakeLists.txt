@@ -1,3 +1,3 @@
 slvnav_add_test(test_ins_error_model SOURCES test_error_model.cpp LIBRARIES slvnav_ins_core)
-slvnav_add_test(test_ins_propagator SOURCES test_propagator.cpp LIBRARIES slvnav_ins_core)
+slvnav_add_test(test_ins_propagator SOURCES test_propagator.cpp LIBRARIES slvnav_ins_core slvnav::testing)
 slvnav_add_benchmark(bench_ins SOURCES bench_ins.cpp LIBRARIES slvnav_ins_core)

@@ -6,10 +6,13 @@
 #include <slvnav_ins/ins_propagator.hpp>
 #include <slvnav_ins/params.hpp>
 
+#include <slvnav/testing.hpp>
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <set>
 
 namespace slvnav::ins {
@@ -18,6 +21,8 @@ namespace {
 using test::AnalyticTrajectory;
 using test::expm_taylor;
 using test::manoeuvre_imu;
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
 
 using ImuFn = std::function<ImuSample(double)>;
 
@@ -533,30 +538,23 @@ TEST(InsFeedback, CorrectWithTrueErrorRestoresTruthAndStopsTheDrift) {
 // ---------------------------------------------------------------------------------------------------------------
 // Configuration
 
-Params default_params_si() {
-  // What the engine hands over for the declared defaults, converted to SI by hand here.
-  Params p;
-  p.set("latitude", 20.0 * kDegToRad);
-  p.set("longitude", 110.0 * kDegToRad);
-  p.set("reference_height", 10.0);
-  p.set("earth_rate", true);
-  p.set("gravity", std::string("normal"));
-  p.set("gravity_constant", 9.80665);
-  p.set("gravity_height_coupling", false);
-  p.set("gravity_tilt", std::vector<double>{0.0, 0.0});
-  p.set("gyro_arw", 0.05 * kDegToRad / 60.0);
-  p.set("gyro_bias_sigma", kDegToRad / 3600.0);
-  p.set("gyro_markov_sigma", kDegToRad / 3600.0);
-  p.set("gyro_markov_tau", 300.0);
-  p.set("accel_markov_sigma", 1e-3 * 9.80665);
-  p.set("accel_markov_tau", 300.0);
-  p.set("accel_white", 0.0);
-  p.set("qd_method", std::string("van_loan"));
-  p.set("initial_attitude_sigma", std::vector<double>{0.1 * kDegToRad, 0.1 * kDegToRad, 0.5 * kDegToRad});
-  p.set("initial_velocity_sigma", 0.05);
-  p.set("initial_position_sigma", 0.1);
-  p.set("orthonormalize_every", std::int64_t{100});
-  return p;
+/// The declared defaults in SI, converted by hand: what the engine must hand configure().
+std::map<std::string, std::vector<double>> default_values_si() {
+  return {{"latitude", {20.0 * kDegToRad}},
+          {"longitude", {110.0 * kDegToRad}},
+          {"reference_height", {10.0}},
+          {"gravity_constant", {9.80665}},
+          {"gravity_tilt", {0.0, 0.0}},
+          {"gyro_arw", {0.05 * kDegToRad / 60.0}},
+          {"gyro_bias_sigma", {kDegToRad / 3600.0}},
+          {"gyro_markov_sigma", {kDegToRad / 3600.0}},
+          {"gyro_markov_tau", {300.0}},
+          {"accel_markov_sigma", {1e-3 * 9.80665}},
+          {"accel_markov_tau", {300.0}},
+          {"accel_white", {0.0}},
+          {"initial_attitude_sigma", {0.1 * kDegToRad, 0.1 * kDegToRad, 0.5 * kDegToRad}},
+          {"initial_velocity_sigma", {0.05}},
+          {"initial_position_sigma", {0.1}}};
 }
 
 TEST(InsConfigTest, ParamSpecsAreCompleteAndConfigureReadsThem) {
@@ -565,17 +563,21 @@ TEST(InsConfigTest, ParamSpecsAreCompleteAndConfigureReadsThem) {
     EXPECT_TRUE(names.insert(s.name).second) << "duplicate " << s.name;
     EXPECT_NE(s.default_value, nullptr) << s.name;
     EXPECT_NE(std::string(s.doc), "") << s.name;
-    if (s.type == ParamType::kReal || s.type == ParamType::kInt) {
-      const double d = std::strtod(s.default_value, nullptr);
-      EXPECT_TRUE(d >= s.min && d <= s.max) << s.name << " default outside its range";
-    }
   }
-  const Params p = default_params_si();
-  for (const auto& kv : p.values()) EXPECT_TRUE(names.count(kv.first)) << kv.first << " not declared";
+  const Params p = params_from_yaml(kInsErrorModelParams);  // every default passes its own declaration
   EXPECT_EQ(names.size(), p.values().size());
+  for (const auto& [name, v] : default_values_si()) {
+    const std::vector<double> got = v.size() == 1 ? std::vector<double>{p.real(name)} : p.reals(name);
+    ASSERT_EQ(got.size(), v.size()) << name;
+    for (std::size_t i = 0; i < v.size(); ++i) EXPECT_NEAR(got[i], v[i], 1e-15 * std::abs(v[i])) << name;
+  }
+  EXPECT_EQ(p.integer("orthonormalize_every"), 100);
+  EXPECT_EQ(p.choice<QdMethod>("qd_method"), QdMethod::kVanLoan);
 
   InsErrorModel ins;
   ASSERT_TRUE(ins.configure(p).is_ok());
+  EXPECT_TRUE(ins.config().normal_gravity);
+  EXPECT_EQ(ins.config().qd_method, QdMethod::kVanLoan);
   const ErrorMatrix P0 = ins.initial_covariance();
   const double d2r = kDegToRad;
   const double expected[18] = {0.1 * d2r, 0.1 * d2r, 0.5 * d2r, 0.05, 0.05, 0.05, 0.1, 0.1, 0.1,
@@ -583,33 +585,28 @@ TEST(InsConfigTest, ParamSpecsAreCompleteAndConfigureReadsThem) {
                                9.80665e-3, 9.80665e-3, 9.80665e-3};
   for (int i = 0; i < 18; ++i) EXPECT_NEAR(std::sqrt(P0(i, i)), expected[i], 1e-12 * expected[i]) << i;
   EXPECT_EQ((P0 - ErrorMatrix(P0.diagonal().asDiagonal())).cwiseAbs().maxCoeff(), 0.0);
+
+  InsErrorModel paper;
+  ASSERT_TRUE(paper.configure(params_from_yaml(kInsErrorModelParams, "qd_method: paper\ngravity: constant")).is_ok());
+  EXPECT_EQ(paper.config().qd_method, QdMethod::kPaper);
+  EXPECT_FALSE(paper.config().normal_gravity);
 }
 
-TEST(InsConfigTest, CrossParameterErrorsNameTheKey) {
-  Params p = default_params_si();
-  p.set("gravity", std::string("constant"));
-  p.set("gravity_height_coupling", true);
-  InsErrorModel ins;
-  Status s = ins.configure(p);
-  ASSERT_FALSE(s.is_ok());
-  EXPECT_NE(s.message().find("gravity_height_coupling"), std::string::npos) << s.message();
-
-  p = default_params_si();
-  p.set("qd_method", std::string("exact"));
-  s = ins.configure(p);
-  ASSERT_FALSE(s.is_ok());
-  EXPECT_NE(s.message().find("qd_method"), std::string::npos) << s.message();
-
-  p = default_params_si();
-  p.set("gyro_markov_tau", 0.0);
-  s = ins.configure(p);
-  ASSERT_FALSE(s.is_ok());
-  EXPECT_NE(s.message().find("gyro_markov_tau_s"), std::string::npos) << s.message();
-
-  Params missing;
-  s = ins.configure(missing);
-  ASSERT_FALSE(s.is_ok());
-  EXPECT_NE(s.message().find("latitude_deg"), std::string::npos) << s.message();
+TEST(InsConfigTest, DeclaredRulesAndBoundsAreEnforcedWithTheKey) {
+  // gravity_height_coupling's rule: constant gravity has no height gradient.
+  const std::string rule = param_errors(kInsErrorModelParams, "gravity: constant\ngravity_height_coupling: true");
+  EXPECT_NE(rule.find("gravity_height_coupling = true needs gravity = normal (found constant)"), std::string::npos)
+      << rule;
+  EXPECT_EQ(param_errors(kInsErrorModelParams, "gravity: normal\ngravity_height_coupling: true"), "");
+  const std::string choice = param_errors(kInsErrorModelParams, "qd_method: exact");
+  EXPECT_NE(choice.find("qd_method: 'exact' is not one of van_loan, paper"), std::string::npos) << choice;
+  const std::string tau = param_errors(kInsErrorModelParams, "gyro_markov_tau_s: 0");
+  EXPECT_NE(tau.find("gyro_markov_tau_s = 0; violated constraint: 0.001 <= gyro_markov_tau_s"), std::string::npos)
+      << tau;
+  const std::string g = param_errors(kInsErrorModelParams, "gravity_constant_m_s2: 0");
+  EXPECT_NE(g.find("gravity_constant_m_s2 = 0; violated constraint: 0 < gravity_constant_m_s2 <= 30"),
+            std::string::npos)
+      << g;
 }
 
 TEST(InsConfigTest, RejectsNonPositiveIntervalsWithoutTouchingTheState) {

@@ -56,7 +56,7 @@ BENCHMARK(BM_UpdateCloned24)->Arg(6)->Arg(13);
 
 void BM_LinearizeFloorPatternPose(benchmark::State& state) {
   FloorPatternPoseModel model;
-  (void)model.configure(cross_light::test::defaults(kFloorPatternPoseParams.items));
+  (void)model.configure(slvnav::testing::params_from_yaml(kFloorPatternPoseParams.items));
   test::FrameRenderer r;
   std::mt19937 rng(1);
   NavState x;
@@ -90,7 +90,7 @@ void BM_LinearizeRelativePoseClonePair(benchmark::State& state) {
   Linearization lin;
   const char* reason = "";
   RelativePoseCloneModel model;
-  (void)model.configure(cross_light::test::defaults(kRelativePoseCloneParams.items));
+  (void)model.configure(slvnav::testing::params_from_yaml(kRelativePoseCloneParams.items));
   for (auto _ : state) {
     state.PauseTiming();
     (void)model.start(RunContext{});

@@ -1,13 +1,13 @@
 // Test support for the sensor-derived SLV models: render a frame at a true body pose with the cross-light forward
-// model, track it and solve it with the real solver (optionally with pixel noise), and build model Params from
-// defaults.
+// model, track it and solve it with the real solver (optionally with pixel noise). Model Params come from the SDK
+// test kit (slvnav/testing.hpp).
 #pragma once
 
 #include <slvnav_cross_light/feature_track.hpp>
 #include <slvnav_cross_light/forward_model.hpp>
 #include <slvnav_cross_light/solver.hpp>
 
-#include "test_support.hpp"  // tests/cross_light: Params from ParamSpec defaults in SI
+#include <slvnav/testing.hpp>
 
 #include <random>
 

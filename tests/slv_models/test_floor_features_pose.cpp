@@ -16,8 +16,9 @@
 namespace slvnav::slv_models {
 namespace {
 
-using cross_light::test::defaults;
-using cross_light::test::RecordingReporter;
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
+using slvnav::testing::RecordingReporter;
 using test::with_error;
 
 // The 1-2 m layout of the real-flight configuration: 90 deg HFOV, +-60 deg cross, 0.5 m grid.
@@ -31,14 +32,15 @@ cross_light::SensorSettings wide_settings() {
   return s;
 }
 
-Params model_params() {
-  Params p = defaults(kFloorFeaturesPoseParams.items);
-  p.set("hfov", 90.0 * kDegToRad);
-  p.set("plane_1", std::vector<double>{0.8660254037844386, -0.5, 0.0, -0.17320508075688773});
-  p.set("plane_2", std::vector<double>{0.8660254037844386, 0.5, 0.0, -0.17320508075688773});
-  p.set("grid_spacing", kSpacing);
-  return p;
+/// The wide layout of wide_settings() with the grid of kSpacing, as YAML keys, plus `more` lines.
+std::string model_yaml(const std::string& more = "") {
+  return "hfov_deg: 90\n"
+         "plane_1: [0.8660254037844386, -0.5, 0.0, -0.17320508075688773]\n"
+         "plane_2: [0.8660254037844386, 0.5, 0.0, -0.17320508075688773]\n"
+         "grid_spacing_m: " + std::to_string(kSpacing) + "\n" + more;
 }
+
+Params model_params(const std::string& more = "") { return params_from_yaml(kFloorFeaturesPoseParams.items, model_yaml(more)); }
 
 struct Scene {
   cross_light::SensorConfig sensor;
@@ -77,8 +79,7 @@ ErrorMatrix prior(double position_sigma, double attitude_sigma_deg = 0.2) {
 }
 
 FloorFeaturesPoseModel configured(int acquire_frames) {
-  Params p = model_params();
-  p.set("acquire_frames", static_cast<std::int64_t>(acquire_frames));
+  const Params p = model_params("acquire_frames: " + std::to_string(acquire_frames));
   FloorFeaturesPoseModel m;
   EXPECT_TRUE(m.configure(p).is_ok());
   EXPECT_TRUE(m.start(RunContext{}).is_ok());
@@ -255,8 +256,8 @@ TEST(FloorFeaturesPose, TrackingIsLostWhenThePriorGrowsAndReacquiredAfter) {
   EXPECT_EQ(frame(0.03), 4);
   EXPECT_EQ(frame(0.03), 6);  // re-acquired
   model.stop();
-  EXPECT_EQ(rep.get("association_commits"), 2);
-  EXPECT_EQ(rep.get("association_lost_prior_uncertain"), 1);
+  EXPECT_EQ(rep.counter("association_commits"), 2);
+  EXPECT_EQ(rep.counter("association_lost_prior_uncertain"), 1);
   ASSERT_FALSE(rep.warnings.empty());
   EXPECT_NE(rep.warnings[0].find("prior_uncertain"), std::string::npos);
 }
@@ -276,14 +277,13 @@ TEST(FloorFeaturesPose, WrongLabelsFailTheResidualTest) {
   EXPECT_GT(model.last_fit().residual_chi2, chi_square_quantile(model.last_fit().residual_dof, 0.9999));
 }
 
-TEST(FloorFeaturesPose, BadParametersNameTheirKey) {
-  Params p = model_params();
-  p.set("pixel_noise", 0.0);
-  FloorFeaturesPoseModel m;
-  EXPECT_NE(m.configure(p).message().find("pixel_noise_px"), std::string::npos);
-  p = model_params();
-  p.set("grid_spacing", -1.0);
-  EXPECT_NE(m.configure(p).message().find("grid_spacing_m"), std::string::npos);
+TEST(FloorFeaturesPose, BadParametersAreRefusedByTheDeclaration) {
+  // R = a^2/3 must be positive definite, and the grid must exist: both declared, so the engine names the key.
+  const std::string a = param_errors(kFloorFeaturesPoseParams.items, "pixel_noise_px: 0");
+  EXPECT_NE(a.find("pixel_noise_px = 0; violated constraint: 0 < pixel_noise_px <= 1000000"), std::string::npos) << a;
+  const std::string s = param_errors(kFloorFeaturesPoseParams.items, "grid_spacing_m: -1");
+  EXPECT_NE(s.find("grid_spacing_m = -1; violated constraint"), std::string::npos) << s;
+  EXPECT_EQ(param_errors(kFloorFeaturesPoseParams.items, model_yaml()), "");
 }
 
 }  // namespace

@@ -14,14 +14,13 @@
 namespace slvnav::slv_models {
 namespace {
 
-using cross_light::test::defaults;
+using slvnav::testing::params_from_yaml;
 using test::FrameRenderer;
 using test::with_error;
 
 /// `acquire_frames` = 1: these tests are mostly about one frame's 8 rows, so the model commits on the first frame.
 FloorPatternPoseModel configured(int acquire_frames = 1) {
-  Params p = defaults(kFloorPatternPoseParams.items);
-  p.set("acquire_frames", static_cast<std::int64_t>(acquire_frames));
+  const Params p = params_from_yaml(kFloorPatternPoseParams.items, "acquire_frames: " + std::to_string(acquire_frames));
   FloorPatternPoseModel model;
   EXPECT_TRUE(model.configure(p).is_ok());
   EXPECT_TRUE(model.start(RunContext{}).is_ok());
@@ -307,10 +306,10 @@ TEST(FloorPatternPose, HeadingErrorOfTwentyDegreesKeepsTheDirectionAndIsCorrecte
 TEST(FloorPatternPose, SegmentsPatternAssociatesAndPredictsThePixels) {
   const std::vector<double> layout = {0.0, 0.0, 4.0, 0.0,  0.0, 0.0, 0.5, 3.5,  4.0, 0.0, 4.5, 3.0,
                                       0.5, 3.5, 4.5, 3.0,  1.0, 1.5, 3.5, 2.0};
-  Params p = defaults(kFloorPatternPoseParams.items);
-  p.set("pattern", std::string("segments"));
-  p.set("segments", layout);
-  p.set("acquire_frames", std::int64_t{1});
+  std::string segments;
+  for (double v : layout) segments += (segments.empty() ? "" : ", ") + std::to_string(v);
+  const Params p =
+      params_from_yaml(kFloorPatternPoseParams.items, "pattern: segments\nsegments_m: [" + segments + "]\nacquire_frames: 1");
   const cross_light::SensorConfig sensor = FrameRenderer::make_sensor();
   cross_light::FloorPattern pattern;
   ASSERT_TRUE(cross_light::FloorPattern::make_segments(layout, pattern).is_ok());

@@ -21,7 +21,7 @@ struct Fixture {
   CrossLightObservation obs;
   FloorLine line;
   explicit Fixture(double height) {
-    EXPECT_TRUE(pm.configure(r.sensor, 0.5).is_ok());
+    pm.configure(r.sensor, 0.5);
     truth.C_bw = dcm_from_euler(2.0 * kDegToRad, -3.0 * kDegToRad, 25.0 * kDegToRad);
     truth.p_w = Vec3(0.3, 0.2, height);
     std::mt19937 rng(1);

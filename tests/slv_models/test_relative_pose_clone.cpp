@@ -12,7 +12,7 @@
 namespace slvnav::slv_models {
 namespace {
 
-using cross_light::test::defaults;
+using slvnav::testing::params_from_yaml;
 using test::FrameRenderer;
 using test::with_error;
 
@@ -20,7 +20,7 @@ constexpr Timestamp kTa = 1'000'000'000, kTb = 1'100'000'000;
 
 RelativePoseCloneModel configured() {
   RelativePoseCloneModel model;
-  EXPECT_TRUE(model.configure(defaults(kRelativePoseCloneParams.items)).is_ok());
+  EXPECT_TRUE(model.configure(params_from_yaml(kRelativePoseCloneParams.items)).is_ok());
   EXPECT_TRUE(model.start(RunContext{}).is_ok());
   return model;
 }

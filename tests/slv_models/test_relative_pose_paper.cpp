@@ -1,14 +1,15 @@
 // relative_pose_paper against math.md §5.5 (TV-D, poses of TV-C) and its epoch bookkeeping.
 #include <slvnav_slv_models/relative_pose_paper.hpp>
 
-#include "param_defaults.hpp"
+#include <slvnav/testing.hpp>
 
 #include <gtest/gtest.h>
 
 namespace slvnav::slv_models {
 namespace {
 
-using slvnav::test::params_from_defaults;
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
 
 constexpr Timestamp kT0 = 1'000'000'000, kT1 = 1'100'000'000;
 
@@ -48,8 +49,7 @@ struct TvD {
 };
 
 RelativePosePaperModel configured(bool frame_fix) {
-  Params p = params_from_defaults(kRelativePosePaperParams);
-  p.set("frame_fix", frame_fix);
+  const Params p = params_from_yaml(kRelativePosePaperParams, frame_fix ? "frame_fix: true" : "frame_fix: false");
   RelativePosePaperModel model;
   EXPECT_TRUE(model.configure(p).is_ok());
   EXPECT_TRUE(model.start(RunContext{}).is_ok());
@@ -209,13 +209,12 @@ TEST(RelativePosePaper, EpochBookkeeping) {
   }
 }
 
-TEST(RelativePosePaper, ConfigureRejectsZeroSigma) {
-  Params p = params_from_defaults(kRelativePosePaperParams);
-  p.set("translation_sigma", std::vector<double>{0.003, 0.0, 0.007});
-  RelativePosePaperModel model;
-  const Status s = model.configure(p);
-  ASSERT_FALSE(s.is_ok());
-  EXPECT_NE(s.message().find("translation_sigma_mm[1]"), std::string::npos) << s.message();
+TEST(RelativePosePaper, ZeroSigmaIsRefusedByTheDeclaration) {
+  // R must be positive definite: every sigma is declared > 0, so the engine refuses a zero with its position.
+  const std::string e = param_errors(kRelativePosePaperParams, "translation_sigma_mm: [3, 0, 7]");
+  EXPECT_NE(e.find("translation_sigma_mm[1] = 0; violated constraint: translation_sigma_mm[1] > 0"), std::string::npos)
+      << e;
+  EXPECT_NE(param_errors(kRelativePosePaperParams, "rotation_sigma_deg: [0.3, 1.5, 0]"), "");
 }
 
 }  // namespace

@@ -131,7 +131,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
     if (llt.info() != Eigen::Success) {
       fill_sigmas(HPH, U_prev, m, res);
       ++stats_.skipped_not_pd;
-      res.reason = "not_positive_definite";
+      res.outcome = Outcome::kNotPositiveDefinite;
       return res;
     }
     Sinv_eps = llt.solve(eps.head(m));
@@ -141,7 +141,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
       ++block->epochs;
       ++stats_.rejected_gate;
       ++stats_.consecutive_rejections;
-      res.reason = "gate";
+      res.outcome = Outcome::kGate;
       return res;
     }
     pre_gated = true;
@@ -164,7 +164,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
   fill_sigmas(HPH, U, m, res);
   if (llt.info() != Eigen::Success) {
     ++stats_.skipped_not_pd;
-    res.reason = "not_positive_definite";
+    res.outcome = Outcome::kNotPositiveDefinite;
     return res;  // U not committed: keep the last definite estimate
   }
   Sinv_eps = llt.solve(eps.head(m));
@@ -175,7 +175,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
   if (!pre_gated && res.nis > threshold) {
     ++stats_.rejected_gate;
     ++stats_.consecutive_rejections;
-    res.reason = "gate";
+    res.outcome = Outcome::kGate;
     return res;
   }
 
@@ -199,16 +199,16 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
   res.dim = lin.dim;
   const int m = lin.dim;
   if (m < 0 || m > kMaxMeasDim) {
-    res.reason = "bad_dimension";
+    res.outcome = Outcome::kBadDimension;
     return res;
   }
   if (lin.source < 0) {
-    res.reason = "bad_source";
+    res.outcome = Outcome::kBadSource;
     return res;
   }
   if (m == 0) {
     if (lin.clone_after_update) clone_now();
-    res.reason = "empty";
+    res.outcome = Outcome::kEmpty;
     return res;
   }
   ++stats_.updates;
@@ -216,10 +216,10 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
                       lin.H.topRows(m).allFinite() && (!lin.uses_clone || lin.H_clone.topRows(m).allFinite());
   if (!finite) {
     ++stats_.skipped_non_finite;
-    res.reason = "non_finite";
+    res.outcome = Outcome::kNonFinite;
   } else if (lin.uses_clone && !clone_valid_) {
     ++stats_.skipped_no_clone;
-    res.reason = "no_clone";
+    res.outcome = Outcome::kNoClone;
   } else if (!lin.uses_clone) {
     using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kErrorDim, 0, kMaxMeasDim, kErrorDim>;
     const HMatrix H = lin.H.topRows(m);

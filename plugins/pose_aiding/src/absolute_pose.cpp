@@ -34,13 +34,9 @@ Status AbsolutePoseModel::configure(const Params& params) {
   return Status::ok();
 }
 
-bool AbsolutePoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
-                                  const char** reason) {
+Outcome AbsolutePoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out) {
   const PoseSample* fix = std::get_if<PoseSample>(&sample);
-  if (fix == nullptr) {
-    *reason = "wrong_sample";
-    return false;
-  }
+  if (fix == nullptr) return Outcome::kWrongSample;
   out = Linearization{};
   int row = 0;
   if (use_attitude_) {
@@ -57,7 +53,7 @@ bool AbsolutePoseModel::linearize(const Sample& sample, const NavState& predicte
     row += 3;
   }
   out.dim = row;
-  return true;
+  return Outcome::kOk;
 }
 
 }  // namespace slvnav::pose_aiding

@@ -178,14 +178,10 @@ bool FloorFeaturesPoseModel::fit_pose(const std::vector<Feature>& features, cons
   return true;
 }
 
-bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
-                                       const char** reason) {
+Outcome FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out) {
   formed_ = false;
   const FloorFeatures* ff = std::get_if<FloorFeatures>(&sample);
-  if (ff == nullptr) {
-    *reason = "wrong_sample";
-    return false;
-  }
+  if (ff == nullptr) return Outcome::kWrongSample;
   if (state_ == State::kLost) state_ = State::kAcquiring;
   (state_ == State::kTracking ? counters_.tracking : counters_.acquiring)++;
   const cross_light::CameraPose cam = cross_light::camera_pose_from_body(sensor_, predicted.C_bw, predicted.p_w);
@@ -200,8 +196,7 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   }
   if (static_cast<int>(floor_nodes.size()) < min_nodes_) {
     ++counters_.too_few_nodes;
-    *reason = "too_few_nodes";
-    return false;
+    return Outcome::kTooFewNodes;
   }
   const Eigen::Matrix2d P_hh = have_prior_ ? Eigen::Matrix2d(prior_.block<2, 2>(err::kPos, err::kPos))
                                            : Eigen::Matrix2d::Zero();
@@ -210,8 +205,7 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   for (const FloorNode& n : floor_nodes) reach = std::max(reach, (n.floor - cam.p_w.head<2>()).norm());
   if (3.0 * sigma_psi * reach > 0.25 * s) {
     ++counters_.heading_uncertain;
-    *reason = "heading_uncertain";
-    return false;
+    return Outcome::kHeadingUncertain;
   }
   const Vec2 m = circular_mean(floor_nodes, s);
   // Hypotheses e = m + s (a, b), scored by the prior N(0, P_hh + Sigma_m). Sigma_m: the INS tilt and height
@@ -300,8 +294,7 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   // 3. The frame's own pose fit, and the check of its labels.
   if (!fit_pose(features_, predicted, fit_)) {
     ++counters_.fit_failed;
-    *reason = "fit_failed";
-    return false;
+    return Outcome::kFitFailed;
   }
   const bool fits = gate_probability_ >= 1.0 || fit_.residual_dof <= 0 ||
                     fit_.residual_chi2 <= chi_square_quantile(fit_.residual_dof, gate_probability_);
@@ -310,26 +303,20 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
     if (!decided) {
       declare_lost(ff->t, "prior_uncertain");
       ++counters_.lost_prior;
-      *reason = "association_lost";
-      return false;
+      return Outcome::kAssociationLost;
     }
     if (!fits) {
       ++counters_.misfits;
-      if (++misfit_run_ >= loss_gate_run_) {
-        declare_lost(ff->t, "gate_run");
-        ++counters_.lost_gate_run;
-        *reason = "association_lost";
-      } else {
-        *reason = "association_misfit";
-      }
-      return false;
+      if (++misfit_run_ < loss_gate_run_) return Outcome::kAssociationMisfit;
+      declare_lost(ff->t, "gate_run");
+      ++counters_.lost_gate_run;
+      return Outcome::kAssociationLost;
     }
   } else {
     if (!fits) {
       agreeing_ = 0;
       ++counters_.misfits;
-      *reason = "association_misfit";
-      return false;
+      return Outcome::kAssociationMisfit;
     }
     agreeing_ = decided ? agreeing_ + 1 : 0;
     if (agreeing_ >= acquire_frames_) {
@@ -358,7 +345,7 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   counters_.crossings += fit_.crossings;
   counters_.centres += fit_.centre;
   formed_ = true;
-  return true;
+  return Outcome::kOk;
 }
 
 void FloorFeaturesPoseModel::declare_lost(Timestamp t, const char* cause) {

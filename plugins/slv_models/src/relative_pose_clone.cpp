@@ -70,19 +70,14 @@ bool RelativePoseCloneModel::single_rows(Linearization& out) const {
   return true;
 }
 
-bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
-                                       const char** reason) {
+Outcome RelativePoseCloneModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out) {
   last_kind_ = Kind::kNone;
   pending_ = Anchor{};
   const SlvMeasurement* m = std::get_if<SlvMeasurement>(&sample);
-  if (m == nullptr) {
-    *reason = "wrong_sample";
-    return false;
-  }
+  if (m == nullptr) return Outcome::kWrongSample;
   if (!m->has_observation) {
     anchor_.valid = false;
-    *reason = "no_pixels";
-    return false;
+    return Outcome::kNoPixels;
   }
   const FrameVector px_b = PixelMeasurement::observed(m->observation);
   out = Linearization{};
@@ -107,8 +102,7 @@ bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& pre
         !pixels_.jacobian_line(a.state, line, J_a) || !pixels_.jacobian_line(predicted, line, J_b)) {
       anchor_.valid = false;
       pending_ = Anchor{};
-      *reason = "prediction_failed";
-      return false;
+      return Outcome::kPredictionFailed;
     }
     Eigen::Matrix<double, 2 * kFramePixels, kLineDim> J;
     J << J_a, J_b;
@@ -124,8 +118,7 @@ bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& pre
     anchor_.valid = false;
     pending_ = Anchor{};
     last_kind_ = Kind::kPair;
-    *reason = "";
-    return true;
+    return Outcome::kOk;
   }
 
   if (anchor_.valid) {
@@ -135,20 +128,17 @@ bool RelativePoseCloneModel::linearize(const Sample& sample, const NavState& pre
       out = Linearization{};
       out.clone_after_update = true;
       last_kind_ = Kind::kCloneOnly;
-      *reason = "";
-      return true;
+      return Outcome::kOk;
     }
     out.clone_after_update = true;
     anchor_.valid = false;
     last_kind_ = Kind::kSingle;
-    *reason = "";
-    return true;
+    return Outcome::kOk;
   }
   out.dim = 0;  // a clone request only
   out.clone_after_update = true;
   last_kind_ = Kind::kCloneOnly;
-  *reason = "";
-  return true;
+  return Outcome::kOk;
 }
 
 void RelativePoseCloneModel::on_corrected(const Sample& sample, const NavState& corrected,

@@ -35,27 +35,22 @@ void RelativePosePaperModel::remember(const SlvMeasurement& m, const NavState& x
   p_w_prev_ = x.p_w;
 }
 
-bool RelativePosePaperModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
-                                       const char** reason) {
+Outcome RelativePosePaperModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out) {
   const SlvMeasurement* m = std::get_if<SlvMeasurement>(&sample);
-  if (m == nullptr) {
-    *reason = "wrong_sample";
-    return false;
-  }
-  const char* why = nullptr;
+  if (m == nullptr) return Outcome::kWrongSample;
+  Outcome why = Outcome::kOk;
   if (!m->has_relative) {
-    why = "no_relative";
+    why = Outcome::kNoRelative;
   } else if (!has_prev_ || m->t_prev != t_prev_) {
     // The solver pairs consecutive valid frames of one track; only when its k-1 is the epoch whose corrected
     // state we hold can eq 34/35 be formed.
-    why = "no_previous_epoch";
+    why = Outcome::kNoPreviousEpoch;
   } else if (m->track == 0 || m->track != track_prev_) {
-    why = "track_changed";
+    why = Outcome::kTrackChanged;
   }
-  if (why != nullptr) {
+  if (why != Outcome::kOk) {
     remember(*m, predicted);  // no update happens, so the predicted state is this epoch's corrected state
-    *reason = why;
-    return false;
+    return why;
   }
 
   const Mat3& C_bw_k = predicted.C_bw;
@@ -79,8 +74,7 @@ bool RelativePosePaperModel::linearize(const Sample& sample, const NavState& pre
   out.R = R_;
   out.H.block<3, 3>(0, err::kAtt) = frame_fix_ ? Mat3(0.5 * C_wb_k) : Mat3(0.5 * Mat3::Identity());
   out.H.block<3, 3>(3, err::kPos) = C_wb_prev;
-  *reason = "";
-  return true;
+  return Outcome::kOk;
 }
 
 void RelativePosePaperModel::on_corrected(const Sample& sample, const NavState& corrected,

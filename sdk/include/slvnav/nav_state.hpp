@@ -7,6 +7,7 @@
 // Feedback (done by the propagator): C_bw <- Exp(-phi) C_bw, v <- v - dv, p <- p - dP, biases += estimates.
 #pragma once
 
+#include <slvnav/outcome.hpp>
 #include <slvnav/samples.hpp>
 
 namespace slvnav {
@@ -70,6 +71,7 @@ struct Linearization {
 };
 
 /// What a filter did with one measurement. Rejection by the innovation gate is a result, not an error.
+/// Filter::update() fills it; the engine hands it to MeasurementModel::on_corrected() and writes it to updates.csv.
 struct UpdateResult {
   bool accepted = false;
   double nis = 0.0;       ///< normalised innovation squared, eps^T S^-1 eps
@@ -77,7 +79,7 @@ struct UpdateResult {
   Linearization::Vector innovation = Linearization::Vector::Zero();
   Linearization::Vector innovation_sigma = Linearization::Vector::Zero();  ///< sqrt(diag S)
   Linearization::Vector noise_sigma = Linearization::Vector::Zero();       ///< sqrt(diag U) used, after adaptation
-  const char* reason = "";  ///< static string when rejected ("gate", "not_positive_definite", ...)
+  Outcome outcome = Outcome::kOk;  ///< kOk when accepted; else why not (kGate, kNotPositiveDefinite, ...)
 };
 
 }  // namespace slvnav

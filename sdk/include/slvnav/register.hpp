@@ -28,7 +28,7 @@
 #endif
 
 /// Bump on any change to a type that crosses the plugin boundary (samples, states, roles, manifest).
-#define SLVNAV_ABI_VERSION 4
+#define SLVNAV_ABI_VERSION 5
 
 #define SLVNAV_STR2(x) #x
 #define SLVNAV_STR(x) SLVNAV_STR2(x)

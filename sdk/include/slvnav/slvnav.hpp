@@ -4,6 +4,7 @@
 #include <slvnav/earth_model.hpp>
 #include <slvnav/nav_math.hpp>
 #include <slvnav/nav_state.hpp>
+#include <slvnav/outcome.hpp>
 #include <slvnav/params.hpp>
 #include <slvnav/plugin.hpp>
 #include <slvnav/random.hpp>

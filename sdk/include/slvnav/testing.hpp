@@ -91,8 +91,7 @@ SourceRun run_source(MeasurementSource& source, const Params& params,
 
 /// One measurement epoch as a model saw it.
 struct ModelEpoch {
-  bool formed = false;
-  const char* reason = "";  ///< why not formed (the model's static text)
+  Outcome outcome = Outcome::kNotFormed;  ///< what linearize() returned (kOk: `measurement` holds it)
   Linearization measurement;
 };
 

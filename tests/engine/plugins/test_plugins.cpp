@@ -192,17 +192,14 @@ class TestPositionModel final : public MeasurementModel {
     sigma_ = p.real("sigma");
     return Status::ok();
   }
-  bool linearize(const Sample& s, const NavState& x, Linearization& out, const char** reason) override {
+  Outcome linearize(const Sample& s, const NavState& x, Linearization& out) override {
     const auto& fix = std::get<PoseSample>(s);
-    if (fix.p_w.x() > 1e6) {
-      *reason = "too_far";
-      return false;
-    }
+    if (fix.p_w.x() > 1e6) return Outcome::kTooFar;
     out.dim = 3;
     out.z.head<3>() = x.p_w - fix.p_w;
     out.H.block<3, 3>(0, err::kPos).setIdentity();
     out.R.topLeftCorner<3, 3>() = Mat3::Identity() * sigma_ * sigma_;
-    return true;
+    return Outcome::kOk;
   }
 
  private:

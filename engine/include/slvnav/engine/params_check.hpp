@@ -16,7 +16,13 @@ bool unit_to_si(const std::string& unit, double& factor);
 /// The YAML key of a parameter: name + "_" + unit, or the bare name without a unit.
 std::string param_key(const ParamSpec& spec);
 
-/// One line describing a parameter for `slvnav plugins`: key, type, default, range, doc.
+/// Whether `value` (in the spec's YAML unit) lies within its declared bounds, inclusive or exclusive per the flags.
+bool within_bounds(const ParamSpec& spec, double value);
+
+/// The declared bounds as text, e.g. "0 < rate_hz <= 1000" with `what` = "rate_hz"; "" when unbounded.
+std::string bounds_text(const ParamSpec& spec, const std::string& what);
+
+/// One line describing a parameter for `slvnav plugins`: key, type, default, bounds, rule, doc.
 std::string describe_param(const ParamSpec& spec);
 
 /// Validates `params` (a map, or null for none) against `specs` for plugin type `type_name`; every problem goes

@@ -45,9 +45,9 @@ class AbsolutePoseModel final : public MeasurementModel {
  public:
   /// Rejects a zero sigma on a fused row (R must be positive definite), naming the key.
   Status configure(const Params& params) override;
-  /// Always forms the measurement from a PoseSample (3 or 6 rows, see above); false with reason "wrong_sample"
-  /// for any other sample. Gating is the filter's (its gate_probability).
-  bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
+  /// Always forms the measurement from a PoseSample (3 or 6 rows, see above); kWrongSample for any other sample.
+  /// Gating is the filter's (its gate_probability).
+  Outcome linearize(const Sample& sample, const NavState& predicted, Linearization& out) override;
 
  private:
   Vec3 attitude_sigma_ = Vec3::Zero();  ///< rad

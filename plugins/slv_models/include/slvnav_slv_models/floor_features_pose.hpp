@@ -85,9 +85,9 @@ class FloorFeaturesPoseModel final : public MeasurementModel {
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   void prior_covariance(const ErrorMatrix& P) override;
-  /// False with reason "wrong_sample", "too_few_nodes", "heading_uncertain", "fit_failed" (rank-deficient or not
-  /// converging), "association_undecided" (acquiring), "association_misfit" or "association_lost".
-  bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
+  /// Forms the 6 pose rows (4 while acquiring); else kWrongSample, kTooFewNodes, kHeadingUncertain, kFitFailed
+  /// (rank-deficient or not converging), kAssociationMisfit or kAssociationLost.
+  Outcome linearize(const Sample& sample, const NavState& predicted, Linearization& out) override;
   void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
   const char* state_label() const override;
   void stop() override;

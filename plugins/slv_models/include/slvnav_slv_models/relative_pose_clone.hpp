@@ -46,10 +46,10 @@ class RelativePoseCloneModel final : public MeasurementModel {
  public:
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
-  /// Forms a clone request (dim 0), the 13 pair rows or the 5 rows of an unpaired frame; false with "wrong_sample",
-  /// "no_pixels" (the measurement does not carry its observation) or "prediction_failed" (the line cannot be
-  /// located from frame a's pixels, or a frame's features cannot be predicted from its state).
-  bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
+  /// Forms a clone request (dim 0), the 13 pair rows or the 5 rows of an unpaired frame; else kWrongSample,
+  /// kNoPixels (the measurement does not carry its observation) or kPredictionFailed (the line cannot be located
+  /// from frame a's pixels, or a frame's features cannot be predicted from its state).
+  Outcome linearize(const Sample& sample, const NavState& predicted, Linearization& out) override;
   void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
   void stop() override;
 

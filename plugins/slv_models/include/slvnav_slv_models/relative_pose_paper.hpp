@@ -38,11 +38,11 @@ class RelativePosePaperModel final : public MeasurementModel {
   /// rotation_sigma (rad) and translation_sigma (m) must be > 0.
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
-  /// Returns false with reason "wrong_sample", "no_relative", "no_previous_epoch" (no remembered epoch, or the
-  /// solver's t_prev is not the epoch remembered) or "track_changed" (t_prev matches but the image track
-  /// differs). On false the predicted state is remembered as this epoch, so a model also works if the engine
-  /// skips on_corrected() after a failed linearize(); on_corrected() overwrites it with the corrected state.
-  bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
+  /// Returns kWrongSample, kNoRelative, kNoPreviousEpoch (no remembered epoch, or the solver's t_prev is not the
+  /// epoch remembered) or kTrackChanged (t_prev matches but the image track differs) when it forms nothing. Then
+  /// the predicted state is remembered as this epoch, so a model also works if the engine skips on_corrected()
+  /// after a failed linearize(); on_corrected() overwrites it with the corrected state.
+  Outcome linearize(const Sample& sample, const NavState& predicted, Linearization& out) override;
   void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
 
   /// Nominal R (6 x 6, SI, half-angle rotation entries).
