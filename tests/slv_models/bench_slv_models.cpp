@@ -66,8 +66,7 @@ void BM_LinearizeFloorPatternPose(benchmark::State& state) {
   if (!r.measure(x.C_bw, x.p_w, 0, 0.5, rng, m)) state.SkipWithError("no frame");
   const Sample s(m);
   Linearization lin;
-  const char* reason = "";
-  for (auto _ : state) benchmark::DoNotOptimize(model.linearize(s, x, lin, &reason));
+  for (auto _ : state) benchmark::DoNotOptimize(model.linearize(s, x, lin));
 }
 BENCHMARK(BM_LinearizeFloorPatternPose);
 
@@ -88,16 +87,15 @@ void BM_LinearizeRelativePoseClonePair(benchmark::State& state) {
   }
   const Sample sa(ma), sb(mb);
   Linearization lin;
-  const char* reason = "";
   RelativePoseCloneModel model;
   (void)model.configure(slvnav::testing::params_from_yaml(kRelativePoseCloneParams.items));
   for (auto _ : state) {
     state.PauseTiming();
     (void)model.start(RunContext{});
-    (void)model.linearize(sa, a, lin, &reason);
+    (void)model.linearize(sa, a, lin);
     model.on_corrected(sa, a, UpdateResult{});
     state.ResumeTiming();
-    benchmark::DoNotOptimize(model.linearize(sb, b, lin, &reason));
+    benchmark::DoNotOptimize(model.linearize(sb, b, lin));
   }
 }
 BENCHMARK(BM_LinearizeRelativePoseClonePair);

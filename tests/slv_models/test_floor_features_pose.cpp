@@ -139,8 +139,7 @@ TEST(FloorFeaturesPose, NoiseFreeFramesGiveTheINSErrorExactlyAfterTheCommit) {
   for (int k = 0; k < 3; ++k) {
     model.prior_covariance(prior(0.05));
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kOk);
     // Two frames acquiring (tilt, heading, height: 4 rows), then the commit (6 rows).
     ASSERT_EQ(lin.dim, k < 2 ? 4 : 6) << k;
     const double expect[6] = {phi.x(), phi.y(), phi.z(), dP.x(), dP.y(), dP.z()};
@@ -177,8 +176,7 @@ TEST(FloorFeaturesPose, TheFitCovarianceMatchesTheScatterUnderPixelNoise) {
   for (int k = 0; k < n; ++k) {
     model.prior_covariance(prior(0.03));
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth, 0.5, &rng)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth, 0.5, &rng)}, ins, lin), Outcome::kOk);
     ASSERT_EQ(lin.dim, 6);
     const Eigen::Matrix<double, 6, 1> d = lin.z.head<6>() - e_true;
     nees += d.dot(lin.R.topLeftCorner<6, 6>().inverse() * d);
@@ -202,8 +200,7 @@ TEST(FloorFeaturesPose, TheCellComesFromThePriorAndAWidePriorDecidesNothing) {
     FloorFeaturesPoseModel model = configured(1);
     model.prior_covariance(prior(0.1));  // 0.1 m: the wrap hypotheses 0.32 and -0.18 are both plausible
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kOk);
     EXPECT_EQ(lin.dim, 4);  // undecided: attitude and height only
     EXPECT_EQ(model.state(), FloorFeaturesPoseModel::State::kAcquiring);
   }
@@ -211,10 +208,9 @@ TEST(FloorFeaturesPose, TheCellComesFromThePriorAndAWidePriorDecidesNothing) {
     FloorFeaturesPoseModel model = configured(1);
     model.prior_covariance(prior(0.05));
     Linearization lin;
-    const char* reason = "";
     // The association is only as good as the prior: a 0.32 m error is 6 sigma of a 5 cm prior, so the model picks
     // the cell the prior favours (-0.18 m, 3.6 sigma) and the rows say so (a filter would take a 0.5 m jump).
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kOk);
     ASSERT_EQ(lin.dim, 6);
     EXPECT_NEAR(lin.z[3], 0.32 - kSpacing, 1e-6);  // the wrong cell, as the prior says
   }
@@ -222,8 +218,7 @@ TEST(FloorFeaturesPose, TheCellComesFromThePriorAndAWidePriorDecidesNothing) {
     FloorFeaturesPoseModel model = configured(1);
     model.prior_covariance(prior(0.25));  // sigma 0.25 m against a 0.32 m error: the model commits only if sure
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kOk);
     EXPECT_EQ(lin.dim, 4);
   }
 }
@@ -240,8 +235,7 @@ TEST(FloorFeaturesPose, TrackingIsLostWhenThePriorGrowsAndReacquiredAfter) {
   const auto frame = [&](double sigma) {
     model.prior_covariance(prior(sigma));
     Linearization lin;
-    const char* reason = "";
-    const bool ok = model.linearize(Sample{scene.features(truth)}, ins, lin, &reason);
+    const bool ok = model.linearize(Sample{scene.features(truth)}, ins, lin) == Outcome::kOk;
     UpdateResult r;
     r.accepted = ok;
     model.on_corrected(Sample{scene.features(truth)}, ins, r);
@@ -271,9 +265,7 @@ TEST(FloorFeaturesPose, WrongLabelsFailTheResidualTest) {
   const NavState ins = with_error(truth, Vec3(0.0, 0.0, 9.0 * kDegToRad), Vec3::Zero());
   model.prior_covariance(prior(0.02, 0.05));
   Linearization lin;
-  const char* reason = "";
-  EXPECT_FALSE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason));
-  EXPECT_STREQ(reason, "association_misfit");
+  EXPECT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kAssociationMisfit);
   EXPECT_GT(model.last_fit().residual_chi2, chi_square_quantile(model.last_fit().residual_dof, 0.9999));
 }
 

@@ -81,8 +81,7 @@ TEST(FloorPatternPose, NoiseFreeFrameGivesZeroResidualAndTheTrueAssociation) {
       ++frames;
       model.prior_covariance(prior(0.05));
       Linearization lin;
-      const char* reason = "";
-      ASSERT_TRUE(model.linearize(Sample(m), truth, lin, &reason)) << reason;
+      ASSERT_EQ(model.linearize(Sample(m), truth, lin), Outcome::kOk);
       ASSERT_EQ(lin.dim, 8);
       EXPECT_EQ(model.state(), FloorPatternPoseModel::State::kTracking);
       EXPECT_STREQ(model.state_label(), "tracking");
@@ -104,8 +103,7 @@ TEST(FloorPatternPose, PixelRowsAreTheirFirstOrderExpansionWithThePixelNoise) {
   // Noise-free frame, prediction off by a typical steady-state error: z = H dx to second order.
   const NavState pred = with_error(truth, Vec3(0.001, -0.002, 0.003), Vec3(0.02, -0.015, 0.01));
   Linearization lin;
-  const char* reason = "";
-  ASSERT_TRUE(model.linearize(Sample(m0), pred, lin, &reason)) << reason;
+  ASSERT_EQ(model.linearize(Sample(m0), pred, lin), Outcome::kOk);
   ASSERT_EQ(lin.dim, 8);
   const Eigen::VectorXd Hdx = h_of(lin) * error_of(pred, truth);
   EXPECT_GT(Hdx.norm(), 5.0);                                   // px: the error is well visible
@@ -119,7 +117,7 @@ TEST(FloorPatternPose, PixelRowsAreTheirFirstOrderExpansionWithThePixelNoise) {
     SlvMeasurement mk;
     r.reset();
     ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.5, rng, mk));
-    ASSERT_TRUE(model.linearize(Sample(mk), truth, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample(mk), truth, lin), Outcome::kOk);
     ASSERT_EQ(lin.dim, 8);
     scatter += lin.z.head<8>() * lin.z.head<8>().transpose() / n;
   }
@@ -137,9 +135,7 @@ TEST(FloorPatternPose, MeasurementWithoutPixelsIsNotFormed) {
   ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 0, 0.0, rng, m));
   m.has_observation = false;  // e.g. a third-party source that publishes only the pose
   Linearization lin;
-  const char* reason = "";
-  EXPECT_FALSE(model.linearize(Sample(m), truth, lin, &reason));
-  EXPECT_STREQ(reason, "no_pixels");
+  EXPECT_EQ(model.linearize(Sample(m), truth, lin), Outcome::kNoPixels);
 }
 
 // A frame whose node pixel is displaced to the image of a point 0.6 cell further along the segment (a detector that
@@ -157,8 +153,7 @@ TEST(FloorPatternPose, WrongCellIsRefusedByTheModelsGateAndARunOfThemIsALoss) {
   const ErrorMatrix P = prior(0.03);
   model.prior_covariance(P);
   Linearization lin;
-  const char* reason = "";
-  ASSERT_TRUE(model.linearize(Sample(m), truth, lin, &reason)) << reason;
+  ASSERT_EQ(model.linearize(Sample(m), truth, lin), Outcome::kOk);
   ASSERT_EQ(lin.dim, 8);
   model.on_corrected(Sample(m), truth, UpdateResult{});
   ASSERT_EQ(model.state(), FloorPatternPoseModel::State::kTracking);
@@ -173,13 +168,13 @@ TEST(FloorPatternPose, WrongCellIsRefusedByTheModelsGateAndARunOfThemIsALoss) {
     SlvMeasurement bad;
     ASSERT_EQ(r.solver.process(obs, bad), cross_light::SolveReason::kOk);
     model.prior_covariance(P);
-    EXPECT_FALSE(model.linearize(Sample(bad), truth, lin, &reason));
+    const Outcome reason = model.linearize(Sample(bad), truth, lin);
     model.on_corrected(Sample(bad), truth, UpdateResult{});
     if (k < run) {
-      EXPECT_STREQ(reason, "association_misfit");
+      EXPECT_EQ(reason, Outcome::kAssociationMisfit);
       EXPECT_STREQ(model.state_label(), "tracking");
     } else {
-      EXPECT_STREQ(reason, "association_lost");
+      EXPECT_EQ(reason, Outcome::kAssociationLost);
       EXPECT_STREQ(model.state_label(), "lost");
     }
   }
@@ -190,7 +185,7 @@ TEST(FloorPatternPose, WrongCellIsRefusedByTheModelsGateAndARunOfThemIsALoss) {
   r.reset();
   ASSERT_TRUE(r.measure(truth.C_bw, truth.p_w, 10, 0.0, rng, good));
   model.prior_covariance(P);
-  ASSERT_TRUE(model.linearize(Sample(good), truth, lin, &reason)) << reason;
+  ASSERT_EQ(model.linearize(Sample(good), truth, lin), Outcome::kOk);
   EXPECT_EQ(lin.dim, 8);
   EXPECT_EQ(model.counters().commits, 2);
 }
@@ -204,13 +199,14 @@ TEST(FloorPatternPose, APriorTooWideForTheCellIsALossAndAcquisitionUsesRelativeR
   const NavState truth = truth_at(12.0, Vec3(0.3, 0.2, 3.0));
   model.prior_covariance(prior(0.05));
   Linearization lin;
-  const char* reason = "";
+  Outcome reason = Outcome::kOk;
   int t = 0;
   auto next = [&](const ErrorMatrix& P) {
     SlvMeasurement m;
     EXPECT_TRUE(r.measure(truth.C_bw, truth.p_w, ++t, 0.5, rng, m));
     model.prior_covariance(P);
-    const bool formed = model.linearize(Sample(m), truth, lin, &reason);
+    reason = model.linearize(Sample(m), truth, lin);
+    const bool formed = reason == Outcome::kOk;
     model.on_corrected(Sample(m), truth, UpdateResult{});
     return formed;
   };
@@ -228,7 +224,7 @@ TEST(FloorPatternPose, APriorTooWideForTheCellIsALossAndAcquisitionUsesRelativeR
   EXPECT_STREQ(model.state_label(), "tracking");
   // 0.6 m of horizontal sigma against a 1 m cell: not resolvable at a ratio of 1000.
   EXPECT_FALSE(next(prior(0.6)));
-  EXPECT_STREQ(reason, "association_lost");
+  EXPECT_EQ(reason, Outcome::kAssociationLost);
   EXPECT_STREQ(model.state_label(), "lost");
   EXPECT_EQ(model.counters().lost[static_cast<int>(FloorPatternPoseModel::LossCause::kPriorUncertain)], 1);
   // Still 0.6 m: acquiring with relative rows, never committing.
@@ -257,8 +253,7 @@ TEST(FloorPatternPose, AcquisitionCommitsToTheCellTheWindowAndThePriorPointTo) {
     if (!r.measure(truth.C_bw, truth.p_w, k, 0.5, rng, m, &f)) continue;
     model.prior_covariance(prior(0.12));
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample(m), pred, lin), Outcome::kOk);
     model.on_corrected(Sample(m), pred, UpdateResult{});
     if (lin.dim != 8) continue;
     committed_at = k;
@@ -285,8 +280,7 @@ TEST(FloorPatternPose, HeadingErrorOfTwentyDegreesKeepsTheDirectionAndIsCorrecte
   ErrorMatrix P0 = prior(0.15, 15.0);  // 20 deg off is 1.3 sigma: the prior still excludes the 90 deg turns
   model.prior_covariance(P0);
   Linearization lin;
-  const char* reason = "";
-  ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason)) << reason;
+  ASSERT_EQ(model.linearize(Sample(m), pred, lin), Outcome::kOk);
   ASSERT_EQ(lin.dim, 8);
   expect_true_association(model, f);
   filters::ErrorStateFilter filter;
@@ -294,7 +288,7 @@ TEST(FloorPatternPose, HeadingErrorOfTwentyDegreesKeepsTheDirectionAndIsCorrecte
   ASSERT_TRUE(filter.initialize(P0).is_ok());
   ErrorVector dx;
   const UpdateResult res = filter.update(lin, dx);
-  ASSERT_TRUE(res.accepted) << res.reason << " nis " << res.nis;
+  ASSERT_TRUE(res.accepted) << outcome_name(res.outcome) << " nis " << res.nis;
   EXPECT_LT(res.nis, 30.0);
   const double heading_after = (20.0 * kDegToRad - dx(err::kAtt + 2)) / kDegToRad;
   EXPECT_LT(std::abs(heading_after), 1.0) << "heading error after one frame, deg";
@@ -343,17 +337,16 @@ TEST(FloorPatternPose, SegmentsPatternAssociatesAndPredictsThePixels) {
     const NavState pred = with_error(truth, Vec3(0.002, -0.001, 3.0 * kDegToRad), Vec3(0.2, -0.22, 0.03));
     model.prior_covariance(prior(0.3, 5.0));
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample(m), pred, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample(m), pred, lin), Outcome::kOk);
     EXPECT_EQ(lin.dim, 8);
     expect_true_association(model, f);
     // At the truth the rows vanish; near it they are the first-order expansion.
-    ASSERT_TRUE(model.linearize(Sample(m), truth, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample(m), truth, lin), Outcome::kOk);
     ASSERT_EQ(lin.dim, 8);
     EXPECT_LT(lin.z.head<8>().norm(), 1e-8);
     const Eigen::Matrix<double, 6, 1> dx = (Eigen::Matrix<double, 6, 1>() << 0.001, -0.001, 0.002, 0.01, -0.01, 0.005).finished();
     const NavState near = with_error(truth, dx.head<3>(), dx.tail<3>());
-    ASSERT_TRUE(model.linearize(Sample(m), near, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample(m), near, lin), Outcome::kOk);
     const Eigen::VectorXd Hdx = h_of(lin) * dx;
     EXPECT_LT((lin.z.head<8>() - Hdx).norm(), 0.02 * Hdx.norm() + 1e-6);
   }

@@ -54,13 +54,12 @@ struct Pair {
 /// Frame a (a clone request) at state a_est, then frame b at b_pred; returns b's Linearization.
 Linearization run_pair(RelativePoseCloneModel& model, const Pair& p, const NavState& a_est, const NavState& b_pred) {
   Linearization lin_a, lin_b;
-  const char* reason = "";
-  EXPECT_TRUE(model.linearize(Sample(p.ma), a_est, lin_a, &reason)) << reason;
+  EXPECT_EQ(model.linearize(Sample(p.ma), a_est, lin_a), Outcome::kOk);
   EXPECT_EQ(lin_a.dim, 0);
   EXPECT_TRUE(lin_a.clone_after_update);
   EXPECT_EQ(model.last_kind(), RelativePoseCloneModel::Kind::kCloneOnly);
   model.on_corrected(Sample(p.ma), a_est, UpdateResult{});
-  EXPECT_TRUE(model.linearize(Sample(p.mb), b_pred, lin_b, &reason)) << reason;
+  EXPECT_EQ(model.linearize(Sample(p.mb), b_pred, lin_b), Outcome::kOk);
   EXPECT_EQ(model.last_kind(), RelativePoseCloneModel::Kind::kPair);
   model.on_corrected(Sample(p.mb), b_pred, UpdateResult{});
   EXPECT_EQ(lin_b.dim, kPairRows);
@@ -82,11 +81,10 @@ TEST(RelativePoseClone, NoiseFreePairAtTheTruthGivesZeroRowsAndThePixelNoise) {
   EXPECT_TRUE((R - (0.25 / 3.0) * Eigen::Matrix<double, kPairRows, kPairRows>::Identity()).isZero(0.0));
   // The next frame opens a new pair (disjoint pairs): a clone request again.
   Linearization next;
-  const char* reason = "";
   SlvMeasurement mc = p.mb;
   mc.t = kTb + 100'000'000;
   mc.t_prev = kTb;
-  ASSERT_TRUE(model.linearize(Sample(mc), p.b, next, &reason));
+  ASSERT_EQ(model.linearize(Sample(mc), p.b, next), Outcome::kOk);
   EXPECT_EQ(next.dim, 0);
   EXPECT_TRUE(next.clone_after_update);
 }
@@ -141,12 +139,11 @@ TEST(RelativePoseClone, FrameThatDoesNotPairUsesTheOpenFrameAloneAndOpensTheNext
   ASSERT_TRUE(p.ok);
   RelativePoseCloneModel model = configured();
   Linearization lin;
-  const char* reason = "";
-  ASSERT_TRUE(model.linearize(Sample(p.ma), p.a, lin, &reason));
+  ASSERT_EQ(model.linearize(Sample(p.ma), p.a, lin), Outcome::kOk);
   model.on_corrected(Sample(p.ma), p.a, UpdateResult{});
   SlvMeasurement other = p.mb;
   other.has_relative = false;  // another segment, or a gap
-  ASSERT_TRUE(model.linearize(Sample(other), p.b, lin, &reason));
+  ASSERT_EQ(model.linearize(Sample(other), p.b, lin), Outcome::kOk);
   EXPECT_EQ(model.last_kind(), RelativePoseCloneModel::Kind::kSingle);
   EXPECT_EQ(lin.dim, kSingleRows);
   EXPECT_TRUE(lin.uses_clone);
@@ -162,7 +159,7 @@ TEST(RelativePoseClone, FrameThatDoesNotPairUsesTheOpenFrameAloneAndOpensTheNext
   SlvMeasurement next = p.mb;
   next.t = kTb + 100'000'000;
   next.t_prev = kTb;
-  ASSERT_TRUE(model.linearize(Sample(next), p.b, lin, &reason));
+  ASSERT_EQ(model.linearize(Sample(next), p.b, lin), Outcome::kOk);
   EXPECT_EQ(model.last_kind(), RelativePoseCloneModel::Kind::kPair);
   EXPECT_EQ(lin.dim, kPairRows);
 }

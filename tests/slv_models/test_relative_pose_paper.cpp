@@ -57,13 +57,13 @@ RelativePosePaperModel configured(bool frame_fix) {
 }
 
 // Runs the first epoch (no relative data) and the TV-D epoch.
-bool run_tvd(RelativePosePaperModel& model, const TvD& tv, Linearization& lin, const char** reason) {
+bool run_tvd(RelativePosePaperModel& model, const TvD& tv, Linearization& lin, Outcome* reason) {
   Linearization unused;
   const Sample first = tv.first_frame();
-  EXPECT_FALSE(model.linearize(first, tv.prev, unused, reason));
-  EXPECT_STREQ(*reason, "no_relative");
+  EXPECT_EQ(model.linearize(first, tv.prev, unused), Outcome::kNoRelative);
   model.on_corrected(first, tv.prev, UpdateResult{});
-  return model.linearize(Sample(tv.meas), tv.predicted, lin, reason);
+  *reason = model.linearize(Sample(tv.meas), tv.predicted, lin);
+  return *reason == Outcome::kOk;
 }
 
 Eigen::Matrix<double, 18, 1> tvd_state(const TvD& tv) {
@@ -90,8 +90,8 @@ TEST(RelativePosePaper, TvdResidualsAndFrameFixedH) {
   const TvD tv;
   RelativePosePaperModel model = configured(true);
   Linearization lin;
-  const char* reason = nullptr;
-  ASSERT_TRUE(run_tvd(model, tv, lin, &reason)) << reason;
+  Outcome reason = Outcome::kOk;
+  ASSERT_TRUE(run_tvd(model, tv, lin, &reason)) << outcome_name(reason);
   ASSERT_EQ(lin.dim, 6);
   const Vec3 z_r = lin.z.head<3>(), z_t = lin.z.segment<3>(3);
   EXPECT_LT((z_r - Vec3(0.000769409, -0.001859463, 0.004335518)).cwiseAbs().maxCoeff(), 1e-9);
@@ -111,7 +111,7 @@ TEST(RelativePosePaper, PaperHalfIdentityGivesThePrintedWrongValue) {
   const TvD tv;
   RelativePosePaperModel model = configured(false);
   Linearization lin;
-  const char* reason = nullptr;
+  Outcome reason = Outcome::kOk;
   ASSERT_TRUE(run_tvd(model, tv, lin, &reason));
   // The residual is the same; only H differs. The paper's 1/2 I predicts 1/2 phi, which is not z_r at 30 deg yaw.
   EXPECT_LT((lin.z.head<3>() - Vec3(0.000769409, -0.001859463, 0.004335518)).cwiseAbs().maxCoeff(), 1e-9);
@@ -126,7 +126,7 @@ TEST(RelativePosePaper, HeightComesFromTheSlvAtPreviousEpoch) {
   tv.prev.p_w.z() = 3.7;  // a drifted INS height at k-1 must not matter: P'_{k-1} takes height_prev (§5.3)
   RelativePosePaperModel model = configured(true);
   Linearization lin;
-  const char* reason = nullptr;
+  Outcome reason = Outcome::kOk;
   ASSERT_TRUE(run_tvd(model, tv, lin, &reason));
   EXPECT_LT((lin.z.segment<3>(3) - Vec3(0.01245401, -0.034944979, 0.049231555)).cwiseAbs().maxCoeff(), 1e-8);
 }
@@ -147,51 +147,48 @@ TEST(RelativePosePaper, NominalRIsThePapersRConverted) {
 
 TEST(RelativePosePaper, EpochBookkeeping) {
   const TvD tv;
-  const char* reason = nullptr;
+  Outcome reason = Outcome::kOk;
   Linearization lin;
   {  // no epoch remembered yet
     RelativePosePaperModel model = configured(true);
-    EXPECT_FALSE(model.linearize(Sample(tv.meas), tv.predicted, lin, &reason));
-    EXPECT_STREQ(reason, "no_previous_epoch");
+    EXPECT_EQ(model.linearize(Sample(tv.meas), tv.predicted, lin), Outcome::kNoPreviousEpoch);
   }
   {  // the solver's k-1 is not the epoch this model holds (a frame it never saw)
     RelativePosePaperModel model = configured(true);
     model.on_corrected(Sample(tv.first_frame()), tv.prev, UpdateResult{});
     SlvMeasurement m = tv.meas;
     m.t_prev = kT0 + 50'000'000;
-    EXPECT_FALSE(model.linearize(Sample(m), tv.predicted, lin, &reason));
-    EXPECT_STREQ(reason, "no_previous_epoch");
+    EXPECT_EQ(model.linearize(Sample(m), tv.predicted, lin), Outcome::kNoPreviousEpoch);
     // ... and the failed epoch becomes the new k-1, so the next frame pairs with it.
     SlvMeasurement next = tv.meas;
     next.t = kT1 + 100'000'000;
     next.t_prev = kT1;
-    EXPECT_TRUE(model.linearize(Sample(next), tv.predicted, lin, &reason)) << reason;
+    EXPECT_EQ(model.linearize(Sample(next), tv.predicted, lin), Outcome::kOk);
   }
   {  // same t_prev but another track (the solver would not pair them; the model checks it too)
     RelativePosePaperModel model = configured(true);
     model.on_corrected(Sample(tv.first_frame()), tv.prev, UpdateResult{});
     SlvMeasurement m = tv.meas;
     m.track = 5;
-    EXPECT_FALSE(model.linearize(Sample(m), tv.predicted, lin, &reason));
-    EXPECT_STREQ(reason, "track_changed");
+    EXPECT_EQ(model.linearize(Sample(m), tv.predicted, lin), Outcome::kTrackChanged);
     // ... and that epoch is the new k-1: the next frame of track 5 pairs with it.
     SlvMeasurement next = m;
     next.t = kT1 + 100'000'000;
     next.t_prev = kT1;
-    EXPECT_TRUE(model.linearize(Sample(next), tv.predicted, lin, &reason)) << reason;
+    EXPECT_EQ(model.linearize(Sample(next), tv.predicted, lin), Outcome::kOk);
   }
   {  // a frame the solver skipped: k pairs with the last valid epoch j when t_prev == j
     RelativePosePaperModel model = configured(true);
     model.on_corrected(Sample(tv.first_frame()), tv.prev, UpdateResult{});
     SlvMeasurement m = tv.meas;
     m.t = kT1 + 200'000'000;  // two frames later, t_prev still kT0
-    EXPECT_TRUE(model.linearize(Sample(m), tv.predicted, lin, &reason)) << reason;
+    EXPECT_EQ(model.linearize(Sample(m), tv.predicted, lin), Outcome::kOk);
   }
   {  // a gate-rejected update still moves k-1 to this epoch (corrected == predicted then)
     RelativePosePaperModel model = configured(true);
     ASSERT_TRUE(run_tvd(model, tv, lin, &reason));
     UpdateResult rejected;
-    rejected.reason = "gate";
+    rejected.outcome = Outcome::kGate;
     model.on_corrected(Sample(tv.meas), tv.predicted, rejected);
     SlvMeasurement next = tv.meas;
     next.t = kT1 + 100'000'000;
@@ -199,13 +196,12 @@ TEST(RelativePosePaper, EpochBookkeeping) {
     next.R_rel_b = Mat3::Identity();
     next.d_b.setZero();
     next.height_prev = tv.predicted.p_w.z();
-    EXPECT_TRUE(model.linearize(Sample(next), tv.predicted, lin, &reason));
+    EXPECT_EQ(model.linearize(Sample(next), tv.predicted, lin), Outcome::kOk);
     EXPECT_LT(lin.z.norm(), 1e-15);  // same state at both epochs, no motion measured
   }
   {  // other sample kinds are refused
     RelativePosePaperModel model = configured(true);
-    EXPECT_FALSE(model.linearize(Sample(ImuSample{}), tv.predicted, lin, &reason));
-    EXPECT_STREQ(reason, "wrong_sample");
+    EXPECT_EQ(model.linearize(Sample(ImuSample{}), tv.predicted, lin), Outcome::kWrongSample);
   }
 }
 

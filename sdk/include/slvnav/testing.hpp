@@ -19,9 +19,19 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <ostream>
 #include <string>
 #include <utility>
 #include <vector>
+
+namespace slvnav {
+
+/// Outcomes print as their names in test failure messages (EXPECT_EQ(model.linearize(...), Outcome::kOk)).
+inline std::ostream& operator<<(std::ostream& os, Outcome o) {
+  return os << (o == Outcome::kOk ? "ok" : outcome_name(o));
+}
+
+}  // namespace slvnav
 
 namespace slvnav::testing {
 
