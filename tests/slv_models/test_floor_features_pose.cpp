@@ -16,8 +16,9 @@
 namespace slvnav::slv_models {
 namespace {
 
-using cross_light::test::defaults;
-using cross_light::test::RecordingReporter;
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
+using slvnav::testing::RecordingReporter;
 using test::with_error;
 
 // The 1-2 m layout of the real-flight configuration: 90 deg HFOV, +-60 deg cross, 0.5 m grid.
@@ -31,14 +32,15 @@ cross_light::SensorSettings wide_settings() {
   return s;
 }
 
-Params model_params() {
-  Params p = defaults(kFloorFeaturesPoseParams.items);
-  p.set("hfov", 90.0 * kDegToRad);
-  p.set("plane_1", std::vector<double>{0.8660254037844386, -0.5, 0.0, -0.17320508075688773});
-  p.set("plane_2", std::vector<double>{0.8660254037844386, 0.5, 0.0, -0.17320508075688773});
-  p.set("grid_spacing", kSpacing);
-  return p;
+/// The wide layout of wide_settings() with the grid of kSpacing, as YAML keys, plus `more` lines.
+std::string model_yaml(const std::string& more = "") {
+  return "hfov_deg: 90\n"
+         "plane_1: [0.8660254037844386, -0.5, 0.0, -0.17320508075688773]\n"
+         "plane_2: [0.8660254037844386, 0.5, 0.0, -0.17320508075688773]\n"
+         "grid_spacing_m: " + std::to_string(kSpacing) + "\n" + more;
 }
+
+Params model_params(const std::string& more = "") { return params_from_yaml(kFloorFeaturesPoseParams.items, model_yaml(more)); }
 
 struct Scene {
   cross_light::SensorConfig sensor;
@@ -77,8 +79,7 @@ ErrorMatrix prior(double position_sigma, double attitude_sigma_deg = 0.2) {
 }
 
 FloorFeaturesPoseModel configured(int acquire_frames) {
-  Params p = model_params();
-  p.set("acquire_frames", static_cast<std::int64_t>(acquire_frames));
+  const Params p = model_params("acquire_frames: " + std::to_string(acquire_frames));
   FloorFeaturesPoseModel m;
   EXPECT_TRUE(m.configure(p).is_ok());
   EXPECT_TRUE(m.start(RunContext{}).is_ok());
@@ -138,8 +139,7 @@ TEST(FloorFeaturesPose, NoiseFreeFramesGiveTheINSErrorExactlyAfterTheCommit) {
   for (int k = 0; k < 3; ++k) {
     model.prior_covariance(prior(0.05));
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kOk);
     // Two frames acquiring (tilt, heading, height: 4 rows), then the commit (6 rows).
     ASSERT_EQ(lin.dim, k < 2 ? 4 : 6) << k;
     const double expect[6] = {phi.x(), phi.y(), phi.z(), dP.x(), dP.y(), dP.z()};
@@ -176,8 +176,7 @@ TEST(FloorFeaturesPose, TheFitCovarianceMatchesTheScatterUnderPixelNoise) {
   for (int k = 0; k < n; ++k) {
     model.prior_covariance(prior(0.03));
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth, 0.5, &rng)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth, 0.5, &rng)}, ins, lin), Outcome::kOk);
     ASSERT_EQ(lin.dim, 6);
     const Eigen::Matrix<double, 6, 1> d = lin.z.head<6>() - e_true;
     nees += d.dot(lin.R.topLeftCorner<6, 6>().inverse() * d);
@@ -201,8 +200,7 @@ TEST(FloorFeaturesPose, TheCellComesFromThePriorAndAWidePriorDecidesNothing) {
     FloorFeaturesPoseModel model = configured(1);
     model.prior_covariance(prior(0.1));  // 0.1 m: the wrap hypotheses 0.32 and -0.18 are both plausible
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kOk);
     EXPECT_EQ(lin.dim, 4);  // undecided: attitude and height only
     EXPECT_EQ(model.state(), FloorFeaturesPoseModel::State::kAcquiring);
   }
@@ -210,10 +208,9 @@ TEST(FloorFeaturesPose, TheCellComesFromThePriorAndAWidePriorDecidesNothing) {
     FloorFeaturesPoseModel model = configured(1);
     model.prior_covariance(prior(0.05));
     Linearization lin;
-    const char* reason = "";
     // The association is only as good as the prior: a 0.32 m error is 6 sigma of a 5 cm prior, so the model picks
     // the cell the prior favours (-0.18 m, 3.6 sigma) and the rows say so (a filter would take a 0.5 m jump).
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kOk);
     ASSERT_EQ(lin.dim, 6);
     EXPECT_NEAR(lin.z[3], 0.32 - kSpacing, 1e-6);  // the wrong cell, as the prior says
   }
@@ -221,8 +218,7 @@ TEST(FloorFeaturesPose, TheCellComesFromThePriorAndAWidePriorDecidesNothing) {
     FloorFeaturesPoseModel model = configured(1);
     model.prior_covariance(prior(0.25));  // sigma 0.25 m against a 0.32 m error: the model commits only if sure
     Linearization lin;
-    const char* reason = "";
-    ASSERT_TRUE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason)) << reason;
+    ASSERT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kOk);
     EXPECT_EQ(lin.dim, 4);
   }
 }
@@ -239,8 +235,7 @@ TEST(FloorFeaturesPose, TrackingIsLostWhenThePriorGrowsAndReacquiredAfter) {
   const auto frame = [&](double sigma) {
     model.prior_covariance(prior(sigma));
     Linearization lin;
-    const char* reason = "";
-    const bool ok = model.linearize(Sample{scene.features(truth)}, ins, lin, &reason);
+    const bool ok = model.linearize(Sample{scene.features(truth)}, ins, lin) == Outcome::kOk;
     UpdateResult r;
     r.accepted = ok;
     model.on_corrected(Sample{scene.features(truth)}, ins, r);
@@ -255,8 +250,8 @@ TEST(FloorFeaturesPose, TrackingIsLostWhenThePriorGrowsAndReacquiredAfter) {
   EXPECT_EQ(frame(0.03), 4);
   EXPECT_EQ(frame(0.03), 6);  // re-acquired
   model.stop();
-  EXPECT_EQ(rep.get("association_commits"), 2);
-  EXPECT_EQ(rep.get("association_lost_prior_uncertain"), 1);
+  EXPECT_EQ(rep.counter("association_commits"), 2);
+  EXPECT_EQ(rep.counter("association_lost_prior_uncertain"), 1);
   ASSERT_FALSE(rep.warnings.empty());
   EXPECT_NE(rep.warnings[0].find("prior_uncertain"), std::string::npos);
 }
@@ -270,20 +265,17 @@ TEST(FloorFeaturesPose, WrongLabelsFailTheResidualTest) {
   const NavState ins = with_error(truth, Vec3(0.0, 0.0, 9.0 * kDegToRad), Vec3::Zero());
   model.prior_covariance(prior(0.02, 0.05));
   Linearization lin;
-  const char* reason = "";
-  EXPECT_FALSE(model.linearize(Sample{scene.features(truth)}, ins, lin, &reason));
-  EXPECT_STREQ(reason, "association_misfit");
+  EXPECT_EQ(model.linearize(Sample{scene.features(truth)}, ins, lin), Outcome::kAssociationMisfit);
   EXPECT_GT(model.last_fit().residual_chi2, chi_square_quantile(model.last_fit().residual_dof, 0.9999));
 }
 
-TEST(FloorFeaturesPose, BadParametersNameTheirKey) {
-  Params p = model_params();
-  p.set("pixel_noise", 0.0);
-  FloorFeaturesPoseModel m;
-  EXPECT_NE(m.configure(p).message().find("pixel_noise_px"), std::string::npos);
-  p = model_params();
-  p.set("grid_spacing", -1.0);
-  EXPECT_NE(m.configure(p).message().find("grid_spacing_m"), std::string::npos);
+TEST(FloorFeaturesPose, BadParametersAreRefusedByTheDeclaration) {
+  // R = a^2/3 must be positive definite, and the grid must exist: both declared, so the engine names the key.
+  const std::string a = param_errors(kFloorFeaturesPoseParams.items, "pixel_noise_px: 0");
+  EXPECT_NE(a.find("pixel_noise_px = 0; violated constraint: 0 < pixel_noise_px <= 1000000"), std::string::npos) << a;
+  const std::string s = param_errors(kFloorFeaturesPoseParams.items, "grid_spacing_m: -1");
+  EXPECT_NE(s.find("grid_spacing_m = -1; violated constraint"), std::string::npos) << s;
+  EXPECT_EQ(param_errors(kFloorFeaturesPoseParams.items, model_yaml()), "");
 }
 
 }  // namespace

@@ -44,37 +44,6 @@ void predict_general(const ErrorMatrix& Phi, const ErrorMatrix& Qd, ErrorMatrix&
 }  // namespace
 
 Status ErrorStateFilter::configure(const FilterConfig& config) {
-  const NoiseEstimatorConfig& n = config.noise;
-  if (!(config.gate_probability > 0.0 && config.gate_probability <= 1.0)) {
-    return Status::error("gate_probability = " + std::to_string(config.gate_probability) +
-                         "; violated constraint: 0 < gate_probability <= 1");
-  }
-  if (!(config.r_scale > 0.0) || !std::isfinite(config.r_scale)) {
-    return Status::error("r_scale = " + std::to_string(config.r_scale) + "; violated constraint: r_scale > 0");
-  }
-  if (n.warmup_updates < 0) return Status::error("warmup_updates must be >= 0");
-  if (!(n.u_min_factor > 0.0)) {
-    return Status::error("u_min_factor = " + std::to_string(n.u_min_factor) +
-                         "; violated constraint: u_min_factor > 0 (U must stay positive definite)");
-  }
-  if (!(n.u_min_factor <= n.u_max_factor)) {
-    return Status::error("u_min_factor = " + std::to_string(n.u_min_factor) + " exceeds u_max_factor = " +
-                         std::to_string(n.u_max_factor) + "; violated constraint: u_min_factor <= u_max_factor");
-  }
-  for (int i = 0; i < kMaxMeasDim; ++i) {
-    if (!(n.beta[i] >= 0.0 && n.beta[i] <= 1.0)) {
-      return Status::error("beta[" + std::to_string(i) + "] = " + std::to_string(n.beta[i]) +
-                           "; violated constraint: 0 <= beta <= 1");
-    }
-    if (n.floor_sigma[i] < 0.0 || n.ceiling_sigma[i] < 0.0) {
-      return Status::error("noise_floor_sigma and noise_ceiling_sigma must be >= 0");
-    }
-    if (n.floor_sigma[i] > 0.0 && n.ceiling_sigma[i] > 0.0 && n.floor_sigma[i] > n.ceiling_sigma[i]) {
-      return Status::error("noise_floor_sigma[" + std::to_string(i) + "] = " + std::to_string(n.floor_sigma[i]) +
-                           " exceeds noise_ceiling_sigma[" + std::to_string(i) + "] = " +
-                           std::to_string(n.ceiling_sigma[i]));
-    }
-  }
   config_ = config;
   gate_threshold_[0] = std::numeric_limits<double>::infinity();
   for (int m = 1; m <= kMaxMeasDim; ++m) {
@@ -216,7 +185,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
     if (llt.info() != Eigen::Success) {
       fill_sigmas(HPH, U_prev, m, res);
       ++stats_.skipped_not_pd;
-      res.reason = "not_positive_definite";
+      res.outcome = Outcome::kNotPositiveDefinite;
       return res;
     }
     Sinv_eps = llt.solve(eps.head(m));
@@ -226,7 +195,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
       ++block->epochs;
       ++stats_.rejected_gate;
       ++stats_.consecutive_rejections;
-      res.reason = "gate";
+      res.outcome = Outcome::kGate;
       return res;
     }
     pre_gated = true;
@@ -249,7 +218,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
   fill_sigmas(HPH, U, m, res);
   if (llt.info() != Eigen::Success) {
     ++stats_.skipped_not_pd;
-    res.reason = "not_positive_definite";
+    res.outcome = Outcome::kNotPositiveDefinite;
     return res;  // U not committed: keep the last definite estimate
   }
   Sinv_eps = llt.solve(eps.head(m));
@@ -260,7 +229,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
   if (!pre_gated && res.nis > threshold) {
     ++stats_.rejected_gate;
     ++stats_.consecutive_rejections;
-    res.reason = "gate";
+    res.outcome = Outcome::kGate;
     return res;
   }
 
@@ -284,16 +253,16 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
   res.dim = lin.dim;
   const int m = lin.dim;
   if (m < 0 || m > kMaxMeasDim) {
-    res.reason = "bad_dimension";
+    res.outcome = Outcome::kBadDimension;
     return res;
   }
   if (lin.source < 0) {
-    res.reason = "bad_source";
+    res.outcome = Outcome::kBadSource;
     return res;
   }
   if (m == 0) {
     if (lin.clone_after_update) clone_now();
-    res.reason = "empty";
+    res.outcome = Outcome::kEmpty;
     return res;
   }
   ++stats_.updates;
@@ -301,10 +270,10 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
                       lin.H.topRows(m).allFinite() && (!lin.uses_clone || lin.H_clone.topRows(m).allFinite());
   if (!finite) {
     ++stats_.skipped_non_finite;
-    res.reason = "non_finite";
+    res.outcome = Outcome::kNonFinite;
   } else if (lin.uses_clone && !clone_valid_) {
     ++stats_.skipped_no_clone;
-    res.reason = "no_clone";
+    res.outcome = Outcome::kNoClone;
   } else if (!lin.uses_clone) {
     using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kErrorDim, 0, kMaxMeasDim, kErrorDim>;
     const HMatrix H = lin.H.topRows(m);

@@ -16,9 +16,9 @@ Mat3 so3_left_jacobian_inverse(const Vec3& theta) {
 }
 
 Status AbsolutePoseModel::configure(const Params& params) {
-  const std::string rows = params.text("rows");
-  use_attitude_ = rows != "position";
-  use_position_ = rows != "attitude";
+  const int rows = params.choice<int>("rows");
+  use_attitude_ = rows != choice_index(kRowsChoices, "position");
+  use_position_ = rows != choice_index(kRowsChoices, "attitude");
   const std::vector<double>& att = params.reals("attitude_sigma");
   const std::vector<double>& pos = params.reals("position_sigma");
   attitude_sigma_ = Vec3(att[0], att[1], att[2]);
@@ -34,13 +34,9 @@ Status AbsolutePoseModel::configure(const Params& params) {
   return Status::ok();
 }
 
-bool AbsolutePoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
-                                  const char** reason) {
+Outcome AbsolutePoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out) {
   const PoseSample* fix = std::get_if<PoseSample>(&sample);
-  if (fix == nullptr) {
-    *reason = "wrong_sample";
-    return false;
-  }
+  if (fix == nullptr) return Outcome::kWrongSample;
   out = Linearization{};
   int row = 0;
   if (use_attitude_) {
@@ -57,7 +53,7 @@ bool AbsolutePoseModel::linearize(const Sample& sample, const NavState& predicte
     row += 3;
   }
   out.dim = row;
-  return true;
+  return Outcome::kOk;
 }
 
 }  // namespace slvnav::pose_aiding

@@ -46,13 +46,10 @@ std::string time_text(Timestamp t) {
 }  // namespace
 
 Status FloorFeaturesPoseModel::configure(const Params& params) {
-  cross_light::SensorSettings settings;
-  if (Status st = cross_light::sensor_settings_from_params(params, settings); !st) return st;
+  const cross_light::SensorSettings settings = cross_light::sensor_settings_from_params(params);
   if (Status st = cross_light::build_sensor(settings, sensor_); !st) return st;
   spacing_ = params.real("grid_spacing");
   const double a = params.real("pixel_noise");
-  if (!(spacing_ > 0.0) || !std::isfinite(spacing_)) return Status::error("grid_spacing_m: must be > 0");
-  if (!(a > 0.0) || !std::isfinite(a)) return Status::error("pixel_noise_px: must be > 0 (R = a^2/3)");
   pixel_variance_ = a * a / 3.0;
   use_crossings_ = params.boolean("use_crossings");
   use_centre_ = params.boolean("use_centre");
@@ -172,14 +169,10 @@ bool FloorFeaturesPoseModel::fit_pose(const std::vector<Feature>& features, cons
   return true;
 }
 
-bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
-                                       const char** reason) {
+Outcome FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out) {
   formed_ = false;
   const FloorFeatures* ff = std::get_if<FloorFeatures>(&sample);
-  if (ff == nullptr) {
-    *reason = "wrong_sample";
-    return false;
-  }
+  if (ff == nullptr) return Outcome::kWrongSample;
   if (state_ == State::kLost) state_ = State::kAcquiring;
   (state_ == State::kTracking ? counters_.tracking : counters_.acquiring)++;
   const cross_light::CameraPose cam = cross_light::camera_pose_from_body(sensor_, predicted.C_bw, predicted.p_w);
@@ -196,8 +189,7 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   }
   if (static_cast<int>(floor_nodes.size()) < min_nodes_) {
     ++counters_.too_few_nodes;
-    *reason = "too_few_nodes";
-    return false;
+    return Outcome::kTooFewNodes;
   }
   const Eigen::Matrix2d P_hh = have_prior_ ? Eigen::Matrix2d(prior_.block<2, 2>(err::kPos, err::kPos))
                                            : Eigen::Matrix2d::Zero();
@@ -206,8 +198,7 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   for (const FloorNode& n : floor_nodes) reach = std::max(reach, (n.floor - cam.p_w.head<2>()).norm());
   if (3.0 * sigma_psi * reach > 0.25 * s) {
     ++counters_.heading_uncertain;
-    *reason = "heading_uncertain";
-    return false;
+    return Outcome::kHeadingUncertain;
   }
   const Vec2 m = circular_mean(floor_nodes, s);
   // Hypotheses e = m + s (a, b), scored by the prior N(0, P_hh + Sigma_m). Sigma_m: the INS tilt and height
@@ -296,8 +287,7 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   // 3. The frame's own pose fit, and the check of its labels.
   if (!fit_pose(features_, predicted, fit_)) {
     ++counters_.fit_failed;
-    *reason = "fit_failed";
-    return false;
+    return Outcome::kFitFailed;
   }
   const bool fits = gate_probability_ >= 1.0 || fit_.residual_dof <= 0 ||
                     fit_.residual_chi2 <= chi_square_quantile(fit_.residual_dof, gate_probability_);
@@ -306,26 +296,20 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
     if (!decided) {
       declare_lost(ff->t, "prior_uncertain");
       ++counters_.lost_prior;
-      *reason = "association_lost";
-      return false;
+      return Outcome::kAssociationLost;
     }
     if (!fits) {
       ++counters_.misfits;
-      if (++misfit_run_ >= loss_gate_run_) {
-        declare_lost(ff->t, "gate_run");
-        ++counters_.lost_gate_run;
-        *reason = "association_lost";
-      } else {
-        *reason = "association_misfit";
-      }
-      return false;
+      if (++misfit_run_ < loss_gate_run_) return Outcome::kAssociationMisfit;
+      declare_lost(ff->t, "gate_run");
+      ++counters_.lost_gate_run;
+      return Outcome::kAssociationLost;
     }
   } else {
     if (!fits) {
       agreeing_ = 0;
       ++counters_.misfits;
-      *reason = "association_misfit";
-      return false;
+      return Outcome::kAssociationMisfit;
     }
     agreeing_ = decided ? agreeing_ + 1 : 0;
     if (agreeing_ >= acquire_frames_) {
@@ -354,7 +338,7 @@ bool FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& pre
   counters_.crossings += fit_.crossings;
   counters_.centres += fit_.centre;
   formed_ = true;
-  return true;
+  return Outcome::kOk;
 }
 
 void FloorFeaturesPoseModel::declare_lost(Timestamp t, const char* cause) {

@@ -36,7 +36,7 @@
 #endif
 
 /// Bump on any change to a type that crosses the plugin boundary (samples, states, roles, manifest).
-#define SLVNAV_ABI_VERSION 4
+#define SLVNAV_ABI_VERSION 5
 
 /// Every struct that crosses the plugin boundary, by value, pointer or reference (X(name, type)), in the order of
 /// the Manifest's size table. Append only; a change of this list is a change of the ABI (bump the version).

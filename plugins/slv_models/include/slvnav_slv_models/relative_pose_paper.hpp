@@ -25,9 +25,10 @@ inline constexpr PortDecl kRelativePosePaperInputs[] = {{"slv", SampleKind::kSlv
 
 inline constexpr ParamSpec kRelativePosePaperParams[] = {
     {"rotation_sigma", ParamType::kRealVector, "deg", "[0.3, 1.5, 1.5]", 0.0, 180.0, 3, nullptr,
-     "1-sigma of the relative rotation about body x, y, z (paper R: roll, pitch, head); halved for z_r"},
+     "1-sigma of the relative rotation about body x, y, z (paper R: roll, pitch, head); halved for z_r",
+     kMinExclusive},
     {"translation_sigma", ParamType::kRealVector, "mm", "[3, 3, 7]", 0.0, kNoMax, 3, nullptr,
-     "1-sigma of the relative translation d_b along body(k-1) x, y, z (paper R: 3, 3, 7 mm)"},
+     "1-sigma of the relative translation d_b along body(k-1) x, y, z (paper R: 3, 3, 7 mm)", kMinExclusive},
     {"frame_fix", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
      "true: attitude block of H = 1/2 C_wb(k) (math.md 5.2); false: the paper's 1/2 I as printed (wrong)"},
 };
@@ -37,11 +38,11 @@ class RelativePosePaperModel final : public MeasurementModel {
   /// rotation_sigma (rad) and translation_sigma (m) must be > 0.
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
-  /// Returns false with reason "wrong_sample", "no_relative", "no_previous_epoch" (no remembered epoch, or the
-  /// solver's t_prev is not the epoch remembered) or "track_changed" (t_prev matches but the image track
-  /// differs). On false the predicted state is remembered as this epoch, so a model also works if the engine
-  /// skips on_corrected() after a failed linearize(); on_corrected() overwrites it with the corrected state.
-  bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
+  /// Returns kWrongSample, kNoRelative, kNoPreviousEpoch (no remembered epoch, or the solver's t_prev is not the
+  /// epoch remembered) or kTrackChanged (t_prev matches but the image track differs) when it forms nothing. Then
+  /// the predicted state is remembered as this epoch, so a model also works if the engine skips on_corrected()
+  /// after a failed linearize(); on_corrected() overwrites it with the corrected state.
+  Outcome linearize(const Sample& sample, const NavState& predicted, Linearization& out) override;
   void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
 
   /// Nominal R (6 x 6, SI, half-angle rotation entries).
