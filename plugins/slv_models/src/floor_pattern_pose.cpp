@@ -345,7 +345,7 @@ void FloorPatternPoseModel::declare_lost(LossCause cause, Timestamp t, const std
   }
 }
 
-bool FloorPatternPoseModel::misfit(Timestamp t, const char* what, const char** reason) {
+bool FloorPatternPoseModel::misfit(Timestamp t, const char* what, Outcome* reason) {
   ++counters_.misfits;
   if (++gate_run_ >= loss_gate_run_) {
     char buf[192];
@@ -353,9 +353,9 @@ bool FloorPatternPoseModel::misfit(Timestamp t, const char* what, const char** r
                   "%d frames in a row failed the association gate or were ambiguous (last: %s): a wrong cell, or the "
                   "INS drifted past a cell boundary", gate_run_, what);
     declare_lost(LossCause::kGateRun, t, buf);
-    *reason = "association_lost";
+    *reason = Outcome::kAssociationLost;
   } else {
-    *reason = "association_misfit";
+    *reason = Outcome::kAssociationMisfit;
   }
   return false;
 }
@@ -422,7 +422,7 @@ double FloorPatternPoseModel::association_cost(const SlvMeasurement& m, const Na
 
 bool FloorPatternPoseModel::form_rows(const SlvMeasurement& m, const NavState& predicted, const Association& a,
                                       double heading_offset, bool horizontal_held, Linearization& out,
-                                      const char** reason) const {
+                                      Outcome* reason) const {
   const FloorLine line = line_of(a);
   // The pixels are linearised at the prediction, unless the INS heading is far off (an initial heading error):
   // at 20 deg a pixel moves half as far as H predicts, and at 1 deg the second-order part is already ~1 sigma.
@@ -436,7 +436,7 @@ bool FloorPatternPoseModel::form_rows(const SlvMeasurement& m, const NavState& p
   FrameVector predicted_px;
   Eigen::Matrix<double, kFramePixels, 6> H;
   if (!pixels_.predict(x_lin, line, predicted_px) || !pixels_.jacobian_state(x_lin, line, H)) {
-    *reason = "prediction_failed";
+    *reason = Outcome::kPredictionFailed;
     return false;
   }
   FrameVector z = predicted_px - PixelMeasurement::observed(m.observation);
@@ -497,7 +497,7 @@ bool FloorPatternPoseModel::predict_node(const NavState& predicted, double dpsi,
 }
 
 bool FloorPatternPoseModel::associate_grid(const SlvMeasurement& m, const NodePrediction& node, Association& a,
-                                           bool& held, const char** reason) {
+                                           bool& held, Outcome* reason) {
   const double s = pattern_.spacing;
   const Eigen::Vector2d offset = node.floor - s * (node.floor / s).array().round().matrix();
   Hypotheses h;
@@ -511,7 +511,7 @@ bool FloorPatternPoseModel::associate_grid(const SlvMeasurement& m, const NodePr
                     "the INS horizontal sigma (%.3f m) no longer singles out one cell of the %.3g m grid",
                     std::sqrt(std::max(P_(err::kPos, err::kPos), P_(err::kPos + 1, err::kPos + 1))), s);
       declare_lost(LossCause::kPriorUncertain, m.t, buf);
-      *reason = "association_lost";
+      *reason = Outcome::kAssociationLost;
       return false;
     }
     h = grid_hypotheses(offset, node.cov_pixels + node.cov_ins);
@@ -540,10 +540,10 @@ bool FloorPatternPoseModel::associate_grid(const SlvMeasurement& m, const NodePr
 
 bool FloorPatternPoseModel::associate_segments(const SlvMeasurement& m, const NavState& predicted, double heading_var,
                                                const NodePrediction& node, Association& a, bool& held,
-                                               const char** reason) {
+                                               Outcome* reason) {
   const Hypotheses h = segment_hypotheses(node.floor, node.cov_pixels + node.cov_ins, m, predicted, heading_var, a);
   if (h.best < 0) {
-    *reason = "no_association";
+    *reason = Outcome::kNoAssociation;
     return false;
   }
   if (state_ == State::kTracking) {
@@ -562,7 +562,7 @@ bool FloorPatternPoseModel::associate_segments(const SlvMeasurement& m, const Na
 }
 
 bool FloorPatternPoseModel::linearize_relative(const Sample& sample, Timestamp t, const NavState& predicted,
-                                               const Association& a, Linearization& out, const char** reason) {
+                                               const Association& a, Linearization& out, Outcome* reason) {
   // Acquiring: the rows that do not depend on the cell. Pairs of frames of one track against the clone of the
   // first (relative_pose_clone) also observe the motion, which keeps the horizontal prior from growing while
   // the cell is open; the epoch is counted as acquiring whatever relative_ forms.
@@ -573,11 +573,12 @@ bool FloorPatternPoseModel::linearize_relative(const Sample& sample, Timestamp t
   relative_chain_ = true;
   // The grid's direction is decided even while the cell is not: the pairs then keep the absolute heading.
   relative_.set_known_direction(pattern_.kind == cross_light::FloorPattern::Kind::kGrid, line_of(a).psi);
-  return relative_.linearize(sample, predicted, out, reason);
+  *reason = relative_.linearize(sample, predicted, out);
+  return *reason == Outcome::kOk;
 }
 
 bool FloorPatternPoseModel::check_tracking_frame(const SlvMeasurement& m, const NavState& predicted,
-                                                 const Association& a, Linearization& out, const char** reason) {
+                                                 const Association& a, Linearization& out, Outcome* reason) {
   if (!have_prior_) return true;
   // The association's own validation: the 8 rows' innovation against the prior, before the filter sees them.
   const double nis = association_cost(m, predicted, a, out);
@@ -599,23 +600,28 @@ bool FloorPatternPoseModel::check_tracking_frame(const SlvMeasurement& m, const 
   std::snprintf(buf, sizeof buf, "the last %d frames' NIS sum %.4g exceeds its chi-square bound %.4g", loss_window_,
                 sum, window_threshold_);
   declare_lost(LossCause::kInnovationWindow, m.t, buf);
-  *reason = "association_lost";
+  *reason = Outcome::kAssociationLost;
   out = Linearization{};
   return false;
 }
 
-bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out,
-                                      const char** reason) {
+Outcome FloorPatternPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out) {
+  Outcome why = Outcome::kOk;
+  return form(sample, predicted, out, &why) ? Outcome::kOk : why;
+}
+
+bool FloorPatternPoseModel::form(const Sample& sample, const NavState& predicted, Linearization& out,
+                                 Outcome* reason) {
   last_formed_ = false;
   last_relative_ = false;
   last_predicted_p_ = predicted.p_w;
   const SlvMeasurement* m = std::get_if<SlvMeasurement>(&sample);
   if (m == nullptr) {
-    *reason = "wrong_sample";
+    *reason = Outcome::kWrongSample;
     return false;
   }
   if (!m->has_observation) {
-    *reason = "no_pixels";
+    *reason = Outcome::kNoPixels;
     return false;
   }
   begin_acquiring_if_lost(m->t);
@@ -626,7 +632,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
   double heading_offset = 0.0;
   if (!pattern_heading(*m, predicted, heading_var, a, heading_offset)) {
     ++counters_.direction_ambiguous;
-    *reason = "direction_ambiguous";
+    *reason = Outcome::kDirectionAmbiguous;
     return false;
   }
   // The frame's SLV heading becomes the expansion point only when it differs from the INS heading by more than
@@ -635,7 +641,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
   relinearize_heading_ = heading_far_off ? heading_offset : 0.0;
   NodePrediction node;
   if (!predict_node(predicted, relinearize_heading_, m->observation.origin_px, node)) {
-    *reason = "prediction_failed";
+    *reason = Outcome::kPredictionFailed;
     return false;
   }
   bool held = true;
@@ -660,7 +666,7 @@ bool FloorPatternPoseModel::linearize(const Sample& sample, const NavState& pred
     ++counters_.tracking;
   }
   last_formed_ = true;
-  *reason = "";
+  *reason = Outcome::kOk;
   return true;
 }
 
@@ -682,7 +688,7 @@ void FloorPatternPoseModel::on_corrected(const Sample& sample, const NavState& c
   corrections_ += (corrected.p_w - last_predicted_p_).head<2>();
   last_predicted_p_ = corrected.p_w;
   if (!last_formed_) return;
-  if (!result.accepted && result.reason != nullptr && std::string(result.reason) == "gate") ++counters_.filter_gated;
+  if (!result.accepted && result.outcome == Outcome::kGate) ++counters_.filter_gated;
   last_formed_ = false;
 }
 

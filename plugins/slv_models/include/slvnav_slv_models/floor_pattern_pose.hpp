@@ -93,11 +93,12 @@ class FloorPatternPoseModel final : public MeasurementModel {
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   void prior_covariance(const ErrorMatrix& P) override;
-  /// False with reason "wrong_sample", "no_pixels" (the measurement does not carry its observation),
-  /// "direction_ambiguous", "no_association" (no pattern element can be associated), "prediction_failed" (the
-  /// associated line cannot be seen from the predicted state), "association_misfit" (tracking: the frame is
-  /// ambiguous or its innovation fails the model's gate) or "association_lost" (the epoch of a loss).
-  bool linearize(const Sample& sample, const NavState& predicted, Linearization& out, const char** reason) override;
+  /// Forms the 8 pixel rows (or relative_pose_clone's rows while the horizontal is held); else kWrongSample,
+  /// kNoPixels (the measurement does not carry its observation), kDirectionAmbiguous, kNoAssociation (no pattern
+  /// element can be associated), kPredictionFailed (the associated line cannot be seen from the predicted state),
+  /// kAssociationMisfit (tracking: the frame is ambiguous or its innovation fails the model's gate) or
+  /// kAssociationLost (the epoch of a loss).
+  Outcome linearize(const Sample& sample, const NavState& predicted, Linearization& out) override;
   /// Takes the filter's horizontal correction into the acquisition window; counts gate rejections by the filter.
   void on_corrected(const Sample& sample, const NavState& corrected, const UpdateResult& result) override;
   const char* state_label() const override;
@@ -159,14 +160,16 @@ class FloorPatternPoseModel final : public MeasurementModel {
   void declare_lost(LossCause cause, Timestamp t, const std::string& detail);
   void warn_if_acquiring_long(Timestamp t);
   /// A tracking frame that does not fit the committed cell (gated or ambiguous): not used; a run of them is a loss.
-  bool misfit(Timestamp t, const char* what, const char** reason);
+  bool misfit(Timestamp t, const char* what, Outcome* reason);
   bool form_rows(const SlvMeasurement& m, const NavState& predicted, const Association& a, double heading_offset,
-                 bool horizontal_held, Linearization& out, const char** reason) const;
+                 bool horizontal_held, Linearization& out, Outcome* reason) const;
   /// The 8 rows' NIS against the prior, evaluated one Gauss-Newton step into the update (see the .cpp).
   double association_cost(const SlvMeasurement& m, const NavState& predicted, const Association& a,
                           const Linearization& lin) const;
 
-  // linearize()'s steps, in order.
+  /// linearize() as a chain of steps that stop at the first failing one, which sets *reason.
+  bool form(const Sample& sample, const NavState& predicted, Linearization& out, Outcome* reason);
+  // form()'s steps, in order.
   /// The node as the INS sees it (node_on_floor) and that place's covariance (node_covariance).
   struct NodePrediction {
     Vec2 floor = Vec2::Zero();
@@ -184,16 +187,16 @@ class FloorPatternPoseModel final : public MeasurementModel {
   /// The grid cell of the frame's node (a.node_w): tracking, from this frame against the committed cell; acquiring,
   /// from the window, committing when it decides. `held` is cleared when the cell is known. False: not formed.
   bool associate_grid(const SlvMeasurement& m, const NodePrediction& node, Association& a, bool& held,
-                      const char** reason);
+                      Outcome* reason);
   /// The same for a segment list (a.node_w and a.C_ow from segment_hypotheses()).
   bool associate_segments(const SlvMeasurement& m, const NavState& predicted, double heading_var,
-                          const NodePrediction& node, Association& a, bool& held, const char** reason);
+                          const NodePrediction& node, Association& a, bool& held, Outcome* reason);
   /// Acquiring with the INS heading: the cell-independent rows of relative_ (relative_pose_clone).
   bool linearize_relative(const Sample& sample, Timestamp t, const NavState& predicted, const Association& a,
-                          Linearization& out, const char** reason);
+                          Linearization& out, Outcome* reason);
   /// Tracking: the model's own gate on the formed rows and the NIS window that declares a loss.
   bool check_tracking_frame(const SlvMeasurement& m, const NavState& predicted, const Association& a,
-                            Linearization& out, const char** reason);
+                            Linearization& out, Outcome* reason);
 
   cross_light::SensorConfig sensor_;
   cross_light::FloorPattern pattern_;
