@@ -91,7 +91,8 @@ class PluginRegistry {
   void load();
   /// Loads what a configuration can use: from folders with a current plugin index, only the libraries offering a
   /// type in `wanted` (the others become known_libraries() and type_names() without being loaded); every other
-  /// folder or file whole, as load(). Called by build_plan() with every scalar of the YAML file.
+  /// folder or file whole, as load(). Called by build_plan() with every scalar of the YAML file. Call load() or
+  /// load_for() once per registry: a library left unloaded here is not loaded by a later call.
   void load_for(const std::set<std::string>& wanted);
   const std::vector<std::string>& errors() const { return errors_; }
   /// Throws PluginLoadError listing every problem, if there was any.
