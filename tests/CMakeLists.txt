@@ -11,14 +11,39 @@ endif()
 set(SLVNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared/data (EuRoC)")
 get_filename_component(SLVNAV_SHARED_DIR_ABS "${SLVNAV_SHARED_DIR}" ABSOLUTE)
 
-# slvnav_add_test(<name> SOURCES <src>... [LIBRARIES <lib>...] [LABELS <label>...] [ONE_PROCESS])
-# Every test gets the label "unit" unless LABELS names others (ctest -L association runs one group alone).
+# Labels: every test carries at least one of these four (slvnav_add_test refuses otherwise), so that
+#   ctest --test-dir build -L unit          is the quick run (one component in process, seconds in all), and
+#   ctest --test-dir build                  stays the whole suite;
+# * unit: quick tests of one library or of the engine's own logic on small inputs, test plugins only (a component
+#   test that takes more than a few seconds, tests/cross_light_image, is labelled slow instead);
+# * e2e: through the engine or the `slvnav` program with the real plugin modules (paper flight, EuRoC replays);
+# * slow: a ctest entry that takes more than about 5 s on the 2-core build machine;
+# * consistency: statistical filter consistency (NEES/NIS over seeds).
+# Area labels (association, figures) may be added beside them.
+set(SLVNAV_TEST_CATEGORIES unit e2e slow consistency)
+
+# slvnav_add_test(<name> SOURCES <src>... [LIBRARIES <lib>...] [LABELS <label>...] [ONE_PROCESS]
+#                 [SHARED_SETUP <suite>...])
+# Every test gets the label "unit" unless LABELS names others.
 # ONE_PROCESS: one ctest entry for the whole executable instead of one per test case, for suites whose expensive
 # SetUpTestSuite (a 20-seed Monte Carlo) every case shares: ctest would otherwise run it once per case.
+# SHARED_SETUP: the same for the named GoogleTest suites only: one ctest entry <name>.<suite> each (all its cases
+# in one process, so its SetUpTestSuite runs once), while the executable's other cases stay one entry each (and
+# run in parallel with it).
 function(slvnav_add_test name)
-  cmake_parse_arguments(ARG "ONE_PROCESS" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "ONE_PROCESS" "" "SOURCES;LIBRARIES;LABELS;SHARED_SETUP" ${ARGN})
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)
+  endif()
+  set(category "")
+  foreach(label IN LISTS ARG_LABELS)
+    if(label IN_LIST SLVNAV_TEST_CATEGORIES)
+      set(category ${label})
+    endif()
+  endforeach()
+  if(NOT category)
+    message(FATAL_ERROR "slvnav_add_test(${name}): LABELS '${ARG_LABELS}' name none of ${SLVNAV_TEST_CATEGORIES} "
+                        "(tests/CMakeLists.txt says which applies)")
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest_main ${ARG_LIBRARIES})
@@ -32,10 +57,21 @@ function(slvnav_add_test name)
   if(ARG_ONE_PROCESS)
     add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
     set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
-  else()
-    gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
-                         PROPERTIES LABELS "${ARG_LABELS}")
+    return()
   endif()
+  set(others "")
+  foreach(suite IN LISTS ARG_SHARED_SETUP)
+    add_test(NAME ${name}.${suite} COMMAND ${name} --gtest_filter=${suite}.* WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+    set_tests_properties(${name}.${suite} PROPERTIES LABELS "${ARG_LABELS}")
+    list(APPEND others ${suite}.*)
+  endforeach()
+  set(filter "")
+  if(others)
+    list(JOIN others ":" others)
+    set(filter TEST_FILTER "-${others}")
+  endif()
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60 ${filter}
+                       PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 
 # slvnav_add_benchmark(<name> SOURCES <src>... [LIBRARIES <lib>...]); built only with SLVNAV_BUILD_BENCHMARKS.

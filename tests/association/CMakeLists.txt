@@ -2,4 +2,4 @@
 # spacings, pixel noise, IMU grades and structured-light outages, scored against the truth only here.
 # Run alone with: ctest --test-dir build -L association
 slvnav_add_test(test_association_matrix SOURCES test_association_matrix.cpp LIBRARIES slvnav::engine Boost::filesystem
-                LABELS association)
+                LABELS association e2e slow)

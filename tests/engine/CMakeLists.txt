@@ -38,7 +38,7 @@ set_tests_properties(sdk.plugin_export_check PROPERTIES LABELS unit)
 # Rest-segment initialisation (engine/src/rest_init.cpp): synthetic segments, refusals, the initial_state keys, and
 # the shipped EuRoC V1_01 replay, which needs the csv_io and ins_error_model plugins of this build.
 slvnav_add_test(test_rest_init SOURCES test_rest_init.cpp
-  LIBRARIES slvnav::engine Boost::filesystem nlohmann_json::nlohmann_json)
+  LIBRARIES slvnav::engine Boost::filesystem nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(test_rest_init PRIVATE SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}")
 add_dependencies(test_rest_init slvnav_test_plugins)
 foreach(plugin slvnav_csv_io slvnav_ins)
@@ -50,13 +50,14 @@ endforeach()
 # The time-offset estimator of `slvnav time-offset` on synthetic streams, and the subcommand on the shipped
 # EuRoC data (with the real csv_io plugin from the build's plugin folder).
 slvnav_add_test(test_time_offset SOURCES test_time_offset.cpp test_time_offset_cli.cpp
-  LIBRARIES slvnav::engine Boost::filesystem)
+  LIBRARIES slvnav::engine Boost::filesystem LABELS e2e slow)
 target_compile_definitions(test_time_offset PRIVATE SLVNAV_EXE="$<TARGET_FILE:slvnav>")
 add_dependencies(test_time_offset slvnav slvnav_csv_io)
 
 # Real-log replays through the program with the real csv_io plugin: EuRoC folders, and a reference that does not
 # overlap the IMU (refused by the scenario, scenario.cpp).
-slvnav_add_test(test_replay_data SOURCES test_replay_data.cpp LIBRARIES slvnav::engine Boost::filesystem)
+slvnav_add_test(test_replay_data SOURCES test_replay_data.cpp LIBRARIES slvnav::engine Boost::filesystem
+                LABELS e2e)
 target_compile_definitions(test_replay_data PRIVATE
   SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}"
   SLVNAV_EXE="$<TARGET_FILE:slvnav>")

@@ -2,4 +2,5 @@
 add_test(NAME examples.out_of_tree_plugin
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_plugin.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
           ${CMAKE_CXX_COMPILER})
-set_tests_properties(examples.out_of_tree_plugin PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+set_tests_properties(examples.out_of_tree_plugin PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+                                                         LABELS "e2e;slow")

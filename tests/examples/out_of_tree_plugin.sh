@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs slvnav from the build tree into a temporary prefix, builds examples/baro_height against it with
-# find_package(slvnav), loads the plugin into the installed engine, and checks that fusing the barometer bounds
-# the INS height error on the EuRoC replay.
+# find_package(slvnav), checks that it exports only the two manifest functions, loads the plugin into the installed
+# engine, and checks that fusing the barometer bounds the INS height error on the EuRoC replay.
 set -euo pipefail
 src=$1 build=$2 cxx=$3
 work=$(mktemp -d)
@@ -11,6 +11,9 @@ cmake -S "$src/examples/baro_height" -B "$work/build" -DCMAKE_PREFIX_PATH="$work
       -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$work/build" >/dev/null
 test -f "$work/build/slvnav_baro_height.so"
+# The installed slvnav_add_plugin() gives it the in-tree defaults: only the two manifest functions are exported.
+exports=$(nm -D --defined-only "$work/build/slvnav_baro_height.so" | awk '{print $3}' | sort | tr '\n' ' ')
+[ "$exports" = "slvnav_plugin_abi slvnav_plugin_manifest " ] || { echo "exports: $exports" >&2; exit 1; }
 "$work/prefix/bin/slvnav" plugins baro_height --plugin-path "$work/build" | grep -q "baro_height (source, slvnav_baro_height 1.0.0)"
 "$work/prefix/bin/slvnav" compare "$src/examples/baro_height/euroc_baro.yaml" --plugin-path "$work/build" \
       --out "$work/out" --quiet

@@ -18,4 +18,4 @@ add_test(NAME figures_plot
          COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.py
                  ${PROJECT_SOURCE_DIR}/engine/scripts/slvnav_plot.py ${CMAKE_CURRENT_SOURCE_DIR}/data/paper_run)
 # check_figures.py exits 77 when matplotlib cannot be imported at test time.
-set_tests_properties(figures_plot PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "figures;python")
+set_tests_properties(figures_plot PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "figures;python;e2e;slow")

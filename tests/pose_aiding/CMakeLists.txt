@@ -6,7 +6,7 @@ slvnav_add_test(test_pose_degrader SOURCES test_pose_degrader.cpp LIBRARIES slvn
 slvnav_add_test(test_absolute_pose SOURCES test_absolute_pose.cpp
   LIBRARIES slvnav_pose_aiding_core slvnav_ins_core slvnav_filters_core)
 slvnav_add_test(test_pose_gyro_bridge SOURCES test_pose_gyro_bridge.cpp LIBRARIES slvnav_pose_aiding_core)
-slvnav_add_test(test_mocap_aided SOURCES test_mocap_aided.cpp LIBRARIES slvnav::engine)
+slvnav_add_test(test_mocap_aided SOURCES test_mocap_aided.cpp LIBRARIES slvnav::engine LABELS e2e)
 # The end-to-end test loads the plugin modules from the build's plugin folder.
 foreach(module slvnav_pose_aiding slvnav_ins slvnav_filters slvnav_csv_io)
   if(TARGET ${module})
