@@ -7,7 +7,7 @@
 #include <slvnav_cross_light/forward_model.hpp>
 #include <slvnav/random.hpp>
 
-#include "test_support.hpp"
+#include <slvnav/testing.hpp>
 
 #include <gtest/gtest.h>
 
@@ -42,17 +42,13 @@ TEST(FeatureTracker, DefaultGatesAreThoseOfTheParameters) {
   EXPECT_DOUBLE_EQ(g.max_px, 40.0);
   EXPECT_DOUBLE_EQ(g.max_angle, 10.0 * kDegToRad);
   EXPECT_EQ(g.max_missed, 2);
-  TrackGates from_params;
-  from_params.max_px = -1.0;
-  ASSERT_TRUE(track_gates_from_params(test::defaults(kTrackParams), from_params).is_ok());
+  const TrackGates from_params = track_gates_from_params(slvnav::testing::params_from_yaml(kTrackParams));
   EXPECT_DOUBLE_EQ(from_params.max_px, g.max_px);
   EXPECT_NEAR(from_params.max_angle, g.max_angle, 1e-15);
   EXPECT_EQ(from_params.max_missed, g.max_missed);
-  Params p = test::defaults(kTrackParams);
-  p.set("track_max", 0.0);
-  const Status st = track_gates_from_params(p, from_params);
-  ASSERT_FALSE(st.is_ok());
-  EXPECT_NE(st.message().find("track_max_px"), std::string::npos) << st.message();
+  // A gate of 0 px would keep no track: the declaration refuses it, naming the key and the bound.
+  const std::string errors = slvnav::testing::param_errors(kTrackParams, "track_max_px: 0");
+  EXPECT_NE(errors.find("track_max_px = 0; violated constraint: track_max_px > 0"), std::string::npos) << errors;
 }
 
 TEST(FeatureTracker, ANodeMovingLessThanTheGateKeepsItsId) {

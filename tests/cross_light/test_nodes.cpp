@@ -6,6 +6,8 @@
 
 #include "test_support.hpp"
 
+#include <slvnav/testing.hpp>
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -18,12 +20,15 @@
 namespace slvnav::cross_light {
 namespace {
 
-using test::RecordingEmitter;
-using test::RecordingReporter;
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
+using slvnav::testing::RecordingEmitter;
+using slvnav::testing::RecordingReporter;
 
-Params simulator_defaults() { return test::defaults(kSimulatorParams.items); }
-Params solver_defaults() { return test::defaults(kSolverParams.items); }
-Params chain_defaults() { return test::defaults(kChainParams); }
+/// The nodes' Params as the engine hands them for the YAML lines `yaml` (keys with units), defaults elsewhere.
+Params simulator_params(const std::string& yaml = "") { return params_from_yaml(kSimulatorParams.items, yaml); }
+Params solver_params(const std::string& yaml = "") { return params_from_yaml(kSolverParams.items, yaml); }
+Params chain_params() { return params_from_yaml(kChainParams); }
 
 using PoseFn = std::function<PoseSample(double)>;
 
@@ -69,19 +74,19 @@ SimRun run_simulator(const Params& p, const std::vector<PoseSample>& poses, std:
   sim.stop();
   // Observations on port 0, their truth on port 1, floor features on port 2, nothing else.
   for (std::size_t i = 0; i < em.samples.size(); ++i) {
-    const int expect = std::holds_alternative<CrossLightObservation>(em.samples[i]) ? 0
-                       : std::holds_alternative<FeatureTruth>(em.samples[i])        ? 1
-                                                                                    : 2;
-    EXPECT_TRUE(std::holds_alternative<CrossLightObservation>(em.samples[i]) ||
-                std::holds_alternative<FeatureTruth>(em.samples[i]) ||
-                std::holds_alternative<FloorFeatures>(em.samples[i]))
+    const auto& [port, sample] = em.samples[i];
+    const int expect = std::holds_alternative<CrossLightObservation>(sample) ? 0
+                       : std::holds_alternative<FeatureTruth>(sample)        ? 1
+                                                                             : 2;
+    EXPECT_TRUE(std::holds_alternative<CrossLightObservation>(sample) ||
+                std::holds_alternative<FeatureTruth>(sample) || std::holds_alternative<FloorFeatures>(sample))
         << i;
-    EXPECT_EQ(em.ports[i], expect) << i;
+    EXPECT_EQ(port, expect) << i;
+    run.ports.push_back(port);
   }
-  run.features = em.all<FloorFeatures>();
-  run.ports = em.ports;
-  run.obs = em.all<CrossLightObservation>();
-  run.truth = em.all<FeatureTruth>();
+  run.features = em.of<FloorFeatures>();
+  run.obs = em.of<CrossLightObservation>();
+  run.truth = em.of<FeatureTruth>();
   return run;
 }
 
@@ -99,29 +104,29 @@ std::vector<unsigned char> bytes_of(const std::vector<CrossLightObservation>& ob
 }
 
 std::int64_t total_frames(const RecordingReporter& r) {
-  return r.get("frames_emitted") + r.get("frames_camera_not_down") + r.get("frames_cross_not_visible") +
-         r.get("frames_no_segment") + r.get("frames_degenerate") + r.get("frames_outside_truth");
+  return r.counter("frames_emitted") + r.counter("frames_camera_not_down") + r.counter("frames_cross_not_visible") +
+         r.counter("frames_no_segment") + r.counter("frames_degenerate") + r.counter("frames_outside_truth");
 }
 
 TEST(SimulatorNode, SameSeedSameBytesOtherSeedOtherBytes) {
   const auto poses = truth(slow_flight, 20.0);
-  const Params p = simulator_defaults();
+  const Params p = simulator_params();
   const SimRun a = run_simulator(p, poses, 7), b = run_simulator(p, poses, 7), c = run_simulator(p, poses, 8);
   ASSERT_GT(a.obs.size(), 150u);
   EXPECT_EQ(bytes_of(a.obs), bytes_of(b.obs));
   EXPECT_NE(bytes_of(a.obs), bytes_of(c.obs));
-  EXPECT_EQ(a.reporter.counts, b.reporter.counts);
+  EXPECT_EQ(a.reporter.counters, b.reporter.counters);
 }
 
 TEST(SimulatorNode, TimingJitterLatencyAndCounters) {
   const auto poses = truth(slow_flight, 20.0);
-  Params p = simulator_defaults();
+  Params p = simulator_params();
   const SimRun base = run_simulator(p, poses, 3);
   // 20 s of truth from t = 0: frames n = 0..200 at n / 10 Hz, jitter up to 5 ms; every frame is counted once
   // (frame 200 exists only when its jitter does not push it past the last truth sample).
   EXPECT_GE(total_frames(base.reporter), 200);
   EXPECT_LE(total_frames(base.reporter), 201);
-  EXPECT_EQ(base.reporter.get("frames_emitted"), static_cast<std::int64_t>(base.obs.size()));
+  EXPECT_EQ(base.reporter.counter("frames_emitted"), static_cast<std::int64_t>(base.obs.size()));
   bool jittered = false;
   for (std::size_t i = 0; i < base.obs.size(); ++i) {
     const Timestamp t = base.obs[i].t;
@@ -146,7 +151,7 @@ TEST(SimulatorNode, FramesUseTheTruthInterpolatedAtTheExposureTime) {
   // Height grows linearly (5 cm/s), so the interpolated pose gives the exact height at the jittered time; the
   // nearest truth sample would be up to 10 ms (0.5 mm) off.
   const auto poses = truth(slow_flight, 10.0);
-  Params p = simulator_defaults();
+  Params p = simulator_params();
   p.set("pixel_noise", 0.0);
   const SimRun run = run_simulator(p, poses, 11);
   ASSERT_GT(run.obs.size(), 50u);
@@ -173,12 +178,8 @@ TEST(SimulatorNode, FramesAtSamplesSitExactlyOnEveryDecimatedPoseSample) {
     s.t = from_seconds(t);
     poses.push_back(s);
   }
-  Params p = simulator_defaults();
-  p.set("pixel_noise", 0.0);
-  p.set("frames", std::string("samples"));
-  p.set("decimation", std::int64_t{2});
-  p.set("rate", 3.0);
-  p.set("timestamp_jitter", 0.1);
+  const Params p = simulator_params("pixel_noise_px: 0\nframes: samples\ndecimation: 2\nrate_hz: 3\n"
+                                    "timestamp_jitter_s: 0.1");
   const SimRun run = run_simulator(p, poses, 5);
   ASSERT_GT(run.obs.size(), 100u);
   SensorConfig sensor;
@@ -200,7 +201,7 @@ TEST(SimulatorNode, AMountingErrorPassesIntoTheSolvedAttitudeAndNothingElseKnows
   // The solver is configured with the nominal C_cb; the simulated head is turned by 0.3 deg about body x. The
   // solved camera attitude then differs from the nominal one by that rotation (noise-free frames).
   const auto poses = truth(slow_flight, 4.0);
-  Params p = simulator_defaults();
+  Params p = simulator_params();
   p.set("pixel_noise", 0.0);
   Params q = p;
   q.set("mounting_error", std::vector<double>{0.3 * kDegToRad, 0.0, 0.0});
@@ -220,10 +221,9 @@ TEST(SimulatorNode, AMountingErrorPassesIntoTheSolvedAttitudeAndNothingElseKnows
     const double angle = so3_log(sa.R_oc.transpose() * sb.R_oc).norm();
     EXPECT_NEAR(angle * kRadToDeg, 0.3, 1e-6) << k;
   }
-  Params bad = p;
-  bad.set("mounting_error", std::vector<double>{0.0, 0.0});
-  CrossLightSimulatorNode node;
-  EXPECT_NE(node.configure(bad).message().find("mounting_error_deg"), std::string::npos);
+  // A rotation vector of two numbers is refused by the declaration, naming the key.
+  const std::string errors = param_errors(kSimulatorParams.items, "mounting_error_deg: [0, 0]");
+  EXPECT_NE(errors.find("mounting_error_deg: expected 3 numbers, found 2"), std::string::npos) << errors;
 }
 
 TEST(SimulatorNode, DegenerateGeometryIsCountedNeverEmitted) {
@@ -238,28 +238,24 @@ TEST(SimulatorNode, DegenerateGeometryIsCountedNeverEmitted) {
   };
   struct Case {
     const char* what;
-    std::vector<double> segments;
+    const char* segments;
     Mat3 C_bw;
     const char* counter;
   };
   const Case cases[] = {
-      {"segment through the cross centre", {-0.5, -0.2, 1.0, -0.2}, Mat3::Identity(), "frames_degenerate"},
-      {"segment parallel to the s1 laser line", {0.3, -0.2, 0.8, 0.3}, Mat3::Identity(), "frames_no_segment"},
-      {"camera looking up", {-0.5, 0.3, 1.0, 0.3}, rot_x(kPi), "frames_camera_not_down"},
+      {"segment through the cross centre", "[-0.5, -0.2, 1.0, -0.2]", Mat3::Identity(), "frames_degenerate"},
+      {"segment parallel to the s1 laser line", "[0.3, -0.2, 0.8, 0.3]", Mat3::Identity(), "frames_no_segment"},
+      {"camera looking up", "[-0.5, 0.3, 1.0, 0.3]", rot_x(kPi), "frames_camera_not_down"},
   };
   for (const Case& c : cases) {
-    Params p = simulator_defaults();
-    p.set("pattern", std::string("segments"));
-    p.set("segments", c.segments);
+    const Params p = simulator_params(std::string("pattern: segments\nsegments_m: ") + c.segments);
     const SimRun run = run_simulator(p, truth(hover(c.C_bw), 1.0), 1);
     EXPECT_TRUE(run.obs.empty()) << c.what;
-    EXPECT_EQ(run.reporter.get(c.counter), total_frames(run.reporter)) << c.what;
-    EXPECT_GT(run.reporter.get(c.counter), 5) << c.what;
+    EXPECT_EQ(run.reporter.counter(c.counter), total_frames(run.reporter)) << c.what;
+    EXPECT_GT(run.reporter.counter(c.counter), 5) << c.what;
   }
   // Control: a segment off the cross centre, crossing both laser lines, is seen.
-  Params p = simulator_defaults();
-  p.set("pattern", std::string("segments"));
-  p.set("segments", std::vector<double>{-0.5, 0.3, 1.0, 0.3});
+  const Params p = simulator_params("pattern: segments\nsegments_m: [-0.5, 0.3, 1.0, 0.3]");
   const SimRun run = run_simulator(p, truth(hover(Mat3::Identity()), 1.0), 1);
   EXPECT_EQ(static_cast<std::int64_t>(run.obs.size()), total_frames(run.reporter));
   ASSERT_FALSE(run.obs.empty());
@@ -277,52 +273,59 @@ std::string configure_error(CrossLightSimulatorNode& node, const Params& p) {
 }
 
 TEST(Configuration, BadSimulatorParametersNameTheirKey) {
+  // What no declaration can say, the node checks: planes, segments, the rotation, the jitter against the rate, the
+  // projector exit on the planes.
   struct Case {
     const char* key;
-    std::function<void(Params&)> edit;
+    const char* yaml;
   };
   const Case cases[] = {
-      {"plane_1", [](Params& p) { p.set("plane_1", std::vector<double>{0.70710678, -0.70710678, 0.0, 0.0}); }},
-      {"plane_2", [](Params& p) { p.set("plane_2", std::vector<double>{0.70710678, 0.70710678, 0.0, 1e-9}); }},
-      {"hfov_deg", [](Params& p) { p.set("hfov", 0.0); }},
-      {"hfov_deg", [](Params& p) { p.set("hfov", kPi); }},
-      {"segments_m", [](Params& p) { p.set("pattern", std::string("segments")); p.set("segments", std::vector<double>{}); }},
-      {"segments_m", [](Params& p) { p.set("pattern", std::string("segments")); p.set("segments", std::vector<double>{0, 0, 1}); }},
-      {"segments_m", [](Params& p) { p.set("pattern", std::string("segments")); p.set("segments", std::vector<double>{1, 1, 1, 1}); }},
-      {"grid_spacing_m", [](Params& p) { p.set("grid_spacing", 0.0); }},
-      {"pixel_noise_px", [](Params& p) { p.set("pixel_noise", -0.1); }},
-      {"C_cb", [](Params& p) { p.set("C_cb", std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, 2}); }},
-      {"C_cb", [](Params& p) { p.set("C_cb", std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, -1}); }},  // det -1
-      {"timestamp_jitter_s", [](Params& p) { p.set("timestamp_jitter", 0.05); }},
-      {"projector_exit_m", [](Params& p) { p.set("projector_exit", std::vector<double>{0.25, 0, 0}); }},
+      {"plane_1", "plane_1: [0.70710678, -0.70710678, 0.0, 0.0]"},
+      {"plane_2", "plane_2: [0.70710678, 0.70710678, 0.0, 1e-9]"},
+      {"segments_m", "pattern: segments\nsegments_m: [0, 0, 1]"},
+      {"segments_m", "pattern: segments\nsegments_m: [1, 1, 1, 1]"},
+      {"C_cb", "C_cb: [1, 0, 0, 0, 1, 0, 0, 0, 0.5]"},
+      {"C_cb", "C_cb: [1, 0, 0, 0, 1, 0, 0, 0, -1]"},  // det -1
+      {"timestamp_jitter_s", "timestamp_jitter_s: 0.05"},
+      {"projector_exit_m", "projector_exit_m: [0.25, 0, 0]"},
   };
   for (const Case& c : cases) {
-    Params p = simulator_defaults();
-    c.edit(p);
     CrossLightSimulatorNode node;
-    const std::string msg = configure_error(node, p);
+    const std::string msg = configure_error(node, simulator_params(c.yaml));
     EXPECT_NE(msg.find(c.key), std::string::npos) << c.key << ": " << msg;
   }
   CrossLightSimulatorNode ok;
-  EXPECT_EQ(configure_error(ok, simulator_defaults()), "<ok>");
+  EXPECT_EQ(configure_error(ok, simulator_params()), "<ok>");
+  // What the declaration bounds, the engine refuses before the node sees it, naming the key and the bound.
+  const Case declared[] = {
+      {"hfov_deg = 0; violated constraint: 0 < hfov_deg < 180", "hfov_deg: 0"},
+      {"hfov_deg = 180; violated constraint: 0 < hfov_deg < 180", "hfov_deg: 180"},
+      {"segments_m: expected at least one number", "pattern: segments\nsegments_m: []"},
+      {"grid_spacing_m = 0; violated constraint: grid_spacing_m >= 0.001", "grid_spacing_m: 0"},
+      {"pixel_noise_px = -0.1; violated constraint: pixel_noise_px >= 0", "pixel_noise_px: -0.1"},
+      {"C_cb[8] = 2; violated constraint: -1 <= C_cb[8] <= 1", "C_cb: [1, 0, 0, 0, 1, 0, 0, 0, 2]"},
+  };
+  for (const Case& c : declared) {
+    const std::string errors = param_errors(kSimulatorParams.items, c.yaml);
+    EXPECT_NE(errors.find(c.key), std::string::npos) << c.yaml << ": " << errors;
+  }
 }
 
 TEST(Configuration, SolverAndChainShareTheChecks) {
-  Params p = solver_defaults();
-  p.set("plane_2", std::vector<double>{0.0, 1.0, 0.0, 0.0});
+  const Params p = solver_params("plane_2: [0.0, 1.0, 0.0, 0.0]");
   CrossLightSolverNode solver;
   const Status st = solver.configure(p);
   ASSERT_FALSE(st.is_ok());
   EXPECT_NE(st.message().find("plane_2"), std::string::npos) << st.message();
   CrossLightSolverNode good;
-  EXPECT_TRUE(good.configure(solver_defaults()).is_ok());
+  EXPECT_TRUE(good.configure(solver_params()).is_ok());
   SlvChainNode chain;
-  EXPECT_TRUE(chain.configure(chain_defaults()).is_ok());
+  EXPECT_TRUE(chain.configure(chain_params()).is_ok());
 }
 
 TEST(SolverNode, DropsBadFramesWithACountedReasonAndNeverEmitsNaN) {
   CrossLightSolverNode node;
-  ASSERT_TRUE(node.configure(solver_defaults()).is_ok());
+  ASSERT_TRUE(node.configure(solver_params()).is_ok());
   RecordingReporter rep;
   RunContext ctx;
   ctx.reporter = &rep;
@@ -357,20 +360,20 @@ TEST(SolverNode, DropsBadFramesWithACountedReasonAndNeverEmitsNaN) {
     ASSERT_TRUE(node.consume(0, o, em).is_ok());
   }
   ASSERT_TRUE(node.finish(em).is_ok());
-  EXPECT_GE(rep.get("dropped_small_baseline"), 1);  // the first frame, at least
-  EXPECT_EQ(rep.get("dropped_non_finite"), 1);
+  EXPECT_GE(rep.counter("dropped_small_baseline"), 1);  // the first frame, at least
+  EXPECT_EQ(rep.counter("dropped_non_finite"), 1);
   std::int64_t total = 0;
-  for (const auto& [name, n] : rep.counts) {
+  for (const auto& [name, n] : rep.counters) {
     if (name.rfind("dropped_", 0) == 0 || name == "frames_solved") total += n;
   }
   EXPECT_EQ(total, 20002);
-  const auto out = em.all<SlvMeasurement>();
-  EXPECT_EQ(static_cast<std::int64_t>(out.size()), rep.get("frames_solved"));
-  EXPECT_EQ(rep.get("frames_solved"), rep.get("frames_relative") + rep.get("frames_absolute_only"));
-  EXPECT_GT(rep.get("frames_solved"), 300) << "the finiteness check below must see real outputs";
-  EXPECT_GT(rep.get("frames_relative"), 300);
+  const auto out = em.of<SlvMeasurement>();
+  EXPECT_EQ(static_cast<std::int64_t>(out.size()), rep.counter("frames_solved"));
+  EXPECT_EQ(rep.counter("frames_solved"), rep.counter("frames_relative") + rep.counter("frames_absolute_only"));
+  EXPECT_GT(rep.counter("frames_solved"), 300) << "the finiteness check below must see real outputs";
+  EXPECT_GT(rep.counter("frames_relative"), 300);
   for (const char* gate : {"dropped_outside_image", "dropped_small_height", "dropped_line_angle", "dropped_tilt"}) {
-    EXPECT_GT(rep.get(gate), 0) << gate;
+    EXPECT_GT(rep.counter(gate), 0) << gate;
   }
   for (const auto& m : out) {
     ASSERT_TRUE(m.R_oc.allFinite() && m.T_oc.allFinite() && std::isfinite(m.height) && m.R_rel_b.allFinite() &&
@@ -415,7 +418,7 @@ ChainRun run_chain(const Params& p, const PoseSample& initial, const std::vector
   EXPECT_TRUE(node.consume(1, initial, em).is_ok());
   for (const auto& m : slv) EXPECT_TRUE(node.consume(0, m, em).is_ok());
   EXPECT_TRUE(node.finish(em).is_ok());
-  run.poses = em.all<PoseSample>();
+  run.poses = em.of<PoseSample>();
   return run;
 }
 
@@ -423,15 +426,15 @@ TEST(SlvChainNode, NoiseFreeRelativeMeasurementsReproduceTheTruthPath) {
   const auto path = truth(spiral, 60.0, 10.0);
   std::vector<SlvMeasurement> slv;
   for (std::size_t k = 1; k < path.size(); ++k) slv.push_back(relative_from_truth(path[k - 1], path[k]));
-  const ChainRun run = run_chain(chain_defaults(), path[0], slv);
+  const ChainRun run = run_chain(chain_params(), path[0], slv);
   ASSERT_EQ(run.poses.size(), slv.size());
   for (std::size_t k = 0; k < run.poses.size(); ++k) {
     EXPECT_EQ(run.poses[k].t, path[k + 1].t);
     EXPECT_LT((run.poses[k].p_w - path[k + 1].p_w).norm(), 1e-9) << k;
     EXPECT_LT(so3_log(run.poses[k].C_bw * path[k + 1].C_bw.transpose()).norm(), 1e-9) << k;
   }
-  EXPECT_EQ(run.reporter.get("epochs_relative"), static_cast<std::int64_t>(slv.size()));
-  EXPECT_EQ(run.reporter.get("holds"), 0);
+  EXPECT_EQ(run.reporter.counter("epochs_relative"), static_cast<std::int64_t>(slv.size()));
+  EXPECT_EQ(run.reporter.counter("holds"), 0);
 }
 
 TEST(SlvChainNode, HoldsOnInvalidEpochsAndAppliesInitialErrors) {
@@ -439,14 +442,14 @@ TEST(SlvChainNode, HoldsOnInvalidEpochsAndAppliesInitialErrors) {
   std::vector<SlvMeasurement> slv;
   for (std::size_t k = 1; k < path.size(); ++k) slv.push_back(relative_from_truth(path[k - 1], path[k]));
   slv[5].has_relative = false;  // track changed at epoch 6
-  Params p = chain_defaults();
+  Params p = chain_params();
   const Vec3 phi0 = Vec3(1.0, -2.0, 3.0) * kDegToRad, dp0(0.1, -0.2, 0.3);
   p.set("initial_attitude_error", std::vector<double>{phi0.x(), phi0.y(), phi0.z()});
   p.set("initial_position_error", std::vector<double>{dp0.x(), dp0.y(), dp0.z()});
   const ChainRun run = run_chain(p, path[0], slv);
   ASSERT_EQ(run.poses.size(), slv.size());
-  EXPECT_EQ(run.reporter.get("holds"), 1);
-  EXPECT_EQ(run.reporter.get("epochs_relative"), static_cast<std::int64_t>(slv.size()) - 1);
+  EXPECT_EQ(run.reporter.counter("holds"), 1);
+  EXPECT_EQ(run.reporter.counter("epochs_relative"), static_cast<std::int64_t>(slv.size()) - 1);
   EXPECT_EQ(run.poses[5].t, slv[5].t);
   EXPECT_EQ(run.poses[5].p_w, run.poses[4].p_w);  // held
   EXPECT_EQ(run.poses[5].C_bw, run.poses[4].C_bw);
@@ -465,7 +468,7 @@ TEST(SlvChainNode, HoldsOnInvalidEpochsAndAppliesInitialErrors) {
   }
   // SLV before the initial pose: counted, nothing emitted.
   SlvChainNode node;
-  ASSERT_TRUE(node.configure(chain_defaults()).is_ok());
+  ASSERT_TRUE(node.configure(chain_params()).is_ok());
   RecordingReporter rep;
   RunContext ctx;
   ctx.reporter = &rep;
@@ -474,7 +477,7 @@ TEST(SlvChainNode, HoldsOnInvalidEpochsAndAppliesInitialErrors) {
   ASSERT_TRUE(node.consume(0, slv[0], em).is_ok());
   ASSERT_TRUE(node.finish(em).is_ok());
   EXPECT_TRUE(em.samples.empty());
-  EXPECT_EQ(rep.get("slv_before_initial"), 1);
+  EXPECT_EQ(rep.counter("slv_before_initial"), 1);
 }
 
 TEST(Pipeline, SimulatorSolverChainNoiseFreeFollowsTheTruth) {
@@ -482,14 +485,11 @@ TEST(Pipeline, SimulatorSolverChainNoiseFreeFollowsTheTruth) {
   // chain reproduces the truth at every epoch. Without jitter the frames fall on truth samples, so the analytic
   // truth applies (with jitter the simulator's geodesic interpolation differs from it by ~1e-7 rad).
   const auto poses = truth(slow_flight, 10.0);
-  Params sp = simulator_defaults();
-  sp.set("pixel_noise", 0.0);
-  sp.set("timestamp_jitter", 0.0);
-  sp.set("keep_segment", true);
+  const Params sp = simulator_params("pixel_noise_px: 0\ntimestamp_jitter_s: 0\nkeep_segment: true");
   const SimRun sim = run_simulator(sp, poses, 1);
   ASSERT_GT(sim.obs.size(), 90u);
   CrossLightSolverNode solver;
-  ASSERT_TRUE(solver.configure(solver_defaults()).is_ok());
+  ASSERT_TRUE(solver.configure(solver_params()).is_ok());
   RecordingReporter rep;
   RunContext ctx;
   ctx.reporter = &rep;
@@ -497,12 +497,12 @@ TEST(Pipeline, SimulatorSolverChainNoiseFreeFollowsTheTruth) {
   RecordingEmitter em;
   for (const auto& o : sim.obs) ASSERT_TRUE(solver.consume(0, o, em).is_ok());
   ASSERT_TRUE(solver.finish(em).is_ok());
-  const auto slv = em.all<SlvMeasurement>();
+  const auto slv = em.of<SlvMeasurement>();
   ASSERT_EQ(slv.size(), sim.obs.size());
-  EXPECT_EQ(rep.get("frames_absolute_only"), 1);  // only the first frame: one segment and node throughout
+  EXPECT_EQ(rep.counter("frames_absolute_only"), 1);  // only the first frame: one segment and node throughout
   PoseSample first = slow_flight(to_seconds(slv[0].t));
   first.t = slv[0].t;
-  const ChainRun run = run_chain(chain_defaults(), first, slv);
+  const ChainRun run = run_chain(chain_params(), first, slv);
   ASSERT_EQ(run.poses.size(), slv.size());
   for (const PoseSample& est : run.poses) {
     const PoseSample tru = slow_flight(to_seconds(est.t));
@@ -526,7 +526,7 @@ PoseSample pass_flight(double t) {
 }
 
 std::int64_t track_changes(bool keep) {
-  Params p = simulator_defaults();
+  Params p = simulator_params();
   p.set("keep_segment", keep);
   const SimRun sim = run_simulator(p, truth(pass_flight, 20.0), 4);
   std::int64_t changes = 0;
@@ -611,7 +611,7 @@ TEST(SimulatorNode, ObservationsCarryATrackAndTheTruthGoesOnlyToTheEvaluationPor
   };
   for (const Flight& flight : {Flight{"slow", slow_flight}, Flight{"pass", pass_flight}}) {
     for (bool keep : {false, true}) {
-      Params p = simulator_defaults();
+      Params p = simulator_params();
       p.set("keep_segment", keep);
       const SimRun run = run_simulator(p, truth(flight.f, 20.0), 5);
       const std::string what = std::string(flight.name) + (keep ? " keep_segment" : "");
@@ -646,7 +646,7 @@ TEST(SimulatorNode, ObservationsCarryATrackAndTheTruthGoesOnlyToTheEvaluationPor
 TEST(SimulatorNode, FeatureTruthIsTheSegmentFrameTheObservationShows) {
   // Noise-free, jitter-free frames: the observation's pixels solved with the truth's X_o sign give the truth's
   // element direction and node on the floor (what an evaluation compares a model's association with).
-  Params p = simulator_defaults();
+  Params p = simulator_params();
   p.set("pixel_noise", 0.0);
   p.set("timestamp_jitter", 0.0);
   const SimRun run = run_simulator(p, truth(pass_flight, 10.0), 2);
@@ -684,18 +684,18 @@ TEST(SimulatorNode, ImageTracksAgreeWithTheTruthOnThePaperFlight) {
   // default gates: the tracks, made from the noisy pixels alone, split and join exactly where the true line or node
   // changes. Also with keep_segment, and over a few seeds.
   paper_sim::PaperTrajectory trajectory;
-  ASSERT_TRUE(trajectory.configure(test::defaults(paper_sim::PaperTrajectory::kParams)).is_ok());
+  ASSERT_TRUE(trajectory.configure(params_from_yaml(paper_sim::PaperTrajectory::kParams)).is_ok());
   RunContext ctx;
   ctx.t_end = std::numeric_limits<Timestamp>::max();
   ASSERT_TRUE(trajectory.start(ctx).is_ok());
   RecordingEmitter em;
   ASSERT_TRUE(trajectory.generate(em).is_ok());
-  const std::vector<PoseSample> poses = em.all<PoseSample>();
+  const std::vector<PoseSample> poses = em.of<PoseSample>();
   ASSERT_GT(poses.size(), 14000u);
   TrackAgreement total;
   for (bool keep : {false, true}) {
     for (std::uint64_t seed : {2019u, 1u, 2u}) {
-      Params p = simulator_defaults();
+      Params p = simulator_params();
       p.set("keep_segment", keep);
       const SimRun run = run_simulator(p, poses, seed);
       ASSERT_GT(run.obs.size(), 2000u);

@@ -2,7 +2,8 @@ include(${PROJECT_SOURCE_DIR}/plugins/cross_light_image/cmake/SlvnavOpenCV.cmake
 # OpenCV imgcodecs only for the debug PNGs (SLVNAV_DEBUG_PNG=1 writes failing frames to /tmp).
 slvnav_add_test(test_cross_light_image
   SOURCES test_accuracy.cpp test_pipeline.cpp test_nodes.cpp
-  LIBRARIES slvnav_cross_light_image_core slvnav_cross_light_core slvnav_opencv::imgcodecs ${CMAKE_DL_LIBS})
+  LIBRARIES slvnav_cross_light_image_core slvnav_cross_light_core slvnav_opencv::imgcodecs slvnav::testing
+            ${CMAKE_DL_LIBS})
 add_dependencies(test_cross_light_image slvnav_cross_light_image)
 slvnav_add_benchmark(bench_cross_light_image
   SOURCES bench_cross_light_image.cpp

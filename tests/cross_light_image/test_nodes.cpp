@@ -1,10 +1,10 @@
 // Node behaviour: degenerate frames give no observation and a counted reason (never NaN), the detector's image
 // tracks against the truth, bad parameters are configuration errors naming the key, the renderer gives the same
 // bytes for the same seed, and the module exports its manifest.
-#include "../cross_light/test_support.hpp"
 #include "image_test_support.hpp"
 
 #include <slvnav/register.hpp>
+#include <slvnav/testing.hpp>
 #include <slvnav_cross_light_image/nodes.hpp>
 
 #include <gtest/gtest.h>
@@ -18,9 +18,25 @@
 namespace slvnav::cross_light_image::test {
 namespace {
 
-using cross_light::test::defaults;
-using cross_light::test::RecordingEmitter;
-using cross_light::test::RecordingReporter;
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
+using slvnav::testing::RecordingEmitter;
+using slvnav::testing::RecordingReporter;
+
+/// The nodes' Params as the engine hands them for the YAML lines `yaml` (keys with units), defaults elsewhere.
+Params renderer_params(const std::string& yaml = "") { return params_from_yaml(kRendererParams.items, yaml); }
+Params detector_params() { return params_from_yaml(kDetectorParams.items); }
+
+/// "[a, b, ...]" with every digit of the doubles: a vector parameter's YAML text.
+std::string yaml_list(const std::vector<double>& v) {
+  std::string text = "[";
+  char number[32];
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    std::snprintf(number, sizeof number, "%.17g", v[i]);
+    text += (i ? ", " : "") + std::string(number);
+  }
+  return text + "]";
+}
 
 GrayImage render_with(const Params& params, const Mat3& C_bw, const Vec3& p_w) {
   CrossLightRendererNode node;
@@ -42,16 +58,16 @@ std::vector<CrossLightObservation> detect_one(const Params& params, const GrayIm
   RecordingEmitter out;
   EXPECT_TRUE(node.consume(0, img, out).is_ok());
   EXPECT_TRUE(node.finish(out).is_ok());
-  return out.all<CrossLightObservation>();
+  return out.of<CrossLightObservation>();
 }
 
 TEST(Degenerate, BlankImageHasNoLines) {
-  Params rp = defaults(kRendererParams.items);
-  GrayImage img = render_with(rp, Mat3::Identity(), Vec3(0, 0, -1.0));  // below the floor: nothing to see
+  // Below the floor: nothing to see.
+  const GrayImage img = render_with(renderer_params(), Mat3::Identity(), Vec3(0, 0, -1.0));
   RecordingReporter rep;
-  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
-  EXPECT_EQ(rep.get("frames_no_lines"), 1);
-  EXPECT_EQ(rep.get("frames_detected"), 0);
+  EXPECT_TRUE(detect_one(detector_params(), img, rep).empty());
+  EXPECT_EQ(rep.counter("frames_no_lines"), 1);
+  EXPECT_EQ(rep.counter("frames_detected"), 0);
 }
 
 TEST(Degenerate, WrongImageSizeIsCounted) {
@@ -61,29 +77,26 @@ TEST(Degenerate, WrongImageSizeIsCounted) {
   img.stride = 320;
   img.pixels.assign(320 * 240, 0);
   RecordingReporter rep;
-  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
-  EXPECT_EQ(rep.get("frames_bad_image"), 1);
+  EXPECT_TRUE(detect_one(detector_params(), img, rep).empty());
+  EXPECT_EQ(rep.counter("frames_bad_image"), 1);
 }
 
 TEST(Degenerate, GridWithoutABrightCrossHasNoCross) {
   // A laser as dim as the grid cannot be told from it (paper step 1 needs the two brightest lines).
-  Params rp = defaults(kRendererParams.items);
-  rp.set("laser_level", 120.0);
-  const GrayImage img = render_with(rp, dcm_from_euler(0, 0, 0.2), Vec3(0.3, 0.4, 2.0));
+  const GrayImage img =
+      render_with(renderer_params("laser_level: 120"), dcm_from_euler(0, 0, 0.2), Vec3(0.3, 0.4, 2.0));
   RecordingReporter rep;
-  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
-  EXPECT_EQ(rep.get("frames_no_cross"), 1);
+  EXPECT_TRUE(detect_one(detector_params(), img, rep).empty());
+  EXPECT_EQ(rep.counter("frames_no_cross"), 1);
 }
 
 TEST(Degenerate, CrossWithoutSegmentHasNoSegment) {
   // Only a segment far outside the view: the detector sees the laser cross and nothing else.
-  Params rp = defaults(kRendererParams.items);
-  rp.set("pattern", std::string("segments"));
-  rp.set("segments", std::vector<double>{50, 50, 51, 50});
+  const Params rp = renderer_params("pattern: segments\nsegments_m: [50, 50, 51, 50]");
   const GrayImage img = render_with(rp, dcm_from_euler(0, 0, 0.2), Vec3(0.3, 0.4, 2.0));
   RecordingReporter rep;
-  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
-  EXPECT_EQ(rep.get("frames_no_segment"), 1);
+  EXPECT_TRUE(detect_one(detector_params(), img, rep).empty());
+  EXPECT_EQ(rep.counter("frames_no_segment"), 1);
 }
 
 TEST(Degenerate, SegmentThroughTheCrossCentreIsDegenerate) {
@@ -97,14 +110,13 @@ TEST(Degenerate, SegmentThroughTheCrossCentreIsDegenerate) {
   const Vec3 L_w = pose.p_w + pose.C_cw * sensor.exit_c;
   const Vec3 a_w = pose.C_cw * sensor.axis_c;
   const Vec3 P0_w = L_w + (-L_w.z() / a_w.z()) * a_w;
-  Params rp = defaults(kRendererParams.items);
-  rp.set("pattern", std::string("segments"));
-  rp.set("segments", std::vector<double>{P0_w.x() - 2.0, P0_w.y(), P0_w.x() + 2.0, P0_w.y(),  // through P0
-                                         P0_w.x() + 0.5, P0_w.y() - 0.3, P0_w.x() + 0.5, P0_w.y() + 0.3});
+  const std::vector<double> segments = {P0_w.x() - 2.0, P0_w.y(),       P0_w.x() + 2.0, P0_w.y(),  // through P0
+                                        P0_w.x() + 0.5, P0_w.y() - 0.3, P0_w.x() + 0.5, P0_w.y() + 0.3};
+  const Params rp = renderer_params("pattern: segments\nsegments_m: " + yaml_list(segments));
   const GrayImage img = render_with(rp, C_bw, p_w);
   RecordingReporter rep;
-  EXPECT_TRUE(detect_one(defaults(kDetectorParams.items), img, rep).empty());
-  EXPECT_EQ(rep.get("frames_degenerate"), 1);
+  EXPECT_TRUE(detect_one(detector_params(), img, rep).empty());
+  EXPECT_EQ(rep.counter("frames_degenerate"), 1);
 }
 
 TEST(Degenerate, ManyRandomPosesNeverGiveNonFiniteFeatures) {
@@ -197,49 +209,62 @@ TEST(Detector, TracksFollowImageContinuityAndAgreeWithTheTruth) {
   }
 }
 
+/// The node's configure() message for its defaults with the YAML lines `yaml`, or "<ok>".
 template <typename Node, std::size_t N>
-std::string configure_error(const ParamSpec (&specs)[N], const std::string& name, Params::Value value) {
-  Params p = defaults(specs);
-  p.set(name, std::move(value));
+std::string configure_error(const ParamSpec (&specs)[N], const std::string& yaml) {
   Node node;
-  const Status st = node.configure(p);
+  const Status st = node.configure(params_from_yaml(specs, yaml));
   return st.is_ok() ? std::string("<ok>") : st.message();
 }
 
+// What the declarations bound or tie together (ranges, the ordering rules between levels and widths), the engine
+// refuses, naming the key and the violated constraint; what no declaration can say (the jitter against the rate, a
+// light plane through the camera centre), the node does.
 TEST(Params, BadRendererParametersNameTheKey) {
   const auto& specs = kRendererParams.items;
-  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "laser_level", 100.0).find("laser_level"), std::string::npos);
-  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "grid_level", 10.0).find("grid_level"), std::string::npos);
-  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "timestamp_jitter", 0.06).find("timestamp_jitter_s"),
+  EXPECT_NE(param_errors(specs, "laser_level: 100")
+                .find("laser_level = 100 and grid_level = 110; violated constraint: laser_level > grid_level"),
             std::string::npos);
-  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "grid_spacing", 0.0).find("grid_spacing_m"),
+  EXPECT_NE(param_errors(specs, "grid_level: 10")
+                .find("grid_level = 10 and floor_level = 25; violated constraint: grid_level > floor_level"),
             std::string::npos);
-  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "hfov", 0.0).find("hfov_deg"), std::string::npos);
-  EXPECT_EQ(configure_error<CrossLightRendererNode>(specs, "noise_sigma", 3.0), "<ok>");
+  EXPECT_NE(configure_error<CrossLightRendererNode>(specs, "timestamp_jitter_s: 0.06").find("timestamp_jitter_s"),
+            std::string::npos);
+  EXPECT_NE(param_errors(specs, "grid_spacing_m: 0")
+                .find("grid_spacing_m = 0; violated constraint: grid_spacing_m >= 0.001"),
+            std::string::npos);
+  EXPECT_NE(param_errors(specs, "hfov_deg: 0").find("hfov_deg = 0; violated constraint: 0 < hfov_deg < 180"),
+            std::string::npos);
+  EXPECT_EQ(configure_error<CrossLightRendererNode>(specs, "noise_sigma: 3"), "<ok>");
 }
 
 TEST(Params, BadDetectorParametersNameTheKey) {
   const auto& specs = kDetectorParams.items;
-  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "canny_low", 200.0).find("canny_low"), std::string::npos);
-  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "profile_half_width", 3.0).find("profile_half_width_px"),
+  EXPECT_NE(param_errors(specs, "canny_low: 200")
+                .find("canny_low = 200 and canny_high = 120; violated constraint: canny_low <= canny_high"),
             std::string::npos);
-  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "pyramid_levels", std::int64_t{5}).find("pyramid_levels"),
+  EXPECT_NE(param_errors(specs, "profile_half_width_px: 3")
+                .find("profile_half_width_px = 3 and merge_distance_px = 4; violated constraint: "
+                      "profile_half_width_px > merge_distance_px"),
             std::string::npos);
-  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "hough_theta", 0.0).find("hough_theta_deg"),
+  EXPECT_NE(param_errors(specs, "pyramid_levels: 5")
+                .find("pyramid_levels = 5; violated constraint: 0 <= pyramid_levels <= " +
+                      std::to_string(kMaxPyramidLevels)),
             std::string::npos);
-  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "laser_min_level", 10.0).find("laser_min_level"),
+  EXPECT_NE(param_errors(specs, "hough_theta_deg: 0")
+                .find("hough_theta_deg = 0; violated constraint: 0 < hough_theta_deg <= 90"),
             std::string::npos);
-  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "plane_1", std::vector<double>{1, 0, 0, 0}).find("plane_1"),
+  EXPECT_NE(param_errors(specs, "laser_min_level: 10")
+                .find("laser_min_level = 10 and min_contrast = 20; violated constraint: laser_min_level > min_contrast"),
             std::string::npos);
-  EXPECT_EQ(configure_error<CrossLightDetectorNode>(specs, "keep_segment", false), "<ok>");
+  EXPECT_NE(configure_error<CrossLightDetectorNode>(specs, "plane_1: [1, 0, 0, 0]").find("plane_1"),
+            std::string::npos);
+  EXPECT_EQ(configure_error<CrossLightDetectorNode>(specs, "keep_segment: false"), "<ok>");
 }
 
 std::vector<GrayImage> render_run(std::uint64_t seed) {
   CrossLightRendererNode node;
-  Params p = defaults(kRendererParams.items);
-  p.set("noise_sigma", 5.0);
-  p.set("blur_sigma", 0.7);
-  EXPECT_TRUE(node.configure(p).is_ok());
+  EXPECT_TRUE(node.configure(renderer_params("noise_sigma: 5\nblur_sigma_px: 0.7")).is_ok());
   RecordingReporter rep;
   RunContext ctx;
   ctx.seed = seed;
@@ -254,8 +279,8 @@ std::vector<GrayImage> render_run(std::uint64_t seed) {
     EXPECT_TRUE(node.consume(0, truth, out).is_ok());
   }
   EXPECT_TRUE(node.finish(out).is_ok());
-  EXPECT_EQ(rep.get("frames_rendered"), static_cast<std::int64_t>(out.samples.size()));
-  return out.all<GrayImage>();
+  EXPECT_EQ(rep.counter("frames_rendered"), static_cast<std::int64_t>(out.samples.size()));
+  return out.of<GrayImage>();
 }
 
 TEST(Renderer, SameSeedSameBytesOtherSeedOtherNoise) {

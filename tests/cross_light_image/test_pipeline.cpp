@@ -1,9 +1,9 @@
 // The image pipeline end to end with the node classes: truth -> cross_light_renderer -> cross_light_detector ->
 // cross_light_solver (plugins/cross_light). The solver's height and relative motion are compared with the truth of
 // an analytic flight (constant velocity and yaw rate, so the renderer's interpolation of the 50 Hz truth is exact).
-#include "../cross_light/test_support.hpp"
 #include "image_test_support.hpp"
 
+#include <slvnav/testing.hpp>
 #include <slvnav_cross_light_image/nodes.hpp>
 
 #include <gtest/gtest.h>
@@ -13,9 +13,9 @@
 namespace slvnav::cross_light_image::test {
 namespace {
 
-using cross_light::test::defaults;
-using cross_light::test::RecordingEmitter;
-using cross_light::test::RecordingReporter;
+using slvnav::testing::params_from_yaml;
+using slvnav::testing::RecordingEmitter;
+using slvnav::testing::RecordingReporter;
 
 struct Flight {
   double height = 2.0;
@@ -40,15 +40,15 @@ struct PipelineRun {
 PipelineRun run(const Flight& flight, double seconds, double noise_sigma) {
   PipelineRun out;
   CrossLightRendererNode renderer;
-  Params rp = defaults(kRendererParams.items);
+  Params rp = params_from_yaml(kRendererParams.items);
   rp.set("timestamp_jitter", 0.0);
   rp.set("noise_sigma", noise_sigma);
   rp.set("blur_sigma", noise_sigma > 0.0 ? 0.8 : 0.0);
   EXPECT_TRUE(renderer.configure(rp).is_ok());
   CrossLightDetectorNode detector;
-  EXPECT_TRUE(detector.configure(defaults(kDetectorParams.items)).is_ok());
+  EXPECT_TRUE(detector.configure(params_from_yaml(kDetectorParams.items)).is_ok());
   cross_light::CrossLightSolverNode solver;
-  EXPECT_TRUE(solver.configure(defaults(cross_light::kSolverParams.items)).is_ok());
+  EXPECT_TRUE(solver.configure(params_from_yaml(cross_light::kSolverParams.items)).is_ok());
   RunContext ctx;
   ctx.seed = 11;
   ctx.reporter = &out.renderer_counts;
@@ -62,11 +62,11 @@ PipelineRun run(const Flight& flight, double seconds, double noise_sigma) {
   for (Timestamp t = 0; t <= from_seconds(seconds); t += dt) {
     images.samples.clear();
     EXPECT_TRUE(renderer.consume(0, flight.at(t), images).is_ok());
-    for (const Sample& img : images.samples) {
+    for (const auto& [port, img] : images.samples) {
       ++out.images;
       observations.samples.clear();
       EXPECT_TRUE(detector.consume(0, img, observations).is_ok());
-      for (const Sample& obs : observations.samples) {
+      for (const auto& [obs_port, obs] : observations.samples) {
         ++out.observations;
         EXPECT_TRUE(solver.consume(0, obs, slv).is_ok());
       }
@@ -75,7 +75,7 @@ PipelineRun run(const Flight& flight, double seconds, double noise_sigma) {
   EXPECT_TRUE(renderer.finish(images).is_ok());
   EXPECT_TRUE(detector.finish(observations).is_ok());
   EXPECT_TRUE(solver.finish(slv).is_ok());
-  out.slv = slv.all<SlvMeasurement>();
+  out.slv = slv.of<SlvMeasurement>();
   return out;
 }
 
@@ -97,15 +97,15 @@ void check_against_truth(const Flight& flight, const PipelineRun& r, double heig
   std::printf("images %zu, observations %zu, slv %zu, relative %d; worst |dh| %.4f m, rel rot %.3f deg, rel d %.4f m; "
               "tracks %lld, frames tracked %lld\n",
               r.images, r.observations, r.slv.size(), relative, worst_h, worst_rot, worst_d,
-              static_cast<long long>(r.detector_counts.get("tracks_started")),
-              static_cast<long long>(r.detector_counts.get("frames_tracked")));
+              static_cast<long long>(r.detector_counts.counter("tracks_started")),
+              static_cast<long long>(r.detector_counts.counter("frames_tracked")));
   EXPECT_LT(worst_h, height_tol);
   EXPECT_LT(worst_rot, rot_tol_deg);
   EXPECT_LT(worst_d, disp_tol);
   // The image track keeps the chain: most solved frames carry relative motion.
   EXPECT_GE(relative, static_cast<int>(0.7 * static_cast<double>(r.slv.size())));
-  EXPECT_EQ(r.detector_counts.get("frames_detected"), static_cast<std::int64_t>(r.observations));
-  EXPECT_EQ(r.renderer_counts.get("frames_rendered"), static_cast<std::int64_t>(r.images));
+  EXPECT_EQ(r.detector_counts.counter("frames_detected"), static_cast<std::int64_t>(r.observations));
+  EXPECT_EQ(r.renderer_counts.counter("frames_rendered"), static_cast<std::int64_t>(r.images));
 }
 
 // Bounds: about 3 sigma of math.md §2.9's noise model (and §10.2 for the relative translation) scaled to the

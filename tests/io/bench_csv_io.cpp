@@ -2,8 +2,11 @@
 #include <slvnav_csv_io/csv_table.hpp>
 #include <slvnav_csv_io/imu_csv.hpp>
 
+#include <slvnav/testing.hpp>
+
 #include <benchmark/benchmark.h>
 
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -17,15 +20,24 @@ class NullReporter : public slvnav::Reporter {
 
 const std::string kImuPath = std::string(SLVNAV_SHARED_DIR) + "/data/euroc/V1_01_easy/imu0.csv";
 
-void BM_ImuCsvEurocRead(benchmark::State& state) {
-  slvnav::Params p;
-  p.set("path", kImuPath);
-  p.set("sensor_to_body", std::vector<double>{0, 0, 1, 0, -1, 0, 1, 0, 0});
-  slvnav::csv_io::ImuCsvSource source;
-  if (!source.configure(p)) {
+/// Configures `source` for the real log with the further YAML lines `yaml`; skips the benchmark when the engine
+/// would refuse the parameters (the shared data is absent) or configure() fails.
+bool configure(slvnav::csv_io::ImuCsvSource& source, const std::string& yaml, benchmark::State& state) {
+  try {
+    if (source.configure(slvnav::testing::params_from_yaml(slvnav::csv_io::kImuCsvParams,
+                                                           "path: " + kImuPath + "\n" + yaml))) {
+      return true;
+    }
     state.SkipWithError("configure failed");
-    return;
+  } catch (const std::invalid_argument& e) {
+    state.SkipWithError(e.what());
   }
+  return false;
+}
+
+void BM_ImuCsvEurocRead(benchmark::State& state) {
+  slvnav::csv_io::ImuCsvSource source;
+  if (!configure(source, "sensor_to_body: [0, 0, 1, 0, -1, 0, 1, 0, 0]", state)) return;
   NullReporter reporter;
   std::vector<slvnav::ImuSample> samples;
   for (auto _ : state) {
@@ -46,13 +58,8 @@ void BM_ParseEurocImuInMemory(benchmark::State& state) {
     state.SkipWithError("cannot read imu0.csv");
     return;
   }
-  slvnav::Params p;
-  p.set("path", kImuPath);
   slvnav::csv_io::ImuCsvSource source;
-  if (!source.configure(p)) {
-    state.SkipWithError("configure failed");
-    return;
-  }
+  if (!configure(source, "", state)) return;
   NullReporter reporter;
   slvnav::csv_io::NumericTable table;
   for (auto _ : state) {

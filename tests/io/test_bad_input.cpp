@@ -1,7 +1,7 @@
 // Bad input the field's files bring (issue 10): CRLF, headers with other spacing, unmarked headers, rows out of
 // order or repeated (IMU and pose files), gaps in the IMU. Each is handled, or refused with a message naming the
 // file and the line.
-#include "fakes.hpp"
+#include "io_support.hpp"
 
 #include <slvnav_csv_io/imu_csv.hpp>
 #include <slvnav_csv_io/mocap_csv.hpp>
@@ -11,23 +11,23 @@
 namespace slvnav::csv_io {
 namespace {
 
-using slvnav::testing::data_path;
-using slvnav::testing::RecordingEmitter;
+using slvnav::testing::params_from_yaml;
 using slvnav::testing::RecordingReporter;
+using slvnav::testing::SourceRun;
+using test::data_path;
 
 Status read_imu(const Params& p, RecordingReporter& reporter, std::vector<ImuSample>& out) {
   ImuCsvSource source;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, p, reporter, emitter);
+  const SourceRun run = testing::run_source(source, p, {});
+  reporter = run.reporter;
   out.clear();
-  for (const auto& [port, sample] : emitter.samples) out.push_back(std::get<ImuSample>(sample));
-  return s;
+  for (const auto& [port, sample] : run.out.samples) out.push_back(std::get<ImuSample>(sample));
+  return run.status;
 }
 
-Params imu_file(const std::string& name) {
-  Params p;
-  p.set("path", data_path(name));
-  return p;
+/// imu_csv's Params (all defaults: format euroc) for `name` in tests/io/data, with further YAML lines.
+Params imu_file(const std::string& name, const std::string& yaml = "") {
+  return params_from_yaml(kImuCsvParams, "path: " + data_path(name) + "\n" + yaml);
 }
 
 TEST(BadInput, HeaderAndRowsWithOtherSpacingAndCrlfAreRead) {
@@ -54,42 +54,35 @@ TEST(BadInput, UnmarkedHeaderIsRefusedWithTheLineAndAHint) {
                                   "'#' or set skip_header_lines)");
   EXPECT_TRUE(s.empty());
   // The setting the hint names reads it.
-  Params p = imu_file("unmarked_header.csv");
-  p.set("skip_header_lines", std::int64_t{1});
-  ASSERT_TRUE(read_imu(p, reporter, s));
+  ASSERT_TRUE(read_imu(imu_file("unmarked_header.csv", "skip_header_lines: 1"), reporter, s));
   EXPECT_EQ(s.size(), 1u);
 }
 
 TEST(BadInput, PoseRowsOutOfOrderOrRepeatedAreSkippedOrFatal) {
-  Params p;
-  p.set("path", data_path("mocap_out_of_order.csv"));
-  p.set("format", std::string("vicon2gt"));
+  const std::string yaml = "path: " + data_path("mocap_out_of_order.csv") + "\nformat: vicon2gt\n";
   {
     MocapCsvSource source;
-    RecordingReporter reporter;
-    RecordingEmitter emitter;
-    ASSERT_TRUE(testing::run_source(source, p, reporter, emitter));
-    ASSERT_EQ(emitter.samples.size(), 4u);  // 1.0, 1.05, 1.1, 1.15 s
-    EXPECT_EQ(time_of(emitter.samples[3].second), 1'150'000'000LL);
-    EXPECT_EQ(reporter.counter("rows_rejected_backwards"), 1);
-    EXPECT_EQ(reporter.counter("rows_rejected_repeated"), 1);
-    ASSERT_EQ(reporter.warnings.size(), 2u);
+    const SourceRun run = testing::run_source(source, params_from_yaml(kMocapCsvParams, yaml), {});
+    ASSERT_TRUE(run.status) << run.status.message();
+    ASSERT_EQ(run.out.samples.size(), 4u);  // 1.0, 1.05, 1.1, 1.15 s
+    EXPECT_EQ(time_of(run.out.samples[3].second), 1'150'000'000LL);
+    EXPECT_EQ(run.reporter.counter("rows_rejected_backwards"), 1);
+    EXPECT_EQ(run.reporter.counter("rows_rejected_repeated"), 1);
+    ASSERT_EQ(run.reporter.warnings.size(), 2u);
     const std::string file = data_path("mocap_out_of_order.csv");
-    EXPECT_EQ(reporter.warnings[0], file + ":5: timestamp 1075000000 ns goes backwards (previous row, line 4, has "
-                                           "1100000000 ns); row skipped");
-    EXPECT_EQ(reporter.warnings[1], file + ":6: timestamp 1100000000 ns repeats the previous row's (line 4); row "
-                                           "skipped");
+    EXPECT_EQ(run.reporter.warnings[0], file + ":5: timestamp 1075000000 ns goes backwards (previous row, line 4, "
+                                               "has 1100000000 ns); row skipped");
+    EXPECT_EQ(run.reporter.warnings[1], file + ":6: timestamp 1100000000 ns repeats the previous row's (line 4); "
+                                               "row skipped");
   }
-  p.set("on_bad_row", std::string("error"));
   MocapCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, p, reporter, emitter);
+  const SourceRun run = testing::run_source(source, params_from_yaml(kMocapCsvParams, yaml + "on_bad_row: error"), {});
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), data_path("mocap_out_of_order.csv") +
                              ":5: timestamp 1075000000 ns goes backwards (previous row, line 4, has 1100000000 ns) "
                              "(on_bad_row: error; use skip to drop such rows)");
-  EXPECT_TRUE(emitter.samples.empty());
+  EXPECT_TRUE(run.out.samples.empty());
 }
 
 TEST(BadInput, ImuGapsAreCountedAndWarnedWithTheirLines) {
@@ -108,14 +101,19 @@ TEST(BadInput, ImuGapsAreCountedAndWarnedWithTheirLines) {
 }
 
 TEST(BadInput, ImuGapFactorIsConfigurable) {
-  Params p = imu_file("gap.csv");
-  p.set("gap_warn_factor", 2.5);  // one missing sample (2x) is tolerated, seven periods are not
+  // One missing sample (2x) is tolerated, seven periods are not.
   RecordingReporter reporter;
   std::vector<ImuSample> s;
-  ASSERT_TRUE(read_imu(p, reporter, s));
+  ASSERT_TRUE(read_imu(imu_file("gap.csv", "gap_warn_factor: 2.5"), reporter, s));
   EXPECT_EQ(reporter.counter("imu_gaps"), 1);
   ASSERT_EQ(reporter.warnings.size(), 1u);
   EXPECT_EQ(reporter.warnings[0].rfind(data_path("gap.csv") + ":8: gap of 35.00 ms", 0), 0u);
+  // A factor below 1 would call every step a gap: the declaration refuses it.
+  const std::string errors =
+      testing::param_errors(kImuCsvParams, "path: " + data_path("gap.csv") + "\ngap_warn_factor: 0.5");
+  EXPECT_NE(errors.find("gap_warn_factor = 0.5; violated constraint: 1 <= gap_warn_factor <= 1000000"),
+            std::string::npos)
+      << errors;
 }
 
 TEST(BadInput, ImuGapAboveTheLimitIsRefused) {

@@ -1,5 +1,5 @@
 // Unit tests of the shared tokenizer and number parsers (csv_table.hpp).
-#include "fakes.hpp"
+#include "io_support.hpp"
 
 #include <slvnav_csv_io/csv_table.hpp>
 
@@ -109,7 +109,7 @@ TEST(CsvTable, ParsesDecimalSecondsToNanosecondsExactly) {
 
 TEST(CsvTable, MissingFileNamesThePathAndTheReason) {
   std::string contents;
-  const std::string path = testing::data_path("does_not_exist.csv");
+  const std::string path = test::data_path("does_not_exist.csv");
   const Status s = read_text_file(path, contents);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), path + ": cannot open: No such file or directory");

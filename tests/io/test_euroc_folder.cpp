@@ -1,7 +1,7 @@
 // The readers pointed at a raw EuRoC folder (tests/io/data/euroc_seq: a tiny made-up sequence in EuRoC's layout,
 // CRLF like the originals, generated so that vicon0's marker poses with its T_BS are exactly the ground truth's
 // IMU poses), sensor.yaml extrinsics, and time_offset_s.
-#include "fakes.hpp"
+#include "io_support.hpp"
 
 #include <slvnav_csv_io/euroc_layout.hpp>
 #include <slvnav_csv_io/imu_csv.hpp>
@@ -18,18 +18,19 @@ namespace slvnav::csv_io {
 namespace {
 
 namespace fs = std::filesystem;
-using slvnav::testing::data_path;
-using slvnav::testing::RecordingEmitter;
+using slvnav::testing::params_from_yaml;
 using slvnav::testing::RecordingReporter;
+using test::data_path;
 
 const std::string kSeq = data_path("euroc_seq");
 
 template <typename Sample, typename Source>
 std::vector<Sample> run(Source& source, const Params& p, RecordingReporter& reporter, Status& status) {
-  RecordingEmitter emitter;
-  status = testing::run_source(source, p, reporter, emitter);
+  const testing::SourceRun run = testing::run_source(source, p, {});
+  status = run.status;
+  reporter = run.reporter;
   std::vector<Sample> out;
-  for (const auto& [port, sample] : emitter.samples) out.push_back(std::get<Sample>(sample));
+  for (const auto& [port, sample] : run.out.samples) out.push_back(std::get<Sample>(sample));
   return out;
 }
 
@@ -43,11 +44,11 @@ std::vector<PoseSample> read_poses(const Params& p, RecordingReporter& reporter,
   return run<PoseSample>(source, p, reporter, status);
 }
 
-Params with_path(const std::string& path, const char* format = nullptr) {
-  Params p;
-  p.set("path", path);
-  if (format != nullptr) p.set("format", std::string(format));
-  return p;
+/// Params of imu_csv (no format: its default, euroc) or, with a format, of mocap_csv for `path`, with further YAML
+/// lines.
+Params with_path(const std::string& path, const char* format = nullptr, const std::string& yaml = "") {
+  if (format == nullptr) return params_from_yaml(kImuCsvParams, "path: " + path + "\n" + yaml);
+  return params_from_yaml(kMocapCsvParams, "path: " + path + "\nformat: " + format + "\n" + yaml);
 }
 
 /// A scratch folder removed at the end of the test.
@@ -115,9 +116,10 @@ TEST(EurocFolder, FolderWithoutTheSensorNamesWhatWasLookedFor) {
       << r.message();
   // ... and a folder with no data.csv and no imu0 below it is refused by configure(), naming the key.
   ImuCsvSource other;
-  const Status c = other.configure(with_path(data_path("")));
+  const std::string data_dir = SLVNAV_TEST_DATA_DIR;
+  const Status c = other.configure(with_path(data_dir));
   ASSERT_FALSE(c);
-  EXPECT_EQ(c.message(), "path: folder '" + data_path("") +
+  EXPECT_EQ(c.message(), "path: folder '" + data_dir +
                              "' holds no imu0 data: looked for data.csv, imu0/data.csv and mav0/imu0/data.csv in it "
                              "(EuRoC's layout: <sequence>/mav0/imu0/data.csv)");
 }
@@ -155,10 +157,8 @@ TEST(EurocFolder, Vicon0WithItsTBSGivesTheImuPoseOfTheGroundTruth) {
     }
   }
   // Without the sensor.yaml: the markers' own pose, 1.9 rad and 0.145 m (|t_BS|) away from the IMU's.
-  Params p = with_path(kSeq, "vicon0");
-  p.set("sensor_yaml", std::string("ignore"));
   RecordingReporter plain;
-  const std::vector<PoseSample> markers = read_poses(p, plain, status);
+  const std::vector<PoseSample> markers = read_poses(with_path(kSeq, "vicon0", "sensor_yaml: ignore"), plain, status);
   ASSERT_TRUE(status) << status.message();
   EXPECT_NEAR(so3_log(markers[0].C_bw * gt[0].C_bw.transpose()).norm(), 1.9, 1e-9);
   EXPECT_NEAR((markers[0].p_w - gt[0].p_w).norm(), Vec3(0.06901, -0.02781, -0.12395).norm(), 1e-9);
@@ -191,10 +191,8 @@ TEST(EurocFolder, FormatsWithoutAFolderLayoutRefuseAFolder) {
     EXPECT_EQ(s.message(), "path: '" + kSeq + "' is a folder; format " + format +
                                " needs a file (a folder is read with formats euroc_gt and vicon0, EuRoC's mav0 layout)");
   }
-  Params p = with_path(kSeq);
-  p.set("format", std::string("generic"));
   ImuCsvSource imu;
-  const Status s = imu.configure(p);
+  const Status s = imu.configure(with_path(kSeq, nullptr, "format: generic"));
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(),
             "path: '" + kSeq + "' is a folder; format generic needs a file (a folder is read with format euroc)");
@@ -231,10 +229,8 @@ TEST(EurocFolder, SensorYamlProblemsNameTheFile) {
     ASSERT_FALSE(s) << c.yaml;
     EXPECT_EQ(s.message().rfind(yaml + c.message, 0), 0u) << s.message() << "\n  expected: " << yaml + c.message;
     // sensor_yaml: ignore reads the data without it.
-    Params p = with_path((scratch.dir / folder).string());
-    p.set("sensor_yaml", std::string("ignore"));
     ImuCsvSource plain;
-    EXPECT_TRUE(plain.configure(p)) << c.yaml;
+    EXPECT_TRUE(plain.configure(with_path((scratch.dir / folder).string(), nullptr, "sensor_yaml: ignore"))) << c.yaml;
   }
 }
 

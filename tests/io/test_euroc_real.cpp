@@ -1,5 +1,5 @@
 // The readers on the real EuRoC V1_01_easy files in SLVNAV_SHARED_DIR (skipped when the folder is absent).
-#include "fakes.hpp"
+#include "io_support.hpp"
 
 #include <slvnav_csv_io/imu_csv.hpp>
 #include <slvnav_csv_io/mocap_csv.hpp>
@@ -12,6 +12,7 @@
 namespace slvnav::csv_io {
 namespace {
 
+using slvnav::testing::params_from_yaml;
 using slvnav::testing::RecordingReporter;
 
 std::string euroc_file(const char* name) { return std::string(SLVNAV_SHARED_DIR) + "/data/euroc/V1_01_easy/" + name; }
@@ -28,10 +29,8 @@ double angle_deg(const Vec3& a, const Vec3& b) {
 TEST(EurocReal, ImuLogHasAllRowsAndExactTimestamps) {
   const std::string path = euroc_file("imu0.csv");
   if (!exists(path)) GTEST_SKIP() << "no EuRoC data at " << path;
-  Params p;
-  p.set("path", path);
   ImuCsvSource source;
-  ASSERT_TRUE(source.configure(p));
+  ASSERT_TRUE(source.configure(params_from_yaml(kImuCsvParams, "path: " + path)));
   RecordingReporter reporter;
   std::vector<ImuSample> imu;
   ASSERT_TRUE(source.read(reporter, imu));
@@ -51,17 +50,14 @@ TEST(EurocReal, GravityAgreesWithTheVicon2gtAttitudeInTheBodyFrame) {
   if (!exists(imu_path) || !exists(gt_path)) GTEST_SKIP() << "no EuRoC data in " << SLVNAV_SHARED_DIR;
   RecordingReporter reporter;
 
-  Params imu_params;
-  imu_params.set("path", imu_path);
+  Params imu_params = params_from_yaml(kImuCsvParams, "path: " + imu_path);
   imu_params.set("sensor_to_body", kImuXUp);
   ImuCsvSource imu_source;
   ASSERT_TRUE(imu_source.configure(imu_params));
   std::vector<ImuSample> imu;
   ASSERT_TRUE(imu_source.read(reporter, imu));
 
-  Params gt_params;
-  gt_params.set("path", gt_path);
-  gt_params.set("format", std::string("vicon2gt"));
+  Params gt_params = params_from_yaml(kMocapCsvParams, "path: " + gt_path + "\nformat: vicon2gt");
   gt_params.set("sensor_to_body", kImuXUp);
   MocapCsvSource gt_source;
   ASSERT_TRUE(gt_source.configure(gt_params));
@@ -103,21 +99,15 @@ TEST(EurocReal, TumAndVicon2gtAgreeWithinTheDocumentedOffsets) {
   const std::string gt_path = euroc_file("groundtruth_vicon2gt.csv");
   if (!exists(tum_path) || !exists(gt_path)) GTEST_SKIP() << "no EuRoC data in " << SLVNAV_SHARED_DIR;
   RecordingReporter reporter;
-  Params tum_params;
-  tum_params.set("path", tum_path);
-  tum_params.set("format", std::string("tum"));
   MocapCsvSource tum_source;
-  ASSERT_TRUE(tum_source.configure(tum_params));
+  ASSERT_TRUE(tum_source.configure(params_from_yaml(kMocapCsvParams, "path: " + tum_path + "\nformat: tum")));
   std::vector<PoseSample> tum;
   ASSERT_TRUE(tum_source.read(reporter, tum));
   ASSERT_EQ(tum.size(), 28712u);
   EXPECT_EQ(tum.front().t, 1403715274302140000LL);  // "1403715274.30214" exactly
 
-  Params gt_params;
-  gt_params.set("path", gt_path);
-  gt_params.set("format", std::string("vicon2gt"));
   MocapCsvSource gt_source;
-  ASSERT_TRUE(gt_source.configure(gt_params));
+  ASSERT_TRUE(gt_source.configure(params_from_yaml(kMocapCsvParams, "path: " + gt_path + "\nformat: vicon2gt")));
   std::vector<PoseSample> gt;
   ASSERT_TRUE(gt_source.read(reporter, gt));
 

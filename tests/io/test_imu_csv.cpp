@@ -1,5 +1,5 @@
 // imu_csv: formats, units, frames, the bad-row policy and the message each bad file must produce.
-#include "fakes.hpp"
+#include "io_support.hpp"
 
 #include <slvnav_csv_io/imu_csv.hpp>
 
@@ -8,17 +8,24 @@
 namespace slvnav::csv_io {
 namespace {
 
-using slvnav::testing::data_path;
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
 using slvnav::testing::RecordingEmitter;
-using slvnav::testing::RecordingReporter;
+using slvnav::testing::SourceRun;
+using test::data_path;
 
 constexpr double kStandardGravity = 9.80665;  // written out here independently of the plugin
 
-Params euroc_params(const std::string& file) {
-  Params p;
-  p.set("path", data_path(file));
-  p.set("format", std::string("euroc"));
-  return p;
+/// imu_csv's Params as the engine hands them for `file` (in tests/io/data) and the further YAML lines `yaml`.
+Params imu_params(const std::string& file, const std::string& yaml = "") {
+  return params_from_yaml(kImuCsvParams, "path: " + data_path(file) + "\n" + yaml);
+}
+
+Params euroc_params(const std::string& file) { return imu_params(file, "format: euroc"); }
+
+SourceRun read(const Params& p) {
+  ImuCsvSource source;
+  return testing::run_source(source, p, {});
 }
 
 std::vector<ImuSample> imu_samples(const RecordingEmitter& emitter) {
@@ -31,30 +38,26 @@ std::vector<ImuSample> imu_samples(const RecordingEmitter& emitter) {
 }
 
 TEST(ImuCsv, ReadsEurocFormat) {
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  ASSERT_TRUE(testing::run_source(source, euroc_params("euroc_imu.csv"), reporter, emitter));
-  const std::vector<ImuSample> s = imu_samples(emitter);
+  const SourceRun run = read(euroc_params("euroc_imu.csv"));
+  ASSERT_TRUE(run.status) << run.status.message();
+  const std::vector<ImuSample> s = imu_samples(run.out);
   ASSERT_EQ(s.size(), 3u);
   EXPECT_EQ(s[0].t, 1403715273262142976LL);
   EXPECT_EQ(s[1].t, 1403715273267142912LL);
   EXPECT_EQ(s[2].t, 1403715273272143104LL);
   EXPECT_EQ(s[0].gyro, Vec3(-0.0020943951023931952, 0.017453292519943295, 0.07749261878854824));
   EXPECT_EQ(s[2].accel, Vec3(9.0384624166666665, 0.14709974999999997, -3.6693215416666662));
-  EXPECT_TRUE(reporter.warnings.empty());
-  EXPECT_TRUE(reporter.counters.empty());
+  EXPECT_TRUE(run.reporter.warnings.empty());
+  EXPECT_TRUE(run.reporter.counters.empty());
 }
 
 TEST(ImuCsv, RotatesIntoTheBodyFrame) {
   // C_sb with body z = sensor x, body y = -sensor y, body x = sensor z (the EuRoC MAV's IMU x points up).
   Params p = euroc_params("euroc_imu.csv");
   p.set("sensor_to_body", std::vector<double>{0, 0, 1, 0, -1, 0, 1, 0, 0});
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  ASSERT_TRUE(testing::run_source(source, p, reporter, emitter));
-  const std::vector<ImuSample> s = imu_samples(emitter);
+  const SourceRun run = read(p);
+  ASSERT_TRUE(run.status) << run.status.message();
+  const std::vector<ImuSample> s = imu_samples(run.out);
   ASSERT_EQ(s.size(), 3u);
   EXPECT_DOUBLE_EQ(s[0].gyro.x(), 0.07749261878854824);
   EXPECT_DOUBLE_EQ(s[0].gyro.y(), -0.017453292519943295);
@@ -65,19 +68,15 @@ TEST(ImuCsv, RotatesIntoTheBodyFrame) {
 }
 
 TEST(ImuCsv, ReadsGenericColumnsWithDegreesAndG) {
-  Params p;
-  p.set("path", data_path("generic_imu.csv"));
-  p.set("format", std::string("generic"));
-  p.set("columns", std::string("t=3, gx=6, gy=5, gz=4, ax=0, ay=1, az=2"));
-  p.set("time_unit", std::string("ms"));
-  p.set("gyro_unit", std::string("deg_s"));
-  p.set("accel_unit", std::string("g"));
-  p.set("skip_header_lines", std::int64_t{1});
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  ASSERT_TRUE(testing::run_source(source, p, reporter, emitter));
-  const std::vector<ImuSample> s = imu_samples(emitter);
+  const SourceRun run = read(imu_params("generic_imu.csv",
+                                        "format: generic\n"
+                                        "columns: t=3, gx=6, gy=5, gz=4, ax=0, ay=1, az=2\n"
+                                        "time_unit: ms\n"
+                                        "gyro_unit: deg_s\n"
+                                        "accel_unit: g\n"
+                                        "skip_header_lines: 1"));
+  ASSERT_TRUE(run.status) << run.status.message();
+  const std::vector<ImuSample> s = imu_samples(run.out);
   ASSERT_EQ(s.size(), 3u);
   EXPECT_EQ(s[0].t, 1'000'500'000LL);
   EXPECT_EQ(s[1].t, 1'010'500'000LL);
@@ -95,32 +94,23 @@ TEST(ImuCsv, ReadsGenericColumnsWithDegreesAndG) {
 }
 
 TEST(ImuCsv, GenericWithoutSkippingTheHeaderSaysWhy) {
-  Params p;
-  p.set("path", data_path("generic_imu.csv"));
-  p.set("format", std::string("generic"));
-  p.set("columns", std::string("t=3,gx=6,gy=5,gz=4,ax=0,ay=1,az=2"));
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, p, reporter, emitter);
+  const SourceRun run =
+      read(imu_params("generic_imu.csv", "format: generic\ncolumns: t=3,gx=6,gy=5,gz=4,ax=0,ay=1,az=2"));
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), data_path("generic_imu.csv") +
                              ":1: column t (index 3): 'time_ms' is not a decimal timestamp (digits with an optional "
                              "fraction, no exponent) (a header line? start it with '#' or set skip_header_lines)");
-  EXPECT_TRUE(emitter.samples.empty());
+  EXPECT_TRUE(run.out.samples.empty());
 }
 
 TEST(ImuCsv, GenericRowShorterThanTheMapIsAnError) {
-  Params p;
-  p.set("path", data_path("generic_imu.csv"));
-  p.set("format", std::string("generic"));
-  p.set("columns", std::string("t=3,gx=6,gy=5,gz=4,ax=0,ay=1,az=8"));  // the file has 8 columns, 0..7
-  p.set("time_unit", std::string("ms"));
-  p.set("skip_header_lines", std::int64_t{1});
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, p, reporter, emitter);
+  const SourceRun run = read(imu_params("generic_imu.csv",
+                                        "format: generic\n"
+                                        "columns: t=3,gx=6,gy=5,gz=4,ax=0,ay=1,az=8\n"  // the file has 8 columns, 0..7
+                                        "time_unit: ms\n"
+                                        "skip_header_lines: 1"));
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), data_path("generic_imu.csv") + ":2: expected at least 9 columns, found 8");
 }
@@ -139,12 +129,9 @@ TEST(ImuCsv, GenericColumnMapErrorsNameTheKey) {
       {"t=0,gx=1,gy=2,gz=3,ax=4,ay=5,az", "columns: entry 'az' is not name=index"},
   };
   for (const Case& c : cases) {
-    Params p;
-    p.set("path", data_path("generic_imu.csv"));
-    p.set("format", std::string("generic"));
-    p.set("columns", std::string(c.columns));
     ImuCsvSource source;
-    const Status s = source.configure(p);
+    const Status s =
+        source.configure(imu_params("generic_imu.csv", std::string("format: generic\ncolumns: ") + c.columns));
     ASSERT_FALSE(s) << c.columns;
     EXPECT_EQ(s.message(), c.message);
   }
@@ -173,84 +160,68 @@ TEST(ImuCsv, SensorToBodyMustBeARotation) {
 }
 
 TEST(ImuCsv, PathIsRequired) {
-  ImuCsvSource source;
-  const Status s = source.configure(Params{});
-  ASSERT_FALSE(s);
-  EXPECT_EQ(s.message(), "path: required parameter is missing");
+  // Declared without a default: the engine refuses a node without it, before the source is configured.
+  const std::string errors = param_errors(kImuCsvParams, "format: euroc");
+  EXPECT_NE(errors.find("missing required parameter 'path'"), std::string::npos) << errors;
+  EXPECT_EQ(param_errors(kImuCsvParams, "path: " + data_path("euroc_imu.csv")), "");
 }
 
 TEST(ImuCsv, MissingColumnIsAnError) {
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, euroc_params("missing_column.csv"), reporter, emitter);
+  const SourceRun run = read(euroc_params("missing_column.csv"));
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), data_path("missing_column.csv") + ":4: expected 7 columns, found 5");
-  EXPECT_TRUE(emitter.samples.empty());  // nothing half-emitted
+  EXPECT_TRUE(run.out.samples.empty());  // nothing half-emitted
 }
 
 TEST(ImuCsv, NonNumericFieldNamesTheColumn) {
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, euroc_params("non_numeric.csv"), reporter, emitter);
+  const SourceRun run = read(euroc_params("non_numeric.csv"));
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), data_path("non_numeric.csv") + ":3: column w_RS_S_y (index 2): 'abc' is not a number");
 }
 
 TEST(ImuCsv, NonFiniteRowsAreSkippedCountedAndWarned) {
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  ASSERT_TRUE(testing::run_source(source, euroc_params("nan.csv"), reporter, emitter));
-  const std::vector<ImuSample> s = imu_samples(emitter);
+  const SourceRun run = read(euroc_params("nan.csv"));
+  ASSERT_TRUE(run.status) << run.status.message();
+  const std::vector<ImuSample> s = imu_samples(run.out);
   ASSERT_EQ(s.size(), 3u);
   EXPECT_EQ(s[0].t, 1000);
   EXPECT_EQ(s[1].t, 3000);
   EXPECT_EQ(s[2].t, 5000);
-  EXPECT_EQ(reporter.counter("rows_rejected_nonfinite"), 2);
-  ASSERT_EQ(reporter.warnings.size(), 2u);
+  EXPECT_EQ(run.reporter.counter("rows_rejected_nonfinite"), 2);
+  ASSERT_EQ(run.reporter.warnings.size(), 2u);
   const std::string file = data_path("nan.csv");
-  EXPECT_EQ(reporter.warnings[0], file + ":3: column a_RS_S_x (index 4) is not finite ('nan'); row skipped");
-  EXPECT_EQ(reporter.warnings[1], file + ":5: column w_RS_S_z (index 3) is not finite ('inf'); row skipped");
+  EXPECT_EQ(run.reporter.warnings[0], file + ":3: column a_RS_S_x (index 4) is not finite ('nan'); row skipped");
+  EXPECT_EQ(run.reporter.warnings[1], file + ":5: column w_RS_S_z (index 3) is not finite ('inf'); row skipped");
 }
 
 TEST(ImuCsv, NonFiniteRowFailsInErrorMode) {
-  Params p = euroc_params("nan.csv");
-  p.set("on_bad_row", std::string("error"));
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, p, reporter, emitter);
+  const SourceRun run = read(imu_params("nan.csv", "format: euroc\non_bad_row: error"));
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), data_path("nan.csv") +
                              ":3: column a_RS_S_x (index 4) is not finite ('nan') (on_bad_row: error; use skip to "
                              "drop such rows)");
-  EXPECT_TRUE(emitter.samples.empty());
-  EXPECT_TRUE(reporter.counters.empty());
+  EXPECT_TRUE(run.out.samples.empty());
+  EXPECT_TRUE(run.reporter.counters.empty());
 }
 
 TEST(ImuCsv, BackwardsTimestampIsSkippedOrFatal) {
   const std::string file = data_path("backwards.csv");
   {
-    ImuCsvSource source;
-    RecordingReporter reporter;
-    RecordingEmitter emitter;
-    ASSERT_TRUE(testing::run_source(source, euroc_params("backwards.csv"), reporter, emitter));
-    const std::vector<ImuSample> s = imu_samples(emitter);
+    const SourceRun run = read(euroc_params("backwards.csv"));
+    ASSERT_TRUE(run.status) << run.status.message();
+    const std::vector<ImuSample> s = imu_samples(run.out);
     ASSERT_EQ(s.size(), 3u);
     EXPECT_EQ(s[2].t, 3000);
-    EXPECT_EQ(reporter.counter("rows_rejected_backwards"), 1);
-    ASSERT_EQ(reporter.warnings.size(), 1u);
-    EXPECT_EQ(reporter.warnings[0],
+    EXPECT_EQ(run.reporter.counter("rows_rejected_backwards"), 1);
+    ASSERT_EQ(run.reporter.warnings.size(), 1u);
+    EXPECT_EQ(run.reporter.warnings[0],
               file + ":4: timestamp 1500 ns goes backwards (previous row, line 3, has 2000 ns); row skipped");
   }
-  Params p = euroc_params("backwards.csv");
-  p.set("on_bad_row", std::string("error"));
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, p, reporter, emitter);
+  const SourceRun run = read(imu_params("backwards.csv", "format: euroc\non_bad_row: error"));
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), file +
                              ":4: timestamp 1500 ns goes backwards (previous row, line 3, has 2000 ns) (on_bad_row: "
@@ -260,24 +231,19 @@ TEST(ImuCsv, BackwardsTimestampIsSkippedOrFatal) {
 TEST(ImuCsv, RepeatedTimestampIsSkippedOrFatal) {
   const std::string file = data_path("repeated.csv");
   {
-    ImuCsvSource source;
-    RecordingReporter reporter;
-    RecordingEmitter emitter;
-    ASSERT_TRUE(testing::run_source(source, euroc_params("repeated.csv"), reporter, emitter));
-    const std::vector<ImuSample> s = imu_samples(emitter);
+    const SourceRun run = read(euroc_params("repeated.csv"));
+    ASSERT_TRUE(run.status) << run.status.message();
+    const std::vector<ImuSample> s = imu_samples(run.out);
     ASSERT_EQ(s.size(), 3u);
     EXPECT_EQ(s[1].t, 2000);
     EXPECT_EQ(s[1].gyro, Vec3(0.1, 0.2, 0.3));  // the first of the two rows is kept
-    EXPECT_EQ(reporter.counter("rows_rejected_repeated"), 1);
-    ASSERT_EQ(reporter.warnings.size(), 1u);
-    EXPECT_EQ(reporter.warnings[0], file + ":4: timestamp 2000 ns repeats the previous row's (line 3); row skipped");
+    EXPECT_EQ(run.reporter.counter("rows_rejected_repeated"), 1);
+    ASSERT_EQ(run.reporter.warnings.size(), 1u);
+    EXPECT_EQ(run.reporter.warnings[0],
+              file + ":4: timestamp 2000 ns repeats the previous row's (line 3); row skipped");
   }
-  Params p = euroc_params("repeated.csv");
-  p.set("on_bad_row", std::string("error"));
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, p, reporter, emitter);
+  const SourceRun run = read(imu_params("repeated.csv", "format: euroc\non_bad_row: error"));
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), file +
                              ":4: timestamp 2000 ns repeats the previous row's (line 3) (on_bad_row: error; use skip "
@@ -285,29 +251,23 @@ TEST(ImuCsv, RepeatedTimestampIsSkippedOrFatal) {
 }
 
 TEST(ImuCsv, EmptyFileIsAnError) {
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, euroc_params("empty.csv"), reporter, emitter);
+  const SourceRun run = read(euroc_params("empty.csv"));
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), data_path("empty.csv") + ": file is empty");
 }
 
 TEST(ImuCsv, HeaderOnlyFileIsAnError) {
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, euroc_params("header_only.csv"), reporter, emitter);
+  const SourceRun run = read(euroc_params("header_only.csv"));
+  const Status& s = run.status;
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), data_path("header_only.csv") + ": no data rows (1 line of header, comments or blanks)");
 }
 
 TEST(ImuCsv, AcceptsCrlfAndNoTrailingNewline) {
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  ASSERT_TRUE(testing::run_source(source, euroc_params("crlf.csv"), reporter, emitter));
-  const std::vector<ImuSample> s = imu_samples(emitter);
+  const SourceRun run = read(euroc_params("crlf.csv"));
+  ASSERT_TRUE(run.status) << run.status.message();
+  const std::vector<ImuSample> s = imu_samples(run.out);
   ASSERT_EQ(s.size(), 3u);
   EXPECT_EQ(s[0].t, 1000);
   EXPECT_EQ(s[1].accel, Vec3(4.0, 5.0, 6.0));
@@ -316,12 +276,17 @@ TEST(ImuCsv, AcceptsCrlfAndNoTrailingNewline) {
 }
 
 TEST(ImuCsv, MissingFileIsAnError) {
-  ImuCsvSource source;
-  RecordingReporter reporter;
-  RecordingEmitter emitter;
-  const Status s = testing::run_source(source, euroc_params("no_such_file.csv"), reporter, emitter);
+  const std::string missing = data_path("no_such_file.csv");
+  // The engine refuses a path that does not exist when it reads the configuration ...
+  const std::string errors = param_errors(kImuCsvParams, "path: " + missing);
+  EXPECT_NE(errors.find("path: file '" + missing + "' does not exist"), std::string::npos) << errors;
+  // ... and a file gone by the time the source reads it is the source's error.
+  Params p = euroc_params("euroc_imu.csv");
+  p.set("path", missing);
+  const SourceRun run = read(p);
+  const Status& s = run.status;
   ASSERT_FALSE(s);
-  EXPECT_EQ(s.message(), data_path("no_such_file.csv") + ": cannot open: No such file or directory");
+  EXPECT_EQ(s.message(), missing + ": cannot open: No such file or directory");
 }
 
 TEST(ImuCsv, GenerateBeforeStartIsAnError) {

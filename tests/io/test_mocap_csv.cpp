@@ -1,5 +1,5 @@
 // mocap_csv: the four formats, quaternion order and normalisation, the sensor_to_body frame change, flags.
-#include "fakes.hpp"
+#include "io_support.hpp"
 
 #include <slvnav_csv_io/mocap_csv.hpp>
 
@@ -8,23 +8,23 @@
 namespace slvnav::csv_io {
 namespace {
 
-using slvnav::testing::data_path;
-using slvnav::testing::RecordingEmitter;
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
 using slvnav::testing::RecordingReporter;
+using test::data_path;
 
-Params mocap_params(const std::string& file, const std::string& format) {
-  Params p;
-  p.set("path", data_path(file));
-  p.set("format", format);
-  return p;
+/// mocap_csv's Params as the engine hands them for `file` (in tests/io/data) in `format`, and further YAML lines.
+Params mocap_params(const std::string& file, const std::string& format, const std::string& yaml = "") {
+  return params_from_yaml(kMocapCsvParams, "path: " + data_path(file) + "\nformat: " + format + "\n" + yaml);
 }
 
 std::vector<PoseSample> read_poses(const Params& p, RecordingReporter& reporter, Status& status) {
   MocapCsvSource source;
-  RecordingEmitter emitter;
-  status = testing::run_source(source, p, reporter, emitter);
+  const testing::SourceRun run = testing::run_source(source, p, {});
+  status = run.status;
+  reporter = run.reporter;
   std::vector<PoseSample> out;
-  for (const auto& [port, sample] : emitter.samples) {
+  for (const auto& [port, sample] : run.out.samples) {
     EXPECT_EQ(port, 0);
     out.push_back(std::get<PoseSample>(sample));
   }
@@ -123,11 +123,11 @@ TEST(MocapCsv, ReadsTumWithExactSecondsAndXyzwOrder) {
 }
 
 TEST(MocapCsv, ReadsGenericColumnMap) {
-  Params p = mocap_params("generic_pose.csv", "generic");
-  p.set("columns", std::string("qx=0,qy=1,qz=2,qw=3,t=4,px=5,py=6,pz=7,vx=8,vy=9,vz=10"));
-  p.set("delimiter", std::string("semicolon"));
-  p.set("time_unit", std::string("s"));
-  p.set("skip_header_lines", std::int64_t{1});
+  const Params p = mocap_params("generic_pose.csv", "generic",
+                                "columns: qx=0,qy=1,qz=2,qw=3,t=4,px=5,py=6,pz=7,vx=8,vy=9,vz=10\n"
+                                "delimiter: semicolon\n"
+                                "time_unit: s\n"
+                                "skip_header_lines: 1");
   RecordingReporter reporter;
   Status status;
   const std::vector<PoseSample> poses = read_poses(p, reporter, status);
@@ -143,25 +143,28 @@ TEST(MocapCsv, ReadsGenericColumnMap) {
 }
 
 TEST(MocapCsv, GenericOptionalGroupsAreAllOrNothing) {
-  Params p = mocap_params("generic_pose.csv", "generic");
-  p.set("columns", std::string("qx=0,qy=1,qz=2,qw=3,t=4,px=5,py=6,pz=7,vx=8,vy=9"));
   MocapCsvSource source;
-  Status s = source.configure(p);
+  Status s = source.configure(
+      mocap_params("generic_pose.csv", "generic", "columns: qx=0,qy=1,qz=2,qw=3,t=4,px=5,py=6,pz=7,vx=8,vy=9"));
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), "columns: velocity needs all of vx, vy, vz or none");
-  p.set("columns", std::string("qx=0,qy=1,qz=2,t=4,px=5,py=6,pz=7"));
-  s = source.configure(p);
+  s = source.configure(mocap_params("generic_pose.csv", "generic", "columns: qx=0,qy=1,qz=2,t=4,px=5,py=6,pz=7"));
   ASSERT_FALSE(s);
   EXPECT_EQ(s.message(), "columns: missing column(s) qw");
 }
 
 TEST(MocapCsv, FormatIsRequired) {
-  Params p;
-  p.set("path", data_path("vicon2gt.csv"));
-  MocapCsvSource source;
-  const Status s = source.configure(p);
-  ASSERT_FALSE(s);
-  EXPECT_EQ(s.message(), "format: required parameter is missing");
+  // Declared without a default (no format is more likely than another): the engine refuses a node without it.
+  const std::string errors = param_errors(kMocapCsvParams, "path: " + data_path("vicon2gt.csv"));
+  EXPECT_NE(errors.find("missing required parameter 'format'"), std::string::npos) << errors;
+  EXPECT_EQ(param_errors(kMocapCsvParams, "path: " + data_path("vicon2gt.csv") + "\nformat: vicon2gt"), "");
+}
+
+TEST(MocapCsv, UnknownFormatIsRefusedByTheDeclaration) {
+  const std::string errors = param_errors(kMocapCsvParams, "path: " + data_path("tum.txt") + "\nformat: tum_rgbd");
+  EXPECT_NE(errors.find("format: 'tum_rgbd' is not one of euroc_gt, vicon0, vicon2gt, tum, generic"),
+            std::string::npos)
+      << errors;
 }
 
 TEST(MocapCsv, ZeroQuaternionIsAnError) {
@@ -183,11 +186,18 @@ TEST(MocapCsv, WrongFormatShowsAsAColumnCount) {
 }
 
 TEST(MocapCsv, MissingFileIsAnError) {
+  const std::string missing = data_path("no_such_file.txt");
+  // The engine refuses a path that does not exist when it reads the configuration ...
+  const std::string errors = param_errors(kMocapCsvParams, "path: " + missing + "\nformat: tum");
+  EXPECT_NE(errors.find("path: file '" + missing + "' does not exist"), std::string::npos) << errors;
+  // ... and a file gone by the time the source reads it is the source's error.
+  Params p = mocap_params("tum.txt", "tum");
+  p.set("path", missing);
   RecordingReporter reporter;
   Status status;
-  read_poses(mocap_params("no_such_file.txt", "tum"), reporter, status);
+  read_poses(p, reporter, status);
   ASSERT_FALSE(status);
-  EXPECT_EQ(status.message(), data_path("no_such_file.txt") + ": cannot open: No such file or directory");
+  EXPECT_EQ(status.message(), missing + ": cannot open: No such file or directory");
 }
 
 }  // namespace

@@ -1,51 +1,39 @@
-// Helpers for the pose_aiding tests: Params in SI as the engine would hand them, an Emitter and a Reporter that
-// record, and a pose stream to degrade.
+// Helpers for the pose_aiding tests: the YAML text of the nodes' parameters (the Params come from the SDK test
+// kit, slvnav/testing.hpp, as the engine would hand them), and a pose stream to degrade.
 #pragma once
 
 #include <slvnav_pose_aiding/absolute_pose.hpp>
 #include <slvnav_pose_aiding/pose_degrader.hpp>
 
-#include <map>
+#include <slvnav/testing.hpp>
+
+#include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace slvnav::pose_aiding::test {
 
-/// pose_degrader's Params with its declared defaults in SI (no noise, no selection, no dropouts, no latency).
-inline Params degrader_params() {
-  Params p;
-  p.set("attitude_noise", std::vector<double>{0, 0, 0});
-  p.set("position_noise", std::vector<double>{0, 0, 0});
-  p.set("decimation", std::int64_t{1});
-  p.set("rate", 0.0);
-  p.set("dropout_probability", 0.0);
-  p.set("latency", 0.0);
-  return p;  // dropout_windows is optional: no value unless given
+/// "[x, y, z]" with every digit of the doubles: a vector parameter's YAML text.
+inline std::string yaml_list(const Vec3& v) {
+  char text[96];
+  std::snprintf(text, sizeof text, "[%.17g, %.17g, %.17g]", v.x(), v.y(), v.z());
+  return text;
 }
 
-/// absolute_pose's Params in SI: sigmas in deg and mm converted to rad and m.
-inline Params model_params(const Vec3& attitude_sigma_deg, const Vec3& position_sigma_mm, const std::string& rows = "pose") {
-  Params p;
-  const Vec3 a = attitude_sigma_deg * kDegToRad, q = position_sigma_mm * 1e-3;
-  p.set("attitude_sigma", std::vector<double>{a.x(), a.y(), a.z()});
-  p.set("position_sigma", std::vector<double>{q.x(), q.y(), q.z()});
-  p.set("rows", rows);
-  return p;
+/// pose_degrader's Params for the YAML lines `yaml` (keys with their units), the declared defaults elsewhere: no
+/// noise, no selection, no dropouts, no latency.
+inline Params degrader_params(const std::string& yaml = "") {
+  return slvnav::testing::params_from_yaml(kPoseDegraderParams, yaml);
 }
 
-struct RecordingEmitter final : Emitter {
-  std::vector<PoseSample> out;
-  void emit(int port, Sample sample) override {
-    if (port == 0) out.push_back(std::get<PoseSample>(sample));
-  }
-};
-
-struct RecordingReporter final : Reporter {
-  std::vector<std::string> warnings;
-  std::map<std::string, std::int64_t> counts;
-  void warn(const std::string& m) override { warnings.push_back(m); }
-  void count(const std::string& what, std::int64_t n) override { counts[what] += n; }
-};
+/// absolute_pose's Params for sigmas in the YAML units (deg and mm), converted to SI by the engine's checker.
+inline Params model_params(const Vec3& attitude_sigma_deg, const Vec3& position_sigma_mm,
+                           const std::string& rows = "pose") {
+  return slvnav::testing::params_from_yaml(kAbsolutePoseParams, "attitude_sigma_deg: " + yaml_list(attitude_sigma_deg) +
+                                                                    "\nposition_sigma_mm: " +
+                                                                    yaml_list(position_sigma_mm) + "\nrows: " + rows);
+}
 
 /// `n` poses at `period_ns`, starting at t0, with an optional per-sample time offset (jitter); the attitude turns
 /// and the position moves so that every sample is distinct; velocity and biases are set and flagged, as vicon2gt's.
@@ -67,26 +55,22 @@ inline std::vector<PoseSample> pose_stream(int n, Timestamp period_ns, Timestamp
   return v;
 }
 
-/// Runs a configured degrader over `in` (started with `seed`) and returns what it emitted.
+/// Runs a degrader configured with `p` over `in` (started with `seed`) the way the engine does and returns what it
+/// emitted; the run's reporter and the node's counters go to `reporter` and `counters` when given.
 inline std::vector<PoseSample> degrade(const Params& p, const std::vector<PoseSample>& in, std::uint64_t seed = 1,
-                                       RecordingReporter* reporter = nullptr, PoseDegraderCounters* counters = nullptr) {
+                                       slvnav::testing::RecordingReporter* reporter = nullptr,
+                                       PoseDegraderCounters* counters = nullptr) {
   PoseDegrader d;
-  const Status c = d.configure(p);
-  if (!c.is_ok()) throw std::runtime_error(c.message());
-  RecordingReporter local;
+  std::vector<std::pair<int, Sample>> inputs;
+  for (const PoseSample& s : in) inputs.emplace_back(0, s);
   RunContext ctx;
   ctx.node_name = "mocap_link";
   ctx.seed = seed;
-  ctx.reporter = reporter ? reporter : &local;
-  (void)d.start(ctx);
-  RecordingEmitter e;
-  for (const PoseSample& s : in) {
-    const Status st = d.consume(0, s, e);
-    if (!st.is_ok()) throw std::runtime_error(st.message());
-  }
-  (void)d.finish(e);
+  const slvnav::testing::SourceRun run = slvnav::testing::run_source(d, p, inputs, ctx);
+  if (!run.status.is_ok()) throw std::runtime_error(run.status.message());
+  if (reporter) *reporter = run.reporter;
   if (counters) *counters = d.counters();
-  return e.out;
+  return run.out.of<PoseSample>(0);
 }
 
 }  // namespace slvnav::pose_aiding::test

@@ -29,8 +29,8 @@ NavState perturbed(NavState x, int i, double h) {
 
 Linearization linearize(AbsolutePoseModel& m, const PoseSample& fix, const NavState& x) {
   Linearization lin;
-  const char* reason = "";
-  EXPECT_TRUE(m.linearize(fix, x, lin, &reason)) << reason;
+  const Outcome outcome = m.linearize(fix, x, lin);
+  EXPECT_EQ(outcome, Outcome::kOk) << outcome_name(outcome);
   return lin;
 }
 
@@ -136,7 +136,7 @@ TEST(AbsolutePose, OneUpdateThroughTheRealFilterAndInsBringsTheStateBackToTheFix
   const Linearization lin = linearize(m, c.fix, ins.state());
   ErrorVector dx;
   const UpdateResult r = f.update(lin, dx);
-  ASSERT_TRUE(r.accepted) << r.reason;
+  ASSERT_TRUE(r.accepted) << outcome_name(r.outcome);
   ins.correct(dx);
   const double att_left = so3_log(ins.state().C_bw * c.fix.C_bw.transpose()).norm();
   const double pos_left = (ins.state().p_w - c.fix.p_w).norm();
@@ -155,9 +155,7 @@ TEST(AbsolutePose, BadInputIsRefusedOrReported) {
   EXPECT_NE(zero_pos.message().find("position_sigma_mm: every entry must be > 0"), std::string::npos);
   ASSERT_TRUE(m.configure(model_params(Vec3(0.1, 0.1, 0.1), Vec3(1, 1, 1))).is_ok());
   Linearization lin;
-  const char* reason = "";
-  EXPECT_FALSE(m.linearize(ImuSample{}, NavState{}, lin, &reason));
-  EXPECT_STREQ(reason, "wrong_sample");
+  EXPECT_EQ(m.linearize(ImuSample{}, NavState{}, lin), Outcome::kWrongSample);
 }
 
 }  // namespace

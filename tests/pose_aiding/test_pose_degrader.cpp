@@ -11,9 +11,13 @@
 namespace slvnav::pose_aiding {
 namespace {
 
+using slvnav::testing::param_errors;
+using slvnav::testing::RecordingEmitter;
+using slvnav::testing::RecordingReporter;
 using test::degrade;
 using test::degrader_params;
 using test::pose_stream;
+using test::yaml_list;
 
 constexpr Timestamp kMs = 1'000'000;
 
@@ -23,10 +27,9 @@ TEST(PoseDegrader, NoiseIsAWorldFrameRotationVectorWithTheConfiguredSigmas) {
   const int n = 20000;
   std::vector<PoseSample> in = pose_stream(n, 10 * kMs);
   for (auto& s : in) s.C_bw = dcm_from_euler(90 * kDegToRad, 0.0, 30 * kDegToRad);
-  Params p = degrader_params();
   const Vec3 att_deg(0.05, 0.2, 0.5), pos_mm(1, 2, 5);
-  p.set("attitude_noise", std::vector<double>{att_deg.x() * kDegToRad, att_deg.y() * kDegToRad, att_deg.z() * kDegToRad});
-  p.set("position_noise", std::vector<double>{pos_mm.x() * 1e-3, pos_mm.y() * 1e-3, pos_mm.z() * 1e-3});
+  const Params p =
+      degrader_params("attitude_noise_deg: " + yaml_list(att_deg) + "\nposition_noise_mm: " + yaml_list(pos_mm));
   const std::vector<PoseSample> out = degrade(p, in);
   ASSERT_EQ(out.size(), in.size());
   Eigen::Matrix<double, 6, 1> sum = Eigen::Matrix<double, 6, 1>::Zero();
@@ -52,10 +55,8 @@ TEST(PoseDegrader, NoiseIsAWorldFrameRotationVectorWithTheConfiguredSigmas) {
 
 TEST(PoseDegrader, DecimationKeepsEveryNthSampleAddsTheLatencyAndClearsWhatMocapDoesNotGive) {
   const std::vector<PoseSample> in = pose_stream(101, 50 * kMs);
-  Params p = degrader_params();
-  p.set("decimation", std::int64_t{2});
-  p.set("latency", 0.02);
-  test::RecordingReporter rep;
+  const Params p = degrader_params("decimation: 2\nlatency_s: 0.02");
+  RecordingReporter rep;
   PoseDegraderCounters c;
   const std::vector<PoseSample> out = degrade(p, in, 1, &rep, &c);
   ASSERT_EQ(out.size(), 51u);
@@ -70,8 +71,8 @@ TEST(PoseDegrader, DecimationKeepsEveryNthSampleAddsTheLatencyAndClearsWhatMocap
   EXPECT_EQ(c.samples_in, 101);
   EXPECT_EQ(c.samples_decimated, 50);
   EXPECT_EQ(c.samples_out, 51);
-  EXPECT_EQ(rep.counts.at("samples_decimated"), 50);
-  EXPECT_EQ(rep.counts.at("samples_out"), 51);
+  EXPECT_EQ(rep.counters.at("samples_decimated"), 50);
+  EXPECT_EQ(rep.counters.at("samples_out"), 51);
 }
 
 TEST(PoseDegrader, RateTakesTheSampleNearestToEachTickOfAJitteredInput) {
@@ -80,8 +81,7 @@ TEST(PoseDegrader, RateTakesTheSampleNearestToEachTickOfAJitteredInput) {
   // tick the jitter puts it (a "first sample at or after the tick" rule would take 2k + 1 whenever 2k falls early).
   const std::vector<Timestamp> jitter = {0, 2 * kMs, -3 * kMs, 1 * kMs, 3 * kMs, -2 * kMs, -1 * kMs};
   const std::vector<PoseSample> in = pose_stream(401, 50 * kMs, 1'000'000'000, jitter);
-  Params p = degrader_params();
-  p.set("rate", 10.0);
+  Params p = degrader_params("rate_hz: 10");
   PoseDegraderCounters c;
   const std::vector<PoseSample> out = degrade(p, in, 1, nullptr, &c);
   ASSERT_EQ(out.size(), 201u);
@@ -103,8 +103,7 @@ TEST(PoseDegrader, RateTakesTheSampleNearestToEachTickOfAJitteredInput) {
 TEST(PoseDegrader, RandomDropoutsHaveTheirProbabilityAndWindowsDropEverythingInside) {
   const int n = 20000;
   const std::vector<PoseSample> in = pose_stream(n, 10 * kMs);
-  Params p = degrader_params();
-  p.set("dropout_probability", 0.1);
+  const Params p = degrader_params("dropout_probability: 0.1");
   PoseDegraderCounters c;
   (void)degrade(p, in, 3, nullptr, &c);
   // Binomial(20000, 0.1): mean 2000, sd 42; 5 sd either side.
@@ -113,9 +112,8 @@ TEST(PoseDegrader, RandomDropoutsHaveTheirProbabilityAndWindowsDropEverythingIns
   EXPECT_EQ(c.dropouts_window, 0);
 
   // Windows [1, 2) s and [5.005, 5.035) s after the first sample: 100 and 3 samples at 10 ms spacing.
-  Params w = degrader_params();
-  w.set("dropout_windows", std::vector<double>{1.0, 2.0, 5.005, 5.035});
-  test::RecordingReporter rep;
+  Params w = degrader_params("dropout_windows_s: [1.0, 2.0, 5.005, 5.035]");
+  RecordingReporter rep;
   const std::vector<PoseSample> out = degrade(w, in, 3, &rep, &c);
   EXPECT_EQ(c.dropouts_window, 103);
   EXPECT_EQ(c.dropouts_random, 0);
@@ -136,8 +134,8 @@ TEST(PoseDegrader, RandomDropoutsHaveTheirProbabilityAndWindowsDropEverythingIns
 TEST(PoseDegrader, DropoutsDoNotChangeTheNoiseOfTheSamplesKept) {
   const std::vector<PoseSample> in = pose_stream(2000, 10 * kMs);
   Params p = degrader_params();
-  p.set("attitude_noise", std::vector<double>{0.001, 0.001, 0.001});
-  p.set("position_noise", std::vector<double>{0.001, 0.001, 0.001});
+  p.set("attitude_noise", std::vector<double>{0.001, 0.001, 0.001});  // rad (SI)
+  p.set("position_noise", std::vector<double>{0.001, 0.001, 0.001});  // m
   const std::vector<PoseSample> all = degrade(p, in, 5);
   p.set("dropout_probability", 0.3);
   p.set("dropout_windows", std::vector<double>{3.0, 4.0});
@@ -153,9 +151,7 @@ TEST(PoseDegrader, DropoutsDoNotChangeTheNoiseOfTheSamplesKept) {
 
 TEST(PoseDegrader, TheSameSeedGivesTheSameBytesAndAnotherSeedOthers) {
   const std::vector<PoseSample> in = pose_stream(500, 10 * kMs);
-  Params p = degrader_params();
-  p.set("position_noise", std::vector<double>{0.001, 0.001, 0.001});
-  p.set("dropout_probability", 0.2);
+  const Params p = degrader_params("position_noise_mm: [1, 1, 1]\ndropout_probability: 0.2");
   const std::vector<PoseSample> a = degrade(p, in, 11), b = degrade(p, in, 11), c = degrade(p, in, 12);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
@@ -174,22 +170,28 @@ TEST(PoseDegrader, ConfigurationErrorsNameTheKey) {
     EXPECT_FALSE(s.is_ok());
     return s.message();
   };
-  Params both = degrader_params();
-  both.set("decimation", std::int64_t{2});
-  both.set("rate", 10.0);
-  EXPECT_NE(error_of(both).find("rate_hz = 10.000000 and decimation = 2 both select samples; give one of them"),
+  EXPECT_NE(error_of(degrader_params("decimation: 2\nrate_hz: 10"))
+                .find("rate_hz = 10.000000 and decimation = 2 both select samples; give one of them"),
             std::string::npos);
-  Params odd = degrader_params();
-  odd.set("dropout_windows", std::vector<double>{1.0, 2.0, 3.0});
-  EXPECT_NE(error_of(odd).find("dropout_windows_s: expected pairs [start, end, ...], found 3 numbers"), std::string::npos);
-  Params reversed = degrader_params();
-  reversed.set("dropout_windows", std::vector<double>{1.0, 2.0, 4.0, 3.0});
-  EXPECT_NE(error_of(reversed).find("dropout_windows_s: window 1 [4.000000, 3.000000) s does not end after it starts"),
+  EXPECT_NE(error_of(degrader_params("dropout_windows_s: [1.0, 2.0, 3.0]"))
+                .find("dropout_windows_s: expected pairs [start, end, ...], found 3 numbers"),
             std::string::npos);
+  EXPECT_NE(error_of(degrader_params("dropout_windows_s: [1.0, 2.0, 4.0, 3.0]"))
+                .find("dropout_windows_s: window 1 [4.000000, 3.000000) s does not end after it starts"),
+            std::string::npos);
+  // What the declaration bounds is the engine's to refuse, naming the key and the bound: a decimation of 0, and a
+  // rate whose period would round to 0 ns.
+  std::string errors = param_errors(kPoseDegraderParams, "decimation: 0");
+  EXPECT_NE(errors.find("decimation = 0; violated constraint: 1 <= decimation <= 1000000000"), std::string::npos)
+      << errors;
+  errors = param_errors(kPoseDegraderParams, "rate_hz: 2e9");
+  EXPECT_NE(errors.find("rate_hz = 2000000000; violated constraint: 0 <= rate_hz <= 1000000"), std::string::npos)
+      << errors;
+  EXPECT_EQ(param_errors(kPoseDegraderParams, "decimation: 2\nrate_hz: 1000000"), "");  // the plugin's to refuse
   // A non-pose sample on the input is an error naming what came.
   PoseDegrader d;
   ASSERT_TRUE(d.configure(degrader_params()).is_ok());
-  test::RecordingEmitter e;
+  RecordingEmitter e;
   const Status s = d.consume(0, ImuSample{}, e);
   EXPECT_FALSE(s.is_ok());
   EXPECT_NE(s.message().find("expected a pose sample on input port 'pose', got a imu sample"), std::string::npos);

@@ -13,6 +13,11 @@
 namespace slvnav::pose_aiding {
 namespace {
 
+using slvnav::testing::param_errors;
+using slvnav::testing::params_from_yaml;
+using slvnav::testing::RecordingEmitter;
+using slvnav::testing::RecordingReporter;
+
 // Body rate (body axes) of the test motion: up to ~60 deg/s, changing within a pose interval.
 Vec3 rate(double t) { return Vec3(0.6 * std::sin(3.1 * t), 0.4 * std::cos(2.3 * t), 1.0 * std::sin(1.7 * t)); }
 
@@ -35,14 +40,12 @@ TEST(PoseGyroBridge, TheGyroBridgesWhereInterpolationErrs) {
   const Truth truth(duration + 0.1);
   const Vec3 bias(0.01, -0.02, 0.015);  // rad/s: 0.6-1.1 deg/s, carried by the poses (vicon2gt-like)
   PoseGyroBridge bridge;
-  Params p;
-  p.set("rate", 30.0);
-  ASSERT_TRUE(bridge.configure(p).is_ok());
-  test::RecordingReporter rep;
+  ASSERT_TRUE(bridge.configure(params_from_yaml(kPoseGyroBridgeParams, "rate_hz: 30")).is_ok());
+  RecordingReporter rep;
   RunContext ctx;
   ctx.reporter = &rep;
   ASSERT_TRUE(bridge.start(ctx).is_ok());
-  test::RecordingEmitter out;
+  RecordingEmitter out;
   // Merged in time order, imu first at ties, as the engine delivers them: IMU every 5 ms, poses every 50 ms.
   for (int k = 0; k <= static_cast<int>(duration * 200); ++k) {
     const double t = k * 0.005;
@@ -62,7 +65,7 @@ TEST(PoseGyroBridge, TheGyroBridgesWhereInterpolationErrs) {
   }
   ASSERT_TRUE(bridge.finish(out).is_ok());
   bridge.stop();
-  const auto& poses = out.out;
+  const std::vector<PoseSample> poses = out.of<PoseSample>(0);
   ASSERT_EQ(poses.size(), 301u);  // 0, 1/30, ..., 10 s
   double bridged2 = 0.0, interp2 = 0.0, interp_max = 0.0;
   for (const PoseSample& q : poses) {
@@ -84,20 +87,18 @@ TEST(PoseGyroBridge, TheGyroBridgesWhereInterpolationErrs) {
   EXPECT_GT(interp, 1e-3);              // the motion makes interpolation err visibly
   EXPECT_LT(bridged, interp / 100.0);   // the bridge removes it (only its trapezoid and the rate's curvature remain)
   EXPECT_LT(bridged, 1e-4);             // measured 4e-7 deg; a bridge that kept the 1 deg/s bias errs 0.01 deg
-  EXPECT_EQ(rep.counts["intervals_without_imu"], 0);
-  EXPECT_EQ(rep.counts["poses_emitted"], 301);
+  EXPECT_EQ(rep.counter("intervals_without_imu"), 0);
+  EXPECT_EQ(rep.counter("poses_emitted"), 301);
 }
 
 TEST(PoseGyroBridge, WithoutIMUSamplesItSaysSo) {
   PoseGyroBridge bridge;
-  Params p;
-  p.set("rate", 40.0);
-  ASSERT_TRUE(bridge.configure(p).is_ok());
-  test::RecordingReporter rep;
+  ASSERT_TRUE(bridge.configure(params_from_yaml(kPoseGyroBridgeParams, "rate_hz: 40")).is_ok());
+  RecordingReporter rep;
   RunContext ctx;
   ctx.reporter = &rep;
   ASSERT_TRUE(bridge.start(ctx).is_ok());
-  test::RecordingEmitter out;
+  RecordingEmitter out;
   for (int k = 0; k < 5; ++k) {
     PoseSample s;
     s.t = from_seconds(0.1 * k);
@@ -105,11 +106,11 @@ TEST(PoseGyroBridge, WithoutIMUSamplesItSaysSo) {
     ASSERT_TRUE(bridge.consume(1, Sample{s}, out).is_ok());
   }
   ASSERT_TRUE(bridge.finish(out).is_ok());
-  EXPECT_EQ(rep.counts["intervals_without_imu"], 4);
+  EXPECT_EQ(rep.counter("intervals_without_imu"), 4);
   ASSERT_FALSE(rep.warnings.empty());
-  Params bad;
-  bad.set("rate", 0.0);
-  EXPECT_NE(bridge.configure(bad).message().find("rate_hz"), std::string::npos);
+  // A rate of 0 has no schedule: the declaration refuses it, naming the key and the bound.
+  const std::string errors = param_errors(kPoseGyroBridgeParams, "rate_hz: 0");
+  EXPECT_NE(errors.find("rate_hz = 0; violated constraint: 0.001 <= rate_hz <= 10000"), std::string::npos) << errors;
 }
 
 }  // namespace

@@ -2,7 +2,7 @@
 #include <slvnav_paper_sim/imu_simulator.hpp>
 #include <slvnav_paper_sim/paper_trajectory.hpp>
 
-#include "../sim/sim_test_support.hpp"
+#include <slvnav/testing.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -32,8 +32,8 @@ class CountingEmitter final : public Emitter {
 };
 
 void BM_PaperFlightAndImu300s(benchmark::State& state) {
-  const Params trajectory_params = sim_test::make_params(PaperTrajectory::kParams);
-  const Params imu_params = sim_test::make_params(ImuSimulator::kParams);
+  const Params trajectory_params = slvnav::testing::params_from_yaml(PaperTrajectory::kParams);
+  const Params imu_params = slvnav::testing::params_from_yaml(ImuSimulator::kParams);
   for (auto _ : state) {
     PaperTrajectory trajectory;
     ImuSimulator imu;

@@ -16,8 +16,10 @@
 namespace slvnav::paper_sim {
 namespace {
 
-using sim_test::CollectingEmitter;
-using sim_test::make_params;
+using sim_test::yaml_text;
+using slvnav::testing::params_from_yaml;
+using slvnav::testing::RecordingEmitter;
+using slvnav::testing::RecordingReporter;
 
 constexpr double kDegH = kDegToRad / 3600.0;  // 1 deg/h in rad/s
 constexpr double kMg = 9.80665e-3;           // 1 mg in m/s^2
@@ -51,22 +53,25 @@ std::vector<PoseSample> synthetic_truth(int n, double rate_hz = 50.0) {
 std::vector<ImuSample> run(const std::map<std::string, std::string>& overrides, const std::vector<PoseSample>& truth,
                            std::uint64_t seed) {
   ImuSimulator sim;
-  const Status c = sim.configure(make_params(ImuSimulator::kParams, overrides));
+  const Status c = sim.configure(params_from_yaml(ImuSimulator::kParams, yaml_text(overrides)));
   EXPECT_TRUE(c.is_ok()) << c.message();
-  sim_test::RecordingReporter reporter;
+  RecordingReporter reporter;
   RunContext context;
   context.seed = seed;
   context.reporter = &reporter;
   EXPECT_TRUE(sim.start(context).is_ok());
-  CollectingEmitter out;
+  RecordingEmitter out;
   for (const PoseSample& s : truth) {
     const Status st = sim.consume(0, s, out);
     EXPECT_TRUE(st.is_ok()) << st.message();
   }
   EXPECT_TRUE(sim.finish(out).is_ok());
   sim.stop();
-  for (int port : out.ports) EXPECT_EQ(port, 0);
-  return out.all<ImuSample>();
+  for (const auto& [port, sample] : out.samples) {
+    EXPECT_EQ(port, 0);
+    EXPECT_TRUE(std::holds_alternative<ImuSample>(sample));
+  }
+  return out.of<ImuSample>();
 }
 
 struct Errors {
@@ -228,13 +233,14 @@ TEST(ImuSimulatorExactness, ZeroSigmasAndIdealReproduceTheTruthExactly) {
 
 TEST(ImuSimulatorExactness, DefaultsOnThePaperFlightAreThePapersErrorLevels) {
   PaperTrajectory trajectory;
-  ASSERT_TRUE(trajectory.configure(make_params(PaperTrajectory::kParams)).is_ok());
+  ASSERT_TRUE(trajectory.configure(params_from_yaml(PaperTrajectory::kParams)).is_ok());
   RunContext context;
   context.t_end = 300 * kNanosPerSecond;
   ASSERT_TRUE(trajectory.start(context).is_ok());
-  CollectingEmitter truth_out;
+  RecordingEmitter truth_out;
   ASSERT_TRUE(trajectory.generate(truth_out).is_ok());
-  const auto truth = truth_out.all<PoseSample>();
+  const auto truth = truth_out.of<PoseSample>();
+  ASSERT_EQ(truth.size(), truth_out.samples.size());
   const auto imu = run({}, truth, 2019);
   ASSERT_EQ(imu.size(), truth.size());
   const Errors e = errors_of(imu, truth);
@@ -337,15 +343,35 @@ TEST(ImuSimulatorInterface, DecimationKeepsEveryNthSample) {
   expect_variance(err, 0.05 * kDegToRad / 60.0 / std::sqrt(0.1), static_cast<double>(err.size()), "decimated");
 }
 
+TEST(ImuSimulatorInterface, TheDeclarationRefusesWhatTheSimulatorCannotRun) {
+  // Checked by the engine when it reads the node (the simulator re-checks nothing declared): each message names the
+  // key and the violated bound.
+  struct Case {
+    const char* yaml;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"decimation: 0", "decimation = 0; violated constraint: 1 <= decimation <= 1000000"},
+      {"gyro_markov_tau_s: 0", "gyro_markov_tau_s = 0; violated constraint: gyro_markov_tau_s >= 1e-06"},
+      {"accel_markov_tau_s: 0", "accel_markov_tau_s = 0; violated constraint: accel_markov_tau_s >= 1e-06"},
+      {"gyro_bias_fixed_deg_h: [1, 2]", "gyro_bias_fixed_deg_h: expected 3 numbers, found 2"},
+  };
+  for (const Case& c : cases) {
+    const std::string errors = slvnav::testing::param_errors(ImuSimulator::kParams, c.yaml);
+    EXPECT_NE(errors.find(c.message), std::string::npos) << c.yaml << ": " << errors;
+  }
+  EXPECT_EQ(slvnav::testing::param_errors(ImuSimulator::kParams, yaml_text(all_off())), "");
+}
+
 TEST(ImuSimulatorInterface, TruthWithoutRatesIsAClearError) {
   ImuSimulator sim;
-  ASSERT_TRUE(sim.configure(make_params(ImuSimulator::kParams)).is_ok());
+  ASSERT_TRUE(sim.configure(params_from_yaml(ImuSimulator::kParams)).is_ok());
   RunContext context;
   ASSERT_TRUE(sim.start(context).is_ok());
   PoseSample pose;
   pose.t = Timestamp{123} * 20'000'000;
   pose.flags = PoseSample::kHasVelocity;  // a motion-capture pose: no rates
-  CollectingEmitter out;
+  RecordingEmitter out;
   const Status s = sim.consume(0, pose, out);
   ASSERT_FALSE(s.is_ok());
   EXPECT_NE(s.message().find("input 'truth'"), std::string::npos) << s.message();
@@ -361,10 +387,10 @@ TEST(ImuSimulatorInterface, TruthWithoutRatesIsAClearError) {
 
 TEST(ImuSimulatorInterface, OutOfOrderTruthIsAClearError) {
   ImuSimulator sim;
-  ASSERT_TRUE(sim.configure(make_params(ImuSimulator::kParams)).is_ok());
+  ASSERT_TRUE(sim.configure(params_from_yaml(ImuSimulator::kParams)).is_ok());
   ASSERT_TRUE(sim.start(RunContext{}).is_ok());
   auto truth = synthetic_truth(3);
-  CollectingEmitter out;
+  RecordingEmitter out;
   ASSERT_TRUE(sim.consume(0, truth[1], out).is_ok());
   const Status s = sim.consume(0, truth[0], out);
   ASSERT_FALSE(s.is_ok());
@@ -374,12 +400,12 @@ TEST(ImuSimulatorInterface, OutOfOrderTruthIsAClearError) {
 TEST(ImuSimulatorInterface, SingleTruthSampleIsEmittedWithAWarning) {
   const auto truth = synthetic_truth(1);
   ImuSimulator sim;
-  ASSERT_TRUE(sim.configure(make_params(ImuSimulator::kParams)).is_ok());
-  sim_test::RecordingReporter reporter;
+  ASSERT_TRUE(sim.configure(params_from_yaml(ImuSimulator::kParams)).is_ok());
+  RecordingReporter reporter;
   RunContext context;
   context.reporter = &reporter;
   ASSERT_TRUE(sim.start(context).is_ok());
-  CollectingEmitter out;
+  RecordingEmitter out;
   ASSERT_TRUE(sim.consume(0, truth[0], out).is_ok());
   EXPECT_TRUE(out.samples.empty());  // waits for the interval
   ASSERT_TRUE(sim.finish(out).is_ok());

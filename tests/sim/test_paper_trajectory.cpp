@@ -17,12 +17,14 @@
 namespace slvnav::paper_sim {
 namespace {
 
-using sim_test::CollectingEmitter;
-using sim_test::make_params;
+using sim_test::yaml_text;
+using slvnav::testing::params_from_yaml;
+using slvnav::testing::RecordingEmitter;
+using slvnav::testing::RecordingReporter;
 
 PaperTrajectory configured(const std::map<std::string, std::string>& overrides = {}) {
   PaperTrajectory trajectory;
-  const Status s = trajectory.configure(make_params(PaperTrajectory::kParams, overrides));
+  const Status s = trajectory.configure(params_from_yaml(PaperTrajectory::kParams, yaml_text(overrides)));
   EXPECT_TRUE(s.is_ok()) << s.message();
   return trajectory;
 }
@@ -219,15 +221,18 @@ TEST(PaperTrajectoryDerivatives, AngularRateIsTheDerivativeOfAttitude) {
 // The default flight: math.md §3 and §10 item 3.
 
 std::vector<PoseSample> generate(PaperTrajectory& trajectory, Timestamp t_end) {
-  sim_test::RecordingReporter reporter;
+  RecordingReporter reporter;
   RunContext context;
   context.t_end = t_end;
   context.reporter = &reporter;
   EXPECT_TRUE(trajectory.start(context).is_ok());
-  CollectingEmitter out;
+  RecordingEmitter out;
   EXPECT_TRUE(trajectory.generate(out).is_ok());
-  for (int port : out.ports) EXPECT_EQ(port, 0);
-  return out.all<PoseSample>();
+  for (const auto& [port, sample] : out.samples) {
+    EXPECT_EQ(port, 0);
+    EXPECT_TRUE(std::holds_alternative<PoseSample>(sample));
+  }
+  return out.of<PoseSample>();
 }
 
 TEST(PaperTrajectoryDefaultFlight, ShapeMatchesThePaperScenario) {
@@ -288,12 +293,12 @@ TEST(PaperTrajectoryDefaultFlight, RunEndCapsTheFlightAndLongRunsWarn) {
   ASSERT_EQ(truth.size(), 1001u);
   EXPECT_EQ(truth.back().t, 100 * kNanosPerSecond);
 
-  sim_test::RecordingReporter reporter;
+  RecordingReporter reporter;
   RunContext context;
   context.t_end = 400 * kNanosPerSecond;
   context.reporter = &reporter;
   ASSERT_TRUE(trajectory.start(context).is_ok());
-  CollectingEmitter out;
+  RecordingEmitter out;
   ASSERT_TRUE(trajectory.generate(out).is_ok());
   EXPECT_EQ(out.samples.size(), 3001u);
   ASSERT_EQ(reporter.warnings.size(), 1u);
@@ -342,9 +347,18 @@ TEST(PaperTrajectoryDefaultFlight, ReadmeExampleLegCruisesAtExactlyOneMeterPerSe
 
 std::string configure_error(const std::map<std::string, std::string>& overrides) {
   PaperTrajectory trajectory;
-  const Status s = trajectory.configure(make_params(PaperTrajectory::kParams, overrides));
+  const Status s = trajectory.configure(params_from_yaml(PaperTrajectory::kParams, yaml_text(overrides)));
   EXPECT_FALSE(s.is_ok());
   return s.message();
+}
+
+TEST(PaperTrajectoryBadParameters, DeclaredBoundsAreTheEnginesToCheck) {
+  std::string errors = slvnav::testing::param_errors(PaperTrajectory::kParams, "rate_hz: 0");
+  EXPECT_NE(errors.find("rate_hz = 0; violated constraint: 0.001 <= rate_hz <= 100000"), std::string::npos) << errors;
+  errors = slvnav::testing::param_errors(PaperTrajectory::kParams, "gravity: constant\ngravity_constant_m_s2: 0");
+  EXPECT_NE(errors.find("gravity_constant_m_s2 = 0; violated constraint: 0 < gravity_constant_m_s2 <= 100"),
+            std::string::npos)
+      << errors;
 }
 
 TEST(PaperTrajectoryBadParameters, LengthNotAMultipleOfFive) {
