@@ -10,6 +10,13 @@ std::string Mark::str() const {
   return s;
 }
 
+void Diagnostics::error(const Mark& mark, std::string message) {
+  const std::string where = mark.str();
+  for (const auto& d : items_)
+    if (d.message == message && d.mark.str() == where) return;
+  items_.push_back({mark, std::move(message)});
+}
+
 std::string Diagnostics::str() const {
   std::string out;
   for (const auto& d : items_) out += d.str() + "\n";

@@ -28,7 +28,9 @@ struct Diagnostic {
 /// Collects every problem instead of stopping at the first.
 class Diagnostics {
  public:
-  void error(const Mark& mark, std::string message) { items_.push_back({mark, std::move(message)}); }
+  /// Adds a problem; the same message at the same place is kept once (a node that several methods inherit is
+  /// checked once per method).
+  void error(const Mark& mark, std::string message);
   bool empty() const { return items_.empty(); }
   std::size_t size() const { return items_.size(); }
   const std::vector<Diagnostic>& items() const { return items_; }

@@ -1,5 +1,6 @@
-# A measurement noise that is not positive definite (a zero sigma) is refused by the model, naming the key.
-# expect: r_not_positive.yaml:8:16: error: method 'kf' aiding[0] model (relative_pose_paper): translation_sigma_mm[1] must be > 0
+# A measurement noise that is not positive definite (a zero sigma) is refused by the model's declaration (sigmas > 0),
+# at the value itself.
+# expect: r_not_positive.yaml:9:79: error: translation_sigma_mm[1] = 0; violated constraint: translation_sigma_mm[1] > 0
 include: ../../../../config/paper/compare.yaml
 methods:
   kf:
