@@ -18,6 +18,10 @@ if(engine_sources)
   add_library(slvnav::testing ALIAS slvnav_testing)
   set_target_properties(slvnav_testing PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME testing)
   target_link_libraries(slvnav_testing PUBLIC slvnav::sdk PRIVATE slvnav_params)
+  if(SLVNAV_SANITIZE)
+    # Instrumented static code needs the sanitizer runtimes in whatever links it (an installed SDK's out-of-tree test).
+    target_link_options(slvnav_testing INTERFACE -fsanitize=address,undefined)
+  endif()
   slvnav_warnings(slvnav_testing)
   install(TARGETS slvnav_params slvnav_testing EXPORT slvnavTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
