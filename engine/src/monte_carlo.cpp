@@ -112,12 +112,7 @@ std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult
   std::string h = "";
   h.resize(w, ' ');
   os << h;
-  const char* cols[] = {"Roll/deg", "Pitch/deg", "Head/deg", "East/m", "North/m", "Height/m"};
-  for (const char* c : cols) {
-    char buf[32];
-    std::snprintf(buf, sizeof(buf), "%24s", c);
-    os << buf;
-  }
+  os << channel_column_heads(24);
   os << "\n";
   for (std::size_t m = 0; m < idx.size(); ++m) {
     std::string name = plan.methods[static_cast<std::size_t>(idx[m])].name;

@@ -373,12 +373,7 @@ std::string format_table(const RunPlan& plan, const ComparisonResult& r, const s
   std::string head = title;
   head.resize(w, ' ');
   os << head;
-  const char* cols[] = {"Roll/deg", "Pitch/deg", "Head/deg", "East/m", "North/m", "Height/m"};
-  for (const char* c : cols) {
-    char buf[32];
-    std::snprintf(buf, sizeof(buf), "%11s", c);
-    os << buf;
-  }
+  os << channel_column_heads(11);
   os << '\n';
   bool any_marked = false;
   for (std::size_t k = 0; k < idx.size(); ++k) {

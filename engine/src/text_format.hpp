@@ -69,4 +69,15 @@ class TextBuffer {
   std::string text_;
 };
 
+/// The six error channels' column heads of the console tables (RMSE, Monte Carlo), each right-aligned in `width`.
+inline std::string channel_column_heads(std::size_t width) {
+  std::string out;
+  for (const char* c : {"Roll/deg", "Pitch/deg", "Head/deg", "East/m", "North/m", "Height/m"}) {
+    const std::string head(c);
+    if (head.size() < width) out.append(width - head.size(), ' ');
+    out += head;
+  }
+  return out;
+}
+
 }  // namespace slvnav::engine

@@ -77,6 +77,27 @@ std::string refusal_of(const std::string& text) {
   return "";
 }
 
+// Each method of a long `inherits:` chain is merged once over its base's merge, walking (not recursing): 20000
+// levels would overflow the stack of a recursive merge, and re-merging every chain from its root costs n^2 merges.
+TEST(Graph, ALongInheritanceChainMergesEveryLevelOnce) {
+  const int depth = 20000;
+  std::string text = "schema_version: 1\nscenario:\n  truth: {type: test_truth}\n  imu: {type: test_imu, inputs: "
+                     "{truth: truth}}\nreference: truth\nmethods:\n"
+                     "  m0: {propagator: {type: test_propagator}, imu: imu, initial_state: {position_error_m: [0, 0, 0]}}\n";
+  for (int k = 1; k <= depth; ++k) {
+    text += "  m" + std::to_string(k) + ": {inherits: m" + std::to_string(k - 1);
+    // Every 1000th level overrides the initial position error: the deepest method sees the last override.
+    if (k % 1000 == 0) text += ", initial_state: {position_error_m: [" + std::to_string(k) + ", 0, 0]}";
+    text += "}\n";
+  }
+  const RunPlan plan = plan_of(text);
+  ASSERT_EQ(plan.methods.size(), static_cast<std::size_t>(depth + 1));
+  EXPECT_DOUBLE_EQ(plan.methods[999].initial.position_error.x(), 0.0);
+  EXPECT_DOUBLE_EQ(plan.methods[1000].initial.position_error.x(), 1000.0);
+  EXPECT_DOUBLE_EQ(plan.methods[static_cast<std::size_t>(depth)].initial.position_error.x(), 20000.0);
+  EXPECT_EQ(plan.methods.back().propagator->type_name, "test_propagator");
+}
+
 TEST(Graph, FusingTheReferencesSamplesIsRefusedWithoutTheExplicitKey) {
   // The reference itself, a copy of it, a copy of a copy, and a sibling copy as the reference: each is the same
   // samples. Refused at the aiding channel's file:line:col (line 11, after "aiding: [{channel: "), naming the

@@ -12,12 +12,11 @@ Status SlvChainNode::configure(const Params& params) {
 }
 
 Status SlvChainNode::start(const RunContext& context) {
-  reporter_ = context.reporter;
+  count_into(context.reporter);
   chain_ = SlvChain{};
   relative_ = 0;
   holds_ = 0;
   before_initial_ = 0;
-  flushed_ = false;
   return Status::ok();
 }
 
@@ -45,20 +44,10 @@ Status SlvChainNode::consume(int input_port, const Sample& sample, Emitter& out)
   return Status::ok();
 }
 
-void SlvChainNode::flush_counters() {
-  if (flushed_ || reporter_ == nullptr) return;
-  reporter_->count("epochs_relative", relative_);
-  reporter_->count("holds", holds_);
-  reporter_->count("slv_before_initial", before_initial_);
-  flushed_ = true;
+void SlvChainNode::report_counters(Reporter& reporter) {
+  reporter.count("epochs_relative", relative_);
+  reporter.count("holds", holds_);
+  reporter.count("slv_before_initial", before_initial_);
 }
-
-Status SlvChainNode::finish(Emitter& out) {
-  (void)out;
-  flush_counters();
-  return Status::ok();
-}
-
-void SlvChainNode::stop() { flush_counters(); }
 
 }  // namespace slvnav::cross_light

@@ -27,7 +27,7 @@ Status CrossLightSimulatorNode::configure(const Params& params) {
 
 Status CrossLightSimulatorNode::start(const RunContext& context) {
   if (!model_) return Status::error("cross_light_simulator: start() before a successful configure()");
-  reporter_ = context.reporter;
+  count_into(context.reporter);
   // One generator for the frame-time jitter and the pixel noise (the clock draws between frames).
   rng_.reseed(context.seed);
   feature_rng_.reseed(stream_seed(context.seed, "floor_features"));
@@ -35,7 +35,6 @@ Status CrossLightSimulatorNode::start(const RunContext& context) {
   clock_.start(rng_);
   tracker_ = FeatureTracker(track_gates_);
   reason_counts_.fill(0);
-  flushed_ = false;
   return Status::ok();
 }
 
@@ -103,23 +102,13 @@ Status CrossLightSimulatorNode::consume(int input_port, const Sample& sample, Em
   return Status::ok();
 }
 
-void CrossLightSimulatorNode::flush_counters() {
-  if (flushed_ || reporter_ == nullptr) return;
+void CrossLightSimulatorNode::report_counters(Reporter& reporter) {
   for (int r = 0; r < static_cast<int>(FrameReason::kCount); ++r) {
-    reporter_->count(frame_reason_name(static_cast<FrameReason>(r)), reason_counts_[r]);
+    reporter.count(frame_reason_name(static_cast<FrameReason>(r)), reason_counts_[r]);
   }
-  reporter_->count("frames_outside_truth", clock_.frames_outside_truth());
-  reporter_->count("floor_feature_frames", feature_frames_);
-  reporter_->count("truth_out_of_order", clock_.truth_out_of_order());
-  flushed_ = true;
+  reporter.count("frames_outside_truth", clock_.frames_outside_truth());
+  reporter.count("floor_feature_frames", feature_frames_);
+  reporter.count("truth_out_of_order", clock_.truth_out_of_order());
 }
-
-Status CrossLightSimulatorNode::finish(Emitter& out) {
-  (void)out;
-  flush_counters();
-  return Status::ok();
-}
-
-void CrossLightSimulatorNode::stop() { flush_counters(); }
 
 }  // namespace slvnav::cross_light

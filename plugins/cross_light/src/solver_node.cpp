@@ -15,12 +15,11 @@ Status CrossLightSolverNode::configure(const Params& params) {
 
 Status CrossLightSolverNode::start(const RunContext& context) {
   if (!solver_) return Status::error("cross_light_solver: start() before a successful configure()");
-  reporter_ = context.reporter;
+  count_into(context.reporter);
   solver_->reset();
   reason_counts_.fill(0);
   relative_ = 0;
   absolute_only_ = 0;
-  flushed_ = false;
   return Status::ok();
 }
 
@@ -39,22 +38,12 @@ Status CrossLightSolverNode::consume(int input_port, const Sample& sample, Emitt
   return Status::ok();
 }
 
-void CrossLightSolverNode::flush_counters() {
-  if (flushed_ || reporter_ == nullptr) return;
+void CrossLightSolverNode::report_counters(Reporter& reporter) {
   for (int r = 0; r < static_cast<int>(SolveReason::kCount); ++r) {
-    reporter_->count(solve_reason_name(static_cast<SolveReason>(r)), reason_counts_[r]);
+    reporter.count(solve_reason_name(static_cast<SolveReason>(r)), reason_counts_[r]);
   }
-  reporter_->count("frames_relative", relative_);
-  reporter_->count("frames_absolute_only", absolute_only_);
-  flushed_ = true;
+  reporter.count("frames_relative", relative_);
+  reporter.count("frames_absolute_only", absolute_only_);
 }
-
-Status CrossLightSolverNode::finish(Emitter& out) {
-  (void)out;
-  flush_counters();
-  return Status::ok();
-}
-
-void CrossLightSolverNode::stop() { flush_counters(); }
 
 }  // namespace slvnav::cross_light

@@ -113,100 +113,112 @@ CrossDetector::~CrossDetector() = default;
 
 void CrossDetector::reset_track() { tracker_.reset(); }
 
+bool CrossDetector::ridge_sample(const GrayImage& image, const Vec2& q, const Vec2& n, Vec2& centre,
+                                 double& peak) const {
+  const int m = std::min(static_cast<int>(std::floor(settings_.profile_half_width_px / 0.5)), 31);  // half-px steps
+  double prof[64];
+  double lo = 1e9, hi = -1e9;
+  for (int k = -m; k <= m; ++k) {
+    const Vec2 p = q + (0.5 * k) * n;
+    if (!sample(image, p.x(), p.y(), prof[k + m])) return false;
+    lo = std::min(lo, prof[k + m]);
+    hi = std::max(hi, prof[k + m]);
+  }
+  if (hi - lo < settings_.min_contrast) return false;
+  const double half = lo + 0.5 * (hi - lo);
+  // Another line running along the profile (a crossing) leaves no dark flank: skip that sample.
+  if (prof[0] >= half || prof[2 * m] >= half) return false;
+  double sw = 0.0, swk = 0.0;
+  for (int k = -m; k <= m; ++k) {
+    const double wk = prof[k + m] - half;
+    if (wk > 0.0) {
+      sw += wk;
+      swk += wk * (0.5 * k);
+    }
+  }
+  if (sw <= 0.0) return false;
+  centre = q + (swk / sw) * n;
+  peak = hi;
+  return true;
+}
+
+double CrossDetector::weigh_by_brightness() {
+  // Brightness: the median ridge peak; samples much brighter (a brighter line crossing) are dropped.
+  Work& w = *work_;
+  w.offsets.assign(w.peaks.begin(), w.peaks.end());
+  std::nth_element(w.offsets.begin(), w.offsets.begin() + static_cast<std::ptrdiff_t>(w.offsets.size() / 2),
+                   w.offsets.end());
+  const double median = w.offsets[w.offsets.size() / 2];
+  w.wts.assign(w.pts.size(), 1.0);
+  for (std::size_t i = 0; i < w.pts.size(); ++i)
+    if (w.peaks[i] > median + 0.3 * median || w.peaks[i] < 0.6 * median) w.wts[i] = 0.0;
+  return median;
+}
+
+bool CrossDetector::robust_fit(DetectedLine& line) {
+  Work& w = *work_;
+  if (std::count_if(w.wts.begin(), w.wts.end(), [](double x) { return x > 0.0; }) < 3) return false;
+  Vec2 c, d;
+  fit_line(w.pts, w.wts, c, d);
+  // One robust pass: drop samples more than 1 px (or 3 sigma) from the fit and refit.
+  double ss = 0.0;
+  int used = 0;
+  for (std::size_t i = 0; i < w.pts.size(); ++i) {
+    if (w.wts[i] <= 0.0) continue;
+    const double r = cross2(d, w.pts[i] - c);
+    ss += r * r;
+    ++used;
+  }
+  const double gate = std::max(0.3, std::min(1.0, 3.0 * std::sqrt(ss / used)));
+  used = 0;
+  for (std::size_t i = 0; i < w.pts.size(); ++i) {
+    if (w.wts[i] <= 0.0) continue;
+    if (std::abs(cross2(d, w.pts[i] - c)) > gate) w.wts[i] = 0.0;
+    else ++used;
+  }
+  if (used < 3) return false;
+  fit_line(w.pts, w.wts, c, d);
+  ss = 0.0;
+  double s_lo = 1e18, s_hi = -1e18;
+  for (std::size_t i = 0; i < w.pts.size(); ++i) {
+    if (w.wts[i] <= 0.0) continue;
+    const double r = cross2(d, w.pts[i] - c);
+    ss += r * r;
+    const double s = (w.pts[i] - c).dot(d);
+    s_lo = std::min(s_lo, s);
+    s_hi = std::max(s_hi, s);
+  }
+  line.centre = c;
+  line.dir = d;
+  line.s_min = s_lo;
+  line.s_max = s_hi;
+  line.samples = used;
+  line.rms_px = std::sqrt(ss / used);
+  return true;
+}
+
 bool CrossDetector::refine_line(const GrayImage& image, DetectedLine& line) {
   // Sub-pixel ridge centre across the line at samples along it (step 2 of detector.hpp), then a TLS fit. Two
   // passes: the second samples along the refined line.
   Work& w = *work_;
-  const double R = settings_.profile_half_width_px;
-  const int n_prof = static_cast<int>(std::floor(R / 0.5));  // profile in half-pixel steps
   for (int pass = 0; pass < 2; ++pass) {
     const Vec2 n(-line.dir.y(), line.dir.x());
     w.pts.clear();
-    w.wts.clear();
     w.peaks.clear();
     const double len = line.s_max - line.s_min;
     const int count = std::max(2, static_cast<int>(len / settings_.sample_step_px) + 1);
     for (int i = 0; i < count; ++i) {
       const double s = line.s_min + len * static_cast<double>(i) / static_cast<double>(count - 1);
-      const Vec2 q = line.centre + s * line.dir;
-      double prof[64];
-      double lo = 1e9, hi = -1e9;
-      bool inside = true;
-      const int m = std::min(n_prof, 31);
-      for (int k = -m; k <= m && inside; ++k) {
-        const Vec2 p = q + (0.5 * k) * n;
-        inside = sample(image, p.x(), p.y(), prof[k + m]);
-        lo = std::min(lo, prof[k + m]);
-        hi = std::max(hi, prof[k + m]);
-      }
-      if (!inside || hi - lo < settings_.min_contrast) continue;
-      const double half = lo + 0.5 * (hi - lo);
-      // Another line running along the profile (a crossing) leaves no dark flank: skip that sample.
-      if (prof[0] >= half || prof[2 * m] >= half) continue;
-      double sw = 0.0, swk = 0.0;
-      for (int k = -m; k <= m; ++k) {
-        const double wk = prof[k + m] - half;
-        if (wk > 0.0) {
-          sw += wk;
-          swk += wk * (0.5 * k);
-        }
-      }
-      if (sw <= 0.0) continue;
-      w.pts.push_back(q + (swk / sw) * n);
-      w.wts.push_back(1.0);
-      w.peaks.push_back(hi);
+      Vec2 centre;
+      double peak;
+      if (!ridge_sample(image, line.centre + s * line.dir, n, centre, peak)) continue;
+      w.pts.push_back(centre);
+      w.peaks.push_back(peak);
     }
     if (w.pts.size() < 3) return false;
-    // Brightness: the median ridge peak; samples much brighter (a brighter line crossing) are dropped.
-    w.offsets.assign(w.peaks.begin(), w.peaks.end());
-    std::nth_element(w.offsets.begin(), w.offsets.begin() + static_cast<std::ptrdiff_t>(w.offsets.size() / 2),
-                     w.offsets.end());
-    const double median = w.offsets[w.offsets.size() / 2];
-    for (std::size_t i = 0; i < w.pts.size(); ++i) {
-      if (w.peaks[i] > median + 0.3 * median || w.peaks[i] < 0.6 * median) w.wts[i] = 0.0;
-    }
-    if (std::count_if(w.wts.begin(), w.wts.end(), [](double x) { return x > 0.0; }) < 3) return false;
-    Vec2 c, d;
-    fit_line(w.pts, w.wts, c, d);
-    // One robust pass: drop samples more than 1 px (or 3 sigma) from the fit and refit.
-    double ss = 0.0;
-    int used = 0;
-    for (std::size_t i = 0; i < w.pts.size(); ++i) {
-      if (w.wts[i] <= 0.0) continue;
-      const double r = cross2(d, w.pts[i] - c);
-      ss += r * r;
-      ++used;
-    }
-    const double gate = std::max(0.3, std::min(1.0, 3.0 * std::sqrt(ss / used)));
-    used = 0;
-    ss = 0.0;
-    double s_lo = 1e18, s_hi = -1e18;
-    for (std::size_t i = 0; i < w.pts.size(); ++i) {
-      if (w.wts[i] <= 0.0) continue;
-      const double r = cross2(d, w.pts[i] - c);
-      if (std::abs(r) > gate) {
-        w.wts[i] = 0.0;
-        continue;
-      }
-      ++used;
-    }
-    if (used < 3) return false;
-    fit_line(w.pts, w.wts, c, d);
-    for (std::size_t i = 0; i < w.pts.size(); ++i) {
-      if (w.wts[i] <= 0.0) continue;
-      const double r = cross2(d, w.pts[i] - c);
-      ss += r * r;
-      const double s = (w.pts[i] - c).dot(d);
-      s_lo = std::min(s_lo, s);
-      s_hi = std::max(s_hi, s);
-    }
-    line.centre = c;
-    line.dir = d;
-    line.s_min = s_lo;
-    line.s_max = s_hi;
+    const double median = weigh_by_brightness();
+    if (!robust_fit(line)) return false;
     line.brightness = median;
-    line.samples = used;
-    line.rms_px = std::sqrt(ss / used);
     if (pass == 0) {
       // The second pass samples the line across the whole image: Hough pieces often stop short of a crossing or
       // the border, and the extent decides which intersections the line supports. Where there is no ridge (the end
@@ -269,12 +281,12 @@ void CrossDetector::extend_to_border(const GrayImage& image, DetectedLine& line)
   if (line.s_max < hi && hi - line.s_max < reach_hi) line.s_max = hi;
 }
 
-void CrossDetector::find_lines(const GrayImage& image) {
+void CrossDetector::hough_pieces(const GrayImage& image) {
   Work& w = *work_;
   const cv::Mat view(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()),
                      static_cast<std::size_t>(image.stride));
-  // Edges and Hough on a pyramid level (cost ~ edge pixels x angles); the refinement below works on the full image,
-  // so the pieces only need to be within the profile's reach of the true lines.
+  // Edges and Hough on a pyramid level (cost ~ edge pixels x angles); the refinement works on the full image, so
+  // the pieces only need to be within the profile's reach of the true lines.
   const cv::Mat* edge_input = &view;
   for (int level = 0; level < settings_.pyramid_levels; ++level) {
     cv::pyrDown(*edge_input, w.pyramid[level]);
@@ -288,21 +300,30 @@ void CrossDetector::find_lines(const GrayImage& image) {
     // Level pixel centres (x + 0.5) * scale - 0.5 in full-resolution coordinates; rounded, as Hough gives integers.
     for (int c = 0; c < 4; ++c) piece[c] = static_cast<int>(std::lround((piece[c] + 0.5) * scale - 0.5));
   }
+}
+
+namespace {
+
+Vec2 piece_end(const cv::Vec4i& piece, int end) { return Vec2(piece[2 * end], piece[2 * end + 1]); }
+
+}  // namespace
+
+void CrossDetector::group_pieces() {
+  // Paper Section 5: pieces of the same slope within a distance threshold are one line (both edges of a stripe,
+  // and the pieces a crossing breaks it into).
+  Work& w = *work_;
   const int n = static_cast<int>(w.pieces.size());
   w.parent.resize(static_cast<std::size_t>(n));
   std::iota(w.parent.begin(), w.parent.end(), 0);
   const double sin_merge = std::sin(settings_.merge_angle);
-  auto piece_a = [&](int i) { return Vec2(w.pieces[static_cast<std::size_t>(i)][0], w.pieces[static_cast<std::size_t>(i)][1]); };
-  auto piece_b = [&](int i) { return Vec2(w.pieces[static_cast<std::size_t>(i)][2], w.pieces[static_cast<std::size_t>(i)][3]); };
-  // Paper Section 5: pieces of the same slope within a distance threshold are one line (both edges of a stripe,
-  // and the pieces a crossing breaks it into).
+  auto tip = [&](int i, int e) { return piece_end(w.pieces[static_cast<std::size_t>(i)], e); };
   for (int i = 0; i < n; ++i) {
-    const Vec2 ai = piece_a(i), bi = piece_b(i);
+    const Vec2 ai = tip(i, 0), bi = tip(i, 1);
     const double li = (bi - ai).norm();
     if (li < 1e-9) continue;
     const Vec2 di = (bi - ai) / li;
     for (int j = i + 1; j < n; ++j) {
-      const Vec2 aj = piece_a(j), bj = piece_b(j);
+      const Vec2 aj = tip(j, 0), bj = tip(j, 1);
       const double lj = (bj - aj).norm();
       if (lj < 1e-9) continue;
       const Vec2 dj = (bj - aj) / lj;
@@ -319,18 +340,19 @@ void CrossDetector::find_lines(const GrayImage& image) {
       if (ri != rj) w.parent[static_cast<std::size_t>(rj)] = ri;
     }
   }
+  // One line per group: the length-weighted fit through its pieces' end points, spanning them.
   w.merged.clear();
-  lines_.clear();
   for (int root = 0; root < n; ++root) {
     if (w.find(root) != root) continue;
     w.pts.clear();
     w.wts.clear();
     for (int i = 0; i < n; ++i) {
       if (w.find(i) != root) continue;
-      const double len = (piece_b(i) - piece_a(i)).norm();
-      w.pts.push_back(piece_a(i));
+      const Vec2 a = tip(i, 0), b = tip(i, 1);
+      const double len = (b - a).norm();
+      w.pts.push_back(a);
       w.wts.push_back(len + 1.0);
-      w.pts.push_back(piece_b(i));
+      w.pts.push_back(b);
       w.wts.push_back(len + 1.0);
     }
     DetectedLine line;
@@ -344,27 +366,33 @@ void CrossDetector::find_lines(const GrayImage& image) {
     }
     w.merged.push_back(line);
   }
-  for (DetectedLine& line : w.merged) {
-    if (!refine_line(image, line)) continue;
-    // Two groups may refine to the same ridge: keep the better supported one, with the union of both extents.
-    bool duplicate = false;
-    for (DetectedLine& other : lines_) {
-      if (sin_between(other.dir, line.dir) >= sin_merge || std::abs(cross2(other.dir, line.centre - other.centre)) >= 1.0) {
-        continue;
-      }
-      DetectedLine kept = line.samples > other.samples ? line : other;
-      const DetectedLine& dropped = line.samples > other.samples ? other : line;
-      for (double s : {dropped.s_min, dropped.s_max}) {
-        const double t = (dropped.centre + s * dropped.dir - kept.centre).dot(kept.dir);
-        kept.s_min = std::min(kept.s_min, t);
-        kept.s_max = std::max(kept.s_max, t);
-      }
-      other = kept;
-      duplicate = true;
-      break;
+}
+
+void CrossDetector::keep_distinct(const DetectedLine& line) {
+  // Two groups may refine to the same ridge: keep the better supported one, with the union of both extents.
+  const double sin_merge = std::sin(settings_.merge_angle);
+  for (DetectedLine& other : lines_) {
+    if (sin_between(other.dir, line.dir) >= sin_merge || std::abs(cross2(other.dir, line.centre - other.centre)) >= 1.0)
+      continue;
+    DetectedLine kept = line.samples > other.samples ? line : other;
+    const DetectedLine& dropped = line.samples > other.samples ? other : line;
+    for (double s : {dropped.s_min, dropped.s_max}) {
+      const double t = (dropped.centre + s * dropped.dir - kept.centre).dot(kept.dir);
+      kept.s_min = std::min(kept.s_min, t);
+      kept.s_max = std::max(kept.s_max, t);
     }
-    if (!duplicate) lines_.push_back(line);
+    other = kept;
+    return;
   }
+  lines_.push_back(line);
+}
+
+void CrossDetector::find_lines(const GrayImage& image) {
+  hough_pieces(image);
+  group_pieces();
+  lines_.clear();
+  for (DetectedLine& line : work_->merged)
+    if (refine_line(image, line)) keep_distinct(line);
 }
 
 bool CrossDetector::image_fits_sensor(const GrayImage& image) const {

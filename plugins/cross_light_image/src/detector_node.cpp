@@ -37,12 +37,11 @@ Status CrossLightDetectorNode::configure(const Params& params) {
 
 Status CrossLightDetectorNode::start(const RunContext& context) {
   if (!detector_) return Status::error("cross_light_detector: start() before a successful configure()");
-  reporter_ = context.reporter;
+  count_into(context.reporter);
   detector_->reset_track();
   reason_counts_.fill(0);
   frames_tracked_ = 0;
   tracks_at_start_ = detector_->tracks_started();
-  flushed_ = false;
   return Status::ok();
 }
 
@@ -65,22 +64,12 @@ Status CrossLightDetectorNode::consume(int input_port, const Sample& sample, Emi
   return Status::ok();
 }
 
-void CrossLightDetectorNode::flush_counters() {
-  if (flushed_ || reporter_ == nullptr) return;
+void CrossLightDetectorNode::report_counters(Reporter& reporter) {
   for (int r = 0; r < static_cast<int>(DetectReason::kCount); ++r) {
-    reporter_->count(detect_reason_name(static_cast<DetectReason>(r)), reason_counts_[r]);
+    reporter.count(detect_reason_name(static_cast<DetectReason>(r)), reason_counts_[r]);
   }
-  reporter_->count("frames_tracked", frames_tracked_);
-  reporter_->count("tracks_started", detector_->tracks_started() - tracks_at_start_);
-  flushed_ = true;
+  reporter.count("frames_tracked", frames_tracked_);
+  reporter.count("tracks_started", detector_->tracks_started() - tracks_at_start_);
 }
-
-Status CrossLightDetectorNode::finish(Emitter& out) {
-  (void)out;
-  flush_counters();
-  return Status::ok();
-}
-
-void CrossLightDetectorNode::stop() { flush_counters(); }
 
 }  // namespace slvnav::cross_light_image

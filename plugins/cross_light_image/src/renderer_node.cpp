@@ -30,13 +30,12 @@ Status CrossLightRendererNode::configure(const Params& params) {
 
 Status CrossLightRendererNode::start(const RunContext& context) {
   if (!renderer_) return Status::error("cross_light_renderer: start() before a successful configure()");
-  reporter_ = context.reporter;
+  count_into(context.reporter);
   // Independent streams (random.hpp): switching the noise on or off leaves the frame times unchanged.
   jitter_rng_.reseed(stream_seed(context.seed, "timestamp_jitter"));
   noise_.reseed(stream_seed(context.seed, "pixel_noise"));
   clock_.start(jitter_rng_);
   frames_rendered_ = 0;
-  flushed_ = false;
   return Status::ok();
 }
 
@@ -57,20 +56,10 @@ Status CrossLightRendererNode::consume(int input_port, const Sample& sample, Emi
   return Status::ok();
 }
 
-void CrossLightRendererNode::flush_counters() {
-  if (flushed_ || reporter_ == nullptr) return;
-  reporter_->count("frames_rendered", frames_rendered_);
-  reporter_->count("frames_outside_truth", clock_.frames_outside_truth());
-  reporter_->count("truth_out_of_order", clock_.truth_out_of_order());
-  flushed_ = true;
+void CrossLightRendererNode::report_counters(Reporter& reporter) {
+  reporter.count("frames_rendered", frames_rendered_);
+  reporter.count("frames_outside_truth", clock_.frames_outside_truth());
+  reporter.count("truth_out_of_order", clock_.truth_out_of_order());
 }
-
-Status CrossLightRendererNode::finish(Emitter& out) {
-  (void)out;
-  flush_counters();
-  return Status::ok();
-}
-
-void CrossLightRendererNode::stop() { flush_counters(); }
 
 }  // namespace slvnav::cross_light_image

@@ -42,12 +42,11 @@ Status PoseGyroBridge::configure(const Params& params) {
 }
 
 Status PoseGyroBridge::start(const RunContext& context) {
-  reporter_ = context.reporter;
+  count_into(context.reporter);
   have_pose_ = false;
   imu_.clear();
   next_index_ = 0;
   emitted_ = without_imu_ = 0;
-  flushed_ = false;
   return Status::ok();
 }
 
@@ -128,23 +127,13 @@ Status PoseGyroBridge::consume(int input_port, const Sample& sample, Emitter& ou
   return Status::ok();
 }
 
-void PoseGyroBridge::flush_counters() {
-  if (flushed_ || reporter_ == nullptr) return;
-  flushed_ = true;
-  reporter_->count("poses_emitted", emitted_);
-  reporter_->count("intervals_without_imu", without_imu_);
+void PoseGyroBridge::report_counters(Reporter& reporter) {
+  reporter.count("poses_emitted", emitted_);
+  reporter.count("intervals_without_imu", without_imu_);
   if (without_imu_ > 0) {
-    reporter_->warn("pose_gyro_bridge: " + std::to_string(without_imu_) +
+    reporter.warn("pose_gyro_bridge: " + std::to_string(without_imu_) +
                     " pose intervals had no IMU samples; their attitudes are geodesic interpolations");
   }
 }
-
-Status PoseGyroBridge::finish(Emitter& out) {
-  (void)out;
-  flush_counters();
-  return Status::ok();
-}
-
-void PoseGyroBridge::stop() { flush_counters(); }
 
 }  // namespace slvnav::pose_aiding

@@ -3,10 +3,11 @@
 //   cross_light_solver     observations        -> slv (slv)
 //   slv_chain              slv, initial (pose) -> pose (pose)
 // The engine calls configure() once with SI values, start() with the RunContext (seed, reporter), consume() for
-// each input sample in time order, finish() after the last one and stop(). Counters are accumulated locally and
-// reported at finish() (and at stop() if finish() was not reached), so the per-frame path does not allocate.
+// each input sample in time order, finish() after the last one and stop(). Counters are accumulated locally, so the
+// per-frame path does not allocate, and reported once per run (CountingSource, counting_source.hpp).
 #pragma once
 
+#include <slvnav/counting_source.hpp>
 #include <slvnav/plugin.hpp>
 #include <slvnav/random.hpp>
 #include <slvnav_cross_light/slv_chain.hpp>
@@ -46,13 +47,11 @@ inline constexpr PortDecl kSimulatorOutputs[] = {{"observations", SampleKind::kC
 /// track comes from the image-continuity tracker the detector uses (feature_track.hpp), over the noisy pixels.
 /// Port `floor_features` carries every grid feature of each frame (ForwardModel::floor_features) with the same
 /// pixel noise, drawn from its own random stream so that the `observations` do not change when it is used.
-class CrossLightSimulatorNode final : public MeasurementSource {
+class CrossLightSimulatorNode final : public CountingSource {
  public:
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   Status consume(int input_port, const Sample& sample, Emitter& out) override;
-  Status finish(Emitter& out) override;
-  void stop() override;
 
   /// For tests: the model built by configure().
   const ForwardModel* model() const { return model_.get(); }
@@ -60,7 +59,7 @@ class CrossLightSimulatorNode final : public MeasurementSource {
  private:
   void render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
   void emit_floor_features(Timestamp t_exposure, const CameraPose& pose, Emitter& out);
-  void flush_counters();
+  void report_counters(Reporter& reporter) override;
 
   std::unique_ptr<ForwardModel> model_;
   ExposureClock clock_;
@@ -72,12 +71,10 @@ class CrossLightSimulatorNode final : public MeasurementSource {
   Xoshiro256 feature_rng_;
   std::int64_t feature_frames_ = 0;
 
-  Reporter* reporter_ = nullptr;
   Xoshiro256 rng_;
   TrackGates track_gates_;
   FeatureTracker tracker_;
   std::array<std::int64_t, static_cast<int>(FrameReason::kCount)> reason_counts_{};
-  bool flushed_ = true;
 };
 
 inline constexpr ParamSpec kSolverOwnParams[] = {
@@ -89,24 +86,20 @@ inline constexpr PortDecl kSolverInputs[] = {{"observations", SampleKind::kCross
 inline constexpr PortDecl kSolverOutputs[] = {{"slv", SampleKind::kSlv}};
 
 /// Turns cross-light observations into SLV measurements (eqs 1-19 with the errata of math.md §2).
-class CrossLightSolverNode final : public MeasurementSource {
+class CrossLightSolverNode final : public CountingSource {
  public:
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   Status consume(int input_port, const Sample& sample, Emitter& out) override;
-  Status finish(Emitter& out) override;
-  void stop() override;
 
  private:
-  void flush_counters();
+  void report_counters(Reporter& reporter) override;
 
   std::unique_ptr<CrossLightSolver> solver_;
   Timestamp max_gap_ns_ = 0;
-  Reporter* reporter_ = nullptr;
   std::array<std::int64_t, static_cast<int>(SolveReason::kCount)> reason_counts_{};
   std::int64_t relative_ = 0;
   std::int64_t absolute_only_ = 0;
-  bool flushed_ = true;
 };
 
 inline constexpr ParamSpec kChainParams[] = {
@@ -119,25 +112,21 @@ inline constexpr PortDecl kChainInputs[] = {{"slv", SampleKind::kSlv}, {"initial
 inline constexpr PortDecl kChainOutputs[] = {{"pose", SampleKind::kPose}};
 
 /// The paper's "SLV only" method (math.md §7).
-class SlvChainNode final : public MeasurementSource {
+class SlvChainNode final : public CountingSource {
  public:
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   Status consume(int input_port, const Sample& sample, Emitter& out) override;
-  Status finish(Emitter& out) override;
-  void stop() override;
 
  private:
-  void flush_counters();
+  void report_counters(Reporter& reporter) override;
 
   Vec3 phi0_ = Vec3::Zero();
   Vec3 dp0_ = Vec3::Zero();
   SlvChain chain_;
-  Reporter* reporter_ = nullptr;
   std::int64_t relative_ = 0;
   std::int64_t holds_ = 0;
   std::int64_t before_initial_ = 0;
-  bool flushed_ = true;
 };
 
 }  // namespace slvnav::cross_light

@@ -111,8 +111,20 @@ class CrossDetector {
 
  private:
   struct Work;  // OpenCV buffers, kept out of this header
+  // find_lines(): Canny + probabilistic Hough pieces, pieces grouped into lines, each refined on the ridge and kept
+  // unless it duplicates one already kept; the lines end in lines_.
   void find_lines(const GrayImage& image);
+  void hough_pieces(const GrayImage& image);  ///< Work::pieces, in full-resolution pixels
+  void group_pieces();                        ///< Work::merged: one fitted line per group of collinear pieces
+  void keep_distinct(const DetectedLine& line);
   bool refine_line(const GrayImage& image, DetectedLine& line);
+  /// The ridge centre and peak level of the profile across the line at q (unit normal n); false where the profile
+  /// leaves the image, has too little contrast, or has no dark flank.
+  bool ridge_sample(const GrayImage& image, const Vec2& q, const Vec2& n, Vec2& centre, double& peak) const;
+  /// Work::wts from Work::peaks: samples far from the median peak get weight 0; returns the median.
+  double weigh_by_brightness();
+  /// TLS fit of the weighted Work::pts, one 3-sigma (0.3-1 px) rejection pass and refit, into line; false under 3.
+  bool robust_fit(DetectedLine& line);
   void extend_to_border(const GrayImage& image, DetectedLine& line) const;
   /// The part of the line inside the image, as a parameter range; false if it misses the image.
   static bool image_span(const GrayImage& image, const DetectedLine& line, double& lo, double& hi);

@@ -4,9 +4,10 @@
 // Both declare the sensor parameters of cross_light_simulator / cross_light_solver (cross_light::kSensorParams),
 // so one YAML anchor configures the renderer, the detector and the solver alike. The engine calls configure()
 // once with SI values, start() with the RunContext (seed, reporter), consume() per input sample in time order,
-// finish() and stop(). Counters are accumulated locally and reported once, at finish() (or stop()).
+// finish() and stop(). Counters are accumulated locally and reported once per run (CountingSource).
 #pragma once
 
+#include <slvnav/counting_source.hpp>
 #include <slvnav/plugin.hpp>
 #include <slvnav/random.hpp>
 #include <slvnav_slv_geometry/exposure_clock.hpp>
@@ -40,28 +41,24 @@ inline constexpr PortDecl kRendererOutputs[] = {{"images", SampleKind::kImage}};
 
 /// Renders the camera image at each frame time from the truth pose interpolated to the exposure time (linear
 /// position, geodesic attitude), like cross_light_simulator.
-class CrossLightRendererNode final : public MeasurementSource {
+class CrossLightRendererNode final : public CountingSource {
  public:
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   Status consume(int input_port, const Sample& sample, Emitter& out) override;
-  Status finish(Emitter& out) override;
-  void stop() override;
 
   const Renderer* renderer() const { return renderer_.get(); }
 
  private:
   void render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
-  void flush_counters();
+  void report_counters(Reporter& reporter) override;
 
   std::unique_ptr<Renderer> renderer_;
   cross_light::ExposureClock clock_;
 
-  Reporter* reporter_ = nullptr;
   Xoshiro256 jitter_rng_;
   NormalStream noise_;
   std::int64_t frames_rendered_ = 0;
-  bool flushed_ = true;
 };
 
 inline constexpr ParamSpec kDetectorOwnParams[] = {
@@ -104,25 +101,21 @@ inline constexpr PortDecl kDetectorOutputs[] = {{"observations", SampleKind::kCr
 DetectorSettings detector_settings_from_params(const Params& params);
 
 /// Paper Section 5 on every image: features and an image-tracked identity for cross_light_solver.
-class CrossLightDetectorNode final : public MeasurementSource {
+class CrossLightDetectorNode final : public CountingSource {
  public:
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   Status consume(int input_port, const Sample& sample, Emitter& out) override;
-  Status finish(Emitter& out) override;
-  void stop() override;
 
   CrossDetector* detector() { return detector_.get(); }
 
  private:
-  void flush_counters();
+  void report_counters(Reporter& reporter) override;
 
   std::unique_ptr<CrossDetector> detector_;
-  Reporter* reporter_ = nullptr;
   std::array<std::int64_t, static_cast<int>(DetectReason::kCount)> reason_counts_{};
   std::int64_t frames_tracked_ = 0;
   std::int64_t tracks_at_start_ = 0;
-  bool flushed_ = true;
 };
 
 }  // namespace slvnav::cross_light_image

@@ -18,6 +18,7 @@
 // geodesic interpolation and is counted (`intervals_without_imu`) and warned, so that it is never silent.
 #pragma once
 
+#include <slvnav/counting_source.hpp>
 #include <slvnav/plugin.hpp>
 
 #include <cstdint>
@@ -32,13 +33,11 @@ inline constexpr ParamSpec kPoseGyroBridgeParams[] = {
     {"rate", ParamType::kReal, "hz", "30", 1e-3, 1e4, 0, nullptr, "output poses at t = n / rate"},
 };
 
-class PoseGyroBridge final : public MeasurementSource {
+class PoseGyroBridge final : public CountingSource {
  public:
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   Status consume(int input_port, const Sample& sample, Emitter& out) override;
-  Status finish(Emitter& out) override;
-  void stop() override;
 
   /// The bridged attitude at t in [a.t, b.t] from the IMU samples `imu` (sorted, covering the interval as far as
   /// they go); exposed for tests.
@@ -47,16 +46,14 @@ class PoseGyroBridge final : public MeasurementSource {
 
  private:
   void emit_interval(const PoseSample& a, const PoseSample& b, Emitter& out);
-  void flush_counters();
+  void report_counters(Reporter& reporter) override;
 
   Timestamp period_ = 0;
-  Reporter* reporter_ = nullptr;
   bool have_pose_ = false;
   PoseSample prev_;
   std::vector<ImuSample> imu_;  // IMU samples from the one before prev_.t on
   std::int64_t next_index_ = 0;
   std::int64_t emitted_ = 0, without_imu_ = 0;
-  bool flushed_ = true;
 };
 
 }  // namespace slvnav::pose_aiding

@@ -1,4 +1,4 @@
-# expect: wrong_role.yaml:9:24: error: method 'm': 'test_kf' is a filter, expected a propagator (test_propagator)
+# expect: wrong_role.yaml:9:24: error: method 'm' propagator: 'test_kf' is a filter, expected a propagator (test_propagator)
 schema_version: 1
 scenario:
   truth: {type: test_truth}

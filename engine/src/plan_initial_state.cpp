@@ -1,0 +1,188 @@
+// A method's `initial_state:` and its rest-segment options (plan_context.hpp, rest_init.hpp).
+#include "plan_context.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace slvnav::engine {
+
+namespace {
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+const ParamSpec kInit[] = {
+    {"from", ParamType::kString, "", "", 0, 0, 0, nullptr, "pose channel (default: the reference)"},
+    {"attitude", ParamType::kRealVector, "deg", "", -360, 360, 3, nullptr, "explicit roll, pitch, yaw"},
+    {"velocity", ParamType::kRealVector, "m_s", "", kNoMin, kNoMax, 3, nullptr, "explicit, world frame"},
+    {"position", ParamType::kRealVector, "m", "", kNoMin, kNoMax, 3, nullptr, "explicit, world frame"},
+    {"attitude_error", ParamType::kRealVector, "deg", "[0, 0, 0]", -180, 180, 3, nullptr, "phi, world frame"},
+    {"velocity_error", ParamType::kRealVector, "m_s", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
+    {"position_error", ParamType::kRealVector, "m", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
+    {"bias", ParamType::kChoice, "", "zero", 0, 0, 0, "zero|reference|rest", "initial IMU bias estimate"},
+    {"roll_pitch", ParamType::kChoice, "", "pose", 0, 0, 0, "pose|rest",
+     "initial roll and pitch: the pose's, or levelled on the rest segment (the heading stays the pose's)"},
+    {"imu_noise", ParamType::kChoice, "", "propagator", 0, 0, 0, "propagator|rest",
+     "the propagator's white-noise densities, or the rest segment's"},
+    // A map, checked on its own (RestReader); declared here so that a misspelt key is told about it.
+    {"rest", ParamType::kString, "", "", 0, 0, 0, nullptr, "rest-segment detection parameters"},
+};
+
+const ParamSpec kRest[] = {
+    {"window", ParamType::kReal, "s", "0.25", 0.005, 60, 0, nullptr, "length of the test windows"},
+    {"gyro_threshold", ParamType::kReal, "deg_s", "2", 1e-3, 1000, 0, nullptr,
+     "a window whose mean rate leaves the rest's mean by more ends the rest"},
+    {"accel_threshold", ParamType::kReal, "m_s2", "0.2", 1e-4, 100, 0, nullptr,
+     "a window whose mean specific force leaves the rest's mean by more ends the rest"},
+    {"min_duration", ParamType::kReal, "s", "1", 0, 1e6, 0, nullptr, "a shorter rest is refused"},
+    {"max_duration", ParamType::kReal, "s", "0", 0, 1e6, 0, nullptr, "use at most this much (0 = all of it)"},
+    {"noise_inflation", ParamType::kReal, "", "1", 0.01, 1000, 0, nullptr,
+     "factor on the rest's noise densities given to the propagator (imu_noise: rest)"},
+    {"gravity", ParamType::kChoice, "", "propagator", 0, 0, 0, "propagator|rest",
+     "g from the propagator's model (the vertical accelerometer bias is |f| - g), or g = |f| (no vertical bias)"},
+};
+
+/// The rest-segment options of initial_state (rest_init.hpp): bias / roll_pitch / imu_noise: rest and the `rest`
+/// map. What the engine will hand to or read from the propagator must be declared by its type (by name, SI):
+/// gyro_arw and accel_white (imu_noise: rest), gravity and gravity_constant (rest.gravity: rest), its gravity
+/// model (latitude, reference_height, gravity, gravity_constant; for bias: rest with rest.gravity: propagator).
+class RestReader {
+ public:
+  RestReader(PlanContext& cx, const std::string& where, const ConfigNode* init, const ConfigNode::Entry* rest_entry)
+      : cx_(cx), where_(where), init_(init), rest_entry_(rest_entry) {}
+
+  void read(const Params& p, MethodSpec& spec) {
+    InitialStateSpec& is = spec.initial;
+    is.bias_from_rest = p.has("bias") && p.text("bias") == "rest";
+    is.roll_pitch_from_rest = p.has("roll_pitch") && p.text("roll_pitch") == "rest";
+    is.imu_noise_from_rest = p.has("imu_noise") && p.text("imu_noise") == "rest";
+    const ConfigNode* rest = rest_entry_ ? &rest_entry_->value : nullptr;
+    if (rest != nullptr && !rest->is_map() && !rest->is_null()) {
+      cx_.diag.error(rest->mark, where_ + ": initial_state.rest must be a map of rest-segment parameters (" +
+                                     std::string(rest->kind_name()) + " given)");
+      rest = nullptr;
+    }
+    const Params r = cx_.params(rest, rest ? rest->mark : (init_ ? init_->mark : Mark{}),
+                                where_ + " initial_state.rest", kRest, std::size(kRest));
+    if (rest_entry_ != nullptr && !is.uses_rest())
+      cx_.diag.error(rest_entry_->key_mark, where_ + ": initial_state.rest is given, but nothing uses it (set bias, "
+                                                     "roll_pitch or imu_noise to 'rest')");
+    if (!is.uses_rest()) return;
+    detection(r, rest ? rest->mark : init_->mark, is);
+    if (is.gravity_from_rest && !is.bias_from_rest)
+      cx_.diag.error(rest->find("gravity")->mark,
+                     where_ + ": initial_state.rest.gravity 'rest' takes g = |mean f|, which only means something "
+                              "with bias: rest (the bias along gravity is then zero); use gravity: propagator");
+    if (spec.propagator != nullptr) propagator_declares(*spec.propagator, rest, is);  // else reported already
+  }
+
+ private:
+  void detection(const Params& r, const Mark& rest_mark, InitialStateSpec& is) {
+    RestDetectionConfig& c = is.rest;
+    if (r.has("window")) c.window_s = r.real("window");
+    if (r.has("gyro_threshold")) c.gyro_threshold = r.real("gyro_threshold");
+    if (r.has("accel_threshold")) c.accel_threshold = r.real("accel_threshold");
+    if (r.has("min_duration")) c.min_duration_s = r.real("min_duration");
+    if (r.has("max_duration")) c.max_duration_s = r.real("max_duration");
+    if (r.has("noise_inflation")) is.noise_inflation = r.real("noise_inflation");
+    is.gravity_from_rest = r.has("gravity") && r.text("gravity") == "rest";
+    // The statistics need two whole windows (a scatter between windows); a rest of one window has none.
+    if (c.min_duration_s < 2.0 * c.window_s - 1e-12)
+      cx_.diag.error(rest_mark, where_ + ": initial_state.rest: min_duration_s = " + num(c.min_duration_s) +
+                                    " is shorter than two windows (window_s = " + num(c.window_s) + ")");
+    if (c.max_duration_s > 0 && c.max_duration_s < c.min_duration_s)
+      cx_.diag.error(rest_mark, where_ + ": initial_state.rest: max_duration_s = " + num(c.max_duration_s) +
+                                    " is below min_duration_s = " + num(c.min_duration_s) + " (0 = no limit)");
+  }
+
+  /// Whether propagator type `prop` declares a parameter `name` of `type` (and, for a choice, the word `word`).
+  static bool declares(const PluginType& prop, const char* name, ParamType type, const char* word = nullptr) {
+    for (std::size_t i = 0; i < prop.param_count(); ++i) {
+      const ParamSpec& ps = prop.params()[i];
+      if (std::string(ps.name) == name && ps.type == type)
+        return word == nullptr || (ps.choices != nullptr && choice_index(ps.choices, word) >= 0);
+    }
+    return false;
+  }
+
+  void propagator_declares(const PluginType& prop, const ConfigNode* rest, const InitialStateSpec& is) {
+    const std::string type = "propagator type '" + prop.type_name + "'";
+    if (is.imu_noise_from_rest)
+      for (const char* name : {"gyro_arw", "accel_white"})
+        if (!declares(prop, name, ParamType::kReal))
+          cx_.diag.error(init_->find("imu_noise")->mark,
+                         where_ + ": initial_state.imu_noise 'rest' replaces the propagator's white-noise densities "
+                                  "'gyro_arw' and 'accel_white', but " + type + " declares no real parameter '" +
+                             name + "'");
+    if (is.gravity_from_rest && !(declares(prop, "gravity", ParamType::kChoice, "constant") &&
+                                  declares(prop, "gravity_constant", ParamType::kReal)))
+      cx_.diag.error(rest->find("gravity")->mark,
+                     where_ + ": initial_state.rest.gravity 'rest' sets the propagator's 'gravity' to constant and "
+                              "'gravity_constant' to |mean f|, but " + type + " declares no such parameters");
+    if (is.bias_from_rest && !is.gravity_from_rest && !declares(prop, "latitude", ParamType::kReal) &&
+        !declares(prop, "gravity_constant", ParamType::kReal))
+      cx_.diag.error(init_->find("bias")->mark,
+                     where_ + ": initial_state.bias 'rest' needs the magnitude of gravity to separate the "
+                              "accelerometer bias along it, but " + type + " declares no gravity model (latitude, "
+                              "gravity_constant); set initial_state.rest.gravity: rest (g = |mean f|)");
+  }
+
+  PlanContext& cx_;
+  const std::string& where_;
+  const ConfigNode* init_;
+  const ConfigNode::Entry* rest_entry_;
+};
+
+/// An initial state written in the YAML: all three parts, no pose channel.
+void explicit_state(PlanContext& cx, const ConfigNode& init, const Params& p, const std::string& where,
+                    InitialStateSpec& initial) {
+  if (!(p.has("attitude") && p.has("velocity") && p.has("position"))) {
+    cx.diag.error(init.mark, where + ": an explicit initial_state needs attitude_deg, velocity_m_s and position_m");
+  } else {
+    initial.explicit_state = true;
+    const Vec3 e(p.reals("attitude").data());
+    initial.C_bw = dcm_from_euler(e.x(), e.y(), e.z());
+    initial.v_w = Vec3(p.reals("velocity").data());
+    initial.p_w = Vec3(p.reals("position").data());
+  }
+  if (const ConfigNode* from = init.find("from"))
+    cx.diag.error(from->mark, where + ": initial_state.from has no meaning with an explicit state");
+  if (p.has("bias") && p.text("bias") == "reference")
+    cx.diag.error(init.mark, where + ": initial_state.bias 'reference' needs a pose channel, not an explicit state");
+}
+
+}  // namespace
+
+void read_initial_state(PlanContext& cx, ScenarioReader& channels, const ConfigNode& method, const std::string& where,
+                        MethodSpec& spec) {
+  const ConfigNode* init = method.find("initial_state");
+  // `rest` is a map of its own: the other keys are checked without it.
+  const ConfigNode::Entry* rest_entry = init ? init->find_entry("rest") : nullptr;
+  ConfigNode init_without_rest;
+  if (rest_entry != nullptr) {
+    init_without_rest = *init;
+    auto& en = init_without_rest.entries;
+    en.erase(std::remove_if(en.begin(), en.end(), [](const ConfigNode::Entry& x) { return x.key == "rest"; }), en.end());
+  }
+  const Params p = cx.params(rest_entry ? &init_without_rest : init, init ? init->mark : method.mark,
+                             where + " initial_state", kInit, std::size(kInit));
+  RestReader(cx, where, init, rest_entry).read(p, spec);
+  if (!channels.ordered()) return;
+  InitialStateSpec& initial = spec.initial;
+  if (p.has("attitude") || p.has("velocity") || p.has("position")) {
+    explicit_state(cx, *init, p, where, initial);
+  } else if (const ConfigNode* from = init ? init->find("from") : nullptr) {
+    initial.from = channels.channel(*from, where + ": initial_state.from", SampleKind::kPose);
+  } else {
+    initial.from = cx.plan.reference;
+  }
+  if (p.has("attitude_error")) initial.attitude_error = Vec3(p.reals("attitude_error").data());
+  if (p.has("velocity_error")) initial.velocity_error = Vec3(p.reals("velocity_error").data());
+  if (p.has("position_error")) initial.position_error = Vec3(p.reals("position_error").data());
+  initial.bias_from_reference = p.has("bias") && p.text("bias") == "reference";
+}
+
+}  // namespace slvnav::engine
