@@ -1,10 +1,15 @@
 #include <slvnav/engine/config_tree.hpp>
 
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
 #include <yaml-cpp/yaml.h>
 
 #include <boost/filesystem.hpp>
 
+#include <cerrno>
+#include <cstdlib>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -112,27 +117,145 @@ ConfigNode convert(const YAML::Node& node, const std::shared_ptr<const std::stri
   return out;
 }
 
+/// Thrown by AliasBudget once it has reported why the document is refused: stops the parse there.
+struct RefusedDocument {};
+
+/// A pass over the parser's events before the tree is built, because convert() copies every alias (yaml-cpp
+/// shares the aliased node): it counts the values of the expanded tree without expanding anything, and refuses an
+/// alias inside the anchor it names, which yaml-cpp turns into a node that contains itself (endless recursion).
+class AliasBudget final : public YAML::EventHandler {
+ public:
+  AliasBudget(const std::shared_ptr<const std::string>& file, Diagnostics& diag, std::uint64_t& nodes,
+              std::uint64_t max_nodes)
+      : file_(file), diag_(diag), nodes_(nodes), max_nodes_(max_nodes) {}
+
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  // yaml-cpp reports an anchor's name just before the event of the node it names (with the anchor's number).
+  void OnAnchor(const YAML::Mark&, const std::string& name) override { pending_name_ = name; }
+  void OnNull(const YAML::Mark& m, YAML::anchor_t a) override { leaf(m, a); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t a, const std::string&) override { leaf(m, a); }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    open(m, a);
+  }
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    open(m, a);
+  }
+  void OnSequenceEnd() override { close(); }
+  void OnMapEnd() override { close(); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t a) override {
+    const Anchor& anchor = anchors_[a];  // the parser has refused aliases of undefined anchors already
+    if (!anchor.complete) {
+      diag_.error(make_mark(file_, m), "the alias '*" + anchor.name + "' is inside the anchor '&" + anchor.name +
+                                           "' it refers to (" + anchor.mark.str() +
+                                           "): a value that contains itself has no end");
+      throw RefusedDocument{};
+    }
+    add(m, anchor.size, "*" + anchor.name);
+  }
+
+ private:
+  struct Anchor {
+    std::string name;
+    Mark mark;
+    std::uint64_t size = 0;  ///< values of the anchored node, its own aliases expanded
+    bool complete = false;
+  };
+  struct Open {
+    YAML::anchor_t anchor;
+    std::uint64_t first;  ///< nodes_ before the collection itself was counted
+  };
+
+  void define(const YAML::Mark& m, YAML::anchor_t a) {
+    if (a != YAML::NullAnchor) anchors_[a] = Anchor{pending_name_, make_mark(file_, m)};
+  }
+  void leaf(const YAML::Mark& m, YAML::anchor_t a) {
+    define(m, a);
+    add(m, 1, "");
+    if (a != YAML::NullAnchor) anchors_[a].size = 1, anchors_[a].complete = true;
+  }
+  void open(const YAML::Mark& m, YAML::anchor_t a) {
+    define(m, a);
+    stack_.push_back(Open{a, nodes_});
+    add(m, 1, "");
+  }
+  void close() {
+    const Open o = stack_.back();
+    stack_.pop_back();
+    if (o.anchor != YAML::NullAnchor) anchors_[o.anchor].size = nodes_ - o.first, anchors_[o.anchor].complete = true;
+  }
+  void add(const YAML::Mark& m, std::uint64_t n, const std::string& alias) {
+    nodes_ += n;  // no overflow: n is an anchor's size, itself within the limit when it was counted
+    if (nodes_ <= max_nodes_) return;
+    diag_.error(make_mark(file_, m), "the configuration expands to more than " + std::to_string(max_nodes_) +
+                                         " values" + (alias.empty() ? "" : " with the alias '" + alias + "'") +
+                                         " (aliases are copied: an alias bomb?); the limit is SLVNAV_MAX_YAML_NODES");
+    throw RefusedDocument{};
+  }
+
+  std::shared_ptr<const std::string> file_;
+  Diagnostics& diag_;
+  std::uint64_t& nodes_;
+  std::uint64_t max_nodes_;
+  std::string pending_name_;
+  std::map<YAML::anchor_t, Anchor> anchors_;
+  std::vector<Open> stack_;
+};
+
+/// `nodes` is the running count of the whole configuration (a file and its includes share one budget).
 ConfigNode parse_with_name(const std::string& text, const std::shared_ptr<const std::string>& file,
-                           Diagnostics& diag) {
+                           Diagnostics& diag, const ConfigLimits& limits, std::uint64_t& nodes) {
+  if (text.size() > limits.max_file_bytes) {
+    diag.error(Mark{file, 0, 0}, "the file is larger than " + std::to_string(limits.max_file_bytes) +
+                                     " bytes, the limit for a configuration file (SLVNAV_MAX_YAML_BYTES)");
+    return {};
+  }
   try {
+    {
+      std::istringstream in(text);
+      YAML::Parser parser(in);
+      AliasBudget budget(file, diag, nodes, limits.max_nodes);
+      parser.HandleNextDocument(budget);  // the first document, as YAML::Load reads
+    }
     const YAML::Node root = YAML::Load(text);
     return convert(root, file, diag);
+  } catch (const RefusedDocument&) {
   } catch (const YAML::Exception& e) {
     diag.error(make_mark(file, e.mark), "YAML syntax: " + e.msg);
   }
   return {};
 }
 
-ConfigNode load_recursive(const fs::path& path, Diagnostics& diag, std::set<std::string>& stack) {
+/// One limit from the environment: a whole number >= 1, or the default when unset.
+std::uint64_t limit_from_environment(const char* name, std::uint64_t fallback) {
+  const char* env = std::getenv(name);
+  if (env == nullptr || *env == '\0') return fallback;
+  errno = 0;
+  char* end = nullptr;
+  const unsigned long long v = std::strtoull(env, &end, 10);
+  if (*env == '-' || end == env || *end != '\0' || errno == ERANGE || v == 0) {
+    Diagnostics d;
+    d.error(Mark{std::make_shared<const std::string>(name), 0, 0},
+            "'" + std::string(env) + "' is not a whole number of at least 1 (the default is " + std::to_string(fallback) + ")");
+    throw ConfigError(std::move(d));
+  }
+  return v;
+}
+
+ConfigNode load_recursive(const fs::path& path, Diagnostics& diag, std::set<std::string>& stack,
+                          const ConfigLimits& limits, std::uint64_t& nodes) {
   const auto file = std::make_shared<const std::string>(path.string());
   std::ifstream in(path.string(), std::ios::binary);
   if (!in) {
     diag.error(Mark{file, 0, 0}, "cannot read the configuration file");
     return {};
   }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  ConfigNode root = parse_with_name(ss.str(), file, diag);
+  // At most one byte beyond the limit, so that /dev/zero or a huge file costs no more than the limit.
+  std::string text;
+  std::vector<char> chunk(64 * 1024);
+  while (text.size() <= limits.max_file_bytes && in.read(chunk.data(), static_cast<std::streamsize>(chunk.size())).gcount() > 0)
+    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+  ConfigNode root = parse_with_name(text, file, diag, limits, nodes);
   if (!root.is_map()) {
     if (!root.is_null() || diag.empty()) diag.error(root.mark.line ? root.mark : Mark{file, 1, 1}, "the file must be a YAML map of keys (schema_version, scenario, methods, ...)");
     return {};
@@ -169,7 +292,7 @@ ConfigNode load_recursive(const fs::path& path, Diagnostics& diag, std::set<std:
       diag.error(p->mark, "include: file '" + target.string() + "' does not exist");
       continue;
     }
-    merged = merge_config(merged, load_recursive(target, diag, stack));
+    merged = merge_config(merged, load_recursive(target, diag, stack, limits, nodes));
   }
   stack.erase(self);
   ConfigNode own = root;
@@ -220,13 +343,23 @@ ConfigNode merge_config(const ConfigNode& base, const ConfigNode& overlay) {
   return out;
 }
 
-ConfigNode load_config_file(const std::string& path, Diagnostics& diag) {
-  std::set<std::string> stack;
-  return load_recursive(fs::path(path), diag, stack);
+ConfigLimits config_limits_from_environment() {
+  ConfigLimits l;
+  l.max_file_bytes = limit_from_environment("SLVNAV_MAX_YAML_BYTES", l.max_file_bytes);
+  l.max_nodes = limit_from_environment("SLVNAV_MAX_YAML_NODES", l.max_nodes);
+  return l;
 }
 
-ConfigNode parse_config_text(const std::string& text, const std::string& name, Diagnostics& diag) {
-  return parse_with_name(text, std::make_shared<const std::string>(name), diag);
+ConfigNode load_config_file(const std::string& path, Diagnostics& diag, const ConfigLimits& limits) {
+  std::set<std::string> stack;
+  std::uint64_t nodes = 0;
+  return load_recursive(fs::path(path), diag, stack, limits, nodes);
+}
+
+ConfigNode parse_config_text(const std::string& text, const std::string& name, Diagnostics& diag,
+                             const ConfigLimits& limits) {
+  std::uint64_t nodes = 0;
+  return parse_with_name(text, std::make_shared<const std::string>(name), diag, limits, nodes);
 }
 
 std::string canonical_text(const ConfigNode& node) {

@@ -6,6 +6,7 @@
 
 #include <slvnav/engine/errors.hpp>
 
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
@@ -40,13 +41,31 @@ struct ConfigNode::Entry {
   ConfigNode value;
 };
 
+/// What reading one configuration (a file with its includes) may cost, so that a hostile or broken file is refused
+/// before it takes the machine's memory. YAML aliases share a node in yaml-cpp but become copies in the tree: ten
+/// anchors of nine aliases each (0.6 KB) expand to 9^10 nodes. No real configuration comes near either default
+/// (the largest shipped one has about 2000 nodes and 12 KB).
+struct ConfigLimits {
+  std::uint64_t max_file_bytes = 16u << 20;  ///< per file; SLVNAV_MAX_YAML_BYTES
+  std::uint64_t max_nodes = 1000000;         ///< values in the tree with every alias expanded, over all includes;
+                                             ///< SLVNAV_MAX_YAML_NODES
+};
+
+/// The defaults above, or the environment's SLVNAV_MAX_YAML_BYTES / SLVNAV_MAX_YAML_NODES (whole numbers >= 1);
+/// a malformed value is a configuration error (ConfigError naming the variable).
+ConfigLimits config_limits_from_environment();
+
 /// Parses a YAML file into a tree. YAML syntax errors, duplicate keys and unreadable files are added to `diag`
 /// (the result is then a null node). A top-level `include:` (a path or a list of paths, relative to the file)
-/// is loaded first and deep-merged under the including file, whose own keys win.
-ConfigNode load_config_file(const std::string& path, Diagnostics& diag);
+/// is loaded first and deep-merged under the including file, whose own keys win. A file larger than the limit, an
+/// alias inside the anchor it names (a structure that contains itself) and aliases expanding beyond the limit are
+/// errors at their file:line:col, found before anything is expanded.
+ConfigNode load_config_file(const std::string& path, Diagnostics& diag,
+                            const ConfigLimits& limits = config_limits_from_environment());
 
 /// Parses YAML text (for tests and embedded defaults); `name` stands in for the file name in marks.
-ConfigNode parse_config_text(const std::string& text, const std::string& name, Diagnostics& diag);
+ConfigNode parse_config_text(const std::string& text, const std::string& name, Diagnostics& diag,
+                             const ConfigLimits& limits = ConfigLimits{});
 
 /// Deep merge: maps merge key by key (overlay wins), anything else is replaced by the overlay.
 ConfigNode merge_config(const ConfigNode& base, const ConfigNode& overlay);
