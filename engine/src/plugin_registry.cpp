@@ -40,6 +40,19 @@ std::string struct_size_mismatches(const abi::Manifest& m) {
   return out;
 }
 
+/// What in an entry's parameter or port declarations has no name ("parameter 2 (of 5) without a name"), or "".
+std::string unnamed_declaration(const abi::Entry& e) {
+  auto unnamed = [](const char* name) { return name == nullptr || *name == '\0'; };
+  for (std::uint32_t k = 0; k < e.param_count; ++k)
+    if (unnamed(e.params[k].name))
+      return "parameter " + std::to_string(k) + " (of " + std::to_string(e.param_count) + ") without a name";
+  for (std::uint32_t k = 0; k < e.input_count; ++k)
+    if (unnamed(e.inputs[k].name)) return "input port " + std::to_string(k) + " without a name";
+  for (std::uint32_t k = 0; k < e.output_count; ++k)
+    if (unnamed(e.outputs[k].name)) return "output port " + std::to_string(k) + " without a name";
+  return "";
+}
+
 }  // namespace
 
 std::string executable_dir() {
@@ -197,13 +210,28 @@ void PluginRegistry::load_file(const std::string& path) {
                                                                          "params or ports missing)");
       return;
     }
+    // Every name is read as a C string later (YAML keys, ports, messages): a null one would end the engine there,
+    // far from the library that declared it.
+    if (const std::string why = unnamed_declaration(e); !why.empty()) {
+      errors_.push_back(path + ": type '" + e.type_name + "' declares " + why +
+                        "; fix: give every parameter and port a name in the plugin's declarations");
+      return;
+    }
     if (e.role == Role::kMeasurementModel && e.input_count != 1) {
       errors_.push_back(path + ": measurement model '" + e.type_name + "' must declare exactly one input port");
       return;
     }
     offered.push_back(PluginType{e.type_name, e.role, e.summary ? e.summary : "", &e, library});
   }
-  for (const auto& t : offered) {
+  for (std::size_t i = 0; i < offered.size(); ++i) {
+    const PluginType& t = offered[i];
+    for (std::size_t j = 0; j < i; ++j) {
+      if (t.type_name != offered[j].type_name) continue;
+      errors_.push_back(path + ": type '" + t.type_name + "' is registered twice by this library (manifest entries " +
+                        std::to_string(j) + " and " + std::to_string(i) +
+                        "); fix: remove one of them from SLVNAV_PLUGIN_LIBRARY, or rename it");
+      return;
+    }
     if (const PluginType* other = find(t.type_name)) {
       errors_.push_back(path + ": type '" + t.type_name + "' is already registered by " + other->library->path +
                         "; fix: remove one of the two libraries from the plugin path, or rename the type");

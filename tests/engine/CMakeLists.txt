@@ -2,7 +2,8 @@
 # broken libraries), scheduler, outputs, and the `slvnav` program's exit codes.
 set(test_plugin_root ${PROJECT_BINARY_DIR}/tests/plugins)
 slvnav_add_plugin(slvnav_test_plugins SOURCES plugins/test_plugins.cpp OUTPUT_DIRECTORY ${test_plugin_root}/good)
-set(broken_plugins wrong_abi bad_fingerprint struct_size debug_containers duplicate_type)
+set(broken_plugins wrong_abi bad_fingerprint struct_size debug_containers duplicate_type twice_in_library
+                   null_param_name)
 foreach(broken IN LISTS broken_plugins)
   slvnav_add_plugin(broken_${broken} SOURCES plugins/${broken}.cpp OUTPUT_DIRECTORY ${test_plugin_root}/${broken})
 endforeach()

@@ -61,7 +61,8 @@ TEST(Cli, MissingConfigFileExitsTwo) {
 }
 
 TEST(Cli, PluginLoadFailuresExitThree) {
-  for (const char* broken : {"wrong_abi", "bad_fingerprint", "struct_size", "not_a_plugin", "garbage", "duplicate_type"}) {
+  for (const char* broken : {"wrong_abi", "bad_fingerprint", "struct_size", "not_a_plugin", "garbage", "duplicate_type",
+                             "twice_in_library", "null_param_name"}) {
     const Outcome o = slvnav("validate " + testing::data_file("valid/basic.yaml") + good() + " --plugin-path " +
                              testing::plugin_dir(broken));
     EXPECT_EQ(o.code, 3) << broken << ": " << o.output;

@@ -90,6 +90,29 @@ TEST(Registry, RefusesADuplicateTypeNamingBothFiles) {
   EXPECT_THROW(r.throw_if_errors(), PluginLoadError);
 }
 
+// The same type twice in one manifest was accepted (the second entry silently ignored by find()).
+TEST(Registry, RefusesATypeRegisteredTwiceByOneLibrary) {
+  PluginRegistry r;
+  const std::string e = load_errors({plugin_dir("twice_in_library")}, &r);
+  EXPECT_NE(e.find("broken_twice_in_library.so: type 'twice_source' is registered twice by this library (manifest "
+                   "entries 0 and 1)"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(r.find("twice_source"), nullptr);  // the library is refused as a whole
+  EXPECT_THROW(r.throw_if_errors(), PluginLoadError);
+}
+
+// A null parameter name ended the program later with "basic_string: construction from null" (exit 1).
+TEST(Registry, RefusesAParameterWithoutAName) {
+  PluginRegistry r;
+  const std::string e = load_errors({plugin_dir("null_param_name")}, &r);
+  EXPECT_NE(e.find("broken_null_param_name.so: type 'unnamed_param_source' declares parameter 1 (of 2) without a "
+                   "name"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(r.find("unnamed_param_source"), nullptr);
+}
+
 TEST(Registry, MissingSearchPathIsReported) {
   const std::string e = load_errors({"/nonexistent/slvnav/plugins"});
   EXPECT_NE(e.find("/nonexistent/slvnav/plugins: plugin path does not exist"), std::string::npos) << e;
