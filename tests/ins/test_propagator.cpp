@@ -609,6 +609,22 @@ TEST(InsConfigTest, DeclaredRulesAndBoundsAreEnforcedWithTheKey) {
       << g;
 }
 
+// A zero initial sigma made P0 singular: the filter's initialize() failed at run time (exit 1, no location). Each
+// P0 sigma is now declared above zero, so the engine refuses the key where it is written.
+TEST(InsConfigTest, ZeroInitialSigmasAreRefusedByTheirDeclaredBound) {
+  for (const char* key : {"gyro_bias_sigma_deg_h", "gyro_markov_sigma_deg_h", "accel_markov_sigma_mg",
+                          "initial_velocity_sigma_m_s", "initial_position_sigma_m"}) {
+    const std::string e = param_errors(kInsErrorModelParams, std::string(key) + ": 0");
+    EXPECT_NE(e.find(std::string(key) + " = 0; violated constraint: 0 < " + key + " <= "), std::string::npos)
+        << key << ": " << e;
+    EXPECT_EQ(param_errors(kInsErrorModelParams, std::string(key) + ": 1e-9"), "") << key;
+  }
+  const std::string att = param_errors(kInsErrorModelParams, "initial_attitude_sigma_deg: [0.1, 0, 0.5]");
+  EXPECT_NE(att.find("initial_attitude_sigma_deg[1] = 0; violated constraint: 0 < initial_attitude_sigma_deg[1] <= 180"),
+            std::string::npos)
+      << att;
+}
+
 TEST(InsConfigTest, RejectsNonPositiveIntervalsWithoutTouchingTheState) {
   InsConfig c;
   InsErrorModel ins = make_ins(c, moving_state());

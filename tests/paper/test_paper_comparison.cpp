@@ -272,7 +272,7 @@ TEST(PaperConfig, InvalidVariantsProduceTheirMessages) {
     }
     ++checked;
   }
-  EXPECT_GE(checked, 7);
+  EXPECT_GE(checked, 8);
 }
 
 }  // namespace
