@@ -2,6 +2,7 @@
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/graph.hpp>
+#include <slvnav/engine/output_folder.hpp>
 #include <slvnav/engine/params_check.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
 #include <slvnav/engine/time_offset.hpp>
@@ -226,8 +227,8 @@ void draw_figures(const std::string& dir) {
 
 /// Throws RuntimeError when the output folder could not be created or replaced.
 void check_output_writable(const std::string& out) {
+  check_output_target(out);
   fs::path p = fs::absolute(fs::path(out)).lexically_normal();
-  if (fs::exists(p) && !fs::is_directory(p)) throw RuntimeError("output path '" + p.string() + "' exists and is not a folder");
   fs::path parent = p.parent_path();
   while (!parent.empty() && !fs::exists(parent)) parent = parent.parent_path();  // the first folder that exists
   // Probe by creating a folder: access(W_OK) says yes to root even where nothing can be created (/proc).
@@ -330,6 +331,8 @@ int cmd_run(const Options& o) {
               << plan.methods.size() << " methods; output folder " << out << " writable)\n";
     return kExitOk;
   }
+  // A folder that would be refused is refused before anything runs.
+  check_output_target(out);
   std::vector<int> chosen;
   if (o.command == "run") {
     if (o.method.empty()) {

@@ -1,6 +1,7 @@
 // Tables, CSV/TUM trajectories, summary.json, and the atomic output folder.
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
+#include <slvnav/engine/output_folder.hpp>
 #include <slvnav/earth_model.hpp>
 
 #include <boost/filesystem.hpp>
@@ -310,54 +311,6 @@ void write_method_files(const fs::path& dir, const MethodResult& m, const Evalua
   if (!m.updates.empty()) write_file(dir / "updates.csv", updates_csv(m, t0));
 }
 
-/// The output folder written atomically: files go into a hidden temporary sibling, which commit() swaps into
-/// place (the previous result survives until the new one is complete); destroyed uncommitted, it is removed.
-class StagedFolder {
- public:
-  explicit StagedFolder(const std::string& dir) : final_(fs::absolute(fs::path(dir)).lexically_normal()) {
-    const fs::path parent = final_.parent_path();
-    boost::system::error_code ec;
-    fs::create_directories(parent, ec);
-    if (ec) throw RuntimeError("cannot create the output folder's parent '" + parent.string() + "': " + ec.message());
-    if (fs::exists(final_) && !fs::is_directory(final_))
-      throw RuntimeError("output path '" + final_.string() + "' exists and is not a folder");
-    const std::string stem = final_.filename().string();
-    tmp_ = parent / ("." + stem + ".tmp-" + std::to_string(::getpid()));
-    old_ = parent / ("." + stem + ".old-" + std::to_string(::getpid()));
-    fs::remove_all(tmp_, ec);
-    fs::create_directory(tmp_, ec);
-    if (ec) throw RuntimeError("cannot write the output folder '" + final_.string() + "': " + ec.message());
-  }
-  StagedFolder(const StagedFolder&) = delete;
-  StagedFolder& operator=(const StagedFolder&) = delete;
-  ~StagedFolder() {
-    boost::system::error_code ec;
-    if (!committed_) fs::remove_all(tmp_, ec);
-  }
-
-  const fs::path& path() const { return tmp_; }
-
-  void commit() {
-    boost::system::error_code ec;
-    const bool had_old = fs::exists(final_);
-    if (had_old) {
-      fs::remove_all(old_, ec);
-      fs::rename(final_, old_, ec);
-      if (ec) throw RuntimeError("cannot replace the output folder '" + final_.string() + "': " + ec.message());
-    }
-    fs::rename(tmp_, final_, ec);
-    if (ec) {
-      if (had_old) fs::rename(old_, final_, ec);
-      throw RuntimeError("cannot move the output into '" + final_.string() + "': " + ec.message());
-    }
-    committed_ = true;
-    if (had_old) fs::remove_all(old_, ec);
-  }
-
- private:
-  fs::path final_, tmp_, old_;
-  bool committed_ = false;
-};
 }  // namespace
 
 std::string format_table(const RunPlan& plan, const ComparisonResult& r, const std::vector<int>& chosen,

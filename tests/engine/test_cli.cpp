@@ -6,11 +6,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace slvnav::engine {
 namespace {
@@ -258,6 +260,60 @@ TEST(Cli, RuntimeFailureExitsOneNamingTheNode) {
   EXPECT_EQ(o.code, 1) << o.output;
   EXPECT_NE(o.output.find("bad: generate threw: boom in generate"), std::string::npos) << o.output;
   EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+// The YAML limits through the program: exit 2 (a configuration error) with file:line:col, nothing run.
+TEST(Cli, YamlAliasProblemsAndLimitsExitTwo) {
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-yaml-%%%%%%");
+  fs::create_directories(dir);
+  write_text(dir / "self.yaml", "definitions: &x [*x]\n");
+  const Outcome self = slvnav("validate " + (dir / "self.yaml").string() + good());
+  EXPECT_EQ(self.code, 2) << self.output;
+  EXPECT_NE(self.output.find("self.yaml:1:18: error: the alias '*x' is inside the anchor '&x'"), std::string::npos)
+      << self.output;
+  write_text(dir / "big.yaml", "schema_version: 1\n");
+  const Outcome big = slvnav_env("SLVNAV_MAX_YAML_BYTES=17", "validate " + (dir / "big.yaml").string() + good());
+  EXPECT_EQ(big.code, 2) << big.output;
+  EXPECT_NE(big.output.find("big.yaml: error: the file is larger than 17 bytes"), std::string::npos) << big.output;
+  const Outcome many = slvnav_env("SLVNAV_MAX_YAML_NODES=2", "validate " + (dir / "big.yaml").string() + good());
+  EXPECT_EQ(many.code, 2) << many.output;
+  EXPECT_NE(many.output.find("big.yaml:1:17: error: the configuration expands to more than 2 values"),
+            std::string::npos)
+      << many.output;
+  const Outcome bad = slvnav_env("SLVNAV_MAX_YAML_NODES=lots", "validate " + (dir / "big.yaml").string() + good());
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("SLVNAV_MAX_YAML_NODES: error: 'lots' is not a whole number"), std::string::npos)
+      << bad.output;
+  fs::remove_all(dir);
+}
+
+// `--out ..` removed the parent with the working directory in it; a folder of notes was replaced. Both refused
+// before anything runs (exit 1), both left as they were.
+TEST(Cli, OutputFoldersNotWrittenBySlvnavAreRefused) {
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-refuse-%%%%%%");
+  fs::create_directories(dir / "work");
+  write_text(dir / "keep.txt", "keep");
+  const std::string cd = "cd " + (dir / "work").string() + " &&";
+  const Outcome parent = testing::run_slvnav(cd, "compare " + testing::data_file("valid/basic.yaml") + good() +
+                                                     " --out ..");
+  EXPECT_EQ(parent.code, 1) << parent.output;
+  EXPECT_NE(parent.output.find("contains the working directory"), std::string::npos) << parent.output;
+  EXPECT_EQ(read_text(dir / "keep.txt"), "keep");
+  EXPECT_TRUE(fs::is_directory(dir / "work"));
+  const Outcome validate = testing::run_slvnav(cd, "validate " + testing::data_file("valid/basic.yaml") + good() +
+                                                       " --out .");
+  EXPECT_EQ(validate.code, 1) << validate.output;
+  EXPECT_NE(validate.output.find("is the working directory"), std::string::npos) << validate.output;
+  fs::create_directories(dir / "notes");
+  write_text(dir / "notes" / "todo.txt", "mine");
+  const Outcome notes = slvnav("compare " + testing::data_file("valid/basic.yaml") + good() + " --out " +
+                               (dir / "notes").string());
+  EXPECT_EQ(notes.code, 1) << notes.output;
+  EXPECT_NE(notes.output.find("exists and was not written by slvnav"), std::string::npos) << notes.output;
+  EXPECT_EQ(notes.output.find("RMSE"), std::string::npos) << "ran before refusing: " << notes.output;
+  EXPECT_EQ(read_text(dir / "notes" / "todo.txt"), "mine");
+  EXPECT_FALSE(fs::exists(dir / "notes" / "summary.json"));
   fs::remove_all(dir);
 }
 
