@@ -10,11 +10,16 @@
 #include <boost/filesystem.hpp>
 
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fcntl.h>
 #include <iostream>
+#include <spawn.h>
 #include <string>
+#include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
 #include <vector>
@@ -42,7 +47,8 @@ Usage:
   slvnav --help | --version
 
 Options:
-  --out DIR          output folder (default: results/<FILE name without .yaml>)
+  --out DIR          output folder (default: results/<FILE name without .yaml>); an existing one is replaced only
+                     when slvnav wrote it (it holds .slvnav-output) or it is empty
   --method NAME      with run: the method to run
   --threads N        methods run in parallel on N threads (default: all cores); results do not depend on N
   --plugin-path DIR  search DIR for plugins first (repeatable; also SLVNAV_PLUGIN_PATH)
@@ -57,6 +63,10 @@ Options:
   --range S          with time-offset: search the offset in [-S, S] seconds (default 0.5)
   --interval S       with time-offset: pose interval for the attitude rate, whole pose steps (default 0.05)
   --fixed-frames     with time-offset: assume both body frames equal instead of fitting their rotation
+
+Environment: SLVNAV_PLUGIN_PATH (plugin folders, ':'-separated), SLVNAV_MAX_YAML_BYTES (largest configuration
+file, default 16777216), SLVNAV_MAX_YAML_NODES (values of a configuration with its aliases expanded, default
+1000000), SLVNAV_PLOT_SCRIPT (the figures script).
 
 Exit codes: 0 ok, 1 runtime failure, 2 invalid configuration, 3 plugin load failure.
 )";
@@ -211,18 +221,40 @@ std::string plot_script() {
 }
 
 /// Draws the figures into <dir>/figures with Debian's python3 and matplotlib; failure is a runtime error.
+/// The script is started without a shell, from an argument vector: a folder or file name is never a command.
 void draw_figures(const std::string& dir) {
   const std::string script = plot_script();
-  const char* python = "/usr/bin/python3";
+  const std::string python = "/usr/bin/python3";
   if (!fs::exists(python) || !fs::exists(script))
-    throw RuntimeError("--figures needs " + std::string(python) + " and the script '" + script +
+    throw RuntimeError("--figures needs " + python + " and the script '" + script +
                        "' (install python3-matplotlib, or drop --figures)");
+  const std::string what = python + " " + script + " " + dir;
   // The script lists the files it wrote on stdout (temporary paths here): keep only its messages on stderr.
-  const std::string cmd = std::string(python) + " '" + script + "' '" + dir + "' >/dev/null";
-  const int rc = std::system(cmd.c_str());
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  std::vector<std::string> args = {python, script, dir};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = ::posix_spawn(&pid, python.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
   if (rc != 0)
-    throw RuntimeError("drawing the figures failed (" + cmd + " exited with " + std::to_string(rc) +
-                       "); the output folder was not written");
+    throw RuntimeError("drawing the figures failed: cannot start " + what + ": " + std::strerror(rc) +
+                       "; the output folder was not written");
+  int status = 0;
+  while (::waitpid(pid, &status, 0) == -1) {
+    if (errno != EINTR)
+      throw RuntimeError("drawing the figures failed: waiting for " + what + ": " + std::strerror(errno) +
+                         "; the output folder was not written");
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+  const std::string how = WIFEXITED(status) ? "exited with status " + std::to_string(WEXITSTATUS(status))
+                          : WIFSIGNALED(status) ? "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
+                                                      strsignal(WTERMSIG(status)) + ")"
+                                                : "ended abnormally";
+  throw RuntimeError("drawing the figures failed (" + what + " " + how + "); the output folder was not written");
 }
 
 /// Throws RuntimeError when the output folder could not be created or replaced.

@@ -317,5 +317,62 @@ TEST(Cli, OutputFoldersNotWrittenBySlvnavAreRefused) {
   fs::remove_all(dir);
 }
 
+/// A stand-in for the plot script (python3-matplotlib need not be installed): `body` runs after it has written
+/// its arguments to <dir>/figures/args.txt, one per line.
+fs::path fake_plot_script(const fs::path& dir, const std::string& body) {
+  const fs::path script = dir / "fake_plot.py";
+  write_text(script, "import os, sys\nos.makedirs(os.path.join(sys.argv[1], 'figures'))\n"
+                     "open(os.path.join(sys.argv[1], 'figures', 'args.txt'), 'w').write('\\n'.join(sys.argv[1:]))\n"
+                     "print('written to stdout, which goes to /dev/null')\n" + body + "\n");
+  return script;
+}
+
+// The plot script was started through the shell with single-quoted paths: an output folder named
+// x';touch INJECTED;'y ran `touch INJECTED`. Now it gets the name as one argument and no shell sees it.
+TEST(Cli, FiguresRunNoShellCommandFromAFolderName) {
+  if (!fs::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-inject-%%%%%%");
+  fs::create_directories(dir);
+  const fs::path script = fake_plot_script(dir, "");
+  const std::string name = "x';touch INJECTED;'y";
+  const Outcome o = testing::run_slvnav("cd " + dir.string() + " && SLVNAV_PLOT_SCRIPT=" + script.string(),
+                                        "compare " + testing::data_file("valid/basic.yaml") + good() +
+                                            " --figures --quiet --out \"" + name + "\"");
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_FALSE(fs::exists(dir / "INJECTED"));
+  std::vector<std::string> names;
+  for (fs::directory_iterator it(dir), end; it != end; ++it) names.push_back(it->path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"fake_plot.py", name})) << "a file was created by a command";
+  const std::string args = read_text(dir / name / "figures" / "args.txt");
+  EXPECT_EQ(args.find('\n'), std::string::npos) << "more than one argument: " << args;
+  EXPECT_NE(args.find("/." + name + ".tmp-"), std::string::npos) << args;  // the staged folder, name intact
+  EXPECT_EQ(o.output.find("written to stdout"), std::string::npos) << o.output;
+  fs::remove_all(dir);
+}
+
+// A failing script: its exit status or signal is reported, and the output folder is not written.
+TEST(Cli, FiguresFailureReportsTheExitStatusOrSignal) {
+  if (!fs::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-plotfail-%%%%%%");
+  fs::create_directories(dir);
+  const struct {
+    const char* body;
+    const char* message;
+  } cases[] = {{"sys.exit(3)", "exited with status 3); the output folder was not written"},
+               {"os.kill(os.getpid(), 9)", "was killed by signal 9 (Killed)); the output folder was not written"}};
+  for (const auto& c : cases) {
+    const fs::path script = fake_plot_script(dir, c.body);
+    const Outcome o = slvnav_env("SLVNAV_PLOT_SCRIPT=" + script.string(),
+                                 "compare " + testing::data_file("valid/basic.yaml") + good() +
+                                     " --figures --quiet --out " + (dir / "out").string());
+    EXPECT_EQ(o.code, 1) << o.output;
+    EXPECT_NE(o.output.find(c.message), std::string::npos) << o.output;
+    EXPECT_NE(o.output.find(script.string()), std::string::npos) << o.output;
+    EXPECT_FALSE(fs::exists(dir / "out"));
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace slvnav::engine

@@ -44,7 +44,7 @@ struct ConfigNode::Entry {
 /// What reading one configuration (a file with its includes) may cost, so that a hostile or broken file is refused
 /// before it takes the machine's memory. YAML aliases share a node in yaml-cpp but become copies in the tree: ten
 /// anchors of nine aliases each (0.6 KB) expand to 9^10 nodes. No real configuration comes near either default
-/// (the largest shipped one has about 2000 nodes and 12 KB).
+/// (the largest shipped one, config/euroc/v1_01_compare.yaml, has fewer than 2000 values and 10 KB).
 struct ConfigLimits {
   std::uint64_t max_file_bytes = 16u << 20;  ///< per file; SLVNAV_MAX_YAML_BYTES
   std::uint64_t max_nodes = 1000000;         ///< values in the tree with every alias expanded, over all includes;
