@@ -151,7 +151,8 @@ TEST_F(OutputFolder, StaleTemporariesOfDeadRunsAreRemovedLiveOnesKept) {
   fs::create_directories(root_ / (".out.tmp-" + std::to_string(live)));
   write_text(root_ / (".out.tmp-" + std::to_string(live)) / kOutputMarker, "");
   // A dead PID's folder that slvnav did not write (no marker, not empty) is not slvnav's to remove.
-  const fs::path foreign = root_ / ".out.tmp-1234567";
+  const std::string foreign_name = ".out.tmp-" + std::to_string(dead_pid());
+  const fs::path foreign = root_ / foreign_name;
   fs::create_directories(foreign);
   write_text(foreign / "mine.txt", "not slvnav's");
   // Another output's temporaries are not this one's.
@@ -161,7 +162,7 @@ TEST_F(OutputFolder, StaleTemporariesOfDeadRunsAreRemovedLiveOnesKept) {
   EXPECT_EQ(read_text(out_ / "value"), "new");
   std::vector<std::string> left = leftovers();
   std::sort(left.begin(), left.end());
-  std::vector<std::string> expected = {".other.tmp-" + std::to_string(dead), ".out.tmp-1234567",
+  std::vector<std::string> expected = {".other.tmp-" + std::to_string(dead), foreign_name,
                                        ".out.tmp-" + std::to_string(live)};
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(left, expected);
