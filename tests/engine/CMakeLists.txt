@@ -2,7 +2,8 @@
 # broken libraries), scheduler, outputs, and the `slvnav` program's exit codes.
 set(test_plugin_root ${PROJECT_BINARY_DIR}/tests/plugins)
 slvnav_add_plugin(slvnav_test_plugins SOURCES plugins/test_plugins.cpp OUTPUT_DIRECTORY ${test_plugin_root}/good)
-set(broken_plugins wrong_abi bad_fingerprint struct_size debug_containers duplicate_type)
+set(broken_plugins wrong_abi bad_fingerprint struct_size debug_containers duplicate_type twice_in_library
+                   null_param_name)
 foreach(broken IN LISTS broken_plugins)
   slvnav_add_plugin(broken_${broken} SOURCES plugins/${broken}.cpp OUTPUT_DIRECTORY ${test_plugin_root}/${broken})
 endforeach()
@@ -18,7 +19,7 @@ file(WRITE ${test_plugin_root}/garbage/garbage.so "this is not an ELF file\n")
 
 slvnav_add_test(test_engine
   SOURCES test_config_tree.cpp test_params_check.cpp test_registry.cpp test_plugin_index.cpp test_graph.cpp
-          test_runner.cpp test_cli.cpp test_monte_carlo_cli.cpp
+          test_runner.cpp test_cli.cpp test_monte_carlo_cli.cpp test_output_folder.cpp
   LIBRARIES slvnav::engine Boost::filesystem)
 target_compile_definitions(test_engine PRIVATE
   SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}"

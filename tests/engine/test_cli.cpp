@@ -6,11 +6,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace slvnav::engine {
 namespace {
@@ -61,7 +63,8 @@ TEST(Cli, MissingConfigFileExitsTwo) {
 }
 
 TEST(Cli, PluginLoadFailuresExitThree) {
-  for (const char* broken : {"wrong_abi", "bad_fingerprint", "struct_size", "not_a_plugin", "garbage", "duplicate_type"}) {
+  for (const char* broken : {"wrong_abi", "bad_fingerprint", "struct_size", "not_a_plugin", "garbage", "duplicate_type",
+                             "twice_in_library", "null_param_name"}) {
     const Outcome o = slvnav("validate " + testing::data_file("valid/basic.yaml") + good() + " --plugin-path " +
                              testing::plugin_dir(broken));
     EXPECT_EQ(o.code, 3) << broken << ": " << o.output;
@@ -257,6 +260,117 @@ TEST(Cli, RuntimeFailureExitsOneNamingTheNode) {
   EXPECT_EQ(o.code, 1) << o.output;
   EXPECT_NE(o.output.find("bad: generate threw: boom in generate"), std::string::npos) << o.output;
   EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+// The YAML limits through the program: exit 2 (a configuration error) with file:line:col, nothing run.
+TEST(Cli, YamlAliasProblemsAndLimitsExitTwo) {
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-yaml-%%%%%%");
+  fs::create_directories(dir);
+  write_text(dir / "self.yaml", "definitions: &x [*x]\n");
+  const Outcome self = slvnav("validate " + (dir / "self.yaml").string() + good());
+  EXPECT_EQ(self.code, 2) << self.output;
+  EXPECT_NE(self.output.find("self.yaml:1:18: error: the alias '*x' is inside the anchor '&x'"), std::string::npos)
+      << self.output;
+  write_text(dir / "big.yaml", "schema_version: 1\n");
+  const Outcome big = slvnav_env("SLVNAV_MAX_YAML_BYTES=17", "validate " + (dir / "big.yaml").string() + good());
+  EXPECT_EQ(big.code, 2) << big.output;
+  EXPECT_NE(big.output.find("big.yaml: error: the file is larger than 17 bytes"), std::string::npos) << big.output;
+  const Outcome many = slvnav_env("SLVNAV_MAX_YAML_NODES=2", "validate " + (dir / "big.yaml").string() + good());
+  EXPECT_EQ(many.code, 2) << many.output;
+  EXPECT_NE(many.output.find("big.yaml:1:17: error: the configuration expands to more than 2 values"),
+            std::string::npos)
+      << many.output;
+  const Outcome bad = slvnav_env("SLVNAV_MAX_YAML_NODES=lots", "validate " + (dir / "big.yaml").string() + good());
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("SLVNAV_MAX_YAML_NODES: error: 'lots' is not a whole number"), std::string::npos)
+      << bad.output;
+  fs::remove_all(dir);
+}
+
+// `--out ..` removed the parent with the working directory in it; a folder of notes was replaced. Both refused
+// before anything runs (exit 1), both left as they were.
+TEST(Cli, OutputFoldersNotWrittenBySlvnavAreRefused) {
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-refuse-%%%%%%");
+  fs::create_directories(dir / "work");
+  write_text(dir / "keep.txt", "keep");
+  const std::string cd = "cd " + (dir / "work").string() + " &&";
+  const Outcome parent = testing::run_slvnav(cd, "compare " + testing::data_file("valid/basic.yaml") + good() +
+                                                     " --out ..");
+  EXPECT_EQ(parent.code, 1) << parent.output;
+  EXPECT_NE(parent.output.find("contains the working directory"), std::string::npos) << parent.output;
+  EXPECT_EQ(read_text(dir / "keep.txt"), "keep");
+  EXPECT_TRUE(fs::is_directory(dir / "work"));
+  const Outcome validate = testing::run_slvnav(cd, "validate " + testing::data_file("valid/basic.yaml") + good() +
+                                                       " --out .");
+  EXPECT_EQ(validate.code, 1) << validate.output;
+  EXPECT_NE(validate.output.find("is the working directory"), std::string::npos) << validate.output;
+  fs::create_directories(dir / "notes");
+  write_text(dir / "notes" / "todo.txt", "mine");
+  const Outcome notes = slvnav("compare " + testing::data_file("valid/basic.yaml") + good() + " --out " +
+                               (dir / "notes").string());
+  EXPECT_EQ(notes.code, 1) << notes.output;
+  EXPECT_NE(notes.output.find("exists and was not written by slvnav"), std::string::npos) << notes.output;
+  EXPECT_EQ(notes.output.find("RMSE"), std::string::npos) << "ran before refusing: " << notes.output;
+  EXPECT_EQ(read_text(dir / "notes" / "todo.txt"), "mine");
+  EXPECT_FALSE(fs::exists(dir / "notes" / "summary.json"));
+  fs::remove_all(dir);
+}
+
+/// A stand-in for the plot script (python3-matplotlib need not be installed): `body` runs after it has written
+/// its arguments to <dir>/figures/args.txt, one per line.
+fs::path fake_plot_script(const fs::path& dir, const std::string& body) {
+  const fs::path script = dir / "fake_plot.py";
+  write_text(script, "import os, sys\nos.makedirs(os.path.join(sys.argv[1], 'figures'))\n"
+                     "open(os.path.join(sys.argv[1], 'figures', 'args.txt'), 'w').write('\\n'.join(sys.argv[1:]))\n"
+                     "print('written to stdout, which goes to /dev/null')\n" + body + "\n");
+  return script;
+}
+
+// The plot script was started through the shell with single-quoted paths: an output folder named
+// x';touch INJECTED;'y ran `touch INJECTED`. Now it gets the name as one argument and no shell sees it.
+TEST(Cli, FiguresRunNoShellCommandFromAFolderName) {
+  if (!fs::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-inject-%%%%%%");
+  fs::create_directories(dir);
+  const fs::path script = fake_plot_script(dir, "");
+  const std::string name = "x';touch INJECTED;'y";
+  const Outcome o = testing::run_slvnav("cd " + dir.string() + " && SLVNAV_PLOT_SCRIPT=" + script.string(),
+                                        "compare " + testing::data_file("valid/basic.yaml") + good() +
+                                            " --figures --quiet --out \"" + name + "\"");
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_FALSE(fs::exists(dir / "INJECTED"));
+  std::vector<std::string> names;
+  for (fs::directory_iterator it(dir), end; it != end; ++it) names.push_back(it->path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"fake_plot.py", name})) << "a file was created by a command";
+  const std::string args = read_text(dir / name / "figures" / "args.txt");
+  EXPECT_EQ(args.find('\n'), std::string::npos) << "more than one argument: " << args;
+  EXPECT_NE(args.find("/." + name + ".tmp-"), std::string::npos) << args;  // the staged folder, name intact
+  EXPECT_EQ(o.output.find("written to stdout"), std::string::npos) << o.output;
+  fs::remove_all(dir);
+}
+
+// A failing script: its exit status or signal is reported, and the output folder is not written.
+TEST(Cli, FiguresFailureReportsTheExitStatusOrSignal) {
+  if (!fs::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-plotfail-%%%%%%");
+  fs::create_directories(dir);
+  const struct {
+    const char* body;
+    const char* message;
+  } cases[] = {{"sys.exit(3)", "exited with status 3); the output folder was not written"},
+               {"os.kill(os.getpid(), 9)", "was killed by signal 9 (Killed)); the output folder was not written"}};
+  for (const auto& c : cases) {
+    const fs::path script = fake_plot_script(dir, c.body);
+    const Outcome o = slvnav_env("SLVNAV_PLOT_SCRIPT=" + script.string(),
+                                 "compare " + testing::data_file("valid/basic.yaml") + good() +
+                                     " --figures --quiet --out " + (dir / "out").string());
+    EXPECT_EQ(o.code, 1) << o.output;
+    EXPECT_NE(o.output.find(c.message), std::string::npos) << o.output;
+    EXPECT_NE(o.output.find(script.string()), std::string::npos) << o.output;
+    EXPECT_FALSE(fs::exists(dir / "out"));
+  }
   fs::remove_all(dir);
 }
 
