@@ -13,6 +13,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 
 namespace slvnav::engine {
 
@@ -82,6 +83,7 @@ ConfigNode convert(const YAML::Node& node, const std::shared_ptr<const std::stri
     case YAML::NodeType::Map: {
       out.kind = ConfigNode::Kind::kMap;
       std::vector<ConfigNode> merges;  // YAML merge keys (`<<: *anchor`), applied under the explicit keys
+      std::unordered_map<std::string, std::size_t> seen;  // key -> entry: a map of n keys is checked in O(n)
       for (const auto& kv : node) {
         const Mark key_mark = make_mark(file, kv.first.Mark());
         if (!kv.first.IsScalar()) {
@@ -98,10 +100,12 @@ ConfigNode convert(const YAML::Node& node, const std::shared_ptr<const std::stri
           }
           continue;
         }
-        if (out.find_entry(key) != nullptr) {
-          diag.error(key_mark, "duplicate key '" + key + "' (first given at " + out.find_entry(key)->key_mark.str() + ")");
+        if (const auto first = seen.find(key); first != seen.end()) {
+          diag.error(key_mark, "duplicate key '" + key + "' (first given at " +
+                                   out.entries[first->second].key_mark.str() + ")");
           continue;
         }
+        seen.emplace(key, out.entries.size());
         out.entries.push_back({key, key_mark, std::move(value)});
       }
       for (auto it = merges.rbegin(); it != merges.rend(); ++it) {
