@@ -169,95 +169,83 @@ bool FloorFeaturesPoseModel::fit_pose(const std::vector<Feature>& features, cons
   return true;
 }
 
-Outcome FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out) {
-  formed_ = false;
-  const FloorFeatures* ff = std::get_if<FloorFeatures>(&sample);
-  if (ff == nullptr) return Outcome::kWrongSample;
-  if (state_ == State::kLost) state_ = State::kAcquiring;
-  (state_ == State::kTracking ? counters_.tracking : counters_.acquiring)++;
-  const cross_light::CameraPose cam = cross_light::camera_pose_from_body(sensor_, predicted.C_bw, predicted.p_w);
-  const double s = spacing_;
-
-  // 1. The nodes on the floor as the INS sees them, and the cell offset they share.
-  std::vector<FloorNode>& floor_nodes = floor_nodes_;  // reused per frame
-  floor_nodes.clear();
-  for (const Vec2& px : ff->nodes_px) {
+Outcome FloorFeaturesPoseModel::project_nodes(const FloorFeatures& ff, const cross_light::CameraPose& cam) {
+  floor_nodes_.clear();
+  for (const Vec2& px : ff.nodes_px) {
     Vec3 q;
-    if (cross_light::pixel_floor_point(sensor_.camera, cam.C_cw, cam.p_w, px, q)) {
-      floor_nodes.push_back({px, q.head<2>()});
-    }
+    if (cross_light::pixel_floor_point(sensor_.camera, cam.C_cw, cam.p_w, px, q)) floor_nodes_.push_back({px, q.head<2>()});
   }
-  if (static_cast<int>(floor_nodes.size()) < min_nodes_) {
+  if (static_cast<int>(floor_nodes_.size()) < min_nodes_) {
     ++counters_.too_few_nodes;
     return Outcome::kTooFewNodes;
   }
-  const Eigen::Matrix2d P_hh = have_prior_ ? Eigen::Matrix2d(prior_.block<2, 2>(err::kPos, err::kPos))
-                                           : Eigen::Matrix2d::Zero();
   const double sigma_psi = have_prior_ ? std::sqrt(std::max(prior_(err::kAtt + 2, err::kAtt + 2), 0.0)) : 0.0;
   double reach = 0.0;
-  for (const FloorNode& n : floor_nodes) reach = std::max(reach, (n.floor - cam.p_w.head<2>()).norm());
-  if (3.0 * sigma_psi * reach > 0.25 * s) {
+  for (const FloorNode& n : floor_nodes_) reach = std::max(reach, (n.floor - cam.p_w.head<2>()).norm());
+  if (3.0 * sigma_psi * reach > 0.25 * spacing_) {
     ++counters_.heading_uncertain;
     return Outcome::kHeadingUncertain;
   }
-  const Vec2 m = circular_mean(floor_nodes, s);
+  return Outcome::kOk;
+}
+
+bool FloorFeaturesPoseModel::choose_cell(const cross_light::CameraPose& cam, Vec2& best_e) const {
+  const double s = spacing_;
+  const Vec2 m = circular_mean(floor_nodes_, s);
   // Hypotheses e = m + s (a, b), scored by the prior N(0, P_hh + Sigma_m). Sigma_m: the INS tilt and height
   // uncertainty moving every floor point together (height x tilt sigma, per axis) plus the pixel noise averaged.
+  const Eigen::Matrix2d P_hh = have_prior_ ? Eigen::Matrix2d(prior_.block<2, 2>(err::kPos, err::kPos))
+                                           : Eigen::Matrix2d::Zero();
   const double h = cam.p_w.z();
   const double tilt_var = have_prior_ ? std::max(prior_(err::kAtt, err::kAtt), prior_(err::kAtt + 1, err::kAtt + 1))
                                       : 0.0;
   const double pix_floor = h / sensor_.camera.fx;
   const double sigma_m2 =
-      h * h * tilt_var + pix_floor * pix_floor * pixel_variance_ / static_cast<double>(floor_nodes.size());
+      h * h * tilt_var + pix_floor * pix_floor * pixel_variance_ / static_cast<double>(floor_nodes_.size());
   const Eigen::Matrix2d S = P_hh + sigma_m2 * Eigen::Matrix2d::Identity();
   const Eigen::Matrix2d S_inv = S.inverse();
-  Vec2 best_e = m;
+  best_e = m;
+  if (!have_prior_ || !S_inv.allFinite()) return true;  // no prior: the nearest cell
+  const int ka = static_cast<int>(std::ceil(kSigmaRange * std::sqrt(S(0, 0)) / s)) + 1;
+  const int kb = static_cast<int>(std::ceil(kSigmaRange * std::sqrt(S(1, 1)) / s)) + 1;
+  // A prior spanning so many cells that none can win by commit_ratio: undecided, unlisted.
+  if (ka > kMaxCellsPerAxis || kb > kMaxCellsPerAxis) return false;
   double best_w = -1.0, total_w = 0.0;
-  if (have_prior_ && S_inv.allFinite()) {
-    const int ka = static_cast<int>(std::ceil(kSigmaRange * std::sqrt(S(0, 0)) / s)) + 1;
-    const int kb = static_cast<int>(std::ceil(kSigmaRange * std::sqrt(S(1, 1)) / s)) + 1;
-    if (ka > kMaxCellsPerAxis || kb > kMaxCellsPerAxis) {
-      best_w = 0.0;  // the prior spans so many cells that none can win by commit_ratio: undecided, unlisted
-    } else {
-      for (int a = -ka; a <= ka; ++a) {
-        for (int b = -kb; b <= kb; ++b) {
-          const Vec2 e = m + s * Vec2(a, b);
-          const double wgt = std::exp(-0.5 * e.dot(S_inv * e));
-          total_w += wgt;
-          if (wgt > best_w) {
-            best_w = wgt;
-            best_e = e;
-          }
-        }
+  for (int a = -ka; a <= ka; ++a) {
+    for (int b = -kb; b <= kb; ++b) {
+      const Vec2 e = m + s * Vec2(a, b);
+      const double wgt = std::exp(-0.5 * e.dot(S_inv * e));
+      total_w += wgt;
+      if (wgt > best_w) {
+        best_w = wgt;
+        best_e = e;
       }
     }
-  } else {
-    best_w = 1.0;  // no prior: the nearest cell
-    total_w = 1.0;
   }
-  const double others = total_w - best_w;
-  const bool decided = best_w > 0.0 && others * commit_ratio_ <= best_w;
-  fit_.offset = best_e;
+  return best_w > 0.0 && (total_w - best_w) * commit_ratio_ <= best_w;
+}
 
-  // 2. Labels: nodes by the grid node of n_k - e; crossings by the grid line through their floor point minus e.
+void FloorFeaturesPoseModel::label_features(const FloorFeatures& ff, const cross_light::CameraPose& cam,
+                                            const Vec2& e) {
+  const double s = spacing_;
   features_.clear();
-  for (const FloorNode& n : floor_nodes) {
+  for (const FloorNode& n : floor_nodes_) {
     Feature f;
     f.kind = Feature::Kind::kNode;
     f.px = n.px;
-    f.node = s * ((n.floor - best_e) / s).array().round().matrix();
+    f.node = s * ((n.floor - e) / s).array().round().matrix();
     features_.push_back(f);
   }
   fit_.nodes = static_cast<int>(features_.size());
   fit_.crossings = 0;
   fit_.centre = 0;
   if (use_crossings_) {
-    for (const FloorFeatures::Crossing& c : ff->crossings) {
+    for (const FloorFeatures::Crossing& c : ff.crossings) {
       // The crossing's floor point from its camera ray, as for the nodes: the laser plane's triangulation would be
       // off by Z^2 / (f b) per pixel along the laser line (0.3 m at 10 m), enough to pick the wrong grid line.
       Vec3 floor_point;
       if (!cross_light::pixel_floor_point(sensor_.camera, cam.C_cw, cam.p_w, c.px, floor_point)) continue;
-      const Vec2 q = floor_point.head<2>() - best_e;
+      const Vec2 q = floor_point.head<2>() - e;
       const double dx = std::abs(wrap_to_cell(q.x(), s)), dy = std::abs(wrap_to_cell(q.y(), s));
       if (std::min(dx, dy) > 0.1 * s || std::max(dx, dy) < 0.25 * s) continue;  // on no line, or near a node
       const int axis = dx < dy ? 0 : 1;
@@ -276,53 +264,50 @@ Outcome FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& 
       ++fit_.crossings;
     }
   }
-  if (use_centre_ && ff->has_centre) {
+  if (use_centre_ && ff.has_centre) {
     Feature f;
     f.kind = Feature::Kind::kCentre;
-    f.px = ff->centre_px;
+    f.px = ff.centre_px;
     features_.push_back(f);
     fit_.centre = 1;
   }
+}
 
-  // 3. The frame's own pose fit, and the check of its labels.
-  if (!fit_pose(features_, predicted, fit_)) {
-    ++counters_.fit_failed;
-    return Outcome::kFitFailed;
-  }
-  const bool fits = gate_probability_ >= 1.0 || fit_.residual_dof <= 0 ||
-                    fit_.residual_chi2 <= chi_square_quantile(fit_.residual_dof, gate_probability_);
-
+Outcome FloorFeaturesPoseModel::associate(Timestamp t, bool decided, bool fits) {
   if (state_ == State::kTracking) {
     if (!decided) {
-      declare_lost(ff->t, "prior_uncertain");
+      declare_lost(t, "prior_uncertain");
       ++counters_.lost_prior;
       return Outcome::kAssociationLost;
     }
     if (!fits) {
       ++counters_.misfits;
       if (++misfit_run_ < loss_gate_run_) return Outcome::kAssociationMisfit;
-      declare_lost(ff->t, "gate_run");
+      declare_lost(t, "gate_run");
       ++counters_.lost_gate_run;
       return Outcome::kAssociationLost;
     }
-  } else {
-    if (!fits) {
-      agreeing_ = 0;
-      ++counters_.misfits;
-      return Outcome::kAssociationMisfit;
-    }
-    agreeing_ = decided ? agreeing_ + 1 : 0;
-    if (agreeing_ >= acquire_frames_) {
-      state_ = State::kTracking;
-      misfit_run_ = 0;
-      ++counters_.commits;
-    } else if (!decided) {
-      ++counters_.undecided;
-    }
+    return Outcome::kOk;
   }
+  if (!fits) {
+    agreeing_ = 0;
+    ++counters_.misfits;
+    return Outcome::kAssociationMisfit;
+  }
+  agreeing_ = decided ? agreeing_ + 1 : 0;
+  if (agreeing_ >= acquire_frames_) {
+    state_ = State::kTracking;
+    misfit_run_ = 0;
+    ++counters_.commits;
+  } else if (!decided) {
+    ++counters_.undecided;
+  }
+  return Outcome::kOk;
+}
 
-  // 4. Rows: z = predicted - measured = -delta, H = I on the pose components, R = the fit's covariance. While
-  // acquiring only attitude and height (the cell shift moves dP_E, dP_N alone).
+void FloorFeaturesPoseModel::write_rows(Linearization& out) const {
+  // z = predicted - measured = -delta, H = I on the pose components, R = the fit's covariance. While acquiring
+  // only attitude and height (the cell shift moves dP_E, dP_N alone).
   const bool full = state_ == State::kTracking;
   static constexpr int kFull[6] = {err::kAtt, err::kAtt + 1, err::kAtt + 2, err::kPos, err::kPos + 1, err::kPos + 2};
   static constexpr int kTiltHeight[4] = {0, 1, 2, 5};
@@ -334,6 +319,31 @@ Outcome FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& 
     out.H(r, kFull[i]) = 1.0;
     for (int c = 0; c < dim; ++c) out.R(r, c) = fit_.covariance(i, full ? c : kTiltHeight[c]);
   }
+}
+
+Outcome FloorFeaturesPoseModel::linearize(const Sample& sample, const NavState& predicted, Linearization& out) {
+  formed_ = false;
+  const FloorFeatures* ff = std::get_if<FloorFeatures>(&sample);
+  if (ff == nullptr) return Outcome::kWrongSample;
+  if (state_ == State::kLost) state_ = State::kAcquiring;
+  (state_ == State::kTracking ? counters_.tracking : counters_.acquiring)++;
+  const cross_light::CameraPose cam = cross_light::camera_pose_from_body(sensor_, predicted.C_bw, predicted.p_w);
+
+  // 1. The nodes on the floor as the INS sees them, and the cell offset they share.
+  if (const Outcome o = project_nodes(*ff, cam); o != Outcome::kOk) return o;
+  const bool decided = choose_cell(cam, fit_.offset);
+  // 2. Labels: nodes by the grid node of n_k - e; crossings by the grid line through their floor point minus e.
+  label_features(*ff, cam, fit_.offset);
+  // 3. The frame's own pose fit, and the check of its labels.
+  if (!fit_pose(features_, predicted, fit_)) {
+    ++counters_.fit_failed;
+    return Outcome::kFitFailed;
+  }
+  const bool fits = gate_probability_ >= 1.0 || fit_.residual_dof <= 0 ||
+                    fit_.residual_chi2 <= chi_square_quantile(fit_.residual_dof, gate_probability_);
+  if (const Outcome o = associate(ff->t, decided, fits); o != Outcome::kOk) return o;
+  // 4. The rows.
+  write_rows(out);
   counters_.nodes += fit_.nodes;
   counters_.crossings += fit_.crossings;
   counters_.centres += fit_.centre;

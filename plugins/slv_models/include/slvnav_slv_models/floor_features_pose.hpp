@@ -111,7 +111,18 @@ class FloorFeaturesPoseModel final : public MeasurementModel {
     double value = 0.0;        // kCrossing: the line's coordinate (m)
   };
   bool predict(const Feature& f, const cross_light::CameraPose& cam, Vec2& px) const;
+  // linearize()'s steps, in order.
+  /// floor_nodes_: the frame's nodes on the floor through the predicted camera; too few, or a heading too
+  /// uncertain for the nodes' reach to keep them in their cells, end the frame.
+  Outcome project_nodes(const FloorFeatures& ff, const cross_light::CameraPose& cam);
+  /// The cell offset e the nodes share (best_e); false when the prior does not decide between cells.
+  bool choose_cell(const cross_light::CameraPose& cam, Vec2& best_e) const;
+  /// features_: nodes, crossings (and the centre) labelled by their grid node / line given offset e.
+  void label_features(const FloorFeatures& ff, const cross_light::CameraPose& cam, const Vec2& e);
   bool fit_pose(const std::vector<Feature>& features, const NavState& x, Fit& fit) const;
+  /// The association state machine (acquiring / tracking / lost) for a frame whose labels fit or not.
+  Outcome associate(Timestamp t, bool decided, bool fits);
+  void write_rows(Linearization& out) const;
   void declare_lost(Timestamp t, const char* cause);
 
   cross_light::SensorConfig sensor_;
