@@ -233,6 +233,173 @@ TrackCandidate FrameFeatures::track_candidate() const {
   return c;
 }
 
+/// render()'s selection among candidate segments: the best so far, and whether any candidate had its node in view.
+struct ForwardModel::Selection {
+  Selection(const CameraPose& p, const Cross& c, const FeatureTracker* t, FrameFeatures& o)
+      : pose(p), cross(c), track(t), out(o) {}
+  const CameraPose& pose;
+  const Cross& cross;
+  const FeatureTracker* track;  ///< nullptr without keep_segment (or an inactive track)
+  FrameFeatures& out;
+  bool any_candidate = false;
+  bool have_best = false;
+  double best_score = -1.0;
+  FrameFeatures cand;  // work space
+};
+
+bool ForwardModel::consider(Selection& sel, const FloorSegment& line, double t1, double t2, const Vec3& node_w,
+                            const SegmentId& id, double node_spacing_px) const {
+  FrameFeatures& cand = sel.cand;
+  if (!fill_features(sel.pose, sel.cross, line, t1, t2, node_w, cand)) return false;
+  if (!inside_image(sensor_.camera, cand.o, sensor_.gates.margin_px)) return false;  // node not in view
+  sel.any_candidate = true;
+  if (check_image_gates(sensor_, cand.p0, cand.p1, cand.p2, cand.o) != ImageGate::kOk) return false;
+  cand.segment = id;
+  cand.node_spacing_px = node_spacing_px;
+  const bool preferred = sel.track != nullptr && sel.track->continues(cand.track_candidate());
+  const double score = std::min(cand.b_m, 2.0 * cand.h_m);  // §2.6: the triangle size
+  if (preferred || score > sel.best_score) {
+    sel.best_score = score;
+    sel.out = cand;
+    sel.have_best = true;
+  }
+  return preferred;
+}
+
+/// One grid line (coordinate `fixed` = c, running along axis `along`) and its in-view nodes [first, last].
+struct ForwardModel::GridLine {
+  int fixed, along;
+  double c, spacing;
+  std::int64_t first, last;
+  Vec3 node_point(std::int64_t node) const {
+    Vec3 w = Vec3::Zero();
+    w(fixed) = c;
+    w(along) = static_cast<double>(node) * spacing;
+    return w;
+  }
+};
+
+bool ForwardModel::node_pixel(const CameraPose& pose, const GridLine& g, std::int64_t node, Vec2& px) const {
+  const Vec3 q = pose.C_cw.transpose() * (g.node_point(node) - pose.p_w);
+  if (q.z() < kMinDepth) return false;
+  px = project(sensor_.camera, q);
+  return true;
+}
+
+std::int64_t ForwardModel::grid_node(const Selection& sel, const GridLine& g) const {
+  const double s = g.spacing;
+  std::int64_t node = std::llround(sel.cross.P0_w(g.along) / s);  // nearest to the foot of P0
+  node = std::min(std::max(node, g.first), g.last);
+  if (sel.track == nullptr) return node;
+  // keep_segment: on this line, the in-view node nearest the tracked node pixel (the detector's rule). The pixel's
+  // ray cut with the floor gives the candidate; its neighbours are compared in pixels, since the projection can
+  // make another node the nearer one in the image.
+  Vec3 tracked_w;
+  if (!pixel_floor_point(sensor_.camera, sel.pose.C_cw, sel.pose.p_w, sel.track->node(), tracked_w)) return node;
+  const std::int64_t k0 = std::min(
+      std::max(static_cast<std::int64_t>(std::llround(std::clamp(tracked_w(g.along) / s, -1e12, 1e12))), g.first),
+      g.last);
+  double best_px = kInf;
+  for (std::int64_t k = std::max(k0 - 1, g.first); k <= std::min(k0 + 1, g.last); ++k) {
+    Vec2 px;
+    if (node_pixel(sel.pose, g, k, px) && (px - sel.track->node()).norm() < best_px) {
+      best_px = (px - sel.track->node()).norm();
+      node = k;
+    }
+  }
+  return node;
+}
+
+double ForwardModel::neighbour_spacing_px(const CameraPose& pose, const GridLine& g, std::int64_t node) const {
+  // What keeps a neighbour from passing as this node in the tracker: the image distance to the next in-view node
+  // along the line (infinity when it is the only one).
+  double spacing_px = kInf;
+  Vec2 px_node;
+  if (!node_pixel(pose, g, node, px_node)) return spacing_px;
+  for (std::int64_t k : {node - 1, node + 1}) {
+    Vec2 px;
+    if (k >= g.first && k <= g.last && node_pixel(pose, g, k, px)) spacing_px = std::min(spacing_px, (px - px_node).norm());
+  }
+  return spacing_px;
+}
+
+bool ForwardModel::grid_candidates(Selection& sel) const {
+  const Cross& cross = sel.cross;
+  const double s = pattern_.spacing;
+  for (int family = 0; family < 2; ++family) {
+    // family 0: lines x = i s (coordinate axis 0 fixed, running along +y); family 1: lines y = j s.
+    const int fixed = family == 0 ? 0 : 1;
+    const int along = 1 - fixed;
+    double c_lo = -kInf, c_hi = kInf;
+    bool crossable = true;
+    for (int i = 0; i < 2; ++i) {
+      const double ef = cross.e[i](fixed);
+      if (std::abs(ef) < 1e-12) {
+        crossable = false;  // this laser line is parallel to the family
+        break;
+      }
+      const double a = cross.P0_w(fixed) + cross.lo[i] * ef, b = cross.P0_w(fixed) + cross.hi[i] * ef;
+      c_lo = std::max(c_lo, std::min(a, b));
+      c_hi = std::min(c_hi, std::max(a, b));
+    }
+    if (!crossable || !(c_lo <= c_hi) || std::abs(c_lo) > 1e9 || std::abs(c_hi) > 1e9) continue;
+    const auto first = static_cast<std::int64_t>(std::ceil(c_lo / s));
+    const auto last = static_cast<std::int64_t>(std::floor(c_hi / s));
+    for (std::int64_t line_index = first; line_index <= last; ++line_index) {
+      const double c = static_cast<double>(line_index) * s;
+      FloorSegment line;
+      line.origin = Vec2::Zero();
+      line.origin(fixed) = c;
+      line.dir = Vec2::Zero();
+      line.dir(along) = 1.0;
+      line.s_min = -kInf;
+      line.s_max = kInf;
+      double n_lo, n_hi;
+      if (!visible_interval(sel.pose, line.origin, line.dir, false, n_lo, n_hi)) continue;
+      const GridLine g{fixed, along, c, s, static_cast<std::int64_t>(std::ceil(n_lo / s)),
+                       static_cast<std::int64_t>(std::floor(n_hi / s))};
+      if (g.first > g.last) continue;  // no node in view
+      const std::int64_t node = grid_node(sel, g);
+      SegmentId id;
+      id.family = family;
+      id.line = static_cast<std::int32_t>(line_index);
+      id.node = static_cast<std::int32_t>(node);
+      // Per laser line: t = (c - P0[fixed]) / e[fixed].
+      const double t1 = (c - cross.P0_w(fixed)) / cross.e[0](fixed);
+      const double t2 = (c - cross.P0_w(fixed)) / cross.e[1](fixed);
+      if (consider(sel, line, t1, t2, g.node_point(node), id, neighbour_spacing_px(sel.pose, g, node))) return true;
+    }
+  }
+  return false;
+}
+
+bool ForwardModel::segment_candidates(Selection& sel) const {
+  const Cross& cross = sel.cross;
+  for (std::size_t k = 0; k < pattern_.segments.size(); ++k) {
+    const FloorSegment& seg = pattern_.segments[k];
+    double t[2];
+    bool hit = true;
+    for (int i = 0; i < 2 && hit; ++i) {
+      const double det = cross2(seg.dir, cross.e[i]);
+      if (std::abs(det) < 1e-12) {
+        hit = false;  // laser line parallel to the segment: no intersection
+        break;
+      }
+      const Vec2 r = seg.origin - cross.P0_w.head<2>();
+      t[i] = cross2(seg.dir, r) / det;
+      const double s_on_seg = cross2(cross.e[i], r) / det;
+      hit = t[i] >= cross.lo[i] && t[i] <= cross.hi[i] && s_on_seg >= seg.s_min && s_on_seg <= seg.s_max;
+    }
+    if (!hit) continue;
+    SegmentId id;
+    id.family = kFamilySegments;
+    id.line = static_cast<std::int32_t>(k);
+    id.node = 0;
+    if (consider(sel, seg, t[0], t[1], floor_point(seg.origin), id, kInf)) return true;
+  }
+  return false;
+}
+
 FrameReason ForwardModel::render(const CameraPose& pose, const FeatureTracker* track, FrameFeatures& out) const {
   if (track != nullptr && !track->active()) track = nullptr;
   if (!(pose.p_w.z() > 0.0) || !(-pose.C_cw(2, 2) > std::cos(sensor_.gates.max_tilt))) {
@@ -249,148 +416,10 @@ FrameReason ForwardModel::render(const CameraPose& pose, const FeatureTracker* t
       return FrameReason::kCrossNotVisible;
     }
   }
-
-  bool any_candidate = false;
-  bool have_best = false;
-  double best_score = -1.0;
-  FrameFeatures cand;
-  // Evaluates one candidate; returns true when it is the preferred segment and passes (selection stops there).
-  auto consider = [&](const FloorSegment& line, double t1, double t2, const Vec3& node_w, const SegmentId& id,
-                      double node_spacing_px) {
-    if (!fill_features(pose, cross, line, t1, t2, node_w, cand)) return false;
-    if (!inside_image(sensor_.camera, cand.o, sensor_.gates.margin_px)) return false;  // node not in view
-    any_candidate = true;
-    if (check_image_gates(sensor_, cand.p0, cand.p1, cand.p2, cand.o) != ImageGate::kOk) return false;
-    cand.segment = id;
-    cand.node_spacing_px = node_spacing_px;
-    const bool preferred = track != nullptr && track->continues(cand.track_candidate());
-    const double score = std::min(cand.b_m, 2.0 * cand.h_m);  // §2.6: the triangle size
-    if (preferred || score > best_score) {
-      best_score = score;
-      out = cand;
-      have_best = true;
-    }
-    return preferred;
-  };
-
-  if (pattern_.kind == FloorPattern::Kind::kGrid) {
-    const double s = pattern_.spacing;
-    for (int family = 0; family < 2; ++family) {
-      // family 0: lines x = i s (coordinate axis 0 fixed, running along +y); family 1: lines y = j s.
-      const int fixed = family == 0 ? 0 : 1;
-      const int along = 1 - fixed;
-      double c_lo = -kInf, c_hi = kInf;
-      bool crossable = true;
-      double t_of_c[2][2];  // per laser line: t = (c - P0[fixed]) / e[fixed]
-      for (int i = 0; i < 2; ++i) {
-        const double ef = cross.e[i](fixed);
-        if (std::abs(ef) < 1e-12) {
-          crossable = false;  // this laser line is parallel to the family
-          break;
-        }
-        const double a = cross.P0_w(fixed) + cross.lo[i] * ef, b = cross.P0_w(fixed) + cross.hi[i] * ef;
-        c_lo = std::max(c_lo, std::min(a, b));
-        c_hi = std::min(c_hi, std::max(a, b));
-        t_of_c[i][0] = cross.P0_w(fixed);
-        t_of_c[i][1] = ef;
-      }
-      if (!crossable || !(c_lo <= c_hi) || std::abs(c_lo) > 1e9 || std::abs(c_hi) > 1e9) continue;
-      const auto first = static_cast<std::int64_t>(std::ceil(c_lo / s));
-      const auto last = static_cast<std::int64_t>(std::floor(c_hi / s));
-      for (std::int64_t line_index = first; line_index <= last; ++line_index) {
-        const double c = static_cast<double>(line_index) * s;
-        FloorSegment line;
-        line.origin = Vec2::Zero();
-        line.origin(fixed) = c;
-        line.dir = Vec2::Zero();
-        line.dir(along) = 1.0;
-        line.s_min = -kInf;
-        line.s_max = kInf;
-        double n_lo, n_hi;
-        if (!visible_interval(pose, line.origin, line.dir, false, n_lo, n_hi)) continue;
-        const auto node_first = static_cast<std::int64_t>(std::ceil(n_lo / s));
-        const auto node_last = static_cast<std::int64_t>(std::floor(n_hi / s));
-        if (node_first > node_last) continue;  // no node in view
-        SegmentId id;
-        id.family = family;
-        id.line = static_cast<std::int32_t>(line_index);
-        auto node_point = [&](std::int64_t node) {
-          Vec3 w = Vec3::Zero();
-          w(fixed) = c;
-          w(along) = static_cast<double>(node) * s;
-          return w;
-        };
-        auto node_pixel = [&](std::int64_t node, Vec2& px) {
-          const Vec3 q = pose.C_cw.transpose() * (node_point(node) - pose.p_w);
-          if (q.z() < kMinDepth) return false;
-          px = project(sensor_.camera, q);
-          return true;
-        };
-        std::int64_t node = std::llround(cross.P0_w(along) / s);  // nearest to the foot of P0
-        node = std::min(std::max(node, node_first), node_last);
-        if (track != nullptr) {
-          // keep_segment: on this line, the in-view node nearest the tracked node pixel (the detector's rule).
-          // The pixel's ray cut with the floor gives the candidate; its neighbours are compared in pixels, since
-          // the projection can make another node the nearer one in the image.
-          Vec3 tracked_w;
-          if (pixel_floor_point(sensor_.camera, pose.C_cw, pose.p_w, track->node(), tracked_w)) {
-            const double along_m = tracked_w(along);
-            const std::int64_t k0 = std::min(std::max(static_cast<std::int64_t>(std::llround(
-                                                          std::clamp(along_m / s, -1e12, 1e12))),
-                                                      node_first),
-                                             node_last);
-            double best_px = kInf;
-            for (std::int64_t k = std::max(k0 - 1, node_first); k <= std::min(k0 + 1, node_last); ++k) {
-              Vec2 px;
-              if (node_pixel(k, px) && (px - track->node()).norm() < best_px) {
-                best_px = (px - track->node()).norm();
-                node = k;
-              }
-            }
-          }
-        }
-        // What keeps a neighbour from passing as this node in the tracker: the image distance to the next
-        // in-view node along the line (infinity when it is the only one).
-        double spacing_px = kInf;
-        Vec2 px_node;
-        if (node_pixel(node, px_node)) {
-          for (std::int64_t k : {node - 1, node + 1}) {
-            Vec2 px;
-            if (k >= node_first && k <= node_last && node_pixel(k, px)) spacing_px = std::min(spacing_px, (px - px_node).norm());
-          }
-        }
-        id.node = static_cast<std::int32_t>(node);
-        const double t1 = (c - t_of_c[0][0]) / t_of_c[0][1];
-        const double t2 = (c - t_of_c[1][0]) / t_of_c[1][1];
-        if (consider(line, t1, t2, node_point(node), id, spacing_px)) return FrameReason::kOk;
-      }
-    }
-  } else {
-    for (std::size_t k = 0; k < pattern_.segments.size(); ++k) {
-      const FloorSegment& seg = pattern_.segments[k];
-      double t[2];
-      bool hit = true;
-      for (int i = 0; i < 2 && hit; ++i) {
-        const double det = cross2(seg.dir, cross.e[i]);
-        if (std::abs(det) < 1e-12) {
-          hit = false;  // laser line parallel to the segment: no intersection
-          break;
-        }
-        const Vec2 r = seg.origin - cross.P0_w.head<2>();
-        t[i] = cross2(seg.dir, r) / det;
-        const double s_on_seg = cross2(cross.e[i], r) / det;
-        hit = t[i] >= cross.lo[i] && t[i] <= cross.hi[i] && s_on_seg >= seg.s_min && s_on_seg <= seg.s_max;
-      }
-      if (!hit) continue;
-      SegmentId id;
-      id.family = kFamilySegments;
-      id.line = static_cast<std::int32_t>(k);
-      id.node = 0;
-      if (consider(seg, t[0], t[1], floor_point(seg.origin), id, kInf)) return FrameReason::kOk;
-    }
-  }
-  if (have_best) return FrameReason::kOk;
-  return any_candidate ? FrameReason::kDegenerate : FrameReason::kNoSegment;
+  Selection sel(pose, cross, track, out);
+  const bool preferred = pattern_.kind == FloorPattern::Kind::kGrid ? grid_candidates(sel) : segment_candidates(sel);
+  if (preferred || sel.have_best) return FrameReason::kOk;
+  return sel.any_candidate ? FrameReason::kDegenerate : FrameReason::kNoSegment;
 }
 
 }  // namespace slvnav::cross_light

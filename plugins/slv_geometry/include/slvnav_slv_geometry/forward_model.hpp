@@ -11,6 +11,7 @@
 
 #include <slvnav/params.hpp>
 
+#include <cstdint>
 #include <vector>
 
 namespace slvnav::cross_light {
@@ -128,6 +129,18 @@ class ForwardModel {
   bool visible_point(const CameraPose& pose, const Vec3& X_w, double cos_max_incidence, Vec2& px) const;
   bool fill_features(const CameraPose& pose, const Cross& cross, const FloorSegment& line, double t1, double t2,
                      const Vec3& node_w, FrameFeatures& out) const;
+
+  // render()'s selection: every candidate goes through consider(); true ends the search (the tracked segment).
+  struct Selection;
+  struct GridLine;
+  bool consider(Selection& sel, const FloorSegment& line, double t1, double t2, const Vec3& node_w,
+                const SegmentId& id, double node_spacing_px) const;
+  bool grid_candidates(Selection& sel) const;
+  bool segment_candidates(Selection& sel) const;
+  /// The node tried on a grid line: nearest the foot of P0, or with a track the in-view node nearest its pixel.
+  std::int64_t grid_node(const Selection& sel, const GridLine& g) const;
+  bool node_pixel(const CameraPose& pose, const GridLine& g, std::int64_t node, Vec2& px) const;
+  double neighbour_spacing_px(const CameraPose& pose, const GridLine& g, std::int64_t node) const;
 
   SensorConfig sensor_;
   FloorPattern pattern_;
