@@ -421,6 +421,45 @@ TEST(ErrorStateFilter, AugmentedCovarianceMatchesDirect24StateComputation) {
   EXPECT_LT((MatrixXd(f.augmented_covariance()) - Pa_post).norm(), 1e-10 * Pa_post.norm());
 }
 
+// With a clone held, an update whose rows do not read the clone (another aiding channel of the same method) still
+// moves the clone's correlation with the present: the textbook 24-state update with H_clone = 0 gives P and P_xc.
+// The filter does not correct the clone's estimate (it does not hold it; a clone-using model re-clones instead), so
+// the clone's error and P_cc stay as they were. Updating P alone would leave P_xc stale, and the next clone-using
+// update would weigh a correlation the filter no longer has.
+TEST(ErrorStateFilter, AnUpdateWithoutTheCloneStillMovesItsCorrelation) {
+  Rng rng(5);
+  ErrorStateFilter f = make_filter(make_config(0.0), random_spd(rng));
+  ErrorTransition tr;
+  tr.Phi = ErrorMatrix::Identity() + 0.05 * rng.mat<18, 18>();
+  const ErrorMatrix Qs = 0.02 * rng.mat<18, 18>();
+  tr.Qd = Qs * Qs.transpose();
+  Linearization first;  // dim 0: only asks for the clone
+  first.clone_after_update = true;
+  ErrorVector dx;
+  f.update(first, dx);
+  ASSERT_TRUE(f.has_clone());
+  f.predict(tr);
+  MatrixXd Pa = f.augmented_covariance();
+
+  Linearization other;  // e.g. an absolute position fix: reads the present state only
+  other.dim = 3;
+  other.H.topRows(3) = rng.mat<3, 18>();
+  other.R.topLeftCorner(3, 3) = 0.05 * Eigen::Matrix3d::Identity();
+  other.z.head(3) = 0.1 * rng.mat<3, 1>();
+  MatrixXd Ha = MatrixXd::Zero(3, 24);
+  Ha.leftCols(18) = MatrixXd(other.H.topRows(3));
+  const MatrixXd S = Ha * Pa * Ha.transpose() + MatrixXd(other.R.topLeftCorner(3, 3));
+  const MatrixXd K = Pa * Ha.transpose() * S.inverse();
+  const Eigen::VectorXd x = K * Eigen::VectorXd(other.z.head(3));
+  const MatrixXd P_cc = Pa.bottomRightCorner(6, 6);
+  Pa = (MatrixXd::Identity(24, 24) - K * Ha) * Pa;
+  Pa.bottomRightCorner(6, 6) = P_cc;
+  ASSERT_TRUE(f.update(other, dx).accepted);
+  EXPECT_LT((Eigen::VectorXd(dx) - x.head(18)).norm(), 1e-10 * x.norm());
+  EXPECT_LT((MatrixXd(f.augmented_covariance()) - Pa).norm(), 1e-10 * Pa.norm());
+  EXPECT_TRUE(f.has_clone());  // the clone itself is kept: its rows were not read
+}
+
 TEST(ErrorStateFilter, CloneRequiredButAbsentIsSkipped) {
   ErrorStateFilter f = make_filter(make_config(0.0), ErrorMatrix::Identity());
   Linearization rel;

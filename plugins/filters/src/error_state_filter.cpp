@@ -274,7 +274,7 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
   } else if (lin.uses_clone && !clone_valid_) {
     ++stats_.skipped_no_clone;
     res.outcome = Outcome::kNoClone;
-  } else if (!lin.uses_clone) {
+  } else if (!clone_valid_) {
     using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kErrorDim, 0, kMaxMeasDim, kErrorDim>;
     const HMatrix H = lin.H.topRows(m);
     ErrorVector x;
@@ -284,16 +284,22 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
     using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kAugDim, 0, kMaxMeasDim, kAugDim>;
     HMatrix Ha(m, kAugDim);
     Ha.leftCols<kErrorDim>() = lin.H.topRows(m);
-    Ha.rightCols<kCloneDim>() = lin.H_clone.topRows(m);
+    // With a clone held every update is the 24-state one, also when its rows do not read the clone (H_clone = 0):
+    // correcting the present moves its correlation with the clone to (I - K_x H) P_xc, which the 18-state form
+    // would leave stale for the next clone-using update to weigh.
+    if (lin.uses_clone) Ha.rightCols<kCloneDim>() = lin.H_clone.topRows(m);
+    else Ha.rightCols<kCloneDim>().setZero();
     AugMatrix Pa = augmented_covariance();
     Eigen::Matrix<double, kAugDim, 1> x;
     res = update_impl<kAugDim>(Pa, Ha, lin, x);
     if (res.accepted) {
       P_ = Pa.topLeftCorner<kErrorDim, kErrorDim>();
       P_xc_ = Pa.topRightCorner<kErrorDim, kCloneDim>();
-      P_cc_ = Pa.bottomRightCorner<kCloneDim, kCloneDim>();
       // The clone's own correction x.tail<6>() is discarded: the models that use a clone re-clone at this epoch
-      // (clone_after_update), which replaces the clone by the corrected present state.
+      // (clone_after_update), which replaces the clone by the corrected present state. An update that does not
+      // read the clone is followed by no re-clone: the clone stays the estimate it was, so its error, and P_cc,
+      // are unchanged (the 24-state P_cc would be that of a corrected clone).
+      if (lin.uses_clone) P_cc_ = Pa.bottomRightCorner<kCloneDim, kCloneDim>();
       dx = x.head<kErrorDim>();
     }
   }
