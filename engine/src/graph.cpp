@@ -27,6 +27,13 @@ std::string RunPlan::channel_name(const ChannelRef& c) const {
   return n.name + "." + n.type->output(static_cast<std::size_t>(c.port)).name;
 }
 
+std::vector<int> RunPlan::chosen_or_all(const std::vector<int>& chosen) const {
+  if (!chosen.empty()) return chosen;
+  std::vector<int> all;
+  for (std::size_t i = 0; i < methods.size(); ++i) all.push_back(static_cast<int>(i));
+  return all;
+}
+
 /// The plugin-type of a block's `type:`, checked for its role; nullptr when there is none (reported).
 const PluginType* resolve_type(const ConfigNode& block, Role role, const std::string& where,
                                const PluginRegistry& registry, Diagnostics& diag);

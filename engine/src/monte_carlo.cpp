@@ -24,13 +24,6 @@ std::uint64_t monte_carlo_seed(std::uint64_t base, int k) {
 
 namespace {
 
-std::vector<int> all_or(const RunPlan& plan, const std::vector<int>& chosen) {
-  if (!chosen.empty()) return chosen;
-  std::vector<int> all;
-  for (std::size_t i = 0; i < plan.methods.size(); ++i) all.push_back(static_cast<int>(i));
-  return all;
-}
-
 /// Linear-interpolated percentile of `v` (p in [0, 1]).
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -103,7 +96,7 @@ MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& regi
 }
 
 std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& chosen) {
-  const std::vector<int> idx = all_or(plan, chosen);
+  const std::vector<int> idx = plan.chosen_or_all(chosen);
   std::size_t w = 14;
   for (int i : idx) w = std::max(w, plan.methods[static_cast<std::size_t>(i)].name.size() + 2);
   std::ostringstream os;
@@ -137,7 +130,7 @@ std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult
 }
 
 OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& chosen) {
-  const std::vector<int> idx = all_or(plan, chosen);
+  const std::vector<int> idx = plan.chosen_or_all(chosen);
   OutputExtras out;
   Json j;
   j["runs"] = mc.runs.size();

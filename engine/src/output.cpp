@@ -25,13 +25,6 @@ using Json = nlohmann::ordered_json;
 
 namespace {
 
-std::vector<int> all_or(const RunPlan& plan, const std::vector<int>& chosen) {
-  if (!chosen.empty()) return chosen;
-  std::vector<int> all;
-  for (std::size_t i = 0; i < plan.methods.size(); ++i) all.push_back(static_cast<int>(i));
-  return all;
-}
-
 /// Writes a file inside the temporary folder; any failure becomes a RuntimeError naming the file.
 void write_file(const fs::path& path, const std::string& content) {
   std::ofstream out(path.string(), std::ios::binary | std::ios::trunc);
@@ -315,7 +308,7 @@ void write_method_files(const fs::path& dir, const MethodResult& m, const Evalua
 
 std::string format_table(const RunPlan& plan, const ComparisonResult& r, const std::vector<int>& chosen,
                          const std::string& what) {
-  const std::vector<int> idx = all_or(plan, chosen);
+  const std::vector<int> idx = plan.chosen_or_all(chosen);
   std::size_t w = 14;
   for (int i : idx) {
     const MethodSpec& spec = plan.methods[static_cast<std::size_t>(i)];
@@ -367,7 +360,7 @@ void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const Pl
 void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
                    const ComparisonResult& r, const std::vector<int>& chosen, const OutputExtras& extras,
                    int threads) {
-  const std::vector<int> idx = all_or(plan, chosen);
+  const std::vector<int> idx = plan.chosen_or_all(chosen);
   StagedFolder folder(dir);
   const fs::path& tmp = folder.path();
   // The per-sample files are most of the bytes and of the formatting: one method at a time per thread, each into

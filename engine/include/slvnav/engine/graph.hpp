@@ -136,6 +136,8 @@ struct RunPlan {
   std::vector<MethodSpec> methods;
 
   std::string channel_name(const ChannelRef& c) const;
+  /// The indices of the methods a command chose (`chosen`, as given), or of every method when it chose none.
+  std::vector<int> chosen_or_all(const std::vector<int>& chosen) const;
 };
 
 /// Reads `path`, loads the plugins it needs (plugin_paths, then the registry's defaults) and validates it.
