@@ -5,6 +5,7 @@ project(slvnav VERSION 0.1.0 LANGUAGES CXX
 option(SLVNAV_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SLVNAV_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(SLVNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SLVNAV_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; needs SLVNAV_SANITIZE)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -22,6 +23,10 @@ include(SlvnavWarnings)
 if(SLVNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(SLVNAV_FUZZ AND NOT (CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND SLVNAV_SANITIZE))
+  # libFuzzer ships with clang only, and a fuzzer without ASan/UBSan finds only the crashes that crash anyway.
+  message(FATAL_ERROR "SLVNAV_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-14) and -DSLVNAV_SANITIZE=ON")
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -55,8 +55,11 @@ function(slvnav_add_plugin name)
     VISIBILITY_INLINES_HIDDEN ON
     POSITION_INDEPENDENT_CODE ON)
   _slvnav_hide_linked_libraries(${ARG_LIBRARIES})
-  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_link_options(${name} PRIVATE -Wl,--no-undefined)  # a missing symbol fails the build, not the load
+  # A missing symbol fails the build, not the load. Not in slvnav's own sanitized clang build: clang links the
+  # sanitizer runtimes into programs only, and a module takes their symbols from the program that loads it (the
+  # unsanitized build keeps the check).
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT (CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND SLVNAV_SANITIZE))
+    target_link_options(${name} PRIVATE -Wl,--no-undefined)
   endif()
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT APPLE AND NOT WIN32)
     target_link_options(${name} PRIVATE "-Wl,--version-script=${cmake_dir}/slvnav_plugin_exports.map")
