@@ -69,6 +69,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   }
   file = std::string(dir) + "/input.csv";
   std::atexit(remove_file);
+  std::ofstream(file).put('\n');  // the parameter checker wants `path` to exist
   const std::string path = "path: " + file + "\n";
   for (const char* yaml : {"format: euroc",
                            "format: generic\ncolumns: t=1,gx=0,gy=2,gz=3,ax=4,ay=5,az=6\ndelimiter: whitespace\n"

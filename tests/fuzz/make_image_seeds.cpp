@@ -1,6 +1,6 @@
 // Writes the image target's seed corpus (tests/fuzz/corpus/image/) and says what the detector makes of each seed:
 //   build-fuzz/tests/fuzz/make_image_seeds tests/fuzz/corpus/image
-// The seeds are small rendered frames of the cross-light sensor (the plugin's renderer, 128 x 96 px, 1 m grid, heights
+// The seeds are small rendered frames of the cross-light sensor (the plugin's renderer, 128 x 96 px, 0.3 m grid, heights
 // 1-2 m) as PNG, JPEG and binary PGM, and one in the raw form of fuzz_image_support.hpp; small, so that the fuzzer's
 // mutations stay fast. Run it again when the renderer or the raw form changes.
 #include "fuzz_image_support.hpp"
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   RenderStyle style;
   style.grid_width_px = 1.5;
   style.laser_width_px = 2.0;
-  Renderer renderer(sensor, cross_light::FloorPattern::grid(1.0), style);
+  Renderer renderer(sensor, cross_light::FloorPattern::grid(0.3), style);
   struct Shot {
     const char* name;
     double roll_deg, pitch_deg, yaw_deg, x, y, height;
