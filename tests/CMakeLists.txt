@@ -19,7 +19,7 @@ get_filename_component(SLVNAV_SHARED_DIR_ABS "${SLVNAV_SHARED_DIR}" ABSOLUTE)
 # * e2e: through the engine or the `slvnav` program with the real plugin modules (paper flight, EuRoC replays);
 # * slow: a ctest entry that takes more than about 5 s on the 2-core build machine;
 # * consistency: statistical filter consistency (NEES/NIS over seeds).
-# Area labels (association, figures) may be added beside them.
+# Area labels (association, figures, fuzz) may be added beside them.
 set(SLVNAV_TEST_CATEGORIES unit e2e slow consistency)
 
 # slvnav_add_test(<name> SOURCES <src>... [LIBRARIES <lib>...] [LABELS <label>...] [ONE_PROCESS]

@@ -43,7 +43,7 @@ slvnav_add_fuzzer(fuzz_csv_readers SOURCES fuzz_csv_readers.cpp LIBRARIES slvnav
 slvnav_add_fuzzer(fuzz_image SOURCES fuzz_image.cpp
                   LIBRARIES slvnav_cross_light_image_core slvnav_slv_geometry slvnav_opencv::imgcodecs LABELS unit)
 
-# Writes tests/fuzz/corpus/image (make_image_seeds.cpp says how): built on request only (`--target make_image_seeds`).
+# Writes tests/fuzz/corpus/fuzz_image (make_image_seeds.cpp says how): built on request only (`--target make_image_seeds`).
 add_executable(make_image_seeds EXCLUDE_FROM_ALL make_image_seeds.cpp)
 target_link_libraries(make_image_seeds PRIVATE slvnav_cross_light_image_core slvnav_slv_geometry
                                                slvnav_opencv::imgcodecs)

@@ -45,6 +45,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   // OpenCV refuses images above this many pixels before allocating them (read once, at its first decode): a header
   // may declare any size, and the detector's work grows with the image.
   setenv("OPENCV_IO_MAX_IMAGE_PIXELS", "1048576", 1);
+  cv::setNumThreads(0);  // OpenCV's work on this thread: no pool to start per call, and runs repeat exactly
   return 0;
 }
 

@@ -1,5 +1,5 @@
-// Writes the image target's seed corpus (tests/fuzz/corpus/image/) and says what the detector makes of each seed:
-//   build-fuzz/tests/fuzz/make_image_seeds tests/fuzz/corpus/image
+// Writes the image target's seed corpus (tests/fuzz/corpus/fuzz_image/) and says what the detector makes of each seed:
+//   cmake --build build-fuzz --target make_image_seeds && build-fuzz/fuzz/make_image_seeds tests/fuzz/corpus/fuzz_image
 // The seeds are small rendered frames of the cross-light sensor (the plugin's renderer, 128 x 96 px, 0.3 m grid, heights
 // 1-2 m) as PNG, JPEG and binary PGM, and one in the raw form of fuzz_image_support.hpp; small, so that the fuzzer's
 // mutations stay fast. Run it again when the renderer or the raw form changes.
