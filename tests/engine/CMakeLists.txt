@@ -11,6 +11,11 @@ target_compile_definitions(broken_debug_containers PRIVATE _GLIBCXX_DEBUG)
 # Not built with slvnav_add_plugin(), whose export check would refuse it: it exports some_function only.
 add_library(broken_not_a_plugin MODULE plugins/not_a_plugin.cpp)
 set_target_properties(broken_not_a_plugin PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${test_plugin_root}/not_a_plugin)
+if(SLVNAV_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # clang's -fsanitize=function exports the type_info of some_function's type as well, and sdk.plugin_export_check
+  # asserts the exact symbols this library exports.
+  target_compile_options(broken_not_a_plugin PRIVATE -fno-sanitize=function)
+endif()
 list(APPEND broken_plugins not_a_plugin)
 # A file that only looks like a library.
 file(MAKE_DIRECTORY ${test_plugin_root}/garbage)
