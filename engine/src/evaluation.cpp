@@ -1,8 +1,10 @@
+#include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/evaluation.hpp>
 
 #include <Eigen/Cholesky>
 
 #include <cmath>
+#include <cstdio>
 
 namespace slvnav::engine {
 
@@ -66,6 +68,23 @@ Evaluation evaluate(const MethodResult& result, const Stream& reference) {
   if (n_att > 0) ev.mean_nees_att = sum_att / static_cast<double>(n_att);
   if (n_pos > 0) ev.mean_nees_pos = sum_pos / static_cast<double>(n_pos);
   return ev;
+}
+
+void check_reference_coverage(const MethodResult& result, const Evaluation& evaluation, double min_share) {
+  const std::size_t total = result.trajectory.size();
+  if (total == 0) return;
+  const std::size_t scored = evaluation.series.size();
+  const double share = static_cast<double>(scored) / static_cast<double>(total);
+  if (share >= min_share) return;
+  char text[160];
+  std::snprintf(text, sizeof text, "%.1f %% (%zu of %zu estimates; %zu outside the reference's span)", 100.0 * share,
+                scored, total, evaluation.unscored);
+  char limit[32];
+  std::snprintf(limit, sizeof limit, "%.3g", min_share);
+  throw RuntimeError("method '" + result.name + "': the reference covers only " + text +
+                     ", below limits.min_reference_coverage = " + limit +
+                     ": its errors would describe a sliver of the run; give a reference over the whole run (or "
+                     "lower the limit)");
 }
 
 }  // namespace slvnav::engine

@@ -136,8 +136,8 @@ class PlanBuilder {
       throw ConfigError(cx_.diag);
     }
     check_keys(root,
-               {"schema_version", "seed", "duration_s", "plugin_paths", "output", "scenario", "reference", "methods",
-                "description", "definitions"},
+               {"schema_version", "seed", "duration_s", "plugin_paths", "output", "limits", "scenario", "reference",
+                "methods", "description", "definitions"},
                "the top level", cx_.diag);
     top_level();
     channels_.read();
@@ -151,7 +151,7 @@ class PlanBuilder {
   void top_level() {
     static const ParamSpec kTop[] = {
         {"schema_version", ParamType::kInt, "", nullptr, 1, 1, 0, nullptr, "configuration format version"},
-        {"duration", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr, "crop of all streams (0 = none)"},
+        {"duration", ParamType::kReal, "s", "0", 0, kMaxSeconds, 0, nullptr, "crop of all streams (0 = none)"},
     };
     const ConfigNode& root = cx_.root;
     ConfigNode subset;
@@ -167,6 +167,22 @@ class PlanBuilder {
           {"rate", ParamType::kReal, "hz", "10", 0, 1e4, 0, nullptr, "trajectory output rate (0 = every IMU sample)"}};
       const Params op = cx_.params(out, out->mark, "output", kOutput, 1);
       if (op.has("rate")) cx_.plan.output_rate_hz = op.real("rate");
+    }
+    if (const ConfigNode* lim = root.find("limits")) {
+      static const ParamSpec kLimits[] = {
+          {"max_samples", ParamType::kInt, "", "10000000", 1, 9.0e18, 0, nullptr,
+           "samples all scenario streams may hold together (about 400 bytes each)"},
+          {"min_reference_coverage", ParamType::kReal, "", "0.5", 0, 1, 0, nullptr,
+           "share of a method's estimates inside the reference's span (scored) below which the run is refused"},
+          {"imu_gap_factor", ParamType::kReal, "", "5", 1, 1e6, 0, nullptr,
+           "a step of a method's IMU longer than this multiple of its median step is a gap"},
+          {"imu_gaps", ParamType::kChoice, "", "warn", 0, 0, 0, "warn|refuse",
+           "warn: count and warn the gaps of a method's IMU; refuse: fail the run at the first"}};
+      const Params lp = cx_.params(lim, lim->mark, "limits", kLimits, std::size(kLimits));
+      if (lp.has("max_samples")) cx_.plan.max_samples = static_cast<std::uint64_t>(lp.integer("max_samples"));
+      if (lp.has("min_reference_coverage")) cx_.plan.min_reference_coverage = lp.real("min_reference_coverage");
+      if (lp.has("imu_gap_factor")) cx_.plan.imu_gap_factor = lp.real("imu_gap_factor");
+      if (lp.has("imu_gaps")) cx_.plan.refuse_imu_gaps = lp.text("imu_gaps") == "refuse";
     }
   }
 

@@ -205,7 +205,7 @@ class MethodReader {
 
   /// `outages_s: [start, end, ...]` in seconds of the run.
   std::vector<std::pair<double, double>> outages(const ConfigNode& a, const ConfigNode& out, const std::string& where) {
-    static const ParamSpec kOut{"outages", ParamType::kRealVector, "s", "", 0, kNoMax, 0, nullptr, ""};
+    static const ParamSpec kOut{"outages", ParamType::kRealVector, "s", "", 0, kMaxSeconds, 0, nullptr, ""};
     std::vector<std::pair<double, double>> spans;
     const Params p = cx_.key(a, out, kOut, where);
     if (!p.has("outages")) return spans;

@@ -19,8 +19,11 @@ bool finite(const Eigen::MatrixBase<Derived>& m) {
 /// Records what a node emits, dropping (and counting) samples that would corrupt a consumer.
 class RecordingEmitter final : public Emitter {
  public:
-  RecordingEmitter(const std::string& node, const PluginType& type, std::vector<Stream>& outputs, Report& report)
-      : node_(node), type_(type), outputs_(outputs), report_(report), last_(outputs.size(), std::numeric_limits<Timestamp>::min()) {}
+  /// `held` counts the samples of every stream of the run (shared by the nodes' emitters), `max_held` its limit.
+  RecordingEmitter(const std::string& node, const PluginType& type, std::vector<Stream>& outputs, Report& report,
+                   std::uint64_t& held, std::uint64_t max_held)
+      : node_(node), type_(type), outputs_(outputs), report_(report), last_(outputs.size(), std::numeric_limits<Timestamp>::min()),
+        held_(held), max_held_(max_held) {}
 
   void emit(int port, Sample sample) override {
     if (port < 0 || static_cast<std::size_t>(port) >= outputs_.size())
@@ -44,6 +47,12 @@ class RecordingEmitter final : public Emitter {
       return;
     }
     last = t;
+    if (held_ >= max_held_) {  // before the memory runs out (a rate of 1e5 Hz, a file of years), not after
+      throw RuntimeError(where + ": the scenario's streams would hold more than " + std::to_string(max_held_) +
+                         " samples (at t=" + std::to_string(t) + " ns; about 400 bytes each), the limit "
+                         "limits.max_samples: lower the node's rate or the run's duration_s, or raise the limit");
+    }
+    ++held_;
     s.samples.push_back(std::move(sample));
   }
 
@@ -57,6 +66,8 @@ class RecordingEmitter final : public Emitter {
   std::vector<Stream>& outputs_;
   Report& report_;
   std::vector<Timestamp> last_;
+  std::uint64_t& held_;
+  std::uint64_t max_held_;
 };
 
 void crop(std::vector<Stream>& outputs, Timestamp t_max) {
@@ -129,6 +140,48 @@ void check_reference_overlap(const RunPlan& plan, ScenarioData& data) {
   }
 }
 
+/// Gaps in each IMU channel a method integrates (a propagator integrates straight across them): a step above
+/// plan.imu_gap_factor times the channel's median step. Counted (imu_gaps) and warned on the producing node with
+/// the first gap, or, with limits.imu_gaps: refuse, a RuntimeError. A node that judges its own gaps (it declares
+/// gap_warn_factor: imu_csv, against the file's rows) is left to it.
+void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
+  std::vector<ChannelRef> checked;
+  for (const MethodSpec& m : plan.methods) {
+    const ChannelRef c = m.imu;
+    if (m.kind != MethodSpec::Kind::kInertial || !c.valid()) continue;
+    if (std::any_of(checked.begin(), checked.end(), [&](const ChannelRef& x) { return x.node == c.node && x.port == c.port; }))
+      continue;
+    checked.push_back(c);
+    if (plan.nodes[static_cast<std::size_t>(c.node)].params.has("gap_warn_factor")) continue;
+    const std::vector<Sample>& samples = data.stream(c).samples;
+    if (samples.size() < 3) continue;
+    std::vector<Timestamp> steps(samples.size() - 1);
+    for (std::size_t i = 1; i < samples.size(); ++i) steps[i - 1] = time_of(samples[i]) - time_of(samples[i - 1]);
+    std::vector<Timestamp> sorted = steps;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    const double median = static_cast<double>(sorted[sorted.size() / 2]);
+    const double limit = plan.imu_gap_factor * median;
+    std::size_t gaps = 0, first = 0;
+    for (std::size_t i = 0; i < steps.size(); ++i)
+      if (static_cast<double>(steps[i]) > limit && gaps++ == 0) first = i + 1;
+    if (gaps == 0) continue;
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "%zu gap(s) longer than %g times the median step (%.3f ms); the first: %.3f s before sample %zu "
+                  "(t = %.3f s into the run)",
+                  gaps, plan.imu_gap_factor, median * 1e-6, to_seconds(steps[first - 1]), first,
+                  to_seconds(time_of(samples[first]) - data.t0));
+    const std::string who = "the IMU " + describe_channel(plan, c) + " of method '" + m.name + "'";
+    if (plan.refuse_imu_gaps)
+      throw RuntimeError(who + ": " + text + "; refused (limits.imu_gaps: refuse), a propagator would integrate "
+                                             "straight across it");
+    Report& report = data.reports[static_cast<std::size_t>(c.node)];
+    EngineReporter(report).count("imu_gaps", static_cast<std::int64_t>(gaps));
+    EngineReporter(report).warn(who + ": " + text + "; the propagator integrates straight across a gap "
+                                                    "(limits.imu_gaps: refuse fails the run)");
+  }
+}
+
 }  // namespace
 
 bool sample_is_finite(const Sample& s) {
@@ -191,6 +244,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
       }
   };
   std::vector<std::unique_ptr<EngineReporter>> reporters;
+  std::uint64_t held = 0;  // samples in all streams (crops do not give any back: the limit is on what was emitted)
   try {
     // Generators (nodes without inputs) first: they fix t0, the start of the crop window.
     std::vector<std::size_t> generators, consumers;
@@ -208,7 +262,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
     for (std::size_t i : generators) {
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
-      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i]);
+      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
       check_status(node.name, "generate", plugin_call(node.name, "generate", [&] { return sources[i]->generate(out); }));
       check_status(node.name, "finish", plugin_call(node.name, "finish", [&] { return sources[i]->finish(out); }));
     }
@@ -217,7 +271,11 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
       for (const auto& s : data.outputs[i])
         if (!s.samples.empty()) t0 = std::min(t0, time_of(s.samples.front()));
     data.t0 = t0 == std::numeric_limits<Timestamp>::max() ? 0 : t0;
-    const Timestamp t_max = cropping ? data.t0 + from_seconds(plan.duration_s) : std::numeric_limits<Timestamp>::max();
+    // duration_s <= kMaxSeconds (declared): 1e16 ns; a file clock near int64's end saturates instead of wrapping.
+    const Timestamp span = cropping ? from_seconds(plan.duration_s) : 0;
+    const Timestamp t_max = cropping && data.t0 <= std::numeric_limits<Timestamp>::max() - span
+                                ? data.t0 + span
+                                : std::numeric_limits<Timestamp>::max();
     if (cropping)
       for (std::size_t i : generators) crop(data.outputs[i], t_max);
 
@@ -225,7 +283,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
     for (std::size_t i : consumers) {
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
-      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i]);
+      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
       std::vector<const std::vector<Sample>*> ins;
       for (const auto& c : node.inputs) ins.push_back(&data.stream(c).samples);
       std::vector<std::size_t> pos(ins.size(), 0);
@@ -249,6 +307,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
       if (cropping) crop(data.outputs[i], t_max);
     }
     check_reference_overlap(plan, data);
+    check_imu_gaps(plan, data);
   } catch (...) {
     stop_all();
     throw;

@@ -354,7 +354,11 @@ std::string configure_error(const std::map<std::string, std::string>& overrides)
 
 TEST(PaperTrajectoryBadParameters, DeclaredBoundsAreTheEnginesToCheck) {
   std::string errors = slvnav::testing::param_errors(PaperTrajectory::kParams, "rate_hz: 0");
-  EXPECT_NE(errors.find("rate_hz = 0; violated constraint: 0.001 <= rate_hz <= 100000"), std::string::npos) << errors;
+  EXPECT_NE(errors.find("rate_hz = 0; violated constraint: 0.001 <= rate_hz <= 10000"), std::string::npos) << errors;
+  // 1e5 Hz was allowed and ended in bad_alloc after 57 s (issue 12): refused at its key now.
+  errors = slvnav::testing::param_errors(PaperTrajectory::kParams, "rate_hz: 100000");
+  EXPECT_NE(errors.find("rate_hz = 100000; violated constraint: 0.001 <= rate_hz <= 10000"), std::string::npos)
+      << errors;
   errors = slvnav::testing::param_errors(PaperTrajectory::kParams, "gravity: constant\ngravity_constant_m_s2: 0");
   EXPECT_NE(errors.find("gravity_constant_m_s2 = 0; violated constraint: 0 < gravity_constant_m_s2 <= 100"),
             std::string::npos)
@@ -383,6 +387,13 @@ TEST(PaperTrajectoryBadParameters, HeightNotAboveTheFloor) {
   const std::string m = configure_error({{"waypoints", "[0, 0, 0, 1, 0,  10, 0, 0, 0, 0]"}});
   EXPECT_NE(m.find("waypoints: waypoint 1"), std::string::npos) << m;
   EXPECT_NE(m.find("> 0"), std::string::npos) << m;
+}
+
+TEST(PaperTrajectoryBadParameters, WaypointTimeBeyondTheNanosecondClock) {
+  // 1e10 s is 1e19 ns, beyond int64: from_seconds() of it was undefined behaviour.
+  const std::string m = configure_error({{"waypoints", "[0, 0, 0, 1, 0,  1e10, 0, 0, 1, 0]"}});
+  EXPECT_NE(m.find("waypoints: waypoint 1 ("), std::string::npos) << m;
+  EXPECT_NE(m.find("has time 10000000000.000000 s, beyond 1e7 s (kMaxSeconds)"), std::string::npos) << m;
 }
 
 TEST(PaperTrajectoryBadParameters, SingleWaypoint) {

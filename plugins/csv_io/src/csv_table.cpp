@@ -144,20 +144,40 @@ ParseResult parse_timestamp(std::string_view text, int exponent, Timestamp& t_ns
 
 Status read_text_file(const std::string& path, std::string& contents) {
   contents.clear();
+  std::uint64_t limit = 0;
+  if (Status s = input_byte_limit(limit); !s) return s;
+  struct stat info {};
+  // Judged before opening: opening a FIFO blocks until a writer comes, and a device never ends (/dev/zero).
+  if (::stat(path.c_str(), &info) == 0 && !S_ISREG(info.st_mode) && !S_ISDIR(info.st_mode))
+    return Status::error(path + ": " + not_regular_text(info.st_mode));
   errno = 0;
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (f == nullptr) return Status::error(path + ": cannot open: " + errno_text(errno));
-  struct stat info {};
   if (fstat(fileno(f), &info) == 0) {
     if (S_ISDIR(info.st_mode)) {  // fopen() accepts a directory on POSIX; reading it fails with EISDIR anyway
       std::fclose(f);
       return Status::error(path + ": cannot read: " + errno_text(EISDIR));
     }
-    if (S_ISREG(info.st_mode) && info.st_size > 0) contents.reserve(static_cast<std::size_t>(info.st_size));
+    if (!S_ISREG(info.st_mode)) {  // replaced between stat() and fopen()
+      std::fclose(f);
+      return Status::error(path + ": " + not_regular_text(info.st_mode));
+    }
+    if (static_cast<std::uint64_t>(info.st_size) > limit) {
+      std::fclose(f);
+      return Status::error(path + ": " + too_large_text(static_cast<std::uint64_t>(info.st_size), limit));
+    }
+    if (info.st_size > 0) contents.reserve(static_cast<std::size_t>(info.st_size));
   }
   char buffer[1 << 16];
   std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof(buffer), f)) > 0) contents.append(buffer, n);
+  while ((n = std::fread(buffer, 1, sizeof(buffer), f)) > 0) {
+    contents.append(buffer, n);
+    if (contents.size() > limit) {  // a file growing while it is read
+      std::fclose(f);
+      contents.clear();
+      return Status::error(path + ": " + too_large_text(limit + 1, limit));
+    }
+  }
   const bool failed = std::ferror(f) != 0;
   const int e = errno;
   std::fclose(f);

@@ -4,6 +4,7 @@
 
 #include <slvnav/earth_model.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -23,6 +24,54 @@ TableLayout euroc_layout() {
   l.time_exponent = 0;
   l.values = {{1, "w_RS_S_x"}, {2, "w_RS_S_y"}, {3, "w_RS_S_z"}, {4, "a_RS_S_x"}, {5, "a_RS_S_y"}, {6, "a_RS_S_z"}};
   return l;
+}
+
+double median_of(std::vector<double>& v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// Units a file's magnitude suggests, from the value in the file's own units (what the file holds).
+std::string accel_unit_guess(double file_value) {
+  if (file_value > 0.5 && file_value < 1.5) return "the file looks like g (accel_unit: g)";
+  if (file_value > 5.0 && file_value < 15.0) return "the file looks like m/s^2 (accel_unit: m_s2)";
+  if (file_value > 500.0 && file_value < 1500.0) return "the file looks like mg (convert it to m/s^2 or g)";
+  return "is it another unit, or not an accelerometer column?";
+}
+
+// The first second of the log (at most kUnitWindow rows): the median specific force and rate magnitudes should be
+// gravity's (a vehicle at rest or in ordinary flight; kAccelRange) and those of a vehicle (below kMaxGyro, 2000
+// deg/s). A file in g read as m/s^2 shows about 1, in mg about 1000; rates in deg/s read as rad/s exceed 35 at
+// ordinary turn rates. Warned (counted as imu_units_implausible), not refused: a drop test or a centrifuge is real.
+void check_units(const std::vector<ImuSample>& samples, const NumericTable& table, const ImuCsvConfig& c,
+                 Reporter& reporter) {
+  constexpr double kAccelRange[2] = {5.0, 15.0};  // m/s^2
+  constexpr double kMaxGyro = 35.0;                // rad/s, 2000 deg/s
+  if (samples.size() < 2) return;
+  std::vector<double> accel, gyro;
+  for (const ImuSample& s : samples) {
+    if (s.t - samples.front().t > kNanosPerSecond) break;
+    accel.push_back(s.accel.norm());
+    gyro.push_back(s.gyro.norm());
+  }
+  const double a = median_of(accel), w = median_of(gyro);
+  const std::string span = "over its first second (lines " + std::to_string(table.lines.front()) + "-" +
+                           std::to_string(table.lines[accel.size() - 1]) + ")";
+  char text[200];
+  if (!(a >= kAccelRange[0] && a <= kAccelRange[1])) {
+    std::snprintf(text, sizeof text, "the median specific force %s is %.4g m/s^2, not near gravity's 9.81 ",
+                  span.c_str(), a);
+    reporter.count("imu_units_implausible", 1);
+    reporter.warn(c.path + ": " + text + "(read as " + (c.accel_scale == 1.0 ? "m/s^2" : "g") + "): " +
+                  accel_unit_guess(a / c.accel_scale));
+  }
+  if (w > kMaxGyro) {
+    std::snprintf(text, sizeof text, "the median angular rate %s is %.4g rad/s, above the 35 rad/s (2000 deg/s) ",
+                  span.c_str(), w);
+    reporter.count("imu_units_implausible", 1);
+    reporter.warn(c.path + ": " + text + "of any vehicle (read as " + (c.gyro_scale == 1.0 ? "rad/s" : "deg/s") +
+                  "): " + (c.gyro_scale == 1.0 ? "is the file in deg/s (gyro_unit: deg_s)?" : "is it another unit?"));
+  }
 }
 
 }  // namespace
@@ -100,6 +149,7 @@ Status ImuCsvSource::read(Reporter& reporter, std::vector<ImuSample>& samples) c
     s.gyro = C_gyro * Vec3(v[0], v[1], v[2]);
     s.accel = C_accel * Vec3(v[3], v[4], v[5]);
   }
+  check_units(samples, table, config_, reporter);
   return Status::ok();
 }
 

@@ -2,10 +2,14 @@
 
 #include <Eigen/SVD>
 
+#include <sys/stat.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <set>
 
@@ -25,6 +29,37 @@ std::string join(const std::vector<std::string>& words) {
 }
 
 }  // namespace
+
+Status input_byte_limit(std::uint64_t& limit) {
+  limit = kDefaultMaxInputBytes;
+  const char* env = std::getenv("SLVNAV_MAX_INPUT_BYTES");
+  if (env == nullptr || *env == '\0') return Status::ok();
+  const char* end = env + std::strlen(env);
+  std::uint64_t v = 0;
+  const auto [ptr, ec] = std::from_chars(env, end, v, 10);
+  if (ec != std::errc() || ptr != end || v == 0) {
+    return Status::error("SLVNAV_MAX_INPUT_BYTES: '" + std::string(env) +
+                         "' is not a whole number of at least 1 (the default is " +
+                         std::to_string(kDefaultMaxInputBytes) + ")");
+  }
+  limit = v;
+  return Status::ok();
+}
+
+std::string not_regular_text(unsigned mode) {
+  const char* what = S_ISFIFO(mode)  ? "a FIFO"
+                     : S_ISCHR(mode) ? "a character device"
+                     : S_ISBLK(mode) ? "a block device"
+                     : S_ISSOCK(mode) ? "a socket"
+                                      : "not a file";
+  return std::string("not a regular file (") + what +
+         "): input files are read whole, and a FIFO would block while a device never ends; copy the data to a file";
+}
+
+std::string too_large_text(std::uint64_t bytes, std::uint64_t limit) {
+  return "the file is " + std::to_string(bytes) + " bytes, larger than the limit of " + std::to_string(limit) +
+         " bytes for an input file (about 7 bytes of memory per byte read); set SLVNAV_MAX_INPUT_BYTES to read it";
+}
 
 Status rotation_from_row_major(const std::vector<double>& v, const std::string& key, Mat3& C_sb) {
   if (v.size() != 9) {

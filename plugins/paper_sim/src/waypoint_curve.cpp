@@ -52,6 +52,10 @@ Status WaypointCurve::from_flat(const std::vector<double>& flat, const char* key
                                                    " s, not after the previous waypoint's " +
                                                    std::to_string(t[i - 1]) + " s; times must strictly increase"));
     }
+    if (w[0] > kMaxSeconds) {  // the samples' nanosecond clock (from_seconds) must not overflow
+      return Status::error(group_error(key, i, "has time " + std::to_string(w[0]) + " s, beyond 1e7 s (kMaxSeconds), the longest time "
+                                                   "span on the nanosecond clock"));
+    }
     if (!(w[3] > 0.0)) {
       return Status::error(group_error(key, i, "has height " + std::to_string(w[3]) +
                                                    " m; heights above the floor must be > 0"));

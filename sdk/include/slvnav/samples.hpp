@@ -20,6 +20,10 @@ using Timestamp = std::int64_t;
 inline constexpr Timestamp kNanosPerSecond = 1'000'000'000;
 inline double to_seconds(Timestamp t) { return static_cast<double>(t) * 1e-9; }
 inline Timestamp from_seconds(double s) { return static_cast<Timestamp>(std::llround(s * 1e9)); }
+/// The longest time span a declared parameter may give (about 116 days), the upper bound of every time-like
+/// ParamSpec (duration_s, windows, latencies, waypoint times): from_seconds() of it is 1e16 ns, so a file clock
+/// (Unix time is 1.8e18 ns) plus a few such spans stays far below int64's 9.2e18.
+inline constexpr double kMaxSeconds = 1.0e7;
 
 /// One IMU reading at time t, already in the body frame: angular rate (rad/s) and specific force (m/s^2).
 struct ImuSample {

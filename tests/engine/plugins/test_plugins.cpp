@@ -44,6 +44,7 @@ class TestTruth final : public MeasurementSource {
       s.v_w = Vec3(speed_, 0.0, 0.0);
       s.f_b = Vec3(0, 0, kG);
       s.flags = PoseSample::kHasVelocity | PoseSample::kHasRates;
+      if (bad_kind_ == "gap" && i >= bad_index_ && i < bad_index_ + 100) continue;  // 100 samples missing
       if (i == bad_index_) {
         if (bad_kind_ == "nan") s.p_w.x() = std::nan("");
         if (bad_kind_ == "repeat") s.t = from_seconds(static_cast<double>(i - 1) / rate_);
@@ -65,7 +66,7 @@ const ParamSpec kTruthParams[] = {
     {"speed", ParamType::kReal, "m_s", "1", -10, 10, 0, nullptr, "velocity along east"},
     {"duration", ParamType::kReal, "s", "10", 0, 1e5, 0, nullptr, "length"},
     {"bad_index", ParamType::kInt, "", "-1", -1, 1e9, 0, nullptr, "sample to corrupt"},
-    {"bad_kind", ParamType::kChoice, "", "nan", 0, 0, 0, "nan|repeat|backwards", "how to corrupt it"},
+    {"bad_kind", ParamType::kChoice, "", "nan", 0, 0, 0, "nan|repeat|backwards|gap", "how to corrupt it"},
 };
 const PortDecl kTruthOut[] = {{"truth", SampleKind::kPose}};
 

@@ -39,4 +39,10 @@ struct Evaluation {
 
 Evaluation evaluate(const MethodResult& result, const Stream& reference);
 
+/// Refuses a score that covers too little of the method: when fewer than `min_share` (RunPlan's
+/// limits.min_reference_coverage) of result's estimates were scored (inside the reference's span), throws
+/// RuntimeError naming the method, the estimates scored and outside, and the limit; a reference of one row would
+/// otherwise score a perfect RMSE from one sample. A method without estimates is not judged.
+void check_reference_coverage(const MethodResult& result, const Evaluation& evaluation, double min_share);
+
 }  // namespace slvnav::engine

@@ -8,6 +8,10 @@
 //   plugin_paths: [dir, ...]      # optional extra plugin folders or files, relative to this file
 //   include: other.yaml           # optional; its keys are merged under this file's
 //   output: {rate_hz: 10}         # trajectory/error output rate (0 = every IMU sample)
+//   limits: {max_samples: 10000000, min_reference_coverage: 0.5, imu_gap_factor: 5, imu_gaps: warn}
+//                                 # optional (README "Reliability"): samples all scenario streams may hold together;
+//                                 # share of a method's estimates that must fall inside the reference's span to be
+//                                 # scored; IMU steps above this multiple of the median step: warn|refuse
 //   scenario:                     # nodes that produce data, linked by name
 //     <node>: {type: <source type>, params: {...}, inputs: {<port>: <node>[.<port>]}}
 //   reference: <channel>          # pose channel that estimates are scored against
@@ -130,6 +134,17 @@ struct RunPlan {
   std::uint64_t seed = 0;
   double duration_s = 0.0;  ///< 0 = no crop
   double output_rate_hz = 10.0;
+  /// `limits.max_samples`: the samples all scenario streams may hold together (about 400 bytes each: 4 GB at the
+  /// default); a node emitting the one beyond it fails the run naming the node (run_scenario).
+  std::uint64_t max_samples = 10'000'000;
+  /// `limits.min_reference_coverage`: the share of a method's estimates that must lie inside the reference's span
+  /// (scored); below it the evaluation is refused (evaluate()).
+  double min_reference_coverage = 0.5;
+  /// `limits.imu_gap_factor`: a step of a method's IMU channel longer than this multiple of its median step is a
+  /// gap (counted and warned by run_scenario); `limits.imu_gaps: refuse` fails the run at the first one instead.
+  /// A node that judges its own gaps (it declares gap_warn_factor, as imu_csv does) is not judged again.
+  double imu_gap_factor = 5.0;
+  bool refuse_imu_gaps = false;
   std::vector<ScenarioNode> nodes;  ///< in dependency order
   ChannelRef reference;
   std::string reference_name;

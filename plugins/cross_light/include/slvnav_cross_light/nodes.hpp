@@ -78,7 +78,7 @@ class CrossLightSimulatorNode final : public CountingSource {
 };
 
 inline constexpr ParamSpec kSolverOwnParams[] = {
-    {"relative_max_gap", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr,
+    {"relative_max_gap", ParamType::kReal, "s", "0", 0, kMaxSeconds, 0, nullptr,
      "form relative motion only when the previous frame is at most this old; 0 = no limit"},
 };
 inline constexpr auto kSolverParams = concat_params(kSensorParams, kSolverOwnParams);

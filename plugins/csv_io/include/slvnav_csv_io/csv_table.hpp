@@ -82,7 +82,21 @@ struct NumericTable {
   const double* row(std::size_t i) const { return values.data() + i * static_cast<std::size_t>(width); }
 };
 
-/// Reads a whole file into `contents`. Error "<path>: cannot open: <reason>" or "<path>: cannot read: <reason>".
+/// The largest input file read_text_file() reads (README "Reliability"): the environment variable
+/// SLVNAV_MAX_INPUT_BYTES, a whole number >= 1, or kDefaultMaxInputBytes when it is unset or empty. A reader holds
+/// about 7 bytes of memory per byte of an IMU log (the text, the parsed table, the samples and the engine's
+/// stream: 1 GiB took 7.2 GB), so the default of 256 MiB (about 2.8 million rows, 3.9 h at 200 Hz) costs under
+/// 2 GB; EuRoC's largest imu0/data.csv is 4 MB. Another value is an error naming the variable.
+inline constexpr std::uint64_t kDefaultMaxInputBytes = 256ull << 20;
+Status input_byte_limit(std::uint64_t& limit);
+
+/// "not a regular file (a FIFO): ..." and "is N bytes, larger than ...", the refusals of read_text_file().
+std::string not_regular_text(unsigned mode);
+std::string too_large_text(std::uint64_t bytes, std::uint64_t limit);
+
+/// Reads a whole regular file into `contents`. Errors "<path>: cannot open: <reason>", "<path>: cannot read:
+/// <reason>", "<path>: not a regular file (a FIFO) ..." (judged before opening: a FIFO would block and a device
+/// such as /dev/zero never end) and "<path>: the file is N bytes, larger than the limit ..." (input_byte_limit()).
 Status read_text_file(const std::string& path, std::string& contents);
 
 /// Parses `text` (the contents of `file`, named in messages) by `layout`; see the rules at the top of this file.

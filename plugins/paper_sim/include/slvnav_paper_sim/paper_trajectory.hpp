@@ -95,7 +95,7 @@ class PaperTrajectory final : public MeasurementSource {
  public:
   static constexpr const char* kGravityChoices = "normal|constant";  ///< words of `gravity`
   static constexpr ParamSpec kParams[] = {
-      {"rate", ParamType::kReal, "hz", "50", 1e-3, 1e5, 0, nullptr, "truth sample rate"},
+      {"rate", ParamType::kReal, "hz", "50", 1e-3, 1e4, 0, nullptr, "truth sample rate"},
       {"latitude", ParamType::kReal, "deg", "20", -89.0, 89.0, 0, nullptr,
        "geodetic latitude of the world origin (earth rate, normal gravity)"},
       {"longitude", ParamType::kReal, "deg", "110", -180.0, 360.0, 0, nullptr,

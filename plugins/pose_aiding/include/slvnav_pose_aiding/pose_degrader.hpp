@@ -52,7 +52,7 @@ inline constexpr ParamSpec kPoseDegraderParams[] = {
      "0 = off; else the input sample nearest to each 1/rate tick from the first sample; not with decimation"},
     {"dropout_probability", ParamType::kReal, "", "0", 0, 1, 0, nullptr,
      "probability that a selected sample is lost, independently of the others"},
-    {"dropout_windows", ParamType::kRealVector, "s", "", 0, kNoMax, 0, nullptr,
+    {"dropout_windows", ParamType::kRealVector, "s", "", 0, kMaxSeconds, 0, nullptr,
      "pairs [start, end, ...] in seconds after the first input sample: every sample inside [start, end) is lost"},
     {"latency", ParamType::kReal, "s", "0", 0, 10, 0, nullptr,
      "added to every emitted timestamp (the link's delay); compensate with the aiding entry's latency_s"},

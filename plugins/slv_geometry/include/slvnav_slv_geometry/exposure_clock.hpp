@@ -29,9 +29,9 @@ namespace slvnav::cross_light {
 inline constexpr const char* kFramesChoices = "clock|samples";  ///< words of `frames`
 inline constexpr ParamSpec kExposureClockParams[] = {
     {"rate", ParamType::kReal, "hz", "10", 1e-3, 1e4, 0, nullptr, "nominal frame rate; frames at t = n / rate"},
-    {"timestamp_jitter", ParamType::kReal, "s", "0.005", 0, kNoMax, 0, nullptr,
+    {"timestamp_jitter", ParamType::kReal, "s", "0.005", 0, kMaxSeconds, 0, nullptr,
      "exposure time jitter, uniform in [-j, j]; must be < 0.5 / rate"},
-    {"latency", ParamType::kReal, "s", "0", 0, kNoMax, 0, nullptr,
+    {"latency", ParamType::kReal, "s", "0", 0, kMaxSeconds, 0, nullptr,
      "emitted timestamp = exposure time + latency (the engine, configured with the same latency, subtracts it)"},
     {"frames", ParamType::kChoice, "", "clock", 0, 0, 0, kFramesChoices,
      "clock: frames at n / rate_hz + jitter, pose interpolated; samples: a frame at every decimation-th pose sample, "

@@ -64,7 +64,7 @@ inline constexpr ParamSpec kFloorPatternPoseOwnParams[] = {
      "likelihood ratio by which the best association hypothesis must beat all others together (commit, keep)"},
     {"acquire_frames", ParamType::kInt, "", "3", 1, 1000, 0, nullptr,
      "consistent frames in the acquisition window before a commit"},
-    {"acquire_window", ParamType::kReal, "s", "2", 0, kNoMax, 0, nullptr,
+    {"acquire_window", ParamType::kReal, "s", "2", 0, kMaxSeconds, 0, nullptr,
      "frames older than this leave the acquisition window"},
     {"association_gate_probability", ParamType::kReal, "", "0.9999", 0.5, 1, 0, nullptr,
      "tracking: a frame whose NIS with the prior exceeds this chi-square quantile is not used; 1 = no gate"},
