@@ -36,7 +36,7 @@ TEST(Limits, DurationBeyondTheNanosecondClockIsRefusedAtItsKey) {
   // 1e10 s is 1e19 ns: from_seconds() overflowed int64 (undefined behaviour), then a misleading message.
   const std::string e = config_error(std::string("schema_version: 1\nduration_s: 1e10\n") + kScenario, r);
   EXPECT_NE(e.find("inline.yaml:2:"), std::string::npos) << e;
-  EXPECT_NE(e.find("duration_s = 1e+10; violated constraint: 0 <= duration_s <= 1e+07"), std::string::npos) << e;
+  EXPECT_NE(e.find("inline.yaml:2:13: error: duration_s = 1e+10; violated constraint: 0 <= duration_s <= 10000000"), std::string::npos) << e;
   EXPECT_NO_THROW(plan_from_text(std::string("schema_version: 1\nduration_s: 1e7\n") + kScenario, r));
 }
 
@@ -77,7 +77,8 @@ TEST(Limits, ScenarioHoldingMoreThanMaxSamplesFailsNamingTheNode) {
   EXPECT_NO_THROW(run_comparison(enough, r, {}, 1));
 }
 
-// The reference is a second truth that ends after 3 s: it covers 31 of the method's 101 estimates (10 Hz).
+// The reference is a second truth that ends after 3 s: it covers 301 of the method's 1001 estimates (a pose
+// channel is scored at each of its samples).
 const char* kShortReference =
     "scenario:\n  truth: {type: test_truth}\n  ref: {type: test_truth, params: {duration_s: 3}}\n"
     "reference: ref\nmethods:\n  m: {pose_channel: truth}\n";
@@ -90,7 +91,7 @@ TEST(Limits, ReferenceCoveringTooLittleOfAMethodIsRefused) {
     ADD_FAILURE() << "no error";
   } catch (const RuntimeError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "method 'm': the reference covers only 30.7 % (31 of 101 estimates; 70 outside the reference's span), "
+              "method 'm': the reference covers only 30.1 % (301 of 1001 estimates; 700 outside the reference's span), "
               "below limits.min_reference_coverage = 0.5: its errors would describe a sliver of the run; give a "
               "reference over the whole run (or lower the limit)");
   }
@@ -98,8 +99,8 @@ TEST(Limits, ReferenceCoveringTooLittleOfAMethodIsRefused) {
   const RunPlan lower =
       plan_from_text(std::string("schema_version: 1\nlimits: {min_reference_coverage: 0.3}\n") + kShortReference, r);
   const ComparisonResult res = run_comparison(lower, r, {}, 1);
-  EXPECT_EQ(res.evaluations[0].series.size(), 31u);
-  EXPECT_EQ(res.evaluations[0].unscored, 70u);
+  EXPECT_EQ(res.evaluations[0].series.size(), 301u);
+  EXPECT_EQ(res.evaluations[0].unscored, 700u);
   const auto& warnings = res.scenario.reports[1].warnings;
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_NE(warnings[0].find("covers only 30 % of method 'm'"), std::string::npos) << warnings[0];
@@ -140,7 +141,7 @@ TEST(Limits, ImuGapIsCountedAndWarnedOnceWithItsTime) {
   EXPECT_EQ(imu.counters.at("imu_gaps"), 1);
   ASSERT_EQ(imu.warnings.size(), 1u);  // one channel, two methods: judged once
   EXPECT_EQ(imu.warnings[0],
-            "the IMU 'imu' of method 'm': 1 gap(s) longer than 5 times the median step (10.000 ms); the first: "
+            "the IMU 'imu.imu' of method 'm': 1 gap(s) longer than 5 times the median step (10.000 ms); the first: "
             "1.010 s before sample 300 (t = 4.000 s into the run); the propagator integrates straight across a "
             "gap (limits.imu_gaps: refuse fails the run)");
   // A factor above the gap's 101 steps calls it none.
@@ -156,7 +157,7 @@ TEST(Limits, ImuGapIsRefusedOnRequest) {
     ADD_FAILURE() << "no error";
   } catch (const RuntimeError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "the IMU 'imu' of method 'm': 1 gap(s) longer than 5 times the median step (10.000 ms); the first: "
+              "the IMU 'imu.imu' of method 'm': 1 gap(s) longer than 5 times the median step (10.000 ms); the first: "
               "1.010 s before sample 300 (t = 4.000 s into the run); refused (limits.imu_gaps: refuse), a "
               "propagator would integrate straight across it");
   }

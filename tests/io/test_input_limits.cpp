@@ -70,7 +70,7 @@ TEST(InputLimits, DeviceIsRefused) {
   EXPECT_EQ(run.status.message().rfind("/dev/zero: not a regular file (a character device)", 0), 0u)
       << run.status.message();
   MocapCsvSource mocap;
-  const SourceRun pose = testing::run_source(mocap, params_from_yaml(kMocapCsvParams, "path: /dev/zero"), {});
+  const SourceRun pose = testing::run_source(mocap, params_from_yaml(kMocapCsvParams, "path: /dev/zero\nformat: vicon2gt"), {});
   ASSERT_FALSE(pose.status);
   EXPECT_NE(pose.status.message().find("/dev/zero: not a regular file"), std::string::npos);
 }

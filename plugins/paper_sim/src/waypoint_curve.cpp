@@ -1,5 +1,7 @@
 #include <slvnav_paper_sim/waypoint_curve.hpp>
 
+#include <slvnav/samples.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
