@@ -125,10 +125,13 @@ TEST(InputLimits, AccelerometerInGIsWarnedWithTheLikelyUnit) {
   ASSERT_TRUE(in_g.status);
   EXPECT_TRUE(in_g.reporter.warnings.empty());
   // In mg.
-  const std::string mg = dir.file("mg.csv", imu_log(3, "0,0,0,0,0,1000"));
+  const std::string mg = dir.file("mg.csv", imu_log(10, "0,0,0,0,0,1000"));
   const SourceRun in_mg = run_imu("path: " + mg + "\nformat: generic");
   ASSERT_EQ(in_mg.reporter.warnings.size(), 1u);
   EXPECT_NE(in_mg.reporter.warnings[0].find("the file looks like mg"), std::string::npos);
+  // Fewer than 10 rows in the first second are too few to judge (the small fixtures of the reader's tests).
+  EXPECT_TRUE(run_imu("path: " + dir.file("few.csv", imu_log(9, "0,0,0,0,0,1000")) + "\nformat: generic")
+                  .reporter.warnings.empty());
 }
 
 TEST(InputLimits, GyroInDegreesPerSecondIsWarned) {

@@ -39,7 +39,7 @@ std::string accel_unit_guess(double file_value) {
   return "is it another unit, or not an accelerometer column?";
 }
 
-// The first second of the log (at most kUnitWindow rows): the median specific force and rate magnitudes should be
+// The first second of the log (at least kMinRows rows): the median specific force and rate magnitudes should be
 // gravity's (a vehicle at rest or in ordinary flight; kAccelRange) and those of a vehicle (below kMaxGyro, 2000
 // deg/s). A file in g read as m/s^2 shows about 1, in mg about 1000; rates in deg/s read as rad/s exceed 35 at
 // ordinary turn rates. Warned (counted as imu_units_implausible), not refused: a drop test or a centrifuge is real.
@@ -47,13 +47,14 @@ void check_units(const std::vector<ImuSample>& samples, const NumericTable& tabl
                  Reporter& reporter) {
   constexpr double kAccelRange[2] = {5.0, 15.0};  // m/s^2
   constexpr double kMaxGyro = 35.0;                // rad/s, 2000 deg/s
-  if (samples.size() < 2) return;
+  constexpr std::size_t kMinRows = 10;             // fewer rows in the first second: too few to judge
   std::vector<double> accel, gyro;
   for (const ImuSample& s : samples) {
     if (s.t - samples.front().t > kNanosPerSecond) break;
     accel.push_back(s.accel.norm());
     gyro.push_back(s.gyro.norm());
   }
+  if (accel.size() < kMinRows) return;
   const double a = median_of(accel), w = median_of(gyro);
   const std::string span = "over its first second (lines " + std::to_string(table.lines.front()) + "-" +
                            std::to_string(table.lines[accel.size() - 1]) + ")";
