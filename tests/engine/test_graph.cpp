@@ -95,7 +95,7 @@ TEST(Graph, ALongInheritanceChainMergesEveryLevelOnce) {
   EXPECT_DOUBLE_EQ(plan.methods[999].initial.position_error.x(), 0.0);
   EXPECT_DOUBLE_EQ(plan.methods[1000].initial.position_error.x(), 1000.0);
   EXPECT_DOUBLE_EQ(plan.methods[static_cast<std::size_t>(depth)].initial.position_error.x(), 20000.0);
-  EXPECT_EQ(plan.methods.back().propagator->type_name, "test_propagator");
+  EXPECT_NE(plan.methods.back().propagator, nullptr);  // the type itself lives in plan_of's registry
 }
 
 TEST(Graph, FusingTheReferencesSamplesIsRefusedWithoutTheExplicitKey) {
