@@ -4,6 +4,7 @@
 // line, bad rows refused, no gap limit), mocap_csv euroc_gt, vicon0, vicon2gt, tum and generic (with a clock offset).
 // Besides crashes and sanitizer reports, a run that succeeds must emit what the headers promise, checked here:
 // timestamps strictly increasing, finite values, and (mocap) a rotation matrix as attitude.
+#include "fuzz_check.hpp"
 #include <slvnav_csv_io/imu_csv.hpp>
 #include <slvnav_csv_io/mocap_csv.hpp>
 
@@ -24,14 +25,6 @@ using namespace slvnav;
 using namespace slvnav::csv_io;
 
 namespace {
-
-#define FUZZ_CHECK(cond)                                                                  \
-  do {                                                                                    \
-    if (!(cond)) {                                                                        \
-      std::fprintf(stderr, "%s:%d: broken promise: %s\n", __FILE__, __LINE__, #cond);     \
-      std::abort();                                                                       \
-    }                                                                                     \
-  } while (0)
 
 std::string file;  // the input's temporary copy
 std::vector<Params> imu_params, mocap_params;

@@ -4,6 +4,7 @@
 // sanitizer reports, an accepted table must keep the header's promises, checked here: a timestamp, `width` values and
 // a source line per row, timestamps strictly increasing, lines increasing and past the skipped header, every value
 // finite (NaN/inf rows are bad rows: dropped or refused).
+#include "fuzz_check.hpp"
 #include <slvnav_csv_io/csv_table.hpp>
 
 #include <slvnav/testing.hpp>
@@ -20,14 +21,6 @@ using namespace slvnav;
 using namespace slvnav::csv_io;
 
 namespace {
-
-#define FUZZ_CHECK(cond)                                                                  \
-  do {                                                                                    \
-    if (!(cond)) {                                                                        \
-      std::fprintf(stderr, "%s:%d: broken promise: %s\n", __FILE__, __LINE__, #cond);     \
-      std::abort();                                                                       \
-    }                                                                                     \
-  } while (0)
 
 TableLayout layout(Delimiter d, int columns, bool exact, int time_col, int time_exponent, std::vector<int> values,
                    std::int64_t skip, BadRowPolicy policy) {

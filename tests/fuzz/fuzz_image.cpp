@@ -6,6 +6,7 @@
 // Each image is detected twice by one detector (the second frame goes through the frame-to-frame tracker) and once
 // more on the coarsest pyramid. Besides crashes and sanitizer reports, a detection must be usable, checked here:
 // finite pixels, line indices into lines().
+#include "fuzz_check.hpp"
 #include "fuzz_image_support.hpp"
 
 #include <slvnav_cross_light_image/detector.hpp>
@@ -22,14 +23,6 @@ using namespace slvnav;
 using namespace slvnav::cross_light_image;
 
 namespace {
-
-#define FUZZ_CHECK(cond)                                                                  \
-  do {                                                                                    \
-    if (!(cond)) {                                                                        \
-      std::fprintf(stderr, "%s:%d: broken promise: %s\n", __FILE__, __LINE__, #cond);     \
-      std::abort();                                                                       \
-    }                                                                                     \
-  } while (0)
 
 void check(const CrossDetector& detector, DetectReason reason, const Detection& d) {
   if (reason != DetectReason::kOk) return;
