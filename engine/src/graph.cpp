@@ -63,8 +63,7 @@ Params PlanContext::key(const ConfigNode& parent, const ConfigNode& value, const
                         const std::string& where) {
   ConfigNode wrap;
   wrap.kind = ConfigNode::Kind::kMap;
-  const std::string unit = spec.unit != nullptr ? spec.unit : "";
-  wrap.entries.push_back({std::string(spec.name) + (unit.empty() ? "" : "_" + unit), value.mark, value});
+  wrap.entries.push_back({param_key(spec), value.mark, value});
   return params(&wrap, parent.mark, where, &spec, 1);
 }
 
