@@ -80,6 +80,18 @@ PlanContext::TypedBlock PlanContext::typed_block(const ConfigNode& block, Role r
 
 namespace {
 
+const ParamSpec kOutput[] = {
+    {"rate", ParamType::kReal, "hz", "10", 0, 1e4, 0, nullptr, "trajectory output rate (0 = every IMU sample)"}};
+const ParamSpec kLimits[] = {
+    {"max_samples", ParamType::kInt, "", "10000000", 1, 9.0e18, 0, nullptr,
+     "samples all scenario streams may hold together (about 400 bytes each)"},
+    {"min_reference_coverage", ParamType::kReal, "", "0.5", 0, 1, 0, nullptr,
+     "share of a method's estimates inside the reference's span (scored) below which the run is refused"},
+    {"imu_gap_factor", ParamType::kReal, "", "5", 1, 1e6, 0, nullptr,
+     "a step of a method's IMU longer than this multiple of its median step is a gap"},
+    {"imu_gaps", ParamType::kChoice, "", "warn", 0, 0, 0, "warn|refuse",
+     "warn: count and warn the gaps of a method's IMU; refuse: fail the run at the first"}};
+
 const char* role_article(Role r) {
   switch (r) {
     case Role::kSource: return "a source";
@@ -91,6 +103,9 @@ const char* role_article(Role r) {
 }
 
 }  // namespace
+
+SpecList output_specs() { return {kOutput, std::size(kOutput)}; }
+SpecList limits_specs() { return {kLimits, std::size(kLimits)}; }
 
 const PluginType* resolve_type(const ConfigNode& block, Role role, const std::string& where,
                                const PluginRegistry& registry, Diagnostics& diag) {
@@ -169,21 +184,10 @@ class PlanBuilder {
     if (const ConfigNode* s = root.find("seed")) read_seed(*s);
     if (p.has("duration")) cx_.plan.duration_s = p.real("duration");
     if (const ConfigNode* out = root.find("output")) {
-      static const ParamSpec kOutput[] = {
-          {"rate", ParamType::kReal, "hz", "10", 0, 1e4, 0, nullptr, "trajectory output rate (0 = every IMU sample)"}};
-      const Params op = cx_.params(out, out->mark, "output", kOutput, 1);
+      const Params op = cx_.params(out, out->mark, "output", kOutput, std::size(kOutput));
       if (op.has("rate")) cx_.plan.output_rate_hz = op.real("rate");
     }
     if (const ConfigNode* lim = root.find("limits")) {
-      static const ParamSpec kLimits[] = {
-          {"max_samples", ParamType::kInt, "", "10000000", 1, 9.0e18, 0, nullptr,
-           "samples all scenario streams may hold together (about 400 bytes each)"},
-          {"min_reference_coverage", ParamType::kReal, "", "0.5", 0, 1, 0, nullptr,
-           "share of a method's estimates inside the reference's span (scored) below which the run is refused"},
-          {"imu_gap_factor", ParamType::kReal, "", "5", 1, 1e6, 0, nullptr,
-           "a step of a method's IMU longer than this multiple of its median step is a gap"},
-          {"imu_gaps", ParamType::kChoice, "", "warn", 0, 0, 0, "warn|refuse",
-           "warn: count and warn the gaps of a method's IMU; refuse: fail the run at the first"}};
       const Params lp = cx_.params(lim, lim->mark, "limits", kLimits, std::size(kLimits));
       if (lp.has("max_samples")) cx_.plan.max_samples = static_cast<std::uint64_t>(lp.integer("max_samples"));
       if (lp.has("min_reference_coverage")) cx_.plan.min_reference_coverage = lp.real("min_reference_coverage");

@@ -1,5 +1,6 @@
 // The `slvnav` program: run, compare, validate, plugins, time-offset.
 #include <slvnav/engine/comparison.hpp>
+#include <slvnav/engine/effective_config.hpp>
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/graph.hpp>
 #include <slvnav/engine/output_folder.hpp>
@@ -36,7 +37,11 @@ Usage:
   slvnav compare FILE [options]   run the scenario once and every method of FILE on it; print the tables
   slvnav run FILE [options]       run one method (the only one, or --method NAME)
   slvnav validate FILE            check FILE (and the plugins it needs) without running anything
-  slvnav plugins [TYPE]           list the available plugin types, or one type with its parameters
+  slvnav config FILE              print FILE as the engine reads it: includes, anchors and inherits: merged,
+                                  every default filled in, paths absolute, each value with its origin
+                                  (file:line:col or default); checked as validate checks the configuration
+  slvnav plugins [TYPE | --all]   list the available plugin types (one line each, by role), one type with its
+                                  ports and parameters, or (--all) every type with its parameters
   slvnav plugins --write-index DIR
                                   write DIR/slvnav_plugins.index (the build and the install do): later runs load
                                   from DIR only the libraries whose types their file names
@@ -82,6 +87,7 @@ struct Options {
   int seeds = 0;
   int run = -1;  ///< --run K: the Monte Carlo run to re-run alone (-1 = none)
   bool quiet = false;
+  bool all = false;  ///< plugins --all: every type with its parameters
   bool figures = false;
   std::string pose_channel, imu_channel;  ///< time-offset
   double range_s = 0.5, interval_s = 0.05;
@@ -153,6 +159,8 @@ Options parse_args(int argc, char** argv) {
       o.write_index = value("--write-index");
     } else if (a == "--plugin-path") {
       o.plugin_paths.push_back(value("--plugin-path"));
+    } else if (a == "--all") {
+      o.all = true;
     } else if (a == "--quiet" || a == "-q") {
       o.quiet = true;
     } else if (!a.empty() && a[0] == '-') {
@@ -164,7 +172,8 @@ Options parse_args(int argc, char** argv) {
   if (positional.empty()) usage_error("no command given");
   o.command = positional[0];
   const bool needs_file =
-      o.command == "run" || o.command == "compare" || o.command == "validate" || o.command == "time-offset";
+      o.command == "run" || o.command == "compare" || o.command == "validate" || o.command == "time-offset" ||
+      o.command == "config";
   if (needs_file) {
     if (positional.size() != 2) usage_error(o.command + " needs exactly one FILE");
     o.file = positional[1];
@@ -175,6 +184,7 @@ Options parse_args(int argc, char** argv) {
     usage_error("unknown command '" + o.command + "'");
   }
   if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
+  if (o.all && (o.command != "plugins" || !o.type.empty())) usage_error("--all goes with plugins, without a TYPE");
   if (!o.write_index.empty() && (o.command != "plugins" || !o.type.empty()))
     usage_error("--write-index DIR goes with plugins, without a TYPE");
   if (o.command != "time-offset") {
@@ -302,15 +312,47 @@ int cmd_plugins(const Options& o) {
   }
   std::cout << "search path:\n";
   for (const auto& p : reg.search_paths()) std::cout << "  " << p << "\n";
-  for (const PluginType* t : reg.types()) {
-    std::cout << "\n" << t->type_name << " (" << role_name(t->role) << ", " << t->library->name << " "
-              << t->library->version << "): " << t->summary << "\n";
-    for (std::size_t i = 0; i < t->param_count(); ++i) std::cout << "    " << describe_param(t->params()[i]) << "\n";
+  if (o.all) {
+    for (const PluginType* t : reg.types()) {
+      std::cout << "\n" << t->type_name << " (" << role_name(t->role) << ", " << t->library->name << " "
+                << t->library->version << "): " << t->summary << "\n";
+      for (std::size_t i = 0; i < t->param_count(); ++i) std::cout << "    " << describe_param(t->params()[i]) << "\n";
+    }
+    return reg.errors().empty() ? kExitOk : kExitPluginLoad;
   }
+  // One line per type, by role: what a user picks from; the parameters are one command away.
+  std::size_t width = 0;
+  for (const PluginType* t : reg.types()) width = std::max(width, t->type_name.size());
+  for (Role role : {Role::kSource, Role::kPropagator, Role::kFilter, Role::kMeasurementModel}) {
+    std::vector<const PluginType*> of_role;
+    for (const PluginType* t : reg.types())
+      if (t->role == role) of_role.push_back(t);
+    if (of_role.empty()) continue;
+    std::cout << "\n" << role_name(role) << "s:\n";
+    for (const PluginType* t : of_role)
+      std::cout << "  " << t->type_name << std::string(width + 2 - t->type_name.size(), ' ') << t->summary << " ["
+                << t->library->name << "]\n";
+  }
+  std::cout << "\nslvnav plugins TYPE: one type's ports and parameters; slvnav plugins --all: every type's "
+               "parameters\n";
   return reg.errors().empty() ? kExitOk : kExitPluginLoad;
 }
 
 /// `slvnav time-offset FILE`: the scenario once, then the offset between two of its channels (time_offset.hpp).
+int cmd_config(const Options& o) {
+  PluginRegistry reg = make_registry(o);
+  build_plan(o.file, reg);  // a file the engine refuses has no effective form: the same errors as validate
+  Diagnostics diag;
+  const ConfigNode root = load_config_file(o.file, diag);
+  if (!diag.empty()) throw ConfigError(diag);
+  std::cout << effective_config_yaml(
+      effective_config(root, reg, fs::path(o.file).parent_path().string()),
+      "slvnav config " + o.file + " (slvnav " + std::string(SLVNAV_VERSION) + ")\n"
+      "includes, YAML anchors and merge keys, and inherits: merged; every declared default filled in; paths\n"
+      "absolute. After each value its origin: file:line:col where it is written, or default.");
+  return kExitOk;
+}
+
 int cmd_time_offset(const Options& o) {
   PluginRegistry reg = make_registry(o);
   const RunPlan plan = build_plan(o.file, reg);
@@ -350,14 +392,17 @@ int cmd_run(const Options& o) {
   configure_check(plan, reg);
   const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
   if (o.command == "validate") {
-    // Beyond the configuration: run the scenario once (file readers check their data, simulators their geometry)
-    // and check that the output folder could be written.
+    // Beyond the configuration: run the scenario once (file readers check their data, simulators their geometry),
+    // start every method on it and check that the output folder could be written.
     const ScenarioData data = run_scenario(plan, reg);
     std::size_t samples = 0;
     for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
       print_reports(plan.nodes[i].name, data.reports[i]);
       for (const auto& s : data.outputs[i]) samples += s.samples.size();
     }
+    // Every method through its start (initial pose and biases from their source, the rest segment, the plugins'
+    // configure and initialize): what run refuses before its first step, validate refuses with the same message.
+    for (const MethodSpec& m : plan.methods) check_method_start(plan, m, data, reg);
     check_output_writable(out);
     std::cout << o.file << ": ok (" << plan.nodes.size() << " scenario nodes producing " << samples << " samples, "
               << plan.methods.size() << " methods; output folder " << out << " writable)\n";
@@ -439,6 +484,7 @@ int main(int argc, char** argv) {
   try {
     if (o.command == "plugins") return cmd_plugins(o);
     if (o.command == "time-offset") return cmd_time_offset(o);
+    if (o.command == "config") return cmd_config(o);
     return cmd_run(o);
   } catch (const ConfigError& e) {
     std::cerr << e.diagnostics().str();

@@ -89,6 +89,9 @@ class MethodRun {
     result_.name = spec.name;
   }
 
+  /// The start only (check_method_start): run() stops after the initialisation.
+  void start_only() { start_only_ = true; }
+
   MethodResult run() {
     if (spec_.kind == MethodSpec::Kind::kPoseChannel) {
       score_pose_channel();
@@ -164,9 +167,13 @@ class MethodRun {
     if (init.bias_from_reference) {
       if (!truth.has(PoseSample::kHasBias))
         throw RuntimeError(spec_.name + ": initial_state.bias is 'reference', but '" + plan_.channel_name(init.from) +
-                           "' carries no IMU biases");
+                           "' carries no IMU biases (give them with bias: given, gyro_bias_rad_s and "
+                           "accel_bias_m_s2, or use bias: rest on a log that starts at rest)");
       x0.bias_gyro = truth.bias_gyro;
       x0.bias_accel = truth.bias_accel;
+    } else if (init.bias_given) {
+      x0.bias_gyro = init.gyro_bias;
+      x0.bias_accel = init.accel_bias;
     }
     return x0;
   }
@@ -460,6 +467,7 @@ class MethodRun {
       }
     }
     if (rest_) result_.rest_init = std::move(*rest_);
+    if (start_only_) return;
     result_.nominal_noise_sigma.resize(spec_.aiding.size());
     std::vector<Event> events;
     for (std::size_t k = 0; k < spec_.aiding.size(); ++k) {
@@ -550,6 +558,7 @@ class MethodRun {
   std::vector<Plugin*> started_;
   Timestamp last_time_update_ = 0;
   std::optional<RestInitReport> rest_;  ///< between find_rest() and the end of the initialisation
+  bool start_only_ = false;
 };
 
 }  // namespace
@@ -557,6 +566,13 @@ class MethodRun {
 MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
                         const PluginRegistry& registry, std::atomic<double>* progress) {
   return MethodRun(plan, method, data, registry, progress).run();
+}
+
+void check_method_start(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
+                        const PluginRegistry& registry) {
+  MethodRun run(plan, method, data, registry, nullptr);
+  run.start_only();
+  run.run();
 }
 
 }  // namespace slvnav::engine

@@ -139,9 +139,12 @@ Json rest_init_json(const MethodSpec& spec, const RestInitReport& r, Timestamp t
   constexpr double kDegSqrtH = kRadToDeg * 60.0;      // rad/sqrt(s) -> deg/sqrt(h)
   constexpr double kUgSqrtHz = 1e6 / earth::kStandardGravity;  // (m/s^2)/sqrt(Hz) -> ug/sqrt(Hz)
   Json j;
-  j["uses"] = {{"bias", init.bias_from_rest ? "rest" : init.bias_from_reference ? "reference" : "zero"},
+  j["uses"] = {{"bias", init.bias_from_rest        ? "rest"
+                        : init.bias_from_reference ? "reference"
+                        : init.bias_given          ? "given"
+                                                   : "zero"},
                {"roll_pitch", init.roll_pitch_from_rest ? "rest" : "pose"},
-               {"imu_noise", init.imu_noise_from_rest ? "rest" : "propagator"}};
+               {"imu_noise", init.imu_noise_from_rest ? "rest" : init.imu_noise_file ? "file" : "propagator"}};
   j["detection"] = {{"window_s", init.rest.window_s},
                     {"gyro_threshold_deg_s", init.rest.gyro_threshold * kRadToDeg},
                     {"accel_threshold_m_s2", init.rest.accel_threshold},
@@ -216,6 +219,26 @@ Json scenario_json(const RunPlan& plan, const ScenarioData& scenario) {
   return nodes;
 }
 
+/// The initial biases written in the YAML (bias: given) and the IMU noise file (imu_noise: file), as used; null
+/// when the method has neither (the block is then left out).
+Json given_inputs_json(const MethodSpec& spec) {
+  const InitialStateSpec& init = spec.initial;
+  Json j;
+  if (init.bias_given) {
+    j["gyro_bias_rad_s"] = {init.gyro_bias.x(), init.gyro_bias.y(), init.gyro_bias.z()};
+    j["accel_bias_m_s2"] = {init.accel_bias.x(), init.accel_bias.y(), init.accel_bias.z()};
+  }
+  if (const auto& nf = init.imu_noise_file) {
+    j["imu_noise_file"] = {{"path", nf->path},
+                           {"gyroscope_noise_density_rad_s_sqrt_hz", nf->gyro_noise_density},
+                           {"gyroscope_random_walk_rad_s2_sqrt_hz", nf->gyro_random_walk},
+                           {"accelerometer_noise_density_m_s2_sqrt_hz", nf->accel_noise_density},
+                           {"accelerometer_random_walk_m_s3_sqrt_hz", nf->accel_random_walk},
+                           {"inflation", nf->inflation}};
+  }
+  return j;
+}
+
 /// One method's entry of summary.json: what it is made of, its metrics, its aiding epochs and its reports.
 Json method_json(const RunPlan& plan, const MethodSpec& spec, const MethodResult& m, const Evaluation& ev,
                  Timestamp t0) {
@@ -269,6 +292,7 @@ Json method_json(const RunPlan& plan, const MethodSpec& spec, const MethodResult
   mj["warnings_total"] = rep["warnings_total"];
   mj["warnings_first"] = rep["warnings_first"];
   if (m.rest_init) mj["initial_state_rest"] = rest_init_json(spec, *m.rest_init, t0);
+  if (Json given = given_inputs_json(spec); !given.is_null()) mj["initial_state_given"] = std::move(given);
   return mj;
 }
 

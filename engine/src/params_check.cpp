@@ -192,15 +192,18 @@ bool convert_choice(const ValueCheck& c, Params::Value& out) {
                                  (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
 }
 
+void clear_marks(ConfigNode& node) {
+  node.mark = Mark{};
+  for (ConfigNode& item : node.items) clear_marks(item);
+  for (ConfigNode::Entry& e : node.entries) {
+    e.key_mark = Mark{};
+    clear_marks(e.value);
+  }
+}
+
 bool convert_path(const ValueCheck& c, const std::string& config_dir, Params::Value& out) {
   if (!c.node.is_scalar() || c.node.scalar.empty()) return c.scalar_expected();
-  boost::filesystem::path p(c.node.scalar);
-  // Relative to the file the value was written in (an included file keeps its own folder).
-  std::string base = config_dir;
-  if (c.node.mark.file && boost::filesystem::is_regular_file(*c.node.mark.file))
-    base = boost::filesystem::path(*c.node.mark.file).parent_path().string();
-  if (p.is_relative() && !base.empty()) p = boost::filesystem::path(base) / p;
-  p = p.lexically_normal();
+  const boost::filesystem::path p(resolved_path(c.node, config_dir));
   if (!boost::filesystem::exists(p)) return c.fail(c.node.mark, c.key + ": file '" + p.string() + "' does not exist");
   out = p.string();
   return true;
@@ -446,6 +449,53 @@ void take_default(const ParamSpec& spec, const std::string& key, const Mark& own
 }
 
 }  // namespace
+
+std::string resolved_path(const ConfigNode& value, const std::string& config_dir) {
+  boost::filesystem::path p(value.scalar);
+  // Relative to the file the value was written in (an included file keeps its own folder).
+  std::string base = config_dir;
+  if (value.mark.file && boost::filesystem::is_regular_file(*value.mark.file))
+    base = boost::filesystem::path(*value.mark.file).parent_path().string();
+  if (p.is_relative() && !base.empty()) p = boost::filesystem::path(base) / p;
+  return p.lexically_normal().string();
+}
+
+ConfigNode with_defaults(const ConfigNode* params, const ParamSpec* specs, std::size_t spec_count,
+                         const std::string& config_dir) {
+  ConfigNode out;
+  out.kind = ConfigNode::Kind::kMap;
+  const bool have_map = params != nullptr && params->is_map();
+  if (have_map) out.mark = params->mark;
+  std::vector<bool> used(have_map ? params->entries.size() : 0, false);
+  for (std::size_t i = 0; i < spec_count; ++i) {
+    const std::string key = param_key(specs[i]);
+    const ConfigNode::Entry* e = nullptr;
+    for (std::size_t k = 0; have_map && k < params->entries.size() && e == nullptr; ++k)
+      if (params->entries[k].key == key) {
+        e = &params->entries[k];
+        used[k] = true;
+      }
+    if (e != nullptr) {
+      ConfigNode v = e->value;
+      if (specs[i].type == ParamType::kPath && v.is_scalar()) v.scalar = resolved_path(v, config_dir);
+      out.entries.push_back({e->key, e->key_mark, std::move(v)});
+    } else if (specs[i].default_value != nullptr && *specs[i].default_value != '\0') {
+      // The declaration's text, parsed as the YAML a user would write; its marks say nothing of a file.
+      Diagnostics ignored;
+      ConfigNode v = parse_config_text(specs[i].default_value, "", ignored);
+      if (!ignored.empty() || v.is_null()) {
+        v = ConfigNode{};
+        v.kind = ConfigNode::Kind::kScalar;
+        v.scalar = specs[i].default_value;
+      }
+      clear_marks(v);
+      out.entries.push_back({key, Mark{}, std::move(v)});
+    }
+  }
+  for (std::size_t k = 0; k < used.size(); ++k)
+    if (!used[k]) out.entries.push_back(params->entries[k]);
+  return out;
+}
 
 Params check_params(const ConfigNode* params, const Mark& owner_mark, const std::string& type_name,
                     const ParamSpec* specs, std::size_t spec_count, const std::string& config_dir,

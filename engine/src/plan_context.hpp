@@ -80,8 +80,37 @@ class ScenarioReader {
   bool ordered_ = false;
 };
 
+/// The `methods:` map's `inherits:` chains: each method's own keys deep-merged over the method it names, up to a
+/// method without `inherits:` (the merge keeps every value's file:line:col; `inherits` itself is dropped). Used by
+/// read_methods and by `slvnav config` (effective_config.hpp), so that both see one inheritance.
+class MethodInheritance {
+ public:
+  MethodInheritance(const ConfigNode& methods, Diagnostics& diag);
+  /// The merged method of entry `e` of `methods`; nullopt when its chain is broken (reported into diag once).
+  /// The chain is walked, not recursed, and every method's merge is kept: a long chain costs one merge per method.
+  const std::optional<ConfigNode>& resolved(const ConfigNode::Entry& e);
+
+ private:
+  const ConfigNode::Entry* base_of(const ConfigNode::Entry& inh);
+
+  const ConfigNode& methods_;
+  Diagnostics& diag_;
+  std::map<std::string, const ConfigNode::Entry*> by_name_;
+  std::map<std::string, std::optional<ConfigNode>> merged_;
+};
+
 /// The `methods:` map, each merged over its `inherits:` chain, into cx.plan.methods.
 void read_methods(PlanContext& cx, ScenarioReader& channels);
+
+/// The engine's own declarations that `slvnav config` fills defaults from (the readers check against the same).
+struct SpecList {
+  const ParamSpec* specs = nullptr;
+  std::size_t count = 0;
+};
+SpecList output_specs();         ///< `output:` (graph.cpp)
+SpecList limits_specs();         ///< `limits:` (graph.cpp)
+SpecList initial_state_specs();  ///< a method's `initial_state:` (plan_initial_state.cpp)
+SpecList rest_specs();           ///< its `rest:` (plan_initial_state.cpp)
 
 /// A method's `initial_state:` (with its `rest:` options) into spec.initial; `spec.propagator` is already read.
 void read_initial_state(PlanContext& cx, ScenarioReader& channels, const ConfigNode& method, const std::string& where,

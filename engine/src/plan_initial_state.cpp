@@ -2,7 +2,12 @@
 #include "plan_context.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <memory>
 
 namespace slvnav::engine {
 
@@ -22,11 +27,19 @@ const ParamSpec kInit[] = {
     {"attitude_error", ParamType::kRealVector, "deg", "[0, 0, 0]", -180, 180, 3, nullptr, "phi, world frame"},
     {"velocity_error", ParamType::kRealVector, "m_s", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
     {"position_error", ParamType::kRealVector, "m", "[0, 0, 0]", kNoMin, kNoMax, 3, nullptr, "world frame"},
-    {"bias", ParamType::kChoice, "", "zero", 0, 0, 0, "zero|reference|rest", "initial IMU bias estimate"},
+    {"bias", ParamType::kChoice, "", "zero", 0, 0, 0, "zero|reference|rest|given", "initial IMU bias estimate"},
+    {"gyro_bias", ParamType::kRealVector, "rad_s", "", kNoMin, kNoMax, 3, nullptr,
+     "bias: given: the gyro bias, body frame (the propagator subtracts it from the readings)"},
+    {"accel_bias", ParamType::kRealVector, "m_s2", "", kNoMin, kNoMax, 3, nullptr,
+     "bias: given: the accelerometer bias, body frame (subtracted likewise)"},
     {"roll_pitch", ParamType::kChoice, "", "pose", 0, 0, 0, "pose|rest",
      "initial roll and pitch: the pose's, or levelled on the rest segment (the heading stays the pose's)"},
-    {"imu_noise", ParamType::kChoice, "", "propagator", 0, 0, 0, "propagator|rest",
-     "the propagator's white-noise densities, or the rest segment's"},
+    {"imu_noise", ParamType::kChoice, "", "propagator", 0, 0, 0, "propagator|rest|file",
+     "the propagator's noise parameters, the rest segment's white-noise densities, or a Kalibr / EuRoC IMU file's"},
+    {"imu_noise_file", ParamType::kPath, "", "", 0, 0, 0, nullptr,
+     "imu_noise: file: a Kalibr imu.yaml or EuRoC imu0/sensor.yaml (noise densities and bias random walks)"},
+    {"imu_noise_inflation", ParamType::kReal, "", "1", 0.01, 1000, 0, nullptr,
+     "imu_noise: file: factor on the file's two noise densities (vibration a datasheet does not know)"},
     // A map, checked on its own (RestReader); declared here so that a misspelt key is told about it.
     {"rest", ParamType::kString, "", "", 0, 0, 0, nullptr, "rest-segment detection parameters"},
 };
@@ -136,6 +149,152 @@ class RestReader {
   const ConfigNode::Entry* rest_entry_;
 };
 
+/// bias: given and its two vectors, which mean nothing without it.
+void given_bias(PlanContext& cx, const ConfigNode* init, const Params& p, const std::string& where,
+                InitialStateSpec& initial) {
+  const bool given = p.has("bias") && p.text("bias") == "given";
+  for (const char* key : {"gyro_bias_rad_s", "accel_bias_m_s2"}) {
+    const ConfigNode::Entry* e = init ? init->find_entry(key) : nullptr;
+    if (e != nullptr && !given)
+      cx.diag.error(e->key_mark, where + ": initial_state." + key + " is given, but initial_state.bias is '" +
+                                     (p.has("bias") ? p.text("bias") : std::string("zero")) + "'; set bias: given");
+  }
+  if (!given) return;
+  if (!p.has("gyro_bias") || !p.has("accel_bias")) {
+    cx.diag.error(init->find("bias")->mark,
+                  where + ": initial_state.bias 'given' needs gyro_bias_rad_s and accel_bias_m_s2 (body frame)");
+    return;
+  }
+  initial.bias_given = true;
+  initial.gyro_bias = Vec3(p.reals("gyro_bias").data());
+  initial.accel_bias = Vec3(p.reals("accel_bias").data());
+}
+
+/// imu_noise: file. A Kalibr imu.yaml or an EuRoC sensor.yaml gives four continuous-time figures (SI):
+/// gyroscope_noise_density (rad/s/sqrt(Hz)), gyroscope_random_walk (rad/s^2/sqrt(Hz)), accelerometer_noise_density
+/// ((m/s^2)/sqrt(Hz)), accelerometer_random_walk ((m/s^3)/sqrt(Hz)). The densities become the propagator's
+/// gyro_arw and accel_white (times imu_noise_inflation); a random walk rw drives the propagator's first-order
+/// Markov bias of correlation time tau with the same PSD, q = 2 sigma^2 / tau = rw^2, so its steady-state sigma is
+/// rw sqrt(tau / 2) (the Markov bias is the random walk, bounded after tau). The values are put into the method's
+/// propagator parameters here, so that `validate` checks them against the declarations like any other value.
+class NoiseFileReader {
+ public:
+  NoiseFileReader(PlanContext& cx, const ConfigNode& method, const std::string& where, MethodSpec& spec)
+      : cx_(cx), method_(method), where_(where), spec_(spec) {}
+
+  void read(const ConfigNode* init, const Params& p) {
+    const bool file = p.has("imu_noise") && p.text("imu_noise") == "file";
+    for (const char* key : {"imu_noise_file", "imu_noise_inflation"}) {
+      const ConfigNode::Entry* e = init ? init->find_entry(key) : nullptr;
+      if (e != nullptr && !file)
+        cx_.diag.error(e->key_mark, where_ + ": initial_state." + key + " is given, but initial_state.imu_noise is "
+                                             "not 'file'");
+    }
+    if (!file) return;
+    if (!p.has("imu_noise_file")) {
+      cx_.diag.error(init->find("imu_noise")->mark,
+                     where_ + ": initial_state.imu_noise 'file' needs imu_noise_file (a Kalibr / EuRoC IMU yaml)");
+      return;
+    }
+    InitialStateSpec::NoiseFile nf;
+    nf.path = p.text("imu_noise_file");
+    nf.inflation = p.real("imu_noise_inflation");
+    const ConfigNode doc = load(nf.path);
+    if (doc.is_null()) return;  // reported
+    const bool ok = number(doc, "gyroscope_noise_density", nf.gyro_noise_density) &
+                    number(doc, "gyroscope_random_walk", nf.gyro_random_walk) &
+                    number(doc, "accelerometer_noise_density", nf.accel_noise_density) &
+                    number(doc, "accelerometer_random_walk", nf.accel_random_walk);
+    if (!ok || spec_.propagator == nullptr) return;
+    const Mark& at = init->find("imu_noise_file")->mark;
+    set(at, "gyro_arw", nf.gyro_noise_density * nf.inflation);
+    set(at, "accel_white", nf.accel_noise_density * nf.inflation);
+    double tau_g = 0.0, tau_a = 0.0;
+    if (read_declared(at, "gyro_markov_tau", tau_g))
+      set(at, "gyro_markov_sigma", nf.gyro_random_walk * std::sqrt(tau_g / 2.0));
+    if (read_declared(at, "accel_markov_tau", tau_a))
+      set(at, "accel_markov_sigma", nf.accel_random_walk * std::sqrt(tau_a / 2.0));
+    spec_.initial.imu_noise_file = nf;
+  }
+
+ private:
+  /// The file as a tree; OpenCV's "%YAML:1.0" first line (EuRoC's files have it) is not YAML 1.2 and becomes a
+  /// comment, so that every line keeps its number.
+  ConfigNode load(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) {
+      cx_.diag.error(Mark{std::make_shared<const std::string>(path)}, "cannot read the IMU noise file");
+      return {};
+    }
+    if (text.rfind("%YAML:", 0) == 0) text.insert(0, "#");
+    ConfigNode doc = parse_config_text(text, path, cx_.diag);
+    if (!doc.is_null() && !doc.is_map()) {
+      cx_.diag.error(doc.mark, "an IMU noise file must be a map (Kalibr imu.yaml / EuRoC sensor.yaml)");
+      return {};
+    }
+    return doc;
+  }
+
+  bool number(const ConfigNode& doc, const char* key, double& out) {
+    const ConfigNode* v = doc.find(key);
+    if (v == nullptr) {
+      cx_.diag.error(doc.mark, std::string("IMU noise file: no '") + key + "' (Kalibr / EuRoC names, SI units)");
+      return false;
+    }
+    char* end = nullptr;
+    out = v->is_scalar() ? std::strtod(v->scalar.c_str(), &end) : 0.0;
+    if (!v->is_scalar() || v->scalar.empty() || *end != '\0' || !std::isfinite(out) || out < 0) {
+      cx_.diag.error(v->mark, std::string(key) + ": expected a number >= 0 (SI)");
+      return false;
+    }
+    return true;
+  }
+
+  const ParamSpec* declared(const Mark& at, const char* name) {
+    const PluginType& prop = *spec_.propagator;
+    for (std::size_t i = 0; i < prop.param_count(); ++i)
+      if (std::string(prop.params()[i].name) == name && prop.params()[i].type == ParamType::kReal)
+        return &prop.params()[i];
+    cx_.diag.error(at, where_ + ": initial_state.imu_noise 'file' sets the propagator's '" + name + "', but " +
+                           "propagator type '" + prop.type_name + "' declares no real parameter of that name");
+    return nullptr;
+  }
+
+  bool read_declared(const Mark& at, const char* name, double& si) {
+    if (declared(at, name) == nullptr || !spec_.propagator_params.has(name)) return false;
+    si = spec_.propagator_params.real(name);
+    return true;
+  }
+
+  /// Puts an SI value into the propagator's parameters, inside its declared bounds, unless the method's YAML sets
+  /// that parameter itself (two sources for one value: refused, not silently overwritten).
+  void set(const Mark& at, const char* name, double si) {
+    const ParamSpec* ps = declared(at, name);
+    if (ps == nullptr) return;
+    const std::string key = param_key(*ps);
+    const ConfigNode* params = method_.find("propagator") ? method_.find("propagator")->find("params") : nullptr;
+    if (const ConfigNode::Entry* own = params ? params->find_entry(key) : nullptr) {
+      cx_.diag.error(own->key_mark, where_ + ": propagator " + key + " is set here and by initial_state.imu_noise "
+                                             "'file' (" + at.str() + "); keep one");
+      return;
+    }
+    double factor = 1.0;
+    unit_to_si(ps->unit ? ps->unit : "", factor);
+    if (!within_bounds(*ps, si / factor)) {
+      cx_.diag.error(at, where_ + ": initial_state.imu_noise 'file' gives " + key + " = " + num(si / factor) +
+                             ", outside the propagator's declaration: " + bounds_text(*ps, key));
+      return;
+    }
+    spec_.propagator_params.set(name, si);
+  }
+
+  PlanContext& cx_;
+  const ConfigNode& method_;
+  const std::string& where_;
+  MethodSpec& spec_;
+};
+
 /// An initial state written in the YAML: all three parts, no pose channel.
 void explicit_state(PlanContext& cx, const ConfigNode& init, const Params& p, const std::string& where,
                     InitialStateSpec& initial) {
@@ -151,10 +310,14 @@ void explicit_state(PlanContext& cx, const ConfigNode& init, const Params& p, co
   if (const ConfigNode* from = init.find("from"))
     cx.diag.error(from->mark, where + ": initial_state.from has no meaning with an explicit state");
   if (p.has("bias") && p.text("bias") == "reference")
-    cx.diag.error(init.mark, where + ": initial_state.bias 'reference' needs a pose channel, not an explicit state");
+    cx.diag.error(init.mark, where + ": initial_state.bias 'reference' needs a pose channel, not an explicit state "
+                                     "(give the biases with bias: given, gyro_bias_rad_s, accel_bias_m_s2)");
 }
 
 }  // namespace
+
+SpecList initial_state_specs() { return {kInit, std::size(kInit)}; }
+SpecList rest_specs() { return {kRest, std::size(kRest)}; }
 
 void read_initial_state(PlanContext& cx, ScenarioReader& channels, const ConfigNode& method, const std::string& where,
                         MethodSpec& spec) {
@@ -170,6 +333,8 @@ void read_initial_state(PlanContext& cx, ScenarioReader& channels, const ConfigN
   const Params p = cx.params(rest_entry ? &init_without_rest : init, init ? init->mark : method.mark,
                              where + " initial_state", kInit, std::size(kInit));
   RestReader(cx, where, init, rest_entry).read(p, spec);
+  given_bias(cx, init, p, where, spec.initial);
+  NoiseFileReader(cx, method, where, spec).read(init, p);
   if (!channels.ordered()) return;
   InitialStateSpec& initial = spec.initial;
   if (p.has("attitude") || p.has("velocity") || p.has("position")) {

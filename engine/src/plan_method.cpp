@@ -13,81 +13,14 @@ using ChannelKey = std::pair<int, int>;  // (node, port) of plan.nodes
 class MethodReader {
  public:
   MethodReader(PlanContext& cx, ScenarioReader& channels, const ConfigNode& methods)
-      : cx_(cx), channels_(channels), methods_(methods) {
-    for (const auto& e : methods.entries) by_name_.emplace(e.key, &e);  // the first of a repeated key, as find_entry
-  }
+      : cx_(cx), channels_(channels), methods_(methods), inheritance_(methods, cx.diag) {}
 
   void read() {
     for (const auto& e : methods_.entries)
-      if (const std::optional<ConfigNode>& m = resolved(e)) method(e.key, *m);
+      if (const std::optional<ConfigNode>& m = inheritance_.resolved(e)) method(e.key, *m);
   }
 
  private:
-  /// The method's own keys merged over its `inherits:` chain; nullopt when the chain is broken (reported). The
-  /// chain is walked, not recursed, and every method's merge is kept: a long chain costs one merge per method.
-  const std::optional<ConfigNode>& resolved(const ConfigNode::Entry& e) {
-    if (auto it = merged_.find(e.key); it != merged_.end()) return it->second;
-    std::vector<const ConfigNode::Entry*> chain{&e};
-    std::optional<ConfigNode> base;  // the merge of everything above the chain's last entry
-    bool broken = false;
-    for (;;) {
-      const ConfigNode::Entry& cur = *chain.back();
-      if (!cur.value.is_map()) {
-        cx_.diag.error(cur.value.mark, "method '" + cur.key + "' must be a map");
-        broken = true;
-        break;
-      }
-      const ConfigNode::Entry* inh = cur.value.find_entry("inherits");
-      if (inh == nullptr) break;
-      const ConfigNode::Entry* up = base_of(*inh);
-      if (up == nullptr) {
-        broken = true;
-        break;
-      }
-      if (auto it = merged_.find(up->key); it != merged_.end()) {
-        base = it->second;
-        broken = !base;
-        break;
-      }
-      if (std::find(chain.begin(), chain.end(), up) != chain.end()) {
-        std::string path;
-        for (const ConfigNode::Entry* c : chain) path += c->key + " -> ";
-        cx_.diag.error(up->key_mark, "inheritance cycle: " + path + up->key);
-        broken = true;
-        break;
-      }
-      chain.push_back(up);
-    }
-    if (broken) return merged_[e.key] = std::nullopt;
-    for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
-      ConfigNode own = (*it)->value;
-      own.entries.erase(std::remove_if(own.entries.begin(), own.entries.end(),
-                                       [](const ConfigNode::Entry& x) { return x.key == "inherits"; }),
-                        own.entries.end());
-      base = base ? merge_config(*base, own) : std::move(own);
-      merged_[(*it)->key] = base;
-    }
-    return merged_[e.key];
-  }
-
-  /// The method an `inherits:` entry names; nullptr when there is none (reported).
-  const ConfigNode::Entry* base_of(const ConfigNode::Entry& inh) {
-    if (!inh.value.is_scalar()) {
-      cx_.diag.error(inh.value.mark, "inherits: expected a method name");
-      return nullptr;
-    }
-    const auto found = by_name_.find(inh.value.scalar);
-    const ConfigNode::Entry* base = found == by_name_.end() ? nullptr : found->second;
-    if (base == nullptr) {
-      std::vector<std::string> names;
-      for (const auto& m : methods_.entries) names.push_back(m.key);
-      const std::string hint = closest_match(inh.value.scalar, names);
-      cx_.diag.error(inh.value.mark, "inherits: no method '" + inh.value.scalar + "'" +
-                                         (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
-    }
-    return base;
-  }
-
   void method(const std::string& name, const ConfigNode& m) {
     const std::string where = "method '" + name + "'";
     check_keys(m,
@@ -316,11 +249,77 @@ class MethodReader {
   PlanContext& cx_;
   ScenarioReader& channels_;
   const ConfigNode& methods_;
-  std::map<std::string, const ConfigNode::Entry*> by_name_;
-  std::map<std::string, std::optional<ConfigNode>> merged_;
+  MethodInheritance inheritance_;
 };
 
 }  // namespace
+
+MethodInheritance::MethodInheritance(const ConfigNode& methods, Diagnostics& diag) : methods_(methods), diag_(diag) {
+  for (const auto& e : methods.entries) by_name_.emplace(e.key, &e);  // the first of a repeated key, as find_entry
+}
+
+const std::optional<ConfigNode>& MethodInheritance::resolved(const ConfigNode::Entry& e) {
+  if (auto it = merged_.find(e.key); it != merged_.end()) return it->second;
+  std::vector<const ConfigNode::Entry*> chain{&e};
+  std::optional<ConfigNode> base;  // the merge of everything above the chain's last entry
+  bool broken = false;
+  for (;;) {
+    const ConfigNode::Entry& cur = *chain.back();
+    if (!cur.value.is_map()) {
+      diag_.error(cur.value.mark, "method '" + cur.key + "' must be a map");
+      broken = true;
+      break;
+    }
+    const ConfigNode::Entry* inh = cur.value.find_entry("inherits");
+    if (inh == nullptr) break;
+    const ConfigNode::Entry* up = base_of(*inh);
+    if (up == nullptr) {
+      broken = true;
+      break;
+    }
+    if (auto it = merged_.find(up->key); it != merged_.end()) {
+      base = it->second;
+      broken = !base;
+      break;
+    }
+    if (std::find(chain.begin(), chain.end(), up) != chain.end()) {
+      std::string path;
+      for (const ConfigNode::Entry* c : chain) path += c->key + " -> ";
+      diag_.error(up->key_mark, "inheritance cycle: " + path + up->key);
+      broken = true;
+      break;
+    }
+    chain.push_back(up);
+  }
+  if (broken) return merged_[e.key] = std::nullopt;
+  for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+    ConfigNode own = (*it)->value;
+    own.entries.erase(std::remove_if(own.entries.begin(), own.entries.end(),
+                                     [](const ConfigNode::Entry& x) { return x.key == "inherits"; }),
+                      own.entries.end());
+    base = base ? merge_config(*base, own) : std::move(own);
+    merged_[(*it)->key] = base;
+  }
+  return merged_[e.key];
+}
+
+/// The method an `inherits:` entry names; nullptr when there is none (reported).
+const ConfigNode::Entry* MethodInheritance::base_of(const ConfigNode::Entry& inh) {
+  if (!inh.value.is_scalar()) {
+    diag_.error(inh.value.mark, "inherits: expected a method name");
+    return nullptr;
+  }
+  const auto found = by_name_.find(inh.value.scalar);
+  const ConfigNode::Entry* base = found == by_name_.end() ? nullptr : found->second;
+  if (base == nullptr) {
+    std::vector<std::string> names;
+    for (const auto& m : methods_.entries) names.push_back(m.key);
+    const std::string hint = closest_match(inh.value.scalar, names);
+    diag_.error(inh.value.mark, "inherits: no method '" + inh.value.scalar + "'" +
+                                       (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
+  }
+  return base;
+}
 
 void read_methods(PlanContext& cx, ScenarioReader& channels) {
   const ConfigNode* ms = cx.root.find("methods");

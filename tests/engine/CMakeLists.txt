@@ -76,3 +76,27 @@ target_compile_definitions(test_replay_data PRIVATE
   SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}"
   SLVNAV_EXE="$<TARGET_FILE:slvnav>")
 add_dependencies(test_replay_data slvnav slvnav_csv_io slvnav_test_plugins)
+
+# Every ```yaml example of every README validates with this build's plugins (test_readme_examples.cpp's markers).
+slvnav_add_test(test_readme_examples SOURCES test_readme_examples.cpp LIBRARIES slvnav::engine Boost::filesystem
+                LABELS e2e)
+target_compile_definitions(test_readme_examples PRIVATE SLVNAV_EXE="$<TARGET_FILE:slvnav>")
+add_dependencies(test_readme_examples slvnav)
+foreach(plugin slvnav_paper_sim slvnav_ins slvnav_filters slvnav_csv_io slvnav_cross_light slvnav_slv_models
+               slvnav_pose_aiding slvnav_plugin_index)
+  if(TARGET ${plugin})
+    add_dependencies(test_readme_examples ${plugin})
+  endif()
+endforeach()
+
+# `slvnav config` (effective_config.hpp): every shipped configuration's effective form builds the same plan.
+slvnav_add_test(test_effective_config SOURCES test_effective_config.cpp LIBRARIES slvnav::engine Boost::filesystem
+                LABELS e2e)
+target_compile_definitions(test_effective_config PRIVATE SLVNAV_EXE="$<TARGET_FILE:slvnav>")
+add_dependencies(test_effective_config slvnav)
+foreach(plugin slvnav_paper_sim slvnav_ins slvnav_filters slvnav_csv_io slvnav_cross_light slvnav_slv_models
+               slvnav_pose_aiding slvnav_cross_light_image slvnav_slv_geometry slvnav_plugin_index)
+  if(TARGET ${plugin})
+    add_dependencies(test_effective_config ${plugin})
+  endif()
+endforeach()

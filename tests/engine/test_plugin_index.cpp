@@ -9,6 +9,8 @@
 #include <boost/filesystem.hpp>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <fstream>
 #include <map>
 #include <set>
@@ -172,9 +174,17 @@ TEST_F(PluginIndex, TheProgramWritesTheIndexAndStillListsEveryType) {
   // `slvnav plugins` loads every library, indexed or not: every type with its parameters. (On the program's own
   // folder, which the build indexes: a copy beside it would offer every type twice.)
   EXPECT_TRUE(fs::exists(fs::path(SLVNAV_BINARY_DIR) / "plugins" / kPluginIndexFile));
-  const testing::Outcome list = testing::run_slvnav("SLVNAV_PLUGIN_PATH=", "plugins");
+  const testing::Outcome list = testing::run_slvnav("SLVNAV_PLUGIN_PATH=", "plugins --all");
   EXPECT_EQ(list.code, 0) << list.output;
   for (const auto& n : all_names_) EXPECT_NE(list.output.find("\n" + n + " ("), std::string::npos) << n;
+  // The short list: every type on one line of its own, and no parameter.
+  const testing::Outcome brief = testing::run_slvnav("SLVNAV_PLUGIN_PATH=", "plugins");
+  EXPECT_EQ(brief.code, 0) << brief.output;
+  for (const auto& n : all_names_) EXPECT_NE(brief.output.find("\n  " + n + " "), std::string::npos) << n;
+  EXPECT_EQ(brief.output.find("_deg_h"), std::string::npos) << brief.output;
+  EXPECT_LT(std::count(brief.output.begin(), brief.output.end(), '\n'), 3 * static_cast<long>(all_names_.size()))
+      << brief.output;
+  EXPECT_EQ(testing::run_slvnav("", "plugins imu_csv --all").code, 2);
   EXPECT_EQ(testing::run_slvnav("", "plugins some_type --write-index " + dir_.string()).code, 2);
   { std::ofstream(dir_ / "broken.so") << "not a library\n"; }
   const testing::Outcome broken = testing::run_slvnav("", "plugins --write-index " + dir_.string());

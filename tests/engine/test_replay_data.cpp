@@ -114,5 +114,40 @@ TEST_F(ReferenceOverlap, AnEurocSequenceFolderIsReadByPathAlone) {
   EXPECT_NE(o.output.find("ok (3 scenario nodes producing 14 samples, 1 methods"), std::string::npos) << o.output;
 }
 
+TEST_F(ReferenceOverlap, ValidateRefusesWhatRunRefusesAtTheStart) {
+  // gt.csv read as `generic` with the pose columns only carries no biases: bias: reference cannot start there.
+  // validate must say so with run's message and exit code (1), not ok; bias: given is the way out.
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-start-%%%%%%");
+  fs::create_directories(dir);
+  auto config = [&](const std::string& name, const std::string& initial) {
+    const fs::path cfg = dir / name;
+    FILE* f = std::fopen(cfg.string().c_str(), "w");
+    std::fprintf(f,
+                 "schema_version: 1\nscenario:\n"
+                 "  imu: {type: imu_csv, params: {path: %s}}\n"
+                 "  mocap: {type: mocap_csv, params: {path: %s, format: generic, skip_header_lines: 1}}\n"
+                 "reference: mocap\nmethods:\n"
+                 "  dr:\n    propagator: {type: test_propagator}\n    imu: imu\n    initial_state: %s\n",
+                 testing::data_file("csv/imu_nan.csv").c_str(), testing::data_file("csv/gt.csv").c_str(),
+                 initial.c_str());
+    std::fclose(f);
+    return cfg.string();
+  };
+  const std::string plugins = " --plugin-path " + testing::plugin_dir("good") + " --out " + (dir / "out").string();
+  const Outcome reference = slvnav("validate " + config("reference.yaml", "{bias: reference}") + plugins);
+  const Outcome run = slvnav("run " + config("reference.yaml", "{bias: reference}") + plugins);
+  const Outcome given = slvnav("validate " +
+                               config("given.yaml", "{bias: given, gyro_bias_rad_s: [0, 0, 1e-3], "
+                                                    "accel_bias_m_s2: [0.1, 0, 0]}") + plugins);
+  fs::remove_all(dir);
+  EXPECT_EQ(run.code, 1) << run.output;
+  EXPECT_EQ(reference.code, 1) << reference.output;
+  for (const Outcome* o : {&run, &reference})
+    EXPECT_NE(o->output.find("dr: initial_state.bias is 'reference', but 'mocap.pose' carries no IMU biases (give them "
+                                 "with bias: given"),
+              std::string::npos) << o->output;
+  EXPECT_EQ(given.code, 0) << given.output;
+}
+
 }  // namespace
 }  // namespace slvnav::engine

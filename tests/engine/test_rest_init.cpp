@@ -359,7 +359,7 @@ std::string refusal(const std::string& init) {
 
 TEST(RestInit, InitialStateKeysAreCheckedWithTheirPlaceInTheFile) {
   std::string msg = refusal("{bias: rets, roll_pitch: level, imu_nosie: rest}");
-  EXPECT_NE(msg.find("rest.yaml:10:27: error: bias: 'rets' is not one of zero, reference, rest; did you mean 'rest'?"),
+  EXPECT_NE(msg.find("rest.yaml:10:27: error: bias: 'rets' is not one of zero, reference, rest, given; did you mean 'rest'?"),
             std::string::npos) << msg;
   EXPECT_NE(msg.find("rest.yaml:10:45: error: roll_pitch: 'level' is not one of pose, rest"), std::string::npos) << msg;
   EXPECT_NE(msg.find("rest.yaml:10:52: error: unknown parameter 'imu_nosie'"), std::string::npos) << msg;
@@ -395,6 +395,57 @@ TEST(RestInit, InitialStateKeysAreCheckedWithTheirPlaceInTheFile) {
             std::string::npos) << msg;
   // Levelling alone needs nothing from the propagator.
   EXPECT_EQ(refusal("{roll_pitch: rest, rest: {window_s: 0.1, min_duration_s: 0.5}}"), "");
+}
+
+/// A file in the temporary folder with `text`; removed with the object.
+struct TempFile {
+  explicit TempFile(const std::string& text)
+      : path((fs::temp_directory_path() / fs::unique_path("slvnav-imu-%%%%%%%%.yaml")).string()) {
+    std::ofstream(path) << text;
+  }
+  ~TempFile() { fs::remove(path); }
+  std::string path;
+};
+
+TEST(InitialInputs, GivenBiasesAndTheNoiseFileAreCheckedWithTheirPlaceInTheFile) {
+  std::string msg = refusal("{gyro_bias_rad_s: [0, 0, 0]}");
+  EXPECT_NE(msg.find("rest.yaml:10:21: error: method 'm': initial_state.gyro_bias_rad_s is given, but "
+                     "initial_state.bias is 'zero'; set bias: given"),
+            std::string::npos) << msg;
+  msg = refusal("{bias: given, gyro_bias_rad_s: [0, 0, 0]}");
+  EXPECT_NE(msg.find("rest.yaml:10:27: error: method 'm': initial_state.bias 'given' needs gyro_bias_rad_s and "
+                     "accel_bias_m_s2"),
+            std::string::npos) << msg;
+  msg = refusal("{bias: given, gyro_bias_rad_s: [0, 0], accel_bias_m_s2: [0, 0, 0]}");
+  EXPECT_NE(msg.find("gyro_bias_rad_s: expected 3 numbers"), std::string::npos) << msg;
+  msg = refusal("{imu_noise: file}");
+  EXPECT_NE(msg.find("rest.yaml:10:32: error: method 'm': initial_state.imu_noise 'file' needs imu_noise_file"),
+            std::string::npos) << msg;
+  msg = refusal("{imu_noise_inflation: 8}");
+  EXPECT_NE(msg.find("initial_state.imu_noise_inflation is given, but initial_state.imu_noise is not 'file'"),
+            std::string::npos) << msg;
+
+  // A file without one of the four figures is refused at its map (line 2: the %YAML line became a comment); one
+  // with a bad value at that value.
+  const TempFile partial("%YAML:1.0\ngyroscope_noise_density: 1.6968e-04\ngyroscope_random_walk: 1.9393e-05\n"
+                         "accelerometer_noise_density: 2.0e-3\n");
+  msg = refusal("{imu_noise: file, imu_noise_file: " + partial.path + "}");
+  EXPECT_NE(msg.find(partial.path + ":2:1: error: IMU noise file: no 'accelerometer_random_walk'"), std::string::npos)
+      << msg;
+  const TempFile negative("gyroscope_noise_density: 1.6968e-04\ngyroscope_random_walk: -1\n"
+                          "accelerometer_noise_density: 2.0e-3\naccelerometer_random_walk: fast\n");
+  msg = refusal("{imu_noise: file, imu_noise_file: " + negative.path + "}");
+  EXPECT_NE(msg.find(negative.path + ":2:24: error: gyroscope_random_walk: expected a number >= 0 (SI)"),
+            std::string::npos) << msg;
+  EXPECT_NE(msg.find(negative.path + ":4:28: error: accelerometer_random_walk: expected a number >= 0"),
+            std::string::npos) << msg;
+  // A good file needs a propagator that declares what it sets (test_propagator declares nothing).
+  const TempFile good("gyroscope_noise_density: 1e-4\ngyroscope_random_walk: 1e-5\n"
+                      "accelerometer_noise_density: 2e-3\naccelerometer_random_walk: 3e-3\n");
+  msg = refusal("{imu_noise: file, imu_noise_file: " + good.path + "}");
+  EXPECT_NE(msg.find("initial_state.imu_noise 'file' sets the propagator's 'gyro_arw', but propagator type "
+                     "'test_propagator' declares no real parameter of that name"),
+            std::string::npos) << msg;
 }
 
 // ---- EuRoC V1_01 --------------------------------------------------------------------------------------------
@@ -538,6 +589,90 @@ TEST(RestInitEuroc, InsOnlyStartedFromTheRestIsWithinAnOrderOfMagnitudeOfTheRefe
   // imu_noise: rest handed the isotropic densities (times noise_inflation = 1) to the propagator.
   EXPECT_DOUBLE_EQ(b["propagator_gyro_arw_deg_sqrt_h"].get<double>(), b["gyro_arw_isotropic_deg_sqrt_h"].get<double>());
   EXPECT_FALSE(s["methods"]["ins_rest"]["initial_state_rest"].contains("propagator_gyro_arw_deg_sqrt_h"));
+}
+
+/// Builds `methods_yaml` on top of the shipped INS-only replay (its `ins_only` method can be inherited).
+RunPlan euroc_plan_with(PluginRegistry& r, const std::string& methods_yaml, const std::string& name) {
+  const fs::path file = fs::temp_directory_path() / fs::unique_path(name + "-%%%%%%%%.yaml");
+  std::ofstream(file.string()) << "include: " << euroc_config() << "\nmethods:\n" << methods_yaml;
+  struct Remove {
+    fs::path p;
+    ~Remove() { fs::remove(p); }
+  } remove{file};
+  return build_plan(file.string(), r);
+}
+
+std::string vec_text(const Vec3& v) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "[%.17g, %.17g, %.17g]", v.x(), v.y(), v.z());
+  return buf;
+}
+
+TEST(InitialInputsEuroc, GivenBiasesEqualTheReferencesAndTheNoiseFileReachesThePropagator) {
+  PluginRegistry r = real_plugins();
+  ASSERT_NE(r.find("ins_error_model"), nullptr) << "the ins plugin is not built in " SLVNAV_BINARY_DIR "/plugins";
+  // vicon2gt's biases at the first IMU sample, written into the YAML as bias: given (%.17g: the same doubles),
+  // must start the INS exactly where bias: reference does.
+  const RunPlan base = build_plan(euroc_config(), r);
+  const ScenarioData data = run_scenario(base, r);
+  const Stream& imu = data.stream(base.methods[0].imu);
+  ASSERT_FALSE(imu.samples.empty());
+  PoseSample ref;
+  ASSERT_TRUE(interpolate_pose(data.stream(base.reference).samples, std::get<ImuSample>(imu.samples.front()).t, ref));
+  ASSERT_TRUE(ref.has(PoseSample::kHasBias));
+  ASSERT_GT(ref.bias_gyro.norm(), 0.0);
+  const std::string given = "  ins_given:\n    inherits: ins_only\n    initial_state: {bias: given, gyro_bias_rad_s: " +
+                            vec_text(ref.bias_gyro) + ", accel_bias_m_s2: " + vec_text(ref.bias_accel) + "}\n";
+  const RunPlan plan = euroc_plan_with(r, given, "slvnav-given");
+  ASSERT_EQ(plan.methods.size(), 2u);
+  ASSERT_TRUE(plan.methods[1].initial.bias_given);
+  const ComparisonResult res = run_comparison(plan, r, {}, 1);
+  const auto& a = res.methods[0].trajectory;
+  const auto& b = res.methods[1].trajectory;
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GT(a.size(), 1000u);
+  for (std::size_t i = 0; i < a.size(); i += 97) ASSERT_EQ(a[i].p_w, b[i].p_w) << "sample " << i;
+  EXPECT_EQ(a.back().p_w, b.back().p_w);
+
+  // The shipped imu0_sensor.yaml (EuRoC's, with OpenCV's %YAML:1.0 line): densities times 8 into gyro_arw and
+  // accel_white, random walks into the Markov sigmas through the propagator's taus (300 s by default):
+  // sigma = rw sqrt(tau / 2).
+  const std::string file = std::string(SLVNAV_SOURCE_DIR) + "/config/euroc/V1_01_easy/imu0_sensor.yaml";
+  const RunPlan noisy = euroc_plan_with(r, "  ins_file:\n    inherits: ins_only\n    initial_state: {bias: reference, "
+                                           "imu_noise: file, imu_noise_file: " + file + ", imu_noise_inflation: 8}\n",
+                                        "slvnav-noise-file");
+  const Params& p = noisy.methods[1].propagator_params;
+  EXPECT_NEAR(p.real("gyro_arw"), 8 * 1.6968e-04, 1e-15);
+  EXPECT_NEAR(p.real("accel_white"), 8 * 2.0e-3, 1e-15);
+  EXPECT_NEAR(p.real("gyro_markov_sigma"), 1.9393e-05 * std::sqrt(150.0), 1e-15);
+  EXPECT_NEAR(p.real("accel_markov_sigma"), 3.0e-3 * std::sqrt(150.0), 1e-15);
+  ASSERT_TRUE(noisy.methods[1].initial.imu_noise_file.has_value());
+  EXPECT_EQ(noisy.methods[1].initial.imu_noise_file->inflation, 8.0);
+  // ins_only keeps its own (default) densities.
+  EXPECT_NE(noisy.methods[0].propagator_params.real("gyro_arw"), p.real("gyro_arw"));
+  // summary.json records what was given, for the methods that were given something only.
+  const fs::path out = fs::temp_directory_path() / fs::unique_path("slvnav-given-%%%%%%%%");
+  write_outputs(out.string(), noisy, r, run_comparison(noisy, r, {}, 1), {});
+  std::ifstream in((out / "summary.json").string());
+  const nlohmann::json s = nlohmann::json::parse(in);
+  fs::remove_all(out);
+  EXPECT_FALSE(s["methods"]["ins_only"].contains("initial_state_given"));
+  const nlohmann::json& nf = s["methods"]["ins_file"]["initial_state_given"]["imu_noise_file"];
+  EXPECT_EQ(nf["path"], file);
+  EXPECT_EQ(nf["inflation"], 8.0);
+  EXPECT_EQ(nf["gyroscope_random_walk_rad_s2_sqrt_hz"], 1.9393e-05);
+
+  // Two sources for one value are refused, naming the key the method sets itself.
+  try {
+    euroc_plan_with(r, "  ins_file:\n    inherits: ins_only\n    propagator: {params: {gyro_arw_deg_sqrt_h: 1}}\n"
+                       "    initial_state: {bias: reference, imu_noise: file, imu_noise_file: " + file + "}\n",
+                    "slvnav-noise-twice");
+    ADD_FAILURE() << "a gyro_arw set twice was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("propagator gyro_arw_deg_sqrt_h is set here and by initial_state.imu_noise "
+                                         "'file'"),
+              std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -46,6 +46,7 @@
 #include <slvnav/nav_math.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,22 @@ struct InitialStateSpec {
   Vec3 velocity_error = Vec3::Zero();  ///< m/s, v_est = v_true + dv
   Vec3 position_error = Vec3::Zero();  ///< m, p_est = p_true + dP
   bool bias_from_reference = false;
+  /// bias: given: the biases written in the YAML (gyro_bias_rad_s, accel_bias_m_s2; body frame, NavState
+  /// conventions: the propagator subtracts them from the IMU's readings).
+  bool bias_given = false;
+  Vec3 gyro_bias = Vec3::Zero();   ///< rad/s
+  Vec3 accel_bias = Vec3::Zero();  ///< m/s^2
+  /// imu_noise: file: the densities and random walks of a Kalibr / EuRoC IMU sensor YAML, already put into the
+  /// method's propagator_params at reading (plan_initial_state.cpp); kept here for summary.json.
+  struct NoiseFile {
+    std::string path;
+    double gyro_noise_density = 0.0;   ///< rad/s/sqrt(Hz), as in the file
+    double gyro_random_walk = 0.0;     ///< rad/s^2/sqrt(Hz)
+    double accel_noise_density = 0.0;  ///< (m/s^2)/sqrt(Hz)
+    double accel_random_walk = 0.0;    ///< (m/s^3)/sqrt(Hz)
+    double inflation = 1.0;            ///< imu_noise_inflation, on the two noise densities
+  };
+  std::optional<NoiseFile> imu_noise_file;
   /// From a rest segment at the start of the IMU stream (initial_state.rest; applied by the method runner):
   bool bias_from_rest = false;        ///< bias: rest
   bool roll_pitch_from_rest = false;  ///< roll_pitch: rest (levelling)

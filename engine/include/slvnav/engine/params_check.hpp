@@ -32,4 +32,16 @@ Params check_params(const ConfigNode* params, const Mark& owner_mark, const std:
                     const ParamSpec* specs, std::size_t spec_count, const std::string& config_dir,
                     Diagnostics& diag);
 
+/// A kPath value as check_params reads it: relative to the folder of the file it is written in (falling back to
+/// `config_dir`), lexically normalised. Not checked for existence.
+std::string resolved_path(const ConfigNode& value, const std::string& config_dir);
+
+/// Caller: `slvnav config` (effective_config.hpp). `params` (a map, or null) with every declared parameter that has
+/// a value, in declaration order: the entries as written (file:line:col kept; paths resolved as by
+/// resolved_path), and for each absent parameter with a non-empty default the default's YAML text as a node whose
+/// marks name no file (the origin "default"); entries that match no declaration follow as they are. The values are
+/// the ones check_params takes.
+ConfigNode with_defaults(const ConfigNode* params, const ParamSpec* specs, std::size_t spec_count,
+                         const std::string& config_dir);
+
 }  // namespace slvnav::engine

@@ -98,6 +98,14 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry);
 MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
                         const PluginRegistry& registry, std::atomic<double>* progress = nullptr);
 
+/// Caller: `slvnav validate`, after the scenario ran. Takes `method` through its start as run_method() does (the
+/// first IMU sample inside the initial-state channel, the rest segment, the propagator's and the filter's
+/// configure / start / initialize, the initial pose and biases from their source) and stops before the first
+/// step, so that what run would refuse at the start (bias: reference on a channel without biases, a rest too
+/// short) is refused by validate with run's message. Throws RuntimeError / PluginError as run_method() does.
+void check_method_start(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
+                        const PluginRegistry& registry);
+
 /// The plan with another base seed (every node seed re-derived).
 RunPlan with_seed(const RunPlan& plan, std::uint64_t seed);
 
