@@ -52,7 +52,7 @@ definitions:   # values shared below through YAML anchors; the engine ignores th
     attitude_error_deg: [0.05, -0.05, 0.2]
     velocity_error_m_s: [0.02, -0.02, 0.0]
     position_error_m: [0.01, -0.01, 0.005]
-  # The paper's layout (sensor A, math.md §3): 60 deg lens, +-45 deg cross, 200 mm baseline, over a 1 m grid.
+  # The paper's layout (sensor A, docs/math.md §3): 60 deg lens, +-45 deg cross, 200 mm baseline, over a 1 m grid.
   paper_sensor: &paper_sensor
     hfov_deg: 60
     projector_exit_m: [0.2, 0, 0]

@@ -15,17 +15,17 @@ duration_s: 300
 output: {rate_hz: 10}
 
 definitions:   # shared through YAML anchors; the engine ignores this key
-  # One Earth model for the simulator and the INS (math.md §4: both include Earth rate, or both omit it).
+  # One Earth model for the simulator and the INS (docs/math.md §4: both include Earth rate, or both omit it).
   # The floor is at ellipsoid height 0; the flight starts 10 m above it.
   earth: &earth {latitude_deg: 20, longitude_deg: 110, reference_height_m: 0, earth_rate: true, gravity: normal}
-  # Sensor A of math.md §3: 640x480, HFOV 60 deg, projector 200 mm along camera x, cross at 45 deg. The simulator
+  # Sensor A of docs/math.md §3: 640x480, HFOV 60 deg, projector 200 mm along camera x, cross at 45 deg. The simulator
   # and the solver must share these (no calibration error, as in the paper).
   sensor: &sensor
     hfov_deg: 60
     projector_exit_m: [0.2, 0, 0]
     plane_1: [0.70710678, -0.70710678, 0, -0.14142136]
     plane_2: [0.70710678, 0.70710678, 0, -0.14142136]
-  # The same initial state error for every method (about 1 sigma of math.md §4's P0).
+  # The same initial state error for every method (about 1 sigma of docs/math.md §4's P0).
   initial_error: &initial_error
     attitude_error_deg: [0.1, -0.1, 0.5]
     velocity_error_m_s: [0.05, -0.05, 0.0]
@@ -33,7 +33,7 @@ definitions:   # shared through YAML anchors; the engine ignores this key
 
 scenario:
   truth:
-    type: paper_trajectory          # the default waypoints are the flight of math.md §3/§10.3 (plugins/paper_sim)
+    type: paper_trajectory          # the default waypoints are the flight of docs/math.md §3/§10.3 (plugins/paper_sim)
     params:
       <<: *earth
       rate_hz: 50
@@ -75,7 +75,7 @@ methods:
 
   # The three filters as published: no innovation gate (gate_probability: 1; the filters' default gate is our
   # safeguard, not the paper's), fixed R0 = the paper's R, and for the Sage-Husa filters eq 44 itself on the full
-  # matrix (estimator: paper): no floor, ceiling or warm-up. The one addition is the PD guard (math.md §6.1: eq 44
+  # matrix (estimator: paper): no floor, ceiling or warm-up. The one addition is the PD guard (docs/math.md §6.1: eq 44
   # can make U indefinite, and then the update is impossible): only when eq 44's U is not positive definite, its
   # non-positive eigenvalues are raised to 1e-9 x its largest |eigenvalue|; counted in summary.json as
   # noise_eq44_pd_guard (plugins/filters/README.md).
@@ -84,7 +84,7 @@ methods:
     filter: {type: kalman_filter, params: {gate_probability: 1}}   # fixed R: the paper's diag[0.3 deg, 1.5 deg, 1.5 deg, 3 mm, 3 mm, 7 mm]^2
     aiding:
       - channel: slv
-        model: {type: relative_pose_paper}   # eqs 31-41 with the errata of math.md §5
+        model: {type: relative_pose_paper}   # eqs 31-41 with the errata of docs/math.md §5
 
   beta_0_1:
     inherits: kf

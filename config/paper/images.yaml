@@ -18,7 +18,7 @@ output: {rate_hz: 10}
 
 definitions:
   earth: &earth {latitude_deg: 20, longitude_deg: 110, reference_height_m: 0, earth_rate: true, gravity: normal}
-  # Sensor A of math.md §3, shared by the renderer, the detector, the simulator and both solvers.
+  # Sensor A of docs/math.md §3, shared by the renderer, the detector, the simulator and both solvers.
   sensor: &sensor
     hfov_deg: 60
     projector_exit_m: [0.2, 0, 0]

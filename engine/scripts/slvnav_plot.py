@@ -49,7 +49,7 @@ CHANNELS = [
     ("height", "height_m", "Height error", "m"),
 ]
 
-# Measurement channels of the paper's relative pose model (relative_pose_paper, math.md §5): the rotation part is
+# Measurement channels of the paper's relative pose model (relative_pose_paper, docs/math.md §5): the rotation part is
 # the vector part of the relative quaternion (half-angle, rad), the translation part in metres.
 PAPER_MEAS_CHANNELS = [
     ("rot x", "half-angle rad"),

@@ -1,4 +1,4 @@
-// Runs one method on the recorded streams: the scheduler of architecture.md. The INS is propagated exactly to
+// Runs one method on the recorded streams: the scheduler of docs/architecture.md. The INS is propagated exactly to
 // each aiding measurement's time (the IMU interval is split there), the filter's time update runs before every
 // measurement update and at least every time_update_interval_s, and every aiding epoch is recorded.
 #include "plugin_call.hpp"

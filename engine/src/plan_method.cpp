@@ -274,7 +274,7 @@ class MethodReader {
            lineage_text(ref, *shared);
   }
 
-  /// architecture.md: the same samples are never fused and scored without the file saying so. Refuses an aiding
+  /// docs/architecture.md: the same samples are never fused and scored without the file saying so. Refuses an aiding
   /// channel that carries the reference's samples (MethodSpec::fuses_reference) unless the method sets
   /// `score_against_aiding_source: true`, and refuses that key where nothing needs it (it would mark honest scores).
   void aiding_against_reference(const ConfigNode& m, const std::string& where, MethodSpec& spec) {

@@ -1,4 +1,4 @@
-// The slvnav_paper_sim plugin library: the paper's simulated flight and its IMU (math.md §3, §4).
+// The slvnav_paper_sim plugin library: the paper's simulated flight and its IMU (docs/math.md §3, §4).
 #include <slvnav/register.hpp>
 #include <slvnav_paper_sim/imu_simulator.hpp>
 #include <slvnav_paper_sim/paper_trajectory.hpp>

@@ -1,4 +1,4 @@
-// Filter consistency as the falsifiable check (math.md §5.4, §10): over 20 seeds of the first 120 s of the simulated
+// Filter consistency as the falsifiable check (docs/math.md §5.4, §10): over 20 seeds of the first 120 s of the simulated
 // flight, the KF with the consistent models (relative_pose_clone, floor_pattern_pose) keeps its NEES and NIS under
 // their chi-square bounds, while the KF with the paper's relative-as-absolute model does not; the absolute model
 // also recovers from a 0.4 m / 20 deg initial error when its prior singles out the cell, and declines (saying so)

@@ -66,7 +66,7 @@ BENCHMARK(BM_SimulateFrameKeepSegment)->Arg(1)->Arg(5)->Arg(10);
 void BM_SolveFrame(benchmark::State& state) {
   const SensorConfig sensor = sensor_a();
   CrossLightSolver solver(sensor);
-  CrossLightObservation obs;  // TV-A (math.md §8), one track every frame: absolute + relative part
+  CrossLightObservation obs;  // TV-A (docs/math.md §8), one track every frame: absolute + relative part
   obs.p0_px = Vec2(363.988146054, 240.0);
   obs.p1_px = Vec2(581.856099467, 460.005663128);
   obs.p2_px = Vec2(302.173884266, 301.727966004);

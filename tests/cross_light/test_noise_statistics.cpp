@@ -1,4 +1,4 @@
-// Per-frame error statistics against height (math.md §2.9, "recommended selection + gates"): Monte Carlo with a
+// Per-frame error statistics against height (docs/math.md §2.9, "recommended selection + gates"): Monte Carlo with a
 // fixed seed through the forward model, U(-0.5, 0.5) px noise on the four feature pixels, and the solver. The
 // tolerances separate the right noise model from U(-1, 1) (twice the noise) and from Gaussian sigma 0.5 px.
 #include <slvnav_slv_geometry/forward_model.hpp>
@@ -77,7 +77,7 @@ Stats monte_carlo(double height, Noise noise, std::uint64_t seed) {
 struct TableRow {
   double h, usable, rot, co, t;
 };
-// math.md §2.9, recommended selection + gates.
+// docs/math.md §2.9, recommended selection + gates.
 constexpr TableRow kTable[] = {{1.0, 0.33, 1.36, 0.0047, 0.0049}, {5.0, 0.72, 5.99, 0.102, 0.080},
                                {10.0, 0.75, 11.08, 0.470, 0.323}};
 

@@ -1,4 +1,4 @@
-// math.md §8 test vectors TV-A, TV-B, TV-C through the forward model and the solver, and proof that the printed
+// docs/math.md §8 test vectors TV-A, TV-B, TV-C through the forward model and the solver, and proof that the printed
 // (wrong) formulas of eq 9 and eq 19 fail on them.
 #include <slvnav_slv_geometry/forward_model.hpp>
 #include <slvnav_slv_geometry/solver.hpp>
@@ -237,7 +237,7 @@ TEST(TestVectors, TvCRelativeMotion) {
   expect_vec(m.d_b, C_bw_prev.transpose() * (p_cur - p_prev), kTolExact, "d_b vs truth");
   EXPECT_LT((m.R_rel_b - C_bw_cur.transpose() * C_bw_prev).cwiseAbs().maxCoeff(), kTolExact);
 
-  // Eq 19 as printed, T_k - T_{k-1}: the value math.md quotes, and nowhere near the displacement.
+  // Eq 19 as printed, T_k - T_{k-1}: the value docs/math.md quotes, and nowhere near the displacement.
   const Vec3 printed = cur.T_oc - prev.T_oc;
   expect_vec(printed, Vec3(-0.015237122, -0.022003804, -0.010470927), kTolExact, "printed eq 19");
   EXPECT_GT((printed - m.d_c).norm(), 0.03);

@@ -30,7 +30,7 @@ Stats run_height(double H, const RenderStyle& style, std::uint64_t seed, int fra
   const cross_light::ForwardModel model(sensor, cross_light::FloorPattern::grid(1.0));
   Renderer renderer(sensor, cross_light::FloorPattern::grid(1.0), style);
   DetectorSettings ds;
-  ds.keep_segment = false;  // independent frames: per-frame selection of math.md §2.6
+  ds.keep_segment = false;  // independent frames: per-frame selection of docs/math.md §2.6
   CrossDetector detector(sensor, ds);
   Xoshiro256 rng(seed);
   NormalStream noise(seed + 1);

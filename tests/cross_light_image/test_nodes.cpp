@@ -100,7 +100,7 @@ TEST(Degenerate, CrossWithoutSegmentHasNoSegment) {
 }
 
 TEST(Degenerate, SegmentThroughTheCrossCentreIsDegenerate) {
-  // Level camera at 2 m, yaw 0: P0 is on the floor 0.2 m along camera x, i.e. at body -y (C_cb of math.md §0), so
+  // Level camera at 2 m, yaw 0: P0 is on the floor 0.2 m along camera x, i.e. at body -y (C_cb of docs/math.md §0), so
   // a world line through P0 has h = 0; a short crossing piece 0.5 m away gives it a node without itself reaching
   // the laser lines (which are 0.5 m away from that line there, at 45 deg).
   const cross_light::SensorConfig sensor = sensor_a();

@@ -90,7 +90,7 @@ void check_against_truth(const Flight& flight, const PipelineRun& r, double heig
     if (!m.has_relative) continue;
     ++relative;
     const PoseSample prev = flight.at(m.t_prev);
-    const Mat3 R_true = truth.C_bw.transpose() * prev.C_bw;           // C_wb(k) C_bw(k-1), math.md §2.8
+    const Mat3 R_true = truth.C_bw.transpose() * prev.C_bw;           // C_wb(k) C_bw(k-1), docs/math.md §2.8
     const Vec3 d_true = prev.C_bw.transpose() * (truth.p_w - prev.p_w);  // C_wb(k-1) (P_k - P_k-1)
     worst_rot = std::max(worst_rot, so3_log(m.R_rel_b * R_true.transpose()).norm() * kRadToDeg);
     worst_d = std::max(worst_d, (m.d_b - d_true).norm());
@@ -109,7 +109,7 @@ void check_against_truth(const Flight& flight, const PipelineRun& r, double heig
   EXPECT_EQ(r.renderer_counts.counter("frames_rendered"), static_cast<std::int64_t>(r.images));
 }
 
-// Bounds: about 3 sigma of math.md §2.9's noise model (and §10.2 for the relative translation) scaled to the
+// Bounds: about 3 sigma of docs/math.md §2.9's noise model (and §10.2 for the relative translation) scaled to the
 // detector's pixel error (~0.03 px RMS, Accuracy tests) instead of U(-0.5, 0.5) px (0.29 px): at 2 m sigma_Z ~1.5 mm
 // and the relative tilt ~0.14 deg; at 3 m ~3.3 mm and ~0.2 deg, the relative translation ~1 cm.
 TEST(Pipeline, CleanImagesThroughTheSolverMatchTheTruth) {

@@ -240,7 +240,7 @@ TEST(ErrorStateFilter, JosephFormKeepsCovarianceSymmetricPositiveDefinite) {
   }
 }
 
-// math.md §10.1: U0 100x (in std) below the true noise. H observes [phi, dP] directly.
+// docs/math.md §10.1: U0 100x (in std) below the true noise. H observes [phi, dP] directly.
 struct LockoutCase {
   static constexpr double kSigmaTrue = 0.01;
   static constexpr double kSigma0 = kSigmaTrue / 100.0;

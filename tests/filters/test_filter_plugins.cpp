@@ -32,7 +32,7 @@ TEST(FilterPlugins, DefaultsConfigureAndSetBetaPerKind) {
 
   AdaptiveSageHusaFilterPlugin ash;
   ASSERT_TRUE(ash.configure(params_from_yaml(kAdaptiveSageHusaFilterParams)).is_ok());
-  // paper §4.2 / math.md §7; rows past the sixth (pixel-space measurements) take the sixth's.
+  // paper §4.2 / docs/math.md §7; rows past the sixth (pixel-space measurements) take the sixth's.
   ChannelArray paper;
   paper.fill(0.1);
   paper[3] = paper[4] = 0.0;
@@ -90,7 +90,7 @@ TEST(FilterPlugins, LockoutIsWarnedAndCountersAreReported) {
   }
   sh.stop();
   ASSERT_EQ(rep.warnings.size(), 1u);
-  EXPECT_NE(rep.warnings[0].find("10.1"), std::string::npos);
+  EXPECT_NE(rep.warnings[0].find("docs/math.md §10.1"), std::string::npos);
   EXPECT_EQ(rep.counters["updates"], 120);
   EXPECT_EQ(rep.counters["updates_rejected_gate"], sh.core().stats().rejected_gate);
   EXPECT_GE(rep.counters["updates_rejected_gate"], 115);
@@ -98,7 +98,7 @@ TEST(FilterPlugins, LockoutIsWarnedAndCountersAreReported) {
 }
 
 TEST(FilterPlugins, PaperSettingsReportThePdGuardAndNoSafeguard) {
-  // The paper's Sage-Husa filter (estimator: paper, no gate) started with P0 far above U0 (math.md §6.1, high-risk
+  // The paper's Sage-Husa filter (estimator: paper, no gate) started with P0 far above U0 (docs/math.md §6.1, high-risk
   // situation 1): eq 44 loses definiteness at the first epoch, the PD guard fires and summary.json counts it; no
   // gate rejection, floor, ceiling or warm-up hold is ever reported.
   const Params p = params_from_yaml(kSageHusaFilterParams, "estimator: paper\ngate_probability: 1");

@@ -1,4 +1,4 @@
-// The Sage-Husa estimators against math.md §6.4 (TV-F) and the chi-square gate quantile against closed forms.
+// The Sage-Husa estimators against docs/math.md §6.4 (TV-F) and the chi-square gate quantile against closed forms.
 #include <slvnav_filters/error_state_filter.hpp>
 #include <slvnav_filters/noise_estimator.hpp>
 
@@ -12,7 +12,7 @@
 namespace slvnav::filters {
 namespace {
 
-// TV-F inputs (math.md §6.4).
+// TV-F inputs (docs/math.md §6.4).
 MeasMatrix tvf_U_prev() {
   const double r0 = 0.5 * 0.3 * kDegToRad, r1 = 0.5 * 1.5 * kDegToRad;
   MeasVector d = MeasVector::Zero();  // rows past the six of the paper's measurement unused
@@ -82,7 +82,7 @@ TEST(SageHusaEq44, TvfLargePGoesIndefinite) {
 }
 
 TEST(SageHusaEstimator, PdGuardLeavesTvfUntouched) {
-  // TV-F (math.md §6.4) is positive definite: the paper mode returns eq 44's result bit for bit, the guard does
+  // TV-F (docs/math.md §6.4) is positive definite: the paper mode returns eq 44's result bit for bit, the guard does
   // not fire.
   MeasVector eps = MeasVector::Zero();
   eps.head<6>() << 1e-3, -2e-3, 5e-3, 0.004, -0.001, 0.012;
@@ -307,7 +307,7 @@ TEST(ChiSquareGate, QuantileInvertsClosedFormCdf) {
       EXPECT_NEAR(chi2_cdf(k, q), p, 1e-12) << "dof " << k << " p " << p;
     }
   }
-  EXPECT_NEAR(chi_square_quantile(6, 0.999), 22.46, 0.005);  // math.md §6.3
+  EXPECT_NEAR(chi_square_quantile(6, 0.999), 22.46, 0.005);  // docs/math.md §6.3
   EXPECT_NEAR(chi_square_quantile(2, 0.999), -2.0 * std::log(1.0 - 0.999), 1e-10);
 }
 

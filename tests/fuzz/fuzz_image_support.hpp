@@ -42,7 +42,7 @@ inline bool to_gray_image(const cv::Mat& m, GrayImage& image) {
   return true;
 }
 
-// Sensor A (math.md §3) with the image's size and the §2.6 pixel gates scaled from its 640 px width, so that a
+// Sensor A (docs/math.md §3) with the image's size and the §2.6 pixel gates scaled from its 640 px width, so that a
 // small image can pass them as a full-size one does.
 inline bool sensor_for(int width, int height, cross_light::SensorConfig& sensor) {
   cross_light::SensorSettings s = cross_light::sensor_a_settings();

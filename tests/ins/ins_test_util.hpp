@@ -1,5 +1,5 @@
 // Test helpers for the ins_error_model tests: an independent matrix exponential, an analytic trajectory with its
-// exact IMU readings, and a reader for the printed digits of math.md's test vectors.
+// exact IMU readings, and a reader for the printed digits of docs/math.md's test vectors.
 #pragma once
 
 #include <slvnav/earth_model.hpp>
@@ -31,7 +31,7 @@ typename Derived::PlainObject expm_taylor(const Eigen::MatrixBase<Derived>& A) {
   return sum;
 }
 
-/// Half a unit in the last printed digit of a number written as in math.md ("0.978000137", "-3.556e-6").
+/// Half a unit in the last printed digit of a number written as in docs/math.md ("0.978000137", "-3.556e-6").
 inline double half_last_digit(const std::string& printed) {
   const auto e = printed.find_first_of("eE");
   const std::string mantissa = printed.substr(0, e);
@@ -46,7 +46,7 @@ inline double half_last_digit(const std::string& printed) {
 inline void expect_printed(double value, const std::string& printed, const std::string& what) {
   const double expected = std::strtod(printed.c_str(), nullptr);
   EXPECT_LE(std::abs(value - expected), 1.01 * half_last_digit(printed))
-      << what << ": got " << value << ", math.md prints " << printed;
+      << what << ": got " << value << ", docs/math.md prints " << printed;
 }
 
 /// A smooth manoeuvring trajectory in Earth-fixed ENU, with its exact body rates and specific force.

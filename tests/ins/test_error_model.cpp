@@ -1,4 +1,4 @@
-// The 18-state error model (eqs 20-30) against math.md §4 TV-E and an independent Van Loan computation.
+// The 18-state error model (eqs 20-30) against docs/math.md §4 TV-E and an independent Van Loan computation.
 #include "ins_test_util.hpp"
 
 #include <slvnav_ins/error_model.hpp>
@@ -175,9 +175,9 @@ TEST(InsErrorModelDiscrete, PaperQdIsLowOnVelocityAndPositionAsMathMd10_5Says) {
   reference_van_loan(F, continuous_noise(p, tv.C_bw), tv.T, Phi_ref, Qd_ref);
   const ErrorMatrix Qd_paper = qd_paper(F, G, noise_psd(p), tv.T);
 
-  // Equal in norm (dominated by the phi and Markov diagonals), to about 0.1 % (math.md §4).
+  // Equal in norm (dominated by the phi and Markov diagonals), to about 0.1 % (docs/math.md §4).
   EXPECT_LT(std::abs(Qd_paper.norm() / Qd_ref.norm() - 1.0), 1e-3);
-  // math.md §10.5: velocity diagonal about 25 % low, position about 44 % low (zero-order hold: 3/4 and 20/36).
+  // docs/math.md §10.5: velocity diagonal about 25 % low, position about 44 % low (zero-order hold: 3/4 and 20/36).
   for (int i = 0; i < 3; ++i) {
     const double rv = Qd_paper(3 + i, 3 + i) / Qd_ref(3 + i, 3 + i);
     const double rp = Qd_paper(6 + i, 6 + i) / Qd_ref(6 + i, 6 + i);
@@ -186,7 +186,7 @@ TEST(InsErrorModelDiscrete, PaperQdIsLowOnVelocityAndPositionAsMathMd10_5Says) {
   }
   // Attitude and Markov diagonals agree closely.
   for (int i : {0, 1, 2, 12, 13, 14, 15, 16, 17}) EXPECT_NEAR(Qd_paper(i, i) / Qd_ref(i, i), 1.0, 1e-3) << i;
-  // Using q instead of q/T would be T times too small (math.md §4 units pitfall).
+  // Using q instead of q/T would be T times too small (docs/math.md §4 units pitfall).
   const NoiseInput Gamma = gamma_paper(F, G, tv.T);
   const ErrorMatrix Qd_wrong = Gamma * noise_psd(p).asDiagonal() * Gamma.transpose();
   EXPECT_NEAR(Qd_wrong(0, 0) / Qd_ref(0, 0), tv.T, 1e-3 * tv.T);

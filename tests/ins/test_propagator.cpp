@@ -191,7 +191,7 @@ TEST(InsMechanization, ATiltedGravityIsFollowedAndIgnoringItDrifts) {
 
 TEST(InsMechanization, EarthRateMismatchIsVisible) {
   // The same stationary readings (which contain Earth rate) integrated with earth_rate off must drift: the
-  // consistency rule of math.md §4 matters, and the stationary tests above are not vacuous.
+  // consistency rule of docs/math.md §4 matters, and the stationary tests above are not vacuous.
   InsConfig c;
   const MechanizationConfig mech = c.mechanization();
   NavState x0;
@@ -274,7 +274,7 @@ TEST(InsErrorModelLinearisation, PhiMatchesFiniteDifferencesOfMechanization) {
     // Central differences cancel the second-order terms: agreement is limited by third-order terms and by the
     // discretisation difference between Phi and the mechanization's own Jacobian.
     EXPECT_LT((central.segment<3>(3 * b) - predicted.segment<3>(3 * b)).norm() / scale, 1e-4) << names[b];
-    // One-sided (math.md §4 reports 0.04 % on phi and 1 % on dv/dP over 20 s with its own perturbation sizes).
+    // One-sided (docs/math.md §4 reports 0.04 % on phi and 1 % on dv/dP over 20 s with its own perturbation sizes).
     EXPECT_LT((plus.segment<3>(3 * b) - predicted.segment<3>(3 * b)).norm() / scale, 0.02) << names[b];
   }
   // Over 10 s the errors grew well beyond the initial offsets, so the check is not dominated by the identity.
@@ -373,7 +373,7 @@ TEST(InsTransition, AccumulationMatchesFineVanLoan50HzFiveSteps) {
 }
 
 TEST(InsTransition, PaperQdOverTheIntervalIsLowWhereVanLoanIsNot) {
-  // math.md §10.5 through the plugin: Gamma (q/T) Gamma^T over a 0.1 s interval (five 50 Hz steps) is low on the
+  // docs/math.md §10.5 through the plugin: Gamma (q/T) Gamma^T over a 0.1 s interval (five 50 Hz steps) is low on the
   // velocity and position diagonals (zero-order hold: 3/4 and 20/36 for the gyro and Markov inputs), while the
   // default per-step accumulation matches the fine reference. No accelerometer white noise here: its share of
   // the velocity diagonal is exact under zero-order hold.

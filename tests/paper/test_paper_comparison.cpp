@@ -87,7 +87,7 @@ TEST_F(PaperComparison, AdaptiveFilterBeatsBothSingleSystems) {
 }
 
 TEST_F(PaperComparison, PaperMethodsAreAsPublished) {
-  // The paper's filters have no innovation gate, fixed R0 = the paper's R and eq 44 itself (math.md §7, §11).
+  // The paper's filters have no innovation gate, fixed R0 = the paper's R and eq 44 itself (docs/math.md §7, §11).
   for (const char* m : {"kf", "beta_0_1", "beta_matrix"}) {
     const Params& p = plan_->methods[index(m)].filter_params;
     EXPECT_EQ(p.real("gate_probability"), 1.0) << m;
@@ -115,7 +115,7 @@ TEST_F(PaperComparison, NoGateMeansEveryFormedEpochIsFusedAndThatIsVisible) {
 }
 
 TEST_F(PaperComparison, FixedPaperNoiseWithoutGateWrecksTheAttitude) {
-  // The paper's fixed R is far below the real relative-motion noise (math.md §2.9, §10.2): fused without a gate,
+  // The paper's fixed R is far below the real relative-motion noise (docs/math.md §2.9, §10.2): fused without a gate,
   // the KF's tilt error grows an order of magnitude above INS only and its heading error far above the initial
   // 0.5 deg; the beta matrix (horizontal channels fixed at 3 mm, eq 44 on the others) diverges outright.
   EXPECT_GT(std::max(stat("kf", 0).rmse, stat("kf", 1).rmse), 10.0 * stat("ins_only", 0).rmse);
@@ -130,7 +130,7 @@ TEST_F(PaperComparison, FixedPaperNoiseWithoutGateWrecksTheAttitude) {
 TEST_F(PaperComparison, Eq44PdGuardIsCountedAndRare) {
   // The one addition to eq 44: the PD guard fires only when eq 44's U is not positive definite. It does at
   // start-up, where P0 (e.g. 0.1 m position) dwarfs the paper's U0 (3-7 mm): HPH_ii > (1-beta)/beta U_ii
-  // (math.md §6.1, high-risk situation 1). It must stay the exception, not the method.
+  // (docs/math.md §6.1, high-risk situation 1). It must stay the exception, not the method.
   const auto& counters = result_->methods[index("beta_0_1")].report.counters;
   ASSERT_TRUE(counters.count("noise_eq44_pd_guard"));
   EXPECT_GE(counters.at("noise_eq44_pd_guard"), 1);
@@ -180,7 +180,7 @@ TEST_F(PaperComparison, ConsistencyIsReportedForEveryFilteredMethod) {
     EXPECT_GT(result_->evaluations[index(m)].mean_nees_att, 0.0) << m;
     EXPECT_GT(result_->evaluations[index(m)].mean_nees_pos, 0.0) << m;
   }
-  // The paper's model treats relative data as absolute (math.md §5.4): its position NEES is far above 3.
+  // The paper's model treats relative data as absolute (docs/math.md §5.4): its position NEES is far above 3.
   EXPECT_GT(result_->evaluations[index("beta_0_1")].mean_nees_pos, 30.0);
 }
 

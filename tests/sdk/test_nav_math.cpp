@@ -55,7 +55,7 @@ TEST(NavMath, InterpolateRotationEndsAndMidpoint) {
 
 TEST(EarthModel, MathSpecValuesAt20DegNorth) {
   const Vec3 w = earth::rotation_rate_enu(20.0 * kDegToRad);
-  EXPECT_NEAR(w.y(), 6.8523e-5, 1e-9);  // math.md §4
+  EXPECT_NEAR(w.y(), 6.8523e-5, 1e-9);  // docs/math.md §4
   EXPECT_NEAR(w.z(), 2.4941e-5, 1e-9);
   EXPECT_NEAR(earth::normal_gravity(20.0 * kDegToRad, 0.0), 9.7863, 1e-3);
   EXPECT_NEAR(earth::normal_gravity(0.0, 0.0), 9.7803253359, 1e-9);

@@ -1,6 +1,6 @@
 // Tests of `paper_trajectory` (plugins/paper_sim): the truth is self-consistent (integrating its own omega_b and
 // f_b with an independent strapdown integrator reproduces its pose), its derivatives match finite differences,
-// the default flight has the shape math.md §3 / §10.3 asks for, and bad waypoints are refused by name.
+// the default flight has the shape docs/math.md §3 / §10.3 asks for, and bad waypoints are refused by name.
 #include <slvnav_paper_sim/paper_trajectory.hpp>
 #include <slvnav/random.hpp>
 
@@ -30,7 +30,7 @@ PaperTrajectory configured(const std::map<std::string, std::string>& overrides =
 }
 
 // ---------------------------------------------------------------------------------------------------------------
-// Independent strapdown integrator (RK4) of the Earth-fixed ENU mechanization, written from math.md §4 and the
+// Independent strapdown integrator (RK4) of the Earth-fixed ENU mechanization, written from docs/math.md §4 and the
 // SDK earth model, not from the plugin's code:
 //   dq_bw/dt = 1/2 q_bw (x) [0, omega_b] - 1/2 [0, omega_ie^w] (x) q_bw
 //   dv_w/dt  = C_bw f_b - coriolis_sign * 2 omega_ie^w x v_w + g_w(p_w.z)
@@ -151,7 +151,7 @@ TEST(PaperTrajectoryIntegration, FlippedEarthRateInAttitudeIsDetected) {
 }
 
 TEST(PaperTrajectoryIntegration, TruthWithoutEarthRateFailsAnIntegratorWithEarthRate) {
-  // The consistency requirement of math.md §4: a simulator without earth rate and an INS with it disagree.
+  // The consistency requirement of docs/math.md §4: a simulator without earth rate and an INS with it disagree.
   const PaperTrajectory trajectory = configured({{"earth_rate", "false"}});
   const IntegrationErrors e = integrate_against_truth(trajectory.truth(), 20.0 * kDegToRad, 10.0, true, {}, 1e-3);
   std::printf("truth without earth rate: max |dphi| = %.3g rad\n", e.max_attitude);
@@ -218,7 +218,7 @@ TEST(PaperTrajectoryDerivatives, AngularRateIsTheDerivativeOfAttitude) {
 }
 
 // ---------------------------------------------------------------------------------------------------------------
-// The default flight: math.md §3 and §10 item 3.
+// The default flight: docs/math.md §3 and §10 item 3.
 
 std::vector<PoseSample> generate(PaperTrajectory& trajectory, Timestamp t_end) {
   RecordingReporter reporter;

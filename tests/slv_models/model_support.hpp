@@ -68,7 +68,7 @@ struct FrameRenderer {
   }
 };
 
-/// State x with the error state dx applied the way the propagator's estimate carries it (math.md §4):
+/// State x with the error state dx applied the way the propagator's estimate carries it (docs/math.md §4):
 /// C_bw_est = Exp(phi) C_bw, p_est = p + dP.
 inline NavState with_error(const NavState& x, const Vec3& phi, const Vec3& dP) {
   NavState y = x;

@@ -1,4 +1,4 @@
-// relative_pose_paper against math.md §5.5 (TV-D, poses of TV-C) and its epoch bookkeeping.
+// relative_pose_paper against docs/math.md §5.5 (TV-D, poses of TV-C) and its epoch bookkeeping.
 #include <slvnav_slv_models/relative_pose_paper.hpp>
 
 #include <slvnav/testing.hpp>
@@ -25,11 +25,11 @@ struct TvD {
     truth_k.t = kT1;
     truth_k.C_bw = dcm_from_euler(-2.9 * kDegToRad, 3.8 * kDegToRad, 30.5 * kDegToRad);
     truth_k.p_w = Vec3(0.36, 0.18, 2.49);
-    // INS at k with the TV-D errors: C_bw_est = Exp(phi) C_bw (math.md §4 convention), p_est = p + dP.
+    // INS at k with the TV-D errors: C_bw_est = Exp(phi) C_bw (docs/math.md §4 convention), p_est = p + dP.
     predicted = truth_k;
     predicted.C_bw = so3_exp(phi) * truth_k.C_bw;
     predicted.p_w = truth_k.p_w + dP;
-    // Noise-free SLV relative motion (math.md §2.7-2.8, camera at the body origin).
+    // Noise-free SLV relative motion (docs/math.md §2.7-2.8, camera at the body origin).
     meas.t = kT1;
     meas.track = 4;
     meas.has_relative = true;

@@ -1,4 +1,4 @@
-// slv_chain node: the paper's "SLV only" method (math.md §7).
+// slv_chain node: the paper's "SLV only" method (docs/math.md §7).
 #include <slvnav_cross_light/nodes.hpp>
 
 namespace slvnav::cross_light {

@@ -1,4 +1,4 @@
-// "SLV only" chaining (math.md §7).
+// "SLV only" chaining (docs/math.md §7).
 #include <slvnav_cross_light/slv_chain.hpp>
 
 namespace slvnav::cross_light {

@@ -1,4 +1,4 @@
-// Cross-light feature detection in one image (paper Section 5 with math.md §1, §2.5-2.6; see detector.hpp).
+// Cross-light feature detection in one image (paper Section 5 with docs/math.md §1, §2.5-2.6; see detector.hpp).
 #include <slvnav_cross_light_image/detector.hpp>
 
 #include <slvnav_slv_geometry/solver.hpp>
@@ -99,7 +99,7 @@ struct CrossDetector::Work {
 
 CrossDetector::CrossDetector(const cross_light::SensorConfig& sensor, const DetectorSettings& settings)
     : sensor_(sensor), settings_(settings), work_(std::make_unique<Work>()), tracker_(settings.track) {
-  // math.md §1: for a level camera (fx = fy) the floor trace of plane n . X + d = 0 runs along (-n_y, n_x) in the
+  // docs/math.md §1: for a level camera (fx = fy) the floor trace of plane n . X + d = 0 runs along (-n_y, n_x) in the
   // image at every height; s1 is slope ~ +1 and s2 ~ -1 for sensor A.
   for (int i = 0; i < 2; ++i) {
     const Vec3& n = sensor_.plane[i].n;
@@ -409,7 +409,7 @@ bool CrossDetector::seen_at(const DetectedLine& l, double s, double sin_angle) c
 }
 
 bool CrossDetector::find_cross(LaserCross& cross) const {
-  // Paper step 1 (math.md §1): the two brightest lines above laser_min_level crossing inside the image.
+  // Paper step 1 (docs/math.md §1): the two brightest lines above laser_min_level crossing inside the image.
   const double sin_laser = std::sin(settings_.laser_min_angle);
   int best_a = -1, best_b = -1;
   double best_level = -1.0;
@@ -495,7 +495,7 @@ CrossDetector::NodeChoice CrossDetector::nearest_node(int c, const LaserCross& c
 }
 
 bool CrossDetector::triangle_size(const Vec2& p0, const Vec2& p1, const Vec2& p2, double& b, double& h) const {
-  // The triangle size in metres (math.md §2.6): back-project with the sensor's planes (§1).
+  // The triangle size in metres (docs/math.md §2.6): back-project with the sensor's planes (§1).
   Vec3 P0, P1, P2;
   if (!cross_light::back_project_axis(sensor_, p0, P0) ||
       !cross_light::back_project(sensor_, sensor_.plane[0], p1, P1) ||
@@ -546,7 +546,7 @@ CrossDetector::CandidateResult CrossDetector::evaluate_candidate(int c, const La
 }
 
 DetectReason CrossDetector::choose_segment(const LaserCross& cross, Candidate& best) const {
-  // Steps 5-6: candidates, gates, the largest triangle (math.md §2.5-2.6) or the tracked segment.
+  // Steps 5-6: candidates, gates, the largest triangle (docs/math.md §2.5-2.6) or the tracked segment.
   bool any_candidate = false, have_best = false;
   const int n = static_cast<int>(lines_.size());
   for (int c = 0; c < n; ++c) {

@@ -1,4 +1,4 @@
-// cross_light_detector node: camera images -> cross-light observations (paper Section 5, math.md §1, §2.5-2.6).
+// cross_light_detector node: camera images -> cross-light observations (paper Section 5, docs/math.md §1, §2.5-2.6).
 #include <slvnav_cross_light_image/nodes.hpp>
 
 namespace slvnav::cross_light_image {

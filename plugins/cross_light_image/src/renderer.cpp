@@ -134,7 +134,7 @@ void Renderer::render(const CameraPose& pose, NormalStream* noise, GrayImage& im
                         style_.grid_level, px);
       }
     }
-    // Laser lines: the floor trace of each light plane (math.md §1), lit ahead of the projector exit only.
+    // Laser lines: the floor trace of each light plane (docs/math.md §1), lit ahead of the projector exit only.
     const Vec3 L_w = pose.p_w + pose.C_cw * sensor_.exit_c;
     for (const cross_light::LightPlane& plane : sensor_.plane) {
       const Vec3 n_w = pose.C_cw * plane.n;

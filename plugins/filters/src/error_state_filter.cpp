@@ -69,7 +69,7 @@ Status ErrorStateFilter::initialize(const ErrorMatrix& P0) {
 }
 
 void ErrorStateFilter::predict(const ErrorTransition& tr) {
-  // eq 42 (with math.md §4: Qd = Gamma (q/T) Gamma^T or Van Loan, supplied by the propagator).
+  // eq 42 (with docs/math.md §4: Qd = Gamma (q/T) Gamma^T or Van Loan, supplied by the propagator).
   // The clone is a copy of past states: it does not move, only its correlation with the present does (P_xc).
   if (!has_diagonal_bias_rows(tr.Phi)) {
     predict_general(tr.Phi, tr.Qd, P_, clone_valid_ ? &P_xc_ : nullptr);
@@ -121,7 +121,7 @@ AugMatrix ErrorStateFilter::augmented_covariance() const {
 }
 
 void ErrorStateFilter::clone_now() {
-  // math.md §5.4 a: the clone is [phi, dP] of the corrected estimate at this epoch; its error equals the current
+  // docs/math.md §5.4 a: the clone is [phi, dP] of the corrected estimate at this epoch; its error equals the current
   // states 0-2 and 6-8, hence the copied rows and columns.
   for (int j = 0; j < kCloneDim; ++j) {
     P_xc_.col(j) = P_.col(kCloneIndex[j]);
@@ -179,7 +179,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
   bool pre_gated = false;
 
   if (config_.gate_order == GateOrder::kBeforeAdapt && block != nullptr) {
-    // math.md §6.3 as first written: the pre-gate uses the previous U; a rejected epoch does not adapt.
+    // docs/math.md §6.3 as first written: the pre-gate uses the previous U; a rejected epoch does not adapt.
     S = HPH.topLeftCorner(m, m) + U_prev.topLeftCorner(m, m);
     llt.compute(S);
     if (llt.info() != Eigen::Success) {
@@ -223,7 +223,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
   }
   Sinv_eps = llt.solve(eps.head(m));
   res.nis = eps.head(m).dot(Sinv_eps);
-  // math.md §10.1: the adapted U is kept even when the gate rejects this epoch; otherwise a U0 far below the real
+  // docs/math.md §10.1: the adapted U is kept even when the gate rejects this epoch; otherwise a U0 far below the real
   // noise would never grow and the filter would silently become INS-only.
   if (block != nullptr) block->U = U;
   if (!pre_gated && res.nis > threshold) {

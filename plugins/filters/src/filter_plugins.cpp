@@ -9,7 +9,7 @@
 namespace slvnav::filters {
 namespace {
 
-// A lock-out (math.md §10.1) shows as a long run of gate rejections; warn once per run of this length.
+// A lock-out (docs/math.md §10.1) shows as a long run of gate rejections; warn once per run of this length.
 constexpr std::int64_t kLockoutWarnRun = 50;
 
 static_assert(choice_index(kGateOrderChoices, "after_adapt") == static_cast<int>(GateOrder::kAfterAdapt));
@@ -80,7 +80,7 @@ UpdateResult ErrorStateFilterPlugin::update(const Linearization& measurement, Er
     reporter_->warn(std::to_string(kLockoutWarnRun) + " consecutive measurement updates rejected by the innovation gate" +
                     figures +
                     ": the measurements no longer fit the state. Either the noise U is far below the real "
-                    "measurement noise (math.md 10.1; check r_scale, u_max_factor, gate_order), or the model's "
+                    "measurement noise (docs/math.md §10.1; check r_scale, u_max_factor, gate_order), or the model's "
                     "data association is wrong or lost (see its counters in summary.json)");
   }
   return r;

@@ -40,7 +40,7 @@ MeasMatrix sage_husa_robust(const MeasMatrix& U_prev, const MeasMatrix& U0, cons
   for (int i = 0; i < dim; ++i) {
     const double b = config.beta[i];
     if (b <= 0.0) {
-      diag(i) = U0(i, i);  // a channel with beta = 0 stays at the nominal U0 (math.md §7, beta matrix)
+      diag(i) = U0(i, i);  // a channel with beta = 0 stays at the nominal U0 (docs/math.md §7, beta matrix)
       continue;
     }
     // §6.1: beyond HPH_ii > (1-b)/b U_ii eq 44 goes negative for small innovations; §10.1: hold the channel only
@@ -112,7 +112,7 @@ MeasMatrix estimate_noise(const MeasMatrix& U_prev, const MeasMatrix& U0, const 
                           NoiseStepInfo& info) {
   if (config.mode == EstimatorMode::kPaper) {
     // The paper's eq 44 and nothing else of ours: no floor, ceiling or warm-up; only the PD guard, when eq 44's
-    // result is not positive definite (math.md §6.1).
+    // result is not positive definite (docs/math.md §6.1).
     MeasMatrix U = sage_husa_eq44(U_prev, eps, HPH, config.beta, dim);
     info.pd_guard = eq44_pd_guard(U, dim, info.pd_guard_eigenvalues);
     return U;

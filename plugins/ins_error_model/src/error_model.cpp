@@ -16,7 +16,7 @@ NoiseVector noise_psd(const ErrorModelParams& p) {
 ErrorMatrix system_matrix(const ErrorModelParams& p, const Mat3& C_bw, const Vec3& f_w) {
   ErrorMatrix F = ErrorMatrix::Zero();
   const Mat3 omega_x = skew(p.omega_ie_w);
-  // F_N, eq 23 (math.md §4): Earth-fixed world, so omega_iw = omega_ie and -2[omega x] is the Coriolis term.
+  // F_N, eq 23 (docs/math.md §4): Earth-fixed world, so omega_iw = omega_ie and -2[omega x] is the Coriolis term.
   F.block<3, 3>(err::kAtt, err::kAtt) = -omega_x;
   F.block<3, 3>(err::kVel, err::kAtt) = -skew(f_w);
   F.block<3, 3>(err::kVel, err::kVel) = -2.0 * omega_x;
@@ -37,7 +37,7 @@ NoiseInput noise_input(const Mat3& C_bw) {
   G.block<3, 3>(err::kAtt, noise::kGyroWhite) = C_bw;                        // eq 27 rows 1-3
   G.block<3, 3>(err::kGyroMarkov, noise::kGyroMarkov) = Mat3::Identity();    // eq 27 rows 13-15
   G.block<3, 3>(err::kAccelMarkov, noise::kAccelMarkov) = Mat3::Identity();  // eq 27 rows 16-18
-  G.block<3, 3>(err::kVel, noise::kAccelWhite) = C_bw;                       // math.md §4 note
+  G.block<3, 3>(err::kVel, noise::kAccelWhite) = C_bw;                       // docs/math.md §4 note
   return G;
 }
 

@@ -28,7 +28,7 @@ ErrorModelParams InsConfig::error_model() const {
   p.tau_g = gyro_markov_tau;
   p.tau_a = accel_markov_tau;
   p.gravity_gradient = gravity_height_coupling ? mechanization().gravity_gradient() : 0.0;
-  p.q_g = gyro_arw * gyro_arw;                                              // math.md §4 PSDs
+  p.q_g = gyro_arw * gyro_arw;                                              // docs/math.md §4 PSDs
   p.q_r = 2.0 * gyro_markov_sigma * gyro_markov_sigma / gyro_markov_tau;
   p.q_a = 2.0 * accel_markov_sigma * accel_markov_sigma / accel_markov_tau;
   p.q_va = accel_white * accel_white;
@@ -117,7 +117,7 @@ ErrorTransition InsErrorModel::take_transition() {
 }
 
 void InsErrorModel::correct(const ErrorVector& dx) {
-  // nav_state.hpp / math.md §4: C_bw_est = (I + [phi x]) C_bw_true, so the truth is Exp(-phi) C_bw_est; dv, dP are
+  // nav_state.hpp / docs/math.md §4: C_bw_est = (I + [phi x]) C_bw_true, so the truth is Exp(-phi) C_bw_est; dv, dP are
   // estimate minus truth. The bias states are the sensor's residual bias (reading minus truth after the current
   // compensation), so the compensation, which is subtracted from the reading, grows by the estimate.
   state_.C_bw = so3_exp(-dx.segment<3>(err::kAtt)) * state_.C_bw;

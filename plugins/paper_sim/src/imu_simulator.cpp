@@ -23,7 +23,7 @@ void ImuErrorModel::reset(const ImuErrorConfig& config, std::uint64_t seed) {
 }
 
 void ImuErrorModel::markov_step(Vec3& x, NormalStream& s, double sigma, double tau, double dt) {
-  // Exact discretisation of dx/dt = -x / tau + w, stationary std sigma (math.md §4, F_M of eq 25):
+  // Exact discretisation of dx/dt = -x / tau + w, stationary std sigma (docs/math.md §4, F_M of eq 25):
   // x_k+1 = e^{-dt/tau} x_k + sigma sqrt(1 - e^{-2 dt/tau}) w_k.
   const double phi = std::exp(-dt / tau);
   const double q = sigma * std::sqrt(-std::expm1(-2.0 * dt / tau));  // expm1 keeps digits when dt << tau

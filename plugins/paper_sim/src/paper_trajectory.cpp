@@ -62,7 +62,7 @@ PoseSample FlightTruth::at(double t) const {
   s.p_w = k.fp.p_w;
   s.v_w = k.fp.v_w;
   s.omega_b = k.omega_wb_b + C_wb * omega_ie_w;
-  // Inverse of dv_w/dt = C_bw f_b - 2 omega_ie x v_w + g_w (math.md §4, Earth-fixed ENU).
+  // Inverse of dv_w/dt = C_bw f_b - 2 omega_ie x v_w + g_w (docs/math.md §4, Earth-fixed ENU).
   s.f_b = C_wb * (k.fp.a_w + 2.0 * omega_ie_w.cross(k.fp.v_w) - k.g_w);
   s.flags = PoseSample::kHasVelocity | PoseSample::kHasRates;
   return s;

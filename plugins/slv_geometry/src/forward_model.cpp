@@ -1,4 +1,4 @@
-// Forward model of the cross-light sensor over a floor pattern (math.md §2.5-2.6, §3).
+// Forward model of the cross-light sensor over a floor pattern (docs/math.md §2.5-2.6, §3).
 #include <slvnav_slv_geometry/forward_model.hpp>
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Sensor construction and the image gates (math.md §1, §2.6, §3).
+// Sensor construction and the image gates (docs/math.md §1, §2.6, §3).
 #include <slvnav_slv_geometry/sensor.hpp>
 
 #include <slvnav/nav_math.hpp>
@@ -26,7 +26,7 @@ Status normalise_plane(const Vec4& raw, const char* key, LightPlane& out) {
   if (std::abs(out.d) < kMinPlaneDistance) {
     return Status::error(std::string(key) +
                          ": the light plane passes through the camera centre (|d| / |n| ~ 0), so points on it "
-                         "cannot be triangulated; move the projector exit off the plane (math.md §2.6, §3)");
+                         "cannot be triangulated; move the projector exit off the plane (docs/math.md §2.6, §3)");
   }
   if (out.d > 0.0) {  // store d < 0 so that n . r > 0 for visible points (§1)
     out.n = -out.n;
@@ -40,7 +40,7 @@ Status normalise_plane(const Vec4& raw, const char* key, LightPlane& out) {
 SensorSettings sensor_a_settings() { return SensorSettings{}; }
 
 SensorSettings sensor_b_settings() {
-  // math.md §8 prints these planes to 9 digits; TV-B was computed from the construction (the cross rotated 30 deg,
+  // docs/math.md §8 prints these planes to 9 digits; TV-B was computed from the construction (the cross rotated 30 deg,
   // toed in 3 deg, both planes through the exit point (0.2, 0, 0)), and 9-digit planes move its pixels by 2e-7 px.
   const double c3 = std::cos(3.0 * kDegToRad), s3 = std::sin(3.0 * kDegToRad);
   const double c30 = std::cos(30.0 * kDegToRad), s30 = 0.5;

@@ -1,4 +1,4 @@
-// Cross-light solver: eqs 1-19 with the errata and conventions of math.md §1-2.
+// Cross-light solver: eqs 1-19 with the errata and conventions of docs/math.md §1-2.
 #include <slvnav_slv_geometry/solver.hpp>
 
 #include <cmath>
@@ -106,7 +106,7 @@ SolveReason CrossLightSolver::process(const CrossLightObservation& obs, SlvMeasu
   if (reason != SolveReason::kOk) return reason;
   if (has_prev_ && pose.R_oc.col(0).dot(prev_.R_oc.col(0)) < 0.0) {
     // A camera does not know the segment's pattern direction: keep X_o continuous across frames (valid while the
-    // camera turns < 90 deg per frame); the models resolve the sign against the INS (math.md §2.5 rule 1).
+    // camera turns < 90 deg per frame); the models resolve the sign against the INS (docs/math.md §2.5 rule 1).
     pose.R_oc.col(0) = -pose.R_oc.col(0);
     pose.R_oc.col(1) = -pose.R_oc.col(1);
   }

@@ -21,8 +21,8 @@ constexpr int kMaxCellsPerSide = 40;
 // (an initial heading error): then the expansion point takes the SLV heading (see form_rows()).
 constexpr double kRelinearizeHeading = 5.0 * kDegToRad;
 
-/// C_ow of a segment frame whose X_o runs along the floor direction (dx, dy): Z_o = -z_w (down, math.md §0),
-/// Y_o = Z_o x X_o = (dy, -dx, 0). For a line along +E this is diag(1, -1, -1) (math.md §2.1).
+/// C_ow of a segment frame whose X_o runs along the floor direction (dx, dy): Z_o = -z_w (down, docs/math.md §0),
+/// Y_o = Z_o x X_o = (dy, -dx, 0). For a line along +E this is diag(1, -1, -1) (docs/math.md §2.1).
 Mat3 segment_to_world(double dx, double dy) {
   Mat3 C;
   C << dx, dy, 0.0, dy, -dx, 0.0, 0.0, 0.0, -1.0;
@@ -171,7 +171,7 @@ void FloorPatternPoseModel::node_covariance(const NavState& x, double dpsi, cons
 }
 
 double FloorPatternPoseModel::slv_heading_sigma(double height) const {
-  // math.md §2.9: the largest-triangle frame's heading sigma is ~0.13 deg per metre of height at +-0.5 px; taken
+  // docs/math.md §2.9: the largest-triangle frame's heading sigma is ~0.13 deg per metre of height at +-0.5 px; taken
   // with margin, and in proportion to the pixel noise (a = sqrt(3 variance)).
   const double a = std::sqrt(3.0 * pixels_.pixel_variance());
   return (0.5 + 0.2 * std::max(height, 0.0)) * std::max(1.0, a / 0.5) * kDegToRad;

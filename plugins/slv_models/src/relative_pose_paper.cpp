@@ -11,7 +11,7 @@ Status RelativePosePaperModel::configure(const Params& params) {
   const std::vector<double>& trans = params.reals("translation_sigma");
   R_.setZero();
   for (int i = 0; i < 3; ++i) {
-    // math.md §5.2: z_r is half the rotation-vector error, so its variance is a quarter of the angle variance.
+    // docs/math.md §5.2: z_r is half the rotation-vector error, so its variance is a quarter of the angle variance.
     const double half = 0.5 * rot[i];
     R_(i, i) = half * half;
     R_(3 + i, 3 + i) = trans[i] * trans[i];

@@ -1,5 +1,5 @@
 // slvnav SDK: the Earth model shared by simulators and mechanizations, so that a simulated IMU and the INS that
-// integrates it agree exactly (math.md §4: "all include Earth rate, or all omit it").
+// integrates it agree exactly (docs/math.md §4: "all include Earth rate, or all omit it").
 //
 // World frame: Earth-fixed local ENU at a reference latitude. Heights are metres above the reference point's
 // ellipsoid height; gravity is evaluated there with a free-air correction.

@@ -1,6 +1,6 @@
 // slvnav SDK: rotation and frame helpers shared by the engine and every plugin.
 //
-// Conventions (math.md §0), used everywhere in slvnav:
+// Conventions (docs/math.md §0), used everywhere in slvnav:
 //  * C_xy maps coordinates from frame x to frame y: v^y = C_xy * v^x.
 //  * World w: Earth-fixed local East-North-Up. Body b: x forward, y left, z up (FLU).
 //  * Attitude as ZYX Euler angles: C_bw = Rz(yaw) * Ry(pitch) * Rx(roll). With FLU a positive pitch is nose-down.

@@ -1,7 +1,7 @@
 // slvnav SDK: the nominal navigation state, the paper's 18-state error state, and the linearised quantities that
 // pass between propagator, measurement model and filter.
 //
-// Error-state layout (math.md §4), units rad, m/s, m, rad/s, rad/s, m/s^2:
+// Error-state layout (docs/math.md §4), units rad, m/s, m, rad/s, rad/s, m/s^2:
 //   [ phi(0..2)  dv(3..5)  dP(6..8)  eps_b(9..11)  eps_r(12..14)  nabla(15..17) ]
 // phi is a world-frame ("platform") attitude error: C_bw_estimated = (I + [phi x]) C_bw_true.
 // Feedback (done by the propagator): C_bw <- Exp(-phi) C_bw, v <- v - dv, p <- p - dP, biases += estimates.
@@ -22,7 +22,7 @@ inline constexpr int kGyroMarkov = 12;  ///< eps_r: first-order Markov gyro bias
 inline constexpr int kAccelMarkov = 15;  ///< nabla: first-order Markov accelerometer bias, body, m/s^2
 }  // namespace err
 
-/// Size of the part of the error state a measurement model may ask the filter to clone: [phi, dP] (math.md §5.4 a).
+/// Size of the part of the error state a measurement model may ask the filter to clone: [phi, dP] (docs/math.md §5.4 a).
 inline constexpr int kCloneDim = 6;
 /// Largest measurement dimension a filter must accept in one update: the pixel rows of two cross-light frames
 /// (relative_pose_clone: 16 pixels less the 3 floor-segment unknowns projected out = 13).
@@ -61,7 +61,7 @@ struct Linearization {
   Vector z = Vector::Zero();  ///< residual (predicted minus measured, the paper's Z), in the model's units
   Matrix R = Matrix::Zero();  ///< nominal measurement noise covariance (a filter may adapt its own copy)
   Eigen::Matrix<double, kMaxMeasDim, kErrorDim> H = Eigen::Matrix<double, kMaxMeasDim, kErrorDim>::Zero();
-  /// Stochastic cloning (math.md §5.4 a): when true, H_clone multiplies the clone the filter keeps of [phi, dP]
+  /// Stochastic cloning (docs/math.md §5.4 a): when true, H_clone multiplies the clone the filter keeps of [phi, dP]
   /// from the epoch of the model's previous `clone_after_update` request.
   bool uses_clone = false;
   Eigen::Matrix<double, kMaxMeasDim, kCloneDim> H_clone = Eigen::Matrix<double, kMaxMeasDim, kCloneDim>::Zero();

@@ -54,13 +54,13 @@ struct PoseSample {
 /// Frame-to-frame identity of what a structured-light frame used, from image continuity alone: frames with the
 /// same non-zero track show the same floor segment and node (the tracker's image gates,
 /// slvnav_slv_geometry/feature_track.hpp); 0 = no identity. Two frames form a relative-motion measurement only when
-/// their tracks are equal (math.md §2.5 rule 2). A track says nothing about where the segment lies on the floor.
+/// their tracks are equal (docs/math.md §2.5 rule 2). A track says nothing about where the segment lies on the floor.
 using TrackId = std::uint32_t;
 
-/// Image-plane features of one structured-light frame (math.md §1-2): pixel coordinates of the laser-cross
+/// Image-plane features of one structured-light frame (docs/math.md §1-2): pixel coordinates of the laser-cross
 /// centre p0, of the laser/segment intersections p1 (on light plane s1) and p2 (on light plane s2), and of the
 /// segment origin O_o, with the frame's track. This is all a camera gives: no line index, node index, family or
-/// X_o sign (math.md §11); the solver keeps X_o continuous along a track, the models infer the rest.
+/// X_o sign (docs/math.md §11); the solver keeps X_o continuous along a track, the models infer the rest.
 struct CrossLightObservation {
   Timestamp t = 0;
   Vec2 p0_px = Vec2::Zero();
@@ -96,7 +96,7 @@ struct FeatureTruth {
   TrackId track = 0;             ///< the track the observation was given
 };
 
-/// Every floor-pattern feature one structured-light frame shows, beyond the paper's one segment (ours, an extension of math.md §5.4 b):
+/// Every floor-pattern feature one structured-light frame shows, beyond the paper's one segment (ours, an extension of docs/math.md §5.4 b):
 /// the image of each pattern node (line intersection) in view, each crossing of a laser line with a pattern line,
 /// and the laser-cross centre. Like CrossLightObservation this is what a camera gives: pixels, and for a crossing
 /// which of the two laser lines it lies on (the two lines are told apart in the image); no node index, no line
@@ -113,7 +113,7 @@ struct FloorFeatures {
   std::vector<Crossing> crossings;
 };
 
-/// The structured-light pose measurement of one frame (eqs 5-19 with the errata of math.md §2), and, when the
+/// The structured-light pose measurement of one frame (eqs 5-19 with the errata of docs/math.md §2), and, when the
 /// previous valid frame has the same track (the same segment and node), the relative motion between the two frames.
 struct SlvMeasurement {
   Timestamp t = 0;
@@ -123,12 +123,12 @@ struct SlvMeasurement {
   double height = 0.0;           ///< body height above the floor (CO corrected for extrinsics), m
   bool has_relative = false;     ///< the fields below are valid
   Timestamp t_prev = 0;          ///< timestamp of the earlier frame k-1
-  Mat3 R_rel_b = Mat3::Identity();  ///< R^b_{k,k-1} = C_wb(k) C_bw(k-1), math.md §2.8
+  Mat3 R_rel_b = Mat3::Identity();  ///< R^b_{k,k-1} = C_wb(k) C_bw(k-1), docs/math.md §2.8
   Vec3 d_b = Vec3::Zero();          ///< body displacement from k-1 to k in b(k-1), m (corrected eq 19)
   double height_prev = 0.0;         ///< SLV height at k-1, m
   /// The features this frame was solved from (the solver copies its input): pixel-space measurement models
   /// (floor_pattern_pose, relative_pose_clone) use the pixels themselves, whose noise is known, rather than the
-  /// pose, whose noise is a strongly nonlinear function of it at large heights (math.md §10.9).
+  /// pose, whose noise is a strongly nonlinear function of it at large heights (docs/math.md §10.9).
   bool has_observation = false;
   CrossLightObservation observation;
 };

@@ -1,5 +1,5 @@
 # Consistency check (tests/consistency): the paper's KF with relative_pose_paper against the KF with the consistent
-# models of math.md §5.4, on the first 120 s of the simulated flight (hover at 10 m, descent, start of the 2-4 m
+# models of docs/math.md §5.4, on the first 120 s of the simulated flight (hover at 10 m, descent, start of the 2-4 m
 # flight). Scenario and methods copied from config/consistent/compare_all.yaml, shortened.
 schema_version: 1
 seed: 2019
@@ -7,19 +7,19 @@ duration_s: 120
 output: {rate_hz: 10}
 
 definitions:   # shared through YAML anchors; the engine ignores this key
-  # One Earth model for the simulator and the INS (math.md §4: both include Earth rate, or both omit it).
+  # One Earth model for the simulator and the INS (docs/math.md §4: both include Earth rate, or both omit it).
   # The floor is at ellipsoid height 0; the flight starts 10 m above it.
   earth: &earth {latitude_deg: 20, longitude_deg: 110, reference_height_m: 0, earth_rate: true, gravity: normal}
-  # Sensor A of math.md §3: 640x480, HFOV 60 deg, projector 200 mm along camera x, cross at 45 deg. The simulator
+  # Sensor A of docs/math.md §3: 640x480, HFOV 60 deg, projector 200 mm along camera x, cross at 45 deg. The simulator
   # and the solver must share these (no calibration error, as in the paper).
   sensor: &sensor
     hfov_deg: 60
     projector_exit_m: [0.2, 0, 0]
     plane_1: [0.70710678, -0.70710678, 0, -0.14142136]
     plane_2: [0.70710678, 0.70710678, 0, -0.14142136]
-  # The same initial state error for every method (about 1 sigma of math.md §4's P0).
-  # Ceiling of the adapted noise from the sensor's own noise, not from the paper's R (math.md §10.7): about 3x the
-  # worst relative-measurement sigma of this flight (heights up to 10 m, math.md §2.9 and §10.2): rotation
+  # The same initial state error for every method (about 1 sigma of docs/math.md §4's P0).
+  # Ceiling of the adapted noise from the sensor's own noise, not from the paper's R (docs/math.md §10.7): about 3x the
+  # worst relative-measurement sigma of this flight (heights up to 10 m, docs/math.md §2.9 and §10.2): rotation
   # half-angle ~0.12 rad, horizontal translation ~1.2 m (tilt sigma x range to the node x sqrt 2), height ~0.66 m.
   # (rot x, rot y, rot z in rad; trans x, y, z in m.) The floor stays the filters' default, 0.25 x the paper's R.
   noise_ceiling: &noise_ceiling [0.35, 0.35, 0.35, 3.5, 3.5, 2.0]
@@ -30,7 +30,7 @@ definitions:   # shared through YAML anchors; the engine ignores this key
 
 scenario:
   truth:
-    type: paper_trajectory          # the default waypoints are the flight of math.md §3/§10.3 (plugins/paper_sim)
+    type: paper_trajectory          # the default waypoints are the flight of docs/math.md §3/§10.3 (plugins/paper_sim)
     params:
       <<: *earth
       rate_hz: 50

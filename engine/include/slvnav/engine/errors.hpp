@@ -1,4 +1,4 @@
-// slvnav engine: the three kinds of failure and their exit codes (architecture.md "Command line").
+// slvnav engine: the three kinds of failure and their exit codes (docs/architecture.md "Command line").
 #pragma once
 
 #include <memory>

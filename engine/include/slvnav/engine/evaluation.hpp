@@ -1,4 +1,4 @@
-// slvnav engine: scoring an estimated trajectory against the reference (architecture.md "Evaluation").
+// slvnav engine: scoring an estimated trajectory against the reference (docs/architecture.md "Evaluation").
 //
 // Errors are estimate minus reference, the reference interpolated to each estimate's time: roll, pitch and
 // heading of the ZYX Euler angles in degrees (each wrapped to (-180, 180]), east, north and height in metres.

@@ -43,7 +43,7 @@ inline constexpr PortDecl kSimulatorOutputs[] = {{"observations", SampleKind::kC
                                                  {"feature_truth", SampleKind::kFeatureTruth},
                                                  {"floor_features", SampleKind::kFloorFeatures}};
 
-/// Simulates the cross-light sensor of math.md §3 over the floor pattern from the truth trajectory. The frame's
+/// Simulates the cross-light sensor of docs/math.md §3 over the floor pattern from the truth trajectory. The frame's
 /// track comes from the image-continuity tracker the detector uses (feature_track.hpp), over the noisy pixels.
 /// Port `floor_features` carries every grid feature of each frame (ForwardModel::floor_features) with the same
 /// pixel noise, drawn from its own random stream so that the `observations` do not change when it is used.
@@ -85,7 +85,7 @@ inline constexpr auto kSolverParams = concat_params(kSensorParams, kSolverOwnPar
 inline constexpr PortDecl kSolverInputs[] = {{"observations", SampleKind::kCrossLight}};
 inline constexpr PortDecl kSolverOutputs[] = {{"slv", SampleKind::kSlv}};
 
-/// Turns cross-light observations into SLV measurements (eqs 1-19 with the errata of math.md §2).
+/// Turns cross-light observations into SLV measurements (eqs 1-19 with the errata of docs/math.md §2).
 class CrossLightSolverNode final : public CountingSource {
  public:
   Status configure(const Params& params) override;
@@ -111,7 +111,7 @@ inline constexpr ParamSpec kChainParams[] = {
 inline constexpr PortDecl kChainInputs[] = {{"slv", SampleKind::kSlv}, {"initial", SampleKind::kPose}};
 inline constexpr PortDecl kChainOutputs[] = {{"pose", SampleKind::kPose}};
 
-/// The paper's "SLV only" method (math.md §7).
+/// The paper's "SLV only" method (docs/math.md §7).
 class SlvChainNode final : public CountingSource {
  public:
   Status configure(const Params& params) override;

@@ -1,4 +1,4 @@
-// The paper's "SLV only" method (math.md §7): dead reckoning by chaining the SLV relative motion from an initial
+// The paper's "SLV only" method (docs/math.md §7): dead reckoning by chaining the SLV relative motion from an initial
 // pose, with the absolute SLV height. Used by the slv_chain node; world ENU metres, body FLU.
 #pragma once
 

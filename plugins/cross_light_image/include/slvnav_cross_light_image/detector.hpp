@@ -1,4 +1,4 @@
-// The cross-light feature detector of paper Section 5 (Figure 10), with the fixes of math.md §1 and §2.5-2.6:
+// The cross-light feature detector of paper Section 5 (Figure 10), with the fixes of docs/math.md §1 and §2.5-2.6:
 // one 8-bit downward camera image -> the pixels p0 (laser-cross centre), p1 (segment on the s1 laser line),
 // p2 (segment on the s2 laser line) and the node O_o, plus a frame-to-frame identity of the segment and node.
 //
@@ -9,12 +9,12 @@
 //      centre of the bright ridge across it, then a total-least-squares fit; its brightness is the median ridge
 //      peak (samples at crossings with brighter lines, or where another line runs along the profile, are dropped);
 //   3. the two brightest lines above laser_min_level that intersect inside the image at >= laser_min_angle are
-//      the laser cross (paper step 1); s1 and s2 are told apart by image orientation (math.md §1), not brightness:
+//      the laser cross (paper step 1); s1 and s2 are told apart by image orientation (docs/math.md §1), not brightness:
 //      the expected image direction of plane i's floor trace for a level camera is (-n_y, n_x);
 //   4. P0 is their intersection (paper step 2);
 //   5. candidates: every other line crossing both laser lines where it is seen, with a node = its crossing with
 //      another (non-parallel) pattern line inside the image, the node nearest to the foot of p0 on the line;
-//   6. selection by math.md §2.5-2.6 (not the paper's closest line): the §2.6 image gates of the sensor, then the
+//   6. selection by docs/math.md §2.5-2.6 (not the paper's closest line): the §2.6 image gates of the sensor, then the
 //      largest triangle min(b, 2|h|) in metres (back-projected with the sensor's planes); with keep_segment the
 //      tracked segment and node of the previous frame win while they pass the gates.
 // Identity: the detector has no pattern knowledge (no heading, no grid index): the frame's TrackId comes from the
@@ -158,7 +158,7 @@ class CrossDetector {
   bool laser_crossings(const DetectedLine& S, const LaserCross& cross, Vec2& p1, Vec2& p2) const;
   /// The node of line c nearest the tracked node pixel (to_tracked) or, along c, to the foot s_foot of p0.
   NodeChoice nearest_node(int c, const LaserCross& cross, bool to_tracked, double s_foot) const;
-  /// The back-projected triangle (math.md §2.6): b = |P1 - P2| and the height h of P0 over P1 P2, m.
+  /// The back-projected triangle (docs/math.md §2.6): b = |P1 - P2| and the height h of P0 over P1 P2, m.
   bool triangle_size(const Vec2& p0, const Vec2& p1, const Vec2& p2, double& b, double& h) const;
   /// Line c as the segment: its crossings, node (the tracked one first), gates and triangle.
   CandidateResult evaluate_candidate(int c, const LaserCross& cross, Candidate& out) const;

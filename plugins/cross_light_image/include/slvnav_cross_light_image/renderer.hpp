@@ -1,6 +1,6 @@
 // The synthetic downward camera image of the cross-light sensor (paper Section 5 input, Figure 10(a)): a dark floor,
 // the floor pattern's lines as thin mid-grey anti-aliased lines and the two laser lines (light plane / floor
-// intersections, math.md §1, §3) as brighter lines, optionally blurred and with Gaussian pixel noise.
+// intersections, docs/math.md §1, §3) as brighter lines, optionally blurred and with Gaussian pixel noise.
 //
 // Called by the cross_light_renderer node once per frame (render()), and by tests and benchmarks directly. Uses
 // the sensor geometry of slvnav_cross_light_core (the same SensorConfig and FloorPattern as cross_light_simulator,

@@ -3,7 +3,7 @@
 // "pose". With formats euroc_gt and vicon0, `path` may name an EuRoC folder (the sequence, mav0 or the sensor's
 // folder; euroc_layout.hpp).
 //
-// Lifecycle as imu_csv (imu_csv.hpp). Frames (math.md §0: C_xy maps x -> y): the file gives the pose of the
+// Lifecycle as imu_csv (imu_csv.hpp). Frames (docs/math.md §0: C_xy maps x -> y): the file gives the pose of the
 // sensor frame S in the world frame w (EuRoC's R): position p_w of S's origin, and a Hamilton quaternion q_RS
 // whose rotation matrix is C_sw (S -> w), normalised on read. With sensor_to_body C_sb (v_b = C_sb v_s, the same
 // matrix as imu_csv's) the emitted body attitude is C_bw = C_sw * C_bs, C_bs = C_sb^T; the body origin is S's

@@ -1,5 +1,5 @@
 // slvnav filters: the one error-state Kalman filter behind kalman_filter, sage_husa_filter and
-// adaptive_sage_husa_filter (paper eqs 42-45; math.md §4, §5.4 a, §6, §10.1, §10.7).
+// adaptive_sage_husa_filter (paper eqs 42-45; docs/math.md §4, §5.4 a, §6, §10.1, §10.7).
 //
 // Who calls what: the engine calls initialize(P0) with the propagator's P0, predict() with the propagator's
 // ErrorTransition before each update, and update() with a measurement model's Linearization; it feeds the returned
@@ -10,7 +10,7 @@
 // Measurements: up to 6 channels in the model's units; U (the measurement noise the gain uses) is the model's
 // nominal R times r_scale, adapted by the Sage-Husa estimator when any beta > 0.
 //
-// Stochastic cloning (math.md §5.4 a): when a Linearization sets clone_after_update, the filter copies the rows and
+// Stochastic cloning (docs/math.md §5.4 a): when a Linearization sets clone_after_update, the filter copies the rows and
 // columns of [phi, dP] (indices 0-2, 6-8) into a 6-state clone after that update; predict() then carries the
 // cross-covariance P_xc <- Phi P_xc while the clone block stays static, and a later update with uses_clone uses the
 // augmented [H H_clone] on the 24-state covariance. Without clones only the 18-state path runs.
@@ -36,8 +36,8 @@ inline constexpr int kCloneIndex[kCloneDim] = {err::kAtt, err::kAtt + 1, err::kA
 
 /// Order of the innovation gate and the noise adaptation (parameter `gate_order`).
 enum class GateOrder {
-  kAfterAdapt,   ///< math.md §10.1: adapt U first, gate with the adapted U; cannot lock itself out
-  kBeforeAdapt,  ///< math.md §6.3 as first written: gate with the previous U, adapt only accepted epochs
+  kAfterAdapt,   ///< docs/math.md §10.1: adapt U first, gate with the adapted U; cannot lock itself out
+  kBeforeAdapt,  ///< docs/math.md §6.3 as first written: gate with the previous U, adapt only accepted epochs
 };
 
 struct FilterConfig {
@@ -75,7 +75,7 @@ class ErrorStateFilter {
   Status configure(const FilterConfig& config);
   /// P0 must be finite, symmetric and positive definite. Clears clones and adapted noise.
   Status initialize(const ErrorMatrix& P0);
-  /// Eq 42: P = Phi P Phi^T + Qd (Qd already contains Gamma Q Gamma^T, math.md §4); clone cross-covariance
+  /// Eq 42: P = Phi P Phi^T + Qd (Qd already contains Gamma Q Gamma^T, docs/math.md §4); clone cross-covariance
   /// P_xc = Phi P_xc. When rows 9-17 of Phi are diagonal (eqs 22-25: the biases evolve on their own, as in every
   /// ins_error_model transition) the products run on the 9x9 blocks with a diagonal bias block; any other Phi
   /// takes the dense products. P is exactly symmetric afterwards, Qd is symmetrised.

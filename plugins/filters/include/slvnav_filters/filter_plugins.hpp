@@ -25,7 +25,7 @@ inline constexpr const char* kEstimatorChoices = "robust|paper";
             "OUR safeguard, not the paper's: chi-square innovation gate probability for the measurement's "      \
             "dimension; 1 = no gate (the paper's methods, config/paper)"},                                       \
       ParamSpec{"gate_order", ParamType::kChoice, "", "after_adapt", 0, 0, 0, kGateOrderChoices,                 \
-                "with the gate (ours): after_adapt gates with the adapted U (math.md 10.1); before_adapt: 6.3 as first written (can lock out)"}, \
+                "with the gate (ours): after_adapt gates with the adapted U (docs/math.md §10.1); before_adapt: §6.3 as first written (can lock out)"}, \
       ParamSpec{"estimator", ParamType::kChoice, "", "robust", 0, 0, 0, kEstimatorChoices,                       \
                 "robust (ours): clamped per-channel Sage-Husa with warm-up; paper: eq 44 on the full matrix, "   \
                 "plus only an eigenvalue floor when its result is not positive definite"},                       \
@@ -35,7 +35,7 @@ inline constexpr const char* kEstimatorChoices = "robust|paper";
                 "robust only (ours): floor of each adapted U_ii as a multiple of the nominal r_scale*R_ii", 0,   \
                 "<= u_max_factor"},                                                                              \
       ParamSpec{"u_max_factor", ParamType::kReal, "", "10000", 1e-12, 1e16, 0, nullptr,                          \
-                "robust only (ours): ceiling of each adapted U_ii as a multiple of r_scale*R_ii; set from the sensor (10.7)"}, \
+                "robust only (ours): ceiling of each adapted U_ii as a multiple of r_scale*R_ii; set from the sensor (docs/math.md §10.7)"}, \
       ParamSpec{"noise_floor_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr,  \
                 "robust only (ours): absolute std floor per row in the model's units (0 = unused; rows past the sixth: the sixth's)"}, \
       ParamSpec{"noise_ceiling_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr, \

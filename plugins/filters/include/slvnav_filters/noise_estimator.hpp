@@ -1,4 +1,4 @@
-// slvnav filters: the Sage-Husa measurement-noise estimators (paper eq 44; math.md §6, §10.1, §10.7).
+// slvnav filters: the Sage-Husa measurement-noise estimators (paper eq 44; docs/math.md §6, §10.1, §10.7).
 //
 // Called by ErrorStateFilter::update() once per epoch that has a measurement, before the gain is formed (eq 43
 // order). All matrices are the leading dim x dim block of kMaxMeasDim-square fixed-size storage, in the model's
@@ -17,7 +17,7 @@ using ChannelArray = std::array<double, kMaxMeasDim>;
 
 /// How U is adapted (parameter `estimator`).
 enum class EstimatorMode {
-  kRobust,  ///< diagonal, per channel, clamped between floor and ceiling (math.md §6.2 PSINS style, §6.3)
+  kRobust,  ///< diagonal, per channel, clamped between floor and ceiling (docs/math.md §6.2 PSINS style, §6.3)
   kPaper,   ///< eq 44 exactly on the full matrix (the paper's method); only when its result is not positive
             ///< definite, the PD guard (eq44_pd_guard) raises its non-positive eigenvalues. No floor, ceiling or
             ///< warm-up: those are the robust mode's (ours).
@@ -31,9 +31,9 @@ inline constexpr double kEq44PdGuardRelativeFloor = 1e-9;
 /// beta_i = 0 means channel i is never adapted and stays at the nominal U0.
 struct NoiseEstimatorConfig {
   EstimatorMode mode = EstimatorMode::kRobust;
-  ChannelArray beta{};            ///< forgetting factors, each in [0, 1] (eq 45 with 6 entries, math.md §5.1)
+  ChannelArray beta{};            ///< forgetting factors, each in [0, 1] (eq 45 with 6 entries, docs/math.md §5.1)
   int warmup_updates = 20;        ///< N_w: epochs per block during which a channel is held while HPH >> U
-  double u_min_factor = 0.25;     ///< floor = u_min_factor * U0_ii (math.md §6.3)
+  double u_min_factor = 0.25;     ///< floor = u_min_factor * U0_ii (docs/math.md §6.3)
   double u_max_factor = 1.0e4;    ///< ceiling = u_max_factor * U0_ii ((100)^2, §6.3; see §10.7)
   ChannelArray floor_sigma{};     ///< absolute std floor per channel (0 = unused); floor = max(factor, sigma^2)
   ChannelArray ceiling_sigma{};   ///< absolute std ceiling per channel (0 = unused); ceiling = max(factor, sigma^2)
@@ -55,13 +55,13 @@ struct NoiseStepInfo {
   int pd_guard_eigenvalues = 0;  ///< eigenvalues the guard raised (0 when it did not fire)
 };
 
-/// Eq 44 elementwise with diagonal beta (math.md §6):
+/// Eq 44 elementwise with diagonal beta (docs/math.md §6):
 ///   U_ij = sqrt((1-b_i)(1-b_j)) U_prev_ij + sqrt(b_i b_j) (eps_i eps_j - HPH_ij), then symmetrised.
-/// No safeguard: the result may be indefinite (math.md §6.1, TV-F large-P case).
+/// No safeguard: the result may be indefinite (docs/math.md §6.1, TV-F large-P case).
 MeasMatrix sage_husa_eq44(const MeasMatrix& U_prev, const MeasVector& eps, const MeasMatrix& HPH,
                           const ChannelArray& beta, int dim);
 
-/// The robust per-channel estimator (math.md §6.3 robust_diag with the §10.1 warm-up rule):
+/// The robust per-channel estimator (docs/math.md §6.3 robust_diag with the §10.1 warm-up rule):
 ///   r_i = (1-b_i) U_prev_ii + b_i (eps_i^2 - HPH_ii);  U_ii = clamp(r_i, floor_i, ceiling_i).
 /// A channel is held (not adapted) while epochs < warmup_updates and HPH_ii > (1-b_i)/b_i U_prev_ii, the
 /// §6.1 threshold beyond which eq 44 can go negative. Channels with b_i = 0 take U0_ii. Off-diagonals keep the
@@ -71,7 +71,7 @@ MeasMatrix sage_husa_robust(const MeasMatrix& U_prev, const MeasMatrix& U0, cons
                             const MeasMatrix& HPH, const NoiseEstimatorConfig& config, int epochs, int dim,
                             NoiseStepInfo& info);
 
-/// The PD guard, the one addition to the paper's eq 44 (math.md §6.1: eq 44 can make U indefinite, and then S =
+/// The PD guard, the one addition to the paper's eq 44 (docs/math.md §6.1: eq 44 can make U indefinite, and then S =
 /// HPH + U need not be positive definite and the update is impossible). If the leading dim x dim block of U passes
 /// the Cholesky test it is left untouched (bit for bit) and false is returned. Otherwise every eigenvalue below
 /// f = kEq44PdGuardRelativeFloor * max|lambda| is raised to f, U <- U + sum_i (f - lambda_i) v_i v_i^T (the

@@ -1,4 +1,4 @@
-// The paper's 18-state INS error model (eqs 20-30) with math.md §4's conventions and errata.
+// The paper's 18-state INS error model (eqs 20-30) with docs/math.md §4's conventions and errata.
 //
 // Error state (nav_state.hpp): [phi dv dP eps_b eps_r nabla], world ENU for phi/dv/dP, body for the biases.
 // phi: C_bw_est = (I + [phi x]) C_bw_true. The biases are residual sensor biases: the compensated reading is the
@@ -8,7 +8,7 @@
 //   w_g  gyro angle random walk into phi via C_bw (eq 27),          q_g  = ARW^2              (rad^2/s)
 //   w_r  drives the gyro Markov bias eps_r (eq 27),                 q_r  = 2 sigma_r^2 / T_g  (rad^2/s^3)
 //   w_a  drives the accelerometer Markov bias nabla (eq 27),        q_a  = 2 sigma_a^2 / T_a  (m^2/s^5)
-//   w_va accelerometer white noise into dv via C_bw (not in the paper, math.md §4 note; PSD 0 by default),
+//   w_va accelerometer white noise into dv via C_bw (not in the paper, docs/math.md §4 note; PSD 0 by default),
 //        q_va = (noise density)^2 (m^2/s^3).
 // The first nine columns of G are exactly the paper's 18x9 eq 27.
 //
@@ -37,7 +37,7 @@ struct ErrorModelParams {
   double tau_g = 300.0;            ///< gyro Markov correlation time T_g, s (> 0)
   double tau_a = 300.0;            ///< accelerometer Markov correlation time T_a, s (> 0)
   /// d g_z / d z of the gravity model, 1/s^2 (+3.086e-6 for normal gravity). The paper omits this coupling
-  /// (math.md §4); it enters F only when the propagator enables gravity_height_coupling.
+  /// (docs/math.md §4); it enters F only when the propagator enables gravity_height_coupling.
   double gravity_gradient = 0.0;
   double q_g = 0.0;   ///< rad^2/s
   double q_r = 0.0;   ///< rad^2/s^3
@@ -64,11 +64,11 @@ ErrorMatrix transition_expm(const ErrorMatrix& F, double T);
 /// convergence (relative 1e-17) with Horner's scheme.
 NoiseInput gamma_paper(const ErrorMatrix& F, const NoiseInput& G, double T);
 
-/// The paper's discretisation (math.md §4 units pitfall): Q_d = Gamma (q / T) Gamma^T (zero-order hold).
+/// The paper's discretisation (docs/math.md §4 units pitfall): Q_d = Gamma (q / T) Gamma^T (zero-order hold).
 ErrorMatrix qd_paper(const ErrorMatrix& F, const NoiseInput& G, const NoiseVector& q, double T);
 
 /// Van Loan: expm([[-F, Qc], [0, F^T]] T) = [[., Phi^-1 Qd], [0, Phi^T]]; returns Phi and the exact Qd of the
-/// continuous model with constant F over T (math.md §10.5 prefers this).
+/// continuous model with constant F over T (docs/math.md §10.5 prefers this).
 void van_loan(const ErrorMatrix& F, const ErrorMatrix& Qc, double T, ErrorMatrix& Phi, ErrorMatrix& Qd);
 
 }  // namespace slvnav::ins

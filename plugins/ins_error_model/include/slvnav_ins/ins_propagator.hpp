@@ -2,7 +2,7 @@
 //
 // The engine calls, for one method: configure(params) -> start(context) -> initialize(x0) -> { propagate(a, b)
 // per IMU interval ... take_transition() before each filter time update, correct(dx) after an accepted update }
-// -> stop(). One thread at a time. Frames: world Earth-fixed ENU, body FLU (math.md §0); all values SI.
+// -> stop(). One thread at a time. Frames: world Earth-fixed ENU, body FLU (docs/math.md §0); all values SI.
 #pragma once
 
 #include <slvnav/plugin.hpp>

@@ -1,4 +1,4 @@
-// Strapdown mechanization in the Earth-fixed local ENU world frame (math.md §0, §4).
+// Strapdown mechanization in the Earth-fixed local ENU world frame (docs/math.md §0, §4).
 //
 //   dC_bw/dt = C_bw [omega_ib^b x] - [omega_ie^w x] C_bw
 //   dv_w/dt  = C_bw f^b - 2 omega_ie^w x v_w + g_w(z)
@@ -23,7 +23,7 @@
 
 namespace slvnav::ins {
 
-/// The Earth model a mechanization uses; must agree with the IMU simulator's (math.md §4 consistency rule).
+/// The Earth model a mechanization uses; must agree with the IMU simulator's (docs/math.md §4 consistency rule).
 struct MechanizationConfig {
   Vec3 omega_ie_w = Vec3::Zero();  ///< Earth rate in world ENU, rad/s; zero when earth rate is off
   bool normal_gravity = true;      ///< true: earth::gravity_enu(latitude, reference_height + z); false: constant

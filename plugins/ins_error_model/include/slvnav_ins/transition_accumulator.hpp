@@ -27,7 +27,7 @@
 // continuous_noise()) is the tests' oracle: tests/ins/dense_transition_reference.hpp.
 //
 // qd_method = paper: Phi is accumulated the same way; Qd is the paper's Gamma (q/T) Gamma^T over the whole
-// interval with F at its end (eq 30, zero-order hold; math.md §10.5 explains its bias) and no per-step Qd work.
+// interval with F at its end (eq 30, zero-order hold; docs/math.md §10.5 explains its bias) and no per-step Qd work.
 #pragma once
 
 #include <slvnav_ins/error_model.hpp>

@@ -1,4 +1,4 @@
-// `imu_simulator`: turns truth rates into IMU readings with the gyro and accelerometer errors of math.md §4
+// `imu_simulator`: turns truth rates into IMU readings with the gyro and accelerometer errors of docs/math.md §4
 // (paper eqs 20-27: random-constant gyro bias eps_b, first-order Gauss-Markov gyro bias eps_r, gyro white noise
 // w_g; first-order Gauss-Markov accelerometer bias nabla; plus an optional accelerometer random constant and
 // white noise the paper does not model).

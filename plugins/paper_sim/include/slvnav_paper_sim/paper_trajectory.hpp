@@ -1,4 +1,4 @@
-// `paper_trajectory`: the truth trajectory of the paper's simulated flight (Section 4.1; shape per math.md §3 and
+// `paper_trajectory`: the truth trajectory of the paper's simulated flight (Section 4.1; shape per docs/math.md §3 and
 // §10 item 3), as a MeasurementSource with no inputs and one output port "truth" (PoseSample with kHasVelocity and
 // kHasRates).
 //
@@ -11,7 +11,7 @@
 //   C_bw, p_w, v_w;
 //   omega_b = omega_ib^b = omega_wb^b + C_wb omega_ie^w           (rad/s; omega_ie^w = 0 with earth_rate off)
 //   f_b     = C_wb (dv_w/dt + 2 omega_ie^w x v_w - g_w(p_w.z))     (m/s^2)
-// which is exactly the inverse of the Earth-fixed ENU mechanization of math.md §4:
+// which is exactly the inverse of the Earth-fixed ENU mechanization of docs/math.md §4:
 //   dC_bw/dt = C_bw [omega_b x] - [omega_ie^w x] C_bw,   dv_w/dt = C_bw f_b - 2 omega_ie^w x v_w + g_w,   dp_w/dt = v_w.
 // All derivatives are analytic (the curve is polynomial; gravity's height gradient is exact for the linear
 // free-air model of earth_model.hpp).
@@ -44,7 +44,7 @@ inline constexpr const char* kPaperFlightWaypoints =
     "230, 0, 5, 2.5, 990, 234, 0, 1, 2.1, 990, 236, 0, 0, 2, 990, 240, 0, 0, 2, 1080, "
     "280, 0, 0, 8, 1080, 300, 0, 0, 8, 1080]";
 
-/// Earth model settings shared with the INS (math.md §4: simulator and mechanization must agree).
+/// Earth model settings shared with the INS (docs/math.md §4: simulator and mechanization must agree).
 struct EarthSettings {
   double latitude = 20.0 * kDegToRad;  ///< rad
   double reference_height = 10.0;      ///< ellipsoid height of the world origin (the floor point), m

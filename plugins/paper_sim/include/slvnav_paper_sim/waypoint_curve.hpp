@@ -2,7 +2,7 @@
 //
 // Used by PaperTrajectory (which turns it into attitude, rates and specific force) and by the tests.
 // Frames and units: world ENU (w) in metres, time in seconds from the first waypoint, yaw in rad (ZYX Euler yaw of
-// C_bw, math.md §0), unwrapped: the curve never takes a yaw modulo 2 pi, so 0 -> 90 -> 180 -> 270 -> 360 deg is
+// C_bw, docs/math.md §0), unwrapped: the curve never takes a yaw modulo 2 pi, so 0 -> 90 -> 180 -> 270 -> 360 deg is
 // four left turns.
 //
 // Interpolation (the same for each of the four channels): piecewise degree-7 Hermite polynomials that match, at

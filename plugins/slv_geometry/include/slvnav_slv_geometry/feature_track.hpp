@@ -1,4 +1,4 @@
-// Frame-to-frame identity of the floor segment and node from image continuity alone (math.md §2.5 rule 2, §11).
+// Frame-to-frame identity of the floor segment and node from image continuity alone (docs/math.md §2.5 rule 2, §11).
 //
 // One tracker serves both paths, so that they pair frames alike: cross_light_simulator (over the forward model's
 // candidates) and cross_light_detector (over the lines it finds in an image). Each frame, the source asks

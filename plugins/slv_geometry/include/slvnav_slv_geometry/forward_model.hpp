@@ -1,4 +1,4 @@
-// The cross-light forward model (math.md §2.5-2.6, §3; paper Section 4.1 / Figure 4(b)): from a camera pose over
+// The cross-light forward model (docs/math.md §2.5-2.6, §3; paper Section 4.1 / Figure 4(b)): from a camera pose over
 // the floor z_w = 0 and a floor pattern, where the laser cross lands, which segment and node the sensor uses, and
 // the noise-free pixels of P0 (cross centre), P1 (on the s1 laser line), P2 (on the s2 laser line) and the node O_o.
 //
@@ -22,12 +22,12 @@ struct CameraPose {
   Vec3 p_w = Vec3::Zero();
 };
 
-/// The camera pose of a body pose (math.md §8, §2.8): C_cw = C_bw C_cb, p_cam = p_body + C_bw l^b.
+/// The camera pose of a body pose (docs/math.md §8, §2.8): C_cw = C_bw C_cb, p_cam = p_body + C_bw l^b.
 CameraPose camera_pose_from_body(const SensorConfig& sensor, const Mat3& C_bw, const Vec3& p_w);
 
 /// A straight piece of the floor pattern: points origin + s * dir (dir a unit vector in the floor, world x-y),
 /// s in [s_min, s_max] (+-infinity for the infinite grid lines). `dir` is the pattern's positive direction: the
-/// segment frame's X_o is aligned with it when x_sign is applied (math.md §2.5 rule 1).
+/// segment frame's X_o is aligned with it when x_sign is applied (docs/math.md §2.5 rule 1).
 struct FloorSegment {
   Vec2 origin = Vec2::Zero();
   Vec2 dir = Vec2::UnitX();
@@ -100,14 +100,14 @@ class ForwardModel {
  public:
   ForwardModel(const SensorConfig& sensor, FloorPattern pattern);
 
-  /// Picks the segment of math.md §2.5-2.6: among the pattern lines that cross both laser lines inside the image
+  /// Picks the segment of docs/math.md §2.5-2.6: among the pattern lines that cross both laser lines inside the image
   /// and have a node in the image, the one passing all §2.6 gates that maximises min(b, 2|h|) (metres). The node
   /// is the in-image node nearest to the foot of P0 on the line. With `track` (keep_segment), the candidate that continues the image track (feature_track.hpp) wins while it
   /// passes the gates, and on each line the node nearest the tracked node pixel is tried first: the preference is
   /// the detector's, made from pixels, never from the truth. Returns kOk and fills `out`, or the reason.
   FrameReason render(const CameraPose& pose, const FeatureTracker* track, FrameFeatures& out) const;
 
-  /// Features of one given floor line and node, without selection or gates (test vectors of math.md §8). Returns
+  /// Features of one given floor line and node, without selection or gates (test vectors of docs/math.md §8). Returns
   /// false when a laser line misses the segment line, a point is behind the camera, or P0 misses the floor.
   bool features_on_line(const CameraPose& pose, const FloorSegment& line, const Vec3& node_w, FrameFeatures& out) const;
 

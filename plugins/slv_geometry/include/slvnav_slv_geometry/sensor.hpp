@@ -1,4 +1,4 @@
-// The cross-structured-light sensor shared by cross_light_simulator and cross_light_solver (math.md §1, §3, §2.8):
+// The cross-structured-light sensor shared by cross_light_simulator and cross_light_solver (docs/math.md §1, §3, §2.8):
 // a pinhole camera without distortion, two light planes in camera coordinates, the projector exit point, the
 // camera-to-body extrinsics and the gates of §2.6. Both nodes declare the same parameter list (kSensorParams) so a
 // YAML anchor can hand them the same values; configure() of each calls sensor_settings_from_params() and
@@ -31,7 +31,7 @@ struct CameraIntrinsics {
   double v0 = 0.0;
 };
 
-/// A light plane n . X^c + d = 0 in camera coordinates, stored with |n| = 1 and d < 0 (math.md §1), so that
+/// A light plane n . X^c + d = 0 in camera coordinates, stored with |n| = 1 and d < 0 (docs/math.md §1), so that
 /// n . r > 0 for every lit point in front of the camera.
 struct LightPlane {
   Vec3 n = Vec3::UnitX();
@@ -48,7 +48,7 @@ struct Gates {
   double max_tilt = 45.0 * kDegToRad;        ///< solver: Z_o . z_c > cos(max_tilt); simulator: camera tilt
 };
 
-/// Raw, user-facing description of the sensor (the YAML parameters in SI). Defaults are sensor A of math.md §3.
+/// Raw, user-facing description of the sensor (the YAML parameters in SI). Defaults are sensor A of docs/math.md §3.
 struct SensorSettings {
   int width = 640;
   int height = 480;
@@ -76,9 +76,9 @@ struct SensorConfig {
   Gates gates;
 };
 
-/// Sensor A of math.md §3 with the default gates.
+/// Sensor A of docs/math.md §3 with the default gates.
 SensorSettings sensor_a_settings();
-/// Sensor B of math.md §8 (cross rotated 30 deg, toed in 3 deg): same camera, other planes, at full precision.
+/// Sensor B of docs/math.md §8 (cross rotated 30 deg, toed in 3 deg): same camera, other planes, at full precision.
 SensorSettings sensor_b_settings();
 
 /// Derives the SensorConfig from settings within kSensorParams' declaration (the engine checks YAML against it),

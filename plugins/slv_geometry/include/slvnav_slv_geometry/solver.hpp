@@ -1,4 +1,4 @@
-// The cross-light solver (paper eqs 1-19 with the errata of math.md §2): pixels of one frame -> pose of the camera
+// The cross-light solver (paper eqs 1-19 with the errata of docs/math.md §2): pixels of one frame -> pose of the camera
 // in the segment frame (R_O^C, T_O^C, CO), body height, and the relative motion since the previous valid frame of
 // the same segment and node, in the body frame (§2.7-2.8).
 //

@@ -1,4 +1,4 @@
-// slvnav slv_models: absolute pose from every floor-grid feature a frame shows (ours, beyond the paper; the all-feature extension of math.md §5.4 b):
+// slvnav slv_models: absolute pose from every floor-grid feature a frame shows (ours, beyond the paper; the all-feature extension of docs/math.md §5.4 b):
 // the grid nodes in view, the crossings of the two laser lines with the grid lines, and the laser-cross centre, all
 // in pixel space. The paper's one-segment rule (floor_pattern_pose) uses four pixels of a frame; at 1-2 m over a
 // 0.5 m grid a frame shows about 25 nodes and 6 crossings (V1_01), so the attitude and position it gives are several

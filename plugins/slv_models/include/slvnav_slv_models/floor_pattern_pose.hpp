@@ -1,4 +1,4 @@
-// slvnav slv_models: absolute localisation on the known floor pattern (math.md §5.4 b), with the data association
+// slvnav slv_models: absolute localisation on the known floor pattern (docs/math.md §5.4 b), with the data association
 // (which line, which node) made from the data and the INS prior alone, as an explicit, reported process.
 //
 // Who calls what: the engine calls prior_covariance() with the filter's error covariance at the frame's time,

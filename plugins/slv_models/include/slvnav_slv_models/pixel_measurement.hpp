@@ -1,4 +1,4 @@
-// slvnav slv_models: the cross-light frame as a pixel-space measurement (math.md §5.4, §10.9), shared by the
+// slvnav slv_models: the cross-light frame as a pixel-space measurement (docs/math.md §5.4, §10.9), shared by the
 // consistent models (floor_pattern_pose, relative_pose_clone).
 //
 // Why pixels: the pixel noise is additive, independent per coordinate and of known variance (uniform in [-a, a]:
@@ -49,7 +49,7 @@ class PixelMeasurement {
   /// line misses it, P0 misses the floor or a point is behind the camera.
   bool predict(const NavState& x, const FloorLine& line, FrameVector& px) const;
 
-  /// d predict / d [phi, dP] of the error state (C_bw_est = Exp(phi) C_bw, p_est = p_w + dP; math.md §4), so that
+  /// d predict / d [phi, dP] of the error state (C_bw_est = Exp(phi) C_bw, p_est = p_w + dP; docs/math.md §4), so that
   /// predict(estimate) - observed ~ H dx + noise. Central differences.
   bool jacobian_state(const NavState& x, const FloorLine& line, Eigen::Matrix<double, kFramePixels, 6>& H) const;
   /// d predict / d (node x, node y, psi). Central differences.

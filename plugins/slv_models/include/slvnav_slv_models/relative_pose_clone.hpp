@@ -1,4 +1,4 @@
-// slvnav slv_models: the relative SLV measurement with stochastic cloning (math.md §5.4 a), in pixel space, with
+// slvnav slv_models: the relative SLV measurement with stochastic cloning (docs/math.md §5.4 a), in pixel space, with
 // each frame's noise in exactly one update so that successive updates are uncorrelated.
 //
 // Who calls what: the engine calls linearize() with an SlvMeasurement (which carries the pixels it was solved
@@ -19,7 +19,7 @@
 //    line projected out (5 rows, H on the clone only: a's tilt and height), and the frame opens the next pair
 //    (re-clone after the update).
 // Correlation: relative measurements chained frame to frame share a frame's noise (the MA(1) correlation of
-// math.md §2.9); disjoint pairs never do, so the filter's assumption of white measurement noise holds as it is.
+// docs/math.md §2.9); disjoint pairs never do, so the filter's assumption of white measurement noise holds as it is.
 #pragma once
 
 #include <slvnav_slv_models/pixel_measurement.hpp>

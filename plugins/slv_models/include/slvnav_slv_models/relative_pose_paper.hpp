@@ -1,4 +1,4 @@
-// slvnav slv_models: the paper's relative-motion measurement model (eqs 31-41 with math.md §5.1-5.3 errata).
+// slvnav slv_models: the paper's relative-motion measurement model (eqs 31-41 with docs/math.md §5.1-5.3 errata).
 //
 // Who calls what: the engine calls linearize() with an SlvMeasurement and the nominal state propagated exactly to
 // the measurement's time, hands the Linearization to the filter, feeds the correction back, then calls
@@ -9,11 +9,11 @@
 //   R^INS = C_bw_INS(k)^T C_bw(k-1)                 z_r = 1/2 Log(R^SLV (R^INS)^T)   [rad, half-angle, body k]
 //   T^INS = C_wb(k-1) (p_INS(k) - p'(k-1))            z_t = T^INS - d_b                  [m, body k-1]
 // with p'(k-1) = corrected p(k-1) whose vertical component is the SLV height at k-1 (height_prev, §5.3), and
-//   H = [ 1/2 C_wb(k)  0  0        0 0 0 ]   (frame_fix = true, math.md §5.2; false: 1/2 I as printed in eq 40)
+//   H = [ 1/2 C_wb(k)  0  0        0 0 0 ]   (frame_fix = true, docs/math.md §5.2; false: 1/2 I as printed in eq 40)
 //       [ 0            0  C_wb(k-1) 0 0 0 ]
-// R = diag((1/2 rotation_sigma)^2 [rad^2], translation_sigma^2 [m^2]) (math.md §5.2 scaling, §7).
+// R = diag((1/2 rotation_sigma)^2 [rad^2], translation_sigma^2 [m^2]) (docs/math.md §5.2 scaling, §7).
 //
-// Caveat (math.md §5.4): the relative data observe phi_k - phi_{k-1} and dP_k - dP_{k-1}; this model treats them as
+// Caveat (docs/math.md §5.4): the relative data observe phi_k - phi_{k-1} and dP_k - dP_{k-1}; this model treats them as
 // absolute (the paper's simplification) and is kept for reproducing the paper.
 #pragma once
 
@@ -30,7 +30,7 @@ inline constexpr ParamSpec kRelativePosePaperParams[] = {
     {"translation_sigma", ParamType::kRealVector, "mm", "[3, 3, 7]", 0.0, kNoMax, 3, nullptr,
      "1-sigma of the relative translation d_b along body(k-1) x, y, z (paper R: 3, 3, 7 mm)", kMinExclusive},
     {"frame_fix", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
-     "true: attitude block of H = 1/2 C_wb(k) (math.md 5.2); false: the paper's 1/2 I as printed (wrong)"},
+     "true: attitude block of H = 1/2 C_wb(k) (docs/math.md §5.2); false: the paper's 1/2 I as printed (wrong)"},
 };
 
 class RelativePosePaperModel final : public MeasurementModel {
