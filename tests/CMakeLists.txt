@@ -7,9 +7,8 @@ if(SLVNAV_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
-# Shared data (EuRoC V1_01) lives beside the repository in ../shared; tests that need it skip when it is absent.
-set(SLVNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared/data (EuRoC)")
-get_filename_component(SLVNAV_SHARED_DIR_ABS "${SLVNAV_SHARED_DIR}" ABSOLUTE)
+# Real data (EuRoC V1_01_easy) ship with the repository in config/euroc/V1_01_easy (its README says what each file is).
+set(SLVNAV_EUROC_DIR "${PROJECT_SOURCE_DIR}/config/euroc/V1_01_easy")
 
 # Labels: every test carries at least one of these four (slvnav_add_test refuses otherwise), so that
 #   ctest --test-dir build -L unit          is the quick run (one component in process, seconds in all), and
@@ -50,7 +49,7 @@ function(slvnav_add_test name)
   target_compile_definitions(${name} PRIVATE
     SLVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SLVNAV_BINARY_DIR="${PROJECT_BINARY_DIR}"
-    SLVNAV_SHARED_DIR="${SLVNAV_SHARED_DIR_ABS}"
+    SLVNAV_EUROC_DIR="${SLVNAV_EUROC_DIR}"
     SLVNAV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
   slvnav_warnings(${name})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
@@ -83,7 +82,7 @@ function(slvnav_add_benchmark name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE benchmark::benchmark ${ARG_LIBRARIES})
   target_compile_definitions(${name} PRIVATE
-    SLVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SLVNAV_SHARED_DIR="${SLVNAV_SHARED_DIR_ABS}")
+    SLVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SLVNAV_EUROC_DIR="${SLVNAV_EUROC_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/benchmarks)
 endfunction()
 

@@ -18,10 +18,10 @@ class NullReporter : public slvnav::Reporter {
   void count(const std::string&, std::int64_t) override {}
 };
 
-const std::string kImuPath = std::string(SLVNAV_SHARED_DIR) + "/data/euroc/V1_01_easy/imu0.csv";
+const std::string kImuPath = std::string(SLVNAV_EUROC_DIR) + "/imu0.csv";
 
 /// Configures `source` for the real log with the further YAML lines `yaml`; skips the benchmark when the engine
-/// would refuse the parameters (the shared data is absent) or configure() fails.
+/// would refuse the parameters (the data file is missing) or configure() fails.
 bool configure(slvnav::csv_io::ImuCsvSource& source, const std::string& yaml, benchmark::State& state) {
   try {
     if (source.configure(slvnav::testing::params_from_yaml(slvnav::csv_io::kImuCsvParams,

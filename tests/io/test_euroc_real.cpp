@@ -1,4 +1,5 @@
-// The readers on the real EuRoC V1_01_easy files in SLVNAV_SHARED_DIR (skipped when the folder is absent).
+// The readers on the real EuRoC V1_01_easy files shipped in config/euroc/V1_01_easy (SLVNAV_EUROC_DIR; its README
+// says what each file is). A missing file fails the test: the data are part of the repository.
 #include "io_support.hpp"
 
 #include <slvnav_csv_io/imu_csv.hpp>
@@ -15,7 +16,7 @@ namespace {
 using slvnav::testing::params_from_yaml;
 using slvnav::testing::RecordingReporter;
 
-std::string euroc_file(const char* name) { return std::string(SLVNAV_SHARED_DIR) + "/data/euroc/V1_01_easy/" + name; }
+std::string euroc_file(const char* name) { return std::string(SLVNAV_EUROC_DIR) + "/" + name; }
 
 bool exists(const std::string& path) { return std::ifstream(path).good(); }
 
@@ -28,7 +29,7 @@ double angle_deg(const Vec3& a, const Vec3& b) {
 
 TEST(EurocReal, ImuLogHasAllRowsAndExactTimestamps) {
   const std::string path = euroc_file("imu0.csv");
-  if (!exists(path)) GTEST_SKIP() << "no EuRoC data at " << path;
+  ASSERT_TRUE(exists(path)) << "no EuRoC data at " << path;
   ImuCsvSource source;
   ASSERT_TRUE(source.configure(params_from_yaml(kImuCsvParams, "path: " + path)));
   RecordingReporter reporter;
@@ -47,7 +48,8 @@ TEST(EurocReal, ImuLogHasAllRowsAndExactTimestamps) {
 TEST(EurocReal, GravityAgreesWithTheVicon2gtAttitudeInTheBodyFrame) {
   const std::string imu_path = euroc_file("imu0.csv");
   const std::string gt_path = euroc_file("groundtruth_vicon2gt.csv");
-  if (!exists(imu_path) || !exists(gt_path)) GTEST_SKIP() << "no EuRoC data in " << SLVNAV_SHARED_DIR;
+  ASSERT_TRUE(exists(imu_path)) << "no EuRoC data at " << imu_path;
+  ASSERT_TRUE(exists(gt_path)) << "no EuRoC data at " << gt_path;
   RecordingReporter reporter;
 
   Params imu_params = params_from_yaml(kImuCsvParams, "path: " + imu_path);
@@ -95,15 +97,18 @@ TEST(EurocReal, GravityAgreesWithTheVicon2gtAttitudeInTheBodyFrame) {
 }
 
 TEST(EurocReal, TumAndVicon2gtAgreeWithinTheDocumentedOffsets) {
-  const std::string tum_path = euroc_file("groundtruth_tum.txt");
+  // The shipped TUM file holds the rows of EuRoC's 200 Hz ground truth (groundtruth_tum.txt, 28,712 rows) nearest to
+  // each vicon2gt epoch within 1 ms, plus its first row: the same comparisons as the whole file, at 237 kB.
+  const std::string tum_path = euroc_file("groundtruth_tum_at_vicon2gt.txt");
   const std::string gt_path = euroc_file("groundtruth_vicon2gt.csv");
-  if (!exists(tum_path) || !exists(gt_path)) GTEST_SKIP() << "no EuRoC data in " << SLVNAV_SHARED_DIR;
+  ASSERT_TRUE(exists(tum_path)) << "no EuRoC data at " << tum_path;
+  ASSERT_TRUE(exists(gt_path)) << "no EuRoC data at " << gt_path;
   RecordingReporter reporter;
   MocapCsvSource tum_source;
   ASSERT_TRUE(tum_source.configure(params_from_yaml(kMocapCsvParams, "path: " + tum_path + "\nformat: tum")));
   std::vector<PoseSample> tum;
   ASSERT_TRUE(tum_source.read(reporter, tum));
-  ASSERT_EQ(tum.size(), 28712u);
+  ASSERT_EQ(tum.size(), 2872u);
   EXPECT_EQ(tum.front().t, 1403715274302140000LL);  // "1403715274.30214" exactly
 
   MocapCsvSource gt_source;
