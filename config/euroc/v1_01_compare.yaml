@@ -13,7 +13,7 @@
 # real detector's. mocap_aided fuses degraded copies of the reference and says so (score_against_aiding_source).
 schema_version: 1
 seed: 1
-output: {rate_hz: 20}
+output: {rate_hz: 20, frame: imu}   # trajectory files: the pose of the IMU frame, as the ground-truth file gives it
 
 definitions:   # values shared below through YAML anchors; the engine ignores this key
   # The vehicle frame v (forward-left-up, level at rest): the IMU's x axis points up, 22.4 deg from vertical at

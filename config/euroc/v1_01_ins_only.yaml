@@ -7,7 +7,7 @@
 # IMU's own (bias changes, noise, scale and misalignment errors), not an initialisation error.
 schema_version: 1
 seed: 1
-output: {rate_hz: 20}
+output: {rate_hz: 20, frame: imu}   # trajectory files: the pose of the IMU frame, as the ground-truth file gives it
 
 definitions:   # values shared below through YAML anchors; the engine ignores this key
   # The IMU frame S has x up; the body frame is forward-left-up: body z = S x, body y = -S y, body x = S z.

@@ -16,7 +16,7 @@
 # random, 35 in the windows). The largest errors (0.30 deg, 76 mm) are at the end of the 2 s occlusion.
 schema_version: 1
 seed: 1
-output: {rate_hz: 20}
+output: {rate_hz: 20, frame: imu}   # trajectory files: the pose of the IMU frame, as the ground-truth file gives it
 
 definitions:   # values shared below through YAML anchors; the engine ignores this key
   # The IMU frame S has x up; the body frame is forward-left-up: body z = S x, body y = -S y, body x = S z.

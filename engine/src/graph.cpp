@@ -81,7 +81,10 @@ PlanContext::TypedBlock PlanContext::typed_block(const ConfigNode& block, Role r
 namespace {
 
 const ParamSpec kOutput[] = {
-    {"rate", ParamType::kReal, "hz", "10", 0, 1e4, 0, nullptr, "trajectory output rate (0 = every IMU sample)"}};
+    {"rate", ParamType::kReal, "hz", "10", 0, 1e4, 0, nullptr, "trajectory output rate (0 = every IMU sample)"},
+    {"frame", ParamType::kString, "", "body", 0, 0, 0, nullptr,
+     "the frame whose pose the trajectory files hold: body (slvnav's, x forward, y left, z up), or the sensor frame "
+     "of the scenario node of that name (a node with sensor_to_body, such as imu_csv: the dataset's IMU frame)"}};
 const ParamSpec kLimits[] = {
     {"max_samples", ParamType::kInt, "", "10000000", 1, 9.0e18, 0, nullptr,
      "samples all scenario streams may hold together (about 400 bytes each)"},
@@ -163,6 +166,7 @@ class PlanBuilder {
     top_level();
     channels_.read();
     reference();
+    output_frame();
     read_methods(cx_, channels_);
     if (!cx_.diag.empty()) throw ConfigError(cx_.diag);
     return std::move(cx_.plan);
@@ -186,6 +190,7 @@ class PlanBuilder {
     if (const ConfigNode* out = root.find("output")) {
       const Params op = cx_.params(out, out->mark, "output", kOutput, std::size(kOutput));
       if (op.has("rate")) cx_.plan.output_rate_hz = op.real("rate");
+      if (op.has("frame")) cx_.plan.output_frame = op.text("frame");
     }
     if (const ConfigNode* lim = root.find("limits")) {
       const Params lp = cx_.params(lim, lim->mark, "limits", kLimits, std::size(kLimits));
@@ -225,6 +230,34 @@ class PlanBuilder {
     if (!channels_.ordered()) return;
     cx_.plan.reference = channels_.channel(*ref, "reference", SampleKind::kPose);
     cx_.plan.reference_name = ref->is_scalar() ? ref->scalar : "";
+  }
+
+  /// output.frame naming a node: its sensor_to_body (v_b = C_sb v_s) turns the body's pose into the sensor's.
+  void output_frame() {
+    RunPlan& plan = cx_.plan;
+    if (plan.output_frame == "body" || !channels_.ordered()) return;
+    const ConfigNode* at = cx_.root.find("output") ? cx_.root.find("output")->find("frame") : nullptr;
+    const Mark mark = at ? at->mark : cx_.root.mark;
+    std::vector<std::string> names;
+    for (const ScenarioNode& n : plan.nodes) {
+      names.push_back(n.name);
+      if (n.name != plan.output_frame) continue;
+      if (n.type == nullptr || !n.params.has("sensor_to_body") || n.params.reals("sensor_to_body").size() != 9) {
+        cx_.diag.error(mark, "output.frame '" + plan.output_frame + "': node '" + n.name + "' (type " +
+                                 (n.type ? n.type->type_name : std::string("?")) +
+                                 ") has no sensor_to_body parameter (a 3x3 rotation) that defines a frame; use body "
+                                 "or a node such as imu_csv or mocap_csv");
+        return;
+      }
+      const std::vector<double>& r = n.params.reals("sensor_to_body");
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) plan.output_C_sb(i, j) = r[static_cast<std::size_t>(3 * i + j)];
+      return;
+    }
+    const std::string hint = closest_match(plan.output_frame, names);
+    cx_.diag.error(mark, "output.frame '" + plan.output_frame + "': no scenario node of that name" +
+                             (hint.empty() ? "" : "; did you mean '" + hint + "'?") + " (body, or one of: " +
+                             join(names) + ")");
   }
 
   PlanContext cx_;

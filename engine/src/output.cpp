@@ -45,34 +45,71 @@ Eigen::Quaterniond positive_quaternion(const Mat3& C_bw) {
 // The per-sample files. Row sizes (bytes) reserve each file once: about 190 for a trajectory row, 110 for TUM,
 // 90 for errors; updates rows vary with the measurement's dimension.
 
-std::string trajectory_csv(const MethodResult& m, Timestamp t0) {
+/// The frame of the trajectory files: the body's pose turned into output.frame's (RunPlan::output_C_sb).
+struct FramePose {
+  Mat3 C;  ///< frame -> world
+  const TrajectoryPoint& p;
+};
+FramePose in_output_frame(const RunPlan& plan, const TrajectoryPoint& p) { return {p.C_bw * plan.output_C_sb, p}; }
+
+std::string trajectory_csv(const RunPlan& plan, const std::vector<TrajectoryPoint>& points, Timestamp t0) {
   TextBuffer b;
-  b.reserve(200 * (m.trajectory.size() + 1));
+  b.reserve(200 * (points.size() + 1));
   b.put("t_ns,t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,up_m,v_east_m_s,v_north_m_s,v_up_m_s,qw,qx,qy,qz\n");
-  for (const auto& p : m.trajectory) {
-    const Vec3 e = euler_from_dcm(p.C_bw) * kRadToDeg;
-    const Eigen::Quaterniond q = positive_quaternion(p.C_bw);
-    b.integer(p.t).put(',').fixed(to_seconds(p.t - t0), 6);
+  for (const TrajectoryPoint& tp : points) {
+    const FramePose f = in_output_frame(plan, tp);
+    const Vec3 e = euler_from_dcm(f.C) * kRadToDeg;
+    const Eigen::Quaterniond q = positive_quaternion(f.C);
+    b.integer(tp.t).put(',').fixed(to_seconds(tp.t - t0), 6);
     for (int k = 0; k < 3; ++k) b.put(',').fixed(e[k], 6);
-    for (int k = 0; k < 3; ++k) b.put(',').fixed(p.p_w[k], 6);
-    for (int k = 0; k < 3; ++k) b.put(',').fixed(p.v_w[k], 6);
+    for (int k = 0; k < 3; ++k) b.put(',').fixed(tp.p_w[k], 6);
+    for (int k = 0; k < 3; ++k) b.put(',').fixed(tp.v_w[k], 6);
     b.put(',').fixed(q.w(), 9).put(',').fixed(q.x(), 9).put(',').fixed(q.y(), 9).put(',').fixed(q.z(), 9).put('\n');
   }
   return b.take();
 }
 
-std::string trajectory_tum(const MethodResult& m) {
+/// The TUM file's comment lines: whose pose, in which frames, which conventions (readers of the format skip '#').
+std::string tum_header(const RunPlan& plan, const std::string& what) {
+  std::string frame = plan.output_frame == "body"
+                          ? "slvnav's body frame (x forward, y left, z up)"
+                          : "the sensor frame of node '" + plan.output_frame + "' (its sensor_to_body C_sb: v_body = "
+                                                                               "C_sb v_sensor)";
+  return "# slvnav " + std::string(SLVNAV_VERSION) + ": " + what + "; the pose of " + frame +
+         " in the world frame of the scenario (that of the reference '" + plan.reference_name + "')\n"
+         "# q = (qx, qy, qz, qw): Hamilton, unit, qw >= 0, rotating frame vectors into the world; t in s, x y z in m\n"
+         "# timestamp tx ty tz qx qy qz qw\n";
+}
+
+std::string trajectory_tum(const RunPlan& plan, const std::vector<TrajectoryPoint>& points, const std::string& what) {
   TextBuffer b;
-  b.reserve(120 * (m.trajectory.size() + 1));
-  b.put("# timestamp tx ty tz qx qy qz qw\n");
-  for (const auto& p : m.trajectory) {
-    const Eigen::Quaterniond q = positive_quaternion(p.C_bw);
+  b.reserve(120 * (points.size() + 4));
+  b.put(tum_header(plan, what));
+  for (const TrajectoryPoint& tp : points) {
+    const Eigen::Quaterniond q = positive_quaternion(in_output_frame(plan, tp).C);
     // Seconds with all nine nanosecond digits, from the integer time (no rounding through a double).
-    b.integer(p.t / kNanosPerSecond).put('.').zero_padded(p.t % kNanosPerSecond, 9);
-    for (int k = 0; k < 3; ++k) b.put(' ').fixed(p.p_w[k], 6);
+    b.integer(tp.t / kNanosPerSecond).put('.').zero_padded(tp.t % kNanosPerSecond, 9);
+    for (int k = 0; k < 3; ++k) b.put(' ').fixed(tp.p_w[k], 6);
     b.put(' ').fixed(q.x(), 9).put(' ').fixed(q.y(), 9).put(' ').fixed(q.z(), 9).put(' ').fixed(q.w(), 9).put('\n');
   }
   return b.take();
+}
+
+/// The reference channel's samples as trajectory points (velocity zero where the channel carries none).
+std::vector<TrajectoryPoint> reference_points(const RunPlan& plan, const ScenarioData& scenario) {
+  std::vector<TrajectoryPoint> out;
+  const Stream& ref = scenario.stream(plan.reference);
+  out.reserve(ref.samples.size());
+  for (const Sample& s : ref.samples) {
+    const PoseSample& p = std::get<PoseSample>(s);
+    TrajectoryPoint tp;
+    tp.t = p.t;
+    tp.C_bw = p.C_bw;
+    tp.p_w = p.p_w;
+    if (p.has(PoseSample::kHasVelocity)) tp.v_w = p.v_w;
+    out.push_back(tp);
+  }
+  return out;
 }
 
 std::string errors_csv(const Evaluation& ev, Timestamp t0) {
@@ -306,6 +343,7 @@ Json summary_json(const RunPlan& plan, const PluginRegistry& registry, const Com
   summary["seed"] = plan.seed;
   summary["duration_s"] = plan.duration_s;
   summary["reference"] = plan.channel_name(plan.reference);
+  summary["trajectory_frame"] = plan.output_frame;
   summary["plugins"] = plugins_json(registry);
   summary["scenario"] = scenario_json(plan, r.scenario);
   Json methods = Json::object();
@@ -318,12 +356,13 @@ Json summary_json(const RunPlan& plan, const PluginRegistry& registry, const Com
 }
 
 /// <method>/: trajectory.csv, trajectory.tum, errors.csv, and updates.csv when it had aiding epochs.
-void write_method_files(const fs::path& dir, const MethodResult& m, const Evaluation& ev, Timestamp t0) {
+void write_method_files(const fs::path& dir, const RunPlan& plan, const MethodResult& m, const Evaluation& ev,
+                        Timestamp t0) {
   boost::system::error_code ec;
   fs::create_directory(dir, ec);
   if (ec) throw RuntimeError("cannot create '" + dir.string() + "': " + ec.message());
-  write_file(dir / "trajectory.csv", trajectory_csv(m, t0));
-  write_file(dir / "trajectory.tum", trajectory_tum(m));
+  write_file(dir / "trajectory.csv", trajectory_csv(plan, m.trajectory, t0));
+  write_file(dir / "trajectory.tum", trajectory_tum(plan, m.trajectory, "method '" + m.name + "'"));
   write_file(dir / "errors.csv", errors_csv(ev, t0));
   if (!m.updates.empty()) write_file(dir / "updates.csv", updates_csv(m, t0));
 }
@@ -375,6 +414,10 @@ namespace {
 void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const PluginRegistry& registry,
                               const ComparisonResult& r, const std::vector<int>& idx) {
   write_file(tmp / "summary.json", summary_json(plan, registry, r, idx).dump(2) + "\n");
+  // The reference beside the estimates, in their frame, so that no run needs a method to see it.
+  const std::vector<TrajectoryPoint> ref = reference_points(plan, r.scenario);
+  write_file(tmp / "reference.csv", trajectory_csv(plan, ref, r.scenario.t0));
+  write_file(tmp / "reference.tum", trajectory_tum(plan, ref, "the reference '" + plan.reference_name + "'"));
   write_file(tmp / "table.txt", format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
                                     format_table(plan, r, idx, "max"));
 }
@@ -395,8 +438,8 @@ void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegi
   auto worker = [&]() {
     for (std::size_t k = next++; k < n; k = next++) {
       try {
-        write_method_files(tmp / plan.methods[static_cast<std::size_t>(idx[k])].name, r.methods[k], r.evaluations[k],
-                           r.scenario.t0);
+        write_method_files(tmp / plan.methods[static_cast<std::size_t>(idx[k])].name, plan, r.methods[k],
+                           r.evaluations[k], r.scenario.t0);
       } catch (...) {
         failures[k] = std::current_exception();
       }

@@ -100,3 +100,12 @@ foreach(plugin slvnav_paper_sim slvnav_ins slvnav_filters slvnav_csv_io slvnav_c
     add_dependencies(test_effective_config ${plugin})
   endif()
 endforeach()
+
+# output.frame: trajectory files and reference.* in the body's or a sensor's frame, on the shipped EuRoC replay.
+slvnav_add_test(test_output_frames SOURCES test_output_frames.cpp LIBRARIES slvnav::engine Boost::filesystem
+                LABELS e2e)
+foreach(plugin slvnav_csv_io slvnav_ins slvnav_paper_sim slvnav_cross_light slvnav_filters slvnav_slv_models)
+  if(TARGET ${plugin})
+    add_dependencies(test_output_frames ${plugin})
+  endif()
+endforeach()

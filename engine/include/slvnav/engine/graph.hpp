@@ -7,7 +7,9 @@
 //   duration_s: 300               # optional crop of all streams (from the earliest sample)
 //   plugin_paths: [dir, ...]      # optional extra plugin folders or files, relative to this file
 //   include: other.yaml           # optional; its keys are merged under this file's
-//   output: {rate_hz: 10}         # trajectory/error output rate (0 = every IMU sample)
+//   output: {rate_hz: 10, frame: body}
+//                                 # trajectory/error output rate (0 = every IMU sample); the frame whose pose the
+//                                 # trajectory files hold: body, or a node's sensor frame (RunPlan::output_frame)
 //   limits: {max_samples: 10000000, min_reference_coverage: 0.5, imu_gap_factor: 5, imu_gaps: warn}
 //                                 # optional (README "Reliability"): samples all scenario streams may hold together;
 //                                 # share of a method's estimates that must fall inside the reference's span to be
@@ -151,6 +153,12 @@ struct RunPlan {
   std::uint64_t seed = 0;
   double duration_s = 0.0;  ///< 0 = no crop
   double output_rate_hz = 10.0;
+  /// `output.frame`: whose pose the trajectory files (and reference.*) hold: "body" (slvnav's body, x forward,
+  /// y left, z up), or the name of a scenario node with a `sensor_to_body` rotation C_sb (v_b = C_sb v_s): the
+  /// files then hold the sensor frame S, C_sw = C_bw C_sb (same position: sensor_to_body has no lever arm), so
+  /// that they compare with the dataset's own ground truth in its own frame.
+  std::string output_frame = "body";
+  Mat3 output_C_sb = Mat3::Identity();
   /// `limits.max_samples`: the samples all scenario streams may hold together (about 400 bytes each: 4 GB at the
   /// default); a node emitting the one beyond it fails the run naming the node (run_scenario).
   std::uint64_t max_samples = 10'000'000;
