@@ -32,7 +32,7 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
       try {
         r.methods[k] = run_method(plan, plan.methods[static_cast<std::size_t>(idx[k])], r.scenario, registry, &progress[k]);
         // Scored by the same worker: evaluate() only reads the reference and this method's result.
-        r.evaluations[k] = evaluate(r.methods[k], ref);
+        r.evaluations[k] = evaluate(r.methods[k], ref, &plan.metrics);
         check_reference_coverage(r.methods[k], r.evaluations[k], plan.min_reference_coverage);
       } catch (...) {
         failures[k] = std::current_exception();

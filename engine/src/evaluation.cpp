@@ -18,24 +18,41 @@ double nees(const Vec3& e, const Mat3& P) {
 
 }  // namespace
 
-Evaluation evaluate(const MethodResult& result, const Stream& reference) {
+std::vector<PosePair> associate(const std::vector<TrajectoryPoint>& estimates, const Stream& reference,
+                                std::size_t& unpaired, std::vector<std::size_t>* index) {
+  std::vector<PosePair> pairs;
+  pairs.reserve(estimates.size());
+  unpaired = 0;
+  for (std::size_t k = 0; k < estimates.size(); ++k) {
+    const TrajectoryPoint& tp = estimates[k];
+    PoseSample ref;
+    if (!interpolate_pose(reference.samples, tp.t, ref)) {
+      ++unpaired;
+      continue;
+    }
+    pairs.push_back({tp.t, tp.C_bw, tp.p_w, ref.C_bw, ref.p_w});
+    if (index != nullptr) index->push_back(k);
+  }
+  return pairs;
+}
+
+Evaluation evaluate(const MethodResult& result, const Stream& reference, const TrajectoryMetricsOptions* metrics) {
   Evaluation ev;
   double sum_att = 0.0, sum_pos = 0.0;
   std::size_t n_att = 0, n_pos = 0;
-  for (const TrajectoryPoint& tp : result.trajectory) {
-    PoseSample ref;
-    if (!interpolate_pose(reference.samples, tp.t, ref)) {
-      ++ev.unscored;
-      continue;
-    }
+  std::vector<std::size_t> index;
+  const std::vector<PosePair> pairs = associate(result.trajectory, reference, ev.unscored, &index);
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PosePair& pair = pairs[k];
+    const TrajectoryPoint& tp = result.trajectory[index[k]];
     ErrorSample es;
     es.t = tp.t;
-    const Vec3 est = euler_from_dcm(tp.C_bw), tru = euler_from_dcm(ref.C_bw);
-    for (int k = 0; k < 3; ++k) es.e[static_cast<std::size_t>(k)] = wrap_pi(est[k] - tru[k]) * kRadToDeg;
-    const Vec3 dp = tp.p_w - ref.p_w;
-    for (int k = 0; k < 3; ++k) es.e[static_cast<std::size_t>(3 + k)] = dp[k];
+    const Vec3 est = euler_from_dcm(tp.C_bw), tru = euler_from_dcm(pair.C_ref);
+    for (int i = 0; i < 3; ++i) es.e[static_cast<std::size_t>(i)] = wrap_pi(est[i] - tru[i]) * kRadToDeg;
+    const Vec3 dp = tp.p_w - pair.p_ref;
+    for (int i = 0; i < 3; ++i) es.e[static_cast<std::size_t>(3 + i)] = dp[i];
     if (tp.has_covariance) {
-      const Vec3 phi = so3_log(tp.C_bw * ref.C_bw.transpose());  // C_est = Exp(phi) C_true
+      const Vec3 phi = so3_log(tp.C_bw * pair.C_ref.transpose());  // C_est = Exp(phi) C_true
       es.nees_att = nees(phi, tp.P_att);
       es.nees_pos = nees(dp, tp.P_pos);
       if (es.nees_att >= 0) {
@@ -49,6 +66,7 @@ Evaluation evaluate(const MethodResult& result, const Stream& reference) {
     }
     ev.series.push_back(es);
   }
+  if (metrics != nullptr) ev.trajectory = trajectory_metrics(pairs, *metrics);
   const double n = static_cast<double>(ev.series.size());
   for (int k = 0; k < kNumErrorChannels; ++k) {
     ChannelStats& s = ev.stats[static_cast<std::size_t>(k)];

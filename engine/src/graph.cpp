@@ -142,8 +142,8 @@ class PlanBuilder {
       throw ConfigError(cx_.diag);
     }
     check_keys(root,
-               {"schema_version", "seed", "duration_s", "plugin_paths", "output", "limits", "scenario", "reference",
-                "methods", "description", "definitions"},
+               {"schema_version", "seed", "duration_s", "plugin_paths", "output", "limits", "metrics", "scenario",
+                "reference", "methods", "description", "definitions"},
                "the top level", cx_.diag);
     top_level();
     channels_.read();
@@ -190,6 +190,62 @@ class PlanBuilder {
       if (lp.has("imu_gap_factor")) cx_.plan.imu_gap_factor = lp.real("imu_gap_factor");
       if (lp.has("imu_gaps")) cx_.plan.refuse_imu_gaps = lp.text("imu_gaps") == "refuse";
     }
+    if (const ConfigNode* m = cx_.root.find("metrics")) read_metrics(*m);
+  }
+
+  /// `metrics:` (trajectory_metrics.hpp): the alignment list by hand (a list of words, which ParamSpec has no type
+  /// for), every other key through the parameter checker like `limits:`.
+  void read_metrics(const ConfigNode& block) {
+    static const ParamSpec kMetrics[] = {
+        {"align_first_poses", ParamType::kInt, "", "0", 0, 1e12, 0, nullptr,
+         "the alignment is estimated from the first N associated poses (0 = all)"},
+        {"align_first", ParamType::kReal, "s", "0", 0, kMaxSeconds, 0, nullptr,
+         "the alignment is estimated from the poses within S seconds of the first (0 = all)"},
+        {"rpe_lengths", ParamType::kRealVector, "m", "", 0, 1e9, 0, nullptr,
+         "RPE sub-trajectory lengths of travelled distance (default: rpe_length_fractions of the path)",
+         kMinExclusive},
+        {"rpe_length_fractions", ParamType::kRealVector, "", "[0.1, 0.2, 0.3, 0.4, 0.5]", 0, 1, 0, nullptr,
+         "RPE lengths as fractions of the reference path, truncated to centimetres", kMinExclusive}};
+    TrajectoryMetricsOptions& o = cx_.plan.metrics;
+    ConfigNode rest;
+    rest.kind = ConfigNode::Kind::kMap;
+    rest.mark = block.mark;
+    if (block.is_map()) {
+      for (const auto& e : block.entries)
+        if (e.key == "alignment") read_alignments(e.value);
+        else rest.entries.push_back(e);
+    }
+    const Params p = cx_.params(block.is_map() ? &rest : &block, block.mark, "metrics", kMetrics, std::size(kMetrics));
+    if (p.has("align_first_poses")) o.align_first_poses = static_cast<std::size_t>(p.integer("align_first_poses"));
+    if (p.has("align_first")) o.align_first_s = p.real("align_first");
+    if (p.has("rpe_lengths")) o.rpe_lengths_m = p.reals("rpe_lengths");
+    if (p.has("rpe_length_fractions")) o.rpe_length_fractions = p.reals("rpe_length_fractions");
+  }
+
+  void read_alignments(const ConfigNode& node) {
+    std::vector<const ConfigNode*> items;
+    if (node.is_scalar()) items.push_back(&node);
+    for (const auto& i : node.items) items.push_back(&i);
+    const std::vector<std::string> words(std::begin(kAlignmentWords), std::end(kAlignmentWords));
+    if (items.empty())
+      cx_.diag.error(node.mark, "metrics.alignment: expected an alignment or a list of them (" + join(words) + ")");
+    std::vector<Alignment> out;
+    for (const ConfigNode* i : items) {
+      Alignment a;
+      if (!i->is_scalar()) {
+        cx_.diag.error(i->mark, std::string("metrics.alignment: expected an alignment word, got ") + i->kind_name() +
+                                    " (" + join(words) + ")");
+      } else if (!alignment_from_word(i->scalar, a)) {
+        const std::string hint = closest_match(i->scalar, words);
+        cx_.diag.error(i->mark, "metrics.alignment: unknown alignment '" + i->scalar + "'" +
+                                    (hint.empty() ? "" : "; did you mean '" + hint + "'?") + " (" + join(words) + ")");
+      } else if (std::find(out.begin(), out.end(), a) != out.end()) {
+        cx_.diag.error(i->mark, "metrics.alignment: '" + i->scalar + "' is listed twice");
+      } else {
+        out.push_back(a);
+      }
+    }
+    if (!out.empty()) cx_.plan.metrics.alignments = out;
   }
 
   /// `seed`: any unsigned 64-bit value, read exactly from the text as written (not through a double or an int64,
@@ -265,6 +321,15 @@ void collect_scalars(const ConfigNode& node, std::set<std::string>& out) {
   for (const auto& e : node.entries) collect_scalars(e.value, out);
 }
 
+/// Loads the plugin libraries whose types the tree can name, then builds the plan.
+RunPlan load_and_build(const ConfigNode& root, const std::string& file, PluginRegistry& registry) {
+  std::set<std::string> words;
+  collect_scalars(root, words);
+  registry.load_for(words);
+  registry.throw_if_errors();
+  return build_plan_from_tree(root, file, registry);
+}
+
 }  // namespace
 
 RunPlan build_plan(const std::string& path, PluginRegistry& registry) {
@@ -296,11 +361,14 @@ RunPlan build_plan(const std::string& path, PluginRegistry& registry) {
     for (const auto& s : registry.search_paths()) reordered.add_search_path(s);
     registry = std::move(reordered);
   }
-  std::set<std::string> words;
-  collect_scalars(root, words);
-  registry.load_for(words);
-  registry.throw_if_errors();
-  return build_plan_from_tree(root, path, registry);
+  return load_and_build(root, path, registry);
+}
+
+RunPlan build_plan_from_text(const std::string& text, const std::string& name, PluginRegistry& registry) {
+  Diagnostics diag;
+  const ConfigNode root = parse_config_text(text, name, diag);
+  if (!diag.empty()) throw ConfigError(diag);
+  return load_and_build(root, name, registry);
 }
 
 }  // namespace slvnav::engine

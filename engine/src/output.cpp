@@ -216,6 +216,58 @@ Json scenario_json(const RunPlan& plan, const ScenarioData& scenario) {
   return nodes;
 }
 
+Json stats_json(const ErrorStats& s) {
+  if (s.count == 0) return {{"count", 0}};
+  return {{"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median}, {"max", s.max}, {"count", s.count}};
+}
+
+/// The options of every method's trajectory_metrics (summary.json's trajectory_metrics_options).
+Json metrics_options_json(const TrajectoryMetricsOptions& o) {
+  Json alignments = Json::array();
+  for (Alignment a : o.alignments) alignments.push_back(alignment_word(a));
+  Json j = {{"alignment", alignments}, {"align_first_poses", o.align_first_poses}, {"align_first_s", o.align_first_s}};
+  if (o.rpe_lengths_m.empty()) j["rpe_length_fractions"] = o.rpe_length_fractions;
+  else j["rpe_lengths_m"] = o.rpe_lengths_m;
+  return j;
+}
+
+/// ATE per alignment (keyed by its word, in the options' order: the first is the headline) and RPE per length
+/// (trajectory_metrics.hpp); a refused part holds only its reason.
+Json trajectory_metrics_json(const TrajectoryMetrics& m) {
+  Json j = {{"pairs", m.pairs}, {"duration_s", m.duration_s}};
+  if (!m.refused.empty()) {
+    j["refused"] = m.refused;
+    return j;
+  }
+  Json ate = Json::object();
+  for (const AteResult& a : m.ate) {
+    if (!a.refused.empty()) {
+      ate[alignment_word(a.alignment)] = {{"refused", a.refused}};
+      continue;
+    }
+    Json R = Json::array();
+    for (int r = 0; r < 3; ++r) R.push_back({a.transform.R(r, 0), a.transform.R(r, 1), a.transform.R(r, 2)});
+    ate[alignment_word(a.alignment)] = {
+        {"translation_m", stats_json(a.translation_m)},
+        {"rotation_deg", stats_json(a.rotation_deg)},
+        {"pairs_aligned", a.pairs_aligned},
+        {"transform", {{"scale", a.transform.scale}, {"R", R}, {"t_m", vec_json(a.transform.t)}}}};
+  }
+  j["ate"] = ate;
+  if (!m.rpe.refused.empty()) {
+    j["rpe"] = {{"refused", m.rpe.refused}};
+    return j;
+  }
+  Json lengths = Json::array();
+  for (const RpeLength& l : m.rpe.lengths)
+    lengths.push_back({{"length_m", l.length_m},
+                       {"translation_m", stats_json(l.translation_m)},
+                       {"translation_percent", stats_json(l.translation_percent)},
+                       {"rotation_deg", stats_json(l.rotation_deg)}});
+  j["rpe"] = {{"path_length_m", m.rpe.path_length_m}, {"scale", m.rpe.scale}, {"lengths", lengths}};
+  return j;
+}
+
 /// One method's entry of summary.json: what it is made of, its metrics, its aiding epochs and its reports.
 Json method_json(const RunPlan& plan, const MethodSpec& spec, const MethodResult& m, const Evaluation& ev,
                  Timestamp t0) {
@@ -251,6 +303,7 @@ Json method_json(const RunPlan& plan, const MethodSpec& spec, const MethodResult
   mj["samples_outside_reference"] = ev.unscored;
   if (ev.mean_nees_att >= 0) mj["mean_nees_attitude"] = ev.mean_nees_att;
   if (ev.mean_nees_pos >= 0) mj["mean_nees_position"] = ev.mean_nees_pos;
+  if (ev.trajectory.computed) mj["trajectory_metrics"] = trajectory_metrics_json(ev.trajectory);
   std::size_t accepted = 0, formed = 0;
   double nis_sum = 0.0;
   for (const auto& u : m.updates) {
@@ -282,6 +335,7 @@ Json summary_json(const RunPlan& plan, const PluginRegistry& registry, const Com
   summary["seed"] = plan.seed;
   summary["duration_s"] = plan.duration_s;
   summary["reference"] = plan.channel_name(plan.reference);
+  summary["trajectory_metrics_options"] = metrics_options_json(plan.metrics);
   summary["plugins"] = plugins_json(registry);
   summary["scenario"] = scenario_json(plan, r.scenario);
   Json methods = Json::object();
@@ -333,10 +387,7 @@ std::string format_table(const RunPlan& plan, const ComparisonResult& r, const s
     for (int c = 0; c < kNumErrorChannels; ++c) {
       const ChannelStats& s = ev.stats[static_cast<std::size_t>(c)];
       const double v = what == "rmse" ? s.rmse : what == "mean" ? s.mean : s.max_abs;
-      char buf[32];
-      if (ev.series.empty()) std::snprintf(buf, sizeof(buf), "%11s", "n/a");
-      else std::snprintf(buf, sizeof(buf), std::abs(v) >= 1e4 ? "%11.3e" : "%11.4f", v);
-      os << buf;
+      os << table_cell(!ev.series.empty(), v, 11);
     }
     os << '\n';
   }
@@ -345,14 +396,27 @@ std::string format_table(const RunPlan& plan, const ComparisonResult& r, const s
   return os.str();
 }
 
+std::string format_metrics_table(const RunPlan& plan, const ComparisonResult& r, const std::vector<int>& chosen) {
+  const std::vector<int> idx = plan.chosen_or_all(chosen);
+  std::vector<std::string> names;
+  std::vector<const TrajectoryMetrics*> metrics;
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const MethodSpec& spec = plan.methods[static_cast<std::size_t>(idx[k])];
+    names.push_back(spec.name + (spec.fuses_reference ? " *" : ""));  // format_table's mark and footnote
+    metrics.push_back(&r.evaluations[k].trajectory);
+  }
+  return format_trajectory_metrics(names, metrics, plan.metrics);
+}
+
 namespace {
 
 /// summary.json and table.txt (the calling thread's share of write_outputs).
 void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const PluginRegistry& registry,
                               const ComparisonResult& r, const std::vector<int>& idx) {
   write_file(tmp / "summary.json", summary_json(plan, registry, r, idx).dump(2) + "\n");
+  const std::string metrics = format_metrics_table(plan, r, idx);
   write_file(tmp / "table.txt", format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
-                                    format_table(plan, r, idx, "max"));
+                                    format_table(plan, r, idx, "max") + (metrics.empty() ? "" : "\n" + metrics));
 }
 
 }  // namespace

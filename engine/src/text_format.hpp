@@ -1,4 +1,4 @@
-// Number formatting for the output files (output.cpp, monte_carlo.cpp): std::to_chars into one growing string.
+// Number formatting for the output files (output.cpp, monte_carlo.cpp, trajectory_metrics.cpp): std::to_chars into one growing string.
 //
 // The text is byte for byte what printf writes for the same conversion ("%.*f", "%.9g", "%lld", "%0*lld"): to_chars
 // with a precision is specified "as if by printf" in the C locale, and both round correctly. It is independent of
@@ -7,7 +7,9 @@
 #pragma once
 
 #include <charconv>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -78,6 +80,15 @@ inline std::string channel_column_heads(std::size_t width) {
     out += head;
   }
   return out;
+}
+
+/// One number of a console table (format_table, format_trajectory_metrics), right-aligned in `width`: printf's
+/// "%.4f", or "%.3e" from 1e4 on (a diverged method stays readable); "n/a" when there is no value.
+inline std::string table_cell(bool has_value, double v, int width) {
+  char buf[48];
+  if (!has_value) std::snprintf(buf, sizeof buf, "%*s", width, "n/a");
+  else std::snprintf(buf, sizeof buf, std::abs(v) >= 1e4 ? "%*.3e" : "%*.4f", width, v);
+  return buf;
 }
 
 }  // namespace slvnav::engine

@@ -2,8 +2,10 @@
 //
 // Output folder (written into a temporary sibling and renamed into place only when complete, so a failed run
 // never leaves a half-written folder and never destroys the previous result):
-//   summary.json               configuration hash, seed, plugin versions, metrics, counters, filter health
-//   table.txt                  the printed tables (RMSE in the shape of the paper's Table 1, mean, max |error|)
+//   summary.json               configuration hash, seed, plugin versions, metrics (per-axis errors; ATE and RPE
+//                              under trajectory_metrics), counters, filter health
+//   table.txt                  the printed tables (RMSE in the shape of the paper's Table 1, mean, max |error|;
+//                              ATE per alignment and RPE per length, trajectory_metrics.hpp)
 //   <method>/trajectory.csv    t, attitude (deg), position (m), velocity (m/s), quaternion q_bw (w, x, y, z)
 //   <method>/trajectory.tum    TUM format (t x y z qx qy qz qw), readable by evo and rpg_trajectory_evaluation
 //   <method>/errors.csv        error time series against the reference, with NEES where there is a covariance
@@ -40,6 +42,10 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
 /// `what` is "rmse", "mean" or "max".
 std::string format_table(const RunPlan& plan, const ComparisonResult& r, const std::vector<int>& methods,
                          const std::string& what);
+
+/// ATE (RMSE per alignment of plan.metrics) and RPE (mean per length) of each chosen method
+/// (format_trajectory_metrics); "" when no method has them.
+std::string format_metrics_table(const RunPlan& plan, const ComparisonResult& r, const std::vector<int>& methods);
 
 /// Monte Carlo over seeds: the comparison repeated with base seeds derived from the plan's seed (run 0 uses the
 /// plan's own seed, so its numbers equal a single `compare`). Only the metrics of each run are kept.

@@ -3,9 +3,12 @@
 // Errors are estimate minus reference, the reference interpolated to each estimate's time: roll, pitch and
 // heading of the ZYX Euler angles in degrees (each wrapped to (-180, 180]), east, north and height in metres.
 // Where the method has a covariance, NEES of attitude (phi = Log(C_est C_ref^T), world frame) and of position.
+// With trajectory-metrics options (the configuration's `metrics:` block), also ATE and RPE over the same pairs
+// (trajectory_metrics.hpp).
 #pragma once
 
 #include <slvnav/engine/runner.hpp>
+#include <slvnav/engine/trajectory_metrics.hpp>
 
 #include <array>
 #include <vector>
@@ -35,9 +38,17 @@ struct Evaluation {
   std::size_t unscored = 0;  ///< estimates outside the reference's time span
   double mean_nees_att = -1.0;
   double mean_nees_pos = -1.0;
+  TrajectoryMetrics trajectory;  ///< computed only when evaluate() was given options
 };
 
-Evaluation evaluate(const MethodResult& result, const Stream& reference);
+/// Pairs every estimate inside the reference's span with the reference interpolated to its time (interpolate_pose);
+/// `index[k]` (optional) receives the estimate's index of pair k; returns the pairs, `unpaired` the others.
+std::vector<PosePair> associate(const std::vector<TrajectoryPoint>& estimates, const Stream& reference,
+                                std::size_t& unpaired, std::vector<std::size_t>* index = nullptr);
+
+/// The errors of `result` against `reference`; with `metrics`, also its ATE and RPE (Evaluation::trajectory).
+Evaluation evaluate(const MethodResult& result, const Stream& reference,
+                    const TrajectoryMetricsOptions* metrics = nullptr);
 
 /// Refuses a score that covers too little of the method: when fewer than `min_share` (RunPlan's
 /// limits.min_reference_coverage) of result's estimates were scored (inside the reference's span), throws

@@ -12,6 +12,11 @@
 //                                 # optional (README "Reliability"): samples all scenario streams may hold together;
 //                                 # share of a method's estimates that must fall inside the reference's span to be
 //                                 # scored; IMU steps above this multiple of the median step: warn|refuse
+//   metrics: {alignment: [none, posyaw, se3], align_first_poses: 0, align_first_s: 0,
+//             rpe_lengths_m: [..], rpe_length_fractions: [0.1, 0.2, 0.3, 0.4, 0.5]}
+//                                 # optional (trajectory_metrics.hpp): ATE for each alignment (the first is the
+//                                 # headline), the alignment window (0 = all), RPE lengths (default: the fractions
+//                                 # of the reference path)
 //   scenario:                     # nodes that produce data, linked by name
 //     <node>: {type: <source type>, params: {...}, inputs: {<port>: <node>[.<port>]}}
 //   reference: <channel>          # pose channel that estimates are scored against
@@ -43,6 +48,7 @@
 #include <slvnav/engine/config_tree.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
 #include <slvnav/engine/rest_init.hpp>
+#include <slvnav/engine/trajectory_metrics.hpp>
 #include <slvnav/nav_math.hpp>
 
 #include <cstdint>
@@ -145,6 +151,8 @@ struct RunPlan {
   /// A node that judges its own gaps (it declares gap_warn_factor, as imu_csv does) is not judged again.
   double imu_gap_factor = 5.0;
   bool refuse_imu_gaps = false;
+  /// `metrics:`: what ATE and RPE every method gets (trajectory_metrics.hpp).
+  TrajectoryMetricsOptions metrics;
   std::vector<ScenarioNode> nodes;  ///< in dependency order
   ChannelRef reference;
   std::string reference_name;
@@ -158,6 +166,10 @@ struct RunPlan {
 /// Reads `path`, loads the plugins it needs (plugin_paths, then the registry's defaults) and validates it.
 /// Throws ConfigError with every problem found, or PluginLoadError. No plugin instance is created.
 RunPlan build_plan(const std::string& path, PluginRegistry& registry);
+
+/// The same from YAML text (`slvnav evaluate`'s generated comparison); `name` stands for the file in messages, and
+/// relative paths are relative to the working directory. No plugin_paths.
+RunPlan build_plan_from_text(const std::string& text, const std::string& name, PluginRegistry& registry);
 
 /// The same from an already parsed tree (for tests and embedding). `registry` must be loaded.
 RunPlan build_plan_from_tree(const ConfigNode& root, const std::string& file, const PluginRegistry& registry);

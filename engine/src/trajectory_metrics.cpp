@@ -1,0 +1,347 @@
+// ATE and RPE (trajectory_metrics.hpp has the definitions this file implements).
+#include <slvnav/engine/errors.hpp>
+#include <slvnav/engine/trajectory_metrics.hpp>
+
+#include "text_format.hpp"
+
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iterator>
+
+namespace slvnav::engine {
+
+const char* alignment_word(Alignment a) { return kAlignmentWords[static_cast<int>(a)]; }
+
+bool alignment_from_word(const std::string& word, Alignment& out) {
+  for (std::size_t i = 0; i < std::size(kAlignmentWords); ++i) {
+    if (word == kAlignmentWords[i]) {
+      out = static_cast<Alignment>(i);
+      return true;
+    }
+  }
+  return false;
+}
+
+ErrorStats error_stats(std::vector<double>& values) {
+  ErrorStats s;
+  s.count = values.size();
+  if (values.empty()) return s;
+  double sum = 0.0, sum2 = 0.0;
+  for (double v : values) {
+    sum += v;
+    sum2 += v * v;
+    s.max = std::max(s.max, v);
+  }
+  const double n = static_cast<double>(values.size());
+  s.mean = sum / n;
+  s.rmse = std::sqrt(sum2 / n);
+  // The median of an even count is the mean of the two middle values (numpy's convention).
+  const std::size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
+  s.median = values[mid];
+  if (values.size() % 2 == 0) {
+    const double below = *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid));
+    s.median = 0.5 * (s.median + below);
+  }
+  return s;
+}
+
+std::string TrajectoryMetrics::first_refusal() const {
+  if (!refused.empty()) return refused;
+  for (const AteResult& a : ate)
+    if (!a.refused.empty()) return a.refused;
+  return rpe.refused;
+}
+
+std::size_t alignment_window(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+  std::size_t n = pairs.size();
+  if (options.align_first_poses > 0) n = std::min(n, options.align_first_poses);
+  if (options.align_first_s > 0.0 && !pairs.empty()) {
+    const Timestamp t_end = pairs.front().t + static_cast<Timestamp>(std::llround(options.align_first_s * 1e9));
+    std::size_t k = 0;
+    while (k < n && pairs[k].t <= t_end) ++k;
+    n = k;
+  }
+  return n;
+}
+
+namespace {
+
+std::string text(const char* format, double a, double b = 0.0) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, format, a, b);
+  return buf;
+}
+
+struct Centered {
+  Vec3 mu_x = Vec3::Zero(), mu_y = Vec3::Zero();
+  Mat3 sigma = Mat3::Zero();  ///< 1/n sum (y - mu_y)(x - mu_x)^T
+  double var_x = 0.0;         ///< 1/n sum |x - mu_x|^2
+};
+
+/// The means and cross-covariance of the window's estimate (x) and reference (y) positions.
+Centered centered(const std::vector<PosePair>& pairs, std::size_t n) {
+  Centered c;
+  for (std::size_t k = 0; k < n; ++k) {
+    c.mu_x += pairs[k].p_est;
+    c.mu_y += pairs[k].p_ref;
+  }
+  c.mu_x /= static_cast<double>(n);
+  c.mu_y /= static_cast<double>(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec3 x = pairs[k].p_est - c.mu_x, y = pairs[k].p_ref - c.mu_y;
+    c.sigma += y * x.transpose();
+    c.var_x += x.squaredNorm();
+  }
+  c.sigma /= static_cast<double>(n);
+  c.var_x /= static_cast<double>(n);
+  return c;
+}
+
+SimilarityTransform posyaw(const Centered& c) {
+  // Maximises sum y^T Rz(theta) x = cos(theta) (M00 + M11) + sin(theta) (M10 - M01) + M22.
+  const double a = c.sigma(0, 0) + c.sigma(1, 1), b = c.sigma(1, 0) - c.sigma(0, 1);
+  const double horizontal = c.sigma.topLeftCorner<2, 2>().norm();
+  if (!(std::hypot(a, b) > 1e-12 * horizontal) || horizontal == 0.0)
+    throw RuntimeError("alignment posyaw: the estimate has no horizontal extent in the alignment window, so the "
+                       "yaw that aligns it is not determined");
+  SimilarityTransform s;
+  s.R = rot_z(std::atan2(b, a));
+  s.t = c.mu_y - s.R * c.mu_x;
+  return s;
+}
+
+SimilarityTransform umeyama(const Centered& c, bool with_scale) {
+  const Eigen::JacobiSVD<Mat3> svd(c.sigma, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vec3 d = svd.singularValues();
+  const char* name = with_scale ? "sim3" : "se3";
+  // Umeyama's condition rank(Sigma) >= 2: with the points on a line the rotation about it is free.
+  if (!(d[1] > 1e-12 * d[0]))
+    throw RuntimeError(std::string("alignment ") + name + ": the estimate's or the reference's positions in the " +
+                       "alignment window lie on a line or a point (singular values of the cross-covariance " + text("%.3g, %.3g", d[0], d[1]) +
+                       "), so the rotation is not determined; use posyaw, first_pose or none");
+  Vec3 w(1.0, 1.0, svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0 ? -1.0 : 1.0);
+  SimilarityTransform s;
+  s.R = svd.matrixU() * w.asDiagonal() * svd.matrixV().transpose();
+  if (with_scale) s.scale = d.dot(w) / c.var_x;
+  s.t = c.mu_y - s.scale * s.R * c.mu_x;
+  return s;
+}
+
+}  // namespace
+
+SimilarityTransform align(const std::vector<PosePair>& pairs, Alignment alignment, std::size_t window) {
+  if (alignment == Alignment::kNone) return {};
+  if (window < 3)
+    throw RuntimeError(std::string("alignment ") + alignment_word(alignment) + ": the alignment window holds " +
+                       std::to_string(window) + " pair(s), fewer than 3 (align_first_poses / align_first_s)");
+  if (alignment == Alignment::kFirstPose) {
+    SimilarityTransform s;
+    s.R = pairs[0].C_ref * pairs[0].C_est.transpose();
+    s.t = pairs[0].p_ref - s.R * pairs[0].p_est;
+    return s;
+  }
+  const Centered c = centered(pairs, window);
+  if (alignment == Alignment::kPosYaw) return posyaw(c);
+  return umeyama(c, alignment == Alignment::kSim3);
+}
+
+AteResult absolute_trajectory_error(const std::vector<PosePair>& pairs, Alignment alignment,
+                                    const TrajectoryMetricsOptions& options) {
+  AteResult r;
+  r.alignment = alignment;
+  r.pairs_aligned = alignment == Alignment::kNone ? 0 : alignment_window(pairs, options);
+  r.transform = align(pairs, alignment, r.pairs_aligned);
+  const SimilarityTransform& s = r.transform;
+  std::vector<double> et, er;
+  et.reserve(pairs.size());
+  er.reserve(pairs.size());
+  for (const PosePair& p : pairs) {
+    et.push_back((p.p_ref - (s.scale * s.R * p.p_est + s.t)).norm());
+    er.push_back(so3_log(s.R * p.C_est * p.C_ref.transpose()).norm() * kRadToDeg);
+  }
+  r.translation_m = error_stats(et);
+  r.rotation_deg = error_stats(er);
+  return r;
+}
+
+namespace {
+
+/// The pair index j >= i whose distance D[j] - D[i] is closest to d (the earliest of equals), or npos when it
+/// misses d by 0.2 d or more. D is non-decreasing, so the candidates are the neighbours of D[i] + d.
+std::size_t rpe_end(const std::vector<double>& D, std::size_t i, double d) {
+  const double target = D[i] + d;
+  const auto hi = std::lower_bound(D.begin() + static_cast<std::ptrdiff_t>(i), D.end(), target);
+  std::size_t best = std::string::npos;
+  double best_error = 0.2 * d;
+  if (hi != D.begin() + static_cast<std::ptrdiff_t>(i)) {
+    // The last value below the target, at its first index (a hover repeats a distance).
+    const auto lo = std::lower_bound(D.begin() + static_cast<std::ptrdiff_t>(i), hi, *(hi - 1));
+    if (target - *lo < best_error) {
+      best = static_cast<std::size_t>(lo - D.begin());
+      best_error = target - *lo;
+    }
+  }
+  if (hi != D.end() && *hi - target < best_error) best = static_cast<std::size_t>(hi - D.begin());
+  return best;
+}
+
+RpeLength rpe_at(const std::vector<PosePair>& pairs, const std::vector<double>& D, double d, double scale) {
+  std::vector<double> et, ep, er;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    const std::size_t j = rpe_end(D, i, d);
+    if (j == std::string::npos) continue;
+    const PosePair &a = pairs[i], &b = pairs[j];
+    const Mat3 dC_est = a.C_est.transpose() * b.C_est, dC_ref = a.C_ref.transpose() * b.C_ref;
+    const Vec3 dp_est = scale * (a.C_est.transpose() * (b.p_est - a.p_est));
+    const Vec3 dp_ref = a.C_ref.transpose() * (b.p_ref - a.p_ref);
+    et.push_back((dC_ref.transpose() * (dp_est - dp_ref)).norm());
+    ep.push_back(100.0 * et.back() / d);
+    er.push_back(so3_log(dC_ref.transpose() * dC_est).norm() * kRadToDeg);
+  }
+  RpeLength r;
+  r.length_m = d;
+  r.translation_m = error_stats(et);
+  r.translation_percent = error_stats(ep);
+  r.rotation_deg = error_stats(er);
+  return r;
+}
+
+}  // namespace
+
+RpeResult relative_pose_error(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options,
+                              double scale) {
+  RpeResult r;
+  r.scale = scale;
+  std::vector<double> D(pairs.size(), 0.0);
+  for (std::size_t k = 1; k < pairs.size(); ++k) D[k] = D[k - 1] + (pairs[k].p_ref - pairs[k - 1].p_ref).norm();
+  r.path_length_m = D.empty() ? 0.0 : D.back();
+  if (!(r.path_length_m > 0.0))
+    throw RuntimeError("relative pose error: the reference path is 0 m long over the " +
+                       std::to_string(pairs.size()) +
+                       " pairs, so sub-trajectories of a travelled distance do not exist");
+  std::vector<double> lengths = options.rpe_lengths_m;
+  if (lengths.empty())
+    for (double f : options.rpe_length_fractions) lengths.push_back(std::trunc(f * r.path_length_m * 100.0) / 100.0);
+  for (double d : lengths) {
+    if (!(d > 0.0))
+      throw RuntimeError("relative pose error: a sub-trajectory length of " + text("%.6g", d) +
+                         " m (a fraction of the " + text("%.6g", r.path_length_m) +
+                         " m path truncated to centimetres?): lengths must be above 0");
+    r.lengths.push_back(rpe_at(pairs, D, d, scale));
+  }
+  return r;
+}
+
+TrajectoryMetrics trajectory_metrics(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+  TrajectoryMetrics m;
+  m.computed = true;
+  m.pairs = pairs.size();
+  if (pairs.size() < 3) {
+    m.refused = "trajectory metrics need at least 3 estimates inside the reference's span, got " +
+                std::to_string(pairs.size());
+    return m;
+  }
+  m.duration_s = to_seconds(pairs.back().t - pairs.front().t);
+  for (Alignment a : options.alignments) {
+    try {
+      m.ate.push_back(absolute_trajectory_error(pairs, a, options));
+    } catch (const RuntimeError& e) {
+      AteResult r;
+      r.alignment = a;
+      r.refused = e.what();
+      m.ate.push_back(r);
+    }
+  }
+  // RPE takes the headline alignment's scale (1 unless sim3); a refused headline leaves it at 1.
+  const double scale = m.ate.empty() ? 1.0 : m.ate.front().transform.scale;
+  try {
+    m.rpe = relative_pose_error(pairs, options, scale);
+  } catch (const RuntimeError& e) {
+    m.rpe.refused = e.what();
+  }
+  return m;
+}
+
+namespace {
+
+std::string head(const std::string& text, int width) {
+  return std::string(static_cast<std::size_t>(std::max(0, width - static_cast<int>(text.size()))), ' ') + text;
+}
+
+std::string padded(std::string name, std::size_t w) {
+  name.resize(std::max(w, name.size() + 1), ' ');
+  return name;
+}
+
+/// The RPE lengths of the first computed RPE (every method of a comparison shares the reference, so the default
+/// fractions give the same lengths unless the methods' spans differ; a row with other lengths says so).
+const RpeResult* first_rpe(const std::vector<const TrajectoryMetrics*>& metrics) {
+  for (const TrajectoryMetrics* m : metrics)
+    if (m->computed && m->refused.empty() && m->rpe.refused.empty()) return &m->rpe;
+  return nullptr;
+}
+
+}  // namespace
+
+std::string format_trajectory_metrics(const std::vector<std::string>& names,
+                                      const std::vector<const TrajectoryMetrics*>& metrics,
+                                      const TrajectoryMetricsOptions& options) {
+  constexpr int kRpeWidth = 13;  // "12.34 m/deg" and a space
+  std::size_t w = 14;
+  for (const auto& n : names) w = std::max(w, n.size() + 2);
+  std::string ate = padded("ATE RMSE", w), notes;
+  std::vector<int> widths;
+  for (Alignment a : options.alignments) {
+    for (const char* unit : {"/m", "/deg"}) {
+      const std::string h = std::string(alignment_word(a)) + unit;
+      widths.push_back(std::max(11, static_cast<int>(h.size()) + 1));
+      ate += head(h, widths.back());
+    }
+  }
+  ate += '\n';
+  const RpeResult* lengths = first_rpe(metrics);
+  std::string rpe = padded("RPE mean", w);
+  if (lengths != nullptr)
+    for (const RpeLength& l : lengths->lengths)
+      rpe += head(text("%.4g m/%%", l.length_m), kRpeWidth) + head(text("%.4g m/deg", l.length_m), kRpeWidth);
+  rpe += '\n';
+  bool any = false;
+  for (std::size_t k = 0; k < metrics.size(); ++k) {
+    const TrajectoryMetrics& m = *metrics[k];
+    if (!m.computed) continue;
+    any = true;
+    ate += padded(names[k], w);
+    for (std::size_t i = 0; i < options.alignments.size(); ++i) {
+      const AteResult* a = i < m.ate.size() ? &m.ate[i] : nullptr;
+      const bool has = m.refused.empty() && a != nullptr && a->refused.empty();
+      ate += table_cell(has, has ? a->translation_m.rmse : 0.0, widths[2 * i]);
+      ate += table_cell(has, has ? a->rotation_deg.rmse : 0.0, widths[2 * i + 1]);
+      if (m.refused.empty() && a != nullptr && !a->refused.empty()) notes += names[k] + ": " + a->refused + "\n";
+    }
+    ate += '\n';
+    rpe += padded(names[k], w);
+    const bool rpe_ok = m.refused.empty() && m.rpe.refused.empty();
+    for (std::size_t i = 0; lengths != nullptr && i < lengths->lengths.size(); ++i) {
+      const RpeLength* l = rpe_ok && i < m.rpe.lengths.size() ? &m.rpe.lengths[i] : nullptr;
+      const bool has = l != nullptr && l->translation_m.count > 0;
+      rpe += table_cell(has, has ? l->translation_percent.mean : 0.0, kRpeWidth);
+      rpe += table_cell(has, has ? l->rotation_deg.mean : 0.0, kRpeWidth);
+    }
+    rpe += '\n';
+    // A method whose pairs span another part of the reference has other default lengths than the header's.
+    if (rpe_ok && lengths != nullptr && !m.rpe.lengths.empty() &&
+        m.rpe.lengths[0].length_m != lengths->lengths[0].length_m)
+      notes += names[k] + ": RPE lengths differ from the header's (its reference path is " +
+               text("%.4g m", m.rpe.path_length_m) + "; summary.json has them)\n";
+    if (!m.refused.empty()) notes += names[k] + ": " + m.refused + "\n";
+    else if (!m.rpe.refused.empty()) notes += names[k] + ": " + m.rpe.refused + "\n";
+  }
+  if (!any) return "";
+  return ate + "\n" + rpe + notes;
+}
+
+}  // namespace slvnav::engine
