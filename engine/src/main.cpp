@@ -1,6 +1,7 @@
-// The `slvnav` program: run, compare, validate, plugins, time-offset.
+// The `slvnav` program: run, compare, evaluate, validate, plugins, time-offset.
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
+#include <slvnav/engine/evaluate_command.hpp>
 #include <slvnav/engine/graph.hpp>
 #include <slvnav/engine/output_folder.hpp>
 #include <slvnav/engine/params_check.hpp>
@@ -35,6 +36,10 @@ const char* kUsage = R"(slvnav - IMU + cross-structured-light navigation engine
 Usage:
   slvnav compare FILE [options]   run the scenario once and every method of FILE on it; print the tables
   slvnav run FILE [options]       run one method (the only one, or --method NAME)
+  slvnav evaluate ESTIMATE REFERENCE [options]
+                                  score a trajectory file against a reference file: ATE and RPE (and the
+                                  per-axis errors) into an output folder like compare's (default
+                                  results/evaluate_<ESTIMATE name>), with the generated evaluate.yaml
   slvnav validate FILE            check FILE (and the plugins it needs) without running anything
   slvnav plugins [TYPE]           list the available plugin types, or one type with its parameters
   slvnav plugins --write-index DIR
@@ -63,6 +68,15 @@ Options:
   --range S          with time-offset: search the offset in [-S, S] seconds (default 0.5)
   --interval S       with time-offset: pose interval for the attitude rate, whole pose steps (default 0.05)
   --fixed-frames     with time-offset: assume both body frames equal instead of fitting their rotation
+  --estimate-format F, --reference-format F
+                     with evaluate: tum|slvnav_csv|euroc_gt|vicon0|vicon2gt (default: tum for *.tum / *.txt,
+                     slvnav_csv for a compare's trajectory.csv)
+  --estimate-sensor-to-body L, --reference-sensor-to-body L
+                     with evaluate: the file's body frame, 9 comma-separated numbers (row-major C_sb, as
+                     mocap_csv's sensor_to_body; default identity)
+  --alignment L      with evaluate: the ATE alignments, comma-separated: none, first_pose, posyaw, se3, sim3
+                     (default none,posyaw,se3; the first is the headline); the keys of `metrics:` likewise:
+  --align-first-poses N, --align-first-s S, --rpe-lengths-m L, --rpe-length-fractions L
 
 Environment: SLVNAV_PLUGIN_PATH (plugin folders, ':'-separated), SLVNAV_MAX_YAML_BYTES (largest configuration
 file, default 16777216), SLVNAV_MAX_YAML_NODES (values of a configuration with its aliases expanded, default
@@ -84,6 +98,7 @@ struct Options {
   bool quiet = false;
   bool figures = false;
   std::string pose_channel, imu_channel;  ///< time-offset
+  EvaluateRequest evaluate;               ///< evaluate: the files and the flags' text
   double range_s = 0.5, interval_s = 0.05;
   bool fixed_frames = false;
   std::vector<std::string> plugin_paths;
@@ -97,7 +112,7 @@ struct Options {
 Options parse_args(int argc, char** argv) {
   Options o;
   std::vector<std::string> positional;
-  std::vector<std::string> time_offset_options;
+  std::vector<std::string> time_offset_options, evaluate_options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> std::string {
@@ -147,6 +162,21 @@ Options parse_args(int argc, char** argv) {
     } else if (a == "--fixed-frames") {
       o.fixed_frames = true;
       time_offset_options.push_back(a);
+    } else if (a == "--estimate-format" || a == "--reference-format" || a == "--estimate-sensor-to-body" ||
+               a == "--reference-sensor-to-body" || a == "--alignment" || a == "--align-first-poses" ||
+               a == "--align-first-s" || a == "--rpe-lengths-m" || a == "--rpe-length-fractions") {
+      EvaluateRequest& e = o.evaluate;
+      std::string* field = a == "--estimate-format"            ? &e.estimate_format
+                           : a == "--reference-format"         ? &e.reference_format
+                           : a == "--estimate-sensor-to-body"  ? &e.estimate_sensor_to_body
+                           : a == "--reference-sensor-to-body" ? &e.reference_sensor_to_body
+                           : a == "--alignment"                ? &e.alignment
+                           : a == "--align-first-poses"        ? &e.align_first_poses
+                           : a == "--align-first-s"            ? &e.align_first_s
+                           : a == "--rpe-lengths-m"            ? &e.rpe_lengths_m
+                                                               : &e.rpe_length_fractions;
+      *field = value(a.c_str());
+      evaluate_options.push_back(a);
     } else if (a == "--figures") {
       o.figures = true;
     } else if (a == "--write-index") {
@@ -168,6 +198,11 @@ Options parse_args(int argc, char** argv) {
   if (needs_file) {
     if (positional.size() != 2) usage_error(o.command + " needs exactly one FILE");
     o.file = positional[1];
+  } else if (o.command == "evaluate") {
+    if (positional.size() != 3) usage_error("evaluate needs an ESTIMATE file and a REFERENCE file");
+    o.evaluate.estimate_file = positional[1];
+    o.evaluate.reference_file = positional[2];
+    o.file = "evaluate";  // names the command line in "slvnav: evaluate: N problem(s)"
   } else if (o.command == "plugins") {
     if (positional.size() > 2) usage_error("plugins takes at most one TYPE");
     if (positional.size() == 2) o.type = positional[1];
@@ -182,6 +217,7 @@ Options parse_args(int argc, char** argv) {
     if (!o.imu_channel.empty()) time_offset_options.push_back("--imu");
     if (!time_offset_options.empty()) usage_error(time_offset_options.front() + " goes with time-offset");
   }
+  if (o.command != "evaluate" && !evaluate_options.empty()) usage_error(evaluate_options.front() + " goes with evaluate");
   if (o.seeds > 0 && o.command != "compare") usage_error("--seeds goes with compare");
   if (o.run >= 0 && o.seeds == 0) usage_error("--run K goes with --seeds N (the Monte Carlo whose run K to re-run)");
   if (o.run >= o.seeds)
@@ -342,6 +378,43 @@ int cmd_time_offset(const Options& o) {
   return r.all.at_edge ? kExitRuntime : kExitOk;
 }
 
+/// Prints the warnings of the scenario's nodes and of the methods.
+void print_run_reports(const RunPlan& plan, const ComparisonResult& r) {
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
+  for (const auto& m : r.methods) print_reports(m.name, m.report);
+}
+
+/// `slvnav evaluate ESTIMATE REFERENCE`: the generated comparison of one pose_channel method (evaluate_command.hpp),
+/// run and written like compare's, with evaluate.yaml beside summary.json.
+int cmd_evaluate(const Options& o) {
+  PluginRegistry reg = make_registry(o);
+  std::string text;
+  try {
+    text = evaluate_config_text(o.evaluate);
+  } catch (const RuntimeError& e) {
+    usage_error(e.what());  // a flag or file the command line named: exit 2, like an invalid configuration
+  }
+  const RunPlan plan = build_plan_from_text(text, "slvnav evaluate (generated evaluate.yaml)", reg);
+  configure_check(plan, reg);
+  const std::string out =
+      o.out.empty() ? (fs::path("results") / ("evaluate_" + fs::path(o.evaluate.estimate_file).stem().string())).string()
+                    : o.out;
+  check_output_target(out);
+  const ComparisonResult r = run_comparison(plan, reg, {}, 1);
+  print_run_reports(plan, r);
+  OutputExtras extras;
+  extras.files.emplace_back("evaluate.yaml", text);
+  if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
+  write_outputs(out, plan, reg, r, {}, extras, 1);
+  if (!o.quiet) {
+    std::cout << format_metrics_table(plan, r, {}) << "\n";
+    if (o.figures) std::cout << "figures: " << fs::absolute(out).lexically_normal().string() << "/figures\n";
+    std::cout << "outputs: " << fs::absolute(out).lexically_normal().string()
+              << " (summary.json, table.txt, evaluate.yaml, estimate/...)\n";
+  }
+  return kExitOk;
+}
+
 int cmd_run(const Options& o) {
   PluginRegistry reg = make_registry(o);
   RunPlan plan = build_plan(o.file, reg);
@@ -417,12 +490,13 @@ int cmd_run(const Options& o) {
     r = run_comparison(plan, reg, chosen, o.threads, progress);
   }
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
-  for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
-  for (const auto& m : r.methods) print_reports(m.name, m.report);
+  print_run_reports(plan, r);
   if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
   write_outputs(out, plan, reg, r, chosen, extras, o.threads);
   if (!o.quiet) {
     std::cout << format_table(plan, r, chosen, "rmse") << "\n" << format_table(plan, r, chosen, "max") << "\n";
+    const std::string metrics = format_metrics_table(plan, r, chosen);
+    if (!metrics.empty()) std::cout << metrics << "\n";
     if (!mc_table.empty())
       std::cout << mc_table << "each run's seed: montecarlo_runs.csv; re-run run K alone: slvnav compare " << o.file
                 << " --seeds " << o.seeds << " --run K\n\n";
@@ -439,6 +513,7 @@ int main(int argc, char** argv) {
   try {
     if (o.command == "plugins") return cmd_plugins(o);
     if (o.command == "time-offset") return cmd_time_offset(o);
+    if (o.command == "evaluate") return cmd_evaluate(o);
     return cmd_run(o);
   } catch (const ConfigError& e) {
     std::cerr << e.diagnostics().str();
