@@ -13,6 +13,8 @@ OUTPUT_FOLDER/figures/ (or --out):
     noise_<method>.png        adapted measurement noise sigma (sqrt U_ii) per channel over time, log scale
     innovations_<method>.png  innovations with +-3 sigma bounds, accepted vs rejected epochs
     nees_<method>.png         NEES of attitude and position with the chi-square(3) 95 % interval
+    trajectory_metrics.png    ATE RMSE per alignment and RPE mean per length, translation and rotation, per method
+                              (summary.json's trajectory_metrics, trajectory_metrics.hpp)
 
 Called by `slvnav compare --figures` with /usr/bin/python3 (Debian's python3-matplotlib and python3-numpy); needs
 nothing else. Exit status: 0 on success, 2 when the folder is not a slvnav output folder or an argument is wrong.
@@ -409,6 +411,83 @@ def fig_mean_rmse(methods, path, summary, mode, written):
 
 
 # ----------------------------------------------------------------------------------------------------------------
+# ATE and RPE
+
+
+def trajectory_metrics(m):
+    """The method's summary.json trajectory_metrics when it was computed and not refused as a whole, else None."""
+    tm = m.info.get("trajectory_metrics")
+    if not isinstance(tm, dict) or "refused" in tm or not isinstance(tm.get("ate"), dict):
+        return None
+    return tm
+
+
+def stat(block, key, what):
+    """block[key][what] as a float, NaN when absent (a refused part, or no RPE pair at that length)."""
+    v = block.get(key, {}).get(what) if isinstance(block, dict) and isinstance(block.get(key), dict) else None
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def log_if_spread(ax, values, mode):
+    """A log axis when the positive values span more than DECADES_RATIO (a diverged method beside a good one)."""
+    v = finite(np.asarray(values, dtype=float))
+    v = v[v > 0]
+    if mode == "log" or (mode == "auto" and v.size > 1 and v.max() / v.min() > DECADES_RATIO):
+        ax.set_yscale("log")
+        return True
+    return False
+
+
+def fig_trajectory_metrics(methods, path, summary, mode, written):
+    """Top: ATE RMSE per alignment (translation, rotation), one bar per method, a refused alignment left empty;
+    bottom: RPE mean per sub-trajectory length (translation in % of the length, rotation), one line per method."""
+    alignments = (summary.get("trajectory_metrics_options") or {}).get("alignment") or []
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8.4))
+    n = len(methods)
+    width = 0.8 / max(n, 1)
+    x = np.arange(len(alignments))
+    for col, (key, unit) in enumerate((("translation_m", "m"), ("rotation_deg", "deg"))):
+        ax = axes[0, col]
+        values = []
+        for i, m in enumerate(methods):
+            ate = trajectory_metrics(m)["ate"]
+            v = np.array([stat(ate.get(a, {}), key, "rmse") for a in alignments])
+            values.extend(v)
+            bars = ax.bar(x - 0.4 + (i + 0.5) * width, np.nan_to_num(v), width, color=m.colour, edgecolor="k", lw=0.4)
+            ax.bar_label(bars, labels=[fmt_value(t) for t in v], fontsize=6 if n > 4 else 7, rotation=90, padding=2)
+        use_log = log_if_spread(ax, values, mode)
+        ax.set_xticks(x)
+        ax.set_xticklabels(alignments)
+        ax.set_xlabel("alignment")
+        ax.set_ylabel("ATE RMSE (%s)%s" % (unit, ", log" if use_log else ""))
+        ax.set_title("ATE, %s" % ("translation" if col == 0 else "rotation"))
+        ax.grid(True, axis="y", alpha=0.35)
+    for col, (key, unit) in enumerate((("translation_percent", "% of length"), ("rotation_deg", "deg"))):
+        ax = axes[1, col]
+        values = []
+        for m in methods:
+            rows = trajectory_metrics(m).get("rpe", {}).get("lengths") or []
+            d = np.array([float(r.get("length_m", math.nan)) for r in rows])
+            v = np.array([stat(r, key, "mean") for r in rows])
+            values.extend(v)
+            if d.size:
+                ax.plot(d, v, "o-", color=m.colour, lw=1.2, ms=4)
+        use_log = log_if_spread(ax, values, mode)
+        ax.set_xlabel("sub-trajectory length (m of the reference's path)")
+        ax.set_ylabel("RPE mean (%s)%s" % (unit, ", log" if use_log else ""))
+        ax.set_title("RPE, %s" % ("translation" if col == 0 else "rotation"))
+        ax.grid(True, alpha=0.35)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=m.colour, label=short(m.name)) for m in methods]
+    fig.suptitle("Absolute and relative trajectory error\n%s" % run_label(summary), fontsize=11)
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), frameon=False, fontsize=9)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    save(fig, path, written)
+
+
+# ----------------------------------------------------------------------------------------------------------------
 # Per filtered method: noise, innovations, NEES
 
 
@@ -720,6 +799,12 @@ def main(argv=None):
     else:
         notes.append("no filtered method: fig7_filters.png not written")
     tasks.append((fig_mean_rmse, (methods, os.path.join(out, "fig5_mean_rmse.png"), summary, args.scale)))
+    scored = [m for m in methods if trajectory_metrics(m) is not None]
+    if scored:
+        tasks.append((fig_trajectory_metrics, (scored, os.path.join(out, "trajectory_metrics.png"), summary,
+                                               args.scale)))
+    else:
+        notes.append("no method with trajectory_metrics in summary.json: trajectory_metrics.png not written")
     for m in filters:
         stem = file_stem(m.name)
         if m.has_updates():

@@ -94,6 +94,41 @@ def case_full(tmp):
     check(sorted(os.listdir(figs)) == sorted(expected), "full fixture: exactly the expected files (%s)"
           % sorted(os.listdir(figs)))
     check(dt < 60, "full fixture: finished in %.1f s" % dt)
+    check("trajectory_metrics.png not written" in err, "full fixture (no trajectory_metrics): says why that figure "
+          "is missing")
+
+
+def case_trajectory_metrics(tmp):
+    """summary.json with ATE/RPE blocks as output.cpp writes them (one method's sim3 refused, one RPE length without
+    pairs, one method without metrics): trajectory_metrics.png is drawn from the methods that have them."""
+    import json
+
+    folder = fresh_copy(tmp, "metrics")
+    path = os.path.join(folder, "summary.json")
+    summary = json.load(open(path))
+    summary["trajectory_metrics_options"] = {"alignment": ["none", "se3", "sim3"]}
+
+    def stats(v):
+        return {"rmse": v, "mean": 0.8 * v, "median": 0.7 * v, "max": 3 * v, "count": 100}
+
+    for k, name in enumerate(["ins_only", "kf", "beta_matrix"]):
+        scale = 10.0 ** (2 - k)  # spans decades: log axes
+        ate = {a: {"translation_m": stats(scale * f), "rotation_deg": stats(0.1 * scale * f), "pairs_aligned": 100}
+               for a, f in (("none", 1.0), ("se3", 0.5), ("sim3", 0.4))}
+        if name == "kf":
+            ate["sim3"] = {"refused": "alignment sim3: ..."}
+        lengths = [{"length_m": d, "translation_m": stats(scale * d / 100), "translation_percent": stats(scale),
+                    "rotation_deg": stats(0.01 * scale * d)} for d in (10.0, 20.0)]
+        lengths.append({"length_m": 400.0, "translation_m": {"count": 0}, "translation_percent": {"count": 0},
+                        "rotation_deg": {"count": 0}})
+        summary["methods"][name]["trajectory_metrics"] = {"pairs": 100, "duration_s": 10.0, "ate": ate,
+                                                          "rpe": {"path_length_m": 50.0, "lengths": lengths}}
+    json.dump(summary, open(path, "w"))
+    rc, out, err = run(folder)
+    check(rc == 0, "trajectory metrics: exit 0 (got %d; stderr: %s)" % (rc, err.strip()[-400:]))
+    png = os.path.join(folder, "figures", "trajectory_metrics.png")
+    check(png in out.split(), "trajectory metrics: trajectory_metrics.png listed on stdout")
+    check_png(png)
 
 
 def case_not_slvnav(tmp):
@@ -206,7 +241,7 @@ def case_units(tmp):
 
 def main():
     with tempfile.TemporaryDirectory(prefix="slvnav_figures_") as tmp:
-        for case in (case_full, case_not_slvnav, case_damaged, case_selection, case_units):
+        for case in (case_full, case_trajectory_metrics, case_not_slvnav, case_damaged, case_selection, case_units):
             try:
                 case(tmp)
             except Exception as exc:  # a crash in one case is a failure of that case, the others still run
