@@ -13,21 +13,8 @@
 namespace slvnav::engine {
 namespace {
 
-RunPlan plan_from_text(const std::string& yaml, const PluginRegistry& r) {
-  Diagnostics d;
-  const ConfigNode root = parse_config_text(yaml, "inline.yaml", d);
-  if (!d.empty()) throw ConfigError(d);
-  return build_plan_from_tree(root, "inline.yaml", r);
-}
-
-std::string config_error(const std::string& yaml, const PluginRegistry& r) {
-  try {
-    plan_from_text(yaml, r);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::config_error;
+using testing::plan_from_text;
 
 const char* kScenario = "scenario:\n  truth: {type: test_truth}\nreference: truth\nmethods:\n  m: {pose_channel: truth}\n";
 

@@ -16,12 +16,7 @@ namespace {
 
 namespace fs = boost::filesystem;
 
-RunPlan plan_from_text(const std::string& yaml, const PluginRegistry& r) {
-  Diagnostics d;
-  const ConfigNode root = parse_config_text(yaml, "inline.yaml", d);
-  if (!d.empty()) throw ConfigError(d);
-  return build_plan_from_tree(root, "inline.yaml", r);
-}
+using testing::plan_from_text;
 
 RunPlan basic_plan(PluginRegistry& r) {
   Diagnostics d;

@@ -1,6 +1,9 @@
 // Helpers shared by the engine tests.
 #pragma once
 
+#include <slvnav/engine/config_tree.hpp>
+#include <slvnav/engine/errors.hpp>
+#include <slvnav/engine/graph.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
 
 #include <string>
@@ -16,6 +19,24 @@ inline PluginRegistry test_registry() {
   r.add_search_path(plugin_dir("good"));
   r.load();
   return r;
+}
+
+/// The plan of a configuration given as text, named inline.yaml in its messages; throws ConfigError.
+inline RunPlan plan_from_text(const std::string& yaml, const PluginRegistry& r) {
+  Diagnostics d;
+  const ConfigNode root = parse_config_text(yaml, "inline.yaml", d);
+  if (!d.empty()) throw ConfigError(d);
+  return build_plan_from_tree(root, "inline.yaml", r);
+}
+
+/// The messages of the ConfigError that plan_from_text(yaml) throws; "" when the plan builds.
+inline std::string config_error(const std::string& yaml, const PluginRegistry& r) {
+  try {
+    plan_from_text(yaml, r);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace slvnav::engine::testing

@@ -313,21 +313,12 @@ TEST(TrajectoryMetrics, AlignmentWordsRoundTrip) {
   EXPECT_FALSE(alignment_from_word("SE3", a));
 }
 
-RunPlan plan_from_text(const std::string& yaml, const PluginRegistry& r) {
-  Diagnostics d;
-  const ConfigNode root = parse_config_text(yaml, "inline.yaml", d);
-  if (!d.empty()) throw ConfigError(d);
-  return build_plan_from_tree(root, "inline.yaml", r);
-}
+using testing::plan_from_text;
 
+/// The messages of a configuration whose second line is `metrics` (so its marks are inline.yaml:2:<col>).
 std::string config_error(const std::string& metrics, const PluginRegistry& r) {
-  try {
-    plan_from_text("schema_version: 1\n" + metrics + "\nscenario:\n  truth: {type: test_truth}\nreference: truth\n"
-                   "methods:\n  m: {pose_channel: truth}\n", r);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::config_error("schema_version: 1\n" + metrics + "\nscenario:\n  truth: {type: test_truth}\n"
+                               "reference: truth\nmethods:\n  m: {pose_channel: truth}\n", r);
 }
 
 TEST(TrajectoryMetrics, TheMetricsBlockIsReadWithItsUnits) {
