@@ -75,8 +75,10 @@ Options:
                      with evaluate: the file's body frame, 9 comma-separated numbers (row-major C_sb, as
                      mocap_csv's sensor_to_body; default identity)
   --alignment L      with evaluate: the ATE alignments, comma-separated: none, first_pose, posyaw, se3, sim3
-                     (default none,posyaw,se3; the first is the headline); the keys of `metrics:` likewise:
+                     (default none,posyaw,se3; the first is the headline)
   --align-first-poses N, --align-first-s S, --rpe-lengths-m L, --rpe-length-fractions L
+                     with evaluate: the other keys of a configuration's `metrics:` block (README, "Trajectory
+                     metrics"): the alignment window (0 = all) and the RPE lengths (default 0.1,...,0.5 of the path)
 
 Environment: SLVNAV_PLUGIN_PATH (plugin folders, ':'-separated), SLVNAV_MAX_YAML_BYTES (largest configuration
 file, default 16777216), SLVNAV_MAX_YAML_NODES (values of a configuration with its aliases expanded, default

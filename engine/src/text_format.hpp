@@ -1,4 +1,5 @@
-// Number formatting for the output files (output.cpp, monte_carlo.cpp, trajectory_metrics.cpp): std::to_chars into one growing string.
+// Number formatting for the output files and tables (output.cpp, monte_carlo.cpp, trajectory_metrics.cpp):
+// std::to_chars into one growing string.
 //
 // The text is byte for byte what printf writes for the same conversion ("%.*f", "%.9g", "%lld", "%0*lld"): to_chars
 // with a precision is specified "as if by printf" in the C locale, and both round correctly. It is independent of

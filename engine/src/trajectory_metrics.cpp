@@ -49,13 +49,6 @@ ErrorStats error_stats(std::vector<double>& values) {
   return s;
 }
 
-std::string TrajectoryMetrics::first_refusal() const {
-  if (!refused.empty()) return refused;
-  for (const AteResult& a : ate)
-    if (!a.refused.empty()) return a.refused;
-  return rpe.refused;
-}
-
 std::size_t alignment_window(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
   std::size_t n = pairs.size();
   if (options.align_first_poses > 0) n = std::min(n, options.align_first_poses);

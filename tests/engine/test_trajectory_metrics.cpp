@@ -191,7 +191,7 @@ TEST(TrajectoryMetrics, RefusedPartsAreRecordedNotThrown) {
   const TrajectoryMetrics two = trajectory_metrics(reference_only(2), o);
   EXPECT_TRUE(two.computed);
   EXPECT_EQ(two.refused, "trajectory metrics need at least 3 estimates inside the reference's span, got 2");
-  EXPECT_EQ(two.first_refusal(), two.refused);
+  EXPECT_TRUE(two.ate.empty());
   // A reference that does not move: ATE without alignment is defined; se3 (the reference a point) and RPE over
   // travelled distance are not.
   std::vector<PosePair> still = reference_only(10);
@@ -207,7 +207,6 @@ TEST(TrajectoryMetrics, RefusedPartsAreRecordedNotThrown) {
                                    "window lie on a line or a point"),
             std::string::npos) << m.ate[1].refused;
   EXPECT_NE(m.rpe.refused.find("the reference path is 0 m long over the 10 pairs"), std::string::npos) << m.rpe.refused;
-  EXPECT_EQ(m.first_refusal(), m.ate[1].refused);
   const std::string table = format_trajectory_metrics({"still"}, {&m}, o);
   EXPECT_NE(table.find("still: relative pose error: the reference path is 0 m long"), std::string::npos) << table;
 }

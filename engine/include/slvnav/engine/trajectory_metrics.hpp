@@ -1,6 +1,12 @@
 // slvnav engine: the trajectory metrics of the field: absolute trajectory error (ATE) after an alignment, and
 // relative pose error (RPE) over sub-trajectories of a given travelled distance.
 //
+// Callers: evaluate() (evaluation.hpp) computes them for every method of a compare, Monte Carlo run and `slvnav
+// evaluate` from the plan's `metrics:` block (graph.hpp, RunPlan::metrics); output.cpp writes them to summary.json
+// (trajectory_metrics per method) and formats the tables; the figures script draws summary.json's blocks. All
+// positions are in metres in the reference's world frame (ENU for the shipped runs: posyaw's axis is world z, up),
+// times int64 ns, angles in the results in degrees.
+//
 // Poses. A pose is T = (C, p) with C = C_bw (body -> world) and p = p_w: a body point x_b lies at C x_b + p.
 //
 // Association (evaluation.hpp's associate()). Each estimate is paired with the reference interpolated to the
@@ -124,8 +130,6 @@ struct TrajectoryMetrics {
   double duration_s = 0.0;  ///< first to last pair
   std::vector<AteResult> ate;  ///< one per options.alignments entry
   RpeResult rpe;
-  /// The first refusal of any part ("" = none), for a caller that wants all or nothing (`slvnav evaluate`).
-  std::string first_refusal() const;
 };
 
 /// The number of leading pairs the alignment is estimated from (see the file comment).
