@@ -34,13 +34,11 @@ std::string quoted(const std::string& text, const std::string& what) {
 /// `value` checked to be words and numbers separated by commas, as YAML flow text: "a" or "[a, b]" when `list`.
 std::string plain(const std::string& value, const std::string& flag, bool list) {
   std::string items;
-  std::size_t count = 1;
   for (const char c : value) {
     const bool word = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
                       c == '.' || c == '-' || c == '+';
     if (c == ',' && list) {
       items += ", ";
-      ++count;
     } else if (word) {
       items += c;
     } else {
@@ -50,7 +48,7 @@ std::string plain(const std::string& value, const std::string& flag, bool list) 
   }
   if (value.empty() || value.front() == ',' || value.back() == ',' || value.find(",,") != std::string::npos)
     throw RuntimeError(flag + " '" + value + "': an empty item");
-  return list && count >= 1 ? "[" + items + "]" : items;
+  return list ? "[" + items + "]" : items;
 }
 
 /// One mocap_csv node reading `file` in `format` (kEvaluateFormats).
