@@ -1,5 +1,6 @@
 #include "plan_context.hpp"
 #include <slvnav/random.hpp>
+#include <slvnav/engine/supervisor.hpp>
 
 #include <boost/filesystem.hpp>
 
@@ -231,23 +232,31 @@ class PlanBuilder {
 
 void configure_check(const RunPlan& plan, const PluginRegistry& registry) {
   Diagnostics diag;
-  auto check = [&](const PluginType* type, const Params& params, const Mark& mark, const std::string& who) {
+  // `label` is the node's name as the runners give it (scenario.cpp, method_runner.cpp), for the supervisor.
+  auto check = [&](const PluginType* type, const Params& params, const Mark& mark, const std::string& who,
+                   const std::string& label) {
     if (type == nullptr) return;
     try {
-      std::shared_ptr<Plugin> p = registry.create(*type, who);
-      const Status s = p->configure(params);
+      std::shared_ptr<Plugin> p = registry.create(*type, label);
+      Status s = Status::ok();
+      {
+        const PluginCallScope scope(type->identity, label, "configure");
+        s = p->configure(params);
+      }
       if (!s.is_ok()) diag.error(mark, who + " (" + type->type_name + "): " + s.message());
     } catch (const std::exception& e) {
       diag.error(mark, who + " (" + type->type_name + "): configure failed: " + e.what());
     }
   };
-  for (const auto& n : plan.nodes) check(n.type, n.params, n.mark, "scenario node '" + n.name + "'");
+  for (const auto& n : plan.nodes) check(n.type, n.params, n.mark, "scenario node '" + n.name + "'", n.name);
   for (const auto& m : plan.methods) {
-    check(m.propagator, m.propagator_params, m.propagator_mark, "method '" + m.name + "' propagator");
-    check(m.filter, m.filter_params, m.filter_mark, "method '" + m.name + "' filter");
+    check(m.propagator, m.propagator_params, m.propagator_mark, "method '" + m.name + "' propagator",
+          m.name + " propagator");
+    check(m.filter, m.filter_params, m.filter_mark, "method '" + m.name + "' filter", m.name + " filter");
     for (std::size_t k = 0; k < m.aiding.size(); ++k)
       check(m.aiding[k].model, m.aiding[k].model_params, m.aiding[k].model_mark,
-            "method '" + m.name + "' aiding[" + std::to_string(k) + "] model");
+            "method '" + m.name + "' aiding[" + std::to_string(k) + "] model",
+            m.name + " aiding[" + std::to_string(k) + "] (" + m.aiding[k].channel_name + ")");
   }
   if (!diag.empty()) throw ConfigError(diag);
 }

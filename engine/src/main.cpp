@@ -5,6 +5,7 @@
 #include <slvnav/engine/output_folder.hpp>
 #include <slvnav/engine/params_check.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
+#include <slvnav/engine/supervisor.hpp>
 #include <slvnav/engine/time_offset.hpp>
 
 #include <boost/filesystem.hpp>
@@ -17,6 +18,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <iostream>
+#include <optional>
 #include <spawn.h>
 #include <string>
 #include <sys/wait.h>
@@ -35,7 +37,10 @@ const char* kUsage = R"(slvnav - IMU + cross-structured-light navigation engine
 Usage:
   slvnav compare FILE [options]   run the scenario once and every method of FILE on it; print the tables
   slvnav run FILE [options]       run one method (the only one, or --method NAME)
-  slvnav validate FILE            check FILE (and the plugins it needs) without running anything
+  slvnav validate FILE [--dry-run]
+                                  check FILE against the manifests of the plugins it needs, running no plugin
+                                  code beyond loading them; --dry-run also configures every node and runs the
+                                  scenario once (file readers check their data)
   slvnav plugins [TYPE]           list the available plugin types, or one type with its parameters
   slvnav plugins --write-index DIR
                                   write DIR/slvnav_plugins.index (the build and the install do): later runs load
@@ -58,6 +63,11 @@ Options:
   --run K            with --seeds N: re-run Monte Carlo run K (0 <= K < N) alone, as a plain compare with that
                      run's seed (the same outputs as a copy of FILE with `seed:` set to it); prints the seed
   --figures          draw the PNG figures into <out>/figures (needs /usr/bin/python3 with matplotlib)
+  --dry-run          with validate: configure every plugin and run the scenario once as well
+  --plugin-timeout S one plugin call (configure, generate, ...) that has not returned after S seconds is a hang:
+                     the command is stopped and the call named (default 600; 0 = no limit)
+  --no-supervisor    run plugin code in this process instead of a supervised child (for a debugger): a plugin
+                     that crashes, exits or hangs then takes slvnav with it, unnamed
   --quiet            no progress bar and no tables on stdout
   --pose, --imu      with time-offset: the channels to compare (node or node.port)
   --range S          with time-offset: search the offset in [-S, S] seconds (default 0.5)
@@ -68,7 +78,8 @@ Environment: SLVNAV_PLUGIN_PATH (plugin folders, ':'-separated), SLVNAV_MAX_YAML
 file, default 16777216), SLVNAV_MAX_YAML_NODES (values of a configuration with its aliases expanded, default
 1000000), SLVNAV_PLOT_SCRIPT (the figures script).
 
-Exit codes: 0 ok, 1 runtime failure, 2 invalid configuration, 3 plugin load failure.
+Exit codes: 0 ok, 1 runtime failure, 2 invalid configuration, 3 plugin load failure, 4 a plugin crashed, ended
+the process or hung (the message names the library, type, node and call).
 )";
 
 struct Options {
@@ -87,6 +98,9 @@ struct Options {
   double range_s = 0.5, interval_s = 0.05;
   bool fixed_frames = false;
   std::vector<std::string> plugin_paths;
+  bool dry_run = false;  ///< validate --dry-run
+  double plugin_timeout_s = kDefaultPluginTimeoutS;
+  bool supervised = true;
 };
 
 [[noreturn]] void usage_error(const std::string& msg) {
@@ -149,6 +163,17 @@ Options parse_args(int argc, char** argv) {
       time_offset_options.push_back(a);
     } else if (a == "--figures") {
       o.figures = true;
+    } else if (a == "--dry-run") {
+      o.dry_run = true;
+    } else if (a == "--no-supervisor") {
+      o.supervised = false;
+    } else if (a == "--plugin-timeout") {
+      const std::string v = value("--plugin-timeout");
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(x >= 0.0) || !(x <= 1e6))
+        usage_error("--plugin-timeout needs a number of seconds from 0 (no limit) to 1000000, got '" + v + "'");
+      o.plugin_timeout_s = x;
     } else if (a == "--write-index") {
       o.write_index = value("--write-index");
     } else if (a == "--plugin-path") {
@@ -175,6 +200,7 @@ Options parse_args(int argc, char** argv) {
     usage_error("unknown command '" + o.command + "'");
   }
   if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
+  if (o.dry_run && o.command != "validate") usage_error("--dry-run goes with validate");
   if (!o.write_index.empty() && (o.command != "plugins" || !o.type.empty()))
     usage_error("--write-index DIR goes with plugins, without a TYPE");
   if (o.command != "time-offset") {
@@ -347,11 +373,21 @@ int cmd_run(const Options& o) {
   RunPlan plan = build_plan(o.file, reg);
   const std::uint64_t file_seed = plan.seed;
   if (o.run >= 0) plan = with_seed(plan, monte_carlo_seed(file_seed, o.run));  // exactly run K's plan
-  configure_check(plan, reg);
   const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
+  if (o.command == "validate" && !o.dry_run) {
+    // Everything the manifests allow, and no plugin code beyond loading the libraries whose types the file names
+    // (their static initialisers and manifest functions): no instance is created, configured or run.
+    check_output_writable(out);
+    std::cout << o.file << ": ok (" << plan.nodes.size() << " scenario nodes, " << plan.methods.size()
+              << " methods, checked against the manifests of " << reg.libraries().size()
+              << " plugin libraries; output folder " << out
+              << " writable; no plugin was configured or run: --dry-run does that)\n";
+    return kExitOk;
+  }
+  configure_check(plan, reg);
   if (o.command == "validate") {
-    // Beyond the configuration: run the scenario once (file readers check their data, simulators their geometry)
-    // and check that the output folder could be written.
+    // --dry-run, beyond the configuration: run the scenario once (file readers check their data, simulators their
+    // geometry) and check that the output folder could be written.
     const ScenarioData data = run_scenario(plan, reg);
     std::size_t samples = 0;
     for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
@@ -432,10 +468,8 @@ int cmd_run(const Options& o) {
   return kExitOk;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const Options o = parse_args(argc, argv);
+/// The command itself, in the supervised child (or in this process with --no-supervisor).
+int run_command(const Options& o) {
   try {
     if (o.command == "plugins") return cmd_plugins(o);
     if (o.command == "time-offset") return cmd_time_offset(o);
@@ -454,4 +488,22 @@ int main(int argc, char** argv) {
     std::cerr << "slvnav: error: " << e.what() << "\n";
     return kExitRuntime;
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_args(argc, argv);
+  // Before any thread or plugin exists: from here on plugin code runs only in the child (supervisor.hpp).
+  if (o.supervised) {
+    try {
+      if (const std::optional<int> code = supervise(o.plugin_timeout_s)) return *code;
+    } catch (const std::exception& e) {
+      std::cerr << "slvnav: warning: " << e.what() << "; running unsupervised (a plugin crash will not be named)\n";
+    }
+  }
+  const int code = run_command(o);
+  std::cout.flush();
+  report_completion(code);
+  return code;
 }

@@ -66,6 +66,7 @@ Vec3 velocity_from_positions(const std::vector<Sample>& poses, Timestamp t) {
 
 struct Aiding {
   std::shared_ptr<MeasurementModel> model;
+  const PluginType* type = nullptr;  ///< the model's type (plugin_call() names it to the supervisor)
   const std::vector<Sample>* samples = nullptr;
   Timestamp latency = 0;
   std::string label;
@@ -123,18 +124,20 @@ class MethodRun {
     return RunContext{node, derive_seed(plan_.seed, spec_.name + "/" + node), 0, plan_.config_dir, &reporter_};
   }
 
-  void start_plugin(Plugin& p, const Params& params, const std::string& label, bool transitions_used = true) {
-    check_status(label, "configure", plugin_call(label, "configure", [&] { return p.configure(params); }));
+  void start_plugin(Plugin& p, const PluginType* type, const Params& params, const std::string& label,
+                    bool transitions_used = true) {
+    check_status(label, "configure", plugin_call(type, label, "configure", [&] { return p.configure(params); }));
     RunContext ctx = context(label);
     ctx.transitions_used = transitions_used;
-    check_status(label, "start", plugin_call(label, "start", [&] { return p.start(ctx); }));
-    started_.push_back(&p);
+    check_status(label, "start", plugin_call(type, label, "start", [&] { return p.start(ctx); }));
+    started_.push_back(Started{&p, type, label});
   }
 
   void stop_all() {
     for (auto it = started_.rbegin(); it != started_.rend(); ++it) {
       try {
-        (*it)->stop();
+        const PluginCallScope scope(it->type != nullptr ? it->type->identity : -1, it->label, "stop");
+        it->plugin->stop();
       } catch (...) {
       }
     }
@@ -346,8 +349,8 @@ class MethodRun {
   }
 
   void time_update() {
-    const ErrorTransition tr = plugin_call(spec_.name, "take_transition", [&] { return propagator_->take_transition(); });
-    plugin_call(spec_.name, "predict", [&] { filter_->predict(tr); });
+    const ErrorTransition tr = plugin_call(spec_.propagator, spec_.name, "take_transition", [&] { return propagator_->take_transition(); });
+    plugin_call(spec_.filter, spec_.name, "predict", [&] { filter_->predict(tr); });
   }
 
   void aiding_epoch(const Event& e) {
@@ -370,11 +373,11 @@ class MethodRun {
       last_time_update_ = propagator_->state().t;
     }
     if (filter_) {
-      plugin_call(a.label, "prior_covariance", [&] { a.model->prior_covariance(filter_->covariance()); });
+      plugin_call(a.type, a.label, "prior_covariance", [&] { a.model->prior_covariance(filter_->covariance()); });
     }
     Linearization lin;
     const Outcome formed_as =
-        plugin_call(a.label, "linearize", [&] { return a.model->linearize(sample, propagator_->state(), lin); });
+        plugin_call(a.type, a.label, "linearize", [&] { return a.model->linearize(sample, propagator_->state(), lin); });
     const bool formed = formed_as == Outcome::kOk;
     rec.formed = formed;
     if (formed) {
@@ -392,14 +395,14 @@ class MethodRun {
           for (int i = 0; i < lin.dim; ++i) nominal[static_cast<std::size_t>(i)] = std::sqrt(lin.R(i, i));
         }
         ErrorVector dx = ErrorVector::Zero();
-        rec.result = plugin_call(spec_.name, "update", [&] { return filter_->update(lin, dx); });
+        rec.result = plugin_call(spec_.filter, spec_.name, "update", [&] { return filter_->update(lin, dx); });
         if (lin.dim == 0) {
           // A clone request only: no measurement was formed, so it counts neither as accepted nor as rejected.
           rec.formed = false;
           rec.reason = outcome_name(Outcome::kCloneOnly);
           reporter_.count("epochs_clone_only");
         } else if (rec.result.accepted) {
-          plugin_call(spec_.name, "correct", [&] { propagator_->correct(dx); });
+          plugin_call(spec_.propagator, spec_.name, "correct", [&] { propagator_->correct(dx); });
           check_finite(propagator_->state(), "a measurement update");
           reporter_.count("epochs_accepted");
         } else {
@@ -411,8 +414,8 @@ class MethodRun {
       rec.reason = outcome_name(formed_as);
       reporter_.count(std::string("epochs_not_formed_") + rec.reason);
     }
-    plugin_call(a.label, "on_corrected", [&] { a.model->on_corrected(sample, propagator_->state(), rec.result); });
-    rec.model_state = plugin_call(a.label, "state_label", [&] { return a.model->state_label(); });
+    plugin_call(a.type, a.label, "on_corrected", [&] { a.model->on_corrected(sample, propagator_->state(), rec.result); });
+    rec.model_state = plugin_call(a.type, a.label, "state_label", [&] { return a.model->state_label(); });
     if (rec.model_state == nullptr) rec.model_state = "";
     result_.updates.push_back(std::move(rec));
   }
@@ -439,7 +442,7 @@ class MethodRun {
 
     propagator_ = registry_.create_as<Propagator>(*spec_.propagator, spec_.name + " propagator");
     // Without a filter nothing takes the error-state transition: the propagator may skip its Q_d.
-    start_plugin(*propagator_, propagator_params, spec_.name + " propagator", spec_.filter != nullptr);
+    start_plugin(*propagator_, spec_.propagator, propagator_params, spec_.name + " propagator", spec_.filter != nullptr);
     NavState x0 = initial_state(std::get<ImuSample>(imu[i0]).t);
     RestInitInputs rest_in;
     if (rest_) {
@@ -449,14 +452,14 @@ class MethodRun {
       x0.bias_gyro = est.bias_gyro;
       x0.bias_accel = est.bias_accel;
     }
-    check_status(spec_.name, "initialize", plugin_call(spec_.name, "initialize", [&] { return propagator_->initialize(x0); }));
+    check_status(spec_.name, "initialize", plugin_call(spec_.propagator, spec_.name, "initialize", [&] { return propagator_->initialize(x0); }));
     if (spec_.filter || rest_) {
-      ErrorMatrix P0 = plugin_call(spec_.name, "initial_covariance", [&] { return propagator_->initial_covariance(); });
+      ErrorMatrix P0 = plugin_call(spec_.propagator, spec_.name, "initial_covariance", [&] { return propagator_->initial_covariance(); });
       if (rest_) rest_covariance(rest_in, P0);
       if (spec_.filter) {
         filter_ = registry_.create_as<Filter>(*spec_.filter, spec_.name + " filter");
-        start_plugin(*filter_, spec_.filter_params, spec_.name + " filter");
-        check_status(spec_.name, "filter initialize", plugin_call(spec_.name, "filter initialize", [&] { return filter_->initialize(P0); }));
+        start_plugin(*filter_, spec_.filter, spec_.filter_params, spec_.name + " filter");
+        check_status(spec_.name, "filter initialize", plugin_call(spec_.filter, spec_.name, "filter initialize", [&] { return filter_->initialize(P0); }));
       }
     }
     if (rest_) result_.rest_init = std::move(*rest_);
@@ -467,7 +470,8 @@ class MethodRun {
       Aiding a;
       a.label = spec_.name + " aiding[" + std::to_string(k) + "] (" + as.channel_name + ")";
       a.model = registry_.create_as<MeasurementModel>(*as.model, a.label);
-      start_plugin(*a.model, as.model_params, a.label);
+      a.type = as.model;
+      start_plugin(*a.model, as.model, as.model_params, a.label);
       a.samples = &data_.stream(as.channel).samples;
       a.latency = from_seconds(as.latency_s);
       for (std::size_t j = 0; j < a.samples->size(); ++j) {
@@ -511,7 +515,7 @@ class MethodRun {
         if (filter_) {
           if (events[ev].t > cur.t) {
             const ImuSample mid = interpolate_imu(cur, next, events[ev].t);
-            plugin_call(spec_.name, "propagate", [&] { propagator_->propagate(cur, mid); });
+            plugin_call(spec_.propagator, spec_.name, "propagate", [&] { propagator_->propagate(cur, mid); });
             cur = mid;
           }
           aiding_epoch(events[ev]);
@@ -519,7 +523,7 @@ class MethodRun {
         ++ev;
       }
       if (next.t > cur.t) {
-        plugin_call(spec_.name, "propagate", [&] { propagator_->propagate(cur, next); });
+        plugin_call(spec_.propagator, spec_.name, "propagate", [&] { propagator_->propagate(cur, next); });
         cur = next;
       }
       const NavState& x = propagator_->state();
@@ -547,7 +551,12 @@ class MethodRun {
   std::shared_ptr<Propagator> propagator_;
   std::shared_ptr<Filter> filter_;
   std::vector<Aiding> aiding_;
-  std::vector<Plugin*> started_;
+  struct Started {
+    Plugin* plugin;
+    const PluginType* type;
+    std::string label;
+  };
+  std::vector<Started> started_;
   Timestamp last_time_update_ = 0;
   std::optional<RestInitReport> rest_;  ///< between find_rest() and the end of the initialisation
 };

@@ -1,9 +1,12 @@
 // Calls into plugin code with the boundary rules of the engine: a failed Status or any exception becomes a
-// RuntimeError that names the node and the call.
+// RuntimeError that names the node and the call; the call runs inside a PluginCallScope, so that a crash, exit or
+// hang in it is reported by the supervisor (supervisor.hpp) with the plugin's library, type, node and call.
 #pragma once
 
 #include <slvnav/engine/errors.hpp>
+#include <slvnav/engine/plugin_registry.hpp>
 #include <slvnav/engine/runner.hpp>
+#include <slvnav/engine/supervisor.hpp>
 #include <slvnav/status.hpp>
 #include <slvnav/plugin.hpp>
 
@@ -12,8 +15,10 @@
 
 namespace slvnav::engine {
 
+/// `type` is the plugin whose code `f` calls (its identity names it to the supervisor).
 template <typename F>
-auto plugin_call(const std::string& node, const char* call, F&& f) -> decltype(f()) {
+auto plugin_call(const PluginType* type, const std::string& node, const char* call, F&& f) -> decltype(f()) {
+  const PluginCallScope scope(type != nullptr ? type->identity : -1, node, call);
   try {
     return f();
   } catch (const RuntimeError&) {

@@ -1,5 +1,6 @@
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
+#include <slvnav/engine/supervisor.hpp>
 
 #include <boost/dll/runtime_symbol_info.hpp>
 #include <boost/dll/shared_library.hpp>
@@ -156,6 +157,9 @@ void PluginRegistry::check_unloaded_duplicates() {
 }
 
 void PluginRegistry::load_file(const std::string& path) {
+  // dlopen() runs the library's static initialisers and the manifest functions are its code: a crash or hang in
+  // either is reported by the supervisor as this library's, "while loading".
+  const PluginCallScope loading(register_plugin_identity("", "", path), "", "load");
   auto lib = std::make_shared<boost::dll::shared_library>();
   try {
     lib->load(path, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
@@ -221,7 +225,7 @@ void PluginRegistry::load_file(const std::string& path) {
       errors_.push_back(path + ": measurement model '" + e.type_name + "' must declare exactly one input port");
       return;
     }
-    offered.push_back(PluginType{e.type_name, e.role, e.summary ? e.summary : "", &e, library});
+    offered.push_back(PluginType{e.type_name, e.role, e.summary ? e.summary : "", &e, library, -1});
   }
   for (std::size_t i = 0; i < offered.size(); ++i) {
     const PluginType& t = offered[i];
@@ -239,7 +243,10 @@ void PluginRegistry::load_file(const std::string& path) {
     }
   }
   libraries_.push_back(library);
-  for (auto& t : offered) types_.push_back(std::move(t));
+  for (auto& t : offered) {
+    t.identity = register_plugin_identity(t.type_name, library->name, path);
+    types_.push_back(std::move(t));
+  }
 }
 
 void PluginRegistry::throw_if_errors() const {
@@ -277,6 +284,7 @@ std::vector<std::string> PluginRegistry::type_names(Role role) const {
 std::shared_ptr<Plugin> PluginRegistry::create(const PluginType& type, const std::string& node) const {
   Plugin* raw = nullptr;
   try {
+    const PluginCallScope scope(type.identity, node, "create (its constructor)");
     raw = type.entry->create();
   } catch (const std::exception& e) {
     throw RuntimeError(node + ": the constructor of '" + type.type_name + "' (" + type.library->path + ") threw: " + e.what());
@@ -286,7 +294,10 @@ std::shared_ptr<Plugin> PluginRegistry::create(const PluginType& type, const std
   if (raw == nullptr) throw RuntimeError(node + ": '" + type.type_name + "' create() returned null");
   auto library = type.library;  // keeps the code of destroy() and of the object's vtable loaded
   auto destroy = type.entry->destroy;
-  return std::shared_ptr<Plugin>(raw, [library, destroy](Plugin* p) { destroy(p); });
+  return std::shared_ptr<Plugin>(raw, [library, destroy, identity = type.identity, node](Plugin* p) {
+    const PluginCallScope scope(identity, node, "destroy (its destructor)");
+    destroy(p);
+  });
 }
 
 // The plugin index (plugin_registry.hpp): one line per field, tab-separated, so that names with spaces survive.

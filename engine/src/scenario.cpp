@@ -238,6 +238,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
     for (std::size_t i = 0; i < n; ++i)
       if (started[i]) {
         try {
+          const PluginCallScope scope(plan.nodes[i].type->identity, plan.nodes[i].name, "stop");
           sources[i]->stop();
         } catch (...) {
         }
@@ -253,18 +254,18 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
       const ScenarioNode& node = plan.nodes[i];
       for (std::size_t p = 0; p < node.type->output_count(); ++p) data.outputs[i].push_back(Stream{node.type->output(p).kind, {}});
       sources[i] = registry.create_as<MeasurementSource>(*node.type, node.name);
-      check_status(node.name, "configure", plugin_call(node.name, "configure", [&] { return sources[i]->configure(node.params); }));
+      check_status(node.name, "configure", plugin_call(node.type, node.name, "configure", [&] { return sources[i]->configure(node.params); }));
       reporters.push_back(std::make_unique<EngineReporter>(data.reports[i]));
       RunContext ctx{node.name, node.seed, t_end, plan.config_dir, reporters.back().get()};
-      check_status(node.name, "start", plugin_call(node.name, "start", [&] { return sources[i]->start(ctx); }));
+      check_status(node.name, "start", plugin_call(node.type, node.name, "start", [&] { return sources[i]->start(ctx); }));
       started[i] = true;
     };
     for (std::size_t i : generators) {
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
       RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
-      check_status(node.name, "generate", plugin_call(node.name, "generate", [&] { return sources[i]->generate(out); }));
-      check_status(node.name, "finish", plugin_call(node.name, "finish", [&] { return sources[i]->finish(out); }));
+      check_status(node.name, "generate", plugin_call(node.type, node.name, "generate", [&] { return sources[i]->generate(out); }));
+      check_status(node.name, "finish", plugin_call(node.type, node.name, "finish", [&] { return sources[i]->finish(out); }));
     }
     Timestamp t0 = std::numeric_limits<Timestamp>::max();
     for (std::size_t i : generators)
@@ -301,9 +302,9 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
         if (best < 0) break;
         const Sample& s = (*ins[static_cast<std::size_t>(best)])[pos[static_cast<std::size_t>(best)]++];
         check_status(node.name, "consume",
-                     plugin_call(node.name, "consume", [&] { return sources[i]->consume(best, s, out); }));
+                     plugin_call(node.type, node.name, "consume", [&] { return sources[i]->consume(best, s, out); }));
       }
-      check_status(node.name, "finish", plugin_call(node.name, "finish", [&] { return sources[i]->finish(out); }));
+      check_status(node.name, "finish", plugin_call(node.type, node.name, "finish", [&] { return sources[i]->finish(out); }));
       if (cropping) crop(data.outputs[i], t_max);
     }
     check_reference_overlap(plan, data);

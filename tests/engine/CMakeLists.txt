@@ -2,8 +2,9 @@
 # broken libraries), scheduler, outputs, and the `slvnav` program's exit codes.
 set(test_plugin_root ${PROJECT_BINARY_DIR}/tests/plugins)
 slvnav_add_plugin(slvnav_test_plugins SOURCES plugins/test_plugins.cpp OUTPUT_DIRECTORY ${test_plugin_root}/good)
+# misbehaving and static_init load fine: they crash, exit or hang when run (the supervisor's fixtures).
 set(broken_plugins wrong_abi bad_fingerprint struct_size debug_containers duplicate_type twice_in_library
-                   null_param_name)
+                   null_param_name misbehaving static_init)
 foreach(broken IN LISTS broken_plugins)
   slvnav_add_plugin(broken_${broken} SOURCES plugins/${broken}.cpp OUTPUT_DIRECTORY ${test_plugin_root}/${broken})
 endforeach()
@@ -25,6 +26,7 @@ file(WRITE ${test_plugin_root}/garbage/garbage.so "this is not an ELF file\n")
 slvnav_add_test(test_engine
   SOURCES test_config_tree.cpp test_params_check.cpp test_registry.cpp test_plugin_index.cpp test_graph.cpp
           test_runner.cpp test_cli.cpp test_monte_carlo_cli.cpp test_output_folder.cpp test_limits.cpp
+          test_supervisor.cpp
   LIBRARIES slvnav::engine Boost::filesystem)
 target_compile_definitions(test_engine PRIVATE
   SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}"

@@ -50,10 +50,15 @@ TEST(Cli, ValidateReportsAllProblemsAndExitsTwo) {
 }
 
 TEST(Cli, ValidateAcceptsAValidFile) {
-  const Outcome o = slvnav("validate " + testing::data_file("valid/basic.yaml") + good());
+  const Outcome o = slvnav("validate --dry-run " + testing::data_file("valid/basic.yaml") + good());
   EXPECT_EQ(o.code, 0) << o.output;
   EXPECT_NE(o.output.find("ok (3 scenario nodes producing"), std::string::npos) << o.output;
   EXPECT_NE(o.output.find("4 methods; output folder"), std::string::npos) << o.output;
+  const Outcome plain = slvnav("validate " + testing::data_file("valid/basic.yaml") + good());
+  EXPECT_EQ(plain.code, 0) << plain.output;
+  EXPECT_NE(plain.output.find("ok (3 scenario nodes, 4 methods, checked against the manifests of 1 plugin libraries"),
+            std::string::npos)
+      << plain.output;
 }
 
 TEST(Cli, MissingConfigFileExitsTwo) {
@@ -214,7 +219,7 @@ Outcome validate_csv(const std::string& imu_file, const std::string& policy) {
                "  m: {pose_channel: mocap}\n",
                testing::data_file("csv/" + imu_file).c_str(), policy.c_str(), testing::data_file("csv/gt.csv").c_str());
   std::fclose(f);
-  const Outcome o = slvnav("validate " + cfg.string() + " --out " + (dir / "out").string());
+  const Outcome o = slvnav("validate --dry-run " + cfg.string() + " --out " + (dir / "out").string());
   fs::remove_all(dir);
   return o;
 }

@@ -55,14 +55,14 @@ class ReferenceOverlap : public ::testing::Test {
 };
 
 TEST_F(ReferenceOverlap, OverlappingStreamsPass) {
-  const Outcome o = replay("validate", "imu_nan.csv", "gt.csv");
+  const Outcome o = replay("validate --dry-run", "imu_nan.csv", "gt.csv");
   EXPECT_EQ(o.code, 0) << o.output;
   EXPECT_EQ(o.output.find("covers only"), std::string::npos) << o.output;
   EXPECT_EQ(o.output.find("do not overlap"), std::string::npos) << o.output;
 }
 
 TEST_F(ReferenceOverlap, AnImuAfterTheReferenceIsRefusedNamingBoth) {
-  for (const char* command : {"validate", "compare"}) {
+  for (const char* command : {"validate --dry-run", "compare"}) {
     const Outcome o = replay(command, "imu_later.csv", "gt.csv");
     EXPECT_EQ(o.code, 1) << command << ": " << o.output;
     EXPECT_NE(o.output.find("slvnav: error: method 'dr': its IMU 'imu.imu' (file " + testing::data_file("csv/imu_later.csv") +
@@ -75,7 +75,7 @@ TEST_F(ReferenceOverlap, AnImuAfterTheReferenceIsRefusedNamingBoth) {
 }
 
 TEST_F(ReferenceOverlap, AScoredPoseChannelOutsideTheReferenceIsRefused) {
-  const Outcome o = replay("validate", "imu_nan.csv", "gt_later.csv");
+  const Outcome o = replay("validate --dry-run", "imu_nan.csv", "gt_later.csv");
   EXPECT_EQ(o.code, 1) << o.output;
   EXPECT_NE(o.output.find("slvnav: error: method 'scored': its pose channel 'other.pose' (file " +
                               testing::data_file("csv/gt_later.csv") + ") spans [5.000, 5.010] s and the reference "
@@ -85,7 +85,7 @@ TEST_F(ReferenceOverlap, AScoredPoseChannelOutsideTheReferenceIsRefused) {
 }
 
 TEST_F(ReferenceOverlap, APartialOverlapIsWarned) {
-  const Outcome o = replay("validate", "imu_partial.csv", "gt.csv");  // IMU 1.00 to 1.05 s, reference to 1.01 s
+  const Outcome o = replay("validate --dry-run", "imu_partial.csv", "gt.csv");  // IMU 1.00 to 1.05 s, reference to 1.01 s
   EXPECT_EQ(o.code, 0) << o.output;
   EXPECT_NE(o.output.find("warning: mocap: the reference 'mocap.pose' (file " + testing::data_file("csv/gt.csv") +
                               ") covers only 20 % of method 'dr': its IMU 'imu.imu'"),
@@ -108,7 +108,7 @@ TEST_F(ReferenceOverlap, AnEurocSequenceFolderIsReadByPathAlone) {
                "reference: gt\nmethods:\n  vicon: {pose_channel: vicon}\n",
                seq.c_str(), seq.c_str(), seq.c_str());
   std::fclose(f);
-  const Outcome o = slvnav("validate " + cfg.string() + " --out " + (dir / "out").string());
+  const Outcome o = slvnav("validate --dry-run " + cfg.string() + " --out " + (dir / "out").string());
   fs::remove_all(dir);
   EXPECT_EQ(o.code, 0) << o.output;
   EXPECT_NE(o.output.find("ok (3 scenario nodes producing 14 samples, 1 methods"), std::string::npos) << o.output;

@@ -1,4 +1,5 @@
-// slvnav engine: the three kinds of failure and their exit codes (architecture.md "Command line").
+// slvnav engine: the kinds of failure and their exit codes (architecture.md "Command line"; the fourth, a plugin
+// that crashed, ended the process or hung, is the supervisor's: supervisor.hpp).
 #pragma once
 
 #include <memory>
@@ -8,7 +9,7 @@
 
 namespace slvnav::engine {
 
-enum ExitCode : int { kExitOk = 0, kExitRuntime = 1, kExitConfig = 2, kExitPluginLoad = 3 };
+enum ExitCode : int { kExitOk = 0, kExitRuntime = 1, kExitConfig = 2, kExitPluginLoad = 3, kExitPluginCrash = 4 };
 
 /// A position in a configuration file; line and column are 1-based (yaml-cpp marks are 0-based).
 struct Mark {

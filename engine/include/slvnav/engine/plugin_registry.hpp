@@ -58,6 +58,8 @@ struct PluginType {
   std::string summary;
   const abi::Entry* entry = nullptr;
   std::shared_ptr<PluginLibrary> library;
+  /// Its record for the supervisor (supervisor.hpp: PluginCallScope), -1 when not supervised.
+  int identity = -1;
 
   const ParamSpec* params() const { return entry->params; }
   std::size_t param_count() const { return entry->param_count; }
@@ -106,7 +108,8 @@ class PluginRegistry {
   /// Every library found, loaded or known from an index, in discovery order (as load() would have loaded them).
   const std::vector<KnownLibrary>& known_libraries() const { return known_; }
 
-  /// Creates an instance; constructor exceptions become RuntimeError naming `node` and the library.
+  /// Creates an instance; constructor exceptions become RuntimeError naming `node` and the library. The
+  /// constructor and the destructor run inside a PluginCallScope ("create", "destroy").
   std::shared_ptr<Plugin> create(const PluginType& type, const std::string& node) const;
   template <typename T>
   std::shared_ptr<T> create_as(const PluginType& type, const std::string& node) const {
