@@ -117,6 +117,17 @@ TEST_F(Supervisor, CrashOrExitInAPluginCallIsNamedAndExitsFour) {
   }
 }
 
+TEST_F(Supervisor, WithoutTheSupervisorACrashIsUnnamed) {
+  // What the supervisor is for: the same crash in one process ends slvnav by the signal (or a sanitizer's abort),
+  // with no word of the plugin.
+  const Outcome o = testing::run_slvnav("", "run " + config("segfault", "configure") + paths() +
+                                                " --quiet --no-supervisor --out " + (dir_ / "out").string());
+  EXPECT_NE(o.code, 0) << o.output;
+  EXPECT_NE(o.code, 4) << o.output;
+  EXPECT_EQ(o.output.find("slvnav: plugin"), std::string::npos) << o.output;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
 TEST_F(Supervisor, HangIsKilledAfterThePluginTimeout) {
   for (const char* call : {"configure", "generate"}) {
     const auto start = std::chrono::steady_clock::now();
