@@ -159,8 +159,13 @@ void PluginRegistry::check_unloaded_duplicates() {
 void PluginRegistry::load_file(const std::string& path) {
   // dlopen() runs the library's static initialisers and the manifest functions are its code: a crash or hang in
   // either is reported by the supervisor as this library's, "while loading".
-  const PluginCallScope loading(register_plugin_identity("", "", path), "", "load");
-  auto lib = std::make_shared<boost::dll::shared_library>();
+  const int identity = register_plugin_identity("", "", path);
+  const PluginCallScope loading(identity, "", "load");
+  // dlclose(), when the last holder lets go, runs the library's static destructors: its code too.
+  std::shared_ptr<boost::dll::shared_library> lib(new boost::dll::shared_library, [identity](boost::dll::shared_library* l) {
+    const PluginCallScope unloading(identity, "", "unload");
+    delete l;
+  });
   try {
     lib->load(path, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
   } catch (const std::exception& e) {

@@ -121,7 +121,9 @@ CallText describe(const Shared& s, const Slot& slot) {
                   : std::string("a plugin (node '") + slot.node + "')";
     if (ident) c.library = ident->library_path;
   }
-  c.where = call == "load" ? "while loading (its static initialisers or its manifest functions)" : "in " + call;
+  c.where = call == "load"     ? "while loading (its static initialisers or its manifest functions)"
+            : call == "unload" ? "while unloading (its static destructors)"
+                               : "in " + call;
   return c;
 }
 

@@ -174,6 +174,16 @@ TEST_F(Supervisor, CrashInAStaticInitialiserIsNamed) {
       << o.output;
 }
 
+TEST_F(Supervisor, CrashInAStaticDestructorIsNamed) {
+  // `plugins` loads every library and unloads them when its registry ends, before the command completes.
+  const Outcome o = testing::run_slvnav("SLVNAV_TEST_STATIC_FINI_CRASH=1",
+                                        "plugins --plugin-path " + testing::plugin_dir("static_init"));
+  EXPECT_EQ(o.code, 4) << o.output;
+  EXPECT_NE(o.output.find("slvnav: plugin library " + testing::plugin_dir("static_init") + "/"), std::string::npos)
+      << o.output;
+  EXPECT_NE(o.output.find(" while unloading (its static destructors)"), std::string::npos) << o.output;
+}
+
 TEST_F(Supervisor, ValidateLoadsNoLibraryTheFileDoesNotName) {
   // An indexed copy of the static_init folder: its library offers a type that basic.yaml does not use.
   const fs::path folder = dir_ / "plugins";

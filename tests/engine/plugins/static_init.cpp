@@ -1,6 +1,7 @@
 // A library whose static initialiser does what its environment says, for the supervisor's tests
 // (test_supervisor.cpp): SLVNAV_TEST_STATIC_INIT_FILE names a file it appends a line to (proof that its code ran),
-// SLVNAV_TEST_STATIC_INIT_CRASH makes it crash with SIGSEGV. Without either it is a valid, inert plugin, so that the
+// SLVNAV_TEST_STATIC_INIT_CRASH makes it crash with SIGSEGV, SLVNAV_TEST_STATIC_FINI_CRASH makes its static
+// destructor crash when it is unloaded. Without any it is a valid, inert plugin, so that the
 // build and `slvnav plugins --write-index` can load it.
 #include <slvnav/slvnav.hpp>
 
@@ -28,6 +29,19 @@ const int kInitialised = [] {
   }
   return 1;
 }();
+
+/// Crashes when the library is unloaded (its static destructors run in dlclose()) if SLVNAV_TEST_STATIC_FINI_CRASH
+/// was set when it was loaded.
+struct CrashOnUnload {
+  bool armed = std::getenv("SLVNAV_TEST_STATIC_FINI_CRASH") != nullptr;
+  ~CrashOnUnload() {
+    if (!armed) return;
+    const rlimit no_core{0, 0};
+    ::setrlimit(RLIMIT_CORE, &no_core);
+    volatile std::uintptr_t address = 16;
+    *reinterpret_cast<volatile int*>(address) = 1;
+  }
+} g_crash_on_unload;
 
 class StaticInitSource final : public MeasurementSource {
  public:
