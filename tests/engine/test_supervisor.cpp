@@ -117,6 +117,33 @@ TEST_F(Supervisor, CrashOrExitInAPluginCallIsNamedAndExitsFour) {
   }
 }
 
+TEST_F(Supervisor, CrashOrHangOnAMethodThreadIsNamed) {
+  // Two methods on two threads; the fused one's measurement model misbehaves in linearize(). The other thread may
+  // be inside one of its own calls at that moment: every call in progress is listed, the model's among them.
+  for (const char* fault : {"segfault", "hang"}) {
+    const fs::path file = dir_ / (std::string("model_") + fault + ".yaml");
+    std::ofstream(file.string())
+        << "schema_version: 1\nseed: 1\nscenario:\n"
+        << "  truth: {type: test_truth, params: {rate_hz: 100, duration_s: 5}}\n"
+        << "  imu: {type: test_imu, inputs: {truth: truth}}\n"
+        << "  fixes: {type: test_fix, inputs: {truth: truth.truth}, params: {every: 10}}\nreference: truth\n"
+        << "methods:\n  dead_reckoning: {propagator: {type: test_propagator}, imu: imu}\n"
+        << "  fused:\n    propagator: {type: test_propagator}\n    imu: imu\n    filter: {type: test_kf}\n"
+        << "    score_against_aiding_source: true\n"
+        << "    aiding: [{channel: fixes, model: {type: misbehaving_model, params: {fault: " << fault << "}}}]\n";
+    const Outcome o = testing::run_slvnav("", "compare " + file.string() + paths() +
+                                                  " --threads 2 --quiet --plugin-timeout 1 --out " +
+                                                  (dir_ / "out").string());
+    EXPECT_EQ(o.code, 4) << fault << ": " << o.output;
+    const std::string named = "plugin slvnav_test_misbehaving (type misbehaving_model, node 'fused aiding[0] (fixes)') ";
+    const std::string verdict = std::string(fault) == "hang" ? "hung in linearize: no return within 1 s"
+                                : kSanitized                ? "crashed with SIG"
+                                                            : "crashed with SIGSEGV (Segmentation fault) in linearize";
+    EXPECT_NE(o.output.find(named + verdict), std::string::npos) << fault << ": " << o.output;
+    EXPECT_FALSE(fs::exists(dir_ / "out")) << fault;
+  }
+}
+
 TEST_F(Supervisor, WithoutTheSupervisorACrashIsUnnamed) {
   // What the supervisor is for: the same crash in one process ends slvnav by the signal (or a sanitizer's abort),
   // with no word of the plugin.

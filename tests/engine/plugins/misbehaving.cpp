@@ -1,6 +1,7 @@
-// A pose source that crashes, ends the process or hangs on purpose, in configure() or generate(), for the
-// supervisor's tests (test_supervisor.cpp): `fault` says how, `in` says where. With `fault: none` it is a level
-// body at rest at 1 m height, 50 Hz for 2 s, so the same file runs once the fault is removed.
+// Plugins that crash, end the process or hang on purpose, for the supervisor's tests (test_supervisor.cpp): a pose
+// source that does it in configure() or generate) (`fault` says how, `in` says where; with `fault: none` it is a
+// level body at rest at 1 m height, 50 Hz for 2 s, so the same file runs once the fault is removed), and a
+// measurement model that does it in linearize(), on a method's thread.
 #include <slvnav/slvnav.hpp>
 
 #include <chrono>
@@ -69,6 +70,26 @@ class MisbehavingTruth final : public MeasurementSource {
   std::string fault_;
   bool in_generate_ = false;
 };
+/// A measurement model that misbehaves in linearize(), which runs on a method's thread. Without a fault it forms
+/// nothing (kTooFar), so its method is dead reckoning.
+class MisbehavingModel final : public MeasurementModel {
+ public:
+  Status configure(const Params& p) override {
+    fault_ = p.text("fault");
+    return Status::ok();
+  }
+  Outcome linearize(const Sample&, const NavState&, Linearization&) override {
+    misbehave(fault_);
+    return Outcome::kTooFar;
+  }
+
+ private:
+  std::string fault_;
+};
+const ParamSpec kModelParams[] = {{"fault", ParamType::kChoice, "", "none", 0, 0, 0,
+                                   "none|segfault|abort|stack_overflow|exit_zero|hang", "how to misbehave"}};
+const PortDecl kModelIn[] = {{"fix", SampleKind::kPose}};
+
 const ParamSpec kParams[] = {
     {"fault", ParamType::kChoice, "", "none", 0, 0, 0, "none|segfault|abort|stack_overflow|exit_zero|hang",
      "how to misbehave"},
@@ -79,4 +100,6 @@ const PortDecl kOut[] = {{"truth", SampleKind::kPose}};
 
 SLVNAV_PLUGIN_LIBRARY("slvnav_test_misbehaving", "0.0.1",
                       slvnav::make_entry<MisbehavingTruth>("misbehaving_truth", "crashes, exits or hangs on purpose")
-                          .with_params(kParams).with_outputs(kOut))
+                          .with_params(kParams).with_outputs(kOut),
+                      slvnav::make_entry<MisbehavingModel>("misbehaving_model", "misbehaves in linearize()")
+                          .with_params(kModelParams).with_inputs(kModelIn))
