@@ -39,6 +39,7 @@ struct Identity {
 /// same number, still active, for longer than the limit) apart from many short ones.
 struct Slot {
   std::atomic<int> owner;  // 0: free; 1: held by a live thread of the child
+  std::atomic<int> tid;    // the holder's thread id: the fault handler finds the crashing thread's slot by it
   std::atomic<int> active;
   std::atomic<std::uint64_t> seq;
   int identity;
@@ -50,6 +51,11 @@ struct Slot {
 struct Shared {
   std::atomic<int> completed;
   int exit_code;
+  // Written by the child's fault handler: the slot of the thread that took the fault (kNoSlot: a thread that never
+  // called a plugin), and the signal. faulted == 0: no fault seen (a kill from outside, or no handler ran).
+  std::atomic<int> faulted;
+  std::atomic<int> fault_slot;
+  std::atomic<int> fault_signal;
   std::atomic<int> identities_used;
   Identity identities[kMaxIdentities];
   Slot slots[kMaxSlots];
@@ -59,6 +65,7 @@ struct Shared {
 static_assert(std::atomic<int>::is_always_lock_free && std::atomic<std::uint64_t>::is_always_lock_free);
 
 Shared* g_shared = nullptr;  // set in the supervised child only: every scope is a no-op elsewhere
+constexpr int kNoSlot = -1;
 
 void copy_text(char* to, std::size_t size, const char* from, std::size_t length) {
   const std::size_t n = std::min(length, size - 1);
@@ -72,10 +79,21 @@ void copy_text(char* to, std::size_t size, const std::string& from) { copy_text(
 /// comparison starts new threads per run, so slots must come back). A thread that ends inside a plugin call ended
 /// there by exit() (which runs this destructor, without unwinding the call) or pthread_exit(): its slot keeps the
 /// call for the parent to read.
+/// Without a sanitizer a thread has no alternate signal stack, and a stack overflow could not run the fault
+/// handler: each thread that calls plugins gets one (ASan gives its threads their own; they are kept).
+constexpr std::size_t kAltStackBytes = 64 * 1024;
+
 struct ThreadSlot {
   int index = -1;
   bool tried = false;
+  void* alt_stack = nullptr;
   ~ThreadSlot() {
+    if (alt_stack != nullptr) {
+      stack_t off{};
+      off.ss_flags = SS_DISABLE;
+      ::sigaltstack(&off, nullptr);
+      ::munmap(alt_stack, kAltStackBytes);
+    }
     if (index >= 0 && g_shared != nullptr && g_shared->slots[index].active.load(std::memory_order_acquire) == 0)
       g_shared->slots[index].owner.store(0, std::memory_order_release);
   }
@@ -88,11 +106,66 @@ int thread_slot() {
   for (int i = 0; i < kMaxSlots; ++i) {
     int expected = 0;
     if (g_shared->slots[i].owner.compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) {
+      g_shared->slots[i].tid.store(static_cast<int>(::gettid()), std::memory_order_release);
       t.index = i;
       break;
     }
   }
+  stack_t current{};
+  if (::sigaltstack(nullptr, &current) == 0 && (current.ss_flags & SS_DISABLE) != 0) {
+    void* mem = ::mmap(nullptr, kAltStackBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (mem != MAP_FAILED) {
+      stack_t alt{};
+      alt.ss_sp = mem;
+      alt.ss_size = kAltStackBytes;
+      if (::sigaltstack(&alt, nullptr) == 0) t.alt_stack = mem;
+      else ::munmap(mem, kAltStackBytes);
+    }
+  }
   return t.index;  // -1 with every slot taken: this thread's calls go unnamed, never unsupervised
+}
+
+// The fault handler of the child: it records which thread took the fault, so that with methods on several
+// threads the verdict names that thread's call, and then hands the signal on to whoever had it before (ASan's
+// handler, which reports and aborts, or the default action), so sanitizer reports are kept.
+constexpr int kFaultSignals[] = {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT};
+struct sigaction g_previous[NSIG];
+
+void on_fault(int sig, siginfo_t* info, void* context) {
+  if (g_shared != nullptr && g_shared->faulted.load(std::memory_order_acquire) == 0) {
+    const int tid = static_cast<int>(::gettid());
+    int slot = kNoSlot;
+    for (int i = 0; i < kMaxSlots && slot == kNoSlot; ++i)
+      if (g_shared->slots[i].owner.load(std::memory_order_acquire) != 0 &&
+          g_shared->slots[i].tid.load(std::memory_order_acquire) == tid)
+        slot = i;
+    g_shared->fault_slot.store(slot, std::memory_order_release);
+    g_shared->fault_signal.store(sig, std::memory_order_release);
+    g_shared->faulted.store(1, std::memory_order_release);
+  }
+  const struct sigaction& prev = g_previous[sig];
+  if ((prev.sa_flags & SA_SIGINFO) != 0 && prev.sa_sigaction != nullptr) {
+    prev.sa_sigaction(sig, info, context);
+    return;
+  }
+  if ((prev.sa_flags & SA_SIGINFO) == 0 && prev.sa_handler != SIG_DFL && prev.sa_handler != SIG_IGN) {
+    prev.sa_handler(sig);
+    return;
+  }
+  // The default action: pending until this handler returns (the signal is blocked in it), then the process ends
+  // by it, with the usual status.
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+void install_fault_handler() {
+  for (int sig : kFaultSignals) {
+    struct sigaction sa {};
+    sa.sa_sigaction = on_fault;
+    sa.sa_flags = SA_SIGINFO | SA_ONSTACK;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(sig, &sa, &g_previous[sig]);
+  }
 }
 
 std::string signal_name(int sig) {
@@ -271,13 +344,25 @@ std::optional<int> supervise(double timeout_s) {
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (::getppid() != parent) ::_exit(kExitPluginCrash);
     g_shared = s;
+    install_fault_handler();
     return std::nullopt;
   }
   ::close(fds[1]);
   std::vector<CallText> hung;
   const int status = wait_for_child(pid, fds[0], *s, timeout_s, hung);
   const bool completed = s->completed.load(std::memory_order_acquire) != 0;
-  const std::vector<CallText> calls = active_calls(*s);
+  const bool faulted = s->faulted.load(std::memory_order_acquire) != 0;
+  std::vector<CallText> calls = active_calls(*s);
+  if (faulted) {
+    // The fault handler saw which thread took the fault: the suspects narrow to that thread's call, or to none
+    // when it was in none (a fault in the engine, or on a thread a plugin started itself).
+    const int slot = s->fault_slot.load(std::memory_order_acquire);
+    calls.clear();
+    if (slot != kNoSlot && s->slots[slot].active.load(std::memory_order_acquire) != 0)
+      calls.push_back(describe(*s, s->slots[slot]));
+  }
+  // The signal of the fault itself: under ASan a SIGSEGV ends as ASan's abort (SIGABRT) or exit status.
+  const int fault_signal = faulted ? s->fault_signal.load(std::memory_order_acquire) : 0;
   const int code = s->exit_code;
   ::munmap(mem, sizeof(Shared));
   const std::string kept = "slvnav: nothing was run to completion; an existing output folder keeps its previous result\n";
@@ -286,7 +371,7 @@ std::optional<int> supervise(double timeout_s) {
               << kept;
     return kExitPluginCrash;
   }
-  if (WIFEXITED(status)) {
+  if (WIFEXITED(status) && !faulted) {
     if (completed) return WEXITSTATUS(status);  // its own code, or a sanitizer's verdict at exit
     const std::string how = "ended the process with exit status " + std::to_string(WEXITSTATUS(status));
     if (calls.empty())
@@ -298,8 +383,8 @@ std::optional<int> supervise(double timeout_s) {
     std::cerr << kept;
     return kExitPluginCrash;
   }
-  const int sig = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
-  if (calls.empty() && (completed || is_termination_request(sig))) {
+  const int sig = faulted ? fault_signal : WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+  if (calls.empty() && !faulted && (completed || is_termination_request(sig))) {
     if (!completed) {
       // Killed from outside (Ctrl-C, kill, the OOM killer): end the same way, as if there were no supervisor.
       std::signal(sig, SIG_DFL);
@@ -311,7 +396,7 @@ std::optional<int> supervise(double timeout_s) {
   }
   if (calls.empty())
     std::cerr << "slvnav: the worker process crashed with " << signal_name(sig)
-              << " outside any plugin call (an engine fault, or a plugin's own thread)\n";
+              << " outside any plugin call (an engine fault, or a thread a plugin started)\n";
   else
     std::cerr << verdict(calls, "crashed with " + signal_name(sig));
   std::cerr << kept;

@@ -118,9 +118,10 @@ TEST_F(Supervisor, CrashOrExitInAPluginCallIsNamedAndExitsFour) {
 }
 
 TEST_F(Supervisor, CrashOrHangOnAMethodThreadIsNamed) {
-  // Two methods on two threads; the fused one's measurement model misbehaves in linearize(). The other thread may
-  // be inside one of its own calls at that moment: every call in progress is listed, the model's among them.
-  for (const char* fault : {"segfault", "hang"}) {
+  // Two methods on two threads; the fused one's measurement model misbehaves in linearize() while the other thread
+  // may be inside one of its own calls (a stack overflow there needs the alternate signal stack the supervisor
+  // gives each thread).
+  for (const char* fault : {"segfault", "abort", "stack_overflow", "hang"}) {
     const fs::path file = dir_ / (std::string("model_") + fault + ".yaml");
     std::ofstream(file.string())
         << "schema_version: 1\nseed: 1\nscenario:\n"
@@ -136,10 +137,16 @@ TEST_F(Supervisor, CrashOrHangOnAMethodThreadIsNamed) {
                                                   (dir_ / "out").string());
     EXPECT_EQ(o.code, 4) << fault << ": " << o.output;
     const std::string named = "plugin slvnav_test_misbehaving (type misbehaving_model, node 'fused aiding[0] (fixes)') ";
-    const std::string verdict = std::string(fault) == "hang" ? "hung in linearize: no return within 1 s"
-                                : kSanitized                ? "crashed with SIG"
-                                                            : "crashed with SIGSEGV (Segmentation fault) in linearize";
-    EXPECT_NE(o.output.find(named + verdict), std::string::npos) << fault << ": " << o.output;
+    const std::string f = fault;
+    const std::string verdict = f == "hang"     ? "hung in linearize: no return within 1 s"
+                                : kSanitized    ? "crashed with SIG"
+                                : f == "abort" ? "crashed with SIGABRT (Aborted) in linearize"
+                                                : "crashed with SIGSEGV (Segmentation fault) in linearize";
+    EXPECT_NE(o.output.find("slvnav: " + named + verdict), std::string::npos) << fault << ": " << o.output;
+    // The fault handler knows the crashing thread: the other method's call, if one was in progress, is not named.
+    if (f != "hang") {
+      EXPECT_EQ(o.output.find("type test_propagator"), std::string::npos) << fault << ": " << o.output;
+    }
     EXPECT_FALSE(fs::exists(dir_ / "out")) << fault;
   }
 }
