@@ -396,10 +396,12 @@ std::optional<int> supervise(double timeout_s) {
   }
   if (calls.empty())
     std::cerr << "slvnav: the worker process crashed with " << signal_name(sig)
-              << " outside any plugin call (an engine fault, or a thread a plugin started)\n";
+              << (completed ? " after its command completed (exit code " + std::to_string(code) +
+                                  "), outside any plugin call (a sanitizer's verdict at exit, or an engine fault)\n"
+                            : std::string(" outside any plugin call (an engine fault, or a thread a plugin started)\n"));
   else
     std::cerr << verdict(calls, "crashed with " + signal_name(sig));
-  std::cerr << kept;
+  if (!completed) std::cerr << kept;
   return kExitPluginCrash;
 }
 
