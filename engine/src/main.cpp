@@ -100,6 +100,7 @@ struct Options {
   std::vector<std::string> plugin_paths;
   bool dry_run = false;  ///< validate --dry-run
   double plugin_timeout_s = kDefaultPluginTimeoutS;
+  bool plugin_timeout_given = false;
   bool supervised = true;
 };
 
@@ -174,6 +175,7 @@ Options parse_args(int argc, char** argv) {
       if (end == v.c_str() || *end != '\0' || !(x >= 0.0) || !(x <= 1e6))
         usage_error("--plugin-timeout needs a number of seconds from 0 (no limit) to 1000000, got '" + v + "'");
       o.plugin_timeout_s = x;
+      o.plugin_timeout_given = true;
     } else if (a == "--write-index") {
       o.write_index = value("--write-index");
     } else if (a == "--plugin-path") {
@@ -201,6 +203,8 @@ Options parse_args(int argc, char** argv) {
   }
   if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
   if (o.dry_run && o.command != "validate") usage_error("--dry-run goes with validate");
+  // Only the supervisor watches the time: without it the limit would be silently ignored.
+  if (o.plugin_timeout_given && !o.supervised) usage_error("--plugin-timeout does not go with --no-supervisor");
   if (!o.write_index.empty() && (o.command != "plugins" || !o.type.empty()))
     usage_error("--write-index DIR goes with plugins, without a TYPE");
   if (o.command != "time-offset") {

@@ -177,6 +177,7 @@ TEST_F(Supervisor, HangIsKilledAfterThePluginTimeout) {
   }
   EXPECT_EQ(testing::run_slvnav("", "run x.yaml --plugin-timeout soon").code, 2);
   EXPECT_EQ(testing::run_slvnav("", "run x.yaml --dry-run").code, 2);  // --dry-run goes with validate
+  EXPECT_EQ(testing::run_slvnav("", "run x.yaml --plugin-timeout 5 --no-supervisor").code, 2);
 }
 
 TEST_F(Supervisor, CrashLeavesThePreviousOutputAsItWas) {
