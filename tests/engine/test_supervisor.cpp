@@ -209,6 +209,20 @@ TEST_F(Supervisor, CrashInAStaticInitialiserIsNamed) {
       << o.output;
 }
 
+TEST_F(Supervisor, HangInAStaticInitialiserIsKilledAfterThePluginTimeout) {
+  const Outcome o = testing::run_slvnav("SLVNAV_TEST_STATIC_INIT_HANG=1",
+                                        "validate " + testing::data_file("valid/basic.yaml") + " --plugin-path " +
+                                            testing::plugin_dir("good") + " --plugin-path " +
+                                            testing::plugin_dir("static_init") + " --plugin-timeout 1");
+  EXPECT_EQ(o.code, 4) << o.output;
+  EXPECT_NE(o.output.find("slvnav: plugin library " + testing::plugin_dir("static_init") + "/"), std::string::npos)
+      << o.output;
+  EXPECT_NE(o.output.find(" hung while loading (its static initialisers or its manifest functions): no return "
+                          "within 1 s (--plugin-timeout), so it was killed"),
+            std::string::npos)
+      << o.output;
+}
+
 TEST_F(Supervisor, CrashInAStaticDestructorIsNamed) {
   // `plugins` loads every library and unloads them when its registry ends, before the command completes.
   const Outcome o = testing::run_slvnav("SLVNAV_TEST_STATIC_FINI_CRASH=1",

@@ -1,14 +1,16 @@
 // A library whose static initialiser does what its environment says, for the supervisor's tests
 // (test_supervisor.cpp): SLVNAV_TEST_STATIC_INIT_FILE names a file it appends a line to (proof that its code ran),
-// SLVNAV_TEST_STATIC_INIT_CRASH makes it crash with SIGSEGV, SLVNAV_TEST_STATIC_FINI_CRASH makes its static
-// destructor crash when it is unloaded. Without any it is a valid, inert plugin, so that the
+// SLVNAV_TEST_STATIC_INIT_CRASH makes it crash with SIGSEGV, SLVNAV_TEST_STATIC_INIT_HANG makes it never return,
+// SLVNAV_TEST_STATIC_FINI_CRASH makes its static destructor crash when it is unloaded. Without any it is a valid, inert plugin, so that the
 // build and `slvnav plugins --write-index` can load it.
 #include <slvnav/slvnav.hpp>
 
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <sys/resource.h>
+#include <thread>
 
 namespace {
 
@@ -27,6 +29,8 @@ const int kInitialised = [] {
     volatile std::uintptr_t address = 16;
     *reinterpret_cast<volatile int*>(address) = 1;
   }
+  if (std::getenv("SLVNAV_TEST_STATIC_INIT_HANG") != nullptr)
+    for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
   return 1;
 }();
 
