@@ -14,6 +14,10 @@
 //     parent can read them after the child died. One slot per thread: methods run on several.
 //   * The parent also watches each slot's call counter: a call that has not returned within the time limit
 //     (--plugin-timeout) gets the child killed (SIGKILL) and reported as a hang of that call.
+//   * The child's fault handler (SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT) records the faulting thread's slot and
+//     the signal, then passes the signal on to the handler installed before it (ASan's, or the default action):
+//     with several threads in plugin calls, the verdict names the faulting one. Each thread gets an alternate
+//     signal stack on its first plugin call unless it has one (ASan's threads do), so a stack overflow is seen.
 // Without supervise() (unit tests, `--no-supervisor`) every scope is a no-op and plugin code runs in the process.
 // POSIX and Linux only (prctl(PR_SET_PDEATHSIG): the child dies with the parent).
 #pragma once
