@@ -514,15 +514,13 @@ def block_dim(u, mask):
 def nominal_noise(m, aiding, dim, by_name):
     """The nominal measurement noise sigma (sqrt of U0 = r_scale R) to mark on the noise figure.
 
-    summary.json does not record it yet; in order of preference: an explicit "nominal_noise_sigma" of the method
-    (a list, or a list of lists per aiding), else the fixed U of a method in the same folder whose filter is
+    In order of preference: the aiding entry's "nominal_noise" rows in summary.json (the last formed measurement's
+    sqrt(diag R), each row with its unit), else the fixed U of a method in the same folder whose filter is
     kalman_filter (U = U0 on every epoch) with an aiding of the same dimension. Returns (sigmas or None, label)."""
-    nom = m.info.get("nominal_noise_sigma")
-    if isinstance(nom, list) and nom:
-        if isinstance(nom[0], list):
-            nom = nom[aiding] if aiding < len(nom) else None
-        if nom is not None and len(nom) >= dim:
-            return np.array(nom[:dim], dtype=float), "nominal sigma (summary.json)"
+    entries = m.info.get("aiding") or []
+    rows = entries[aiding].get("nominal_noise") if aiding < len(entries) else None
+    if isinstance(rows, list) and len(rows) >= dim:
+        return np.array([r["sigma"] for r in rows[:dim]], dtype=float), "nominal sigma (summary.json)"
     for other in by_name.values():
         if other.info.get("filter") != "kalman_filter" or not other.has_updates():
             continue

@@ -1,19 +1,41 @@
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <mutex>
+#include <string>
 #include <thread>
 
 namespace slvnav::engine {
 
+std::string format_progress(const Progress& p, double phase_elapsed_s) {
+  const double f = std::clamp(p.fraction, 0.0, 1.0);
+  constexpr int kWidth = 40;
+  const int filled = static_cast<int>(f * kWidth);
+  std::string line = "[" + std::string(static_cast<std::size_t>(filled), '#') +
+                     std::string(static_cast<std::size_t>(kWidth - filled), ' ') + "] ";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%3d%%  %s", static_cast<int>(f * 100), p.phase);
+  line += buf;
+  if (p.total > 1) line += " " + std::to_string(p.done) + "/" + std::to_string(p.total);
+  if (f >= 0.01 && f < 1.0 && phase_elapsed_s >= 1.0) {
+    const long left = std::lround(phase_elapsed_s * (1.0 - f) / f);
+    std::snprintf(buf, sizeof buf, "  about %ld:%02ld left", left / 60, left % 60);
+    line += buf;
+  }
+  return line;
+}
+
 ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& chosen,
-                                int threads, const std::function<void(double)>& on_progress) {
+                                int threads, const ProgressCallback& on_progress) {
   using Clock = std::chrono::steady_clock;
   ComparisonResult r;
   const auto t0 = Clock::now();
+  if (on_progress) on_progress({"scenario", 0, 1, 0.0});
   r.scenario = run_scenario(plan, registry);
   const auto t1 = Clock::now();
   std::vector<int> idx = chosen;
@@ -52,13 +74,18 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
     };
     while (!done()) {
       double sum = 0.0;
-      for (auto& p : progress) sum += p.load();
-      on_progress(sum / static_cast<double>(n));
+      std::size_t finished = 0;
+      for (auto& p : progress) {
+        const double f = p.load();
+        sum += f;
+        finished += f >= 1.0 ? 1 : 0;
+      }
+      on_progress({"methods", finished, n, sum / static_cast<double>(n)});
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
   for (auto& t : pool) t.join();
-  if (on_progress) on_progress(1.0);
+  if (on_progress) on_progress({"methods", n, n, 1.0});
   for (std::size_t k = 0; k < n; ++k)
     if (failures[k]) std::rethrow_exception(failures[k]);  // the first failing method, in method order
   const auto t2 = Clock::now();

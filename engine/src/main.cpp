@@ -7,11 +7,13 @@
 #include <slvnav/engine/output_folder.hpp>
 #include <slvnav/engine/params_check.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
+#include <slvnav/engine/supervisor.hpp>
 #include <slvnav/engine/time_offset.hpp>
 
 #include <boost/filesystem.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -19,6 +21,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <iostream>
+#include <optional>
 #include <spawn.h>
 #include <string>
 #include <sys/wait.h>
@@ -41,7 +44,11 @@ Usage:
                                   score a trajectory file against a reference file: ATE and RPE (and the
                                   per-axis errors) into an output folder like compare's (default
                                   results/evaluate_<ESTIMATE name>), with the generated evaluate.yaml
-  slvnav validate FILE            check FILE (and the plugins it needs) without running anything
+  slvnav validate FILE [--dry-run]
+                                  check FILE against the manifests of the plugins it needs, running no plugin
+                                  code beyond loading them; --dry-run also configures every node, runs the
+                                  scenario once (file readers check their data) and takes every method through
+                                  its start (initial state, biases, rest segment)
   slvnav config FILE              print FILE as the engine reads it: includes, anchors and inherits: merged,
                                   every default filled in, paths absolute, each value with its origin
                                   (file:line:col or default); checked as validate checks the configuration
@@ -68,6 +75,11 @@ Options:
   --run K            with --seeds N: re-run Monte Carlo run K (0 <= K < N) alone, as a plain compare with that
                      run's seed (the same outputs as a copy of FILE with `seed:` set to it); prints the seed
   --figures          draw the PNG figures into <out>/figures (needs /usr/bin/python3 with matplotlib)
+  --dry-run          with validate: configure every plugin and run the scenario once as well
+  --plugin-timeout S one plugin call (configure, generate, ...) that has not returned after S seconds is a hang:
+                     the command is stopped and the call named (default 600; 0 = no limit)
+  --no-supervisor    run plugin code in this process instead of a supervised child (for a debugger): a plugin
+                     that crashes, exits or hangs then takes slvnav with it, unnamed
   --quiet            no progress bar and no tables on stdout
   --pose, --imu      with time-offset: the channels to compare (node or node.port)
   --range S          with time-offset: search the offset in [-S, S] seconds (default 0.5)
@@ -89,7 +101,8 @@ Environment: SLVNAV_PLUGIN_PATH (plugin folders, ':'-separated), SLVNAV_MAX_YAML
 file, default 16777216), SLVNAV_MAX_YAML_NODES (values of a configuration with its aliases expanded, default
 1000000), SLVNAV_PLOT_SCRIPT (the figures script).
 
-Exit codes: 0 ok, 1 runtime failure, 2 invalid configuration, 3 plugin load failure.
+Exit codes: 0 ok, 1 runtime failure, 2 invalid configuration, 3 plugin load failure, 4 a plugin crashed, ended
+the process or hung (the message names the library, type, node and call).
 )";
 
 struct Options {
@@ -110,6 +123,10 @@ struct Options {
   double range_s = 0.5, interval_s = 0.05;
   bool fixed_frames = false;
   std::vector<std::string> plugin_paths;
+  bool dry_run = false;  ///< validate --dry-run
+  double plugin_timeout_s = kDefaultPluginTimeoutS;
+  bool plugin_timeout_given = false;
+  bool supervised = true;
 };
 
 [[noreturn]] void usage_error(const std::string& msg) {
@@ -187,6 +204,18 @@ Options parse_args(int argc, char** argv) {
       evaluate_options.push_back(a);
     } else if (a == "--figures") {
       o.figures = true;
+    } else if (a == "--dry-run") {
+      o.dry_run = true;
+    } else if (a == "--no-supervisor") {
+      o.supervised = false;
+    } else if (a == "--plugin-timeout") {
+      const std::string v = value("--plugin-timeout");
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(x >= 0.0) || !(x <= 1e6))
+        usage_error("--plugin-timeout needs a number of seconds from 0 (no limit) to 1000000, got '" + v + "'");
+      o.plugin_timeout_s = x;
+      o.plugin_timeout_given = true;
     } else if (a == "--write-index") {
       o.write_index = value("--write-index");
     } else if (a == "--plugin-path") {
@@ -222,6 +251,9 @@ Options parse_args(int argc, char** argv) {
   }
   if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
   if (o.all && (o.command != "plugins" || !o.type.empty())) usage_error("--all goes with plugins, without a TYPE");
+  if (o.dry_run && o.command != "validate") usage_error("--dry-run goes with validate");
+  // Only the supervisor watches the time: without it the limit would be silently ignored.
+  if (o.plugin_timeout_given && !o.supervised) usage_error("--plugin-timeout does not go with --no-supervisor");
   if (!o.write_index.empty() && (o.command != "plugins" || !o.type.empty()))
     usage_error("--write-index DIR goes with plugins, without a TYPE");
   if (o.command != "time-offset") {
@@ -436,7 +468,10 @@ int cmd_evaluate(const Options& o) {
   try {
     text = evaluate_config_text(o.evaluate);
   } catch (const RuntimeError& e) {
-    usage_error(e.what());  // a flag or file the command line named: exit 2, like an invalid configuration
+    // A flag or file the command line named: exit 2, like an invalid configuration. Returned, not exited: this
+    // runs in the supervised worker, whose completion the supervisor waits for (supervisor.hpp).
+    std::cerr << "slvnav: " << e.what() << "\n(see slvnav --help)\n";
+    return kExitConfig;
   }
   const RunPlan plan = build_plan_from_text(text, "slvnav evaluate (generated evaluate.yaml)", reg);
   configure_check(plan, reg);
@@ -464,11 +499,21 @@ int cmd_run(const Options& o) {
   RunPlan plan = build_plan(o.file, reg);
   const std::uint64_t file_seed = plan.seed;
   if (o.run >= 0) plan = with_seed(plan, monte_carlo_seed(file_seed, o.run));  // exactly run K's plan
-  configure_check(plan, reg);
   const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
+  if (o.command == "validate" && !o.dry_run) {
+    // Everything the manifests allow, and no plugin code beyond loading the libraries whose types the file names
+    // (their static initialisers and manifest functions): no instance is created, configured or run.
+    check_output_writable(out);
+    std::cout << o.file << ": ok (" << plan.nodes.size() << " scenario nodes, " << plan.methods.size()
+              << " methods, checked against the manifests of " << reg.libraries().size()
+              << " plugin libraries; output folder " << out
+              << " writable; no plugin was configured or run: --dry-run does that)\n";
+    return kExitOk;
+  }
+  configure_check(plan, reg);
   if (o.command == "validate") {
-    // Beyond the configuration: run the scenario once (file readers check their data, simulators their geometry),
-    // start every method on it and check that the output folder could be written.
+    // --dry-run, beyond the configuration: run the scenario once (file readers check their data, simulators their
+    // geometry), start every method on it and check that the output folder could be written.
     const ScenarioData data = run_scenario(plan, reg);
     std::size_t samples = 0;
     for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
@@ -515,12 +560,17 @@ int cmd_run(const Options& o) {
     std::cout << "Monte Carlo run " << o.run << " of " << o.seeds << " alone: seed " << plan.seed << " (the file's seed "
               << file_seed << " is run 0)\n";
   const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
-  std::function<void(double)> progress;
+  ProgressCallback progress;
   if (tty) {
-    progress = [](double f) {
-      const int width = 40, filled = static_cast<int>(f * width);
-      std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################", width - filled, "",
-                   static_cast<int>(f * 100));
+    // The clock restarts with each phase: the time left is the current phase's (scenario, methods, runs).
+    progress = [phase = std::string(), start = std::chrono::steady_clock::now()](const Progress& p) mutable {
+      const auto now = std::chrono::steady_clock::now();
+      if (phase != p.phase) {
+        phase = p.phase;
+        start = now;
+      }
+      const std::string line = format_progress(p, std::chrono::duration<double>(now - start).count());
+      std::fprintf(stderr, "\r%-78s", line.c_str());
       std::fflush(stderr);
     };
   }
@@ -536,7 +586,7 @@ int cmd_run(const Options& o) {
   } else {
     r = run_comparison(plan, reg, chosen, o.threads, progress);
   }
-  if (tty) std::fprintf(stderr, "\r%60s\r", "");
+  if (tty) std::fprintf(stderr, "\r%78s\r", "");
   print_run_reports(plan, r);
   if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
   write_outputs(out, plan, reg, r, chosen, extras, o.threads);
@@ -553,10 +603,8 @@ int cmd_run(const Options& o) {
   return kExitOk;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const Options o = parse_args(argc, argv);
+/// The command itself, in the supervised child (or in this process with --no-supervisor).
+int run_command(const Options& o) {
   try {
     if (o.command == "plugins") return cmd_plugins(o);
     if (o.command == "time-offset") return cmd_time_offset(o);
@@ -577,4 +625,22 @@ int main(int argc, char** argv) {
     std::cerr << "slvnav: error: " << e.what() << "\n";
     return kExitRuntime;
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_args(argc, argv);
+  // Before any thread or plugin exists: from here on plugin code runs only in the child (supervisor.hpp).
+  if (o.supervised) {
+    try {
+      if (const std::optional<int> code = supervise(o.plugin_timeout_s)) return *code;
+    } catch (const std::exception& e) {
+      std::cerr << "slvnav: warning: " << e.what() << "; running unsupervised (a plugin crash will not be named)\n";
+    }
+  }
+  const int code = run_command(o);
+  std::cout.flush();
+  report_completion(code);
+  return code;
 }

@@ -42,7 +42,7 @@ Json spread(const std::vector<double>& v) {
 }  // namespace
 
 MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& chosen,
-                                 int n_runs, int threads, const std::function<void(double)>& on_progress,
+                                 int n_runs, int threads, const ProgressCallback& on_progress,
                                  ComparisonResult* first) {
   MonteCarloResult mc;
   const std::size_t n = static_cast<std::size_t>(std::max(1, n_runs));
@@ -84,10 +84,11 @@ MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& regi
   for (int t = 0; t < nthreads; ++t) pool.emplace_back(worker);
   if (on_progress) {
     while (done.load() < n) {
-      on_progress(static_cast<double>(done.load()) / static_cast<double>(n));
+      const std::size_t d = done.load();
+      on_progress({"Monte Carlo runs", d, n, static_cast<double>(d) / static_cast<double>(n)});
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
-    on_progress(1.0);
+    on_progress({"Monte Carlo runs", n, n, 1.0});
   }
   for (auto& t : pool) t.join();
   for (std::size_t k = 0; k < n; ++k)

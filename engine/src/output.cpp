@@ -23,6 +23,9 @@ namespace slvnav::engine {
 namespace fs = boost::filesystem;
 using Json = nlohmann::ordered_json;
 
+/// summary.json's schema_version (docs/summary.schema.json).
+constexpr int kSummarySchemaVersion = 1;
+
 namespace {
 
 /// Writes a file inside the temporary folder; any failure becomes a RuntimeError naming the file.
@@ -348,7 +351,13 @@ Json method_json(const RunPlan& plan, const MethodSpec& spec, const MethodResult
     for (std::size_t a = 0; a < spec.aiding.size(); ++a) {
       Json aj = {{"channel", plan.channel_name(spec.aiding[a].channel)}, {"model", spec.aiding[a].model->type_name},
                  {"latency_s", spec.aiding[a].latency_s}};
-      if (a < m.nominal_noise_sigma.size()) aj["nominal_noise_sigma"] = m.nominal_noise_sigma[a];
+      if (a < m.nominal_noise_sigma.size() && !m.nominal_noise_sigma[a].empty()) {
+        // One row a line, each with its unit: the rows of one model mix units (rad and m).
+        Json rows = Json::array();
+        for (std::size_t i = 0; i < m.nominal_noise_sigma[a].size(); ++i)
+          rows.push_back({{"sigma", m.nominal_noise_sigma[a][i]}, {"unit", m.nominal_noise_units[a][i]}});
+        aj["nominal_noise"] = rows;
+      }
       aiding.push_back(aj);
     }
     mj["aiding"] = aiding;
@@ -390,6 +399,8 @@ Json method_json(const RunPlan& plan, const MethodSpec& spec, const MethodResult
 Json summary_json(const RunPlan& plan, const PluginRegistry& registry, const ComparisonResult& r,
                   const std::vector<int>& idx) {
   Json summary;
+  // docs/summary.schema.json describes this version; any key added, renamed or removed changes the number.
+  summary["schema_version"] = kSummarySchemaVersion;
   summary["slvnav_version"] = SLVNAV_VERSION;
   summary["config_file"] = plan.file;
   summary["config_hash"] = plan.config_hash;

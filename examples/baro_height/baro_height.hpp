@@ -77,6 +77,8 @@ class BaroHeightModel final : public MeasurementModel {
     out.z[0] = x.p_w.z() - m.z[0];     // predicted minus measured
     out.H(0, err::kPos + 2) = 1.0;     // dP_z
     out.R(0, 0) = sigma_ > 0 ? sigma_ * sigma_ : m.R(0, 0);
+    static constexpr const char* kUnits[] = {"m"};  // for summary.json's nominal noise
+    out.row_units = kUnits;
     return Outcome::kOk;
   }
 

@@ -200,3 +200,24 @@ TEST(Runner, FailedWriteLeavesNoHalfWrittenFolder) {
 
 }  // namespace
 }  // namespace slvnav::engine
+
+namespace slvnav::engine {
+namespace {
+
+TEST(Progress, TheLineNamesThePhaseItsCountAndTheTimeLeft) {
+  // 20 % of five methods in 3 s: 12 s to go at that rate.
+  EXPECT_EQ(format_progress({"methods", 1, 5, 0.2}, 3.0),
+            "[########" + std::string(32, ' ') + "]  20%  methods 1/5  about 0:12 left");
+  // Nothing to extrapolate from yet (under 1 s, or under 1 %); a single item has no count.
+  EXPECT_EQ(format_progress({"scenario", 0, 1, 0.0}, 5.0), "[" + std::string(40, ' ') + "]   0%  scenario");
+  EXPECT_EQ(format_progress({"methods", 0, 5, 0.5}, 0.5), "[" + std::string(20, '#') + std::string(20, ' ') +
+                                                              "]  50%  methods 0/5");
+  // Done: no time left is shown; minutes roll over.
+  EXPECT_EQ(format_progress({"Monte Carlo runs", 20, 20, 1.0}, 100.0),
+            "[" + std::string(40, '#') + "] 100%  Monte Carlo runs 20/20");
+  EXPECT_EQ(format_progress({"Monte Carlo runs", 1, 20, 0.05}, 10.0),
+            "[##" + std::string(38, ' ') + "]   5%  Monte Carlo runs 1/20  about 3:10 left");
+}
+
+}  // namespace
+}  // namespace slvnav::engine

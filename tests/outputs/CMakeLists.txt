@@ -20,3 +20,13 @@ add_custom_target(update_output_digests
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
   COMMENT "Regenerating tests/outputs/digests/*.txt from this build's outputs"
   USES_TERMINAL)
+
+# Every summary.json of the shipped configurations (cropped to 20 s), of the optional-block variants and of
+# `slvnav evaluate` against docs/summary.schema.json (check_summary_schema.py; Debian's python3-jsonschema).
+find_program(SLVNAV_SCHEMA_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(SLVNAV_SCHEMA_PYTHON)
+  add_test(NAME summary_schema
+           COMMAND ${SLVNAV_SCHEMA_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_summary_schema.py $<TARGET_FILE:slvnav>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/summary_schema)
+  set_tests_properties(summary_schema PROPERTIES TIMEOUT 600 LABELS "python;e2e")
+endif()

@@ -53,6 +53,8 @@ Outcome AbsolutePoseModel::linearize(const Sample& sample, const NavState& predi
     row += 3;
   }
   out.dim = row;
+  static constexpr const char* kPose[6] = {"rad", "rad", "rad", "m", "m", "m"};
+  out.row_units = use_attitude_ ? kPose : kPose + 3;  // attitude rows first, then position
   return Outcome::kOk;
 }
 

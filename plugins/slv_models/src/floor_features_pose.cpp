@@ -311,8 +311,11 @@ void FloorFeaturesPoseModel::write_rows(Linearization& out) const {
   const bool full = state_ == State::kTracking;
   static constexpr int kFull[6] = {err::kAtt, err::kAtt + 1, err::kAtt + 2, err::kPos, err::kPos + 1, err::kPos + 2};
   static constexpr int kTiltHeight[4] = {0, 1, 2, 5};
+  static constexpr const char* kFullUnits[6] = {"rad", "rad", "rad", "m", "m", "m"};
+  static constexpr const char* kTiltHeightUnits[4] = {"rad", "rad", "rad", "m"};
   const int dim = full ? 6 : 4;
   out.dim = dim;
+  out.row_units = full ? kFullUnits : kTiltHeightUnits;
   for (int r = 0; r < dim; ++r) {
     const int i = full ? r : kTiltHeight[r];
     out.z[r] = -fit_.delta[i];

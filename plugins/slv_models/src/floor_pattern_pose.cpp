@@ -442,6 +442,7 @@ bool FloorPatternPoseModel::form_rows(const SlvMeasurement& m, const NavState& p
   FrameVector z = predicted_px - PixelMeasurement::observed(m.observation);
   if (relinearize) z += H.leftCols<3>() * so3_log(predicted.C_bw * x_lin.C_bw.transpose());
   out = Linearization{};
+  out.row_units = kPixelRowUnits;
   if (horizontal_held) {
     // Rows orthogonal to the columns of dP_E, dP_N: attitude and height only, to first order (R stays sigma^2 I).
     const Eigen::Matrix<double, kFramePixels, 2> H_horizontal = H.block<kFramePixels, 2>(0, 3);

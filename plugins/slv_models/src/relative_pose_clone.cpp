@@ -14,6 +14,7 @@ void project_rows(const Eigen::Matrix<double, M, kLineDim>& J, const Eigen::Matr
   const Eigen::Matrix<double, M, K> J_unknown = J.template leftCols<K>();
   const Eigen::Matrix<double, M, rows> N = left_null_space<M, K>(J_unknown);
   out.dim = rows;
+  out.row_units = kPixelRowUnits;  // combinations of pixel rows (N is orthonormal): pixels still
   out.z.template head<rows>() = N.transpose() * z;
   if (H_now != nullptr) {
     const Eigen::Matrix<double, rows, 6> H = N.transpose() * *H_now;

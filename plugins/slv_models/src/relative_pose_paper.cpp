@@ -69,6 +69,8 @@ Outcome RelativePosePaperModel::linearize(const Sample& sample, const NavState& 
 
   out = Linearization{};
   out.dim = 6;
+  static constexpr const char* kUnits[6] = {"rad", "rad", "rad", "m", "m", "m"};  // z_r (eq 34), z_t (eq 35)
+  out.row_units = kUnits;
   out.z.head<3>() = z_r;
   out.z.segment<3>(3) = z_t;
   out.R = R_;

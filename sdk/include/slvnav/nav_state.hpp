@@ -60,6 +60,10 @@ struct Linearization {
   int source = 0;
   Vector z = Vector::Zero();  ///< residual (predicted minus measured, the paper's Z), in the model's units
   Matrix R = Matrix::Zero();  ///< nominal measurement noise covariance (a filter may adapt its own copy)
+  /// The unit of each of the dim rows of z and R ("rad", "m", "px", ...): an array with static storage duration
+  /// (the engine keeps the pointers), or nullptr: the engine then reports the rows as "undeclared" (summary.json's
+  /// nominal noise of each aiding entry lists every row with its unit).
+  const char* const* row_units = nullptr;
   Eigen::Matrix<double, kMaxMeasDim, kErrorDim> H = Eigen::Matrix<double, kMaxMeasDim, kErrorDim>::Zero();
   /// Stochastic cloning (docs/math.md §5.4 a): when true, H_clone multiplies the clone the filter keeps of [phi, dP]
   /// from the epoch of the model's previous `clone_after_update` request.

@@ -31,12 +31,27 @@ struct ComparisonResult {
   double seconds_methods = 0.0;
 };
 
+/// What run_comparison and run_monte_carlo report to a progress display, from the calling thread, every 20-50 ms.
+struct Progress {
+  const char* phase = "";  ///< "scenario", "methods" or "Monte Carlo runs"
+  std::size_t done = 0;    ///< items of the phase finished
+  std::size_t total = 0;   ///< items of the phase
+  double fraction = 0.0;   ///< of the phase's work, 0..1 (the items' own progress included)
+};
+using ProgressCallback = std::function<void(const Progress&)>;
+
+/// The program's progress line for `p`, `phase_elapsed_s` seconds into its phase: a bar, the percentage, the
+/// phase with its count, and the time left (from the phase's rate so far) once it can be estimated (1 s in, 1 %
+/// done), e.g. "[########                                ]  20%  methods 1/5  about 0:12 left".
+std::string format_progress(const Progress& p, double phase_elapsed_s);
+
 /// Runs the scenario once, then the chosen methods (indices into plan.methods; empty = all) on `threads` threads,
 /// each method scored against the reference by the thread that ran it. Results are in method order whatever the
 /// thread count, so the outputs are byte-identical.
-/// `on_progress` (optional) is called from the calling thread with the overall fraction done.
+/// `on_progress` (optional) is called from the calling thread: once at the scenario's start, then with the
+/// methods done.
 ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& methods,
-                                int threads, const std::function<void(double)>& on_progress = {});
+                                int threads, const ProgressCallback& on_progress = {});
 
 /// The paper's Table 1 shape: one row per method, columns roll, pitch, heading (deg), east, north, height (m).
 /// `what` is "rmse", "mean" or "max".
@@ -64,7 +79,7 @@ std::uint64_t monte_carlo_seed(std::uint64_t base, int k);
 /// once. `first` (optional) receives run 0's whole comparison, which is the plain `compare` of the plan (its output
 /// folder): the caller needs no separate run_comparison() for it.
 MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& methods,
-                                 int n_runs, int threads, const std::function<void(double)>& on_progress = {},
+                                 int n_runs, int threads, const ProgressCallback& on_progress = {},
                                  ComparisonResult* first = nullptr);
 
 /// Median and spread table of a Monte Carlo result (RMSE per channel: median [25th, 75th percentile]).

@@ -82,8 +82,10 @@ struct MethodResult {
   /// Set when the method's initial state used a rest segment.
   std::optional<RestInitReport> rest_init;
   /// Per aiding entry: sqrt(diag R) of the last measurement its model formed (the nominal noise, before any
-  /// adaptation by the filter), in the model's units; empty when it formed none.
+  /// adaptation by the filter), in the model's units; empty when it formed none. nominal_noise_units: the unit
+  /// of each row (Linearization::row_units; "undeclared" when the model gave none).
   std::vector<std::vector<double>> nominal_noise_sigma;
+  std::vector<std::vector<std::string>> nominal_noise_units;
   std::vector<TrajectoryPoint> trajectory;
   std::vector<UpdateRecord> updates;
   Report report;

@@ -27,6 +27,10 @@
 namespace slvnav::slv_models {
 
 inline constexpr int kFramePixels = 8;
+/// Linearization::row_units of a pixel-space measurement: every row in px (also rows N^T z of an orthonormal N).
+/// Long enough for the 13 rows of a clone pair (relative_pose_clone).
+inline constexpr const char* kPixelRowUnits[16] = {"px", "px", "px", "px", "px", "px", "px", "px",
+                                                   "px", "px", "px", "px", "px", "px", "px", "px"};
 using FrameVector = Eigen::Matrix<double, kFramePixels, 1>;
 
 /// A straight floor line through its node: node (x, y) on the floor, direction angle psi of the line (rad from
