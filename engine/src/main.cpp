@@ -352,6 +352,19 @@ void check_output_writable(const std::string& out) {
   fs::remove(probe, ec);
 }
 
+/// A type's parameters for `slvnav plugins`, one a line; those it accepts without effect (kInertForThisType) apart.
+std::string parameter_lines(const PluginType& t, const std::string& indent) {
+  std::string active, inert;
+  for (std::size_t i = 0; i < t.param_count(); ++i) {
+    const ParamSpec& p = t.params()[i];
+    ((p.flags & kInertForThisType) ? inert : active) += indent + describe_param(p) + "\n";
+  }
+  if (!inert.empty())
+    active += indent.substr(0, indent.size() - 2) + "accepted, so that methods can inherit a sibling type's settings, "
+                                                     "but without effect on " + t.type_name + ":\n" + inert;
+  return active;
+}
+
 int cmd_plugins(const Options& o) {
   if (!o.write_index.empty()) {
     write_plugin_index(o.write_index);
@@ -376,8 +389,7 @@ int cmd_plugins(const Options& o) {
       std::cout << "  input  " << t->input(i).name << ": " << kind_name(t->input(i).kind) << "\n";
     for (std::size_t i = 0; i < t->output_count(); ++i)
       std::cout << "  output " << t->output(i).name << ": " << kind_name(t->output(i).kind) << "\n";
-    std::cout << "  parameters:\n";
-    for (std::size_t i = 0; i < t->param_count(); ++i) std::cout << "    " << describe_param(t->params()[i]) << "\n";
+    std::cout << "  parameters:\n" << parameter_lines(*t, "    ");
     return reg.errors().empty() ? kExitOk : kExitPluginLoad;
   }
   std::cout << "search path:\n";
@@ -385,8 +397,8 @@ int cmd_plugins(const Options& o) {
   if (o.all) {
     for (const PluginType* t : reg.types()) {
       std::cout << "\n" << t->type_name << " (" << role_name(t->role) << ", " << t->library->name << " "
-                << t->library->version << "): " << t->summary << "\n";
-      for (std::size_t i = 0; i < t->param_count(); ++i) std::cout << "    " << describe_param(t->params()[i]) << "\n";
+                << t->library->version << "): " << t->summary << "\n"
+                << parameter_lines(*t, "    ");
     }
     return reg.errors().empty() ? kExitOk : kExitPluginLoad;
   }

@@ -45,6 +45,9 @@ enum class ParamType : int {
 enum ParamFlags : std::uint32_t {
   kMinExclusive = 1u << 0,  ///< value > min (without it: value >= min)
   kMaxExclusive = 1u << 1,  ///< value < max (without it: value <= max)
+  /// Accepted and checked, but without effect on this type: declared so that a method can inherit the settings of
+  /// a sibling type (kalman_filter takes the Sage-Husa estimator's keys); `slvnav plugins TYPE` lists it apart.
+  kInertForThisType = 1u << 2,
 };
 
 /// One declared parameter. All strings are static (they live in the plugin library's read-only data).

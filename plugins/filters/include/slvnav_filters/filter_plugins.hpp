@@ -24,36 +24,43 @@ inline constexpr const char* kEstimatorChoices = "robust|paper";
   ParamSpec{"gate_probability", ParamType::kReal, "", "0.999", 0.5, 1.0, 0, nullptr,                             \
             "OUR safeguard, not the paper's: chi-square innovation gate probability for the measurement's "      \
             "dimension; 1 = no gate (the paper's methods, config/paper)"},                                       \
-      ParamSpec{"gate_order", ParamType::kChoice, "", "after_adapt", 0, 0, 0, kGateOrderChoices,                 \
-                "with the gate (ours): after_adapt gates with the adapted U (docs/math.md §10.1); before_adapt: §6.3 as first written (can lock out)"}, \
-      ParamSpec{"estimator", ParamType::kChoice, "", "robust", 0, 0, 0, kEstimatorChoices,                       \
-                "robust (ours): clamped per-channel Sage-Husa with warm-up; paper: eq 44 on the full matrix, "   \
-                "plus only an eigenvalue floor when its result is not positive definite"},                       \
-      ParamSpec{"warmup_updates", ParamType::kInt, "", "20", 0, 1e9, 0, nullptr,                                 \
-                "robust only (ours): N_w, epochs during which a channel is not adapted while H P H^T > (1-beta)/beta U"}, \
-      ParamSpec{"u_min_factor", ParamType::kReal, "", "0.25", 1e-12, 1e12, 0, nullptr,                           \
-                "robust only (ours): floor of each adapted U_ii as a multiple of the nominal r_scale*R_ii", 0,   \
-                "<= u_max_factor"},                                                                              \
-      ParamSpec{"u_max_factor", ParamType::kReal, "", "10000", 1e-12, 1e16, 0, nullptr,                          \
-                "robust only (ours): ceiling of each adapted U_ii as a multiple of r_scale*R_ii; set from the sensor (docs/math.md §10.7)"}, \
-      ParamSpec{"noise_floor_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr,  \
-                "robust only (ours): absolute std floor per row in the model's units (0 = unused; rows past the sixth: the sixth's)"}, \
-      ParamSpec{"noise_ceiling_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr, \
-                "robust only (ours): absolute std ceiling per row, model's units (0 = unused; rows past the sixth: the sixth's)"}, \
       ParamSpec{"r_scale", ParamType::kReal, "", "1", 1e-12, 1e12, 0, nullptr,                                   \
                 "multiplies the model's nominal R (variance) to give U0"}
 
-inline constexpr ParamSpec kKalmanFilterParams[] = {SLVNAV_FILTER_COMMON_PARAMS};
+/// Parameters of the noise estimator and its safeguards, which act in the adaptive types. kalman_filter (U = U0)
+/// declares them with kInertForThisType (flags F): accepted and checked, so that methods inherit each other's
+/// settings across the three types, and listed by `slvnav plugins kalman_filter` apart, as without effect.
+#define SLVNAV_FILTER_ADAPTIVE_PARAMS(F)                                                                         \
+  ParamSpec{"gate_order", ParamType::kChoice, "", "after_adapt", 0, 0, 0, kGateOrderChoices,                     \
+            "with the gate (ours): after_adapt gates with the adapted U (docs/math.md §10.1); before_adapt: §6.3 as first written (can lock out)", F}, \
+      ParamSpec{"estimator", ParamType::kChoice, "", "robust", 0, 0, 0, kEstimatorChoices,                       \
+                "robust (ours): clamped per-channel Sage-Husa with warm-up; paper: eq 44 on the full matrix, "   \
+                "plus only an eigenvalue floor when its result is not positive definite", F},                    \
+      ParamSpec{"warmup_updates", ParamType::kInt, "", "20", 0, 1e9, 0, nullptr,                                 \
+                "robust only (ours): N_w, epochs during which a channel is not adapted while H P H^T > (1-beta)/beta U", F}, \
+      ParamSpec{"u_min_factor", ParamType::kReal, "", "0.25", 1e-12, 1e12, 0, nullptr,                           \
+                "robust only (ours): floor of each adapted U_ii as a multiple of the nominal r_scale*R_ii", F,   \
+                "<= u_max_factor"},                                                                              \
+      ParamSpec{"u_max_factor", ParamType::kReal, "", "10000", 1e-12, 1e16, 0, nullptr,                          \
+                "robust only (ours): ceiling of each adapted U_ii as a multiple of r_scale*R_ii; set from the sensor (docs/math.md §10.7)", F}, \
+      ParamSpec{"noise_floor_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr,  \
+                "robust only (ours): absolute std floor per row in the model's units (0 = unused; rows past the sixth: the sixth's)", F}, \
+      ParamSpec{"noise_ceiling_sigma", ParamType::kRealVector, "", "[0, 0, 0, 0, 0, 0]", 0.0, kNoMax, 6, nullptr, \
+                "robust only (ours): absolute std ceiling per row, model's units (0 = unused; rows past the sixth: the sixth's)", F}
+
+inline constexpr ParamSpec kKalmanFilterParams[] = {SLVNAV_FILTER_COMMON_PARAMS,
+                                                    SLVNAV_FILTER_ADAPTIVE_PARAMS(kInertForThisType)};
 inline constexpr ParamSpec kSageHusaFilterParams[] = {
-    SLVNAV_FILTER_COMMON_PARAMS,
+    SLVNAV_FILTER_COMMON_PARAMS, SLVNAV_FILTER_ADAPTIVE_PARAMS(0),
     ParamSpec{"beta", ParamType::kReal, "", "0.1", 0.0, 1.0, 0, nullptr,
               "forgetting factor of eq 44, the same on every channel (paper: 0.1; 0 = kalman_filter)"}};
 inline constexpr ParamSpec kAdaptiveSageHusaFilterParams[] = {
-    SLVNAV_FILTER_COMMON_PARAMS,
+    SLVNAV_FILTER_COMMON_PARAMS, SLVNAV_FILTER_ADAPTIVE_PARAMS(0),
     ParamSpec{"beta", ParamType::kRealVector, "", "[0.1, 0.1, 0.1, 0, 0, 0.1]", 0.0, 1.0, 6, nullptr,
               "forgetting factor per row, eq 45 (rot x, y, z, trans x, y, z); rows past the sixth take the sixth's"}};
 
 #undef SLVNAV_FILTER_COMMON_PARAMS
+#undef SLVNAV_FILTER_ADAPTIVE_PARAMS
 
 /// Base of the three types; `Kind` decides only how `beta` is read.
 class ErrorStateFilterPlugin : public Filter {
