@@ -1,8 +1,9 @@
 // The fault soak (issue 12 item 7): many short runs of the paper's simulated flight through the engine, each with
 // faults drawn at random and injected by imu_faults and slv_faults (plugins/fault_injection), asserting of every
 // run:
-//   * no crash and no exception but the engine's documented refusals (RuntimeError: a stream left empty, too
-//     little of a method scored), counted by reason and required to be a small minority;
+//   * no crash and no exception but the engine's documented refusals (RuntimeError: a stream left empty or an IMU
+//     with fewer than two samples, IMU and reference apart, too little of a method scored), counted by reason and
+//     required to be a small minority (at most 5 %);
 //   * no NaN or infinity in any trajectory point, update record or evaluation;
 //   * the propagated covariance blocks P_att and P_pos (world frame, rad^2 and m^2) symmetric and positive definite
 //     at every output point of every filtered method; U (the noise the filter used, sqrt(diag U) in each accepted
@@ -38,8 +39,8 @@
 namespace slvnav::engine {
 namespace {
 
-// About 2 minutes on the 2-core CI machine in the Release build (README, "Reliability").
-constexpr long kDefaultRuns = 2000;
+// The issue's 10 000 runs: about 1.5 minutes on the 2-core CI machine in the Release build (README, "Reliability").
+constexpr long kDefaultRuns = 10000;
 constexpr double kFlightSeconds = 2.0;
 
 long env_long(const char* name, long fallback, long min) {
@@ -180,12 +181,12 @@ bool finite(const Eigen::MatrixBase<Derived>& m) {
   return m.allFinite();
 }
 
-/// Empty when P is symmetric (the filters symmetrise every update exactly, so to rounding of the last step) and
-/// positive definite (a Cholesky factor exists and every diagonal entry is positive); else what is wrong.
+/// Empty when P is symmetric and positive definite (a Cholesky factor exists and every diagonal entry is
+/// positive); else what is wrong. Symmetric exactly: the filters end every time and measurement update with
+/// 0.5 (P + P^T), whose two halves are the same sums (error_state_filter.cpp), so any difference is a bug.
 std::string spd_problem(const Mat3& P) {
   if (!finite(P)) return "not finite";
-  const double scale = P.cwiseAbs().maxCoeff();
-  if ((P - P.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) return "not symmetric";
+  if (P != P.transpose()) return "not symmetric";
   Eigen::LLT<Mat3> llt(P);
   if (llt.info() != Eigen::Success || !(P.diagonal().minCoeff() > 0.0)) return "not positive definite";
   return "";
@@ -205,6 +206,8 @@ struct Totals {
 /// The reason of a documented refusal (the engine's RuntimeError), or "" when the message is none of them.
 std::string refusal_reason(const std::string& what) {
   if (what.find("has no samples") != std::string::npos) return "a stream left empty (e.g. a gap over the whole flight)";
+  if (what.find("has fewer than two samples") != std::string::npos)
+    return "an IMU left with fewer than two samples (a gap window over nearly the whole flight)";
   if (what.find("do not overlap") != std::string::npos) return "IMU and reference do not overlap";
   if (what.find("min_reference_coverage") != std::string::npos || what.find("scored") != std::string::npos)
     return "too little of a method scored (limits.min_reference_coverage)";
