@@ -68,21 +68,8 @@ bool FaultInjector<T>::Episodes::draw(Timestamp t, Timestamp dt) {
 
 template <typename T>
 Status FaultInjector<T>::configure(const Params& params) {
-  windows_.clear();
-  if (params.has("gap_windows")) {
-    const std::vector<double>& w = params.reals("gap_windows");
-    if (w.size() % 2 != 0) {
-      return Status::error("gap_windows_s: expected pairs [start, end, ...], found " + std::to_string(w.size()) +
-                           " numbers");
-    }
-    for (std::size_t i = 0; i + 1 < w.size(); i += 2) {
-      if (!(w[i + 1] > w[i])) {
-        return Status::error("gap_windows_s: window " + std::to_string(i / 2) + " [" + std::to_string(w[i]) + ", " +
-                             std::to_string(w[i + 1]) + ") s does not end after it starts");
-      }
-      windows_.emplace_back(from_seconds(w[i]), from_seconds(w[i + 1]));
-    }
-  }
+  const Status windows = read_time_windows(params, "gap_windows", windows_);
+  if (!windows) return windows;
   gaps_.rate = params.real("gap_rate");
   stuck_.rate = params.real("stuck_rate");
   nan_probability_ = params.real("nan_probability");

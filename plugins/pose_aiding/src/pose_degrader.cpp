@@ -21,21 +21,8 @@ Status PoseDegrader::configure(const Params& params) {
   }
   rate_period_ = rate > 0.0 ? from_seconds(1.0 / rate) : 0;  // rate_hz <= 1e6 (declared): at least 1000 ns
   dropout_probability_ = params.real("dropout_probability");
-  windows_.clear();
-  if (params.has("dropout_windows")) {
-    const std::vector<double>& w = params.reals("dropout_windows");
-    if (w.size() % 2 != 0) {
-      return Status::error("dropout_windows_s: expected pairs [start, end, ...], found " + std::to_string(w.size()) +
-                           " numbers");
-    }
-    for (std::size_t i = 0; i + 1 < w.size(); i += 2) {
-      if (!(w[i + 1] > w[i])) {
-        return Status::error("dropout_windows_s: window " + std::to_string(i / 2) + " [" + std::to_string(w[i]) +
-                             ", " + std::to_string(w[i + 1]) + ") s does not end after it starts");
-      }
-      windows_.emplace_back(from_seconds(w[i]), from_seconds(w[i + 1]));
-    }
-  }
+  const Status windows = read_time_windows(params, "dropout_windows", windows_);
+  if (!windows) return windows;
   latency_ = from_seconds(params.real("latency"));
   return Status::ok();
 }

@@ -11,3 +11,4 @@
 #include <slvnav/register.hpp>
 #include <slvnav/samples.hpp>
 #include <slvnav/status.hpp>
+#include <slvnav/time_windows.hpp>

@@ -41,6 +41,7 @@
 
 #include <slvnav/plugin.hpp>
 #include <slvnav/random.hpp>
+#include <slvnav/time_windows.hpp>
 
 #include <cstdint>
 #include <utility>
@@ -131,7 +132,7 @@ class FaultInjector : public MeasurementSource {
     bool draw(Timestamp t, Timestamp dt);
   };
 
-  std::vector<std::pair<Timestamp, Timestamp>> windows_;  ///< ns after the first input sample, [start, end)
+  TimeWindows windows_;  ///< ns after the first input sample, [start, end)
   std::vector<bool> window_hit_;
   Episodes gaps_, stuck_, association_;
   double nan_probability_ = 0.0;

@@ -31,6 +31,7 @@
 
 #include <slvnav/plugin.hpp>
 #include <slvnav/random.hpp>
+#include <slvnav/time_windows.hpp>
 
 #include <cstdint>
 #include <utility>
@@ -91,7 +92,7 @@ class PoseDegrader final : public MeasurementSource {
   std::int64_t decimation_ = 1;
   Timestamp rate_period_ = 0;  ///< ns; 0 = decimation mode
   double dropout_probability_ = 0.0;
-  std::vector<std::pair<Timestamp, Timestamp>> windows_;  ///< ns after the first input sample, [start, end)
+  TimeWindows windows_;  ///< ns after the first input sample, [start, end)
   Timestamp latency_ = 0;  ///< ns
 
   NormalStream attitude_noise_, position_noise_;
