@@ -39,7 +39,7 @@
 namespace slvnav::engine {
 namespace {
 
-// The 10 000 runs: about 1.5 minutes on the 2-core CI machine in the Release build (README, "Reliability").
+// The 10 000 runs: 40 s wall (74 s CPU) on the 2-core CI machine in the Release build (README, "Reliability").
 constexpr long kDefaultRuns = 10000;
 constexpr double kFlightSeconds = 2.0;
 

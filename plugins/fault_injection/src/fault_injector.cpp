@@ -138,8 +138,19 @@ Status FaultInjector<T>::consume(int input_port, const Sample& sample, Emitter& 
   last_in_ = *in;
   const bool had_previous = counters_.samples_in > 1;
 
-  // 1. gaps
+  // Episodes start whatever happens to this sample (a stuck episode that starts inside a gap still freezes the
+  // values from before it, and is counted).
   if (gap_starts) ++counters_.gaps;
+  if (stuck_starts) {
+    ++counters_.stuck_episodes;
+    held_ = had_previous ? previous : *in;
+    have_held_ = true;
+  }
+  if (burst_starts) {
+    ++counters_.association_bursts;
+    association_sign_ = sign_u < 0.5 ? -1.0 : 1.0;
+  }
+  // 1. gaps
   bool in_window = false;
   for (std::size_t i = 0; i < windows_.size(); ++i) {
     if (t - t_first_ >= windows_[i].first && t - t_first_ < windows_[i].second) {
@@ -153,30 +164,18 @@ Status FaultInjector<T>::consume(int input_port, const Sample& sample, Emitter& 
     return Status::ok();
   }
   // 2. stuck: the values of the sample before the episode started
-  if (stuck_starts) {
-    ++counters_.stuck_episodes;
-    held_ = had_previous ? previous : *in;
-    have_held_ = true;
-  }
   if (t < stuck_.end && have_held_) {
     hold(s, held_);
     ++counters_.stuck_samples;
   }
   // 3. wrong association (the camera's stream only)
   if constexpr (std::is_same_v<T, CrossLightObservation>) {
-    if (burst_starts) {
-      ++counters_.association_bursts;
-      association_sign_ = sign_u < 0.5 ? -1.0 : 1.0;
-    }
     if (t < association_.end) {
       Vec2 along = s.p1_px - s.p2_px;  // the segment's image line runs through both laser/segment intersections
       along = along.norm() > 0.0 ? Vec2(along / along.norm()) : Vec2(1.0, 0.0);
       s.origin_px += association_sign_ * association_shift_px_ * along;
       ++counters_.association_samples;
     }
-  } else {
-    (void)burst_starts;
-    (void)sign_u;
   }
   // 4. NaN
   if (nan) {

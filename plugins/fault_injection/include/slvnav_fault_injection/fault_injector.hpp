@@ -12,7 +12,8 @@
 // second of input time (an event starts at a sample with probability rate x the step since the previous sample).
 //
 // Per input sample, in this order (each fault kind's uniforms are drawn for every sample, whatever happens to it,
-// so switching one kind on or off leaves every other kind's events unchanged):
+// so switching one kind on or off leaves every other kind's events unchanged; an episode that starts at a sample
+// a gap drops still starts there and is counted):
 //   1. gap: inside a `gap_windows_s` window, or inside a random gap (starts at `gap_rate_hz`, length uniform in
 //      `gap_length_s` [min, max]): the sample is not emitted (faults_gap_samples; faults_gaps counts random gaps
 //      started, faults_gap_windows_hit the windows that dropped at least one sample). Any length: a window may span
