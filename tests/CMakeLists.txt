@@ -18,7 +18,8 @@ set(SLVNAV_EUROC_DIR "${PROJECT_SOURCE_DIR}/config/euroc/V1_01_easy")
 # * e2e: through the engine or the `slvnav` program with the real plugin modules (paper flight, EuRoC replays);
 # * slow: a ctest entry that takes more than about 5 s on the 2-core build machine;
 # * consistency: statistical filter consistency (NEES/NIS over seeds).
-# Area labels (association, figures, fuzz) may be added beside them.
+# Area labels (association, figures, fuzz, soak) may be added beside them; .ci/run leaves `soak` (the fault soak,
+# tests/soak) out of its sanitizer suite.
 set(SLVNAV_TEST_CATEGORIES unit e2e slow consistency)
 
 # slvnav_add_test(<name> SOURCES <src>... [LIBRARIES <lib>...] [LABELS <label>...] [ONE_PROCESS]
