@@ -467,6 +467,21 @@ int cmd_time_offset(const Options& o) {
 }
 
 /// Prints the warnings of the scenario's nodes and of the methods.
+/// One line per method that warned, for under the tables: its first warning, cut to fit a line, and how many more
+/// there are; summary.json (methods.<name>.warnings_first) has them in full.
+std::string method_notes(const ComparisonResult& r) {
+  std::string out;
+  for (const auto& m : r.methods) {
+    if (m.report.warnings.empty()) continue;
+    std::string first = m.report.warnings.front();
+    if (first.size() > 100) first = first.substr(0, 97) + "...";
+    out += "  " + m.name + ": " + first;
+    if (m.report.warnings_total > 1) out += " (+" + std::to_string(m.report.warnings_total - 1) + " more)";
+    out += "\n";
+  }
+  return out.empty() ? out : "notes (each method's first warning; all of them in summary.json, warnings_first):\n" + out;
+}
+
 void print_run_reports(const RunPlan& plan, const ComparisonResult& r) {
   for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
   for (const auto& m : r.methods) print_reports(m.name, m.report);
@@ -599,11 +614,17 @@ int cmd_run(const Options& o) {
     r = run_comparison(plan, reg, chosen, o.threads, progress);
   }
   if (tty) std::fprintf(stderr, "\r%78s\r", "");
-  print_run_reports(plan, r);
+  // The data's warnings come first (they qualify everything after); a method's warnings are about its result and
+  // are noted under the tables, one line each (all of them in summary.json), unless there are no tables (--quiet).
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
+  if (o.quiet)
+    for (const auto& m : r.methods) print_reports(m.name, m.report);
   if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
   write_outputs(out, plan, reg, r, chosen, extras, o.threads);
   if (!o.quiet) {
     std::cout << format_table(plan, r, chosen, "rmse") << "\n" << format_table(plan, r, chosen, "max") << "\n";
+    const std::string notes = method_notes(r);
+    if (!notes.empty()) std::cout << notes << "\n";
     const std::string metrics = format_metrics_table(plan, r, chosen);
     if (!metrics.empty()) std::cout << metrics << "\n";
     if (!mc_table.empty())

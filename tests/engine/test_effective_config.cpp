@@ -174,5 +174,25 @@ TEST(EffectiveConfig, TheCommandPrintsItAndRefusesWhatValidateRefuses) {
   EXPECT_NE(refused.output.find(bad.string() + ":4:10: error:"), std::string::npos) << refused.output;
 }
 
+// Console (main.cpp): a method's warnings are one-line notes under the tables, not alarms before them; the data's
+// warnings still come first. literal_eq44's gated beta matrix locks itself out (docs/math.md §10.1).
+TEST(Console, MethodWarningsAreOneLineNotesUnderTheTables) {
+  const fs::path out = fs::temp_directory_path() / fs::unique_path("slvnav-notes-%%%%%%%%");
+  const testing::Outcome o = testing::run_slvnav(
+      "", "compare " + std::string(SLVNAV_SOURCE_DIR) + "/config/paper/literal_eq44.yaml --out " + out.string());
+  fs::remove_all(out);
+  ASSERT_EQ(o.code, 0) << o.output;
+  const std::size_t table = o.output.find("RMSE"), notes = o.output.find("\nnotes (each method's first warning");
+  ASSERT_NE(table, std::string::npos) << o.output;
+  ASSERT_NE(notes, std::string::npos) << o.output;
+  EXPECT_LT(table, notes);
+  EXPECT_EQ(o.output.find("warning: beta_matrix_eq44_gated"), std::string::npos) << o.output;
+  const std::size_t line = o.output.find("\n  beta_matrix_eq44_gated: 50 consecutive measurement updates rejected", notes);
+  ASSERT_NE(line, std::string::npos) << o.output;
+  const std::string text = o.output.substr(line + 1, o.output.find('\n', line + 1) - line - 1);
+  EXPECT_LT(text.size(), 140u) << text;
+  EXPECT_NE(text.find(" more)"), std::string::npos) << text;
+}
+
 }  // namespace
 }  // namespace slvnav::engine
