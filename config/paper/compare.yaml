@@ -63,6 +63,7 @@ reference: truth
 
 methods:
   ins_only:
+    label: INS only
     propagator:
       type: ins_error_model
       params:
@@ -71,6 +72,7 @@ methods:
     initial_state: *initial_error
 
   slv_only:
+    label: SLV only
     pose_channel: slv_chain
 
   # The three filters as published: no innovation gate (gate_probability: 1; the filters' default gate is our
@@ -80,6 +82,7 @@ methods:
   # non-positive eigenvalues are raised to 1e-9 x its largest |eigenvalue|; counted in summary.json as
   # noise_eq44_pd_guard (plugins/filters/README.md).
   kf:
+    label: KF
     inherits: ins_only
     filter: {type: kalman_filter, params: {gate_probability: 1}}   # fixed R: the paper's diag[0.3 deg, 1.5 deg, 1.5 deg, 3 mm, 3 mm, 7 mm]^2
     aiding:
@@ -87,9 +90,11 @@ methods:
         model: {type: relative_pose_paper}   # eqs 31-41 with the errata of docs/math.md §5
 
   beta_0_1:
+    label: "beta = 0.1"
     inherits: kf
     filter: {type: sage_husa_filter, params: {beta: 0.1, estimator: paper, gate_probability: 1}}
 
   beta_matrix:
+    label: beta matrix
     inherits: kf
     filter: {type: adaptive_sage_husa_filter, params: {beta: [0.1, 0.1, 0.1, 0, 0, 0.1], estimator: paper, gate_probability: 1}}

@@ -154,8 +154,16 @@ ConfigNode effective_config(const ConfigNode& root, const PluginRegistry& regist
       ConfigNode methods = e.value;
       MethodInheritance inheritance(e.value, diag);
       for (std::size_t k = 0; k < methods.entries.size(); ++k)
-        if (const std::optional<ConfigNode>& m = inheritance.resolved(e.value.entries[k]))
-          methods.entries[k].value = method(*m, registry, config_dir);
+        if (const std::optional<ConfigNode>& m = inheritance.resolved(e.value.entries[k])) {
+          ConfigNode merged = method(*m, registry, config_dir);
+          // label is the method's own, not inherited (plan_method.cpp): the merge's is replaced by its own or none.
+          merged.entries.erase(std::remove_if(merged.entries.begin(), merged.entries.end(),
+                                              [](const ConfigNode::Entry& x) { return x.key == "label"; }),
+                               merged.entries.end());
+          if (const ConfigNode::Entry* own = e.value.entries[k].value.find_entry("label"))
+            merged.entries.push_back(*own);
+          methods.entries[k].value = std::move(merged);
+        }
       out.entries.push_back({e.key, e.key_mark, std::move(methods)});
     } else if (e.key == "plugin_paths") {
       ConfigNode paths = e.value;

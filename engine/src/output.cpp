@@ -335,6 +335,7 @@ Json trajectory_metrics_json(const TrajectoryMetrics& m) {
 Json method_json(const RunPlan& plan, const MethodSpec& spec, const MethodResult& m, const Evaluation& ev,
                  Timestamp t0) {
   Json mj;
+  if (!spec.label.empty()) mj["label"] = spec.label;
   mj["kind"] = spec.kind == MethodSpec::Kind::kPoseChannel ? "pose_channel" : "inertial";
   if (spec.propagator) mj["propagator"] = spec.propagator->type_name;
   if (spec.filter) mj["filter"] = spec.filter->type_name;

@@ -25,10 +25,18 @@ class MethodReader {
     const std::string where = "method '" + name + "'";
     check_keys(m,
                {"pose_channel", "propagator", "imu", "initial_state", "filter", "time_update_interval_s", "aiding",
-                "score_against_aiding_source", "description"},
+                "score_against_aiding_source", "description", "label"},
                where, cx_.diag);
     MethodSpec spec;
     spec.name = name;
+    // The display name is the method's own: a method that inherits another is another method, and names itself.
+    if (const ConfigNode* own = methods_.find(name); own != nullptr && own->find("label") != nullptr) {
+      const ConfigNode& label = *own->find("label");
+      if (!label.is_scalar() || label.scalar.empty())
+        cx_.diag.error(label.mark, where + ": label: expected a display name (text) for figures and summary.json");
+      else
+        spec.label = label.scalar;
+    }
     const ConfigNode* pose = m.find("pose_channel");
     const ConfigNode* prop = m.find("propagator");
     if ((pose != nullptr) == (prop != nullptr)) {

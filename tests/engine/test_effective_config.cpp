@@ -61,7 +61,7 @@ std::string plan_text(const RunPlan& plan) {
     out << "\n";
   }
   for (const MethodSpec& m : plan.methods) {
-    out << "method " << m.name << " kind " << static_cast<int>(m.kind);
+    out << "method " << m.name << " label '" << m.label << "' kind " << static_cast<int>(m.kind);
     if (m.kind == MethodSpec::Kind::kPoseChannel) {
       out << " pose " << plan.channel_name(m.pose_channel) << "\n";
       continue;
@@ -153,6 +153,9 @@ TEST(EffectiveConfig, EachValueNamesItsOrigin) {
   EXPECT_NE(block.find("type: sage_husa_filter  # " + file + ":"), std::string::npos) << block;
   EXPECT_NE(block.find("type: relative_pose_paper  # " + file + ":"), std::string::npos) << block;
   EXPECT_EQ(block.find("inherits"), std::string::npos) << block;
+  // Its own label, not kf's: a label is not inherited.
+  EXPECT_NE(block.find("    label: beta = 0.1  # " + file + ":"), std::string::npos) << block;
+  EXPECT_EQ(block.find("label: KF"), std::string::npos) << block;
   // initial_state with the keys nobody wrote.
   EXPECT_NE(block.find("      bias: zero  # default\n"), std::string::npos) << block;
   EXPECT_EQ(yaml.find("definitions:"), std::string::npos);

@@ -25,6 +25,7 @@
 //   methods:
 //     <method>:
 //       inherits: <other method>  # optional: deep-merge the other method's keys, then override
+//       label: <text>             # optional display name for figures and summary.json (not inherited)
 //       pose_channel: <channel>   # EITHER score a pose channel of the scenario as this method's estimate
 //       propagator: {type: ..., params: {...}}   # OR run a propagator on an IMU channel,
 //       imu: <channel>
@@ -128,6 +129,8 @@ struct InitialStateSpec {
 
 struct MethodSpec {
   std::string name;
+  /// `label:`: the display name of figures and summary.json ("" = the name); not inherited.
+  std::string label;
   enum class Kind { kInertial, kPoseChannel } kind = Kind::kInertial;
   ChannelRef pose_channel;
   const PluginType* propagator = nullptr;
