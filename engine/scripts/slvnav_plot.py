@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Figures of a `slvnav compare` output folder, in the shape of Wang et al. 2019, Figures 5-7.
 
-    /usr/bin/python3 slvnav_plot.py OUTPUT_FOLDER [--methods a,b,...] [--out DIR] [--scale auto|linear|log]
+    /usr/bin/python3 slvnav_plot.py OUTPUT_FOLDER [--methods a,b,...] [--out DIR] [--log | --scale linear|auto|log]
 
 Reads OUTPUT_FOLDER/summary.json and, per method, <method>/errors.csv and <method>/updates.csv (the formats are
 written by engine/src/output.cpp and described in engine/include/slvnav/engine/comparison.hpp), and writes PNGs into
@@ -9,12 +9,19 @@ OUTPUT_FOLDER/figures/ (or --out):
 
     fig6_single_systems.png   error time series of the methods without a filter (paper Figure 6 (a), (b))
     fig7_filters.png          error time series of the filtered methods (paper Figure 7 (a), (b))
-    fig5_mean_rmse.png        mean error and RMSE per channel per method (paper Figure 5, for any set of methods)
-    noise_<method>.png        adapted measurement noise sigma (sqrt U_ii) per channel over time, log scale
+    fig5_mean_rmse.png        mean error and RMSE per channel per method (paper Figure 5, for any set of methods),
+                              with the paper's Table 1 RMSE (its real flight) as dashed lines
+    trajectory_topdown.png    north over east of reference.csv and each <method>/trajectory.csv, clipped to the
+                              reference's extent (the legend names the methods that leave it)
+    noise_<method>.png        adapted measurement noise sigma (sqrt U_ii) per channel over time
     innovations_<method>.png  innovations with +-3 sigma bounds, accepted vs rejected epochs
     nees_<method>.png         NEES of attitude and position with the chi-square(3) 95 % interval
     trajectory_metrics.png    ATE RMSE per alignment and RPE mean per length, translation and rotation, per method
                               (summary.json's trajectory_metrics, trajectory_metrics.hpp)
+
+Axes are linear by default (the engine's call passes only the folder); --log gives log/symlog axes where a panel's
+values span decades. Titles are one line; the run (config file, seed, config hash, version) is in each PNG's text
+metadata (Description). Legends use a method's summary.json "label" when it has one, else its name.
 
 Called by `slvnav compare --figures` with /usr/bin/python3 (Debian's python3-matplotlib and python3-numpy); needs
 nothing else. Exit status: 0 on success, 2 when the folder is not a slvnav output folder or an argument is wrong.
@@ -61,6 +68,13 @@ PAPER_MEAS_CHANNELS = [
     ("trans y", "m"),
     ("trans z", "m"),
 ]
+
+# The paper's Table 1 RMSE (its real flight, its method), as README.md quotes it: deg for attitude, m for position.
+# It is the only level the paper states for these channels, so it is the only one drawn (on the RMSE bars of
+# fig5_mean_rmse.png); it is a real flight, not this simulation, and the legend says so.
+PAPER_TABLE1_RMSE = {"roll": 0.2376, "pitch": 0.1857, "heading": 0.4794, "east": 0.431, "north": 0.342,
+                     "height": 0.104}
+PAPER_TABLE1_LABEL = "paper, Table 1 (real flight): RMSE"
 
 DPI = 150
 # A channel whose largest |value| exceeds the smallest method's typical size by this factor is drawn on a
@@ -147,6 +161,10 @@ class Method:
     def __init__(self, name, info, folder):
         self.name = name
         self.info = info if isinstance(info, dict) else {}
+        # The display name of legends and titles: the YAML's optional per-method `label:` (summary.json carries it
+        # only when set), else the method's name. File names keep the name, which is unique and stable.
+        lab = self.info.get("label")
+        self.label = lab.strip() if isinstance(lab, str) and lab.strip() else name
         self.filtered = "filter" in self.info
         self.errors = read_csv(os.path.join(folder, name, "errors.csv"))
         self.updates = read_csv(os.path.join(folder, name, "updates.csv"), text_columns=("reason", "model_state"))
@@ -192,13 +210,13 @@ def file_stem(name):
 
 
 def run_label(summary):
-    cfg = summary.get("config_file") or "?"
-    cfg = str(cfg)
-    if len(cfg) > 60:
-        cfg = "\u2026" + cfg[-59:]
-    parts = [cfg, "seed %s" % summary.get("seed", "?")]
+    """The run's identification (config file, seed, config hash, slvnav version). It goes into every PNG's text
+    metadata ("Description"), not into the drawing: the titles stay one line saying what the figure shows."""
+    parts = [str(summary.get("config_file") or "?"), "seed %s" % summary.get("seed", "?")]
     if summary.get("config_hash"):
         parts.append("config %s" % summary["config_hash"])
+    if summary.get("slvnav_version"):
+        parts.append("slvnav %s" % summary["slvnav_version"])
     return ", ".join(parts)
 
 
@@ -283,9 +301,13 @@ def log_ticks(ax, lo, hi):
     ax.yaxis.set_minor_locator(NullLocator())
 
 
-def save(fig, path, written):
+def save(fig, path, summary, written):
+    # The PNG's Title is the drawn suptitle itself, so a check of the metadata is a check of what is drawn.
+    title = fig._suptitle.get_text() if fig._suptitle is not None else ""
+    metadata = {"Title": title, "Description": run_label(summary),
+                "Source": "slvnav %s, engine/scripts/slvnav_plot.py" % summary.get("slvnav_version", "?")}
     # zlib level 3 instead of 6: a third of the encoding time for files ~15 % larger.
-    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 3})
+    fig.savefig(path, dpi=DPI, metadata=metadata, pil_kwargs={"compress_level": 3})
     plt.close(fig)
     written.append(path)
 
@@ -305,7 +327,6 @@ def fig_time_series(methods, title, path, summary, mode, written):
     fig, axes = plt.subplots(3, 2, figsize=(13, 8.2), sharex=True)
     with_data = [m for m in methods if m.has_errors()]
     without = [m for m in methods if not m.has_errors()]
-    log_note = []
     for k, (key, col, label, unit) in enumerate(CHANNELS):
         ax = axes[k % 3, k // 3]
         series = []
@@ -313,30 +334,31 @@ def fig_time_series(methods, title, path, summary, mode, written):
             if col not in m.errors:
                 continue
             t, e = m.errors["t_s"], m.errors[col]
-            ax.plot(t, e, color=m.colour, lw=1.0, label=short(m.name))
+            ax.plot(t, e, color=m.colour, lw=1.0, label=short(m.label))
             series.append(e)
+        symlog = False
         if not series:
             empty_axes_note(ax, "no %s error data" % key)
-        elif set_signed_scale(ax, series, mode):
-            log_note.append(key)
+        else:
+            symlog = set_signed_scale(ax, series, mode)
         ax.axhline(0.0, color="0.5", lw=0.6, zorder=1)
-        ax.set_ylabel("%s (%s)" % (label, unit))
+        # The axis kind is said at the axis: the title is one line.
+        ax.set_ylabel("%s (%s)%s" % (label, unit, ", symlog" if symlog else ""))
         ax.grid(True, which="major", alpha=0.35)
     axes[0, 0].set_title("(a) attitude error", fontsize=11)
     axes[0, 1].set_title("(b) position error", fontsize=11)
     for ax in axes[2]:
         ax.set_xlabel("time (s)")
-    handles = [Line2D([], [], color=m.colour, lw=2, label=short(m.name)) for m in with_data]
-    handles += [Line2D([], [], color=m.colour, lw=2, ls=":", label=short(m.name) + " (no errors.csv data)")
+    handles = [Line2D([], [], color=m.colour, lw=2, label=short(m.label)) for m in with_data]
+    handles += [Line2D([], [], color=m.colour, lw=2, ls=":", label=short(m.label) + " (no errors.csv data)")
                 for m in without]
-    sub = run_label(summary)
-    if log_note:
-        sub += "\nsymmetric-log axis on %s (linear inside the grey band = smallest method's RMS)" % ", ".join(log_note)
-    fig.suptitle("%s\n%s" % (title, sub), fontsize=11)
+    if any(ax.get_yscale() == "symlog" for ax in axes.flat):
+        handles.append(plt.Rectangle((0, 0), 1, 1, color="0.93", label="symlog: linear inside the band"))
+    fig.suptitle(title, fontsize=11)
     if handles:
         fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5), frameon=False, fontsize=9)
     fig.tight_layout(rect=(0, 0.05 if handles else 0, 1, 1))
-    save(fig, path, written)
+    save(fig, path, summary, written)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -384,30 +406,85 @@ def fig_mean_rmse(methods, path, summary, mode, written):
         fs = 7 if n <= 6 else 6
         ax.bar_label(b1, labels=[fmt_value(v) for v in means], fontsize=fs, rotation=90, padding=2)
         ax.bar_label(b2, labels=[fmt_value(v) for v in rmses], fontsize=fs, rotation=90, padding=2)
+        paper = PAPER_TABLE1_RMSE.get(key)
+        if paper is not None:
+            ax.axhline(paper, color="k", ls="--", lw=1.0, zorder=4)
+            positive = np.append(positive, paper)  # the level stays inside the axis
         if use_log and positive.size:
             ax.set_yscale("log")
             ax.set_ylim(positive.min() / 3, positive.max() * 30)
             log_ticks(ax, positive.min() / 3, positive.max() * 30)
         else:
             lo = min(0.0, float(np.nanmin(mean_h)) if np.isfinite(mean_h).any() else 0.0)
-            hi = max(float(vals.max()) if vals.size else 1.0, 1e-12)
+            hi = max(float(vals.max()) if vals.size else 1.0, paper or 0.0, 1e-12)
             ax.set_ylim(lo * 1.45 if lo < 0 else 0, hi * 1.45)
             ax.axhline(0, color="0.4", lw=0.6)
         ax.set_title(label.replace(" error", ""), fontsize=11)
         ax.set_ylabel("%s (%s)%s" % ("|mean|, RMSE" if use_log else "mean, RMSE", unit, ", log" if use_log else ""))
         ax.set_xticks(x)
-        ax.set_xticklabels([short(m.name, 14) for m in methods], rotation=30, ha="right", fontsize=8)
+        ax.set_xticklabels([short(m.label, 14) for m in methods], rotation=30, ha="right", fontsize=8)
         ax.grid(True, axis="y", which="major", alpha=0.35)
-    handles = [plt.Rectangle((0, 0), 1, 1, color=m.colour, label=short(m.name)) for m in methods]
+    handles = [plt.Rectangle((0, 0), 1, 1, color=m.colour, label=short(m.label)) for m in methods]
     handles += [plt.Rectangle((0, 0), 1, 1, facecolor="0.8", edgecolor="0.3", hatch="///", label="mean error"),
-                plt.Rectangle((0, 0), 1, 1, facecolor="0.5", edgecolor="k", label="RMSE")]
-    sub = run_label(summary)
+                plt.Rectangle((0, 0), 1, 1, facecolor="0.5", edgecolor="k", label="RMSE"),
+                Line2D([], [], color="k", ls="--", lw=1.0, label=PAPER_TABLE1_LABEL)]
     if log_channels:
-        sub += "\nlog axis on %s: bar height |mean|, printed value signed" % ", ".join(log_channels)
-    fig.suptitle("Mean error and RMSE per channel (cf. Wang et al. 2019, Figure 5)\n%s" % sub, fontsize=11)
+        handles.append(Line2D([], [], color="none", label="log axis: bar height |mean|, printed value signed"))
+    fig.suptitle("Mean error and RMSE per channel (cf. Wang et al. 2019, Figure 5)", fontsize=11)
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), frameon=False, fontsize=9)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
-    save(fig, path, written)
+    save(fig, path, summary, written)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Top-down trajectory
+
+
+def topdown_frame(east, north):
+    """The reference's east/north extent plus a margin of a tenth of its larger side (1 m when the reference does
+    not move), so that a method that diverges by kilometres does not shrink the reference to a dot."""
+    e, n = finite(east), finite(north)
+    if not e.size or not n.size:
+        return None
+    span = max(float(e.max() - e.min()), float(n.max() - n.min()))
+    margin = 0.1 * span if span > 0 else 1.0
+    return (float(e.min()) - margin, float(e.max()) + margin, float(n.min()) - margin, float(n.max()) + margin)
+
+
+def leaves_frame(east, north, frame):
+    e, n = np.asarray(east, dtype=float), np.asarray(north, dtype=float)
+    ok = np.isfinite(e) & np.isfinite(n)
+    x0, x1, y0, y1 = frame
+    return bool(np.any(ok & ((e < x0) | (e > x1) | (n < y0) | (n > y1))))
+
+
+def fig_topdown(reference, methods, path, summary, written):
+    """North over east of the reference and of each method (trajectory.csv), equal aspect, axes clipped to the
+    reference's extent: a method leaving that frame is marked so in the legend."""
+    frame = topdown_frame(reference["east_m"], reference["north_m"])
+    # The figure takes the frame's shape (equal aspect), between 1:2 and 2:1, plus room for title and legend.
+    ratio = min(2.0, max(0.5, (frame[3] - frame[2]) / (frame[1] - frame[0])))
+    fig, ax = plt.subplots(figsize=(10.0, 10.0 * ratio + 2.0))
+    ax.plot(reference["east_m"], reference["north_m"], color="k", lw=1.6, label="reference", zorder=3)
+    ok = np.isfinite(reference["east_m"]) & np.isfinite(reference["north_m"])
+    i0 = int(np.argmax(ok))
+    ax.plot(reference["east_m"][i0], reference["north_m"][i0], marker="*", ms=14, color="k", ls="none",
+            label="start", zorder=5)
+    for m, traj in methods:
+        label = short(m.label)
+        if leaves_frame(traj["east_m"], traj["north_m"], frame):
+            label += " (leaves the frame)"
+        ax.plot(traj["east_m"], traj["north_m"], color=m.colour, lw=1.0, label=label, zorder=4)
+    ax.set_xlim(frame[0], frame[1])
+    ax.set_ylim(frame[2], frame[3])
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+    ax.grid(True, alpha=0.35)
+    fig.suptitle("Top-down trajectory: north over east", fontsize=11)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, frameon=False, fontsize=9)
+    fig.tight_layout()
+    save(fig, path, summary, written)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -480,11 +557,11 @@ def fig_trajectory_metrics(methods, path, summary, mode, written):
         ax.set_ylabel("RPE mean (%s)%s" % (unit, ", log" if use_log else ""))
         ax.set_title("RPE, %s" % ("translation" if col == 0 else "rotation"))
         ax.grid(True, alpha=0.35)
-    handles = [plt.Rectangle((0, 0), 1, 1, color=m.colour, label=short(m.name)) for m in methods]
-    fig.suptitle("Absolute and relative trajectory error\n%s" % run_label(summary), fontsize=11)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=m.colour, label=short(m.label)) for m in methods]
+    fig.suptitle("Absolute and relative trajectory error", fontsize=11)
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), frameon=False, fontsize=9)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
-    save(fig, path, written)
+    save(fig, path, summary, written)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -533,7 +610,7 @@ def nominal_noise(m, aiding, dim, by_name):
         for i in range(dim):
             v = finite(u.get("noise_sigma_%d" % i, np.empty(0))[mask])
             sig.append(float(np.median(v)) if v.size else math.nan)
-        label = "nominal sigma (fixed U of %s)" % short(other.name, 20)
+        label = "nominal sigma (fixed U of %s)" % short(other.label, 20)
         return np.array(sig), label
     return None, ""
 
@@ -567,7 +644,7 @@ def grid_for(dim):
     return rows, cols
 
 
-def fig_noise(m, aiding, mask, suffix, path, summary, by_name, written):
+def fig_noise(m, aiding, mask, suffix, path, summary, by_name, mode, written):
     u = m.updates
     dim = block_dim(u, mask)
     formed = mask & (u.get("formed", np.zeros(nrows(u))) == 1)
@@ -588,17 +665,20 @@ def fig_noise(m, aiding, mask, suffix, path, summary, by_name, written):
             ax.axhline(nom[i], color="k", ls="--", lw=1.0, label=nom_label)
         if ok.any():
             ax.plot(t[ok], s[ok], color=m.colour, lw=1.0, label="adapted sigma = sqrt(U_ii)")
-            ax.set_yscale("log")
             lo, hi = float(s[ok].min()), float(s[ok].max())
             if has_nom:
                 lo, hi = min(lo, nom[i]), max(hi, nom[i])
-            lo, hi = lo / 1.6, hi * 1.6
-            ax.set_ylim(lo, hi)
-            log_ticks(ax, lo, hi)
+            if mode == "linear":
+                ax.set_ylim(0.0, hi * 1.15)  # a sigma is >= 0: the zero line shows how far U moved from U0
+            else:
+                ax.set_yscale("log")
+                lo, hi = lo / 1.6, hi * 1.6
+                ax.set_ylim(lo, hi)
+                log_ticks(ax, lo, hi)
         else:
             empty_axes_note(ax, "no positive noise sigma")
         ax.set_title(name, fontsize=10)
-        ax.set_ylabel("noise sigma (%s)" % unit)
+        ax.set_ylabel("noise sigma (%s)%s" % (unit, "" if mode == "linear" else ", log"))
         ax.grid(True, which="major", alpha=0.3)
         if i // cols == rows - 1 or i + cols >= dim:
             ax.set_xlabel("time (s)")
@@ -607,14 +687,14 @@ def fig_noise(m, aiding, mask, suffix, path, summary, by_name, written):
         handles.append(Line2D([], [], color="k", ls="--", lw=1.0, label=nom_label))
     else:
         handles.append(Line2D([], [], color="none", label="nominal sigma unknown (no kalman_filter method here)"))
-    fig.suptitle("Measurement noise U used by %s%s (filter %s)\n%s" % (
-        short(m.name), suffix, m.info.get("filter", "?"), run_label(summary)), fontsize=11)
+    fig.suptitle("Measurement noise U used by %s%s (filter %s)" % (short(m.label), suffix, m.info.get("filter", "?")),
+                 fontsize=11)
     fig.legend(handles=handles, loc="lower center", ncol=2, frameon=False, fontsize=9)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    save(fig, path, written)
+    save(fig, path, summary, written)
 
 
-def fig_innovations(m, aiding, mask, suffix, path, summary, written):
+def fig_innovations(m, aiding, mask, suffix, path, summary, mode, written):
     u = m.updates
     dim = block_dim(u, mask)
     formed = mask & (u.get("formed", np.zeros(nrows(u))) == 1)
@@ -644,7 +724,8 @@ def fig_innovations(m, aiding, mask, suffix, path, summary, written):
         # (linear) and the outliers (logarithmic) in one view.
         band = finite(sf)
         peak = finite(np.abs(inn[formed]))
-        if band.size and peak.size and np.median(band) > 0 and peak.max() / np.median(band) > DECADES_RATIO:
+        if (mode != "linear" and band.size and peak.size and np.median(band) > 0
+                and (mode == "log" or peak.max() / np.median(band) > DECADES_RATIO)):
             ax.set_yscale("symlog", linthresh=float(np.median(band)), linscale=1.0)
             symlog_ticks(ax, float(np.median(band)), float(peak.max()))
             sym.append(str(i))
@@ -661,14 +742,16 @@ def fig_innovations(m, aiding, mask, suffix, path, summary, written):
         Line2D([], [], marker="x", ls="none", ms=6, color="red", label="rejected (%d)" % (n_formed - n_acc)),
         plt.Rectangle((0, 0), 1, 1, facecolor="0.85", edgecolor="0.35", label="+-3 innovation sigma"),
     ]
-    sub = counts_text(n_formed, n_acc, rej, notf)
+    # The counts by reason were a second title line; they are the legend's last row now (the title is one line).
+    handles.append(Line2D([], [], color="none", label=counts_text(n_formed, n_acc, rej, notf)))
     if sym:
-        sub += "\nsymmetric-log axis on ch %s (linear inside the median 3 sigma)" % ", ".join(sym)
-    fig.suptitle("Innovations of %s%s (filter %s)\n%s\n%s" % (
-        short(m.name), suffix, m.info.get("filter", "?"), run_label(summary), sub), fontsize=10.5)
+        handles.append(Line2D([], [], color="none", label="symlog on ch %s: linear inside the median 3 sigma"
+                              % ", ".join(sym)))
+    fig.suptitle("Innovations of %s%s (filter %s)" % (short(m.label), suffix, m.info.get("filter", "?")),
+                 fontsize=10.5)
     fig.legend(handles=handles, loc="lower center", ncol=3, frameon=False, fontsize=9)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
-    save(fig, path, written)
+    fig.tight_layout(rect=(0, 0.09, 1, 1))
+    save(fig, path, summary, written)
 
 
 def chi2_3_cdf(x):
@@ -687,7 +770,7 @@ def chi2_3_quantile(p):
     return 0.5 * (lo + hi)
 
 
-def fig_nees(m, path, summary, written):
+def fig_nees(m, path, summary, mode, written):
     lo, hi = chi2_3_quantile(0.025), chi2_3_quantile(0.975)
     fig, axes = plt.subplots(2, 1, figsize=(11, 6.6), sharex=True)
     e = m.errors
@@ -697,10 +780,13 @@ def fig_nees(m, path, summary, written):
         ok = np.isfinite(v) & (v > 0)
         if ok.any():
             ax.plot(e["t_s"][ok], v[ok], color=m.colour, lw=0.9)
-            ax.set_yscale("log")
-            ylo, yhi = min(float(v[ok].min()), lo) / 2, max(float(v[ok].max()), hi) * 2
-            ax.set_ylim(ylo, yhi)
-            log_ticks(ax, ylo, yhi)
+            if mode == "linear":
+                ax.set_ylim(0.0, max(float(v[ok].max()), hi) * 1.1)
+            else:
+                ax.set_yscale("log")
+                ylo, yhi = min(float(v[ok].min()), lo) / 2, max(float(v[ok].max()), hi) * 2
+                ax.set_ylim(ylo, yhi)
+                log_ticks(ax, ylo, yhi)
             inside = float(np.mean((v[ok] >= lo) & (v[ok] <= hi)))
             mean = m.info.get(key)
             mean_txt = ("%.3g" % mean) if isinstance(mean, (int, float)) else "%.3g" % float(np.mean(v[ok]))
@@ -712,18 +798,17 @@ def fig_nees(m, path, summary, written):
         ax.axhline(lo, color="green", ls="--", lw=0.9)
         ax.axhline(hi, color="green", ls="--", lw=0.9)
         ax.axhline(3.0, color="k", ls=":", lw=0.9)
-        ax.set_ylabel("NEES %s (-)" % what)
+        ax.set_ylabel("NEES %s (-)%s" % (what, "" if mode == "linear" else ", log"))
         ax.grid(True, which="major", alpha=0.3)
     axes[1].set_xlabel("time (s)")
-    fig.suptitle("NEES of %s (filter %s)\n%s" % (short(m.name), m.info.get("filter", "?"), run_label(summary)),
-                 fontsize=11)
+    fig.suptitle("NEES of %s (filter %s)" % (short(m.label), m.info.get("filter", "?")), fontsize=11)
     handles = [Line2D([], [], color=m.colour, lw=1.5, label="NEES (3 degrees of freedom)"),
                plt.Rectangle((0, 0), 1, 1, facecolor=(0, 0.5, 0, 0.12), edgecolor="green", ls="--",
                              label="chi2(3) 95 %% interval [%.3f, %.2f]" % (lo, hi)),
                Line2D([], [], color="k", ls=":", lw=1.0, label="expected value 3")]
     fig.legend(handles=handles, loc="lower center", ncol=3, frameon=False, fontsize=9)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
-    save(fig, path, written)
+    save(fig, path, summary, written)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -737,8 +822,13 @@ def main(argv=None):
     ap.add_argument("folder", metavar="OUTPUT_FOLDER", help="folder written by `slvnav compare ... --out`")
     ap.add_argument("--methods", default="", help="comma-separated method names to plot (default: all)")
     ap.add_argument("--out", default="", help="folder for the PNGs (default: OUTPUT_FOLDER/figures)")
-    ap.add_argument("--scale", choices=("auto", "linear", "log"), default="auto",
-                    help="y axis of the error figures: auto (log/symlog when values span decades), linear, log")
+    # Linear is the default because the engine calls the script with the folder only (engine/src/main.cpp,
+    # draw_figures) and a reviewer reads linear axes; --log is for a run whose methods span decades.
+    ap.add_argument("--scale", choices=("linear", "auto", "log"), default="linear",
+                    help="y axes: linear (default); auto: log/symlog on the panels whose values span decades; "
+                         "log: log/symlog on every panel that has one")
+    ap.add_argument("--log", dest="scale", action="store_const", const="auto",
+                    help="the same as --scale auto: log/symlog where a panel's values span decades")
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
                     help="worker processes drawing figures in parallel (default: min(2, CPUs))")
     args = ap.parse_args(argv)
@@ -797,6 +887,19 @@ def main(argv=None):
     else:
         notes.append("no filtered method: fig7_filters.png not written")
     tasks.append((fig_mean_rmse, (methods, os.path.join(out, "fig5_mean_rmse.png"), summary, args.scale)))
+    reference = read_csv(os.path.join(args.folder, "reference.csv"))
+    if nrows(reference) and "east_m" in reference and "north_m" in reference and topdown_frame(
+            reference["east_m"], reference["north_m"]) is not None:
+        drawn = []
+        for m in methods:
+            traj = read_csv(os.path.join(args.folder, m.name, "trajectory.csv"))
+            if nrows(traj) and "east_m" in traj and "north_m" in traj:
+                drawn.append((m, traj))
+            else:
+                notes.append("%s: no trajectory.csv data, left out of trajectory_topdown.png" % m.name)
+        tasks.append((fig_topdown, (reference, drawn, os.path.join(out, "trajectory_topdown.png"), summary)))
+    else:
+        notes.append("no reference.csv with east_m, north_m: trajectory_topdown.png not written")
     scored = [m for m in methods if trajectory_metrics(m) is not None]
     if scored:
         tasks.append((fig_trajectory_metrics, (scored, os.path.join(out, "trajectory_metrics.png"), summary,
@@ -814,13 +917,14 @@ def main(argv=None):
                 tag = "_aiding%d" % aiding if len(blocks) > 1 else ""
                 suffix = " (aiding %d)" % aiding if len(blocks) > 1 else ""
                 tasks.append((fig_noise, (m, aiding, mask, suffix, os.path.join(out, "noise_%s%s.png" % (stem, tag)),
-                                          summary, by_name)))
+                                          summary, by_name, args.scale)))
                 tasks.append((fig_innovations, (m, aiding, mask, suffix,
-                                                os.path.join(out, "innovations_%s%s.png" % (stem, tag)), summary)))
+                                                os.path.join(out, "innovations_%s%s.png" % (stem, tag)), summary,
+                                                args.scale)))
         else:
             notes.append("%s: no updates.csv data, no noise/innovation figure" % m.name)
         if m.has_errors() and ("nees_attitude" in m.errors or "nees_position" in m.errors):
-            tasks.append((fig_nees, (m, os.path.join(out, "nees_%s.png" % stem), summary)))
+            tasks.append((fig_nees, (m, os.path.join(out, "nees_%s.png" % stem), summary, args.scale)))
         else:
             notes.append("%s: no errors.csv data, no NEES figure" % m.name)
     for n in notes:

@@ -4,7 +4,8 @@
     /usr/bin/python3 make_fixture.py FULL tests/figures/data/paper_run
 
 Keeps four methods (two without a filter, two with), every 100th row of errors.csv, and a few update epochs of
-each kind (accepted, rejected, not formed) so that the small fixture still exercises every branch of
+each kind (accepted, rejected, not formed), every 100th row of
+reference.csv and of each method's trajectory.csv, so that the small fixture still exercises every branch of
 slvnav_plot.py. summary.json keeps the full run's metrics (the figures read them, not recompute them); plugin
 paths are dropped because they name the machine that ran it.
 """
@@ -44,11 +45,20 @@ def main():
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)
         f.write("\n")
+    with open(os.path.join(full, "reference.csv")) as f:
+        lines = f.read().splitlines()
+    with open(os.path.join(out, "reference.csv"), "w") as f:
+        f.write("\n".join([lines[0]] + lines[1::100]) + "\n")
     for m in METHODS:
         os.makedirs(os.path.join(out, m), exist_ok=True)
         with open(os.path.join(full, m, "errors.csv")) as f:
             lines = f.read().splitlines()
         with open(os.path.join(out, m, "errors.csv"), "w") as f:
+            f.write("\n".join([lines[0]] + lines[1::100]) + "\n")
+        # trajectory_topdown.png: every 100th pose of each method and of the reference (the shape stays).
+        with open(os.path.join(full, m, "trajectory.csv")) as f:
+            lines = f.read().splitlines()
+        with open(os.path.join(out, m, "trajectory.csv"), "w") as f:
             f.write("\n".join([lines[0]] + lines[1::100]) + "\n")
         up = os.path.join(full, m, "updates.csv")
         if os.path.exists(up):
