@@ -110,18 +110,7 @@ class MethodRun {
   }
 
  private:
-  void score_pose_channel() {
-    const Stream& s = data_.stream(spec_.pose_channel);
-    for (const Sample& x : s.samples) {
-      const PoseSample& p = std::get<PoseSample>(x);
-      TrajectoryPoint tp;
-      tp.t = p.t;
-      tp.C_bw = p.C_bw;
-      tp.p_w = p.p_w;
-      tp.v_w = p.v_w;
-      result_.trajectory.push_back(tp);
-    }
-  }
+  void score_pose_channel() { result_.trajectory = trajectory_of(data_.stream(spec_.pose_channel)); }
 
   RunContext context(const std::string& node) {
     return RunContext{node, derive_seed(plan_.seed, spec_.name + "/" + node), 0, plan_.config_dir, &reporter_};
@@ -579,6 +568,21 @@ class MethodRun {
 };
 
 }  // namespace
+
+std::vector<TrajectoryPoint> trajectory_of(const Stream& poses) {
+  std::vector<TrajectoryPoint> out;
+  out.reserve(poses.samples.size());
+  for (const Sample& s : poses.samples) {
+    const PoseSample& p = std::get<PoseSample>(s);
+    TrajectoryPoint tp;
+    tp.t = p.t;
+    tp.C_bw = p.C_bw;
+    tp.p_w = p.p_w;
+    if (p.has(PoseSample::kHasVelocity)) tp.v_w = p.v_w;
+    out.push_back(tp);
+  }
+  return out;
+}
 
 MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
                         const PluginRegistry& registry, std::atomic<double>* progress) {

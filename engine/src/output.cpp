@@ -98,23 +98,6 @@ std::string trajectory_tum(const RunPlan& plan, const std::vector<TrajectoryPoin
   return b.take();
 }
 
-/// The reference channel's samples as trajectory points (velocity zero where the channel carries none).
-std::vector<TrajectoryPoint> reference_points(const RunPlan& plan, const ScenarioData& scenario) {
-  std::vector<TrajectoryPoint> out;
-  const Stream& ref = scenario.stream(plan.reference);
-  out.reserve(ref.samples.size());
-  for (const Sample& s : ref.samples) {
-    const PoseSample& p = std::get<PoseSample>(s);
-    TrajectoryPoint tp;
-    tp.t = p.t;
-    tp.C_bw = p.C_bw;
-    tp.p_w = p.p_w;
-    if (p.has(PoseSample::kHasVelocity)) tp.v_w = p.v_w;
-    out.push_back(tp);
-  }
-  return out;
-}
-
 std::string errors_csv(const Evaluation& ev, Timestamp t0) {
   TextBuffer b;
   b.reserve(100 * (ev.series.size() + 1));
@@ -490,7 +473,7 @@ void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const Pl
                               const ComparisonResult& r, const std::vector<int>& idx) {
   write_file(tmp / "summary.json", summary_json(plan, registry, r, idx).dump(2) + "\n");
   // The reference beside the estimates, in their frame, so that no run needs a method to see it.
-  const std::vector<TrajectoryPoint> ref = reference_points(plan, r.scenario);
+  const std::vector<TrajectoryPoint> ref = trajectory_of(r.scenario.stream(plan.reference));
   write_file(tmp / "reference.csv", trajectory_csv(plan, ref, r.scenario.t0));
   write_file(tmp / "reference.tum", trajectory_tum(plan, ref, "the reference '" + plan.reference_name + "'"));
   const std::string metrics = format_metrics_table(plan, r, idx);

@@ -95,7 +95,8 @@ endforeach()
 # `slvnav config` (effective_config.hpp): every shipped configuration's effective form builds the same plan.
 slvnav_add_test(test_effective_config SOURCES test_effective_config.cpp LIBRARIES slvnav::engine Boost::filesystem
                 LABELS e2e)
-target_compile_definitions(test_effective_config PRIVATE SLVNAV_EXE="$<TARGET_FILE:slvnav>")
+target_compile_definitions(test_effective_config PRIVATE SLVNAV_EXE="$<TARGET_FILE:slvnav>"
+                                                    SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}")
 add_dependencies(test_effective_config slvnav)
 foreach(plugin slvnav_paper_sim slvnav_ins slvnav_filters slvnav_csv_io slvnav_cross_light slvnav_slv_models
                slvnav_pose_aiding slvnav_cross_light_image slvnav_slv_geometry slvnav_plugin_index)
@@ -107,6 +108,7 @@ endforeach()
 # output.frame: trajectory files and reference.* in the body's or a sensor's frame, on the shipped EuRoC replay.
 slvnav_add_test(test_output_frames SOURCES test_output_frames.cpp LIBRARIES slvnav::engine Boost::filesystem
                 LABELS e2e)
+target_compile_definitions(test_output_frames PRIVATE SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}")
 foreach(plugin slvnav_csv_io slvnav_ins slvnav_paper_sim slvnav_cross_light slvnav_filters slvnav_slv_models)
   if(TARGET ${plugin})
     add_dependencies(test_output_frames ${plugin})

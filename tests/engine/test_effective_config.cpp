@@ -1,5 +1,6 @@
 // `slvnav config` (effective_config.hpp): the printed configuration builds the same plan as the file it came from,
 // on every shipped configuration, and each value names where it came from.
+#include "test_support.hpp"
 #include <slvnav/engine/config_tree.hpp>
 #include <slvnav/engine/effective_config.hpp>
 #include <slvnav/engine/graph.hpp>
@@ -18,12 +19,7 @@ namespace {
 
 namespace fs = boost::filesystem;
 
-PluginRegistry real_plugins() {
-  PluginRegistry r;
-  r.add_search_path(std::string(SLVNAV_BINARY_DIR) + "/plugins");
-  r.load();
-  return r;
-}
+using testing::real_plugins;
 
 std::string text(const Params& p) {
   std::ostringstream out;

@@ -1,5 +1,6 @@
 // output.frame (graph.hpp's RunPlan::output_frame): the trajectory files and reference.* hold the body's pose or a
 // sensor frame's; with the IMU's frame, the EuRoC V1_01 replay compares with vicon2gt's own rows as they are.
+#include "test_support.hpp"
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/graph.hpp>
@@ -19,12 +20,7 @@ namespace {
 
 namespace fs = boost::filesystem;
 
-PluginRegistry real_plugins() {
-  PluginRegistry r;
-  r.add_search_path(std::string(SLVNAV_BINARY_DIR) + "/plugins");
-  r.load();
-  return r;
-}
+using testing::real_plugins;
 
 /// A configuration over the shipped INS-only replay (first 5 s) with `output_yaml` as its output block.
 RunPlan euroc_plan(PluginRegistry& r, const std::string& output_yaml) {

@@ -450,12 +450,7 @@ TEST(InitialInputs, GivenBiasesAndTheNoiseFileAreCheckedWithTheirPlaceInTheFile)
 
 // ---- EuRoC V1_01 --------------------------------------------------------------------------------------------
 
-PluginRegistry real_plugins() {
-  PluginRegistry r;
-  r.add_search_path(std::string(SLVNAV_BINARY_DIR) + "/plugins");
-  r.load();
-  return r;
-}
+using testing::real_plugins;
 
 std::string euroc_config() { return std::string(SLVNAV_SOURCE_DIR) + "/config/euroc/v1_01_ins_only.yaml"; }
 

@@ -21,6 +21,14 @@ inline PluginRegistry test_registry() {
   return r;
 }
 
+/// A registry with this build's real plugins (plugins/), loaded whole.
+inline PluginRegistry real_plugins() {
+  PluginRegistry r;
+  r.add_search_path(std::string(SLVNAV_BINARY_DIR) + "/plugins");
+  r.load();
+  return r;
+}
+
 /// The plan of a configuration given as text, named inline.yaml in its messages; throws ConfigError.
 inline RunPlan plan_from_text(const std::string& yaml, const PluginRegistry& r) {
   Diagnostics d;

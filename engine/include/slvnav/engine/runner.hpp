@@ -108,6 +108,10 @@ MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const Sce
 void check_method_start(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
                         const PluginRegistry& registry);
 
+/// A pose stream's samples as trajectory points (velocity zero where the stream carries none): a pose-channel
+/// method's estimate, and the reference written beside the estimates (output.cpp).
+std::vector<TrajectoryPoint> trajectory_of(const Stream& poses);
+
 /// The plan with another base seed (every node seed re-derived).
 RunPlan with_seed(const RunPlan& plan, std::uint64_t seed);
 
