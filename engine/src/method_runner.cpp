@@ -386,15 +386,15 @@ class MethodRun {
       } else {
         lin.source = e.aiding;
         if (lin.dim > 0) {  // the last formed update's nominal sigmas (clone requests have none)
-          const std::size_t a = static_cast<std::size_t>(e.aiding), dim = static_cast<std::size_t>(lin.dim);
-          std::vector<double>& nominal = result_.nominal_noise_sigma[a];
-          std::vector<std::string>& units = result_.nominal_noise_units[a];
+          const std::size_t entry = static_cast<std::size_t>(e.aiding), dim = static_cast<std::size_t>(lin.dim);
+          std::vector<double>& nominal = result_.nominal_noise_sigma[entry];
+          std::vector<std::string>& units = result_.nominal_noise_units[entry];
           nominal.resize(dim);
           units.resize(dim);
           for (std::size_t i = 0; i < dim; ++i) {
             nominal[i] = std::sqrt(lin.R(static_cast<int>(i), static_cast<int>(i)));
             const char* unit = lin.row_units != nullptr ? lin.row_units[i] : nullptr;
-            if (units[i] != (unit ? unit : "undeclared")) units[i] = unit ? unit : "undeclared";
+            units[i] = unit != nullptr ? unit : "undeclared";
           }
         }
         ErrorVector dx = ErrorVector::Zero();
