@@ -85,7 +85,10 @@ std::string plan_text(const RunPlan& plan) {
 std::vector<std::string> shipped_configs() {
   std::vector<std::string> out;
   for (fs::recursive_directory_iterator it(std::string(SLVNAV_SOURCE_DIR) + "/config"), end; it != end; ++it)
-    if (it->path().extension() == ".yaml" && it->path().parent_path().filename() != "V1_01_easy")
+    // Hidden files are not shipped: test_readme_examples writes its .readme-example-*.yaml beside the files it
+    // includes, and removes them while this test may be listing the folder (ctest -j).
+    if (it->path().extension() == ".yaml" && it->path().filename().string().front() != '.' &&
+        it->path().parent_path().filename() != "V1_01_easy")
       out.push_back(it->path().string());
   std::sort(out.begin(), out.end());
   return out;
