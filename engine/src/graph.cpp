@@ -93,8 +93,10 @@ const ParamSpec kLimits[] = {
      "share of a method's estimates inside the reference's span (scored) below which the run is refused"},
     {"imu_gap_factor", ParamType::kReal, "", "5", 1, 1e6, 0, nullptr,
      "a step of a method's IMU longer than this multiple of its median step is a gap"},
-    {"imu_gaps", ParamType::kChoice, "", "warn", 0, 0, 0, "warn|refuse",
-     "warn: count and warn the gaps of a method's IMU; refuse: fail the run at the first"}};
+    {"imu_gaps", ParamType::kChoice, "", "warn", 0, 0, 0, "warn|refuse|split",
+     "warn: count and warn the gaps of a method's IMU (each integrated in one step); refuse: fail the run at the "
+     "first; split: warn, and integrate each gap in steps of the IMU's median step on rates interpolated across "
+     "it"}};
 
 const char* role_article(Role r) {
   switch (r) {
@@ -198,7 +200,12 @@ class PlanBuilder {
       if (lp.has("max_samples")) cx_.plan.max_samples = static_cast<std::uint64_t>(lp.integer("max_samples"));
       if (lp.has("min_reference_coverage")) cx_.plan.min_reference_coverage = lp.real("min_reference_coverage");
       if (lp.has("imu_gap_factor")) cx_.plan.imu_gap_factor = lp.real("imu_gap_factor");
-      if (lp.has("imu_gaps")) cx_.plan.refuse_imu_gaps = lp.text("imu_gaps") == "refuse";
+      if (lp.has("imu_gaps")) {
+        const std::string policy = lp.text("imu_gaps");
+        cx_.plan.imu_gaps = policy == "refuse"  ? RunPlan::ImuGapPolicy::kRefuse
+                            : policy == "split" ? RunPlan::ImuGapPolicy::kSplit
+                                                : RunPlan::ImuGapPolicy::kWarn;
+      }
     }
     if (const ConfigNode* m = cx_.root.find("metrics")) read_metrics(*m);
   }

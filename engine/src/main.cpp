@@ -663,6 +663,16 @@ int run_command(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Line-buffered stdout, also into a pipe or a file (where it is block-buffered by default): a plugin's fault
+  // ends the process without flushing, and what the command had printed (a table, a note) would be lost with it.
+  // slvnav prints tables and notes, not bulk data, so a write per line costs nothing; and nothing is buffered at
+  // the fork of the supervised worker, so nothing is printed twice.
+  std::setvbuf(stdout, nullptr, _IOLBF, BUFSIZ);
+  // A reader that stops early (`slvnav plugins | grep -q x`, `| head`) then closes the pipe while lines are still
+  // being written: with SIGPIPE's default the command would die by it (exit 141, a failure under `set -o
+  // pipefail`) half-way through its work. Ignored, the writes fail with EPIPE and the command finishes: stdout is a
+  // report, the results are in the output folder. (An ignored signal stays ignored in the plot script.)
+  std::signal(SIGPIPE, SIG_IGN);
   const Options o = parse_args(argc, argv);
   // Before any thread or plugin exists: from here on plugin code runs only in the child (supervisor.hpp).
   if (o.supervised) {

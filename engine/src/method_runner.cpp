@@ -7,6 +7,8 @@
 #include <slvnav/engine/runner.hpp>
 #include <slvnav/earth_model.hpp>
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cstdio>
 #include <cmath>
@@ -328,12 +330,39 @@ class MethodRun {
     tp.p_w = x.p_w;
     tp.v_w = x.v_w;
     if (filter_) {
+      check_covariance("at an output point");
       const ErrorMatrix& P = filter_->covariance();
       tp.has_covariance = true;
       tp.P_att = P.block<3, 3>(err::kAtt, err::kAtt);
       tp.P_pos = P.block<3, 3>(err::kPos, err::kPos);
     }
     result_.trajectory.push_back(tp);
+  }
+
+  /// Ours, for any filter: what the filter holds must be a covariance: finite, symmetric to rounding (1e-9 of its
+  /// largest variance: a third-party filter need not symmetrise) and positive definite, judged on the correlation
+  /// matrix (P scaled by its standard deviations) so that variances 1e-12 rad^2/s^2 beside 1 m^2 do not fail the
+  /// Cholesky test by rounding. Checked at every output point and after every accepted update; a failure is counted
+  /// (covariance_not_positive_definite) and warned once with its time, and the run goes on, so that the outputs
+  /// show what the filter did. The fault soak asserts that no shipped filter trips it.
+  void check_covariance(const char* where) {
+    const ErrorMatrix& P = filter_->covariance();
+    bool ok = P.allFinite() && (P.diagonal().array() > 0.0).all();
+    if (ok) {
+      const ErrorVector inv_sigma = P.diagonal().cwiseSqrt().cwiseInverse();
+      const ErrorMatrix C = inv_sigma.asDiagonal() * P * inv_sigma.asDiagonal();
+      ok = (P - P.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * P.diagonal().maxCoeff() &&
+           Eigen::LLT<ErrorMatrix>(C).info() == Eigen::Success;
+    }
+    if (ok) return;
+    if (!covariance_warned_) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, " at t = %.3f s", to_seconds(propagator_->state().t - data_.t0));
+      reporter_.warn("the filter's covariance is not a covariance (non-finite, asymmetric or not positive definite) " +
+                     std::string(where) + buf + "; counted as covariance_not_positive_definite");
+      covariance_warned_ = true;
+    }
+    reporter_.count("covariance_not_positive_definite");
   }
 
   void check_finite(const NavState& x, const char* after) {
@@ -407,6 +436,7 @@ class MethodRun {
         } else if (rec.result.accepted) {
           plugin_call(spec_.propagator, spec_.name, "correct", [&] { propagator_->correct(dx); });
           check_finite(propagator_->state(), "a measurement update");
+          check_covariance("after a measurement update");
           reporter_.count("epochs_accepted");
         } else {
           rec.reason = outcome_name(rec.result.outcome == Outcome::kOk ? Outcome::kRejected : rec.result.outcome);
@@ -513,9 +543,9 @@ class MethodRun {
     maybe_record(propagator_->state());
 
     ImuSample cur = std::get<ImuSample>(imu[i0]);
-    const std::size_t n = imu.size();
-    for (std::size_t i = i0 + 1; i < n; ++i) {
-      const ImuSample& next = std::get<ImuSample>(imu[i]);
+    // One step of the scheduler: the aiding epochs up to next.t (each at its own time), the propagation to next,
+    // the time update when its interval is due, the output row.
+    auto advance_to = [&](const ImuSample& next) {
       while (ev < events.size() && events[ev].t <= next.t) {
         if (filter_) {
           if (events[ev].t > cur.t) {
@@ -536,11 +566,33 @@ class MethodRun {
         time_update();
         last_time_update_ = x.t;
       }
+      maybe_record(x);
+    };
+    // limits.imu_gaps: split. A gap's samples are made on the line between the samples either side of it, one per
+    // median step, so that the propagator's discretisation (first-order Phi, Q_d per step) and the filter's time
+    // update see their usual step: one Phi = I + F T over a gap of T = seconds misses the growth of the position
+    // error from the attitude and velocity errors that the steps integrate.
+    const bool split = plan_.imu_gaps == RunPlan::ImuGapPolicy::kSplit;
+    const Timestamp median = split ? median_step(imu) : 0;
+    const double gap_limit = plan_.imu_gap_factor * static_cast<double>(median);
+    const std::size_t n = imu.size();
+    for (std::size_t i = i0 + 1; i < n; ++i) {
+      const ImuSample& next = std::get<ImuSample>(imu[i]);
+      if (split && median > 0 && static_cast<double>(next.t - cur.t) > gap_limit) {
+        const ImuSample before = cur;
+        const Timestamp span = next.t - before.t;
+        const Timestamp steps = (span + median - 1) / median;  // ceil: no step longer than the median
+        const Timestamp whole = span / steps, rest = span % steps;  // span * k could overflow int64 on long gaps
+        for (Timestamp k = 1; k < steps; ++k)
+          advance_to(interpolate_imu(before, next, before.t + whole * k + rest * k / steps));
+        reporter_.count("imu_gaps_split");
+        reporter_.count("imu_gap_steps", static_cast<std::int64_t>(steps));
+      }
+      advance_to(next);
       if ((i & 1023) == 0) {
-        check_finite(x, "propagation");
+        check_finite(propagator_->state(), "propagation");
         if (progress_) *progress_ = static_cast<double>(i) / static_cast<double>(n);
       }
-      maybe_record(x);
     }
     check_finite(propagator_->state(), "propagation");
     if (ev < events.size()) reporter_.count("aiding_after_end", static_cast<std::int64_t>(events.size() - ev));
@@ -555,6 +607,7 @@ class MethodRun {
   EngineReporter reporter_;
   std::shared_ptr<Propagator> propagator_;
   std::shared_ptr<Filter> filter_;
+  bool covariance_warned_ = false;
   std::vector<Aiding> aiding_;
   struct Started {
     Plugin* plugin;

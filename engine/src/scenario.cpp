@@ -140,11 +140,12 @@ void check_reference_overlap(const RunPlan& plan, ScenarioData& data) {
   }
 }
 
-/// Gaps in each IMU channel a method integrates (a propagator integrates straight across them): a step above
-/// plan.imu_gap_factor times the channel's median step. Counted (imu_gaps) and warned on the producing node with
-/// the first gap, or, with limits.imu_gaps: refuse, a RuntimeError. A node that judges its own gaps (it declares
-/// gap_warn_factor: imu_csv, against the file's rows) is left to it.
+/// Gaps in each IMU channel a method integrates: a step above plan.imu_gap_factor times the channel's median
+/// step. Counted (imu_gaps) and warned on the producing node with the first gap, or, with limits.imu_gaps: refuse,
+/// a RuntimeError. A node that judges its own gaps (it declares gap_warn_factor: imu_csv, against the file's rows)
+/// is left to it. With split, run_method integrates the gaps in steps (split_imu_gap); the warning says so.
 void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
+  using Policy = RunPlan::ImuGapPolicy;
   std::vector<ChannelRef> checked;
   for (const MethodSpec& m : plan.methods) {
     const ChannelRef c = m.imu;
@@ -155,30 +156,32 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
     if (plan.nodes[static_cast<std::size_t>(c.node)].params.has("gap_warn_factor")) continue;
     const std::vector<Sample>& samples = data.stream(c).samples;
     if (samples.size() < 3) continue;
-    std::vector<Timestamp> steps(samples.size() - 1);
-    for (std::size_t i = 1; i < samples.size(); ++i) steps[i - 1] = time_of(samples[i]) - time_of(samples[i - 1]);
-    std::vector<Timestamp> sorted = steps;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-    const double median = static_cast<double>(sorted[sorted.size() / 2]);
+    const double median = static_cast<double>(median_step(samples));
     const double limit = plan.imu_gap_factor * median;
     std::size_t gaps = 0, first = 0;
-    for (std::size_t i = 0; i < steps.size(); ++i)
-      if (static_cast<double>(steps[i]) > limit && gaps++ == 0) first = i + 1;
+    for (std::size_t i = 1; i < samples.size(); ++i)
+      if (static_cast<double>(time_of(samples[i]) - time_of(samples[i - 1])) > limit && gaps++ == 0) first = i;
     if (gaps == 0) continue;
     char text[256];
     std::snprintf(text, sizeof text,
                   "%zu gap(s) longer than %g times the median step (%.3f ms); the first: %.3f s before sample %zu "
                   "(t = %.3f s into the run)",
-                  gaps, plan.imu_gap_factor, median * 1e-6, to_seconds(steps[first - 1]), first,
+                  gaps, plan.imu_gap_factor, median * 1e-6,
+                  to_seconds(time_of(samples[first]) - time_of(samples[first - 1])), first,
                   to_seconds(time_of(samples[first]) - data.t0));
     const std::string who = "the IMU " + describe_channel(plan, c) + " of method '" + m.name + "'";
-    if (plan.refuse_imu_gaps)
+    if (plan.imu_gaps == Policy::kRefuse)
       throw RuntimeError(who + ": " + text + "; refused (limits.imu_gaps: refuse), a propagator would integrate "
                                              "straight across it");
     Report& report = data.reports[static_cast<std::size_t>(c.node)];
     EngineReporter(report).count("imu_gaps", static_cast<std::int64_t>(gaps));
-    EngineReporter(report).warn(who + ": " + text + "; the propagator integrates straight across a gap "
-                                                    "(limits.imu_gaps: refuse fails the run)");
+    EngineReporter(report).warn(
+        who + ": " + text +
+        (plan.imu_gaps == Policy::kSplit
+             ? "; split (limits.imu_gaps: split): each gap is integrated in steps of the median step on rates "
+               "interpolated across it"
+             : "; the propagator integrates straight across a gap (limits.imu_gaps: split integrates it in steps, "
+               "refuse fails the run)"));
   }
 }
 
@@ -221,6 +224,15 @@ RunPlan with_seed(const RunPlan& plan, std::uint64_t seed) {
   p.seed = seed;
   for (auto& n : p.nodes) n.seed = derive_seed(seed, n.name);
   return p;
+}
+
+Timestamp median_step(const std::vector<Sample>& samples) {
+  if (samples.size() < 2) return 0;
+  std::vector<Timestamp> steps(samples.size() - 1);
+  for (std::size_t i = 1; i < samples.size(); ++i) steps[i - 1] = time_of(samples[i]) - time_of(samples[i - 1]);
+  const auto mid = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
+  std::nth_element(steps.begin(), mid, steps.end());
+  return *mid;
 }
 
 ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {

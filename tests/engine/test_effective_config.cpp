@@ -50,7 +50,7 @@ std::string plan_text(const RunPlan& plan) {
   out.precision(17);
   out << "seed " << plan.seed << " duration " << plan.duration_s << " rate " << plan.output_rate_hz << " limits "
       << plan.max_samples << "," << plan.min_reference_coverage << "," << plan.imu_gap_factor << ","
-      << plan.refuse_imu_gaps << " reference " << plan.reference_name << "\n";
+      << static_cast<int>(plan.imu_gaps) << " reference " << plan.reference_name << "\n";
   for (const ScenarioNode& n : plan.nodes) {
     out << "node " << n.name << " " << n.type->type_name << " " << text(n.params) << " seed " << n.seed << " in";
     for (const ChannelRef& c : n.inputs) out << " " << plan.channel_name(c);

@@ -151,6 +151,38 @@ TEST_F(Supervisor, CrashOrHangOnAMethodThreadIsNamed) {
   }
 }
 
+TEST_F(Supervisor, WhatWasPrintedBeforeACrashReachesAPipe) {
+  // stdout into a pipe is block-buffered by default: a worker killed by a plugin's fault took what it had printed
+  // with it. The line that `--run` prints before the runs must reach the pipe (cli_support.hpp reads one) before
+  // the supervisor's verdict, with and without the supervisor.
+  const fs::path file = dir_ / "print_then_crash.yaml";
+  std::ofstream(file.string())
+      << "schema_version: 1\nseed: 1\nscenario:\n"
+      << "  truth: {type: test_truth, params: {rate_hz: 100, duration_s: 2}}\n"
+      << "  imu: {type: test_imu, inputs: {truth: truth}}\n"
+      << "  fixes: {type: test_fix, inputs: {truth: truth.truth}, params: {every: 10}}\nreference: truth\n"
+      << "methods:\n  fused:\n    propagator: {type: test_propagator}\n    imu: imu\n    filter: {type: test_kf}\n"
+      << "    score_against_aiding_source: true\n"
+      << "    aiding: [{channel: fixes, model: {type: misbehaving_model, params: {fault: segfault}}}]\n";
+  for (const char* supervisor : {"", " --no-supervisor"}) {
+    const Outcome o = testing::run_slvnav("", "compare " + file.string() + paths() + " --seeds 3 --run 1" +
+                                                  supervisor + " --out " + (dir_ / "out").string());
+    EXPECT_NE(o.code, 0) << supervisor << ": " << o.output;
+    EXPECT_NE(o.output.find("Monte Carlo run 1 of 3 alone: seed "), std::string::npos) << supervisor << ": " << o.output;
+  }
+}
+
+TEST_F(Supervisor, AReaderThatStopsEarlyDoesNotKillTheCommand) {
+  // Line-buffered, a listing meets a closed pipe while it still writes; SIGPIPE is ignored, so the command ends
+  // normally (exit 0 under pipefail), with and without the supervisor.
+  for (const char* supervisor : {"", " --no-supervisor"}) {
+    const std::string cmd = std::string("bash -o pipefail -c '") + SLVNAV_EXE + " plugins --all" + supervisor +
+                            " | head -c 1 >/dev/null'";
+    const int status = std::system(cmd.c_str());
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << cmd << ": status " << status;
+  }
+}
+
 TEST_F(Supervisor, WithoutTheSupervisorACrashIsUnnamed) {
   // What the supervisor is for: the same crash in one process ends slvnav by the signal (or a sanitizer's abort),
   // with no word of the plugin.

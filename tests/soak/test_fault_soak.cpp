@@ -5,9 +5,14 @@
 //     with fewer than two samples, IMU and reference apart, too little of a method scored), counted by reason and
 //     required to be a small minority (at most 5 %);
 //   * no NaN or infinity in any trajectory point, update record or evaluation;
-//   * the propagated covariance blocks P_att and P_pos (world frame, rad^2 and m^2) symmetric and positive definite
-//     at every output point of every filtered method; U (the noise the filter used, sqrt(diag U) in each accepted
-//     update record) finite and positive, as a positive definite U's diagonal is;
+//   * the whole 18 x 18 covariance symmetric (to 1e-9 of its largest variance) and positive definite at every output
+//     point and after every accepted update of every filtered method: the engine checks it there
+//     (method_runner.cpp check_covariance, counter covariance_not_positive_definite), the soak asserts that the
+//     check never fired; the blocks P_att and P_pos (world frame, rad^2 and m^2) that the outputs carry exactly
+//     symmetric and positive definite at every output point;
+//   * U, the adapted measurement noise, positive definite at every epoch: the filter checks each adapted U
+//     (counter noise_not_positive_definite), the soak asserts that it never fired; and sqrt(diag U) in each
+//     accepted update record finite and positive;
 //   * every fault counted: each fault counter present in the injector's report, the engine's own drop counters on
 //     the injector's node equal to what the injector says it sent (NaN samples, out-of-order stamps), and the
 //     samples conserved (in = out + gap samples).
@@ -251,6 +256,11 @@ std::vector<std::string> soak_run(long run, Totals& totals) {
   };
   // Outputs: finite, P symmetric positive definite, U's diagonal positive.
   for (const MethodResult& m : r.methods) {
+    for (const char* k : {"covariance_not_positive_definite", "noise_not_positive_definite"}) {
+      const auto it = m.report.counters.find(k);
+      if (it != m.report.counters.end() && it->second != 0)
+        fail(m.name + ": " + k + " = " + std::to_string(it->second) + " (the full P or an adapted U is no covariance)");
+    }
     std::size_t with_cov = 0;
     for (const TrajectoryPoint& p : m.trajectory) {
       if (!finite(p.C_bw) || !finite(p.p_w) || !finite(p.v_w))

@@ -211,6 +211,15 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
     stats_.held_warmup += info.held_warmup;
     stats_.eq44_pd_guard += info.pd_guard ? 1 : 0;
     stats_.eq44_pd_guard_eigenvalues += info.pd_guard_eigenvalues;
+    // Ours, an invariant check: both estimators return a positive definite U (the paper's through the PD guard,
+    // the robust one by construction); one that does not is a bug, counted, and the epoch is skipped with the last
+    // definite U kept, as for an S that is not definite. The fault soak asserts the count stays zero.
+    if (!is_positive_definite(U, m)) {
+      fill_sigmas(HPH, U_prev, m, res);  // the U kept: the new one may have negative variances
+      ++stats_.noise_not_pd;
+      res.outcome = Outcome::kNotPositiveDefinite;
+      return res;
+    }
   }
 
   S = HPH.topLeftCorner(m, m) + U.topLeftCorner(m, m);

@@ -94,6 +94,7 @@ void ErrorStateFilterPlugin::stop() {
   reporter_->count("updates_accepted", s.accepted);
   reporter_->count("updates_rejected_gate", s.rejected_gate);
   reporter_->count("updates_skipped_not_positive_definite", s.skipped_not_pd);
+  reporter_->count("noise_not_positive_definite", s.noise_not_pd);
   reporter_->count("updates_skipped_non_finite", s.skipped_non_finite);
   reporter_->count("updates_skipped_no_clone", s.skipped_no_clone);
   reporter_->count("noise_eq44_pd_guard", s.eq44_pd_guard);

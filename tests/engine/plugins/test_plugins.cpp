@@ -159,15 +159,22 @@ class TestPropagator final : public Propagator {
   ErrorTransition acc_;
 };
 
-/// Plain Kalman filter (Joseph form), no gate.
+/// Plain Kalman filter (Joseph form), no gate, not symmetrised (as a third-party filter may be). With
+/// `indefinite_after_predicts: n` > 0, the n-th predict makes P indefinite (a broken filter for the engine's check).
 class TestKf final : public Filter {
  public:
-  Status configure(const Params&) override { return Status::ok(); }
+  Status configure(const Params& p) override {
+    indefinite_after_ = p.integer("indefinite_after_predicts");
+    return Status::ok();
+  }
   Status initialize(const ErrorMatrix& P0) override {
     P_ = P0;
     return Status::ok();
   }
-  void predict(const ErrorTransition& tr) override { P_ = tr.Phi * P_ * tr.Phi.transpose() + tr.Qd; }
+  void predict(const ErrorTransition& tr) override {
+    P_ = tr.Phi * P_ * tr.Phi.transpose() + tr.Qd;
+    if (++predicts_ == indefinite_after_) P_(err::kPos, err::kPos) = -P_(err::kPos, err::kPos);
+  }
   UpdateResult update(const Linearization& m, ErrorVector& dx) override {
     const int d = m.dim;
     const Eigen::MatrixXd H = m.H.topRows(d);
@@ -193,7 +200,10 @@ class TestKf final : public Filter {
 
  private:
   ErrorMatrix P_;
+  std::int64_t indefinite_after_ = 0, predicts_ = 0;
 };
+const ParamSpec kKfParams[] = {{"indefinite_after_predicts", ParamType::kInt, "", "0", 0, 1e9, 0, nullptr,
+                                "> 0: the n-th predict makes P indefinite"}};
 
 /// Position fix model: z = p_predicted - p_fix, H = [0 0 I 0 0 0].
 class TestPositionModel final : public MeasurementModel {
@@ -257,7 +267,7 @@ SLVNAV_PLUGIN_LIBRARY("slvnav_test_plugins", "0.0.1",
                       slvnav::make_entry<TestFix>("test_fix", "every n-th truth pose")
                           .with_params(kFixParams).with_inputs(kFixIn).with_outputs(kFixOut),
                       slvnav::make_entry<TestPropagator>("test_propagator", "level dead reckoning"),
-                      slvnav::make_entry<TestKf>("test_kf", "plain Kalman filter"),
+                      slvnav::make_entry<TestKf>("test_kf", "plain Kalman filter").with_params(kKfParams),
                       slvnav::make_entry<TestPositionModel>("test_position_model", "position fix")
                           .with_params(kModelParams).with_inputs(kModelIn),
                       slvnav::make_entry<TestFailing>("test_failing", "fails on purpose")

@@ -175,10 +175,13 @@ struct RunPlan {
   /// (scored); below it the evaluation is refused (evaluate()).
   double min_reference_coverage = 0.5;
   /// `limits.imu_gap_factor`: a step of a method's IMU channel longer than this multiple of its median step is a
-  /// gap (counted and warned by run_scenario); `limits.imu_gaps: refuse` fails the run at the first one instead.
-  /// A node that judges its own gaps (it declares gap_warn_factor, as imu_csv does) is not judged again.
+  /// gap (counted and warned by run_scenario). A node that judges its own gaps (it declares gap_warn_factor, as
+  /// imu_csv does) is not judged again.
   double imu_gap_factor = 5.0;
-  bool refuse_imu_gaps = false;
+  /// `limits.imu_gaps`: warn (the propagator integrates a gap in one step), refuse (run_scenario fails the run at
+  /// the first), split (run_method integrates each gap in steps of the channel's median step, see
+  /// split_imu_gap()).
+  enum class ImuGapPolicy { kWarn, kRefuse, kSplit } imu_gaps = ImuGapPolicy::kWarn;
   /// `metrics:`: what ATE and RPE every method gets (trajectory_metrics.hpp).
   TrajectoryMetricsOptions metrics;
   std::vector<ScenarioNode> nodes;  ///< in dependency order

@@ -91,6 +91,10 @@ struct MethodResult {
   Report report;
 };
 
+/// The median of the steps between consecutive samples (0 for fewer than two). Callers: run_scenario's IMU gap
+/// check and run_method's gap split (limits.imu_gaps), which must agree on what a gap is.
+Timestamp median_step(const std::vector<Sample>& samples);
+
 /// Creates and runs every scenario node in dependency order. `seed` overrides the plan's base seed (Monte Carlo).
 /// Throws RuntimeError naming the node on any plugin failure.
 ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry);

@@ -55,6 +55,7 @@ struct FilterStats {
   std::int64_t accepted = 0;
   std::int64_t rejected_gate = 0;     ///< innovation gate
   std::int64_t skipped_not_pd = 0;    ///< S not positive definite
+  std::int64_t noise_not_pd = 0;      ///< the adapted U not positive definite (epoch skipped, U not kept)
   std::int64_t skipped_non_finite = 0;
   std::int64_t skipped_no_clone = 0;  ///< uses_clone without a clone
   std::int64_t eq44_pd_guard = 0;     ///< paper mode: epochs whose eq 44 result was not PD (the guard fired)
