@@ -330,7 +330,7 @@ class MethodRun {
     tp.p_w = x.p_w;
     tp.v_w = x.v_w;
     if (filter_) {
-      check_covariance("at an output point");
+      if (covariance_unchecked_) check_covariance("at an output point");
       const ErrorMatrix& P = filter_->covariance();
       tp.has_covariance = true;
       tp.P_att = P.block<3, 3>(err::kAtt, err::kAtt);
@@ -344,8 +344,10 @@ class MethodRun {
   /// matrix (P scaled by its standard deviations) so that variances 1e-12 rad^2/s^2 beside 1 m^2 do not fail the
   /// Cholesky test by rounding. Checked at every output point and after every accepted update; a failure is counted
   /// (covariance_not_positive_definite) and warned once with its time, and the run goes on, so that the outputs
-  /// show what the filter did. The fault soak asserts that no shipped filter trips it.
+  /// show what the filter did. The fault soak asserts that no shipped filter trips it. An output point checks only
+  /// a covariance that a filter call may have changed since the last check (one Cholesky per change, not per row).
   void check_covariance(const char* where) {
+    covariance_unchecked_ = false;
     const ErrorMatrix& P = filter_->covariance();
     bool ok = P.allFinite() && (P.diagonal().array() > 0.0).all();
     if (ok) {
@@ -376,6 +378,7 @@ class MethodRun {
   void time_update() {
     const ErrorTransition tr = plugin_call(spec_.propagator, spec_.name, "take_transition", [&] { return propagator_->take_transition(); });
     plugin_call(spec_.filter, spec_.name, "predict", [&] { filter_->predict(tr); });
+    covariance_unchecked_ = true;
   }
 
   void aiding_epoch(const Event& e) {
@@ -428,6 +431,7 @@ class MethodRun {
         }
         ErrorVector dx = ErrorVector::Zero();
         rec.result = plugin_call(spec_.filter, spec_.name, "update", [&] { return filter_->update(lin, dx); });
+        covariance_unchecked_ = true;
         if (lin.dim == 0) {
           // A clone request only: no measurement was formed, so it counts neither as accepted nor as rejected.
           rec.formed = false;
@@ -607,7 +611,7 @@ class MethodRun {
   EngineReporter reporter_;
   std::shared_ptr<Propagator> propagator_;
   std::shared_ptr<Filter> filter_;
-  bool covariance_warned_ = false;
+  bool covariance_warned_ = false, covariance_unchecked_ = true;
   std::vector<Aiding> aiding_;
   struct Started {
     Plugin* plugin;
