@@ -47,6 +47,7 @@ function(slvnav_add_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest_main ${ARG_LIBRARIES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
   target_compile_definitions(${name} PRIVATE
     SLVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SLVNAV_BINARY_DIR="${PROJECT_BINARY_DIR}"

@@ -4,6 +4,8 @@
 // an injected 50 ms latency compensated exactly (the compensated run is the no-latency run, sample for sample),
 // while the same latency left uncompensated gives several times the error and an inconsistent NIS, or, with the
 // configuration's gate, a lock-out.
+#include "build_plugins.hpp"
+
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/graph.hpp>
@@ -23,15 +25,7 @@ namespace {
 const std::string kConfig = std::string(SLVNAV_SOURCE_DIR) + "/config/euroc/v1_01_mocap_aided.yaml";
 const std::string kFixture = std::string(SLVNAV_TEST_DATA_DIR) + "/fused_without_flag.yaml";
 
-PluginRegistry& registry() {
-  static PluginRegistry* r = [] {
-    auto* reg = new PluginRegistry;
-    reg->add_search_path(std::string(SLVNAV_BINARY_DIR) + "/plugins");
-    reg->load();
-    return reg;
-  }();
-  return *r;
-}
+PluginRegistry& registry() { return testing::build_plugins(); }
 
 std::string read(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -20,6 +20,8 @@
 // SLVNAV_SOAK_FIRST (to re-run a failing run alone: its index is in the failure message), the worker threads
 // SLVNAV_SOAK_THREADS (default 2). Every run's faults derive from its index alone, so a run reproduces whatever
 // the count, order or threads.
+#include "build_plugins.hpp"
+
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/config_tree.hpp>
 #include <slvnav/engine/errors.hpp>
@@ -60,15 +62,7 @@ long env_long(const char* name, long fallback, long min) {
   return n;
 }
 
-PluginRegistry& registry() {
-  static PluginRegistry* r = [] {
-    auto* reg = new PluginRegistry;
-    reg->add_search_path(std::string(SLVNAV_BINARY_DIR) + "/plugins");
-    reg->load();
-    return reg;
-  }();
-  return *r;
-}
+PluginRegistry& registry() { return testing::build_plugins(); }
 
 /// The faults of one run, drawn from its index: each kind switched on with probability 1/2, its rate and lengths
 /// drawn inside ranges that make a few events per kind in a 2 s flight (IMU 50 Hz, SLV 10 Hz).
