@@ -7,6 +7,9 @@ list(FILTER engine_sources EXCLUDE REGEX ".*/main\\.cpp$")
 set(params_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/config_tree.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/params_check.cpp
                    ${CMAKE_CURRENT_SOURCE_DIR}/src/errors.cpp)
 list(REMOVE_ITEM engine_sources ${params_sources})
+# The atomically swapped output folder (output_folder.hpp): the engine's, and that of a plugin writing a folder of
+# its own (cross_light_renderer's write_folder), hence a static library of position-independent code.
+list(REMOVE_ITEM engine_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/output_folder.cpp)
 if(engine_sources)
   add_library(slvnav_params STATIC ${params_sources})
   set_target_properties(slvnav_params PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME params)
@@ -25,11 +28,16 @@ if(engine_sources)
   slvnav_warnings(slvnav_testing)
   install(TARGETS slvnav_params slvnav_testing EXPORT slvnavTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
+  add_library(slvnav_output_folder STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/output_folder.cpp)
+  set_target_properties(slvnav_output_folder PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(slvnav_output_folder PUBLIC slvnav_params Boost::filesystem)
+  slvnav_warnings(slvnav_output_folder)
+
   add_library(slvnav_engine STATIC ${engine_sources})
   add_library(slvnav::engine ALIAS slvnav_engine)
   target_include_directories(slvnav_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_link_libraries(slvnav_engine PUBLIC slvnav::sdk slvnav_params
+  target_link_libraries(slvnav_engine PUBLIC slvnav::sdk slvnav_params slvnav_output_folder
                                       PRIVATE yaml-cpp::yaml-cpp Boost::filesystem nlohmann_json::nlohmann_json
                                               Threads::Threads ${CMAKE_DL_LIBS})
   target_compile_definitions(slvnav_engine PRIVATE

@@ -4,7 +4,7 @@ list(SORT plugin_dirs)
 # SLVNAV_ONLY_PLUGINS: optional list of plugin folders to build (a partial build for quick work on one area).
 set(SLVNAV_ONLY_PLUGINS "" CACHE STRING "Build only these plugin folders (empty = all)")
 # Folders of libraries that plugin folders link, with no plugin of their own: always added (partial builds too).
-set(library_dirs slv_geometry)
+set(library_dirs slv_geometry csv_io)  # csv_io: its table reader is linked by cross_light_image
 foreach(dir IN LISTS plugin_dirs)
   if(SLVNAV_ONLY_PLUGINS AND NOT dir IN_LIST SLVNAV_ONLY_PLUGINS AND NOT dir IN_LIST library_dirs)
     continue()

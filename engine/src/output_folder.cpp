@@ -66,13 +66,13 @@ long temporary_pid(const std::string& name, const std::string& stem, const char*
 
 }  // namespace
 
-void check_output_target(const std::string& dir) {
+void check_output_target(const std::string& dir, const std::string& option) {
   const fs::path p = output_path(dir);
   const fs::path real = real_path(p);
   const std::string shown = "output folder '" + dir + "'" + (real.string() == dir ? "" : " (" + real.string() + ")");
   auto refuse = [&](const std::string& why) {
     throw RuntimeError(shown + " " + why + "; slvnav replaces a whole output folder, so it never writes there "
-                                           "(choose another --out)");
+                                           "(choose another " + option + ")");
   };
   if (real == real.root_path()) refuse("is the root folder");
   boost::system::error_code ec;
@@ -89,12 +89,13 @@ void check_output_target(const std::string& dir) {
   if (!slvnav_owned(real))
     throw RuntimeError(shown + " exists and was not written by slvnav (it holds no " + std::string(kOutputMarker) +
                        " and is not empty): slvnav replaces only its own output folders or empty ones; choose "
-                       "another --out, or move the folder away yourself");
+                       "another " + option + ", or move the folder away yourself");
 }
 
-StagedFolder::StagedFolder(const std::string& dir, std::function<void(const std::string&)> at_step, bool exchange)
-    : final_(output_path(dir)), at_step_(std::move(at_step)), exchange_(exchange) {
-  check_output_target(dir);
+StagedFolder::StagedFolder(const std::string& dir, std::function<void(const std::string&)> at_step, bool exchange,
+                           std::string option)
+    : final_(output_path(dir)), at_step_(std::move(at_step)), exchange_(exchange), option_(std::move(option)) {
+  check_output_target(dir, option_);
   const fs::path parent = final_.parent_path();
   boost::system::error_code ec;
   fs::create_directories(parent, ec);
@@ -152,7 +153,7 @@ void StagedFolder::clean_stale() const {
 
 void StagedFolder::commit() {
   step("staged");
-  check_output_target(final_.string());  // again: the folder may have changed while the run wrote
+  check_output_target(final_.string(), option_);  // again: the folder may have changed while the run wrote
   boost::system::error_code ec;
   if (!fs::exists(final_, ec)) {
     fs::rename(tmp_, final_, ec);

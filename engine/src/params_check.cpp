@@ -204,7 +204,8 @@ void clear_marks(ConfigNode& node) {
 bool convert_path(const ValueCheck& c, const std::string& config_dir, Params::Value& out) {
   if (!c.node.is_scalar() || c.node.scalar.empty()) return c.scalar_expected();
   const boost::filesystem::path p(resolved_path(c.node, config_dir));
-  if (!boost::filesystem::exists(p)) return c.fail(c.node.mark, c.key + ": file '" + p.string() + "' does not exist");
+  if ((c.spec.flags & kOutputPath) == 0 && !boost::filesystem::exists(p))
+    return c.fail(c.node.mark, c.key + ": file '" + p.string() + "' does not exist");
   out = p.string();
   return true;
 }

@@ -1,5 +1,6 @@
 // The slvnav_cross_light_image plugin library: its one manifest.
 #include <slvnav/register.hpp>
+#include <slvnav_cross_light_image/image_folder.hpp>
 #include <slvnav_cross_light_image/nodes.hpp>
 
 using slvnav::make_entry;
@@ -16,4 +17,8 @@ SLVNAV_PLUGIN_LIBRARY(
                                        "paper Section 5: Canny + Hough lines -> laser cross, segment, node pixels")
         .with_params(kDetectorParams.items)
         .with_inputs(kDetectorInputs)
-        .with_outputs(kDetectorOutputs))
+        .with_outputs(kDetectorOutputs),
+    make_entry<ImageFolderSource>("image_folder",
+                                  "recorded camera images (EuRoC cam0 folder or a timestamps file, PNG) -> images")
+        .with_params(kImageFolderParams)
+        .with_outputs(kImageFolderOutputs))

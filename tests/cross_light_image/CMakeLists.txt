@@ -9,3 +9,13 @@ add_dependencies(test_cross_light_image slvnav_cross_light_image)
 slvnav_add_benchmark(bench_cross_light_image
   SOURCES bench_cross_light_image.cpp
   LIBRARIES slvnav_cross_light_image_core)
+# Images in and out (image_folder, write_folder, Figure 10): unit cases on the nodes and the replay identity run
+# through the program.
+slvnav_add_test(test_image_folder
+  SOURCES test_image_folder.cpp
+  LIBRARIES slvnav_cross_light_image_core slvnav_opencv::imgcodecs slvnav::testing
+  LABELS unit)
+target_compile_definitions(test_image_folder PRIVATE SLVNAV_EXE="$<TARGET_FILE:slvnav>"
+                                                     SLVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_image_folder slvnav slvnav_cross_light_image slvnav_paper_sim slvnav_ins slvnav_filters
+                 slvnav_slv_models slvnav_cross_light)

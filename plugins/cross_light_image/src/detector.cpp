@@ -113,6 +113,13 @@ CrossDetector::~CrossDetector() = default;
 
 void CrossDetector::reset_track() { tracker_.reset(); }
 
+std::vector<CrossDetector::HoughPiece> CrossDetector::hough_pieces() const {
+  std::vector<HoughPiece> out;
+  out.reserve(work_->pieces.size());
+  for (const cv::Vec4i& p : work_->pieces) out.push_back({Vec2(p[0], p[1]), Vec2(p[2], p[3])});
+  return out;
+}
+
 bool CrossDetector::ridge_sample(const GrayImage& image, const Vec2& q, const Vec2& n, Vec2& centre,
                                  double& peak) const {
   const int m = std::min(static_cast<int>(std::floor(settings_.profile_half_width_px / 0.5)), 31);  // half-px steps
@@ -574,6 +581,7 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
   };
   if (!image_fits_sensor(image)) {
     lines_.clear();
+    work_->pieces.clear();
     return fail(DetectReason::kBadImage);
   }
   find_lines(image);

@@ -1,5 +1,12 @@
 // cross_light_detector node: camera images -> cross-light observations (paper Section 5, docs/math.md §1, §2.5-2.6).
+#include <slvnav_cross_light_image/figure10.hpp>
 #include <slvnav_cross_light_image/nodes.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <system_error>
 
 namespace slvnav::cross_light_image {
 
@@ -32,6 +39,19 @@ Status CrossLightDetectorNode::configure(const Params& params) {
   cross_light::SensorConfig sensor;
   if (Status st = cross_light::build_sensor(settings, sensor); !st) return st;
   detector_ = std::make_unique<CrossDetector>(sensor, detector_settings_from_params(params));
+  figure10_frames_.clear();
+  figure10_folder_ = params.has("figure10_folder") ? params.text("figure10_folder") : std::string();
+  if (params.has("figure10_frames")) {
+    for (double k : params.reals("figure10_frames")) {
+      if (k != std::floor(k))
+        return Status::error("figure10_frames: " + std::to_string(k) + " is not a frame index (a whole number >= 0)");
+      figure10_frames_.push_back(static_cast<std::int64_t>(k));
+    }
+    std::sort(figure10_frames_.begin(), figure10_frames_.end());
+  }
+  if (figure10_frames_.empty() != figure10_folder_.empty())
+    return Status::error(figure10_folder_.empty() ? "figure10_frames: needs figure10_folder (where the PNGs go)"
+                                                  : "figure10_folder: needs figure10_frames (which frames to draw)");
   return Status::ok();
 }
 
@@ -42,6 +62,8 @@ Status CrossLightDetectorNode::start(const RunContext& context) {
   reason_counts_.fill(0);
   frames_tracked_ = 0;
   tracks_at_start_ = detector_->tracks_started();
+  frame_index_ = 0;
+  figures_written_ = 0;
   return Status::ok();
 }
 
@@ -51,6 +73,20 @@ Status CrossLightDetectorNode::consume(int input_port, const Sample& sample, Emi
   Detection d;
   const DetectReason reason = detector_->detect(*image, d);
   ++reason_counts_[static_cast<int>(reason)];
+  const std::int64_t frame = frame_index_++;
+  if (std::binary_search(figure10_frames_.begin(), figure10_frames_.end(), frame)) {
+    // Drawn now, while the detector holds this frame's Hough pieces and lines (figure10.hpp).
+    std::error_code ec;
+    std::filesystem::create_directories(figure10_folder_, ec);
+    if (ec) return Status::error("figure10_folder: cannot create '" + figure10_folder_ + "': " + ec.message());
+    char title[96];
+    std::snprintf(title, sizeof title, "frame %lld, t = %.3f s", static_cast<long long>(frame), to_seconds(image->t));
+    const std::string file =
+        (std::filesystem::path(figure10_folder_) / ("figure10_frame" + std::to_string(frame) + ".png")).string();
+    if (Status s = write_figure10(file, *image, *detector_, reason, d, title); !s)
+      return Status::error("figure10_folder: " + s.message());
+    ++figures_written_;
+  }
   if (reason != DetectReason::kOk) return Status::ok();
   if (d.tracked) ++frames_tracked_;
   CrossLightObservation obs;
@@ -70,6 +106,7 @@ void CrossLightDetectorNode::report_counters(Reporter& reporter) {
   }
   reporter.count("frames_tracked", frames_tracked_);
   reporter.count("tracks_started", detector_->tracks_started() - tracks_at_start_);
+  if (!figure10_frames_.empty()) reporter.count("figure10_written", figures_written_);
 }
 
 }  // namespace slvnav::cross_light_image

@@ -205,6 +205,7 @@ bool layout_fits_rows(const TableLayout& layout) {
   const int usable = std::min(layout.columns, kMaxFields);
   bool ok = layout.time.index >= 0 && layout.time.index < usable;
   for (const Column& c : layout.values) ok = ok && c.index >= 0 && c.index < usable;
+  for (const Column& c : layout.texts) ok = ok && c.index >= 0 && c.index < usable;
   return ok;
 }
 
@@ -240,6 +241,9 @@ class RowParser {
     const std::size_t base = table_.values.size();
     int nonfinite = -1;
     if (Status s = parse_values(line_no, base, nonfinite); !s) return s;
+    for (const Column& c : layout_.texts)
+      if (fields_[static_cast<std::size_t>(c.index)].empty())
+        return Status::error(where(file_, line_no) + column_text(c) + " is empty");
     return keep_or_reject(t, nonfinite, line_no, base);
   }
 
@@ -320,6 +324,7 @@ class RowParser {
     }
     table_.t.push_back(t);
     table_.lines.push_back(line_no);
+    for (const Column& c : layout_.texts) table_.texts.emplace_back(fields_[static_cast<std::size_t>(c.index)]);
     last_t_ = t;
     last_line_ = line_no;
     have_last_ = true;
@@ -356,6 +361,7 @@ Status parse_numeric_table(std::string_view text, const std::string& file, const
                            Reporter& reporter, NumericTable& table) {
   table = NumericTable{};
   table.width = static_cast<int>(layout.values.size());
+  table.text_width = static_cast<int>(layout.texts.size());
   if (text.empty()) return Status::error(file + ": file is empty");
   if (text.size() >= 3 && text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte-order mark
   reserve_rows(text, layout, table);

@@ -18,10 +18,14 @@ class CountingSource : public MeasurementSource {
   /// A counting source emits nothing at the end of its input; one that does is not a CountingSource.
   Status finish(Emitter& out) final {
     (void)out;
+    Status status = end_of_input();
     report_once();
-    return Status::ok();
+    return status;
   }
-  void stop() final { report_once(); }
+  void stop() final {
+    report_once();
+    stopped();
+  }
 
  protected:
   /// Called from start(): where this run's counters go (nullptr: nowhere).
@@ -29,6 +33,12 @@ class CountingSource : public MeasurementSource {
 
   /// Reports the counters accumulated since start() with reporter.count(...) (and, if wanted, one summary warning).
   virtual void report_counters(Reporter& reporter) = 0;
+
+  /// Called by finish() before the counters are reported: what completes the run without emitting a sample
+  /// (cross_light_renderer commits its write_folder recording here). An error fails the run.
+  virtual Status end_of_input() { return Status::ok(); }
+  /// Called by stop(), at the end of every run, finished or aborted (drop what an aborted run left unfinished).
+  virtual void stopped() {}
 
  private:
   void report_once() {

@@ -48,6 +48,9 @@ enum ParamFlags : std::uint32_t {
   /// Accepted and checked, but without effect on this type: declared so that a method can inherit the settings of
   /// a sibling type (kalman_filter takes the Sage-Husa estimator's keys); `slvnav plugins TYPE` lists it apart.
   kInertForThisType = 1u << 2,
+  /// kPath only: a file or folder the plugin writes (cross_light_renderer's write_folder): resolved against the YAML
+  /// file's folder like any path, but it need not exist yet.
+  kOutputPath = 1u << 3,
 };
 
 /// One declared parameter. All strings are static (they live in the plugin library's read-only data).

@@ -14,8 +14,9 @@ inline constexpr const char* kOutputMarker = ".slvnav-output";
 
 /// Throws RuntimeError unless `dir` may be (re)written as an output folder: not the root folder, the working
 /// directory or a folder that contains it, the home folder or a folder that contains it (symbolic links resolved),
-/// and when it exists, a folder that is empty or holds kOutputMarker.
-void check_output_target(const std::string& dir);
+/// and when it exists, a folder that is empty or holds kOutputMarker. `option` is what the user sets the folder
+/// with, named in the refusal ("choose another --out"; the cross_light_renderer's "write_folder").
+void check_output_target(const std::string& dir, const std::string& option = "--out");
 
 /// The output folder written atomically. The files go into a hidden sibling `.NAME.tmp-PID` (the marker first),
 /// which commit() swaps into place with one renameat2(RENAME_EXCHANGE), so that NAME holds the old result or the
@@ -29,9 +30,11 @@ class StagedFolder {
   /// `at_step` is called at each point between the steps of commit() with its name: "staged" (the temporary
   /// complete, nothing moved), "exchanged" (the new result under NAME, the old one not yet removed); without the
   /// exchange "moved_old" (NAME moved away) and "moved_new" (the temporary under NAME), so that a test can kill the
-  /// process there. `exchange = false` takes the path of a filesystem without RENAME_EXCHANGE.
+  /// process there. `exchange = false` takes the path of a filesystem without RENAME_EXCHANGE. `option` as for
+  /// check_output_target(). Callers: the engine's output writer, and plugins that write a folder of their own
+  /// (cross_light_renderer's write_folder), which link the static library slvnav_output_folder.
   explicit StagedFolder(const std::string& dir, std::function<void(const std::string&)> at_step = {},
-                        bool exchange = true);
+                        bool exchange = true, std::string option = "--out");
   StagedFolder(const StagedFolder&) = delete;
   StagedFolder& operator=(const StagedFolder&) = delete;
   ~StagedFolder();
@@ -48,6 +51,7 @@ class StagedFolder {
   boost::filesystem::path final_, tmp_, old_;
   std::function<void(const std::string&)> at_step_;
   bool exchange_ = true;
+  std::string option_;
   bool committed_ = false;
 };
 

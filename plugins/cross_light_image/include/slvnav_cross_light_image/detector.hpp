@@ -102,6 +102,12 @@ class CrossDetector {
 
   /// The refined lines of the last detect() (for tests and debug images).
   const std::vector<DetectedLine>& lines() const { return lines_; }
+  /// One probabilistic-Hough piece of the last detect(), end points in full-resolution pixels (integers).
+  struct HoughPiece {
+    Vec2 a = Vec2::Zero(), b = Vec2::Zero();
+  };
+  /// The raw Hough pieces of the last detect(), before merging (Figure 10(b); figure10.hpp).
+  std::vector<HoughPiece> hough_pieces() const;
   /// Forgets the track (the next detection starts a new identity).
   void reset_track();
   std::int64_t tracks_started() const { return tracker_.tracks_started(); }

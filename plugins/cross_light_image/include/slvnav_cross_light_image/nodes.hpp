@@ -13,11 +13,14 @@
 #include <slvnav_slv_geometry/exposure_clock.hpp>
 #include <slvnav_slv_geometry/forward_model.hpp>
 #include <slvnav_slv_geometry/sensor.hpp>
+#include <slvnav_cross_light_image/cam_folder_writer.hpp>
 #include <slvnav_cross_light_image/detector.hpp>
 #include <slvnav_cross_light_image/renderer.hpp>
 
 #include <array>
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace slvnav::cross_light_image {
 
@@ -32,6 +35,9 @@ inline constexpr ParamSpec kRendererOwnParams[] = {
     {"blur_sigma", ParamType::kReal, "px", "0", 0, 20, 0, nullptr, "Gaussian blur sigma before the noise; 0 = none"},
     {"noise_sigma", ParamType::kReal, "", "0", 0, 100, 0, nullptr,
      "Gaussian pixel noise sigma in grey levels (one draw per pixel); 0 = none"},
+    {"write_folder", ParamType::kPath, "", "", kNoMin, kNoMax, 0, nullptr,
+     "also write every frame into this folder in EuRoC's camera layout (data.csv, data/<t>.png, sensor.yaml), "
+     "swapped in whole at the end of the run; image_folder reads it back", kOutputPath},
 };
 inline constexpr auto kRendererParams = cross_light::concat_params(
     cross_light::kSensorParams, cross_light::kMountingErrorParams, cross_light::kFloorPatternParams,
@@ -46,15 +52,21 @@ class CrossLightRendererNode final : public CountingSource {
   Status configure(const Params& params) override;
   Status start(const RunContext& context) override;
   Status consume(int input_port, const Sample& sample, Emitter& out) override;
-
   const Renderer* renderer() const { return renderer_.get(); }
 
  private:
-  void render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
+  /// Commits the write_folder recording (when set) after the last frame.
+  Status end_of_input() override;
+  /// Drops an uncommitted recording (a failed run leaves no folder behind).
+  void stopped() override;
+  Status render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
   void report_counters(Reporter& reporter) override;
 
   std::unique_ptr<Renderer> renderer_;
   cross_light::ExposureClock clock_;
+  std::string write_folder_;  ///< "" = none
+  double rate_hz_ = 0.0;
+  CamFolderWriter writer_;
 
   Xoshiro256 jitter_rng_;
   NormalStream noise_;
@@ -91,6 +103,11 @@ inline constexpr ParamSpec kDetectorOwnParams[] = {
      "a node is a crossing of the segment with a line at least this far from it in angle"},
     {"keep_segment", ParamType::kBool, "", "true", 0, 0, 0, nullptr,
      "keep the tracked segment and node while they pass the gates (else: the largest triangle every frame)"},
+    {"figure10_frames", ParamType::kRealVector, "", "", 0, 1.0e9, 0, nullptr,
+     "frames (0-based index of the images this node receives) to draw as the paper's Figure 10 into figure10_folder"},
+    {"figure10_folder", ParamType::kPath, "", "", kNoMin, kNoMax, 0, nullptr,
+     "folder for the Figure 10 overlays figure10_frame<K>.png (created if missing); needs figure10_frames",
+     kOutputPath},
 };
 inline constexpr auto kDetectorParams =
     cross_light::concat_params(cross_light::kSensorParams, kDetectorOwnParams, cross_light::kTrackParams);
@@ -113,6 +130,10 @@ class CrossLightDetectorNode final : public CountingSource {
   void report_counters(Reporter& reporter) override;
 
   std::unique_ptr<CrossDetector> detector_;
+  std::vector<std::int64_t> figure10_frames_;  ///< sorted
+  std::string figure10_folder_;
+  std::int64_t frame_index_ = 0;  ///< images consumed since start()
+  std::int64_t figures_written_ = 0;
   std::array<std::int64_t, static_cast<int>(DetectReason::kCount)> reason_counts_{};
   std::int64_t frames_tracked_ = 0;
   std::int64_t tracks_at_start_ = 0;

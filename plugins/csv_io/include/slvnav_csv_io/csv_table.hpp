@@ -67,6 +67,8 @@ struct TableLayout {
   Column time;
   int time_exponent = 0;       ///< timestamp unit = 10^time_exponent ns
   std::vector<Column> values;  ///< parsed as doubles, stored in this order
+  /// Kept as text, stored in this order (image_folder's file name column); an empty field is a format error.
+  std::vector<Column> texts;
   std::int64_t skip_header_lines = 0;
   BadRowPolicy bad_rows = BadRowPolicy::kSkip;
 };
@@ -78,8 +80,13 @@ struct NumericTable {
   std::vector<Timestamp> t;
   std::vector<double> values;  ///< row-major, width per row
   std::vector<std::int64_t> lines;
+  int text_width = 0;              ///< TableLayout::texts.size()
+  std::vector<std::string> texts;  ///< row-major, text_width per row
   std::size_t rows() const { return t.size(); }
   const double* row(std::size_t i) const { return values.data() + i * static_cast<std::size_t>(width); }
+  const std::string& text(std::size_t i, int k) const {
+    return texts[i * static_cast<std::size_t>(text_width) + static_cast<std::size_t>(k)];
+  }
 };
 
 /// The largest input file read_text_file() reads (README "Reliability"): the environment variable
