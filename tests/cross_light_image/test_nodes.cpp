@@ -5,6 +5,7 @@
 
 #include <slvnav/register.hpp>
 #include <slvnav/testing.hpp>
+#include <slvnav_cross_light_image/image_folder.hpp>
 #include <slvnav_cross_light_image/nodes.hpp>
 
 #include <gtest/gtest.h>
@@ -324,7 +325,7 @@ TEST(Renderer, LinesAreDrawnWhereTheForwardModelProjectsThem) {
   EXPECT_LE(at(beside), style.floor_level + 1);
 }
 
-TEST(Manifest, ModuleExportsTheTwoTypes) {
+TEST(Manifest, ModuleExportsTheThreeTypes) {
   const std::string path = std::string(SLVNAV_BINARY_DIR) + "/plugins/slvnav_cross_light_image.so";
   void* lib = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   ASSERT_NE(lib, nullptr) << dlerror();
@@ -332,7 +333,7 @@ TEST(Manifest, ModuleExportsTheTwoTypes) {
   auto manifest_fn = reinterpret_cast<ManifestFn>(dlsym(lib, "slvnav_plugin_manifest"));
   ASSERT_NE(manifest_fn, nullptr);
   const abi::Manifest* m = manifest_fn();
-  ASSERT_EQ(m->entry_count, 2u);
+  ASSERT_EQ(m->entry_count, 3u);
   EXPECT_STREQ(m->fingerprint, SLVNAV_BUILD_FINGERPRINT);
   EXPECT_STREQ(m->entries[0].type_name, "cross_light_renderer");
   EXPECT_STREQ(m->entries[1].type_name, "cross_light_detector");
@@ -341,7 +342,11 @@ TEST(Manifest, ModuleExportsTheTwoTypes) {
   EXPECT_EQ(m->entries[1].outputs[0].kind, SampleKind::kCrossLight);
   EXPECT_EQ(m->entries[0].param_count, std::size(kRendererParams.items));
   EXPECT_EQ(m->entries[1].param_count, std::size(kDetectorParams.items));
-  for (std::uint32_t e = 0; e < 2; ++e) {
+  EXPECT_STREQ(m->entries[2].type_name, "image_folder");
+  EXPECT_EQ(m->entries[2].input_count, 0u);
+  EXPECT_EQ(m->entries[2].outputs[0].kind, SampleKind::kImage);  // the renderer's: it replaces the renderer
+  EXPECT_EQ(m->entries[2].param_count, std::size(kImageFolderParams));
+  for (std::uint32_t e = 0; e < 3; ++e) {
     Plugin* p = m->entries[e].create();
     ASSERT_NE(p, nullptr);
     m->entries[e].destroy(p);

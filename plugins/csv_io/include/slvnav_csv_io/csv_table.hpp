@@ -4,7 +4,8 @@
 // holds the timestamp, which columns hold the values they need, in the order they want them) and call
 // read_numeric_table() from generate(), on the engine's thread for that node. The tests and the benchmark call
 // the same functions directly. Nothing here knows about frames or physical units, except that timestamps come out
-// as int64 nanoseconds.
+// as int64 nanoseconds. cross_light_image's image_folder reads a camera's data.csv with the same reader (a text
+// column, TableLayout::texts, holds the image file names).
 //
 // Line rules: lines are numbered from 1 as in an editor; "\r\n" and "\n" both end a line, the last line may lack
 // one; the first skip_header_lines lines are ignored whatever they hold; after that, blank lines and lines whose
