@@ -275,6 +275,18 @@ TEST(ImageFolder, MissingDataCsvIsAConfigurationError) {
       << error_of(empty);
 }
 
+TEST(ImageFolder, AFifoAsAnImageIsRefusedUnopened) {
+  TempDir tmp;
+  write_text(tmp.path() / "cam0/data.csv", "#timestamp [ns],filename\n100,100.png\n");
+  fs::create_directories(tmp.path() / "cam0/data");
+  ASSERT_EQ(::mkfifo((tmp / "cam0/data/100.png").c_str(), 0600), 0);
+  const SourceRun run = replay("path: " + (tmp / "cam0") + "\n");  // would block forever if it were opened
+  EXPECT_NE(error_of(run).find(tmp / "cam0/data.csv" + ":2: image " + (tmp / "cam0/data/100.png") +
+                               ": not a regular file (a FIFO)"),
+            std::string::npos)
+      << error_of(run);
+}
+
 // --- write_folder refuses what the engine's output folder refuses, and a failed run leaves nothing ---------------
 
 TEST(WriteFolder, RefusesAForeignFolderAndLeavesNothingOnFailure) {
@@ -386,6 +398,24 @@ TEST(ImageReplay, ProgramGivesIdenticalOutputsFromTheFolder) {
   ASSERT_FALSE(fig.empty());
   EXPECT_EQ(fig.cols, 1280);
   EXPECT_EQ(fig.rows, 960);
+}
+
+// Through the program: a refused write_folder is a configuration error (exit 2) before anything is written, and
+// a recording of a folder that is not there yet creates it.
+TEST(ImageReplay, ProgramRefusesAForeignWriteFolder) {
+  TempDir tmp;
+  write_text(tmp.path() / "notes/todo.txt", "mine");
+  write_text(tmp.path() / "record.yaml", "include: " + std::string(SLVNAV_SOURCE_DIR) +
+                                             "/config/paper/images.yaml\nduration_s: 1\nscenario:\n"
+                                             "  camera: {params: {write_folder: notes}}\n");
+  const Cli rec = slvnav_cli("run " + (tmp / "record.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "a"));
+  EXPECT_EQ(rec.code, 2) << rec.output;
+  EXPECT_NE(rec.output.find("write_folder: output folder '" + (tmp / "notes") + "' exists and was not written by "
+                            "slvnav"),
+            std::string::npos)
+      << rec.output;
+  EXPECT_EQ(file_bytes(tmp.path() / "notes/todo.txt"), "mine");
+  EXPECT_FALSE(fs::exists(tmp.path() / "a"));
 }
 
 // The recording config/paper/images_replay.yaml ships is images.yaml's first 1 s (without pixel noise) as rendered now (pixels, not PNG
