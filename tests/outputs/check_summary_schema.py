@@ -52,7 +52,10 @@ def cropped(config, extra="", name=None):
 
 
 checked = []
-configs = sorted(p for p in (source / "config").rglob("*.yaml") if p.parent.name != "V1_01_easy")
+# Hidden files are not shipped: test_readme_examples writes (and removes) .readme-example-*.yaml in config/ while
+# this runs under ctest -j (the race test_effective_config.cpp also skips).
+configs = sorted(p for p in (source / "config").rglob("*.yaml")
+                 if p.parent.name != "V1_01_easy" and not p.name.startswith("."))
 for config in configs:
     s = run(config.stem, ["compare", str(cropped(config))])
     if s is not None and check(config.stem, s):
