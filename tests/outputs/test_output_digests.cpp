@@ -146,7 +146,8 @@ TEST_P(OutputDigests, EveryFileMatchesItsCheckedInDigest) {
 // Every shipped configuration under config/: the paper's five methods at one and two threads (the bytes may not
 // depend on the thread count) and as a 3-seed Monte Carlo, the sweeps that include it, the consistent models'
 // comparison and the EuRoC replays. config/paper/images.yaml runs its first 20 s (tests/outputs/data/images_20s.yaml,
-// an include with duration_s overridden): the whole flight takes 26 s of CPU and 930 MiB. About 12 s of CPU in all.
+// an include with duration_s overridden): the whole flight takes 26 s of CPU and 930 MiB; images_replay.yaml replays
+// its shipped 1 s recording (tests/cross_light_image/data/images_1s). About 12 s of CPU in all.
 INSTANTIATE_TEST_SUITE_P(
     Shipped, OutputDigests,
     ::testing::Values(
@@ -156,6 +157,7 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"paper_sweep_beta", "paper_sweep_beta", "config/paper/sweep_beta.yaml", "--threads 2"},
         Case{"paper_literal_eq44", "paper_literal_eq44", "config/paper/literal_eq44.yaml", "--threads 2"},
         Case{"paper_images_20s", "paper_images_20s", "tests/outputs/data/images_20s.yaml", "--threads 2"},
+        Case{"paper_images_replay", "paper_images_replay", "config/paper/images_replay.yaml", "--threads 2"},
         Case{"consistent_compare_all", "consistent_compare_all", "config/consistent/compare_all.yaml", "--threads 2"},
         Case{"euroc_v1_01_compare", "euroc_v1_01_compare", "config/euroc/v1_01_compare.yaml", "--threads 2"},
         Case{"euroc_v1_01_ins_only", "euroc_v1_01_ins_only", "config/euroc/v1_01_ins_only.yaml", "--threads 2"},

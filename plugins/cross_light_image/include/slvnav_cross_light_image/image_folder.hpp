@@ -19,6 +19,7 @@
 #pragma once
 
 #include <slvnav_csv_io/csv_table.hpp>
+#include <slvnav_csv_io/reader_options.hpp>
 
 #include <slvnav/plugin.hpp>
 #include <slvnav/samples.hpp>
@@ -52,7 +53,7 @@ inline constexpr ParamSpec kImageFolderParams[] = {
    "largest total of decoded pixels held (MiB, 1 byte a pixel); the run fails at the image beyond it"},
   {"skip_header_lines", ParamType::kInt, "", "0", 0.0, 1.0e9, 0, nullptr,
    "lines ignored at the top of the data file before '#' comments and data (for headers without '#')"},
-  {"on_bad_row", ParamType::kChoice, "", "error", kNoMin, kNoMax, 0, "skip|error",
+  {"on_bad_row", ParamType::kChoice, "", "error", kNoMin, kNoMax, 0, csv_io::kBadRowChoices,
    "a backwards or repeated timestamp: error = fail the run (default); skip = drop the row, count and warn"},
 };
 // clang-format on
