@@ -17,5 +17,10 @@ slvnav_add_test(test_image_folder
   LABELS unit)
 target_compile_definitions(test_image_folder PRIVATE SLVNAV_EXE="$<TARGET_FILE:slvnav>"
                                                      SLVNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(test_image_folder slvnav slvnav_cross_light_image slvnav_paper_sim slvnav_ins slvnav_filters
-                 slvnav_slv_models slvnav_cross_light)
+# The program and the plugin libraries config/paper/images.yaml uses (guarded: a partial SLVNAV_ONLY_PLUGINS build).
+add_dependencies(test_image_folder slvnav)
+foreach(plugin slvnav_cross_light_image slvnav_paper_sim slvnav_ins slvnav_filters slvnav_slv_models slvnav_cross_light)
+  if(TARGET ${plugin})
+    add_dependencies(test_image_folder ${plugin})
+  endif()
+endforeach()

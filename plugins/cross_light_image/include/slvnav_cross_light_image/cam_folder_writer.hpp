@@ -24,8 +24,9 @@
 
 namespace slvnav::cross_light_image {
 
-/// "Already refused" check for configure(): the engine's rules for an output folder (not the root, the working
-/// or home folder or one containing them; an existing folder only with the marker or empty). Errors name `key`.
+/// For configure(), before anything runs: the engine's rules for an output folder (engine::check_output_target():
+/// not the root, the working or home folder or one containing them; an existing folder only when it holds the
+/// marker or is empty). Errors start with `key`.
 Status check_write_folder(const std::string& dir, const std::string& key);
 
 class CamFolderWriter {

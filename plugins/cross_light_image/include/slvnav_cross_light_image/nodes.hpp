@@ -1,6 +1,8 @@
 // The two node types of the slvnav_cross_light_image plugin library (registered in register.cpp):
 //   cross_light_renderer  truth (pose)    -> images (image): the downward camera's view at about `rate` Hz
 //   cross_light_detector  images (image)  -> observations (cross_light): paper Section 5 feature extraction
+// (the third type, image_folder, is in image_folder.hpp). The renderer optionally records its frames
+// (write_folder, cam_folder_writer.hpp); the detector optionally draws Figure 10 for chosen frames (figure10.hpp).
 // Both declare the sensor parameters of cross_light_simulator / cross_light_solver (cross_light::kSensorParams),
 // so one YAML anchor configures the renderer, the detector and the solver alike. The engine calls configure()
 // once with SI values, start() with the RunContext (seed, reporter), consume() per input sample in time order,
