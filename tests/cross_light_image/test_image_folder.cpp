@@ -158,6 +158,27 @@ TEST(ImageFolder, RenderedFolderReplaysByteIdentical) {
   }
 }
 
+// EuRoC's own form (tests/cross_light_image/data/euroc_seq, made by make_euroc_cam0.py): CRLF line ends, the
+// real header and timestamps, 752 x 480 ramps; the sequence folder named as for csv_io's readers.
+TEST(ImageFolder, ReadsEurocsCameraFolder) {
+  const std::string seq = std::string(SLVNAV_SOURCE_DIR) + "/tests/cross_light_image/data/euroc_seq";
+  const SourceRun run = replay("path: " + seq + "\nimage_width_px: 752\nimage_height_px: 480\n");
+  ASSERT_TRUE(run.status) << run.status.message();
+  const std::vector<GrayImage> img = run.out.of<GrayImage>(0);
+  ASSERT_EQ(img.size(), 2u);
+  EXPECT_EQ(img[0].t, 1403715273262142976);  // integer ns, never through double
+  EXPECT_EQ(img[1].t, 1403715273312143104);
+  for (const GrayImage& g : img) {
+    EXPECT_EQ(g.width, 752);
+    EXPECT_EQ(g.height, 480);
+    EXPECT_EQ(g.stride, 752);
+  }
+  EXPECT_EQ(img[0].pixels[300 * 752 + 700], 700 % 256);  // column ramp: pixel (u, v) at v * stride + u
+  EXPECT_EQ(img[1].pixels[300 * 752 + 700], 300 % 256);  // row ramp
+  const SourceRun cam1 = replay("path: " + seq + "\ncamera: cam1\n");
+  EXPECT_NE(error_of(cam1).find("holds no cam1 data"), std::string::npos) << error_of(cam1);
+}
+
 TEST(ImageFolder, TimestampsFileAndSixteenBit) {
   TempDir tmp;
   write_text(tmp.path() / "times.txt", "# timestamps [ns]\n1000\n2000\n3000\n");
