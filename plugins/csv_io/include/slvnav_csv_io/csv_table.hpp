@@ -4,7 +4,8 @@
 // holds the timestamp, which columns hold the values they need, in the order they want them) and call
 // read_numeric_table() from generate(), on the engine's thread for that node. The tests and the benchmark call
 // the same functions directly. Nothing here knows about frames or physical units, except that timestamps come out
-// as int64 nanoseconds.
+// as int64 nanoseconds. cross_light_image's image_folder reads a camera's data.csv with the same reader (a text
+// column, TableLayout::texts, holds the image file names).
 //
 // Line rules: lines are numbered from 1 as in an editor; "\r\n" and "\n" both end a line, the last line may lack
 // one; the first skip_header_lines lines are ignored whatever they hold; after that, blank lines and lines whose
@@ -67,6 +68,8 @@ struct TableLayout {
   Column time;
   int time_exponent = 0;       ///< timestamp unit = 10^time_exponent ns
   std::vector<Column> values;  ///< parsed as doubles, stored in this order
+  /// Kept as text, stored in this order (image_folder's file name column); an empty field is a format error.
+  std::vector<Column> texts;
   std::int64_t skip_header_lines = 0;
   BadRowPolicy bad_rows = BadRowPolicy::kSkip;
 };
@@ -78,8 +81,13 @@ struct NumericTable {
   std::vector<Timestamp> t;
   std::vector<double> values;  ///< row-major, width per row
   std::vector<std::int64_t> lines;
+  int text_width = 0;              ///< TableLayout::texts.size()
+  std::vector<std::string> texts;  ///< row-major, text_width per row
   std::size_t rows() const { return t.size(); }
   const double* row(std::size_t i) const { return values.data() + i * static_cast<std::size_t>(width); }
+  const std::string& text(std::size_t i, int k) const {
+    return texts[i * static_cast<std::size_t>(text_width) + static_cast<std::size_t>(k)];
+  }
 };
 
 /// The largest input file read_text_file() reads (README "Reliability"): the environment variable
