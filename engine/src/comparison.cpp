@@ -1,12 +1,15 @@
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 
+#include "method_files.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -30,10 +33,34 @@ std::string format_progress(const Progress& p, double phase_elapsed_s) {
   return line;
 }
 
+namespace {
+
+/// A method's rows as it produces them, on its thread: scored at once and, with files, written to them.
+class ScoringSink final : public RowSink {
+ public:
+  ScoringSink(Evaluator& evaluator, MethodFiles* files) : evaluator_(evaluator), files_(files) {}
+  void point(const TrajectoryPoint& tp) override {
+    const ErrorSample* e = evaluator_.add(tp);
+    if (files_ == nullptr) return;
+    files_->point(tp);
+    if (e != nullptr) files_->error(*e);
+  }
+  void update(const UpdateRecord& u) override {
+    if (files_ != nullptr) files_->update(u);
+  }
+
+ private:
+  Evaluator& evaluator_;
+  MethodFiles* files_;
+};
+
+}  // namespace
+
 ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& chosen,
-                                int threads, const ProgressCallback& on_progress) {
+                                int threads, const ProgressCallback& on_progress, const RowOutput& rows) {
   using Clock = std::chrono::steady_clock;
   ComparisonResult r;
+  r.rows = rows.policy;
   const auto t0 = Clock::now();
   if (on_progress) on_progress({"scenario", 0, 1, 0.0});
   r.scenario = run_scenario(plan, registry);
@@ -52,9 +79,21 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
   auto worker = [&]() {
     for (std::size_t k = next++; k < n; k = next++) {
       try {
-        r.methods[k] = run_method(plan, plan.methods[static_cast<std::size_t>(idx[k])], r.scenario, registry, &progress[k]);
-        // Scored by the same worker: evaluate() only reads the reference and this method's result.
-        r.evaluations[k] = evaluate(r.methods[k], ref, &plan.metrics);
+        const MethodSpec& spec = plan.methods[static_cast<std::size_t>(idx[k])];
+        // Scored by the same worker: the evaluator only reads the reference and this method's rows.
+        if (rows.policy == RowPolicy::kKeep) {
+          r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k]);
+          r.evaluations[k] = evaluate(r.methods[k], ref, &plan.metrics);
+        } else {
+          Evaluator evaluator(ref, &plan.metrics, false);
+          std::optional<MethodFiles> files;
+          if (rows.policy == RowPolicy::kWrite)
+            files.emplace(boost::filesystem::path(rows.folder) / spec.name, plan, spec.name, r.scenario.t0);
+          ScoringSink sink(evaluator, files ? &*files : nullptr);
+          r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k], &sink);
+          if (files) files->close();
+          r.evaluations[k] = evaluator.finish();
+        }
         check_reference_coverage(r.methods[k], r.evaluations[k], plan.min_reference_coverage);
       } catch (...) {
         failures[k] = std::current_exception();

@@ -3,6 +3,7 @@
 
 #include <Eigen/Cholesky>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -36,62 +37,78 @@ std::vector<PosePair> associate(const std::vector<TrajectoryPoint>& estimates, c
   return pairs;
 }
 
+Evaluator::Evaluator(const Stream& reference, const TrajectoryMetricsOptions* metrics, bool keep_series)
+    : reference_(reference), metrics_(metrics), keep_series_(keep_series) {}
+
+const ErrorSample* Evaluator::add(const TrajectoryPoint& tp) {
+  PoseSample ref;
+  if (!interpolate_pose(reference_.samples, tp.t, ref)) {
+    ++ev_.unscored;
+    return nullptr;
+  }
+  if (metrics_ != nullptr) pairs_.push_back({tp.t, tp.C_bw, tp.p_w, ref.C_bw, ref.p_w});
+  ErrorSample& es = last_;
+  es = ErrorSample{};
+  es.t = tp.t;
+  const Vec3 est = euler_from_dcm(tp.C_bw), tru = euler_from_dcm(ref.C_bw);
+  for (int i = 0; i < 3; ++i) es.e[static_cast<std::size_t>(i)] = wrap_pi(est[i] - tru[i]) * kRadToDeg;
+  const Vec3 dp = tp.p_w - ref.p_w;
+  for (int i = 0; i < 3; ++i) es.e[static_cast<std::size_t>(3 + i)] = dp[i];
+  if (tp.has_covariance) {
+    const Vec3 phi = so3_log(tp.C_bw * ref.C_bw.transpose());  // C_est = Exp(phi) C_true
+    es.nees_att = nees(phi, tp.P_att);
+    es.nees_pos = nees(dp, tp.P_pos);
+    if (es.nees_att >= 0) {
+      sum_att_ += es.nees_att;
+      ++n_att_;
+    }
+    if (es.nees_pos >= 0) {
+      sum_pos_ += es.nees_pos;
+      ++n_pos_;
+    }
+  }
+  // Each channel's sums in estimate order, as a loop over the whole series would add them.
+  for (std::size_t k = 0; k < kNumErrorChannels; ++k) {
+    const double v = es.e[k];
+    sum_[k] += v;
+    sum2_[k] += v * v;
+    max_abs_[k] = std::max(max_abs_[k], std::abs(v));
+  }
+  ++ev_.scored;
+  if (keep_series_) ev_.series.push_back(es);
+  return &last_;
+}
+
+Evaluation Evaluator::finish() {
+  if (metrics_ != nullptr) {
+    ev_.trajectory = trajectory_metrics(pairs_, *metrics_);
+    pairs_.clear();
+    pairs_.shrink_to_fit();
+  }
+  const double n = static_cast<double>(ev_.scored);
+  if (n > 0) {
+    for (std::size_t k = 0; k < kNumErrorChannels; ++k) {
+      ChannelStats& s = ev_.stats[k];
+      s.mean = sum_[k] / n;
+      s.rmse = std::sqrt(sum2_[k] / n);
+      s.max_abs = max_abs_[k];
+    }
+  }
+  if (n_att_ > 0) ev_.mean_nees_att = sum_att_ / static_cast<double>(n_att_);
+  if (n_pos_ > 0) ev_.mean_nees_pos = sum_pos_ / static_cast<double>(n_pos_);
+  return std::move(ev_);
+}
+
 Evaluation evaluate(const MethodResult& result, const Stream& reference, const TrajectoryMetricsOptions* metrics) {
-  Evaluation ev;
-  double sum_att = 0.0, sum_pos = 0.0;
-  std::size_t n_att = 0, n_pos = 0;
-  std::vector<std::size_t> index;
-  const std::vector<PosePair> pairs = associate(result.trajectory, reference, ev.unscored, &index);
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const PosePair& pair = pairs[k];
-    const TrajectoryPoint& tp = result.trajectory[index[k]];
-    ErrorSample es;
-    es.t = tp.t;
-    const Vec3 est = euler_from_dcm(tp.C_bw), tru = euler_from_dcm(pair.C_ref);
-    for (int i = 0; i < 3; ++i) es.e[static_cast<std::size_t>(i)] = wrap_pi(est[i] - tru[i]) * kRadToDeg;
-    const Vec3 dp = tp.p_w - pair.p_ref;
-    for (int i = 0; i < 3; ++i) es.e[static_cast<std::size_t>(3 + i)] = dp[i];
-    if (tp.has_covariance) {
-      const Vec3 phi = so3_log(tp.C_bw * pair.C_ref.transpose());  // C_est = Exp(phi) C_true
-      es.nees_att = nees(phi, tp.P_att);
-      es.nees_pos = nees(dp, tp.P_pos);
-      if (es.nees_att >= 0) {
-        sum_att += es.nees_att;
-        ++n_att;
-      }
-      if (es.nees_pos >= 0) {
-        sum_pos += es.nees_pos;
-        ++n_pos;
-      }
-    }
-    ev.series.push_back(es);
-  }
-  if (metrics != nullptr) ev.trajectory = trajectory_metrics(pairs, *metrics);
-  const double n = static_cast<double>(ev.series.size());
-  for (int k = 0; k < kNumErrorChannels; ++k) {
-    ChannelStats& s = ev.stats[static_cast<std::size_t>(k)];
-    double sum = 0.0, sum2 = 0.0, mx = 0.0;
-    for (const auto& es : ev.series) {
-      const double v = es.e[static_cast<std::size_t>(k)];
-      sum += v;
-      sum2 += v * v;
-      mx = std::max(mx, std::abs(v));
-    }
-    if (n > 0) {
-      s.mean = sum / n;
-      s.rmse = std::sqrt(sum2 / n);
-      s.max_abs = mx;
-    }
-  }
-  if (n_att > 0) ev.mean_nees_att = sum_att / static_cast<double>(n_att);
-  if (n_pos > 0) ev.mean_nees_pos = sum_pos / static_cast<double>(n_pos);
-  return ev;
+  Evaluator evaluator(reference, metrics, true);
+  for (const TrajectoryPoint& tp : result.trajectory) evaluator.add(tp);
+  return evaluator.finish();
 }
 
 void check_reference_coverage(const MethodResult& result, const Evaluation& evaluation, double min_share) {
-  const std::size_t total = result.trajectory.size();
+  const std::size_t total = result.points;
   if (total == 0) return;
-  const std::size_t scored = evaluation.series.size();
+  const std::size_t scored = evaluation.scored;
   const double share = static_cast<double>(scored) / static_cast<double>(total);
   if (share >= min_share) return;
   char text[160];

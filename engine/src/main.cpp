@@ -506,12 +506,14 @@ int cmd_evaluate(const Options& o) {
       o.out.empty() ? (fs::path("results") / ("evaluate_" + fs::path(o.evaluate.estimate_file).stem().string())).string()
                     : o.out;
   check_output_target(out);
-  const ComparisonResult r = run_comparison(plan, reg, {}, 1);
+  // Staged first: the method's thread writes its files into it as it runs (comparison.hpp).
+  StagedFolder folder(out);
+  const ComparisonResult r = run_comparison(plan, reg, {}, 1, {}, RowOutput{RowPolicy::kWrite, folder.path().string()});
   print_run_reports(plan, r);
   OutputExtras extras;
   extras.files.emplace_back("evaluate.yaml", text);
   if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
-  write_outputs(out, plan, reg, r, {}, extras, 1);
+  write_outputs(folder, plan, reg, r, {}, extras, 1);
   if (!o.quiet) {
     std::cout << format_metrics_table(plan, r, {}) << "\n";
     if (o.figures) std::cout << "figures: " << fs::absolute(out).lexically_normal().string() << "/figures\n";
@@ -603,15 +605,19 @@ int cmd_run(const Options& o) {
   }
   // A Monte Carlo's run 0 is the plain comparison of the file: it runs once, as one of the runs, and its whole
   // result is the output folder's comparison.
+  // The output folder is staged first: each method's thread writes its per-sample files into it as the method runs
+  // (comparison.hpp), so that no row is held until the end; a failure removes it.
+  StagedFolder folder(out);
+  const RowOutput rows{RowPolicy::kWrite, folder.path().string()};
   ComparisonResult r;
   OutputExtras extras;
   std::string mc_table;
   if (o.seeds > 0 && o.run < 0) {
-    const MonteCarloResult mc = run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress, &r);
+    const MonteCarloResult mc = run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress, &r, rows);
     extras = monte_carlo_files(plan, mc, chosen);
     mc_table = format_monte_carlo_table(plan, mc, chosen);
   } else {
-    r = run_comparison(plan, reg, chosen, o.threads, progress);
+    r = run_comparison(plan, reg, chosen, o.threads, progress, rows);
   }
   if (tty) std::fprintf(stderr, "\r%78s\r", "");
   // The data's warnings come first (they qualify everything after); a method's warnings are about its result and
@@ -620,7 +626,7 @@ int cmd_run(const Options& o) {
   if (o.quiet)
     for (const auto& m : r.methods) print_reports(m.name, m.report);
   if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
-  write_outputs(out, plan, reg, r, chosen, extras, o.threads);
+  write_outputs(folder, plan, reg, r, chosen, extras, o.threads);
   if (!o.quiet) {
     std::cout << format_table(plan, r, chosen, "rmse") << "\n" << format_table(plan, r, chosen, "max") << "\n";
     const std::string notes = method_notes(r);

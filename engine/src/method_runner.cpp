@@ -85,8 +85,9 @@ struct Event {
 class MethodRun {
  public:
   MethodRun(const RunPlan& plan, const MethodSpec& spec, const ScenarioData& data, const PluginRegistry& registry,
-            std::atomic<double>* progress)
-      : plan_(plan), spec_(spec), data_(data), registry_(registry), progress_(progress), reporter_(result_.report) {
+            std::atomic<double>* progress, RowSink* sink)
+      : plan_(plan), spec_(spec), data_(data), registry_(registry), progress_(progress), sink_(sink),
+        reporter_(result_.report) {
     result_.name = spec.name;
   }
 
@@ -110,7 +111,27 @@ class MethodRun {
   }
 
  private:
-  void score_pose_channel() { result_.trajectory = trajectory_of(data_.stream(spec_.pose_channel)); }
+  void score_pose_channel() {
+    for (const Sample& s : data_.stream(spec_.pose_channel).samples) put(trajectory_point(std::get<PoseSample>(s)));
+  }
+
+  /// A row to the sink, or kept in the result.
+  void put(const TrajectoryPoint& tp) {
+    ++result_.points;
+    if (sink_ != nullptr) sink_->point(tp);
+    else result_.trajectory.push_back(tp);
+  }
+  void put(UpdateRecord&& rec) {
+    UpdateTally& tally = result_.tally;
+    ++tally.epochs;
+    tally.formed += rec.formed ? 1 : 0;
+    if (rec.result.accepted) {
+      ++tally.accepted;
+      tally.nis_sum_accepted += rec.result.nis;
+    }
+    if (sink_ != nullptr) sink_->update(rec);
+    else result_.updates.push_back(std::move(rec));
+  }
 
   RunContext context(const std::string& node) {
     return RunContext{node, derive_seed(plan_.seed, spec_.name + "/" + node), 0, plan_.config_dir, &reporter_};
@@ -333,7 +354,7 @@ class MethodRun {
       tp.P_att = P.block<3, 3>(err::kAtt, err::kAtt);
       tp.P_pos = P.block<3, 3>(err::kPos, err::kPos);
     }
-    result_.trajectory.push_back(tp);
+    put(tp);
   }
 
   void check_finite(const NavState& x, const char* after) {
@@ -420,7 +441,7 @@ class MethodRun {
     plugin_call(a.type, a.label, "on_corrected", [&] { a.model->on_corrected(sample, propagator_->state(), rec.result); });
     rec.model_state = plugin_call(a.type, a.label, "state_label", [&] { return a.model->state_label(); });
     if (rec.model_state == nullptr) rec.model_state = "";
-    result_.updates.push_back(std::move(rec));
+    put(std::move(rec));
   }
 
   void run_inertial() {
@@ -551,6 +572,7 @@ class MethodRun {
   const ScenarioData& data_;
   const PluginRegistry& registry_;
   std::atomic<double>* progress_;
+  RowSink* sink_;
   MethodResult result_;
   EngineReporter reporter_;
   std::shared_ptr<Propagator> propagator_;
@@ -569,29 +591,30 @@ class MethodRun {
 
 }  // namespace
 
+TrajectoryPoint trajectory_point(const PoseSample& p) {
+  TrajectoryPoint tp;
+  tp.t = p.t;
+  tp.C_bw = p.C_bw;
+  tp.p_w = p.p_w;
+  if (p.has(PoseSample::kHasVelocity)) tp.v_w = p.v_w;
+  return tp;
+}
+
 std::vector<TrajectoryPoint> trajectory_of(const Stream& poses) {
   std::vector<TrajectoryPoint> out;
   out.reserve(poses.samples.size());
-  for (const Sample& s : poses.samples) {
-    const PoseSample& p = std::get<PoseSample>(s);
-    TrajectoryPoint tp;
-    tp.t = p.t;
-    tp.C_bw = p.C_bw;
-    tp.p_w = p.p_w;
-    if (p.has(PoseSample::kHasVelocity)) tp.v_w = p.v_w;
-    out.push_back(tp);
-  }
+  for (const Sample& s : poses.samples) out.push_back(trajectory_point(std::get<PoseSample>(s)));
   return out;
 }
 
 MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
-                        const PluginRegistry& registry, std::atomic<double>* progress) {
-  return MethodRun(plan, method, data, registry, progress).run();
+                        const PluginRegistry& registry, std::atomic<double>* progress, RowSink* sink) {
+  return MethodRun(plan, method, data, registry, progress, sink).run();
 }
 
 void check_method_start(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
                         const PluginRegistry& registry) {
-  MethodRun run(plan, method, data, registry, nullptr);
+  MethodRun run(plan, method, data, registry, nullptr, nullptr);
   run.start_only();
   run.run();
 }

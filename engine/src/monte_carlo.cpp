@@ -43,7 +43,7 @@ Json spread(const std::vector<double>& v) {
 
 MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& chosen,
                                  int n_runs, int threads, const ProgressCallback& on_progress,
-                                 ComparisonResult* first) {
+                                 ComparisonResult* first, const RowOutput& first_rows) {
   MonteCarloResult mc;
   const std::size_t n = static_cast<std::size_t>(std::max(1, n_runs));
   mc.seeds.resize(n);
@@ -57,20 +57,15 @@ MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& regi
     for (std::size_t k = next++; k < n; k = next++) {
       try {
         const RunPlan p = with_seed(plan, mc.seeds[k]);
-        ComparisonResult r = run_comparison(p, registry, chosen, 1);
         const bool keep = k == 0 && first != nullptr;  // run 0 whole, for the output folder
+        ComparisonResult r = run_comparison(p, registry, chosen, 1, {}, keep ? first_rows : RowOutput{RowPolicy::kDrop, {}});
         for (std::size_t m = 0; m < r.methods.size(); ++m) {
           Evaluation ev = keep ? r.evaluations[m] : std::move(r.evaluations[m]);
           ev.series.clear();
           ev.series.shrink_to_fit();
           mc.runs[k].push_back(std::move(ev));
-          std::size_t acc = 0, formed = 0;
-          for (const auto& u : r.methods[m].updates) {
-            acc += u.result.accepted ? 1 : 0;
-            formed += u.formed ? 1 : 0;
-          }
-          mc.accepted[k].push_back(acc);
-          mc.formed[k].push_back(formed);
+          mc.accepted[k].push_back(r.methods[m].tally.accepted);
+          mc.formed[k].push_back(r.methods[m].tally.formed);
         }
         if (keep) *first = std::move(r);
       } catch (...) {

@@ -7,6 +7,7 @@
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
 
+#include "method_files.hpp"
 #include "text_format.hpp"
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include <exception>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 #include <unistd.h>
 
@@ -45,31 +47,23 @@ Eigen::Quaterniond positive_quaternion(const Mat3& C_bw) {
   return q;
 }
 
-// The per-sample files. Row sizes (bytes) reserve each file once: about 190 for a trajectory row, 110 for TUM,
-// 90 for errors; updates rows vary with the measurement's dimension.
+// The per-sample files, row by row (method_files.hpp).
 
 /// The frame of the trajectory files: the body's pose turned into output.frame's (RunPlan::output_C_sb).
-struct FramePose {
-  Mat3 C;  ///< frame -> world
-  const TrajectoryPoint& p;
-};
-FramePose in_output_frame(const RunPlan& plan, const TrajectoryPoint& p) { return {p.C_bw * plan.output_C_sb, p}; }
+Mat3 in_output_frame(const RunPlan& plan, const TrajectoryPoint& p) { return p.C_bw * plan.output_C_sb; }
 
-std::string trajectory_csv(const RunPlan& plan, const std::vector<TrajectoryPoint>& points, Timestamp t0) {
-  TextBuffer b;
-  b.reserve(200 * (points.size() + 1));
-  b.put("t_ns,t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,up_m,v_east_m_s,v_north_m_s,v_up_m_s,qw,qx,qy,qz\n");
-  for (const TrajectoryPoint& tp : points) {
-    const FramePose f = in_output_frame(plan, tp);
-    const Vec3 e = euler_from_dcm(f.C) * kRadToDeg;
-    const Eigen::Quaterniond q = positive_quaternion(f.C);
-    b.integer(tp.t).put(',').fixed(to_seconds(tp.t - t0), 6);
-    for (int k = 0; k < 3; ++k) b.put(',').fixed(e[k], 6);
-    for (int k = 0; k < 3; ++k) b.put(',').fixed(tp.p_w[k], 6);
-    for (int k = 0; k < 3; ++k) b.put(',').fixed(tp.v_w[k], 6);
-    b.put(',').fixed(q.w(), 9).put(',').fixed(q.x(), 9).put(',').fixed(q.y(), 9).put(',').fixed(q.z(), 9).put('\n');
-  }
-  return b.take();
+constexpr const char* kTrajectoryCsvHeader =
+    "t_ns,t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,up_m,v_east_m_s,v_north_m_s,v_up_m_s,qw,qx,qy,qz\n";
+
+void trajectory_csv_row(TextBuffer& b, const RunPlan& plan, const TrajectoryPoint& tp, Timestamp t0) {
+  const Mat3 C = in_output_frame(plan, tp);
+  const Vec3 e = euler_from_dcm(C) * kRadToDeg;
+  const Eigen::Quaterniond q = positive_quaternion(C);
+  b.integer(tp.t).put(',').fixed(to_seconds(tp.t - t0), 6);
+  for (int k = 0; k < 3; ++k) b.put(',').fixed(e[k], 6);
+  for (int k = 0; k < 3; ++k) b.put(',').fixed(tp.p_w[k], 6);
+  for (int k = 0; k < 3; ++k) b.put(',').fixed(tp.v_w[k], 6);
+  b.put(',').fixed(q.w(), 9).put(',').fixed(q.x(), 9).put(',').fixed(q.y(), 9).put(',').fixed(q.z(), 9).put('\n');
 }
 
 /// The TUM file's comment lines: whose pose, in which frames, which conventions (readers of the format skip '#').
@@ -84,43 +78,35 @@ std::string tum_header(const RunPlan& plan, const std::string& what) {
          "# timestamp tx ty tz qx qy qz qw\n";
 }
 
-std::string trajectory_tum(const RunPlan& plan, const std::vector<TrajectoryPoint>& points, const std::string& what) {
-  TextBuffer b;
-  b.reserve(120 * (points.size() + 4));
-  b.put(tum_header(plan, what));
-  for (const TrajectoryPoint& tp : points) {
-    const Eigen::Quaterniond q = positive_quaternion(in_output_frame(plan, tp).C);
-    // Seconds with all nine nanosecond digits, from the integer time (no rounding through a double).
-    b.integer(tp.t / kNanosPerSecond).put('.').zero_padded(tp.t % kNanosPerSecond, 9);
-    for (int k = 0; k < 3; ++k) b.put(' ').fixed(tp.p_w[k], 6);
-    b.put(' ').fixed(q.x(), 9).put(' ').fixed(q.y(), 9).put(' ').fixed(q.z(), 9).put(' ').fixed(q.w(), 9).put('\n');
-  }
-  return b.take();
+void trajectory_tum_row(TextBuffer& b, const RunPlan& plan, const TrajectoryPoint& tp) {
+  const Eigen::Quaterniond q = positive_quaternion(in_output_frame(plan, tp));
+  // Seconds with all nine nanosecond digits, from the integer time (no rounding through a double).
+  b.integer(tp.t / kNanosPerSecond).put('.').zero_padded(tp.t % kNanosPerSecond, 9);
+  for (int k = 0; k < 3; ++k) b.put(' ').fixed(tp.p_w[k], 6);
+  b.put(' ').fixed(q.x(), 9).put(' ').fixed(q.y(), 9).put(' ').fixed(q.z(), 9).put(' ').fixed(q.w(), 9).put('\n');
 }
 
-std::string errors_csv(const Evaluation& ev, Timestamp t0) {
-  TextBuffer b;
-  b.reserve(100 * (ev.series.size() + 1));
-  b.put("t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,height_m,nees_attitude,nees_position\n");
-  for (const auto& s : ev.series) {
-    b.fixed(to_seconds(s.t - t0), 6);
-    for (int k = 0; k < kNumErrorChannels; ++k) b.put(',').fixed(s.e[static_cast<std::size_t>(k)], 6);
-    b.put(',');
-    if (s.nees_att >= 0) b.general9(s.nees_att);  // empty where the method has no covariance
-    b.put(',');
-    if (s.nees_pos >= 0) b.general9(s.nees_pos);
-    b.put('\n');
-  }
-  return b.take();
+constexpr const char* kErrorsCsvHeader =
+    "t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,height_m,nees_attitude,nees_position\n";
+
+void errors_csv_row(TextBuffer& b, const ErrorSample& s, Timestamp t0) {
+  b.fixed(to_seconds(s.t - t0), 6);
+  for (int k = 0; k < kNumErrorChannels; ++k) b.put(',').fixed(s.e[static_cast<std::size_t>(k)], 6);
+  b.put(',');
+  if (s.nees_att >= 0) b.general9(s.nees_att);  // empty where the method has no covariance
+  b.put(',');
+  if (s.nees_pos >= 0) b.general9(s.nees_pos);
+  b.put('\n');
 }
 
-std::string updates_csv(const MethodResult& m, Timestamp t0) {
-  TextBuffer b;
-  b.reserve(160 * (m.updates.size() + 1));
+void updates_csv_header(TextBuffer& b) {
   b.put("t_s,aiding,formed,accepted,reason,dim,nis");
   for (const char* column : {",innovation_", ",innovation_sigma_", ",noise_sigma_"})
     for (int i = 0; i < kMaxMeasDim; ++i) b.put(column).integer(i);
   b.put(",model_state\n");
+}
+
+void updates_csv_row(TextBuffer& b, const UpdateRecord& u, Timestamp t0) {
   // Columns beyond the measurement's dimension stay empty.
   auto columns = [&](const UpdateResult& r, const Linearization::Vector& v) {
     for (int i = 0; i < kMaxMeasDim; ++i) {
@@ -128,17 +114,80 @@ std::string updates_csv(const MethodResult& m, Timestamp t0) {
       if (i < r.dim) b.general9(v[i]);
     }
   };
-  for (const auto& u : m.updates) {
-    b.fixed(to_seconds(u.t - t0), 6).put(',').integer(u.aiding).put(',').put(u.formed ? '1' : '0').put(',');
-    b.put(u.result.accepted ? '1' : '0').put(',').put(u.reason).put(',').integer(u.result.dim).put(',');
-    b.general9(u.result.nis);
-    columns(u.result, u.result.innovation);
-    columns(u.result, u.result.innovation_sigma);
-    columns(u.result, u.result.noise_sigma);
-    b.put(',').put(u.model_state).put('\n');
-  }
-  return b.take();
+  b.fixed(to_seconds(u.t - t0), 6).put(',').integer(u.aiding).put(',').put(u.formed ? '1' : '0').put(',');
+  b.put(u.result.accepted ? '1' : '0').put(',').put(u.reason).put(',').integer(u.result.dim).put(',');
+  b.general9(u.result.nis);
+  columns(u.result, u.result.innovation);
+  columns(u.result, u.result.innovation_sigma);
+  columns(u.result, u.result.noise_sigma);
+  b.put(',').put(u.model_state).put('\n');
 }
+
+}  // namespace
+
+TrajectoryFiles::TrajectoryFiles(const fs::path& stem, const RunPlan& plan, const std::string& what, Timestamp t0)
+    : plan_(plan), t0_(t0), csv_(stem.string() + ".csv"), tum_(stem.string() + ".tum") {
+  csv_.write(kTrajectoryCsvHeader);
+  tum_.write(tum_header(plan, what));
+}
+
+void TrajectoryFiles::point(const TrajectoryPoint& tp) {
+  row_.clear();
+  trajectory_csv_row(row_, plan_, tp, t0_);
+  csv_.write(row_.str());
+  row_.clear();
+  trajectory_tum_row(row_, plan_, tp);
+  tum_.write(row_.str());
+}
+
+void TrajectoryFiles::close() {
+  csv_.close();
+  tum_.close();
+}
+
+namespace {
+
+/// The method's folder, made before its files are opened in it.
+const fs::path& created(const fs::path& dir) {
+  boost::system::error_code ec;
+  fs::create_directory(dir, ec);
+  if (ec) throw RuntimeError("cannot create '" + dir.string() + "': " + ec.message());
+  return dir;
+}
+
+}  // namespace
+
+MethodFiles::MethodFiles(const fs::path& dir, const RunPlan& plan, const std::string& method, Timestamp t0)
+    : dir_(created(dir)), t0_(t0), trajectory_(dir / "trajectory", plan, "method '" + method + "'", t0),
+      errors_((dir / "errors.csv").string()) {
+  errors_.write(kErrorsCsvHeader);
+}
+
+void MethodFiles::point(const TrajectoryPoint& tp) { trajectory_.point(tp); }
+
+void MethodFiles::error(const ErrorSample& e) {
+  row_.clear();
+  errors_csv_row(row_, e, t0_);
+  errors_.write(row_.str());
+}
+
+void MethodFiles::update(const UpdateRecord& u) {
+  row_.clear();
+  if (!updates_) {
+    updates_.emplace((dir_ / "updates.csv").string());
+    updates_csv_header(row_);
+  }
+  updates_csv_row(row_, u, t0_);
+  updates_->write(row_.str());
+}
+
+void MethodFiles::close() {
+  trajectory_.close();
+  errors_.close();
+  if (updates_) updates_->close();
+}
+
+namespace {
 
 Json report_json(const Report& r) {
   Json j;
@@ -352,24 +401,16 @@ Json method_json(const RunPlan& plan, const MethodSpec& spec, const MethodResult
     metrics[kErrorChannelNames[c]] = {{"unit", kErrorChannelUnits[c]}, {"rmse", s.rmse}, {"mean", s.mean}, {"max_abs", s.max_abs}};
   }
   mj["metrics"] = metrics;
-  mj["samples_scored"] = ev.series.size();
+  mj["samples_scored"] = ev.scored;
   mj["samples_outside_reference"] = ev.unscored;
   if (ev.mean_nees_att >= 0) mj["mean_nees_attitude"] = ev.mean_nees_att;
   if (ev.mean_nees_pos >= 0) mj["mean_nees_position"] = ev.mean_nees_pos;
   if (ev.trajectory.computed) mj["trajectory_metrics"] = trajectory_metrics_json(ev.trajectory);
-  std::size_t accepted = 0, formed = 0;
-  double nis_sum = 0.0;
-  for (const auto& u : m.updates) {
-    formed += u.formed ? 1 : 0;
-    if (u.result.accepted) {
-      ++accepted;
-      nis_sum += u.result.nis;
-    }
-  }
-  mj["aiding_epochs"] = m.updates.size();
-  mj["updates_formed"] = formed;
-  mj["updates_accepted"] = accepted;
-  if (accepted > 0) mj["mean_nis_accepted"] = nis_sum / static_cast<double>(accepted);
+  const UpdateTally& u = m.tally;
+  mj["aiding_epochs"] = u.epochs;
+  mj["updates_formed"] = u.formed;
+  mj["updates_accepted"] = u.accepted;
+  if (u.accepted > 0) mj["mean_nis_accepted"] = u.nis_sum_accepted / static_cast<double>(u.accepted);
   const Json rep = report_json(m.report);
   mj["counters"] = rep["counters"];
   mj["warnings_total"] = rep["warnings_total"];
@@ -404,16 +445,14 @@ Json summary_json(const RunPlan& plan, const PluginRegistry& registry, const Com
   return summary;
 }
 
-/// <method>/: trajectory.csv, trajectory.tum, errors.csv, and updates.csv when it had aiding epochs.
+/// <method>/ of a result held in memory (RowPolicy::kKeep): the files a streamed run writes as it goes.
 void write_method_files(const fs::path& dir, const RunPlan& plan, const MethodResult& m, const Evaluation& ev,
                         Timestamp t0) {
-  boost::system::error_code ec;
-  fs::create_directory(dir, ec);
-  if (ec) throw RuntimeError("cannot create '" + dir.string() + "': " + ec.message());
-  write_file(dir / "trajectory.csv", trajectory_csv(plan, m.trajectory, t0));
-  write_file(dir / "trajectory.tum", trajectory_tum(plan, m.trajectory, "method '" + m.name + "'"));
-  write_file(dir / "errors.csv", errors_csv(ev, t0));
-  if (!m.updates.empty()) write_file(dir / "updates.csv", updates_csv(m, t0));
+  MethodFiles files(dir, plan, m.name, t0);
+  for (const TrajectoryPoint& tp : m.trajectory) files.point(tp);
+  for (const ErrorSample& e : ev.series) files.error(e);
+  for (const UpdateRecord& u : m.updates) files.update(u);
+  files.close();
 }
 
 }  // namespace
@@ -445,7 +484,7 @@ std::string format_table(const RunPlan& plan, const ComparisonResult& r, const s
     for (int c = 0; c < kNumErrorChannels; ++c) {
       const ChannelStats& s = ev.stats[static_cast<std::size_t>(c)];
       const double v = what == "rmse" ? s.rmse : what == "mean" ? s.mean : s.max_abs;
-      os << table_cell(!ev.series.empty(), v, 11);
+      os << table_cell(ev.scored > 0, v, 11);
     }
     os << '\n';
   }
@@ -473,9 +512,9 @@ void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const Pl
                               const ComparisonResult& r, const std::vector<int>& idx) {
   write_file(tmp / "summary.json", summary_json(plan, registry, r, idx).dump(2) + "\n");
   // The reference beside the estimates, in their frame, so that no run needs a method to see it.
-  const std::vector<TrajectoryPoint> ref = trajectory_of(r.scenario.stream(plan.reference));
-  write_file(tmp / "reference.csv", trajectory_csv(plan, ref, r.scenario.t0));
-  write_file(tmp / "reference.tum", trajectory_tum(plan, ref, "the reference '" + plan.reference_name + "'"));
+  TrajectoryFiles ref(tmp / "reference", plan, "the reference '" + plan.reference_name + "'", r.scenario.t0);
+  for (const Sample& s : r.scenario.stream(plan.reference).samples) ref.point(trajectory_point(std::get<PoseSample>(s)));
+  ref.close();
   const std::string metrics = format_metrics_table(plan, r, idx);
   write_file(tmp / "table.txt", format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
                                     format_table(plan, r, idx, "max") + (metrics.empty() ? "" : "\n" + metrics));
@@ -483,15 +522,17 @@ void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const Pl
 
 }  // namespace
 
-void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
+void write_outputs(StagedFolder& folder, const RunPlan& plan, const PluginRegistry& registry,
                    const ComparisonResult& r, const std::vector<int>& chosen, const OutputExtras& extras,
                    int threads) {
+  if (r.rows == RowPolicy::kDrop)
+    throw std::logic_error("write_outputs: the comparison's rows were dropped (RowPolicy::kDrop)");
   const std::vector<int> idx = plan.chosen_or_all(chosen);
-  StagedFolder folder(dir);
   const fs::path& tmp = folder.path();
-  // The per-sample files are most of the bytes and of the formatting: one method at a time per thread, each into
-  // its own folder. The calling thread writes summary.json and the tables first, then joins in: `threads` in all.
-  const std::size_t n = idx.size();
+  // kWrite: the methods' threads wrote their files as they ran. kKeep: the per-sample files are most of the bytes
+  // and of the formatting: one method at a time per thread, each into its own folder; the calling thread writes
+  // summary.json and the tables first, then joins in: `threads` in all.
+  const std::size_t n = r.rows == RowPolicy::kKeep ? idx.size() : 0;
   std::vector<std::exception_ptr> failures(n);
   std::atomic<std::size_t> next{0};
   auto worker = [&]() {
@@ -520,6 +561,18 @@ void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegi
   for (const auto& f : extras.files) write_file(tmp / f.first, f.second);
   if (extras.before_commit) extras.before_commit(tmp.string());
   folder.commit();
+}
+
+void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
+                   const ComparisonResult& r, const std::vector<int>& chosen, const OutputExtras& extras,
+                   int threads) {
+  if (r.rows != RowPolicy::kKeep)
+    throw std::logic_error(r.rows == RowPolicy::kWrite
+                               ? "write_outputs: a comparison written as it ran (RowPolicy::kWrite) is committed with "
+                                 "the StagedFolder it was written into"
+                               : "write_outputs: the comparison's rows were dropped (RowPolicy::kDrop)");
+  StagedFolder folder(dir);
+  write_outputs(folder, plan, registry, r, chosen, extras, threads);
 }
 
 }  // namespace slvnav::engine

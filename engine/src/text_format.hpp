@@ -56,6 +56,8 @@ class TextBuffer {
     return *this;
   }
 
+  void clear() { text_.clear(); }
+  std::size_t size() const { return text_.size(); }
   const std::string& str() const { return text_; }
   std::string take() { return std::move(text_); }
 

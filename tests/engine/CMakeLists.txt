@@ -26,7 +26,7 @@ file(WRITE ${test_plugin_root}/garbage/garbage.so "this is not an ELF file\n")
 slvnav_add_test(test_engine
   SOURCES test_config_tree.cpp test_params_check.cpp test_registry.cpp test_plugin_index.cpp test_graph.cpp
           test_runner.cpp test_cli.cpp test_monte_carlo_cli.cpp test_output_folder.cpp test_limits.cpp
-          test_trajectory_metrics.cpp
+          test_trajectory_metrics.cpp test_streamed_output.cpp
           test_supervisor.cpp
   LIBRARIES slvnav::engine Boost::filesystem)
 target_compile_definitions(test_engine PRIVATE

@@ -96,9 +96,9 @@ TEST(Limits, ReferenceCoveringTooLittleOfAMethodIsRefused) {
 TEST(Limits, CoverageCheckJudgesTheEstimatesScored) {
   MethodResult result;
   result.name = "m";
-  result.trajectory.resize(2912);
+  result.points = 2912;
   Evaluation ev;  // a reference of one row: one estimate scored (RMSE 0.0), 2911 outside
-  ev.series.resize(1);
+  ev.scored = 1;
   ev.unscored = 2911;
   try {
     check_reference_coverage(result, ev, 0.5);
@@ -107,7 +107,7 @@ TEST(Limits, CoverageCheckJudgesTheEstimatesScored) {
     EXPECT_NE(std::string(e.what()).find("covers only 0.0 % (1 of 2912 estimates; 2911 outside"), std::string::npos)
         << e.what();
   }
-  ev.series.resize(1456);  // exactly half
+  ev.scored = 1456;  // exactly half
   EXPECT_NO_THROW(check_reference_coverage(result, ev, 0.5));
   EXPECT_NO_THROW(check_reference_coverage(result, ev, 0.0));
   EXPECT_NO_THROW(check_reference_coverage(MethodResult{}, Evaluation{}, 0.5));  // no estimates: nothing to judge

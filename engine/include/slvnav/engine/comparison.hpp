@@ -10,9 +10,13 @@
 //   <method>/trajectory.tum    TUM format (t x y z qx qy qz qw), readable by evo and rpg_trajectory_evaluation
 //   <method>/errors.csv        error time series against the reference, with NEES where there is a covariance
 //   <method>/updates.csv       every aiding epoch: formed, accepted, reason, NIS, innovation and its sigma, U
+//   reference.csv, .tum        the reference, as the trajectory files
+// `slvnav compare` makes the temporary folder first and each method's thread writes <method>/ into it as the method
+// runs (RowPolicy::kWrite), so that no per-sample row is held until the end; write_outputs() adds the rest.
 #pragma once
 
 #include <slvnav/engine/evaluation.hpp>
+#include <slvnav/engine/output_folder.hpp>
 #include <slvnav/engine/runner.hpp>
 
 #include <cstdint>
@@ -23,7 +27,19 @@
 
 namespace slvnav::engine {
 
+/// What run_comparison does with each method's per-sample rows (trajectory points, aiding epochs, error samples).
+enum class RowPolicy {
+  kKeep,   ///< kept in MethodResult::trajectory, ::updates and Evaluation::series (tests; write_outputs(dir, ...))
+  kWrite,  ///< written into RowOutput::folder/<method>/ by the method's thread as they come, and not kept
+  kDrop,   ///< scored and dropped (Monte Carlo runs beyond run 0: only their statistics are kept)
+};
+struct RowOutput {
+  RowPolicy policy = RowPolicy::kKeep;
+  std::string folder;  ///< kWrite: the staged output folder (StagedFolder::path())
+};
+
 struct ComparisonResult {
+  RowPolicy rows = RowPolicy::kKeep;  ///< what became of the rows (RowOutput::policy)
   ScenarioData scenario;
   std::vector<MethodResult> methods;
   std::vector<Evaluation> evaluations;
@@ -49,9 +65,9 @@ std::string format_progress(const Progress& p, double phase_elapsed_s);
 /// each method scored against the reference by the thread that ran it. Results are in method order whatever the
 /// thread count, so the outputs are byte-identical.
 /// `on_progress` (optional) is called from the calling thread: once at the scenario's start, then with the
-/// methods done.
+/// methods done. `rows` says what becomes of the per-sample rows; the numbers are the same whatever it says.
 ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& methods,
-                                int threads, const ProgressCallback& on_progress = {});
+                                int threads, const ProgressCallback& on_progress = {}, const RowOutput& rows = {});
 
 /// The paper's Table 1 shape: one row per method, columns roll, pitch, heading (deg), east, north, height (m).
 /// `what` is "rmse", "mean" or "max".
@@ -77,10 +93,11 @@ std::uint64_t monte_carlo_seed(std::uint64_t base, int k);
 
 /// Runs `n_runs` comparisons on `threads` threads (one run per thread at a time; results in run order), each seed
 /// once. `first` (optional) receives run 0's whole comparison, which is the plain `compare` of the plan (its output
-/// folder): the caller needs no separate run_comparison() for it.
+/// folder): the caller needs no separate run_comparison() for it; run 0's rows go as `first_rows` says, the other
+/// runs' are dropped (RowPolicy::kDrop).
 MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& methods,
                                  int n_runs, int threads, const ProgressCallback& on_progress = {},
-                                 ComparisonResult* first = nullptr);
+                                 ComparisonResult* first = nullptr, const RowOutput& first_rows = {});
 
 /// Median and spread table of a Monte Carlo result (RMSE per channel: median [25th, 75th percentile]).
 std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& methods);
@@ -100,7 +117,13 @@ OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, 
 /// The methods' files are formatted and written on `threads` threads in all, one method per thread at a time (the
 /// calling thread writes summary.json and the tables first, then joins in); the bytes do not depend on `threads`. On a failure the first
 /// failing method's error (in method order) is thrown and nothing is left behind.
+/// For a result with RowPolicy::kKeep (std::logic_error otherwise).
 void write_outputs(const std::string& dir, const RunPlan& plan, const PluginRegistry& registry,
+                   const ComparisonResult& r, const std::vector<int>& methods, const OutputExtras& extras = {},
+                   int threads = 1);
+/// The same into `folder`, which it commits: for kKeep as above; for kWrite, `folder` is the one the methods wrote
+/// into (RowOutput::folder), and only summary.json, table.txt, the reference and `extras` are left to write.
+void write_outputs(StagedFolder& folder, const RunPlan& plan, const PluginRegistry& registry,
                    const ComparisonResult& r, const std::vector<int>& methods, const OutputExtras& extras = {},
                    int threads = 1);
 

@@ -77,6 +77,15 @@ struct RestInitReport {
   Vec3 p0_sigma_accel_bias = Vec3::Zero();
 };
 
+/// The aiding epochs of a method counted as they happen, for summary.json and Monte Carlo (the rows themselves may
+/// have gone to a file, RowSink).
+struct UpdateTally {
+  std::size_t epochs = 0;    ///< aiding epochs (rows of updates.csv)
+  std::size_t formed = 0;    ///< of which the model formed a measurement
+  std::size_t accepted = 0;  ///< of which the filter accepted it
+  double nis_sum_accepted = 0.0;  ///< NIS summed over the accepted ones, in epoch order
+};
+
 struct MethodResult {
   std::string name;
   /// Set when the method's initial state used a rest segment.
@@ -86,9 +95,23 @@ struct MethodResult {
   /// of each row (Linearization::row_units; "undeclared" when the model gave none).
   std::vector<std::vector<double>> nominal_noise_sigma;
   std::vector<std::vector<std::string>> nominal_noise_units;
+  /// The rows, unless they went to a RowSink (then empty; `points` and `tally` count them either way).
   std::vector<TrajectoryPoint> trajectory;
   std::vector<UpdateRecord> updates;
+  std::size_t points = 0;  ///< trajectory points produced
+  UpdateTally tally;
   Report report;
+};
+
+/// Where run_method() puts a method's rows instead of MethodResult::trajectory and ::updates, each as it is
+/// produced: comparison.cpp scores them and writes the method's files from them, so that no row is held until the
+/// end. Called on the thread that runs the method, in the order produced (points in time order, epochs in time
+/// order); it may throw, which fails the method.
+class RowSink {
+ public:
+  virtual ~RowSink() = default;
+  virtual void point(const TrajectoryPoint& p) = 0;
+  virtual void update(const UpdateRecord& u) = 0;
 };
 
 /// Creates and runs every scenario node in dependency order. `seed` overrides the plan's base seed (Monte Carlo).
@@ -96,9 +119,10 @@ struct MethodResult {
 ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry);
 
 /// Runs one method on recorded streams. Thread-safe with respect to other methods (own plugin instances).
-/// `progress` (optional) is set to the fraction done.
+/// `progress` (optional) is set to the fraction done. With `sink`, the rows go to it and are not kept.
 MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
-                        const PluginRegistry& registry, std::atomic<double>* progress = nullptr);
+                        const PluginRegistry& registry, std::atomic<double>* progress = nullptr,
+                        RowSink* sink = nullptr);
 
 /// Caller: `slvnav validate`, after the scenario ran. Takes `method` through its start as run_method() does (the
 /// first IMU sample inside the initial-state channel, the rest segment, the propagator's and the filter's
@@ -108,8 +132,10 @@ MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const Sce
 void check_method_start(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
                         const PluginRegistry& registry);
 
-/// A pose stream's samples as trajectory points (velocity zero where the stream carries none): a pose-channel
-/// method's estimate, and the reference written beside the estimates (output.cpp).
+/// A pose sample as a trajectory point (velocity zero where the sample carries none): a pose-channel method's
+/// estimate, and the reference written beside the estimates (output.cpp).
+TrajectoryPoint trajectory_point(const PoseSample& p);
+/// trajectory_point() of every sample of a pose stream.
 std::vector<TrajectoryPoint> trajectory_of(const Stream& poses);
 
 /// The plan with another base seed (every node seed re-derived).
