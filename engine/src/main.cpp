@@ -451,10 +451,8 @@ int cmd_time_offset(const Options& o) {
   }
   const ScenarioData data = run_scenario(plan, reg);
   for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, data.reports[i]);
-  std::vector<PoseSample> poses;
-  std::vector<ImuSample> samples;
-  for (const Sample& s : data.stream(pose).samples) poses.push_back(std::get<PoseSample>(s));
-  for (const Sample& s : data.stream(imu).samples) samples.push_back(std::get<ImuSample>(s));
+  const std::vector<PoseSample>& poses = data.stream(pose).poses;
+  const std::vector<ImuSample>& samples = data.stream(imu).imu;
   TimeOffsetOptions options;
   options.range_s = o.range_s;
   options.interval_s = o.interval_s;
@@ -547,7 +545,7 @@ int cmd_run(const Options& o) {
     std::size_t samples = 0;
     for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
       print_reports(plan.nodes[i].name, data.reports[i]);
-      for (const auto& s : data.outputs[i]) samples += s.samples.size();
+      for (const auto& s : data.outputs[i]) samples += s.size();
     }
     // Every method through its start (initial pose and biases from their source, the rest segment, the plugins'
     // configure and initialize): what run refuses before its first step, validate refuses with the same message.

@@ -13,17 +13,17 @@
 
 namespace slvnav::engine {
 
-bool interpolate_pose(const std::vector<Sample>& poses, Timestamp t, PoseSample& out) {
+bool interpolate_pose(const std::vector<PoseSample>& poses, Timestamp t, PoseSample& out) {
   if (poses.empty()) return false;
-  auto time = [&](std::size_t i) { return std::get<PoseSample>(poses[i]).t; };
+  auto time = [&](std::size_t i) { return poses[i].t; };
   if (t < time(0) || t > time(poses.size() - 1)) return false;
   std::size_t lo = 0, hi = poses.size() - 1;
   while (hi - lo > 1) {
     const std::size_t mid = (lo + hi) / 2;
     (time(mid) <= t ? lo : hi) = mid;
   }
-  const PoseSample& a = std::get<PoseSample>(poses[lo]);
-  const PoseSample& b = std::get<PoseSample>(poses[hi]);
+  const PoseSample& a = poses[lo];
+  const PoseSample& b = poses[hi];
   if (a.t == t || hi == lo) {
     out = a;
     return true;
@@ -54,7 +54,7 @@ ImuSample interpolate_imu(const ImuSample& a, const ImuSample& b, Timestamp t) {
 }
 
 /// Velocity of a pose stream without velocities, by central difference over about +-0.05 s.
-Vec3 velocity_from_positions(const std::vector<Sample>& poses, Timestamp t) {
+Vec3 velocity_from_positions(const std::vector<PoseSample>& poses, Timestamp t) {
   PoseSample a, b;
   const Timestamp h = from_seconds(0.05);
   Timestamp ta = t - h, tb = t + h;
@@ -67,7 +67,7 @@ Vec3 velocity_from_positions(const std::vector<Sample>& poses, Timestamp t) {
 struct Aiding {
   std::shared_ptr<MeasurementModel> model;
   const PluginType* type = nullptr;  ///< the model's type (plugin_call() names it to the supervisor)
-  const std::vector<Sample>* samples = nullptr;
+  const Stream* stream = nullptr;
   Timestamp latency = 0;
   std::string label;
   Timestamp last_epoch = -1;  ///< time of the previous epoch of this entry (-1: none yet)
@@ -112,7 +112,7 @@ class MethodRun {
 
  private:
   void score_pose_channel() {
-    for (const Sample& s : data_.stream(spec_.pose_channel).samples) put(trajectory_point(std::get<PoseSample>(s)));
+    for (const PoseSample& p : data_.stream(spec_.pose_channel).poses) put(trajectory_point(p));
   }
 
   /// A row to the sink, or kept in the result.
@@ -167,10 +167,10 @@ class MethodRun {
       v_true = init.v_w;
     } else {
       const Stream& ref = data_.stream(init.from);
-      if (!interpolate_pose(ref.samples, t_init, truth))
+      if (!interpolate_pose(ref.poses, t_init, truth))
         throw RuntimeError(spec_.name + ": initial_state: no pose on '" + plan_.channel_name(init.from) +
                            "' at the first IMU time");
-      v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.samples, t_init);
+      v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.poses, t_init);
     }
     NavState x0;
     x0.t = t_init;
@@ -194,14 +194,13 @@ class MethodRun {
   /// Detects the rest segment on the IMU samples from i0 and measures it (rest_init.hpp), or refuses the method.
   /// The samples are copied in growing prefixes: the detection reads the stream from its start and stops at the
   /// rest's end, so a prefix that holds the whole rest gives the same result as the whole stream.
-  void find_rest(const std::vector<Sample>& imu, std::size_t i0) {
+  void find_rest(const std::vector<ImuSample>& imu, std::size_t i0) {
     const InitialStateSpec& init = spec_.initial;
     std::vector<ImuSample> prefix;
     RestSegment seg;
     for (std::size_t take = 4096;; take *= 2) {
       const std::size_t upto = std::min(imu.size(), i0 + take);
-      prefix.clear();
-      for (std::size_t i = i0; i < upto; ++i) prefix.push_back(std::get<ImuSample>(imu[i]));
+      prefix.assign(imu.begin() + static_cast<std::ptrdiff_t>(i0), imu.begin() + static_cast<std::ptrdiff_t>(upto));
       seg = detect_rest(prefix, init.rest);
       if (upto == imu.size() || seg.ended_by != "end_of_data") break;
     }
@@ -211,7 +210,7 @@ class MethodRun {
       if (init.roll_pitch_from_rest) uses += std::string(uses.empty() ? "" : ", ") + "roll_pitch: rest";
       if (init.imu_noise_from_rest) uses += std::string(uses.empty() ? "" : ", ") + "imu_noise: rest";
       char at[64];
-      std::snprintf(at, sizeof at, "%.3f s", to_seconds(std::get<ImuSample>(imu[i0]).t - data_.t0));
+      std::snprintf(at, sizeof at, "%.3f s", to_seconds(imu[i0].t - data_.t0));
       throw RuntimeError(spec_.name + ": initial_state (" + uses + "): no rest segment at the start of the IMU "
                          "channel '" + plan_.channel_name(spec_.imu) + "' (from t = " + at + "): " + seg.why +
                          ". Relax initial_state.rest (gyro_threshold_deg_s, accel_threshold_m_s2, window_s, "
@@ -381,7 +380,7 @@ class MethodRun {
       reporter_.count("aiding_gaps_over_10s");
     }
     a.last_epoch = e.t;
-    const Sample& sample = (*a.samples)[e.index];
+    const Sample sample = a.stream->sample(e.index);
     UpdateRecord rec;
     rec.t = e.t;
     rec.aiding = e.aiding;
@@ -445,15 +444,15 @@ class MethodRun {
   }
 
   void run_inertial() {
-    const std::vector<Sample>& imu = data_.stream(spec_.imu).samples;
+    const std::vector<ImuSample>& imu = data_.stream(spec_.imu).imu;
     if (imu.size() < 2) throw RuntimeError(spec_.name + ": the IMU channel '" + plan_.channel_name(spec_.imu) + "' has fewer than two samples");
     // Start at the first IMU sample covered by the initial-state channel (or the first one, for an explicit state).
     std::size_t i0 = 0;
     if (!spec_.initial.explicit_state) {
-      const std::vector<Sample>& ref = data_.stream(spec_.initial.from).samples;
+      const std::vector<PoseSample>& ref = data_.stream(spec_.initial.from).poses;
       if (ref.empty()) throw RuntimeError(spec_.name + ": the initial-state channel '" + plan_.channel_name(spec_.initial.from) + "' is empty");
-      const Timestamp ref_t0 = std::get<PoseSample>(ref.front()).t;
-      while (i0 < imu.size() && std::get<ImuSample>(imu[i0]).t < ref_t0) ++i0;
+      const Timestamp ref_t0 = ref.front().t;
+      while (i0 < imu.size() && imu[i0].t < ref_t0) ++i0;
     }
     if (i0 + 1 >= imu.size()) throw RuntimeError(spec_.name + ": no IMU samples inside the span of '" + plan_.channel_name(spec_.initial.from) + "'");
     if (i0 > 0) reporter_.count("imu_samples_before_initial_state", static_cast<std::int64_t>(i0));
@@ -467,7 +466,7 @@ class MethodRun {
     propagator_ = registry_.create_as<Propagator>(*spec_.propagator, spec_.name + " propagator");
     // Without a filter nothing takes the error-state transition: the propagator may skip its Q_d.
     start_plugin(*propagator_, spec_.propagator, propagator_params, spec_.name + " propagator", spec_.filter != nullptr);
-    NavState x0 = initial_state(std::get<ImuSample>(imu[i0]).t);
+    NavState x0 = initial_state(imu[i0].t);
     RestInitInputs rest_in;
     if (rest_) {
       rest_in = rest_inputs(x0, propagator_params);
@@ -498,10 +497,10 @@ class MethodRun {
       a.model = registry_.create_as<MeasurementModel>(*as.model, a.label);
       a.type = as.model;
       start_plugin(*a.model, as.model, as.model_params, a.label);
-      a.samples = &data_.stream(as.channel).samples;
+      a.stream = &data_.stream(as.channel);
       a.latency = from_seconds(as.latency_s);
-      for (std::size_t j = 0; j < a.samples->size(); ++j) {
-        const Timestamp t = time_of((*a.samples)[j]) - a.latency;
+      for (std::size_t j = 0; j < a.stream->size(); ++j) {
+        const Timestamp t = a.stream->time(j) - a.latency;
         const double since_start = to_seconds(t - data_.t0);
         const bool in_outage = std::any_of(as.outages_s.begin(), as.outages_s.end(), [&](const auto& o) {
           return since_start >= o.first && since_start < o.second;
@@ -533,10 +532,10 @@ class MethodRun {
     };
     maybe_record(propagator_->state());
 
-    ImuSample cur = std::get<ImuSample>(imu[i0]);
+    ImuSample cur = imu[i0];
     const std::size_t n = imu.size();
     for (std::size_t i = i0 + 1; i < n; ++i) {
-      const ImuSample& next = std::get<ImuSample>(imu[i]);
+      const ImuSample& next = imu[i];
       while (ev < events.size() && events[ev].t <= next.t) {
         if (filter_) {
           if (events[ev].t > cur.t) {
@@ -602,8 +601,8 @@ TrajectoryPoint trajectory_point(const PoseSample& p) {
 
 std::vector<TrajectoryPoint> trajectory_of(const Stream& poses) {
   std::vector<TrajectoryPoint> out;
-  out.reserve(poses.samples.size());
-  for (const Sample& s : poses.samples) out.push_back(trajectory_point(std::get<PoseSample>(s)));
+  out.reserve(poses.poses.size());
+  for (const PoseSample& p : poses.poses) out.push_back(trajectory_point(p));
   return out;
 }
 

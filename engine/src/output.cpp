@@ -284,7 +284,7 @@ Json scenario_json(const RunPlan& plan, const ScenarioData& scenario) {
     node["type"] = plan.nodes[i].type->type_name;
     Json samples = Json::object();
     for (std::size_t p = 0; p < scenario.outputs[i].size(); ++p)
-      samples[plan.nodes[i].type->output(p).name] = scenario.outputs[i][p].samples.size();
+      samples[plan.nodes[i].type->output(p).name] = scenario.outputs[i][p].size();
     node["samples"] = samples;
     nodes[plan.nodes[i].name] = node;
   }
@@ -513,7 +513,7 @@ void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const Pl
   write_file(tmp / "summary.json", summary_json(plan, registry, r, idx).dump(2) + "\n");
   // The reference beside the estimates, in their frame, so that no run needs a method to see it.
   TrajectoryFiles ref(tmp / "reference", plan, "the reference '" + plan.reference_name + "'", r.scenario.t0);
-  for (const Sample& s : r.scenario.stream(plan.reference).samples) ref.point(trajectory_point(std::get<PoseSample>(s)));
+  for (const PoseSample& p : r.scenario.stream(plan.reference).poses) ref.point(trajectory_point(p));
   ref.close();
   const std::string metrics = format_metrics_table(plan, r, idx);
   write_file(tmp / "table.txt", format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +

@@ -53,7 +53,7 @@ class RecordingEmitter final : public Emitter {
                          "limits.max_samples: lower the node's rate or the run's duration_s, or raise the limit");
     }
     ++held_;
-    s.samples.push_back(std::move(sample));
+    s.push(std::move(sample));
   }
 
  private:
@@ -71,10 +71,13 @@ class RecordingEmitter final : public Emitter {
 };
 
 void crop(std::vector<Stream>& outputs, Timestamp t_max) {
-  for (auto& s : outputs) {
-    auto it = std::find_if(s.samples.begin(), s.samples.end(), [t_max](const Sample& x) { return time_of(x) > t_max; });
-    s.samples.erase(it, s.samples.end());
-  }
+  for (auto& s : outputs) s.crop_after(t_max);
+}
+
+/// Drops the samples of `v` after t_max (their times increase: the emitter refused any other order).
+template <typename T>
+void crop_vector(std::vector<T>& v, Timestamp t_max) {
+  v.erase(std::find_if(v.begin(), v.end(), [t_max](const T& x) { return time_of(x) > t_max; }), v.end());
 }
 
 /// "'imu.imu' (file V1_01_easy/imu0.csv)": a channel and, for a file reader, its file.
@@ -89,8 +92,7 @@ std::string describe_channel(const RunPlan& plan, const ChannelRef& c) {
 
 std::string span_text(const Stream& s) {
   char buf[96];
-  std::snprintf(buf, sizeof buf, "[%.3f, %.3f] s", to_seconds(time_of(s.samples.front())),
-                to_seconds(time_of(s.samples.back())));
+  std::snprintf(buf, sizeof buf, "[%.3f, %.3f] s", to_seconds(s.time(0)), to_seconds(s.time(s.size() - 1)));
   return buf;
 }
 
@@ -115,12 +117,12 @@ void check_reference_overlap(const RunPlan& plan, ScenarioData& data) {
     const std::string who = "method '" + m.name + "': its " + (inertial ? "IMU " : "pose channel ") +
                             describe_channel(plan, c);
     const std::string reference = "the reference " + describe_channel(plan, plan.reference);
-    if (ref.samples.empty() || s.samples.empty()) {
-      throw RuntimeError(who + " and " + reference + ": " + (s.samples.empty() ? "the first" : "the reference") +
+    if (ref.empty() || s.empty()) {
+      throw RuntimeError(who + " and " + reference + ": " + (s.empty() ? "the first" : "the reference") +
                          " has no samples" + (plan.duration_s > 0 ? " (after the duration_s crop)" : ""));
     }
-    const Timestamp a0 = time_of(s.samples.front()), a1 = time_of(s.samples.back());
-    const Timestamp r0 = time_of(ref.samples.front()), r1 = time_of(ref.samples.back());
+    const Timestamp a0 = s.time(0), a1 = s.time(s.size() - 1);
+    const Timestamp r0 = ref.time(0), r1 = ref.time(ref.size() - 1);
     const Timestamp overlap = std::min(a1, r1) - std::max(a0, r0);
     if (overlap < 0 || (overlap == 0 && a0 != a1)) {
       throw RuntimeError(who + " spans " + span_text(s) + " and " + reference + " spans " + span_text(ref) +
@@ -153,7 +155,7 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
       continue;
     checked.push_back(c);
     if (plan.nodes[static_cast<std::size_t>(c.node)].params.has("gap_warn_factor")) continue;
-    const std::vector<Sample>& samples = data.stream(c).samples;
+    const std::vector<ImuSample>& samples = data.stream(c).imu;
     if (samples.size() < 3) continue;
     std::vector<Timestamp> steps(samples.size() - 1);
     for (std::size_t i = 1; i < samples.size(); ++i) steps[i - 1] = time_of(samples[i]) - time_of(samples[i - 1]);
@@ -183,6 +185,32 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
 }
 
 }  // namespace
+
+std::size_t Stream::size() const {
+  return kind == SampleKind::kImu ? imu.size() : kind == SampleKind::kPose ? poses.size() : other.size();
+}
+
+Timestamp Stream::time(std::size_t i) const {
+  return kind == SampleKind::kImu ? imu[i].t : kind == SampleKind::kPose ? poses[i].t : time_of(other[i]);
+}
+
+Sample Stream::sample(std::size_t i) const {
+  if (kind == SampleKind::kImu) return imu[i];
+  if (kind == SampleKind::kPose) return poses[i];
+  return other[i];
+}
+
+void Stream::push(Sample&& s) {
+  if (kind == SampleKind::kImu) imu.push_back(std::get<ImuSample>(s));
+  else if (kind == SampleKind::kPose) poses.push_back(std::get<PoseSample>(s));
+  else other.push_back(std::move(s));
+}
+
+void Stream::crop_after(Timestamp t_max) {
+  crop_vector(imu, t_max);
+  crop_vector(poses, t_max);
+  crop_vector(other, t_max);
+}
 
 bool sample_is_finite(const Sample& s) {
   struct Visitor {
@@ -252,7 +280,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
     for (std::size_t i = 0; i < n; ++i) (plan.nodes[i].inputs.empty() ? generators : consumers).push_back(i);
     auto prepare = [&](std::size_t i) {
       const ScenarioNode& node = plan.nodes[i];
-      for (std::size_t p = 0; p < node.type->output_count(); ++p) data.outputs[i].push_back(Stream{node.type->output(p).kind, {}});
+      for (std::size_t p = 0; p < node.type->output_count(); ++p) data.outputs[i].push_back(Stream{node.type->output(p).kind, {}, {}, {}});
       sources[i] = registry.create_as<MeasurementSource>(*node.type, node.name);
       check_status(node.name, "configure", plugin_call(node.type, node.name, "configure", [&] { return sources[i]->configure(node.params); }));
       reporters.push_back(std::make_unique<EngineReporter>(data.reports[i]));
@@ -270,7 +298,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
     Timestamp t0 = std::numeric_limits<Timestamp>::max();
     for (std::size_t i : generators)
       for (const auto& s : data.outputs[i])
-        if (!s.samples.empty()) t0 = std::min(t0, time_of(s.samples.front()));
+        if (!s.empty()) t0 = std::min(t0, s.time(0));
     data.t0 = t0 == std::numeric_limits<Timestamp>::max() ? 0 : t0;
     // duration_s <= kMaxSeconds (declared): 1e16 ns; a file clock near int64's end saturates instead of wrapping.
     const Timestamp span = cropping ? from_seconds(plan.duration_s) : 0;
@@ -285,22 +313,22 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
       RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
-      std::vector<const std::vector<Sample>*> ins;
-      for (const auto& c : node.inputs) ins.push_back(&data.stream(c).samples);
+      std::vector<const Stream*> ins;
+      for (const auto& c : node.inputs) ins.push_back(&data.stream(c));
       std::vector<std::size_t> pos(ins.size(), 0);
       while (true) {  // k-way merge by time, ties in input-port order
         int best = -1;
         Timestamp best_t = 0;
         for (std::size_t k = 0; k < ins.size(); ++k) {
           if (pos[k] >= ins[k]->size()) continue;
-          const Timestamp t = time_of((*ins[k])[pos[k]]);
+          const Timestamp t = ins[k]->time(pos[k]);
           if (best < 0 || t < best_t) {
             best = static_cast<int>(k);
             best_t = t;
           }
         }
         if (best < 0) break;
-        const Sample& s = (*ins[static_cast<std::size_t>(best)])[pos[static_cast<std::size_t>(best)]++];
+        const Sample s = ins[static_cast<std::size_t>(best)]->sample(pos[static_cast<std::size_t>(best)]++);
         check_status(node.name, "consume",
                      plugin_call(node.type, node.name, "consume", [&] { return sources[i]->consume(best, s, out); }));
       }

@@ -53,9 +53,9 @@ TEST(Runner, FilterFusesFixesAtTheirExactTimes) {
   const ComparisonResult res = run_comparison(plan, r, {}, 2);
   const MethodResult& fused = res.methods[1];
   const Stream& fixes = res.scenario.outputs[2][0];
-  ASSERT_EQ(fused.updates.size(), fixes.samples.size() - 1);  // the fix at t0 precedes the first state update
+  ASSERT_EQ(fused.updates.size(), fixes.size() - 1);  // the fix at t0 precedes the first state update
   for (std::size_t k = 0; k < fused.updates.size(); ++k) {
-    EXPECT_EQ(fused.updates[k].t, time_of(fixes.samples[k + 1]));
+    EXPECT_EQ(fused.updates[k].t, fixes.time(k + 1));
     EXPECT_TRUE(fused.updates[k].result.accepted);
   }
   // The bias is estimated: the error at the end is far below dead reckoning's 10.5 m.
@@ -64,7 +64,7 @@ TEST(Runner, FilterFusesFixesAtTheirExactTimes) {
   // With 5 ms latency the epochs fall between IMU samples: the engine splits the interval there.
   const MethodResult& lat = res.methods[2];
   ASSERT_FALSE(lat.updates.empty());
-  EXPECT_EQ(lat.updates[0].t, time_of(fixes.samples[1]) - from_seconds(0.005));
+  EXPECT_EQ(lat.updates[0].t, fixes.time(1) - from_seconds(0.005));
   EXPECT_LT(std::abs(res.evaluations[2].series.back().e[3]), 0.1);
   // Scoring a pose channel: the fixes are truth samples, so every error is zero.
   EXPECT_EQ(res.evaluations[3].stats[3].max_abs, 0.0);
@@ -150,7 +150,7 @@ TEST(Runner, NonFiniteAndOutOfOrderSamplesAreDroppedAndCounted) {
                             : kind == "repeat" ? "samples_dropped_repeated" : "samples_dropped_out_of_order";
     ASSERT_EQ(counters.count(key), 1u) << kind;
     EXPECT_EQ(counters.at(key), 1) << kind;
-    EXPECT_EQ(res.scenario.outputs[0][0].samples.size(), 200u) << kind;  // 201 emitted, one dropped
+    EXPECT_EQ(res.scenario.outputs[0][0].size(), 200u) << kind;  // 201 emitted, one dropped
     ASSERT_FALSE(res.scenario.reports[0].warnings.empty());
     EXPECT_NE(res.scenario.reports[0].warnings[0].find("truth.truth: dropped a sample"), std::string::npos);
   }

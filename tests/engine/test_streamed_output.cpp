@@ -1,7 +1,8 @@
 // The output folder written as the methods run (RowPolicy::kWrite, `slvnav compare`) against the same comparison
 // held in memory and written at the end (kKeep): the same bytes in every file, for any thread count; the numbers of
 // a comparison whose rows were dropped (kDrop, Monte Carlo) are those of the others; StreamedFile's bytes do not
-// depend on how the text was split.
+// depend on how the text was split; a Stream keeps IMU and pose samples in their own types and gives them back as
+// they were pushed.
 #include "test_support.hpp"
 
 #include <slvnav/engine/comparison.hpp>
@@ -49,6 +50,45 @@ RunPlan basic_plan(PluginRegistry& r) {
   Diagnostics d;
   const std::string file = testing::data_file("valid/basic.yaml");
   return build_plan_from_tree(load_config_file(file, d), file, r);
+}
+
+TEST(Stream, KeepsEachKindAndGivesBackWhatWasPushed) {
+  Stream imu{SampleKind::kImu, {}, {}, {}}, poses{SampleKind::kPose, {}, {}, {}}, slv{SampleKind::kSlv, {}, {}, {}};
+  for (int k = 1; k <= 5; ++k) {
+    imu.push(ImuSample{k * 10, Vec3(k, 0, 0), Vec3(0, 0, 9.8)});
+    PoseSample p;
+    p.t = k * 20;
+    p.p_w = Vec3(0, k, 0);
+    p.flags = PoseSample::kHasVelocity;
+    poses.push(p);
+    SlvMeasurement m;
+    m.t = k * 30;
+    m.height = 0.5 * k;
+    slv.push(m);
+  }
+  EXPECT_EQ(imu.imu.size(), 5u);
+  EXPECT_TRUE(imu.poses.empty() && imu.other.empty());  // only the kind's own vector
+  EXPECT_EQ(poses.poses.size(), 5u);
+  EXPECT_TRUE(poses.imu.empty() && poses.other.empty());
+  EXPECT_EQ(slv.other.size(), 5u);
+  EXPECT_TRUE(slv.imu.empty() && slv.poses.empty());
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(imu.time(i), static_cast<Timestamp>(10 * (i + 1)));
+    EXPECT_EQ(poses.time(i), static_cast<Timestamp>(20 * (i + 1)));
+    EXPECT_EQ(slv.time(i), static_cast<Timestamp>(30 * (i + 1)));
+    const Sample a = imu.sample(i), b = poses.sample(i), c = slv.sample(i);
+    EXPECT_EQ(std::get<ImuSample>(a).gyro.x(), static_cast<double>(i + 1));
+    EXPECT_EQ(std::get<PoseSample>(b).p_w.y(), static_cast<double>(i + 1));
+    EXPECT_EQ(std::get<PoseSample>(b).flags, PoseSample::kHasVelocity);
+    EXPECT_EQ(std::get<SlvMeasurement>(c).height, 0.5 * static_cast<double>(i + 1));
+  }
+  imu.crop_after(30);
+  poses.crop_after(40);
+  slv.crop_after(29);
+  EXPECT_EQ(imu.size(), 3u);
+  EXPECT_EQ(poses.size(), 2u);
+  EXPECT_EQ(slv.size(), 0u);
+  EXPECT_TRUE(slv.empty());
 }
 
 TEST(StreamedFile, BytesDoNotDependOnHowTheTextWasSplit) {

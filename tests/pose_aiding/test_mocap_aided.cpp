@@ -202,14 +202,14 @@ TEST_F(MocapLatency, TheLinkDegradesTheStreamAsConfigured) {
   std::printf("mocap_link: in %lld, decimated %lld, window %lld, random %lld, out %lld, recorded %zu\n",
               static_cast<long long>(c.at("samples_in")), static_cast<long long>(c.at("samples_decimated")),
               static_cast<long long>(c.at("dropouts_window")), static_cast<long long>(c.at("dropouts_random")),
-              static_cast<long long>(c.at("samples_out")), late_result_->scenario.outputs[node][0].samples.size());
+              static_cast<long long>(c.at("samples_out")), late_result_->scenario.outputs[node][0].size());
   EXPECT_EQ(c.at("samples_in"), 801);
   EXPECT_EQ(c.at("samples_decimated"), 400);
   EXPECT_EQ(c.at("dropouts_window"), 10);
   EXPECT_GE(c.at("dropouts_random"), 5);  // Binomial(391, 0.05): mean 19.6, sd 4.3
   EXPECT_LE(c.at("dropouts_random"), 40);
   EXPECT_EQ(c.at("samples_out"), 401 - 10 - c.at("dropouts_random"));
-  const auto& stream = late_result_->scenario.outputs[node][0].samples;
+  const auto& stream = late_result_->scenario.outputs[node][0];
   EXPECT_EQ(static_cast<std::int64_t>(stream.size()), c.at("samples_out") - 1);
 }
 

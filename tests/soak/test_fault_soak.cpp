@@ -330,7 +330,7 @@ std::vector<std::string> soak_run(long run, Totals& totals) {
       fail(std::string(node) + ": samples not conserved: in " + std::to_string(get("samples_in")) + ", out " +
            std::to_string(get("samples_out")) + ", gap samples " + std::to_string(get("faults_gap_samples")));
     // What reached the consumers: the samples sent less those the engine dropped (and, at most, the duration crop).
-    const std::size_t kept = r.scenario.outputs[static_cast<std::size_t>(index)][0].samples.size();
+    const std::size_t kept = r.scenario.outputs[static_cast<std::size_t>(index)][0].size();
     if (static_cast<std::int64_t>(kept) > get("samples_out") - nonfinite - out_of_order)
       fail(std::string(node) + ": " + std::to_string(kept) + " samples recorded, more than sent and kept");
   }

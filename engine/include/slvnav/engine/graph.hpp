@@ -168,8 +168,9 @@ struct RunPlan {
   /// that they compare with the dataset's own ground truth in its own frame.
   std::string output_frame = "body";
   Mat3 output_C_sb = Mat3::Identity();
-  /// `limits.max_samples`: the samples all scenario streams may hold together (about 400 bytes each: 4 GB at the
-  /// default); a node emitting the one beyond it fails the run naming the node (run_scenario).
+  /// `limits.max_samples`: the samples all scenario streams may hold together (56 bytes an IMU sample, 232 a pose,
+  /// up to 376 any other kind: at most 4 GB at the default); a node emitting the one beyond it fails the run naming
+  /// the node (run_scenario).
   std::uint64_t max_samples = 10'000'000;
   /// `limits.min_reference_coverage`: the share of a method's estimates that must lie inside the reference's span
   /// (scored); below it the evaluation is refused (evaluate()).

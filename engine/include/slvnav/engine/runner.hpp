@@ -21,10 +21,25 @@ struct Report {
   std::int64_t warnings_total = 0;
 };
 
-/// One recorded output port.
+/// One recorded output port. IMU and pose samples, most of a run's samples, are kept in their own types (56 and
+/// 232 bytes, against 376 for the Sample variant, which is as large as its largest alternative); every other kind
+/// in the variant. Only the vector of the stream's kind is used. Written by run_scenario() (push, crop_after) on
+/// the calling thread; read-only afterwards, by every method's thread at once.
 struct Stream {
   SampleKind kind = SampleKind::kImu;
-  std::vector<Sample> samples;
+  std::vector<ImuSample> imu;     ///< kind kImu
+  std::vector<PoseSample> poses;  ///< kind kPose
+  std::vector<Sample> other;      ///< every other kind
+
+  std::size_t size() const;
+  bool empty() const { return size() == 0; }
+  Timestamp time(std::size_t i) const;
+  /// Sample i as the variant (a copy): what a consumer node or a measurement model is handed.
+  Sample sample(std::size_t i) const;
+  /// Appends `s`, which is of the stream's kind.
+  void push(Sample&& s);
+  /// Removes the samples after `t_max`.
+  void crop_after(Timestamp t_max);
 };
 
 /// Everything the scenario produced.
@@ -142,6 +157,6 @@ std::vector<TrajectoryPoint> trajectory_of(const Stream& poses);
 RunPlan with_seed(const RunPlan& plan, std::uint64_t seed);
 
 /// Pose of a pose stream at time t (linear position/velocity, geodesic attitude); false outside its span.
-bool interpolate_pose(const std::vector<Sample>& poses, Timestamp t, PoseSample& out);
+bool interpolate_pose(const std::vector<PoseSample>& poses, Timestamp t, PoseSample& out);
 
 }  // namespace slvnav::engine
