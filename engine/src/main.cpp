@@ -21,6 +21,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <iostream>
+#include <malloc.h>
 #include <optional>
 #include <spawn.h>
 #include <string>
@@ -667,6 +668,10 @@ int run_command(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Every block of 1 MiB or more (the scenario's streams, the pose pairs of the metrics) is its own mapping, handed
+  // back to the system when freed: with glibc's default, whose threshold rises to the largest block freed, the old
+  // buffers of a growing stream stay resident in the heap (100 instead of 135 MiB at 3000 s of flight).
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
   const Options o = parse_args(argc, argv);
   // Before any thread or plugin exists: from here on plugin code runs only in the child (supervisor.hpp).
   if (o.supervised) {

@@ -284,7 +284,7 @@ Json scenario_json(const RunPlan& plan, const ScenarioData& scenario) {
     node["type"] = plan.nodes[i].type->type_name;
     Json samples = Json::object();
     for (std::size_t p = 0; p < scenario.outputs[i].size(); ++p)
-      samples[plan.nodes[i].type->output(p).name] = scenario.outputs[i][p].size();
+      samples[plan.nodes[i].type->output(p).name] = scenario.outputs[i][p].recorded();
     node["samples"] = samples;
     nodes[plan.nodes[i].name] = node;
   }

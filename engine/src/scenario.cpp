@@ -96,6 +96,32 @@ std::string span_text(const Stream& s) {
   return buf;
 }
 
+bool same_channel(const ChannelRef& c, std::size_t node, std::size_t port) {
+  return c.node == static_cast<int>(node) && c.port == static_cast<int>(port);
+}
+
+/// Frees each stream that nothing reads after the scenario once its producer and all its consumers have run
+/// (`ran`), see run_scenario().
+void release_finished(const RunPlan& plan, const std::vector<bool>& ran, ScenarioData& data) {
+  std::vector<ChannelRef> read_later = {plan.reference};
+  for (const MethodSpec& m : plan.methods) {
+    read_later.push_back(m.imu);
+    read_later.push_back(m.pose_channel);
+    if (!m.initial.explicit_state) read_later.push_back(m.initial.from);
+    for (const AidingSpec& a : m.aiding) read_later.push_back(a.channel);
+  }
+  for (std::size_t j = 0; j < data.outputs.size(); ++j) {
+    if (!ran[j]) continue;
+    for (std::size_t p = 0; p < data.outputs[j].size(); ++p) {
+      bool done = std::none_of(read_later.begin(), read_later.end(), [&](const ChannelRef& c) { return same_channel(c, j, p); });
+      for (std::size_t k = 0; done && k < plan.nodes.size(); ++k)
+        for (const ChannelRef& c : plan.nodes[k].inputs)
+          if (same_channel(c, j, p) && !ran[k]) done = false;
+      if (done) data.outputs[j][p].release();
+    }
+  }
+}
+
 /// Every method's IMU (or scored pose channel) must meet the reference in time, or nothing it estimates can be
 /// scored: a reader pointed at another sequence's file, or two clocks, would otherwise give an empty evaluation
 /// (an RMSE of nothing). No overlap is refused naming both channels and files; an overlap below 90 % of the
@@ -212,6 +238,14 @@ void Stream::crop_after(Timestamp t_max) {
   crop_vector(other, t_max);
 }
 
+void Stream::release() {
+  released += size();
+  // Assigned empty vectors, which free the memory (`= {}` would keep the capacity).
+  imu = std::vector<ImuSample>();
+  poses = std::vector<PoseSample>();
+  other = std::vector<Sample>();
+}
+
 bool sample_is_finite(const Sample& s) {
   struct Visitor {
     bool operator()(const ImuSample& v) const { return finite(v.gyro) && finite(v.accel); }
@@ -251,7 +285,7 @@ RunPlan with_seed(const RunPlan& plan, std::uint64_t seed) {
   return p;
 }
 
-ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool release_unread) {
   ScenarioData data;
   const std::size_t n = plan.nodes.size();
   data.outputs.resize(n);
@@ -280,7 +314,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
     for (std::size_t i = 0; i < n; ++i) (plan.nodes[i].inputs.empty() ? generators : consumers).push_back(i);
     auto prepare = [&](std::size_t i) {
       const ScenarioNode& node = plan.nodes[i];
-      for (std::size_t p = 0; p < node.type->output_count(); ++p) data.outputs[i].push_back(Stream{node.type->output(p).kind, {}, {}, {}});
+      for (std::size_t p = 0; p < node.type->output_count(); ++p) data.outputs[i].emplace_back(node.type->output(p).kind);
       sources[i] = registry.create_as<MeasurementSource>(*node.type, node.name);
       check_status(node.name, "configure", plugin_call(node.type, node.name, "configure", [&] { return sources[i]->configure(node.params); }));
       reporters.push_back(std::make_unique<EngineReporter>(data.reports[i]));
@@ -307,6 +341,9 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
                                 : std::numeric_limits<Timestamp>::max();
     if (cropping)
       for (std::size_t i : generators) crop(data.outputs[i], t_max);
+    std::vector<bool> ran(n, false);
+    for (std::size_t i : generators) ran[i] = true;
+    if (release_unread) release_finished(plan, ran, data);
 
     // Consumers in dependency order (the plan is sorted so that inputs come first).
     for (std::size_t i : consumers) {
@@ -334,6 +371,8 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
       }
       check_status(node.name, "finish", plugin_call(node.type, node.name, "finish", [&] { return sources[i]->finish(out); }));
       if (cropping) crop(data.outputs[i], t_max);
+      ran[i] = true;
+      if (release_unread) release_finished(plan, ran, data);
     }
     check_reference_overlap(plan, data);
     check_imu_gaps(plan, data);

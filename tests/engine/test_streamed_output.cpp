@@ -2,7 +2,7 @@
 // held in memory and written at the end (kKeep): the same bytes in every file, for any thread count; the numbers of
 // a comparison whose rows were dropped (kDrop, Monte Carlo) are those of the others; StreamedFile's bytes do not
 // depend on how the text was split; a Stream keeps IMU and pose samples in their own types and gives them back as
-// they were pushed.
+// they were pushed; what nothing reads after the scenario is released, and still counted.
 #include "test_support.hpp"
 
 #include <slvnav/engine/comparison.hpp>
@@ -53,7 +53,7 @@ RunPlan basic_plan(PluginRegistry& r) {
 }
 
 TEST(Stream, KeepsEachKindAndGivesBackWhatWasPushed) {
-  Stream imu{SampleKind::kImu, {}, {}, {}}, poses{SampleKind::kPose, {}, {}, {}}, slv{SampleKind::kSlv, {}, {}, {}};
+  Stream imu(SampleKind::kImu), poses(SampleKind::kPose), slv(SampleKind::kSlv);
   for (int k = 1; k <= 5; ++k) {
     imu.push(ImuSample{k * 10, Vec3(k, 0, 0), Vec3(0, 0, 9.8)});
     PoseSample p;
@@ -89,6 +89,11 @@ TEST(Stream, KeepsEachKindAndGivesBackWhatWasPushed) {
   EXPECT_EQ(poses.size(), 2u);
   EXPECT_EQ(slv.size(), 0u);
   EXPECT_TRUE(slv.empty());
+  // Released, a stream holds nothing and still counts what it recorded.
+  poses.release();
+  EXPECT_TRUE(poses.empty() && poses.poses.capacity() == 0);
+  EXPECT_EQ(poses.recorded(), 2u);
+  EXPECT_EQ(imu.recorded(), 3u);
 }
 
 TEST(StreamedFile, BytesDoNotDependOnHowTheTextWasSplit) {
@@ -150,6 +155,26 @@ TEST(StreamedOutput, WrittenAsTheMethodsRunEqualsWrittenAtTheEnd) {
   StagedFolder other((tmp.path / "other").string());
   const ComparisonResult res = run_comparison(plan, r, {0}, 1, {}, RowOutput{RowPolicy::kWrite, other.path().string()});
   EXPECT_THROW(write_outputs((tmp.path / "third").string(), plan, r, res, {0}), std::logic_error);
+}
+
+TEST(StreamedOutput, StreamsNothingReadsAreReleasedAndStillCounted) {
+  PluginRegistry r = testing::test_registry();
+  const RunPlan plan = testing::plan_from_text(
+      "schema_version: 1\nduration_s: 5\nscenario:\n  truth: {type: test_truth}\n"
+      "  imu: {type: test_imu, inputs: {truth: truth}}\n  fixes: {type: test_fix, inputs: {truth: truth.truth}}\n"
+      "reference: truth\nmethods:\n  dr: {propagator: {type: test_propagator}, imu: imu}\n",
+      r);
+  const ScenarioData kept = run_scenario(plan, r);
+  std::vector<std::size_t> counts;
+  for (const auto& node : kept.outputs) counts.push_back(node.at(0).size());
+  const ScenarioData data = run_scenario(plan, r, true);
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
+    const Stream& s = data.outputs[i][0];
+    EXPECT_GT(counts[i], 0u) << plan.nodes[i].name;
+    EXPECT_EQ(s.recorded(), counts[i]) << plan.nodes[i].name;
+    // The fixes feed no method: released. The truth (the reference) and the IMU (the method's) are kept.
+    EXPECT_EQ(s.size(), plan.nodes[i].name == "fixes" ? 0u : counts[i]) << plan.nodes[i].name;
+  }
 }
 
 TEST(StreamedOutput, DroppedRowsGiveTheSameNumbers) {

@@ -26,7 +26,9 @@ struct Report {
 /// in the variant. Only the vector of the stream's kind is used. Written by run_scenario() (push, crop_after) on
 /// the calling thread; read-only afterwards, by every method's thread at once.
 struct Stream {
-  SampleKind kind = SampleKind::kImu;
+  explicit Stream(SampleKind k = SampleKind::kImu) : kind(k) {}
+
+  SampleKind kind;
   std::vector<ImuSample> imu;     ///< kind kImu
   std::vector<PoseSample> poses;  ///< kind kPose
   std::vector<Sample> other;      ///< every other kind
@@ -40,6 +42,11 @@ struct Stream {
   void push(Sample&& s);
   /// Removes the samples after `t_max`.
   void crop_after(Timestamp t_max);
+  /// Frees the samples, keeping their count (run_scenario's release_unread).
+  void release();
+  /// The samples recorded (after the crop), released or not: summary.json's counts.
+  std::size_t recorded() const { return size() + released; }
+  std::size_t released = 0;  ///< samples freed by release()
 };
 
 /// Everything the scenario produced.
@@ -131,7 +138,11 @@ class RowSink {
 
 /// Creates and runs every scenario node in dependency order. `seed` overrides the plan's base seed (Monte Carlo).
 /// Throws RuntimeError naming the node on any plugin failure.
-ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry);
+/// `release_unread`: a stream that nothing reads once the scenario has run (all but the reference and the methods'
+/// IMU, aiding, pose and initial-state channels: e.g. a simulator's observations, which only its solver consumes,
+/// and evaluation-only truth) is freed (Stream::release) as soon as its producer and every node consuming it have
+/// run. run_comparison() asks for it unless it keeps the rows (RowPolicy::kKeep, whose callers may read any stream).
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool release_unread = false);
 
 /// Runs one method on recorded streams. Thread-safe with respect to other methods (own plugin instances).
 /// `progress` (optional) is set to the fraction done. With `sink`, the rows go to it and are not kept.
