@@ -27,7 +27,7 @@ std::vector<PosePair> associate(const std::vector<TrajectoryPoint>& estimates, c
   for (std::size_t k = 0; k < estimates.size(); ++k) {
     const TrajectoryPoint& tp = estimates[k];
     PoseSample ref;
-    if (!interpolate_pose(reference.poses, tp.t, ref)) {
+    if (!interpolate_pose(reference.poses(), tp.t, ref)) {
       ++unpaired;
       continue;
     }
@@ -42,7 +42,7 @@ Evaluator::Evaluator(const Stream& reference, const TrajectoryMetricsOptions* me
 
 const ErrorSample* Evaluator::add(const TrajectoryPoint& tp) {
   PoseSample ref;
-  if (!interpolate_pose(reference_.poses, tp.t, ref)) {
+  if (!interpolate_pose(reference_.poses(), tp.t, ref)) {
     ++ev_.unscored;
     return nullptr;
   }

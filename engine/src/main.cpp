@@ -452,8 +452,8 @@ int cmd_time_offset(const Options& o) {
   }
   const ScenarioData data = run_scenario(plan, reg);
   for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, data.reports[i]);
-  const std::vector<PoseSample>& poses = data.stream(pose).poses;
-  const std::vector<ImuSample>& samples = data.stream(imu).imu;
+  const std::vector<PoseSample>& poses = data.stream(pose).poses();
+  const std::vector<ImuSample>& samples = data.stream(imu).imu();
   TimeOffsetOptions options;
   options.range_s = o.range_s;
   options.interval_s = o.interval_s;

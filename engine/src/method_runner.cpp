@@ -112,7 +112,7 @@ class MethodRun {
 
  private:
   void score_pose_channel() {
-    for (const PoseSample& p : data_.stream(spec_.pose_channel).poses) put(trajectory_point(p));
+    for (const PoseSample& p : data_.stream(spec_.pose_channel).poses()) put(trajectory_point(p));
   }
 
   /// A row to the sink, or kept in the result.
@@ -167,10 +167,10 @@ class MethodRun {
       v_true = init.v_w;
     } else {
       const Stream& ref = data_.stream(init.from);
-      if (!interpolate_pose(ref.poses, t_init, truth))
+      if (!interpolate_pose(ref.poses(), t_init, truth))
         throw RuntimeError(spec_.name + ": initial_state: no pose on '" + plan_.channel_name(init.from) +
                            "' at the first IMU time");
-      v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.poses, t_init);
+      v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.poses(), t_init);
     }
     NavState x0;
     x0.t = t_init;
@@ -444,12 +444,12 @@ class MethodRun {
   }
 
   void run_inertial() {
-    const std::vector<ImuSample>& imu = data_.stream(spec_.imu).imu;
+    const std::vector<ImuSample>& imu = data_.stream(spec_.imu).imu();
     if (imu.size() < 2) throw RuntimeError(spec_.name + ": the IMU channel '" + plan_.channel_name(spec_.imu) + "' has fewer than two samples");
     // Start at the first IMU sample covered by the initial-state channel (or the first one, for an explicit state).
     std::size_t i0 = 0;
     if (!spec_.initial.explicit_state) {
-      const std::vector<PoseSample>& ref = data_.stream(spec_.initial.from).poses;
+      const std::vector<PoseSample>& ref = data_.stream(spec_.initial.from).poses();
       if (ref.empty()) throw RuntimeError(spec_.name + ": the initial-state channel '" + plan_.channel_name(spec_.initial.from) + "' is empty");
       const Timestamp ref_t0 = ref.front().t;
       while (i0 < imu.size() && imu[i0].t < ref_t0) ++i0;
@@ -601,8 +601,8 @@ TrajectoryPoint trajectory_point(const PoseSample& p) {
 
 std::vector<TrajectoryPoint> trajectory_of(const Stream& poses) {
   std::vector<TrajectoryPoint> out;
-  out.reserve(poses.poses.size());
-  for (const PoseSample& p : poses.poses) out.push_back(trajectory_point(p));
+  out.reserve(poses.poses().size());
+  for (const PoseSample& p : poses.poses()) out.push_back(trajectory_point(p));
   return out;
 }
 

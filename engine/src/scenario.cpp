@@ -74,11 +74,6 @@ void crop(std::vector<Stream>& outputs, Timestamp t_max) {
   for (auto& s : outputs) s.crop_after(t_max);
 }
 
-/// Drops the samples of `v` after t_max (their times increase: the emitter refused any other order).
-template <typename T>
-void crop_vector(std::vector<T>& v, Timestamp t_max) {
-  v.erase(std::find_if(v.begin(), v.end(), [t_max](const T& x) { return time_of(x) > t_max; }), v.end());
-}
 
 /// "'imu.imu' (file V1_01_easy/imu0.csv)": a channel and, for a file reader, its file.
 std::string describe_channel(const RunPlan& plan, const ChannelRef& c) {
@@ -181,7 +176,7 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
       continue;
     checked.push_back(c);
     if (plan.nodes[static_cast<std::size_t>(c.node)].params.has("gap_warn_factor")) continue;
-    const std::vector<ImuSample>& samples = data.stream(c).imu;
+    const std::vector<ImuSample>& samples = data.stream(c).imu();
     if (samples.size() < 3) continue;
     std::vector<Timestamp> steps(samples.size() - 1);
     for (std::size_t i = 1; i < samples.size(); ++i) steps[i - 1] = time_of(samples[i]) - time_of(samples[i - 1]);
@@ -212,38 +207,49 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
 
 }  // namespace
 
+namespace {
+
+/// The SampleVectors holding the (empty) vector of alternative `k`.
+template <std::size_t... I>
+SampleVectors vectors_of_kind(std::size_t k, std::index_sequence<I...>) {
+  SampleVectors v;
+  ((k == I ? static_cast<void>(v.emplace<I>()) : static_cast<void>(0)), ...);
+  return v;
+}
+
+}  // namespace
+
+Stream::Stream(SampleKind k)
+    : kind(k),
+      samples(vectors_of_kind(static_cast<std::size_t>(k), std::make_index_sequence<std::variant_size_v<Sample>>())) {}
+
 std::size_t Stream::size() const {
-  return kind == SampleKind::kImu ? imu.size() : kind == SampleKind::kPose ? poses.size() : other.size();
+  return std::visit([](const auto& v) { return v.size(); }, samples);
 }
 
 Timestamp Stream::time(std::size_t i) const {
-  return kind == SampleKind::kImu ? imu[i].t : kind == SampleKind::kPose ? poses[i].t : time_of(other[i]);
+  return std::visit([i](const auto& v) { return v[i].t; }, samples);
 }
 
 Sample Stream::sample(std::size_t i) const {
-  if (kind == SampleKind::kImu) return imu[i];
-  if (kind == SampleKind::kPose) return poses[i];
-  return other[i];
+  return std::visit([i](const auto& v) { return Sample(v[i]); }, samples);
 }
 
 void Stream::push(Sample&& s) {
-  if (kind == SampleKind::kImu) imu.push_back(std::get<ImuSample>(s));
-  else if (kind == SampleKind::kPose) poses.push_back(std::get<PoseSample>(s));
-  else other.push_back(std::move(s));
+  std::visit([&s](auto& v) { v.push_back(std::get<typename std::decay_t<decltype(v)>::value_type>(std::move(s))); },
+             samples);
 }
 
 void Stream::crop_after(Timestamp t_max) {
-  crop_vector(imu, t_max);
-  crop_vector(poses, t_max);
-  crop_vector(other, t_max);
+  std::visit([t_max](auto& v) {
+    v.erase(std::find_if(v.begin(), v.end(), [t_max](const auto& x) { return x.t > t_max; }), v.end());
+  }, samples);
 }
 
 void Stream::release() {
   released += size();
-  // Assigned empty vectors, which free the memory (`= {}` would keep the capacity).
-  imu = std::vector<ImuSample>();
-  poses = std::vector<PoseSample>();
-  other = std::vector<Sample>();
+  // An empty vector assigned, which frees the memory (clear() or `= {}` would keep the capacity).
+  std::visit([](auto& v) { v = std::decay_t<decltype(v)>(); }, samples);
 }
 
 bool sample_is_finite(const Sample& s) {

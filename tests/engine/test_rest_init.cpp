@@ -459,8 +459,8 @@ TEST(RestInitEuroc, V1_01RestSegmentAgreesWithVicon2gt) {
   ASSERT_NE(r.find("imu_csv"), nullptr) << "the csv_io plugin is not built in " SLVNAV_BINARY_DIR "/plugins";
   const RunPlan plan = build_plan(euroc_config(), r);
   const ScenarioData data = run_scenario(plan, r);
-  const std::vector<ImuSample>& imu = data.stream(plan.methods[0].imu).imu;
-  const std::vector<PoseSample>& gt = data.stream(plan.reference).poses;
+  const std::vector<ImuSample>& imu = data.stream(plan.methods[0].imu).imu();
+  const std::vector<PoseSample>& gt = data.stream(plan.reference).poses();
   ASSERT_FALSE(gt.empty());
   const PoseSample& v2g = gt.front();  // vicon2gt at the first IMU sample (one clock)
   ASSERT_EQ(v2g.t, imu.front().t);
@@ -610,9 +610,9 @@ TEST(InitialInputsEuroc, GivenBiasesEqualTheReferencesAndTheNoiseFileReachesTheP
   const RunPlan base = build_plan(euroc_config(), r);
   const ScenarioData data = run_scenario(base, r);
   const Stream& imu = data.stream(base.methods[0].imu);
-  ASSERT_FALSE(imu.imu.empty());
+  ASSERT_FALSE(imu.imu().empty());
   PoseSample ref;
-  ASSERT_TRUE(interpolate_pose(data.stream(base.reference).poses, imu.imu.front().t, ref));
+  ASSERT_TRUE(interpolate_pose(data.stream(base.reference).poses(), imu.imu().front().t, ref));
   ASSERT_TRUE(ref.has(PoseSample::kHasBias));
   ASSERT_GT(ref.bias_gyro.norm(), 0.0);
   const std::string given = "  ins_given:\n    inherits: ins_only\n    initial_state: {bias: given, gyro_bias_rad_s: " +

@@ -66,12 +66,17 @@ TEST(Stream, KeepsEachKindAndGivesBackWhatWasPushed) {
     m.height = 0.5 * k;
     slv.push(m);
   }
-  EXPECT_EQ(imu.imu.size(), 5u);
-  EXPECT_TRUE(imu.poses.empty() && imu.other.empty());  // only the kind's own vector
-  EXPECT_EQ(poses.poses.size(), 5u);
-  EXPECT_TRUE(poses.imu.empty() && poses.other.empty());
-  EXPECT_EQ(slv.other.size(), 5u);
-  EXPECT_TRUE(slv.imu.empty() && slv.poses.empty());
+  // Each in its own type: the vector of the stream's kind, and only that one.
+  EXPECT_EQ(imu.imu().size(), 5u);
+  EXPECT_EQ(poses.poses().size(), 5u);
+  EXPECT_EQ(slv.of<SlvMeasurement>().size(), 5u);
+  EXPECT_EQ(slv.samples.index(), static_cast<std::size_t>(SampleKind::kSlv));
+  EXPECT_THROW(imu.poses(), std::bad_variant_access);
+  for (int k = 0; k < static_cast<int>(std::variant_size_v<Sample>); ++k) {
+    const Stream s{static_cast<SampleKind>(k)};
+    EXPECT_EQ(s.samples.index(), static_cast<std::size_t>(k));
+    EXPECT_TRUE(s.empty());
+  }
   for (std::size_t i = 0; i < 5; ++i) {
     EXPECT_EQ(imu.time(i), static_cast<Timestamp>(10 * (i + 1)));
     EXPECT_EQ(poses.time(i), static_cast<Timestamp>(20 * (i + 1)));
@@ -91,7 +96,7 @@ TEST(Stream, KeepsEachKindAndGivesBackWhatWasPushed) {
   EXPECT_TRUE(slv.empty());
   // Released, a stream holds nothing and still counts what it recorded.
   poses.release();
-  EXPECT_TRUE(poses.empty() && poses.poses.capacity() == 0);
+  EXPECT_TRUE(poses.empty() && poses.poses().capacity() == 0);
   EXPECT_EQ(poses.recorded(), 2u);
   EXPECT_EQ(imu.recorded(), 3u);
 }

@@ -21,17 +21,30 @@ struct Report {
   std::int64_t warnings_total = 0;
 };
 
-/// One recorded output port. IMU and pose samples, most of a run's samples, are kept in their own types (56 and
-/// 232 bytes, against 376 for the Sample variant, which is as large as its largest alternative); every other kind
-/// in the variant. Only the vector of the stream's kind is used. Written by run_scenario() (push, crop_after) on
-/// the calling thread; read-only afterwards, by every method's thread at once.
+/// One vector per alternative of Sample, in its order (SampleKind): a stream holds the one of its kind.
+using SampleVectors =
+    std::variant<std::vector<ImuSample>, std::vector<PoseSample>, std::vector<CrossLightObservation>,
+                 std::vector<SlvMeasurement>, std::vector<VectorMeasurement>, std::vector<GrayImage>,
+                 std::vector<FeatureTruth>, std::vector<FloorFeatures>>;
+
+/// One recorded output port, its samples in their own type (an ImuSample is 56 bytes, a PoseSample 232, a
+/// CrossLightObservation 80, against 376 for the Sample variant, as large as its largest alternative). Written by
+/// run_scenario() (push, crop_after, release) on the calling thread; read-only afterwards, by every method's thread
+/// at once.
 struct Stream {
-  explicit Stream(SampleKind k = SampleKind::kImu) : kind(k) {}
+  /// Empty, holding the vector of kind `k`.
+  explicit Stream(SampleKind k = SampleKind::kImu);
 
   SampleKind kind;
-  std::vector<ImuSample> imu;     ///< kind kImu
-  std::vector<PoseSample> poses;  ///< kind kPose
-  std::vector<Sample> other;      ///< every other kind
+  SampleVectors samples;
+
+  /// The samples as their type, which must be the stream's kind's (std::bad_variant_access otherwise).
+  template <typename T>
+  const std::vector<T>& of() const {
+    return std::get<std::vector<T>>(samples);
+  }
+  const std::vector<ImuSample>& imu() const { return of<ImuSample>(); }
+  const std::vector<PoseSample>& poses() const { return of<PoseSample>(); }
 
   std::size_t size() const;
   bool empty() const { return size() == 0; }
