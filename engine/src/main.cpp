@@ -21,6 +21,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <iostream>
+#include <malloc.h>
 #include <optional>
 #include <spawn.h>
 #include <string>
@@ -451,10 +452,8 @@ int cmd_time_offset(const Options& o) {
   }
   const ScenarioData data = run_scenario(plan, reg);
   for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, data.reports[i]);
-  std::vector<PoseSample> poses;
-  std::vector<ImuSample> samples;
-  for (const Sample& s : data.stream(pose).samples) poses.push_back(std::get<PoseSample>(s));
-  for (const Sample& s : data.stream(imu).samples) samples.push_back(std::get<ImuSample>(s));
+  const std::vector<PoseSample>& poses = data.stream(pose).poses();
+  const std::vector<ImuSample>& samples = data.stream(imu).imu();
   TimeOffsetOptions options;
   options.range_s = o.range_s;
   options.interval_s = o.interval_s;
@@ -506,12 +505,14 @@ int cmd_evaluate(const Options& o) {
       o.out.empty() ? (fs::path("results") / ("evaluate_" + fs::path(o.evaluate.estimate_file).stem().string())).string()
                     : o.out;
   check_output_target(out);
-  const ComparisonResult r = run_comparison(plan, reg, {}, 1);
+  // Staged first: the method's thread writes its files into it as it runs (comparison.hpp).
+  StagedFolder folder(out);
+  const ComparisonResult r = run_comparison(plan, reg, {}, 1, {}, RowOutput{RowPolicy::kWrite, folder.path().string()});
   print_run_reports(plan, r);
   OutputExtras extras;
   extras.files.emplace_back("evaluate.yaml", text);
   if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
-  write_outputs(out, plan, reg, r, {}, extras, 1);
+  write_outputs(folder, plan, reg, r, {}, extras, 1);
   if (!o.quiet) {
     std::cout << format_metrics_table(plan, r, {}) << "\n";
     if (o.figures) std::cout << "figures: " << fs::absolute(out).lexically_normal().string() << "/figures\n";
@@ -545,7 +546,7 @@ int cmd_run(const Options& o) {
     std::size_t samples = 0;
     for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
       print_reports(plan.nodes[i].name, data.reports[i]);
-      for (const auto& s : data.outputs[i]) samples += s.samples.size();
+      for (const auto& s : data.outputs[i]) samples += s.size();
     }
     // Every method through its start (initial pose and biases from their source, the rest segment, the plugins'
     // configure and initialize): what run refuses before its first step, validate refuses with the same message.
@@ -603,15 +604,19 @@ int cmd_run(const Options& o) {
   }
   // A Monte Carlo's run 0 is the plain comparison of the file: it runs once, as one of the runs, and its whole
   // result is the output folder's comparison.
+  // The output folder is staged first: each method's thread writes its per-sample files into it as the method runs
+  // (comparison.hpp), so that no row is held until the end; a failure removes it.
+  StagedFolder folder(out);
+  const RowOutput rows{RowPolicy::kWrite, folder.path().string()};
   ComparisonResult r;
   OutputExtras extras;
   std::string mc_table;
   if (o.seeds > 0 && o.run < 0) {
-    const MonteCarloResult mc = run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress, &r);
+    const MonteCarloResult mc = run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress, &r, rows);
     extras = monte_carlo_files(plan, mc, chosen);
     mc_table = format_monte_carlo_table(plan, mc, chosen);
   } else {
-    r = run_comparison(plan, reg, chosen, o.threads, progress);
+    r = run_comparison(plan, reg, chosen, o.threads, progress, rows);
   }
   if (tty) std::fprintf(stderr, "\r%78s\r", "");
   // The data's warnings come first (they qualify everything after); a method's warnings are about its result and
@@ -620,7 +625,7 @@ int cmd_run(const Options& o) {
   if (o.quiet)
     for (const auto& m : r.methods) print_reports(m.name, m.report);
   if (o.figures) extras.before_commit = [](const std::string& dir) { draw_figures(dir); };
-  write_outputs(out, plan, reg, r, chosen, extras, o.threads);
+  write_outputs(folder, plan, reg, r, chosen, extras, o.threads);
   if (!o.quiet) {
     std::cout << format_table(plan, r, chosen, "rmse") << "\n" << format_table(plan, r, chosen, "max") << "\n";
     const std::string notes = method_notes(r);
@@ -673,6 +678,10 @@ int main(int argc, char** argv) {
   // pipefail`) half-way through its work. Ignored, the writes fail with EPIPE and the command finishes: stdout is a
   // report, the results are in the output folder. (An ignored signal stays ignored in the plot script.)
   std::signal(SIGPIPE, SIG_IGN);
+  // Every block of 1 MiB or more (the scenario's streams, the pose pairs of the metrics) is its own mapping, handed
+  // back to the system when freed: with glibc's default, whose threshold rises to the largest block freed, the old
+  // buffers of a growing stream stay resident in the heap (100 instead of 135 MiB at 3000 s of flight).
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
   const Options o = parse_args(argc, argv);
   // Before any thread or plugin exists: from here on plugin code runs only in the child (supervisor.hpp).
   if (o.supervised) {

@@ -15,17 +15,17 @@
 
 namespace slvnav::engine {
 
-bool interpolate_pose(const std::vector<Sample>& poses, Timestamp t, PoseSample& out) {
+bool interpolate_pose(const std::vector<PoseSample>& poses, Timestamp t, PoseSample& out) {
   if (poses.empty()) return false;
-  auto time = [&](std::size_t i) { return std::get<PoseSample>(poses[i]).t; };
+  auto time = [&](std::size_t i) { return poses[i].t; };
   if (t < time(0) || t > time(poses.size() - 1)) return false;
   std::size_t lo = 0, hi = poses.size() - 1;
   while (hi - lo > 1) {
     const std::size_t mid = (lo + hi) / 2;
     (time(mid) <= t ? lo : hi) = mid;
   }
-  const PoseSample& a = std::get<PoseSample>(poses[lo]);
-  const PoseSample& b = std::get<PoseSample>(poses[hi]);
+  const PoseSample& a = poses[lo];
+  const PoseSample& b = poses[hi];
   if (a.t == t || hi == lo) {
     out = a;
     return true;
@@ -56,7 +56,7 @@ ImuSample interpolate_imu(const ImuSample& a, const ImuSample& b, Timestamp t) {
 }
 
 /// Velocity of a pose stream without velocities, by central difference over about +-0.05 s.
-Vec3 velocity_from_positions(const std::vector<Sample>& poses, Timestamp t) {
+Vec3 velocity_from_positions(const std::vector<PoseSample>& poses, Timestamp t) {
   PoseSample a, b;
   const Timestamp h = from_seconds(0.05);
   Timestamp ta = t - h, tb = t + h;
@@ -69,7 +69,7 @@ Vec3 velocity_from_positions(const std::vector<Sample>& poses, Timestamp t) {
 struct Aiding {
   std::shared_ptr<MeasurementModel> model;
   const PluginType* type = nullptr;  ///< the model's type (plugin_call() names it to the supervisor)
-  const std::vector<Sample>* samples = nullptr;
+  const Stream* stream = nullptr;
   Timestamp latency = 0;
   std::string label;
   Timestamp last_epoch = -1;  ///< time of the previous epoch of this entry (-1: none yet)
@@ -87,8 +87,9 @@ struct Event {
 class MethodRun {
  public:
   MethodRun(const RunPlan& plan, const MethodSpec& spec, const ScenarioData& data, const PluginRegistry& registry,
-            std::atomic<double>* progress)
-      : plan_(plan), spec_(spec), data_(data), registry_(registry), progress_(progress), reporter_(result_.report) {
+            std::atomic<double>* progress, RowSink* sink)
+      : plan_(plan), spec_(spec), data_(data), registry_(registry), progress_(progress), sink_(sink),
+        reporter_(result_.report) {
     result_.name = spec.name;
   }
 
@@ -112,7 +113,27 @@ class MethodRun {
   }
 
  private:
-  void score_pose_channel() { result_.trajectory = trajectory_of(data_.stream(spec_.pose_channel)); }
+  void score_pose_channel() {
+    for (const PoseSample& p : data_.stream(spec_.pose_channel).poses()) put(trajectory_point(p));
+  }
+
+  /// A row to the sink, or kept in the result.
+  void put(const TrajectoryPoint& tp) {
+    ++result_.points;
+    if (sink_ != nullptr) sink_->point(tp);
+    else result_.trajectory.push_back(tp);
+  }
+  void put(UpdateRecord&& rec) {
+    UpdateTally& tally = result_.tally;
+    ++tally.epochs;
+    tally.formed += rec.formed ? 1 : 0;
+    if (rec.result.accepted) {
+      ++tally.accepted;
+      tally.nis_sum_accepted += rec.result.nis;
+    }
+    if (sink_ != nullptr) sink_->update(rec);
+    else result_.updates.push_back(std::move(rec));
+  }
 
   RunContext context(const std::string& node) {
     return RunContext{node, derive_seed(plan_.seed, spec_.name + "/" + node), 0, plan_.config_dir, &reporter_};
@@ -148,10 +169,10 @@ class MethodRun {
       v_true = init.v_w;
     } else {
       const Stream& ref = data_.stream(init.from);
-      if (!interpolate_pose(ref.samples, t_init, truth))
+      if (!interpolate_pose(ref.poses(), t_init, truth))
         throw RuntimeError(spec_.name + ": initial_state: no pose on '" + plan_.channel_name(init.from) +
                            "' at the first IMU time");
-      v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.samples, t_init);
+      v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.poses(), t_init);
     }
     NavState x0;
     x0.t = t_init;
@@ -175,14 +196,13 @@ class MethodRun {
   /// Detects the rest segment on the IMU samples from i0 and measures it (rest_init.hpp), or refuses the method.
   /// The samples are copied in growing prefixes: the detection reads the stream from its start and stops at the
   /// rest's end, so a prefix that holds the whole rest gives the same result as the whole stream.
-  void find_rest(const std::vector<Sample>& imu, std::size_t i0) {
+  void find_rest(const std::vector<ImuSample>& imu, std::size_t i0) {
     const InitialStateSpec& init = spec_.initial;
     std::vector<ImuSample> prefix;
     RestSegment seg;
     for (std::size_t take = 4096;; take *= 2) {
       const std::size_t upto = std::min(imu.size(), i0 + take);
-      prefix.clear();
-      for (std::size_t i = i0; i < upto; ++i) prefix.push_back(std::get<ImuSample>(imu[i]));
+      prefix.assign(imu.begin() + static_cast<std::ptrdiff_t>(i0), imu.begin() + static_cast<std::ptrdiff_t>(upto));
       seg = detect_rest(prefix, init.rest);
       if (upto == imu.size() || seg.ended_by != "end_of_data") break;
     }
@@ -192,7 +212,7 @@ class MethodRun {
       if (init.roll_pitch_from_rest) uses += std::string(uses.empty() ? "" : ", ") + "roll_pitch: rest";
       if (init.imu_noise_from_rest) uses += std::string(uses.empty() ? "" : ", ") + "imu_noise: rest";
       char at[64];
-      std::snprintf(at, sizeof at, "%.3f s", to_seconds(std::get<ImuSample>(imu[i0]).t - data_.t0));
+      std::snprintf(at, sizeof at, "%.3f s", to_seconds(imu[i0].t - data_.t0));
       throw RuntimeError(spec_.name + ": initial_state (" + uses + "): no rest segment at the start of the IMU "
                          "channel '" + plan_.channel_name(spec_.imu) + "' (from t = " + at + "): " + seg.why +
                          ". Relax initial_state.rest (gyro_threshold_deg_s, accel_threshold_m_s2, window_s, "
@@ -336,7 +356,7 @@ class MethodRun {
       tp.P_att = P.block<3, 3>(err::kAtt, err::kAtt);
       tp.P_pos = P.block<3, 3>(err::kPos, err::kPos);
     }
-    result_.trajectory.push_back(tp);
+    put(tp);
   }
 
   /// Ours, for any filter: what the filter holds must be a covariance: finite, symmetric to rounding (1e-9 of its
@@ -392,7 +412,7 @@ class MethodRun {
       reporter_.count("aiding_gaps_over_10s");
     }
     a.last_epoch = e.t;
-    const Sample& sample = (*a.samples)[e.index];
+    const Sample sample = a.stream->sample(e.index);
     UpdateRecord rec;
     rec.t = e.t;
     rec.aiding = e.aiding;
@@ -454,19 +474,19 @@ class MethodRun {
     plugin_call(a.type, a.label, "on_corrected", [&] { a.model->on_corrected(sample, propagator_->state(), rec.result); });
     rec.model_state = plugin_call(a.type, a.label, "state_label", [&] { return a.model->state_label(); });
     if (rec.model_state == nullptr) rec.model_state = "";
-    result_.updates.push_back(std::move(rec));
+    put(std::move(rec));
   }
 
   void run_inertial() {
-    const std::vector<Sample>& imu = data_.stream(spec_.imu).samples;
+    const std::vector<ImuSample>& imu = data_.stream(spec_.imu).imu();
     if (imu.size() < 2) throw RuntimeError(spec_.name + ": the IMU channel '" + plan_.channel_name(spec_.imu) + "' has fewer than two samples");
     // Start at the first IMU sample covered by the initial-state channel (or the first one, for an explicit state).
     std::size_t i0 = 0;
     if (!spec_.initial.explicit_state) {
-      const std::vector<Sample>& ref = data_.stream(spec_.initial.from).samples;
+      const std::vector<PoseSample>& ref = data_.stream(spec_.initial.from).poses();
       if (ref.empty()) throw RuntimeError(spec_.name + ": the initial-state channel '" + plan_.channel_name(spec_.initial.from) + "' is empty");
-      const Timestamp ref_t0 = std::get<PoseSample>(ref.front()).t;
-      while (i0 < imu.size() && std::get<ImuSample>(imu[i0]).t < ref_t0) ++i0;
+      const Timestamp ref_t0 = ref.front().t;
+      while (i0 < imu.size() && imu[i0].t < ref_t0) ++i0;
     }
     if (i0 + 1 >= imu.size()) throw RuntimeError(spec_.name + ": no IMU samples inside the span of '" + plan_.channel_name(spec_.initial.from) + "'");
     if (i0 > 0) reporter_.count("imu_samples_before_initial_state", static_cast<std::int64_t>(i0));
@@ -480,7 +500,7 @@ class MethodRun {
     propagator_ = registry_.create_as<Propagator>(*spec_.propagator, spec_.name + " propagator");
     // Without a filter nothing takes the error-state transition: the propagator may skip its Q_d.
     start_plugin(*propagator_, spec_.propagator, propagator_params, spec_.name + " propagator", spec_.filter != nullptr);
-    NavState x0 = initial_state(std::get<ImuSample>(imu[i0]).t);
+    NavState x0 = initial_state(imu[i0].t);
     RestInitInputs rest_in;
     if (rest_) {
       rest_in = rest_inputs(x0, propagator_params);
@@ -511,10 +531,10 @@ class MethodRun {
       a.model = registry_.create_as<MeasurementModel>(*as.model, a.label);
       a.type = as.model;
       start_plugin(*a.model, as.model, as.model_params, a.label);
-      a.samples = &data_.stream(as.channel).samples;
+      a.stream = &data_.stream(as.channel);
       a.latency = from_seconds(as.latency_s);
-      for (std::size_t j = 0; j < a.samples->size(); ++j) {
-        const Timestamp t = time_of((*a.samples)[j]) - a.latency;
+      for (std::size_t j = 0; j < a.stream->size(); ++j) {
+        const Timestamp t = a.stream->time(j) - a.latency;
         const double since_start = to_seconds(t - data_.t0);
         const bool in_outage = std::any_of(as.outages_s.begin(), as.outages_s.end(), [&](const auto& o) {
           return since_start >= o.first && since_start < o.second;
@@ -546,7 +566,7 @@ class MethodRun {
     };
     maybe_record(propagator_->state());
 
-    ImuSample cur = std::get<ImuSample>(imu[i0]);
+    ImuSample cur = imu[i0];
     // One step of the scheduler: the aiding epochs up to next.t (each at its own time), the propagation to next,
     // the time update when its interval is due, the output row.
     auto advance_to = [&](const ImuSample& next) {
@@ -581,7 +601,7 @@ class MethodRun {
     const double gap_limit = plan_.imu_gap_factor * static_cast<double>(median);
     const std::size_t n = imu.size();
     for (std::size_t i = i0 + 1; i < n; ++i) {
-      const ImuSample& next = std::get<ImuSample>(imu[i]);
+      const ImuSample& next = imu[i];
       if (split && median > 0 && static_cast<double>(next.t - cur.t) > gap_limit) {
         const ImuSample before = cur;
         const Timestamp span = next.t - before.t;
@@ -607,6 +627,7 @@ class MethodRun {
   const ScenarioData& data_;
   const PluginRegistry& registry_;
   std::atomic<double>* progress_;
+  RowSink* sink_;
   MethodResult result_;
   EngineReporter reporter_;
   std::shared_ptr<Propagator> propagator_;
@@ -626,29 +647,30 @@ class MethodRun {
 
 }  // namespace
 
+TrajectoryPoint trajectory_point(const PoseSample& p) {
+  TrajectoryPoint tp;
+  tp.t = p.t;
+  tp.C_bw = p.C_bw;
+  tp.p_w = p.p_w;
+  if (p.has(PoseSample::kHasVelocity)) tp.v_w = p.v_w;
+  return tp;
+}
+
 std::vector<TrajectoryPoint> trajectory_of(const Stream& poses) {
   std::vector<TrajectoryPoint> out;
-  out.reserve(poses.samples.size());
-  for (const Sample& s : poses.samples) {
-    const PoseSample& p = std::get<PoseSample>(s);
-    TrajectoryPoint tp;
-    tp.t = p.t;
-    tp.C_bw = p.C_bw;
-    tp.p_w = p.p_w;
-    if (p.has(PoseSample::kHasVelocity)) tp.v_w = p.v_w;
-    out.push_back(tp);
-  }
+  out.reserve(poses.poses().size());
+  for (const PoseSample& p : poses.poses()) out.push_back(trajectory_point(p));
   return out;
 }
 
 MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
-                        const PluginRegistry& registry, std::atomic<double>* progress) {
-  return MethodRun(plan, method, data, registry, progress).run();
+                        const PluginRegistry& registry, std::atomic<double>* progress, RowSink* sink) {
+  return MethodRun(plan, method, data, registry, progress, sink).run();
 }
 
 void check_method_start(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
                         const PluginRegistry& registry) {
-  MethodRun run(plan, method, data, registry, nullptr);
+  MethodRun run(plan, method, data, registry, nullptr, nullptr);
   run.start_only();
   run.run();
 }

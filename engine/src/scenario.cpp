@@ -53,7 +53,7 @@ class RecordingEmitter final : public Emitter {
                          "limits.max_samples: lower the node's rate or the run's duration_s, or raise the limit");
     }
     ++held_;
-    s.samples.push_back(std::move(sample));
+    s.push(std::move(sample));
   }
 
  private:
@@ -71,11 +71,9 @@ class RecordingEmitter final : public Emitter {
 };
 
 void crop(std::vector<Stream>& outputs, Timestamp t_max) {
-  for (auto& s : outputs) {
-    auto it = std::find_if(s.samples.begin(), s.samples.end(), [t_max](const Sample& x) { return time_of(x) > t_max; });
-    s.samples.erase(it, s.samples.end());
-  }
+  for (auto& s : outputs) s.crop_after(t_max);
 }
+
 
 /// "'imu.imu' (file V1_01_easy/imu0.csv)": a channel and, for a file reader, its file.
 std::string describe_channel(const RunPlan& plan, const ChannelRef& c) {
@@ -89,9 +87,34 @@ std::string describe_channel(const RunPlan& plan, const ChannelRef& c) {
 
 std::string span_text(const Stream& s) {
   char buf[96];
-  std::snprintf(buf, sizeof buf, "[%.3f, %.3f] s", to_seconds(time_of(s.samples.front())),
-                to_seconds(time_of(s.samples.back())));
+  std::snprintf(buf, sizeof buf, "[%.3f, %.3f] s", to_seconds(s.time(0)), to_seconds(s.time(s.size() - 1)));
   return buf;
+}
+
+bool same_channel(const ChannelRef& c, std::size_t node, std::size_t port) {
+  return c.node == static_cast<int>(node) && c.port == static_cast<int>(port);
+}
+
+/// Frees each stream that nothing reads after the scenario once its producer and all its consumers have run
+/// (`ran`), see run_scenario().
+void release_finished(const RunPlan& plan, const std::vector<bool>& ran, ScenarioData& data) {
+  std::vector<ChannelRef> read_later = {plan.reference};
+  for (const MethodSpec& m : plan.methods) {
+    read_later.push_back(m.imu);
+    read_later.push_back(m.pose_channel);
+    if (!m.initial.explicit_state) read_later.push_back(m.initial.from);
+    for (const AidingSpec& a : m.aiding) read_later.push_back(a.channel);
+  }
+  for (std::size_t j = 0; j < data.outputs.size(); ++j) {
+    if (!ran[j]) continue;
+    for (std::size_t p = 0; p < data.outputs[j].size(); ++p) {
+      bool done = std::none_of(read_later.begin(), read_later.end(), [&](const ChannelRef& c) { return same_channel(c, j, p); });
+      for (std::size_t k = 0; done && k < plan.nodes.size(); ++k)
+        for (const ChannelRef& c : plan.nodes[k].inputs)
+          if (same_channel(c, j, p) && !ran[k]) done = false;
+      if (done) data.outputs[j][p].release();
+    }
+  }
 }
 
 /// Every method's IMU (or scored pose channel) must meet the reference in time, or nothing it estimates can be
@@ -115,12 +138,12 @@ void check_reference_overlap(const RunPlan& plan, ScenarioData& data) {
     const std::string who = "method '" + m.name + "': its " + (inertial ? "IMU " : "pose channel ") +
                             describe_channel(plan, c);
     const std::string reference = "the reference " + describe_channel(plan, plan.reference);
-    if (ref.samples.empty() || s.samples.empty()) {
-      throw RuntimeError(who + " and " + reference + ": " + (s.samples.empty() ? "the first" : "the reference") +
+    if (ref.empty() || s.empty()) {
+      throw RuntimeError(who + " and " + reference + ": " + (s.empty() ? "the first" : "the reference") +
                          " has no samples" + (plan.duration_s > 0 ? " (after the duration_s crop)" : ""));
     }
-    const Timestamp a0 = time_of(s.samples.front()), a1 = time_of(s.samples.back());
-    const Timestamp r0 = time_of(ref.samples.front()), r1 = time_of(ref.samples.back());
+    const Timestamp a0 = s.time(0), a1 = s.time(s.size() - 1);
+    const Timestamp r0 = ref.time(0), r1 = ref.time(ref.size() - 1);
     const Timestamp overlap = std::min(a1, r1) - std::max(a0, r0);
     if (overlap < 0 || (overlap == 0 && a0 != a1)) {
       throw RuntimeError(who + " spans " + span_text(s) + " and " + reference + " spans " + span_text(ref) +
@@ -154,21 +177,21 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
       continue;
     checked.push_back(c);
     if (plan.nodes[static_cast<std::size_t>(c.node)].params.has("gap_warn_factor")) continue;
-    const std::vector<Sample>& samples = data.stream(c).samples;
+    const std::vector<ImuSample>& samples = data.stream(c).imu();
     if (samples.size() < 3) continue;
     const double median = static_cast<double>(median_step(samples));
     const double limit = plan.imu_gap_factor * median;
     std::size_t gaps = 0, first = 0;
     for (std::size_t i = 1; i < samples.size(); ++i)
-      if (static_cast<double>(time_of(samples[i]) - time_of(samples[i - 1])) > limit && gaps++ == 0) first = i;
+      if (static_cast<double>(samples[i].t - samples[i - 1].t) > limit && gaps++ == 0) first = i;
     if (gaps == 0) continue;
     char text[256];
     std::snprintf(text, sizeof text,
                   "%zu gap(s) longer than %g times the median step (%.3f ms); the first: %.3f s before sample %zu "
                   "(t = %.3f s into the run)",
                   gaps, plan.imu_gap_factor, median * 1e-6,
-                  to_seconds(time_of(samples[first]) - time_of(samples[first - 1])), first,
-                  to_seconds(time_of(samples[first]) - data.t0));
+                  to_seconds(samples[first].t - samples[first - 1].t), first,
+                  to_seconds(samples[first].t - data.t0));
     const std::string who = "the IMU " + describe_channel(plan, c) + " of method '" + m.name + "'";
     if (plan.imu_gaps == Policy::kRefuse)
       throw RuntimeError(who + ": " + text + "; refused (limits.imu_gaps: refuse), a propagator would integrate "
@@ -186,6 +209,51 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
 }
 
 }  // namespace
+
+namespace {
+
+/// The SampleVectors holding the (empty) vector of alternative `k`.
+template <std::size_t... I>
+SampleVectors vectors_of_kind(std::size_t k, std::index_sequence<I...>) {
+  SampleVectors v;
+  ((k == I ? static_cast<void>(v.emplace<I>()) : static_cast<void>(0)), ...);
+  return v;
+}
+
+}  // namespace
+
+Stream::Stream(SampleKind k)
+    : kind(k),
+      samples(vectors_of_kind(static_cast<std::size_t>(k), std::make_index_sequence<std::variant_size_v<Sample>>())) {}
+
+std::size_t Stream::size() const {
+  return std::visit([](const auto& v) { return v.size(); }, samples);
+}
+
+Timestamp Stream::time(std::size_t i) const {
+  return std::visit([i](const auto& v) { return v[i].t; }, samples);
+}
+
+Sample Stream::sample(std::size_t i) const {
+  return std::visit([i](const auto& v) { return Sample(v[i]); }, samples);
+}
+
+void Stream::push(Sample&& s) {
+  std::visit([&s](auto& v) { v.push_back(std::get<typename std::decay_t<decltype(v)>::value_type>(std::move(s))); },
+             samples);
+}
+
+void Stream::crop_after(Timestamp t_max) {
+  std::visit([t_max](auto& v) {
+    v.erase(std::find_if(v.begin(), v.end(), [t_max](const auto& x) { return x.t > t_max; }), v.end());
+  }, samples);
+}
+
+void Stream::release() {
+  released += size();
+  // An empty vector assigned, which frees the memory (clear() or `= {}` would keep the capacity).
+  std::visit([](auto& v) { v = std::decay_t<decltype(v)>(); }, samples);
+}
 
 bool sample_is_finite(const Sample& s) {
   struct Visitor {
@@ -226,16 +294,16 @@ RunPlan with_seed(const RunPlan& plan, std::uint64_t seed) {
   return p;
 }
 
-Timestamp median_step(const std::vector<Sample>& samples) {
+Timestamp median_step(const std::vector<ImuSample>& samples) {
   if (samples.size() < 2) return 0;
   std::vector<Timestamp> steps(samples.size() - 1);
-  for (std::size_t i = 1; i < samples.size(); ++i) steps[i - 1] = time_of(samples[i]) - time_of(samples[i - 1]);
+  for (std::size_t i = 1; i < samples.size(); ++i) steps[i - 1] = samples[i].t - samples[i - 1].t;
   const auto mid = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
   std::nth_element(steps.begin(), mid, steps.end());
   return *mid;
 }
 
-ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool release_unread) {
   ScenarioData data;
   const std::size_t n = plan.nodes.size();
   data.outputs.resize(n);
@@ -264,7 +332,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
     for (std::size_t i = 0; i < n; ++i) (plan.nodes[i].inputs.empty() ? generators : consumers).push_back(i);
     auto prepare = [&](std::size_t i) {
       const ScenarioNode& node = plan.nodes[i];
-      for (std::size_t p = 0; p < node.type->output_count(); ++p) data.outputs[i].push_back(Stream{node.type->output(p).kind, {}});
+      for (std::size_t p = 0; p < node.type->output_count(); ++p) data.outputs[i].emplace_back(node.type->output(p).kind);
       sources[i] = registry.create_as<MeasurementSource>(*node.type, node.name);
       check_status(node.name, "configure", plugin_call(node.type, node.name, "configure", [&] { return sources[i]->configure(node.params); }));
       reporters.push_back(std::make_unique<EngineReporter>(data.reports[i]));
@@ -282,7 +350,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
     Timestamp t0 = std::numeric_limits<Timestamp>::max();
     for (std::size_t i : generators)
       for (const auto& s : data.outputs[i])
-        if (!s.samples.empty()) t0 = std::min(t0, time_of(s.samples.front()));
+        if (!s.empty()) t0 = std::min(t0, s.time(0));
     data.t0 = t0 == std::numeric_limits<Timestamp>::max() ? 0 : t0;
     // duration_s <= kMaxSeconds (declared): 1e16 ns; a file clock near int64's end saturates instead of wrapping.
     const Timestamp span = cropping ? from_seconds(plan.duration_s) : 0;
@@ -291,33 +359,38 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry) {
                                 : std::numeric_limits<Timestamp>::max();
     if (cropping)
       for (std::size_t i : generators) crop(data.outputs[i], t_max);
+    std::vector<bool> ran(n, false);
+    for (std::size_t i : generators) ran[i] = true;
+    if (release_unread) release_finished(plan, ran, data);
 
     // Consumers in dependency order (the plan is sorted so that inputs come first).
     for (std::size_t i : consumers) {
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
       RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
-      std::vector<const std::vector<Sample>*> ins;
-      for (const auto& c : node.inputs) ins.push_back(&data.stream(c).samples);
+      std::vector<const Stream*> ins;
+      for (const auto& c : node.inputs) ins.push_back(&data.stream(c));
       std::vector<std::size_t> pos(ins.size(), 0);
       while (true) {  // k-way merge by time, ties in input-port order
         int best = -1;
         Timestamp best_t = 0;
         for (std::size_t k = 0; k < ins.size(); ++k) {
           if (pos[k] >= ins[k]->size()) continue;
-          const Timestamp t = time_of((*ins[k])[pos[k]]);
+          const Timestamp t = ins[k]->time(pos[k]);
           if (best < 0 || t < best_t) {
             best = static_cast<int>(k);
             best_t = t;
           }
         }
         if (best < 0) break;
-        const Sample& s = (*ins[static_cast<std::size_t>(best)])[pos[static_cast<std::size_t>(best)]++];
+        const Sample s = ins[static_cast<std::size_t>(best)]->sample(pos[static_cast<std::size_t>(best)]++);
         check_status(node.name, "consume",
                      plugin_call(node.type, node.name, "consume", [&] { return sources[i]->consume(best, s, out); }));
       }
       check_status(node.name, "finish", plugin_call(node.type, node.name, "finish", [&] { return sources[i]->finish(out); }));
       if (cropping) crop(data.outputs[i], t_max);
+      ran[i] = true;
+      if (release_unread) release_finished(plan, ran, data);
     }
     check_reference_overlap(plan, data);
     check_imu_gaps(plan, data);

@@ -21,10 +21,45 @@ struct Report {
   std::int64_t warnings_total = 0;
 };
 
-/// One recorded output port.
+/// One vector per alternative of Sample, in its order (SampleKind): a stream holds the one of its kind.
+using SampleVectors =
+    std::variant<std::vector<ImuSample>, std::vector<PoseSample>, std::vector<CrossLightObservation>,
+                 std::vector<SlvMeasurement>, std::vector<VectorMeasurement>, std::vector<GrayImage>,
+                 std::vector<FeatureTruth>, std::vector<FloorFeatures>>;
+
+/// One recorded output port, its samples in their own type (an ImuSample is 56 bytes, a PoseSample 232, a
+/// CrossLightObservation 80, against 376 for the Sample variant, as large as its largest alternative). Written by
+/// run_scenario() (push, crop_after, release) on the calling thread; read-only afterwards, by every method's thread
+/// at once.
 struct Stream {
-  SampleKind kind = SampleKind::kImu;
-  std::vector<Sample> samples;
+  /// Empty, holding the vector of kind `k`.
+  explicit Stream(SampleKind k = SampleKind::kImu);
+
+  SampleKind kind;
+  SampleVectors samples;
+
+  /// The samples as their type, which must be the stream's kind's (std::bad_variant_access otherwise).
+  template <typename T>
+  const std::vector<T>& of() const {
+    return std::get<std::vector<T>>(samples);
+  }
+  const std::vector<ImuSample>& imu() const { return of<ImuSample>(); }
+  const std::vector<PoseSample>& poses() const { return of<PoseSample>(); }
+
+  std::size_t size() const;
+  bool empty() const { return size() == 0; }
+  Timestamp time(std::size_t i) const;
+  /// Sample i as the variant (a copy): what a consumer node or a measurement model is handed.
+  Sample sample(std::size_t i) const;
+  /// Appends `s`, which is of the stream's kind.
+  void push(Sample&& s);
+  /// Removes the samples after `t_max`.
+  void crop_after(Timestamp t_max);
+  /// Frees the samples, keeping their count (run_scenario's release_unread).
+  void release();
+  /// The samples recorded (after the crop), released or not: summary.json's counts.
+  std::size_t recorded() const { return size() + released; }
+  std::size_t released = 0;  ///< samples freed by release()
 };
 
 /// Everything the scenario produced.
@@ -77,6 +112,15 @@ struct RestInitReport {
   Vec3 p0_sigma_accel_bias = Vec3::Zero();
 };
 
+/// The aiding epochs of a method counted as they happen, for summary.json and Monte Carlo (the rows themselves may
+/// have gone to a file, RowSink).
+struct UpdateTally {
+  std::size_t epochs = 0;    ///< aiding epochs (rows of updates.csv)
+  std::size_t formed = 0;    ///< of which the model formed a measurement
+  std::size_t accepted = 0;  ///< of which the filter accepted it
+  double nis_sum_accepted = 0.0;  ///< NIS summed over the accepted ones, in epoch order
+};
+
 struct MethodResult {
   std::string name;
   /// Set when the method's initial state used a rest segment.
@@ -86,23 +130,41 @@ struct MethodResult {
   /// of each row (Linearization::row_units; "undeclared" when the model gave none).
   std::vector<std::vector<double>> nominal_noise_sigma;
   std::vector<std::vector<std::string>> nominal_noise_units;
+  /// The rows, unless they went to a RowSink (then empty; `points` and `tally` count them either way).
   std::vector<TrajectoryPoint> trajectory;
   std::vector<UpdateRecord> updates;
+  std::size_t points = 0;  ///< trajectory points produced
+  UpdateTally tally;
   Report report;
 };
 
 /// The median of the steps between consecutive samples (0 for fewer than two). Callers: run_scenario's IMU gap
 /// check and run_method's gap split (limits.imu_gaps), which must agree on what a gap is.
-Timestamp median_step(const std::vector<Sample>& samples);
+Timestamp median_step(const std::vector<ImuSample>& samples);
+/// Where run_method() puts a method's rows instead of MethodResult::trajectory and ::updates, each as it is
+/// produced: comparison.cpp scores them and writes the method's files from them, so that no row is held until the
+/// end. Called on the thread that runs the method, in the order produced (points in time order, epochs in time
+/// order); it may throw, which fails the method.
+class RowSink {
+ public:
+  virtual ~RowSink() = default;
+  virtual void point(const TrajectoryPoint& p) = 0;
+  virtual void update(const UpdateRecord& u) = 0;
+};
 
 /// Creates and runs every scenario node in dependency order. `seed` overrides the plan's base seed (Monte Carlo).
 /// Throws RuntimeError naming the node on any plugin failure.
-ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry);
+/// `release_unread`: a stream that nothing reads once the scenario has run (all but the reference and the methods'
+/// IMU, aiding, pose and initial-state channels: e.g. a simulator's observations, which only its solver consumes,
+/// and evaluation-only truth) is freed (Stream::release) as soon as its producer and every node consuming it have
+/// run. run_comparison() asks for it unless it keeps the rows (RowPolicy::kKeep, whose callers may read any stream).
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool release_unread = false);
 
 /// Runs one method on recorded streams. Thread-safe with respect to other methods (own plugin instances).
-/// `progress` (optional) is set to the fraction done.
+/// `progress` (optional) is set to the fraction done. With `sink`, the rows go to it and are not kept.
 MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
-                        const PluginRegistry& registry, std::atomic<double>* progress = nullptr);
+                        const PluginRegistry& registry, std::atomic<double>* progress = nullptr,
+                        RowSink* sink = nullptr);
 
 /// Caller: `slvnav validate`, after the scenario ran. Takes `method` through its start as run_method() does (the
 /// first IMU sample inside the initial-state channel, the rest segment, the propagator's and the filter's
@@ -112,14 +174,16 @@ MethodResult run_method(const RunPlan& plan, const MethodSpec& method, const Sce
 void check_method_start(const RunPlan& plan, const MethodSpec& method, const ScenarioData& data,
                         const PluginRegistry& registry);
 
-/// A pose stream's samples as trajectory points (velocity zero where the stream carries none): a pose-channel
-/// method's estimate, and the reference written beside the estimates (output.cpp).
+/// A pose sample as a trajectory point (velocity zero where the sample carries none): a pose-channel method's
+/// estimate, and the reference written beside the estimates (output.cpp).
+TrajectoryPoint trajectory_point(const PoseSample& p);
+/// trajectory_point() of every sample of a pose stream.
 std::vector<TrajectoryPoint> trajectory_of(const Stream& poses);
 
 /// The plan with another base seed (every node seed re-derived).
 RunPlan with_seed(const RunPlan& plan, std::uint64_t seed);
 
 /// Pose of a pose stream at time t (linear position/velocity, geodesic attitude); false outside its span.
-bool interpolate_pose(const std::vector<Sample>& poses, Timestamp t, PoseSample& out);
+bool interpolate_pose(const std::vector<PoseSample>& poses, Timestamp t, PoseSample& out);
 
 }  // namespace slvnav::engine
