@@ -37,6 +37,10 @@ endif()
 find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+# NLopt's C++ API for `slvnav tune` (engine/src/tune.cpp): Debian ships two NLoptConfig.cmake (nlopt, nlopt_cxx)
+# under one package name, so find_package could pick either; pkg-config names the C++ one.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(NLOPT_CXX REQUIRED IMPORTED_TARGET nlopt_cxx>=2.7)
 
 # Where the build puts plugin libraries and programs; the engine finds plugins relative to its own executable.
 set(SLVNAV_BUILD_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugins)

@@ -31,7 +31,7 @@ if(engine_sources)
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(slvnav_engine PUBLIC slvnav::sdk slvnav_params
                                       PRIVATE yaml-cpp::yaml-cpp Boost::filesystem nlohmann_json::nlohmann_json
-                                              Threads::Threads ${CMAKE_DL_LIBS})
+                                              Threads::Threads ${CMAKE_DL_LIBS} PkgConfig::NLOPT_CXX)
   target_compile_definitions(slvnav_engine PRIVATE
     SLVNAV_VERSION="${PROJECT_VERSION}"
     SLVNAV_INSTALL_PLUGIN_SUBDIR="${SLVNAV_INSTALL_PLUGIN_DIR}")

@@ -1,6 +1,7 @@
 #include "plan_context.hpp"
 #include <slvnav/random.hpp>
 #include <slvnav/engine/supervisor.hpp>
+#include <slvnav/engine/tune.hpp>
 
 #include <boost/filesystem.hpp>
 
@@ -164,13 +165,15 @@ class PlanBuilder {
     }
     check_keys(root,
                {"schema_version", "seed", "duration_s", "plugin_paths", "output", "limits", "metrics", "scenario",
-                "reference", "methods", "description", "definitions"},
+                "reference", "methods", "description", "definitions", "tune"},
                "the top level", cx_.diag);
     top_level();
     channels_.read();
     reference();
     output_frame();
     read_methods(cx_, channels_);
+    // `tune:` only `slvnav tune` acts on (tune.hpp); every command checks it, against the methods read above.
+    if (cx_.diag.empty()) read_tune(root, cx_.plan, cx_.registry, cx_.diag);
     if (!cx_.diag.empty()) throw ConfigError(cx_.diag);
     return std::move(cx_.plan);
   }

@@ -9,6 +9,7 @@
 #include <slvnav/engine/plugin_registry.hpp>
 #include <slvnav/engine/supervisor.hpp>
 #include <slvnav/engine/time_offset.hpp>
+#include <slvnav/engine/tune.hpp>
 
 #include <boost/filesystem.hpp>
 
@@ -20,6 +21,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <spawn.h>
@@ -49,6 +51,9 @@ Usage:
                                   code beyond loading them; --dry-run also configures every node, runs the
                                   scenario once (file readers check their data) and takes every method through
                                   its start (initial state, biases, rest segment)
+  slvnav tune FILE [options]      tune the parameters of FILE's `tune:` block (its method, parameters, objective,
+                                  seeds, optimiser; README "Tuning"): tuned.yaml (the tuned method), tune.json,
+                                  landscape.csv into the output folder (default results/<FILE name>_tune)
   slvnav config FILE              print FILE as the engine reads it: includes, anchors and inherits: merged,
                                   every default filled in, paths absolute, each value with its origin
                                   (file:line:col or default); checked as validate checks the configuration
@@ -234,7 +239,7 @@ Options parse_args(int argc, char** argv) {
   o.command = positional[0];
   const bool needs_file =
       o.command == "run" || o.command == "compare" || o.command == "validate" || o.command == "time-offset" ||
-      o.command == "config";
+      o.command == "config" || o.command == "tune";
   if (needs_file) {
     if (positional.size() != 2) usage_error(o.command + " needs exactly one FILE");
     o.file = positional[1];
@@ -636,6 +641,53 @@ int cmd_run(const Options& o) {
   return kExitOk;
 }
 
+/// `slvnav tune FILE` (tune.hpp): the search, the landscape and the held-out check, into an output folder swapped
+/// in whole like compare's.
+int cmd_tune(const Options& o) {
+  PluginRegistry reg = make_registry(o);
+  const RunPlan plan = build_plan(o.file, reg);  // checks the tune: block with the rest
+  Diagnostics diag;
+  const ConfigNode root = load_config_file(o.file, diag);
+  if (!diag.empty()) throw ConfigError(diag);
+  const std::optional<TuneSpec> spec = read_tune(root, plan, reg, diag, true);
+  if (!diag.empty()) throw ConfigError(diag);
+  if (!spec) {
+    std::cerr << "slvnav: " << o.file << " has no tune: block (README, \"Tuning\")\n";
+    return kExitConfig;
+  }
+  configure_check(plan, reg);
+  const std::string out =
+      o.out.empty() ? (fs::path("results") / (fs::path(o.file).stem().string() + "_tune")).string() : o.out;
+  check_output_writable(out);
+  const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
+  const auto started = std::chrono::steady_clock::now();
+  std::size_t shown = 0;
+  const TuneResult r = run_tune(root, plan, *spec, reg, o.threads, [&](std::size_t i) {
+    shown = i + 1;
+    if (tty) std::fprintf(stderr, "\r%-78s", ("tune: evaluation " + std::to_string(shown)).c_str());
+  });
+  if (tty) std::fprintf(stderr, "\r%78s\r", "");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  StagedFolder folder(out);
+  for (const auto& [name, content] : tune_files(plan, *spec, r, o.file, out)) {
+    std::ofstream f((folder.path() / name).string(), std::ios::binary | std::ios::trunc);
+    f << content;
+    f.close();
+    if (!f) throw RuntimeError("cannot write '" + (folder.path() / name).string() + "' (disk full?)");
+  }
+  folder.commit();
+  if (!o.quiet) {
+    std::cout << format_tune_table(*spec, r);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.1f", seconds);
+    std::cout << "time: " << buf << " s (" << r.evaluations.size() << " x " << r.tune_seeds.size()
+              << " runs, then 2 x " << r.held_out_seeds.size() << " held-out runs)\n"
+              << "outputs: " << fs::absolute(out).lexically_normal().string()
+              << " (tuned.yaml, tune.json, landscape.csv, tune.txt)\n";
+  }
+  return kExitOk;
+}
+
 /// The command itself, in the supervised child (or in this process with --no-supervisor).
 int run_command(const Options& o) {
   try {
@@ -643,6 +695,7 @@ int run_command(const Options& o) {
     if (o.command == "time-offset") return cmd_time_offset(o);
     if (o.command == "config") return cmd_config(o);
     if (o.command == "evaluate") return cmd_evaluate(o);
+    if (o.command == "tune") return cmd_tune(o);
     return cmd_run(o);
   } catch (const ConfigError& e) {
     std::cerr << e.diagnostics().str();
