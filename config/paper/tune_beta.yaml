@@ -18,7 +18,7 @@ tune:
   objective:
     rmse: {roll: 1, pitch: 1, heading: 1}            # deg; the paper's Figure 5 compares attitude
     over_seeds: median
-  tune_seeds: 2
-  held_out_seeds: 2
-  optimizer: {algorithm: bobyqa, max_evaluations: 8, tolerance: 0.01}
-  landscape_points: 4
+  tune_seeds: 3
+  held_out_seeds: 3
+  optimizer: {algorithm: bobyqa, max_evaluations: 10, tolerance: 0.01}
+  landscape_points: 5
