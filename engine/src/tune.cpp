@@ -19,6 +19,7 @@
 #include <numeric>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace slvnav::engine {
 
@@ -64,11 +65,15 @@ double seed_objective(const TuneObjective& o, const Evaluation& ev) {
   double j = 0.0;
   for (std::size_t c = 0; c < static_cast<std::size_t>(kNumErrorChannels); ++c)
     j += o.rmse_weight[c] * ev.stats[c].rmse + o.max_abs_weight[c] * ev.stats[c].max_abs;
-  if (o.nees_weight > 0.0) {
-    if (ev.mean_nees_att < 0.0 || ev.mean_nees_pos < 0.0)
-      throw RuntimeError("tune.objective.nees: the method has no covariance to judge (no NEES)");
-    // |ln(NEES / dof)|: 0 for a consistent filter, the same penalty for a factor too confident as too cautious.
-    j += o.nees_weight * (std::abs(std::log(ev.mean_nees_att / 3.0)) + std::abs(std::log(ev.mean_nees_pos / 3.0)));
+  // |ln(NEES / dof)|: 0 for a consistent filter, the same penalty for a factor too confident as too cautious (and
+  // infinite for a NEES of exactly 0: an error of exactly zero, which only a noise-free test reaches).
+  for (const auto& [w, nees, what] : {std::tuple{o.nees_attitude_weight, ev.mean_nees_att, "attitude"},
+                                      std::tuple{o.nees_position_weight, ev.mean_nees_pos, "position"}}) {
+    if (w == 0.0) continue;
+    if (nees < 0.0)
+      throw RuntimeError(std::string("tune.objective.nees.") + what +
+                         ": the method has no covariance to judge (no NEES)");
+    j += w * std::abs(std::log(nees / 3.0));
   }
   return j;
 }
@@ -269,7 +274,8 @@ std::string objective_definition(const TuneObjective& o) {
   for (int c = 0; c < kNumErrorChannels; ++c)
     add(o.max_abs_weight[static_cast<std::size_t>(c)],
         std::string("max_abs(") + kErrorChannelNames[c] + ", " + kErrorChannelUnits[c] + ")");
-  add(o.nees_weight, "(|ln(NEES_att/3)| + |ln(NEES_pos/3)|)");
+  add(o.nees_attitude_weight, "|ln(NEES_att/3)|");
+  add(o.nees_position_weight, "|ln(NEES_pos/3)|");
   return std::string(o.median ? "median" : "mean") + " over the seeds of J = " + terms;
 }
 
@@ -338,7 +344,8 @@ std::vector<std::pair<std::string, std::string>> tune_files(const RunPlan& plan,
       if ((*w)[static_cast<std::size_t>(c)] != 0.0) m[kErrorChannelNames[c]] = (*w)[static_cast<std::size_t>(c)];
     obj[key] = m;
   }
-  obj["nees"] = spec.objective.nees_weight;
+  obj["nees"] = {{"attitude", spec.objective.nees_attitude_weight},
+                 {"position", spec.objective.nees_position_weight}};
   obj["over_seeds"] = spec.objective.median ? "median" : "mean";
   j["objective"] = obj;
   j["optimizer"] = {{"algorithm", algorithm_name(spec.algorithm)},

@@ -50,8 +50,10 @@ const ParamSpec kWeights[] = {
     {"east", ParamType::kReal, "", "0", 0, 1e12, 0, nullptr, "weight, per m"},
     {"north", ParamType::kReal, "", "0", 0, 1e12, 0, nullptr, "weight, per m"},
     {"height", ParamType::kReal, "", "0", 0, 1e12, 0, nullptr, "weight, per m"}};
+const ParamSpec kNees[] = {
+    {"attitude", ParamType::kReal, "", "0", 0, 1e12, 0, nullptr, "weight of |ln(NEES_att / 3)|"},
+    {"position", ParamType::kReal, "", "0", 0, 1e12, 0, nullptr, "weight of |ln(NEES_pos / 3)|"}};
 const ParamSpec kObjective[] = {
-    {"nees", ParamType::kReal, "", "0", 0, 1e12, 0, nullptr, "weight of |ln(NEES_att/3)| + |ln(NEES_pos/3)|"},
     {"over_seeds", ParamType::kChoice, "", "median", 0, 0, 0, "median|mean", "how the seeds' J combine"}};
 const ParamSpec kOptimizer[] = {
     {"algorithm", ParamType::kChoice, "", "bobyqa", 0, 0, 0, "bobyqa|neldermead|grid", "the search"},
@@ -286,10 +288,15 @@ std::optional<TuneSpec> read_tune(const ConfigNode& root, const RunPlan& plan, c
                               std::string(obj->kind_name()));
   } else {
     check_keys(*obj, {"rmse", "max_abs", "nees", "over_seeds"}, "tune.objective", diag);
-    const ConfigNode rest = subset(*obj, {"nees", "over_seeds"});
+    const ConfigNode rest = subset(*obj, {"over_seeds"});
     const Params op = check_params(&rest, obj->mark, "tune.objective", kObjective, std::size(kObjective),
                                    plan.config_dir, diag);
-    if (op.has("nees")) spec.objective.nees_weight = op.real("nees");
+    if (const ConfigNode* nees = obj->find("nees")) {
+      const Params np = check_params(nees, obj->mark, "tune.objective.nees", kNees, std::size(kNees),
+                                     plan.config_dir, diag);
+      if (np.has("attitude")) spec.objective.nees_attitude_weight = np.real("attitude");
+      if (np.has("position")) spec.objective.nees_position_weight = np.real("position");
+    }
     if (op.has("over_seeds")) spec.objective.median = op.text("over_seeds") == "median";
     for (const auto& [key, weights] : {std::pair{"rmse", &spec.objective.rmse_weight},
                                        std::pair{"max_abs", &spec.objective.max_abs_weight}}) {
@@ -300,7 +307,7 @@ std::optional<TuneSpec> read_tune(const ConfigNode& root, const RunPlan& plan, c
       for (int c = 0; c < kNumErrorChannels; ++c)
         if (wp.has(kErrorChannelNames[c])) (*weights)[static_cast<std::size_t>(c)] = wp.real(kErrorChannelNames[c]);
     }
-    double total = spec.objective.nees_weight;
+    double total = spec.objective.nees_attitude_weight + spec.objective.nees_position_weight;
     for (int c = 0; c < kNumErrorChannels; ++c)
       total += spec.objective.rmse_weight[static_cast<std::size_t>(c)] +
                spec.objective.max_abs_weight[static_cast<std::size_t>(c)];

@@ -180,8 +180,10 @@ TEST(TuneObjectiveTest, WeightedRmseMaxAndNeesPerSeedMedianOrMeanOverSeeds) {
   o.rmse_weight[3] = 1.0;
   o.max_abs_weight[3] = 0.1;
   EXPECT_DOUBLE_EQ(seed_objective(o, ev), 2 * 0.5 + 2.0 + 0.5);
-  o.nees_weight = 0.5;
-  EXPECT_DOUBLE_EQ(seed_objective(o, ev), 3.5 + 0.5 * 3.0);
+  o.nees_attitude_weight = 0.5;
+  EXPECT_DOUBLE_EQ(seed_objective(o, ev), 3.5 + 0.5 * 1.0);
+  o.nees_position_weight = 0.25;
+  EXPECT_DOUBLE_EQ(seed_objective(o, ev), 3.5 + 0.5 * 1.0 + 0.25 * 2.0);
   ev.mean_nees_att = -1.0;  // no covariance
   EXPECT_THROW(seed_objective(o, ev), RuntimeError);
   EXPECT_EQ(combine_seeds(o, {3.0, 1.0, 10.0}), 3.0);
@@ -335,6 +337,54 @@ TEST(Tune, GridOnTheTestPluginsReturnsTheBestGridPoint) {
   EXPECT_DOUBLE_EQ(t.result.evaluations[4].values[0], 0.1);  // the log grid's middle
   EXPECT_TRUE(t.result.held_out_seeds.empty());
   EXPECT_TRUE(t.result.landscape.empty());
+}
+
+/// A file over base.yaml with `block` as its tune: block, in the temporary folder; removed by the caller.
+std::string tune_over_base(const std::string& block) {
+  const fs::path file = fs::temp_directory_path() / fs::unique_path("slvnav-tune-%%%%%%.yaml");
+  std::ofstream(file.string()) << "include: " << data_file("base.yaml") << "\ntune:\n" << block;
+  return file.string();
+}
+
+TEST(Tune, AnInteriorOptimumIsFoundWithinTheTolerance) {
+  // Dead reckoning along east: a north initial error e stays e (the IMU is ideal but for its x bias), so the north
+  // RMSE is |e| and the optimum is e = 0, inside the bounds. Tolerance 1e-3 of the range [-1, 1]: |e| < 2e-3 (the
+  // optimisers stop at steps below it; 5e-3 allows the last step's own size).
+  PluginRegistry r = test_registry();
+  for (const char* algorithm : {"bobyqa", "neldermead"}) {
+    const std::string file = tune_over_base(
+        "  method: dead_reckoning\n  parameters:\n"
+        "    - {path: 'initial_state.position_error_m[1]', bounds: [-1, 1], start: 0.5}\n"
+        "  objective: {rmse: {north: 1}}\n  tune_seeds: 1\n  held_out_seeds: 0\n  landscape_points: 3\n"
+        "  optimizer: {algorithm: " + std::string(algorithm) + ", max_evaluations: 60, tolerance: 0.001}\n");
+    const Tuned t = tune_file(file, r, 1);
+    fs::remove(file);
+    const TuneEvaluation& best = t.result.evaluations[t.result.best];
+    EXPECT_LT(std::abs(best.values[0]), 5e-3) << algorithm;
+    EXPECT_LT(best.objective, 5e-3) << algorithm;
+    EXPECT_NEAR(t.result.evaluations[t.result.start].objective, 0.5, 1e-6) << algorithm;  // RMSE = |e|
+  }
+}
+
+TEST(Tune, TheNeesTermJudgesTheFiltersConsistency) {
+  PluginRegistry r = test_registry();
+  const std::string file = tune_over_base(
+      "  method: fused\n  parameters:\n"
+      "    - {path: 'aiding[0].model.params.sigma_m', bounds: [0.01, 1], scale: log}\n"
+      "  objective: {nees: {position: 1}}\n  tune_seeds: 1\n  held_out_seeds: 0\n  landscape_points: 0\n"
+      "  optimizer: {algorithm: grid, grid_points: 3}\n");
+  const Tuned t = tune_file(file, r, 1);
+  fs::remove(file);
+  ASSERT_EQ(t.result.evaluations.size(), 4u);
+  int fused = -1;
+  for (std::size_t i = 0; i < t.plan.methods.size(); ++i)
+    if (t.plan.methods[i].name == "fused") fused = static_cast<int>(i);
+  // The start is the untuned method: its J is the NEES term of its own evaluation.
+  const MonteCarloResult mc = run_monte_carlo(t.plan, r, {fused}, 1, 1);
+  const Evaluation& ev = mc.runs[0][0];
+  ASSERT_GT(ev.mean_nees_pos, 0.0);
+  EXPECT_DOUBLE_EQ(t.result.evaluations[0].objective, std::abs(std::log(ev.mean_nees_pos / 3)));
+  EXPECT_NE(t.result.evaluations[1].objective, t.result.evaluations[3].objective);
 }
 
 TEST(TuneCli, TuneWritesItsFolderAndOtherCommandsIgnoreTheBlock) {

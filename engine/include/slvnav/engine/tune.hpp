@@ -20,9 +20,9 @@
 //         scale: linear                      # or log (lo > 0): searched in log(value)
 //         start: 0.1                         # optional; default the method's current value
 //     objective:                             # per seed J = sum_c rmse[c] RMSE_c + sum_c max_abs[c] max|e_c|
-//       rmse: {roll: 1, pitch: 1, heading: 1}  #   + nees (|ln(NEES_att / 3)| + |ln(NEES_pos / 3)|)
+//       rmse: {roll: 1, pitch: 1, heading: 1}  #   + nees.attitude |ln(NEES_att / 3)| + nees.position |ln(NEES_pos / 3)|
 //       max_abs: {}                          # channels: roll, pitch, heading (deg), east, north, height (m)
-//       nees: 0                              # weight of the consistency term (0 = none)
+//       nees: {attitude: 0, position: 0}     # weights of the consistency terms (0 = none)
 //       over_seeds: median                   # the objective is the median (or mean) of J over the tuning seeds
 //     tune_seeds: 3                          # the seeds of `compare --seeds N` (run 0 = the file's seed)
 //     held_out_seeds: 3                      # Monte Carlo seeds from derive_seed(seed, "tune/held_out"), disjoint
@@ -66,7 +66,8 @@ struct TuneParameter {
 struct TuneObjective {
   std::array<double, kNumErrorChannels> rmse_weight{};
   std::array<double, kNumErrorChannels> max_abs_weight{};
-  double nees_weight = 0.0;
+  double nees_attitude_weight = 0.0;
+  double nees_position_weight = 0.0;
   bool median = true;  ///< over_seeds: median, else mean
 };
 
