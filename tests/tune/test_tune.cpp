@@ -348,21 +348,22 @@ std::string tune_over_base(const std::string& block) {
 
 TEST(Tune, AnInteriorOptimumIsFoundWithinTheTolerance) {
   // Dead reckoning along east: a north initial error e stays e (the IMU is ideal but for its x bias), so the north
-  // RMSE is |e| and the optimum is e = 0, inside the bounds. Tolerance 1e-3 of the range [-1, 1]: |e| < 2e-3 (the
-  // optimisers stop at steps below it; 5e-3 allows the last step's own size).
+  // RMSE is |e| and the optimum is e = 0, inside the bounds, off the lattice of the first steps (u = 1 / 2.3). No
+  // landscape (its points would include 0 by chance of the grid): the search alone, to its tolerance 1e-3 of the
+  // range 2.3, |e| < 2.3e-3 (measured: 1.8e-4 bobyqa, 6.1e-4 neldermead).
   PluginRegistry r = test_registry();
   for (const char* algorithm : {"bobyqa", "neldermead"}) {
     const std::string file = tune_over_base(
         "  method: dead_reckoning\n  parameters:\n"
-        "    - {path: 'initial_state.position_error_m[1]', bounds: [-1, 1], start: 0.5}\n"
-        "  objective: {rmse: {north: 1}}\n  tune_seeds: 1\n  held_out_seeds: 0\n  landscape_points: 3\n"
+        "    - {path: 'initial_state.position_error_m[1]', bounds: [-1, 1.3], start: 0.37}\n"
+        "  objective: {rmse: {north: 1}}\n  tune_seeds: 1\n  held_out_seeds: 0\n  landscape_points: 0\n"
         "  optimizer: {algorithm: " + std::string(algorithm) + ", max_evaluations: 60, tolerance: 0.001}\n");
     const Tuned t = tune_file(file, r, 1);
     fs::remove(file);
     const TuneEvaluation& best = t.result.evaluations[t.result.best];
-    EXPECT_LT(std::abs(best.values[0]), 5e-3) << algorithm;
-    EXPECT_LT(best.objective, 5e-3) << algorithm;
-    EXPECT_NEAR(t.result.evaluations[t.result.start].objective, 0.5, 1e-6) << algorithm;  // RMSE = |e|
+    EXPECT_LT(std::abs(best.values[0]), 2.3e-3) << algorithm;
+    EXPECT_NEAR(best.objective, std::abs(best.values[0]), 1e-9) << algorithm;  // RMSE = |e|
+    EXPECT_NEAR(t.result.evaluations[t.result.start].objective, 0.37, 1e-9) << algorithm;
   }
 }
 
