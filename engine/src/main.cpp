@@ -72,7 +72,8 @@ Options:
   --out DIR          output folder (default: results/<FILE name without .yaml>); an existing one is replaced only
                      when slvnav wrote it (it holds .slvnav-output) or it is empty
   --method NAME      with run: the method to run
-  --threads N        methods run in parallel on N threads (default: all cores); results do not depend on N
+  --threads N        methods run in parallel on N threads (default: all cores; with tune: the seeds of each
+                     evaluation); results do not depend on N
   --plugin-path DIR  search DIR for plugins first (repeatable; also SLVNAV_PLUGIN_PATH)
   --seeds N          with compare: Monte Carlo over N seeds derived from the file's seed (run 0 = the file's
                      seed); adds montecarlo.txt/.json/_runs.csv (median and spread) to the output folder;
