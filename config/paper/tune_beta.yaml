@@ -7,7 +7,7 @@
 #
 # writes results/tune_beta_tune/: tuned.yaml (beta_0_1_tuned, inheriting beta_0_1; `slvnav compare` on it runs it
 # beside the five methods), tune.json (every evaluation), landscape.csv (the objective along beta). Few seeds and
-# a short search, so that it runs in well under a minute on two cores; for a result to quote, raise tune_seeds and
+# a short search, so that it runs in about 6 s on two cores (39 runs); for a result to quote, raise tune_seeds and
 # held_out_seeds (the cost is linear in both).
 include: compare.yaml
 
