@@ -274,11 +274,10 @@ TEST(Tune, HeldOutSeedsAreDisjointFromTheTuningSeeds) {
 TEST(Tune, TheSameFileGivesTheSameTuneJsonForAnyThreadCount) {
   PluginRegistry r = test_registry();
   const std::string file = data_file("valid.yaml");
+  // Two runs of the file, on 1 and on 3 threads (the CLI test runs the program twice on one thread as well).
   const std::string a = tune_json(tune_file(file, r, 1), file, "out");
-  const std::string b = tune_json(tune_file(file, r, 1), file, "out");
   const std::string c = tune_json(tune_file(file, r, 3), file, "out");
   EXPECT_FALSE(a.empty());
-  EXPECT_EQ(a, b);
   EXPECT_EQ(a, c);
   const nlohmann::json j = nlohmann::json::parse(a);
   EXPECT_EQ(j["best"]["values"][0], j["evaluations"][j["best"]["evaluation"].get<int>()]["values"][0]);
