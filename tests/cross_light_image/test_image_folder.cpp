@@ -1,6 +1,8 @@
 // Images in and out (issue 16 items 1, 2, 5): image_folder reads the EuRoC camera layout and a timestamps file,
 // the renderer's write_folder writes that layout, the replay gives the same bytes and the same observations as the
 // render, every bad folder gets its message (file and data.csv row), and the detector draws Figure 10.
+#include "cli_support.hpp"
+
 #include <slvnav/testing.hpp>
 #include <slvnav_cross_light_image/image_folder.hpp>
 #include <slvnav_cross_light_image/nodes.hpp>
@@ -24,6 +26,8 @@ namespace slvnav::cross_light_image::test {
 namespace {
 
 namespace fs = std::filesystem;
+using Cli = engine::testing::Outcome;
+using engine::testing::run_slvnav;
 using slvnav::testing::params_from_yaml;
 using slvnav::testing::run_source;
 using slvnav::testing::SourceRun;
@@ -369,22 +373,6 @@ TEST(Figure10, DetectorDrawsTheChosenFrames) {
 
 // --- through the program: render -> folder -> image_folder -> detector == render -> detector ------------------------
 
-struct Cli {
-  int code = -1;
-  std::string output;
-};
-Cli slvnav_cli(const std::string& args) {
-  Cli o;
-  FILE* p = popen((std::string(SLVNAV_EXE) + " " + args + " 2>&1").c_str(), "r");
-  if (p == nullptr) return o;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.output.append(buf.data(), n);
-  const int status = pclose(p);
-  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return o;
-}
-
 std::string file_bytes(const fs::path& p) {
   std::stringstream s;
   s << std::ifstream(p, std::ios::binary).rdbuf();
@@ -400,9 +388,9 @@ TEST(ImageReplay, ProgramGivesIdenticalOutputsFromTheFolder) {
   write_text(tmp.path() / "replay.yaml",
              "include: " + std::string(SLVNAV_SOURCE_DIR) + "/config/paper/images_replay.yaml\nduration_s: 4\n"
              "scenario:\n  camera: {params: {path: cam0}}\n");
-  const Cli rec = slvnav_cli("run " + (tmp / "record.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "a"));
+  const Cli rec = run_slvnav("", "run " + (tmp / "record.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "a"));
   ASSERT_EQ(rec.code, 0) << rec.output;
-  const Cli rep = slvnav_cli("run " + (tmp / "replay.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "b"));
+  const Cli rep = run_slvnav("", "run " + (tmp / "replay.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "b"));
   ASSERT_EQ(rep.code, 0) << rep.output;
   int compared = 0;
   for (const auto& e : fs::recursive_directory_iterator(tmp.path() / "a")) {
@@ -429,7 +417,7 @@ TEST(ImageReplay, ProgramRefusesAForeignWriteFolder) {
   write_text(tmp.path() / "record.yaml", "include: " + std::string(SLVNAV_SOURCE_DIR) +
                                              "/config/paper/images.yaml\nduration_s: 1\nscenario:\n"
                                              "  camera: {params: {write_folder: notes}}\n");
-  const Cli rec = slvnav_cli("run " + (tmp / "record.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "a"));
+  const Cli rec = run_slvnav("", "run " + (tmp / "record.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "a"));
   EXPECT_EQ(rec.code, 2) << rec.output;
   EXPECT_NE(rec.output.find("write_folder: output folder '" + (tmp / "notes") + "' exists and was not written by "
                             "slvnav"),
@@ -446,7 +434,7 @@ TEST(ImageReplay, ShippedRecordingIsTheRender) {
   write_text(tmp.path() / "record.yaml", "include: " + std::string(SLVNAV_SOURCE_DIR) +
                                              "/config/paper/images.yaml\nduration_s: 1\nscenario:\n"
                                              "  camera: {params: {write_folder: cam0, noise_sigma: 0}}\n");
-  const Cli rec = slvnav_cli("run " + (tmp / "record.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "a"));
+  const Cli rec = run_slvnav("", "run " + (tmp / "record.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "a"));
   ASSERT_EQ(rec.code, 0) << rec.output;
   const std::vector<GrayImage> fresh = replay("path: " + (tmp / "cam0") + "\n").out.of<GrayImage>(0);
   const SourceRun shipped_run =

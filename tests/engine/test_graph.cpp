@@ -1,5 +1,6 @@
 // Graph validation: each invalid fixture in data/invalid states (in "# expect:" lines) the messages it must
 // produce, and optionally (in "# problems: N") how many; the valid graph builds.
+#include "invalid_fixtures.hpp"
 #include "test_support.hpp"
 
 #include <slvnav/engine/errors.hpp>
@@ -197,26 +198,11 @@ TEST(Graph, EveryInvalidFixtureProducesItsMessages) {
   int checked = 0;
   for (fs::directory_iterator it(dir), end; it != end; ++it) {
     const std::string path = it->path().string();
-    std::ifstream in(path);
-    std::vector<std::string> expects;
-    int problems = -1;
-    for (std::string line; std::getline(in, line);) {
-      if (line.rfind("# expect: ", 0) == 0) expects.push_back(line.substr(10));
-      if (line.rfind("# problems: ", 0) == 0) problems = std::stoi(line.substr(12));
-    }
-    ASSERT_FALSE(expects.empty()) << path << " states no expected message";
     PluginRegistry r = testing::test_registry();
-    try {
+    testing::expect_fixture_refused(path, testing::read_fixture_expectation(path), [&] {
       const RunPlan plan = build_plan(path, r);
       configure_check(plan, r);
-      ADD_FAILURE() << path << ": accepted, but it is invalid";
-    } catch (const ConfigError& e) {
-      const std::string text = e.diagnostics().str();
-      for (const auto& x : expects) EXPECT_NE(text.find(x), std::string::npos) << path << "\nexpected: " << x << "\ngot:\n" << text;
-      if (problems >= 0) {
-        EXPECT_EQ(static_cast<int>(e.diagnostics().size()), problems) << path << "\n" << text;
-      }
-    }
+    });
     ++checked;
   }
   EXPECT_GE(checked, 15);
@@ -240,28 +226,14 @@ TEST(Graph, EvaluationOnlyChannelsAreRefusedToEveryConsumer) {
   int checked = 0;
   for (fs::directory_iterator it(dir), end; it != end; ++it) {
     const std::string path = it->path().string();
-    std::ifstream in(path);
-    std::vector<std::string> expects;
-    int problems = -1;
-    for (std::string line; std::getline(in, line);) {
-      if (line.rfind("# expect: ", 0) == 0) expects.push_back(line.substr(10));
-      if (line.rfind("# problems: ", 0) == 0) problems = std::stoi(line.substr(12));
-    }
-    ASSERT_FALSE(expects.empty()) << path << " states no expected message";
-    for (const auto& x : expects) EXPECT_NE(x.find("for evaluation only"), std::string::npos) << path << ": " << x;
+    const testing::FixtureExpectation want = testing::read_fixture_expectation(path);
+    for (const auto& x : want.expects) EXPECT_NE(x.find("for evaluation only"), std::string::npos) << path << ": " << x;
     PluginRegistry r = real_plugins();
     ASSERT_NE(r.find("cross_light_simulator"), nullptr) << "the real plugins are not built in " SLVNAV_BINARY_DIR "/plugins";
-    try {
+    testing::expect_fixture_refused(path, want, [&] {
       const RunPlan plan = build_plan(path, r);
       configure_check(plan, r);
-      ADD_FAILURE() << path << ": accepted, but it wires the evaluation-only channel into a consumer";
-    } catch (const ConfigError& e) {
-      const std::string text = e.diagnostics().str();
-      for (const auto& x : expects) EXPECT_NE(text.find(x), std::string::npos) << path << "\nexpected: " << x << "\ngot:\n" << text;
-      if (problems >= 0) {
-        EXPECT_EQ(static_cast<int>(e.diagnostics().size()), problems) << path << "\n" << text;
-      }
-    }
+    });
     ++checked;
   }
   EXPECT_GE(checked, 4);

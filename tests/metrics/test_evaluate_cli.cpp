@@ -2,7 +2,7 @@
 // (tum, slvnav_csv, vicon2gt with a body rotation), the outputs it writes (summary.json, table.txt, evaluate.yaml,
 // which `slvnav compare` re-runs to the same numbers), and its refusals with their exit codes. The numbers
 // themselves are cross-checked by metrics_numpy_crosscheck (check_trajectory_metrics.py).
-#include "../engine/cli_support.hpp"
+#include "cli_support.hpp"
 
 #include <boost/filesystem.hpp>
 #include <gtest/gtest.h>

@@ -7,7 +7,7 @@
 // file there: FNV-1a, 64 bits, over the file's bytes. summary.json names absolute paths (the configuration file,
 // the plugin libraries); they are replaced by <build> and <source> before hashing, so that the digests hold in any
 // checkout, and every other byte counts.
-#include "../engine/cli_support.hpp"
+#include "cli_support.hpp"
 
 #include <boost/filesystem.hpp>
 #include <gtest/gtest.h>

@@ -2,6 +2,8 @@
 // (no innovation gate, eq 44, fixed R) with margins that a broken filter, sensor or INS cannot pass; beside them our
 // safeguarded variants (config/consistent/compare_all.yaml), where the gated fixed-R KF's lock-out is made visible;
 // and invalid variants of the configuration, each with the message it must produce.
+#include "invalid_fixtures.hpp"
+
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/graph.hpp>
@@ -257,19 +259,11 @@ TEST(PaperConfig, InvalidVariantsProduceTheirMessages) {
   int checked = 0;
   for (fs::directory_iterator it(dir), end; it != end; ++it) {
     const std::string path = it->path().string();
-    std::ifstream in(path);
-    std::vector<std::string> expects;
-    for (std::string line; std::getline(in, line);)
-      if (line.rfind("# expect: ", 0) == 0) expects.push_back(line.substr(10));
     PluginRegistry r = registry();
-    try {
+    testing::expect_fixture_refused(path, testing::read_fixture_expectation(path), [&] {
       const RunPlan plan = build_plan(path, r);
       configure_check(plan, r);
-      ADD_FAILURE() << path << ": accepted";
-    } catch (const ConfigError& e) {
-      const std::string text = e.diagnostics().str();
-      for (const auto& x : expects) EXPECT_NE(text.find(x), std::string::npos) << path << "\nexpected: " << x << "\ngot:\n" << text;
-    }
+    });
     ++checked;
   }
   EXPECT_GE(checked, 8);

@@ -2,6 +2,8 @@
 // on objectives whose minimum is known, and tuning on the engine's test plugins (data/valid.yaml over base.yaml):
 // the start equals the untuned method, the result is the same for any thread count and run, the held-out seeds are
 // disjoint, and tuned.yaml builds a plan holding the tuned value.
+#include "invalid_fixtures.hpp"
+
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/graph.hpp>
@@ -42,26 +44,8 @@ TEST(TuneConfig, EveryInvalidFixtureProducesItsMessages) {
   int checked = 0;
   for (fs::directory_iterator it(data_file("invalid")), end; it != end; ++it) {
     const std::string path = it->path().string();
-    std::ifstream in(path);
-    std::vector<std::string> expects;
-    int problems = -1;
-    for (std::string line; std::getline(in, line);) {
-      if (line.rfind("# expect: ", 0) == 0) expects.push_back(line.substr(10));
-      if (line.rfind("# problems: ", 0) == 0) problems = std::stoi(line.substr(12));
-    }
-    ASSERT_FALSE(expects.empty()) << path << " states no expected message";
     PluginRegistry r = test_registry();
-    try {
-      build_plan(path, r);
-      ADD_FAILURE() << path << ": accepted, but it is invalid";
-    } catch (const ConfigError& e) {
-      const std::string text = e.diagnostics().str();
-      for (const auto& x : expects)
-        EXPECT_NE(text.find(x), std::string::npos) << path << "\nexpected: " << x << "\ngot:\n" << text;
-      if (problems >= 0) {
-        EXPECT_EQ(static_cast<int>(e.diagnostics().size()), problems) << path << "\n" << text;
-      }
-    }
+    testing::expect_fixture_refused(path, testing::read_fixture_expectation(path), [&] { build_plan(path, r); });
     ++checked;
   }
   EXPECT_GE(checked, 13);
