@@ -5,6 +5,7 @@
 #include <slvnav/engine/evaluate_command.hpp>
 #include <slvnav/engine/graph.hpp>
 #include <slvnav/engine/output_folder.hpp>
+#include <slvnav/engine/streamed_file.hpp>
 #include <slvnav/engine/params_check.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
 #include <slvnav/engine/supervisor.hpp>
@@ -675,12 +676,8 @@ int cmd_tune(const Options& o) {
   if (tty) std::fprintf(stderr, "\r%78s\r", "");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   StagedFolder folder(out);
-  for (const auto& [name, content] : tune_files(plan, *spec, r, o.file, out)) {
-    std::ofstream f((folder.path() / name).string(), std::ios::binary | std::ios::trunc);
-    f << content;
-    f.close();
-    if (!f) throw RuntimeError("cannot write '" + (folder.path() / name).string() + "' (disk full?)");
-  }
+  for (const auto& [name, content] : tune_files(plan, *spec, r, o.file, out))
+    write_file((folder.path() / name).string(), content);
   folder.commit();
   if (!o.quiet) {
     std::cout << format_tune_table(*spec, r);

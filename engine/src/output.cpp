@@ -2,6 +2,7 @@
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/output_folder.hpp>
+#include <slvnav/engine/streamed_file.hpp>
 #include <slvnav/earth_model.hpp>
 
 #include <boost/filesystem.hpp>
@@ -29,15 +30,6 @@ using Json = nlohmann::ordered_json;
 constexpr int kSummarySchemaVersion = 1;
 
 namespace {
-
-/// Writes a file inside the temporary folder; any failure becomes a RuntimeError naming the file.
-void write_file(const fs::path& path, const std::string& content) {
-  std::ofstream out(path.string(), std::ios::binary | std::ios::trunc);
-  if (!out) throw RuntimeError("cannot write '" + path.string() + "'");
-  out.write(content.data(), static_cast<std::streamsize>(content.size()));
-  out.close();
-  if (!out) throw RuntimeError("cannot write '" + path.string() + "' (disk full?)");
-}
 
 /// q_bw of an estimate with w >= 0 (one sign for the same rotation in every file).
 Eigen::Quaterniond positive_quaternion(const Mat3& C_bw) {
@@ -510,13 +502,13 @@ namespace {
 /// summary.json and table.txt (the calling thread's share of write_outputs).
 void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const PluginRegistry& registry,
                               const ComparisonResult& r, const std::vector<int>& idx) {
-  write_file(tmp / "summary.json", summary_json(plan, registry, r, idx).dump(2) + "\n");
+  write_file((tmp / "summary.json").string(), summary_json(plan, registry, r, idx).dump(2) + "\n");
   // The reference beside the estimates, in their frame, so that no run needs a method to see it.
   TrajectoryFiles ref(tmp / "reference", plan, "the reference '" + plan.reference_name + "'", r.scenario.t0);
   for (const PoseSample& p : r.scenario.stream(plan.reference).poses()) ref.point(trajectory_point(p));
   ref.close();
   const std::string metrics = format_metrics_table(plan, r, idx);
-  write_file(tmp / "table.txt", format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
+  write_file((tmp / "table.txt").string(), format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
                                     format_table(plan, r, idx, "max") + (metrics.empty() ? "" : "\n" + metrics));
 }
 
@@ -558,7 +550,7 @@ void write_outputs(StagedFolder& folder, const RunPlan& plan, const PluginRegist
   for (const auto& f : failures)
     if (f) std::rethrow_exception(f);
   if (own) std::rethrow_exception(own);
-  for (const auto& f : extras.files) write_file(tmp / f.first, f.second);
+  for (const auto& f : extras.files) write_file((tmp / f.first).string(), f.second);
   if (extras.before_commit) extras.before_commit(tmp.string());
   folder.commit();
 }

@@ -28,4 +28,10 @@ void StreamedFile::close() {
   if (!out_) throw RuntimeError("cannot write '" + path_ + "' (disk full?)");
 }
 
+void write_file(const std::string& path, std::string_view content) {
+  StreamedFile f(path);
+  f.write(content);
+  f.close();
+}
+
 }  // namespace slvnav::engine

@@ -36,4 +36,8 @@ class StreamedFile {
   std::size_t flush_bytes_;
 };
 
+/// A whole file from one text, with StreamedFile's errors (RuntimeError naming the file). Callers: output.cpp
+/// (summary.json, table.txt, the extras) and `slvnav tune` (its output files), into a staged folder.
+void write_file(const std::string& path, std::string_view content);
+
 }  // namespace slvnav::engine
