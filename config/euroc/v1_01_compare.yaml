@@ -35,6 +35,10 @@ definitions:   # values shared below through YAML anchors; the engine ignores th
     earth_rate: false
     gravity: normal
     gravity_tilt_deg: [0.224, -0.005]
+    # The error model linearised once per 20 ms (four 200 Hz steps; the mechanization still runs every step): the
+    # transition's accuracy of a 50 Hz IMU, as the paper's, at 40 % less CPU for the 14 methods
+    # (plugins/ins_error_model/README.md "Transition").
+    linearization_interval_s: 0.02
     gyro_bias_sigma_deg_h: 20
     gyro_markov_sigma_deg_h: 49
     accel_markov_sigma_mg: 3.75

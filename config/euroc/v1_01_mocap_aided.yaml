@@ -63,6 +63,7 @@ methods:
         reference_height_m: 450
         earth_rate: false       # the Vicon world frame's heading is not known; 15 deg/h is far below this IMU's bias
         gravity: normal
+        linearization_interval_s: 0.02   # linearised per 20 ms, as v1_01_compare.yaml (README there)
     imu: imu
     initial_state:
       from: mocap

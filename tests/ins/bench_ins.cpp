@@ -36,9 +36,10 @@ std::vector<ImuSample> readings(int n, double dt) {
 }
 
 /// `transitions_used` = false: a method without a filter (RunContext::transitions_used), no Q_d accumulated.
-InsErrorModel make(QdMethod method, bool transitions_used = true) {
+InsErrorModel make(QdMethod method, bool transitions_used = true, double linearization_interval = 0.0) {
   InsConfig c;
   c.qd_method = method;
+  c.linearization_interval = linearization_interval;
   InsErrorModel ins;
   if (!ins.configure(c).is_ok()) std::abort();
   slvnav::RunContext ctx;
@@ -96,6 +97,27 @@ void BM_FiveStepsAndTakeTransition(benchmark::State& state) {
 BENCHMARK(BM_FiveStepsAndTakeTransition)
     ->Arg(static_cast<int>(QdMethod::kVanLoan))
     ->Arg(static_cast<int>(QdMethod::kPaper));
+
+// One 20 Hz filter interval of a 200 Hz IMU (EuRoC's rate): ten steps and the take. Arg: linearization_interval
+// in ms (0: every step; 20: groups of four, transition_accumulator.hpp "Groups").
+void BM_TenSteps200HzAndTakeTransition(benchmark::State& state) {
+  const auto imu = readings(kStream, 0.005);
+  const double interval = 1e-3 * static_cast<double>(state.range(0));
+  InsErrorModel ins = make(QdMethod::kVanLoan, true, interval);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    if (k + 11 >= imu.size()) {
+      state.PauseTiming();
+      ins = make(QdMethod::kVanLoan, true, interval);
+      k = 0;
+      state.ResumeTiming();
+    }
+    for (int i = 0; i < 10; ++i, ++k) ins.propagate(imu[k], imu[k + 1]);
+    ErrorTransition tr = ins.take_transition();
+    benchmark::DoNotOptimize(tr);
+  }
+}
+BENCHMARK(BM_TenSteps200HzAndTakeTransition)->Arg(0)->Arg(20);
 
 // take_transition() alone after five steps: the five steps run on a copy made outside the timed region.
 void BM_TakeTransitionAfterFiveSteps(benchmark::State& state) {

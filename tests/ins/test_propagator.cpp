@@ -409,6 +409,70 @@ TEST(InsTransition, AccumulationMatchesFineVanLoan200HzTwentySteps) {
   expect_transition_close(tr, Phi_ref, Qd_ref, 1e-5, 1e-4);
 }
 
+TEST(InsTransition, GroupedStepsAreAsAccurateAsTheirOwnRate) {
+  // linearization_interval 0.02 s on a 200 Hz IMU linearises the 20 steps of 0.1 s in five groups of four: held
+  // to the fine reference with the tolerances of a 50 Hz IMU's own five 20 ms steps (above), which the grouped
+  // scheme must meet (its first-order terms equal the per-step scheme's), while linearising it once over the whole
+  // 0.1 s must not.
+  const InsConfig c = noisy_config();
+  const NavState x0 = moving_state();
+  ErrorMatrix Phi_ref, Qd_ref;
+  fine_reference(c, x0, 0.005, 20, 10, Phi_ref, Qd_ref);
+  InsConfig grouped = c;
+  grouped.linearization_interval = 0.02;
+  InsErrorModel ins = make_ins(grouped, x0);
+  run(ins, manoeuvre_imu, 0.0, 0.005, 20);
+  const ErrorTransition tr = ins.take_transition();
+  expect_transition_close(tr, Phi_ref, Qd_ref, 1e-4, 1e-3);
+
+  // The error grows with the group, faster than its square: per step < 20 ms groups < one group of 0.1 s,
+  // measured as the worst block-relative error of Phi against the fine reference.
+  const auto phi_error = [&](double interval) {
+    InsConfig ci = c;
+    ci.linearization_interval = interval;
+    InsErrorModel m = make_ins(ci, x0);
+    run(m, manoeuvre_imu, 0.0, 0.005, 20);
+    const ErrorTransition t = m.take_transition();
+    double worst = 0.0;
+    for (int bi = 0; bi < 6; ++bi)
+      for (int bj = 0; bj < 6; ++bj) {
+        const double ref = Phi_ref.block<3, 3>(3 * bi, 3 * bj).norm();
+        if (ref > 0.0) worst = std::max(worst, (t.Phi - Phi_ref).block<3, 3>(3 * bi, 3 * bj).norm() / ref);
+      }
+    return worst;
+  };
+  const double e0 = phi_error(0.0), e10 = phi_error(0.01), e20 = phi_error(0.02), e50 = phi_error(0.05),
+               e100 = phi_error(0.1);
+  std::printf("Phi worst block error: per step %.3g, 10 ms %.3g, 20 ms %.3g, 50 ms %.3g, 100 ms %.3g\n", e0, e10,
+              e20, e50, e100);
+  EXPECT_LT(e0, e20);
+  EXPECT_LT(e20, e100);
+  EXPECT_GT(e100, 25.0 * e20);  // measured: about 5^3, third order in the group length
+
+  // A group never spans a take: a take after 3 of a group's 4 steps integrates those three, and nothing of
+  // them is carried into the next transition.
+  InsErrorModel split = make_ins(grouped, x0);
+  run(split, manoeuvre_imu, 0.0, 0.005, 3);
+  const ErrorTransition first = split.take_transition();
+  EXPECT_EQ(first.t_to - first.t_from, from_seconds(0.015));
+  const ErrorTransition peeked = split.peek_transition();
+  EXPECT_EQ((peeked.Phi - ErrorMatrix::Identity()).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(InsTransition, GroupOfOneStepIsThePerStepScheme) {
+  // An interval no longer than one IMU step closes every group at once: bit-identical to the per-step scheme.
+  const InsConfig c = noisy_config();
+  const NavState x0 = moving_state();
+  InsConfig grouped = c;
+  grouped.linearization_interval = 0.005;
+  InsErrorModel a = make_ins(c, x0), b = make_ins(grouped, x0);
+  run(a, manoeuvre_imu, 0.0, 0.005, 20);
+  run(b, manoeuvre_imu, 0.0, 0.005, 20);
+  const ErrorTransition ta = a.take_transition(), tb = b.take_transition();
+  EXPECT_EQ((ta.Phi - tb.Phi).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((ta.Qd - tb.Qd).cwiseAbs().maxCoeff(), 0.0);
+}
+
 TEST(InsTransition, TakeResetsAndConsecutiveTakesCompose) {
   const InsConfig c = noisy_config();
   const NavState x0 = moving_state();
@@ -552,6 +616,7 @@ std::map<std::string, std::vector<double>> default_values_si() {
           {"accel_markov_sigma", {1e-3 * 9.80665}},
           {"accel_markov_tau", {300.0}},
           {"accel_white", {0.0}},
+          {"linearization_interval", {0.0}},
           {"initial_attitude_sigma", {0.1 * kDegToRad, 0.1 * kDegToRad, 0.5 * kDegToRad}},
           {"initial_velocity_sigma", {0.05}},
           {"initial_position_sigma", {0.1}}};

@@ -54,6 +54,7 @@ InsConfig read_config(const Params& params) {
   c.accel_markov_tau = params.real("accel_markov_tau");
   c.accel_white = params.real("accel_white");
   c.qd_method = params.choice<QdMethod>("qd_method");
+  c.linearization_interval = params.real("linearization_interval");
   const std::vector<double>& att = vec("initial_attitude_sigma");
   c.initial_attitude_sigma = Vec3(att[0], att[1], att[2]);
   c.initial_velocity_sigma = params.real("initial_velocity_sigma");
@@ -67,7 +68,7 @@ Status InsErrorModel::configure(const Params& params) { return configure(read_co
 Status InsErrorModel::configure(const InsConfig& config) {
   config_ = config;
   mech_ = config.mechanization();
-  accumulator_.configure(config.error_model(), config.qd_method);
+  accumulator_.configure(config.error_model(), config.qd_method, config.linearization_interval);
   return Status::ok();
 }
 

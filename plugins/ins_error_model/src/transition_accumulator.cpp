@@ -47,9 +47,11 @@ QdBlocks QdBlocks::zero() {
   return Q;
 }
 
-void TransitionAccumulator::configure(const ErrorModelParams& params, QdMethod method) {
+void TransitionAccumulator::configure(const ErrorModelParams& params, QdMethod method,
+                                      double linearization_interval) {
   params_ = params;
   method_ = method;
+  linearization_interval_ = linearization_interval;
   reset(0);
 }
 
@@ -59,6 +61,7 @@ void TransitionAccumulator::reset(Timestamp t) {
   steps_ = 0;
   Phi_ = PhiBlocks::identity();
   Qd_ = QdBlocks::zero();
+  group_steps_ = 0;
 }
 
 namespace {
@@ -233,6 +236,46 @@ void TransitionAccumulator::add_magnus_correction(const StepLinearization& lin, 
 }
 
 void TransitionAccumulator::add_step(const StepLinearization& lin, Timestamp t_end) {
+  C_last_ = lin.C_bw_end;
+  f_last_ = lin.f_w_end;
+  t_to_ = t_end;
+  ++steps_;
+  if (linearization_interval_ <= 0.0) {
+    integrate(lin);
+    return;
+  }
+  // One linearisation per group: F at the time-weighted mean of the steps' midpoint C_bw and f_w (the exact
+  // integral of the steps' frozen F, so the first-order terms of Phi are unchanged), the group's first start and
+  // last end for the Magnus term.
+  if (group_steps_ == 0) {
+    group_ = lin;
+  } else {
+    if (group_steps_ == 1) {  // a group of one step stays that step, bit for bit
+      group_.C_bw_mid *= group_.dt;
+      group_.f_w_mid *= group_.dt;
+    }
+    group_.dt += lin.dt;
+    group_.C_bw_mid += lin.dt * lin.C_bw_mid;
+    group_.f_w_mid += lin.dt * lin.f_w_mid;
+    group_.C_bw_end = lin.C_bw_end;
+    group_.f_w_end = lin.f_w_end;
+  }
+  ++group_steps_;
+  if (group_.dt >= linearization_interval_ * (1.0 - 1e-9)) flush_group();
+}
+
+void TransitionAccumulator::flush_group() {
+  if (group_steps_ == 0) return;
+  StepLinearization lin = group_;
+  if (group_steps_ > 1) {
+    lin.C_bw_mid /= group_.dt;
+    lin.f_w_mid /= group_.dt;
+  }
+  group_steps_ = 0;
+  integrate(lin);
+}
+
+void TransitionAccumulator::integrate(const StepLinearization& lin) {
   const double T = lin.dt;
   PhiBlocks X, H;
   // Simpson's midpoint Phi(T/2) is needed only for the per-step Qd.
@@ -266,13 +309,16 @@ void TransitionAccumulator::add_step(const StepLinearization& lin, Timestamp t_e
   P.da *= X.da;
 
   if (method_ == QdMethod::kVanLoan) propagate_qd(X, T, H);
-  C_last_ = lin.C_bw_end;
-  f_last_ = lin.f_w_end;
-  t_to_ = t_end;
-  ++steps_;
 }
 
 ErrorTransition TransitionAccumulator::peek() const {
+  if (group_steps_ > 0) {
+    // The open group belongs to the transition asked for; fold it into a copy so that peeking twice, or peeking
+    // and then taking, gives the same result.
+    TransitionAccumulator folded = *this;
+    folded.flush_group();
+    return folded.peek();
+  }
   ErrorTransition out;
   out.t_from = t_from_;
   out.t_to = t_to_;
@@ -311,6 +357,7 @@ ErrorTransition TransitionAccumulator::peek() const {
 }
 
 ErrorTransition TransitionAccumulator::take() {
+  flush_group();
   ErrorTransition out = peek();
   reset(t_to_);
   return out;

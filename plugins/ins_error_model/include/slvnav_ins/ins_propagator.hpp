@@ -30,6 +30,7 @@ struct InsConfig {
   double accel_markov_tau = 300.0;                 ///< s
   double accel_white = 0.0;                        ///< m/s^2/sqrt(Hz)
   QdMethod qd_method = QdMethod::kVanLoan;
+  double linearization_interval = 0.0;   ///< s; 0 = linearise every IMU step (transition_accumulator.hpp)
   Vec3 initial_attitude_sigma = Vec3(0.1, 0.1, 0.5) * kDegToRad;  ///< rad, phi (world E, N, U)
   double initial_velocity_sigma = 0.05;  ///< m/s
   double initial_position_sigma = 0.1;   ///< m

@@ -47,6 +47,9 @@ inline constexpr ParamSpec kInsErrorModelParams[] = {
      "accelerometer white noise density into dv (not in the paper; 0 reproduces it)"},
     {"qd_method", ParamType::kChoice, "", "van_loan", 0, 0, 0, kQdMethodChoices,
      "van_loan: per-step Simpson/Van Loan accumulation; paper: Gamma (q/T) Gamma^T over the interval"},
+    {"linearization_interval", ParamType::kReal, "s", "0", 0.0, 1.0, 0, nullptr,
+     "van_loan: 0 linearises the error model at every IMU step; > 0 (ours) once per group of consecutive steps "
+     "this long (a 200 Hz IMU at 0.02: the accuracy of a 50 Hz one, a quarter of the transition cost)"},
     {"initial_attitude_sigma", ParamType::kRealVector, "deg", "[0.1, 0.1, 0.5]", 0.0, 180.0, 3, nullptr,
      "1-sigma of phi in world E, N, U (about roll/pitch/heading) for P0", kMinExclusive},
     {"initial_velocity_sigma", ParamType::kReal, "m_s", "0.05", 0.0, 1.0e4, 0, nullptr,

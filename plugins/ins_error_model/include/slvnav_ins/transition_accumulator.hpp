@@ -26,6 +26,14 @@
 // F_k has ten non-zero 3x3 blocks. The dense form of the same scheme (18x18 products from system_matrix() and
 // continuous_noise()) is the tests' oracle: tests/ins/dense_transition_reference.hpp.
 //
+// Groups (linearization_interval > 0, ours): consecutive IMU steps are gathered until their total length reaches
+// the interval (or the transition is taken: a group never spans a filter time update) and the scheme above runs
+// once per group, with F at the dt-weighted mean of the steps' midpoint C_bw and f_w and the Magnus term from the
+// group's first start to its last end. The mean keeps the integral of F, hence Phi's first-order terms, equal to
+// the per-step scheme's; what changes is of second order in the group length, so a 200 Hz IMU grouped into 20 ms
+// is linearised as accurately as a 50 Hz one (test InsTransition.GroupedStepsAreAsAccurateAsTheirOwnRate), at a
+// quarter of the cost. The mechanization itself still runs at every IMU step.
+//
 // qd_method = paper: Phi is accumulated the same way; Qd is the paper's Gamma (q/T) Gamma^T over the whole
 // interval with F at its end (eq 30, zero-order hold; docs/math.md §10.5 explains its bias) and no per-step Qd work.
 #pragma once
@@ -68,7 +76,9 @@ struct QdBlocks {
 
 class TransitionAccumulator {
  public:
-  void configure(const ErrorModelParams& params, QdMethod method);
+  /// linearization_interval (s): 0 linearises every IMU step; > 0 groups consecutive steps until their length
+  /// reaches it (or the transition is taken) and linearises each group once (header comment, "Groups").
+  void configure(const ErrorModelParams& params, QdMethod method, double linearization_interval = 0.0);
   /// Starts an empty accumulation at time t (Phi = I, Qd = 0).
   void reset(Timestamp t);
   /// Adds one mechanization step ending at t_end.
@@ -89,9 +99,16 @@ class TransitionAccumulator {
   void taylor_phi_pair(const Mat3& C_bw, const Vec3& f_w, double tau1, double tau2, PhiBlocks& X1,
                        PhiBlocks* X2) const;
   void add_magnus_correction(const StepLinearization& lin, double T, PhiBlocks& X) const;
+  /// Phi_k and Qd_k of one step (or group) of length lin.dt, composed into the accumulation.
+  void integrate(const StepLinearization& lin);
+  /// Integrates the open group, if any.
+  void flush_group();
 
   ErrorModelParams params_;
   QdMethod method_ = QdMethod::kVanLoan;
+  double linearization_interval_ = 0.0;  ///< s; 0 = every step
+  StepLinearization group_;  ///< the open group: dt, first start, last end, midpoint sums weighted by dt (one step: as given)
+  int group_steps_ = 0;
   Timestamp t_from_ = 0;
   Timestamp t_to_ = 0;
   int steps_ = 0;
