@@ -8,6 +8,8 @@
 #include <slvnav/engine/streamed_file.hpp>
 #include <slvnav/engine/params_check.hpp>
 #include <slvnav/engine/plugin_registry.hpp>
+#include <slvnav/engine/shard.hpp>
+#include <slvnav/engine/slurm.hpp>
 #include <slvnav/engine/supervisor.hpp>
 #include <slvnav/engine/time_offset.hpp>
 #include <slvnav/engine/tune.hpp>
@@ -56,6 +58,14 @@ Usage:
   slvnav tune FILE [options]      tune the parameters of FILE's `tune:` block (its method, parameters, objective,
                                   seeds, optimiser; README "Tuning"): tuned.yaml (the tuned method), tune.json,
                                   landscape.csv into the output folder (default results/<FILE name>_tune)
+  slvnav merge SHARD_DIR... [--out DIR] [--figures]
+                                  combine the output folders of a sharded Monte Carlo (compare --seeds N
+                                  --shard i/M, every i once) into the folder compare --seeds N writes, byte for
+                                  byte (default --out results/<FILE name>, FILE as the shards name it)
+  slvnav slurm FILE --seeds N --shards M [--partition P] [--time T] [--sbatch-option O]... [--print]
+                                  run compare FILE --seeds N on a Slurm cluster: the M shards as one job array,
+                                  their merge as a job that waits for it (scripts and shards in <out>_slurm/);
+                                  --print writes the scripts and prints the sbatch commands without submitting
   slvnav config FILE              print FILE as the engine reads it: includes, anchors and inherits: merged,
                                   every default filled in, paths absolute, each value with its origin
                                   (file:line:col or default); checked as validate checks the configuration
@@ -80,6 +90,8 @@ Options:
   --seeds N          with compare: Monte Carlo over N seeds derived from the file's seed (run 0 = the file's
                      seed); adds montecarlo.txt/.json/_runs.csv (median and spread) to the output folder;
                      montecarlo_runs.csv lists each run's seed
+  --shard i/M        with --seeds N: run only the runs k with k mod M = i (0 <= i < M <= N) and write shard.json
+                     (and, for shard 0, run 0's outputs) for slvnav merge
   --run K            with --seeds N: re-run Monte Carlo run K (0 <= K < N) alone, as a plain compare with that
                      run's seed (the same outputs as a copy of FILE with `seed:` set to it); prints the seed
   --figures          draw the PNG figures into <out>/figures (needs /usr/bin/python3 with matplotlib)
@@ -123,6 +135,11 @@ struct Options {
   int threads = 0;
   int seeds = 0;
   int run = -1;  ///< --run K: the Monte Carlo run to re-run alone (-1 = none)
+  std::optional<ShardSpec> shard;  ///< compare --shard i/M
+  std::vector<std::string> merge_dirs;  ///< merge SHARD_DIR...
+  SlurmRequest slurm;                   ///< slurm: --shards, --partition, --time, --sbatch-option
+  bool print_only = false;              ///< slurm --print
+  bool threads_given = false;
   bool quiet = false;
   bool all = false;  ///< plugins --all: every type with its parameters
   bool figures = false;
@@ -145,7 +162,7 @@ struct Options {
 Options parse_args(int argc, char** argv) {
   Options o;
   std::vector<std::string> positional;
-  std::vector<std::string> time_offset_options, evaluate_options;
+  std::vector<std::string> time_offset_options, evaluate_options, slurm_options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> std::string {
@@ -180,6 +197,27 @@ Options parse_args(int argc, char** argv) {
       const long n = std::strtol(v.c_str(), &end, 10);
       if (end == v.c_str() || *end != '\0' || n < 0 || n >= 100000) usage_error("--run needs a whole number from 0 to 99999, got '" + v + "'");
       o.run = static_cast<int>(n);
+    } else if (a == "--shard") {
+      const std::string v = value("--shard");
+      o.shard = parse_shard(v);
+      if (!o.shard) usage_error("--shard needs i/M, whole numbers with 0 <= i < M <= 100000, got '" + v + "'");
+    } else if (a == "--shards") {
+      const std::string v = value("--shards");
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (end == v.c_str() || *end != '\0' || n < 1 || n > 100000) usage_error("--shards needs a whole number from 1 to 100000, got '" + v + "'");
+      o.slurm.shards = static_cast<int>(n);
+      slurm_options.push_back(a);
+    } else if (a == "--partition" || a == "--time" || a == "--sbatch-option") {
+      const std::string v = value(a.c_str());
+      if (v.empty() || v.find('\n') != std::string::npos) usage_error(a + " needs a value on one line");
+      if (a == "--partition") o.slurm.partition = v;
+      else if (a == "--time") o.slurm.time_limit = v;
+      else o.slurm.sbatch_options.push_back(v);
+      slurm_options.push_back(a);
+    } else if (a == "--print") {
+      o.print_only = true;
+      slurm_options.push_back(a);
     } else if (a == "--pose") {
       o.pose_channel = value("--pose");
     } else if (a == "--imu") {
@@ -242,7 +280,7 @@ Options parse_args(int argc, char** argv) {
   o.command = positional[0];
   const bool needs_file =
       o.command == "run" || o.command == "compare" || o.command == "validate" || o.command == "time-offset" ||
-      o.command == "config" || o.command == "tune";
+      o.command == "config" || o.command == "tune" || o.command == "slurm";
   if (needs_file) {
     if (positional.size() != 2) usage_error(o.command + " needs exactly one FILE");
     o.file = positional[1];
@@ -251,6 +289,10 @@ Options parse_args(int argc, char** argv) {
     o.evaluate.estimate_file = positional[1];
     o.evaluate.reference_file = positional[2];
     o.file = "evaluate";  // names the command line in "slvnav: evaluate: N problem(s)"
+  } else if (o.command == "merge") {
+    if (positional.size() < 2) usage_error("merge needs the output folders of the shards (compare --seeds N --shard i/M)");
+    o.merge_dirs.assign(positional.begin() + 1, positional.end());
+    o.file = "merge";
   } else if (o.command == "plugins") {
     if (positional.size() > 2) usage_error("plugins takes at most one TYPE");
     if (positional.size() == 2) o.type = positional[1];
@@ -270,11 +312,25 @@ Options parse_args(int argc, char** argv) {
     if (!time_offset_options.empty()) usage_error(time_offset_options.front() + " goes with time-offset");
   }
   if (o.command != "evaluate" && !evaluate_options.empty()) usage_error(evaluate_options.front() + " goes with evaluate");
-  if (o.seeds > 0 && o.command != "compare") usage_error("--seeds goes with compare");
+  if (o.seeds > 0 && o.command != "compare" && o.command != "slurm") usage_error("--seeds goes with compare (or slurm)");
+  if (o.command != "slurm" && !slurm_options.empty()) usage_error(slurm_options.front() + " goes with slurm");
+  if (o.command == "slurm" && (o.seeds == 0 || o.slurm.shards == 0))
+    usage_error("slurm needs --seeds N and --shards M (the Monte Carlo and its number of array tasks)");
+  if (o.command == "slurm" && o.slurm.shards > o.seeds)
+    usage_error("--shards " + std::to_string(o.slurm.shards) + " is more than the " + std::to_string(o.seeds) +
+                " runs of --seeds " + std::to_string(o.seeds) + ": a shard would have no run");
+  if (o.shard) {
+    if (o.command != "compare" || o.seeds == 0) usage_error("--shard i/M goes with compare --seeds N");
+    if (o.run >= 0) usage_error("--shard does not go with --run (a re-run is one run)");
+    if (o.shard->count > o.seeds)
+      usage_error("--shard " + std::to_string(o.shard->index) + "/" + std::to_string(o.shard->count) + ": M is more than the " +
+                  std::to_string(o.seeds) + " runs of --seeds " + std::to_string(o.seeds) + ": a shard would have no run");
+  }
   if (o.run >= 0 && o.seeds == 0) usage_error("--run K goes with --seeds N (the Monte Carlo whose run K to re-run)");
   if (o.run >= o.seeds)
     usage_error("--run " + std::to_string(o.run) + " is out of range: with --seeds " + std::to_string(o.seeds) +
                 " the runs are 0 to " + std::to_string(o.seeds - 1));
+  o.threads_given = o.threads > 0;
   if (o.threads == 0) o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   return o;
 }
@@ -618,6 +674,31 @@ int cmd_run(const Options& o) {
   ComparisonResult r;
   OutputExtras extras;
   std::string mc_table;
+  if (o.shard) {
+    // One shard of the Monte Carlo (shard.hpp): its runs' statistics into shard.json; shard 0 holds run 0 and
+    // writes its outputs as compare --seeds N does, the others only shard.json.
+    const bool has_first = o.shard->index == 0;
+    const MonteCarloResult mc =
+        run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress, has_first ? &r : nullptr, rows, *o.shard);
+    if (tty) std::fprintf(stderr, "\r%78s\r", "");
+    extras.files.push_back({kShardFileName, shard_file(plan, o.file, chosen, o.seeds, *o.shard, mc)});
+    if (has_first) {
+      for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, r.scenario.reports[i]);
+      for (const auto& m : r.methods) print_reports(m.name, m.report);
+      write_outputs(folder, plan, reg, r, chosen, extras, o.threads);
+    } else {
+      for (const auto& f : extras.files) write_file((folder.path() / f.first).string(), f.second);
+      folder.commit();
+    }
+    if (!o.quiet) {
+      std::cout << "shard " << o.shard->index << "/" << o.shard->count << " of " << o.seeds << " Monte Carlo runs: "
+                << mc.runs.size() << " run(s) (";
+      for (std::size_t k = 0; k < mc.run_numbers.size() && k < 4; ++k) std::cout << (k ? ", " : "") << mc.run_numbers[k];
+      std::cout << (mc.run_numbers.size() > 4 ? ", ..." : "") << ") into " << fs::absolute(out).lexically_normal().string()
+                << "/" << kShardFileName << "\nmerge every shard's folder with: slvnav merge DIR... --out DIR\n";
+    }
+    return kExitOk;
+  }
   if (o.seeds > 0 && o.run < 0) {
     const MonteCarloResult mc = run_monte_carlo(plan, reg, chosen, o.seeds, o.threads, progress, &r, rows);
     extras = monte_carlo_files(plan, mc, chosen);
@@ -645,6 +726,60 @@ int cmd_run(const Options& o) {
     if (o.figures) std::cout << "figures: " << fs::absolute(out).lexically_normal().string() << "/figures\n";
     std::cout << "outputs: " << fs::absolute(out).lexically_normal().string() << " (summary.json, table.txt, <method>/...)\n";
   }
+  return kExitOk;
+}
+
+/// `slvnav merge SHARD_DIR...` (shard.hpp): the shards' folders into the folder compare --seeds N writes.
+int cmd_merge(const Options& o) {
+  const MergedShards shards = read_shards(o.merge_dirs);
+  const std::string out =
+      o.out.empty() ? (fs::path("results") / fs::path(shards.config_file).stem()).string() : o.out;
+  std::function<void(const std::string&)> figures;
+  if (o.figures) figures = [](const std::string& dir) { draw_figures(dir); };
+  const std::string table = merge_shards(shards, out, figures);
+  if (!o.quiet) {
+    std::cout << table << "merged " << shards.shards << " shards of " << shards.runs << " runs of " << shards.config_file
+              << "\n";
+    if (o.figures) std::cout << "figures: " << fs::absolute(out).lexically_normal().string() << "/figures\n";
+    std::cout << "outputs: " << fs::absolute(out).lexically_normal().string()
+              << " (summary.json, table.txt, montecarlo.txt, <method>/...)\n";
+  }
+  return kExitOk;
+}
+
+/// `slvnav slurm FILE --seeds N --shards M` (slurm.hpp): the configuration is checked here, before anything is
+/// submitted, so that a mistake costs no queue time.
+int cmd_slurm(const Options& o) {
+  PluginRegistry reg = make_registry(o);
+  const RunPlan plan = build_plan(o.file, reg);
+  (void)plan;
+  const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
+  check_output_target(out);
+  SlurmRequest req = o.slurm;
+  boost::system::error_code ec;
+  req.slvnav = fs::read_symlink("/proc/self/exe", ec).string();
+  if (ec || req.slvnav.empty()) throw RuntimeError("cannot find the path of this slvnav (/proc/self/exe): " + ec.message());
+  req.cwd = fs::current_path().string();
+  req.file = o.file;
+  req.out = out;
+  req.work = fs::absolute(out).lexically_normal().string() + "_slurm";
+  req.seeds = o.seeds;
+  // One core per shard unless --threads says otherwise: the array's tasks are the parallelism.
+  req.threads = o.threads_given ? o.threads : 1;
+  for (const auto& p : o.plugin_paths) req.plugin_paths.push_back(fs::absolute(p).lexically_normal().string());
+  req.figures = o.figures;
+  const SlurmScripts scripts = write_slurm_jobs(req);
+  if (o.print_only) {
+    std::cout << "scripts: " << scripts.array_script << "\n         " << scripts.merge_script << "\nsubmit with:\n  "
+              << scripts.array_submit << "   # prints the array job's id\n  " << scripts.merge_submit
+              << "   # DEPENDENCY = that id\n";
+    return kExitOk;
+  }
+  const auto [array_id, merge_id] = submit_slurm_jobs(scripts);
+  std::cout << "submitted: array job " << array_id << " (" << req.shards << " shards of " << req.seeds
+            << " runs), merge job " << merge_id << " (after it)\nresult: " << fs::absolute(out).lexically_normal().string()
+            << "; logs: " << req.work
+            << "/logs/; progress: squeue -j " << array_id << "," << merge_id << "\n";
   return kExitOk;
 }
 
@@ -699,6 +834,8 @@ int run_command(const Options& o) {
     if (o.command == "config") return cmd_config(o);
     if (o.command == "evaluate") return cmd_evaluate(o);
     if (o.command == "tune") return cmd_tune(o);
+    if (o.command == "merge") return cmd_merge(o);
+    if (o.command == "slurm") return cmd_slurm(o);
     return cmd_run(o);
   } catch (const ConfigError& e) {
     std::cerr << e.diagnostics().str();

@@ -43,21 +43,22 @@ Json spread(const std::vector<double>& v) {
 
 MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& chosen,
                                  int n_runs, int threads, const ProgressCallback& on_progress,
-                                 ComparisonResult* first, const RowOutput& first_rows) {
+                                 ComparisonResult* first, const RowOutput& first_rows, ShardSpec shard) {
   MonteCarloResult mc;
-  const std::size_t n = static_cast<std::size_t>(std::max(1, n_runs));
+  for (int k = shard.index; k < std::max(1, n_runs); k += std::max(1, shard.count)) mc.run_numbers.push_back(k);
+  const std::size_t n = mc.run_numbers.size();
   mc.seeds.resize(n);
   mc.runs.resize(n);
   mc.accepted.resize(n);
   mc.formed.resize(n);
-  for (std::size_t k = 0; k < n; ++k) mc.seeds[k] = monte_carlo_seed(plan.seed, static_cast<int>(k));
+  for (std::size_t k = 0; k < n; ++k) mc.seeds[k] = monte_carlo_seed(plan.seed, mc.run_numbers[k]);
   std::vector<std::exception_ptr> failures(n);
   std::atomic<std::size_t> next{0}, done{0};
   auto worker = [&]() {
     for (std::size_t k = next++; k < n; k = next++) {
       try {
         const RunPlan p = with_seed(plan, mc.seeds[k]);
-        const bool keep = k == 0 && first != nullptr;  // run 0 whole, for the output folder
+        const bool keep = mc.run_numbers[k] == 0 && first != nullptr;  // run 0 whole, for the output folder
         ComparisonResult r = run_comparison(p, registry, chosen, 1, {}, keep ? first_rows : RowOutput{RowPolicy::kDrop, {}});
         for (std::size_t m = 0; m < r.methods.size(); ++m) {
           Evaluation ev = keep ? r.evaluations[m] : std::move(r.evaluations[m]);
@@ -91,10 +92,19 @@ MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& regi
   return mc;
 }
 
+std::vector<std::string> method_names(const RunPlan& plan, const std::vector<int>& chosen) {
+  std::vector<std::string> names;
+  for (int i : plan.chosen_or_all(chosen)) names.push_back(plan.methods[static_cast<std::size_t>(i)].name);
+  return names;
+}
+
 std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& chosen) {
-  const std::vector<int> idx = plan.chosen_or_all(chosen);
+  return format_monte_carlo_table(method_names(plan, chosen), mc);
+}
+
+std::string format_monte_carlo_table(const std::vector<std::string>& names, const MonteCarloResult& mc) {
   std::size_t w = 14;
-  for (int i : idx) w = std::max(w, plan.methods[static_cast<std::size_t>(i)].name.size() + 2);
+  for (const std::string& name : names) w = std::max(w, name.size() + 2);
   std::ostringstream os;
   std::string head = "RMSE, median [p25, p75] of " + std::to_string(mc.runs.size()) + " runs";
   os << head << "\n";
@@ -103,8 +113,8 @@ std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult
   os << h;
   os << channel_column_heads(24);
   os << "\n";
-  for (std::size_t m = 0; m < idx.size(); ++m) {
-    std::string name = plan.methods[static_cast<std::size_t>(idx[m])].name;
+  for (std::size_t m = 0; m < names.size(); ++m) {
+    std::string name = names[m];
     name.resize(w, ' ');
     os << name;
     for (int c = 0; c < kNumErrorChannels; ++c) {
@@ -126,7 +136,10 @@ std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult
 }
 
 OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& chosen) {
-  const std::vector<int> idx = plan.chosen_or_all(chosen);
+  return monte_carlo_files(method_names(plan, chosen), mc);
+}
+
+OutputExtras monte_carlo_files(const std::vector<std::string>& names, const MonteCarloResult& mc) {
   OutputExtras out;
   Json j;
   j["runs"] = mc.runs.size();
@@ -134,8 +147,8 @@ OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, 
   Json methods = Json::object();
   TextBuffer csv;
   csv.put("run,seed,method,channel,rmse,mean,max_abs\n");
-  for (std::size_t m = 0; m < idx.size(); ++m) {
-    const std::string& name = plan.methods[static_cast<std::size_t>(idx[m])].name;
+  for (std::size_t m = 0; m < names.size(); ++m) {
+    const std::string& name = names[m];
     Json mj;
     Json metrics = Json::object();
     for (int c = 0; c < kNumErrorChannels; ++c) {
@@ -164,14 +177,14 @@ OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, 
     for (std::size_t k = 0; k < mc.runs.size(); ++k)
       for (int c = 0; c < kNumErrorChannels; ++c) {
         const ChannelStats& s = mc.runs[k][m].stats[static_cast<std::size_t>(c)];
-        csv.integer(k).put(',').integer(mc.seeds[k]).put(',').put(name).put(',').put(kErrorChannelNames[c]).put(',');
+        csv.integer(mc.run_numbers[k]).put(',').integer(mc.seeds[k]).put(',').put(name).put(',').put(kErrorChannelNames[c]).put(',');
         csv.general9(s.rmse).put(',').general9(s.mean).put(',').general9(s.max_abs).put('\n');
       }
   }
   j["methods"] = methods;
   out.files.push_back({"montecarlo.json", j.dump(2) + "\n"});
   out.files.push_back({"montecarlo_runs.csv", csv.take()});
-  out.files.push_back({"montecarlo.txt", format_monte_carlo_table(plan, mc, chosen)});
+  out.files.push_back({"montecarlo.txt", format_monte_carlo_table(names, mc)});
   return out;
 }
 

@@ -114,3 +114,15 @@ foreach(plugin slvnav_csv_io slvnav_ins slvnav_paper_sim slvnav_cross_light slvn
     add_dependencies(test_output_frames ${plugin})
   endif()
 endforeach()
+
+# Sharded Monte Carlo (shard.hpp, slurm.hpp): shards merged equal the single run byte for byte, merge's refusals,
+# the options, and the Slurm scripts run by hand. The cluster itself: tests/slurm.
+slvnav_add_test(test_shard SOURCES test_shard.cpp LIBRARIES slvnav::engine Boost::filesystem
+                LABELS e2e slow SHARED_SETUP ShardTest)
+target_compile_definitions(test_shard PRIVATE SLVNAV_EXE="$<TARGET_FILE:slvnav>")
+add_dependencies(test_shard slvnav)
+foreach(plugin slvnav_paper_sim slvnav_ins slvnav_filters slvnav_cross_light slvnav_slv_models slvnav_plugin_index)
+  if(TARGET ${plugin})
+    add_dependencies(test_shard ${plugin})
+  endif()
+endforeach()

@@ -81,6 +81,7 @@ std::string format_metrics_table(const RunPlan& plan, const ComparisonResult& r,
 /// Monte Carlo over seeds: the comparison repeated with base seeds derived from the plan's seed (run 0 uses the
 /// plan's own seed, so its numbers equal a single `compare`). Only the metrics of each run are kept.
 struct MonteCarloResult {
+  std::vector<int> run_numbers;  ///< the run number k of each entry: 0..N-1, or a shard's (shard.hpp)
   std::vector<std::uint64_t> seeds;
   /// [run][method]: the evaluation's statistics (series dropped to keep memory flat).
   std::vector<std::vector<Evaluation>> runs;
@@ -88,19 +89,28 @@ struct MonteCarloResult {
   std::vector<std::vector<std::size_t>> accepted, formed;
 };
 
+/// One shard of a Monte Carlo: the runs k with k mod count = index (shard.hpp). The default is the whole.
+struct ShardSpec {
+  int index = 0;
+  int count = 1;
+};
+
 /// Seed of Monte Carlo run k: the plan's seed for k = 0, then derive_seed(seed, "monte_carlo/<k>").
 std::uint64_t monte_carlo_seed(std::uint64_t base, int k);
 
 /// Runs `n_runs` comparisons on `threads` threads (one run per thread at a time; results in run order), each seed
-/// once. `first` (optional) receives run 0's whole comparison, which is the plain `compare` of the plan (its output
+/// once; with `shard`, only that shard's runs (`first` then applies only to the shard holding run 0). `first` (optional) receives run 0's whole comparison, which is the plain `compare` of the plan (its output
 /// folder): the caller needs no separate run_comparison() for it; run 0's rows go as `first_rows` says, the other
 /// runs' are dropped (RowPolicy::kDrop).
 MonteCarloResult run_monte_carlo(const RunPlan& plan, const PluginRegistry& registry, const std::vector<int>& methods,
                                  int n_runs, int threads, const ProgressCallback& on_progress = {},
-                                 ComparisonResult* first = nullptr, const RowOutput& first_rows = {});
+                                 ComparisonResult* first = nullptr, const RowOutput& first_rows = {},
+                                 ShardSpec shard = {});
 
 /// Median and spread table of a Monte Carlo result (RMSE per channel: median [25th, 75th percentile]).
 std::string format_monte_carlo_table(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& methods);
+/// The same from the names of the methods of mc's runs, in their order (slvnav merge has no plan).
+std::string format_monte_carlo_table(const std::vector<std::string>& methods, const MonteCarloResult& mc);
 
 /// Extra content for the output folder, written inside the same atomic swap.
 struct OutputExtras {
@@ -112,6 +122,10 @@ struct OutputExtras {
 /// The files of a Monte Carlo result: montecarlo.json (per method and channel: median, p25, p75, min, max of
 /// RMSE, mean and max |error| over the runs, and NEES), montecarlo_runs.csv (one row per run, method, channel).
 OutputExtras monte_carlo_files(const RunPlan& plan, const MonteCarloResult& mc, const std::vector<int>& methods);
+OutputExtras monte_carlo_files(const std::vector<std::string>& methods, const MonteCarloResult& mc);
+
+/// The names of the chosen methods of `plan` (empty = all), in plan order: the methods of a Monte Carlo's runs.
+std::vector<std::string> method_names(const RunPlan& plan, const std::vector<int>& chosen);
 
 /// Writes the output folder atomically (see above). Throws RuntimeError naming the folder when it cannot.
 /// The methods' files are formatted and written on `threads` threads in all, one method per thread at a time (the
