@@ -83,13 +83,17 @@ Usage:
 Options:
   --out DIR          output folder (default: results/<FILE name without .yaml>); an existing one is replaced only
                      when slvnav wrote it (it holds .slvnav-output) or it is empty
-  --method NAME      with run: the method to run
+  --method NAME      with run: the method to run; with compare: only this method of the file (a tune's
+                     evaluation on a cluster runs so)
   --threads N        methods run in parallel on N threads (default: all cores; with tune: the seeds of each
                      evaluation); results do not depend on N
   --plugin-path DIR  search DIR for plugins first (repeatable; also SLVNAV_PLUGIN_PATH)
   --seeds N          with compare: Monte Carlo over N seeds derived from the file's seed (run 0 = the file's
                      seed); adds montecarlo.txt/.json/_runs.csv (median and spread) to the output folder;
                      montecarlo_runs.csv lists each run's seed
+  --slurm            with tune: each evaluation's seeds as one Slurm job array (sbatch --wait; --shards M
+                     tasks, default one per seed; --partition, --time, --sbatch-option as for slurm), the
+                     search in this process; the same outputs as without
   --shard i/M        with --seeds N: run only the runs k with k mod M = i (0 <= i < M <= N) and write shard.json
                      (and, for shard 0, run 0's outputs) for slvnav merge
   --run K            with --seeds N: re-run Monte Carlo run K (0 <= K < N) alone, as a plain compare with that
@@ -139,6 +143,7 @@ struct Options {
   std::vector<std::string> merge_dirs;  ///< merge SHARD_DIR...
   SlurmRequest slurm;                   ///< slurm: --shards, --partition, --time, --sbatch-option
   bool print_only = false;              ///< slurm --print
+  bool slurm_tune = false;              ///< tune --slurm
   bool threads_given = false;
   bool quiet = false;
   bool all = false;  ///< plugins --all: every type with its parameters
@@ -215,6 +220,8 @@ Options parse_args(int argc, char** argv) {
       else if (a == "--time") o.slurm.time_limit = v;
       else o.slurm.sbatch_options.push_back(v);
       slurm_options.push_back(a);
+    } else if (a == "--slurm") {
+      o.slurm_tune = true;
     } else if (a == "--print") {
       o.print_only = true;
       slurm_options.push_back(a);
@@ -299,7 +306,7 @@ Options parse_args(int argc, char** argv) {
   } else {
     usage_error("unknown command '" + o.command + "'");
   }
-  if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
+  if (!o.method.empty() && o.command != "run" && o.command != "compare") usage_error("--method goes with run or compare");
   if (o.all && (o.command != "plugins" || !o.type.empty())) usage_error("--all goes with plugins, without a TYPE");
   if (o.dry_run && o.command != "validate") usage_error("--dry-run goes with validate");
   // Only the supervisor watches the time: without it the limit would be silently ignored.
@@ -313,7 +320,10 @@ Options parse_args(int argc, char** argv) {
   }
   if (o.command != "evaluate" && !evaluate_options.empty()) usage_error(evaluate_options.front() + " goes with evaluate");
   if (o.seeds > 0 && o.command != "compare" && o.command != "slurm") usage_error("--seeds goes with compare (or slurm)");
-  if (o.command != "slurm" && !slurm_options.empty()) usage_error(slurm_options.front() + " goes with slurm");
+  if (o.slurm_tune && o.command != "tune") usage_error("--slurm goes with tune (a Monte Carlo: slvnav slurm FILE)");
+  if (!slurm_options.empty() && o.command != "slurm" && !(o.command == "tune" && o.slurm_tune))
+    usage_error(slurm_options.front() + " goes with slurm (or tune --slurm)");
+  if (o.slurm_tune && o.print_only) usage_error("--print goes with slurm");
   if (o.command == "slurm" && (o.seeds == 0 || o.slurm.shards == 0))
     usage_error("slurm needs --seeds N and --shards M (the Monte Carlo and its number of array tasks)");
   if (o.command == "slurm" && o.slurm.shards > o.seeds)
@@ -622,7 +632,7 @@ int cmd_run(const Options& o) {
   // A folder that would be refused is refused before anything runs.
   check_output_target(out);
   std::vector<int> chosen;
-  if (o.command == "run") {
+  if (o.command == "run" || !o.method.empty()) {
     if (o.method.empty()) {
       if (plan.methods.size() != 1) {
         std::string names;
@@ -804,10 +814,37 @@ int cmd_tune(const Options& o) {
   const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
   const auto started = std::chrono::steady_clock::now();
   std::size_t shown = 0;
+  TuneBatch batch;
+  if (o.slurm_tune) {
+    // Each evaluation's seeds as one job array (slurm.hpp), this process waiting for it: the evaluation's file
+    // and its shards in <out>_slurm/evaluation_<n>/.
+    SlurmRequest req = o.slurm;
+    boost::system::error_code ec;
+    req.slvnav = fs::read_symlink("/proc/self/exe", ec).string();
+    if (ec || req.slvnav.empty()) throw RuntimeError("cannot find the path of this slvnav (/proc/self/exe): " + ec.message());
+    req.cwd = fs::current_path().string();
+    req.threads = o.threads_given ? o.threads : 1;
+    req.method = spec->tuned_name;
+    for (const auto& p : o.plugin_paths) req.plugin_paths.push_back(fs::absolute(p).lexically_normal().string());
+    const fs::path work = fs::absolute(out).lexically_normal().string() + "_slurm";
+    batch = [req, work, n = 0](const std::string& yaml, int runs) mutable {
+      const fs::path dir = work / ("evaluation_" + std::to_string(n++));
+      fs::create_directories(dir);
+      SlurmRequest r = req;
+      r.file = (dir / "evaluation.yaml").string();
+      write_file(r.file, yaml);
+      r.seeds = runs;
+      r.shards = std::min(runs, req.shards > 0 ? req.shards : runs);
+      std::vector<std::string> shard_dirs;
+      const std::string script = write_array_script(r, dir.string(), shard_dirs);
+      run_array_and_wait(script, (dir / "logs").string());
+      return read_shards(shard_dirs).mc;
+    };
+  }
   const TuneResult r = run_tune(root, plan, *spec, reg, o.threads, [&](std::size_t i) {
     shown = i + 1;
     if (tty) std::fprintf(stderr, "\r%-78s", ("tune: evaluation " + std::to_string(shown)).c_str());
-  });
+  }, batch);
   if (tty) std::fprintf(stderr, "\r%78s\r", "");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   StagedFolder folder(out);

@@ -7,6 +7,7 @@
 
 #include <cctype>
 #include <cstdio>
+#include <fstream>
 #include <sstream>
 #include <sys/wait.h>
 
@@ -24,10 +25,6 @@ std::string shell_quote(const std::string& s) {
 }
 
 namespace {
-
-std::string shard_dir(const SlurmRequest& r, const std::string& index) {
-  return (fs::path(r.work) / "shards" / ("shard_" + index)).string();
-}
 
 std::string header(const SlurmRequest& r, const std::string& job, const std::string& log) {
   std::ostringstream os;
@@ -74,41 +71,75 @@ std::string job_id(const std::string& output) {
 
 }  // namespace
 
-SlurmScripts write_slurm_jobs(const SlurmRequest& r) {
-  const fs::path work(r.work);
+namespace {
+
+std::string job_name(const SlurmRequest& r) {
+  std::string name = "slvnav-" + fs::path(r.file).stem().string();
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
+  return name;
+}
+
+}  // namespace
+
+std::string write_array_script(const SlurmRequest& r, const std::string& dir, std::vector<std::string>& shard_dirs) {
+  const fs::path work(dir);
   boost::system::error_code ec;
   fs::create_directories(work / "logs", ec);
   if (!ec) fs::remove_all(work / "shards", ec);  // a shard folder of an earlier submission is not ours to merge
   if (!ec) fs::create_directories(work / "shards", ec);
-  if (ec) throw RuntimeError(r.work + ": cannot make the Slurm work folder: " + ec.message());
-  std::string name = "slvnav-" + fs::path(r.file).stem().string();
-  for (char& c : name)
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
+  if (ec) throw RuntimeError(dir + ": cannot make the Slurm work folder: " + ec.message());
   const std::string m = std::to_string(r.shards);
-
-  SlurmScripts s;
-  s.array_script = (work / "shard_array.sbatch").string();
-  s.merge_script = (work / "merge.sbatch").string();
+  const std::string script = (work / "shard_array.sbatch").string();
   std::ostringstream array;
-  array << header(r, name, (work / "logs" / "shard_%a.out").string()) << "#SBATCH --array=0-" << r.shards - 1 << "\n"
+  array << header(r, job_name(r), (work / "logs" / "shard_%a.out").string()) << "#SBATCH --array=0-" << r.shards - 1
+        << "\n"
         << "#SBATCH --cpus-per-task=" << r.threads << "\n"
         << "set -euo pipefail\n"
         << "cd " << shell_quote(r.cwd) << "\n"
         << "# Task i: the Monte Carlo runs k with k mod " << m << " = i (run 0, the file's own seed, in shard 0).\n"
         << "exec " << shell_quote(r.slvnav) << " compare " << shell_quote(r.file) << " --seeds " << r.seeds
         << " --shard \"${SLURM_ARRAY_TASK_ID}/" << m << "\" --threads " << r.threads << " --quiet"
-        << plugin_path_options(r) << " --out " << shell_quote((work / "shards").string()) << "/shard_\"${SLURM_ARRAY_TASK_ID}\"\n";
+        << (r.method.empty() ? "" : " --method " + shell_quote(r.method)) << plugin_path_options(r) << " --out "
+        << shell_quote((work / "shards").string()) << "/shard_\"${SLURM_ARRAY_TASK_ID}\"\n";
+  write_file(script, array.str());
+  shard_dirs.clear();
+  for (int i = 0; i < r.shards; ++i) shard_dirs.push_back((work / "shards" / ("shard_" + std::to_string(i))).string());
+  return script;
+}
+
+SlurmScripts write_slurm_jobs(const SlurmRequest& r) {
+  const fs::path work(r.work);
+  SlurmScripts s;
+  std::vector<std::string> shards;
+  s.array_script = write_array_script(r, r.work, shards);
+  s.merge_script = (work / "merge.sbatch").string();
   std::ostringstream merge;
-  merge << header(r, name + "-merge", (work / "logs" / "merge.out").string()) << "set -euo pipefail\n"
+  merge << header(r, job_name(r) + "-merge", (work / "logs" / "merge.out").string()) << "set -euo pipefail\n"
         << "cd " << shell_quote(r.cwd) << "\n"
         << "exec " << shell_quote(r.slvnav) << " merge";
-  for (int i = 0; i < r.shards; ++i) merge << " " << shell_quote(shard_dir(r, std::to_string(i)));
+  for (const std::string& d : shards) merge << " " << shell_quote(d);
   merge << " --out " << shell_quote(r.out) << (r.figures ? " --figures" : "") << "\n";
-  write_file(s.array_script, array.str());
   write_file(s.merge_script, merge.str());
   s.array_submit = "sbatch --parsable " + shell_quote(s.array_script);
   s.merge_submit = "sbatch --parsable --dependency=afterok:DEPENDENCY " + shell_quote(s.merge_script);
   return s;
+}
+
+void run_array_and_wait(const std::string& script, const std::string& log_dir) {
+  std::string out;
+  const int code = run_captured("sbatch --parsable --wait " + shell_quote(script), out);
+  if (code == 0) return;
+  std::string logs;
+  for (fs::directory_iterator it(log_dir), end; it != end; ++it) {
+    std::ifstream in(it->path().string());
+    std::string line, last;
+    while (std::getline(in, line))
+      if (!line.empty()) last = line;
+    if (!last.empty()) logs += "\n  " + it->path().filename().string() + ": " + last;
+  }
+  throw RuntimeError("the array job of " + script + " failed (sbatch exit " + std::to_string(code) + "): " + out +
+                     (logs.empty() ? "" : "; the tasks' last log lines:" + logs));
 }
 
 std::pair<std::string, std::string> submit_slurm_jobs(const SlurmScripts& s) {

@@ -164,7 +164,7 @@ SearchResult search(const TuneSpec& spec, const std::vector<double>& start_u,
 }
 
 TuneResult run_tune(const ConfigNode& root, const RunPlan& plan, const TuneSpec& spec, const PluginRegistry& registry,
-                    int threads, const std::function<void(std::size_t)>& on_evaluation) {
+                    int threads, const std::function<void(std::size_t)>& on_evaluation, const TuneBatch& batch) {
   TuneResult result;
   const ConfigNode effective = effective_config(root, registry, plan.config_dir);
   result.effective_method = *effective.find("methods")->find(spec.method);
@@ -178,13 +178,25 @@ TuneResult run_tune(const ConfigNode& root, const RunPlan& plan, const TuneSpec&
 
   // One evaluation: the values as the method <tuned_name>, run alone over the seeds by the Monte Carlo path.
   const auto evaluate_on = [&](const std::vector<double>& values, std::uint64_t base, int runs) {
-    const RunPlan p = with_seed(
-        build_plan_from_tree(tune_evaluation_tree(root, spec, result.effective_method, values), plan.file, registry),
-        base);
-    std::vector<int> chosen;
-    for (std::size_t i = 0; i < p.methods.size(); ++i)
-      if (p.methods[i].name == spec.tuned_name) chosen.push_back(static_cast<int>(i));
-    const MonteCarloResult mc = run_monte_carlo(p, registry, chosen, runs, threads);
+    MonteCarloResult mc;
+    if (batch) {
+      mc = batch(tune_evaluation_yaml(spec, result.effective_method, values,
+                                      fs::absolute(plan.file).lexically_normal().string(), base),
+                 runs);
+      if (mc.runs.size() != static_cast<std::size_t>(runs))
+        throw RuntimeError("tune: an evaluation returned " + std::to_string(mc.runs.size()) + " runs, not " +
+                           std::to_string(runs));
+      for (const auto& run : mc.runs)
+        if (run.size() != 1) throw RuntimeError("tune: an evaluation's run holds other methods than the tuned one");
+    } else {
+      const RunPlan p = with_seed(
+          build_plan_from_tree(tune_evaluation_tree(root, spec, result.effective_method, values), plan.file, registry),
+          base);
+      std::vector<int> chosen;
+      for (std::size_t i = 0; i < p.methods.size(); ++i)
+        if (p.methods[i].name == spec.tuned_name) chosen.push_back(static_cast<int>(i));
+      mc = run_monte_carlo(p, registry, chosen, runs, threads);
+    }
     TuneEvaluation ev;
     ev.values = values;
     for (const auto& run : mc.runs) {
@@ -291,6 +303,26 @@ Json evaluation_json(const TuneEvaluation& ev) {
 }
 
 }  // namespace
+
+std::string tune_evaluation_yaml(const TuneSpec& spec, const ConfigNode& effective, const std::vector<double>& values,
+                                 const std::string& config_file, std::uint64_t base) {
+  ConfigNode top;
+  top.kind = ConfigNode::Kind::kMap;
+  const auto scalar = [](const std::string& text) {
+    ConfigNode n;
+    n.kind = ConfigNode::Kind::kScalar;
+    n.scalar = text;
+    n.mark = tune_mark();
+    return n;
+  };
+  top.set("include", tune_mark(), scalar(config_file));
+  top.set("seed", tune_mark(), scalar(std::to_string(base)));
+  ConfigNode methods;
+  methods.kind = ConfigNode::Kind::kMap;
+  methods.set(spec.tuned_name, tune_mark(), tuned_method_node(spec, effective, values));
+  top.set("methods", tune_mark(), methods);
+  return effective_config_yaml(top, "slvnav tune: one evaluation of '" + spec.tuned_name + "' (slvnav tune --slurm)");
+}
 
 std::vector<std::pair<std::string, std::string>> tune_files(const RunPlan& plan, const TuneSpec& spec,
                                                             const TuneResult& r, const std::string& config_file,

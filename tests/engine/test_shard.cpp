@@ -151,6 +151,10 @@ TEST_F(ShardTest, ShardAndSlurmOptionsAreChecked) {
   usage("slurm " + c + " --seeds 5 --shards 6", "a shard would have no run");
   usage("compare " + c + " --partition x", "--partition goes with slurm");
   usage("merge", "merge needs the output folders of the shards");
+  usage("compare " + c + " --slurm", "--slurm goes with tune");
+  usage("tune " + c + " --slurm --print", "--print goes with slurm");
+  usage("tune " + c + " --shards 2", "--shards goes with slurm (or tune --slurm)");
+  usage("validate " + c + " --method kf", "--method goes with run or compare");
 }
 
 TEST_F(ShardTest, SlurmScriptsRunAsSlurmWouldRunThemGiveTheMergedFolder) {

@@ -3,7 +3,9 @@
 # slurmctld and slurmd from Debian's munge, slurmctld and slurmd packages, configured in a temporary folder on free
 # ports: nothing of the machine's own configuration is read or changed), submits
 # `slvnav slurm FILE --seeds 5 --shards 3`, waits for the array job and the merge job that depends on it, checks
-# that the merged folder equals `slvnav compare FILE --seeds 5` byte for byte, and stops the daemons again.
+# that the merged folder equals `slvnav compare FILE --seeds 5` byte for byte; then tunes a forgetting factor with
+# `slvnav tune --slurm` (one array job per evaluation) and checks its outputs against the same tuning run on this
+# machine, byte for byte; and stops the daemons again.
 #
 #   local_slurm_test.sh SLVNAV SOURCE_DIR
 #
@@ -108,3 +110,20 @@ for i in 0 1 2; do
 done
 diff -r "$T/results/single" "$T/results/merged" || fail "the merged folder differs from the single run's"
 echo "PASS: 3 array tasks and the merge job through Slurm; the merged folder equals compare --seeds 5 byte for byte"
+
+# A tuning with each evaluation's seeds as one array job (tune --slurm): the same outputs as on this machine.
+cat > "$T/tune_small.yaml" <<EOF
+include: $SOURCE_DIR/config/paper/tune_beta.yaml
+duration_s: 20
+tune:
+  tune_seeds: 3
+  held_out_seeds: 2
+  optimizer: {algorithm: bobyqa, max_evaluations: 4, tolerance: 0.01}
+  landscape_points: 2
+EOF
+"$SLVNAV" tune tune_small.yaml --quiet --out "$T/results/tune_local" || fail "the local tuning failed"
+"$SLVNAV" tune tune_small.yaml --slurm --shards 2 --quiet --out "$T/results/tune_slurm" || fail "tune --slurm failed"
+evaluations=$(ls -d "$T"/results/tune_slurm_slurm/evaluation_* | wc -l)
+[ "$evaluations" -ge 4 ] || fail "tune --slurm ran $evaluations array jobs, expected one per evaluation"
+diff -r "$T/results/tune_local" "$T/results/tune_slurm" || fail "tune --slurm's outputs differ from the local tuning's"
+echo "PASS: tune --slurm ($evaluations evaluations, one array job each) equals the local tuning byte for byte"

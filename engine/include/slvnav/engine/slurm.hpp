@@ -28,6 +28,7 @@ struct SlurmRequest {
   std::vector<std::string> sbatch_options;  ///< further #SBATCH lines, e.g. "--account=nav" or "--mem=2G"
   std::vector<std::string> plugin_paths;    ///< passed on as --plugin-path
   bool figures = false;      ///< merge with --figures
+  std::string method;        ///< compare --method (a tune's evaluation: the tuned method alone); empty = all
 };
 
 struct SlurmScripts {
@@ -42,6 +43,15 @@ SlurmScripts write_slurm_jobs(const SlurmRequest& request);
 /// Submits the two scripts with the `sbatch` on PATH; returns the job ids (array, merge). Throws RuntimeError
 /// with sbatch's own message when a submission fails.
 std::pair<std::string, std::string> submit_slurm_jobs(const SlurmScripts& scripts);
+
+/// One array job in `dir` (made, its old shards/ removed): dir/shard_array.sbatch, its tasks' folders
+/// dir/shards/shard_i and logs dir/logs/; returns the script's path and the shard folders. Used by
+/// write_slurm_jobs() and by `slvnav tune --slurm` (one array per evaluation).
+std::string write_array_script(const SlurmRequest& request, const std::string& dir, std::vector<std::string>& shard_dirs);
+
+/// Submits `script` with `sbatch --parsable --wait` and returns when its job has ended; throws RuntimeError when
+/// sbatch refuses it or a task failed (with the end of that task's log from `log_dir`).
+void run_array_and_wait(const std::string& script, const std::string& log_dir);
 
 /// `s` quoted for a POSIX shell (single quotes).
 std::string shell_quote(const std::string& s);

@@ -30,6 +30,7 @@
 //     landscape_points: 5                    # per parameter, the 1-D sweep through the optimum (landscape.csv)
 #pragma once
 
+#include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/config_tree.hpp>
 #include <slvnav/engine/evaluation.hpp>
 #include <slvnav/engine/graph.hpp>
@@ -144,8 +145,20 @@ struct TuneResult {
 /// Runs the search, the landscape and the held-out check. `plan` is build_plan's of `root`; `threads` run the
 /// seeds of one evaluation in parallel (the results do not depend on it). `on_evaluation` (optional) is told
 /// each evaluation's index as it completes, from the calling thread.
+/// `batch` (optional) runs one evaluation's seeds elsewhere instead of run_monte_carlo on this machine (`slvnav
+/// tune --slurm`: one job array per evaluation): given the evaluation as a file's text (tune_evaluation_yaml) and
+/// its number of seeds, it returns the runs of the tuned method alone, as run_monte_carlo would (`compare FILE
+/// --seeds runs --method <tuned_name>`: the same seeds, so the same numbers).
+using TuneBatch = std::function<MonteCarloResult(const std::string& evaluation_yaml, int runs)>;
 TuneResult run_tune(const ConfigNode& root, const RunPlan& plan, const TuneSpec& spec, const PluginRegistry& registry,
-                    int threads, const std::function<void(std::size_t)>& on_evaluation = {});
+                    int threads, const std::function<void(std::size_t)>& on_evaluation = {},
+                    const TuneBatch& batch = {});
+
+/// One evaluation as a configuration file for `compare FILE --seeds N --method <tuned_name>`: `config_file`
+/// (absolute) included, `seed: base`, and methods.<tuned_name> = tuned_method_node(...): the plan each evaluation
+/// builds, as tuned.yaml is the tuned one's.
+std::string tune_evaluation_yaml(const TuneSpec& spec, const ConfigNode& effective, const std::vector<double>& values,
+                                 const std::string& config_file, std::uint64_t base);
 
 /// The output files (relative name -> content): tuned.yaml (includes `config_file`, named relative to `out_dir`,
 /// and defines the tuned method), tune.json, landscape.csv, tune.txt (format_tune_table).
