@@ -757,6 +757,20 @@ int cmd_merge(const Options& o) {
   return kExitOk;
 }
 
+/// What every Slurm job of this command line shares: this slvnav, the working directory, the threads per task
+/// (one unless --threads says otherwise: the array's tasks are the parallelism), the plugin folders, the #SBATCH
+/// options.
+SlurmRequest slurm_request(const Options& o) {
+  SlurmRequest req = o.slurm;
+  boost::system::error_code ec;
+  req.slvnav = fs::read_symlink("/proc/self/exe", ec).string();
+  if (ec || req.slvnav.empty()) throw RuntimeError("cannot find the path of this slvnav (/proc/self/exe): " + ec.message());
+  req.cwd = fs::current_path().string();
+  req.threads = o.threads_given ? o.threads : 1;
+  for (const auto& p : o.plugin_paths) req.plugin_paths.push_back(fs::absolute(p).lexically_normal().string());
+  return req;
+}
+
 /// `slvnav slurm FILE --seeds N --shards M` (slurm.hpp): the configuration is checked here, before anything is
 /// submitted, so that a mistake costs no queue time.
 int cmd_slurm(const Options& o) {
@@ -765,18 +779,11 @@ int cmd_slurm(const Options& o) {
   (void)plan;
   const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
   check_output_target(out);
-  SlurmRequest req = o.slurm;
-  boost::system::error_code ec;
-  req.slvnav = fs::read_symlink("/proc/self/exe", ec).string();
-  if (ec || req.slvnav.empty()) throw RuntimeError("cannot find the path of this slvnav (/proc/self/exe): " + ec.message());
-  req.cwd = fs::current_path().string();
+  SlurmRequest req = slurm_request(o);
   req.file = o.file;
   req.out = out;
   req.work = fs::absolute(out).lexically_normal().string() + "_slurm";
   req.seeds = o.seeds;
-  // One core per shard unless --threads says otherwise: the array's tasks are the parallelism.
-  req.threads = o.threads_given ? o.threads : 1;
-  for (const auto& p : o.plugin_paths) req.plugin_paths.push_back(fs::absolute(p).lexically_normal().string());
   req.figures = o.figures;
   const SlurmScripts scripts = write_slurm_jobs(req);
   if (o.print_only) {
@@ -818,14 +825,8 @@ int cmd_tune(const Options& o) {
   if (o.slurm_tune) {
     // Each evaluation's seeds as one job array (slurm.hpp), this process waiting for it: the evaluation's file
     // and its shards in <out>_slurm/evaluation_<n>/.
-    SlurmRequest req = o.slurm;
-    boost::system::error_code ec;
-    req.slvnav = fs::read_symlink("/proc/self/exe", ec).string();
-    if (ec || req.slvnav.empty()) throw RuntimeError("cannot find the path of this slvnav (/proc/self/exe): " + ec.message());
-    req.cwd = fs::current_path().string();
-    req.threads = o.threads_given ? o.threads : 1;
+    SlurmRequest req = slurm_request(o);
     req.method = spec->tuned_name;
-    for (const auto& p : o.plugin_paths) req.plugin_paths.push_back(fs::absolute(p).lexically_normal().string());
     const fs::path work = fs::absolute(out).lexically_normal().string() + "_slurm";
     batch = [req, work, n = 0](const std::string& yaml, int runs) mutable {
       const fs::path dir = work / ("evaluation_" + std::to_string(n++));
