@@ -228,8 +228,6 @@ TEST(ImageFolder, BadFoldersNameFileAndRow) {
        "%D%/data.csv:2: image %D%/data/100.png is not a PNG file"},
       {"truncated PNG", header + "100,100.png\n", {{"100.png", -2}}, "",
        "%D%/data.csv:2: image %D%/data/100.png cannot be decoded as PNG (a damaged or truncated file?)"},
-      {"colour PNG", header + "100,100.png\n", {{"100.png", -3}}, "",
-       "%D%/data.csv:2: image %D%/data/100.png is a colour image (PNG colour type 2, RGB)"},
       {"size against the params", header + "100,100.png\n", {{"100.png", 6}},
        "image_width_px: 640\nimage_height_px: 480\n",
        "%D%/data.csv:2: image %D%/data/100.png is 6x4 px; image_width_px x image_height_px = 640x480"},
@@ -262,9 +260,6 @@ TEST(ImageFolder, BadFoldersNameFileAndRow) {
       } else if (width == -2) {
         write_png(dir / "data" / file, 64, 64, 9);
         fs::resize_file(dir / "data" / file, 60);
-      } else if (width == -3) {
-        cv::Mat m(4, 6, CV_8UC3, cv::Scalar(1, 2, 3));
-        ASSERT_TRUE(cv::imwrite((dir / "data" / file).string(), m));
       } else {
         write_png(dir / "data" / file, width, 4, 9);
       }
@@ -275,6 +270,50 @@ TEST(ImageFolder, BadFoldersNameFileAndRow) {
     EXPECT_NE(error_of(run).find(expected), std::string::npos) << c.name << ":\n  got      " << error_of(run)
                                                                 << "\n  expected " << expected;
   }
+}
+
+// Colour PNGs (3 and 4 channels, 8 and 16 bit) are made grey with OpenCV's BGR2GRAY weights, checked against the
+// formula Y = 0.299 R + 0.587 G + 0.114 B itself (colours chosen with Y's fraction away from .5, so that OpenCV's
+// fixed-point rounding and the formula's agree), 16-bit Y then scaled by 255 / white_level as grey data is.
+TEST(ImageFolder, ColourPngsBecomeGreyWithBgr2GrayWeights) {
+  struct Rgb {
+    double r, g, b;
+  };
+  const std::vector<Rgb> colours = {{200, 10, 30}, {3, 250, 17}, {90, 90, 240}, {255, 255, 255}, {0, 0, 0}, {61, 128, 7}};
+  const auto luma = [](const Rgb& c) { return 0.299 * c.r + 0.587 * c.g + 0.114 * c.b; };
+  for (const Rgb& c : colours) {
+    const double y = luma(c);
+    ASSERT_GT(std::abs(y - std::floor(y) - 0.5), 0.05) << "pick colours whose grey is not near a rounding tie";
+  }
+  TempDir tmp;
+  std::string csv = "#timestamp [ns],filename\n";
+  // Four images per colour: BGR 8 bit, BGRA 8 bit (alpha ignored), BGR 16 bit (v * 257), BGRA 16 bit.
+  int t = 100;
+  for (const Rgb& c : colours) {
+    const int types[4] = {CV_8UC3, CV_8UC4, CV_16UC3, CV_16UC4};
+    for (int type : types) {
+      const double k = CV_MAT_DEPTH(type) == CV_16U ? 257.0 : 1.0;
+      cv::Mat m(4, 6, type, cv::Scalar(c.b * k, c.g * k, c.r * k, 77 * k));
+      fs::create_directories(tmp.path() / "cam0/data");
+      ASSERT_TRUE(cv::imwrite((tmp.path() / "cam0/data" / (std::to_string(t) + ".png")).string(), m));
+      csv += std::to_string(t) + "," + std::to_string(t) + ".png\n";
+      t += 100;
+    }
+  }
+  write_text(tmp.path() / "cam0/data.csv", csv);
+  const SourceRun run = replay("path: " + (tmp / "cam0") + "\n");
+  ASSERT_TRUE(run.status) << run.status.message();
+  const std::vector<GrayImage> img = run.out.of<GrayImage>(0);
+  ASSERT_EQ(img.size(), 4 * colours.size());
+  EXPECT_EQ(run.reporter.counter("frames_16bit"), static_cast<std::int64_t>(2 * colours.size()));
+  for (std::size_t i = 0; i < img.size(); ++i) {
+    const int expected = static_cast<int>(std::lround(luma(colours[i / 4])));
+    ASSERT_EQ(img[i].width, 6);
+    ASSERT_EQ(img[i].height, 4);
+    for (std::uint8_t v : img[i].pixels) ASSERT_EQ(v, expected) << "image " << i << " (colour " << i / 4 << ")";
+  }
+  // A grey colour is unchanged: the weights sum to 1.
+  EXPECT_DOUBLE_EQ(luma({77, 77, 77}), 77.0);
 }
 
 TEST(ImageFolder, MissingDataCsvIsAConfigurationError) {

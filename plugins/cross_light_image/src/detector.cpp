@@ -30,16 +30,14 @@ bool intersect(const DetectedLine& a, const DetectedLine& b, Vec2& p, double& s_
   return p.allFinite();
 }
 
-// Bilinear grey level at (u, v); false outside the image.
-inline bool sample(const GrayImage& img, double u, double v, double& value) {
-  if (!(u >= 0.0 && v >= 0.0 && u <= img.width - 1 && v <= img.height - 1)) return false;
+// Bilinear grey level at (u, v), which the caller keeps inside [0, w-1] x [0, h-1].
+inline void sample_inside(const GrayImage& img, double u, double v, double& value) {
   const int u0 = std::min(static_cast<int>(u), img.width - 2), v0 = std::min(static_cast<int>(v), img.height - 2);
   const double fu = u - u0, fv = v - v0;
   const std::uint8_t* row = img.pixels.data() + static_cast<std::size_t>(v0) * static_cast<std::size_t>(img.stride);
   const double top = row[u0] + fu * (row[u0 + 1] - row[u0]);
   const double bot = row[u0 + img.stride] + fu * (row[u0 + img.stride + 1] - row[u0 + img.stride]);
   value = top + fv * (bot - top);
-  return true;
 }
 
 // Total-least-squares line through weighted points: centre and unit direction (the principal axis).
@@ -80,7 +78,7 @@ const char* detect_reason_name(DetectReason r) {
 
 struct CrossDetector::Work {
   cv::Mat pyramid[kMaxPyramidLevels];
-  cv::Mat edges;
+  cv::Mat dx, dy, edges;  // level derivatives (CV_16S) and Canny edges
   std::vector<cv::Vec4i> pieces;
   std::vector<int> parent;
   std::vector<Vec2> pts;
@@ -123,13 +121,23 @@ std::vector<CrossDetector::HoughPiece> CrossDetector::hough_pieces() const {
 bool CrossDetector::ridge_sample(const GrayImage& image, const Vec2& q, const Vec2& n, Vec2& centre,
                                  double& peak) const {
   const int m = std::min(static_cast<int>(std::floor(settings_.profile_half_width_px / 0.5)), 31);  // half-px steps
+  // The profile is a straight segment: inside the image when both of its ends are (the image is convex), so the
+  // samples in between need no bounds test (speed: this loop is the refinement's cost).
+  const Vec2 first = q + (0.5 * -m) * n, last = q + (0.5 * m) * n;
+  const double umax = image.width - 1, vmax = image.height - 1;
+  if (!(first.x() >= 0.0 && first.y() >= 0.0 && first.x() <= umax && first.y() <= vmax && last.x() >= 0.0 &&
+        last.y() >= 0.0 && last.x() <= umax && last.y() <= vmax)) {
+    return false;
+  }
   double prof[64];
   double lo = 1e9, hi = -1e9;
   for (int k = -m; k <= m; ++k) {
     const Vec2 p = q + (0.5 * k) * n;
-    if (!sample(image, p.x(), p.y(), prof[k + m])) return false;
-    lo = std::min(lo, prof[k + m]);
-    hi = std::max(hi, prof[k + m]);
+    double value;
+    sample_inside(image, std::clamp(p.x(), 0.0, umax), std::clamp(p.y(), 0.0, vmax), value);
+    prof[k + m] = value;
+    lo = std::min(lo, value);
+    hi = std::max(hi, value);
   }
   if (hi - lo < settings_.min_contrast) return false;
   const double half = lo + 0.5 * (hi - lo);
@@ -213,7 +221,10 @@ bool CrossDetector::refine_line(const GrayImage& image, DetectedLine& line) {
     w.pts.clear();
     w.peaks.clear();
     const double len = line.s_max - line.s_min;
-    const int count = std::max(2, static_cast<int>(len / settings_.sample_step_px) + 1);
+    // Pass 0 only places the line for pass 1 (which samples the whole image at sample_step_px), so it samples
+    // half as densely: a TLS fit over a line's length is not limited by the count of profiles (speed).
+    const double step = pass == 0 ? 2.0 * settings_.sample_step_px : settings_.sample_step_px;
+    const int count = std::max(2, static_cast<int>(len / step) + 1);
     for (int i = 0; i < count; ++i) {
       const double s = line.s_min + len * static_cast<double>(i) / static_cast<double>(count - 1);
       Vec2 centre;
@@ -300,7 +311,21 @@ void CrossDetector::hough_pieces(const GrayImage& image) {
     edge_input = &w.pyramid[level];
   }
   const double scale = std::ldexp(1.0, settings_.pyramid_levels);  // full-resolution px per level px
-  cv::Canny(*edge_input, w.edges, settings_.canny_low, settings_.canny_high, 3, false);
+  // Canny from our own 3x3 Sobel derivatives (the same ones cv::Canny computes), so that one edge of each stripe
+  // can be dropped: a bright stripe has a rising and a falling edge whose gradients point opposite ways, and only
+  // the edges whose gradient points into the half-plane dx > 0 (or dx = 0, dy > 0) are kept. Each line then gives
+  // Hough one edge instead of two, which halves its votes (Hough is the detector's largest cost) and the pieces;
+  // the kept edge lies within a stripe's half width of its centre, well inside the refinement's profile.
+  cv::Sobel(*edge_input, w.dx, CV_16S, 1, 0, 3);
+  cv::Sobel(*edge_input, w.dy, CV_16S, 0, 1, 3);
+  cv::Canny(w.dx, w.dy, w.edges, settings_.canny_low, settings_.canny_high, false);
+  for (int r = 0; r < w.edges.rows; ++r) {
+    std::uint8_t* e = w.edges.ptr<std::uint8_t>(r);
+    const std::int16_t* gx = w.dx.ptr<std::int16_t>(r);
+    const std::int16_t* gy = w.dy.ptr<std::int16_t>(r);
+    for (int c = 0; c < w.edges.cols; ++c)
+      if (gx[c] < 0 || (gx[c] == 0 && gy[c] <= 0)) e[c] = 0;
+  }
   cv::HoughLinesP(w.edges, w.pieces, settings_.hough_rho_px, settings_.hough_theta, settings_.hough_threshold,
                   settings_.hough_min_length_px / scale, settings_.hough_max_gap_px / scale);
   for (cv::Vec4i& piece : w.pieces) {

@@ -3,6 +3,7 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cerrno>
 #include <cmath>
@@ -22,16 +23,6 @@ std::uint32_t big_endian_u32(std::string_view b, std::size_t at) {
          (static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 1])) << 16) |
          (static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 2])) << 8) |
          static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 3]));
-}
-
-const char* colour_type_name(int t) {
-  switch (t) {
-    case 2: return "RGB";
-    case 3: return "palette";
-    case 4: return "grey + alpha";
-    case 6: return "RGBA";
-    default: return "unknown";
-  }
 }
 
 // Encodes with OpenCV into memory, then writes `path.tmp-PID` and renames it over `path` (atomic per file).
@@ -75,11 +66,6 @@ bool png_header(std::string_view bytes, PngHeader& out) {
 Status decode_gray_png(std::string_view bytes, double white_level, GrayImage& out, bool& was_16bit) {
   PngHeader header;
   if (!png_header(bytes, header)) return Status::error("is not a PNG file (no PNG signature and IHDR chunk)");
-  if (header.colour_type != 0) {
-    return Status::error(std::string("is a colour image (PNG colour type ") + std::to_string(header.colour_type) +
-                         ", " + colour_type_name(header.colour_type) +
-                         "); image_folder reads grey images (colour type 0), as the camera's");
-  }
   cv::Mat mat;
   try {
     const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
@@ -87,8 +73,19 @@ Status decode_gray_png(std::string_view bytes, double white_level, GrayImage& ou
   } catch (const cv::Exception& e) {
     return Status::error(std::string("cannot be decoded as PNG: ") + e.what());
   }
-  if (mat.empty() || mat.channels() != 1 || (mat.depth() != CV_8U && mat.depth() != CV_16U))
+  const int channels = mat.empty() ? 0 : mat.channels();
+  if (mat.empty() || channels < 1 || channels > 4 ||
+      (mat.depth() != CV_8U && mat.depth() != CV_16U)) {
     return Status::error("cannot be decoded as PNG (a damaged or truncated file?)");
+  }
+  if (channels != 1) {
+    // A colour camera's frame (colour types 2, 3, 4, 6: OpenCV decodes them to BGR or BGRA): grey as OpenCV's
+    // BGR2GRAY, Y = 0.299 R + 0.587 G + 0.114 B (fixed point, rounded), at the PNG's own depth; alpha is ignored.
+    cv::Mat grey;
+    if (channels == 2) cv::extractChannel(mat, grey, 0);  // grey + alpha, should a decoder keep it as two channels
+    else cv::cvtColor(mat, grey, channels == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+    mat = grey;
+  }
   was_16bit = mat.depth() == CV_16U;
   out.width = mat.cols;
   out.height = mat.rows;

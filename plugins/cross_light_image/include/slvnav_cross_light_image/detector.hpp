@@ -42,7 +42,7 @@ struct DetectorSettings {
   double canny_high = 120.0;
   int hough_threshold = 30;            ///< accumulator votes
   double hough_rho_px = 1.0;
-  double hough_theta = 1.0 * kDegToRad;
+  double hough_theta = 2.0 * kDegToRad;  ///< 2 deg: half the votes of 1 deg; the refinement sets the line
   double hough_min_length_px = 25.0;
   double hough_max_gap_px = 8.0;
   double merge_angle = 3.0 * kDegToRad;  ///< pieces closer than this in direction ...

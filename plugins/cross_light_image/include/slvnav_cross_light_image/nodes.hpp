@@ -83,7 +83,7 @@ inline constexpr ParamSpec kDetectorOwnParams[] = {
     {"canny_high", ParamType::kReal, "", "120", 0, kNoMax, 0, nullptr, "Canny upper hysteresis threshold"},
     {"hough_threshold", ParamType::kInt, "", "30", 1, 100000, 0, nullptr, "HoughLinesP accumulator threshold"},
     {"hough_rho", ParamType::kReal, "px", "1", 0, 100, 0, nullptr, "HoughLinesP distance resolution", kMinExclusive},
-    {"hough_theta", ParamType::kReal, "deg", "1", 0, 90, 0, nullptr, "HoughLinesP angle resolution", kMinExclusive},
+    {"hough_theta", ParamType::kReal, "deg", "2", 0, 90, 0, nullptr, "HoughLinesP angle resolution", kMinExclusive},
     {"hough_min_length", ParamType::kReal, "px", "25", 0, kNoMax, 0, nullptr, "shortest Hough piece"},
     {"hough_max_gap", ParamType::kReal, "px", "8", 0, kNoMax, 0, nullptr, "largest gap bridged inside a piece"},
     {"merge_angle", ParamType::kReal, "deg", "3", 0, 45, 0, nullptr,

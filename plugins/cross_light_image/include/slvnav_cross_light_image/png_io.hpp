@@ -26,11 +26,13 @@ struct PngHeader {
 /// Reads the signature and the IHDR chunk of PNG bytes; false when they are not a PNG.
 bool png_header(std::string_view bytes, PngHeader& out);
 
-/// Decodes grey PNG bytes (colour type 0, any bit depth) into an 8-bit image, stride = width. 8-bit (and 1-4 bit,
+/// Decodes PNG bytes into an 8-bit grey image, stride = width. Grey PNGs (colour type 0): 8-bit (and 1-4 bit,
 /// which OpenCV expands to 8) samples are taken as they are; 16-bit samples v become round(255 v / white_level),
 /// clamped to 0-255 (white_level 65535: the full 16-bit range; 4095 for 12-bit data in 16-bit words; 257 v
-/// decodes to v exactly, so an 8-bit image widened by 257 round-trips). Errors carry no file name (the caller
-/// prefixes its file and row): "is not a PNG file", "is a colour image ...", "cannot be decoded ...".
+/// decodes to v exactly, so an 8-bit image widened by 257 round-trips). Colour PNGs (types 2 RGB, 3 palette,
+/// 4 grey + alpha, 6 RGBA; 8 or 16 bit) are first made grey at their own depth with OpenCV's BGR2GRAY weights,
+/// Y = 0.299 R + 0.587 G + 0.114 B (alpha ignored), then scaled as grey. `was_16bit`: the PNG had 16-bit samples.
+/// Errors carry no file name (the caller prefixes its file and row): "is not a PNG file", "cannot be decoded ...".
 Status decode_gray_png(std::string_view bytes, double white_level, GrayImage& out, bool& was_16bit);
 
 /// Writes an 8-bit grey image as a PNG (lossless: decode_gray_png() gives the same bytes back). The file is written
