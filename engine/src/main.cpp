@@ -59,6 +59,11 @@ Usage:
   slvnav config FILE              print FILE as the engine reads it: includes, anchors and inherits: merged,
                                   every default filled in, paths absolute, each value with its origin
                                   (file:line:col or default); checked as validate checks the configuration
+  slvnav figure10 FILE --frame K [--out DIR]
+                                  draw the paper's Figure 10 (image, Hough pieces, merged lines, features) for
+                                  frame K (0-based) of FILE's cross_light_detector into DIR/figure10_frame<K>.png
+                                  (default DIR: results/<FILE name>_figure10); runs only the detector and the
+                                  scenario nodes it depends on, up to frame K, and no method
   slvnav plugins [TYPE | --all]   list the available plugin types (one line each, by role), one type with its
                                   ports and parameters, or (--all) every type with its parameters
   slvnav plugins --write-index DIR
@@ -73,6 +78,7 @@ Usage:
 Options:
   --out DIR          output folder (default: results/<FILE name without .yaml>); an existing one is replaced only
                      when slvnav wrote it (it holds .slvnav-output) or it is empty
+  --frame K          with figure10: the frame to draw (0-based index of the images the detector receives)
   --method NAME      with run: the method to run
   --threads N        methods run in parallel on N threads (default: all cores; with tune: the seeds of each
                      evaluation); results do not depend on N
@@ -123,6 +129,7 @@ struct Options {
   int threads = 0;
   int seeds = 0;
   int run = -1;  ///< --run K: the Monte Carlo run to re-run alone (-1 = none)
+  long long frame = -1;  ///< figure10 --frame K (-1 = not given)
   bool quiet = false;
   bool all = false;  ///< plugins --all: every type with its parameters
   bool figures = false;
@@ -180,6 +187,14 @@ Options parse_args(int argc, char** argv) {
       const long n = std::strtol(v.c_str(), &end, 10);
       if (end == v.c_str() || *end != '\0' || n < 0 || n >= 100000) usage_error("--run needs a whole number from 0 to 99999, got '" + v + "'");
       o.run = static_cast<int>(n);
+    } else if (a == "--frame") {
+      const std::string v = value("--frame");
+      char* end = nullptr;
+      errno = 0;
+      const long long n = std::strtoll(v.c_str(), &end, 10);
+      if (end == v.c_str() || *end != '\0' || errno != 0 || n < 0 || n > 1000000000)
+        usage_error("--frame needs a whole number from 0 to 1000000000, got '" + v + "'");
+      o.frame = n;
     } else if (a == "--pose") {
       o.pose_channel = value("--pose");
     } else if (a == "--imu") {
@@ -242,7 +257,7 @@ Options parse_args(int argc, char** argv) {
   o.command = positional[0];
   const bool needs_file =
       o.command == "run" || o.command == "compare" || o.command == "validate" || o.command == "time-offset" ||
-      o.command == "config" || o.command == "tune";
+      o.command == "config" || o.command == "tune" || o.command == "figure10";
   if (needs_file) {
     if (positional.size() != 2) usage_error(o.command + " needs exactly one FILE");
     o.file = positional[1];
@@ -258,6 +273,8 @@ Options parse_args(int argc, char** argv) {
     usage_error("unknown command '" + o.command + "'");
   }
   if (!o.method.empty() && o.command != "run") usage_error("--method goes with run");
+  if (o.command == "figure10" && o.frame < 0) usage_error("figure10 needs --frame K (the frame to draw)");
+  if (o.frame >= 0 && o.command != "figure10") usage_error("--frame goes with figure10");
   if (o.all && (o.command != "plugins" || !o.type.empty())) usage_error("--all goes with plugins, without a TYPE");
   if (o.dry_run && o.command != "validate") usage_error("--dry-run goes with validate");
   // Only the supervisor watches the time: without it the limit would be silently ignored.
@@ -549,7 +566,16 @@ int cmd_run(const Options& o) {
   if (o.command == "validate") {
     // --dry-run, beyond the configuration: run the scenario once (file readers check their data, simulators their
     // geometry), start every method on it and check that the output folder could be written.
-    const ScenarioData data = run_scenario(plan, reg);
+    // A dry run writes no files: every output path of the scenario's nodes (parameters flagged kOutputPath, such as
+    // cross_light_renderer's write_folder and cross_light_detector's figure10_folder) is cleared for this run, and a
+    // plugin takes an empty output path as none. configure_check() above has checked them as given.
+    RunPlan dry = plan;
+    for (ScenarioNode& node : dry.nodes)
+      for (std::size_t k = 0; k < node.type->param_count(); ++k) {
+        const ParamSpec& spec = node.type->params()[k];
+        if ((spec.flags & kOutputPath) != 0 && node.params.has(spec.name)) node.params.set(spec.name, std::string());
+      }
+    const ScenarioData data = run_scenario(dry, reg);
     std::size_t samples = 0;
     for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
       print_reports(plan.nodes[i].name, data.reports[i]);
@@ -691,6 +717,75 @@ int cmd_tune(const Options& o) {
   return kExitOk;
 }
 
+/// `slvnav figure10 FILE --frame K`: the detector's Figure 10 overlay of frame K (plugins/cross_light_image,
+/// figure10.hpp), set up on the command line instead of in the YAML: the detector node gets figure10_frames: [K]
+/// and figure10_folder: DIR; only it and the scenario nodes it depends on run (no method, no output folder), and
+/// with a renderer in front (its `rate`, on the clock) the run is cropped just past frame K.
+int cmd_figure10(const Options& o) {
+  PluginRegistry reg = make_registry(o);
+  RunPlan plan = build_plan(o.file, reg);
+  int detector = -1;
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
+    if (plan.nodes[i].type->type_name != "cross_light_detector") continue;
+    if (detector >= 0) {
+      std::cerr << "slvnav: " << o.file << " has more than one cross_light_detector ('" << plan.nodes[detector].name
+                << "', '" << plan.nodes[i].name << "'); figure10 draws one\n";
+      return kExitConfig;
+    }
+    detector = static_cast<int>(i);
+  }
+  if (detector < 0) {
+    std::cerr << "slvnav: " << o.file << " has no cross_light_detector node (figure10 draws its frames)\n";
+    return kExitConfig;
+  }
+  const std::string out = o.out.empty()
+                              ? (fs::path("results") / (fs::path(o.file).stem().string() + "_figure10")).string()
+                              : o.out;
+  const std::string folder = fs::absolute(out).lexically_normal().string();
+  // The detector and its inputs, transitively (nodes are in dependency order), renumbered.
+  std::vector<bool> needed(plan.nodes.size(), false);
+  needed[static_cast<std::size_t>(detector)] = true;
+  for (int i = detector; i >= 0; --i)
+    if (needed[static_cast<std::size_t>(i)])
+      for (const ChannelRef& in : plan.nodes[static_cast<std::size_t>(i)].inputs) needed[static_cast<std::size_t>(in.node)] = true;
+  std::vector<int> index(plan.nodes.size(), -1);
+  std::vector<ScenarioNode> nodes;
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
+    if (!needed[i]) continue;
+    index[i] = static_cast<int>(nodes.size());
+    nodes.push_back(plan.nodes[i]);
+    for (ChannelRef& in : nodes.back().inputs) in.node = index[static_cast<std::size_t>(in.node)];
+  }
+  ScenarioNode& det = nodes[static_cast<std::size_t>(index[static_cast<std::size_t>(detector)])];
+  det.params.set("figure10_frames", std::vector<double>{static_cast<double>(o.frame)});
+  det.params.set("figure10_folder", folder);
+  // A renderer on the clock makes frame K at about K / rate (+ jitter < half a period): stop one period after it.
+  const ScenarioNode& camera = nodes[static_cast<std::size_t>(det.inputs.at(0).node)];
+  if (camera.params.has("rate") && !(camera.params.has("frames") && camera.params.text("frames") == "samples")) {
+    const double t = (static_cast<double>(o.frame) + 1.5) / camera.params.real("rate");
+    if (plan.duration_s <= 0.0 || t < plan.duration_s) plan.duration_s = t;
+  }
+  plan.nodes = std::move(nodes);
+  plan.methods.clear();
+  plan.reference = ChannelRef{};
+  configure_check(plan, reg);
+  const ScenarioData data = run_scenario(plan, reg);
+  for (std::size_t i = 0; i < plan.nodes.size(); ++i) print_reports(plan.nodes[i].name, data.reports[i]);
+  const std::size_t d = static_cast<std::size_t>(index[static_cast<std::size_t>(detector)]);
+  const auto written = data.reports[d].counters.find("figure10_written");
+  if (written == data.reports[d].counters.end() || written->second < 1) {
+    std::int64_t frames = 0;
+    for (const auto& [name, n] : data.reports[d].counters)
+      if (name.rfind("frames_", 0) == 0 && name != "frames_tracked") frames += n;
+    std::cerr << "slvnav: error: " << o.file << ": detector '" << plan.nodes[d].name << "' received " << frames
+              << " images (frames 0-" << frames - 1 << "); there is no frame " << o.frame << " to draw\n";
+    return kExitRuntime;
+  }
+  const std::string png = (fs::path(folder) / ("figure10_frame" + std::to_string(o.frame) + ".png")).string();
+  std::cout << "figure10: " << png << "\n";
+  return kExitOk;
+}
+
 /// The command itself, in the supervised child (or in this process with --no-supervisor).
 int run_command(const Options& o) {
   try {
@@ -699,6 +794,7 @@ int run_command(const Options& o) {
     if (o.command == "config") return cmd_config(o);
     if (o.command == "evaluate") return cmd_evaluate(o);
     if (o.command == "tune") return cmd_tune(o);
+    if (o.command == "figure10") return cmd_figure10(o);
     return cmd_run(o);
   } catch (const ConfigError& e) {
     std::cerr << e.diagnostics().str();

@@ -1,7 +1,7 @@
 include(${PROJECT_SOURCE_DIR}/plugins/cross_light_image/cmake/SlvnavOpenCV.cmake)
 # OpenCV imgcodecs only for the debug PNGs (SLVNAV_DEBUG_PNG=1 writes failing frames to /tmp).
 slvnav_add_test(test_cross_light_image
-  SOURCES test_accuracy.cpp test_pipeline.cpp test_nodes.cpp
+  SOURCES test_accuracy.cpp test_pipeline.cpp test_nodes.cpp test_floor_defects.cpp
   LIBRARIES slvnav_cross_light_image_core slvnav_cross_light_core slvnav_opencv::imgcodecs slvnav::testing
             ${CMAKE_DL_LIBS}
   LABELS slow)  # rendered-image accuracy over many poses: 10-35 s per case, so not in the quick `-L unit` run

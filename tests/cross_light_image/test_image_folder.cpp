@@ -410,6 +410,90 @@ TEST(Figure10, DetectorDrawsTheChosenFrames) {
   EXPECT_NE(half.message().find("figure10_frames: 2.500000 is not a frame index"), std::string::npos) << half.message();
 }
 
+// `slvnav figure10 FILE --frame K`: Figure 10 of frame K of config/paper/images.yaml without editing the YAML. The
+// camera's own recording of the same run (write_folder) gives the raw frame K: panel (a) is that frame (below its
+// caption), and panels (b) and (c) differ from it where the Hough pieces and the lines are drawn.
+TEST(Figure10, CommandDrawsOneFrameOfTheImageChain) {
+  TempDir tmp;
+  write_text(tmp.path() / "images.yaml", "include: " + std::string(SLVNAV_SOURCE_DIR) +
+                                             "/config/paper/images.yaml\nscenario:\n"
+                                             "  camera: {params: {write_folder: cam0}}\n");
+  const int k = 12;
+  const Cli cli = run_slvnav("", "figure10 " + (tmp / "images.yaml") + " --frame " + std::to_string(k) + " --out " +
+                                     (tmp / "fig"));
+  ASSERT_EQ(cli.code, 0) << cli.output;
+  const std::string png = tmp / ("fig/figure10_frame" + std::to_string(k) + ".png");
+  EXPECT_NE(cli.output.find("figure10: " + png), std::string::npos) << cli.output;
+  const cv::Mat fig = cv::imread(png, cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(fig.empty()) << png;
+  ASSERT_EQ(fig.cols, 2 * 640);
+  ASSERT_EQ(fig.rows, 2 * 480);
+  ASSERT_EQ(fig.channels(), 3);
+  // Only the frames up to K ran (the camera at 10 Hz, the run cropped one period and a half after frame K).
+  std::ifstream csv(tmp / "cam0/data.csv");
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(csv, line);)
+    if (!line.empty() && line[0] != '#') rows.push_back(line);
+  ASSERT_GE(rows.size(), static_cast<std::size_t>(k + 1));
+  EXPECT_LE(rows.size(), static_cast<std::size_t>(k + 2));
+  const std::string name = rows[static_cast<std::size_t>(k)].substr(rows[static_cast<std::size_t>(k)].find(',') + 1);
+  const cv::Mat raw = cv::imread(tmp / ("cam0/data/" + name), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(raw.empty());
+  // Pixels of panel i that differ from the raw frame (grey drawn as B = G = R), rows from `top` down.
+  const auto differing = [&](int panel, int top) {
+    int n = 0;
+    for (int v = top; v < 480; ++v)
+      for (int u = 0; u < 640; ++u) {
+        const cv::Vec3b c = fig.at<cv::Vec3b>((panel / 2) * 480 + v, (panel % 2) * 640 + u);
+        const int g = raw.at<std::uint8_t>(v, u);
+        if (c[0] != g || c[1] != g || c[2] != g) ++n;
+      }
+    return n;
+  };
+  EXPECT_EQ(differing(0, 30), 0) << "panel (a) is the frame itself below its caption";
+  EXPECT_GT(differing(1, 30), 2000) << "panel (b): the Hough pieces";
+  EXPECT_GT(differing(2, 30), 4000) << "panel (c): the merged lines";
+  EXPECT_GT(differing(3, 30), 1000) << "panel (d): the features";
+
+  // A frame the chain does not reach, a file without a detector, a missing --frame.
+  write_text(tmp.path() / "short.yaml", "include: " + std::string(SLVNAV_SOURCE_DIR) +
+                                            "/config/paper/images.yaml\nduration_s: 1\n");
+  const Cli past = run_slvnav("", "figure10 " + (tmp / "short.yaml") + " --frame 40 --out " + (tmp / "fig2"));
+  EXPECT_EQ(past.code, 1) << past.output;
+  EXPECT_NE(past.output.find("received 11 images (frames 0-10); there is no frame 40 to draw"), std::string::npos)
+      << past.output;
+  const Cli none = run_slvnav("", "figure10 " + std::string(SLVNAV_SOURCE_DIR) + "/config/paper/compare.yaml --frame 1");
+  EXPECT_EQ(none.code, 2) << none.output;
+  EXPECT_NE(none.output.find("has no cross_light_detector node"), std::string::npos) << none.output;
+  const Cli no_frame = run_slvnav("", "figure10 " + (tmp / "short.yaml"));
+  EXPECT_EQ(no_frame.code, 2) << no_frame.output;
+  EXPECT_NE(no_frame.output.find("figure10 needs --frame K"), std::string::npos) << no_frame.output;
+}
+
+// validate (and validate --dry-run, which runs the scenario) writes no file: neither the renderer's write_folder nor
+// the detector's Figure 10 files nor the output folder; the same file then run writes both.
+TEST(Figure10, ValidateWritesNoFiles) {
+  TempDir tmp;
+  write_text(tmp.path() / "record.yaml", "include: " + std::string(SLVNAV_SOURCE_DIR) +
+                                             "/config/paper/images.yaml\nduration_s: 1\nscenario:\n"
+                                             "  camera: {params: {write_folder: cam0}}\n"
+                                             "  detector: {params: {figure10_frames: [2], figure10_folder: fig}}\n");
+  const auto listing = [&] {
+    std::vector<std::string> names;
+    for (const auto& e : fs::recursive_directory_iterator(tmp.path())) names.push_back(e.path().filename().string());
+    return names;
+  };
+  for (const char* flags : {"", " --dry-run"}) {
+    const Cli v = run_slvnav("", "validate " + (tmp / "record.yaml") + flags + " --out " + (tmp / "out"));
+    ASSERT_EQ(v.code, 0) << v.output;
+    EXPECT_EQ(listing(), std::vector<std::string>{"record.yaml"}) << "validate" << flags;
+  }
+  const Cli run = run_slvnav("", "run " + (tmp / "record.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "out"));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_TRUE(fs::is_regular_file(tmp / "cam0/data.csv"));
+  EXPECT_TRUE(fs::is_regular_file(tmp / "fig/figure10_frame2.png"));
+}
+
 // --- through the program: render -> folder -> image_folder -> detector == render -> detector ------------------------
 
 std::string file_bytes(const fs::path& p) {

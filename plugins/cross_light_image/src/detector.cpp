@@ -71,6 +71,7 @@ const char* detect_reason_name(DetectReason r) {
     case DetectReason::kNoCross: return "frames_no_cross";
     case DetectReason::kNoSegment: return "frames_no_segment";
     case DetectReason::kDegenerate: return "frames_degenerate";
+    case DetectReason::kOverlap: return "frames_overlap";
     case DetectReason::kCount: break;
   }
   return "frames_unknown";
@@ -248,6 +249,12 @@ bool CrossDetector::refine_line(const GrayImage& image, DetectedLine& line) {
       }
     }
   }
+  // Overlap (paper Section 5): ridges on this line far dimmer than it, which weigh_by_brightness() dropped from the
+  // fit: another, dimmer line runs along it (a grid line leaving a laser line where the laser ends).
+  line.dim_collinear = 0;
+  for (std::size_t i = 0; i < w.pts.size(); ++i)
+    if (w.peaks[i] < 0.6 * line.brightness && std::abs(cross2(line.dir, w.pts[i] - line.centre)) < 1.0)
+      ++line.dim_collinear;
   extend_to_border(image, line);
   return true;
 }
@@ -613,6 +620,9 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
   if (lines_.size() < 2) return fail(lines_.empty() ? DetectReason::kNoLines : DetectReason::kNoCross);
   LaserCross cross;
   if (!find_cross(cross)) return fail(DetectReason::kNoCross);
+  for (int k = 0; k < 2; ++k)
+    if (lines_[static_cast<std::size_t>(cross.laser[k])].dim_collinear >= kOverlapMinProfiles)
+      return fail(DetectReason::kOverlap);
   Candidate best;
   if (const DetectReason r = choose_segment(cross, best); r != DetectReason::kOk) return fail(r);
   best.detection.laser[0] = cross.laser[0];

@@ -49,9 +49,12 @@ Status CrossLightDetectorNode::configure(const Params& params) {
     }
     std::sort(figure10_frames_.begin(), figure10_frames_.end());
   }
-  if (figure10_frames_.empty() != figure10_folder_.empty())
-    return Status::error(figure10_folder_.empty() ? "figure10_frames: needs figure10_folder (where the PNGs go)"
-                                                  : "figure10_folder: needs figure10_frames (which frames to draw)");
+  const bool has_folder = params.has("figure10_folder");
+  if (figure10_frames_.empty() == has_folder)
+    return Status::error(has_folder ? "figure10_folder: needs figure10_frames (which frames to draw)"
+                                    : "figure10_frames: needs figure10_folder (where the PNGs go)");
+  // An empty folder (the YAML cannot write one: `validate --dry-run` clears every output path) draws nothing.
+  if (figure10_folder_.empty()) figure10_frames_.clear();
   return Status::ok();
 }
 

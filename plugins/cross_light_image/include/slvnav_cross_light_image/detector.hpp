@@ -66,7 +66,13 @@ struct DetectedLine {
   double brightness = 0.0;   ///< median ridge peak, grey levels
   int samples = 0;           ///< profiles used in the fit
   double rms_px = 0.0;       ///< fit residual
+  /// Profiles on the fitted line (within 1 px) whose ridge is far dimmer than the line's brightness (< 0.6 x): a
+  /// dimmer line continues this one, e.g. a grid line under a laser line (the overlap of paper Section 5).
+  int dim_collinear = 0;
 };
+
+/// A laser line with at least this many dim collinear profiles lies along a pattern line (kOverlap).
+inline constexpr int kOverlapMinProfiles = 5;
 
 /// Why a frame gave no observation (counted by the node under detect_reason_name()).
 enum class DetectReason : int {
@@ -76,6 +82,9 @@ enum class DetectReason : int {
   kNoCross,     ///< no two bright lines crossing inside the image
   kNoSegment,   ///< no line crossing both laser lines with a node in the image
   kDegenerate,  ///< candidates, but none passes the §2.6 gates
+  /// A laser line lies along a pattern line (paper Section 5, "overlap"): the pattern line hides under the laser,
+  /// and with it the node the forward model's rule would take, so the frame gives no trustworthy node.
+  kOverlap,
   kCount
 };
 const char* detect_reason_name(DetectReason r);
