@@ -154,5 +154,67 @@ TEST(FloorDefects, LaserAlongAGridLineIsRefusedAsOverlap) {
   EXPECT_STREQ(detect_reason_name(DetectReason::kOverlap), "frames_overlap");
 }
 
+// `pattern: segments`: one finite segment across both laser lines whose first end point lies in view (the forward
+// model's node for segments, docs/math.md §2.5) and whose other end is far outside. Nothing else crosses the
+// segment, so the end point is its only node: a detector without end points finds no segment (frames_no_segment).
+// The end is found to a fraction of a pixel of the truth (the stripe's end ramp is one pixel long).
+TEST(FloorDefects, FiniteSegmentEndIsTheNode) {
+  const cross_light::SensorConfig sensor = sensor_a();
+  const cross_light::ForwardModel grid_model(sensor, cross_light::FloorPattern::grid(1.0));
+  int cases = 0, found = 0;
+  double worst_o = 0.0, worst_p = 0.0;
+  for (double H : {1.5, 2.5, 3.5}) {
+    for (double yaw : {0.2, 1.3, -2.5}) {
+      for (double back : {0.04, 0.08, 0.12}) {  // the end's distance beyond the s1 crossing, in units of H
+        const BodyPose b{dcm_from_euler(0.03, -0.02, yaw), Vec3(0.3, -0.2, H)};
+        const cross_light::CameraPose pose = cross_light::camera_pose_from_body(sensor, b.C_bw, b.p_w);
+        // The laser traces on the floor: P0 and the unit directions towards P1 and P2 of the floor line y = 0 (its
+        // crossings with the traces, wherever they are).
+        cross_light::FrameFeatures g;
+        const cross_light::FloorSegment x_axis{Vec2::Zero(), Vec2::UnitX(), -1e9, 1e9};
+        ASSERT_TRUE(grid_model.features_on_line(pose, x_axis, Vec3::Zero(), g));
+        Vec2 a, f1, f2;
+        ASSERT_TRUE(floor_point_of_pixel(sensor, pose, g.p0, a));
+        ASSERT_TRUE(floor_point_of_pixel(sensor, pose, g.p1, f1));
+        ASSERT_TRUE(floor_point_of_pixel(sensor, pose, g.p2, f2));
+        const Vec2 u1 = (f1 - a).normalized(), u2 = (f2 - a).normalized();
+        const double r = 0.22 * H;  // P1, P2 this far from P0: b ~ 170 px, h ~ 85 px, above the §2.6 gates
+        const Vec2 q1 = a + r * u1, q2 = a + r * u2;
+        const Vec2 dir = (q2 - q1).normalized();
+        const Vec2 first = q1 - back * H * dir, second = q2 + 20.0 * dir;
+        cross_light::FloorPattern pattern;
+        ASSERT_TRUE(cross_light::FloorPattern::make_segments({first.x(), first.y(), second.x(), second.y()}, pattern));
+        const cross_light::ForwardModel model(sensor, pattern);
+        cross_light::FrameFeatures f;
+        const cross_light::FrameReason fr = model.render(pose, nullptr, f);
+        if (fr != cross_light::FrameReason::kOk) {
+          std::printf("  H %.1f yaw %.1f back %.2f: the forward model gives %s\n", H, yaw, back,
+                      cross_light::frame_reason_name(fr));
+          continue;
+        }
+        ++cases;
+        Renderer renderer(sensor, pattern, RenderStyle{});
+        GrayImage img;
+        renderer.render(pose, nullptr, img);
+        CrossDetector detector(sensor, DetectorSettings{});
+        Detection d;
+        const DetectReason reason = detector.detect(img, d);
+        EXPECT_EQ(reason, DetectReason::kOk) << "H " << H << " yaw " << yaw << " back " << back << ": " << detect_reason_name(reason) << ", end at " << f.o.transpose();
+        if (reason != DetectReason::kOk) continue;
+        ++found;
+        EXPECT_EQ(d.node_line, d.segment_line) << "the node is the segment's own end";
+        worst_o = std::max(worst_o, (d.origin - f.o).norm());
+        worst_p = std::max({worst_p, (d.p0 - f.p0).norm(), (d.p1 - f.p1).norm(), (d.p2 - f.p2).norm()});
+      }
+    }
+  }
+  std::printf("finite segment end as the node: %d of %d frames, worst O_o error %.3f px, worst p0/p1/p2 %.3f px\n",
+              found, cases, worst_o, worst_p);
+  ASSERT_GE(cases, 15);
+  EXPECT_EQ(found, cases);
+  EXPECT_LT(worst_o, 0.25);
+  EXPECT_LT(worst_p, 0.25);
+}
+
 }  // namespace
 }  // namespace slvnav::cross_light_image::test

@@ -61,6 +61,13 @@ void fit_line(const std::vector<Vec2>& pts, const std::vector<double>& wts, Vec2
   dir = Vec2(std::cos(angle), std::sin(angle));
 }
 
+// Bilinear grey level at p, clamped into the image (callers keep p inside).
+double bilinear(const GrayImage& img, const Vec2& p) {
+  double v;
+  sample_inside(img, std::clamp(p.x(), 0.0, img.width - 1.0), std::clamp(p.y(), 0.0, img.height - 1.0), v);
+  return v;
+}
+
 }  // namespace
 
 const char* detect_reason_name(DetectReason r) {
@@ -432,6 +439,52 @@ void CrossDetector::find_lines(const GrayImage& image) {
   lines_.clear();
   for (DetectedLine& line : work_->merged)
     if (refine_line(image, line)) keep_distinct(line);
+  for (DetectedLine& line : lines_)
+    for (int k = 0; k < 2; ++k) line.has_end[k] = line_end(image, line, k == 0 ? -1 : 1, line.end[k]);
+}
+
+bool CrossDetector::line_end(const GrayImage& image, const DetectedLine& l, int side, Vec2& end) const {
+  // The extent [s_min, s_max] ends at the last accepted profile, within a sample step of the stripe's end; the
+  // renderer's (and a camera's) end is a ramp about one pixel long centred on the true end. Along the centre line
+  // from a step inside to two profile half widths beyond, the first fall below half between the ridge level and
+  // the floor beyond, interpolated linearly, is the end; it counts only if everything beyond it is bare floor.
+  const double s_end = side > 0 ? l.s_max : l.s_min;
+  // The true end lies up to a sample step (and the ramp's half pixel) beyond s_end: the floor is judged from
+  // there on, over two profile half widths.
+  const double step = 0.25, inside = settings_.sample_step_px + 1.0;
+  const double floor_from = inside + settings_.sample_step_px + 2.0;
+  const double beyond = floor_from - inside + 2.0 * settings_.profile_half_width_px;
+  const Vec2 a = l.centre + (s_end - side * inside) * l.dir, b = l.centre + (s_end + side * beyond) * l.dir;
+  const double margin = sensor_.gates.margin_px + settings_.profile_half_width_px;
+  if (!cross_light::inside_image(sensor_.camera, a, margin) || !cross_light::inside_image(sensor_.camera, b, margin))
+    return false;  // runs out of the image (or ends too near its border to be told from leaving it)
+  const int n = static_cast<int>((inside + beyond) / step);
+  double floor_level = 1e9, ridge = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    const double v = bilinear(image, a + (side * i * step) * l.dir);
+    if (i * step >= floor_from) floor_level = std::min(floor_level, v);
+    if (i == 0) ridge = v;
+  }
+  const double far_max = [&] {
+    double m = -1e9;
+    for (int i = 0; i <= n; ++i)
+      if (i * step >= floor_from) m = std::max(m, bilinear(image, a + (side * i * step) * l.dir));
+    return m;
+  }();
+  // Bare floor beyond: no ridge there (another line would lift it by about the contrast of a line).
+  if (ridge - floor_level < settings_.min_contrast || far_max - floor_level > 0.25 * (ridge - floor_level)) return false;
+  const double half = 0.5 * (ridge + floor_level);
+  double prev = ridge;
+  for (int i = 1; i <= n; ++i) {
+    const double v = bilinear(image, a + (side * i * step) * l.dir);
+    if (v < half) {
+      const double t = (i - 1) * step + step * (prev - half) / (prev - v);
+      end = a + (side * t) * l.dir;
+      return true;
+    }
+    prev = v;
+  }
+  return false;
 }
 
 bool CrossDetector::image_fits_sensor(const GrayImage& image) const {
@@ -508,6 +561,17 @@ CrossDetector::NodeChoice CrossDetector::nearest_node(int c, const LaserCross& c
   double best_key = 1e18;
   double s_prev = 0.0;
   bool have_any = false;
+  const auto consider = [&](const Vec2& q, double sq, int line) {
+    if (have_any) best.spacing = std::min(best.spacing, std::abs(sq - s_prev));
+    s_prev = sq;
+    have_any = true;
+    const double key = to_tracked ? (q - tracker_.node()).norm() : std::abs(sq - s_foot);
+    if (key < best_key) {
+      best_key = key;
+      best.px = q;
+      best.line = line;
+    }
+  };
   const int n = static_cast<int>(lines_.size());
   for (int m = 0; m < n; ++m) {
     if (m == c || m == cross.laser[0] || m == cross.laser[1]) continue;
@@ -520,15 +584,13 @@ CrossDetector::NodeChoice CrossDetector::nearest_node(int c, const LaserCross& c
         !cross_light::inside_image(sensor_.camera, q, sensor_.gates.margin_px)) {
       continue;
     }
-    if (have_any) best.spacing = std::min(best.spacing, std::abs(sq - s_prev));
-    s_prev = sq;
-    have_any = true;
-    const double key = to_tracked ? (q - tracker_.node()).norm() : std::abs(sq - s_foot);
-    if (key < best_key) {
-      best_key = key;
-      best.px = q;
-      best.line = m;
-    }
+    consider(q, sq, m);
+  }
+  // A finite segment's end in view is a node too (paper Section 5; the forward model's node of `pattern:
+  // segments`); the line itself stands for the line making it.
+  for (int k = 0; k < 2; ++k) {
+    if (!S.has_end[k] || !cross_light::inside_image(sensor_.camera, S.end[k], sensor_.gates.margin_px)) continue;
+    consider(S.end[k], (S.end[k] - S.centre).dot(S.dir), c);
   }
   return best;
 }

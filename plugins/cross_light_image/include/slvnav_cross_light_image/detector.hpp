@@ -69,6 +69,9 @@ struct DetectedLine {
   /// Profiles on the fitted line (within 1 px) whose ridge is far dimmer than the line's brightness (< 0.6 x): a
   /// dimmer line continues this one, e.g. a grid line under a laser line (the overlap of paper Section 5).
   int dim_collinear = 0;
+  /// End points where the line ends inside the image (finite segments): valid[k] for end k (0: s_min, 1: s_max).
+  Vec2 end[2] = {Vec2::Zero(), Vec2::Zero()};
+  bool has_end[2] = {false, false};
 };
 
 /// A laser line with at least this many dim collinear profiles lies along a pattern line (kOverlap).
@@ -171,8 +174,13 @@ class CrossDetector {
   bool find_cross(LaserCross& cross) const;
   /// Where S crosses the laser lines (p1 on s1, p2 on s2); false unless both are seen there and inside the image.
   bool laser_crossings(const DetectedLine& S, const LaserCross& cross, Vec2& p1, Vec2& p2) const;
-  /// The node of line c nearest the tracked node pixel (to_tracked) or, along c, to the foot s_foot of p0.
+  /// The node of line c nearest the tracked node pixel (to_tracked) or, along c, to the foot s_foot of p0: its
+  /// crossings with other lines, and its end points in view (a finite segment, paper Section 5).
   NodeChoice nearest_node(int c, const LaserCross& cross, bool to_tracked, double s_foot) const;
+  /// The end of line l on side `side` (+1: s_max, -1: s_min) when the line ends inside the image: the sub-pixel
+  /// point where the grey level along its centre falls to half between its ridge and the floor beyond, with bare
+  /// floor beyond (no other line continuing it or crossing there). False for a line that runs out of the image.
+  bool line_end(const GrayImage& image, const DetectedLine& l, int side, Vec2& end) const;
   /// The back-projected triangle (docs/math.md §2.6): b = |P1 - P2| and the height h of P0 over P1 P2, m.
   bool triangle_size(const Vec2& p0, const Vec2& p1, const Vec2& p2, double& b, double& h) const;
   /// Line c as the segment: its crossings, node (the tracked one first), gates and triangle.
