@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <dlfcn.h>
 
 #include <cstdio>
@@ -145,6 +147,52 @@ TEST(Degenerate, ManyRandomPosesNeverGiveNonFiniteFeatures) {
   EXPECT_GT(counts[static_cast<int>(DetectReason::kNoCross)] + counts[static_cast<int>(DetectReason::kDegenerate)] +
                 counts[static_cast<int>(DetectReason::kNoSegment)],
             30);  // ... and many are not, for counted reasons
+}
+
+// Every cause of a frame without an observation is a counter of the node, reported in every run (0 included), under
+// distinct names: one node run over five frames with five different outcomes counts each once, and the reason
+// counters add up to the frames received.
+TEST(Degenerate, NodeCountsEveryReasonUnderItsOwnName) {
+  GrayImage wrong_size;
+  wrong_size.width = 320;
+  wrong_size.height = 240;
+  wrong_size.stride = 320;
+  wrong_size.pixels.assign(320 * 240, 0);
+  const Mat3 C = dcm_from_euler(0, 0, 0.2);
+  const std::vector<GrayImage> frames = {
+      wrong_size,                                                                             // frames_bad_image
+      render_with(renderer_params(), Mat3::Identity(), Vec3(0, 0, -1.0)),                     // frames_no_lines
+      render_with(renderer_params("laser_level: 120"), C, Vec3(0.3, 0.4, 2.0)),               // frames_no_cross
+      render_with(renderer_params("pattern: segments\nsegments_m: [50, 50, 51, 50]"), C, Vec3(0.3, 0.4, 2.0)),
+      render_with(renderer_params(), C, Vec3(0.3, 0.4, 2.0)),                                 // frames_detected
+  };
+  CrossLightDetectorNode node;
+  ASSERT_TRUE(node.configure(detector_params()).is_ok());
+  RecordingReporter rep;
+  RunContext ctx;
+  ctx.reporter = &rep;
+  ASSERT_TRUE(node.start(ctx).is_ok());
+  RecordingEmitter out;
+  for (const GrayImage& img : frames) ASSERT_TRUE(node.consume(0, img, out).is_ok());
+  ASSERT_TRUE(node.finish(out).is_ok());
+  EXPECT_EQ(out.of<CrossLightObservation>().size(), 1u);
+  std::set<std::string> names;
+  std::int64_t total = 0;
+  for (int r = 0; r < static_cast<int>(DetectReason::kCount); ++r) {
+    const std::string name = detect_reason_name(static_cast<DetectReason>(r));
+    EXPECT_EQ(name.rfind("frames_", 0), 0u) << name;
+    EXPECT_NE(name, "frames_unknown");
+    EXPECT_TRUE(names.insert(name).second) << name << " twice";
+    EXPECT_EQ(rep.counters.count(name), 1u) << name << " is not reported";
+    total += rep.counter(name);
+  }
+  EXPECT_EQ(total, static_cast<std::int64_t>(frames.size()));
+  for (const char* name : {"frames_bad_image", "frames_no_lines", "frames_no_cross", "frames_no_segment",
+                           "frames_detected"}) {
+    EXPECT_EQ(rep.counter(name), 1) << name;
+  }
+  EXPECT_EQ(rep.counter("frames_overlap"), 0);
+  EXPECT_EQ(rep.counter("frames_degenerate"), 0);
 }
 
 TEST(Detector, TracksFollowImageContinuityAndAgreeWithTheTruth) {
