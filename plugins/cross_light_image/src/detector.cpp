@@ -142,7 +142,9 @@ bool CrossDetector::ridge_sample(const GrayImage& image, const Vec2& q, const Ve
   for (int k = -m; k <= m; ++k) {
     const Vec2 p = q + (0.5 * k) * n;
     double value;
-    sample_inside(image, std::clamp(p.x(), 0.0, umax), std::clamp(p.y(), 0.0, vmax), value);
+    // No clamp needed: a point rounded a hair outside [0, w-1] still indexes the edge cell (truncation towards
+    // zero, and the min() in sample_inside()), with a fraction a hair outside [0, 1].
+    sample_inside(image, p.x(), p.y(), value);
     prof[k + m] = value;
     lo = std::min(lo, value);
     hi = std::max(hi, value);
@@ -333,12 +335,19 @@ void CrossDetector::hough_pieces(const GrayImage& image) {
   cv::Sobel(*edge_input, w.dx, CV_16S, 1, 0, 3);
   cv::Sobel(*edge_input, w.dy, CV_16S, 0, 1, 3);
   cv::Canny(w.dx, w.dy, w.edges, settings_.canny_low, settings_.canny_high, false);
-  for (int r = 0; r < w.edges.rows; ++r) {
+  // Branch-free (noise makes the sign of gx random: a branch on it mispredicts), and the bounds in locals (a byte
+  // store may alias the Mat's fields, which the compiler would then reload): the loop vectorises.
+  const int rows = w.edges.rows, cols = w.edges.cols;
+  for (int r = 0; r < rows; ++r) {
     std::uint8_t* e = w.edges.ptr<std::uint8_t>(r);
     const std::int16_t* gx = w.dx.ptr<std::int16_t>(r);
     const std::int16_t* gy = w.dy.ptr<std::int16_t>(r);
-    for (int c = 0; c < w.edges.cols; ++c)
-      if (gx[c] < 0 || (gx[c] == 0 && gy[c] <= 0)) e[c] = 0;
+    for (int c = 0; c < cols; ++c) {
+      // Bitwise, not logical, operators: no short-circuit branch.
+      const unsigned keep = static_cast<unsigned>(gx[c] > 0) |
+                            (static_cast<unsigned>(gx[c] == 0) & static_cast<unsigned>(gy[c] > 0));
+      e[c] = static_cast<std::uint8_t>(e[c] & (0u - keep));
+    }
   }
   cv::HoughLinesP(w.edges, w.pieces, settings_.hough_rho_px, settings_.hough_theta, settings_.hough_threshold,
                   settings_.hough_min_length_px / scale, settings_.hough_max_gap_px / scale);
