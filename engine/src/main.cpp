@@ -1,4 +1,4 @@
-// The `slvnav` program: run, compare, evaluate, validate, plugins, time-offset.
+// The `slvnav` program: run, compare, evaluate, validate, plugins, time-offset, tune, config, figure10.
 #include <slvnav/engine/comparison.hpp>
 #include <slvnav/engine/effective_config.hpp>
 #include <slvnav/engine/errors.hpp>

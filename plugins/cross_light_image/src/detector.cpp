@@ -332,8 +332,8 @@ void CrossDetector::hough_pieces(const GrayImage& image) {
   // the edges whose gradient points into the half-plane dx > 0 (or dx = 0, dy > 0) are kept. Each line then gives
   // Hough one edge instead of two, which halves its votes (Hough is the detector's largest cost) and the pieces;
   // the kept edge lies within a stripe's half width of its centre, well inside the refinement's profile.
-  cv::Sobel(*edge_input, w.dx, CV_16S, 1, 0, 3);
-  cv::Sobel(*edge_input, w.dy, CV_16S, 0, 1, 3);
+  cv::Sobel(*edge_input, w.dx, CV_16S, 1, 0, 3, 1, 0, cv::BORDER_REPLICATE);  // cv::Canny's own border
+  cv::Sobel(*edge_input, w.dy, CV_16S, 0, 1, 3, 1, 0, cv::BORDER_REPLICATE);
   cv::Canny(w.dx, w.dy, w.edges, settings_.canny_low, settings_.canny_high, false);
   // Branch-free (noise makes the sign of gx random: a branch on it mispredicts), and the bounds in locals (a byte
   // store may alias the Mat's fields, which the compiler would then reload): the loop vectorises.
@@ -454,44 +454,39 @@ void CrossDetector::find_lines(const GrayImage& image) {
 
 bool CrossDetector::line_end(const GrayImage& image, const DetectedLine& l, int side, Vec2& end) const {
   // The extent [s_min, s_max] ends at the last accepted profile, within a sample step of the stripe's end; the
-  // renderer's (and a camera's) end is a ramp about one pixel long centred on the true end. Along the centre line
-  // from a step inside to two profile half widths beyond, the first fall below half between the ridge level and
-  // the floor beyond, interpolated linearly, is the end; it counts only if everything beyond it is bare floor.
+  // renderer's (and a camera's) end is a ramp about one pixel long centred on the true end. Along the centre line,
+  // from a step inside s_end outward in quarter pixels: the first fall below half between the ridge level (where
+  // the walk starts) and the floor, interpolated linearly, is the end. The floor is judged where the end can no
+  // longer be (a sample step and the ramp beyond s_end), over two profile half widths; it must be bare (no other
+  // line continuing or crossing there, which would lift it by about a line's contrast).
+  constexpr double kStep = 0.25;
+  constexpr int kMaxSamples = 256;
   const double s_end = side > 0 ? l.s_max : l.s_min;
-  // The true end lies up to a sample step (and the ramp's half pixel) beyond s_end: the floor is judged from
-  // there on, over two profile half widths.
-  const double step = 0.25, inside = settings_.sample_step_px + 1.0;
+  const double inside = settings_.sample_step_px + 1.0;
   const double floor_from = inside + settings_.sample_step_px + 2.0;
-  const double beyond = floor_from - inside + 2.0 * settings_.profile_half_width_px;
-  const Vec2 a = l.centre + (s_end - side * inside) * l.dir, b = l.centre + (s_end + side * beyond) * l.dir;
+  const double length = floor_from + 2.0 * settings_.profile_half_width_px;
+  const Vec2 a = l.centre + (s_end - side * inside) * l.dir, b = a + (side * length) * l.dir;
   const double margin = sensor_.gates.margin_px + settings_.profile_half_width_px;
   if (!cross_light::inside_image(sensor_.camera, a, margin) || !cross_light::inside_image(sensor_.camera, b, margin))
     return false;  // runs out of the image (or ends too near its border to be told from leaving it)
-  const int n = static_cast<int>((inside + beyond) / step);
-  double floor_level = 1e9, ridge = 0.0;
+  const int n = std::min(kMaxSamples - 1, static_cast<int>(length / kStep));
+  double v[kMaxSamples];
+  double floor_lo = 1e9, floor_hi = -1e9;
   for (int i = 0; i <= n; ++i) {
-    const double v = bilinear(image, a + (side * i * step) * l.dir);
-    if (i * step >= floor_from) floor_level = std::min(floor_level, v);
-    if (i == 0) ridge = v;
-  }
-  const double far_max = [&] {
-    double m = -1e9;
-    for (int i = 0; i <= n; ++i)
-      if (i * step >= floor_from) m = std::max(m, bilinear(image, a + (side * i * step) * l.dir));
-    return m;
-  }();
-  // Bare floor beyond: no ridge there (another line would lift it by about the contrast of a line).
-  if (ridge - floor_level < settings_.min_contrast || far_max - floor_level > 0.25 * (ridge - floor_level)) return false;
-  const double half = 0.5 * (ridge + floor_level);
-  double prev = ridge;
-  for (int i = 1; i <= n; ++i) {
-    const double v = bilinear(image, a + (side * i * step) * l.dir);
-    if (v < half) {
-      const double t = (i - 1) * step + step * (prev - half) / (prev - v);
-      end = a + (side * t) * l.dir;
-      return true;
+    v[i] = bilinear(image, a + (side * i * kStep) * l.dir);
+    if (i * kStep >= floor_from) {
+      floor_lo = std::min(floor_lo, v[i]);
+      floor_hi = std::max(floor_hi, v[i]);
     }
-    prev = v;
+  }
+  const double ridge = v[0];
+  if (ridge - floor_lo < settings_.min_contrast || floor_hi - floor_lo > 0.25 * (ridge - floor_lo)) return false;
+  const double half = 0.5 * (ridge + floor_lo);
+  for (int i = 1; i <= n; ++i) {
+    if (v[i] >= half) continue;
+    const double t = (i - 1 + (v[i - 1] - half) / (v[i - 1] - v[i])) * kStep;
+    end = a + (side * t) * l.dir;
+    return true;
   }
   return false;
 }

@@ -3,17 +3,21 @@
 // p2 (segment on the s2 laser line) and the node O_o, plus a frame-to-frame identity of the segment and node.
 //
 // Steps (detect()):
-//   1. Canny edges + probabilistic Hough (cv::HoughLinesP) give line pieces (on a pyramid level, for speed);
+//   1. Canny edges + probabilistic Hough (cv::HoughLinesP) give line pieces (on a pyramid level, for speed; one edge
+//      of each bright stripe, the one whose gradient points into the half-plane dx > 0, halves Hough's votes);
 //   2. pieces with the same direction and small offset are merged into lines (the paper's "combined as one line");
 //      each line is then refined to sub-pixel accuracy from the image: at samples along it, the intensity-weighted
 //      centre of the bright ridge across it, then a total-least-squares fit; its brightness is the median ridge
 //      peak (samples at crossings with brighter lines, or where another line runs along the profile, are dropped);
+//      pieces of a broken line (gaps) merge into one line; a line that ends inside the image gets its end points;
 //   3. the two brightest lines above laser_min_level that intersect inside the image at >= laser_min_angle are
 //      the laser cross (paper step 1); s1 and s2 are told apart by image orientation (docs/math.md §1), not brightness:
 //      the expected image direction of plane i's floor trace for a level camera is (-n_y, n_x);
-//   4. P0 is their intersection (paper step 2);
+//   4. P0 is their intersection (paper step 2); a laser line along which a dimmer line runs on (a grid line under
+//      the laser, paper Section 5's overlap) refuses the frame (kOverlap: the node beside it is hidden);
 //   5. candidates: every other line crossing both laser lines where it is seen, with a node = its crossing with
-//      another (non-parallel) pattern line inside the image, the node nearest to the foot of p0 on the line;
+//      another (non-parallel) pattern line inside the image or its own end point in view (a finite segment), the
+//      node nearest to the foot of p0 on the line;
 //   6. selection by docs/math.md §2.5-2.6 (not the paper's closest line): the §2.6 image gates of the sensor, then the
 //      largest triangle min(b, 2|h|) in metres (back-projected with the sensor's planes); with keep_segment the
 //      tracked segment and node of the previous frame win while they pass the gates.
