@@ -1,5 +1,6 @@
 // Per-frame cost of the renderer and of the detector on 640x480 frames of sensor A over the 1 m grid at 1-4 m
-// (targets: renderer < 1 ms, detector < 3.3 ms = 300 frames/s on one core).
+// (targets: renderer < 1 ms; detector < 1 ms = 1000 frames/s on one core, issue 16 item 7; quote the CPU column's
+// medians: on a shared machine the wall time includes the others' work).
 //   build-<x>/benchmarks/bench_cross_light_image --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include "image_test_support.hpp"
 
