@@ -228,8 +228,6 @@ TEST(ImageFolder, BadFoldersNameFileAndRow) {
        "%D%/data.csv:2: image %D%/data/100.png is not a PNG file"},
       {"truncated PNG", header + "100,100.png\n", {{"100.png", -2}}, "",
        "%D%/data.csv:2: image %D%/data/100.png cannot be decoded as PNG (a damaged or truncated file?)"},
-      {"colour PNG", header + "100,100.png\n", {{"100.png", -3}}, "",
-       "%D%/data.csv:2: image %D%/data/100.png is a colour image (PNG colour type 2, RGB)"},
       {"size against the params", header + "100,100.png\n", {{"100.png", 6}},
        "image_width_px: 640\nimage_height_px: 480\n",
        "%D%/data.csv:2: image %D%/data/100.png is 6x4 px; image_width_px x image_height_px = 640x480"},
@@ -262,9 +260,6 @@ TEST(ImageFolder, BadFoldersNameFileAndRow) {
       } else if (width == -2) {
         write_png(dir / "data" / file, 64, 64, 9);
         fs::resize_file(dir / "data" / file, 60);
-      } else if (width == -3) {
-        cv::Mat m(4, 6, CV_8UC3, cv::Scalar(1, 2, 3));
-        ASSERT_TRUE(cv::imwrite((dir / "data" / file).string(), m));
       } else {
         write_png(dir / "data" / file, width, 4, 9);
       }
@@ -275,6 +270,50 @@ TEST(ImageFolder, BadFoldersNameFileAndRow) {
     EXPECT_NE(error_of(run).find(expected), std::string::npos) << c.name << ":\n  got      " << error_of(run)
                                                                 << "\n  expected " << expected;
   }
+}
+
+// Colour PNGs (3 and 4 channels, 8 and 16 bit) are made grey with OpenCV's BGR2GRAY weights, checked against the
+// formula Y = 0.299 R + 0.587 G + 0.114 B itself (colours chosen with Y's fraction away from .5, so that OpenCV's
+// fixed-point rounding and the formula's agree), 16-bit Y then scaled by 255 / white_level as grey data is.
+TEST(ImageFolder, ColourPngsBecomeGreyWithBgr2GrayWeights) {
+  struct Rgb {
+    double r, g, b;
+  };
+  const std::vector<Rgb> colours = {{200, 10, 30}, {3, 250, 17}, {90, 90, 240}, {255, 255, 255}, {0, 0, 0}, {61, 128, 7}};
+  const auto luma = [](const Rgb& c) { return 0.299 * c.r + 0.587 * c.g + 0.114 * c.b; };
+  for (const Rgb& c : colours) {
+    const double y = luma(c);
+    ASSERT_GT(std::abs(y - std::floor(y) - 0.5), 0.05) << "pick colours whose grey is not near a rounding tie";
+  }
+  TempDir tmp;
+  std::string csv = "#timestamp [ns],filename\n";
+  // Four images per colour: BGR 8 bit, BGRA 8 bit (alpha ignored), BGR 16 bit (v * 257), BGRA 16 bit.
+  int t = 100;
+  for (const Rgb& c : colours) {
+    const int types[4] = {CV_8UC3, CV_8UC4, CV_16UC3, CV_16UC4};
+    for (int type : types) {
+      const double k = CV_MAT_DEPTH(type) == CV_16U ? 257.0 : 1.0;
+      cv::Mat m(4, 6, type, cv::Scalar(c.b * k, c.g * k, c.r * k, 77 * k));
+      fs::create_directories(tmp.path() / "cam0/data");
+      ASSERT_TRUE(cv::imwrite((tmp.path() / "cam0/data" / (std::to_string(t) + ".png")).string(), m));
+      csv += std::to_string(t) + "," + std::to_string(t) + ".png\n";
+      t += 100;
+    }
+  }
+  write_text(tmp.path() / "cam0/data.csv", csv);
+  const SourceRun run = replay("path: " + (tmp / "cam0") + "\n");
+  ASSERT_TRUE(run.status) << run.status.message();
+  const std::vector<GrayImage> img = run.out.of<GrayImage>(0);
+  ASSERT_EQ(img.size(), 4 * colours.size());
+  EXPECT_EQ(run.reporter.counter("frames_16bit"), static_cast<std::int64_t>(2 * colours.size()));
+  for (std::size_t i = 0; i < img.size(); ++i) {
+    const int expected = static_cast<int>(std::lround(luma(colours[i / 4])));
+    ASSERT_EQ(img[i].width, 6);
+    ASSERT_EQ(img[i].height, 4);
+    for (std::uint8_t v : img[i].pixels) ASSERT_EQ(v, expected) << "image " << i << " (colour " << i / 4 << ")";
+  }
+  // A grey colour is unchanged: the weights sum to 1.
+  EXPECT_DOUBLE_EQ(luma({77, 77, 77}), 77.0);
 }
 
 TEST(ImageFolder, MissingDataCsvIsAConfigurationError) {
@@ -369,6 +408,90 @@ TEST(Figure10, DetectorDrawsTheChosenFrames) {
   const Status half = node.configure(
       params_from_yaml(kDetectorParams.items, "figure10_frames: [2.5]\nfigure10_folder: " + (tmp / "f") + "\n"));
   EXPECT_NE(half.message().find("figure10_frames: 2.500000 is not a frame index"), std::string::npos) << half.message();
+}
+
+// `slvnav figure10 FILE --frame K`: Figure 10 of frame K of config/paper/images.yaml without editing the YAML. The
+// camera's own recording of the same run (write_folder) gives the raw frame K: panel (a) is that frame (below its
+// caption), and panels (b) and (c) differ from it where the Hough pieces and the lines are drawn.
+TEST(Figure10, CommandDrawsOneFrameOfTheImageChain) {
+  TempDir tmp;
+  write_text(tmp.path() / "images.yaml", "include: " + std::string(SLVNAV_SOURCE_DIR) +
+                                             "/config/paper/images.yaml\nscenario:\n"
+                                             "  camera: {params: {write_folder: cam0}}\n");
+  const int k = 12;
+  const Cli cli = run_slvnav("", "figure10 " + (tmp / "images.yaml") + " --frame " + std::to_string(k) + " --out " +
+                                     (tmp / "fig"));
+  ASSERT_EQ(cli.code, 0) << cli.output;
+  const std::string png = tmp / ("fig/figure10_frame" + std::to_string(k) + ".png");
+  EXPECT_NE(cli.output.find("figure10: " + png), std::string::npos) << cli.output;
+  const cv::Mat fig = cv::imread(png, cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(fig.empty()) << png;
+  ASSERT_EQ(fig.cols, 2 * 640);
+  ASSERT_EQ(fig.rows, 2 * 480);
+  ASSERT_EQ(fig.channels(), 3);
+  // Only the frames up to K ran (the camera at 10 Hz, the run cropped one period and a half after frame K).
+  std::ifstream csv(tmp / "cam0/data.csv");
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(csv, line);)
+    if (!line.empty() && line[0] != '#') rows.push_back(line);
+  ASSERT_GE(rows.size(), static_cast<std::size_t>(k + 1));
+  EXPECT_LE(rows.size(), static_cast<std::size_t>(k + 2));
+  const std::string name = rows[static_cast<std::size_t>(k)].substr(rows[static_cast<std::size_t>(k)].find(',') + 1);
+  const cv::Mat raw = cv::imread(tmp / ("cam0/data/" + name), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(raw.empty());
+  // Pixels of panel i that differ from the raw frame (grey drawn as B = G = R), rows from `top` down.
+  const auto differing = [&](int panel, int top) {
+    int n = 0;
+    for (int v = top; v < 480; ++v)
+      for (int u = 0; u < 640; ++u) {
+        const cv::Vec3b c = fig.at<cv::Vec3b>((panel / 2) * 480 + v, (panel % 2) * 640 + u);
+        const int g = raw.at<std::uint8_t>(v, u);
+        if (c[0] != g || c[1] != g || c[2] != g) ++n;
+      }
+    return n;
+  };
+  EXPECT_EQ(differing(0, 30), 0) << "panel (a) is the frame itself below its caption";
+  EXPECT_GT(differing(1, 30), 2000) << "panel (b): the Hough pieces";
+  EXPECT_GT(differing(2, 30), 4000) << "panel (c): the merged lines";
+  EXPECT_GT(differing(3, 30), 1000) << "panel (d): the features";
+
+  // A frame the chain does not reach, a file without a detector, a missing --frame.
+  write_text(tmp.path() / "short.yaml", "include: " + std::string(SLVNAV_SOURCE_DIR) +
+                                            "/config/paper/images.yaml\nduration_s: 1\n");
+  const Cli past = run_slvnav("", "figure10 " + (tmp / "short.yaml") + " --frame 40 --out " + (tmp / "fig2"));
+  EXPECT_EQ(past.code, 1) << past.output;
+  EXPECT_NE(past.output.find("received 11 images (frames 0-10); there is no frame 40 to draw"), std::string::npos)
+      << past.output;
+  const Cli none = run_slvnav("", "figure10 " + std::string(SLVNAV_SOURCE_DIR) + "/config/paper/compare.yaml --frame 1");
+  EXPECT_EQ(none.code, 2) << none.output;
+  EXPECT_NE(none.output.find("has no cross_light_detector node"), std::string::npos) << none.output;
+  const Cli no_frame = run_slvnav("", "figure10 " + (tmp / "short.yaml"));
+  EXPECT_EQ(no_frame.code, 2) << no_frame.output;
+  EXPECT_NE(no_frame.output.find("figure10 needs --frame K"), std::string::npos) << no_frame.output;
+}
+
+// validate (and validate --dry-run, which runs the scenario) writes no file: neither the renderer's write_folder nor
+// the detector's Figure 10 files nor the output folder; the same file then run writes both.
+TEST(Figure10, ValidateWritesNoFiles) {
+  TempDir tmp;
+  write_text(tmp.path() / "record.yaml", "include: " + std::string(SLVNAV_SOURCE_DIR) +
+                                             "/config/paper/images.yaml\nduration_s: 1\nscenario:\n"
+                                             "  camera: {params: {write_folder: cam0}}\n"
+                                             "  detector: {params: {figure10_frames: [2], figure10_folder: fig}}\n");
+  const auto listing = [&] {
+    std::vector<std::string> names;
+    for (const auto& e : fs::recursive_directory_iterator(tmp.path())) names.push_back(e.path().filename().string());
+    return names;
+  };
+  for (const char* flags : {"", " --dry-run"}) {
+    const Cli v = run_slvnav("", "validate " + (tmp / "record.yaml") + flags + " --out " + (tmp / "out"));
+    ASSERT_EQ(v.code, 0) << v.output;
+    EXPECT_EQ(listing(), std::vector<std::string>{"record.yaml"}) << "validate" << flags;
+  }
+  const Cli run = run_slvnav("", "run " + (tmp / "record.yaml") + " --method kf_floor_images --quiet --out " + (tmp / "out"));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_TRUE(fs::is_regular_file(tmp / "cam0/data.csv"));
+  EXPECT_TRUE(fs::is_regular_file(tmp / "fig/figure10_frame2.png"));
 }
 
 // --- through the program: render -> folder -> image_folder -> detector == render -> detector ------------------------

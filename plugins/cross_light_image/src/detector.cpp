@@ -30,16 +30,14 @@ bool intersect(const DetectedLine& a, const DetectedLine& b, Vec2& p, double& s_
   return p.allFinite();
 }
 
-// Bilinear grey level at (u, v); false outside the image.
-inline bool sample(const GrayImage& img, double u, double v, double& value) {
-  if (!(u >= 0.0 && v >= 0.0 && u <= img.width - 1 && v <= img.height - 1)) return false;
+// Bilinear grey level at (u, v), which the caller keeps inside [0, w-1] x [0, h-1].
+inline void sample_inside(const GrayImage& img, double u, double v, double& value) {
   const int u0 = std::min(static_cast<int>(u), img.width - 2), v0 = std::min(static_cast<int>(v), img.height - 2);
   const double fu = u - u0, fv = v - v0;
   const std::uint8_t* row = img.pixels.data() + static_cast<std::size_t>(v0) * static_cast<std::size_t>(img.stride);
   const double top = row[u0] + fu * (row[u0 + 1] - row[u0]);
   const double bot = row[u0 + img.stride] + fu * (row[u0 + img.stride + 1] - row[u0 + img.stride]);
   value = top + fv * (bot - top);
-  return true;
 }
 
 // Total-least-squares line through weighted points: centre and unit direction (the principal axis).
@@ -63,6 +61,13 @@ void fit_line(const std::vector<Vec2>& pts, const std::vector<double>& wts, Vec2
   dir = Vec2(std::cos(angle), std::sin(angle));
 }
 
+// Bilinear grey level at p, clamped into the image (callers keep p inside).
+double bilinear(const GrayImage& img, const Vec2& p) {
+  double v;
+  sample_inside(img, std::clamp(p.x(), 0.0, img.width - 1.0), std::clamp(p.y(), 0.0, img.height - 1.0), v);
+  return v;
+}
+
 }  // namespace
 
 const char* detect_reason_name(DetectReason r) {
@@ -73,6 +78,7 @@ const char* detect_reason_name(DetectReason r) {
     case DetectReason::kNoCross: return "frames_no_cross";
     case DetectReason::kNoSegment: return "frames_no_segment";
     case DetectReason::kDegenerate: return "frames_degenerate";
+    case DetectReason::kOverlap: return "frames_overlap";
     case DetectReason::kCount: break;
   }
   return "frames_unknown";
@@ -80,7 +86,7 @@ const char* detect_reason_name(DetectReason r) {
 
 struct CrossDetector::Work {
   cv::Mat pyramid[kMaxPyramidLevels];
-  cv::Mat edges;
+  cv::Mat dx, dy, edges;  // level derivatives (CV_16S) and Canny edges
   std::vector<cv::Vec4i> pieces;
   std::vector<int> parent;
   std::vector<Vec2> pts;
@@ -123,13 +129,25 @@ std::vector<CrossDetector::HoughPiece> CrossDetector::hough_pieces() const {
 bool CrossDetector::ridge_sample(const GrayImage& image, const Vec2& q, const Vec2& n, Vec2& centre,
                                  double& peak) const {
   const int m = std::min(static_cast<int>(std::floor(settings_.profile_half_width_px / 0.5)), 31);  // half-px steps
+  // The profile is a straight segment: inside the image when both of its ends are (the image is convex), so the
+  // samples in between need no bounds test (speed: this loop is the refinement's cost).
+  const Vec2 first = q + (0.5 * -m) * n, last = q + (0.5 * m) * n;
+  const double umax = image.width - 1, vmax = image.height - 1;
+  if (!(first.x() >= 0.0 && first.y() >= 0.0 && first.x() <= umax && first.y() <= vmax && last.x() >= 0.0 &&
+        last.y() >= 0.0 && last.x() <= umax && last.y() <= vmax)) {
+    return false;
+  }
   double prof[64];
   double lo = 1e9, hi = -1e9;
   for (int k = -m; k <= m; ++k) {
     const Vec2 p = q + (0.5 * k) * n;
-    if (!sample(image, p.x(), p.y(), prof[k + m])) return false;
-    lo = std::min(lo, prof[k + m]);
-    hi = std::max(hi, prof[k + m]);
+    double value;
+    // No clamp needed: a point rounded a hair outside [0, w-1] still indexes the edge cell (truncation towards
+    // zero, and the min() in sample_inside()), with a fraction a hair outside [0, 1].
+    sample_inside(image, p.x(), p.y(), value);
+    prof[k + m] = value;
+    lo = std::min(lo, value);
+    hi = std::max(hi, value);
   }
   if (hi - lo < settings_.min_contrast) return false;
   const double half = lo + 0.5 * (hi - lo);
@@ -213,7 +231,10 @@ bool CrossDetector::refine_line(const GrayImage& image, DetectedLine& line) {
     w.pts.clear();
     w.peaks.clear();
     const double len = line.s_max - line.s_min;
-    const int count = std::max(2, static_cast<int>(len / settings_.sample_step_px) + 1);
+    // Pass 0 only places the line for pass 1 (which samples the whole image at sample_step_px), so it samples
+    // half as densely: a TLS fit over a line's length is not limited by the count of profiles (speed).
+    const double step = pass == 0 ? 2.0 * settings_.sample_step_px : settings_.sample_step_px;
+    const int count = std::max(2, static_cast<int>(len / step) + 1);
     for (int i = 0; i < count; ++i) {
       const double s = line.s_min + len * static_cast<double>(i) / static_cast<double>(count - 1);
       Vec2 centre;
@@ -237,6 +258,12 @@ bool CrossDetector::refine_line(const GrayImage& image, DetectedLine& line) {
       }
     }
   }
+  // Overlap (paper Section 5): ridges on this line far dimmer than it, which weigh_by_brightness() dropped from the
+  // fit: another, dimmer line runs along it (a grid line leaving a laser line where the laser ends).
+  line.dim_collinear = 0;
+  for (std::size_t i = 0; i < w.pts.size(); ++i)
+    if (w.peaks[i] < 0.6 * line.brightness && std::abs(cross2(line.dir, w.pts[i] - line.centre)) < 1.0)
+      ++line.dim_collinear;
   extend_to_border(image, line);
   return true;
 }
@@ -300,7 +327,28 @@ void CrossDetector::hough_pieces(const GrayImage& image) {
     edge_input = &w.pyramid[level];
   }
   const double scale = std::ldexp(1.0, settings_.pyramid_levels);  // full-resolution px per level px
-  cv::Canny(*edge_input, w.edges, settings_.canny_low, settings_.canny_high, 3, false);
+  // Canny from our own 3x3 Sobel derivatives (the same ones cv::Canny computes), so that one edge of each stripe
+  // can be dropped: a bright stripe has a rising and a falling edge whose gradients point opposite ways, and only
+  // the edges whose gradient points into the half-plane dx > 0 (or dx = 0, dy > 0) are kept. Each line then gives
+  // Hough one edge instead of two, which halves its votes (Hough is the detector's largest cost) and the pieces;
+  // the kept edge lies within a stripe's half width of its centre, well inside the refinement's profile.
+  cv::Sobel(*edge_input, w.dx, CV_16S, 1, 0, 3, 1, 0, cv::BORDER_REPLICATE);  // cv::Canny's own border
+  cv::Sobel(*edge_input, w.dy, CV_16S, 0, 1, 3, 1, 0, cv::BORDER_REPLICATE);
+  cv::Canny(w.dx, w.dy, w.edges, settings_.canny_low, settings_.canny_high, false);
+  // Branch-free (noise makes the sign of gx random: a branch on it mispredicts), and the bounds in locals (a byte
+  // store may alias the Mat's fields, which the compiler would then reload): the loop vectorises.
+  const int rows = w.edges.rows, cols = w.edges.cols;
+  for (int r = 0; r < rows; ++r) {
+    std::uint8_t* e = w.edges.ptr<std::uint8_t>(r);
+    const std::int16_t* gx = w.dx.ptr<std::int16_t>(r);
+    const std::int16_t* gy = w.dy.ptr<std::int16_t>(r);
+    for (int c = 0; c < cols; ++c) {
+      // Bitwise, not logical, operators: no short-circuit branch.
+      const unsigned keep = static_cast<unsigned>(gx[c] > 0) |
+                            (static_cast<unsigned>(gx[c] == 0) & static_cast<unsigned>(gy[c] > 0));
+      e[c] = static_cast<std::uint8_t>(e[c] & (0u - keep));
+    }
+  }
   cv::HoughLinesP(w.edges, w.pieces, settings_.hough_rho_px, settings_.hough_theta, settings_.hough_threshold,
                   settings_.hough_min_length_px / scale, settings_.hough_max_gap_px / scale);
   for (cv::Vec4i& piece : w.pieces) {
@@ -400,6 +448,47 @@ void CrossDetector::find_lines(const GrayImage& image) {
   lines_.clear();
   for (DetectedLine& line : work_->merged)
     if (refine_line(image, line)) keep_distinct(line);
+  for (DetectedLine& line : lines_)
+    for (int k = 0; k < 2; ++k) line.has_end[k] = line_end(image, line, k == 0 ? -1 : 1, line.end[k]);
+}
+
+bool CrossDetector::line_end(const GrayImage& image, const DetectedLine& l, int side, Vec2& end) const {
+  // The extent [s_min, s_max] ends at the last accepted profile, within a sample step of the stripe's end; the
+  // renderer's (and a camera's) end is a ramp about one pixel long centred on the true end. Along the centre line,
+  // from a step inside s_end outward in quarter pixels: the first fall below half between the ridge level (where
+  // the walk starts) and the floor, interpolated linearly, is the end. The floor is judged where the end can no
+  // longer be (a sample step and the ramp beyond s_end), over two profile half widths; it must be bare (no other
+  // line continuing or crossing there, which would lift it by about a line's contrast).
+  constexpr double kStep = 0.25;
+  constexpr int kMaxSamples = 256;
+  const double s_end = side > 0 ? l.s_max : l.s_min;
+  const double inside = settings_.sample_step_px + 1.0;
+  const double floor_from = inside + settings_.sample_step_px + 2.0;
+  const double length = floor_from + 2.0 * settings_.profile_half_width_px;
+  const Vec2 a = l.centre + (s_end - side * inside) * l.dir, b = a + (side * length) * l.dir;
+  const double margin = sensor_.gates.margin_px + settings_.profile_half_width_px;
+  if (!cross_light::inside_image(sensor_.camera, a, margin) || !cross_light::inside_image(sensor_.camera, b, margin))
+    return false;  // runs out of the image (or ends too near its border to be told from leaving it)
+  const int n = std::min(kMaxSamples - 1, static_cast<int>(length / kStep));
+  double v[kMaxSamples];
+  double floor_lo = 1e9, floor_hi = -1e9;
+  for (int i = 0; i <= n; ++i) {
+    v[i] = bilinear(image, a + (side * i * kStep) * l.dir);
+    if (i * kStep >= floor_from) {
+      floor_lo = std::min(floor_lo, v[i]);
+      floor_hi = std::max(floor_hi, v[i]);
+    }
+  }
+  const double ridge = v[0];
+  if (ridge - floor_lo < settings_.min_contrast || floor_hi - floor_lo > 0.25 * (ridge - floor_lo)) return false;
+  const double half = 0.5 * (ridge + floor_lo);
+  for (int i = 1; i <= n; ++i) {
+    if (v[i] >= half) continue;
+    const double t = (i - 1 + (v[i - 1] - half) / (v[i - 1] - v[i])) * kStep;
+    end = a + (side * t) * l.dir;
+    return true;
+  }
+  return false;
 }
 
 bool CrossDetector::image_fits_sensor(const GrayImage& image) const {
@@ -476,6 +565,17 @@ CrossDetector::NodeChoice CrossDetector::nearest_node(int c, const LaserCross& c
   double best_key = 1e18;
   double s_prev = 0.0;
   bool have_any = false;
+  const auto consider = [&](const Vec2& q, double sq, int line) {
+    if (have_any) best.spacing = std::min(best.spacing, std::abs(sq - s_prev));
+    s_prev = sq;
+    have_any = true;
+    const double key = to_tracked ? (q - tracker_.node()).norm() : std::abs(sq - s_foot);
+    if (key < best_key) {
+      best_key = key;
+      best.px = q;
+      best.line = line;
+    }
+  };
   const int n = static_cast<int>(lines_.size());
   for (int m = 0; m < n; ++m) {
     if (m == c || m == cross.laser[0] || m == cross.laser[1]) continue;
@@ -488,15 +588,13 @@ CrossDetector::NodeChoice CrossDetector::nearest_node(int c, const LaserCross& c
         !cross_light::inside_image(sensor_.camera, q, sensor_.gates.margin_px)) {
       continue;
     }
-    if (have_any) best.spacing = std::min(best.spacing, std::abs(sq - s_prev));
-    s_prev = sq;
-    have_any = true;
-    const double key = to_tracked ? (q - tracker_.node()).norm() : std::abs(sq - s_foot);
-    if (key < best_key) {
-      best_key = key;
-      best.px = q;
-      best.line = m;
-    }
+    consider(q, sq, m);
+  }
+  // A finite segment's end in view is a node too (paper Section 5; the forward model's node of `pattern:
+  // segments`); the line itself stands for the line making it.
+  for (int k = 0; k < 2; ++k) {
+    if (!S.has_end[k] || !cross_light::inside_image(sensor_.camera, S.end[k], sensor_.gates.margin_px)) continue;
+    consider(S.end[k], (S.end[k] - S.centre).dot(S.dir), c);
   }
   return best;
 }
@@ -588,6 +686,9 @@ DetectReason CrossDetector::detect(const GrayImage& image, Detection& out) {
   if (lines_.size() < 2) return fail(lines_.empty() ? DetectReason::kNoLines : DetectReason::kNoCross);
   LaserCross cross;
   if (!find_cross(cross)) return fail(DetectReason::kNoCross);
+  for (int k = 0; k < 2; ++k)
+    if (lines_[static_cast<std::size_t>(cross.laser[k])].dim_collinear >= kOverlapMinProfiles)
+      return fail(DetectReason::kOverlap);
   Candidate best;
   if (const DetectReason r = choose_segment(cross, best); r != DetectReason::kOk) return fail(r);
   best.detection.laser[0] = cross.laser[0];

@@ -3,17 +3,21 @@
 // p2 (segment on the s2 laser line) and the node O_o, plus a frame-to-frame identity of the segment and node.
 //
 // Steps (detect()):
-//   1. Canny edges + probabilistic Hough (cv::HoughLinesP) give line pieces (on a pyramid level, for speed);
+//   1. Canny edges + probabilistic Hough (cv::HoughLinesP) give line pieces (on a pyramid level, for speed; one edge
+//      of each bright stripe, the one whose gradient points into the half-plane dx > 0, halves Hough's votes);
 //   2. pieces with the same direction and small offset are merged into lines (the paper's "combined as one line");
 //      each line is then refined to sub-pixel accuracy from the image: at samples along it, the intensity-weighted
 //      centre of the bright ridge across it, then a total-least-squares fit; its brightness is the median ridge
 //      peak (samples at crossings with brighter lines, or where another line runs along the profile, are dropped);
+//      pieces of a broken line (gaps) merge into one line; a line that ends inside the image gets its end points;
 //   3. the two brightest lines above laser_min_level that intersect inside the image at >= laser_min_angle are
 //      the laser cross (paper step 1); s1 and s2 are told apart by image orientation (docs/math.md §1), not brightness:
 //      the expected image direction of plane i's floor trace for a level camera is (-n_y, n_x);
-//   4. P0 is their intersection (paper step 2);
+//   4. P0 is their intersection (paper step 2); a laser line along which a dimmer line runs on (a grid line under
+//      the laser, paper Section 5's overlap) refuses the frame (kOverlap: the node beside it is hidden);
 //   5. candidates: every other line crossing both laser lines where it is seen, with a node = its crossing with
-//      another (non-parallel) pattern line inside the image, the node nearest to the foot of p0 on the line;
+//      another (non-parallel) pattern line inside the image or its own end point in view (a finite segment), the
+//      node nearest to the foot of p0 on the line;
 //   6. selection by docs/math.md §2.5-2.6 (not the paper's closest line): the §2.6 image gates of the sensor, then the
 //      largest triangle min(b, 2|h|) in metres (back-projected with the sensor's planes); with keep_segment the
 //      tracked segment and node of the previous frame win while they pass the gates.
@@ -42,7 +46,7 @@ struct DetectorSettings {
   double canny_high = 120.0;
   int hough_threshold = 30;            ///< accumulator votes
   double hough_rho_px = 1.0;
-  double hough_theta = 1.0 * kDegToRad;
+  double hough_theta = 2.0 * kDegToRad;  ///< 2 deg: half the votes of 1 deg; the refinement sets the line
   double hough_min_length_px = 25.0;
   double hough_max_gap_px = 8.0;
   double merge_angle = 3.0 * kDegToRad;  ///< pieces closer than this in direction ...
@@ -66,7 +70,16 @@ struct DetectedLine {
   double brightness = 0.0;   ///< median ridge peak, grey levels
   int samples = 0;           ///< profiles used in the fit
   double rms_px = 0.0;       ///< fit residual
+  /// Profiles on the fitted line (within 1 px) whose ridge is far dimmer than the line's brightness (< 0.6 x): a
+  /// dimmer line continues this one, e.g. a grid line under a laser line (the overlap of paper Section 5).
+  int dim_collinear = 0;
+  /// End points where the line ends inside the image (finite segments): valid[k] for end k (0: s_min, 1: s_max).
+  Vec2 end[2] = {Vec2::Zero(), Vec2::Zero()};
+  bool has_end[2] = {false, false};
 };
+
+/// A laser line with at least this many dim collinear profiles lies along a pattern line (kOverlap).
+inline constexpr int kOverlapMinProfiles = 5;
 
 /// Why a frame gave no observation (counted by the node under detect_reason_name()).
 enum class DetectReason : int {
@@ -76,6 +89,9 @@ enum class DetectReason : int {
   kNoCross,     ///< no two bright lines crossing inside the image
   kNoSegment,   ///< no line crossing both laser lines with a node in the image
   kDegenerate,  ///< candidates, but none passes the §2.6 gates
+  /// A laser line lies along a pattern line (paper Section 5, "overlap"): the pattern line hides under the laser,
+  /// and with it the node the forward model's rule would take, so the frame gives no trustworthy node.
+  kOverlap,
   kCount
 };
 const char* detect_reason_name(DetectReason r);
@@ -162,8 +178,13 @@ class CrossDetector {
   bool find_cross(LaserCross& cross) const;
   /// Where S crosses the laser lines (p1 on s1, p2 on s2); false unless both are seen there and inside the image.
   bool laser_crossings(const DetectedLine& S, const LaserCross& cross, Vec2& p1, Vec2& p2) const;
-  /// The node of line c nearest the tracked node pixel (to_tracked) or, along c, to the foot s_foot of p0.
+  /// The node of line c nearest the tracked node pixel (to_tracked) or, along c, to the foot s_foot of p0: its
+  /// crossings with other lines, and its end points in view (a finite segment, paper Section 5).
   NodeChoice nearest_node(int c, const LaserCross& cross, bool to_tracked, double s_foot) const;
+  /// The end of line l on side `side` (+1: s_max, -1: s_min) when the line ends inside the image: the sub-pixel
+  /// point where the grey level along its centre falls to half between its ridge and the floor beyond, with bare
+  /// floor beyond (no other line continuing it or crossing there). False for a line that runs out of the image.
+  bool line_end(const GrayImage& image, const DetectedLine& l, int side, Vec2& end) const;
   /// The back-projected triangle (docs/math.md §2.6): b = |P1 - P2| and the height h of P0 over P1 P2, m.
   bool triangle_size(const Vec2& p0, const Vec2& p1, const Vec2& p2, double& b, double& h) const;
   /// Line c as the segment: its crossings, node (the tracked one first), gates and triangle.
