@@ -24,3 +24,8 @@ foreach(plugin slvnav_cross_light_image slvnav_paper_sim slvnav_ins slvnav_filte
     add_dependencies(test_image_folder ${plugin})
   endif()
 endforeach()
+# The renderer's defects (issue 16 item 3): each against its formula, the streams' independence, the parameters.
+slvnav_add_test(test_cross_light_defects
+  SOURCES test_defects.cpp
+  LIBRARIES slvnav_cross_light_image_core slvnav::testing
+  LABELS unit)

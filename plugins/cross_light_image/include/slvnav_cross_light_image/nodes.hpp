@@ -37,6 +37,29 @@ inline constexpr ParamSpec kRendererOwnParams[] = {
     {"blur_sigma", ParamType::kReal, "px", "0", 0, 20, 0, nullptr, "Gaussian blur sigma before the noise; 0 = none"},
     {"noise_sigma", ParamType::kReal, "", "0", 0, 100, 0, nullptr,
      "Gaussian pixel noise sigma in grey levels (one draw per pixel); 0 = none"},
+    // Defects of a real floor and camera (RenderDefects; all off by default).
+    {"gap_length", ParamType::kReal, "m", "0", 0, 10, 0, nullptr,
+     "broken pattern lines: length of each gap on the floor; 0 = none"},
+    {"gaps_per_m", ParamType::kReal, "", "0", 0, 1000, 0, nullptr,
+     "broken pattern lines: gaps per metre of line (one per 1 / gaps_per_m, fixed to the floor); 0 = none"},
+    {"texture_sigma", ParamType::kReal, "", "0", 0, 100, 0, nullptr,
+     "floor texture: RMS of the floor's albedo field in grey levels; 0 = none"},
+    {"texture_length", ParamType::kReal, "m", "0.1", 0, 100, 0, nullptr,
+     "floor texture: correlation length (value-noise lattice spacing) on the floor", kMinExclusive},
+    {"stains_per_m2", ParamType::kReal, "", "0", 0, 1000, 0, nullptr, "stains: mean number per square metre of floor; 0 = none"},
+    {"stain_radius", ParamType::kReal, "m", "0.1", 0, 10, 0, nullptr, "stains: radius on the floor", kMinExclusive},
+    {"stain_depth", ParamType::kReal, "", "0", 0, 1, 0, nullptr,
+     "stains: fraction of the reflectance lost at a stain's centre (0-1); 0 = none"},
+    {"vignetting", ParamType::kReal, "", "0", 0, 1, 0, nullptr,
+     "illumination: weight of the cos^4 falloff, I = 1 - a + a cos^4(theta); 0 = none"},
+    {"illumination_gradient", ParamType::kReal, "", "0", -1, 1, 0, nullptr,
+     "illumination: relative brightness change from the left to the right image edge; 0 = none"},
+    {"exposure", ParamType::kReal, "s", "0", 0, 1, 0, nullptr,
+     "motion blur: exposure time centred on the frame time, the mean of exposure_samples sub-renders; 0 = none"},
+    {"exposure_samples", ParamType::kInt, "", "16", 2, 256, 0, nullptr,
+     "motion blur: sub-renders spread evenly over the exposure"},
+    {"speckle_contrast", ParamType::kReal, "", "0", 0, 1, 0, nullptr,
+     "laser speckle: standard deviation / mean of the laser light per pixel (log-normal); 0 = none"},
     {"write_folder", ParamType::kPath, "", "", kNoMin, kNoMax, 0, nullptr,
      "also write every frame into this folder in EuRoC's camera layout (data.csv, data/<t>.png, sensor.yaml), "
      "swapped in whole at the end of the run; image_folder reads it back", kOutputPath},
@@ -61,10 +84,17 @@ class CrossLightRendererNode final : public CountingSource {
   Status end_of_input() override;
   /// Drops an uncommitted recording (a failed run leaves no folder behind).
   void stopped() override;
-  Status render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, Emitter& out);
+  /// `prev`, `next`: the truth samples around the frame, for the motion over the exposure (prev nullptr: none yet).
+  Status render_at(Timestamp t_exposure, const Mat3& C_bw, const Vec3& p_w, const PoseSample* prev,
+                   const PoseSample& next, Emitter& out);
   void report_counters(Reporter& reporter) override;
 
   std::unique_ptr<Renderer> renderer_;
+  double exposure_s_ = 0.0;  ///< motion blur; 0 = one render at the frame pose
+  int exposure_samples_ = 16;
+  std::vector<cross_light::CameraPose> sub_poses_;
+  bool have_prev_truth_ = false;
+  PoseSample prev_truth_;  ///< the truth sample before the current one (motion over the exposure)
   cross_light::ExposureClock clock_;
   std::string write_folder_;  ///< "" = none
   double rate_hz_ = 0.0;
@@ -72,6 +102,7 @@ class CrossLightRendererNode final : public CountingSource {
 
   Xoshiro256 jitter_rng_;
   NormalStream noise_;
+  NormalStream speckle_;
   std::int64_t frames_rendered_ = 0;
 };
 
