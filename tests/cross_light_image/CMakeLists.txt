@@ -29,3 +29,15 @@ slvnav_add_test(test_cross_light_defects
   SOURCES test_defects.cpp
   LIBRARIES slvnav_cross_light_image_core slvnav::testing
   LABELS unit)
+# The defect matrix (issue 16 item 6): each defect at three strengths through renderer, detector, solver and the
+# floor-grid filter, in-process; prints the table (`ctest -L defect_matrix --verbose`), asserts the clean row.
+slvnav_add_test(test_defect_matrix
+  SOURCES defect_matrix.cpp
+  LIBRARIES slvnav::engine slvnav_slv_geometry
+  LABELS e2e slow defect_matrix
+  ONE_PROCESS)
+foreach(plugin slvnav_cross_light_image slvnav_paper_sim slvnav_ins slvnav_filters slvnav_slv_models slvnav_cross_light)
+  if(TARGET ${plugin})
+    add_dependencies(test_defect_matrix ${plugin})
+  endif()
+endforeach()

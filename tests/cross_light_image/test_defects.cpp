@@ -1,7 +1,8 @@
 // The renderer's defects (issue 16 item 3, RenderDefects in renderer.hpp): each one changes the image the way its
 // physics says, against formulas written out here, and the random streams stay independent. "Defects off = the
-// bytes of today" is test_image_folder's ReplayOfTheShippedRecording... check: it renders config/paper/images.yaml's
-// first second with the default (all off) defects and compares it with the PNGs recorded before they existed.
+// bytes of today" is test_image_folder's ImageReplay.ShippedRecordingIsTheRender: it renders
+// config/paper/images.yaml's first second (blur and noise on, every defect off) and compares it byte for byte with
+// the PNGs recorded before the defects existed.
 #include "image_test_support.hpp"
 
 #include <slvnav/nav_math.hpp>
