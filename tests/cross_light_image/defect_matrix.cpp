@@ -65,7 +65,7 @@ std::vector<Case> cases() {
                       {"20 ms", "exposure_s: 0.020, exposure_samples: 8"}});
   add("speckle", {{"C 0.2", "speckle_contrast: 0.2"}, {"C 0.5", "speckle_contrast: 0.5"},
                   {"C 0.8", "speckle_contrast: 0.8"}});
-  for (double d : {10.0, 3.0, 0.0}) {
+  for (double d : {20.0, 10.0, 0.0}) {
     char label[32];
     std::snprintf(label, sizeof label, "%.0f deg off", d);
     c.push_back({"laser along line", label, "", 45.0 + d, 0.0});
@@ -78,7 +78,9 @@ std::vector<Case> cases() {
   return c;
 }
 
-// [t, east, north, height, yaw] of the flight, yaw shifted by `yaw0`.
+// [t, east, north, height, yaw] of the flight, yaw shifted by `yaw0`. The legs run 0.3-0.4 m off the grid lines:
+// along a line the cross centre P0 would lie on it and the frames fail the h gate (the paper's legs, on lines x = 0,
+// 12 and y = 0, 6, do that).
 std::string waypoints(double yaw0) {
   const double w[][5] = {{0, 0, 0, 1.5, 0},  {2, 0, 0, 1.5, 0},  {4, 1, 0, 1.6, 0},    {10, 7, 0, 2.0, 0},
                          {12, 8, 0, 2.0, 0}, {14, 8, 0, 2.0, 90}, {16, 8, 1, 2.0, 90}, {20, 8, 4, 1.8, 90},
@@ -86,7 +88,8 @@ std::string waypoints(double yaw0) {
   std::ostringstream s;
   s << "[";
   for (std::size_t i = 0; i < sizeof w / sizeof w[0]; ++i)
-    s << (i ? ", " : "") << w[i][0] << ", " << w[i][1] << ", " << w[i][2] << ", " << w[i][3] << ", " << w[i][4] + yaw0;
+    s << (i ? ", " : "") << w[i][0] << ", " << w[i][1] + 0.3 << ", " << w[i][2] + 0.4 << ", " << w[i][3] << ", "
+      << w[i][4] + yaw0;
   s << "]";
   return s.str();
 }
@@ -150,8 +153,11 @@ double percentile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1.0 - f) + v[i + 1] * f : v[i];
 }
 
+constexpr double kSettleSeconds = 5.0;  // navigation errors are scored from here on
+
 struct Row {
   std::size_t frames = 0, observations = 0, scored = 0;
+  std::size_t model_frames = 0;  ///< frames at which ForwardModel (the geometric simulator) has features
   std::vector<double> err[4];  ///< p0, p1, p2, O_o (px)
   std::array<double, kNumErrorChannels> rmse{};
 };
@@ -179,6 +185,15 @@ Row run_case(PluginRegistry& registry, const Case& c, const std::string& detecto
   row.frames = data.outputs[static_cast<std::size_t>(cam)][0].size();
   const auto& obs = data.outputs[static_cast<std::size_t>(det)][0].of<CrossLightObservation>();
   row.observations = obs.size();
+  if (std::getenv("SLVNAV_DEFECT_MATRIX_VERBOSE") != nullptr) {
+    // Why frames had no observation (the detector's counters) and the spans without one.
+    for (const auto& [name, n] : data.reports[static_cast<std::size_t>(det)].counters) std::printf("  %s %lld\n", name.c_str(), static_cast<long long>(n));
+    Timestamp last = 0;
+    for (const CrossLightObservation& o : obs) {
+      if (o.t - last > kNanosPerSecond / 5) std::printf("  no observation %.1f - %.1f s\n", to_seconds(last), to_seconds(o.t));
+      last = o.t;
+    }
+  }
 
   // The renderer's own sensor and a grid of unit spacing: both patterns have their nodes on the integer grid and
   // their lines along x or y, so the truth line is the infinite axis line through the nearest node.
@@ -188,6 +203,18 @@ Row run_case(PluginRegistry& registry, const Case& c, const std::string& detecto
     throw std::runtime_error(st.message());
   cross_light::apply_mounting_error(camera.params, sensor);
   const cross_light::ForwardModel model(sensor, cross_light::FloorPattern::grid(1.0));
+  // What the geometry allows: the forward model's own selection and gates on the rendered pattern at every frame.
+  cross_light::FloorPattern pattern;
+  if (Status st = cross_light::floor_pattern_from_params(camera.params, pattern); !st) throw std::runtime_error(st.message());
+  const cross_light::ForwardModel geometric(sensor, pattern);
+  for (const GrayImage& img : data.outputs[static_cast<std::size_t>(cam)][0].of<GrayImage>()) {
+    PoseSample body;
+    cross_light::FrameFeatures f;
+    if (interpolate_pose(truth, img.t, body) &&
+        geometric.render(cross_light::camera_pose_from_body(sensor, body.C_bw, body.p_w), nullptr, f) ==
+            cross_light::FrameReason::kOk)
+      ++row.model_frames;
+  }
   for (const CrossLightObservation& o : obs) {
     PoseSample body;
     if (!interpolate_pose(truth, o.t, body)) continue;
@@ -212,8 +239,16 @@ Row run_case(PluginRegistry& registry, const Case& c, const std::string& detecto
     row.err[3].push_back((o.origin_px - f.o).norm());
   }
   const MethodResult result = run_method(plan, plan.methods[0], data, registry);
+  // RMSE after the filter has settled from the initial error (attitude 0.1, -0.1, 0.5 deg, position 0.1 m): the
+  // README's 0.018 deg / 5 mm are over 300 s, where the first seconds weigh little.
   const Evaluation ev = evaluate(result, data.stream(plan.reference));
-  for (int k = 0; k < kNumErrorChannels; ++k) row.rmse[static_cast<std::size_t>(k)] = ev.stats[static_cast<std::size_t>(k)].rmse;
+  std::size_t n = 0;
+  for (const ErrorSample& e : ev.series) {
+    if (e.t < from_seconds(kSettleSeconds)) continue;
+    ++n;
+    for (std::size_t k = 0; k < kNumErrorChannels; ++k) row.rmse[k] += e.e[k] * e.e[k];
+  }
+  for (double& r : row.rmse) r = n ? std::sqrt(r / static_cast<double>(n)) : std::nan("");
   return row;
 }
 
@@ -228,33 +263,34 @@ TEST(DefectMatrix, Table) {
   registry.load();
   const std::string detector_extra = env("SLVNAV_DEFECT_MATRIX_DETECTOR");
   const std::regex rows(*env("SLVNAV_DEFECT_MATRIX_ROWS") ? env("SLVNAV_DEFECT_MATRIX_ROWS") : ".*");
-  std::printf("| defect | strength | frames with obs. | p0 px med / p95 | p1 px med / p95 | p2 px med / p95 | "
+  std::printf("| defect | strength | frames with obs. (forward model) | p0 px med / p95 | p1 px med / p95 | p2 px med / p95 | "
               "O_o px med / p95 | roll, pitch, heading RMSE (deg) | east, north, height RMSE (mm) |\n"
               "|---|---|---|---|---|---|---|---|---|\n");
   for (const Case& c : cases()) {
     if (c.defect != "clean" && !std::regex_search(c.defect, rows)) continue;
     const Row r = run_case(registry, c, detector_extra);
     const double share = r.frames ? static_cast<double>(r.observations) / static_cast<double>(r.frames) : 0.0;
-    std::printf("| %s | %s | %.0f %% (%zu/%zu) |", c.defect.c_str(), c.strength.c_str(), 100.0 * share,
-                r.observations, r.frames);
+    std::printf("| %s | %s | %.0f %% (%.0f %%) |", c.defect.c_str(), c.strength.c_str(), 100.0 * share,
+                r.frames ? 100.0 * static_cast<double>(r.model_frames) / static_cast<double>(r.frames) : 0.0);
     for (const auto& e : r.err) std::printf(" %.3f / %.2f |", percentile(e, 0.5), percentile(e, 0.95));
     std::printf(" %.3f, %.3f, %.3f | %.1f, %.1f, %.1f |\n", r.rmse[0], r.rmse[1], r.rmse[2], 1e3 * r.rmse[3],
                 1e3 * r.rmse[4], 1e3 * r.rmse[5]);
     std::fflush(stdout);
     if (c.defect == "clean" && detector_extra.empty()) {
-      // The clean images keep the floor grid's accuracy on detector features (README: 0.018 deg, 5 mm on the
-      // paper's 300 s flight). Margins: about twice what this flight measures.
-      EXPECT_GE(share, 0.9);
+      // The clean images keep the floor grid's accuracy on detector features (README: 0.018 deg, 5 mm RMSE on the
+      // paper's 300 s flight; this flight measures 0.014, 0.027, 0.005 deg and ~1 mm from 5 s on, 89 % of frames
+      // observed, the rest failing the h gate where a crossing line passes through P0).
+      EXPECT_GE(share, 0.85);
       EXPECT_EQ(r.scored, r.observations) << "an observation without a truth line and node";
       for (const auto& e : r.err) {
-        EXPECT_LT(percentile(e, 0.5), 0.1);
-        EXPECT_LT(percentile(e, 0.95), 0.3);
+        EXPECT_LT(percentile(e, 0.5), 0.05);
+        EXPECT_LT(percentile(e, 0.95), 0.12);
       }
       EXPECT_LT(r.rmse[0], 0.036);
       EXPECT_LT(r.rmse[1], 0.036);
-      EXPECT_LT(r.rmse[2], 0.05);
-      EXPECT_LT(std::hypot(r.rmse[3], r.rmse[4]), 0.012);
-      EXPECT_LT(r.rmse[5], 0.02);
+      EXPECT_LT(r.rmse[2], 0.02);
+      EXPECT_LT(std::hypot(r.rmse[3], r.rmse[4]), 0.006);
+      EXPECT_LT(r.rmse[5], 0.006);
     }
   }
 }
