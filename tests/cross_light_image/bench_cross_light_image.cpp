@@ -20,17 +20,54 @@ std::vector<cross_light::CameraPose> poses(const cross_light::SensorConfig& sens
   return out;
 }
 
-void render_frames(benchmark::State& state, const RenderStyle& style) {
+// `sub_renders` > 1: motion blur, that many copies of the frame's pose (the cost does not depend on the motion).
+void render_frames(benchmark::State& state, const RenderStyle& style, const RenderDefects& defects = RenderDefects(),
+                   std::size_t sub_renders = 1) {
   const cross_light::SensorConfig sensor = sensor_a();
-  Renderer renderer(sensor, cross_light::FloorPattern::grid(1.0), style);
+  Renderer renderer(sensor, cross_light::FloorPattern::grid(1.0), style, defects);
+  renderer.set_floor_seeds(FloorSeeds::from_run_seed(1));
   const auto ps = poses(sensor, 64);
-  NormalStream noise(3);
+  NormalStream noise(3), speckle(4);
   GrayImage img;
+  std::vector<cross_light::CameraPose> exposure;
   std::size_t i = 0;
   for (auto _ : state) {
-    renderer.render(ps[i++ % ps.size()], &noise, img);
+    exposure.assign(sub_renders, ps[i++ % ps.size()]);
+    renderer.render(exposure.data(), exposure.size(), &noise, &speckle, img);
     benchmark::DoNotOptimize(img.pixels.data());
   }
+}
+
+// The defects, each alone at the defect matrix's middle strength (README "Defect matrix").
+void BM_RenderGaps(benchmark::State& state) {
+  RenderDefects d;
+  d.gap_length_m = 0.1;
+  d.gaps_per_m = 2.0;
+  render_frames(state, RenderStyle{}, d);
+}
+void BM_RenderTexture(benchmark::State& state) {
+  RenderDefects d;
+  d.texture_sigma = 10.0;
+  d.texture_length_m = 0.05;
+  render_frames(state, RenderStyle{}, d);
+}
+void BM_RenderStains(benchmark::State& state) {
+  RenderDefects d;
+  d.stains_per_m2 = 2.0;
+  d.stain_depth = 0.6;
+  render_frames(state, RenderStyle{}, d);
+}
+void BM_RenderIllumination(benchmark::State& state) {
+  RenderDefects d;
+  d.vignetting = 0.6;
+  d.gradient = 0.3;
+  render_frames(state, RenderStyle{}, d);
+}
+void BM_RenderMotionBlur8(benchmark::State& state) { render_frames(state, RenderStyle{}, RenderDefects(), 8); }
+void BM_RenderSpeckle(benchmark::State& state) {
+  RenderDefects d;
+  d.speckle_contrast = 0.5;
+  render_frames(state, RenderStyle{}, d);
 }
 
 void BM_RenderClean(benchmark::State& state) { render_frames(state, RenderStyle{}); }
@@ -69,6 +106,12 @@ void BM_DetectNoisyBlurred(benchmark::State& state) {
 
 BENCHMARK(BM_RenderClean)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RenderNoisyBlurred)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RenderGaps)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RenderTexture)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RenderStains)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RenderIllumination)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RenderMotionBlur8)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RenderSpeckle)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DetectClean)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DetectNoisyBlurred)->Unit(benchmark::kMicrosecond);
 

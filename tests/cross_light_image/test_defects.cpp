@@ -228,8 +228,11 @@ TEST(Defects, SpeckleContrastOnTheLaserStripeIsTheParameter) {
     const GrayImage img = render(r, pose, &speckle);
     std::vector<double> k;
     for (std::size_t i = 0; i < img.pixels.size(); ++i) {
-      if (ref.pixels[i] == style.laser_level) k.push_back((img.pixels[i] - style.floor_level) / (style.laser_level - style.floor_level));
-      else if (ref.pixels[i] == style.floor_level) EXPECT_EQ(img.pixels[i], ref.pixels[i]);  // no laser light: untouched
+      if (ref.pixels[i] == style.laser_level) {
+        k.push_back((img.pixels[i] - style.floor_level) / (style.laser_level - style.floor_level));
+      } else if (ref.pixels[i] == style.floor_level) {
+        EXPECT_EQ(img.pixels[i], ref.pixels[i]);  // no laser light: untouched
+      }
     }
     ASSERT_GT(k.size(), 3000u);
     const double mean = std::accumulate(k.begin(), k.end(), 0.0) / static_cast<double>(k.size());

@@ -54,7 +54,14 @@ FloorSeeds FloorSeeds::from_run_seed(std::uint64_t seed) {
 
 Renderer::Renderer(const cross_light::SensorConfig& sensor, FloorPattern pattern, const RenderStyle& style,
                    const RenderDefects& defects)
-    : sensor_(sensor), pattern_(std::move(pattern)), style_(style), defects_(defects) {}
+    : sensor_(sensor), pattern_(std::move(pattern)), style_(style), defects_(defects) {
+  if (defects_.illumination()) {  // the same for every frame
+    const int w = sensor_.camera.width, h = sensor_.camera.height;
+    illumination_.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) illumination_[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)] = illumination(u, v);
+  }
+}
 
 void Renderer::line_gaps(int family, std::int64_t line, double s_lo, double s_hi, std::vector<LineGap>& out) const {
   out.clear();
@@ -83,22 +90,96 @@ double Renderer::floor_albedo(const Vec2& xy) const {
   return style_.floor_level + defects_.texture_sigma * z / kValueNoiseRms;
 }
 
-double Renderer::stain_factor(const Vec2& xy) const {
-  if (!(defects_.stains_per_m2 > 0.0 && defects_.stain_depth > 0.0)) return 1.0;
+void Renderer::stains_near(double x_lo, double x_hi, double y_lo, double y_hi, std::vector<Vec2>& out) const {
+  out.clear();
+  if (!(defects_.stains_per_m2 > 0.0 && defects_.stain_depth > 0.0)) return;
   const double cell = 1.0 / std::sqrt(defects_.stains_per_m2), R = defects_.stain_radius_m;
-  const auto reach = static_cast<std::int64_t>(std::ceil(R / cell));
-  const auto cx = static_cast<std::int64_t>(std::floor(xy.x() / cell));
-  const auto cy = static_cast<std::int64_t>(std::floor(xy.y() / cell));
-  double factor = 1.0;
-  for (std::int64_t i = cx - reach; i <= cx + reach; ++i) {
-    for (std::int64_t j = cy - reach; j <= cy + reach; ++j) {
+  // A centre lies in its own cell, so a stain reaching the box has its cell within R of the box.
+  const auto i_lo = static_cast<std::int64_t>(std::floor((x_lo - R) / cell));
+  const auto i_hi = static_cast<std::int64_t>(std::floor((x_hi + R) / cell));
+  const auto j_lo = static_cast<std::int64_t>(std::floor((y_lo - R) / cell));
+  const auto j_hi = static_cast<std::int64_t>(std::floor((y_hi + R) / cell));
+  for (std::int64_t i = i_lo; i <= i_hi; ++i) {
+    for (std::int64_t j = j_lo; j <= j_hi; ++j) {
       const std::uint64_t h = mix(seeds_.stains, i, j);
-      const Vec2 centre((static_cast<double>(i) + unit(h)) * cell, (static_cast<double>(j) + unit(mix(h, 1u))) * cell);
-      const double r2 = (xy - centre).squaredNorm() / (R * R);
-      if (r2 < 1.0) factor *= 1.0 - defects_.stain_depth * (1.0 - r2) * (1.0 - r2);
+      out.emplace_back((static_cast<double>(i) + unit(h)) * cell, (static_cast<double>(j) + unit(mix(h, 1u))) * cell);
     }
   }
+}
+
+double Renderer::stain_factor(const Vec2& xy, const std::vector<Vec2>& stains) const {
+  const double R2 = defects_.stain_radius_m * defects_.stain_radius_m;
+  double factor = 1.0;
+  for (const Vec2& centre : stains) {
+    const double r2 = (xy - centre).squaredNorm() / R2;
+    if (r2 < 1.0) factor *= 1.0 - defects_.stain_depth * (1.0 - r2) * (1.0 - r2);
+  }
   return factor;
+}
+
+double Renderer::stain_factor(const Vec2& xy) const {
+  std::vector<Vec2> stains;
+  stains_near(xy.x(), xy.x(), xy.y(), xy.y(), stains);
+  return stain_factor(xy, stains);
+}
+
+void Renderer::draw_stains(const CameraPose& pose, double x_lo, double x_hi, double y_lo, double y_hi) {
+  const int w = sensor_.camera.width, h = sensor_.camera.height;
+  stain_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 1.0);
+  stains_near(x_lo, x_hi, y_lo, y_hi, stains_);
+  const Mat3 C_wc = pose.C_cw.transpose();
+  const double R = defects_.stain_radius_m;
+  std::vector<Vec2> one(1);
+  for (const Vec2& c : stains_) {
+    double u_lo = kInf, u_hi = -kInf, v_lo = kInf, v_hi = -kInf;
+    bool in_front = true;
+    for (const Vec2& corner : {Vec2(c.x() - R, c.y() - R), Vec2(c.x() + R, c.y() - R), Vec2(c.x() - R, c.y() + R),
+                               Vec2(c.x() + R, c.y() + R)}) {
+      const Vec3 Xc = C_wc * (Vec3(corner.x(), corner.y(), 0.0) - pose.p_w);
+      if (!(Xc.z() > kMinDepth)) {
+        in_front = false;
+        break;
+      }
+      const Vec2 p = cross_light::project(sensor_.camera, Xc);
+      u_lo = std::min(u_lo, p.x());
+      u_hi = std::max(u_hi, p.x());
+      v_lo = std::min(v_lo, p.y());
+      v_hi = std::max(v_hi, p.y());
+    }
+    // A square reaching behind the camera: the whole image (rare: a stain under the camera's own plane).
+    if (!in_front) u_lo = v_lo = 0.0, u_hi = w - 1.0, v_hi = h - 1.0;
+    const int u0 = std::max(0, static_cast<int>(std::floor(u_lo))), u1 = std::min(w - 1, static_cast<int>(std::ceil(u_hi)));
+    const int v0 = std::max(0, static_cast<int>(std::floor(v_lo))), v1 = std::min(h - 1, static_cast<int>(std::ceil(v_hi)));
+    one[0] = c;
+    for (int v = v0; v <= v1; ++v) {
+      for (int u = u0; u <= u1; ++u) {
+        const Vec3 r_w = pose.C_cw * cross_light::pixel_ray(sensor_.camera, Vec2(u, v));
+        double t = 0.0;
+        if (!cross_light::floor_cut(pose.p_w, r_w, t)) continue;
+        const Vec2 xy = (pose.p_w + t * r_w).head<2>();
+        stain_[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)] *= stain_factor(xy, one);
+      }
+    }
+  }
+}
+
+bool Renderer::floor_footprint(const CameraPose& pose, double& x_lo, double& x_hi, double& y_lo, double& y_hi) const {
+  // The corner rays (half a pixel beyond the image) bound the floor seen when all of them reach it.
+  const cross_light::CameraIntrinsics& k = sensor_.camera;
+  x_lo = y_lo = kInf;
+  x_hi = y_hi = -kInf;
+  const Vec2 corners[4] = {{-1.0, -1.0}, {k.width + 0.0, -1.0}, {-1.0, k.height + 0.0}, {k.width + 0.0, k.height + 0.0}};
+  for (const Vec2& c : corners) {
+    const Vec3 r_w = pose.C_cw * cross_light::pixel_ray(k, c);
+    double t = 0.0;
+    if (!cross_light::floor_cut(pose.p_w, r_w, t) || t > kMaxRange) return false;
+    const Vec3 X = pose.p_w + t * r_w;
+    x_lo = std::min(x_lo, X.x());
+    x_hi = std::max(x_hi, X.x());
+    y_lo = std::min(y_lo, X.y());
+    y_hi = std::max(y_hi, X.y());
+  }
+  return true;
 }
 
 double Renderer::illumination(double u, double v) const {
@@ -110,7 +191,7 @@ double Renderer::illumination(double u, double v) const {
   return vignette * (1.0 + defects_.gradient * (u - 0.5 * (w - 1.0)) / (w - 1.0));
 }
 
-void Renderer::draw_stripe(const Vec2& a, const Vec2& b, double width, double* coverage) const {
+void Renderer::draw_stripe(const Vec2& a, const Vec2& b, double width, const Layer& layer) const {
   const int w = sensor_.camera.width, h = sensor_.camera.height;
   const Vec2 ab = b - a;
   const double len = ab.norm();
@@ -136,15 +217,22 @@ void Renderer::draw_stripe(const Vec2& a, const Vec2& b, double width, double* c
       const Vec2 q(u - a.x(), v - a.y());
       const double along = q.dot(d);
       const double cover = clamp01(reach - std::abs(q.dot(n))) * clamp01(along + 0.5) * clamp01(len - along + 0.5);
-      double& c = coverage[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)];
-      if (cover > c) c = cover;  // the brighter light wins (laser over grid, and where lines cross)
+      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+      // The brighter light wins (laser over grid, and where lines cross).
+      if (layer.coverage != nullptr) {
+        if (cover > layer.coverage[i]) layer.coverage[i] = cover;
+      } else if (cover > 0.0) {
+        const double value = style_.floor_level + cover * (layer.level - style_.floor_level);
+        const auto q8 = static_cast<std::uint8_t>(std::clamp(value + 0.5, 0.0, 255.0));
+        if (q8 > layer.pixels[i]) layer.pixels[i] = q8;
+      }
     }
   }
 }
 
 void Renderer::draw_floor_line(const CameraPose& pose, const Vec2& origin, const Vec2& dir, double t_min,
                                double t_max, bool lit_only, double width, const LineKey& key,
-                               double* coverage) {
+                               const Layer& layer) {
   // Camera coordinates of origin + t dir are A + t B; after multiplying by the (positive) depth every condition is
   // linear in t, so the drawable part is one interval.
   const Mat3 C_wc = pose.C_cw.transpose();
@@ -161,7 +249,7 @@ void Renderer::draw_floor_line(const CameraPose& pose, const Vec2& origin, const
   if (lit_only) clip_interval((A - sensor_.exit_c).dot(sensor_.axis_c), B.dot(sensor_.axis_c), lo, hi);
   if (!(lo < hi)) return;
   auto piece = [&](double t0, double t1) {
-    draw_stripe(cross_light::project(k, A + t0 * B), cross_light::project(k, A + t1 * B), width, coverage);
+    draw_stripe(cross_light::project(k, A + t0 * B), cross_light::project(k, A + t1 * B), width, layer);
   };
   if (key.family < 0 || !defects_.gaps()) {
     piece(lo, hi);
@@ -179,31 +267,13 @@ void Renderer::draw_floor_line(const CameraPose& pose, const Vec2& origin, const
   piece(cursor, hi);
 }
 
-void Renderer::draw_coverage(const CameraPose& pose) {
-  std::fill(grid_.begin(), grid_.end(), 0.0);
-  std::fill(laser_.begin(), laser_.end(), 0.0);
+void Renderer::draw_lines(const CameraPose& pose, const Layer& grid, const Layer& laser) {
   if (!(pose.p_w.z() > 0.0)) return;
   if (pattern_.kind == FloorPattern::Kind::kGrid) {
-    // Lines through the floor footprint: the corner rays that reach the floor bound it; a corner above the
-    // horizon widens it to kMaxRange (the lines are then clipped in the image).
-    const cross_light::CameraIntrinsics& k = sensor_.camera;
-    double x_lo = kInf, x_hi = -kInf, y_lo = kInf, y_hi = -kInf;
-    const Vec2 corners[4] = {{-1.0, -1.0}, {k.width + 0.0, -1.0}, {-1.0, k.height + 0.0}, {k.width + 0.0, k.height + 0.0}};
-    bool bounded = true;
-    for (const Vec2& c : corners) {
-      const Vec3 r_w = pose.C_cw * cross_light::pixel_ray(k, c);
-      double t = 0.0;
-      if (!cross_light::floor_cut(pose.p_w, r_w, t) || t > kMaxRange) {
-        bounded = false;
-        break;
-      }
-      const Vec3 X = pose.p_w + t * r_w;
-      x_lo = std::min(x_lo, X.x());
-      x_hi = std::max(x_hi, X.x());
-      y_lo = std::min(y_lo, X.y());
-      y_hi = std::max(y_hi, X.y());
-    }
-    if (!bounded) {
+    // Lines through the floor footprint; a corner above the horizon widens it to kMaxRange (the lines are then
+    // clipped in the image).
+    double x_lo, x_hi, y_lo, y_hi;
+    if (!floor_footprint(pose, x_lo, x_hi, y_lo, y_hi)) {
       x_lo = pose.p_w.x() - kMaxRange;
       x_hi = pose.p_w.x() + kMaxRange;
       y_lo = pose.p_w.y() - kMaxRange;
@@ -213,17 +283,17 @@ void Renderer::draw_coverage(const CameraPose& pose) {
     // Families as SegmentId: 0 = lines x_w = i s (s along y_w), 1 = lines y_w = j s (s along x_w).
     for (auto i = static_cast<std::int64_t>(std::ceil(x_lo / s)); i <= static_cast<std::int64_t>(std::floor(x_hi / s)); ++i) {
       draw_floor_line(pose, Vec2(static_cast<double>(i) * s, pose.p_w.y()), Vec2::UnitY(), -kInf, kInf, false,
-                      style_.grid_width_px, LineKey{0, i, pose.p_w.y()}, grid_.data());
+                      style_.grid_width_px, LineKey{0, i, pose.p_w.y()}, grid);
     }
     for (auto j = static_cast<std::int64_t>(std::ceil(y_lo / s)); j <= static_cast<std::int64_t>(std::floor(y_hi / s)); ++j) {
       draw_floor_line(pose, Vec2(pose.p_w.x(), static_cast<double>(j) * s), Vec2::UnitX(), -kInf, kInf, false,
-                      style_.grid_width_px, LineKey{1, j, pose.p_w.x()}, grid_.data());
+                      style_.grid_width_px, LineKey{1, j, pose.p_w.x()}, grid);
     }
   } else {
     for (std::size_t i = 0; i < pattern_.segments.size(); ++i) {
       const cross_light::FloorSegment& seg = pattern_.segments[i];
       draw_floor_line(pose, seg.origin, seg.dir, seg.s_min, seg.s_max, false, style_.grid_width_px,
-                      LineKey{2, static_cast<std::int64_t>(i), 0.0}, grid_.data());
+                      LineKey{2, static_cast<std::int64_t>(i), 0.0}, grid);
     }
   }
   // Laser lines: the floor trace of each light plane (docs/math.md §1), lit ahead of the projector exit only.
@@ -237,7 +307,75 @@ void Renderer::draw_coverage(const CameraPose& pose) {
     // Start from the point of the trace nearest to the camera so that +-kMaxRange stays symmetric.
     const Vec2 dir = Vec2(n_xy.y(), -n_xy.x()) / std::sqrt(nn);
     const Vec2 origin = foot + (pose.p_w.head<2>() - foot).dot(dir) * dir;
-    draw_floor_line(pose, origin, dir, -kInf, kInf, true, style_.laser_width_px, LineKey{}, laser_.data());
+    draw_floor_line(pose, origin, dir, -kInf, kInf, true, style_.laser_width_px, LineKey{}, laser);
+  }
+}
+
+// The image from the coverage buffers: per sub-pose F, S and k per pixel (renderer.hpp's formation), the mean over
+// the sub-poses, times the illumination, rounded.
+void Renderer::compose(const CameraPose* poses, std::size_t count, NormalStream* speckle, GrayImage& image) {
+  const int w = sensor_.camera.width, h = sensor_.camera.height;
+  const std::size_t n_px = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  image.pixels.resize(n_px);
+  grid_.resize(n_px);
+  laser_.resize(n_px);
+  scene_.assign(n_px, 0.0);
+  speckle_.resize(n_px);
+  // Speckle: a log-normal factor of mean 1 and standard deviation C, sigma^2 = ln(1 + C^2), k = exp(sigma z -
+  // sigma^2 / 2), one draw per pixel that any sub-pose's laser light reaches, row-major (one pattern per frame).
+  const double s2 = std::log1p(defects_.speckle_contrast * defects_.speckle_contrast), s = std::sqrt(s2);
+  std::fill(speckle_.begin(), speckle_.end(), 0.0);  // here: the laser coverage of any sub-pose
+  const bool floor_field = defects_.floor_field();
+  const double grid_level = style_.grid_level, laser_level = style_.laser_level;
+  for (int pass = speckle != nullptr ? 0 : 1; pass < 2; ++pass) {
+    for (std::size_t p = 0; p < count; ++p) {
+      const CameraPose& pose = poses[p];
+      std::fill(grid_.begin(), grid_.end(), 0.0);
+      std::fill(laser_.begin(), laser_.end(), 0.0);
+      draw_lines(pose, Layer{grid_.data(), nullptr, 0.0}, Layer{laser_.data(), nullptr, 0.0});
+      if (pass == 0) {
+        for (std::size_t i = 0; i < n_px; ++i) speckle_[i] = std::max(speckle_[i], laser_[i]);
+        continue;
+      }
+      const bool sees_floor = floor_field && pose.p_w.z() > 0.0;
+      // The stains: each one's disc drawn into stain_ over the image box of its bounding square (a convex
+      // quadrilateral containing the disc's image), so the cost goes with the stained area. With the horizon in
+      // view (no bounded footprint) every pixel looks its stains up itself.
+      double x_lo, x_hi, y_lo, y_hi;
+      const bool bounded = sees_floor && floor_footprint(pose, x_lo, x_hi, y_lo, y_hi);
+      if (bounded) draw_stains(pose, x_lo, x_hi, y_lo, y_hi);
+      for (int v = 0; v < h; ++v) {
+        for (int u = 0; u < w; ++u) {
+          const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+          double F = style_.floor_level, S = 1.0;
+          if (sees_floor) {
+            const Vec3 r_w = pose.C_cw * cross_light::pixel_ray(sensor_.camera, Vec2(u, v));
+            double t = 0.0;
+            if (cross_light::floor_cut(pose.p_w, r_w, t)) {
+              const Vec2 xy = (pose.p_w + t * r_w).head<2>();
+              F = floor_albedo(xy);
+              S = bounded ? stain_[i] : stain_factor(xy);
+            }
+          }
+          const double grid = F + grid_[i] * (grid_level - F);
+          const double laser = F + laser_[i] * (laser_level - F) * (speckle != nullptr ? speckle_[i] : 1.0);
+          scene_[i] += S * std::max(grid, laser);
+        }
+      }
+    }
+    if (pass == 0) {
+      for (double& k : speckle_) k = k > 0.0 ? std::exp(s * speckle->next() - 0.5 * s2) : 1.0;
+    }
+  }
+  const double inv_count = 1.0 / static_cast<double>(count);
+  const bool lit = defects_.illumination();
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+      double value = scene_[i] * inv_count;
+      if (lit) value *= illumination_[i];
+      image.pixels[i] = static_cast<std::uint8_t>(std::clamp(value + 0.5, 0.0, 255.0));
+    }
   }
 }
 
@@ -252,52 +390,14 @@ void Renderer::render(const CameraPose* poses, std::size_t count, NormalStream* 
   image.width = w;
   image.height = h;
   image.stride = w;
-  image.pixels.resize(n_px);
-  grid_.resize(n_px);
-  laser_.resize(n_px);
-  scene_.assign(n_px, 0.0);
-
   const bool speckled = defects_.speckle_contrast > 0.0 && speckle != nullptr;
-  if (speckled) {
-    // Log-normal factor of mean 1 and standard deviation C: sigma^2 = ln(1 + C^2), k = exp(sigma z - sigma^2 / 2).
-    speckle_.resize(n_px);
-    const double s2 = std::log1p(defects_.speckle_contrast * defects_.speckle_contrast), s = std::sqrt(s2);
-    for (double& k : speckle_) k = std::exp(s * speckle->next() - 0.5 * s2);
-  }
-  const bool floor_field = defects_.floor_field();
-  const double grid_level = style_.grid_level, laser_level = style_.laser_level;
-  for (std::size_t p = 0; p < count; ++p) {
-    const CameraPose& pose = poses[p];
-    draw_coverage(pose);
-    const bool sees_floor = floor_field && pose.p_w.z() > 0.0;
-    for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-        double F = style_.floor_level, S = 1.0;
-        if (sees_floor) {
-          const Vec3 r_w = pose.C_cw * cross_light::pixel_ray(sensor_.camera, Vec2(u, v));
-          double t = 0.0;
-          if (cross_light::floor_cut(pose.p_w, r_w, t)) {
-            const Vec2 xy = (pose.p_w + t * r_w).head<2>();
-            F = floor_albedo(xy);
-            S = stain_factor(xy);
-          }
-        }
-        const double grid = F + grid_[i] * (grid_level - F);
-        const double laser = F + laser_[i] * (laser_level - F) * (speckled ? speckle_[i] : 1.0);
-        scene_[i] += S * std::max(grid, laser);
-      }
-    }
-  }
-  const double inv_count = 1.0 / static_cast<double>(count);
-  const bool lit = defects_.illumination();
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-      double value = count == 1 ? scene_[i] : scene_[i] * inv_count;
-      if (lit) value *= illumination(u, v);
-      image.pixels[i] = static_cast<std::uint8_t>(std::clamp(value + 0.5, 0.0, 255.0));
-    }
+  const bool floor_field = defects_.floor_field(), lit = defects_.illumination();
+  if (count == 1 && !floor_field && !speckled && !lit) {
+    image.pixels.assign(n_px, static_cast<std::uint8_t>(std::clamp(style_.floor_level + 0.5, 0.0, 255.0)));
+    draw_lines(poses[0], Layer{nullptr, image.pixels.data(), style_.grid_level},
+               Layer{nullptr, image.pixels.data(), style_.laser_level});
+  } else {
+    compose(poses, count, speckled ? speckle : nullptr, image);
   }
   std::uint8_t* px = image.pixels.data();
 

@@ -59,7 +59,7 @@ struct RenderDefects {
   double vignetting = 0.0;
   double gradient = 0.0;
   // Laser speckle: per pixel a log-normal factor k of mean 1 and standard deviation speckle_contrast on the laser
-  // light (one normal draw per pixel, row-major, from the speckle stream).
+  // light (one normal draw per pixel that laser light reaches, row-major, from the speckle stream).
   double speckle_contrast = 0.0;
 
   bool floor_field() const { return texture_sigma > 0.0 || (stains_per_m2 > 0.0 && stain_depth > 0.0); }
@@ -96,7 +96,8 @@ class Renderer {
 
   /// Motion blur: the mean of sub-renders at the `count` camera poses of one exposure (the node spreads them
   /// evenly over the exposure time), then the illumination, the blur and the noise as above. `speckle` supplies
-  /// the speckle draws when defects.speckle_contrast > 0 (w x h draws, row-major, one set for the whole exposure).
+  /// the speckle draws when defects.speckle_contrast > 0 (one per pixel any sub-pose's laser light reaches,
+  /// row-major, one pattern for the whole exposure).
   void render(const cross_light::CameraPose* poses, std::size_t count, NormalStream* noise, NormalStream* speckle,
               GrayImage& image);
 
@@ -105,6 +106,10 @@ class Renderer {
   /// The floor albedo F(x) and the stain factor S(x) at floor point xy (world m): the floor-fixed fields.
   double floor_albedo(const Vec2& xy) const;
   double stain_factor(const Vec2& xy) const;
+  /// The stain centres (world m) whose disc may reach the box [x_lo, x_hi] x [y_lo, y_hi], and the factor S of
+  /// those at xy: stain_factor(xy) is these two on the box of xy itself.
+  void stains_near(double x_lo, double x_hi, double y_lo, double y_hi, std::vector<Vec2>& out) const;
+  double stain_factor(const Vec2& xy, const std::vector<Vec2>& stains) const;
   /// The illumination factor I(u, v) of the pixel.
   double illumination(double u, double v) const;
 
@@ -121,16 +126,29 @@ class Renderer {
     std::int64_t line = 0;
     double s_offset = 0.0;
   };
-  // Draws the visible part of the floor line origin + t dir, t in [t_min, t_max] (m), as a stripe of `width` px
-  // into the coverage buffer (max), less its gaps. `lit_only` clips to the half of the light planes in front of
-  // the projector exit.
+  // Where a stripe goes: the coverage buffer (kept as the maximum; the image is composed from it afterwards), or,
+  // when no defect needs the coverage (one pose, no floor field, speckle or illumination), straight into the image
+  // as round(floor + c (level - floor)), the brighter value winning: the same bytes, without the buffers' passes.
+  struct Layer {
+    double* coverage = nullptr;
+    std::uint8_t* pixels = nullptr;
+    double level = 0.0;
+  };
+  // Draws the visible part of the floor line origin + t dir, t in [t_min, t_max] (m), as a stripe of `width` px,
+  // less its gaps. `lit_only` clips to the half of the light planes in front of the projector exit.
   void draw_floor_line(const cross_light::CameraPose& pose, const Vec2& origin, const Vec2& dir, double t_min,
-                       double t_max, bool lit_only, double width, const LineKey& key, double* coverage);
-  // Anti-aliased stripe between image points a and b: box-filtered coverage of a stripe of full width `width`,
-  // kept as the maximum with what the buffer holds.
-  void draw_stripe(const Vec2& a, const Vec2& b, double width, double* coverage) const;
-  // The pattern and laser coverage of one camera pose into grid_ and laser_.
-  void draw_coverage(const cross_light::CameraPose& pose);
+                       double t_max, bool lit_only, double width, const LineKey& key, const Layer& layer);
+  // Anti-aliased stripe between image points a and b: box-filtered coverage of a stripe of full width `width`.
+  void draw_stripe(const Vec2& a, const Vec2& b, double width, const Layer& layer) const;
+  // The box of the floor the camera sees (false when a corner ray misses the floor within kMaxRange).
+  bool floor_footprint(const cross_light::CameraPose& pose, double& x_lo, double& x_hi, double& y_lo,
+                       double& y_hi) const;
+  // S(x) of every pixel into stain_, from the stains reaching the floor box seen.
+  void draw_stains(const cross_light::CameraPose& pose, double x_lo, double x_hi, double y_lo, double y_hi);
+  // The pattern lines and the laser lines of one camera pose.
+  void draw_lines(const cross_light::CameraPose& pose, const Layer& grid, const Layer& laser);
+  // The image through the coverage buffers (any defect but the gaps); `speckle` nullptr: none.
+  void compose(const cross_light::CameraPose* poses, std::size_t count, NormalStream* speckle, GrayImage& image);
 
   cross_light::SensorConfig sensor_;
   cross_light::FloorPattern pattern_;
@@ -139,6 +157,9 @@ class Renderer {
   FloorSeeds seeds_;
   // Per-frame work buffers (w x h), kept between frames so a frame allocates nothing after the first.
   std::vector<double> grid_, laser_, scene_, speckle_;
+  std::vector<double> illumination_;  ///< I(u, v), computed once when an illumination defect is on
+  std::vector<Vec2> stains_;
+  std::vector<double> stain_;
   std::vector<LineGap> gaps_;
 };
 
