@@ -206,6 +206,59 @@ TEST(Defects, MotionBlurSpreadsALineByItsImageDisplacement) {
   }
 }
 
+// The node's exposure: the frame's pose moved at the truth's constant velocity and yaw rate over [t - T/2, t + T/2].
+// The same sub-poses computed here from the analytic flight give the node's image (to a rounding of the last bit
+// in a few pixels), and the blurred frame differs from the sharp one.
+TEST(Defects, NodeExposureFollowsTheTruthsMotion) {
+  const cross_light::SensorConfig sensor = sensor_a();
+  auto body_at = [](double s, Mat3& C, Vec3& p) {
+    C = rot_z(0.2 + 0.6 * s);
+    p = Vec3(0.2 + 1.2 * s, 0.1 - 0.4 * s, 1.6);
+  };
+  auto run = [&](const std::string& yaml) {
+    CrossLightRendererNode node;
+    EXPECT_TRUE(node.configure(params_from_yaml(kRendererParams.items, "timestamp_jitter_s: 0\n" + yaml)).is_ok());
+    RecordingReporter reporter;
+    RunContext ctx;
+    ctx.reporter = &reporter;
+    EXPECT_TRUE(node.start(ctx).is_ok());
+    RecordingEmitter out;
+    for (int k = 0; k <= 20; ++k) {
+      PoseSample p;
+      p.t = k * (kNanosPerSecond / 50);
+      body_at(to_seconds(p.t), p.C_bw, p.p_w);
+      EXPECT_TRUE(node.consume(0, p, out).is_ok());
+    }
+    return out.of<GrayImage>();
+  };
+  const std::vector<GrayImage> blurred = run("exposure_s: 0.03\nexposure_samples: 6\n"), sharp = run("");
+  ASSERT_EQ(blurred.size(), 5u);  // 0, 0.1, ..., 0.4 s
+  Renderer r(sensor, cross_light::FloorPattern(), RenderStyle());
+  for (std::size_t f = 1; f < blurred.size(); ++f) {  // the first frame has no earlier truth sample: rendered sharp
+    std::vector<CameraPose> poses;
+    for (int k = 0; k < 6; ++k) {
+      Mat3 C;
+      Vec3 p;
+      body_at(to_seconds(blurred[f].t) + 0.03 * ((k + 0.5) / 6.0 - 0.5), C, p);
+      poses.push_back(cross_light::camera_pose_from_body(sensor, C, p));
+    }
+    GrayImage expected;
+    r.render(poses.data(), poses.size(), nullptr, nullptr, expected);
+    std::size_t differ = 0, moved = 0;
+    int worst = 0;
+    for (std::size_t i = 0; i < expected.pixels.size(); ++i) {
+      const int d = std::abs(expected.pixels[i] - blurred[f].pixels[i]);
+      differ += d != 0;
+      worst = std::max(worst, d);
+      moved += blurred[f].pixels[i] != sharp[f].pixels[i];
+    }
+    EXPECT_LE(worst, 1) << "frame " << f;
+    EXPECT_LT(differ, expected.pixels.size() / 1000) << "frame " << f;
+    EXPECT_GT(moved, 2000u) << "frame " << f << ": the exposure did not blur";
+  }
+  EXPECT_EQ(blurred[0].pixels, sharp[0].pixels);
+}
+
 // ---- speckle --------------------------------------------------------------------------------------------------
 
 // On the laser stripe's core (full coverage) the pixel is F + (laser - F) k: the measured std / mean of k is the
