@@ -9,7 +9,7 @@
 //
 //   ctest --test-dir build -L defect_matrix --verbose        (or build/tests/test_defect_matrix)
 // Re-run after a detector change with other detector parameters or on some rows only:
-//   SLVNAV_DEFECT_MATRIX_DETECTOR='canny_low: 30, min_contrast: 15' SLVNAV_DEFECT_MATRIX_ROWS='speckle|gaps' \
+//   SLVNAV_DEFECT_MATRIX_DETECTOR='canny_low: 30, hough_max_gap_px: 12' SLVNAV_DEFECT_MATRIX_ROWS='speckle|gaps' \
 //     build/tests/test_defect_matrix
 // Asserted: the clean row keeps the floor grid's accuracy on detector features; the defect rows are measured and
 // printed, not asserted (the README's "Defect matrix" has the table).
