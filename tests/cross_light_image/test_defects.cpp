@@ -98,6 +98,57 @@ TEST(Defects, GapsLeaveTheFloorLevelOverTheirExtentAndStayOnTheFloor) {
   EXPECT_GT(outside, 100);
 }
 
+// ---- segment ends --------------------------------------------------------------------------------------------
+
+// A finite segment seen from straight above, with no laser light on it: along the image row
+// nearest its centre line (full coverage across) the summed coverage is its projected length, and the row is the
+// grid level 3 px inside each end and the floor level 3 px beyond it.
+TEST(Defects, SegmentEndsInViewAreDrawnWhereTheyAre) {
+  const cross_light::SensorConfig sensor = sensor_a();
+  RenderStyle style = plain_style();
+  for (const auto& [y0, y1] : {std::pair<double, double>{-0.3, 0.2}, {-0.52, 0.13}}) {
+    cross_light::FloorPattern seg;
+    ASSERT_TRUE(cross_light::FloorPattern::make_segments({-0.1, y0, -0.1, y1}, seg).is_ok());
+    Renderer r(sensor, seg, style);
+    // A camera position whose laser lines miss the segment's row within 8 px of its ends (the laser lines run
+    // diagonally through the whole image).
+    CameraPose pose;
+    GrayImage img;
+    Vec2 a, b;
+    int v = -1, u_lo = 0, u_hi = 0;
+    for (double x = -0.5; x <= 0.5 && v < 0; x += 0.05) {
+      for (double y = -0.6; y <= 0.6 && v < 0; y += 0.05) {
+        pose = cross_light::camera_pose_from_body(sensor, Mat3::Identity(), Vec3(x, y, 1.5));
+        auto px_of = [&](double s) {
+          return cross_light::project(sensor.camera, pose.C_cw.transpose() * (Vec3(-0.1, s, 0.0) - pose.p_w));
+        };
+        a = px_of(y0);
+        b = px_of(y1);
+        img = render(r, pose);
+        if (!inside(img, a, 10.0) || !inside(img, b, 10.0)) continue;  // both ends in view
+        ASSERT_LT(std::abs(a.y() - b.y()), 1e-6) << "the segment should lie along an image row";
+        const int row = static_cast<int>(std::lround(a.y()));
+        u_lo = static_cast<int>(std::min(a.x(), b.x())) - 8;
+        u_hi = static_cast<int>(std::max(a.x(), b.x())) + 8;
+        const auto first = img.pixels.begin() + row * img.width;
+        if (*std::max_element(first + u_lo, first + u_hi + 1) <= style.grid_level) v = row;
+      }
+    }
+    ASSERT_GE(v, 0) << "no view of the segment without laser light on it";
+    double sum = 0.0;
+    for (int u = u_lo; u <= u_hi; ++u) {
+      const int p = img.pixels[static_cast<std::size_t>(v * img.width + u)];
+      sum += (p - style.floor_level) / (style.grid_level - style.floor_level);
+    }
+    const double lo = std::min(a.x(), b.x()), hi = std::max(a.x(), b.x());
+    EXPECT_NEAR(sum, hi - lo, 0.3) << "summed coverage against the projected length";
+    EXPECT_EQ(at(img, Vec2(lo + 3.0, v)), style.grid_level);
+    EXPECT_EQ(at(img, Vec2(hi - 3.0, v)), style.grid_level);
+    EXPECT_EQ(at(img, Vec2(lo - 3.0, v)), style.floor_level);
+    EXPECT_EQ(at(img, Vec2(hi + 3.0, v)), style.floor_level);
+  }
+}
+
 // ---- illumination ---------------------------------------------------------------------------------------------
 
 // A camera below the floor sees only the floor level, so the image is floor_level x I(u, v). With the pinhole of
