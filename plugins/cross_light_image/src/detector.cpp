@@ -258,14 +258,42 @@ bool CrossDetector::refine_line(const GrayImage& image, DetectedLine& line) {
       }
     }
   }
-  // Overlap (paper Section 5): ridges on this line far dimmer than it, which weigh_by_brightness() dropped from the
-  // fit: another, dimmer line runs along it (a grid line leaving a laser line where the laser ends).
-  line.dim_collinear = 0;
-  for (std::size_t i = 0; i < w.pts.size(); ++i)
-    if (w.peaks[i] < 0.6 * line.brightness && std::abs(cross2(line.dir, w.pts[i] - line.centre)) < 1.0)
-      ++line.dim_collinear;
+  // Overlap (paper Section 5): another, dimmer line runs along this one (a grid line leaving a laser line where the
+  // laser ends). Its signature is a run of collinear ridges beyond one end of the bright ones that starts with a
+  // step: each far dimmer (< 0.6) than the bright ridges next to it. A floor's own defects dim a laser line too,
+  // but not so: a stain dims it between bright ridges, vignetting and an uneven illumination dim it smoothly (the
+  // ridges beside a dim one are about as dim), so neither is taken for an overlap.
+  line.dim_collinear = std::max(dim_run_beyond_end(line, +1), dim_run_beyond_end(line, -1));
   extend_to_border(image, line);
   return true;
+}
+
+int CrossDetector::dim_run_beyond_end(const DetectedLine& line, int direction) const {
+  // The samples of refine_line()'s last pass are in order along the line; walk them from the end `direction`
+  // points to (+1: increasing s) back to the first bright one.
+  const Work& w = *work_;
+  const int n = static_cast<int>(w.pts.size());
+  const auto collinear = [&](int i) { return std::abs(cross2(line.dir, w.pts[static_cast<std::size_t>(i)] - line.centre)) < 1.0; };
+  const double dim = 0.6 * line.brightness;
+  const int first = direction > 0 ? n - 1 : 0, step = direction > 0 ? -1 : 1;
+  int last_bright = -1;
+  for (int i = first; i >= 0 && i < n; i += step)
+    if (collinear(i) && w.peaks[static_cast<std::size_t>(i)] >= dim) {
+      last_bright = i;
+      break;
+    }
+  if (last_bright < 0) return 0;
+  // The reference: the median of up to five bright ridges just inside the end.
+  double ref[5];
+  int m = 0;
+  for (int i = last_bright; i >= 0 && i < n && m < 5; i -= direction)
+    if (collinear(i) && w.peaks[static_cast<std::size_t>(i)] >= dim) ref[m++] = w.peaks[static_cast<std::size_t>(i)];
+  std::sort(ref, ref + m);
+  const double local = ref[m / 2];
+  int run = 0;
+  for (int i = last_bright + direction; i >= 0 && i < n; i += direction)
+    if (collinear(i) && w.peaks[static_cast<std::size_t>(i)] < 0.6 * local) ++run;
+  return run;
 }
 
 bool CrossDetector::image_span(const GrayImage& image, const DetectedLine& line, double& lo, double& hi) {

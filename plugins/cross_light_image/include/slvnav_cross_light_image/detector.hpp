@@ -70,8 +70,10 @@ struct DetectedLine {
   double brightness = 0.0;   ///< median ridge peak, grey levels
   int samples = 0;           ///< profiles used in the fit
   double rms_px = 0.0;       ///< fit residual
-  /// Profiles on the fitted line (within 1 px) whose ridge is far dimmer than the line's brightness (< 0.6 x): a
-  /// dimmer line continues this one, e.g. a grid line under a laser line (the overlap of paper Section 5).
+  /// Profiles on the fitted line (within 1 px) beyond the last bright one at either end whose ridge is far dimmer
+  /// (< 0.6 x) than the bright ridges next to them (the longer run of the two ends): a dimmer line continues this
+  /// one, e.g. a grid line under a laser line (the overlap of paper Section 5). A stain between bright ridges or a
+  /// smooth fall of the illumination does not count.
   int dim_collinear = 0;
   /// End points where the line ends inside the image (finite segments): valid[k] for end k (0: s_min, 1: s_max).
   Vec2 end[2] = {Vec2::Zero(), Vec2::Zero()};
@@ -148,6 +150,8 @@ class CrossDetector {
   /// TLS fit of the weighted Work::pts, one 3-sigma (0.3-1 px) rejection pass and refit, into line; false under 3.
   bool robust_fit(DetectedLine& line);
   void extend_to_border(const GrayImage& image, DetectedLine& line) const;
+  /// DetectedLine::dim_collinear's run at the end of increasing (+1) or decreasing (-1) s of the last fit.
+  int dim_run_beyond_end(const DetectedLine& line, int direction) const;
   /// The part of the line inside the image, as a parameter range; false if it misses the image.
   static bool image_span(const GrayImage& image, const DetectedLine& line, double& lo, double& hi);
 
