@@ -24,10 +24,11 @@ std::vector<PosePair> associate(const std::vector<TrajectoryPoint>& estimates, c
   std::vector<PosePair> pairs;
   pairs.reserve(estimates.size());
   unpaired = 0;
+  PoseInterpolator at(reference);
   for (std::size_t k = 0; k < estimates.size(); ++k) {
     const TrajectoryPoint& tp = estimates[k];
     PoseSample ref;
-    if (!interpolate_pose(reference.poses(), tp.t, ref)) {
+    if (!at.at(tp.t, ref)) {
       ++unpaired;
       continue;
     }
@@ -42,7 +43,7 @@ Evaluator::Evaluator(const Stream& reference, const TrajectoryMetricsOptions* me
 
 const ErrorSample* Evaluator::add(const TrajectoryPoint& tp) {
   PoseSample ref;
-  if (!interpolate_pose(reference_.poses(), tp.t, ref)) {
+  if (!reference_.at(tp.t, ref)) {
     ++ev_.unscored;
     return nullptr;
   }

@@ -2,6 +2,7 @@
 // each aiding measurement's time (the IMU interval is split there), the filter's time update runs before every
 // measurement update and at least every time_update_interval_s, and every aiding epoch is recorded.
 #include "plugin_call.hpp"
+#include "stream_spool.hpp"
 
 #include <slvnav/engine/params_check.hpp>
 #include <slvnav/engine/runner.hpp>
@@ -24,18 +25,19 @@ bool interpolate_pose(const std::vector<PoseSample>& poses, Timestamp t, PoseSam
     const std::size_t mid = (lo + hi) / 2;
     (time(mid) <= t ? lo : hi) = mid;
   }
-  const PoseSample& a = poses[lo];
-  const PoseSample& b = poses[hi];
-  if (a.t == t || hi == lo) {
-    out = a;
+  if (hi == lo) {
+    out = poses[lo];
     return true;
   }
-  if (b.t == t) {
-    out = b;
-    return true;
-  }
+  out = interpolate_between(poses[lo], poses[hi], t);
+  return true;
+}
+
+PoseSample interpolate_between(const PoseSample& a, const PoseSample& b, Timestamp t) {
+  if (a.t == t) return a;
+  if (b.t == t) return b;
   const double s = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
-  out = a;
+  PoseSample out = a;
   out.t = t;
   out.C_bw = interpolate_rotation(a.C_bw, b.C_bw, s);
   out.p_w = a.p_w + s * (b.p_w - a.p_w);
@@ -45,7 +47,7 @@ bool interpolate_pose(const std::vector<PoseSample>& poses, Timestamp t, PoseSam
   out.bias_gyro = a.bias_gyro + s * (b.bias_gyro - a.bias_gyro);
   out.bias_accel = a.bias_accel + s * (b.bias_accel - a.bias_accel);
   out.flags = a.flags & b.flags;
-  return true;
+  return out;
 }
 
 namespace {
@@ -55,21 +57,24 @@ ImuSample interpolate_imu(const ImuSample& a, const ImuSample& b, Timestamp t) {
   return ImuSample{t, a.gyro + s * (b.gyro - a.gyro), a.accel + s * (b.accel - a.accel)};
 }
 
-/// Velocity of a pose stream without velocities, by central difference over about +-0.05 s.
-Vec3 velocity_from_positions(const std::vector<PoseSample>& poses, Timestamp t) {
+/// Velocity of a pose stream without velocities, by central difference over about +-0.05 s (t itself on a side
+/// where the stream ends).
+Vec3 velocity_from_positions(const Stream& poses, Timestamp t) {
+  PoseInterpolator at(poses);
   PoseSample a, b;
   const Timestamp h = from_seconds(0.05);
   Timestamp ta = t - h, tb = t + h;
-  if (!interpolate_pose(poses, ta, a)) ta = t;
-  if (!interpolate_pose(poses, tb, b)) tb = t;
-  if (tb == ta || !interpolate_pose(poses, ta, a) || !interpolate_pose(poses, tb, b)) return Vec3::Zero();
+  if (!at.at(ta, a) && !at.at(ta = t, a)) return Vec3::Zero();
+  if (!at.at(tb, b) && !at.at(tb = t, b)) return Vec3::Zero();
+  if (tb == ta) return Vec3::Zero();
   return (b.p_w - a.p_w) / to_seconds(tb - ta);
 }
 
 struct Aiding {
   std::shared_ptr<MeasurementModel> model;
   const PluginType* type = nullptr;  ///< the model's type (plugin_call() names it to the supervisor)
-  const Stream* stream = nullptr;
+  const AidingSpec* spec = nullptr;
+  std::unique_ptr<StreamReader> reader;  ///< at the entry's next epoch (outages skipped), or done
   Timestamp latency = 0;
   std::string label;
   Timestamp last_epoch = -1;  ///< time of the previous epoch of this entry (-1: none yet)
@@ -78,10 +83,10 @@ struct Aiding {
 /// A gap between aiding epochs longer than this is warned as what it is: no usable data, dead reckoning.
 constexpr Timestamp kAidingGapWarning = 10 * kNanosPerSecond;
 
+/// An aiding epoch: the sample at the entry's reader, at its time less the latency.
 struct Event {
   Timestamp t;
   int aiding;
-  std::size_t index;
 };
 
 class MethodRun {
@@ -114,7 +119,8 @@ class MethodRun {
 
  private:
   void score_pose_channel() {
-    for (const PoseSample& p : data_.stream(spec_.pose_channel).poses()) put(trajectory_point(p));
+    for (StreamReader r(data_.stream(spec_.pose_channel)); !r.done(); r.next())
+      put(trajectory_point(r.get<PoseSample>()));
   }
 
   /// A row to the sink, or kept in the result.
@@ -169,10 +175,10 @@ class MethodRun {
       v_true = init.v_w;
     } else {
       const Stream& ref = data_.stream(init.from);
-      if (!interpolate_pose(ref.poses(), t_init, truth))
+      if (!PoseInterpolator(ref).at(t_init, truth))
         throw RuntimeError(spec_.name + ": initial_state: no pose on '" + plan_.channel_name(init.from) +
                            "' at the first IMU time");
-      v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref.poses(), t_init);
+      v_true = truth.has(PoseSample::kHasVelocity) ? truth.v_w : velocity_from_positions(ref, t_init);
     }
     NavState x0;
     x0.t = t_init;
@@ -196,15 +202,16 @@ class MethodRun {
   /// Detects the rest segment on the IMU samples from i0 and measures it (rest_init.hpp), or refuses the method.
   /// The samples are copied in growing prefixes: the detection reads the stream from its start and stops at the
   /// rest's end, so a prefix that holds the whole rest gives the same result as the whole stream.
-  void find_rest(const std::vector<ImuSample>& imu, std::size_t i0) {
+  void find_rest(const Stream& imu, std::size_t i0) {
     const InitialStateSpec& init = spec_.initial;
+    StreamReader r(imu);
+    while (r.index() < i0) r.next();
     std::vector<ImuSample> prefix;
     RestSegment seg;
     for (std::size_t take = 4096;; take *= 2) {
-      const std::size_t upto = std::min(imu.size(), i0 + take);
-      prefix.assign(imu.begin() + static_cast<std::ptrdiff_t>(i0), imu.begin() + static_cast<std::ptrdiff_t>(upto));
+      for (; prefix.size() < take && !r.done(); r.next()) prefix.push_back(r.get<ImuSample>());
       seg = detect_rest(prefix, init.rest);
-      if (upto == imu.size() || seg.ended_by != "end_of_data") break;
+      if (r.done() || seg.ended_by != "end_of_data") break;
     }
     if (!seg.found) {
       std::string uses;
@@ -212,7 +219,7 @@ class MethodRun {
       if (init.roll_pitch_from_rest) uses += std::string(uses.empty() ? "" : ", ") + "roll_pitch: rest";
       if (init.imu_noise_from_rest) uses += std::string(uses.empty() ? "" : ", ") + "imu_noise: rest";
       char at[64];
-      std::snprintf(at, sizeof at, "%.3f s", to_seconds(imu[i0].t - data_.t0));
+      std::snprintf(at, sizeof at, "%.3f s", to_seconds(prefix.front().t - data_.t0));
       throw RuntimeError(spec_.name + ": initial_state (" + uses + "): no rest segment at the start of the IMU "
                          "channel '" + plan_.channel_name(spec_.imu) + "' (from t = " + at + "): " + seg.why +
                          ". Relax initial_state.rest (gyro_threshold_deg_s, accel_threshold_m_s2, window_s, "
@@ -412,7 +419,7 @@ class MethodRun {
       reporter_.count("aiding_gaps_over_10s");
     }
     a.last_epoch = e.t;
-    const Sample sample = a.stream->sample(e.index);
+    const Sample& sample = a.reader->sample();
     UpdateRecord rec;
     rec.t = e.t;
     rec.aiding = e.aiding;
@@ -477,30 +484,64 @@ class MethodRun {
     put(std::move(rec));
   }
 
-  void run_inertial() {
-    const std::vector<ImuSample>& imu = data_.stream(spec_.imu).imu();
-    if (imu.size() < 2) throw RuntimeError(spec_.name + ": the IMU channel '" + plan_.channel_name(spec_.imu) + "' has fewer than two samples");
-    // Start at the first IMU sample covered by the initial-state channel (or the first one, for an explicit state).
-    std::size_t i0 = 0;
-    if (!spec_.initial.explicit_state) {
-      const std::vector<PoseSample>& ref = data_.stream(spec_.initial.from).poses();
-      if (ref.empty()) throw RuntimeError(spec_.name + ": the initial-state channel '" + plan_.channel_name(spec_.initial.from) + "' is empty");
-      const Timestamp ref_t0 = ref.front().t;
-      while (i0 < imu.size() && imu[i0].t < ref_t0) ++i0;
+  /// Moves the entry's reader past the samples whose epoch falls in one of its outages (counted).
+  void skip_outages(Aiding& a) {
+    for (; !a.reader->done(); a.reader->next()) {
+      const double since_start = to_seconds(a.reader->time() - a.latency - data_.t0);
+      const auto& outages = a.spec->outages_s;
+      const bool in_outage = std::any_of(outages.begin(), outages.end(), [&](const auto& o) {
+        return since_start >= o.first && since_start < o.second;
+      });
+      if (!in_outage) return;
+      reporter_.count("epochs_in_outage");
     }
-    if (i0 + 1 >= imu.size()) throw RuntimeError(spec_.name + ": no IMU samples inside the span of '" + plan_.channel_name(spec_.initial.from) + "'");
+  }
+
+  /// The earliest pending aiding epoch over the entries, ties to the lower entry (each entry's epochs come in time
+  /// order: its stream's times grow strictly and its latency is one constant). False when none is left.
+  bool next_event(Event& e) const {
+    bool any = false;
+    for (std::size_t k = 0; k < aiding_.size(); ++k) {
+      const Aiding& a = aiding_[k];
+      if (a.reader->done()) continue;
+      const Timestamp t = a.reader->time() - a.latency;
+      if (!any || t < e.t) e = Event{t, static_cast<int>(k)};
+      any = true;
+    }
+    return any;
+  }
+
+  /// Past epoch e: its entry's reader to the next epoch outside an outage.
+  void consume_event(const Event& e) {
+    Aiding& a = aiding_[static_cast<std::size_t>(e.aiding)];
+    a.reader->next();
+    skip_outages(a);
+  }
+
+  void run_inertial() {
+    const Stream& imu_stream = data_.stream(spec_.imu);
+    if (imu_stream.size() < 2) throw RuntimeError(spec_.name + ": the IMU channel '" + plan_.channel_name(spec_.imu) + "' has fewer than two samples");
+    // Start at the first IMU sample covered by the initial-state channel (or the first one, for an explicit state).
+    StreamReader imu(imu_stream);
+    if (!spec_.initial.explicit_state) {
+      const Stream& ref = data_.stream(spec_.initial.from);
+      if (ref.empty()) throw RuntimeError(spec_.name + ": the initial-state channel '" + plan_.channel_name(spec_.initial.from) + "' is empty");
+      while (!imu.done() && imu.time() < ref.first_time()) imu.next();
+    }
+    const std::size_t i0 = imu.index();
+    if (i0 + 1 >= imu_stream.size()) throw RuntimeError(spec_.name + ": no IMU samples inside the span of '" + plan_.channel_name(spec_.initial.from) + "'");
     if (i0 > 0) reporter_.count("imu_samples_before_initial_state", static_cast<std::int64_t>(i0));
 
     // A rest segment at the start (initial_state: bias / roll_pitch / imu_noise: rest) is found and measured before
     // the propagator starts, because imu_noise: rest and rest.gravity: rest change its parameters.
-    if (spec_.initial.uses_rest()) find_rest(imu, i0);
+    if (spec_.initial.uses_rest()) find_rest(imu_stream, i0);
     Params propagator_params = spec_.propagator_params;
     if (rest_) override_propagator_params(propagator_params);
 
     propagator_ = registry_.create_as<Propagator>(*spec_.propagator, spec_.name + " propagator");
     // Without a filter nothing takes the error-state transition: the propagator may skip its Q_d.
     start_plugin(*propagator_, spec_.propagator, propagator_params, spec_.name + " propagator", spec_.filter != nullptr);
-    NavState x0 = initial_state(imu[i0].t);
+    NavState x0 = initial_state(imu.time());
     RestInitInputs rest_in;
     if (rest_) {
       rest_in = rest_inputs(x0, propagator_params);
@@ -523,7 +564,6 @@ class MethodRun {
     if (start_only_) return;
     result_.nominal_noise_sigma.resize(spec_.aiding.size());
     result_.nominal_noise_units.resize(spec_.aiding.size());
-    std::vector<Event> events;
     for (std::size_t k = 0; k < spec_.aiding.size(); ++k) {
       const AidingSpec& as = spec_.aiding[k];
       Aiding a;
@@ -531,33 +571,19 @@ class MethodRun {
       a.model = registry_.create_as<MeasurementModel>(*as.model, a.label);
       a.type = as.model;
       start_plugin(*a.model, as.model, as.model_params, a.label);
-      a.stream = &data_.stream(as.channel);
+      a.spec = &as;
+      a.reader = std::make_unique<StreamReader>(data_.stream(as.channel));
       a.latency = from_seconds(as.latency_s);
-      for (std::size_t j = 0; j < a.stream->size(); ++j) {
-        const Timestamp t = a.stream->time(j) - a.latency;
-        const double since_start = to_seconds(t - data_.t0);
-        const bool in_outage = std::any_of(as.outages_s.begin(), as.outages_s.end(), [&](const auto& o) {
-          return since_start >= o.first && since_start < o.second;
-        });
-        if (in_outage) {
-          reporter_.count("epochs_in_outage");
-          continue;
-        }
-        events.push_back(Event{t, static_cast<int>(k), j});
-      }
+      skip_outages(a);
       aiding_.push_back(std::move(a));
     }
-    std::stable_sort(events.begin(), events.end(), [](const Event& x, const Event& y) {
-      return x.t != y.t ? x.t < y.t : x.aiding < y.aiding;
-    });
-
     const Timestamp period = plan_.output_rate_hz > 0 ? from_seconds(1.0 / plan_.output_rate_hz) : 0;
     Timestamp next_output = x0.t;
     last_time_update_ = x0.t;
     const Timestamp tu_interval = from_seconds(spec_.time_update_interval_s);
-    std::size_t ev = 0;
-    while (ev < events.size() && events[ev].t <= x0.t) ++ev;  // before the first state: nothing to update
-    if (ev > 0) reporter_.count("aiding_before_start", static_cast<std::int64_t>(ev));
+    std::int64_t before_start = 0;
+    for (Event e{}; next_event(e) && e.t <= x0.t; consume_event(e)) ++before_start;  // before the first state: nothing to update
+    if (before_start > 0) reporter_.count("aiding_before_start", before_start);
     auto maybe_record = [&](const NavState& x) {
       if (x.t >= next_output) {
         record(x);
@@ -566,20 +592,19 @@ class MethodRun {
     };
     maybe_record(propagator_->state());
 
-    ImuSample cur = imu[i0];
+    ImuSample cur = imu.get<ImuSample>();
     // One step of the scheduler: the aiding epochs up to next.t (each at its own time), the propagation to next,
     // the time update when its interval is due, the output row.
     auto advance_to = [&](const ImuSample& next) {
-      while (ev < events.size() && events[ev].t <= next.t) {
+      for (Event e{}; next_event(e) && e.t <= next.t; consume_event(e)) {
         if (filter_) {
-          if (events[ev].t > cur.t) {
-            const ImuSample mid = interpolate_imu(cur, next, events[ev].t);
+          if (e.t > cur.t) {
+            const ImuSample mid = interpolate_imu(cur, next, e.t);
             plugin_call(spec_.propagator, spec_.name, "propagate", [&] { propagator_->propagate(cur, mid); });
             cur = mid;
           }
-          aiding_epoch(events[ev]);
+          aiding_epoch(e);
         }
-        ++ev;
       }
       if (next.t > cur.t) {
         plugin_call(spec_.propagator, spec_.name, "propagate", [&] { propagator_->propagate(cur, next); });
@@ -597,11 +622,12 @@ class MethodRun {
     // update see their usual step: one Phi = I + F T over a gap of T = seconds misses the growth of the position
     // error from the attitude and velocity errors that the steps integrate.
     const bool split = plan_.imu_gaps == RunPlan::ImuGapPolicy::kSplit;
-    const Timestamp median = split ? median_step(imu) : 0;
+    const Timestamp median = split ? median_step(imu_stream) : 0;
     const double gap_limit = plan_.imu_gap_factor * static_cast<double>(median);
-    const std::size_t n = imu.size();
-    for (std::size_t i = i0 + 1; i < n; ++i) {
-      const ImuSample& next = imu[i];
+    const std::size_t n = imu_stream.size();
+    for (imu.next(); !imu.done(); imu.next()) {
+      const std::size_t i = imu.index();
+      const ImuSample& next = imu.get<ImuSample>();  // valid until imu.next()
       if (split && median > 0 && static_cast<double>(next.t - cur.t) > gap_limit) {
         const ImuSample before = cur;
         const Timestamp span = next.t - before.t;
@@ -619,7 +645,9 @@ class MethodRun {
       }
     }
     check_finite(propagator_->state(), "propagation");
-    if (ev < events.size()) reporter_.count("aiding_after_end", static_cast<std::int64_t>(events.size() - ev));
+    std::int64_t after_end = 0;
+    for (Event e{}; next_event(e); consume_event(e)) ++after_end;
+    if (after_end > 0) reporter_.count("aiding_after_end", after_end);
   }
 
   const RunPlan& plan_;
@@ -658,8 +686,8 @@ TrajectoryPoint trajectory_point(const PoseSample& p) {
 
 std::vector<TrajectoryPoint> trajectory_of(const Stream& poses) {
   std::vector<TrajectoryPoint> out;
-  out.reserve(poses.poses().size());
-  for (const PoseSample& p : poses.poses()) out.push_back(trajectory_point(p));
+  out.reserve(poses.size());
+  for (StreamReader r(poses); !r.done(); r.next()) out.push_back(trajectory_point(r.get<PoseSample>()));
   return out;
 }
 

@@ -505,7 +505,7 @@ void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const Pl
   write_file((tmp / "summary.json").string(), summary_json(plan, registry, r, idx).dump(2) + "\n");
   // The reference beside the estimates, in their frame, so that no run needs a method to see it.
   TrajectoryFiles ref(tmp / "reference", plan, "the reference '" + plan.reference_name + "'", r.scenario.t0);
-  for (const PoseSample& p : r.scenario.stream(plan.reference).poses()) ref.point(trajectory_point(p));
+  for (StreamReader p(r.scenario.stream(plan.reference)); !p.done(); p.next()) ref.point(trajectory_point(p.get<PoseSample>()));
   ref.close();
   const std::string metrics = format_metrics_table(plan, r, idx);
   write_file((tmp / "table.txt").string(), format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +

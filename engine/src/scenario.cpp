@@ -1,5 +1,6 @@
 // Runs the scenario graph once and records every output port.
 #include "plugin_call.hpp"
+#include "stream_spool.hpp"
 
 #include <slvnav/engine/runner.hpp>
 
@@ -87,7 +88,7 @@ std::string describe_channel(const RunPlan& plan, const ChannelRef& c) {
 
 std::string span_text(const Stream& s) {
   char buf[96];
-  std::snprintf(buf, sizeof buf, "[%.3f, %.3f] s", to_seconds(s.time(0)), to_seconds(s.time(s.size() - 1)));
+  std::snprintf(buf, sizeof buf, "[%.3f, %.3f] s", to_seconds(s.first_time()), to_seconds(s.last_time()));
   return buf;
 }
 
@@ -142,8 +143,8 @@ void check_reference_overlap(const RunPlan& plan, ScenarioData& data) {
       throw RuntimeError(who + " and " + reference + ": " + (s.empty() ? "the first" : "the reference") +
                          " has no samples" + (plan.duration_s > 0 ? " (after the duration_s crop)" : ""));
     }
-    const Timestamp a0 = s.time(0), a1 = s.time(s.size() - 1);
-    const Timestamp r0 = ref.time(0), r1 = ref.time(ref.size() - 1);
+    const Timestamp a0 = s.first_time(), a1 = s.last_time();
+    const Timestamp r0 = ref.first_time(), r1 = ref.last_time();
     const Timestamp overlap = std::min(a1, r1) - std::max(a0, r0);
     if (overlap < 0 || (overlap == 0 && a0 != a1)) {
       throw RuntimeError(who + " spans " + span_text(s) + " and " + reference + " spans " + span_text(ref) +
@@ -177,21 +178,30 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
       continue;
     checked.push_back(c);
     if (plan.nodes[static_cast<std::size_t>(c.node)].params.has("gap_warn_factor")) continue;
-    const std::vector<ImuSample>& samples = data.stream(c).imu();
-    if (samples.size() < 3) continue;
-    const double median = static_cast<double>(median_step(samples));
+    const Stream& imu = data.stream(c);
+    if (imu.size() < 3) continue;
+    const double median = static_cast<double>(median_step(imu));
     const double limit = plan.imu_gap_factor * median;
     std::size_t gaps = 0, first = 0;
-    for (std::size_t i = 1; i < samples.size(); ++i)
-      if (static_cast<double>(samples[i].t - samples[i - 1].t) > limit && gaps++ == 0) first = i;
+    Timestamp first_step = 0, first_time = 0;
+    StreamReader r(imu);
+    Timestamp prev = r.time();
+    for (r.next(); !r.done(); r.next()) {
+      const Timestamp step = r.time() - prev;
+      if (static_cast<double>(step) > limit && gaps++ == 0) {
+        first = r.index();
+        first_step = step;
+        first_time = r.time();
+      }
+      prev = r.time();
+    }
     if (gaps == 0) continue;
     char text[256];
     std::snprintf(text, sizeof text,
                   "%zu gap(s) longer than %g times the median step (%.3f ms); the first: %.3f s before sample %zu "
                   "(t = %.3f s into the run)",
                   gaps, plan.imu_gap_factor, median * 1e-6,
-                  to_seconds(samples[first].t - samples[first - 1].t), first,
-                  to_seconds(samples[first].t - data.t0));
+                  to_seconds(first_step), first, to_seconds(first_time - data.t0));
     const std::string who = "the IMU " + describe_channel(plan, c) + " of method '" + m.name + "'";
     if (plan.imu_gaps == Policy::kRefuse)
       throw RuntimeError(who + ": " + text + "; refused (limits.imu_gaps: refuse), a propagator would integrate "
@@ -209,51 +219,6 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
 }
 
 }  // namespace
-
-namespace {
-
-/// The SampleVectors holding the (empty) vector of alternative `k`.
-template <std::size_t... I>
-SampleVectors vectors_of_kind(std::size_t k, std::index_sequence<I...>) {
-  SampleVectors v;
-  ((k == I ? static_cast<void>(v.emplace<I>()) : static_cast<void>(0)), ...);
-  return v;
-}
-
-}  // namespace
-
-Stream::Stream(SampleKind k)
-    : kind(k),
-      samples(vectors_of_kind(static_cast<std::size_t>(k), std::make_index_sequence<std::variant_size_v<Sample>>())) {}
-
-std::size_t Stream::size() const {
-  return std::visit([](const auto& v) { return v.size(); }, samples);
-}
-
-Timestamp Stream::time(std::size_t i) const {
-  return std::visit([i](const auto& v) { return v[i].t; }, samples);
-}
-
-Sample Stream::sample(std::size_t i) const {
-  return std::visit([i](const auto& v) { return Sample(v[i]); }, samples);
-}
-
-void Stream::push(Sample&& s) {
-  std::visit([&s](auto& v) { v.push_back(std::get<typename std::decay_t<decltype(v)>::value_type>(std::move(s))); },
-             samples);
-}
-
-void Stream::crop_after(Timestamp t_max) {
-  std::visit([t_max](auto& v) {
-    v.erase(std::find_if(v.begin(), v.end(), [t_max](const auto& x) { return x.t > t_max; }), v.end());
-  }, samples);
-}
-
-void Stream::release() {
-  released += size();
-  // An empty vector assigned, which frees the memory (clear() or `= {}` would keep the capacity).
-  std::visit([](auto& v) { v = std::decay_t<decltype(v)>(); }, samples);
-}
 
 bool sample_is_finite(const Sample& s) {
   struct Visitor {
@@ -294,17 +259,14 @@ RunPlan with_seed(const RunPlan& plan, std::uint64_t seed) {
   return p;
 }
 
-Timestamp median_step(const std::vector<ImuSample>& samples) {
-  if (samples.size() < 2) return 0;
-  std::vector<Timestamp> steps(samples.size() - 1);
-  for (std::size_t i = 1; i < samples.size(); ++i) steps[i - 1] = samples[i].t - samples[i - 1].t;
-  const auto mid = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
-  std::nth_element(steps.begin(), mid, steps.end());
-  return *mid;
-}
-
-ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool release_unread) {
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool bounded) {
+  const bool release_unread = bounded;
   ScenarioData data;
+  std::shared_ptr<const SpoolFolder> folder;
+  if (bounded) {
+    folder = std::make_shared<const SpoolFolder>();
+    data.spool_folder = folder;
+  }
   const std::size_t n = plan.nodes.size();
   data.outputs.resize(n);
   data.reports.resize(n);
@@ -332,7 +294,10 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
     for (std::size_t i = 0; i < n; ++i) (plan.nodes[i].inputs.empty() ? generators : consumers).push_back(i);
     auto prepare = [&](std::size_t i) {
       const ScenarioNode& node = plan.nodes[i];
-      for (std::size_t p = 0; p < node.type->output_count(); ++p) data.outputs[i].emplace_back(node.type->output(p).kind);
+      for (std::size_t p = 0; p < node.type->output_count(); ++p) {
+        data.outputs[i].emplace_back(node.type->output(p).kind);
+        if (folder) data.outputs[i].back().spool = make_spool(folder, std::to_string(i) + "_" + std::to_string(p));
+      }
       sources[i] = registry.create_as<MeasurementSource>(*node.type, node.name);
       check_status(node.name, "configure", plugin_call(node.type, node.name, "configure", [&] { return sources[i]->configure(node.params); }));
       reporters.push_back(std::make_unique<EngineReporter>(data.reports[i]));
@@ -346,11 +311,12 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
       RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
       check_status(node.name, "generate", plugin_call(node.type, node.name, "generate", [&] { return sources[i]->generate(out); }));
       check_status(node.name, "finish", plugin_call(node.type, node.name, "finish", [&] { return sources[i]->finish(out); }));
+      for (Stream& s : data.outputs[i]) s.seal();
     }
     Timestamp t0 = std::numeric_limits<Timestamp>::max();
     for (std::size_t i : generators)
       for (const auto& s : data.outputs[i])
-        if (!s.empty()) t0 = std::min(t0, s.time(0));
+        if (!s.empty()) t0 = std::min(t0, s.first_time());
     data.t0 = t0 == std::numeric_limits<Timestamp>::max() ? 0 : t0;
     // duration_s <= kMaxSeconds (declared): 1e16 ns; a file clock near int64's end saturates instead of wrapping.
     const Timestamp span = cropping ? from_seconds(plan.duration_s) : 0;
@@ -368,26 +334,28 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
       RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
-      std::vector<const Stream*> ins;
-      for (const auto& c : node.inputs) ins.push_back(&data.stream(c));
-      std::vector<std::size_t> pos(ins.size(), 0);
+      std::vector<std::unique_ptr<StreamReader>> ins;
+      for (const auto& c : node.inputs) ins.push_back(std::make_unique<StreamReader>(data.stream(c)));
       while (true) {  // k-way merge by time, ties in input-port order
         int best = -1;
         Timestamp best_t = 0;
         for (std::size_t k = 0; k < ins.size(); ++k) {
-          if (pos[k] >= ins[k]->size()) continue;
-          const Timestamp t = ins[k]->time(pos[k]);
+          if (ins[k]->done()) continue;
+          const Timestamp t = ins[k]->time();
           if (best < 0 || t < best_t) {
             best = static_cast<int>(k);
             best_t = t;
           }
         }
         if (best < 0) break;
-        const Sample s = ins[static_cast<std::size_t>(best)]->sample(pos[static_cast<std::size_t>(best)]++);
+        StreamReader& in = *ins[static_cast<std::size_t>(best)];
         check_status(node.name, "consume",
-                     plugin_call(node.type, node.name, "consume", [&] { return sources[i]->consume(best, s, out); }));
+                     plugin_call(node.type, node.name, "consume", [&] { return sources[i]->consume(best, in.sample(), out); }));
+        in.next();
       }
+      ins.clear();
       check_status(node.name, "finish", plugin_call(node.type, node.name, "finish", [&] { return sources[i]->finish(out); }));
+      for (Stream& s : data.outputs[i]) s.seal();
       if (cropping) crop(data.outputs[i], t_max);
       ran[i] = true;
       if (release_unread) release_finished(plan, ran, data);

@@ -63,7 +63,7 @@ class Evaluator {
   Evaluation finish();
 
  private:
-  const Stream& reference_;
+  PoseInterpolator reference_;  ///< reads the reference once when the estimates come in time order
   const TrajectoryMetricsOptions* metrics_;
   bool keep_series_;
   Evaluation ev_;

@@ -6,6 +6,8 @@
 #include <slvnav/nav_state.hpp>
 
 #include <atomic>
+#include <cstdio>
+#include <memory>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -27,39 +29,107 @@ using SampleVectors =
                  std::vector<SlvMeasurement>, std::vector<VectorMeasurement>, std::vector<GrayImage>,
                  std::vector<FeatureTruth>, std::vector<FloorFeatures>>;
 
+class Spool;
+
 /// One recorded output port, its samples in their own type (an ImuSample is 56 bytes, a PoseSample 232, a
-/// CrossLightObservation 80, against 376 for the Sample variant, as large as its largest alternative). Written by
-/// run_scenario() (push, crop_after, release) on the calling thread; read-only afterwards, by every method's thread
-/// at once.
+/// CrossLightObservation 80, against 376 for the Sample variant, as large as its largest alternative), either held
+/// in `samples` or, for a spooled stream (run_scenario's `bounded`), in a file of the scenario's spool folder
+/// (stream_spool.cpp) read back through StreamReader. Written by run_scenario() (push, crop_after, seal, release)
+/// on the calling thread; read-only afterwards, by every method's thread at once (each through its own reader).
 struct Stream {
   /// Empty, holding the vector of kind `k`.
   explicit Stream(SampleKind k = SampleKind::kImu);
 
   SampleKind kind;
-  SampleVectors samples;
+  SampleVectors samples;  ///< the samples of a held stream (empty when spooled)
+  /// The samples' file when spooled (run_scenario() with `bounded`); null when held.
+  std::shared_ptr<Spool> spool;
 
-  /// The samples as their type, which must be the stream's kind's (std::bad_variant_access otherwise).
+  /// The held samples as their type, which must be the stream's kind's (std::bad_variant_access otherwise); a
+  /// spooled stream throws std::logic_error (read it with StreamReader).
   template <typename T>
   const std::vector<T>& of() const {
+    check_held();
     return std::get<std::vector<T>>(samples);
   }
   const std::vector<ImuSample>& imu() const { return of<ImuSample>(); }
   const std::vector<PoseSample>& poses() const { return of<PoseSample>(); }
 
-  std::size_t size() const;
+  std::size_t size() const { return count_; }
   bool empty() const { return size() == 0; }
+  /// Time of the first and of the last sample (of a non-empty stream, held or spooled).
+  Timestamp first_time() const { return first_t_; }
+  Timestamp last_time() const { return last_t_; }
+  /// Time of held sample i; sample i as the variant (a copy). Held streams only (std::logic_error otherwise).
   Timestamp time(std::size_t i) const;
-  /// Sample i as the variant (a copy): what a consumer node or a measurement model is handed.
   Sample sample(std::size_t i) const;
-  /// Appends `s`, which is of the stream's kind.
+  /// Appends `s`, which is of the stream's kind and later than the last sample (RecordingEmitter checked both).
   void push(Sample&& s);
   /// Removes the samples after `t_max`.
   void crop_after(Timestamp t_max);
-  /// Frees the samples, keeping their count (run_scenario's release_unread).
+  /// A spooled stream: flushes its file, after which readers may open it (run_scenario, once the producer is done).
+  void seal();
+  /// Frees the samples (a spooled stream's file is removed), keeping their count (run_scenario's release_unread).
   void release();
   /// The samples recorded (after the crop), released or not: summary.json's counts.
   std::size_t recorded() const { return size() + released; }
   std::size_t released = 0;  ///< samples freed by release()
+
+ private:
+  void check_held() const;
+  std::size_t count_ = 0;
+  Timestamp first_t_ = 0, last_t_ = 0;
+};
+
+/// Reads a stream's samples in order, one at a time, from its vector or, spooled, from its file through a buffer
+/// of 64 KiB: what every consumer of a scenario stream uses (the scenario's consumer nodes, run_method, the
+/// Evaluator, the reference's files), so that a spooled stream is never held whole. One reader per thread; the
+/// stream must not change while it is read.
+class StreamReader {
+ public:
+  explicit StreamReader(const Stream& stream);
+  ~StreamReader();
+  StreamReader(const StreamReader&) = delete;
+  StreamReader& operator=(const StreamReader&) = delete;
+
+  bool done() const { return index_ >= stream_.size(); }
+  /// Index of the current sample in the stream (== size() when done).
+  std::size_t index() const { return index_; }
+  /// The current sample (not done()): its time, the variant, or its alternative T (the stream's kind's).
+  Timestamp time() const { return time_of(current_); }
+  const Sample& sample() const { return current_; }
+  template <typename T>
+  const T& get() const {
+    return std::get<T>(current_);
+  }
+  /// To the next sample.
+  void next();
+  /// Back to the first sample.
+  void rewind();
+
+ private:
+  void load();
+  const Stream& stream_;
+  std::size_t index_ = 0;
+  Sample current_;
+  std::FILE* file_ = nullptr;
+  std::vector<char> buffer_, record_;
+};
+
+/// The reference (or any pose stream) interpolated at times that mostly grow (interpolate_pose's result, bit for
+/// bit): a StreamReader keeps the two samples around the last time asked, so that scoring a method reads the
+/// stream once; a time before them starts the reader over. Callers: the Evaluator, run_method's initial state.
+class PoseInterpolator {
+ public:
+  explicit PoseInterpolator(const Stream& poses);
+  /// False outside the stream's span.
+  bool at(Timestamp t, PoseSample& out);
+
+ private:
+  const Stream& stream_;
+  StreamReader reader_;
+  PoseSample a_, b_;  ///< consecutive samples, a_.t <= the last time asked (when have_a_)
+  bool have_a_ = false, have_b_ = false;
 };
 
 /// Everything the scenario produced.
@@ -67,6 +137,8 @@ struct ScenarioData {
   std::vector<std::vector<Stream>> outputs;  ///< [node][port], nodes in plan order
   std::vector<Report> reports;               ///< per node (also holds the engine's own drop counters)
   Timestamp t0 = 0;                          ///< earliest sample time (start of the crop window)
+  /// The spool folder of a bounded run (removed with the last copy of the data); null when every stream is held.
+  std::shared_ptr<const void> spool_folder;
   const Stream& stream(const ChannelRef& c) const {
     return outputs[static_cast<std::size_t>(c.node)][static_cast<std::size_t>(c.port)];
   }
@@ -138,9 +210,11 @@ struct MethodResult {
   Report report;
 };
 
-/// The median of the steps between consecutive samples (0 for fewer than two). Callers: run_scenario's IMU gap
-/// check and run_method's gap split (limits.imu_gaps), which must agree on what a gap is.
+/// The median of the steps between consecutive samples (0 for fewer than two), from a count of each distinct step
+/// (a stream read once, as few entries as distinct steps). Callers: run_scenario's IMU gap check and run_method's
+/// gap split (limits.imu_gaps), which must agree on what a gap is.
 Timestamp median_step(const std::vector<ImuSample>& samples);
+Timestamp median_step(const Stream& imu);
 /// Where run_method() puts a method's rows instead of MethodResult::trajectory and ::updates, each as it is
 /// produced: comparison.cpp scores them and writes the method's files from them, so that no row is held until the
 /// end. Called on the thread that runs the method, in the order produced (points in time order, epochs in time
@@ -154,11 +228,13 @@ class RowSink {
 
 /// Creates and runs every scenario node in dependency order. `seed` overrides the plan's base seed (Monte Carlo).
 /// Throws RuntimeError naming the node on any plugin failure.
-/// `release_unread`: a stream that nothing reads once the scenario has run (all but the reference and the methods'
+/// `bounded` (a user's run: run_comparison() asks for it unless it keeps the rows): every stream is spooled to a
+/// file in a fresh folder under the system's temporary folder (TMPDIR), removed with the returned data, so that the
+/// memory does not grow with the flight; and a stream that nothing reads once the scenario has run (all but the reference and the methods'
 /// IMU, aiding, pose and initial-state channels: e.g. a simulator's observations, which only its solver consumes,
 /// and evaluation-only truth) is freed (Stream::release) as soon as its producer and every node consuming it have
-/// run. run_comparison() asks for it unless it keeps the rows (RowPolicy::kKeep, whose callers may read any stream).
-ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool release_unread = false);
+/// run. Without it (RowPolicy::kKeep, whose callers may read any stream as a vector) every stream is held.
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool bounded = false);
 
 /// Runs one method on recorded streams. Thread-safe with respect to other methods (own plugin instances).
 /// `progress` (optional) is set to the fraction done. With `sink`, the rows go to it and are not kept.
