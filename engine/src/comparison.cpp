@@ -85,7 +85,7 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
           r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k]);
           r.evaluations[k] = evaluate(r.methods[k], ref, &plan.metrics);
         } else {
-          Evaluator evaluator(ref, &plan.metrics, false);
+          Evaluator evaluator(ref, &plan.metrics, false, true);
           std::optional<MethodFiles> files;
           if (rows.policy == RowPolicy::kWrite)
             files.emplace(boost::filesystem::path(rows.folder) / spec.name, plan, spec.name, r.scenario.t0);

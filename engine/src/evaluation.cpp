@@ -38,8 +38,11 @@ std::vector<PosePair> associate(const std::vector<TrajectoryPoint>& estimates, c
   return pairs;
 }
 
-Evaluator::Evaluator(const Stream& reference, const TrajectoryMetricsOptions* metrics, bool keep_series)
-    : reference_(reference), metrics_(metrics), keep_series_(keep_series) {}
+Evaluator::Evaluator(const Stream& reference, const TrajectoryMetricsOptions* metrics, bool keep_series,
+                     bool spill_pairs)
+    : reference_(reference), metrics_(metrics), keep_series_(keep_series) {
+  if (metrics_ != nullptr && spill_pairs) spilled_ = std::make_unique<PairFile>();
+}
 
 const ErrorSample* Evaluator::add(const TrajectoryPoint& tp) {
   PoseSample ref;
@@ -47,7 +50,11 @@ const ErrorSample* Evaluator::add(const TrajectoryPoint& tp) {
     ++ev_.unscored;
     return nullptr;
   }
-  if (metrics_ != nullptr) pairs_.push_back({tp.t, tp.C_bw, tp.p_w, ref.C_bw, ref.p_w});
+  if (metrics_ != nullptr) {
+    const PosePair pair{tp.t, tp.C_bw, tp.p_w, ref.C_bw, ref.p_w};
+    if (spilled_) spilled_->push_back(pair);
+    else pairs_.push_back(pair);
+  }
   ErrorSample& es = last_;
   es = ErrorSample{};
   es.t = tp.t;
@@ -82,9 +89,14 @@ const ErrorSample* Evaluator::add(const TrajectoryPoint& tp) {
 
 Evaluation Evaluator::finish() {
   if (metrics_ != nullptr) {
-    ev_.trajectory = trajectory_metrics(pairs_, *metrics_);
-    pairs_.clear();
-    pairs_.shrink_to_fit();
+    if (spilled_) {
+      ev_.trajectory = trajectory_metrics(*spilled_, *metrics_);
+      spilled_.reset();
+    } else {
+      ev_.trajectory = trajectory_metrics(pairs_, *metrics_);
+      pairs_.clear();
+      pairs_.shrink_to_fit();
+    }
   }
   const double n = static_cast<double>(ev_.scored);
   if (n > 0) {

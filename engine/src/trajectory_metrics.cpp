@@ -6,9 +6,12 @@
 
 #include <Eigen/SVD>
 
+#include <boost/filesystem.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iterator>
 
 namespace slvnav::engine {
@@ -49,13 +52,13 @@ ErrorStats error_stats(std::vector<double>& values) {
   return s;
 }
 
-std::size_t alignment_window(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+std::size_t alignment_window(const PairSequence& pairs, const TrajectoryMetricsOptions& options) {
   std::size_t n = pairs.size();
   if (options.align_first_poses > 0) n = std::min(n, options.align_first_poses);
   if (options.align_first_s > 0.0 && !pairs.empty()) {
-    const Timestamp t_end = pairs.front().t + static_cast<Timestamp>(std::llround(options.align_first_s * 1e9));
+    const Timestamp t_end = pairs.at(0).t + static_cast<Timestamp>(std::llround(options.align_first_s * 1e9));
     std::size_t k = 0;
-    while (k < n && pairs[k].t <= t_end) ++k;
+    while (k < n && pairs.at(k).t <= t_end) ++k;
     n = k;
   }
   return n;
@@ -76,16 +79,18 @@ struct Centered {
 };
 
 /// The means and cross-covariance of the window's estimate (x) and reference (y) positions.
-Centered centered(const std::vector<PosePair>& pairs, std::size_t n) {
+Centered centered(const PairSequence& pairs, std::size_t n) {
   Centered c;
   for (std::size_t k = 0; k < n; ++k) {
-    c.mu_x += pairs[k].p_est;
-    c.mu_y += pairs[k].p_ref;
+    const PosePair p = pairs.at(k);
+    c.mu_x += p.p_est;
+    c.mu_y += p.p_ref;
   }
   c.mu_x /= static_cast<double>(n);
   c.mu_y /= static_cast<double>(n);
   for (std::size_t k = 0; k < n; ++k) {
-    const Vec3 x = pairs[k].p_est - c.mu_x, y = pairs[k].p_ref - c.mu_y;
+    const PosePair p = pairs.at(k);
+    const Vec3 x = p.p_est - c.mu_x, y = p.p_ref - c.mu_y;
     c.sigma += y * x.transpose();
     c.var_x += x.squaredNorm();
   }
@@ -126,15 +131,16 @@ SimilarityTransform umeyama(const Centered& c, bool with_scale) {
 
 }  // namespace
 
-SimilarityTransform align(const std::vector<PosePair>& pairs, Alignment alignment, std::size_t window) {
+SimilarityTransform align(const PairSequence& pairs, Alignment alignment, std::size_t window) {
   if (alignment == Alignment::kNone) return {};
   if (window < 3)
     throw RuntimeError(std::string("alignment ") + alignment_word(alignment) + ": the alignment window holds " +
                        std::to_string(window) + " pair(s), fewer than 3 (align_first_poses / align_first_s)");
   if (alignment == Alignment::kFirstPose) {
     SimilarityTransform s;
-    s.R = pairs[0].C_ref * pairs[0].C_est.transpose();
-    s.t = pairs[0].p_ref - s.R * pairs[0].p_est;
+    const PosePair first = pairs.at(0);
+    s.R = first.C_ref * first.C_est.transpose();
+    s.t = first.p_ref - s.R * first.p_est;
     return s;
   }
   const Centered c = centered(pairs, window);
@@ -142,7 +148,7 @@ SimilarityTransform align(const std::vector<PosePair>& pairs, Alignment alignmen
   return umeyama(c, alignment == Alignment::kSim3);
 }
 
-AteResult absolute_trajectory_error(const std::vector<PosePair>& pairs, Alignment alignment,
+AteResult absolute_trajectory_error(const PairSequence& pairs, Alignment alignment,
                                     const TrajectoryMetricsOptions& options) {
   AteResult r;
   r.alignment = alignment;
@@ -152,7 +158,8 @@ AteResult absolute_trajectory_error(const std::vector<PosePair>& pairs, Alignmen
   std::vector<double> et, er;
   et.reserve(pairs.size());
   er.reserve(pairs.size());
-  for (const PosePair& p : pairs) {
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PosePair p = pairs.at(k);
     et.push_back((p.p_ref - (s.scale * s.R * p.p_est + s.t)).norm());
     er.push_back(so3_log(s.R * p.C_est * p.C_ref.transpose()).norm() * kRadToDeg);
   }
@@ -182,12 +189,12 @@ std::size_t rpe_end(const std::vector<double>& D, std::size_t i, double d) {
   return best;
 }
 
-RpeLength rpe_at(const std::vector<PosePair>& pairs, const std::vector<double>& D, double d, double scale) {
+RpeLength rpe_at(const PairSequence& pairs, const std::vector<double>& D, double d, double scale) {
   std::vector<double> et, ep, er;
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     const std::size_t j = rpe_end(D, i, d);
     if (j == std::string::npos) continue;
-    const PosePair &a = pairs[i], &b = pairs[j];
+    const PosePair a = pairs.at(i), b = pairs.at(j);
     const Mat3 dC_est = a.C_est.transpose() * b.C_est, dC_ref = a.C_ref.transpose() * b.C_ref;
     const Vec3 dp_est = scale * (a.C_est.transpose() * (b.p_est - a.p_est));
     const Vec3 dp_ref = a.C_ref.transpose() * (b.p_ref - a.p_ref);
@@ -205,12 +212,18 @@ RpeLength rpe_at(const std::vector<PosePair>& pairs, const std::vector<double>& 
 
 }  // namespace
 
-RpeResult relative_pose_error(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options,
-                              double scale) {
+RpeResult relative_pose_error(const PairSequence& pairs, const TrajectoryMetricsOptions& options, double scale) {
   RpeResult r;
   r.scale = scale;
   std::vector<double> D(pairs.size(), 0.0);
-  for (std::size_t k = 1; k < pairs.size(); ++k) D[k] = D[k - 1] + (pairs[k].p_ref - pairs[k - 1].p_ref).norm();
+  if (!pairs.empty()) {
+    Vec3 prev = pairs.at(0).p_ref;
+    for (std::size_t k = 1; k < pairs.size(); ++k) {
+      const Vec3 p = pairs.at(k).p_ref;
+      D[k] = D[k - 1] + (p - prev).norm();
+      prev = p;
+    }
+  }
   r.path_length_m = D.empty() ? 0.0 : D.back();
   if (!(r.path_length_m > 0.0))
     throw RuntimeError("relative pose error: the reference path is 0 m long over the " +
@@ -229,7 +242,7 @@ RpeResult relative_pose_error(const std::vector<PosePair>& pairs, const Trajecto
   return r;
 }
 
-TrajectoryMetrics trajectory_metrics(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+TrajectoryMetrics trajectory_metrics(const PairSequence& pairs, const TrajectoryMetricsOptions& options) {
   TrajectoryMetrics m;
   m.computed = true;
   m.pairs = pairs.size();
@@ -238,7 +251,7 @@ TrajectoryMetrics trajectory_metrics(const std::vector<PosePair>& pairs, const T
                 std::to_string(pairs.size());
     return m;
   }
-  m.duration_s = to_seconds(pairs.back().t - pairs.front().t);
+  m.duration_s = to_seconds(pairs.at(pairs.size() - 1).t - pairs.at(0).t);
   for (Alignment a : options.alignments) {
     try {
       m.ate.push_back(absolute_trajectory_error(pairs, a, options));
@@ -335,6 +348,105 @@ std::string format_trajectory_metrics(const std::vector<std::string>& names,
   }
   if (!any) return "";
   return ate + "\n" + rpe + notes;
+}
+
+// ---- the vector forms ----
+
+std::size_t alignment_window(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+  return alignment_window(PairVector(pairs), options);
+}
+SimilarityTransform align(const std::vector<PosePair>& pairs, Alignment alignment, std::size_t window) {
+  return align(PairVector(pairs), alignment, window);
+}
+AteResult absolute_trajectory_error(const std::vector<PosePair>& pairs, Alignment alignment,
+                                    const TrajectoryMetricsOptions& options) {
+  return absolute_trajectory_error(PairVector(pairs), alignment, options);
+}
+RpeResult relative_pose_error(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options,
+                              double scale) {
+  return relative_pose_error(PairVector(pairs), options, scale);
+}
+TrajectoryMetrics trajectory_metrics(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+  return trajectory_metrics(PairVector(pairs), options);
+}
+
+// ---- PairFile ----
+
+namespace {
+
+// A record: t, C_est, p_est, C_ref, p_ref as their doubles (200 bytes), read back bit for bit.
+constexpr std::size_t kPairBytes = sizeof(Timestamp) + sizeof(double) * (9 + 3 + 9 + 3);
+constexpr std::size_t kPairsPerBlock = (std::size_t{1} << 16) / kPairBytes;
+
+template <typename Derived>
+void put(std::string& out, const Eigen::MatrixBase<Derived>& m) {
+  out.append(reinterpret_cast<const char*>(m.derived().data()), sizeof(double) * static_cast<std::size_t>(m.size()));
+}
+template <typename Derived>
+const char* get(const char* p, Eigen::MatrixBase<Derived>& m) {
+  const std::size_t n = sizeof(double) * static_cast<std::size_t>(m.size());
+  std::memcpy(m.derived().data(), p, n);
+  return p + n;
+}
+
+}  // namespace
+
+PairFile::PairFile() {
+  namespace fs = boost::filesystem;
+  path_ = (fs::temp_directory_path() / fs::unique_path("slvnav-pairs-%%%%-%%%%-%%%%.bin")).string();
+  file_ = std::fopen(path_.c_str(), "w+b");
+  if (file_ == nullptr)
+    throw RuntimeError("cannot create '" + path_ + "' for the trajectory metrics' pose pairs; set TMPDIR to a "
+                       "writable folder");
+}
+
+PairFile::~PairFile() {
+  std::fclose(file_);
+  std::remove(path_.c_str());
+}
+
+void PairFile::push_back(const PosePair& p) {
+  pending_.append(reinterpret_cast<const char*>(&p.t), sizeof p.t);
+  put(pending_, p.C_est);
+  put(pending_, p.p_est);
+  put(pending_, p.C_ref);
+  put(pending_, p.p_ref);
+  ++count_;
+  if (pending_.size() >= kPairsPerBlock * kPairBytes) flush();
+}
+
+void PairFile::flush() const {
+  if (pending_.empty()) return;
+  auto& self = const_cast<PairFile&>(*this);  // the pending records are part of the pairs, not of the reading
+  if (std::fseek(file_, 0, SEEK_END) != 0 || std::fwrite(pending_.data(), 1, pending_.size(), file_) != pending_.size())
+    throw RuntimeError("cannot write '" + path_ + "' (disk full?)");
+  self.pending_.clear();
+}
+
+PosePair PairFile::at(std::size_t k) const {
+  flush();
+  Block* b = nullptr;
+  for (Block& x : blocks_)
+    if (x.count > 0 && k >= x.first && k < x.first + x.count) b = &x;
+  if (b == nullptr) {
+    b = blocks_[0].used <= blocks_[1].used ? &blocks_[0] : &blocks_[1];
+    b->first = k - k % kPairsPerBlock;
+    b->count = std::min(kPairsPerBlock, count_ - b->first);
+    b->bytes.resize(b->count * kPairBytes);
+    if (std::fseek(file_, static_cast<long>(b->first * kPairBytes), SEEK_SET) != 0 ||
+        std::fread(b->bytes.data(), 1, b->bytes.size(), file_) != b->bytes.size())
+      throw RuntimeError("cannot read '" + path_ + "' back");
+  }
+  b->used = ++uses_;
+  const char* q = b->bytes.data() + (k - b->first) * kPairBytes;
+  PosePair p;
+  std::memcpy(&p.t, q, sizeof p.t);
+  q += sizeof p.t;
+  q = get(q, p.C_est);
+  q = get(q, p.p_est);
+  q = get(q, p.C_ref);
+  get(q, p.p_ref);
+  return p;
 }
 
 }  // namespace slvnav::engine

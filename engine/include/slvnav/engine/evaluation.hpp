@@ -11,6 +11,7 @@
 #include <slvnav/engine/trajectory_metrics.hpp>
 
 #include <array>
+#include <memory>
 #include <vector>
 
 namespace slvnav::engine {
@@ -51,11 +52,13 @@ std::vector<PosePair> associate(const std::vector<TrajectoryPoint>& estimates, c
 /// thread as the method runs, evaluate() from a whole trajectory: the same code, so the same bits). Sums, maxima
 /// and NEES are accumulated as the estimates come; the trajectory metrics need every pair at once (ATE's alignment
 /// and statistics, RPE's search by travelled distance), so with `metrics` the evaluator keeps one PosePair (200
-/// bytes) an estimate until finish(). Single-threaded; `reference` must outlive it.
+/// bytes) an estimate until finish(): in memory, or with `spill_pairs` (a user's run, comparison.cpp) in a PairFile,
+/// which keeps the memory flat over any flight. Single-threaded; `reference` must outlive it.
 class Evaluator {
  public:
   /// `metrics` (optional): also ATE and RPE. `keep_series`: keep the error samples in Evaluation::series.
-  Evaluator(const Stream& reference, const TrajectoryMetricsOptions* metrics, bool keep_series);
+  Evaluator(const Stream& reference, const TrajectoryMetricsOptions* metrics, bool keep_series,
+            bool spill_pairs = false);
   /// Scores `tp`: its error sample (valid until the next call), or nullptr when tp lies outside the reference's
   /// span (counted in Evaluation::unscored).
   const ErrorSample* add(const TrajectoryPoint& tp);
@@ -69,6 +72,7 @@ class Evaluator {
   Evaluation ev_;
   ErrorSample last_;
   std::vector<PosePair> pairs_;
+  std::unique_ptr<PairFile> spilled_;  ///< instead of pairs_ (spill_pairs)
   std::array<double, kNumErrorChannels> sum_{}, sum2_{}, max_abs_{};
   double sum_att_ = 0.0, sum_pos_ = 0.0;
   std::size_t n_att_ = 0, n_pos_ = 0;

@@ -55,6 +55,7 @@
 #include <slvnav/samples.hpp>
 
 #include <cstddef>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,56 @@ struct PosePair {
   Vec3 p_est = Vec3::Zero();
   Mat3 C_ref = Mat3::Identity();
   Vec3 p_ref = Vec3::Zero();
+};
+
+/// The pose pairs of one evaluation by index, held or spilled to a file (PairFile), so that the metrics below are
+/// one piece of code for both. at() returns a copy (valid after the next call). Not thread-safe.
+class PairSequence {
+ public:
+  virtual ~PairSequence() = default;
+  virtual std::size_t size() const = 0;
+  virtual PosePair at(std::size_t k) const = 0;
+  bool empty() const { return size() == 0; }
+};
+
+/// A vector of pairs as a PairSequence (tests, `slvnav evaluate`, a run that keeps its rows).
+class PairVector final : public PairSequence {
+ public:
+  explicit PairVector(const std::vector<PosePair>& pairs) : pairs_(pairs) {}
+  std::size_t size() const override { return pairs_.size(); }
+  PosePair at(std::size_t k) const override { return pairs_[k]; }
+
+ private:
+  const std::vector<PosePair>& pairs_;
+};
+
+/// Pairs appended to a file in the system's temporary folder (removed with the object) and read back by index
+/// through two cached blocks of 64 KiB (the metrics read in order, RPE at two places at once): the Evaluator of a
+/// user's run (comparison.cpp), whose pairs would otherwise grow with the flight (200 bytes a pair). Append all
+/// pairs, then read (the first at() flushes).
+class PairFile final : public PairSequence {
+ public:
+  PairFile();
+  ~PairFile() override;
+  PairFile(const PairFile&) = delete;
+  PairFile& operator=(const PairFile&) = delete;
+  void push_back(const PosePair& p);
+  std::size_t size() const override { return count_; }
+  PosePair at(std::size_t k) const override;
+
+ private:
+  struct Block {
+    std::size_t first = 0, count = 0;  ///< the pairs held
+    std::uint64_t used = 0;            ///< last use (the older block is replaced)
+    std::vector<char> bytes;
+  };
+  std::string path_;
+  std::string pending_;  ///< records not yet written
+  std::FILE* file_ = nullptr;
+  std::size_t count_ = 0;
+  mutable Block blocks_[2];
+  mutable std::uint64_t uses_ = 0;
+  void flush() const;
 };
 
 /// p' = scale R p + t, C' = R C.
@@ -150,6 +201,13 @@ RpeResult relative_pose_error(const std::vector<PosePair>& pairs, const Trajecto
 /// pairs refuses the whole, in TrajectoryMetrics::refused), so that one degenerate method does not stop a
 /// comparison of many.
 TrajectoryMetrics trajectory_metrics(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options);
+/// The same on a PairSequence (each function above takes one as well): the same bits for the same pairs.
+TrajectoryMetrics trajectory_metrics(const PairSequence& pairs, const TrajectoryMetricsOptions& options);
+std::size_t alignment_window(const PairSequence& pairs, const TrajectoryMetricsOptions& options);
+SimilarityTransform align(const PairSequence& pairs, Alignment alignment, std::size_t window);
+AteResult absolute_trajectory_error(const PairSequence& pairs, Alignment alignment,
+                                    const TrajectoryMetricsOptions& options);
+RpeResult relative_pose_error(const PairSequence& pairs, const TrajectoryMetricsOptions& options, double scale = 1.0);
 
 /// The compact text tables (ATE RMSE per alignment; RPE mean per length) of table.txt and the console, for
 /// `compare` and `slvnav evaluate` (output.cpp). `names[k]` labels `metrics[k]`; a row whose metrics were not
