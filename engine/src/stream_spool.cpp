@@ -44,28 +44,18 @@ SpoolFolder::~SpoolFolder() {
   fs::remove_all(path_, ec);  // best effort: a destructor cannot report
 }
 
-class Spool {
- public:
-  Spool(std::shared_ptr<const SpoolFolder> folder, const std::string& name)
-      : folder_(std::move(folder)), path_((fs::path(folder_->path()) / name).string()), out_(path_) {}
-  ~Spool() {
-    boost::system::error_code ec;
-    fs::remove(path_, ec);
-  }
-  void append(const Sample& s);
-  void seal() {
-    if (!sealed_) out_.close();
-    sealed_ = true;
-  }
-  const std::string& path() const { return path_; }
+Spool::Spool(std::shared_ptr<const SpoolFolder> folder, const std::string& name)
+    : folder_(std::move(folder)), path_((fs::path(folder_->path()) / name).string()), out_(path_) {}
 
- private:
-  std::shared_ptr<const SpoolFolder> folder_;  // outlives the file
-  std::string path_;
-  StreamedFile out_;
-  std::string record_;
-  bool sealed_ = false;
-};
+Spool::~Spool() {
+  boost::system::error_code ec;
+  fs::remove(path_, ec);
+}
+
+void Spool::seal() {
+  if (!sealed_) out_.close();
+  sealed_ = true;
+}
 
 std::shared_ptr<Spool> make_spool(const std::shared_ptr<const SpoolFolder>& folder, const std::string& name) {
   return std::make_shared<Spool>(folder, name);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <slvnav/engine/runner.hpp>
+#include <slvnav/engine/streamed_file.hpp>
 
 #include <memory>
 #include <string>
@@ -21,6 +22,26 @@ class SpoolFolder {
 
  private:
   std::string path_;
+};
+
+/// One stream's file: records appended while its producer runs (Stream::push), then sealed (flushed and closed)
+/// before any StreamReader opens it; the file is removed with the Spool (Stream::release, or the ScenarioData's end).
+class Spool {
+ public:
+  Spool(std::shared_ptr<const SpoolFolder> folder, const std::string& name);
+  ~Spool();
+  Spool(const Spool&) = delete;
+  Spool& operator=(const Spool&) = delete;
+  void append(const Sample& s);
+  void seal();
+  const std::string& path() const { return path_; }
+
+ private:
+  std::shared_ptr<const SpoolFolder> folder_;  // outlives the file
+  std::string path_;
+  StreamedFile out_;
+  std::string record_;
+  bool sealed_ = false;
 };
 
 /// A new spool file `name` in `folder`, open for writing (Stream::push appends, Stream::seal closes it); the file is

@@ -114,3 +114,18 @@ foreach(plugin slvnav_csv_io slvnav_ins slvnav_paper_sim slvnav_cross_light slvn
     add_dependencies(test_output_frames ${plugin})
   endif()
 endforeach()
+
+# The bounded engine (issue 11 item 1): the spool's round trips on the test plugins, and the program's peak memory
+# over a 60 s and a 600 s flight (the real plugins; about 2 s), hence e2e.
+slvnav_add_test(test_bounded_memory SOURCES test_bounded_memory.cpp LIBRARIES slvnav::engine Boost::filesystem
+                LABELS e2e)
+target_include_directories(test_bounded_memory PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
+target_compile_definitions(test_bounded_memory PRIVATE
+  SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}"
+  SLVNAV_EXE="$<TARGET_FILE:slvnav>")
+add_dependencies(test_bounded_memory slvnav slvnav_test_plugins)
+foreach(plugin slvnav_paper_sim slvnav_ins slvnav_filters slvnav_slv_models slvnav_cross_light slvnav_pose_aiding)
+  if(TARGET ${plugin})
+    add_dependencies(test_bounded_memory ${plugin})
+  endif()
+endforeach()

@@ -1,0 +1,358 @@
+// The bounded engine (issue 11 item 1): a spooled stream gives back every field of every kind bit for bit, crops and
+// frees like a held one; PoseInterpolator equals interpolate_pose's binary search; a spooled scenario has the held
+// one's samples and leaves no spool folder behind; PairFile's metrics are PairVector's; and the program's peak
+// resident memory does not grow with the flight (a 60 s and a 600 s flight, each in a child process).
+#include "test_support.hpp"
+
+#include "stream_spool.hpp"
+
+#include <slvnav/engine/comparison.hpp>
+#include <slvnav/engine/runner.hpp>
+#include <slvnav/engine/trajectory_metrics.hpp>
+
+#include <boost/filesystem.hpp>
+#include <gtest/gtest.h>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+
+namespace slvnav::engine {
+namespace {
+
+namespace fs = boost::filesystem;
+
+// ---- bitwise comparison of samples, field by field (independent of the spool's encoder) ----
+
+template <typename A>
+bool same_bits(const A& a, const A& b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+template <typename Derived>
+bool same_matrix(const Eigen::MatrixBase<Derived>& a, const Eigen::MatrixBase<Derived>& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.derived().data(), b.derived().data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+bool same(const ImuSample& a, const ImuSample& b) {
+  return a.t == b.t && same_matrix(a.gyro, b.gyro) && same_matrix(a.accel, b.accel);
+}
+bool same(const PoseSample& a, const PoseSample& b) {
+  return a.t == b.t && same_matrix(a.C_bw, b.C_bw) && same_matrix(a.p_w, b.p_w) && same_matrix(a.v_w, b.v_w) &&
+         same_matrix(a.omega_b, b.omega_b) && same_matrix(a.f_b, b.f_b) && same_matrix(a.bias_gyro, b.bias_gyro) &&
+         same_matrix(a.bias_accel, b.bias_accel) && a.flags == b.flags;
+}
+bool same(const CrossLightObservation& a, const CrossLightObservation& b) {
+  return a.t == b.t && same_matrix(a.p0_px, b.p0_px) && same_matrix(a.p1_px, b.p1_px) &&
+         same_matrix(a.p2_px, b.p2_px) && same_matrix(a.origin_px, b.origin_px) && a.track == b.track;
+}
+bool same(const SlvMeasurement& a, const SlvMeasurement& b) {
+  return a.t == b.t && a.track == b.track && same_matrix(a.R_oc, b.R_oc) && same_matrix(a.T_oc, b.T_oc) &&
+         same_bits(a.height, b.height) && a.has_relative == b.has_relative && a.t_prev == b.t_prev &&
+         same_matrix(a.R_rel_b, b.R_rel_b) && same_matrix(a.d_b, b.d_b) && same_bits(a.height_prev, b.height_prev) &&
+         a.has_observation == b.has_observation && same(a.observation, b.observation);
+}
+bool same(const VectorMeasurement& a, const VectorMeasurement& b) {
+  return a.t == b.t && same_matrix(a.z, b.z) && same_matrix(a.R, b.R);
+}
+bool same(const GrayImage& a, const GrayImage& b) {
+  return a.t == b.t && a.width == b.width && a.height == b.height && a.stride == b.stride && a.pixels == b.pixels;
+}
+bool same(const FeatureTruth& a, const FeatureTruth& b) {
+  return a.t == b.t && a.segment == b.segment && a.x_sign == b.x_sign && same_matrix(a.node_w, b.node_w) &&
+         same_bits(a.direction, b.direction) && a.track == b.track;
+}
+bool same(const FloorFeatures& a, const FloorFeatures& b) {
+  if (a.t != b.t || a.has_centre != b.has_centre || !same_matrix(a.centre_px, b.centre_px) ||
+      a.nodes_px.size() != b.nodes_px.size() || a.crossings.size() != b.crossings.size())
+    return false;
+  for (std::size_t i = 0; i < a.nodes_px.size(); ++i)
+    if (!same_matrix(a.nodes_px[i], b.nodes_px[i])) return false;
+  for (std::size_t i = 0; i < a.crossings.size(); ++i)
+    if (!same_matrix(a.crossings[i].px, b.crossings[i].px) || a.crossings[i].laser != b.crossings[i].laser) return false;
+  return true;
+}
+bool same(const Sample& a, const Sample& b) {
+  if (a.index() != b.index()) return false;
+  return std::visit([&](const auto& x) { return same(x, std::get<std::decay_t<decltype(x)>>(b)); }, a);
+}
+
+/// Sample k of kind `kind`, every field set to a value of its own (irrational doubles: every bit counts).
+Sample sample_of(SampleKind kind, int k) {
+  const Timestamp t = 1000 * (k + 1) + 7;
+  const double u = std::sqrt(2.0 + k);
+  auto v3 = [&](double o) { return Vec3(u + o, -u * o, u / (o + 3.0)); };
+  auto m3 = [&](double o) { return Mat3(so3_exp(v3(o) * 0.1)); };
+  auto v2 = [&](double o) { return Vec2(u * o + 0.25, -u - o); };
+  switch (kind) {
+    case SampleKind::kImu: return ImuSample{t, v3(1), v3(2)};
+    case SampleKind::kPose: {
+      PoseSample p;
+      p.t = t;
+      p.C_bw = m3(1);
+      p.p_w = v3(2);
+      p.v_w = v3(3);
+      p.omega_b = v3(4);
+      p.f_b = v3(5);
+      p.bias_gyro = v3(6);
+      p.bias_accel = v3(7);
+      p.flags = static_cast<std::uint32_t>(5 + k);
+      return p;
+    }
+    case SampleKind::kCrossLight: return CrossLightObservation{t, v2(1), v2(2), v2(3), v2(4), static_cast<TrackId>(9 + k)};
+    case SampleKind::kSlv: {
+      SlvMeasurement m;
+      m.t = t;
+      m.track = static_cast<TrackId>(3 + k);
+      m.R_oc = m3(1);
+      m.T_oc = v3(2);
+      m.height = u * 1.5;
+      m.has_relative = k % 2 == 0;
+      m.t_prev = t - 100;
+      m.R_rel_b = m3(3);
+      m.d_b = v3(4);
+      m.height_prev = u * 1.25;
+      m.has_observation = true;
+      m.observation = std::get<CrossLightObservation>(sample_of(SampleKind::kCrossLight, k + 5));
+      return m;
+    }
+    case SampleKind::kVector: {
+      VectorMeasurement m;
+      m.t = t;
+      m.z = VectorMeasurement::Vector::Constant(2 + k % 4, u);
+      m.R = VectorMeasurement::Matrix::Constant(2 + k % 4, 2 + k % 4, u / 3.0);
+      return m;
+    }
+    case SampleKind::kImage: {
+      GrayImage g;
+      g.t = t;
+      g.width = 7 + k;
+      g.height = 5;
+      g.stride = 8 + k;
+      g.pixels.resize(static_cast<std::size_t>(g.stride * g.height));
+      for (std::size_t i = 0; i < g.pixels.size(); ++i) g.pixels[i] = static_cast<std::uint8_t>(i * 37 + k);
+      return g;
+    }
+    case SampleKind::kFeatureTruth:
+      return FeatureTruth{t, SegmentId{1, -3 - k, 4 + k}, -1, v2(1), u, static_cast<TrackId>(11 + k)};
+    case SampleKind::kFloorFeatures: {
+      FloorFeatures f;
+      f.t = t;
+      f.has_centre = k != 1;
+      f.centre_px = v2(1);
+      for (int i = 0; i < k + 1; ++i) f.nodes_px.push_back(v2(2 + i));
+      for (int i = 0; i < 2 * k; ++i) f.crossings.push_back({v2(10 + i), i % 2});
+      return f;
+    }
+  }
+  return ImuSample{};
+}
+
+constexpr int kKinds = static_cast<int>(std::variant_size_v<Sample>);
+
+TEST(BoundedStreams, EverySampleKindComesBackFromTheSpoolBitForBit) {
+  const auto folder = std::make_shared<const SpoolFolder>();
+  for (int kind = 0; kind < kKinds; ++kind) {
+    const SampleKind k = static_cast<SampleKind>(kind);
+    Stream held(k), spooled(k);
+    spooled.spool = make_spool(folder, "kind" + std::to_string(kind));
+    for (int i = 0; i < 4; ++i) {
+      held.push(sample_of(k, i));
+      spooled.push(sample_of(k, i));
+    }
+    spooled.seal();
+    ASSERT_EQ(spooled.size(), 4u);
+    EXPECT_EQ(spooled.first_time(), held.first_time());
+    EXPECT_EQ(spooled.last_time(), held.last_time());
+    EXPECT_TRUE(spooled.samples.index() == held.samples.index());
+    EXPECT_THROW(spooled.time(0), std::logic_error);  // a spooled stream is no vector
+    StreamReader a(held), b(spooled);
+    int n = 0;
+    for (; !a.done() && !b.done(); a.next(), b.next(), ++n) {
+      EXPECT_TRUE(same(a.sample(), b.sample())) << kind_name(k) << " sample " << n;
+      EXPECT_TRUE(same(b.sample(), sample_of(k, n))) << kind_name(k) << " sample " << n;
+    }
+    EXPECT_EQ(n, 4);
+    EXPECT_TRUE(a.done() && b.done());
+    b.rewind();  // a reader read again from the start
+    EXPECT_TRUE(same(b.sample(), sample_of(k, 0))) << kind_name(k);
+  }
+}
+
+TEST(BoundedStreams, ASpooledStreamCropsAndFreesLikeAHeldOne) {
+  const auto folder = std::make_shared<const SpoolFolder>();
+  Stream held(SampleKind::kPose), spooled(SampleKind::kPose);
+  spooled.spool = make_spool(folder, "poses");
+  for (int i = 0; i < 10; ++i) {
+    held.push(sample_of(SampleKind::kPose, i));
+    spooled.push(sample_of(SampleKind::kPose, i));
+  }
+  const std::string path = spooled.spool->path();
+  ASSERT_TRUE(fs::exists(path));
+  const Timestamp t_max = held.poses()[5].t + 1;  // keeps samples 0..5
+  held.crop_after(t_max);
+  spooled.crop_after(t_max);
+  EXPECT_EQ(held.size(), 6u);
+  EXPECT_EQ(spooled.size(), 6u);
+  EXPECT_EQ(spooled.last_time(), held.last_time());
+  std::size_t n = 0;
+  for (StreamReader r(spooled); !r.done(); r.next()) ++n;
+  EXPECT_EQ(n, 6u);
+  spooled.release();
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_EQ(spooled.size(), 0u);
+  EXPECT_EQ(spooled.recorded(), 6u);
+}
+
+TEST(BoundedStreams, PoseInterpolatorEqualsTheBinarySearch) {
+  Stream poses(SampleKind::kPose);
+  const Timestamp times[] = {100, 130, 131, 200, 260, 400, 401, 402, 700};
+  int k = 0;
+  for (Timestamp t : times) {
+    Sample s = sample_of(SampleKind::kPose, k++);
+    std::get<PoseSample>(s).t = t;
+    poses.push(std::move(s));
+  }
+  // Every sample time, times between, the ends, outside, and a time going back (the reader starts over).
+  const Timestamp asked[] = {99, 100, 101, 129, 130, 131, 150, 200, 259, 300, 401, 550, 699, 700, 701, 120, 135, 700};
+  PoseInterpolator at(poses);
+  for (Timestamp t : asked) {
+    PoseSample want, got;
+    const bool inside = interpolate_pose(poses.poses(), t, want);
+    ASSERT_EQ(at.at(t, got), inside) << t;
+    if (inside) {
+      EXPECT_TRUE(same(got, want)) << "t = " << t;
+    }
+  }
+}
+
+/// The number of spool folders under `dir`.
+std::size_t spool_folders(const fs::path& dir) {
+  std::size_t n = 0;
+  for (fs::directory_iterator it(dir), end; it != end; ++it)
+    if (it->path().filename().string().rfind("slvnav-spool-", 0) == 0) ++n;
+  return n;
+}
+
+TEST(BoundedStreams, ASpooledScenarioHasTheHeldOnesSamplesAndLeavesNoFolder) {
+  PluginRegistry r = testing::test_registry();
+  Diagnostics d;
+  const std::string file = testing::data_file("valid/basic.yaml");  // truth, IMU, fixes; four methods
+  const RunPlan plan = build_plan_from_tree(load_config_file(file, d), file, r);
+  const fs::path tmp = fs::temp_directory_path() / fs::unique_path("slvnav-bounded-%%%%-%%%%");
+  fs::create_directories(tmp);
+  const char* before = std::getenv("TMPDIR");
+  const std::string saved = before != nullptr ? before : "";
+  ::setenv("TMPDIR", tmp.string().c_str(), 1);
+  {
+    const ScenarioData held = run_scenario(plan, r);
+    const ScenarioData spooled = run_scenario(plan, r, true);
+    EXPECT_EQ(spool_folders(tmp), 1u);
+    for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
+      const Stream& a = held.outputs[i][0];
+      const Stream& b = spooled.outputs[i][0];
+      ASSERT_TRUE(b.spool != nullptr || b.size() == 0) << plan.nodes[i].name;
+      EXPECT_EQ(a.recorded(), b.recorded()) << plan.nodes[i].name;
+      if (b.size() == 0) continue;  // released: nothing reads it after the scenario
+      ASSERT_EQ(a.size(), b.size()) << plan.nodes[i].name;
+      std::size_t n = 0;
+      for (StreamReader x(a), y(b); !x.done(); x.next(), y.next(), ++n)
+        ASSERT_TRUE(same(x.sample(), y.sample())) << plan.nodes[i].name << " sample " << n;
+    }
+    // The methods' numbers do not depend on where the streams were.
+    const ComparisonResult keep = run_comparison(plan, r, {}, 1);
+    const ComparisonResult drop = run_comparison(plan, r, {}, 2, {}, RowOutput{RowPolicy::kDrop, {}});
+    for (std::size_t m = 0; m < keep.evaluations.size(); ++m)
+      for (int c = 0; c < kNumErrorChannels; ++c)
+        EXPECT_TRUE(same_bits(keep.evaluations[m].stats[static_cast<std::size_t>(c)].rmse,
+                              drop.evaluations[m].stats[static_cast<std::size_t>(c)].rmse));
+  }
+  EXPECT_EQ(spool_folders(tmp), 0u);  // removed with the last ScenarioData
+  if (before != nullptr) ::setenv("TMPDIR", saved.c_str(), 1);
+  else ::unsetenv("TMPDIR");
+  fs::remove_all(tmp);
+}
+
+TEST(BoundedPairs, PairFileGivesPairVectorsMetricsBitForBit) {
+  // A wandering trajectory of 2000 pairs (six of PairFile's blocks), the estimate drifting and rotating off it.
+  std::vector<PosePair> pairs;
+  PairFile spilled;
+  for (int k = 0; k < 2000; ++k) {
+    const double s = 0.01 * k;
+    PosePair p;
+    p.t = 100'000'000LL * k;
+    p.p_ref = Vec3(10 * std::sin(s), 7 * std::cos(0.7 * s), 0.3 * s);
+    p.C_ref = so3_exp(Vec3(0.1 * std::sin(s), 0.05, s));
+    p.p_est = 1.01 * p.p_ref + Vec3(0.02 * s, -0.01 * s, 0.001 * s * s);
+    p.C_est = so3_exp(Vec3(0.001 * s, -0.002, 0.0005 * s)) * p.C_ref;
+    pairs.push_back(p);
+    spilled.push_back(p);
+  }
+  ASSERT_EQ(spilled.size(), pairs.size());
+  for (std::size_t k : {std::size_t{0}, std::size_t{327}, std::size_t{1999}, std::size_t{5}})
+    EXPECT_TRUE(same_matrix(spilled.at(k).C_est, pairs[k].C_est) && spilled.at(k).t == pairs[k].t) << k;
+  TrajectoryMetricsOptions options;
+  options.alignments = {Alignment::kSim3, Alignment::kSe3, Alignment::kPosYaw, Alignment::kFirstPose};
+  const TrajectoryMetrics a = trajectory_metrics(pairs, options);
+  const TrajectoryMetrics b = trajectory_metrics(spilled, options);
+  ASSERT_EQ(a.ate.size(), b.ate.size());
+  for (std::size_t i = 0; i < a.ate.size(); ++i) {
+    EXPECT_TRUE(a.ate[i].refused.empty()) << a.ate[i].refused;
+    EXPECT_TRUE(same_bits(a.ate[i].translation_m.rmse, b.ate[i].translation_m.rmse));
+    EXPECT_TRUE(same_bits(a.ate[i].translation_m.median, b.ate[i].translation_m.median));
+    EXPECT_TRUE(same_bits(a.ate[i].rotation_deg.max, b.ate[i].rotation_deg.max));
+    EXPECT_TRUE(same_bits(a.ate[i].transform.scale, b.ate[i].transform.scale));
+  }
+  ASSERT_TRUE(a.rpe.refused.empty()) << a.rpe.refused;
+  ASSERT_EQ(a.rpe.lengths.size(), b.rpe.lengths.size());
+  EXPECT_TRUE(same_bits(a.rpe.path_length_m, b.rpe.path_length_m));
+  for (std::size_t i = 0; i < a.rpe.lengths.size(); ++i) {
+    EXPECT_GT(a.rpe.lengths[i].translation_m.count, 0u);
+    EXPECT_EQ(a.rpe.lengths[i].translation_m.count, b.rpe.lengths[i].translation_m.count);
+    EXPECT_TRUE(same_bits(a.rpe.lengths[i].translation_m.mean, b.rpe.lengths[i].translation_m.mean));
+    EXPECT_TRUE(same_bits(a.rpe.lengths[i].rotation_deg.median, b.rpe.lengths[i].rotation_deg.median));
+  }
+}
+
+/// Peak resident memory (KiB) of `slvnav compare` on the ten-hour flight cropped to `seconds`, in a child process.
+long peak_rss_kib(int seconds, const fs::path& dir) {
+  const fs::path config = dir / ("flight_" + std::to_string(seconds) + ".yaml");
+  std::ofstream(config.string()) << "include: " << SLVNAV_SOURCE_DIR << "/config/paper/long_flight.yaml\n"
+                                 << "duration_s: " << seconds << "\n";
+  const std::string out = (dir / ("out_" + std::to_string(seconds))).string();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    ::execl(SLVNAV_EXE, SLVNAV_EXE, "compare", config.c_str(), "--quiet", "--no-supervisor", "--out", out.c_str(),
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  int status = 0;
+  struct rusage usage {};
+  if (pid < 0 || ::wait4(pid, &status, 0, &usage) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    return -1;
+  return usage.ru_maxrss;  // KiB on Linux
+}
+
+TEST(BoundedMemory, PeakMemoryDoesNotGrowWithTheFlight) {
+  // Before the spool, memory grew by 24-29 KiB per flight second (README "Memory and time over flight length"):
+  // 13-15 MiB from 60 to 600 s, measured 10 MiB for this pair (24.0 -> 34.0 MiB). A bounded engine grows by
+  // allocator noise only; 2 MiB over 540 s is 3.8 KiB a flight second, a sixth of the streams' growth.
+  const fs::path dir = fs::temp_directory_path() / fs::unique_path("slvnav-rss-%%%%-%%%%");
+  fs::create_directories(dir);
+  const long short_flight = peak_rss_kib(60, dir);
+  const long long_flight = peak_rss_kib(600, dir);
+  fs::remove_all(dir);
+  ASSERT_GT(short_flight, 0);
+  ASSERT_GT(long_flight, 0);
+  std::printf("peak RSS: 60 s flight %ld KiB, 600 s flight %ld KiB\n", short_flight, long_flight);
+  EXPECT_LT(long_flight - short_flight, 2 * 1024) << "60 s: " << short_flight << " KiB, 600 s: " << long_flight;
+}
+
+}  // namespace
+}  // namespace slvnav::engine
