@@ -4,8 +4,9 @@
 // A spool file is a sequence of records, each a 4-byte length and the sample's fields in their in-memory binary
 // form (doubles and integers as they are, so a sample read back is bit for bit the one pushed). It is written through
 // a StreamedFile (a 64 KiB buffer) while its producer runs, flushed by Stream::seal(), and read by one StreamReader
-// per consumer, each with its own 64 KiB buffer. The folder lives under the system's temporary folder and is removed
-// with the last ScenarioData that refers to it (a killed process leaves it behind: "slvnav-spool-*").
+// per consumer, each with its own 64 KiB buffer. The folder ("slvnav-spool-<pid>-...") lives under the system's
+// temporary folder and is removed with the last ScenarioData that refers to it; one a killed process left behind is
+// removed by the next run that makes a spool folder there.
 #include <slvnav/engine/errors.hpp>
 #include <slvnav/engine/runner.hpp>
 #include <slvnav/engine/streamed_file.hpp>
@@ -14,7 +15,12 @@
 
 #include <boost/filesystem.hpp>
 
+#include <signal.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <stdexcept>
@@ -25,11 +31,36 @@ namespace fs = boost::filesystem;
 
 // ---- the folder and the files ----
 
+namespace {
+
+constexpr const char* kSpoolPrefix = "slvnav-spool-";
+
+/// Removes the spool folders under `base` whose process has ended ("slvnav-spool-<pid>-..."): what a process killed
+/// mid-run (the supervisor's time limit, a signal) left behind, which may be gigabytes of images.
+void remove_stale_folders(const fs::path& base) {
+  boost::system::error_code ec;
+  for (fs::directory_iterator it(base, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(kSpoolPrefix, 0) != 0) continue;
+    const std::string rest = name.substr(std::strlen(kSpoolPrefix));
+    char* after = nullptr;
+    const long pid = std::strtol(rest.c_str(), &after, 10);
+    if (pid <= 0 || after == nullptr || *after != '-') continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to judge
+    boost::system::error_code ignored;
+    fs::remove_all(it->path(), ignored);
+  }
+}
+
+}  // namespace
+
 SpoolFolder::SpoolFolder() {
   const fs::path base = fs::temp_directory_path();
+  remove_stale_folders(base);
   boost::system::error_code ec;
+  const std::string prefix = kSpoolPrefix + std::to_string(::getpid()) + "-";
   for (int attempt = 0; attempt < 16; ++attempt) {
-    const fs::path p = base / fs::unique_path("slvnav-spool-%%%%-%%%%-%%%%");
+    const fs::path p = base / fs::unique_path(prefix + "%%%%-%%%%-%%%%");
     if (fs::create_directory(p, ec) && !ec) {
       path_ = p.string();
       return;

@@ -10,8 +10,9 @@
 
 namespace slvnav::engine {
 
-/// A fresh folder "slvnav-spool-XXXX-XXXX-XXXX" under the system's temporary folder, removed with its last owner.
-/// Throws RuntimeError (naming the folder and TMPDIR) when it cannot be made.
+/// A fresh folder "slvnav-spool-<pid>-XXXX-XXXX-XXXX" under the system's temporary folder ($TMPDIR), removed with its
+/// last owner; first removes the spool folders there of processes that have ended (a run killed mid-way). Throws
+/// RuntimeError (naming the folder and TMPDIR) when it cannot be made.
 class SpoolFolder {
  public:
   SpoolFolder();

@@ -8,6 +8,8 @@
 
 #include <boost/filesystem.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -393,7 +395,9 @@ const char* get(const char* p, Eigen::MatrixBase<Derived>& m) {
 
 PairFile::PairFile() {
   namespace fs = boost::filesystem;
-  path_ = (fs::temp_directory_path() / fs::unique_path("slvnav-pairs-%%%%-%%%%-%%%%.bin")).string();
+  // Named like a spool folder (stream_spool.cpp), so that the next run removes it if this process is killed.
+  const std::string name = "slvnav-spool-" + std::to_string(::getpid()) + "-pairs-%%%%-%%%%-%%%%.bin";
+  path_ = (fs::temp_directory_path() / fs::unique_path(name)).string();
   file_ = std::fopen(path_.c_str(), "w+b");
   if (file_ == nullptr)
     throw RuntimeError("cannot create '" + path_ + "' for the trajectory metrics' pose pairs; set TMPDIR to a "

@@ -278,6 +278,36 @@ TEST(BoundedStreams, ASpooledScenarioHasTheHeldOnesSamplesAndLeavesNoFolder) {
   fs::remove_all(tmp);
 }
 
+TEST(BoundedStreams, AKilledRunsSpoolFolderIsRemovedByTheNextRun) {
+  const fs::path tmp = fs::temp_directory_path() / fs::unique_path("slvnav-stale-%%%%-%%%%");
+  fs::create_directories(tmp);
+  const char* before = std::getenv("TMPDIR");
+  const std::string saved = before != nullptr ? before : "";
+  ::setenv("TMPDIR", tmp.string().c_str(), 1);
+  const pid_t child = ::fork();  // a process that has ended: its pid names no process
+  if (child == 0) std::_Exit(0);
+  ASSERT_GT(child, 0);
+  ::waitpid(child, nullptr, 0);
+  const fs::path dead = tmp / ("slvnav-spool-" + std::to_string(child) + "-dead-0000-0000");
+  const fs::path alive = tmp / ("slvnav-spool-" + std::to_string(::getppid()) + "-live-0000-0000");
+  const fs::path other = tmp / "slvnav-spool-notapid";
+  for (const fs::path& p : {dead, alive, other}) {
+    fs::create_directories(p);
+    std::ofstream((p / "0_0").string()) << "spooled samples";
+  }
+  {
+    const SpoolFolder folder;
+    EXPECT_EQ(folder.path().rfind((tmp / ("slvnav-spool-" + std::to_string(::getpid()) + "-")).string(), 0), 0u)
+        << folder.path();
+    EXPECT_FALSE(fs::exists(dead));
+    EXPECT_TRUE(fs::exists(alive));  // its process runs: its run is not finished
+    EXPECT_TRUE(fs::exists(other));  // not a spool folder's name
+  }
+  if (before != nullptr) ::setenv("TMPDIR", saved.c_str(), 1);
+  else ::unsetenv("TMPDIR");
+  fs::remove_all(tmp);
+}
+
 TEST(BoundedPairs, PairFileGivesPairVectorsMetricsBitForBit) {
   // A wandering trajectory of 2000 pairs (six of PairFile's blocks), the estimate drifting and rotating off it.
   std::vector<PosePair> pairs;
