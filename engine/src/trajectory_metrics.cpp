@@ -421,10 +421,9 @@ void PairFile::push_back(const PosePair& p) {
 
 void PairFile::flush() const {
   if (pending_.empty()) return;
-  auto& self = const_cast<PairFile&>(*this);  // the pending records are part of the pairs, not of the reading
   if (std::fseek(file_, 0, SEEK_END) != 0 || std::fwrite(pending_.data(), 1, pending_.size(), file_) != pending_.size())
     throw RuntimeError("cannot write '" + path_ + "' (disk full?)");
-  self.pending_.clear();
+  pending_.clear();
 }
 
 PosePair PairFile::at(std::size_t k) const {

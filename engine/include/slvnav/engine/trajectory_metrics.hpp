@@ -132,7 +132,7 @@ class PairFile final : public PairSequence {
     std::vector<char> bytes;
   };
   std::string path_;
-  std::string pending_;  ///< records not yet written
+  mutable std::string pending_;  ///< records not yet written (the first at() writes them)
   std::FILE* file_ = nullptr;
   std::size_t count_ = 0;
   mutable Block blocks_[2];
