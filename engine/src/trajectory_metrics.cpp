@@ -30,19 +30,34 @@ bool alignment_from_word(const std::string& word, Alignment& out) {
   return false;
 }
 
-ErrorStats error_stats(std::vector<double>& values) {
+namespace {
+
+/// Count, sums, RMSE and maximum of the values in their order (visit(f) calls f on each); the median is left to the
+/// caller. One piece of code for a vector and a ValueList, so the same bits.
+template <typename Visit>
+ErrorStats sums_of(std::size_t count, const Visit& visit) {
   ErrorStats s;
-  s.count = values.size();
-  if (values.empty()) return s;
+  s.count = count;
+  if (count == 0) return s;
   double sum = 0.0, sum2 = 0.0;
-  for (double v : values) {
+  visit([&](double v) {
     sum += v;
     sum2 += v * v;
     s.max = std::max(s.max, v);
-  }
-  const double n = static_cast<double>(values.size());
+  });
+  const double n = static_cast<double>(count);
   s.mean = sum / n;
   s.rmse = std::sqrt(sum2 / n);
+  return s;
+}
+
+}  // namespace
+
+ErrorStats error_stats(std::vector<double>& values) {
+  ErrorStats s = sums_of(values.size(), [&](const auto& f) {
+    for (double v : values) f(v);
+  });
+  if (values.empty()) return s;
   // The median of an even count is the mean of the two middle values (numpy's convention).
   const std::size_t mid = values.size() / 2;
   std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
@@ -157,9 +172,7 @@ AteResult absolute_trajectory_error(const PairSequence& pairs, Alignment alignme
   r.pairs_aligned = alignment == Alignment::kNone ? 0 : alignment_window(pairs, options);
   r.transform = align(pairs, alignment, r.pairs_aligned);
   const SimilarityTransform& s = r.transform;
-  std::vector<double> et, er;
-  et.reserve(pairs.size());
-  er.reserve(pairs.size());
+  ValueList et, er;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const PosePair p = pairs.at(k);
     et.push_back((p.p_ref - (s.scale * s.R * p.p_est + s.t)).norm());
@@ -192,7 +205,7 @@ std::size_t rpe_end(const std::vector<double>& D, std::size_t i, double d) {
 }
 
 RpeLength rpe_at(const PairSequence& pairs, const std::vector<double>& D, double d, double scale) {
-  std::vector<double> et, ep, er;
+  ValueList et, ep, er;
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     const std::size_t j = rpe_end(D, i, d);
     if (j == std::string::npos) continue;
@@ -200,8 +213,9 @@ RpeLength rpe_at(const PairSequence& pairs, const std::vector<double>& D, double
     const Mat3 dC_est = a.C_est.transpose() * b.C_est, dC_ref = a.C_ref.transpose() * b.C_ref;
     const Vec3 dp_est = scale * (a.C_est.transpose() * (b.p_est - a.p_est));
     const Vec3 dp_ref = a.C_ref.transpose() * (b.p_ref - a.p_ref);
-    et.push_back((dC_ref.transpose() * (dp_est - dp_ref)).norm());
-    ep.push_back(100.0 * et.back() / d);
+    const double e = (dC_ref.transpose() * (dp_est - dp_ref)).norm();
+    et.push_back(e);
+    ep.push_back(100.0 * e / d);
     er.push_back(so3_log(dC_ref.transpose() * dC_est).norm() * kRadToDeg);
   }
   RpeLength r;
@@ -372,6 +386,105 @@ TrajectoryMetrics trajectory_metrics(const std::vector<PosePair>& pairs, const T
   return trajectory_metrics(PairVector(pairs), options);
 }
 
+// ---- ValueList ----
+
+namespace {
+
+/// A key whose unsigned order is the doubles' order (IEEE 754: the sign bit set for positives, every bit flipped for
+/// negatives), and back.
+std::uint64_t order_key(double v) {
+  std::uint64_t b = 0;
+  std::memcpy(&b, &v, sizeof b);
+  return (b >> 63) != 0 ? ~b : b | (std::uint64_t{1} << 63);
+}
+double from_order_key(std::uint64_t k) {
+  const std::uint64_t b = (k >> 63) != 0 ? k & ~(std::uint64_t{1} << 63) : ~k;
+  double v = 0.0;
+  std::memcpy(&v, &b, sizeof v);
+  return v;
+}
+
+/// "slvnav-spool-<pid>-<what>-XXXX-XXXX-XXXX.bin" in $TMPDIR: named like a spool folder (stream_spool.cpp), so that
+/// the next run removes it if this process is killed.
+std::string spill_path(const char* what) {
+  namespace fs = boost::filesystem;
+  const std::string name = "slvnav-spool-" + std::to_string(::getpid()) + "-" + what + "-%%%%-%%%%-%%%%.bin";
+  return (fs::temp_directory_path() / fs::unique_path(name)).string();
+}
+
+}  // namespace
+
+ValueList::ValueList(std::size_t held_limit) : held_limit_(std::max<std::size_t>(held_limit, 1)) {}
+
+ValueList::~ValueList() {
+  if (file_ != nullptr) {
+    std::fclose(file_);
+    std::remove(path_.c_str());
+  }
+}
+
+void ValueList::push_back(double v) {
+  held_.push_back(v);
+  ++count_;
+  if (held_.size() < held_limit_) return;
+  if (file_ == nullptr) {
+    path_ = spill_path("values");
+    file_ = std::fopen(path_.c_str(), "w+b");
+    if (file_ == nullptr)
+      throw RuntimeError("cannot create '" + path_ + "' for the trajectory metrics' errors; set TMPDIR to a "
+                         "writable folder");
+  }
+  if (std::fwrite(held_.data(), sizeof(double), held_.size(), file_) != held_.size())
+    throw RuntimeError("cannot write '" + path_ + "' (disk full?)");
+  spilled_ += held_.size();
+  held_.clear();
+}
+
+void ValueList::visit(const std::function<void(double)>& f) const {
+  if (file_ != nullptr) {
+    std::fflush(file_);
+    std::rewind(file_);
+    std::vector<double> chunk(held_limit_);
+    for (std::size_t done = 0; done < spilled_;) {
+      const std::size_t n = std::min(chunk.size(), spilled_ - done);
+      if (std::fread(chunk.data(), sizeof(double), n, file_) != n)
+        throw RuntimeError("cannot read '" + path_ + "' back");
+      for (std::size_t i = 0; i < n; ++i) f(chunk[i]);
+      done += n;
+    }
+  }
+  for (double v : held_) f(v);
+}
+
+double ValueList::select(std::size_t k) const {
+  // Radix selection on order_key, eight bits a pass from the top: each pass counts the values that share the
+  // prefix found so far by their next byte and keeps the byte in which the k-th lies. The result is exactly the
+  // k-th value of the sorted list (std::nth_element's), in eight reads of the list and 2 KiB of counts.
+  std::uint64_t prefix = 0, mask = 0;
+  for (int shift = 56; shift >= 0; shift -= 8) {
+    std::size_t counts[256] = {};
+    visit([&](double v) {
+      const std::uint64_t key = order_key(v);
+      if ((key & mask) == prefix) ++counts[(key >> shift) & 0xff];
+    });
+    std::size_t byte = 0;
+    while (byte < 255 && k >= counts[byte]) k -= counts[byte++];
+    prefix |= static_cast<std::uint64_t>(byte) << shift;
+    mask |= std::uint64_t{0xff} << shift;
+  }
+  return from_order_key(prefix);
+}
+
+ErrorStats error_stats(ValueList& values) {
+  if (!values.spilled()) return error_stats(values.held_);
+  ErrorStats s = sums_of(values.size(), [&](const auto& f) { values.visit(f); });
+  const std::size_t mid = values.size() / 2;
+  s.median = values.select(mid);
+  // As error_stats(vector): an even count's median is the mean of the two middle values.
+  if (values.size() % 2 == 0) s.median = 0.5 * (s.median + values.select(mid - 1));
+  return s;
+}
+
 // ---- PairFile ----
 
 namespace {
@@ -395,9 +508,7 @@ const char* get(const char* p, Eigen::MatrixBase<Derived>& m) {
 
 PairFile::PairFile() {
   namespace fs = boost::filesystem;
-  // Named like a spool folder (stream_spool.cpp), so that the next run removes it if this process is killed.
-  const std::string name = "slvnav-spool-" + std::to_string(::getpid()) + "-pairs-%%%%-%%%%-%%%%.bin";
-  path_ = (fs::temp_directory_path() / fs::unique_path(name)).string();
+  path_ = spill_path("pairs");
   file_ = std::fopen(path_.c_str(), "w+b");
   if (file_ == nullptr)
     throw RuntimeError("cannot create '" + path_ + "' for the trajectory metrics' pose pairs; set TMPDIR to a "

@@ -17,6 +17,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -346,6 +347,32 @@ TEST(BoundedPairs, PairFileGivesPairVectorsMetricsBitForBit) {
     EXPECT_EQ(a.rpe.lengths[i].translation_m.count, b.rpe.lengths[i].translation_m.count);
     EXPECT_TRUE(same_bits(a.rpe.lengths[i].translation_m.mean, b.rpe.lengths[i].translation_m.mean));
     EXPECT_TRUE(same_bits(a.rpe.lengths[i].rotation_deg.median, b.rpe.lengths[i].rotation_deg.median));
+  }
+}
+
+TEST(BoundedPairs, SpilledErrorValuesGiveTheVectorsStatisticsBitForBit) {
+  // Odd and even counts, with repeated values and exact zeros (the selection must land on ties as nth_element does),
+  // held in blocks of 7 so that most values are spilled.
+  for (std::size_t n : {std::size_t{1}, std::size_t{2}, std::size_t{7}, std::size_t{8}, std::size_t{1001},
+                        std::size_t{1000}}) {
+    std::vector<double> values;
+    ValueList list(7);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double v = i % 5 == 0 ? 0.0 : i % 3 == 0 ? 0.125 : std::fabs(std::sin(0.37 * static_cast<double>(i))) * 3.0;
+      values.push_back(v);
+      list.push_back(v);
+    }
+    EXPECT_EQ(list.spilled(), n >= 7);
+    std::vector<double> sorted = values;
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t k : {std::size_t{0}, n / 2, n - 1})
+      if (list.spilled()) {
+        EXPECT_TRUE(same_bits(list.select(k), sorted[k])) << n << " " << k;
+      }
+    const ErrorStats a = error_stats(values), b = error_stats(list);
+    EXPECT_EQ(a.count, b.count);
+    EXPECT_TRUE(same_bits(a.mean, b.mean) && same_bits(a.rmse, b.rmse) && same_bits(a.max, b.max)) << n;
+    EXPECT_TRUE(same_bits(a.median, b.median)) << n << ": " << a.median << " against " << b.median;
   }
 }
 

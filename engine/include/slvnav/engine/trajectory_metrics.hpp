@@ -56,6 +56,7 @@
 
 #include <cstddef>
 #include <cstdio>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -153,6 +154,37 @@ struct ErrorStats {
 };
 /// Statistics of non-negative errors (`values` is reordered); all 0 with count 0 when empty.
 ErrorStats error_stats(std::vector<double>& values);
+
+/// The error values of one statistic in the order computed (ATE's and RPE's, trajectory_metrics.cpp): held up to
+/// `held_limit` values, then written to a file in $TMPDIR (removed with the list) in blocks of that many, so that a
+/// ten-hour flight's errors (8 bytes each, a few statistics a method) do not sit in memory.
+class ValueList {
+ public:
+  static constexpr std::size_t kHeldLimit = 8192;  ///< 64 KiB of values
+  explicit ValueList(std::size_t held_limit = kHeldLimit);
+  ~ValueList();
+  ValueList(const ValueList&) = delete;
+  ValueList& operator=(const ValueList&) = delete;
+  void push_back(double v);
+  std::size_t size() const { return count_; }
+  bool spilled() const { return spilled_ > 0; }
+  /// Calls f on every value, in order.
+  void visit(const std::function<void(double)>& f) const;
+  /// The k-th smallest value (0-based, k < size()), as std::nth_element places it.
+  double select(std::size_t k) const;
+
+ private:
+  friend ErrorStats error_stats(ValueList& values);
+  std::size_t held_limit_;
+  std::vector<double> held_;  ///< the values after the spilled ones
+  std::size_t count_ = 0, spilled_ = 0;
+  std::string path_;
+  std::FILE* file_ = nullptr;
+};
+
+/// error_stats() of a ValueList: the same bits as the vector's (the sums in order; the median sorted in memory while
+/// the values are held, by selection once they are spilled).
+ErrorStats error_stats(ValueList& values);
 
 struct AteResult {
   Alignment alignment = Alignment::kNone;
