@@ -6,9 +6,14 @@
 
 #include <Eigen/SVD>
 
+#include <boost/filesystem.hpp>
+
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iterator>
 
 namespace slvnav::engine {
@@ -25,19 +30,34 @@ bool alignment_from_word(const std::string& word, Alignment& out) {
   return false;
 }
 
-ErrorStats error_stats(std::vector<double>& values) {
+namespace {
+
+/// Count, sums, RMSE and maximum of the values in their order (visit(f) calls f on each); the median is left to the
+/// caller. One piece of code for a vector and a ValueList, so the same bits.
+template <typename Visit>
+ErrorStats sums_of(std::size_t count, const Visit& visit) {
   ErrorStats s;
-  s.count = values.size();
-  if (values.empty()) return s;
+  s.count = count;
+  if (count == 0) return s;
   double sum = 0.0, sum2 = 0.0;
-  for (double v : values) {
+  visit([&](double v) {
     sum += v;
     sum2 += v * v;
     s.max = std::max(s.max, v);
-  }
-  const double n = static_cast<double>(values.size());
+  });
+  const double n = static_cast<double>(count);
   s.mean = sum / n;
   s.rmse = std::sqrt(sum2 / n);
+  return s;
+}
+
+}  // namespace
+
+ErrorStats error_stats(std::vector<double>& values) {
+  ErrorStats s = sums_of(values.size(), [&](const auto& f) {
+    for (double v : values) f(v);
+  });
+  if (values.empty()) return s;
   // The median of an even count is the mean of the two middle values (numpy's convention).
   const std::size_t mid = values.size() / 2;
   std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
@@ -49,13 +69,13 @@ ErrorStats error_stats(std::vector<double>& values) {
   return s;
 }
 
-std::size_t alignment_window(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+std::size_t alignment_window(const PairSequence& pairs, const TrajectoryMetricsOptions& options) {
   std::size_t n = pairs.size();
   if (options.align_first_poses > 0) n = std::min(n, options.align_first_poses);
   if (options.align_first_s > 0.0 && !pairs.empty()) {
-    const Timestamp t_end = pairs.front().t + static_cast<Timestamp>(std::llround(options.align_first_s * 1e9));
+    const Timestamp t_end = pairs.at(0).t + static_cast<Timestamp>(std::llround(options.align_first_s * 1e9));
     std::size_t k = 0;
-    while (k < n && pairs[k].t <= t_end) ++k;
+    while (k < n && pairs.at(k).t <= t_end) ++k;
     n = k;
   }
   return n;
@@ -76,16 +96,18 @@ struct Centered {
 };
 
 /// The means and cross-covariance of the window's estimate (x) and reference (y) positions.
-Centered centered(const std::vector<PosePair>& pairs, std::size_t n) {
+Centered centered(const PairSequence& pairs, std::size_t n) {
   Centered c;
   for (std::size_t k = 0; k < n; ++k) {
-    c.mu_x += pairs[k].p_est;
-    c.mu_y += pairs[k].p_ref;
+    const PosePair p = pairs.at(k);
+    c.mu_x += p.p_est;
+    c.mu_y += p.p_ref;
   }
   c.mu_x /= static_cast<double>(n);
   c.mu_y /= static_cast<double>(n);
   for (std::size_t k = 0; k < n; ++k) {
-    const Vec3 x = pairs[k].p_est - c.mu_x, y = pairs[k].p_ref - c.mu_y;
+    const PosePair p = pairs.at(k);
+    const Vec3 x = p.p_est - c.mu_x, y = p.p_ref - c.mu_y;
     c.sigma += y * x.transpose();
     c.var_x += x.squaredNorm();
   }
@@ -126,15 +148,16 @@ SimilarityTransform umeyama(const Centered& c, bool with_scale) {
 
 }  // namespace
 
-SimilarityTransform align(const std::vector<PosePair>& pairs, Alignment alignment, std::size_t window) {
+SimilarityTransform align(const PairSequence& pairs, Alignment alignment, std::size_t window) {
   if (alignment == Alignment::kNone) return {};
   if (window < 3)
     throw RuntimeError(std::string("alignment ") + alignment_word(alignment) + ": the alignment window holds " +
                        std::to_string(window) + " pair(s), fewer than 3 (align_first_poses / align_first_s)");
   if (alignment == Alignment::kFirstPose) {
     SimilarityTransform s;
-    s.R = pairs[0].C_ref * pairs[0].C_est.transpose();
-    s.t = pairs[0].p_ref - s.R * pairs[0].p_est;
+    const PosePair first = pairs.at(0);
+    s.R = first.C_ref * first.C_est.transpose();
+    s.t = first.p_ref - s.R * first.p_est;
     return s;
   }
   const Centered c = centered(pairs, window);
@@ -142,17 +165,16 @@ SimilarityTransform align(const std::vector<PosePair>& pairs, Alignment alignmen
   return umeyama(c, alignment == Alignment::kSim3);
 }
 
-AteResult absolute_trajectory_error(const std::vector<PosePair>& pairs, Alignment alignment,
+AteResult absolute_trajectory_error(const PairSequence& pairs, Alignment alignment,
                                     const TrajectoryMetricsOptions& options) {
   AteResult r;
   r.alignment = alignment;
   r.pairs_aligned = alignment == Alignment::kNone ? 0 : alignment_window(pairs, options);
   r.transform = align(pairs, alignment, r.pairs_aligned);
   const SimilarityTransform& s = r.transform;
-  std::vector<double> et, er;
-  et.reserve(pairs.size());
-  er.reserve(pairs.size());
-  for (const PosePair& p : pairs) {
+  ValueList et, er;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PosePair p = pairs.at(k);
     et.push_back((p.p_ref - (s.scale * s.R * p.p_est + s.t)).norm());
     er.push_back(so3_log(s.R * p.C_est * p.C_ref.transpose()).norm() * kRadToDeg);
   }
@@ -182,17 +204,18 @@ std::size_t rpe_end(const std::vector<double>& D, std::size_t i, double d) {
   return best;
 }
 
-RpeLength rpe_at(const std::vector<PosePair>& pairs, const std::vector<double>& D, double d, double scale) {
-  std::vector<double> et, ep, er;
+RpeLength rpe_at(const PairSequence& pairs, const std::vector<double>& D, double d, double scale) {
+  ValueList et, ep, er;
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     const std::size_t j = rpe_end(D, i, d);
     if (j == std::string::npos) continue;
-    const PosePair &a = pairs[i], &b = pairs[j];
+    const PosePair a = pairs.at(i), b = pairs.at(j);
     const Mat3 dC_est = a.C_est.transpose() * b.C_est, dC_ref = a.C_ref.transpose() * b.C_ref;
     const Vec3 dp_est = scale * (a.C_est.transpose() * (b.p_est - a.p_est));
     const Vec3 dp_ref = a.C_ref.transpose() * (b.p_ref - a.p_ref);
-    et.push_back((dC_ref.transpose() * (dp_est - dp_ref)).norm());
-    ep.push_back(100.0 * et.back() / d);
+    const double e = (dC_ref.transpose() * (dp_est - dp_ref)).norm();
+    et.push_back(e);
+    ep.push_back(100.0 * e / d);
     er.push_back(so3_log(dC_ref.transpose() * dC_est).norm() * kRadToDeg);
   }
   RpeLength r;
@@ -205,12 +228,18 @@ RpeLength rpe_at(const std::vector<PosePair>& pairs, const std::vector<double>& 
 
 }  // namespace
 
-RpeResult relative_pose_error(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options,
-                              double scale) {
+RpeResult relative_pose_error(const PairSequence& pairs, const TrajectoryMetricsOptions& options, double scale) {
   RpeResult r;
   r.scale = scale;
   std::vector<double> D(pairs.size(), 0.0);
-  for (std::size_t k = 1; k < pairs.size(); ++k) D[k] = D[k - 1] + (pairs[k].p_ref - pairs[k - 1].p_ref).norm();
+  if (!pairs.empty()) {
+    Vec3 prev = pairs.at(0).p_ref;
+    for (std::size_t k = 1; k < pairs.size(); ++k) {
+      const Vec3 p = pairs.at(k).p_ref;
+      D[k] = D[k - 1] + (p - prev).norm();
+      prev = p;
+    }
+  }
   r.path_length_m = D.empty() ? 0.0 : D.back();
   if (!(r.path_length_m > 0.0))
     throw RuntimeError("relative pose error: the reference path is 0 m long over the " +
@@ -229,7 +258,7 @@ RpeResult relative_pose_error(const std::vector<PosePair>& pairs, const Trajecto
   return r;
 }
 
-TrajectoryMetrics trajectory_metrics(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+TrajectoryMetrics trajectory_metrics(const PairSequence& pairs, const TrajectoryMetricsOptions& options) {
   TrajectoryMetrics m;
   m.computed = true;
   m.pairs = pairs.size();
@@ -238,7 +267,7 @@ TrajectoryMetrics trajectory_metrics(const std::vector<PosePair>& pairs, const T
                 std::to_string(pairs.size());
     return m;
   }
-  m.duration_s = to_seconds(pairs.back().t - pairs.front().t);
+  m.duration_s = to_seconds(pairs.at(pairs.size() - 1).t - pairs.at(0).t);
   for (Alignment a : options.alignments) {
     try {
       m.ate.push_back(absolute_trajectory_error(pairs, a, options));
@@ -335,6 +364,203 @@ std::string format_trajectory_metrics(const std::vector<std::string>& names,
   }
   if (!any) return "";
   return ate + "\n" + rpe + notes;
+}
+
+// ---- the vector forms ----
+
+std::size_t alignment_window(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+  return alignment_window(PairVector(pairs), options);
+}
+SimilarityTransform align(const std::vector<PosePair>& pairs, Alignment alignment, std::size_t window) {
+  return align(PairVector(pairs), alignment, window);
+}
+AteResult absolute_trajectory_error(const std::vector<PosePair>& pairs, Alignment alignment,
+                                    const TrajectoryMetricsOptions& options) {
+  return absolute_trajectory_error(PairVector(pairs), alignment, options);
+}
+RpeResult relative_pose_error(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options,
+                              double scale) {
+  return relative_pose_error(PairVector(pairs), options, scale);
+}
+TrajectoryMetrics trajectory_metrics(const std::vector<PosePair>& pairs, const TrajectoryMetricsOptions& options) {
+  return trajectory_metrics(PairVector(pairs), options);
+}
+
+// ---- ValueList ----
+
+namespace {
+
+/// A key whose unsigned order is the doubles' order (IEEE 754: the sign bit set for positives, every bit flipped for
+/// negatives), and back.
+std::uint64_t order_key(double v) {
+  std::uint64_t b = 0;
+  std::memcpy(&b, &v, sizeof b);
+  return (b >> 63) != 0 ? ~b : b | (std::uint64_t{1} << 63);
+}
+double from_order_key(std::uint64_t k) {
+  const std::uint64_t b = (k >> 63) != 0 ? k & ~(std::uint64_t{1} << 63) : ~k;
+  double v = 0.0;
+  std::memcpy(&v, &b, sizeof v);
+  return v;
+}
+
+/// "slvnav-spool-<pid>-<what>-XXXX-XXXX-XXXX.bin" in $TMPDIR: named like a spool folder (stream_spool.cpp), so that
+/// the next run removes it if this process is killed.
+std::string spill_path(const char* what) {
+  namespace fs = boost::filesystem;
+  const std::string name = "slvnav-spool-" + std::to_string(::getpid()) + "-" + what + "-%%%%-%%%%-%%%%.bin";
+  return (fs::temp_directory_path() / fs::unique_path(name)).string();
+}
+
+}  // namespace
+
+ValueList::ValueList(std::size_t held_limit) : held_limit_(std::max<std::size_t>(held_limit, 1)) {}
+
+ValueList::~ValueList() {
+  if (file_ != nullptr) {
+    std::fclose(file_);
+    std::remove(path_.c_str());
+  }
+}
+
+void ValueList::push_back(double v) {
+  held_.push_back(v);
+  ++count_;
+  if (held_.size() < held_limit_) return;
+  if (file_ == nullptr) {
+    path_ = spill_path("values");
+    file_ = std::fopen(path_.c_str(), "w+b");
+    if (file_ == nullptr)
+      throw RuntimeError("cannot create '" + path_ + "' for the trajectory metrics' errors; set TMPDIR to a "
+                         "writable folder");
+  }
+  if (std::fwrite(held_.data(), sizeof(double), held_.size(), file_) != held_.size())
+    throw RuntimeError("cannot write '" + path_ + "' (disk full?)");
+  spilled_ += held_.size();
+  held_.clear();
+}
+
+void ValueList::visit(const std::function<void(double)>& f) const {
+  if (file_ != nullptr) {
+    std::fflush(file_);
+    std::rewind(file_);
+    std::vector<double> chunk(held_limit_);
+    for (std::size_t done = 0; done < spilled_;) {
+      const std::size_t n = std::min(chunk.size(), spilled_ - done);
+      if (std::fread(chunk.data(), sizeof(double), n, file_) != n)
+        throw RuntimeError("cannot read '" + path_ + "' back");
+      for (std::size_t i = 0; i < n; ++i) f(chunk[i]);
+      done += n;
+    }
+  }
+  for (double v : held_) f(v);
+}
+
+double ValueList::select(std::size_t k) const {
+  // Radix selection on order_key, eight bits a pass from the top: each pass counts the values that share the
+  // prefix found so far by their next byte and keeps the byte in which the k-th lies. The result is exactly the
+  // k-th value of the sorted list (std::nth_element's), in eight reads of the list and 2 KiB of counts.
+  std::uint64_t prefix = 0, mask = 0;
+  for (int shift = 56; shift >= 0; shift -= 8) {
+    std::size_t counts[256] = {};
+    visit([&](double v) {
+      const std::uint64_t key = order_key(v);
+      if ((key & mask) == prefix) ++counts[(key >> shift) & 0xff];
+    });
+    std::size_t byte = 0;
+    while (byte < 255 && k >= counts[byte]) k -= counts[byte++];
+    prefix |= static_cast<std::uint64_t>(byte) << shift;
+    mask |= std::uint64_t{0xff} << shift;
+  }
+  return from_order_key(prefix);
+}
+
+ErrorStats error_stats(ValueList& values) {
+  if (!values.spilled()) return error_stats(values.held_);
+  ErrorStats s = sums_of(values.size(), [&](const auto& f) { values.visit(f); });
+  const std::size_t mid = values.size() / 2;
+  s.median = values.select(mid);
+  // As error_stats(vector): an even count's median is the mean of the two middle values.
+  if (values.size() % 2 == 0) s.median = 0.5 * (s.median + values.select(mid - 1));
+  return s;
+}
+
+// ---- PairFile ----
+
+namespace {
+
+// A record: t, C_est, p_est, C_ref, p_ref as their doubles (200 bytes), read back bit for bit.
+constexpr std::size_t kPairBytes = sizeof(Timestamp) + sizeof(double) * (9 + 3 + 9 + 3);
+constexpr std::size_t kPairsPerBlock = (std::size_t{1} << 16) / kPairBytes;
+
+template <typename Derived>
+void put(std::string& out, const Eigen::MatrixBase<Derived>& m) {
+  out.append(reinterpret_cast<const char*>(m.derived().data()), sizeof(double) * static_cast<std::size_t>(m.size()));
+}
+template <typename Derived>
+const char* get(const char* p, Eigen::MatrixBase<Derived>& m) {
+  const std::size_t n = sizeof(double) * static_cast<std::size_t>(m.size());
+  std::memcpy(m.derived().data(), p, n);
+  return p + n;
+}
+
+}  // namespace
+
+PairFile::PairFile() {
+  namespace fs = boost::filesystem;
+  path_ = spill_path("pairs");
+  file_ = std::fopen(path_.c_str(), "w+b");
+  if (file_ == nullptr)
+    throw RuntimeError("cannot create '" + path_ + "' for the trajectory metrics' pose pairs; set TMPDIR to a "
+                       "writable folder");
+}
+
+PairFile::~PairFile() {
+  std::fclose(file_);
+  std::remove(path_.c_str());
+}
+
+void PairFile::push_back(const PosePair& p) {
+  pending_.append(reinterpret_cast<const char*>(&p.t), sizeof p.t);
+  put(pending_, p.C_est);
+  put(pending_, p.p_est);
+  put(pending_, p.C_ref);
+  put(pending_, p.p_ref);
+  ++count_;
+  if (pending_.size() >= kPairsPerBlock * kPairBytes) flush();
+}
+
+void PairFile::flush() const {
+  if (pending_.empty()) return;
+  if (std::fseek(file_, 0, SEEK_END) != 0 || std::fwrite(pending_.data(), 1, pending_.size(), file_) != pending_.size())
+    throw RuntimeError("cannot write '" + path_ + "' (disk full?)");
+  pending_.clear();
+}
+
+PosePair PairFile::at(std::size_t k) const {
+  flush();
+  Block* b = nullptr;
+  for (Block& x : blocks_)
+    if (x.count > 0 && k >= x.first && k < x.first + x.count) b = &x;
+  if (b == nullptr) {
+    b = blocks_[0].used <= blocks_[1].used ? &blocks_[0] : &blocks_[1];
+    b->first = k - k % kPairsPerBlock;
+    b->count = std::min(kPairsPerBlock, count_ - b->first);
+    b->bytes.resize(b->count * kPairBytes);
+    if (std::fseek(file_, static_cast<long>(b->first * kPairBytes), SEEK_SET) != 0 ||
+        std::fread(b->bytes.data(), 1, b->bytes.size(), file_) != b->bytes.size())
+      throw RuntimeError("cannot read '" + path_ + "' back");
+  }
+  b->used = ++uses_;
+  const char* q = b->bytes.data() + (k - b->first) * kPairBytes;
+  PosePair p;
+  std::memcpy(&p.t, q, sizeof p.t);
+  q += sizeof p.t;
+  q = get(q, p.C_est);
+  q = get(q, p.p_est);
+  q = get(q, p.C_ref);
+  get(q, p.p_ref);
+  return p;
 }
 
 }  // namespace slvnav::engine

@@ -9,8 +9,8 @@
 //
 //   ctest --test-dir build -L defect_matrix --verbose        (or build/tests/test_defect_matrix)
 // Re-run after a detector change with other detector parameters or on some rows only:
-//   SLVNAV_DEFECT_MATRIX_DETECTOR='canny_low: 30, hough_max_gap_px: 12' SLVNAV_DEFECT_MATRIX_ROWS='speckle|gaps' \
-//     build/tests/test_defect_matrix
+//   SLVNAV_DEFECT_MATRIX_DETECTOR='canny_low: 30, hough_max_gap_px: 12' SLVNAV_DEFECT_MATRIX_ROWS='speckle|gaps'
+//     build/tests/test_defect_matrix          (the two lines one command)
 // Asserted: the clean row keeps the floor grid's accuracy on detector features; the defect rows are measured and
 // printed, not asserted (the README's "Defect matrix" has the table).
 #include <slvnav/engine/evaluation.hpp>
