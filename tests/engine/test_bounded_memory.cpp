@@ -396,7 +396,21 @@ long peak_rss_kib(int seconds, const fs::path& dir) {
   return usage.ru_maxrss;  // KiB on Linux
 }
 
+// AddressSanitizer keeps freed blocks in its quarantine (256 MiB by default) and adds its shadow memory, so a
+// sanitized slvnav's peak RSS grows with the bytes it allocates and frees, not with what it holds: the figure this
+// test judges exists only in an unsanitized build (the Release suite of .ci/run).
+#if defined(__SANITIZE_ADDRESS__)
+#define SLVNAV_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SLVNAV_TEST_ASAN 1
+#endif
+#endif
+
 TEST(BoundedMemory, PeakMemoryDoesNotGrowWithTheFlight) {
+#ifdef SLVNAV_TEST_ASAN
+  GTEST_SKIP() << "peak RSS under AddressSanitizer measures its quarantine, not the engine";
+#endif
   // Before the spool, memory grew by 24-29 KiB per flight second (README "Memory and time over flight length"):
   // 13-15 MiB from 60 to 600 s, measured 10 MiB for this pair (24.0 -> 34.0 MiB). A bounded engine grows by
   // allocator noise only; 2 MiB over 540 s is 3.8 KiB a flight second, a sixth of the streams' growth.
