@@ -802,7 +802,7 @@ SlurmRequest slurm_request(const Options& o) {
 int cmd_slurm(const Options& o) {
   PluginRegistry reg = make_registry(o);
   const RunPlan plan = build_plan(o.file, reg);
-  (void)plan;
+  configure_check(plan, reg);  // every plugin configured once here, as tune does: a refusal costs no queue time
   const std::string out = o.out.empty() ? (fs::path("results") / fs::path(o.file).stem()).string() : o.out;
   check_output_target(out);
   SlurmRequest req = slurm_request(o);
