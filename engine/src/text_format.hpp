@@ -1,10 +1,12 @@
 // Number formatting for the output files and tables (output.cpp, monte_carlo.cpp, trajectory_metrics.cpp):
 // std::to_chars into one growing string.
 //
-// The text is byte for byte what printf writes for the same conversion ("%.*f", "%.9g", "%lld", "%0*lld"): to_chars
-// with a precision is specified "as if by printf" in the C locale, and both round correctly. It is independent of
-// the locale and several times faster than snprintf, whose per-call cost (and glibc's slower positional path once a
-// library such as libquadmath registers printf hooks) dominated writing the per-sample CSV rows.
+// The text is byte for byte what printf writes for the same conversion ("%.*f", "%.9g", "%lld", "%0*lld"), in the C
+// locale whatever the process's locale. The floating-point conversions (text_format.cpp) round the exact binary
+// value in 128-bit integer arithmetic where the result fits 64 bits and fall back to std::to_chars with a precision
+// (specified "as if by printf") elsewhere: about five times faster than that to_chars, which was in turn several
+// times faster than snprintf (whose per-call cost, and glibc's slower positional path once a library such as
+// libquadmath registers printf hooks, dominated writing the per-sample CSV rows).
 #pragma once
 
 #include <charconv>
@@ -17,6 +19,12 @@
 #include <system_error>
 
 namespace slvnav::engine {
+
+/// printf "%.*f" of v into [out, end) (end - out >= 400 holds any double at decimals <= 19); returns the end of the
+/// text. Throws std::length_error when the buffer is too small.
+char* format_fixed(char* out, char* end, double v, int decimals);
+/// printf "%.9g" of v into [out, end) (end - out >= 400); returns the end of the text.
+char* format_general9(char* out, char* end, double v);
 
 /// Appends formatted values to a string that becomes one output file.
 class TextBuffer {
@@ -33,9 +41,17 @@ class TextBuffer {
     return *this;
   }
   /// printf "%.*f" (decimals after the point).
-  TextBuffer& fixed(double v, int decimals) { return convert(v, std::chars_format::fixed, decimals); }
+  TextBuffer& fixed(double v, int decimals) {
+    char buf[400];
+    text_.append(buf, format_fixed(buf, buf + sizeof buf, v, decimals));
+    return *this;
+  }
   /// printf "%.9g" (9 significant digits, the shortest of fixed and exponent notation).
-  TextBuffer& general9(double v) { return convert(v, std::chars_format::general, 9); }
+  TextBuffer& general9(double v) {
+    char buf[400];
+    text_.append(buf, format_general9(buf, buf + sizeof buf, v));
+    return *this;
+  }
   /// printf "%lld" (any integer type).
   template <typename Int>
   TextBuffer& integer(Int v) {
@@ -62,15 +78,6 @@ class TextBuffer {
   std::string take() { return std::move(text_); }
 
  private:
-  TextBuffer& convert(double v, std::chars_format format, int precision) {
-    // 1e308 in fixed notation with 9 decimals is 318 characters; 400 holds any double at the precisions used here.
-    char buf[400];
-    const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v, format, precision);
-    if (r.ec != std::errc()) throw std::length_error("TextBuffer: a number did not fit its conversion buffer");
-    text_.append(buf, r.ptr);
-    return *this;
-  }
-
   std::string text_;
 };
 

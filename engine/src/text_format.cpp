@@ -1,0 +1,159 @@
+// The number conversions of TextBuffer (text_format.hpp): exact decimal rounding in integer arithmetic for the
+// values the output files hold, std::to_chars for everything else.
+//
+// A finite double is m 2^e with an integer m < 2^53. Its value times 10^d is then the integer N = m 10^d shifted by
+// e, and printf's "%.{d}f" digits are N 2^e rounded to the nearest integer, ties to even (glibc and libstdc++ both
+// round the exact binary value that way). With d <= 19 and m < 2^53, N < 2^117 fits an unsigned 128-bit integer, so
+// the rounding is exact: the integer part of the shifted N, the discarded bits against one half. This costs a
+// multiplication, a shift and the digit output, where to_chars with a precision (its general printf algorithm) costs
+// about five times more; the output files are a few hundred thousand such numbers.
+#include "text_format.hpp"
+
+#include <cstring>
+
+namespace slvnav::engine {
+namespace {
+
+__extension__ typedef unsigned __int128 u128;  // GCC and Clang on 64-bit targets
+
+constexpr std::uint64_t kPow10[20] = {1ULL,
+                                      10ULL,
+                                      100ULL,
+                                      1000ULL,
+                                      10000ULL,
+                                      100000ULL,
+                                      1000000ULL,
+                                      10000000ULL,
+                                      100000000ULL,
+                                      1000000000ULL,
+                                      10000000000ULL,
+                                      100000000000ULL,
+                                      1000000000000ULL,
+                                      10000000000000ULL,
+                                      100000000000000ULL,
+                                      1000000000000000ULL,
+                                      10000000000000000ULL,
+                                      100000000000000000ULL,
+                                      1000000000000000000ULL,
+                                      10000000000000000000ULL};
+
+/// |v| 10^d rounded to the nearest integer (ties to even) into q, for finite v. False when the result may not fit
+/// 64 bits (then the caller falls back to to_chars).
+bool scaled_round(double v, int d, std::uint64_t& q) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  const int biased = static_cast<int>((bits >> 52) & 0x7ff);
+  std::uint64_t m = bits & ((1ULL << 52) - 1);
+  int e;
+  if (biased == 0) {
+    e = -1074;  // subnormal (or zero)
+  } else {
+    m |= 1ULL << 52;
+    e = biased - 1075;
+  }
+  const u128 n = static_cast<u128>(m) * kPow10[d];
+  if (e >= 0) {
+    // An integer: exact when it fits 64 bits (m 10^d < 2^117, so any e >= 11 may not).
+    if (e > 10 || (n >> (64 - e)) != 0) return false;
+    q = static_cast<std::uint64_t>(n << e);
+    return true;
+  }
+  const int k = -e;
+  if (k >= 118) {  // n < 2^117 <= half of 2^k: rounds to zero
+    q = 0;
+    return true;
+  }
+  const u128 whole = n >> k;
+  if ((whole >> 63) != 0) return false;  // leave room for the rounding carry
+  const u128 rest = n - (whole << k);
+  const u128 half = static_cast<u128>(1) << (k - 1);
+  q = static_cast<std::uint64_t>(whole);
+  if (rest > half || (rest == half && (q & 1) != 0)) ++q;
+  return true;
+}
+
+constexpr char kDigitPairs[] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+/// Writes q as the decimal with d digits after the point ("%.{d}f" of q 10^-d); returns the end. The digits are
+/// made right to left two at a time (divisions by the constant 100 are multiplications), then the point is put in.
+char* put_scaled(char* out, std::uint64_t q, int d) {
+  char digits[24];
+  char* p = digits + sizeof digits;
+  while (q >= 100) {
+    const std::uint64_t pair = q % 100;
+    q /= 100;
+    p -= 2;
+    std::memcpy(p, kDigitPairs + 2 * pair, 2);
+  }
+  if (q >= 10) {
+    p -= 2;
+    std::memcpy(p, kDigitPairs + 2 * q, 2);
+  } else {
+    *--p = static_cast<char>('0' + q);
+  }
+  // At least one digit before the point: "0.000123".
+  while (digits + sizeof digits - p < d + 1) *--p = '0';
+  const long whole = (digits + sizeof digits - p) - d;
+  std::memcpy(out, p, static_cast<std::size_t>(whole));
+  out += whole;
+  if (d == 0) return out;
+  *out++ = '.';
+  std::memcpy(out, p + whole, static_cast<std::size_t>(d));
+  return out + d;
+}
+
+}  // namespace
+
+char* format_fixed(char* out, char* end, double v, int decimals) {
+  std::uint64_t q;
+  if (std::isfinite(v) && decimals >= 0 && decimals <= 19 && end - out >= 48 &&
+      scaled_round(std::abs(v), decimals, q)) {
+    if (std::signbit(v)) *out++ = '-';  // printf keeps the sign of a negative value that rounds to zero
+    return put_scaled(out, q, decimals);
+  }
+  const std::to_chars_result r = std::to_chars(out, end, v, std::chars_format::fixed, decimals);
+  if (r.ec != std::errc()) throw std::length_error("TextBuffer: a number did not fit its conversion buffer");
+  return r.ptr;
+}
+
+char* format_general9(char* out, char* end, double v) {
+  // "%.9g": with X the decimal exponent of v rounded to 9 significant digits, fixed notation with 8 - X decimals
+  // when -4 <= X < 9, trailing zeros (and a bare point) removed; otherwise exponent notation (to_chars).
+  const double a = std::abs(v);
+  if (std::isfinite(v) && a != 0.0 && a >= 1e-5 && a < 1e9 && end - out >= 48) {
+    // An estimate of X from the binary exponent (within one of the truth), corrected by the digit count of q.
+    int e2;
+    std::frexp(a, &e2);  // a = f 2^e2, 0.5 <= f < 1
+    int x = static_cast<int>(std::floor((e2 - 1) * 0.30102999566398120));
+    for (int tries = 0; tries < 3; ++tries) {
+      const int d = 8 - x;
+      if (d < 0 || d > 19) break;
+      std::uint64_t q;
+      if (!scaled_round(a, d, q)) break;
+      if (q >= kPow10[9]) {  // rounded up to 10 digits, or x too small
+        ++x;
+        continue;
+      }
+      if (q < kPow10[8]) {  // x too large
+        --x;
+        continue;
+      }
+      if (x < -4 || x > 8) break;  // exponent notation: to_chars
+      if (std::signbit(v)) *out++ = '-';
+      int digits = d;
+      while (digits > 0 && q % 10 == 0) {
+        q /= 10;
+        --digits;
+      }
+      return put_scaled(out, q, digits);
+    }
+  }
+  const std::to_chars_result r = std::to_chars(out, end, v, std::chars_format::general, 9);
+  if (r.ec != std::errc()) throw std::length_error("TextBuffer: a number did not fit its conversion buffer");
+  return r.ptr;
+}
+
+}  // namespace slvnav::engine
