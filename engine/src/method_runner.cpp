@@ -1,6 +1,7 @@
 // Runs one method on the recorded streams: the scheduler of docs/architecture.md. The INS is propagated exactly to
 // each aiding measurement's time (the IMU interval is split there), the filter's time update runs before every
 // measurement update and at least every time_update_interval_s, and every aiding epoch is recorded.
+#include "covariance_check.hpp"
 #include "plugin_call.hpp"
 #include "stream_spool.hpp"
 
@@ -375,15 +376,7 @@ class MethodRun {
   /// a covariance that a filter call may have changed since the last check (one Cholesky per change, not per row).
   void check_covariance(const char* where) {
     covariance_unchecked_ = false;
-    const ErrorMatrix& P = filter_->covariance();
-    bool ok = P.allFinite() && (P.diagonal().array() > 0.0).all();
-    if (ok) {
-      const ErrorVector inv_sigma = P.diagonal().cwiseSqrt().cwiseInverse();
-      const ErrorMatrix C = inv_sigma.asDiagonal() * P * inv_sigma.asDiagonal();
-      ok = (P - P.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * P.diagonal().maxCoeff() &&
-           Eigen::LLT<ErrorMatrix>(C).info() == Eigen::Success;
-    }
-    if (ok) return;
+    if (covariance_is_positive_definite(filter_->covariance())) return;
     if (!covariance_warned_) {
       char buf[96];
       std::snprintf(buf, sizeof buf, " at t = %.3f s", to_seconds(propagator_->state().t - data_.t0));

@@ -43,21 +43,20 @@ class TextBuffer {
   /// printf "%.*f" (decimals after the point).
   TextBuffer& fixed(double v, int decimals) {
     char buf[400];
-    text_.append(buf, format_fixed(buf, buf + sizeof buf, v, decimals));
+    append(buf, format_fixed(buf, buf + sizeof buf, v, decimals));
     return *this;
   }
   /// printf "%.9g" (9 significant digits, the shortest of fixed and exponent notation).
   TextBuffer& general9(double v) {
     char buf[400];
-    text_.append(buf, format_general9(buf, buf + sizeof buf, v));
+    append(buf, format_general9(buf, buf + sizeof buf, v));
     return *this;
   }
   /// printf "%lld" (any integer type).
   template <typename Int>
   TextBuffer& integer(Int v) {
     char buf[24];
-    const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
-    text_.append(buf, r.ptr);
+    append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
     return *this;
   }
   /// printf "%0<width>lld": zero-padded to `width` characters, the sign (if any) counted in the width.
@@ -78,6 +77,9 @@ class TextBuffer {
   std::string take() { return std::move(text_); }
 
  private:
+  // (pointer, length): the iterator-pair append goes through string::_M_replace, twice the instructions.
+  void append(const char* begin, const char* end) { text_.append(begin, static_cast<std::size_t>(end - begin)); }
+
   std::string text_;
 };
 

@@ -1,0 +1,54 @@
+// The engine's check of a filter's covariance (method_runner.cpp, after every accepted update and at output points
+// where P may have changed; README "Limits"): finite, symmetric to 1e-9 of the largest variance, positive
+// definite. Definiteness is judged by a Cholesky factorisation of the correlation matrix D^-1/2 P D^-1/2, so that
+// variances of 1e-12 beside 1 m^2 do not fail by rounding.
+//
+// One pass over the lower triangle forms the correlations and the asymmetry, and the factorisation runs in place
+// on it, stopping at the first pivot that is not positive: the decision of Eigen::LLT on the full correlation
+// matrix (test_covariance_check.cpp holds the two side by side) at a third of its instructions.
+#pragma once
+
+#include <slvnav/nav_state.hpp>
+
+#include <algorithm>
+
+#include <cmath>
+
+namespace slvnav::engine {
+
+inline bool covariance_is_positive_definite(const ErrorMatrix& P) {
+  constexpr int n = kErrorDim;
+  double inv_sigma[n];
+  double largest = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double v = P(i, i);
+    if (!(v > 0.0) || !std::isfinite(v)) return false;  // also NaN
+    inv_sigma[i] = 1.0 / std::sqrt(v);
+    largest = std::max(largest, v);
+  }
+  // L holds the correlations' lower triangle, then its Cholesky factor (column-major, as P).
+  double L[n][n];  // L[j][i]: column j, row i >= j
+  const double tolerance = 1e-9 * largest;
+  for (int j = 0; j < n; ++j) {
+    for (int i = j; i < n; ++i) {
+      const double lower = P(i, j), upper = P(j, i);
+      if (!std::isfinite(lower) || !std::isfinite(upper) || !(std::abs(lower - upper) <= tolerance)) return false;
+      L[j][i] = inv_sigma[i] * lower * inv_sigma[j];
+    }
+  }
+  for (int j = 0; j < n; ++j) {
+    double pivot = L[j][j];
+    for (int k = 0; k < j; ++k) pivot -= L[k][j] * L[k][j];
+    if (!(pivot > 0.0)) return false;
+    const double d = std::sqrt(pivot);
+    L[j][j] = d;
+    for (int i = j + 1; i < n; ++i) {
+      double s = L[j][i];
+      for (int k = 0; k < j; ++k) s -= L[k][i] * L[k][j];
+      L[j][i] = s / d;
+    }
+  }
+  return true;
+}
+
+}  // namespace slvnav::engine
