@@ -75,9 +75,34 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
   std::vector<std::atomic<double>> progress(n);
   for (auto& p : progress) p = 0.0;
   std::vector<std::exception_ptr> failures(n);
+  // The jobs, heaviest first so that no long one starts last while the other threads idle: the methods with a
+  // filter, then those with only a propagator, then (when the rows are written) the reference's files, then the
+  // pose-only methods. Every result goes to its method's own slot, so the order changes no output byte.
+  const auto weight = [&](std::size_t k) {
+    const MethodSpec& spec = plan.methods[static_cast<std::size_t>(idx[k])];
+    return spec.filter != nullptr ? 3 : spec.propagator != nullptr ? 2 : 0;
+  };
+  constexpr std::size_t kReferenceJob = static_cast<std::size_t>(-1);
+  std::vector<std::size_t> jobs;
+  for (std::size_t k = 0; k < n; ++k) jobs.push_back(k);
+  std::stable_sort(jobs.begin(), jobs.end(), [&](std::size_t a, std::size_t b) { return weight(a) > weight(b); });
+  std::exception_ptr reference_failure;
+  if (rows.policy == RowPolicy::kWrite) {
+    const auto light = std::find_if(jobs.begin(), jobs.end(), [&](std::size_t k) { return weight(k) < 2; });
+    jobs.insert(light, kReferenceJob);
+  }
   std::atomic<std::size_t> next{0};
   auto worker = [&]() {
-    for (std::size_t k = next++; k < n; k = next++) {
+    for (std::size_t j = next++; j < jobs.size(); j = next++) {
+      const std::size_t k = jobs[j];
+      if (k == kReferenceJob) {
+        try {
+          write_reference_files(boost::filesystem::path(rows.folder), plan, r.scenario);
+        } catch (...) {
+          reference_failure = std::current_exception();
+        }
+        continue;
+      }
       try {
         const MethodSpec& spec = plan.methods[static_cast<std::size_t>(idx[k])];
         // Scored by the same worker: the evaluator only reads the reference and this method's rows.
@@ -101,7 +126,7 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
       progress[k] = 1.0;
     }
   };
-  const int nthreads = std::max(1, std::min<int>(threads, static_cast<int>(n)));
+  const int nthreads = std::max(1, std::min<int>(threads, static_cast<int>(jobs.size())));
   std::vector<std::thread> pool;
   for (int t = 0; t < nthreads; ++t) pool.emplace_back(worker);
   if (on_progress) {
@@ -127,6 +152,7 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
   if (on_progress) on_progress({"methods", n, n, 1.0});
   for (std::size_t k = 0; k < n; ++k)
     if (failures[k]) std::rethrow_exception(failures[k]);  // the first failing method, in method order
+  if (reference_failure) std::rethrow_exception(reference_failure);
   const auto t2 = Clock::now();
   r.seconds_scenario = std::chrono::duration<double>(t1 - t0).count();
   r.seconds_methods = std::chrono::duration<double>(t2 - t1).count();

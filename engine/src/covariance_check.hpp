@@ -5,7 +5,8 @@
 //
 // One pass over the lower triangle forms the correlations and the asymmetry, and the factorisation runs in place
 // on it, stopping at the first pivot that is not positive: the decision of Eigen::LLT on the full correlation
-// matrix (test_covariance_check.cpp holds the two side by side) at a third of its instructions.
+// matrix (test_covariance_check.cpp holds the two side by side; they may differ only where the matrix is singular
+// up to rounding) at a fraction of its instructions.
 #pragma once
 
 #include <slvnav/nav_state.hpp>
@@ -32,20 +33,20 @@ inline bool covariance_is_positive_definite(const ErrorMatrix& P) {
   for (int j = 0; j < n; ++j) {
     for (int i = j; i < n; ++i) {
       const double lower = P(i, j), upper = P(j, i);
-      if (!std::isfinite(lower) || !std::isfinite(upper) || !(std::abs(lower - upper) <= tolerance)) return false;
+      if (!(std::abs(lower - upper) <= tolerance)) return false;  // also NaN; an infinity gives inf or NaN here
       L[j][i] = inv_sigma[i] * lower * inv_sigma[j];
     }
   }
+  // Right-looking: each column scaled by its pivot, then subtracted from the columns to its right, whose inner
+  // loops run down contiguous columns without a reduction (the compiler vectorises them).
   for (int j = 0; j < n; ++j) {
-    double pivot = L[j][j];
-    for (int k = 0; k < j; ++k) pivot -= L[k][j] * L[k][j];
+    const double pivot = L[j][j];
     if (!(pivot > 0.0)) return false;
     const double d = std::sqrt(pivot);
-    L[j][j] = d;
-    for (int i = j + 1; i < n; ++i) {
-      double s = L[j][i];
-      for (int k = 0; k < j; ++k) s -= L[k][i] * L[k][j];
-      L[j][i] = s / d;
+    for (int i = j; i < n; ++i) L[j][i] /= d;
+    for (int k = j + 1; k < n; ++k) {
+      const double c = L[j][k];
+      for (int i = k; i < n; ++i) L[k][i] -= L[j][i] * c;
     }
   }
   return true;

@@ -53,4 +53,8 @@ class MethodFiles {
   TextBuffer row_;
 };
 
+/// The reference's reference.csv and reference.tum in `folder` (TrajectoryFiles, in output.frame). Callers:
+/// run_comparison's workers beside the methods (RowPolicy::kWrite), write_outputs for a result held in memory.
+void write_reference_files(const boost::filesystem::path& folder, const RunPlan& plan, const ScenarioData& scenario);
+
 }  // namespace slvnav::engine

@@ -497,16 +497,22 @@ std::string format_metrics_table(const RunPlan& plan, const ComparisonResult& r,
   return format_trajectory_metrics(names, metrics, plan.metrics);
 }
 
+void write_reference_files(const fs::path& folder, const RunPlan& plan, const ScenarioData& scenario) {
+  // The reference beside the estimates, in their frame, so that no run needs a method to see it.
+  TrajectoryFiles ref(folder / "reference", plan, "the reference '" + plan.reference_name + "'", scenario.t0);
+  for (StreamReader p(scenario.stream(plan.reference)); !p.done(); p.next()) ref.point(trajectory_point(p.get<PoseSample>()));
+  ref.close();
+}
+
 namespace {
 
-/// summary.json and table.txt (the calling thread's share of write_outputs).
+/// summary.json, table.txt and (rows kept in memory) the reference's files: the calling thread's share of
+/// write_outputs.
 void write_summary_and_tables(const fs::path& tmp, const RunPlan& plan, const PluginRegistry& registry,
                               const ComparisonResult& r, const std::vector<int>& idx) {
   write_file((tmp / "summary.json").string(), summary_json(plan, registry, r, idx).dump(2) + "\n");
-  // The reference beside the estimates, in their frame, so that no run needs a method to see it.
-  TrajectoryFiles ref(tmp / "reference", plan, "the reference '" + plan.reference_name + "'", r.scenario.t0);
-  for (StreamReader p(r.scenario.stream(plan.reference)); !p.done(); p.next()) ref.point(trajectory_point(p.get<PoseSample>()));
-  ref.close();
+  // kWrite: run_comparison's workers wrote the reference's files beside the methods'.
+  if (r.rows == RowPolicy::kKeep) write_reference_files(tmp, plan, r.scenario);
   const std::string metrics = format_metrics_table(plan, r, idx);
   write_file((tmp / "table.txt").string(), format_table(plan, r, idx, "rmse") + "\n" + format_table(plan, r, idx, "mean") + "\n" +
                                     format_table(plan, r, idx, "max") + (metrics.empty() ? "" : "\n" + metrics));

@@ -36,20 +36,21 @@ class RecordingEmitter final : public Emitter {
                          type_.output(static_cast<std::size_t>(port)).name + "', declared " + kind_name(s.kind));
     const Timestamp t = time_of(sample);
     Timestamp& last = last_[static_cast<std::size_t>(port)];
-    const std::string where = node_ + "." + type_.output(static_cast<std::size_t>(port)).name;
+    // Named only when something is said: a string per sample was a fifth of the scenario's cost.
+    const auto where = [&] { return node_ + "." + type_.output(static_cast<std::size_t>(port)).name; };
     if (!sample_is_finite(sample)) {
-      drop("samples_dropped_nonfinite", where + ": dropped a sample with a non-finite value at t=" + std::to_string(t) + " ns");
+      drop("samples_dropped_nonfinite", where() + ": dropped a sample with a non-finite value at t=" + std::to_string(t) + " ns");
       return;
     }
     if (t <= last) {
       drop(t == last ? "samples_dropped_repeated" : "samples_dropped_out_of_order",
-           where + ": dropped a sample at t=" + std::to_string(t) + " ns, not after the previous one (" +
+           where() + ": dropped a sample at t=" + std::to_string(t) + " ns, not after the previous one (" +
                std::to_string(last) + " ns)");
       return;
     }
     last = t;
     if (held_ >= max_held_) {  // before the memory runs out (a rate of 1e5 Hz, a file of years), not after
-      throw RuntimeError(where + ": the scenario's streams would hold more than " + std::to_string(max_held_) +
+      throw RuntimeError(where() + ": the scenario's streams would hold more than " + std::to_string(max_held_) +
                          " samples (at t=" + std::to_string(t) + " ns; about 400 bytes each), the limit "
                          "limits.max_samples: lower the node's rate or the run's duration_s, or raise the limit");
     }

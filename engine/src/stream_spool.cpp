@@ -112,11 +112,14 @@ struct Reader {
   const char* p;
   const char* end;
   const std::string& path;
+  // Inline, so that each field's copy has its size at compile time (a few moves, not a memcpy call).
   void take(void* dst, std::size_t n) {
-    if (static_cast<std::size_t>(end - p) < n)
-      throw RuntimeError("spool file '" + path + "': a record ends early (the file was changed while read?)");
+    if (static_cast<std::size_t>(end - p) < n) ends_early(path);
     std::memcpy(dst, p, n);
     p += n;
+  }
+  [[noreturn]] static void ends_early(const std::string& path) {
+    throw RuntimeError("spool file '" + path + "': a record ends early (the file was changed while read?)");
   }
   template <typename T>
   void raw(T& v) {
@@ -417,10 +420,11 @@ void StreamReader::load() {
   }
   const std::string& path = stream_.spool->path();
   std::uint32_t n = 0;
-  if (std::fread(&n, sizeof n, 1, file_) != 1)
+  // The unlocked reads: the file is this reader's alone (the locking calls cost a third of a record's decoding).
+  if (fread_unlocked(&n, sizeof n, 1, file_) != 1)
     throw RuntimeError("spool file '" + path + "': ends before sample " + std::to_string(index_));
   record_.resize(n);
-  if (n > 0 && std::fread(record_.data(), 1, n, file_) != n)
+  if (n > 0 && fread_unlocked(record_.data(), 1, n, file_) != n)
     throw RuntimeError("spool file '" + path + "': ends inside sample " + std::to_string(index_));
   Reader r{record_.data(), record_.data() + n, path};
   std::visit(Decode{r}, current_);
