@@ -63,7 +63,7 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
   r.rows = rows.policy;
   const auto t0 = Clock::now();
   if (on_progress) on_progress({"scenario", 0, 1, 0.0});
-  r.scenario = run_scenario(plan, registry, rows.policy != RowPolicy::kKeep);
+  r.scenario = run_scenario(plan, registry, rows.policy != RowPolicy::kKeep, threads);
   const auto t1 = Clock::now();
   std::vector<int> idx = chosen;
   if (idx.empty())

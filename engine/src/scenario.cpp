@@ -5,8 +5,13 @@
 #include <slvnav/engine/runner.hpp>
 
 #include <algorithm>
+#include <condition_variable>
 #include <cstdio>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <set>
+#include <thread>
 
 namespace slvnav::engine {
 
@@ -21,10 +26,11 @@ bool finite(const Eigen::MatrixBase<Derived>& m) {
 class RecordingEmitter final : public Emitter {
  public:
   /// `held` counts the samples of every stream of the run (shared by the nodes' emitters), `max_held` its limit.
+  /// `mutex` guards `held` (nodes may run on several threads; run_scenario).
   RecordingEmitter(const std::string& node, const PluginType& type, std::vector<Stream>& outputs, Report& report,
-                   std::uint64_t& held, std::uint64_t max_held)
+                   std::uint64_t& held, std::uint64_t max_held, std::mutex& mutex)
       : node_(node), type_(type), outputs_(outputs), report_(report), last_(outputs.size(), std::numeric_limits<Timestamp>::min()),
-        held_(held), max_held_(max_held) {}
+        held_(held), max_held_(max_held), mutex_(mutex) {}
 
   void emit(int port, Sample sample) override {
     if (port < 0 || static_cast<std::size_t>(port) >= outputs_.size())
@@ -49,12 +55,14 @@ class RecordingEmitter final : public Emitter {
       return;
     }
     last = t;
+    std::unique_lock<std::mutex> lock(mutex_);
     if (held_ >= max_held_) {  // before the memory runs out (a rate of 1e5 Hz, a file of years), not after
       throw RuntimeError(where() + ": the scenario's streams would hold more than " + std::to_string(max_held_) +
                          " samples (at t=" + std::to_string(t) + " ns; about 400 bytes each), the limit "
                          "limits.max_samples: lower the node's rate or the run's duration_s, or raise the limit");
     }
     ++held_;
+    lock.unlock();
     s.push(std::move(sample));
   }
 
@@ -70,6 +78,7 @@ class RecordingEmitter final : public Emitter {
   std::vector<Timestamp> last_;
   std::uint64_t& held_;
   std::uint64_t max_held_;
+  std::mutex& mutex_;
 };
 
 void crop(std::vector<Stream>& outputs, Timestamp t_max) {
@@ -260,7 +269,7 @@ RunPlan with_seed(const RunPlan& plan, std::uint64_t seed) {
   return p;
 }
 
-ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool bounded) {
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool bounded, int threads) {
   const bool release_unread = bounded;
   ScenarioData data;
   std::shared_ptr<const SpoolFolder> folder;
@@ -276,7 +285,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
 
   // Instances live until the scenario is recorded; stop() is called on every started node, also on failure.
   std::vector<std::shared_ptr<MeasurementSource>> sources(n);
-  std::vector<bool> started(n, false);
+  std::vector<char> started(n, 0);  // not vector<bool>: nodes on several threads set their own element
   auto stop_all = [&]() {
     for (std::size_t i = 0; i < n; ++i)
       if (started[i]) {
@@ -287,8 +296,9 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
         }
       }
   };
-  std::vector<std::unique_ptr<EngineReporter>> reporters;
+  std::vector<std::unique_ptr<EngineReporter>> reporters(n);
   std::uint64_t held = 0;  // samples in all streams (crops do not give any back: the limit is on what was emitted)
+  std::mutex mutex;        // what nodes running on several threads share (below)
   try {
     // Generators (nodes without inputs) first: they fix t0, the start of the crop window.
     std::vector<std::size_t> generators, consumers;
@@ -301,15 +311,15 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
       }
       sources[i] = registry.create_as<MeasurementSource>(*node.type, node.name);
       check_status(node.name, "configure", plugin_call(node.type, node.name, "configure", [&] { return sources[i]->configure(node.params); }));
-      reporters.push_back(std::make_unique<EngineReporter>(data.reports[i]));
-      RunContext ctx{node.name, node.seed, t_end, plan.config_dir, reporters.back().get()};
+      reporters[i] = std::make_unique<EngineReporter>(data.reports[i]);
+      RunContext ctx{node.name, node.seed, t_end, plan.config_dir, reporters[i].get()};
       check_status(node.name, "start", plugin_call(node.type, node.name, "start", [&] { return sources[i]->start(ctx); }));
-      started[i] = true;
+      started[i] = 1;
     };
     for (std::size_t i : generators) {
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
-      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
+      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples, mutex);
       check_status(node.name, "generate", plugin_call(node.type, node.name, "generate", [&] { return sources[i]->generate(out); }));
       check_status(node.name, "finish", plugin_call(node.type, node.name, "finish", [&] { return sources[i]->finish(out); }));
       for (Stream& s : data.outputs[i]) s.seal();
@@ -330,11 +340,14 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
     for (std::size_t i : generators) ran[i] = true;
     if (release_unread) release_finished(plan, ran, data);
 
-    // Consumers in dependency order (the plan is sorted so that inputs come first).
-    for (std::size_t i : consumers) {
+    // Consumers in dependency order (the plan is sorted so that inputs come first); with threads > 1, a node
+    // runs as soon as the nodes it reads have run (a simulated IMU beside the camera chain). Each node writes
+    // only its own streams, report and instance; what they share (the sample count, the release of finished
+    // streams, the schedule) is under `mutex`.
+    auto consume_all = [&](std::size_t i) {
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
-      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
+      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples, mutex);
       std::vector<std::unique_ptr<StreamReader>> ins;
       for (const auto& c : node.inputs) ins.push_back(std::make_unique<StreamReader>(data.stream(c)));
       while (true) {  // k-way merge by time, ties in input-port order
@@ -358,8 +371,66 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
       check_status(node.name, "finish", plugin_call(node.type, node.name, "finish", [&] { return sources[i]->finish(out); }));
       for (Stream& s : data.outputs[i]) s.seal();
       if (cropping) crop(data.outputs[i], t_max);
+    };
+    const auto mark_ran = [&](std::size_t i) {
       ran[i] = true;
       if (release_unread) release_finished(plan, ran, data);
+    };
+    if (threads <= 1 || consumers.size() <= 1) {
+      for (std::size_t i : consumers) {
+        consume_all(i);
+        mark_ran(i);
+      }
+    } else {
+      // waiting[i]: inputs of node i not yet run. The lowest ready index runs first; after a failure no node
+      // starts, and the failure of the lowest index is the one thrown, as the serial order would have thrown it.
+      std::vector<int> waiting(n, 0);
+      for (std::size_t i : consumers)
+        for (const auto& c : plan.nodes[i].inputs)
+          if (!ran[static_cast<std::size_t>(c.node)]) ++waiting[i];
+      std::set<std::size_t> ready;
+      for (std::size_t i : consumers)
+        if (waiting[i] == 0) ready.insert(i);
+      std::size_t left = consumers.size(), running = 0;
+      std::vector<std::exception_ptr> failures(n);
+      bool failed = false;
+      std::condition_variable changed;
+      auto worker = [&] {
+        std::unique_lock<std::mutex> lock(mutex);
+        while (true) {
+          changed.wait(lock, [&] { return failed || left == 0 || !ready.empty() || running == 0; });
+          if (failed || left == 0 || ready.empty()) break;  // ready empty and nothing running: nothing can come
+          const std::size_t i = *ready.begin();
+          ready.erase(ready.begin());
+          ++running;
+          lock.unlock();
+          std::exception_ptr failure;
+          try {
+            consume_all(i);
+          } catch (...) {
+            failure = std::current_exception();
+          }
+          lock.lock();
+          --running;
+          if (failure) {
+            failures[i] = failure;
+            failed = true;
+          } else {
+            --left;
+            mark_ran(i);
+            for (std::size_t k : consumers)
+              for (const auto& c : plan.nodes[k].inputs)
+                if (static_cast<std::size_t>(c.node) == i && --waiting[k] == 0) ready.insert(k);
+          }
+          changed.notify_all();
+        }
+      };
+      std::vector<std::thread> pool;
+      for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+      worker();
+      for (auto& t : pool) t.join();
+      for (const auto& f : failures)
+        if (f) std::rethrow_exception(f);
     }
     check_reference_overlap(plan, data);
     check_imu_gaps(plan, data);

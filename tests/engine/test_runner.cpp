@@ -179,6 +179,57 @@ TEST(Runner, PluginFailuresNameTheNode) {
   }
 }
 
+TEST(Runner, ScenarioNodesOnSeveralThreadsGiveTheSameStreamsAndTheSameFailure) {
+  // truth feeds imu, a and b; c reads a. On three threads imu, a and b run at once, c once a has run.
+  PluginRegistry r = testing::test_registry();
+  const auto plan_with = [&](const std::string& b_params, const std::string& c_params) {
+    return plan_from_text(
+        "schema_version: 1\nscenario:\n  truth: {type: test_truth, params: {duration_s: 5}}\n"
+        "  imu: {type: test_imu, inputs: {truth: truth}}\n"
+        "  a: {type: test_fix, inputs: {truth: truth}, params: {every: 2}}\n"
+        "  b: {type: test_fix, inputs: {truth: truth}, params: {every: 3" + b_params + "}}\n"
+        "  c: {type: test_fix, inputs: {truth: a}, params: {every: 5" + c_params + "}}\n"
+        "reference: truth\nmethods:\n  m: {pose_channel: c}\n",
+        r);
+  };
+  const RunPlan plan = plan_with("", "");
+  const ScenarioData one = run_scenario(plan, r, true, 1);
+  for (const int threads : {2, 3}) {
+    const ScenarioData many = run_scenario(plan, r, true, threads);
+    ASSERT_EQ(many.outputs.size(), one.outputs.size());
+    for (std::size_t i = 0; i < one.outputs.size(); ++i) {
+      for (std::size_t p = 0; p < one.outputs[i].size(); ++p) {
+        const Stream& x = one.outputs[i][p];
+        const Stream& y = many.outputs[i][p];
+        ASSERT_EQ(x.recorded(), y.recorded()) << plan.nodes[i].name;
+        ASSERT_EQ(x.released, y.released) << plan.nodes[i].name;
+        if (x.released > 0) continue;  // nothing reads it after the scenario (b's fixes)
+        StreamReader rx(x), ry(y);
+        for (; !rx.done(); rx.next(), ry.next()) ASSERT_EQ(rx.time(), ry.time()) << plan.nodes[i].name;
+      }
+    }
+  }
+  // b fails; c (after a) may or may not have started: the error is b's, and the run stops.
+  for (const int threads : {1, 2, 3}) {
+    try {
+      run_scenario(plan_with(", fail_at: 40", ""), r, true, threads);
+      ADD_FAILURE() << threads << " threads: no error";
+    } catch (const RuntimeError& e) {
+      EXPECT_NE(std::string(e.what()).find("b: consume: refused pose 40 on purpose"), std::string::npos)
+          << threads << " threads: " << e.what();
+    }
+    // Both b and c fail, c first in time on several threads: b starts before c (the lowest ready index runs
+    // first), and of the failed nodes the first in the plan's order is reported.
+    try {
+      run_scenario(plan_with(", fail_at: 200", ", fail_at: 1"), r, true, threads);
+      ADD_FAILURE() << threads << " threads: no error";
+    } catch (const RuntimeError& e) {
+      EXPECT_NE(std::string(e.what()).find("b: consume: refused pose 200 on purpose"), std::string::npos)
+          << threads << " threads: " << e.what();
+    }
+  }
+}
+
 TEST(Runner, FailedWriteLeavesNoHalfWrittenFolder) {
   PluginRegistry r = testing::test_registry();
   const RunPlan plan = basic_plan(r);

@@ -95,17 +95,21 @@ class TestFix final : public MeasurementSource {
  public:
   Status configure(const Params& p) override {
     every_ = p.integer("every");
+    fail_at_ = p.integer("fail_at");
     return Status::ok();
   }
   Status consume(int, const Sample& s, Emitter& out) override {
+    if (n_ == fail_at_) return Status::error("refused pose " + std::to_string(n_) + " on purpose");
     if (n_++ % every_ == 0) out.emit(0, s);
     return Status::ok();
   }
 
  private:
-  std::int64_t every_ = 10, n_ = 0;
+  std::int64_t every_ = 10, fail_at_ = -1, n_ = 0;
 };
-const ParamSpec kFixParams[] = {{"every", ParamType::kInt, "", "10", 1, 1e6, 0, nullptr, "keep every n-th pose"}};
+const ParamSpec kFixParams[] = {
+    {"every", ParamType::kInt, "", "10", 1, 1e6, 0, nullptr, "keep every n-th pose"},
+    {"fail_at", ParamType::kInt, "", "-1", -1, 1e9, 0, nullptr, "consume() fails at this pose (-1: never)"}};
 const PortDecl kFixIn[] = {{"truth", SampleKind::kPose}};
 const PortDecl kFixOut[] = {{"fix", SampleKind::kPose}};
 

@@ -35,7 +35,7 @@ class Spool;
 /// CrossLightObservation 80, against 376 for the Sample variant, as large as its largest alternative), either held
 /// in `samples` or, for a spooled stream (run_scenario's `bounded`), in a file of the scenario's spool folder
 /// (stream_spool.cpp) read back through StreamReader. Written by run_scenario() (push, crop_after, seal, release)
-/// on the calling thread; read-only afterwards, by every method's thread at once (each through its own reader).
+/// on the thread that runs its node; read-only afterwards, by every method's thread at once (each through its own reader).
 struct Stream {
   /// Empty, holding the vector of kind `k`.
   explicit Stream(SampleKind k = SampleKind::kImu);
@@ -234,7 +234,10 @@ class RowSink {
 /// IMU, aiding, pose and initial-state channels: e.g. a simulator's observations, which only its solver consumes,
 /// and evaluation-only truth) is freed (Stream::release) as soon as its producer and every node consuming it have
 /// run. Without it (RowPolicy::kKeep, whose callers may read any stream as a vector) every stream is held.
-ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool bounded = false);
+/// `threads` > 1: nodes that do not read each other run at the same time on that many threads (the calling one
+/// included); the streams are the same bits whatever the count. No node starts after one has failed, and of the
+/// nodes that failed the first in the plan's order is reported (with one thread: the first that fails).
+ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, bool bounded = false, int threads = 1);
 
 /// Runs one method on recorded streams. Thread-safe with respect to other methods (own plugin instances).
 /// `progress` (optional) is set to the fraction done. With `sink`, the rows go to it and are not kept.
