@@ -78,10 +78,13 @@ constexpr char kDigitPairs[] =
     "8081828384858687888990919293949596979899";
 
 /// Writes q as the decimal with d digits after the point ("%.{d}f" of q 10^-d); returns the end. The digits are
-/// made right to left two at a time (divisions by the constant 100 are multiplications), then the point is put in.
+/// made right to left two at a time (divisions by the constant 100 are multiplications), then copied out in
+/// fixed-size blocks: `out` has room for 48 characters (callers check), the digit buffer for a block read past its
+/// 20 digits.
 char* put_scaled(char* out, std::uint64_t q, int d) {
-  char digits[24];
-  char* p = digits + sizeof digits;
+  char digits[48];
+  char* const last = digits + 24;  // one past the last digit
+  char* p = last;
   while (q >= 100) {
     const std::uint64_t pair = q % 100;
     q /= 100;
@@ -94,15 +97,14 @@ char* put_scaled(char* out, std::uint64_t q, int d) {
   } else {
     *--p = static_cast<char>('0' + q);
   }
-  // At least one digit before the point: "0.000123".
-  while (digits + sizeof digits - p < d + 1) *--p = '0';
-  const long whole = (digits + sizeof digits - p) - d;
-  std::memcpy(out, p, static_cast<std::size_t>(whole));
-  out += whole;
-  if (d == 0) return out;
-  *out++ = '.';
-  std::memcpy(out, p + whole, static_cast<std::size_t>(d));
-  return out + d;
+  // At least one digit before the point: "0.000123". d <= 19, so p stays inside the buffer.
+  while (last - p < d + 1) *--p = '0';
+  const long whole = (last - p) - d;  // 1..20
+  std::memcpy(out, p, 24);
+  if (d == 0) return out + whole;
+  out[whole] = '.';
+  std::memcpy(out + whole + 1, p + whole, 24);  // d <= 19 digits, the rest is overwritten by the next text
+  return out + whole + 1 + d;
 }
 
 }  // namespace
