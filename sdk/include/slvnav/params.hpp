@@ -49,7 +49,9 @@ enum ParamFlags : std::uint32_t {
   /// a sibling type (kalman_filter takes the Sage-Husa estimator's keys); `slvnav plugins TYPE` lists it apart.
   kInertForThisType = 1u << 2,
   /// kPath only: a file or folder the plugin writes (cross_light_renderer's write_folder): resolved against the YAML
-  /// file's folder like any path, but it need not exist yet.
+  /// file's folder like any path, but it need not exist yet. A plugin that declares it must take an empty value as
+  /// "write nothing": `slvnav validate --dry-run` runs the scenario with every such parameter set to "" so that a
+  /// check writes no file.
   kOutputPath = 1u << 3,
 };
 
