@@ -40,6 +40,25 @@ constexpr std::uint64_t kPow10[20] = {1ULL,
 /// |v| 10^d rounded to the nearest integer (ties to even) into q, for finite v. False when the result may not fit
 /// 64 bits (then the caller falls back to to_chars).
 bool scaled_round(double v, int d, std::uint64_t& q) {
+  // First in double: y = v 10^d rounded is within ulp(y) / 2 of the exact product, so when y's fractional part is
+  // farther than that from one half, y's rounding is the exact one (u = y 2^-52 bounds ulp(y) from above; twice
+  // that as margin). Ties and near-ties, and y >= 2^50, take the integer path below.
+  static constexpr double kPow10Double[20] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,
+                                              1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19};
+  const double y = v * kPow10Double[d];  // 10^d is exact in double up to 10^22
+  if (y < 0x1p50) {
+    const std::int64_t whole = static_cast<std::int64_t>(y);  // floor: y >= 0
+    const double r = y - static_cast<double>(whole);           // exact (whole and y differ by less than one)
+    const double margin = y * 0x1p-51;
+    if (r > 0.5 + margin) {
+      q = static_cast<std::uint64_t>(whole) + 1;
+      return true;
+    }
+    if (r < 0.5 - margin) {
+      q = static_cast<std::uint64_t>(whole);
+      return true;
+    }
+  }
   std::uint64_t bits;
   std::memcpy(&bits, &v, sizeof bits);
   const int biased = static_cast<int>((bits >> 52) & 0x7ff);
