@@ -10,9 +10,6 @@
 namespace slvnav::filters {
 namespace {
 
-using DynMeasMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxMeasDim, kMaxMeasDim>;
-using DynMeasVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxMeasDim, 1>;
-
 void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResult& r) {
   for (int i = 0; i < dim; ++i) {
     r.innovation_sigma(i) = std::sqrt(std::max(0.0, HPH(i, i) + U(i, i)));
@@ -150,22 +147,43 @@ const MeasMatrix* ErrorStateFilter::adapted_noise(int source, int dim) const {
 }
 
 template <int N>
-UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
-                                           const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
+UpdateResult ErrorStateFilter::update_dispatch(Eigen::Matrix<double, N, N>& P,
+                                               const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
+                                               const Linearization& lin, Eigen::Matrix<double, N, 1>& x) {
+  // Eigen picks its blocked GEMM for the dynamic-size products of 18 x 18 x m (packing both operands, about a third
+  // of the update's instructions); with m known at compile time the lazy products run unrolled on registers.
+  switch (lin.dim) {
+    case 1: return update_impl<N, 1>(P, H, lin, x);
+    case 2: return update_impl<N, 2>(P, H, lin, x);
+    case 3: return update_impl<N, 3>(P, H, lin, x);
+    case 4: return update_impl<N, 4>(P, H, lin, x);
+    case 5: return update_impl<N, 5>(P, H, lin, x);
+    case 6: return update_impl<N, 6>(P, H, lin, x);
+    default: return update_impl<N, Eigen::Dynamic>(P, H, lin, x);
+  }
+}
+
+template <int N, int M>
+UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const Jacobian<N, M>& H,
                                            const Linearization& lin, Eigen::Matrix<double, N, 1>& x) {
-  using KMatrix = Eigen::Matrix<double, N, Eigen::Dynamic, 0, N, kMaxMeasDim>;
+  constexpr int kMaxM = M == Eigen::Dynamic ? kMaxMeasDim : M;
+  using SMatrix = Eigen::Matrix<double, M, M, 0, kMaxM, kMaxM>;
+  using SVector = Eigen::Matrix<double, M, 1, 0, kMaxM, 1>;
+  using KMatrix = Eigen::Matrix<double, N, M, 0, N, kMaxM>;
   const int m = lin.dim;
   UpdateResult res;
   res.dim = m;
   x.setZero();
 
-  const KMatrix PHt = P * H.transpose();
+  const KMatrix PHt = P.lazyProduct(H.transpose());
+  const SMatrix HPHm = H.lazyProduct(PHt);
   MeasMatrix HPH = MeasMatrix::Zero();
-  HPH.topLeftCorner(m, m) = H * PHt;
+  HPH.template topLeftCorner<M, M>(m, m) = HPHm;
   // Closed-loop filter: the prior error estimate is zero, so the innovation is the residual itself (eq 43).
   MeasVector eps = MeasVector::Zero();
   eps.head(m) = lin.z.head(m);
   res.innovation = eps;
+  const SVector eps_m = eps.template head<M>(m);
   MeasMatrix U0 = MeasMatrix::Zero();
   U0.topLeftCorner(m, m) = config_.r_scale * lin.R.topLeftCorner(m, m);
 
@@ -173,14 +191,14 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
   const MeasMatrix U_prev = block != nullptr ? block->U : U0;
   const double threshold = gate_threshold_[m];
 
-  DynMeasMatrix S(m, m);
-  Eigen::LLT<DynMeasMatrix> llt;
-  DynMeasVector Sinv_eps(m);
+  SMatrix S;
+  Eigen::LLT<SMatrix> llt;
+  SVector Sinv_eps;
   bool pre_gated = false;
 
   if (config_.gate_order == GateOrder::kBeforeAdapt && block != nullptr) {
     // docs/math.md §6.3 as first written: the pre-gate uses the previous U; a rejected epoch does not adapt.
-    S = HPH.topLeftCorner(m, m) + U_prev.topLeftCorner(m, m);
+    S = HPHm + U_prev.template topLeftCorner<M, M>(m, m);
     llt.compute(S);
     if (llt.info() != Eigen::Success) {
       fill_sigmas(HPH, U_prev, m, res);
@@ -188,8 +206,8 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
       res.outcome = Outcome::kNotPositiveDefinite;
       return res;
     }
-    Sinv_eps = llt.solve(eps.head(m));
-    res.nis = eps.head(m).dot(Sinv_eps);
+    Sinv_eps = llt.solve(eps_m);
+    res.nis = eps_m.dot(Sinv_eps);
     if (res.nis > threshold) {
       fill_sigmas(HPH, U_prev, m, res);
       ++block->epochs;
@@ -222,7 +240,8 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
     }
   }
 
-  S = HPH.topLeftCorner(m, m) + U.topLeftCorner(m, m);
+  const SMatrix U_m = U.template topLeftCorner<M, M>(m, m);
+  S = HPHm + U_m;
   llt.compute(S);
   fill_sigmas(HPH, U, m, res);
   if (llt.info() != Eigen::Success) {
@@ -230,8 +249,8 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
     res.outcome = Outcome::kNotPositiveDefinite;
     return res;  // U not committed: keep the last definite estimate
   }
-  Sinv_eps = llt.solve(eps.head(m));
-  res.nis = eps.head(m).dot(Sinv_eps);
+  Sinv_eps = llt.solve(eps_m);
+  res.nis = eps_m.dot(Sinv_eps);
   // docs/math.md §10.1: the adapted U is kept even when the gate rejects this epoch; otherwise a U0 far below the real
   // noise would never grow and the filter would silently become INS-only.
   if (block != nullptr) block->U = U;
@@ -243,12 +262,15 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
   }
 
   // eq 43: K = P H^T S^-1, x = K eps, Joseph form P = (I - K H) P (I - K H)^T + K U K^T, then symmetrised.
+  // The Joseph form is regrouped, not replaced: with L = (I - K H) P = P - K (P H^T)^T (P is symmetric),
+  //   (I - K H) P (I - K H)^T + K U K^T = L - L H^T K^T + K U K^T = L + (K U - L H^T) K^T,
+  // an identity for any K (it does not use K S = P H^T), so it keeps the Joseph form's tolerance of gain errors;
+  // every product has inner dimension m: 3 N^2 m multiplications instead of 2 N^3 + 2 N^2 m (3.2x fewer at 18 x 6).
   const KMatrix K = llt.solve(PHt.transpose()).transpose();
-  x = K * eps.head(m);
-  Eigen::Matrix<double, N, N> A = -K * H;
-  A.diagonal().array() += 1.0;
-  const Eigen::Matrix<double, N, N> P_new =
-      A * P * A.transpose() + K * U.topLeftCorner(m, m) * K.transpose();
+  x = K.lazyProduct(eps_m);
+  const Eigen::Matrix<double, N, N> L = P - K.lazyProduct(PHt.transpose());
+  const KMatrix W = K.lazyProduct(U_m) - L.lazyProduct(H.transpose());
+  const Eigen::Matrix<double, N, N> P_new = L + W.lazyProduct(K.transpose());
   P = 0.5 * (P_new + P_new.transpose());
   ++stats_.accepted;
   stats_.consecutive_rejections = 0;
@@ -287,7 +309,7 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
     using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kErrorDim, 0, kMaxMeasDim, kErrorDim>;
     const HMatrix H = lin.H.topRows(m);
     ErrorVector x;
-    res = update_impl<kErrorDim>(P_, H, lin, x);
+    res = update_dispatch<kErrorDim>(P_, H, lin, x);
     if (res.accepted) dx = x;
   } else {
     using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kAugDim, 0, kMaxMeasDim, kAugDim>;
@@ -300,7 +322,7 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
     else Ha.rightCols<kCloneDim>().setZero();
     AugMatrix Pa = augmented_covariance();
     Eigen::Matrix<double, kAugDim, 1> x;
-    res = update_impl<kAugDim>(Pa, Ha, lin, x);
+    res = update_dispatch<kAugDim>(Pa, Ha, lin, x);
     if (res.accepted) {
       P_ = Pa.topLeftCorner<kErrorDim, kErrorDim>();
       P_xc_ = Pa.topRightCorner<kErrorDim, kCloneDim>();

@@ -109,10 +109,21 @@ class ErrorStateFilter {
     int epochs = 0;  ///< epochs with a measurement so far
   };
 
+  /// The rows of H a measurement of M channels reads (M = Eigen::Dynamic: any dim up to kMaxMeasDim; Eigen stores
+  /// a single row row-major).
+  template <int N, int M>
+  using Jacobian = Eigen::Matrix<double, M, N, M == 1 ? Eigen::RowMajor : Eigen::ColMajor,
+                                 M == Eigen::Dynamic ? kMaxMeasDim : M, N>;
+  /// Dispatches on lin.dim: 1..6 channels (every shipped model; the paper's relative pose has 6) run update_impl
+  /// with a compile-time M, so that every product is fixed-size and lazy; 7..kMaxMeasDim run it with Dynamic M.
   template <int N>
-  UpdateResult update_impl(Eigen::Matrix<double, N, N>& P,
-                           const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
-                           const Linearization& m, Eigen::Matrix<double, N, 1>& x);
+  UpdateResult update_dispatch(Eigen::Matrix<double, N, N>& P,
+                               const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
+                               const Linearization& lin, Eigen::Matrix<double, N, 1>& x);
+  /// One update on an N-state covariance P (18, or 24 with the clone), exactly symmetric on entry and on return.
+  template <int N, int M>
+  UpdateResult update_impl(Eigen::Matrix<double, N, N>& P, const Jacobian<N, M>& H, const Linearization& lin,
+                           Eigen::Matrix<double, N, 1>& x);
   NoiseBlock* find_block(const Linearization& m);
   void clone_now();
 
