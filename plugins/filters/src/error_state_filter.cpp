@@ -188,7 +188,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const
   U0.topLeftCorner(m, m) = config_.r_scale * lin.R.topLeftCorner(m, m);
 
   NoiseBlock* block = config_.noise.adaptive() ? find_block(lin) : nullptr;
-  const MeasMatrix U_prev = block != nullptr ? block->U : U0;
+  const MeasMatrix& U_prev = block != nullptr ? block->U : U0;  // read only before block->U is replaced
   const double threshold = gate_threshold_[m];
 
   SMatrix S;
@@ -262,12 +262,17 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const
   }
 
   // eq 43: K = P H^T S^-1, x = K eps, Joseph form P = (I - K H) P (I - K H)^T + K U K^T, then symmetrised.
-  // The Joseph form is regrouped, not replaced: with L = (I - K H) P = P - K (P H^T)^T (P is symmetric),
-  //   (I - K H) P (I - K H)^T + K U K^T = L - L H^T K^T + K U K^T = L + (K U - L H^T) K^T,
-  // an identity for any K (it does not use K S = P H^T), so it keeps the Joseph form's tolerance of gain errors;
-  // every product has inner dimension m: 3 N^2 m multiplications instead of 2 N^3 + 2 N^2 m (3.2x fewer at 18 x 6).
-  const KMatrix K = llt.solve(PHt.transpose()).transpose();
+  // K row by row: each is a solve of one m-vector, which Eigen unrolls at a fixed m (the m x N right-hand side
+  // would take its blocked triangular solver, a sixth of the update's instructions).
+  KMatrix K(N, m);
+  for (int i = 0; i < N; ++i) K.row(i) = llt.solve(PHt.row(i).transpose()).transpose();
   x = K.lazyProduct(eps_m);
+  // The Joseph form is regrouped, not replaced. With L = (I - K H) P = P - K (P H^T)^T (P is symmetric):
+  //   (I - K H) P (I - K H)^T + K U K^T = L - L H^T K^T + K U K^T = L + (K U - L H^T) K^T,
+  // an identity for any K, so the form keeps its tolerance of gain errors; every product has inner dimension m:
+  // 3 N^2 m + N m^2 multiplications instead of 2 N^3 + 2 N^2 m + N m^2 (3.2x fewer at 18 x 6). Not further to
+  // L + (K S - P H^T) K^T (with L H^T = P H^T - K H P H^T): that cancels K S against P H^T, and the 10^4 updates
+  // of JosephFormKeepsCovarianceSymmetricPositiveDefinite (P over twelve decades) then lose definiteness.
   const Eigen::Matrix<double, N, N> L = P - K.lazyProduct(PHt.transpose());
   const KMatrix W = K.lazyProduct(U_m) - L.lazyProduct(H.transpose());
   const Eigen::Matrix<double, N, N> P_new = L + W.lazyProduct(K.transpose());
