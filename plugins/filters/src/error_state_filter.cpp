@@ -17,6 +17,27 @@ void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResu
   }
 }
 
+// C = A B column by column as sums of A's columns, C.col(j) = sum_k A.col(k) B(k, j), k in order. The packets
+// of one column of C stay in registers while k runs: one broadcast of B(k, j) and rows/2 multiply-adds a step.
+// Eigen's lazyProduct runs the k loop once per packet of C, reloading and broadcasting B(k, j) each time (1.4x
+// the instructions of predict at 9 x 18 x 9, callgrind), and its default product picks the blocked GEMM, whose
+// packing costs more than these products. For fixed sizes (A N x K, K and the columns of B up to 18 or 24).
+template <typename DA, typename DB>
+Eigen::Matrix<double, DA::RowsAtCompileTime, DB::ColsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
+              DB::MaxColsAtCompileTime>
+column_product(const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) {
+  using Column = Eigen::Matrix<double, DA::RowsAtCompileTime, 1, 0, DA::MaxRowsAtCompileTime, 1>;
+  Eigen::Matrix<double, DA::RowsAtCompileTime, DB::ColsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
+                DB::MaxColsAtCompileTime>
+      c(a.rows(), b.cols());
+  for (Eigen::Index j = 0; j < b.cols(); ++j) {
+    Column acc = a.col(0) * b(0, j);
+    for (Eigen::Index k = 1; k < a.cols(); ++k) acc += a.col(k) * b(k, j);
+    c.col(j) = acc;
+  }
+  return c;
+}
+
 bool has_diagonal_bias_rows(const ErrorMatrix& Phi) {
   // Rows 9-17 (eps_b, eps_r, nabla) of a transition from eqs 22-25 are diagonal: the biases evolve on their own.
   // Checked on every transition (162 comparisons, a few percent of the dense product it saves) so that a
@@ -72,24 +93,20 @@ void ErrorStateFilter::predict(const ErrorTransition& tr) {
     predict_general(tr.Phi, tr.Qd, P_, clone_valid_ ? &P_xc_ : nullptr);
     return;
   }
-  // Phi = [[A, B], [0, D]] on [nav (phi dv dP) | biases], D diagonal; with P = [[P11, P12], [P12^T, P22]]:
-  //   Phi P Phi^T = [[M1 A^T + M2 B^T, M2 D], [., D P22 D]],  M1 = A P11 + B P12^T,  M2 = A P12 + B P22,
-  // three 9x9x9 products instead of two 18x18x18. Only the upper triangle is formed; the lower is its transpose,
-  // so P stays exactly symmetric.
+  // Phi = [[A, B], [0, D]] on [nav (phi dv dP) | biases], D diagonal; with P = [[P11, P12], [P12^T, P22]] and
+  // F = [A, B] (rows 0-8 of Phi):
+  //   Phi P Phi^T = [[F G, M2 D], [., D P22 D]],  G = P F^T = [M1^T; M2^T],  M1 = A P11 + B P12^T,  M2 = A P12 + B P22,
+  // an 18 x 18 x 9 and a 9 x 18 x 9 product instead of two 18x18x18. Only the upper triangle is formed; the lower
+  // is its transpose, so P stays exactly symmetric.
   constexpr int kN = err::kGyroBias;  // 9 navigation states
   constexpr int kB = kErrorDim - kN;  // 9 bias states
   using NavMatrix = Eigen::Matrix<double, kN, kN>;
-  const auto A = tr.Phi.topLeftCorner<kN, kN>();
-  const auto B = tr.Phi.topRightCorner<kN, kB>();
+  const auto F = tr.Phi.topRows<kN>();
   const Eigen::Matrix<double, kB, 1> d = tr.Phi.bottomRightCorner<kB, kB>().diagonal();
-  const NavMatrix P11 = P_.topLeftCorner<kN, kN>();
-  const NavMatrix P12 = P_.topRightCorner<kN, kB>();
+  const Eigen::Matrix<double, kErrorDim, kN> G = column_product(P_, F.transpose());  // P symmetric: (F P)^T
   const NavMatrix P22 = P_.bottomRightCorner<kB, kB>();
-  // lazyProduct: at 9x9x9 Eigen's default picks its blocked GEMM path, whose packing costs more than the product.
-  const NavMatrix M1 = A.lazyProduct(P11) + B.lazyProduct(P12.transpose());
-  const NavMatrix M2 = A.lazyProduct(P12) + B.lazyProduct(P22);
-  const NavMatrix T11 = M1.lazyProduct(A.transpose()) + M2.lazyProduct(B.transpose());
-  const NavMatrix T12 = M2 * d.asDiagonal();
+  const NavMatrix T11 = column_product(F, G);
+  const NavMatrix T12 = G.bottomRows<kB>().transpose() * d.asDiagonal();
   const NavMatrix T22 = d.asDiagonal() * P22 * d.asDiagonal();
   const auto Q = tr.Qd;
   P_.topLeftCorner<kN, kN>() = 0.5 * (T11 + T11.transpose()) + 0.5 * (Q.topLeftCorner<kN, kN>() +
@@ -99,10 +116,9 @@ void ErrorStateFilter::predict(const ErrorTransition& tr) {
                                                                          Q.bottomRightCorner<kB, kB>().transpose());
   P_.bottomLeftCorner<kB, kN>() = P_.topRightCorner<kN, kB>().transpose();
   if (clone_valid_) {
-    const Eigen::Matrix<double, kN, kCloneDim> X1 = P_xc_.topRows<kN>();
-    const Eigen::Matrix<double, kB, kCloneDim> X2 = P_xc_.bottomRows<kB>();
-    P_xc_.topRows<kN>() = A.lazyProduct(X1) + B.lazyProduct(X2);
-    P_xc_.bottomRows<kB>() = d.asDiagonal() * X2;
+    const Eigen::Matrix<double, kN, kCloneDim> X1 = column_product(F, P_xc_);  // A P_xc,nav + B P_xc,bias
+    P_xc_.bottomRows<kB>() = d.asDiagonal() * P_xc_.bottomRows<kB>();
+    P_xc_.topRows<kN>() = X1;
   }
 }
 
@@ -175,7 +191,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const
   res.dim = m;
   x.setZero();
 
-  const KMatrix PHt = P.lazyProduct(H.transpose());
+  const KMatrix PHt = column_product(P, H.transpose());
   const SMatrix HPHm = H.lazyProduct(PHt);
   MeasMatrix HPH = MeasMatrix::Zero();
   HPH.template topLeftCorner<M, M>(m, m) = HPHm;
@@ -273,9 +289,9 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const
   // 3 N^2 m + N m^2 multiplications instead of 2 N^3 + 2 N^2 m + N m^2 (3.2x fewer at 18 x 6). Not further to
   // L + (K S - P H^T) K^T (with L H^T = P H^T - K H P H^T): that cancels K S against P H^T, and the 10^4 updates
   // of JosephFormKeepsCovarianceSymmetricPositiveDefinite (P over twelve decades) then lose definiteness.
-  const Eigen::Matrix<double, N, N> L = P - K.lazyProduct(PHt.transpose());
-  const KMatrix W = K.lazyProduct(U_m) - L.lazyProduct(H.transpose());
-  const Eigen::Matrix<double, N, N> P_new = L + W.lazyProduct(K.transpose());
+  const Eigen::Matrix<double, N, N> L = P - column_product(K, PHt.transpose());
+  const KMatrix W = K.lazyProduct(U_m) - column_product(L, H.transpose());
+  const Eigen::Matrix<double, N, N> P_new = L + column_product(W, K.transpose());
   P = 0.5 * (P_new + P_new.transpose());
   ++stats_.accepted;
   stats_.consecutive_rejections = 0;
