@@ -2,8 +2,11 @@
 // Sage-Husa estimator, and the same update with stochastic cloning (24-state augmented covariance).
 // BM_TimeUpdate18Structured / BM_TimeUpdate18DenseReference: predict() on a transition with diagonal bias rows
 // (as ins_error_model produces) against the dense oracle (dense_predict_reference.hpp), both with a clone.
+// BM_MeasurementUpdate6Kalman / BM_MeasurementUpdate6DenseReference: the paper's KF update (6 rows, fixed U, no
+// gate, 18 states) against the dense oracle of its covariance algebra (dense_update_reference.hpp).
 // Report medians: bench_filters --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include "dense_predict_reference.hpp"
+#include "dense_update_reference.hpp"
 
 #include <slvnav_filters/error_state_filter.hpp>
 
@@ -109,6 +112,35 @@ void BM_MeasurementUpdate6Robust(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_MeasurementUpdate6Robust);
+
+// The paper's KF (config/paper: kalman_filter, gate_probability 1): fixed U = R, every update applied.
+void BM_MeasurementUpdate6Kalman(benchmark::State& state) {
+  const Setup s;
+  ErrorStateFilter f = make(0.0);
+  (void)f.initialize(s.P0);
+  ErrorVector dx;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(f.update(s.lin, dx));
+    benchmark::DoNotOptimize(dx.data());
+  }
+}
+BENCHMARK(BM_MeasurementUpdate6Kalman);
+
+void BM_MeasurementUpdate6DenseReference(benchmark::State& state) {
+  const Setup s;
+  ErrorMatrix P = s.P0;
+  const test::DenseJacobian<kErrorDim> H = s.lin.H.topRows(6);
+  const test::DenseMeasMatrix U = s.lin.R.topLeftCorner(6, 6);
+  const test::DenseMeasVector z = s.lin.z.head(6);
+  ErrorVector x;
+  double nis = 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(test::dense_update_reference<kErrorDim>(P, H, U, z, x, nis));
+    benchmark::DoNotOptimize(P.data());
+    benchmark::DoNotOptimize(x.data());
+  }
+}
+BENCHMARK(BM_MeasurementUpdate6DenseReference);
 
 void BM_MeasurementUpdate6RobustCloned(benchmark::State& state) {
   const Setup s;
