@@ -19,9 +19,10 @@ void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResu
 
 // C = A B column by column as sums of A's columns, C.col(j) = sum_k A.col(k) B(k, j), k in order. The packets
 // of one column of C stay in registers while k runs: one broadcast of B(k, j) and rows/2 multiply-adds a step.
-// Eigen's lazyProduct runs the k loop once per packet of C, reloading and broadcasting B(k, j) each time (1.4x
-// the instructions of predict at 9 x 18 x 9, callgrind), and its default product picks the blocked GEMM, whose
-// packing costs more than these products. For fixed sizes (A N x K, K and the columns of B up to 18 or 24).
+// Eigen's lazyProduct runs the k loop once per packet of C, reloading and broadcasting B(k, j) each time (predict
+// took 1.3x the instructions with it, callgrind), and its default product picks the blocked GEMM, whose packing
+// costs more than products of these sizes. A's row count is fixed (9, 18 or 24); its columns and B's may be
+// dynamic (updates of more than 6 rows).
 template <typename DA, typename DB>
 Eigen::Matrix<double, DA::RowsAtCompileTime, DB::ColsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
               DB::MaxColsAtCompileTime>
@@ -95,15 +96,17 @@ void ErrorStateFilter::predict(const ErrorTransition& tr) {
   }
   // Phi = [[A, B], [0, D]] on [nav (phi dv dP) | biases], D diagonal; with P = [[P11, P12], [P12^T, P22]] and
   // F = [A, B] (rows 0-8 of Phi):
-  //   Phi P Phi^T = [[F G, M2 D], [., D P22 D]],  G = P F^T = [M1^T; M2^T],  M1 = A P11 + B P12^T,  M2 = A P12 + B P22,
-  // an 18 x 18 x 9 and a 9 x 18 x 9 product instead of two 18x18x18. Only the upper triangle is formed; the lower
-  // is its transpose, so P stays exactly symmetric.
+  //   Phi P Phi^T = [[F G, M2 D], [., D P22 D]],  G = P F^T = [M1^T; M2^T] (P symmetric),
+  //   M1 = A P11 + B P12^T,  M2 = A P12 + B P22:
+  // an 18 x 18 x 9 and a 9 x 18 x 9 product instead of two 18x18x18 (G's 18 rows fill SSE2 packets, the 9x9x9
+  // products of M1 and M2 did not). Only the upper triangle is formed; the lower is its transpose, so P stays
+  // exactly symmetric.
   constexpr int kN = err::kGyroBias;  // 9 navigation states
   constexpr int kB = kErrorDim - kN;  // 9 bias states
   using NavMatrix = Eigen::Matrix<double, kN, kN>;
   const auto F = tr.Phi.topRows<kN>();
   const Eigen::Matrix<double, kB, 1> d = tr.Phi.bottomRightCorner<kB, kB>().diagonal();
-  const Eigen::Matrix<double, kErrorDim, kN> G = column_product(P_, F.transpose());  // P symmetric: (F P)^T
+  const Eigen::Matrix<double, kErrorDim, kN> G = column_product(P_, F.transpose());
   const NavMatrix P22 = P_.bottomRightCorner<kB, kB>();
   const NavMatrix T11 = column_product(F, G);
   const NavMatrix T12 = G.bottomRows<kB>().transpose() * d.asDiagonal();
@@ -166,8 +169,8 @@ template <int N>
 UpdateResult ErrorStateFilter::update_dispatch(Eigen::Matrix<double, N, N>& P,
                                                const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
                                                const Linearization& lin, Eigen::Matrix<double, N, 1>& x) {
-  // Eigen picks its blocked GEMM for the dynamic-size products of 18 x 18 x m (packing both operands, about a third
-  // of the update's instructions); with m known at compile time the lazy products run unrolled on registers.
+  // Eigen picks its blocked GEMM for the dynamic-size products of 18 x 18 x m (packing both operands); with m known
+  // at compile time every product and solve is fixed-size, on registers.
   switch (lin.dim) {
     case 1: return update_impl<N, 1>(P, H, lin, x);
     case 2: return update_impl<N, 2>(P, H, lin, x);
@@ -286,7 +289,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const
   // The Joseph form is regrouped, not replaced. With L = (I - K H) P = P - K (P H^T)^T (P is symmetric):
   //   (I - K H) P (I - K H)^T + K U K^T = L - L H^T K^T + K U K^T = L + (K U - L H^T) K^T,
   // an identity for any K, so the form keeps its tolerance of gain errors; every product has inner dimension m:
-  // 3 N^2 m + N m^2 multiplications instead of 2 N^3 + 2 N^2 m + N m^2 (3.2x fewer at 18 x 6). Not further to
+  // 3 N^2 m + N m^2 multiplications instead of 2 N^3 + 2 N^2 m + N m^2 (2.5x fewer at 18 x 6). Not further to
   // L + (K S - P H^T) K^T (with L H^T = P H^T - K H P H^T): that cancels K S against P H^T, and the 10^4 updates
   // of JosephFormKeepsCovarianceSymmetricPositiveDefinite (P over twelve decades) then lose definiteness.
   const Eigen::Matrix<double, N, N> L = P - column_product(K, PHt.transpose());

@@ -115,7 +115,7 @@ class ErrorStateFilter {
   using Jacobian = Eigen::Matrix<double, M, N, M == 1 ? Eigen::RowMajor : Eigen::ColMajor,
                                  M == Eigen::Dynamic ? kMaxMeasDim : M, N>;
   /// Dispatches on lin.dim: 1..6 channels (every shipped model; the paper's relative pose has 6) run update_impl
-  /// with a compile-time M, so that every product is fixed-size and lazy; 7..kMaxMeasDim run it with Dynamic M.
+  /// with a compile-time M, every product fixed-size (no GEMM packing); 7..kMaxMeasDim run it with Dynamic M.
   template <int N>
   UpdateResult update_dispatch(Eigen::Matrix<double, N, N>& P,
                                const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
