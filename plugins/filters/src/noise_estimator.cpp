@@ -20,9 +20,12 @@ MeasMatrix sage_husa_eq44(const MeasMatrix& U_prev, const MeasVector& eps, const
       U(i, j) = keep * U_prev(i, j) + gain * (eps(i) * eps(j) - HPH(i, j));
     }
   }
-  // HPH is symmetric only to rounding; the estimate must be exactly symmetric for the Cholesky check.
-  const MeasMatrix Ut = U.transpose();
-  return 0.5 * (U + Ut);
+  // HPH is symmetric only to rounding; the estimate must be exactly symmetric for the Cholesky check. Only the
+  // dim x dim block is non-zero (the whole 16 x 16 transpose cost more than eq 44 itself).
+  using Block = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxMeasDim, kMaxMeasDim>;
+  const Block Ut = U.topLeftCorner(dim, dim).transpose();
+  U.topLeftCorner(dim, dim) = 0.5 * (U.topLeftCorner(dim, dim) + Ut);
+  return U;
 }
 
 double noise_floor(const NoiseEstimatorConfig& config, double U0_ii, int i) {
