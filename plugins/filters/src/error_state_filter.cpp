@@ -10,14 +10,33 @@
 namespace slvnav::filters {
 namespace {
 
-using DynMeasMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxMeasDim, kMaxMeasDim>;
-using DynMeasVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxMeasDim, 1>;
-
 void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResult& r) {
   for (int i = 0; i < dim; ++i) {
     r.innovation_sigma(i) = std::sqrt(std::max(0.0, HPH(i, i) + U(i, i)));
     r.noise_sigma(i) = std::sqrt(std::max(0.0, U(i, i)));
   }
+}
+
+// C = A B column by column as sums of A's columns, C.col(j) = sum_k A.col(k) B(k, j), k in order. The packets
+// of one column of C stay in registers while k runs: one broadcast of B(k, j) and rows/2 multiply-adds a step.
+// Eigen's lazyProduct runs the k loop once per packet of C, reloading and broadcasting B(k, j) each time (predict
+// took 1.3x the instructions with it, callgrind), and its default product picks the blocked GEMM, whose packing
+// costs more than products of these sizes. A's row count is fixed (9, 18 or 24); its columns and B's may be
+// dynamic (updates of more than 6 rows).
+template <typename DA, typename DB>
+Eigen::Matrix<double, DA::RowsAtCompileTime, DB::ColsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
+              DB::MaxColsAtCompileTime>
+column_product(const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) {
+  using Column = Eigen::Matrix<double, DA::RowsAtCompileTime, 1, 0, DA::MaxRowsAtCompileTime, 1>;
+  Eigen::Matrix<double, DA::RowsAtCompileTime, DB::ColsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
+                DB::MaxColsAtCompileTime>
+      c(a.rows(), b.cols());
+  for (Eigen::Index j = 0; j < b.cols(); ++j) {
+    Column acc = a.col(0) * b(0, j);
+    for (Eigen::Index k = 1; k < a.cols(); ++k) acc += a.col(k) * b(k, j);
+    c.col(j) = acc;
+  }
+  return c;
 }
 
 bool has_diagonal_bias_rows(const ErrorMatrix& Phi) {
@@ -75,24 +94,22 @@ void ErrorStateFilter::predict(const ErrorTransition& tr) {
     predict_general(tr.Phi, tr.Qd, P_, clone_valid_ ? &P_xc_ : nullptr);
     return;
   }
-  // Phi = [[A, B], [0, D]] on [nav (phi dv dP) | biases], D diagonal; with P = [[P11, P12], [P12^T, P22]]:
-  //   Phi P Phi^T = [[M1 A^T + M2 B^T, M2 D], [., D P22 D]],  M1 = A P11 + B P12^T,  M2 = A P12 + B P22,
-  // three 9x9x9 products instead of two 18x18x18. Only the upper triangle is formed; the lower is its transpose,
-  // so P stays exactly symmetric.
+  // Phi = [[A, B], [0, D]] on [nav (phi dv dP) | biases], D diagonal; with P = [[P11, P12], [P12^T, P22]] and
+  // F = [A, B] (rows 0-8 of Phi):
+  //   Phi P Phi^T = [[F G, M2 D], [., D P22 D]],  G = P F^T = [M1^T; M2^T] (P symmetric),
+  //   M1 = A P11 + B P12^T,  M2 = A P12 + B P22:
+  // an 18 x 18 x 9 and a 9 x 18 x 9 product instead of two 18x18x18 (G's 18 rows fill SSE2 packets, the 9x9x9
+  // products of M1 and M2 did not). Only the upper triangle is formed; the lower is its transpose, so P stays
+  // exactly symmetric.
   constexpr int kN = err::kGyroBias;  // 9 navigation states
   constexpr int kB = kErrorDim - kN;  // 9 bias states
   using NavMatrix = Eigen::Matrix<double, kN, kN>;
-  const auto A = tr.Phi.topLeftCorner<kN, kN>();
-  const auto B = tr.Phi.topRightCorner<kN, kB>();
+  const auto F = tr.Phi.topRows<kN>();
   const Eigen::Matrix<double, kB, 1> d = tr.Phi.bottomRightCorner<kB, kB>().diagonal();
-  const NavMatrix P11 = P_.topLeftCorner<kN, kN>();
-  const NavMatrix P12 = P_.topRightCorner<kN, kB>();
+  const Eigen::Matrix<double, kErrorDim, kN> G = column_product(P_, F.transpose());
   const NavMatrix P22 = P_.bottomRightCorner<kB, kB>();
-  // lazyProduct: at 9x9x9 Eigen's default picks its blocked GEMM path, whose packing costs more than the product.
-  const NavMatrix M1 = A.lazyProduct(P11) + B.lazyProduct(P12.transpose());
-  const NavMatrix M2 = A.lazyProduct(P12) + B.lazyProduct(P22);
-  const NavMatrix T11 = M1.lazyProduct(A.transpose()) + M2.lazyProduct(B.transpose());
-  const NavMatrix T12 = M2 * d.asDiagonal();
+  const NavMatrix T11 = column_product(F, G);
+  const NavMatrix T12 = G.bottomRows<kB>().transpose() * d.asDiagonal();
   const NavMatrix T22 = d.asDiagonal() * P22 * d.asDiagonal();
   const auto Q = tr.Qd;
   P_.topLeftCorner<kN, kN>() = 0.5 * (T11 + T11.transpose()) + 0.5 * (Q.topLeftCorner<kN, kN>() +
@@ -102,10 +119,9 @@ void ErrorStateFilter::predict(const ErrorTransition& tr) {
                                                                          Q.bottomRightCorner<kB, kB>().transpose());
   P_.bottomLeftCorner<kB, kN>() = P_.topRightCorner<kN, kB>().transpose();
   if (clone_valid_) {
-    const Eigen::Matrix<double, kN, kCloneDim> X1 = P_xc_.topRows<kN>();
-    const Eigen::Matrix<double, kB, kCloneDim> X2 = P_xc_.bottomRows<kB>();
-    P_xc_.topRows<kN>() = A.lazyProduct(X1) + B.lazyProduct(X2);
-    P_xc_.bottomRows<kB>() = d.asDiagonal() * X2;
+    const Eigen::Matrix<double, kN, kCloneDim> X1 = column_product(F, P_xc_);  // A P_xc,nav + B P_xc,bias
+    P_xc_.bottomRows<kB>() = d.asDiagonal() * P_xc_.bottomRows<kB>();
+    P_xc_.topRows<kN>() = X1;
   }
 }
 
@@ -150,37 +166,58 @@ const MeasMatrix* ErrorStateFilter::adapted_noise(int source, int dim) const {
 }
 
 template <int N>
-UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
-                                           const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
+UpdateResult ErrorStateFilter::update_dispatch(Eigen::Matrix<double, N, N>& P,
+                                               const Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxMeasDim, N>& H,
+                                               const Linearization& lin, Eigen::Matrix<double, N, 1>& x) {
+  // Eigen picks its blocked GEMM for the dynamic-size products of 18 x 18 x m (packing both operands); with m known
+  // at compile time every product and solve is fixed-size, on registers.
+  switch (lin.dim) {
+    case 1: return update_impl<N, 1>(P, H, lin, x);
+    case 2: return update_impl<N, 2>(P, H, lin, x);
+    case 3: return update_impl<N, 3>(P, H, lin, x);
+    case 4: return update_impl<N, 4>(P, H, lin, x);
+    case 5: return update_impl<N, 5>(P, H, lin, x);
+    case 6: return update_impl<N, 6>(P, H, lin, x);
+    default: return update_impl<N, Eigen::Dynamic>(P, H, lin, x);
+  }
+}
+
+template <int N, int M>
+UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const Jacobian<N, M>& H,
                                            const Linearization& lin, Eigen::Matrix<double, N, 1>& x) {
-  using KMatrix = Eigen::Matrix<double, N, Eigen::Dynamic, 0, N, kMaxMeasDim>;
+  constexpr int kMaxM = M == Eigen::Dynamic ? kMaxMeasDim : M;
+  using SMatrix = Eigen::Matrix<double, M, M, 0, kMaxM, kMaxM>;
+  using SVector = Eigen::Matrix<double, M, 1, 0, kMaxM, 1>;
+  using KMatrix = Eigen::Matrix<double, N, M, 0, N, kMaxM>;
   const int m = lin.dim;
   UpdateResult res;
   res.dim = m;
   x.setZero();
 
-  const KMatrix PHt = P * H.transpose();
+  const KMatrix PHt = column_product(P, H.transpose());
+  const SMatrix HPHm = H.lazyProduct(PHt);
   MeasMatrix HPH = MeasMatrix::Zero();
-  HPH.topLeftCorner(m, m) = H * PHt;
+  HPH.template topLeftCorner<M, M>(m, m) = HPHm;
   // Closed-loop filter: the prior error estimate is zero, so the innovation is the residual itself (eq 43).
   MeasVector eps = MeasVector::Zero();
   eps.head(m) = lin.z.head(m);
   res.innovation = eps;
+  const SVector eps_m = eps.template head<M>(m);
   MeasMatrix U0 = MeasMatrix::Zero();
   U0.topLeftCorner(m, m) = config_.r_scale * lin.R.topLeftCorner(m, m);
 
   NoiseBlock* block = config_.noise.adaptive() ? find_block(lin) : nullptr;
-  const MeasMatrix U_prev = block != nullptr ? block->U : U0;
+  const MeasMatrix& U_prev = block != nullptr ? block->U : U0;  // read only before block->U is replaced
   const double threshold = gate_threshold_[m];
 
-  DynMeasMatrix S(m, m);
-  Eigen::LLT<DynMeasMatrix> llt;
-  DynMeasVector Sinv_eps(m);
+  SMatrix S;
+  Eigen::LLT<SMatrix> llt;
+  SVector Sinv_eps;
   bool pre_gated = false;
 
   if (config_.gate_order == GateOrder::kBeforeAdapt && block != nullptr) {
     // docs/math.md §6.3 as first written: the pre-gate uses the previous U; a rejected epoch does not adapt.
-    S = HPH.topLeftCorner(m, m) + U_prev.topLeftCorner(m, m);
+    S = HPHm + U_prev.template topLeftCorner<M, M>(m, m);
     llt.compute(S);
     if (llt.info() != Eigen::Success) {
       fill_sigmas(HPH, U_prev, m, res);
@@ -188,8 +225,8 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
       res.outcome = Outcome::kNotPositiveDefinite;
       return res;
     }
-    Sinv_eps = llt.solve(eps.head(m));
-    res.nis = eps.head(m).dot(Sinv_eps);
+    Sinv_eps = llt.solve(eps_m);
+    res.nis = eps_m.dot(Sinv_eps);
     if (res.nis > threshold) {
       fill_sigmas(HPH, U_prev, m, res);
       ++block->epochs;
@@ -222,7 +259,8 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
     }
   }
 
-  S = HPH.topLeftCorner(m, m) + U.topLeftCorner(m, m);
+  const SMatrix U_m = U.template topLeftCorner<M, M>(m, m);
+  S = HPHm + U_m;
   llt.compute(S);
   fill_sigmas(HPH, U, m, res);
   if (llt.info() != Eigen::Success) {
@@ -230,8 +268,8 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
     res.outcome = Outcome::kNotPositiveDefinite;
     return res;  // U not committed: keep the last definite estimate
   }
-  Sinv_eps = llt.solve(eps.head(m));
-  res.nis = eps.head(m).dot(Sinv_eps);
+  Sinv_eps = llt.solve(eps_m);
+  res.nis = eps_m.dot(Sinv_eps);
   // docs/math.md §10.1: the adapted U is kept even when the gate rejects this epoch; otherwise a U0 far below the real
   // noise would never grow and the filter would silently become INS-only.
   if (block != nullptr) block->U = U;
@@ -243,12 +281,20 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P,
   }
 
   // eq 43: K = P H^T S^-1, x = K eps, Joseph form P = (I - K H) P (I - K H)^T + K U K^T, then symmetrised.
-  const KMatrix K = llt.solve(PHt.transpose()).transpose();
-  x = K * eps.head(m);
-  Eigen::Matrix<double, N, N> A = -K * H;
-  A.diagonal().array() += 1.0;
-  const Eigen::Matrix<double, N, N> P_new =
-      A * P * A.transpose() + K * U.topLeftCorner(m, m) * K.transpose();
+  // K row by row: each is a solve of one m-vector, which Eigen unrolls at a fixed m (the m x N right-hand side
+  // would take its blocked triangular solver, a sixth of the update's instructions).
+  KMatrix K(N, m);
+  for (int i = 0; i < N; ++i) K.row(i) = llt.solve(PHt.row(i).transpose()).transpose();
+  x = K.lazyProduct(eps_m);
+  // The Joseph form is regrouped, not replaced. With L = (I - K H) P = P - K (P H^T)^T (P is symmetric):
+  //   (I - K H) P (I - K H)^T + K U K^T = L - L H^T K^T + K U K^T = L + (K U - L H^T) K^T,
+  // an identity for any K, so the form keeps its tolerance of gain errors; every product has inner dimension m:
+  // 3 N^2 m + N m^2 multiplications instead of 2 N^3 + 2 N^2 m + N m^2 (2.5x fewer at 18 x 6). Not further to
+  // L + (K S - P H^T) K^T (with L H^T = P H^T - K H P H^T): that cancels K S against P H^T, and the 10^4 updates
+  // of JosephFormKeepsCovarianceSymmetricPositiveDefinite (P over twelve decades) then lose definiteness.
+  const Eigen::Matrix<double, N, N> L = P - column_product(K, PHt.transpose());
+  const KMatrix W = K.lazyProduct(U_m) - column_product(L, H.transpose());
+  const Eigen::Matrix<double, N, N> P_new = L + column_product(W, K.transpose());
   P = 0.5 * (P_new + P_new.transpose());
   ++stats_.accepted;
   stats_.consecutive_rejections = 0;
@@ -287,7 +333,7 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
     using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kErrorDim, 0, kMaxMeasDim, kErrorDim>;
     const HMatrix H = lin.H.topRows(m);
     ErrorVector x;
-    res = update_impl<kErrorDim>(P_, H, lin, x);
+    res = update_dispatch<kErrorDim>(P_, H, lin, x);
     if (res.accepted) dx = x;
   } else {
     using HMatrix = Eigen::Matrix<double, Eigen::Dynamic, kAugDim, 0, kMaxMeasDim, kAugDim>;
@@ -300,7 +346,7 @@ UpdateResult ErrorStateFilter::update(const Linearization& lin, ErrorVector& dx)
     else Ha.rightCols<kCloneDim>().setZero();
     AugMatrix Pa = augmented_covariance();
     Eigen::Matrix<double, kAugDim, 1> x;
-    res = update_impl<kAugDim>(Pa, Ha, lin, x);
+    res = update_dispatch<kAugDim>(Pa, Ha, lin, x);
     if (res.accepted) {
       P_ = Pa.topLeftCorner<kErrorDim, kErrorDim>();
       P_xc_ = Pa.topRightCorner<kErrorDim, kCloneDim>();
