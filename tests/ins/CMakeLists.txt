@@ -2,3 +2,4 @@ slvnav_add_test(test_ins_error_model SOURCES test_error_model.cpp LIBRARIES slvn
 slvnav_add_test(test_ins_propagator SOURCES test_propagator.cpp LIBRARIES slvnav_ins_core slvnav::testing)
 slvnav_add_benchmark(bench_ins SOURCES bench_ins.cpp LIBRARIES slvnav_ins_core)
 slvnav_add_test(test_ins_transition_structure SOURCES test_transition_structure.cpp LIBRARIES slvnav_ins_core)
+slvnav_add_test(test_ins_transition_oracle SOURCES test_transition_oracle.cpp LIBRARIES slvnav_ins_core)

@@ -94,9 +94,27 @@ class TransitionAccumulator {
   PhiBlocks taylor_phi(const Mat3& C_bw, const Vec3& f_w, double tau) const;
 
  private:
-  void propagate_qd(const PhiBlocks& X, double T, const PhiBlocks& X_half);
-  /// Phi(tau1) into X1 and, when X2 is not null, Phi(tau2) into X2, sharing the block powers of F.
-  void taylor_phi_pair(const Mat3& C_bw, const Vec3& f_w, double tau1, double tau2, PhiBlocks& X1,
+  /// The blocks of Phi(tau) that F's constant blocks alone determine (A = -[omega_ie x], K, the Markov decays):
+  /// rows phi/phi, dv/dv, dv/dP, dP/dv, dP/dP and the bias diagonals, with the Taylor weights t_n = tau^n / n!.
+  struct TauTerms {
+    double tau = -1.0;  ///< s; -1: not filled
+    double t1 = 0.0, t2 = 0.0, t3 = 0.0, t4 = 0.0;
+    Mat3 aa, vv, vp, pv, pp;
+    double dg = 1.0, da = 1.0;
+  };
+  /// What one step length T fixes (filled by step_terms(), refilled when T changes): the terms of Phi(T) and of
+  /// Simpson's Phi(T/2), and the products of the latter's constant blocks in the half-step Qd term.
+  struct StepTerms {
+    TauTerms X, H;
+    Mat3 h_aa_aa, h_vv_vv, h_vv_pv, h_pv_pv;  ///< (wh q) H_i H_j^T for the constant noise blocks of H
+  };
+
+  TauTerms tau_terms(double tau) const;
+  const StepTerms& step_terms(double T);
+  void propagate_qd(const PhiBlocks& X, double T, const PhiBlocks& H, const StepTerms& c);
+  /// Phi(tau) into X1 from its constant terms c1 and, when X2 is not null, Phi(tau2) into X2 from c2 (noise
+  /// columns only: the eps_b column of X2 is not filled), sharing the block products of F.
+  void taylor_phi_pair(const Mat3& C_bw, const Vec3& f_w, const TauTerms& c1, const TauTerms* c2, PhiBlocks& X1,
                        PhiBlocks* X2) const;
   void add_magnus_correction(const StepLinearization& lin, double T, PhiBlocks& X) const;
   /// Phi_k and Qd_k of one step (or group) of length lin.dt, composed into the accumulation.
@@ -112,6 +130,11 @@ class TransitionAccumulator {
   Timestamp t_from_ = 0;
   Timestamp t_to_ = 0;
   int steps_ = 0;
+  int integrated_ = 0;  ///< steps or groups integrated since the last reset (0: Phi_ = I, Qd_ = 0)
+  // Constants of the run (configure()): F's constant blocks and the products of them in F^2..F^4.
+  Mat3 A_, A2_, A3_, A4_, A2x_, K_, P11_, P12_, R11_, R12_, F4vv_, F4vp_;
+  double bg_ = 0.0, ba_ = 0.0;  ///< 1/T_g, 1/T_a
+  StepTerms step_;              ///< for the last step length seen
   PhiBlocks Phi_ = PhiBlocks::identity();
   QdBlocks Qd_ = QdBlocks::zero();  ///< over [phi dv dP eps_r nabla]
   Mat3 C_last_ = Mat3::Identity();  ///< end-of-interval linearisation point (paper method)
