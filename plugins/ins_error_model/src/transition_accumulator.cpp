@@ -69,7 +69,7 @@ void TransitionAccumulator::configure(const ErrorModelParams& params, QdMethod m
   R12_ = P11_ * K_;
   F4vv_ = 2.0 * R11_ * A_ + R12_;
   F4vp_ = R11_ * K_;
-  step_.X.tau = -1.0;  // no step length cached (the terms depend on the constants above)
+  for (StepTerms& e : step_) e.X.tau = -1.0;  // no step length cached (the terms depend on the constants above)
   reset(0);
 }
 
@@ -143,19 +143,25 @@ TransitionAccumulator::TauTerms TransitionAccumulator::tau_terms(double tau) con
 }
 
 const TransitionAccumulator::StepTerms& TransitionAccumulator::step_terms(double T) {
-  // A run's steps (or groups) nearly all have the same length: one entry, refilled when T changes.
-  if (step_.X.tau == T) return step_;
-  step_.X = tau_terms(T);
-  step_.H = tau_terms(0.5 * T);
+  // A run's steps (or groups) nearly all have the same length; the engine splits a step at a measurement time
+  // into two of lengths seen once, which must not evict the regular one (header: step_).
+  for (int i = 0; i < 2; ++i)
+    if (step_[i].X.tau == T) {
+      last_hit_ = i;
+      return step_[i];
+    }
+  StepTerms& e = step_[1 - last_hit_];
+  e.X = tau_terms(T);
+  e.H = tau_terms(0.5 * T);
   const double wh = 2.0 * T / 3.0;
-  const TauTerms& H = step_.H;
+  const TauTerms& H = e.H;
   const Mat3 g_aa = (wh * params_.q_g) * H.aa, w_vv = (wh * params_.q_va) * H.vv,
              w_pv = (wh * params_.q_va) * H.pv;
-  step_.h_aa_aa = g_aa * H.aa.transpose();
-  step_.h_vv_vv = w_vv * H.vv.transpose();
-  step_.h_vv_pv = w_vv * H.pv.transpose();
-  step_.h_pv_pv = w_pv * H.pv.transpose();
-  return step_;
+  e.h_aa_aa = g_aa * H.aa.transpose();
+  e.h_vv_vv = w_vv * H.vv.transpose();
+  e.h_vv_pv = w_vv * H.pv.transpose();
+  e.h_pv_pv = w_pv * H.pv.transpose();
+  return e;
 }
 
 void TransitionAccumulator::taylor_phi_pair(const Mat3& C, const Vec3& f_w, const TauTerms& c1,

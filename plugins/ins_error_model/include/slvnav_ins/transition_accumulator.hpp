@@ -102,7 +102,7 @@ class TransitionAccumulator {
     Mat3 aa, vv, vp, pv, pp;
     double dg = 1.0, da = 1.0;
   };
-  /// What one step length T fixes (filled by step_terms(), refilled when T changes): the terms of Phi(T) and of
+  /// What one step length T fixes (filled by step_terms(), cached per length): the terms of Phi(T) and of
   /// Simpson's Phi(T/2), and the products of the latter's constant blocks in the half-step Qd term.
   struct StepTerms {
     TauTerms X, H;
@@ -134,7 +134,10 @@ class TransitionAccumulator {
   // Constants of the run (configure()): F's constant blocks and the products of them in F^2..F^4.
   Mat3 A_, A2_, A3_, A4_, A2x_, K_, P11_, P12_, R11_, R12_, F4vv_, F4vp_;
   double bg_ = 0.0, ba_ = 0.0;  ///< 1/T_g, 1/T_a
-  StepTerms step_;              ///< for the last step length seen
+  /// Two step lengths: the run's regular one and the odd ones (a step that the engine splits at a measurement
+  /// time gives two lengths seen once). A miss refills the entry that did not serve the last hit.
+  StepTerms step_[2];
+  int last_hit_ = 0;
   PhiBlocks Phi_ = PhiBlocks::identity();
   QdBlocks Qd_ = QdBlocks::zero();  ///< over [phi dv dP eps_r nabla]
   Mat3 C_last_ = Mat3::Identity();  ///< end-of-interval linearisation point (paper method)
