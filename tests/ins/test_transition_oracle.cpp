@@ -3,7 +3,7 @@
 // 3x3 block of Phi and Qd, after every IMU step, within 1e-12 relative (Frobenius norm of the block; a block the
 // oracle holds at exactly zero must be exactly zero). Per step at 50 Hz with 10 Hz takes, one accumulation over the
 // whole flight, 200 Hz grouped into 20 ms (and steps of varying length, so that a cached step length is missed
-// and refilled), the paper's Qd method. The test reports how many blocks came out bit for bit.
+// and refilled), the paper's Qd method. Today every block is equal bit for bit, and the test holds that too.
 #include "block_transition_oracle.hpp"
 #include "ins_test_util.hpp"
 
@@ -110,6 +110,12 @@ Agreement run(const Flight& f) {
 
 void report(const Agreement& a, const Flight& f) {
   EXPECT_GE(a.steps, static_cast<int>(kFlight * f.rate * (f.jitter ? 0.85 : 1.0)));
+  // The restructuring kept Eigen's order of every sum (the left-out terms are exact zeros), so the product code
+  // is the oracle's arithmetic bit for bit, and the output digests stand. The 1e-12 bound alone would let a
+  // wrong term of relative size 1e-13 through: a dropped gravity-gradient term in the (dP, dP) block stays
+  // below it for the first 3000 steps. A change that reorders sums on purpose replaces this check by the bound
+  // and regenerates the digests (plugin README, "Transition").
+  EXPECT_EQ(a.bit_identical, a.blocks) << "worst relative block difference " << a.worst;
   testing::Test::RecordProperty("worst_relative", std::to_string(a.worst));
   testing::Test::RecordProperty("bit_identical_blocks",
                                 std::to_string(a.bit_identical) + " of " + std::to_string(a.blocks));
