@@ -116,6 +116,87 @@ Mat3 times_near_identity_transpose(const Mat3& M, const Mat3& R) {
   return out;
 }
 
+
+// Two 3x3 products at once, for two blocks that meet the same blocks of the other factor (the rows dv and dP of
+// X; or the blocks (., dv) and (., dP) of M X^T). Eigen forms a fixed 3x3 product column by column with rows 0-1
+// in one SSE2 register, as (x0 + x1) + x2, and row 2 alone, as x0 + (x1 + x2). pair_sum() forms the same sums
+// for two products, puts their two rows 2 side by side so that the third register is full too, and adds the
+// terms of a sum of products in the order Eigen adds them, one column at a time in registers. Every coefficient
+// is therefore the same sum in the same order as the Eigen expression it replaces (test_transition_oracle.cpp
+// holds that bit for bit). GCC vector extension: two doubles, lane-wise IEEE arithmetic.
+typedef double V2 __attribute__((vector_size(16)));
+#define SLVNAV_INLINE inline __attribute__((always_inline))  // a pair_sum() is inlined whole, in registers
+
+SLVNAV_INLINE V2 splat(double x) { return V2{x, x}; }
+SLVNAV_INLINE V2 load2(const double* p) {
+  V2 v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+SLVNAV_INLINE void store2(double* p, V2 v) { __builtin_memcpy(p, &v, sizeof v); }
+
+/// The term (Lu R, Lw R), or (Lu R^T, Lw R^T) when kT. Column j reads R's column j (row j when kT).
+template <bool kT>
+struct SameRight {
+  const Mat3& lu;
+  const Mat3& lw;
+  const Mat3& r;
+  SLVNAV_INLINE void col(int j, V2& u, V2& w, V2& b) const {
+    const V2 b0 = splat(kT ? r(j, 0) : r(0, j)), b1 = splat(kT ? r(j, 1) : r(1, j)),
+             b2 = splat(kT ? r(j, 2) : r(2, j));
+    u = (load2(&lu(0, 0)) * b0 + load2(&lu(0, 1)) * b1) + load2(&lu(0, 2)) * b2;
+    w = (load2(&lw(0, 0)) * b0 + load2(&lw(0, 1)) * b1) + load2(&lw(0, 2)) * b2;
+    b = V2{lu(2, 0), lw(2, 0)} * b0 + (V2{lu(2, 1), lw(2, 1)} * b1 + V2{lu(2, 2), lw(2, 2)} * b2);
+  }
+};
+/// The term (L Ru^T, L Rw^T). Column j reads row j of Ru and Rw.
+struct SameLeftT {
+  const Mat3& l;
+  const Mat3& ru;
+  const Mat3& rw;
+  SLVNAV_INLINE void col(int j, V2& u, V2& w, V2& b) const {
+    const V2 l0 = load2(&l(0, 0)), l1 = load2(&l(0, 1)), l2 = load2(&l(0, 2));
+    u = (l0 * splat(ru(j, 0)) + l1 * splat(ru(j, 1))) + l2 * splat(ru(j, 2));
+    w = (l0 * splat(rw(j, 0)) + l1 * splat(rw(j, 1))) + l2 * splat(rw(j, 2));
+    b = splat(l(2, 0)) * V2{ru(j, 0), rw(j, 0)} +
+        (splat(l(2, 1)) * V2{ru(j, 1), rw(j, 1)} + splat(l(2, 2)) * V2{ru(j, 2), rw(j, 2)});
+  }
+};
+/// The term (U, W). Column j reads column j.
+struct Of {
+  const Mat3& u_;
+  const Mat3& w_;
+  SLVNAV_INLINE void col(int j, V2& u, V2& w, V2& b) const {
+    u = load2(&u_(0, j));
+    w = load2(&w_(0, j));
+    b = V2{u_(2, j), w_(2, j)};
+  }
+};
+
+template <typename T>
+SLVNAV_INLINE void add_col(const T& t, int j, V2& u, V2& w, V2& b) {
+  V2 tu, tw, tb;
+  t.col(j, tu, tw, tb);
+  u += tu;
+  w += tw;
+  b += tb;
+}
+
+/// (U, W) = the sum of the terms, left to right. Column j of the outputs is written after column j of every
+/// term is formed, so an output may be an input of the same sum in the roles that read column j only.
+template <typename First, typename... Rest>
+SLVNAV_INLINE void pair_sum(Mat3& U, Mat3& W, const First& first, const Rest&... rest) {
+  for (int j = 0; j < 3; ++j) {
+    V2 u, w, b;
+    first.col(j, u, w, b);
+    (add_col(rest, j, u, w, b), ...);
+    store2(&U(0, j), u);
+    store2(&W(0, j), w);
+    U(2, j) = b[0];
+    W(2, j) = b[1];
+  }
+}
+
 }  // namespace
 
 TransitionAccumulator::TauTerms TransitionAccumulator::tau_terms(double tau) const {
@@ -256,12 +337,9 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
     // X (T/6 Qc) X^T, upper blocks: the general branch's sums with their zero terms left out.
     const auto m = noise_columns(X, w0, q_g, q_va, q_r, q_a);
     Q.aa.noalias() = m.aa * X.aa.transpose() + m.ar * X.ar.transpose();
-    Q.av.noalias() = m.aa * X.va.transpose() + m.ar * X.vr.transpose();
-    Q.ap.noalias() = m.aa * X.pa.transpose() + m.ar * X.pr.transpose();
-    Q.vv.noalias() = m.va * X.va.transpose() + m.vv * X.vv.transpose() + m.vr * X.vr.transpose() +
-                     m.vn * X.vn.transpose();
-    Q.vp.noalias() = m.va * X.pa.transpose() + m.vv * X.pv.transpose() + m.vr * X.pr.transpose() +
-                     m.vn * X.pn.transpose();
+    pair_sum(Q.av, Q.ap, SameLeftT{m.aa, X.va, X.pa}, SameLeftT{m.ar, X.vr, X.pr});
+    pair_sum(Q.vv, Q.vp, SameLeftT{m.va, X.va, X.pa}, SameLeftT{m.vv, X.vv, X.pv}, SameLeftT{m.vr, X.vr, X.pr},
+             SameLeftT{m.vn, X.vn, X.pn});
     Q.pp.noalias() = m.pa * X.pa.transpose() + m.pv * X.pv.transpose() + m.pr * X.pr.transpose() +
                      m.pn * X.pn.transpose();
     Q.ar = X.dg * m.ar;
@@ -281,33 +359,34 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
     const Mat3 M_av = X.aa * Q.av + X.ar * Q.vr.transpose();
     const Mat3 M_ap = X.aa * Q.ap + X.ar * Q.pr.transpose();
     const Mat3 M_ar = X.aa * Q.ar + rr * X.ar;
-    // Xp_times(R) = Xp R for the row's dP block: X.vp (zero outside column 2) or X.pp (I outside it).
-    const auto row = [&](const Mat3& Xa, const Mat3& Xv, const auto& Xp_times, const Mat3& Xr, const Mat3& Xn,
-                         Mat3& Ma, Mat3& Mv, Mat3& Mp, Mat3& Mr, Mat3& Mn) {
-      Ma.noalias() = Xa * Qaa + Xv * Q.av.transpose() + Xp_times(Q.ap.transpose()) + Xr * Q.ar.transpose();
-      Mv.noalias() = Xa * Q.av + Xv * Qvv + Xp_times(Q.vp.transpose()) + Xr * Q.vr.transpose() +
-                     Xn * Q.vn.transpose();
-      Mp.noalias() = Xa * Q.ap + Xv * Q.vp + Xp_times(Q.pp) + Xr * Q.pr.transpose() + Xn * Q.pn.transpose();
-      Mr.noalias() = Xa * Q.ar + Xv * Q.vr + Xp_times(Q.pr) + rr * Xr;
-      Mn.noalias() = Xv * Q.vn + Xp_times(Q.pn) + nn * Xn;
-    };
+    // Rows dv and dP together (pair_sum); xp_* = (X.vp R, X.pp R) for the term of their dP blocks (X.vp zero
+    // outside column 2, X.pp I outside it).
     Mat3 M_va, M_vv, M_vp, M_vr, M_vn, M_pa, M_pv, M_pp, M_pr, M_pn;
-    row(X.va, X.vv, [&X](const auto& R) { return col2_times(X.vp, R); }, X.vr, X.vn, M_va, M_vv, M_vp, M_vr,
-        M_vn);
-    row(X.pa, X.pv, [&X](const auto& R) { return near_identity_times(X.pp, R); }, X.pr, X.pn, M_pa, M_pv, M_pp,
-        M_pr, M_pn);
+    const Mat3 xa_v = col2_times(X.vp, Q.ap.transpose()), xa_p = near_identity_times(X.pp, Q.ap.transpose());
+    const Mat3 xv_v = col2_times(X.vp, Q.vp.transpose()), xv_p = near_identity_times(X.pp, Q.vp.transpose());
+    const Mat3 xq_v = col2_times(X.vp, Q.pp), xq_p = near_identity_times(X.pp, Q.pp);
+    const Mat3 xr_v = col2_times(X.vp, Q.pr), xr_p = near_identity_times(X.pp, Q.pr);
+    const Mat3 xn_v = col2_times(X.vp, Q.pn), xn_p = near_identity_times(X.pp, Q.pn);
+    const Mat3 rr_v = rr * X.vr, rr_p = rr * X.pr, nn_v = nn * X.vn, nn_p = nn * X.pn;
+    pair_sum(M_va, M_pa, SameRight<false>{X.va, X.pa, Qaa}, SameRight<true>{X.vv, X.pv, Q.av}, Of{xa_v, xa_p},
+             SameRight<true>{X.vr, X.pr, Q.ar});
+    pair_sum(M_vv, M_pv, SameRight<false>{X.va, X.pa, Q.av}, SameRight<false>{X.vv, X.pv, Qvv}, Of{xv_v, xv_p},
+             SameRight<true>{X.vr, X.pr, Q.vr}, SameRight<true>{X.vn, X.pn, Q.vn});
+    pair_sum(M_vp, M_pp, SameRight<false>{X.va, X.pa, Q.ap}, SameRight<false>{X.vv, X.pv, Q.vp}, Of{xq_v, xq_p},
+             SameRight<true>{X.vr, X.pr, Q.pr}, SameRight<true>{X.vn, X.pn, Q.pn});
+    pair_sum(M_vr, M_pr, SameRight<false>{X.va, X.pa, Q.ar}, SameRight<false>{X.vv, X.pv, Q.vr}, Of{xr_v, xr_p},
+             Of{rr_v, rr_p});
+    pair_sum(M_vn, M_pn, SameRight<false>{X.vv, X.pv, Q.vn}, Of{xn_v, xn_p}, Of{nn_v, nn_p});
 
     // Qd = M X^T, upper blocks only (M's (phi, nabla) block is zero).
     Q.aa.noalias() = M_aa * X.aa.transpose() + M_ar * X.ar.transpose();
-    Q.av.noalias() = M_aa * X.va.transpose() + M_av * X.vv.transpose() + times_col2_transpose(M_ap, X.vp) +
-                     M_ar * X.vr.transpose();
-    Q.ap.noalias() = M_aa * X.pa.transpose() + M_av * X.pv.transpose() +
-                     times_near_identity_transpose(M_ap, X.pp) + M_ar * X.pr.transpose();
-    Q.vv.noalias() = M_va * X.va.transpose() + M_vv * X.vv.transpose() + times_col2_transpose(M_vp, X.vp) +
-                     M_vr * X.vr.transpose() + M_vn * X.vn.transpose();
-    Q.vp.noalias() = M_va * X.pa.transpose() + M_vv * X.pv.transpose() +
-                     times_near_identity_transpose(M_vp, X.pp) + M_vr * X.pr.transpose() +
-                     M_vn * X.pn.transpose();
+    // (av, ap) and (vv, vp) together (pair_sum).
+    const Mat3 ya_v = times_col2_transpose(M_ap, X.vp), ya_p = times_near_identity_transpose(M_ap, X.pp);
+    const Mat3 yv_v = times_col2_transpose(M_vp, X.vp), yv_p = times_near_identity_transpose(M_vp, X.pp);
+    pair_sum(Q.av, Q.ap, SameLeftT{M_aa, X.va, X.pa}, SameLeftT{M_av, X.vv, X.pv}, Of{ya_v, ya_p},
+             SameLeftT{M_ar, X.vr, X.pr});
+    pair_sum(Q.vv, Q.vp, SameLeftT{M_va, X.va, X.pa}, SameLeftT{M_vv, X.vv, X.pv}, Of{yv_v, yv_p},
+             SameLeftT{M_vr, X.vr, X.pr}, SameLeftT{M_vn, X.vn, X.pn});
     Q.pp.noalias() = M_pa * X.pa.transpose() + M_pv * X.pv.transpose() +
                      times_near_identity_transpose(M_pp, X.pp) + M_pr * X.pr.transpose() +
                      M_pn * X.pn.transpose();
@@ -325,14 +404,9 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
   // One term at a time, in the order of the sums (Eigen adds a sum of products to a block term by term).
   Q.aa += c.h_aa_aa;
   Q.aa.noalias() += g.ar * H.ar.transpose();
-  Q.av.noalias() += g.aa * H.va.transpose() + g.ar * H.vr.transpose();
-  Q.ap.noalias() += g.aa * H.pa.transpose() + g.ar * H.pr.transpose();
-  Q.vv.noalias() += g.va * H.va.transpose();
-  Q.vv += c.h_vv_vv;
-  Q.vv.noalias() += g.vr * H.vr.transpose() + g.vn * H.vn.transpose();
-  Q.vp.noalias() += g.va * H.pa.transpose();
-  Q.vp += c.h_vv_pv;
-  Q.vp.noalias() += g.vr * H.pr.transpose() + g.vn * H.pn.transpose();
+  pair_sum(Q.av, Q.ap, Of{Q.av, Q.ap}, SameLeftT{g.aa, H.va, H.pa}, SameLeftT{g.ar, H.vr, H.pr});
+  pair_sum(Q.vv, Q.vp, Of{Q.vv, Q.vp}, SameLeftT{g.va, H.va, H.pa}, Of{c.h_vv_vv, c.h_vv_pv},
+           SameLeftT{g.vr, H.vr, H.pr}, SameLeftT{g.vn, H.vn, H.pn});
   Q.pp.noalias() += g.pa * H.pa.transpose();
   Q.pp += c.h_pv_pv;
   Q.pp.noalias() += g.pr * H.pr.transpose() + g.pn * H.pn.transpose();
@@ -425,27 +499,39 @@ void TransitionAccumulator::integrate(const StepLinearization& lin) {
     return;
   }
   // Phi <- X Phi on the blocks of expm(F)'s pattern (file comment of the header): X's row phi meets Phi's rows
-  // phi, eps_b (I), eps_r (dg I); X's rows dv, dP meet every row of Phi. Xp_times(R) = Xp R for the row's dP
-  // block (X.vp: zero outside column 2; X.pp: I outside it).
+  // phi, eps_b (I), eps_r (dg I); X's rows dv, dP meet every row of Phi and are computed together (pair_sum;
+  // each column block of them reads Phi's rows dv and dP in that column block only, column j for column j, so
+  // it is written in place). x*_v, x*_p = (X.vp R, X.pp R) for the terms of their dP blocks (X.vp zero outside
+  // column 2, X.pp I outside it). Rows dv and dP first: they read Phi's row phi, which the last step overwrites.
   PhiBlocks& P = Phi_;
-  const auto row = [&P](const Mat3& Xa, const Mat3& Xv, const auto& Xp_times, const Mat3& Xb, const Mat3& Xr,
-                        const Mat3& Xn, Mat3& a, Mat3& v, Mat3& p, Mat3& b, Mat3& r, Mat3& n) {
-    // Outputs may alias P's blocks of the same row only; every right-hand side reads P's other rows or is
-    // evaluated into a temporary before the row is overwritten.
-    const Mat3 a_new = Xa * P.aa + Xv * P.va + Xp_times(P.pa);
-    const Mat3 v_new = Xv * P.vv + Xp_times(P.pv);
-    const Mat3 p_new = Xv * P.vp + Xp_times(P.pp);
-    const Mat3 b_new = Xa * P.ab + Xv * P.vb + Xp_times(P.pb) + Xb;
-    const Mat3 r_new = Xa * P.ar + Xv * P.vr + Xp_times(P.pr) + P.dg * Xr;
-    const Mat3 n_new = Xv * P.vn + Xp_times(P.pn) + P.da * Xn;
-    a = a_new, v = v_new, p = p_new, b = b_new, r = r_new, n = n_new;
-  };
-  // Rows dv and dP first: they read Phi's row phi, which the last step overwrites.
-  Mat3 va, vv, vp, vb, vr, vn;
-  row(X.va, X.vv, [&X](const Mat3& R) { return col2_times(X.vp, R); }, X.vb, X.vr, X.vn, va, vv, vp, vb, vr, vn);
-  row(X.pa, X.pv, [&X](const Mat3& R) { return near_identity_times(X.pp, R); }, X.pb, X.pr, X.pn, P.pa, P.pv,
-      P.pp, P.pb, P.pr, P.pn);
-  P.va = va, P.vv = vv, P.vp = vp, P.vb = vb, P.vr = vr, P.vn = vn;
+  {
+    const Mat3 xa_v = col2_times(X.vp, P.pa), xa_p = near_identity_times(X.pp, P.pa);
+    pair_sum(P.va, P.pa, SameRight<false>{X.va, X.pa, P.aa}, SameRight<false>{X.vv, X.pv, P.va}, Of{xa_v, xa_p});
+  }
+  {
+    const Mat3 xv_v = col2_times(X.vp, P.pv), xv_p = near_identity_times(X.pp, P.pv);
+    pair_sum(P.vv, P.pv, SameRight<false>{X.vv, X.pv, P.vv}, Of{xv_v, xv_p});
+  }
+  {
+    const Mat3 xp_v = col2_times(X.vp, P.pp), xp_p = near_identity_times(X.pp, P.pp);
+    pair_sum(P.vp, P.pp, SameRight<false>{X.vv, X.pv, P.vp}, Of{xp_v, xp_p});
+  }
+  {
+    const Mat3 xb_v = col2_times(X.vp, P.pb), xb_p = near_identity_times(X.pp, P.pb);
+    pair_sum(P.vb, P.pb, SameRight<false>{X.va, X.pa, P.ab}, SameRight<false>{X.vv, X.pv, P.vb}, Of{xb_v, xb_p},
+             Of{X.vb, X.pb});
+  }
+  {
+    const Mat3 xr_v = col2_times(X.vp, P.pr), xr_p = near_identity_times(X.pp, P.pr);
+    const Mat3 d_v = P.dg * X.vr, d_p = P.dg * X.pr;
+    pair_sum(P.vr, P.pr, SameRight<false>{X.va, X.pa, P.ar}, SameRight<false>{X.vv, X.pv, P.vr}, Of{xr_v, xr_p},
+             Of{d_v, d_p});
+  }
+  {
+    const Mat3 xn_v = col2_times(X.vp, P.pn), xn_p = near_identity_times(X.pp, P.pn);
+    const Mat3 d_v = P.da * X.vn, d_p = P.da * X.pn;
+    pair_sum(P.vn, P.pn, SameRight<false>{X.vv, X.pv, P.vn}, Of{xn_v, xn_p}, Of{d_v, d_p});
+  }
   P.ab = X.aa * P.ab + X.ab;
   P.ar = X.aa * P.ar + P.dg * X.ar;
   P.aa = X.aa * P.aa;
