@@ -149,17 +149,19 @@ struct SameRight {
     b = V2{lu(2, 0), lw(2, 0)} * b0 + (V2{lu(2, 1), lw(2, 1)} * b1 + V2{lu(2, 2), lw(2, 2)} * b2);
   }
 };
-/// The term (L Ru^T, L Rw^T). Column j reads row j of Ru and Rw.
-struct SameLeftT {
+/// The term (L Ru, L Rw), or (L Ru^T, L Rw^T) when kT. Column j reads column j of Ru and Rw (row j when kT).
+template <bool kT>
+struct SameLeft {
   const Mat3& l;
   const Mat3& ru;
   const Mat3& rw;
   SLVNAV_INLINE void col(int j, V2& u, V2& w, V2& b) const {
+    const double u0 = kT ? ru(j, 0) : ru(0, j), u1 = kT ? ru(j, 1) : ru(1, j), u2 = kT ? ru(j, 2) : ru(2, j);
+    const double w0 = kT ? rw(j, 0) : rw(0, j), w1 = kT ? rw(j, 1) : rw(1, j), w2 = kT ? rw(j, 2) : rw(2, j);
     const V2 l0 = load2(&l(0, 0)), l1 = load2(&l(0, 1)), l2 = load2(&l(0, 2));
-    u = (l0 * splat(ru(j, 0)) + l1 * splat(ru(j, 1))) + l2 * splat(ru(j, 2));
-    w = (l0 * splat(rw(j, 0)) + l1 * splat(rw(j, 1))) + l2 * splat(rw(j, 2));
-    b = splat(l(2, 0)) * V2{ru(j, 0), rw(j, 0)} +
-        (splat(l(2, 1)) * V2{ru(j, 1), rw(j, 1)} + splat(l(2, 2)) * V2{ru(j, 2), rw(j, 2)});
+    u = (l0 * splat(u0) + l1 * splat(u1)) + l2 * splat(u2);
+    w = (l0 * splat(w0) + l1 * splat(w1)) + l2 * splat(w2);
+    b = splat(l(2, 0)) * V2{u0, w0} + (splat(l(2, 1)) * V2{u1, w1} + splat(l(2, 2)) * V2{u2, w2});
   }
 };
 /// The term (U, W). Column j reads column j.
@@ -263,23 +265,24 @@ void TransitionAccumulator::taylor_phi_pair(const Mat3& C, const Vec3& f_w, cons
   const Mat3 S = -skew(f_w);
   const double bg = bg_, ba = ba_;
 
-  const Mat3 AC = A * C;
+  // The products with C on the right two at a time (pair_sum), the others as Eigen forms them.
+  Mat3 AC, SC, R13, R10C, P11C, R11C;
+  pair_sum(AC, SC, SameRight<false>{A, S, C});
+  pair_sum(P11C, R11C, SameRight<false>{P11_, R11_, C});
   const Mat3 A2C = A * AC;
   const Mat3 A3C = A * A2C;
-  const Mat3 SC = S * C;
   const Mat3 P10 = S * A + 2.0 * A * S;          // F^2 (dv, phi)
   const Mat3 P15 = 2.0 * AC - ba * C;            // F^2 (dv, nabla)
   const Mat3 Q04 = A2C - bg * AC + bg * bg * C;  // F^3 (phi, eps_r)
   const Mat3 R10 = P10 * A + P11_ * S;           // F^3 row dv
-  const Mat3 R13 = P10 * C;
+  pair_sum(R13, R10C, SameRight<false>{P10, R10, C});
   const Mat3 R14 = R13 - bg * SC;
-  const Mat3 R15 = P11_ * C - ba * P15;
+  const Mat3 R15 = P11C - ba * P15;
   const Mat3 ar2 = AC - bg * C;
   const Mat3 ar4 = A3C - bg * Q04;
   const Mat3 va4 = R10 * A + R11_ * S;
-  const Mat3 R10C = R10 * C;
   const Mat3 vr4 = R10C - bg * R14;
-  const Mat3 vn4 = R11_ * C - ba * R15;
+  const Mat3 vn4 = R11C - ba * R15;
 
   const auto fill = [&](const TauTerms& c, PhiBlocks& X, bool with_eps_b) {
     const double t1 = c.t1, t2 = c.t2, t3 = c.t3, t4 = c.t4;
@@ -337,9 +340,9 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
     // X (T/6 Qc) X^T, upper blocks: the general branch's sums with their zero terms left out.
     const auto m = noise_columns(X, w0, q_g, q_va, q_r, q_a);
     Q.aa.noalias() = m.aa * X.aa.transpose() + m.ar * X.ar.transpose();
-    pair_sum(Q.av, Q.ap, SameLeftT{m.aa, X.va, X.pa}, SameLeftT{m.ar, X.vr, X.pr});
-    pair_sum(Q.vv, Q.vp, SameLeftT{m.va, X.va, X.pa}, SameLeftT{m.vv, X.vv, X.pv}, SameLeftT{m.vr, X.vr, X.pr},
-             SameLeftT{m.vn, X.vn, X.pn});
+    pair_sum(Q.av, Q.ap, SameLeft<true>{m.aa, X.va, X.pa}, SameLeft<true>{m.ar, X.vr, X.pr});
+    pair_sum(Q.vv, Q.vp, SameLeft<true>{m.va, X.va, X.pa}, SameLeft<true>{m.vv, X.vv, X.pv}, SameLeft<true>{m.vr, X.vr, X.pr},
+             SameLeft<true>{m.vn, X.vn, X.pn});
     Q.pp.noalias() = m.pa * X.pa.transpose() + m.pv * X.pv.transpose() + m.pr * X.pr.transpose() +
                      m.pn * X.pn.transpose();
     Q.ar = X.dg * m.ar;
@@ -355,10 +358,13 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
     Qaa.diagonal().array() += w0 * q_g;
     Qvv.diagonal().array() += w0 * q_va;
 
-    const Mat3 M_aa = X.aa * Qaa + X.ar * Q.ar.transpose();
-    const Mat3 M_av = X.aa * Q.av + X.ar * Q.vr.transpose();
-    const Mat3 M_ap = X.aa * Q.ap + X.ar * Q.pr.transpose();
-    const Mat3 M_ar = X.aa * Q.ar + rr * X.ar;
+    // Row phi: M_aa = X.aa Qaa + X.ar Q.ar^T, M_ar = X.aa Q.ar + rr X.ar, M_av and M_ap alike (pair_sum).
+    Mat3 M_aa, M_av, M_ap, M_ar;
+    {
+      const Mat3 ar_ar = X.ar * Q.ar.transpose(), rr_ar = rr * X.ar;
+      pair_sum(M_aa, M_ar, SameLeft<false>{X.aa, Qaa, Q.ar}, Of{ar_ar, rr_ar});
+      pair_sum(M_av, M_ap, SameLeft<false>{X.aa, Q.av, Q.ap}, SameLeft<true>{X.ar, Q.vr, Q.pr});
+    }
     // Rows dv and dP together (pair_sum); xp_* = (X.vp R, X.pp R) for the term of their dP blocks (X.vp zero
     // outside column 2, X.pp I outside it).
     Mat3 M_va, M_vv, M_vp, M_vr, M_vn, M_pa, M_pv, M_pp, M_pr, M_pn;
@@ -383,10 +389,10 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
     // (av, ap) and (vv, vp) together (pair_sum).
     const Mat3 ya_v = times_col2_transpose(M_ap, X.vp), ya_p = times_near_identity_transpose(M_ap, X.pp);
     const Mat3 yv_v = times_col2_transpose(M_vp, X.vp), yv_p = times_near_identity_transpose(M_vp, X.pp);
-    pair_sum(Q.av, Q.ap, SameLeftT{M_aa, X.va, X.pa}, SameLeftT{M_av, X.vv, X.pv}, Of{ya_v, ya_p},
-             SameLeftT{M_ar, X.vr, X.pr});
-    pair_sum(Q.vv, Q.vp, SameLeftT{M_va, X.va, X.pa}, SameLeftT{M_vv, X.vv, X.pv}, Of{yv_v, yv_p},
-             SameLeftT{M_vr, X.vr, X.pr}, SameLeftT{M_vn, X.vn, X.pn});
+    pair_sum(Q.av, Q.ap, SameLeft<true>{M_aa, X.va, X.pa}, SameLeft<true>{M_av, X.vv, X.pv}, Of{ya_v, ya_p},
+             SameLeft<true>{M_ar, X.vr, X.pr});
+    pair_sum(Q.vv, Q.vp, SameLeft<true>{M_va, X.va, X.pa}, SameLeft<true>{M_vv, X.vv, X.pv}, Of{yv_v, yv_p},
+             SameLeft<true>{M_vr, X.vr, X.pr}, SameLeft<true>{M_vn, X.vn, X.pn});
     Q.pp.noalias() = M_pa * X.pa.transpose() + M_pv * X.pv.transpose() +
                      times_near_identity_transpose(M_pp, X.pp) + M_pr * X.pr.transpose() +
                      M_pn * X.pn.transpose();
@@ -404,9 +410,9 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
   // One term at a time, in the order of the sums (Eigen adds a sum of products to a block term by term).
   Q.aa += c.h_aa_aa;
   Q.aa.noalias() += g.ar * H.ar.transpose();
-  pair_sum(Q.av, Q.ap, Of{Q.av, Q.ap}, SameLeftT{g.aa, H.va, H.pa}, SameLeftT{g.ar, H.vr, H.pr});
-  pair_sum(Q.vv, Q.vp, Of{Q.vv, Q.vp}, SameLeftT{g.va, H.va, H.pa}, Of{c.h_vv_vv, c.h_vv_pv},
-           SameLeftT{g.vr, H.vr, H.pr}, SameLeftT{g.vn, H.vn, H.pn});
+  pair_sum(Q.av, Q.ap, Of{Q.av, Q.ap}, SameLeft<true>{g.aa, H.va, H.pa}, SameLeft<true>{g.ar, H.vr, H.pr});
+  pair_sum(Q.vv, Q.vp, Of{Q.vv, Q.vp}, SameLeft<true>{g.va, H.va, H.pa}, Of{c.h_vv_vv, c.h_vv_pv},
+           SameLeft<true>{g.vr, H.vr, H.pr}, SameLeft<true>{g.vn, H.vn, H.pn});
   Q.pp.noalias() += g.pa * H.pa.transpose();
   Q.pp += c.h_pv_pv;
   Q.pp.noalias() += g.pr * H.pr.transpose() + g.pn * H.pn.transpose();
@@ -432,8 +438,9 @@ void TransitionAccumulator::add_magnus_correction(const StepLinearization& lin, 
   const Mat3 dC = lin.C_bw_end - lin.C_bw_start;
   const Mat3 dS = -skew(lin.f_w_end - lin.f_w_start);
   const double w = -T * T / 12.0;
-  const Mat3 AdC = A * dC;
-  const Mat3 SdC = S * dC - dS * C;
+  Mat3 AdC, SdC;
+  pair_sum(AdC, SdC, SameRight<false>{A, S, dC});  // A dC, S dC
+  SdC -= dS * C;
   X.ab += w * AdC;
   X.ar += w * (AdC + dC / params_.tau_g);
   X.va += w * (2.0 * A * dS - dS * A);
