@@ -26,6 +26,13 @@
 // F_k has ten non-zero 3x3 blocks. The dense form of the same scheme (18x18 products from system_matrix() and
 // continuous_noise()) is the tests' oracle: tests/ins/dense_transition_reference.hpp.
 //
+// Per-step cost (README "Per-step cost"): configure() precomputes F's constant blocks and their products; the
+// blocks of Phi_k(T), Phi_k(T/2) that depend on T alone are cached per step length (two entries: the regular step
+// and the split steps around a measurement); the first step after a reset starts from Phi = I, Qd = 0; K =
+// diag(0, 0, dg/dz) makes the (dv, dP) blocks zero and the (dP, dP) blocks I outside column 2; the rows dv and dP
+// are formed two 3x3 products at a time in full SSE2 registers. Every sum keeps Eigen's order, so the results are
+// those of the plain block code bit for bit (tests/ins/test_transition_oracle.cpp).
+//
 // Groups (linearization_interval > 0, ours): consecutive IMU steps are gathered until their total length reaches
 // the interval (or the transition is taken: a group never spans a filter time update) and the scheme above runs
 // once per group, with F at the dt-weighted mean of the steps' midpoint C_bw and f_w and the Magnus term from the
