@@ -87,26 +87,10 @@ namespace {
 
 // K = diag(0, 0, dg_z/dz), so every block of F^n in the columns dP is some matrix times K: Phi's (dv, dP) block
 // is zero outside its column 2, and its (dP, dP) block is I outside its column 2 (for Phi_k, Phi_k(T/2) and
-// their products alike). Products with such blocks reduce to their column 2; the helpers below compute exactly
-// the sums Eigen's dense 3x3 product forms, with the zero terms left out (x + 0 = x), so the bits are the same
-// (up to the sign of an exact zero).
+// their products alike). Products with such blocks reduce to their column 2: times_near_identity_transpose()
+// here, DpColumn and DpColumnT below. They form exactly the sums Eigen's dense 3x3 product forms, with the zero
+// terms left out (x + 0 = x), so the bits are the same (up to the sign of an exact zero).
 
-/// L R for L zero outside column 2.
-template <typename R>
-Mat3 col2_times(const Mat3& L, const Eigen::MatrixBase<R>& r) {
-  return L.col(2) * r.row(2);
-}
-/// L R for L equal to I outside column 2.
-template <typename R>
-Mat3 near_identity_times(const Mat3& L, const Eigen::MatrixBase<R>& r) {
-  Mat3 out;
-  out.row(0) = r.row(0) + L(0, 2) * r.row(2);
-  out.row(1) = r.row(1) + L(1, 2) * r.row(2);
-  out.row(2) = L(2, 2) * r.row(2);
-  return out;
-}
-/// M R^T for R zero outside column 2.
-Mat3 times_col2_transpose(const Mat3& M, const Mat3& R) { return M.col(2) * R.col(2).transpose(); }
 /// M R^T for R equal to I outside column 2.
 Mat3 times_near_identity_transpose(const Mat3& M, const Mat3& R) {
   Mat3 out;
@@ -172,6 +156,53 @@ struct Of {
     u = load2(&u_(0, j));
     w = load2(&w_(0, j));
     b = V2{u_(2, j), w_(2, j)};
+  }
+};
+
+/// The term (Xvp R, Xpp R), or (Xvp R^T, Xpp R^T) when kT, for Xvp zero and Xpp I outside column 2: what
+/// col2_times() and near_identity_times() form, column j at a time.
+template <bool kT>
+struct DpColumn {
+  const Mat3& vp;
+  const Mat3& pp;
+  const Mat3& r;
+  SLVNAV_INLINE void col(int j, V2& u, V2& w, V2& b) const {
+    const double r2 = kT ? r(j, 2) : r(2, j);
+    const V2 r01 = kT ? V2{r(j, 0), r(j, 1)} : load2(&r(0, j));
+    const V2 s = splat(r2);
+    u = load2(&vp(0, 2)) * s;
+    w = r01 + load2(&pp(0, 2)) * s;
+    b = V2{vp(2, 2), pp(2, 2)} * s;
+  }
+};
+/// The term (M Xvp^T, M Xpp^T), for Xvp zero and Xpp I outside column 2: what times_col2_transpose() and
+/// times_near_identity_transpose() form, column j at a time.
+struct DpColumnT {
+  const Mat3& m;
+  const Mat3& vp;
+  const Mat3& pp;
+  SLVNAV_INLINE void col(int j, V2& u, V2& w, V2& b) const {
+    const V2 m2 = load2(&m(0, 2));
+    u = m2 * splat(vp(j, 2));
+    if (j < 2) {
+      w = load2(&m(0, j)) + splat(pp(j, 2)) * m2;
+      b = V2{m(2, 2) * vp(j, 2), m(2, j) + pp(j, 2) * m(2, 2)};
+    } else {
+      w = splat(pp(2, 2)) * m2;
+      b = V2{m(2, 2) * vp(2, 2), pp(2, 2) * m(2, 2)};
+    }
+  }
+};
+/// The term (s U, s W).
+struct Scaled {
+  double s;
+  const Mat3& u_;
+  const Mat3& w_;
+  SLVNAV_INLINE void col(int j, V2& u, V2& w, V2& b) const {
+    const V2 k = splat(s);
+    u = k * load2(&u_(0, j));
+    w = k * load2(&w_(0, j));
+    b = k * V2{u_(2, j), w_(2, j)};
   }
 };
 
@@ -368,31 +399,24 @@ void TransitionAccumulator::propagate_qd(const PhiBlocks& X, double T, const Phi
     // Rows dv and dP together (pair_sum); xp_* = (X.vp R, X.pp R) for the term of their dP blocks (X.vp zero
     // outside column 2, X.pp I outside it).
     Mat3 M_va, M_vv, M_vp, M_vr, M_vn, M_pa, M_pv, M_pp, M_pr, M_pn;
-    const Mat3 xa_v = col2_times(X.vp, Q.ap.transpose()), xa_p = near_identity_times(X.pp, Q.ap.transpose());
-    const Mat3 xv_v = col2_times(X.vp, Q.vp.transpose()), xv_p = near_identity_times(X.pp, Q.vp.transpose());
-    const Mat3 xq_v = col2_times(X.vp, Q.pp), xq_p = near_identity_times(X.pp, Q.pp);
-    const Mat3 xr_v = col2_times(X.vp, Q.pr), xr_p = near_identity_times(X.pp, Q.pr);
-    const Mat3 xn_v = col2_times(X.vp, Q.pn), xn_p = near_identity_times(X.pp, Q.pn);
-    const Mat3 rr_v = rr * X.vr, rr_p = rr * X.pr, nn_v = nn * X.vn, nn_p = nn * X.pn;
-    pair_sum(M_va, M_pa, SameRight<false>{X.va, X.pa, Qaa}, SameRight<true>{X.vv, X.pv, Q.av}, Of{xa_v, xa_p},
-             SameRight<true>{X.vr, X.pr, Q.ar});
-    pair_sum(M_vv, M_pv, SameRight<false>{X.va, X.pa, Q.av}, SameRight<false>{X.vv, X.pv, Qvv}, Of{xv_v, xv_p},
-             SameRight<true>{X.vr, X.pr, Q.vr}, SameRight<true>{X.vn, X.pn, Q.vn});
-    pair_sum(M_vp, M_pp, SameRight<false>{X.va, X.pa, Q.ap}, SameRight<false>{X.vv, X.pv, Q.vp}, Of{xq_v, xq_p},
-             SameRight<true>{X.vr, X.pr, Q.pr}, SameRight<true>{X.vn, X.pn, Q.pn});
-    pair_sum(M_vr, M_pr, SameRight<false>{X.va, X.pa, Q.ar}, SameRight<false>{X.vv, X.pv, Q.vr}, Of{xr_v, xr_p},
-             Of{rr_v, rr_p});
-    pair_sum(M_vn, M_pn, SameRight<false>{X.vv, X.pv, Q.vn}, Of{xn_v, xn_p}, Of{nn_v, nn_p});
+    pair_sum(M_va, M_pa, SameRight<false>{X.va, X.pa, Qaa}, SameRight<true>{X.vv, X.pv, Q.av},
+             DpColumn<true>{X.vp, X.pp, Q.ap}, SameRight<true>{X.vr, X.pr, Q.ar});
+    pair_sum(M_vv, M_pv, SameRight<false>{X.va, X.pa, Q.av}, SameRight<false>{X.vv, X.pv, Qvv},
+             DpColumn<true>{X.vp, X.pp, Q.vp}, SameRight<true>{X.vr, X.pr, Q.vr}, SameRight<true>{X.vn, X.pn, Q.vn});
+    pair_sum(M_vp, M_pp, SameRight<false>{X.va, X.pa, Q.ap}, SameRight<false>{X.vv, X.pv, Q.vp},
+             DpColumn<false>{X.vp, X.pp, Q.pp}, SameRight<true>{X.vr, X.pr, Q.pr}, SameRight<true>{X.vn, X.pn, Q.pn});
+    pair_sum(M_vr, M_pr, SameRight<false>{X.va, X.pa, Q.ar}, SameRight<false>{X.vv, X.pv, Q.vr},
+             DpColumn<false>{X.vp, X.pp, Q.pr}, Scaled{rr, X.vr, X.pr});
+    pair_sum(M_vn, M_pn, SameRight<false>{X.vv, X.pv, Q.vn}, DpColumn<false>{X.vp, X.pp, Q.pn},
+             Scaled{nn, X.vn, X.pn});
 
     // Qd = M X^T, upper blocks only (M's (phi, nabla) block is zero).
     Q.aa.noalias() = M_aa * X.aa.transpose() + M_ar * X.ar.transpose();
     // (av, ap) and (vv, vp) together (pair_sum).
-    const Mat3 ya_v = times_col2_transpose(M_ap, X.vp), ya_p = times_near_identity_transpose(M_ap, X.pp);
-    const Mat3 yv_v = times_col2_transpose(M_vp, X.vp), yv_p = times_near_identity_transpose(M_vp, X.pp);
-    pair_sum(Q.av, Q.ap, SameLeft<true>{M_aa, X.va, X.pa}, SameLeft<true>{M_av, X.vv, X.pv}, Of{ya_v, ya_p},
-             SameLeft<true>{M_ar, X.vr, X.pr});
-    pair_sum(Q.vv, Q.vp, SameLeft<true>{M_va, X.va, X.pa}, SameLeft<true>{M_vv, X.vv, X.pv}, Of{yv_v, yv_p},
-             SameLeft<true>{M_vr, X.vr, X.pr}, SameLeft<true>{M_vn, X.vn, X.pn});
+    pair_sum(Q.av, Q.ap, SameLeft<true>{M_aa, X.va, X.pa}, SameLeft<true>{M_av, X.vv, X.pv},
+             DpColumnT{M_ap, X.vp, X.pp}, SameLeft<true>{M_ar, X.vr, X.pr});
+    pair_sum(Q.vv, Q.vp, SameLeft<true>{M_va, X.va, X.pa}, SameLeft<true>{M_vv, X.vv, X.pv},
+             DpColumnT{M_vp, X.vp, X.pp}, SameLeft<true>{M_vr, X.vr, X.pr}, SameLeft<true>{M_vn, X.vn, X.pn});
     Q.pp.noalias() = M_pa * X.pa.transpose() + M_pv * X.pv.transpose() +
                      times_near_identity_transpose(M_pp, X.pp) + M_pr * X.pr.transpose() +
                      M_pn * X.pn.transpose();
@@ -511,36 +535,19 @@ void TransitionAccumulator::integrate(const StepLinearization& lin) {
   // it is written in place). x*_v, x*_p = (X.vp R, X.pp R) for the terms of their dP blocks (X.vp zero outside
   // column 2, X.pp I outside it). Rows dv and dP first: they read Phi's row phi, which the last step overwrites.
   PhiBlocks& P = Phi_;
-  {
-    const Mat3 xa_v = col2_times(X.vp, P.pa), xa_p = near_identity_times(X.pp, P.pa);
-    pair_sum(P.va, P.pa, SameRight<false>{X.va, X.pa, P.aa}, SameRight<false>{X.vv, X.pv, P.va}, Of{xa_v, xa_p});
-  }
-  {
-    const Mat3 xv_v = col2_times(X.vp, P.pv), xv_p = near_identity_times(X.pp, P.pv);
-    pair_sum(P.vv, P.pv, SameRight<false>{X.vv, X.pv, P.vv}, Of{xv_v, xv_p});
-  }
-  {
-    const Mat3 xp_v = col2_times(X.vp, P.pp), xp_p = near_identity_times(X.pp, P.pp);
-    pair_sum(P.vp, P.pp, SameRight<false>{X.vv, X.pv, P.vp}, Of{xp_v, xp_p});
-  }
-  {
-    const Mat3 xb_v = col2_times(X.vp, P.pb), xb_p = near_identity_times(X.pp, P.pb);
-    pair_sum(P.vb, P.pb, SameRight<false>{X.va, X.pa, P.ab}, SameRight<false>{X.vv, X.pv, P.vb}, Of{xb_v, xb_p},
-             Of{X.vb, X.pb});
-  }
-  {
-    const Mat3 xr_v = col2_times(X.vp, P.pr), xr_p = near_identity_times(X.pp, P.pr);
-    const Mat3 d_v = P.dg * X.vr, d_p = P.dg * X.pr;
-    pair_sum(P.vr, P.pr, SameRight<false>{X.va, X.pa, P.ar}, SameRight<false>{X.vv, X.pv, P.vr}, Of{xr_v, xr_p},
-             Of{d_v, d_p});
-  }
-  {
-    const Mat3 xn_v = col2_times(X.vp, P.pn), xn_p = near_identity_times(X.pp, P.pn);
-    const Mat3 d_v = P.da * X.vn, d_p = P.da * X.pn;
-    pair_sum(P.vn, P.pn, SameRight<false>{X.vv, X.pv, P.vn}, Of{xn_v, xn_p}, Of{d_v, d_p});
-  }
-  P.ab = X.aa * P.ab + X.ab;
-  P.ar = X.aa * P.ar + P.dg * X.ar;
+  pair_sum(P.va, P.pa, SameRight<false>{X.va, X.pa, P.aa}, SameRight<false>{X.vv, X.pv, P.va},
+           DpColumn<false>{X.vp, X.pp, P.pa});
+  pair_sum(P.vv, P.pv, SameRight<false>{X.vv, X.pv, P.vv}, DpColumn<false>{X.vp, X.pp, P.pv});
+  pair_sum(P.vp, P.pp, SameRight<false>{X.vv, X.pv, P.vp}, DpColumn<false>{X.vp, X.pp, P.pp});
+  pair_sum(P.vb, P.pb, SameRight<false>{X.va, X.pa, P.ab}, SameRight<false>{X.vv, X.pv, P.vb},
+           DpColumn<false>{X.vp, X.pp, P.pb}, Of{X.vb, X.pb});
+  pair_sum(P.vr, P.pr, SameRight<false>{X.va, X.pa, P.ar}, SameRight<false>{X.vv, X.pv, P.vr},
+           DpColumn<false>{X.vp, X.pp, P.pr}, Scaled{P.dg, X.vr, X.pr});
+  pair_sum(P.vn, P.pn, SameRight<false>{X.vv, X.pv, P.vn}, DpColumn<false>{X.vp, X.pp, P.pn},
+           Scaled{P.da, X.vn, X.pn});
+  // Row phi: (ab, ar) = X.aa (ab, ar) + (X.ab, dg X.ar), then aa.
+  const Mat3 dg_ar = P.dg * X.ar;
+  pair_sum(P.ab, P.ar, SameLeft<false>{X.aa, P.ab, P.ar}, Of{X.ab, dg_ar});
   P.aa = X.aa * P.aa;
   P.dg *= X.dg;
   P.da *= X.da;
