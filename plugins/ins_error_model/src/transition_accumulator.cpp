@@ -100,7 +100,6 @@ Mat3 times_near_identity_transpose(const Mat3& M, const Mat3& R) {
   return out;
 }
 
-
 // Two 3x3 products at once, for two blocks that meet the same blocks of the other factor (the rows dv and dP of
 // X; or the blocks (., dv) and (., dP) of M X^T). Eigen forms a fixed 3x3 product column by column with rows 0-1
 // in one SSE2 register, as (x0 + x1) + x2, and row 2 alone, as x0 + (x1 + x2). pair_sum() forms the same sums
@@ -159,8 +158,9 @@ struct Of {
   }
 };
 
-/// The term (Xvp R, Xpp R), or (Xvp R^T, Xpp R^T) when kT, for Xvp zero and Xpp I outside column 2: what
-/// col2_times() and near_identity_times() form, column j at a time.
+/// The term (Xvp R, Xpp R), or (Xvp R^T, Xpp R^T) when kT, for Xvp zero and Xpp I outside column 2:
+/// (Xvp R)(i, j) = Xvp(i, 2) R(2, j); (Xpp R)(i, j) = R(i, j) + Xpp(i, 2) R(2, j) for i < 2, Xpp(2, 2) R(2, j).
+/// Column j reads R's column j (row j when kT).
 template <bool kT>
 struct DpColumn {
   const Mat3& vp;
@@ -175,8 +175,9 @@ struct DpColumn {
     b = V2{vp(2, 2), pp(2, 2)} * s;
   }
 };
-/// The term (M Xvp^T, M Xpp^T), for Xvp zero and Xpp I outside column 2: what times_col2_transpose() and
-/// times_near_identity_transpose() form, column j at a time.
+/// The term (M Xvp^T, M Xpp^T), for Xvp zero and Xpp I outside column 2: (M Xvp^T)(i, j) = M(i, 2) Xvp(j, 2);
+/// column j of M Xpp^T is M's column j + Xpp(j, 2) M's column 2 for j < 2, Xpp(2, 2) M's column 2 for j = 2
+/// (as times_near_identity_transpose()). Column j reads M whole.
 struct DpColumnT {
   const Mat3& m;
   const Mat3& vp;
