@@ -26,6 +26,13 @@
 // F_k has ten non-zero 3x3 blocks. The dense form of the same scheme (18x18 products from system_matrix() and
 // continuous_noise()) is the tests' oracle: tests/ins/dense_transition_reference.hpp.
 //
+// Per-step cost (README "Per-step cost"): configure() precomputes F's constant blocks and their products; the
+// blocks of Phi_k(T), Phi_k(T/2) that depend on T alone are cached per step length (two entries: the regular step
+// and the split steps around a measurement); the first step after a reset starts from Phi = I, Qd = 0; K =
+// diag(0, 0, dg/dz) makes the (dv, dP) blocks zero and the (dP, dP) blocks I outside column 2; the rows dv and dP
+// are formed two 3x3 products at a time in full SSE2 registers. Every sum keeps Eigen's order, so the results are
+// those of the plain block code bit for bit (tests/ins/test_transition_oracle.cpp).
+//
 // Groups (linearization_interval > 0, ours): consecutive IMU steps are gathered until their total length reaches
 // the interval (or the transition is taken: a group never spans a filter time update) and the scheme above runs
 // once per group, with F at the dt-weighted mean of the steps' midpoint C_bw and f_w and the Magnus term from the
@@ -94,9 +101,27 @@ class TransitionAccumulator {
   PhiBlocks taylor_phi(const Mat3& C_bw, const Vec3& f_w, double tau) const;
 
  private:
-  void propagate_qd(const PhiBlocks& X, double T, const PhiBlocks& X_half);
-  /// Phi(tau1) into X1 and, when X2 is not null, Phi(tau2) into X2, sharing the block powers of F.
-  void taylor_phi_pair(const Mat3& C_bw, const Vec3& f_w, double tau1, double tau2, PhiBlocks& X1,
+  /// The blocks of Phi(tau) that F's constant blocks alone determine (A = -[omega_ie x], K, the Markov decays):
+  /// rows phi/phi, dv/dv, dv/dP, dP/dv, dP/dP and the bias diagonals, with the Taylor weights t_n = tau^n / n!.
+  struct TauTerms {
+    double tau = -1.0;  ///< s; -1: not filled
+    double t1 = 0.0, t2 = 0.0, t3 = 0.0, t4 = 0.0;
+    Mat3 aa, vv, vp, pv, pp;
+    double dg = 1.0, da = 1.0;
+  };
+  /// What one step length T fixes (filled by step_terms(), cached per length): the terms of Phi(T) and of
+  /// Simpson's Phi(T/2), and the products of the latter's constant blocks in the half-step Qd term.
+  struct StepTerms {
+    TauTerms X, H;
+    Mat3 h_aa_aa, h_vv_vv, h_vv_pv, h_pv_pv;  ///< (wh q) H_i H_j^T for the constant noise blocks of H
+  };
+
+  TauTerms tau_terms(double tau) const;
+  const StepTerms& step_terms(double T);
+  void propagate_qd(const PhiBlocks& X, double T, const PhiBlocks& H, const StepTerms& c);
+  /// Phi(tau) into X1 from its constant terms c1 and, when X2 is not null, Phi(tau2) into X2 from c2 (noise
+  /// columns only: the eps_b column of X2 is not filled), sharing the block products of F.
+  void taylor_phi_pair(const Mat3& C_bw, const Vec3& f_w, const TauTerms& c1, const TauTerms* c2, PhiBlocks& X1,
                        PhiBlocks* X2) const;
   void add_magnus_correction(const StepLinearization& lin, double T, PhiBlocks& X) const;
   /// Phi_k and Qd_k of one step (or group) of length lin.dt, composed into the accumulation.
@@ -112,6 +137,14 @@ class TransitionAccumulator {
   Timestamp t_from_ = 0;
   Timestamp t_to_ = 0;
   int steps_ = 0;
+  int integrated_ = 0;  ///< steps or groups integrated since the last reset (0: Phi_ = I, Qd_ = 0)
+  // Constants of the run (configure()): F's constant blocks and the products of them in F^2..F^4.
+  Mat3 A_, A2_, A3_, A4_, A2x_, K_, P11_, P12_, R11_, R12_, F4vv_, F4vp_;
+  double bg_ = 0.0, ba_ = 0.0;  ///< 1/T_g, 1/T_a
+  /// Two step lengths: the run's regular one and the odd ones (a step that the engine splits at a measurement
+  /// time gives two lengths seen once). A miss refills the entry that did not serve the last hit.
+  StepTerms step_[2];
+  int last_hit_ = 0;
   PhiBlocks Phi_ = PhiBlocks::identity();
   QdBlocks Qd_ = QdBlocks::zero();  ///< over [phi dv dP eps_r nabla]
   Mat3 C_last_ = Mat3::Identity();  ///< end-of-interval linearisation point (paper method)
