@@ -9,6 +9,7 @@
 // libquadmath registers printf hooks, dominated writing the per-sample CSV rows).
 #pragma once
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -26,37 +27,44 @@ char* format_fixed(char* out, char* end, double v, int decimals);
 /// printf "%.9g" of v into [out, end) (end - out >= 400); returns the end of the text.
 char* format_general9(char* out, char* end, double v);
 
-/// Appends formatted values to a string that becomes one output file.
+/// Appends formatted values to a string that becomes one output file (or one row of it).
+///
+/// The text is written through a pointer into a string kept at least 400 characters longer than the text (the
+/// room any single conversion needs), so that a character or a number costs a bounds check and its own digits:
+/// std::string's append per piece was a third of the cost of a row.
 class TextBuffer {
  public:
   /// Room for `bytes` more characters (callers reserve a whole file's estimated size once).
-  void reserve(std::size_t bytes) { text_.reserve(text_.size() + bytes); }
+  void reserve(std::size_t bytes) { room(bytes); }
 
   TextBuffer& put(char c) {
-    text_.push_back(c);
+    room(1);
+    text_[size_++] = c;
     return *this;
   }
   TextBuffer& put(std::string_view s) {
-    text_.append(s);
+    room(s.size());
+    s.copy(&text_[size_], s.size());
+    size_ += s.size();
     return *this;
   }
   /// printf "%.*f" (decimals after the point).
   TextBuffer& fixed(double v, int decimals) {
-    char buf[400];
-    append(buf, format_fixed(buf, buf + sizeof buf, v, decimals));
+    room(kNumberRoom);
+    size_ = static_cast<std::size_t>(format_fixed(at(), end(), v, decimals) - text_.data());
     return *this;
   }
   /// printf "%.9g" (9 significant digits, the shortest of fixed and exponent notation).
   TextBuffer& general9(double v) {
-    char buf[400];
-    append(buf, format_general9(buf, buf + sizeof buf, v));
+    room(kNumberRoom);
+    size_ = static_cast<std::size_t>(format_general9(at(), end(), v) - text_.data());
     return *this;
   }
   /// printf "%lld" (any integer type).
   template <typename Int>
   TextBuffer& integer(Int v) {
-    char buf[24];
-    append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+    room(kNumberRoom);
+    size_ = static_cast<std::size_t>(std::to_chars(at(), end(), v).ptr - text_.data());
     return *this;
   }
   /// printf "%0<width>lld": zero-padded to `width` characters, the sign (if any) counted in the width.
@@ -65,22 +73,30 @@ class TextBuffer {
     const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
     const bool negative = v < 0;
     const char* digits = buf + (negative ? 1 : 0);
-    if (negative) text_.push_back('-');
-    for (int n = static_cast<int>(r.ptr - buf); n < width; ++n) text_.push_back('0');
-    text_.append(digits, static_cast<std::size_t>(r.ptr - digits));
-    return *this;
+    if (negative) put('-');
+    for (int n = static_cast<int>(r.ptr - buf); n < width; ++n) put('0');
+    return put(std::string_view(digits, static_cast<std::size_t>(r.ptr - digits)));
   }
 
-  void clear() { text_.clear(); }
-  std::size_t size() const { return text_.size(); }
-  const std::string& str() const { return text_; }
-  std::string take() { return std::move(text_); }
+  void clear() { size_ = 0; }
+  std::size_t size() const { return size_; }
+  std::string_view str() const { return std::string_view(text_.data(), size_); }
+  std::string take() {
+    text_.resize(size_);
+    size_ = 0;
+    return std::move(text_);
+  }
 
  private:
-  // (pointer, length): the iterator-pair append goes through string::_M_replace, twice the instructions.
-  void append(const char* begin, const char* end) { text_.append(begin, static_cast<std::size_t>(end - begin)); }
+  static constexpr std::size_t kNumberRoom = 400;  // 1e308 in fixed notation with 9 decimals is 318 characters
+  char* at() { return &text_[size_]; }
+  char* end() { return text_.data() + text_.size(); }
+  void room(std::size_t n) {
+    if (text_.size() - size_ < n + kNumberRoom) text_.resize(std::max(2 * text_.size(), size_ + n + 2 * kNumberRoom));
+  }
 
-  std::string text_;
+  std::string text_;      ///< size_ characters of text, then room
+  std::size_t size_ = 0;
 };
 
 /// The six error channels' column heads of the console tables (RMSE, Monte Carlo), each right-aligned in `width`.

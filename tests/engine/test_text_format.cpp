@@ -32,13 +32,13 @@ std::string printf_general9(double v) {
 std::string ours_fixed(double v, int decimals) {
   TextBuffer b;
   b.fixed(v, decimals);
-  return b.str();
+  return b.take();
 }
 
 std::string ours_general9(double v) {
   TextBuffer b;
   b.general9(v);
-  return b.str();
+  return b.take();
 }
 
 // Values of every magnitude and their neighbours, negatives included.
