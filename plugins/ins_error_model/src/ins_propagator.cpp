@@ -68,6 +68,7 @@ Status InsErrorModel::configure(const Params& params) { return configure(read_co
 Status InsErrorModel::configure(const InsConfig& config) {
   config_ = config;
   mech_ = config.mechanization();
+  earth_rotation_ = EarthRotationCache{};
   accumulator_.configure(config.error_model(), config.qd_method, config.linearization_interval);
   return Status::ok();
 }
@@ -98,7 +99,7 @@ void InsErrorModel::propagate(const ImuSample& a, const ImuSample& b) {
   }
   if (a.t != state_.t && reporter_ != nullptr) reporter_->count("imu_interval_start_mismatch");
   StepLinearization lin;
-  strapdown_step(mech_, a, b, state_, lin);
+  strapdown_step(mech_, a, b, state_, lin, &earth_rotation_);
   if (accumulate_) accumulator_.add_step(lin, b.t);  // nearly all of the step: 2.4 us with it, 0.16 us without
   // The attitude update multiplies exact rotations, so only rounding drifts from SO(3); a periodic projection
   // keeps it at machine precision without paying for it every step.

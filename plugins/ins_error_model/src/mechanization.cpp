@@ -3,7 +3,7 @@
 namespace slvnav::ins {
 
 void strapdown_step(const MechanizationConfig& config, const ImuSample& a, const ImuSample& b, NavState& x,
-                    StepLinearization& lin) {
+                    StepLinearization& lin, EarthRotationCache* earth) {
   const double T = to_seconds(b.t - a.t);
   const Vec3& omega_ie = config.omega_ie_w;
 
@@ -20,9 +20,16 @@ void strapdown_step(const MechanizationConfig& config, const ImuSample& a, const
   const Vec3 theta_half = 0.5 * h * (w_a + w_mid) + (h * h / 12.0) * w_a.cross(w_mid);
 
   // dC/dt = C [w x] - [omega_ie x] C has the exact solution Exp(-omega_ie t) C0 Exp(theta(t)).
+  EarthRotationCache local;  // no cache: computed for this step
+  EarthRotationCache& e = earth != nullptr ? *earth : local;
+  if (e.T != T) {
+    e.T = T;
+    e.half = so3_exp(-h * omega_ie);
+    e.full = so3_exp(-T * omega_ie);
+  }
   const Mat3 C0 = x.C_bw;
-  const Mat3 C_half = so3_exp(-h * omega_ie) * C0 * so3_exp(theta_half);
-  const Mat3 C1 = so3_exp(-T * omega_ie) * C0 * so3_exp(theta);
+  const Mat3 C_half = e.half * C0 * so3_exp(theta_half);
+  const Mat3 C1 = e.full * C0 * so3_exp(theta);
 
   const Vec3 fw0 = C0 * f_a;
   const Vec3 fw_half = C_half * f_mid;

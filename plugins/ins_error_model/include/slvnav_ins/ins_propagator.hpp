@@ -65,6 +65,7 @@ class InsErrorModel final : public Propagator {
  private:
   InsConfig config_;
   MechanizationConfig mech_;
+  EarthRotationCache earth_rotation_;  ///< the last step length's Earth rotation (reset by configure)
   TransitionAccumulator accumulator_;
   NavState state_;
   Reporter* reporter_ = nullptr;

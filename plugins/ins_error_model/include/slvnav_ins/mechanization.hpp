@@ -54,8 +54,17 @@ struct StepLinearization {
   Vec3 f_w_end = Vec3::Zero();
 };
 
+/// The Earth's rotation over a step and its half, Exp(-omega_ie T) and Exp(-omega_ie T/2): the same for every step
+/// of one length, so a propagator keeps the last length's (the IMU's rate, most steps) instead of two SO(3)
+/// exponentials per step. The matrices are those strapdown_step would compute, bit for bit.
+struct EarthRotationCache {
+  double T = -1.0;  ///< s; no step is negative, so the empty cache never matches
+  Mat3 full = Mat3::Identity(), half = Mat3::Identity();
+};
+
 /// Advances x from a.t to b.t (b.t > a.t) in place and fills `lin`. Does not touch x.bias_*; no allocation.
+/// `earth` (optional): the Earth-rotation matrices of the last step length, reused when this step has that length.
 void strapdown_step(const MechanizationConfig& config, const ImuSample& a, const ImuSample& b, NavState& x,
-                    StepLinearization& lin);
+                    StepLinearization& lin, EarthRotationCache* earth = nullptr);
 
 }  // namespace slvnav::ins
