@@ -324,6 +324,22 @@ TEST(PaperTrajectoryDefaultFlight, CustomWaypointsAreFollowedExactly) {
   }
 }
 
+TEST(PaperTrajectoryDefaultFlight, VerticalIsTheHeightAndVerticalAccelerationOfEvaluateBitForBit) {
+  // The flyability check's shortcut (WaypointCurve::vertical) must see the curve evaluate() gives the simulator:
+  // every 1 ms of the default flight, its knots, and times before and after it.
+  const PaperTrajectory trajectory = configured({});
+  const auto& curve = trajectory.truth().curve();
+  std::vector<double> times = {curve.t_first() - 1.0, curve.t_first(), curve.t_last(), curve.t_last() + 1.0};
+  for (double t = curve.t_first(); t <= curve.t_last(); t += 0.001) times.push_back(t);
+  for (const double t : times) {
+    const FlightPoint fp = curve.evaluate(t);
+    double z = 0.0, a_z = 0.0;
+    curve.vertical(t, z, a_z);
+    ASSERT_EQ(z, fp.p_w.z()) << "t = " << t;
+    ASSERT_EQ(a_z, fp.a_w.z()) << "t = " << t;
+  }
+}
+
 TEST(PaperTrajectoryDefaultFlight, ReadmeExampleLegCruisesAtExactlyOneMeterPerSecond) {
   // plugins/paper_sim/README.md "Changing the flight": ramps of 1 m in 2 s around an 8 m cruise.
   PaperTrajectory trajectory = configured(

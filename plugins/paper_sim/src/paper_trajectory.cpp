@@ -76,12 +76,13 @@ Status FlightTruth::check_flyable(const char* key) const {
   const int n = static_cast<int>(std::ceil((t1 - t0) * kChecksPerSecond));
   for (int i = 0; i <= n; ++i) {
     const double t = std::min(t1, t0 + i / static_cast<double>(kChecksPerSecond));
-    const FlightPoint fp = curve_.evaluate(t);
-    const double thrust_up = fp.a_w.z() - earth_.gravity_w(fp.p_w.z()).z();
+    double z, a_z;
+    curve_.vertical(t, z, a_z);  // evaluate(t)'s height and vertical acceleration
+    const double thrust_up = a_z - earth_.gravity_w(z).z();
     if (!(thrust_up > 0.0)) {
       return Status::error(std::string(key) + ": at t = " + std::to_string(t) +
                            " s the path accelerates downward faster than gravity (a_z = " +
-                           std::to_string(fp.a_w.z()) + " m/s^2); a multirotor cannot fly it: give that segment more time");
+                           std::to_string(a_z) + " m/s^2); a multirotor cannot fly it: give that segment more time");
     }
   }
   return Status::ok();

@@ -94,13 +94,30 @@ Status WaypointCurve::from_flat(const std::vector<double>& flat, const char* key
   return Status::ok();
 }
 
-FlightPoint WaypointCurve::evaluate(double t) const {
-  double tc = std::clamp(t, t_knot_.front(), t_knot_.back());
+const WaypointCurve::Segment& WaypointCurve::segment_at(double tc) const {
   // The segment whose [t0, t1) holds tc; the last segment also takes t = t_last.
   auto it = std::upper_bound(t_knot_.begin(), t_knot_.end(), tc);
   std::size_t i = static_cast<std::size_t>(std::distance(t_knot_.begin(), it));
   i = std::min(std::max<std::size_t>(i, 1), segments_.size()) - 1;
-  const Segment& g = segments_[i];
+  return segments_[i];
+}
+
+void WaypointCurve::vertical(double t, double& z, double& a_z) const {
+  // evaluate()'s expressions for component 2 (z) only, in the same order.
+  const double tc = std::clamp(t, t_knot_.front(), t_knot_.back());
+  const Segment& g = segment_at(tc);
+  const double T = g.duration;
+  const double s = (tc - g.t0) / T;
+  const double s2 = s * s, s3 = s2 * s, s4 = s3 * s, s5 = s4 * s, s6 = s5 * s, s7 = s6 * s;
+  z = g.q0(2) + g.r0(2) * s + g.c4(2) * s4 + g.c5(2) * s5 + g.c6(2) * s6 + g.c7(2) * s7;
+  a_z = (t < t_knot_.front() || t > t_knot_.back())
+            ? 0.0
+            : (12.0 * g.c4(2) * s2 + 20.0 * g.c5(2) * s3 + 30.0 * g.c6(2) * s4 + 42.0 * g.c7(2) * s5) / (T * T);
+}
+
+FlightPoint WaypointCurve::evaluate(double t) const {
+  double tc = std::clamp(t, t_knot_.front(), t_knot_.back());
+  const Segment& g = segment_at(tc);
   const double T = g.duration;
   const double s = (tc - g.t0) / T;
   const double s2 = s * s, s3 = s2 * s, s4 = s3 * s, s5 = s4 * s, s6 = s5 * s, s7 = s6 * s;

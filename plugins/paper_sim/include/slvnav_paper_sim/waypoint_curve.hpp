@@ -46,6 +46,8 @@ class WaypointCurve {
 
   /// The flight at time t (s). Before the first and after the last waypoint the vehicle rests at the end point.
   FlightPoint evaluate(double t) const;
+  /// evaluate(t).a_w.z() and evaluate(t).p_w.z() alone, bit for bit (the flyability check samples them at 100 Hz).
+  void vertical(double t, double& z, double& a_z) const;
 
   double t_first() const { return t_knot_.front(); }
   double t_last() const { return t_knot_.back(); }
@@ -59,6 +61,8 @@ class WaypointCurve {
     double duration = 1.0;
     Vec4 q0, r0, c4, c5, c6, c7;
   };
+  /// The segment holding tc (t_first <= tc <= t_last).
+  const Segment& segment_at(double tc) const;
   std::vector<double> t_knot_;
   std::vector<Segment> segments_;
 };
