@@ -6,7 +6,7 @@
 // One pass over the lower triangle forms the correlations and the asymmetry, and the factorisation runs in place
 // on it, stopping at the first pivot that is not positive: the decision of Eigen::LLT on the full correlation
 // matrix (test_covariance_check.cpp holds the two side by side; they may differ only where the matrix is singular
-// up to rounding) at a fraction of its instructions.
+// up to rounding) at two thirds of its instructions (10.5 k against 16 k a call, callgrind on the paper's job).
 #pragma once
 
 #include <slvnav/nav_state.hpp>

@@ -5,6 +5,7 @@
 #include <slvnav/engine/runner.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <cstdio>
 #include <exception>
@@ -25,12 +26,12 @@ bool finite(const Eigen::MatrixBase<Derived>& m) {
 /// Records what a node emits, dropping (and counting) samples that would corrupt a consumer.
 class RecordingEmitter final : public Emitter {
  public:
-  /// `held` counts the samples of every stream of the run (shared by the nodes' emitters), `max_held` its limit.
-  /// `mutex` guards `held` (nodes may run on several threads; run_scenario).
+  /// `held` counts the samples of every stream of the run (shared by the nodes' emitters, which may run on several
+  /// threads: run_scenario), `max_held` its limit.
   RecordingEmitter(const std::string& node, const PluginType& type, std::vector<Stream>& outputs, Report& report,
-                   std::uint64_t& held, std::uint64_t max_held, std::mutex& mutex)
+                   std::atomic<std::uint64_t>& held, std::uint64_t max_held)
       : node_(node), type_(type), outputs_(outputs), report_(report), last_(outputs.size(), std::numeric_limits<Timestamp>::min()),
-        held_(held), max_held_(max_held), mutex_(mutex) {}
+        held_(held), max_held_(max_held) {}
 
   void emit(int port, Sample sample) override {
     if (port < 0 || static_cast<std::size_t>(port) >= outputs_.size())
@@ -55,14 +56,12 @@ class RecordingEmitter final : public Emitter {
       return;
     }
     last = t;
-    std::unique_lock<std::mutex> lock(mutex_);
-    if (held_ >= max_held_) {  // before the memory runs out (a rate of 1e5 Hz, a file of years), not after
+    // One atomic increment a sample, not a lock: the sample that would exceed the limit is refused.
+    if (held_.fetch_add(1, std::memory_order_relaxed) >= max_held_) {  // before the memory runs out (a rate of 1e5 Hz, a file of years), not after
       throw RuntimeError(where() + ": the scenario's streams would hold more than " + std::to_string(max_held_) +
                          " samples (at t=" + std::to_string(t) + " ns; about 400 bytes each), the limit "
                          "limits.max_samples: lower the node's rate or the run's duration_s, or raise the limit");
     }
-    ++held_;
-    lock.unlock();
     s.push(std::move(sample));
   }
 
@@ -76,9 +75,8 @@ class RecordingEmitter final : public Emitter {
   std::vector<Stream>& outputs_;
   Report& report_;
   std::vector<Timestamp> last_;
-  std::uint64_t& held_;
+  std::atomic<std::uint64_t>& held_;
   std::uint64_t max_held_;
-  std::mutex& mutex_;
 };
 
 void crop(std::vector<Stream>& outputs, Timestamp t_max) {
@@ -297,8 +295,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
       }
   };
   std::vector<std::unique_ptr<EngineReporter>> reporters(n);
-  std::uint64_t held = 0;  // samples in all streams (crops do not give any back: the limit is on what was emitted)
-  std::mutex mutex;        // what nodes running on several threads share (below)
+  std::atomic<std::uint64_t> held{0};  // samples in all streams (crops do not give any back: the limit is on what was emitted)
   try {
     // Generators (nodes without inputs) first: they fix t0, the start of the crop window.
     std::vector<std::size_t> generators, consumers;
@@ -319,7 +316,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
     for (std::size_t i : generators) {
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
-      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples, mutex);
+      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
       check_status(node.name, "generate", plugin_call(node.type, node.name, "generate", [&] { return sources[i]->generate(out); }));
       check_status(node.name, "finish", plugin_call(node.type, node.name, "finish", [&] { return sources[i]->finish(out); }));
       for (Stream& s : data.outputs[i]) s.seal();
@@ -342,12 +339,12 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
 
     // Consumers in dependency order (the plan is sorted so that inputs come first); with threads > 1, a node
     // runs as soon as the nodes it reads have run (a simulated IMU beside the camera chain). Each node writes
-    // only its own streams, report and instance; what they share (the sample count, the release of finished
-    // streams, the schedule) is under `mutex`.
+    // only its own streams, report and instance; what they share is the sample count (atomic) and, under `mutex`
+    // below, the release of finished streams and the schedule.
     auto consume_all = [&](std::size_t i) {
       prepare(i);
       const ScenarioNode& node = plan.nodes[i];
-      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples, mutex);
+      RecordingEmitter out(node.name, *node.type, data.outputs[i], data.reports[i], held, plan.max_samples);
       std::vector<std::unique_ptr<StreamReader>> ins;
       for (const auto& c : node.inputs) ins.push_back(std::make_unique<StreamReader>(data.stream(c)));
       while (true) {  // k-way merge by time, ties in input-port order
@@ -394,6 +391,7 @@ ScenarioData run_scenario(const RunPlan& plan, const PluginRegistry& registry, b
       std::size_t left = consumers.size(), running = 0;
       std::vector<std::exception_ptr> failures(n);
       bool failed = false;
+      std::mutex mutex;
       std::condition_variable changed;
       auto worker = [&] {
         std::unique_lock<std::mutex> lock(mutex);
