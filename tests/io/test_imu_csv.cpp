@@ -93,6 +93,22 @@ TEST(ImuCsv, ReadsGenericColumnsWithDegreesAndG) {
   EXPECT_DOUBLE_EQ(s[2].accel.z(), 1.01 * kStandardGravity);
 }
 
+TEST(ImuCsv, AReadingThatOverflowsInSiUnitsIsAnError) {
+  // 1e308 g is finite in the file and infinite in m/s^2: refused with its line, never emitted as inf.
+  const SourceRun run = read(imu_params("overflow_g.csv",
+                                        "format: generic\n"
+                                        "columns: t=3, gx=6, gy=5, gz=4, ax=0, ay=1, az=2\n"
+                                        "time_unit: ms\n"
+                                        "gyro_unit: deg_s\n"
+                                        "accel_unit: g\n"
+                                        "skip_header_lines: 1"));
+  ASSERT_FALSE(run.status);
+  EXPECT_EQ(run.status.message(), data_path("overflow_g.csv") +
+                                      ":3: specific force (ax, ay, az) overflows the double range after the unit "
+                                      "conversion and sensor_to_body: no sensor reads that much");
+  EXPECT_TRUE(run.out.samples.empty());
+}
+
 TEST(ImuCsv, GenericWithoutSkippingTheHeaderSaysWhy) {
   const SourceRun run =
       read(imu_params("generic_imu.csv", "format: generic\ncolumns: t=3,gx=6,gy=5,gz=4,ax=0,ay=1,az=2"));

@@ -176,6 +176,17 @@ TEST(MocapCsv, ZeroQuaternionIsAnError) {
   EXPECT_TRUE(poses.empty());
 }
 
+TEST(MocapCsv, AQuaternionWithHugeComponentsIsStillItsRotation) {
+  // (qx, qy, qz, qw) = (-1e300, 1e-300, 0, 1e300): its squares overflow, its rotation is 90 deg about -x.
+  RecordingReporter reporter;
+  Status status;
+  const std::vector<PoseSample> poses = read_poses(mocap_params("huge_quat.txt", "tum"), reporter, status);
+  ASSERT_TRUE(status) << status.message();
+  ASSERT_EQ(poses.size(), 2u);
+  const Mat3 expected = Eigen::AngleAxisd(-std::acos(0.0), Vec3::UnitX()).toRotationMatrix();
+  EXPECT_LT((poses[1].C_bw - expected).norm(), 1e-15) << poses[1].C_bw;
+}
+
 TEST(MocapCsv, WrongFormatShowsAsAColumnCount) {
   // A TUM file read as vicon2gt: the first data row has one comma-separated field.
   RecordingReporter reporter;

@@ -149,6 +149,16 @@ Status ImuCsvSource::read(Reporter& reporter, std::vector<ImuSample>& samples) c
     s.t = table.t[i];
     s.gyro = C_gyro * Vec3(v[0], v[1], v[2]);
     s.accel = C_accel * Vec3(v[3], v[4], v[5]);
+    // The table refuses NaN/inf in the file; a finite value near the double range's end (1e308) can still become
+    // infinite through the unit scale or the rotation, which would reach the filters as inf.
+    if (!s.gyro.allFinite() || !s.accel.allFinite()) {
+      const int k = s.gyro.allFinite() ? 3 : 0;
+      const std::vector<Column>& c = config_.layout.values;
+      return Status::error(where(config_.path, table.lines[i]) + (k == 0 ? "angular rate (" : "specific force (") +
+                           c[k].name + ", " + c[k + 1].name + ", " + c[k + 2].name +
+                           ") overflows the double range after the unit conversion and sensor_to_body: no sensor "
+                           "reads that much");
+    }
   }
   check_units(samples, table, config_, reporter);
   return Status::ok();

@@ -155,7 +155,13 @@ Status MocapCsvSource::read(Reporter& reporter, std::vector<PoseSample>& poses) 
   for (std::size_t i = 0; i < table.rows(); ++i) {
     const double* v = table.row(i);
     Eigen::Quaterniond q_RS(v[3], v[4], v[5], v[6]);  // Hamilton (w, x, y, z): rotation matrix = C_sw
-    const double norm = q_RS.norm();
+    double norm = q_RS.norm();
+    if (std::isinf(norm)) {
+      // Squares of components near 1e154 or above overflow; scaled by the largest component, the quaternion
+      // still gives its rotation (otherwise dividing by inf would turn it into zeros).
+      q_RS.coeffs() /= q_RS.coeffs().cwiseAbs().maxCoeff();
+      norm = q_RS.norm();
+    }
     if (!(norm > 1e-9)) {
       return Status::error(where(config_.path, table.lines[i]) + "quaternion (" + config_.layout.values[3].name +
                            ", " + config_.layout.values[4].name + ", " + config_.layout.values[5].name + ", " +
@@ -181,6 +187,14 @@ Status MocapCsvSource::read(Reporter& reporter, std::vector<PoseSample>& poses) 
       pose.bias_accel = config_.C_sb * Vec3(v[b0 + 3], v[b0 + 4], v[b0 + 5]);
     }
     pose.flags = flags;
+    // The table refuses NaN/inf in the file; a finite position or bias near the double range's end can still
+    // become infinite through the sensor.yaml offset or rotation.
+    if (!pose.p_w.allFinite() || !pose.v_w.allFinite() || !pose.bias_gyro.allFinite() ||
+        !pose.bias_accel.allFinite()) {
+      return Status::error(where(config_.path, table.lines[i]) +
+                           "position, velocity or bias overflows the double range after the sensor.yaml "
+                           "transform: no motion-capture system reads that much");
+    }
   }
   return Status::ok();
 }
