@@ -2,16 +2,20 @@
 #include <slvnav/engine/errors.hpp>
 
 #include "method_files.hpp"
+#include "row_queue.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace slvnav::engine {
 
@@ -91,9 +95,33 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
     const auto light = std::find_if(jobs.begin(), jobs.end(), [&](std::size_t k) { return weight(k) < 2; });
     jobs.insert(light, kReferenceJob);
   }
+  const int nthreads = std::max(1, std::min<int>(threads, static_cast<int>(jobs.size())));
+  // With more than one thread, the rows of every method with a sink pass through a RowQueue that the workers without
+  // jobs help to empty (README "Two cores"). `queues` holds the running methods' queues; a helper holds its own
+  // reference, so a queue outlives a helper's last look at it.
+  const bool share_rows = nthreads > 1 && rows.policy != RowPolicy::kKeep;
+  std::mutex queues_mutex;
+  std::condition_variable rows_ready;
+  std::vector<std::shared_ptr<RowQueue>> queues;
+  std::atomic<std::size_t> jobs_left{jobs.size()};
+  const auto help_until_done = [&] {
+    std::vector<std::shared_ptr<RowQueue>> running;
+    while (jobs_left.load() > 0) {
+      {
+        std::lock_guard<std::mutex> lock(queues_mutex);
+        running = queues;
+      }
+      bool helped = false;
+      for (const std::shared_ptr<RowQueue>& q : running) helped = q->help() || helped;
+      if (!helped) {
+        std::unique_lock<std::mutex> lock(queues_mutex);
+        rows_ready.wait_for(lock, std::chrono::milliseconds(2));
+      }
+    }
+  };
   std::atomic<std::size_t> next{0};
   auto worker = [&]() {
-    for (std::size_t j = next++; j < jobs.size(); j = next++) {
+    for (std::size_t j = next++; j < jobs.size(); j = next++, --jobs_left) {
       const std::size_t k = jobs[j];
       if (k == kReferenceJob) {
         try {
@@ -115,7 +143,28 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
           if (rows.policy == RowPolicy::kWrite)
             files.emplace(boost::filesystem::path(rows.folder) / spec.name, plan, spec.name, r.scenario.t0);
           ScoringSink sink(evaluator, files ? &*files : nullptr);
-          r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k], &sink);
+          if (share_rows) {
+            const auto queue = std::make_shared<RowQueue>(sink, rows_ready);
+            {
+              std::lock_guard<std::mutex> lock(queues_mutex);
+              queues.push_back(queue);
+            }
+            const auto unlist = [&] {
+              std::lock_guard<std::mutex> lock(queues_mutex);
+              queues.erase(std::find(queues.begin(), queues.end(), queue));
+            };
+            try {
+              r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k], queue.get());
+              queue->finish();
+            } catch (...) {
+              queue->abandon();
+              unlist();
+              throw;
+            }
+            unlist();
+          } else {
+            r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k], &sink);
+          }
           if (files) files->close();
           r.evaluations[k] = evaluator.finish();
         }
@@ -125,8 +174,8 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
       }
       progress[k] = 1.0;
     }
+    if (share_rows) help_until_done();
   };
-  const int nthreads = std::max(1, std::min<int>(threads, static_cast<int>(jobs.size())));
   std::vector<std::thread> pool;
   for (int t = 0; t < nthreads; ++t) pool.emplace_back(worker);
   if (on_progress) {

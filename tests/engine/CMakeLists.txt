@@ -27,9 +27,9 @@ slvnav_add_test(test_engine
   SOURCES test_config_tree.cpp test_params_check.cpp test_registry.cpp test_plugin_index.cpp test_graph.cpp
           test_runner.cpp test_cli.cpp test_monte_carlo_cli.cpp test_output_folder.cpp test_limits.cpp
           test_trajectory_metrics.cpp test_streamed_output.cpp test_text_format.cpp test_covariance_check.cpp
-          test_supervisor.cpp
+          test_supervisor.cpp test_row_queue.cpp
   LIBRARIES slvnav::engine Boost::filesystem)
-# test_text_format.cpp and test_covariance_check.cpp test internal engine headers (engine/src).
+# test_text_format.cpp, test_covariance_check.cpp and test_row_queue.cpp test internal engine headers (engine/src).
 target_include_directories(test_engine PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_compile_definitions(test_engine PRIVATE
   SLVNAV_TEST_PLUGIN_ROOT="${test_plugin_root}"
