@@ -51,7 +51,37 @@ ErrorStats sums_of(std::size_t count, const Visit& visit) {
   return s;
 }
 
+/// Reads a PairSequence at indices that mostly grow, without a copy a pair: the held pairs themselves, or a block
+/// of kBlock pairs read from index k on whenever k leaves the block (a step back, as RPE's end may take in a hover,
+/// reads again from there). One per place the metrics read at; the reference it returns is valid until the next
+/// call.
+class PairCursor {
+ public:
+  static constexpr std::size_t kBlock = 256;  ///< 50 KiB of pairs
+  explicit PairCursor(const PairSequence& pairs) : pairs_(pairs), held_(pairs.held()) {}
+  const PosePair& operator[](std::size_t k) {
+    if (held_ != nullptr) return held_[k];
+    if (k < first_ || k - first_ >= block_.size()) {
+      first_ = k;
+      block_.resize(std::min(kBlock, pairs_.size() - k));
+      pairs_.read(first_, block_.size(), block_.data());
+    }
+    return block_[k - first_];
+  }
+
+ private:
+  const PairSequence& pairs_;
+  const PosePair* held_;
+  std::vector<PosePair> block_;
+  std::size_t first_ = 0;
+};
+
 }  // namespace
+
+void PairVector::read(std::size_t first, std::size_t count, PosePair* out) const {
+  std::copy(pairs_.begin() + static_cast<std::ptrdiff_t>(first),
+            pairs_.begin() + static_cast<std::ptrdiff_t>(first + count), out);
+}
 
 ErrorStats error_stats(std::vector<double>& values) {
   ErrorStats s = sums_of(values.size(), [&](const auto& f) {
@@ -73,9 +103,10 @@ std::size_t alignment_window(const PairSequence& pairs, const TrajectoryMetricsO
   std::size_t n = pairs.size();
   if (options.align_first_poses > 0) n = std::min(n, options.align_first_poses);
   if (options.align_first_s > 0.0 && !pairs.empty()) {
-    const Timestamp t_end = pairs.at(0).t + static_cast<Timestamp>(std::llround(options.align_first_s * 1e9));
+    PairCursor at(pairs);
+    const Timestamp t_end = at[0].t + static_cast<Timestamp>(std::llround(options.align_first_s * 1e9));
     std::size_t k = 0;
-    while (k < n && pairs.at(k).t <= t_end) ++k;
+    while (k < n && at[k].t <= t_end) ++k;
     n = k;
   }
   return n;
@@ -98,15 +129,16 @@ struct Centered {
 /// The means and cross-covariance of the window's estimate (x) and reference (y) positions.
 Centered centered(const PairSequence& pairs, std::size_t n) {
   Centered c;
+  PairCursor at(pairs);
   for (std::size_t k = 0; k < n; ++k) {
-    const PosePair p = pairs.at(k);
+    const PosePair& p = at[k];
     c.mu_x += p.p_est;
     c.mu_y += p.p_ref;
   }
   c.mu_x /= static_cast<double>(n);
   c.mu_y /= static_cast<double>(n);
   for (std::size_t k = 0; k < n; ++k) {
-    const PosePair p = pairs.at(k);
+    const PosePair& p = at[k];
     const Vec3 x = p.p_est - c.mu_x, y = p.p_ref - c.mu_y;
     c.sigma += y * x.transpose();
     c.var_x += x.squaredNorm();
@@ -173,8 +205,9 @@ AteResult absolute_trajectory_error(const PairSequence& pairs, Alignment alignme
   r.transform = align(pairs, alignment, r.pairs_aligned);
   const SimilarityTransform& s = r.transform;
   ValueList et, er;
+  PairCursor at(pairs);
   for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const PosePair p = pairs.at(k);
+    const PosePair& p = at[k];
     et.push_back((p.p_ref - (s.scale * s.R * p.p_est + s.t)).norm());
     er.push_back(so3_log(s.R * p.C_est * p.C_ref.transpose()).norm() * kRadToDeg);
   }
@@ -185,46 +218,70 @@ AteResult absolute_trajectory_error(const PairSequence& pairs, Alignment alignme
 
 namespace {
 
-/// The pair index j >= i whose distance D[j] - D[i] is closest to d (the earliest of equals), or npos when it
-/// misses d by 0.2 d or more. D is non-decreasing, so the candidates are the neighbours of D[i] + d.
-std::size_t rpe_end(const std::vector<double>& D, std::size_t i, double d) {
-  const double target = D[i] + d;
-  const auto hi = std::lower_bound(D.begin() + static_cast<std::ptrdiff_t>(i), D.end(), target);
-  std::size_t best = std::string::npos;
-  double best_error = 0.2 * d;
-  if (hi != D.begin() + static_cast<std::ptrdiff_t>(i)) {
-    // The last value below the target, at its first index (a hover repeats a distance).
-    const auto lo = std::lower_bound(D.begin() + static_cast<std::ptrdiff_t>(i), hi, *(hi - 1));
-    if (target - *lo < best_error) {
-      best = static_cast<std::size_t>(lo - D.begin());
-      best_error = target - *lo;
-    }
-  }
-  if (hi != D.end() && *hi - target < best_error) best = static_cast<std::size_t>(hi - D.begin());
-  return best;
-}
+/// One RPE length over the starts i = 0, 1, ...: the end of each start (next_end) and the errors so far.
+///
+/// The end of start i is the pair j >= i whose distance D[j] - D[i] is closest to d (the earliest of equals), or
+/// npos when it misses d by 0.2 d or more. D is non-decreasing, so the candidates are hi, the first pair at or past
+/// the target D[i] + d, and lo, the first pair of the distance just below it (a hover repeats a distance). The
+/// target grows with i (a rounded sum is monotonic in its terms), so the first pair of all at or past it, below
+/// (h_), and the first pair of the distance before it (run_) only move forward: O(N) over the starts where a
+/// search a start was O(N log N), to the same pairs (test_trajectory_metrics.cpp checks them against a search of
+/// every pair).
+class RpeRun {
+ public:
+  RpeRun(const PairSequence& pairs, const std::vector<double>& D, double d) : D_(D), d_(d), end_(pairs) {}
 
-RpeLength rpe_at(const PairSequence& pairs, const std::vector<double>& D, double d, double scale) {
-  ValueList et, ep, er;
-  for (std::size_t i = 0; i < pairs.size(); ++i) {
-    const std::size_t j = rpe_end(D, i, d);
-    if (j == std::string::npos) continue;
-    const PosePair a = pairs.at(i), b = pairs.at(j);
+  /// The end of start i (each i once, in increasing order).
+  std::size_t next_end(std::size_t i) {
+    const double target = D_[i] + d_;
+    while (h_ < D_.size() && D_[h_] < target) {
+      // h_ joins the distances below the target: the first pair of its distance is run_ or h_ itself.
+      if (h_ == 0 || D_[h_] != D_[h_ - 1]) run_ = h_;
+      ++h_;
+    }
+    const std::size_t hi = std::max(i, h_);
+    std::size_t best = std::string::npos;
+    double best_error = 0.2 * d_;
+    if (hi != i) {
+      const std::size_t lo = std::max(i, run_);
+      if (target - D_[lo] < best_error) {
+        best = lo;
+        best_error = target - D_[lo];
+      }
+    }
+    if (hi != D_.size() && D_[hi] - target < best_error) best = hi;
+    return best;
+  }
+
+  /// Adds the error of start a to end j (next_end(i)'s).
+  void add(const PosePair& a, std::size_t j, double scale) {
+    const PosePair& b = end_[j];
     const Mat3 dC_est = a.C_est.transpose() * b.C_est, dC_ref = a.C_ref.transpose() * b.C_ref;
     const Vec3 dp_est = scale * (a.C_est.transpose() * (b.p_est - a.p_est));
     const Vec3 dp_ref = a.C_ref.transpose() * (b.p_ref - a.p_ref);
     const double e = (dC_ref.transpose() * (dp_est - dp_ref)).norm();
-    et.push_back(e);
-    ep.push_back(100.0 * e / d);
-    er.push_back(so3_log(dC_ref.transpose() * dC_est).norm() * kRadToDeg);
+    et_.push_back(e);
+    ep_.push_back(100.0 * e / d_);
+    er_.push_back(so3_log(dC_ref.transpose() * dC_est).norm() * kRadToDeg);
   }
-  RpeLength r;
-  r.length_m = d;
-  r.translation_m = error_stats(et);
-  r.translation_percent = error_stats(ep);
-  r.rotation_deg = error_stats(er);
-  return r;
-}
+
+  RpeLength result() {
+    RpeLength r;
+    r.length_m = d_;
+    r.translation_m = error_stats(et_);
+    r.translation_percent = error_stats(ep_);
+    r.rotation_deg = error_stats(er_);
+    return r;
+  }
+
+ private:
+  const std::vector<double>& D_;
+  double d_;
+  PairCursor end_;  ///< at the ends, which move forward (but for a step back to lo in a hover)
+  std::size_t h_ = 0;    ///< the first pair with D >= the last target (D_.size() when none)
+  std::size_t run_ = 0;  ///< the first pair with D == D[h_ - 1] (when h_ > 0)
+  ValueList et_, ep_, er_;
+};
 
 }  // namespace
 
@@ -232,10 +289,11 @@ RpeResult relative_pose_error(const PairSequence& pairs, const TrajectoryMetrics
   RpeResult r;
   r.scale = scale;
   std::vector<double> D(pairs.size(), 0.0);
+  PairCursor start(pairs);
   if (!pairs.empty()) {
-    Vec3 prev = pairs.at(0).p_ref;
+    Vec3 prev = start[0].p_ref;
     for (std::size_t k = 1; k < pairs.size(); ++k) {
-      const Vec3 p = pairs.at(k).p_ref;
+      const Vec3 p = start[k].p_ref;
       D[k] = D[k - 1] + (p - prev).norm();
       prev = p;
     }
@@ -248,13 +306,24 @@ RpeResult relative_pose_error(const PairSequence& pairs, const TrajectoryMetrics
   std::vector<double> lengths = options.rpe_lengths_m;
   if (lengths.empty())
     for (double f : options.rpe_length_fractions) lengths.push_back(std::trunc(f * r.path_length_m * 100.0) / 100.0);
+  // Every length in one pass over the starts: each start is read once for all of them, each length's ends by
+  // its own cursor. Each length's errors are still added in start order, so its statistics are a pass's.
+  std::vector<std::unique_ptr<RpeRun>> runs;
   for (double d : lengths) {
     if (!(d > 0.0))
       throw RuntimeError("relative pose error: a sub-trajectory length of " + text("%.6g", d) +
                          " m (a fraction of the " + text("%.6g", r.path_length_m) +
                          " m path truncated to centimetres?): lengths must be above 0");
-    r.lengths.push_back(rpe_at(pairs, D, d, scale));
+    runs.push_back(std::make_unique<RpeRun>(pairs, D, d));
   }
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    const PosePair& a = start[i];
+    for (const auto& run : runs) {
+      const std::size_t j = run->next_end(i);
+      if (j != std::string::npos) run->add(a, j, scale);
+    }
+  }
+  for (const auto& run : runs) r.lengths.push_back(run->result());
   return r;
 }
 
@@ -423,10 +492,7 @@ ValueList::~ValueList() {
   }
 }
 
-void ValueList::push_back(double v) {
-  held_.push_back(v);
-  ++count_;
-  if (held_.size() < held_limit_) return;
+void ValueList::spill() {
   if (file_ == nullptr) {
     path_ = spill_path("values");
     file_ = std::fopen(path_.c_str(), "w+b");
@@ -491,11 +557,13 @@ namespace {
 
 // A record: t, C_est, p_est, C_ref, p_ref as their doubles (200 bytes), read back bit for bit.
 constexpr std::size_t kPairBytes = sizeof(Timestamp) + sizeof(double) * (9 + 3 + 9 + 3);
-constexpr std::size_t kPairsPerBlock = (std::size_t{1} << 16) / kPairBytes;
+constexpr std::size_t kPendingPairs = (std::size_t{1} << 16) / kPairBytes;  ///< 64 KiB of appends
 
 template <typename Derived>
-void put(std::string& out, const Eigen::MatrixBase<Derived>& m) {
-  out.append(reinterpret_cast<const char*>(m.derived().data()), sizeof(double) * static_cast<std::size_t>(m.size()));
+char* put(char* q, const Eigen::MatrixBase<Derived>& m) {
+  const std::size_t n = sizeof(double) * static_cast<std::size_t>(m.size());
+  std::memcpy(q, m.derived().data(), n);
+  return q + n;
 }
 template <typename Derived>
 const char* get(const char* p, Eigen::MatrixBase<Derived>& m) {
@@ -506,8 +574,7 @@ const char* get(const char* p, Eigen::MatrixBase<Derived>& m) {
 
 }  // namespace
 
-PairFile::PairFile() {
-  namespace fs = boost::filesystem;
+PairFile::PairFile() : pending_(new char[kPendingPairs * kPairBytes]) {
   path_ = spill_path("pairs");
   file_ = std::fopen(path_.c_str(), "w+b");
   if (file_ == nullptr)
@@ -521,46 +588,41 @@ PairFile::~PairFile() {
 }
 
 void PairFile::push_back(const PosePair& p) {
-  pending_.append(reinterpret_cast<const char*>(&p.t), sizeof p.t);
-  put(pending_, p.C_est);
-  put(pending_, p.p_est);
-  put(pending_, p.C_ref);
-  put(pending_, p.p_ref);
+  // Into the buffer field by field (fixed-size copies, which the compiler turns into moves).
+  char* q = pending_.get() + pending_bytes_;
+  std::memcpy(q, &p.t, sizeof p.t);
+  q = put(q + sizeof p.t, p.C_est);
+  q = put(q, p.p_est);
+  q = put(q, p.C_ref);
+  put(q, p.p_ref);
+  pending_bytes_ += kPairBytes;
   ++count_;
-  if (pending_.size() >= kPairsPerBlock * kPairBytes) flush();
+  if (pending_bytes_ == kPendingPairs * kPairBytes) flush();
 }
 
 void PairFile::flush() const {
-  if (pending_.empty()) return;
-  if (std::fseek(file_, 0, SEEK_END) != 0 || std::fwrite(pending_.data(), 1, pending_.size(), file_) != pending_.size())
+  if (pending_bytes_ == 0) return;
+  if (std::fseek(file_, 0, SEEK_END) != 0 || std::fwrite(pending_.get(), 1, pending_bytes_, file_) != pending_bytes_)
     throw RuntimeError("cannot write '" + path_ + "' (disk full?)");
-  pending_.clear();
+  pending_bytes_ = 0;
 }
 
-PosePair PairFile::at(std::size_t k) const {
+void PairFile::read(std::size_t first, std::size_t count, PosePair* out) const {
   flush();
-  Block* b = nullptr;
-  for (Block& x : blocks_)
-    if (x.count > 0 && k >= x.first && k < x.first + x.count) b = &x;
-  if (b == nullptr) {
-    b = blocks_[0].used <= blocks_[1].used ? &blocks_[0] : &blocks_[1];
-    b->first = k - k % kPairsPerBlock;
-    b->count = std::min(kPairsPerBlock, count_ - b->first);
-    b->bytes.resize(b->count * kPairBytes);
-    if (std::fseek(file_, static_cast<long>(b->first * kPairBytes), SEEK_SET) != 0 ||
-        std::fread(b->bytes.data(), 1, b->bytes.size(), file_) != b->bytes.size())
-      throw RuntimeError("cannot read '" + path_ + "' back");
+  bytes_.resize(count * kPairBytes);
+  if (std::fseek(file_, static_cast<long>(first * kPairBytes), SEEK_SET) != 0 ||
+      std::fread(bytes_.data(), 1, bytes_.size(), file_) != bytes_.size())
+    throw RuntimeError("cannot read '" + path_ + "' back (pairs " + std::to_string(first) + " to " +
+                       std::to_string(first + count) + " of " + std::to_string(count_) + ")");
+  const char* q = bytes_.data();
+  for (std::size_t k = 0; k < count; ++k) {
+    PosePair& p = out[k];
+    std::memcpy(&p.t, q, sizeof p.t);
+    q = get(q + sizeof p.t, p.C_est);
+    q = get(q, p.p_est);
+    q = get(q, p.C_ref);
+    q = get(q, p.p_ref);
   }
-  b->used = ++uses_;
-  const char* q = b->bytes.data() + (k - b->first) * kPairBytes;
-  PosePair p;
-  std::memcpy(&p.t, q, sizeof p.t);
-  q += sizeof p.t;
-  q = get(q, p.C_est);
-  q = get(q, p.p_est);
-  q = get(q, p.C_ref);
-  get(q, p.p_ref);
-  return p;
 }
 
 }  // namespace slvnav::engine

@@ -57,6 +57,7 @@
 #include <cstddef>
 #include <cstdio>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -92,12 +93,23 @@ struct PosePair {
 };
 
 /// The pose pairs of one evaluation by index, held or spilled to a file (PairFile), so that the metrics below are
-/// one piece of code for both. at() returns a copy (valid after the next call). Not thread-safe.
+/// one piece of code for both. The metrics read a sequence in order, at a few places at once (RPE at every start
+/// and at each length's end), each place through a cursor of its own (trajectory_metrics.cpp): the held pairs
+/// themselves when held() gives them, else blocks copied by read(). Not thread-safe.
 class PairSequence {
  public:
   virtual ~PairSequence() = default;
   virtual std::size_t size() const = 0;
-  virtual PosePair at(std::size_t k) const = 0;
+  /// Copies pairs first .. first + count - 1 (all below size()) to out[0 .. count - 1].
+  virtual void read(std::size_t first, std::size_t count, PosePair* out) const = 0;
+  /// The pairs in memory, contiguous, or nullptr when they are not (PairFile).
+  virtual const PosePair* held() const { return nullptr; }
+  /// Pair k (a copy; one read() a call: for a few pairs, not for a pass).
+  PosePair at(std::size_t k) const {
+    PosePair p;
+    read(k, 1, &p);
+    return p;
+  }
   bool empty() const { return size() == 0; }
 };
 
@@ -106,16 +118,17 @@ class PairVector final : public PairSequence {
  public:
   explicit PairVector(const std::vector<PosePair>& pairs) : pairs_(pairs) {}
   std::size_t size() const override { return pairs_.size(); }
-  PosePair at(std::size_t k) const override { return pairs_[k]; }
+  void read(std::size_t first, std::size_t count, PosePair* out) const override;
+  const PosePair* held() const override { return pairs_.data(); }
 
  private:
   const std::vector<PosePair>& pairs_;
 };
 
-/// Pairs appended to a file in the system's temporary folder (removed with the object) and read back by index
-/// through two cached blocks of 64 KiB (the metrics read in order, RPE at two places at once): the Evaluator of a
-/// user's run (comparison.cpp), whose pairs would otherwise grow with the flight (200 bytes a pair). Append all
-/// pairs, then read (the first at() flushes).
+/// Pairs appended to a file in the system's temporary folder (removed with the object) and read back in blocks
+/// (read(): one seek and one fread a block; the metrics' cursors ask for 256 pairs, 50 KiB, at a time): the
+/// Evaluator of a user's run (comparison.cpp), whose pairs would otherwise grow with the flight (200 bytes a pair).
+/// Appends go through a buffer of 64 KiB. Append all pairs, then read (the first read() flushes).
 class PairFile final : public PairSequence {
  public:
   PairFile();
@@ -124,20 +137,15 @@ class PairFile final : public PairSequence {
   PairFile& operator=(const PairFile&) = delete;
   void push_back(const PosePair& p);
   std::size_t size() const override { return count_; }
-  PosePair at(std::size_t k) const override;
+  void read(std::size_t first, std::size_t count, PosePair* out) const override;
 
  private:
-  struct Block {
-    std::size_t first = 0, count = 0;  ///< the pairs held
-    std::uint64_t used = 0;            ///< last use (the older block is replaced)
-    std::vector<char> bytes;
-  };
   std::string path_;
-  mutable std::string pending_;  ///< records not yet written (the first at() writes them)
+  std::unique_ptr<char[]> pending_;  ///< records not yet written (a full buffer or the first read() writes them)
+  mutable std::size_t pending_bytes_ = 0;
   std::FILE* file_ = nullptr;
   std::size_t count_ = 0;
-  mutable Block blocks_[2];
-  mutable std::uint64_t uses_ = 0;
+  mutable std::vector<char> bytes_;  ///< the records of the last read()
   void flush() const;
 };
 
@@ -165,7 +173,11 @@ class ValueList {
   ~ValueList();
   ValueList(const ValueList&) = delete;
   ValueList& operator=(const ValueList&) = delete;
-  void push_back(double v);
+  void push_back(double v) {
+    held_.push_back(v);
+    ++count_;
+    if (held_.size() >= held_limit_) spill();
+  }
   std::size_t size() const { return count_; }
   bool spilled() const { return spilled_ > 0; }
   /// Calls f on every value, in order.
@@ -180,6 +192,7 @@ class ValueList {
   std::size_t count_ = 0, spilled_ = 0;
   std::string path_;
   std::FILE* file_ = nullptr;
+  void spill();  ///< writes the held values to the file
 };
 
 /// error_stats() of a ValueList: the same bits as the vector's (the sums in order; the median sorted in memory while
