@@ -442,22 +442,22 @@ bool PoseInterpolator::at(Timestamp t, PoseSample& out) {
   }
   if (!have_a_) {
     a_ = reader_.get<PoseSample>();
-    reader_.next();
     have_a_ = true;
-    have_b_ = !reader_.done();
-    if (have_b_) b_ = reader_.get<PoseSample>();
+    have_b_ = stream_.size() > 1;
+    if (have_b_) reader_.next();
   }
-  // a_ becomes the last sample at or before t, b_ the one after it (interpolate_pose's lo and hi).
-  while (have_b_ && b_.t <= t) {
+  // a_ becomes the last sample at or before t, the reader's current sample the one after it (interpolate_pose's lo
+  // and hi). The samples passed are read in place and only a_ is copied, once a sample (a copy is 232 bytes); the
+  // reader never passes the last sample, which stays hi, as in the binary search.
+  while (have_b_ && reader_.get<PoseSample>().t <= t && reader_.index() + 1 < stream_.size()) {
+    a_ = reader_.get<PoseSample>();
     reader_.next();
-    if (reader_.done()) break;  // b_ is the last sample: it stays hi, as in the binary search
-    a_ = b_;
-    b_ = reader_.get<PoseSample>();
   }
   if (!have_b_) {  // a single sample
     out = a_;
     return true;
   }
+  b_ = reader_.get<PoseSample>();
   out = interpolate_between(a_, b_, t);
   return true;
 }

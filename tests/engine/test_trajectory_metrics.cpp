@@ -13,8 +13,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <iterator>
+#include <random>
 
 namespace slvnav::engine {
 namespace {
@@ -300,6 +302,113 @@ TEST(TrajectoryMetrics, RpeEndsAreTheClosestDistanceWithinAFifthOfTheLength) {
   const RpeLength h = relative_pose_error(hover, o).lengths[0];
   EXPECT_EQ(h.translation_m.count, 3u);
   EXPECT_EQ(h.translation_m.max, 0.0);
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+bool same_stats(const ErrorStats& a, const ErrorStats& b) {
+  return a.count == b.count && same_bits(a.rmse, b.rmse) && same_bits(a.mean, b.mean) &&
+         same_bits(a.median, b.median) && same_bits(a.max, b.max);
+}
+
+/// RPE as its definition reads (trajectory_metrics.hpp), without the engine's sliding ends: for each length and
+/// each start i, every pair j >= i is tried and the first of the closest kept; the errors are the same expressions.
+std::vector<RpeLength> rpe_by_search(const std::vector<PosePair>& pairs, const std::vector<double>& lengths,
+                                     double scale) {
+  std::vector<double> D(pairs.size(), 0.0);
+  for (std::size_t k = 1; k < pairs.size(); ++k) D[k] = D[k - 1] + (pairs[k].p_ref - pairs[k - 1].p_ref).norm();
+  std::vector<RpeLength> out;
+  for (double d : lengths) {
+    std::vector<double> et, ep, er;
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const double target = D[i] + d;
+      std::size_t j = pairs.size();
+      double best = 0.2 * d;
+      for (std::size_t k = i; k < pairs.size(); ++k) {
+        const double miss = std::abs(D[k] - target);
+        if (miss < best) {
+          best = miss;
+          j = k;
+        }
+      }
+      if (j == pairs.size()) continue;
+      const PosePair &a = pairs[i], &b = pairs[j];
+      const Mat3 dC_est = a.C_est.transpose() * b.C_est, dC_ref = a.C_ref.transpose() * b.C_ref;
+      const Vec3 dp_est = scale * (a.C_est.transpose() * (b.p_est - a.p_est));
+      const Vec3 dp_ref = a.C_ref.transpose() * (b.p_ref - a.p_ref);
+      const double e = (dC_ref.transpose() * (dp_est - dp_ref)).norm();
+      et.push_back(e);
+      ep.push_back(100.0 * e / d);
+      er.push_back(so3_log(dC_ref.transpose() * dC_est).norm() * kRadToDeg);
+    }
+    RpeLength r;
+    r.length_m = d;
+    r.translation_m = error_stats(et);
+    r.translation_percent = error_stats(ep);
+    r.rotation_deg = error_stats(er);
+    out.push_back(r);
+  }
+  return out;
+}
+
+TEST(TrajectoryMetrics, RpeEqualsASearchOfEveryEndBitForBit) {
+  // Random walks with hovers (runs of one position, which repeat a distance), steps from millimetres to metres,
+  // and lengths from a step to more than the path: the engine's ends and statistics equal the search's bit for
+  // bit, from a vector and from a PairFile. A sliding end that lagged or overtook the search would change a count
+  // or a statistic of some length here.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 6; ++trial) {
+    std::vector<PosePair> pairs;
+    PairFile spilled;
+    Vec3 p = Vec3::Zero();
+    Mat3 C = Mat3::Identity();
+    const std::size_t n = 300 + 250 * static_cast<std::size_t>(trial);
+    for (std::size_t k = 0; k < n; ++k) {
+      const bool hover = (k / 40) % 3 == 1;
+      const double step = trial % 2 == 0 ? 0.5 : (u(rng) > 0.0 ? 0.002 : 2.0);
+      if (!hover) p += step * Vec3(u(rng), u(rng), 0.3 * u(rng));
+      C = C * so3_exp(0.05 * Vec3(u(rng), u(rng), u(rng)));
+      PosePair q;
+      q.t = from_seconds(0.1 * static_cast<double>(k));
+      q.p_ref = p;
+      q.C_ref = C;
+      q.p_est = 1.02 * p + 0.1 * Vec3(u(rng), u(rng), u(rng));
+      q.C_est = so3_exp(0.01 * Vec3(u(rng), u(rng), u(rng))) * C;
+      pairs.push_back(q);
+      spilled.push_back(q);
+    }
+    TrajectoryMetricsOptions o;
+    o.rpe_length_fractions = {0.001, 0.05, 0.1, 0.3, 0.5, 0.9, 1.5};
+    const double scale = trial == 3 ? 1.0 / 1.02 : 1.0;
+    const RpeResult got = relative_pose_error(pairs, o, scale);
+    const RpeResult from_file = relative_pose_error(spilled, o, scale);
+    std::vector<double> lengths;
+    for (const RpeLength& l : got.lengths) lengths.push_back(l.length_m);
+    lengths.push_back(got.path_length_m * 0.999);  // the last start's end only
+    o.rpe_lengths_m = lengths;
+    const RpeResult given = relative_pose_error(pairs, o, scale);
+    const std::vector<RpeLength> want = rpe_by_search(pairs, lengths, scale);
+    ASSERT_EQ(given.lengths.size(), want.size());
+    ASSERT_EQ(got.lengths.size(), want.size() - 1);
+    std::size_t formed = 0;
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      for (const RpeResult* r : {&given, &got, &from_file}) {
+        if (r != &given && i + 1 == want.size()) continue;
+        const RpeLength& l = r->lengths[i];
+        EXPECT_TRUE(same_bits(l.length_m, want[i].length_m)) << trial << " " << i;
+        EXPECT_TRUE(same_stats(l.translation_m, want[i].translation_m))
+            << "trial " << trial << " length " << want[i].length_m << ": " << l.translation_m.count << " pairs, "
+            << want[i].translation_m.count << " by the search";
+        EXPECT_TRUE(same_stats(l.translation_percent, want[i].translation_percent)) << trial << " " << i;
+        EXPECT_TRUE(same_stats(l.rotation_deg, want[i].rotation_deg)) << trial << " " << i;
+      }
+      formed += want[i].translation_m.count;
+    }
+    EXPECT_GT(want[1].translation_m.count, n * 4 / 5) << trial;  // 5 % of the path: most starts have an end
+    EXPECT_EQ(want[want.size() - 2].translation_m.count, 0u) << trial;  // 1.5 paths: none
+    EXPECT_GT(formed, n) << trial;
+  }
 }
 
 TEST(TrajectoryMetrics, AlignmentWordsRoundTrip) {
