@@ -178,9 +178,24 @@ SimilarityTransform umeyama(const Centered& c, bool with_scale) {
   return s;
 }
 
-}  // namespace
+/// The window's Centered, computed at the first alignment that needs it: posyaw, se3 and sim3 share one window
+/// (alignment_window does not depend on the alignment), so trajectory_metrics() passes one over all of them.
+struct CenteredCache {
+  std::size_t window = 0;
+  bool computed = false;
+  Centered c;
+  const Centered& of(const PairSequence& pairs, std::size_t n) {
+    if (!computed || window != n) {
+      c = centered(pairs, n);
+      window = n;
+      computed = true;
+    }
+    return c;
+  }
+};
 
-SimilarityTransform align(const PairSequence& pairs, Alignment alignment, std::size_t window) {
+SimilarityTransform align_with(const PairSequence& pairs, Alignment alignment, std::size_t window,
+                               CenteredCache& cache) {
   if (alignment == Alignment::kNone) return {};
   if (window < 3)
     throw RuntimeError(std::string("alignment ") + alignment_word(alignment) + ": the alignment window holds " +
@@ -192,19 +207,21 @@ SimilarityTransform align(const PairSequence& pairs, Alignment alignment, std::s
     s.t = first.p_ref - s.R * first.p_est;
     return s;
   }
-  const Centered c = centered(pairs, window);
+  const Centered& c = cache.of(pairs, window);
   if (alignment == Alignment::kPosYaw) return posyaw(c);
   return umeyama(c, alignment == Alignment::kSim3);
 }
 
-AteResult absolute_trajectory_error(const PairSequence& pairs, Alignment alignment,
-                                    const TrajectoryMetricsOptions& options) {
+AteResult ate_with(const PairSequence& pairs, Alignment alignment, const TrajectoryMetricsOptions& options,
+                   CenteredCache& cache) {
   AteResult r;
   r.alignment = alignment;
   r.pairs_aligned = alignment == Alignment::kNone ? 0 : alignment_window(pairs, options);
-  r.transform = align(pairs, alignment, r.pairs_aligned);
+  r.transform = align_with(pairs, alignment, r.pairs_aligned, cache);
   const SimilarityTransform& s = r.transform;
   ValueList et, er;
+  et.reserve(pairs.size());
+  er.reserve(pairs.size());
   PairCursor at(pairs);
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const PosePair& p = at[k];
@@ -214,6 +231,19 @@ AteResult absolute_trajectory_error(const PairSequence& pairs, Alignment alignme
   r.translation_m = error_stats(et);
   r.rotation_deg = error_stats(er);
   return r;
+}
+
+}  // namespace
+
+SimilarityTransform align(const PairSequence& pairs, Alignment alignment, std::size_t window) {
+  CenteredCache cache;
+  return align_with(pairs, alignment, window, cache);
+}
+
+AteResult absolute_trajectory_error(const PairSequence& pairs, Alignment alignment,
+                                    const TrajectoryMetricsOptions& options) {
+  CenteredCache cache;
+  return ate_with(pairs, alignment, options, cache);
 }
 
 namespace {
@@ -229,7 +259,9 @@ namespace {
 /// every pair).
 class RpeRun {
  public:
-  RpeRun(const PairSequence& pairs, const std::vector<double>& D, double d) : D_(D), d_(d), end_(pairs) {}
+  RpeRun(const PairSequence& pairs, const std::vector<double>& D, double d) : D_(D), d_(d), end_(pairs) {
+    for (ValueList* v : {&et_, &ep_, &er_}) v->reserve(D.size());
+  }
 
   /// The end of start i (each i once, in increasing order).
   std::size_t next_end(std::size_t i) {
@@ -337,9 +369,10 @@ TrajectoryMetrics trajectory_metrics(const PairSequence& pairs, const Trajectory
     return m;
   }
   m.duration_s = to_seconds(pairs.at(pairs.size() - 1).t - pairs.at(0).t);
+  CenteredCache centered;
   for (Alignment a : options.alignments) {
     try {
-      m.ate.push_back(absolute_trajectory_error(pairs, a, options));
+      m.ate.push_back(ate_with(pairs, a, options, centered));
     } catch (const RuntimeError& e) {
       AteResult r;
       r.alignment = a;

@@ -54,6 +54,7 @@
 #include <slvnav/nav_math.hpp>
 #include <slvnav/samples.hpp>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdio>
 #include <functional>
@@ -178,6 +179,8 @@ class ValueList {
     ++count_;
     if (held_.size() >= held_limit_) spill();
   }
+  /// Room for n values (at most the held limit), so that a list of a known length grows without copies.
+  void reserve(std::size_t n) { held_.reserve(std::min(n, held_limit_)); }
   std::size_t size() const { return count_; }
   bool spilled() const { return spilled_ > 0; }
   /// Calls f on every value, in order.
