@@ -25,7 +25,7 @@ namespace slvnav::engine {
 class RowQueue final : public RowSink {
  public:
   static constexpr std::size_t kBatchRows = 128;
-  static constexpr std::size_t kMaxWaiting = 32;  // 4096 rows, about 2 MB
+  static constexpr std::size_t kMaxWaiting = 8;  // 1024 rows of 512 bytes: 0.5 MiB
 
   /// `ready` is notified at every hand-over (helpers wait on it).
   RowQueue(RowSink& sink, std::condition_variable& ready) : sink_(sink), ready_(ready) {
