@@ -188,28 +188,16 @@ void check_imu_gaps(const RunPlan& plan, ScenarioData& data) {
     if (plan.nodes[static_cast<std::size_t>(c.node)].params.has("gap_warn_factor")) continue;
     const Stream& imu = data.stream(c);
     if (imu.size() < 3) continue;
-    const double median = static_cast<double>(median_step(imu));
-    const double limit = plan.imu_gap_factor * median;
-    std::size_t gaps = 0, first = 0;
-    Timestamp first_step = 0, first_time = 0;
-    StreamReader r(imu);
-    Timestamp prev = r.time();
-    for (r.next(); !r.done(); r.next()) {
-      const Timestamp step = r.time() - prev;
-      if (static_cast<double>(step) > limit && gaps++ == 0) {
-        first = r.index();
-        first_step = step;
-        first_time = r.time();
-      }
-      prev = r.time();
-    }
+    // One pass over the stream (the median and the gaps together): this runs before any method starts.
+    const ImuSteps steps = imu_steps(imu, plan.imu_gap_factor);
+    const std::size_t gaps = steps.gaps;
     if (gaps == 0) continue;
     char text[256];
     std::snprintf(text, sizeof text,
                   "%zu gap(s) longer than %g times the median step (%.3f ms); the first: %.3f s before sample %zu "
                   "(t = %.3f s into the run)",
-                  gaps, plan.imu_gap_factor, median * 1e-6,
-                  to_seconds(first_step), first, to_seconds(first_time - data.t0));
+                  gaps, plan.imu_gap_factor, static_cast<double>(steps.median) * 1e-6,
+                  to_seconds(steps.first_gap_step), steps.first_gap, to_seconds(steps.first_gap_time - data.t0));
     const std::string who = "the IMU " + describe_channel(plan, c) + " of method '" + m.name + "'";
     if (plan.imu_gaps == Policy::kRefuse)
       throw RuntimeError(who + ": " + text + "; refused (limits.imu_gaps: refuse), a propagator would integrate "

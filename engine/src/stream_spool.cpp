@@ -4,7 +4,8 @@
 // A spool file is a sequence of records, each a 4-byte length and the sample's fields in their in-memory binary
 // form (doubles and integers as they are, so a sample read back is bit for bit the one pushed). It is written through
 // a StreamedFile (a 64 KiB buffer) while its producer runs, flushed by Stream::seal(), and read by one StreamReader
-// per consumer, each with its own 64 KiB buffer. The folder ("slvnav-spool-<pid>-...") lives under the system's
+// per consumer, each with its own 64 KiB buffer filled by read(2) and its records decoded in place (stdio's fread,
+// two calls a record, cost twice the decoding). The folder ("slvnav-spool-<pid>-...") lives under the system's
 // temporary folder and is removed with the last ScenarioData that refers to it; one a killed process left behind is
 // removed by the next run that makes a spool folder there.
 #include <slvnav/engine/errors.hpp>
@@ -15,7 +16,9 @@
 
 #include <boost/filesystem.hpp>
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -388,17 +391,18 @@ void Stream::release() {
 
 StreamReader::StreamReader(const Stream& stream) : stream_(stream) {
   if (stream_.spool) {
-    file_ = std::fopen(stream_.spool->path().c_str(), "rb");
-    if (file_ == nullptr) throw RuntimeError("cannot read the spool file '" + stream_.spool->path() + "'");
-    buffer_.resize(kReadBuffer);
-    std::setvbuf(file_, buffer_.data(), _IOFBF, buffer_.size());
+    fd_ = ::open(stream_.spool->path().c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0) throw RuntimeError("cannot read the spool file '" + stream_.spool->path() + "'");
+    // new char[], not a vector: its 64 KiB are not zeroed (a reader is made per stream and method).
+    buffer_.reset(new char[kReadBuffer]);
+    capacity_ = kReadBuffer;
   }
   current_ = sample_of_kind(static_cast<std::size_t>(stream_.kind), std::make_index_sequence<std::variant_size_v<Sample>>());
   load();
 }
 
 StreamReader::~StreamReader() {
-  if (file_ != nullptr) std::fclose(file_);
+  if (fd_ >= 0) ::close(fd_);
 }
 
 void StreamReader::next() {
@@ -408,25 +412,66 @@ void StreamReader::next() {
 
 void StreamReader::rewind() {
   index_ = 0;
-  if (file_ != nullptr) std::rewind(file_);
+  if (fd_ >= 0) {
+    if (::lseek(fd_, 0, SEEK_SET) != 0)
+      throw RuntimeError("cannot read the spool file '" + stream_.spool->path() + "' again: " + std::strerror(errno));
+    begin_ = end_ = 0;
+    read_end_ = 0;
+  }
   load();
+}
+
+// At least `want` unread bytes in the buffer, false when the file ends first. Inline: nearly every record is there.
+inline bool StreamReader::fill(std::size_t want) { return end_ - begin_ >= want || refill(want); }
+
+bool StreamReader::refill(std::size_t want) {
+  const std::string& path = stream_.spool->path();
+  // The unread bytes (part of a record that straddles the buffer's end) move to the front; the rest is read after.
+  const std::size_t have = end_ - begin_;
+  std::memmove(buffer_.get(), buffer_.get() + begin_, have);
+  begin_ = 0;
+  end_ = have;
+  if (want > capacity_) {
+    // A record larger than the buffer (an image): the buffer grows to it, after a look at the file's size, so that
+    // a corrupt length cannot allocate more than the file holds.
+    struct stat st {};
+    if (::fstat(fd_, &st) != 0)
+      throw RuntimeError("cannot read the spool file '" + path + "': " + std::strerror(errno));
+    const std::uint64_t size = static_cast<std::uint64_t>(std::max<off_t>(st.st_size, 0));
+    if (read_end_ + (want - have) > size) return false;
+    std::unique_ptr<char[]> larger(new char[want]);
+    std::memcpy(larger.get(), buffer_.get(), have);
+    buffer_ = std::move(larger);
+    capacity_ = want;
+  }
+  while (end_ < want) {
+    const ssize_t got = ::read(fd_, buffer_.get() + end_, capacity_ - end_);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      throw RuntimeError("cannot read the spool file '" + path + "': " + std::strerror(errno));
+    }
+    if (got == 0) return false;
+    end_ += static_cast<std::size_t>(got);
+    read_end_ += static_cast<std::uint64_t>(got);
+  }
+  return true;
 }
 
 void StreamReader::load() {
   if (done()) return;
-  if (file_ == nullptr) {
+  if (fd_ < 0) {
     std::visit([&](const auto& v) { current_ = v[index_]; }, stream_.samples);
     return;
   }
   const std::string& path = stream_.spool->path();
   std::uint32_t n = 0;
-  // The unlocked reads: the file is this reader's alone (the locking calls cost a third of a record's decoding).
-  if (fread_unlocked(&n, sizeof n, 1, file_) != 1)
-    throw RuntimeError("spool file '" + path + "': ends before sample " + std::to_string(index_));
-  record_.resize(n);
-  if (n > 0 && fread_unlocked(record_.data(), 1, n, file_) != n)
+  if (!fill(sizeof n)) throw RuntimeError("spool file '" + path + "': ends before sample " + std::to_string(index_));
+  std::memcpy(&n, buffer_.get() + begin_, sizeof n);
+  if (!fill(sizeof n + n))
     throw RuntimeError("spool file '" + path + "': ends inside sample " + std::to_string(index_));
-  Reader r{record_.data(), record_.data() + n, path};
+  const char* record = buffer_.get() + begin_ + sizeof n;
+  begin_ += sizeof n + n;
+  Reader r{record, record + n, path};
   std::visit(Decode{r}, current_);
 }
 
@@ -462,39 +507,85 @@ bool PoseInterpolator::at(Timestamp t, PoseSample& out) {
   return true;
 }
 
-// ---- the median step ----
+// ---- the median step and the gaps ----
 
 namespace {
 
-/// The median of the steps as std::nth_element at steps.size() / 2 of the sorted steps gives it.
-Timestamp median_of_counts(const std::map<Timestamp, std::size_t>& counts, std::size_t steps) {
-  std::size_t seen = 0;
-  for (const auto& [step, n] : counts) {
-    seen += n;
-    if (seen > steps / 2) return step;
+/// How often each step between consecutive samples occurs, and where first (the sample that ends it).
+struct StepCount {
+  std::size_t count = 0, first_index = 0;
+  Timestamp first_time = 0;
+};
+
+class StepCounter {
+ public:
+  void add(Timestamp step, std::size_t index, Timestamp t) {
+    // The last step's entry first: a steady IMU has one step, a jittered one a few, so the map is rarely searched.
+    if (last_ == counts_.end() || last_->first != step) {
+      last_ = counts_.try_emplace(step).first;
+      if (last_->second.count == 0) {
+        last_->second.first_index = index;
+        last_->second.first_time = t;
+      }
+    }
+    ++last_->second.count;
+    ++steps_;
   }
-  return 0;
+  /// The median of the steps as std::nth_element at steps / 2 of the sorted steps gives it (0 without steps).
+  Timestamp median() const {
+    std::size_t seen = 0;
+    for (const auto& [step, c] : counts_) {
+      seen += c.count;
+      if (seen > steps_ / 2) return step;
+    }
+    return 0;
+  }
+  const std::map<Timestamp, StepCount>& counts() const { return counts_; }
+
+ private:
+  std::map<Timestamp, StepCount> counts_;
+  std::map<Timestamp, StepCount>::iterator last_ = counts_.end();
+  std::size_t steps_ = 0;
+};
+
+StepCounter count_steps(const Stream& imu) {
+  StepCounter c;
+  if (imu.size() < 2) return c;
+  StreamReader r(imu);
+  Timestamp prev = r.time();
+  for (r.next(); !r.done(); r.next()) {
+    c.add(r.time() - prev, r.index(), r.time());
+    prev = r.time();
+  }
+  return c;
 }
 
 }  // namespace
 
 Timestamp median_step(const std::vector<ImuSample>& samples) {
-  if (samples.size() < 2) return 0;
-  std::map<Timestamp, std::size_t> counts;
-  for (std::size_t i = 1; i < samples.size(); ++i) ++counts[samples[i].t - samples[i - 1].t];
-  return median_of_counts(counts, samples.size() - 1);
+  StepCounter c;
+  for (std::size_t i = 1; i < samples.size(); ++i) c.add(samples[i].t - samples[i - 1].t, i, samples[i].t);
+  return c.median();
 }
 
-Timestamp median_step(const Stream& imu) {
-  if (imu.size() < 2) return 0;
-  std::map<Timestamp, std::size_t> counts;
-  StreamReader r(imu);
-  Timestamp prev = r.time();
-  for (r.next(); !r.done(); r.next()) {
-    ++counts[r.time() - prev];
-    prev = r.time();
+Timestamp median_step(const Stream& imu) { return count_steps(imu).median(); }
+
+ImuSteps imu_steps(const Stream& imu, double gap_factor) {
+  const StepCounter c = count_steps(imu);
+  ImuSteps out;
+  out.median = c.median();
+  const double limit = gap_factor * static_cast<double>(out.median);
+  // The gaps are the steps above the limit; the first is the earliest of their first occurrences.
+  for (const auto& [step, n] : c.counts()) {
+    if (!(static_cast<double>(step) > limit)) continue;
+    if (out.gaps == 0 || n.first_index < out.first_gap) {
+      out.first_gap = n.first_index;
+      out.first_gap_step = step;
+      out.first_gap_time = n.first_time;
+    }
+    out.gaps += n.count;
   }
-  return median_of_counts(counts, imu.size() - 1);
+  return out;
 }
 
 }  // namespace slvnav::engine

@@ -49,6 +49,18 @@ class Spool {
 /// removed with the Spool.
 std::shared_ptr<Spool> make_spool(const std::shared_ptr<const SpoolFolder>& folder, const std::string& name);
 
+/// The steps between consecutive samples of an IMU stream (held or spooled), read in one pass: the median step
+/// (median_step's, ns) and the steps longer than `gap_factor` times it (the gaps): how many, and the first of them,
+/// its length (ns), the index of the sample that ends it and that sample's time (the stream's clock, ns). Caller:
+/// check_imu_gaps (scenario.cpp), on the main thread once the scenario has run.
+struct ImuSteps {
+  Timestamp median = 0;
+  std::size_t gaps = 0;
+  std::size_t first_gap = 0;  ///< index of the sample after the first gap (when gaps > 0)
+  Timestamp first_gap_step = 0, first_gap_time = 0;
+};
+ImuSteps imu_steps(const Stream& imu, double gap_factor);
+
 /// Pose at t between consecutive samples a.t <= t <= b.t: a or b where t is theirs, else the linear position,
 /// velocity, rates and biases and the geodesic attitude (method_runner.cpp; interpolate_pose and PoseInterpolator).
 PoseSample interpolate_between(const PoseSample& a, const PoseSample& b, Timestamp t);

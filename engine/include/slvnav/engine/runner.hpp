@@ -82,9 +82,11 @@ struct Stream {
 };
 
 /// Reads a stream's samples in order, one at a time, from its vector or, spooled, from its file through a buffer
-/// of 64 KiB: what every consumer of a scenario stream uses (the scenario's consumer nodes, run_method, the
-/// Evaluator, the reference's files), so that a spooled stream is never held whole. One reader per thread; the
-/// stream must not change while it is read.
+/// of its own (64 KiB, filled by read(2); a record larger than that grows it to the record), each record decoded
+/// where it lies in the buffer: what every consumer of a scenario stream uses (the scenario's consumer nodes,
+/// run_method, the Evaluator, the reference's files), so that a spooled stream is never held whole. One reader per
+/// thread; the stream must not change while it is read. A spool file that ends early or holds a record that does
+/// not parse is a RuntimeError naming the file (and the sample's index where it ends).
 class StreamReader {
  public:
   explicit StreamReader(const Stream& stream);
@@ -109,11 +111,17 @@ class StreamReader {
 
  private:
   void load();
+  bool fill(std::size_t want);
+  bool refill(std::size_t want);
   const Stream& stream_;
   std::size_t index_ = 0;
   Sample current_;
-  std::FILE* file_ = nullptr;
-  std::vector<char> buffer_, record_;
+  int fd_ = -1;                     ///< the spool file, when spooled
+  std::unique_ptr<char[]> buffer_;  ///< the file's bytes [read_end_ - end_, read_end_) (left uninitialised)
+  std::size_t capacity_ = 0;        ///< buffer_'s size
+  std::size_t begin_ = 0;           ///< the next record's first byte in buffer_ (end_ when none is there yet)
+  std::size_t end_ = 0;             ///< the bytes read into buffer_
+  std::uint64_t read_end_ = 0;      ///< the file offset up to which it has been read
 };
 
 /// The reference (or any pose stream) interpolated at times that mostly grow (interpolate_pose's result, bit for
