@@ -18,10 +18,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <new>
 
 namespace slvnav::engine {
 namespace {
@@ -208,6 +210,199 @@ TEST(BoundedStreams, ASpooledStreamCropsAndFreesLikeAHeldOne) {
   EXPECT_FALSE(fs::exists(path));
   EXPECT_EQ(spooled.size(), 0u);
   EXPECT_EQ(spooled.recorded(), 6u);
+}
+
+// StreamReader's buffer holds 64 KiB (runner.hpp): records that straddle its end, and images larger than it (the
+// buffer grows to them), come back bit for bit, also after a rewind from the middle.
+constexpr std::size_t kReaderBuffer = std::size_t{1} << 16;
+
+GrayImage image_of(int k, int width, int height) {
+  GrayImage g;
+  g.t = 1000 * (k + 1);
+  g.width = width;
+  g.stride = width;
+  g.height = height;
+  g.pixels.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+  for (std::size_t i = 0; i < g.pixels.size(); ++i) g.pixels[i] = static_cast<std::uint8_t>(i * 131 + 7 * k);
+  return g;
+}
+
+void expect_same_stream(const Stream& held, const Stream& spooled, const std::string& what) {
+  ASSERT_EQ(held.size(), spooled.size()) << what;
+  StreamReader a(held), b(spooled);
+  std::size_t n = 0;
+  for (; n < held.size() * 3 / 5; a.next(), b.next(), ++n) ASSERT_TRUE(same(a.sample(), b.sample())) << what << " " << n;
+  b.rewind();  // from the middle: the buffer holds a later part of the file
+  a.rewind();
+  for (n = 0; !a.done(); a.next(), b.next(), ++n) {
+    ASSERT_FALSE(b.done()) << what << " " << n;
+    ASSERT_TRUE(same(a.sample(), b.sample())) << what << " " << n;
+  }
+  EXPECT_TRUE(b.done()) << what;
+  EXPECT_EQ(n, held.size()) << what;
+}
+
+TEST(BoundedStreams, RecordsAcrossTheReadersBufferComeBackBitForBit) {
+  const auto folder = std::make_shared<const SpoolFolder>();
+  Stream held(SampleKind::kPose), spooled(SampleKind::kPose);
+  spooled.spool = make_spool(folder, "poses");
+  for (int i = 0; i < 1000; ++i) {
+    held.push(sample_of(SampleKind::kPose, i));
+    spooled.push(sample_of(SampleKind::kPose, i));
+  }
+  spooled.seal();
+  // The records' size does not divide the buffer's: some record straddles its end (e.g. the one holding byte 65536).
+  const std::size_t record = fs::file_size(spooled.spool->path()) / 1000;
+  ASSERT_EQ(fs::file_size(spooled.spool->path()), 1000 * record);
+  ASSERT_NE(kReaderBuffer % record, 0u);
+  expect_same_stream(held, spooled, "poses");
+
+  // Images of 1 B to 200 KiB: larger than the buffer, smaller, and one whose record fills it exactly (its 4-byte
+  // length, 28 bytes of t, width, height, stride and size, then the pixels).
+  Stream held_images(SampleKind::kImage), spooled_images(SampleKind::kImage);
+  spooled_images.spool = make_spool(folder, "images");
+  const int sizes[][2] = {{3, 1}, {320, 320}, {10, 7}, {256, 280}, {1, 1}, {640, 320}, {1, static_cast<int>(kReaderBuffer) - 32},
+                          {100, 100}, {2, 2}, {4096, 16}, {5, 3}};
+  int k = 0;
+  for (const auto& wh : sizes) {
+    for (int repeat = 0; repeat < 2; ++repeat, ++k) {
+      held_images.push(image_of(k, wh[0], wh[1]));
+      spooled_images.push(image_of(k, wh[0], wh[1]));
+    }
+  }
+  spooled_images.seal();
+  expect_same_stream(held_images, spooled_images, "images");
+}
+
+/// The message of the RuntimeError that reading `s` to its end throws ("" when none).
+std::string read_error(const Stream& s) {
+  try {
+    for (StreamReader r(s); !r.done(); r.next()) {
+    }
+  } catch (const RuntimeError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(BoundedStreams, ATruncatedOrCorruptSpoolFileIsAnErrorNamingItAndTheSample) {
+  const auto folder = std::make_shared<const SpoolFolder>();
+  Stream poses(SampleKind::kPose);
+  poses.spool = make_spool(folder, "poses");
+  const std::size_t count = 400;
+  for (std::size_t i = 0; i < count; ++i) poses.push(sample_of(SampleKind::kPose, static_cast<int>(i)));
+  poses.seal();
+  const std::string path = poses.spool->path();
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ASSERT_EQ(bytes.size() % count, 0u);
+  const std::size_t record = bytes.size() / count;
+  ASSERT_EQ(read_error(poses), "");
+  auto rewrite = [&](const std::string& b) { std::ofstream(path, std::ios::binary | std::ios::trunc) << b; };
+  const std::string in_file = "spool file '" + path + "': ";
+  // Sample k's record straddles the reader's 64 KiB buffer: cut at its start, inside its length, inside its fields.
+  const std::size_t k = kReaderBuffer / record;
+  ASSERT_GT((k + 1) * record, kReaderBuffer);
+  rewrite(bytes.substr(0, k * record));
+  EXPECT_EQ(read_error(poses), in_file + "ends before sample " + std::to_string(k));
+  rewrite(bytes.substr(0, k * record + 2));
+  EXPECT_EQ(read_error(poses), in_file + "ends before sample " + std::to_string(k));
+  rewrite(bytes.substr(0, k * record + 4 + 100));
+  EXPECT_EQ(read_error(poses), in_file + "ends inside sample " + std::to_string(k));
+  rewrite(bytes.substr(0, 3 * record + 4));  // a length and no fields, within the first read
+  EXPECT_EQ(read_error(poses), in_file + "ends inside sample 3");
+  // A length beyond the file's end (not allocated: the file is looked at first) and one shorter than a pose's fields.
+  std::string corrupt = bytes;
+  const std::uint32_t huge = 0xfffffff0u, short_length = 100;
+  std::memcpy(&corrupt[5 * record], &huge, sizeof huge);
+  rewrite(corrupt);
+  EXPECT_EQ(read_error(poses), in_file + "ends inside sample 5");
+  {
+    // The same in a child whose address space may grow by 256 MiB only: a 4 GiB buffer would be std::bad_alloc.
+    const pid_t child = ::fork();
+    if (child == 0) {
+      long pages = 0;
+      std::ifstream("/proc/self/statm") >> pages;
+      const rlim_t room = static_cast<rlim_t>(pages) * static_cast<rlim_t>(::sysconf(_SC_PAGESIZE)) + (rlim_t{256} << 20);
+      const rlimit limit{room, room};
+      if (::setrlimit(RLIMIT_AS, &limit) != 0) std::_Exit(3);
+      try {
+        std::_Exit(read_error(poses) == in_file + "ends inside sample 5" ? 0 : 1);
+      } catch (const std::bad_alloc&) {
+        std::_Exit(2);
+      }
+    }
+    ASSERT_GT(child, 0);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "status " << status;
+  }
+  corrupt = bytes;
+  std::memcpy(&corrupt[5 * record], &short_length, sizeof short_length);
+  rewrite(corrupt);
+  EXPECT_EQ(read_error(poses), in_file + "a record ends early (the file was changed while read?)");
+  // No file, and one that cannot be read (a folder in its place: open(2) succeeds, read(2) fails).
+  fs::remove(path);
+  EXPECT_EQ(read_error(poses), "cannot read the spool file '" + path + "'");
+  fs::create_directory(path);
+  EXPECT_EQ(read_error(poses), "cannot read the spool file '" + path + "': " + std::strerror(EISDIR));
+  fs::remove(path);
+}
+
+TEST(BoundedStreams, ImuStepsGivesTheMedianAndTheGapsOfTwoPasses) {
+  // 10 ms steps with four gaps: 80 ms before sample 20, 35 ms before 50, 80 ms before 70, 200 ms before 90. The
+  // first gap above 3 x 10 ms is the 80 ms one before sample 20, not the shortest (35 ms, the first in step order).
+  std::vector<ImuSample> samples;
+  Timestamp t = 5'000'000;
+  for (int i = 0; i < 120; ++i) {
+    const Timestamp step = i == 20 ? 80'000'000 : i == 50 ? 35'000'000 : i == 70 ? 80'000'000 : i == 90 ? 200'000'000 : 10'000'000;
+    if (i > 0) t += step;
+    samples.push_back(ImuSample{t, Vec3::Constant(i), Vec3::Constant(-i)});
+  }
+  const auto folder = std::make_shared<const SpoolFolder>();
+  Stream held(SampleKind::kImu), spooled(SampleKind::kImu);
+  spooled.spool = make_spool(folder, "imu");
+  for (const ImuSample& s : samples) {
+    held.push(Sample(s));
+    spooled.push(Sample(s));
+  }
+  spooled.seal();
+  // Two passes, independently: the median by nth_element, then every step above the limit in order.
+  std::vector<Timestamp> steps;
+  for (std::size_t i = 1; i < samples.size(); ++i) steps.push_back(samples[i].t - samples[i - 1].t);
+  std::vector<Timestamp> sorted = steps;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const Timestamp median = sorted[sorted.size() / 2];
+  ASSERT_EQ(median, 10'000'000);
+  EXPECT_EQ(median_step(samples), median);
+  EXPECT_EQ(median_step(spooled), median);
+  for (double factor : {1.5, 3.0, 5.0, 10.0, 30.0}) {
+    std::size_t gaps = 0, first = 0;
+    Timestamp first_step = 0, first_time = 0;
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+      if (static_cast<double>(steps[i]) > factor * static_cast<double>(median) && gaps++ == 0) {
+        first = i + 1;
+        first_step = steps[i];
+        first_time = samples[i + 1].t;
+      }
+    }
+    for (const Stream* s : {&held, &spooled}) {
+      const ImuSteps got = imu_steps(*s, factor);
+      EXPECT_EQ(got.median, median) << factor;
+      EXPECT_EQ(got.gaps, gaps) << factor;
+      if (gaps == 0) continue;
+      EXPECT_EQ(got.first_gap, first) << factor;
+      EXPECT_EQ(got.first_gap_step, first_step) << factor;
+      EXPECT_EQ(got.first_gap_time, first_time) << factor;
+    }
+  }
+  EXPECT_EQ(imu_steps(held, 3.0).gaps, 4u);  // the cases above cover 4, 3 and 1 gaps and none
+  EXPECT_EQ(imu_steps(held, 5.0).gaps, 3u);
+  EXPECT_EQ(imu_steps(held, 10.0).gaps, 1u);
+  EXPECT_EQ(imu_steps(held, 30.0).gaps, 0u);
 }
 
 TEST(BoundedStreams, PoseInterpolatorEqualsTheBinarySearch) {
