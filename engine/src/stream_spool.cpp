@@ -517,8 +517,12 @@ struct StepCount {
   Timestamp first_time = 0;
 };
 
+// Not copied: last_ points into its own map.
 class StepCounter {
  public:
+  StepCounter() = default;
+  StepCounter(const StepCounter&) = delete;
+  StepCounter& operator=(const StepCounter&) = delete;
   void add(Timestamp step, std::size_t index, Timestamp t) {
     // The last step's entry first: a steady IMU has one step, a jittered one a few, so the map is rarely searched.
     if (last_ == counts_.end() || last_->first != step) {
@@ -548,16 +552,14 @@ class StepCounter {
   std::size_t steps_ = 0;
 };
 
-StepCounter count_steps(const Stream& imu) {
-  StepCounter c;
-  if (imu.size() < 2) return c;
+void count_steps(const Stream& imu, StepCounter& c) {
+  if (imu.size() < 2) return;
   StreamReader r(imu);
   Timestamp prev = r.time();
   for (r.next(); !r.done(); r.next()) {
     c.add(r.time() - prev, r.index(), r.time());
     prev = r.time();
   }
-  return c;
 }
 
 }  // namespace
@@ -568,10 +570,15 @@ Timestamp median_step(const std::vector<ImuSample>& samples) {
   return c.median();
 }
 
-Timestamp median_step(const Stream& imu) { return count_steps(imu).median(); }
+Timestamp median_step(const Stream& imu) {
+  StepCounter c;
+  count_steps(imu, c);
+  return c.median();
+}
 
 ImuSteps imu_steps(const Stream& imu, double gap_factor) {
-  const StepCounter c = count_steps(imu);
+  StepCounter c;
+  count_steps(imu, c);
   ImuSteps out;
   out.median = c.median();
   const double limit = gap_factor * static_cast<double>(out.median);
