@@ -38,15 +38,20 @@ constexpr std::uint64_t kPow10[20] = {1ULL,
                                       1000000000000000000ULL,
                                       10000000000000000000ULL};
 
-/// |v| 10^d rounded to the nearest integer (ties to even) into q, for finite v. False when the result may not fit
-/// 64 bits (then the caller falls back to to_chars).
-bool scaled_round(double v, int d, std::uint64_t& q) {
-  // First in double: y = v 10^d rounded is within ulp(y) / 2 of the exact product, so when y's fractional part is
+// The conversions are inlined into each caller below, some with constant decimals.
+#define SLVNAV_ALWAYS_INLINE inline __attribute__((always_inline))
+
+/// |v| 10^d rounded to the nearest integer (ties to even) into q, with d in 0..19. False when v is not finite or
+/// the result may not fit 64 bits (then the caller falls back to to_chars).
+SLVNAV_ALWAYS_INLINE bool scaled_round(double v, int d, std::uint64_t& q) {
+  // First in double: y = |v| 10^d rounded is within ulp(y) / 2 of the exact product, so when y's fractional part is
   // farther than that from one half, y's rounding is the exact one (u = y 2^-52 bounds ulp(y) from above; twice
-  // that as margin). Ties and near-ties, and y >= 2^50, take the integer path below.
+  // that as margin). Ties and near-ties, and y >= 2^50 (also inf and NaN, which fail the comparison), take the
+  // integer path below.
   static constexpr double kPow10Double[20] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,
                                               1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19};
-  const double y = v * kPow10Double[d];  // 10^d is exact in double up to 10^22
+  const double a = std::abs(v);
+  const double y = a * kPow10Double[d];  // 10^d is exact in double up to 10^22
   if (y < 0x1p50) {
     const std::int64_t whole = static_cast<std::int64_t>(y);  // floor: y >= 0
     const double r = y - static_cast<double>(whole);           // exact (whole and y differ by less than one)
@@ -60,9 +65,10 @@ bool scaled_round(double v, int d, std::uint64_t& q) {
       return true;
     }
   }
+  if (!std::isfinite(a)) return false;
   std::uint64_t bits;
-  std::memcpy(&bits, &v, sizeof bits);
-  const int biased = static_cast<int>((bits >> 52) & 0x7ff);
+  std::memcpy(&bits, &a, sizeof bits);
+  const int biased = static_cast<int>(bits >> 52);  // a >= 0: no sign bit
   std::uint64_t m = bits & ((1ULL << 52) - 1);
   int e;
   if (biased == 0) {
@@ -97,59 +103,120 @@ constexpr char kDigitPairs[] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-/// Writes q as the decimal with d digits after the point ("%.{d}f" of q 10^-d); returns the end. The digits are
-/// made right to left two at a time (divisions by the constant 100 are multiplications), then copied out in
-/// fixed-size blocks: `out` has room for 48 characters (callers check), the digit buffer for a block read past its
-/// 20 digits.
-char* put_scaled(char* out, std::uint64_t q, int d) {
-  char digits[48];
-  char* const last = digits + 24;  // one past the last digit
-  char* p = last;
-  while (q >= 100) {
-    const std::uint64_t pair = q % 100;
-    q /= 100;
-    p -= 2;
-    std::memcpy(p, kDigitPairs + 2 * pair, 2);
-  }
-  if (q >= 10) {
-    p -= 2;
-    std::memcpy(p, kDigitPairs + 2 * q, 2);
+/// Writes the k decimal digits of x < 10^k (leading zeros included, 1 <= k <= 9) at `out`, left to right; returns
+/// the end. With m = k - 1 (k odd) or k - 2 (k even) digits after the leading one or two, t = x ceil(2^57 / 10^m)
+/// holds x / 10^m above bit 57 and the remaining digits as a binary fraction below it, each pair of which one
+/// multiplication by 100 lifts above bit 57. Exact: the ceiling's excess adds less than x 2^-57 < 10^k 2^-57 <= 10^-m
+/// to the fraction (10^(k+m) <= 10^17 < 2^57), less than the gap to the next multiple of 10^-m, and every product
+/// stays below 100 2^57 + 10^9 < 2^64.
+constexpr int kFractionBits = 57;
+constexpr std::uint64_t ceil_pow2_57_over(std::uint64_t p) { return ((1ULL << kFractionBits) + p - 1) / p; }
+constexpr std::uint64_t kDigitMagic[9] = {ceil_pow2_57_over(kPow10[0]), ceil_pow2_57_over(kPow10[1]),
+                                          ceil_pow2_57_over(kPow10[2]), ceil_pow2_57_over(kPow10[3]),
+                                          ceil_pow2_57_over(kPow10[4]), ceil_pow2_57_over(kPow10[5]),
+                                          ceil_pow2_57_over(kPow10[6]), ceil_pow2_57_over(kPow10[7]),
+                                          ceil_pow2_57_over(kPow10[8])};
+
+SLVNAV_ALWAYS_INLINE char* put_digits9(char* out, std::uint32_t x, int k) {
+  constexpr std::uint64_t kMask = (1ULL << kFractionBits) - 1;
+  const int m = k - 2 + (k & 1);
+  std::uint64_t t = x * kDigitMagic[m];
+  if (k & 1) {
+    *out++ = static_cast<char>('0' + (t >> kFractionBits));
   } else {
-    *--p = static_cast<char>('0' + q);
+    std::memcpy(out, kDigitPairs + 2 * (t >> kFractionBits), 2);
+    out += 2;
   }
-  // At least one digit before the point: "0.000123". d <= 19, so p stays inside the buffer.
-  while (last - p < d + 1) *--p = '0';
-  const long whole = (last - p) - d;  // 1..20
-  std::memcpy(out, p, 24);
-  if (d == 0) return out + whole;
-  out[whole] = '.';
-  std::memcpy(out + whole + 1, p + whole, 24);  // d <= 19 digits, the rest is overwritten by the next text
-  return out + whole + 1 + d;
+#pragma GCC unroll 4
+  for (int left = m; left > 0; left -= 2) {
+    t = (t & kMask) * 100;
+    std::memcpy(out, kDigitPairs + 2 * (t >> kFractionBits), 2);
+    out += 2;
+  }
+  return out;
+}
+
+/// The k decimal digits of x < 10^k (1 <= k <= 20) at `out`: in blocks of nine, the first one shorter.
+SLVNAV_ALWAYS_INLINE char* put_digits(char* out, std::uint64_t x, int k) {
+  if (k > 18) {
+    const std::uint64_t high = x / kPow10[18];
+    out = put_digits9(out, static_cast<std::uint32_t>(high), k - 18);
+    x -= high * kPow10[18];
+    k = 18;
+  }
+  if (k > 9) {
+    const std::uint64_t high = x / kPow10[9];
+    out = put_digits9(out, static_cast<std::uint32_t>(high), k - 9);
+    x -= high * kPow10[9];
+    k = 9;
+  }
+  return put_digits9(out, static_cast<std::uint32_t>(x), k);
+}
+
+/// Writes q as the decimal with d digits after the point ("%.{d}f" of q 10^-d, at least one digit before the
+/// point: "0.000123") straight into `out` (room for 40 characters: 20 digits, the point, 19 decimals); returns the
+/// end.
+SLVNAV_ALWAYS_INLINE char* put_scaled(char* out, std::uint64_t q, int d) {
+  const std::uint64_t whole = q / kPow10[d];
+  if (whole < 10) {  // most of the output files' numbers (quaternions, angles and metres below ten)
+    *out++ = static_cast<char>('0' + whole);
+  } else {
+    int n = 2;  // the integer part's digit count, 2..20
+    while (n < 20 && whole >= kPow10[n]) ++n;
+    out = put_digits(out, whole, n);
+  }
+  if (d == 0) return out;
+  *out++ = '.';
+  return put_digits(out, q - whole * kPow10[d], d);
+}
+
+/// format_fixed for 0 <= d <= 19. Instantiated apart for the output files' precisions (6 and 9 decimals), where
+/// every 10^d is a constant and the divisions by it become multiplications, each in its own function so that it
+/// needs no saved registers (format_fixed jumps to it).
+SLVNAV_ALWAYS_INLINE char* fixed_at(char* out, char* end, double v, int d) {
+  std::uint64_t q;
+  if (end - out >= 48 && scaled_round(v, d, q)) {
+    if (std::signbit(v)) *out++ = '-';  // printf keeps the sign of a negative value that rounds to zero
+    return put_scaled(out, q, d);
+  }
+  const std::to_chars_result r = std::to_chars(out, end, v, std::chars_format::fixed, d);
+  if (r.ec != std::errc()) throw std::length_error("TextBuffer: a number did not fit its conversion buffer");
+  return r.ptr;
+}
+
+template <int D>
+__attribute__((noinline)) char* fixed_const(char* out, char* end, double v) {
+  return fixed_at(out, end, v, D);
 }
 
 }  // namespace
 
 char* format_fixed(char* out, char* end, double v, int decimals) {
-  std::uint64_t q;
-  if (std::isfinite(v) && decimals >= 0 && decimals <= 19 && end - out >= 48 &&
-      scaled_round(std::abs(v), decimals, q)) {
-    if (std::signbit(v)) *out++ = '-';  // printf keeps the sign of a negative value that rounds to zero
-    return put_scaled(out, q, decimals);
+  switch (decimals) {
+    case 6:  // the output files' seconds, degrees and metres
+      return fixed_const<6>(out, end, v);
+    case 9:  // their quaternions
+      return fixed_const<9>(out, end, v);
+    default:
+      if (decimals >= 0 && decimals <= 19) return fixed_at(out, end, v, decimals);
+      const std::to_chars_result r = std::to_chars(out, end, v, std::chars_format::fixed, decimals);
+      if (r.ec != std::errc()) throw std::length_error("TextBuffer: a number did not fit its conversion buffer");
+      return r.ptr;
   }
-  const std::to_chars_result r = std::to_chars(out, end, v, std::chars_format::fixed, decimals);
-  if (r.ec != std::errc()) throw std::length_error("TextBuffer: a number did not fit its conversion buffer");
-  return r.ptr;
 }
 
 char* format_general9(char* out, char* end, double v) {
   // "%.9g": with X the decimal exponent of v rounded to 9 significant digits, fixed notation with 8 - X decimals
   // when -4 <= X < 9, trailing zeros (and a bare point) removed; otherwise exponent notation (to_chars).
   const double a = std::abs(v);
-  if (std::isfinite(v) && a != 0.0 && a >= 1e-5 && a < 1e9 && end - out >= 48) {
-    // An estimate of X from the binary exponent (within one of the truth), corrected by the digit count of q.
-    int e2;
-    std::frexp(a, &e2);  // a = f 2^e2, 0.5 <= f < 1
-    int x = static_cast<int>(std::floor((e2 - 1) * 0.30102999566398120));
+  if (a >= 1e-5 && a < 1e9 && end - out >= 48) {  // false for 0, inf and NaN
+    // An estimate of X from the binary exponent (within one of the truth), corrected by the digit count of q:
+    // floor(log10(2) (e2 - 1)) for a = f 2^(e2 - 1), 1 <= f < 2 (a is normal here), with 78913 / 2^18 as log10(2)
+    // (exact floors for |e2| < 1600; the shift of a negative product rounds down).
+    std::uint64_t bits;
+    std::memcpy(&bits, &a, sizeof bits);
+    const int e2m1 = static_cast<int>(bits >> 52) - 1023;
+    int x = (e2m1 * 78913) >> 18;
     for (int tries = 0; tries < 3; ++tries) {
       const int d = 8 - x;
       if (d < 0 || d > 19) break;
