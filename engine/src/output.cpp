@@ -39,23 +39,35 @@ Eigen::Quaterniond positive_quaternion(const Mat3& C_bw) {
   return q;
 }
 
-// The per-sample files, row by row (method_files.hpp).
+// The per-sample files, row by row (method_files.hpp). Each row is one TextBuffer::Row, its size declared from its
+// columns: numbers, then the other characters (separators, the newline, any text column).
 
-/// The frame of the trajectory files: the body's pose turned into output.frame's (RunPlan::output_C_sb).
-Mat3 in_output_frame(const RunPlan& plan, const TrajectoryPoint& p) { return p.C_bw * plan.output_C_sb; }
+/// A trajectory point's pose in the frame of the trajectory files (output.frame's: RunPlan::output_C_sb), computed
+/// once for both of them.
+struct OutputPose {
+  Mat3 C;                ///< C_bw C_sb
+  Eigen::Quaterniond q;  ///< positive_quaternion(C)
+};
+
+OutputPose output_pose(const RunPlan& plan, const TrajectoryPoint& p) {
+  OutputPose pose;
+  pose.C = p.C_bw * plan.output_C_sb;
+  pose.q = positive_quaternion(pose.C);
+  return pose;
+}
 
 constexpr const char* kTrajectoryCsvHeader =
     "t_ns,t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,up_m,v_east_m_s,v_north_m_s,v_up_m_s,qw,qx,qy,qz\n";
 
-void trajectory_csv_row(TextBuffer& b, const RunPlan& plan, const TrajectoryPoint& tp, Timestamp t0) {
-  const Mat3 C = in_output_frame(plan, tp);
-  const Vec3 e = euler_from_dcm(C) * kRadToDeg;
-  const Eigen::Quaterniond q = positive_quaternion(C);
-  b.integer(tp.t).put(',').fixed(to_seconds(tp.t - t0), 6);
-  for (int k = 0; k < 3; ++k) b.put(',').fixed(e[k], 6);
-  for (int k = 0; k < 3; ++k) b.put(',').fixed(tp.p_w[k], 6);
-  for (int k = 0; k < 3; ++k) b.put(',').fixed(tp.v_w[k], 6);
-  b.put(',').fixed(q.w(), 9).put(',').fixed(q.x(), 9).put(',').fixed(q.y(), 9).put(',').fixed(q.z(), 9).put('\n');
+void trajectory_csv_row(TextBuffer& b, const OutputPose& pose, const TrajectoryPoint& tp, Timestamp t0) {
+  const Vec3 e = euler_from_dcm(pose.C) * kRadToDeg;
+  const Eigen::Quaterniond& q = pose.q;
+  TextBuffer::Row r = b.row(15, 15);
+  r.integer(tp.t).put(',').fixed(to_seconds(tp.t - t0), 6);
+  for (int k = 0; k < 3; ++k) r.put(',').fixed(e[k], 6);
+  for (int k = 0; k < 3; ++k) r.put(',').fixed(tp.p_w[k], 6);
+  for (int k = 0; k < 3; ++k) r.put(',').fixed(tp.v_w[k], 6);
+  r.put(',').fixed(q.w(), 9).put(',').fixed(q.x(), 9).put(',').fixed(q.y(), 9).put(',').fixed(q.z(), 9).put('\n');
 }
 
 /// The TUM file's comment lines: whose pose, in which frames, which conventions (readers of the format skip '#').
@@ -70,25 +82,27 @@ std::string tum_header(const RunPlan& plan, const std::string& what) {
          "# timestamp tx ty tz qx qy qz qw\n";
 }
 
-void trajectory_tum_row(TextBuffer& b, const RunPlan& plan, const TrajectoryPoint& tp) {
-  const Eigen::Quaterniond q = positive_quaternion(in_output_frame(plan, tp));
+void trajectory_tum_row(TextBuffer& b, const OutputPose& pose, const TrajectoryPoint& tp) {
+  const Eigen::Quaterniond& q = pose.q;
+  TextBuffer::Row r = b.row(9, 9);
   // Seconds with all nine nanosecond digits, from the integer time (no rounding through a double).
-  b.integer(tp.t / kNanosPerSecond).put('.').zero_padded(tp.t % kNanosPerSecond, 9);
-  for (int k = 0; k < 3; ++k) b.put(' ').fixed(tp.p_w[k], 6);
-  b.put(' ').fixed(q.x(), 9).put(' ').fixed(q.y(), 9).put(' ').fixed(q.z(), 9).put(' ').fixed(q.w(), 9).put('\n');
+  r.integer(tp.t / kNanosPerSecond).put('.').zero_padded(tp.t % kNanosPerSecond, 9);
+  for (int k = 0; k < 3; ++k) r.put(' ').fixed(tp.p_w[k], 6);
+  r.put(' ').fixed(q.x(), 9).put(' ').fixed(q.y(), 9).put(' ').fixed(q.z(), 9).put(' ').fixed(q.w(), 9).put('\n');
 }
 
 constexpr const char* kErrorsCsvHeader =
     "t_s,roll_deg,pitch_deg,heading_deg,east_m,north_m,height_m,nees_attitude,nees_position\n";
 
 void errors_csv_row(TextBuffer& b, const ErrorSample& s, Timestamp t0) {
-  b.fixed(to_seconds(s.t - t0), 6);
-  for (int k = 0; k < kNumErrorChannels; ++k) b.put(',').fixed(s.e[static_cast<std::size_t>(k)], 6);
-  b.put(',');
-  if (s.nees_att >= 0) b.general9(s.nees_att);  // empty where the method has no covariance
-  b.put(',');
-  if (s.nees_pos >= 0) b.general9(s.nees_pos);
-  b.put('\n');
+  TextBuffer::Row r = b.row(1 + kNumErrorChannels + 2, kNumErrorChannels + 3);
+  r.fixed(to_seconds(s.t - t0), 6);
+  for (int k = 0; k < kNumErrorChannels; ++k) r.put(',').fixed(s.e[static_cast<std::size_t>(k)], 6);
+  r.put(',');
+  if (s.nees_att >= 0) r.general9(s.nees_att);  // empty where the method has no covariance
+  r.put(',');
+  if (s.nees_pos >= 0) r.general9(s.nees_pos);
+  r.put('\n');
 }
 
 void updates_csv_header(TextBuffer& b) {
@@ -99,20 +113,24 @@ void updates_csv_header(TextBuffer& b) {
 }
 
 void updates_csv_row(TextBuffer& b, const UpdateRecord& u, Timestamp t0) {
+  const std::string_view state(u.model_state);
+  // Numbers: t, aiding, dim, nis and three columns per measurement row; characters: the two flags, the two texts,
+  // a comma before every column but the first, the newline.
+  TextBuffer::Row r = b.row(4 + 3 * kMaxMeasDim, 2 + u.reason.size() + state.size() + (7 + 3 * kMaxMeasDim) + 1);
   // Columns beyond the measurement's dimension stay empty.
-  auto columns = [&](const UpdateResult& r, const Linearization::Vector& v) {
+  auto columns = [&](const UpdateResult& res, const Linearization::Vector& v) {
     for (int i = 0; i < kMaxMeasDim; ++i) {
-      b.put(',');
-      if (i < r.dim) b.general9(v[i]);
+      r.put(',');
+      if (i < res.dim) r.general9(v[i]);
     }
   };
-  b.fixed(to_seconds(u.t - t0), 6).put(',').integer(u.aiding).put(',').put(u.formed ? '1' : '0').put(',');
-  b.put(u.result.accepted ? '1' : '0').put(',').put(u.reason).put(',').integer(u.result.dim).put(',');
-  b.general9(u.result.nis);
+  r.fixed(to_seconds(u.t - t0), 6).put(',').integer(u.aiding).put(',').put(u.formed ? '1' : '0').put(',');
+  r.put(u.result.accepted ? '1' : '0').put(',').put(u.reason).put(',').integer(u.result.dim).put(',');
+  r.general9(u.result.nis);
   columns(u.result, u.result.innovation);
   columns(u.result, u.result.innovation_sigma);
   columns(u.result, u.result.noise_sigma);
-  b.put(',').put(u.model_state).put('\n');
+  r.put(',').put(state).put('\n');
 }
 
 }  // namespace
@@ -124,11 +142,12 @@ TrajectoryFiles::TrajectoryFiles(const fs::path& stem, const RunPlan& plan, cons
 }
 
 void TrajectoryFiles::point(const TrajectoryPoint& tp) {
+  const OutputPose pose = output_pose(plan_, tp);
   row_.clear();
-  trajectory_csv_row(row_, plan_, tp, t0_);
+  trajectory_csv_row(row_, pose, tp, t0_);
   csv_.write(row_.str());
   row_.clear();
-  trajectory_tum_row(row_, plan_, tp);
+  trajectory_tum_row(row_, pose, tp);
   tum_.write(row_.str());
 }
 

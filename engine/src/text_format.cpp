@@ -153,18 +153,20 @@ SLVNAV_ALWAYS_INLINE char* put_digits(char* out, std::uint64_t x, int k) {
   return put_digits9(out, static_cast<std::uint32_t>(x), k);
 }
 
+/// The number of decimal digits of x (1..20).
+SLVNAV_ALWAYS_INLINE int digit_count(std::uint64_t x) {
+  int n = 1;
+  while (n < 20 && x >= kPow10[n]) ++n;
+  return n;
+}
+
 /// Writes q as the decimal with d digits after the point ("%.{d}f" of q 10^-d, at least one digit before the
 /// point: "0.000123") straight into `out` (room for 40 characters: 20 digits, the point, 19 decimals); returns the
 /// end.
 SLVNAV_ALWAYS_INLINE char* put_scaled(char* out, std::uint64_t q, int d) {
   const std::uint64_t whole = q / kPow10[d];
-  if (whole < 10) {  // most of the output files' numbers (quaternions, angles and metres below ten)
-    *out++ = static_cast<char>('0' + whole);
-  } else {
-    int n = 2;  // the integer part's digit count, 2..20
-    while (n < 20 && whole >= kPow10[n]) ++n;
-    out = put_digits(out, whole, n);
-  }
+  if (whole < 10) *out++ = static_cast<char>('0' + whole);  // most of the output files' numbers
+  else out = put_digits(out, whole, digit_count(whole));
   if (d == 0) return out;
   *out++ = '.';
   return put_digits(out, q - whole * kPow10[d], d);
@@ -205,12 +207,34 @@ char* format_fixed(char* out, char* end, double v, int decimals) {
   }
 }
 
+char* format_zero_padded(char* out, std::int64_t v, int width) {
+  if (width == 9 && v >= 0 && v < static_cast<std::int64_t>(kPow10[9]))  // the TUM file's nanoseconds
+    return put_digits9(out, static_cast<std::uint32_t>(v), 9);
+  if (v < 0) {
+    *out++ = '-';
+    --width;  // the sign counts in the width
+  }
+  const std::uint64_t magnitude = v < 0 ? 0 - static_cast<std::uint64_t>(v) : static_cast<std::uint64_t>(v);
+  const int n = digit_count(magnitude);
+  if (width > n) {
+    std::memset(out, '0', static_cast<std::size_t>(width - n));
+    out += width - n;
+  }
+  return put_digits(out, magnitude, n);
+}
+
 char* format_general9(char* out, char* end, double v) {
   // "%.9g": with X the decimal exponent of v rounded to 9 significant digits, fixed notation with 8 - X decimals
-  // when -4 <= X < 9, trailing zeros (and a bare point) removed; otherwise exponent notation (to_chars).
+  // when -4 <= X < 9, exponent notation otherwise; trailing zeros (and a bare point) removed in both.
   const double a = std::abs(v);
-  if (a >= 1e-5 && a < 1e9 && end - out >= 48) {  // false for 0, inf and NaN
-    // An estimate of X from the binary exponent (within one of the truth), corrected by the digit count of q:
+  if (a == 0.0) {
+    if (std::signbit(v)) *out++ = '-';
+    *out++ = '0';
+    return out;
+  }
+  // From 1e-11 on, 8 - X <= 19 decimals hold the nine digits; larger values than 1e9 are left to to_chars.
+  if (a >= 1e-11 && a < 1e9 && end - out >= 48) {  // false for inf and NaN
+    // An estimate of X from the binary exponent (X or one less), corrected by the digit count of q:
     // floor(log10(2) (e2 - 1)) for a = f 2^(e2 - 1), 1 <= f < 2 (a is normal here), with 78913 / 2^18 as log10(2)
     // (exact floors for |e2| < 1600; the shift of a negative product rounds down).
     std::uint64_t bits;
@@ -230,14 +254,39 @@ char* format_general9(char* out, char* end, double v) {
         --x;
         continue;
       }
-      if (x < -4 || x > 8) break;  // exponent notation: to_chars
+      // v is q 10^(x - 8), q of nine digits, the first not zero: the text is cut and pasted from them. The copies
+      // are of fixed sizes (`out` has room for 48 characters); what they write past the end is overwritten by the
+      // next text.
       if (std::signbit(v)) *out++ = '-';
-      int digits = d;
-      while (digits > 0 && q % 10 == 0) {
-        q /= 10;
-        --digits;
+      char digits[24] = {};
+      put_digits9(digits, static_cast<std::uint32_t>(q), 9);
+      int n = 9;  // significant digits without the trailing zeros
+      while (digits[n - 1] == '0') --n;
+      if (x >= 0 && x <= 8) {  // "123.45", "123"
+        std::memcpy(out, digits, 16);
+        out[x + 1] = '.';
+        std::memcpy(out + x + 2, digits + x + 1, 8);
+        return n > x + 1 ? out + n + 1 : out + x + 1;
       }
-      return put_scaled(out, q, digits);
+      if (x >= -4 && x < 0) {  // "0.00012345"
+        std::memcpy(out, "0.0000", 6);
+        char* const first = out + 1 - x;
+        std::memcpy(first, digits, 16);
+        return first + n;
+      }
+      // "1.2345e-07", "1e+09": the exponent with at least two digits (here at most two: -11 <= x <= 9).
+      out[0] = digits[0];
+      if (n > 1) {
+        out[1] = '.';
+        std::memcpy(out + 2, digits + 1, 8);
+        out += n + 1;
+      } else {
+        out += 1;
+      }
+      *out++ = 'e';
+      *out++ = x < 0 ? '-' : '+';
+      std::memcpy(out, kDigitPairs + 2 * (x < 0 ? -x : x), 2);
+      return out + 2;
     }
   }
   const std::to_chars_result r = std::to_chars(out, end, v, std::chars_format::general, 9);

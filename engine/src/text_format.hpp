@@ -1,5 +1,6 @@
 // Number formatting for the output files and tables (output.cpp, monte_carlo.cpp, trajectory_metrics.cpp):
-// std::to_chars into one growing string.
+// conversions into one growing string, checked per piece (TextBuffer's own calls) or once per row (TextBuffer::Row,
+// output.cpp's per-sample rows).
 //
 // The text is byte for byte what printf writes for the same conversion ("%.*f", "%.9g", "%lld", "%0*lld"), in the C
 // locale whatever the process's locale. The floating-point conversions (text_format.cpp) round the exact binary
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -26,6 +28,9 @@ namespace slvnav::engine {
 char* format_fixed(char* out, char* end, double v, int decimals);
 /// printf "%.9g" of v into [out, end) (end - out >= 400); returns the end of the text.
 char* format_general9(char* out, char* end, double v);
+/// printf "%0<width>lld" of v at out (room for max(width, 20) characters): zero-padded to `width` characters, the
+/// sign (if any) counted in the width; returns the end of the text.
+char* format_zero_padded(char* out, std::int64_t v, int width);
 
 /// Appends formatted values to a string that becomes one output file (or one row of it).
 ///
@@ -69,14 +74,15 @@ class TextBuffer {
   }
   /// printf "%0<width>lld": zero-padded to `width` characters, the sign (if any) counted in the width.
   TextBuffer& zero_padded(std::int64_t v, int width) {
-    char buf[24];
-    const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
-    const bool negative = v < 0;
-    const char* digits = buf + (negative ? 1 : 0);
-    if (negative) put('-');
-    for (int n = static_cast<int>(r.ptr - buf); n < width; ++n) put('0');
-    return put(std::string_view(digits, static_cast<std::size_t>(r.ptr - digits)));
+    room(static_cast<std::size_t>(std::max(width, 0)) + kNumberRoom);
+    size_ = static_cast<std::size_t>(format_zero_padded(at(), v, width) - text_.data());
+    return *this;
   }
+
+  class Row;
+  /// A row of at most `numbers` numbers (each of fixed, general9, integer, zero_padded with width <= 20) and
+  /// `chars` other characters (those of put), with room made once for all of them.
+  Row row(std::size_t numbers, std::size_t chars);
 
   void clear() { size_ = 0; }
   std::size_t size() const { return size_; }
@@ -98,6 +104,67 @@ class TextBuffer {
   std::string text_;      ///< size_ characters of text, then room
   std::size_t size_ = 0;
 };
+
+/// One row of a TextBuffer written through a pointer, with one bounds check for the whole row (TextBuffer::row)
+/// instead of one per character and number, which cost as much as a number's digits on the per-sample files'
+/// rows (output.cpp). The same conversions as TextBuffer's calls of the same names. The text becomes part of the
+/// buffer when the Row is destroyed; a row longer than it was declared is a bug of its caller, caught there (its
+/// text then sits in the buffer's spare room, kNumberRoom characters beyond the declared size): the process aborts
+/// with a message rather than write on past the buffer.
+class TextBuffer::Row {
+ public:
+  Row(const Row&) = delete;
+  Row& operator=(const Row&) = delete;
+  ~Row() {
+    if (p_ > limit_) {
+      std::fputs("slvnav: internal error: a TextBuffer::Row was longer than its declared size\n", stderr);
+      std::abort();
+    }
+    buffer_.size_ = static_cast<std::size_t>(p_ - buffer_.text_.data());
+  }
+
+  Row& put(char c) {
+    *p_++ = c;
+    return *this;
+  }
+  Row& put(std::string_view s) {
+    s.copy(p_, s.size());
+    p_ += s.size();
+    return *this;
+  }
+  Row& fixed(double v, int decimals) {
+    p_ = format_fixed(p_, p_ + kNumberRoom, v, decimals);
+    return *this;
+  }
+  Row& general9(double v) {
+    p_ = format_general9(p_, p_ + kNumberRoom, v);
+    return *this;
+  }
+  template <typename Int>
+  Row& integer(Int v) {
+    p_ = std::to_chars(p_, p_ + kNumberRoom, v).ptr;
+    return *this;
+  }
+  Row& zero_padded(std::int64_t v, int width) {
+    p_ = format_zero_padded(p_, v, width);
+    return *this;
+  }
+
+ private:
+  friend class TextBuffer;
+  Row(TextBuffer& buffer, std::size_t size)
+      : buffer_(buffer), p_(buffer.at()), limit_(p_ + size) {}
+
+  TextBuffer& buffer_;
+  char* p_;
+  char* const limit_;  ///< the end of the declared size
+};
+
+inline TextBuffer::Row TextBuffer::row(std::size_t numbers, std::size_t chars) {
+  const std::size_t size = numbers * kNumberRoom + chars;
+  room(size);
+  return Row(*this, size);
+}
 
 /// The six error channels' column heads of the console tables (RMSE, Monte Carlo), each right-aligned in `width`.
 inline std::string channel_column_heads(std::size_t width) {
