@@ -1,6 +1,7 @@
 // TextBuffer's number conversions (engine/src/text_format.cpp) against printf, the specification they claim:
 // "%.*f" at 0..19 decimals and "%.9g", over random values of every magnitude, exact binary ties, carries across a
-// power of ten, subnormals, signed zeros, the largest values and non-finite ones.
+// power of ten, subnormals, signed zeros, the largest values and non-finite ones; every six-digit fraction and the
+// digit patterns that would break the fixed-point digit writer; "%0*lld"; TextBuffer::Row against the checked calls.
 #include "text_format.hpp"
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
+#include <cinttypes>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -16,6 +18,12 @@
 
 namespace slvnav::engine {
 namespace {
+
+std::uint64_t kPow10Test(int k) {
+  std::uint64_t p = 1;
+  while (k-- > 0) p *= 10;
+  return p;
+}
 
 std::string printf_fixed(double v, int decimals) {
   std::vector<char> buf(512);
@@ -129,6 +137,94 @@ TEST(TextFormat, NonFiniteValuesAreSpelledAsPrintfSpellsThem) {
     EXPECT_EQ(ours_fixed(v, 6), printf_fixed(v, 6));
     EXPECT_EQ(ours_general9(v), printf_general9(v));
   }
+}
+
+TEST(TextFormat, FixedWritesEveryFractionOfSixDigitsAndNineDigitPatterns) {
+  // Every fraction at 6 decimals (the output files' precision) behind integer parts of one to six digits, a quarter
+  // of a unit away from any tie so that the rounding is not what is tested here but the digits.
+  int mismatches = 0;
+  auto check = [&](double v, int d) {
+    const std::string want = printf_fixed(v, d);
+    const std::string got = ours_fixed(v, d);
+    if (got != want && ++mismatches <= 10) ADD_FAILURE() << "%." << d << "f of " << v << ": " << got << " instead of " << want;
+  };
+  const double wholes[] = {0.0, 7.0, 42.0, 365.0, 8191.0, 123456.0};
+  for (int k = 0; k < 1000000; ++k) check(wholes[k % 6] + (k + 0.25) * 1e-6, 6);
+  // The digit writer makes the digits of a block of up to nine from one product in 57-bit fixed point: the values
+  // whose digits it could get wrong are those where the fraction is at its largest (trailing nines) or exactly a
+  // multiple of the block's scale (trailing zeros), in every block length, at 9 decimals and as integer parts.
+  for (int k = 1; k <= 9; ++k) {
+    const std::uint64_t top = kPow10Test(k), scale = k >= 2 ? kPow10Test(k - 2) : 1;
+    const double unit = 1.0 / static_cast<double>(top);
+    for (std::uint64_t lead = 0; lead < 100; ++lead) {
+      for (const std::uint64_t x : {lead * scale, lead * scale + scale - 1, top - 1 - lead}) {
+        if (x >= top) continue;
+        const double xd = static_cast<double>(x);
+        check(xd + 0.25, 0);                 // k digits before the point
+        check(xd + 0.5, 0);                  // an exact tie: the even neighbour
+        check((xd + 0.25) * unit, k);        // k digits after it
+        check(3.0 + (xd + 0.25) * unit, k);
+        check((xd + 0.25) * 1e-9, 9);        // a nine-digit block with leading zeros
+      }
+    }
+  }
+  std::mt19937_64 rng(11);
+  for (int i = 0; i < 300000; ++i) check(static_cast<double>(rng() % 1000000000) * 1e-9 + static_cast<double>(rng() % 100), 9);
+  EXPECT_EQ(mismatches, 0);
+}
+
+TEST(TextFormat, ZeroPaddedIsPrintf) {
+  std::vector<std::int64_t> values = {0, 1, -1, 9, 10, 999999999, 1000000000, -999999999, INT64_MAX, INT64_MIN,
+                                      INT64_MIN + 1};
+  std::mt19937_64 rng(12);
+  for (int i = 0; i < 20000; ++i) {
+    const std::int64_t v = static_cast<std::int64_t>(rng() >> (rng() % 64));
+    values.push_back(i % 2 == 0 ? v : -v);
+  }
+  int mismatches = 0;
+  for (const std::int64_t v : values) {
+    for (const int width : {0, 1, 2, 9, 10, 19, 20, 25}) {
+      char want[64];
+      std::snprintf(want, sizeof want, "%0*" PRId64, width, v);
+      TextBuffer b;
+      b.zero_padded(v, width);
+      if (b.str() != want && ++mismatches <= 10)
+        ADD_FAILURE() << "%0" << width << "lld of " << v << ": " << b.str() << " instead of " << want;
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
+TEST(TextFormat, RowWritesWhatTheCheckedCallsWrite) {
+  // Rows of every piece, one after another in one buffer (as the per-sample files build them), against the same
+  // pieces through TextBuffer's checked calls; a number far longer than a row's usual ones (1e300 in fixed
+  // notation, to_chars' path) included.
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> uniform(-50.0, 50.0);
+  TextBuffer rows, checked;
+  for (int i = 0; i < 2000; ++i) {
+    const double x = uniform(rng), y = i == 1000 ? 1e300 : uniform(rng) * 1e-7;
+    const std::int64_t t = static_cast<std::int64_t>(rng() >> 8) - (1LL << 54);
+    {
+      TextBuffer::Row r = rows.row(6, 4 + 5);
+      r.integer(t).put(',').fixed(x, 6).put(',').fixed(y, 9).put(' ').general9(x).put(',').general9(y).put("text");
+      r.zero_padded(t % 1000000000, 9).put('\n');
+    }
+    checked.integer(t).put(',').fixed(x, 6).put(',').fixed(y, 9).put(' ').general9(x).put(',').general9(y).put("text");
+    checked.zero_padded(t % 1000000000, 9).put('\n');
+    ASSERT_EQ(rows.size(), checked.size()) << "row " << i;
+  }
+  EXPECT_EQ(rows.str(), checked.str());
+}
+
+TEST(TextFormatDeathTest, RowLongerThanDeclaredAborts) {
+  EXPECT_DEATH(
+      {
+        TextBuffer b;
+        TextBuffer::Row r = b.row(0, 3);
+        r.put("four");
+      },
+      "longer than its declared size");
 }
 
 }  // namespace
