@@ -41,31 +41,10 @@ constexpr std::uint64_t kPow10[20] = {1ULL,
 // The conversions are inlined into each caller below, some with constant decimals.
 #define SLVNAV_ALWAYS_INLINE inline __attribute__((always_inline))
 
-/// |v| 10^d rounded to the nearest integer (ties to even) into q, with d in 0..19. False when v is not finite or
-/// the result may not fit 64 bits (then the caller falls back to to_chars).
-SLVNAV_ALWAYS_INLINE bool scaled_round(double v, int d, std::uint64_t& q) {
-  // First in double: y = |v| 10^d rounded is within ulp(y) / 2 of the exact product, so when y's fractional part is
-  // farther than that from one half, y's rounding is the exact one (u = y 2^-52 bounds ulp(y) from above; twice
-  // that as margin). Ties and near-ties, and y >= 2^50 (also inf and NaN, which fail the comparison), take the
-  // integer path below.
-  static constexpr double kPow10Double[20] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,
-                                              1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19};
-  const double a = std::abs(v);
-  const double y = a * kPow10Double[d];  // 10^d is exact in double up to 10^22
-  if (y < 0x1p50) {
-    const std::int64_t whole = static_cast<std::int64_t>(y);  // floor: y >= 0
-    const double r = y - static_cast<double>(whole);           // exact (whole and y differ by less than one)
-    const double margin = y * 0x1p-51;
-    if (r > 0.5 + margin) {
-      q = static_cast<std::uint64_t>(whole) + 1;
-      return true;
-    }
-    if (r < 0.5 - margin) {
-      q = static_cast<std::uint64_t>(whole);
-      return true;
-    }
-  }
-  if (!std::isfinite(a)) return false;
+/// |v| 10^d rounded exactly (ties to even) into q, for finite v, in 128-bit integer arithmetic: scaled_round's
+/// path for ties, near-ties and large products (a few in a thousand of the output files' numbers), kept out of line
+/// so that the common path needs no saved registers. False when the result may not fit 64 bits.
+__attribute__((noinline)) bool scaled_round_exact(double a, int d, std::uint64_t& q) {
   std::uint64_t bits;
   std::memcpy(&bits, &a, sizeof bits);
   const int biased = static_cast<int>(bits >> 52);  // a >= 0: no sign bit
@@ -96,6 +75,33 @@ SLVNAV_ALWAYS_INLINE bool scaled_round(double v, int d, std::uint64_t& q) {
   q = static_cast<std::uint64_t>(whole);
   if (rest > half || (rest == half && (q & 1) != 0)) ++q;
   return true;
+}
+
+/// |v| 10^d rounded to the nearest integer (ties to even) into q, with d in 0..19. False when v is not finite or
+/// the result may not fit 64 bits (then the caller falls back to to_chars).
+SLVNAV_ALWAYS_INLINE bool scaled_round(double v, int d, std::uint64_t& q) {
+  // First in double: y = |v| 10^d rounded is within ulp(y) / 2 of the exact product, so when y's fractional part is
+  // farther than that from one half, y's rounding is the exact one (u = y 2^-52 bounds ulp(y) from above; twice
+  // that as margin). Ties and near-ties, and y >= 2^50 (also inf and NaN, which fail the comparison), take the
+  // integer path.
+  static constexpr double kPow10Double[20] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,
+                                              1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19};
+  const double a = std::abs(v);
+  const double y = a * kPow10Double[d];  // 10^d is exact in double up to 10^22
+  if (y < 0x1p50) {
+    const std::int64_t whole = static_cast<std::int64_t>(y);  // floor: y >= 0
+    const double r = y - static_cast<double>(whole);           // exact (whole and y differ by less than one)
+    const double margin = y * 0x1p-51;
+    if (r > 0.5 + margin) {
+      q = static_cast<std::uint64_t>(whole) + 1;
+      return true;
+    }
+    if (r < 0.5 - margin) {
+      q = static_cast<std::uint64_t>(whole);
+      return true;
+    }
+  }
+  return std::isfinite(a) && scaled_round_exact(a, d, q);
 }
 
 constexpr char kDigitPairs[] =
@@ -172,6 +178,13 @@ SLVNAV_ALWAYS_INLINE char* put_scaled(char* out, std::uint64_t q, int d) {
   return put_digits(out, q - whole * kPow10[d], d);
 }
 
+/// "%.*f" by to_chars (specified as printf's): values scaled_round leaves, any precision.
+__attribute__((noinline)) char* fixed_by_to_chars(char* out, char* end, double v, int decimals) {
+  const std::to_chars_result r = std::to_chars(out, end, v, std::chars_format::fixed, decimals);
+  if (r.ec != std::errc()) throw std::length_error("TextBuffer: a number did not fit its conversion buffer");
+  return r.ptr;
+}
+
 /// format_fixed for 0 <= d <= 19. Instantiated apart for the output files' precisions (6 and 9 decimals), where
 /// every 10^d is a constant and the divisions by it become multiplications, each in its own function so that it
 /// needs no saved registers (format_fixed jumps to it).
@@ -181,14 +194,18 @@ SLVNAV_ALWAYS_INLINE char* fixed_at(char* out, char* end, double v, int d) {
     if (std::signbit(v)) *out++ = '-';  // printf keeps the sign of a negative value that rounds to zero
     return put_scaled(out, q, d);
   }
-  const std::to_chars_result r = std::to_chars(out, end, v, std::chars_format::fixed, d);
-  if (r.ec != std::errc()) throw std::length_error("TextBuffer: a number did not fit its conversion buffer");
-  return r.ptr;
+  return fixed_by_to_chars(out, end, v, d);
 }
 
 template <int D>
 __attribute__((noinline)) char* fixed_const(char* out, char* end, double v) {
   return fixed_at(out, end, v, D);
+}
+
+/// Any other precision.
+__attribute__((noinline)) char* fixed_any(char* out, char* end, double v, int decimals) {
+  if (decimals >= 0 && decimals <= 19) return fixed_at(out, end, v, decimals);
+  return fixed_by_to_chars(out, end, v, decimals);
 }
 
 }  // namespace
@@ -200,10 +217,7 @@ char* format_fixed(char* out, char* end, double v, int decimals) {
     case 9:  // their quaternions
       return fixed_const<9>(out, end, v);
     default:
-      if (decimals >= 0 && decimals <= 19) return fixed_at(out, end, v, decimals);
-      const std::to_chars_result r = std::to_chars(out, end, v, std::chars_format::fixed, decimals);
-      if (r.ec != std::errc()) throw std::length_error("TextBuffer: a number did not fit its conversion buffer");
-      return r.ptr;
+      return fixed_any(out, end, v, decimals);
   }
 }
 
