@@ -104,6 +104,31 @@ SLVNAV_ALWAYS_INLINE bool scaled_round(double v, int d, std::uint64_t& q) {
   return std::isfinite(a) && scaled_round_exact(a, d, q);
 }
 
+/// a 10^-k rounded to the nearest integer (ties to even) into q, for 1 <= k <= 19 and 1 <= a < 2^64: "%.9g"'s
+/// nine digits of a value from 1e9 on. a = m 2^e exactly, so q is m 2^e over 10^k rounded in 64-bit integers: the
+/// integer m 2^e divided by 10^k (e >= 0), or m divided by 10^k 2^-e (e < 0). False when that divisor would not fit
+/// 64 bits (values below 1e9 are not asked for).
+bool scaled_down_round(double a, int k, std::uint64_t& q) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &a, sizeof bits);
+  const std::uint64_t m = (bits & ((1ULL << 52) - 1)) | (1ULL << 52);  // a >= 1 is normal
+  const int e = static_cast<int>(bits >> 52) - 1075;
+  std::uint64_t numerator, divisor;
+  if (e >= 0) {
+    numerator = m << e;  // a < 2^64: m 2^e fits
+    divisor = kPow10[k];
+  } else {
+    if (-e > 63 || kPow10[k] > (~0ULL >> -e)) return false;
+    numerator = m;
+    divisor = kPow10[k] << -e;
+  }
+  q = numerator / divisor;
+  const std::uint64_t rest = numerator - q * divisor;
+  // rest against half the divisor without doubling it (2 rest may not fit 64 bits)
+  if (rest > divisor - rest || (rest == divisor - rest && (q & 1) != 0)) ++q;
+  return true;
+}
+
 constexpr char kDigitPairs[] =
     "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
@@ -246,8 +271,8 @@ char* format_general9(char* out, char* end, double v) {
     *out++ = '0';
     return out;
   }
-  // From 1e-11 on, 8 - X <= 19 decimals hold the nine digits; larger values than 1e9 are left to to_chars.
-  if (a >= 1e-11 && a < 1e9 && end - out >= 48) {  // false for inf and NaN
+  // From 1e-11 on, 8 - X <= 19 decimals hold the nine digits; from 1e19 on, the value is left to to_chars.
+  if (a >= 1e-11 && a < 1e19 && end - out >= 48) {  // false for inf and NaN
     // An estimate of X from the binary exponent (X or one less), corrected by the digit count of q:
     // floor(log10(2) (e2 - 1)) for a = f 2^(e2 - 1), 1 <= f < 2 (a is normal here), with 78913 / 2^18 as log10(2)
     // (exact floors for |e2| < 1600; the shift of a negative product rounds down).
@@ -256,10 +281,10 @@ char* format_general9(char* out, char* end, double v) {
     const int e2m1 = static_cast<int>(bits >> 52) - 1023;
     int x = (e2m1 * 78913) >> 18;
     for (int tries = 0; tries < 3; ++tries) {
-      const int d = 8 - x;
-      if (d < 0 || d > 19) break;
+      // q = a 10^(8 - X) rounded: scaled up for X <= 8, down for larger X.
       std::uint64_t q;
-      if (!scaled_round(a, d, q)) break;
+      if (x < -11) break;
+      if (!(x <= 8 ? scaled_round(a, 8 - x, q) : scaled_down_round(a, x - 8, q))) break;
       if (q >= kPow10[9]) {  // rounded up to 10 digits, or x too small
         ++x;
         continue;
@@ -288,7 +313,7 @@ char* format_general9(char* out, char* end, double v) {
         std::memcpy(first, digits, 16);
         return first + n;
       }
-      // "1.2345e-07", "1e+09": the exponent with at least two digits (here at most two: -11 <= x <= 9).
+      // "1.2345e-07", "1e+09": the exponent with at least two digits (here at most two: -11 <= x <= 18).
       out[0] = digits[0];
       if (n > 1) {
         out[1] = '.';
