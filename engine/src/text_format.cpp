@@ -1,13 +1,15 @@
 // The number conversions of TextBuffer (text_format.hpp): exact decimal rounding in integer arithmetic for the
-// values the output files hold, std::to_chars for everything else.
+// values the output files hold, std::to_chars for everything else. Callers: TextBuffer and TextBuffer::Row only.
 //
 // A finite double is m 2^e with an integer m < 2^53. Its value times 10^d is then the integer N = m 10^d shifted by
 // e, and printf's "%.{d}f" digits are N 2^e rounded to the nearest integer, ties to even (glibc and libstdc++ both
 // round the exact binary value that way). With d <= 19 and m < 2^53, N < 2^117 fits an unsigned 128-bit integer, so
-// the rounding is exact: the integer part of the shifted N, the discarded bits against one half. This costs a
-// multiplication, a shift and the digit output: about 160 instructions a number on the paper's rows against about
-// 610 for to_chars with a precision (its general printf algorithm; callgrind on a million normal values, d = 6 and
-// 9); the output files are a few hundred thousand such numbers.
+// the rounding is exact: the integer part of the shifted N, the discarded bits against one half. Most numbers need
+// not even that: the product in double rounds the same where it is far from a tie (scaled_round). The digits are
+// then written in place, nine at a time from one product in fixed point (put_digits9). "%.6f" and "%.9f" cost about
+// 97 instructions a number on the paper's five-method run (callgrind: 71.4 M for its 738 460 numbers; 161 with
+// the digits written to a buffer and copied, about 610 for to_chars with a precision, its general printf
+// algorithm), "%.9g" about 146 (21.4 M for 146 769; 311 before).
 #include "text_format.hpp"
 
 #include <cstring>
@@ -139,7 +141,7 @@ constexpr char kDigitPairs[] =
 /// holds x / 10^m above bit 57 and the remaining digits as a binary fraction below it, each pair of which one
 /// multiplication by 100 lifts above bit 57. Exact: the ceiling's excess adds less than x 2^-57 < 10^k 2^-57 <= 10^-m
 /// to the fraction (10^(k+m) <= 10^17 < 2^57), less than the gap to the next multiple of 10^-m, and every product
-/// stays below 100 2^57 + 10^9 < 2^64.
+/// stays below 100 2^57 + 10^9 < 2^64. (Also checked once against division for every x of every k: 1.1e9 values.)
 constexpr int kFractionBits = 57;
 constexpr std::uint64_t ceil_pow2_57_over(std::uint64_t p) { return ((1ULL << kFractionBits) + p - 1) / p; }
 constexpr std::uint64_t kDigitMagic[9] = {ceil_pow2_57_over(kPow10[0]), ceil_pow2_57_over(kPow10[1]),

@@ -4,8 +4,8 @@
 //
 // The text is byte for byte what printf writes for the same conversion ("%.*f", "%.9g", "%lld", "%0*lld"), in the C
 // locale whatever the process's locale. The floating-point conversions (text_format.cpp) round the exact binary
-// value in 128-bit integer arithmetic where the result fits 64 bits and fall back to std::to_chars with a precision
-// (specified "as if by printf") elsewhere: about a quarter of that to_chars' instructions, which was in turn several
+// value in integer arithmetic where the result fits 64 bits and fall back to std::to_chars with a precision
+// (specified "as if by printf") elsewhere: about a sixth of that to_chars' instructions, which was in turn several
 // times faster than snprintf (whose per-call cost, and glibc's slower positional path once a library such as
 // libquadmath registers printf hooks, dominated writing the per-sample CSV rows).
 #pragma once
