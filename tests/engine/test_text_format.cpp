@@ -131,6 +131,24 @@ TEST(TextFormat, TiesGoToTheEvenDigitAsPrintfDoes) {
   EXPECT_EQ(ours_general9(-0.0), "-0");
 }
 
+TEST(TextFormat, GeneralNineRoundsLargeValuesAndTheirTiesAsPrintf) {
+  // From 1e9 on "%.9g" keeps nine digits of an integer part: exact ties (a nine-digit lead, then 5 and zeros, exact
+  // in binary up to 2^53 and beyond where the zeros are powers of two) go to the even lead; their neighbours not.
+  int mismatches = 0;
+  for (int k = 9; k <= 18; ++k) {
+    const double unit = std::pow(10.0, k - 8);
+    for (const double lead : {100000000.0, 123456788.0, 123456789.0, 999999998.0, 999999999.0}) {
+      const double tie = lead * unit + unit / 2;
+      for (const double v : {tie, std::nextafter(tie, 0.0), std::nextafter(tie, 1e300), lead * unit, -tie}) {
+        const std::string want = printf_general9(v);
+        const std::string got = ours_general9(v);
+        if (got != want && ++mismatches <= 10) ADD_FAILURE() << "%.9g of " << v << ": " << got << " instead of " << want;
+      }
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
 TEST(TextFormat, NonFiniteValuesAreSpelledAsPrintfSpellsThem) {
   for (const double v : {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
                          std::numeric_limits<double>::quiet_NaN()}) {
