@@ -107,10 +107,10 @@ class TextBuffer {
 
 /// One row of a TextBuffer written through a pointer, with one bounds check for the whole row (TextBuffer::row)
 /// instead of one per character and number, which cost as much as a number's digits on the per-sample files'
-/// rows (output.cpp). The same conversions as TextBuffer's calls of the same names. The text becomes part of the
-/// buffer when the Row is destroyed; a row longer than it was declared is a bug of its caller, caught there (its
-/// text then sits in the buffer's spare room, kNumberRoom characters beyond the declared size): the process aborts
-/// with a message rather than write on past the buffer.
+/// rows (output.cpp, where each row function declares its row's size from its columns). The same conversions as
+/// TextBuffer's calls of the same names. The text becomes part of the buffer when the Row is destroyed. A row longer
+/// than declared is a bug of its caller: an overrun of up to kNumberRoom characters lands in the buffer's spare room
+/// (TextBuffer::room keeps that much beyond any request) and is caught there, the process aborting with a message.
 class TextBuffer::Row {
  public:
   Row(const Row&) = delete;
