@@ -232,6 +232,7 @@ int wait_for_child(pid_t pid, int ready_fd, Shared& s, double timeout_s, std::ve
   using Clock = std::chrono::steady_clock;
   std::vector<std::uint64_t> seen(kMaxSlots, 0);
   std::vector<Clock::time_point> since(kMaxSlots, Clock::now());
+  useconds_t pause_us = 50;  // without the pipe: the status is polled after 50 us, doubling to 20 ms
   for (;;) {
     // The pipe's write end dies with the child: poll() returns at once then, otherwise every 100 ms to look at the
     // calls in progress.
@@ -245,7 +246,11 @@ int wait_for_child(pid_t pid, int ready_fd, Shared& s, double timeout_s, std::ve
         }
       }
     } else {
-      ::usleep(20000);  // the child closed the pipe itself (a plugin closing every descriptor): poll its status
+      // The pipe is gone: the child is exiting (its descriptors close moments before it can be waited for; a fixed
+      // 20 ms here added up to 20 ms to every supervised run) or it closed the pipe itself (a plugin closing every
+      // descriptor) and runs on: its status is polled, soon at first, then every 20 ms.
+      ::usleep(pause_us);
+      pause_us = std::min<useconds_t>(2 * pause_us, 20000);
     }
     int status = 0;
     const pid_t r = ::waitpid(pid, &status, WNOHANG);

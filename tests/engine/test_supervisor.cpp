@@ -195,17 +195,22 @@ TEST_F(Supervisor, WithoutTheSupervisorACrashIsUnnamed) {
 }
 
 TEST_F(Supervisor, HangIsKilledAfterThePluginTimeout) {
-  for (const char* call : {"configure", "generate"}) {
-    const auto start = std::chrono::steady_clock::now();
-    const Outcome o = testing::run_slvnav("", "run " + config("hang", call) + paths() + " --quiet --plugin-timeout 1 --out " +
-                                                  (dir_ / "out").string());
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    EXPECT_EQ(o.code, 4) << call << ": " << o.output;
-    EXPECT_NE(o.output.find(kNamed + "hung in " + call +
-                            ": no return within 1 s (--plugin-timeout), so it was killed"),
-              std::string::npos)
-        << call << ": " << o.output;
-    EXPECT_LT(seconds, 30.0) << call;
+  // close_fds_hang: the plugin closes the supervisor's pipe first, so that only the polled status and the call
+  // slots tell the supervisor what goes on.
+  for (const char* fault : {"hang", "close_fds_hang"}) {
+    for (const char* call : {"configure", "generate"}) {
+      const std::string what = std::string(fault) + " in " + call;
+      const auto start = std::chrono::steady_clock::now();
+      const Outcome o = testing::run_slvnav("", "run " + config(fault, call) + paths() +
+                                                    " --quiet --plugin-timeout 1 --out " + (dir_ / "out").string());
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      EXPECT_EQ(o.code, 4) << what << ": " << o.output;
+      EXPECT_NE(o.output.find(kNamed + "hung in " + call +
+                              ": no return within 1 s (--plugin-timeout), so it was killed"),
+                std::string::npos)
+          << what << ": " << o.output;
+      EXPECT_LT(seconds, 30.0) << what;
+    }
   }
   EXPECT_EQ(testing::run_slvnav("", "run x.yaml --plugin-timeout soon").code, 2);
   EXPECT_EQ(testing::run_slvnav("", "run x.yaml --dry-run").code, 2);  // --dry-run goes with validate

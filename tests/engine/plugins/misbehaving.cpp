@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <string>
 #include <sys/resource.h>
+#include <unistd.h>
 #include <thread>
 
 namespace {
@@ -40,6 +41,11 @@ void misbehave(const std::string& fault) {
   } else if (fault == "exit_zero") {
     std::exit(0);
   } else if (fault == "hang") {
+    for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+  } else if (fault == "close_fds_hang") {
+    // Closes every descriptor but the standard three (the supervisor's pipe among them: it must then watch the
+    // process by its status alone), then hangs.
+    for (int fd = 3; fd < 1024; ++fd) ::close(fd);
     for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
   }
 }
@@ -87,11 +93,11 @@ class MisbehavingModel final : public MeasurementModel {
   std::string fault_;
 };
 const ParamSpec kModelParams[] = {{"fault", ParamType::kChoice, "", "none", 0, 0, 0,
-                                   "none|segfault|abort|stack_overflow|exit_zero|hang", "how to misbehave"}};
+                                   "none|segfault|abort|stack_overflow|exit_zero|hang|close_fds_hang", "how to misbehave"}};
 const PortDecl kModelIn[] = {{"fix", SampleKind::kPose}};
 
 const ParamSpec kParams[] = {
-    {"fault", ParamType::kChoice, "", "none", 0, 0, 0, "none|segfault|abort|stack_overflow|exit_zero|hang",
+    {"fault", ParamType::kChoice, "", "none", 0, 0, 0, "none|segfault|abort|stack_overflow|exit_zero|hang|close_fds_hang",
      "how to misbehave"},
     {"in", ParamType::kChoice, "", "configure", 0, 0, 0, "configure|generate", "in which call"}};
 const PortDecl kOut[] = {{"truth", SampleKind::kPose}};
