@@ -84,9 +84,14 @@ std::string tum_header(const RunPlan& plan, const std::string& what) {
 
 void trajectory_tum_row(TextBuffer& b, const OutputPose& pose, const TrajectoryPoint& tp) {
   const Eigen::Quaterniond& q = pose.q;
-  TextBuffer::Row r = b.row(9, 9);
-  // Seconds with all nine nanosecond digits, from the integer time (no rounding through a double).
-  r.integer(tp.t / kNanosPerSecond).put('.').zero_padded(tp.t % kNanosPerSecond, 9);
+  TextBuffer::Row r = b.row(9, 10);
+  // Seconds with all nine nanosecond digits, from the integer time (no rounding through a double). A time before
+  // the epoch is its magnitude after a sign ("-0.050000000"; C++'s / and % would give "0.-50000000").
+  const std::uint64_t magnitude =
+      tp.t < 0 ? 0 - static_cast<std::uint64_t>(tp.t) : static_cast<std::uint64_t>(tp.t);
+  if (tp.t < 0) r.put('-');
+  const std::uint64_t second = static_cast<std::uint64_t>(kNanosPerSecond);
+  r.integer(magnitude / second).put('.').zero_padded(static_cast<std::int64_t>(magnitude % second), 9);
   for (int k = 0; k < 3; ++k) r.put(' ').fixed(tp.p_w[k], 6);
   r.put(' ').fixed(q.x(), 9).put(' ').fixed(q.y(), 9).put(' ').fixed(q.z(), 9).put(' ').fixed(q.w(), 9).put('\n');
 }

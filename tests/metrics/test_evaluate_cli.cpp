@@ -8,8 +8,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace slvnav::engine {
 namespace {
@@ -52,6 +54,33 @@ TEST(EvaluateCli, OneTrajectoryInBothFormatsHasNoError) {
   for (const auto& l : m["rpe"]["lengths"]) EXPECT_LT(l["translation_m"]["max"].get<double>(), 1e-9) << l;
   for (const char* f : {"summary.json", "table.txt", "evaluate.yaml", "estimate/errors.csv"})
     EXPECT_TRUE(fs::exists(tmp / ("out/" + std::string(f)))) << f;
+}
+
+TEST(EvaluateCli, TimesBeforeTheEpochAreWrittenWithTheirSign) {
+  // A TUM file from -1.5 s to 1.5 s (a clock offset can put a log before its epoch): the TUM outputs give each time
+  // as printf's "%.9f" does, "-0.300000000", never "0.-300000000".
+  TempDir tmp;
+  fs::create_directories(tmp.path);
+  const std::string in = tmp / "negative.tum";
+  {
+    std::ofstream f(in);
+    for (int i = -15; i <= 15; ++i)
+      f << i / 10.0 << " " << 0.1 * i << " " << 0.05 * i << " 1 0 0 " << 0.01 * i << " 1\n";
+  }
+  const auto o = run_slvnav("", "evaluate " + in + " " + in + " --alignment none --out " + (tmp / "out"));
+  ASSERT_EQ(o.code, 0) << o.output;
+  for (const char* file : {"out/reference.tum", "out/estimate/trajectory.tum"}) {
+    std::ifstream f(tmp / file);
+    std::vector<std::string> times;
+    for (std::string line; std::getline(f, line);)
+      if (!line.empty() && line[0] != '#') times.push_back(line.substr(0, line.find(' ')));
+    ASSERT_EQ(times.size(), 31u) << file;
+    for (int i = -15; i <= 15; ++i) {
+      char expected[32];
+      std::snprintf(expected, sizeof expected, "%.9f", i / 10.0);
+      EXPECT_EQ(times[static_cast<std::size_t>(i + 15)], expected) << file;
+    }
+  }
 }
 
 TEST(EvaluateCli, AgainstGroundTruthEachWiderAlignmentLeavesLessError) {
