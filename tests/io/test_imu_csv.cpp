@@ -67,14 +67,17 @@ TEST(ImuCsv, RotatesIntoTheBodyFrame) {
   EXPECT_DOUBLE_EQ(s[0].accel.z(), 9.0874956666666655);
 }
 
+// generic_imu.csv's layout: columns in another order, ms, deg/s and g, a header line.
+const char* const kGenericDegreesAndG =
+    "format: generic\n"
+    "columns: t=3, gx=6, gy=5, gz=4, ax=0, ay=1, az=2\n"
+    "time_unit: ms\n"
+    "gyro_unit: deg_s\n"
+    "accel_unit: g\n"
+    "skip_header_lines: 1";
+
 TEST(ImuCsv, ReadsGenericColumnsWithDegreesAndG) {
-  const SourceRun run = read(imu_params("generic_imu.csv",
-                                        "format: generic\n"
-                                        "columns: t=3, gx=6, gy=5, gz=4, ax=0, ay=1, az=2\n"
-                                        "time_unit: ms\n"
-                                        "gyro_unit: deg_s\n"
-                                        "accel_unit: g\n"
-                                        "skip_header_lines: 1"));
+  const SourceRun run = read(imu_params("generic_imu.csv", kGenericDegreesAndG));
   ASSERT_TRUE(run.status) << run.status.message();
   const std::vector<ImuSample> s = imu_samples(run.out);
   ASSERT_EQ(s.size(), 3u);
@@ -95,13 +98,7 @@ TEST(ImuCsv, ReadsGenericColumnsWithDegreesAndG) {
 
 TEST(ImuCsv, AReadingThatOverflowsInSiUnitsIsAnError) {
   // 1e308 g is finite in the file and infinite in m/s^2: refused with its line, never emitted as inf.
-  const SourceRun run = read(imu_params("overflow_g.csv",
-                                        "format: generic\n"
-                                        "columns: t=3, gx=6, gy=5, gz=4, ax=0, ay=1, az=2\n"
-                                        "time_unit: ms\n"
-                                        "gyro_unit: deg_s\n"
-                                        "accel_unit: g\n"
-                                        "skip_header_lines: 1"));
+  const SourceRun run = read(imu_params("overflow_g.csv", kGenericDegreesAndG));
   ASSERT_FALSE(run.status);
   EXPECT_EQ(run.status.message(), data_path("overflow_g.csv") +
                                       ":3: specific force (ax, ay, az) overflows the double range after the unit "
