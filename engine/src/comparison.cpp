@@ -121,6 +121,7 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
   };
   std::atomic<std::size_t> next{0};
   auto worker = [&]() {
+    // jobs_left falls when a job is done (the loop's step), so that helpers stay while any job runs.
     for (std::size_t j = next++; j < jobs.size(); j = next++, --jobs_left) {
       const std::size_t k = jobs[j];
       if (k == kReferenceJob) {
@@ -133,7 +134,8 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
       }
       try {
         const MethodSpec& spec = plan.methods[static_cast<std::size_t>(idx[k])];
-        // Scored by the same worker: the evaluator only reads the reference and this method's rows.
+        // Scored by this worker (with several threads, partly by one without jobs: RowQueue); the evaluator only
+        // reads the reference and this method's rows.
         if (rows.policy == RowPolicy::kKeep) {
           r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k]);
           r.evaluations[k] = evaluate(r.methods[k], ref, &plan.metrics);
@@ -149,19 +151,20 @@ ComparisonResult run_comparison(const RunPlan& plan, const PluginRegistry& regis
               std::lock_guard<std::mutex> lock(queues_mutex);
               queues.push_back(queue);
             }
-            const auto unlist = [&] {
-              std::lock_guard<std::mutex> lock(queues_mutex);
-              queues.erase(std::find(queues.begin(), queues.end(), queue));
-            };
-            try {
-              r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k], queue.get());
-              queue->finish();
-            } catch (...) {
-              queue->abandon();
-              unlist();
-              throw;
-            }
-            unlist();
+            // Off the list when the method is done, run or failed; abandon() first: after finish() it finds
+            // nothing, after a failure it waits for a helper's batch so that the sink can go.
+            struct Unlist {
+              std::vector<std::shared_ptr<RowQueue>>& queues;
+              std::mutex& mutex;
+              const std::shared_ptr<RowQueue>& queue;
+              ~Unlist() {
+                queue->abandon();
+                std::lock_guard<std::mutex> lock(mutex);
+                queues.erase(std::find(queues.begin(), queues.end(), queue));
+              }
+            } unlist{queues, queues_mutex, queue};
+            r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k], queue.get());
+            queue->finish();
           } else {
             r.methods[k] = run_method(plan, spec, r.scenario, registry, &progress[k], &sink);
           }

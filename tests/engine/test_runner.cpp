@@ -209,24 +209,21 @@ TEST(Runner, ScenarioNodesOnSeveralThreadsGiveTheSameStreamsAndTheSameFailure) {
       }
     }
   }
-  // b fails; c (after a) may or may not have started: the error is b's, and the run stops.
-  for (const int threads : {1, 2, 3}) {
+  // The scenario of `failing` fails on `threads` threads with an error containing `expected`.
+  const auto expect_failure = [&](const RunPlan& failing, int threads, const std::string& expected) {
     try {
-      run_scenario(plan_with(", fail_at: 40", ""), r, true, threads);
+      run_scenario(failing, r, true, threads);
       ADD_FAILURE() << threads << " threads: no error";
     } catch (const RuntimeError& e) {
-      EXPECT_NE(std::string(e.what()).find("b: consume: refused pose 40 on purpose"), std::string::npos)
-          << threads << " threads: " << e.what();
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << threads << " threads: " << e.what();
     }
+  };
+  for (const int threads : {1, 2, 3}) {
+    // b fails; c (after a) may or may not have started: the error is b's, and the run stops.
+    expect_failure(plan_with(", fail_at: 40", ""), threads, "b: consume: refused pose 40 on purpose");
     // Both b and c fail, c first in time on several threads: b starts before c (the lowest ready index runs
     // first), and of the failed nodes the first in the plan's order is reported.
-    try {
-      run_scenario(plan_with(", fail_at: 200", ", fail_at: 1"), r, true, threads);
-      ADD_FAILURE() << threads << " threads: no error";
-    } catch (const RuntimeError& e) {
-      EXPECT_NE(std::string(e.what()).find("b: consume: refused pose 200 on purpose"), std::string::npos)
-          << threads << " threads: " << e.what();
-    }
+    expect_failure(plan_with(", fail_at: 200", ", fail_at: 1"), threads, "b: consume: refused pose 200 on purpose");
   }
 }
 

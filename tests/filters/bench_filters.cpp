@@ -100,30 +100,24 @@ void BM_TimeUpdate18DenseReference(benchmark::State& state) {
 }
 BENCHMARK(BM_TimeUpdate18DenseReference);
 
-void BM_MeasurementUpdate6Robust(benchmark::State& state) {
+// Repeated 6-row updates of one filter made by make(beta): P and U evolve, the work per update (flops, branches)
+// does not.
+void measurement_updates(benchmark::State& state, double beta) {
   const Setup s;
-  ErrorStateFilter f = make(0.1);
+  ErrorStateFilter f = make(beta);
   (void)f.initialize(s.P0);
   ErrorVector dx;
-  // Repeated updates of one filter: P and U evolve, the work per update (flops, branches) does not.
   for (auto _ : state) {
     benchmark::DoNotOptimize(f.update(s.lin, dx));
     benchmark::DoNotOptimize(dx.data());
   }
 }
+
+void BM_MeasurementUpdate6Robust(benchmark::State& state) { measurement_updates(state, 0.1); }
 BENCHMARK(BM_MeasurementUpdate6Robust);
 
 // The paper's KF (config/paper: kalman_filter, gate_probability 1): fixed U = R, every update applied.
-void BM_MeasurementUpdate6Kalman(benchmark::State& state) {
-  const Setup s;
-  ErrorStateFilter f = make(0.0);
-  (void)f.initialize(s.P0);
-  ErrorVector dx;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(f.update(s.lin, dx));
-    benchmark::DoNotOptimize(dx.data());
-  }
-}
+void BM_MeasurementUpdate6Kalman(benchmark::State& state) { measurement_updates(state, 0.0); }
 BENCHMARK(BM_MeasurementUpdate6Kalman);
 
 void BM_MeasurementUpdate6DenseReference(benchmark::State& state) {
