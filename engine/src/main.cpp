@@ -1004,6 +1004,11 @@ int main(int argc, char** argv) {
   // back to the system when freed: with glibc's default, whose threshold rises to the largest block freed, the old
   // buffers of a growing stream stay resident in the heap (100 instead of 135 MiB at 3000 s of flight).
   mallopt(M_MMAP_THRESHOLD, 1 << 20);
+  // Up to 16 MiB freed at the top of a heap stays there for the next method's buffers, instead of going back to
+  // the system above glibc's 128 KiB and being faulted in again page by page (about 500 faults of the five-method
+  // job, 2-5 % of its CPU on this virtual machine; README "CPU of the five-method job"). The peak is not raised:
+  // the memory kept is memory the run held a moment before.
+  mallopt(M_TRIM_THRESHOLD, 16 << 20);
   const Options o = parse_args(argc, argv);
   // Before any thread or plugin exists: from here on plugin code runs only in the child (supervisor.hpp).
   if (o.supervised) {

@@ -10,7 +10,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <map>
+#include <mutex>
 #include <sstream>
+#include <unordered_map>
 
 namespace slvnav::engine {
 
@@ -429,11 +431,51 @@ std::string unknown_key_message(const std::string& key, const std::string& type_
   return msg + " (known: " + join(keys, ", ") + ")";
 }
 
+/// Every mark of `node` in the file `file` (line and column as they are).
+void name_marks(ConfigNode& node, const std::shared_ptr<const std::string>& file) {
+  node.mark.file = file;
+  for (ConfigNode& item : node.items) name_marks(item, file);
+  for (ConfigNode::Entry& e : node.entries) {
+    e.key_mark.file = file;
+    name_marks(e.value, file);
+  }
+}
+
+/// A declared default parsed as the YAML a user would write, its marks naming `name`: parse_config_text's tree,
+/// parsed once per text for the process. The same types appear in several methods and every parameter a file
+/// leaves out takes its default, so the five-method job parsed the same few hundred texts again and again (17 M
+/// instructions, a tenth of its serial start-up; callgrind). A text that gives diagnostics is not kept: it is
+/// parsed again, into `diag`, each time it is asked for. Any thread (a mutex guards the table).
+ConfigNode parsed_default(const char* text, const std::string& name, Diagnostics& diag) {
+  static std::mutex mutex;
+  static std::unordered_map<std::string, ConfigNode> parsed;  // by text, marks without a file
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    const auto it = parsed.find(text);
+    if (it != parsed.end()) {
+      ConfigNode v = it->second;
+      name_marks(v, std::make_shared<const std::string>(name));
+      return v;
+    }
+  }
+  Diagnostics local;
+  ConfigNode v = parse_config_text(text, name, local);
+  if (!local.empty()) {
+    for (const Diagnostic& d : local.items()) diag.error(d.mark, d.message);
+    return v;
+  }
+  ConfigNode kept = v;
+  name_marks(kept, nullptr);
+  const std::lock_guard<std::mutex> lock(mutex);
+  parsed.emplace(text, std::move(kept));
+  return v;
+}
+
 /// The declared default of spec i, checked like a user's value (a bad default is the plugin's bug).
 void take_default(const ParamSpec& spec, const std::string& key, const Mark& owner_mark, const std::string& type_name,
                   const std::string& config_dir, Params& out, Diagnostics& diag) {
   Diagnostics local;
-  ConfigNode value = parse_config_text(spec.default_value, "<default of " + type_name + "." + key + ">", local);
+  ConfigNode value = parsed_default(spec.default_value, "<default of " + type_name + "." + key + ">", local);
   double factor = 1.0;
   unit_to_si(spec.unit ? spec.unit : "", factor);
   if (value.is_null() && spec.type == ParamType::kString) {
@@ -483,7 +525,7 @@ ConfigNode with_defaults(const ConfigNode* params, const ParamSpec* specs, std::
     } else if (specs[i].default_value != nullptr && *specs[i].default_value != '\0') {
       // The declaration's text, parsed as the YAML a user would write; its marks say nothing of a file.
       Diagnostics ignored;
-      ConfigNode v = parse_config_text(specs[i].default_value, "", ignored);
+      ConfigNode v = parsed_default(specs[i].default_value, "", ignored);
       if (!ignored.empty() || v.is_null()) {
         v = ConfigNode{};
         v.kind = ConfigNode::Kind::kScalar;

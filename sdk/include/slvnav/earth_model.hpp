@@ -20,13 +20,16 @@ inline Vec3 rotation_rate_enu(double lat) {
   return {0.0, kRotationRate * std::cos(lat), kRotationRate * std::sin(lat)};
 }
 
-/// WGS-84 normal gravity magnitude (Somigliana) at latitude `lat` (rad) and ellipsoid height `h` (m), with the
-/// first-order free-air correction. About 9.7863 m/s^2 at 20 deg N, 0 m.
-inline double normal_gravity(double lat, double h) {
+/// WGS-84 normal gravity magnitude (Somigliana) on the ellipsoid at latitude `lat` (rad), m/s^2: normal_gravity's
+/// part that depends on the latitude only, for a caller that evaluates many heights at one latitude.
+inline double ellipsoid_gravity(double lat) {
   const double s2 = std::sin(lat) * std::sin(lat);
-  const double g0 = 9.7803253359 * (1.0 + 0.00193185265241 * s2) / std::sqrt(1.0 - kEccentricity2 * s2);
-  return g0 - kFreeAirGradient * h;
+  return 9.7803253359 * (1.0 + 0.00193185265241 * s2) / std::sqrt(1.0 - kEccentricity2 * s2);
 }
+
+/// WGS-84 normal gravity magnitude (Somigliana) at latitude `lat` (rad) and ellipsoid height `h` (m), with the
+/// first-order free-air correction: ellipsoid_gravity(lat) - kFreeAirGradient h. About 9.7863 m/s^2 at 20 deg N, 0 m.
+inline double normal_gravity(double lat, double h) { return ellipsoid_gravity(lat) - kFreeAirGradient * h; }
 
 /// Gravity vector in ENU (pointing down), m/s^2.
 inline Vec3 gravity_enu(double lat, double h) { return {0.0, 0.0, -normal_gravity(lat, h)}; }
