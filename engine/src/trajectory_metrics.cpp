@@ -607,20 +607,39 @@ const char* get(const char* p, Eigen::MatrixBase<Derived>& m) {
 
 }  // namespace
 
-PairFile::PairFile() : pending_(new char[kPendingPairs * kPairBytes]) {
+PairFile::PairFile(std::size_t held_limit) : held_limit_(held_limit) {}
+
+PairFile::~PairFile() {
+  if (file_ == nullptr) return;
+  std::fclose(file_);
+  std::remove(path_.c_str());
+}
+
+void PairFile::spill() {
   path_ = spill_path("pairs");
   file_ = std::fopen(path_.c_str(), "w+b");
   if (file_ == nullptr)
     throw RuntimeError("cannot create '" + path_ + "' for the trajectory metrics' pose pairs; set TMPDIR to a "
                        "writable folder");
-}
-
-PairFile::~PairFile() {
-  std::fclose(file_);
-  std::remove(path_.c_str());
+  pending_.reset(new char[kPendingPairs * kPairBytes]);
+  for (const PosePair& p : held_) append(p);
+  held_ = std::vector<PosePair>();  // an empty vector assigned frees the memory
 }
 
 void PairFile::push_back(const PosePair& p) {
+  ++count_;
+  if (file_ == nullptr) {
+    if (held_.size() < held_limit_) {
+      if (held_.empty()) held_.reserve(held_limit_);  // one block, its pages touched as they fill (no regrowth copies)
+      held_.push_back(p);
+      return;
+    }
+    spill();
+  }
+  append(p);
+}
+
+void PairFile::append(const PosePair& p) {
   // Into the buffer field by field (fixed-size copies, which the compiler turns into moves).
   char* q = pending_.get() + pending_bytes_;
   std::memcpy(q, &p.t, sizeof p.t);
@@ -629,7 +648,6 @@ void PairFile::push_back(const PosePair& p) {
   q = put(q, p.C_ref);
   put(q, p.p_ref);
   pending_bytes_ += kPairBytes;
-  ++count_;
   if (pending_bytes_ == kPendingPairs * kPairBytes) flush();
 }
 
@@ -641,6 +659,11 @@ void PairFile::flush() const {
 }
 
 void PairFile::read(std::size_t first, std::size_t count, PosePair* out) const {
+  if (file_ == nullptr) {
+    std::copy(held_.begin() + static_cast<std::ptrdiff_t>(first),
+              held_.begin() + static_cast<std::ptrdiff_t>(first + count), out);
+    return;
+  }
   flush();
   bytes_.resize(count * kPairBytes);
   if (std::fseek(file_, static_cast<long>(first * kPairBytes), SEEK_SET) != 0 ||

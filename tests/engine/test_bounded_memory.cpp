@@ -505,9 +505,12 @@ TEST(BoundedStreams, AKilledRunsSpoolFolderIsRemovedByTheNextRun) {
 }
 
 TEST(BoundedPairs, PairFileGivesPairVectorsMetricsBitForBit) {
-  // A wandering trajectory of 2000 pairs (six of PairFile's blocks), the estimate drifting and rotating off it.
+  // A wandering trajectory of 2000 pairs (six of PairFile's blocks), the estimate drifting and rotating off it;
+  // in the file from the first pair (a limit of 0), moved there at the 701st, and held (the default limit).
+  for (const std::size_t limit : {std::size_t{0}, std::size_t{700}, PairFile::kHeldLimit}) {
+  SCOPED_TRACE("held limit " + std::to_string(limit));
   std::vector<PosePair> pairs;
-  PairFile spilled;
+  PairFile spilled(limit);
   for (int k = 0; k < 2000; ++k) {
     const double s = 0.01 * k;
     PosePair p;
@@ -520,6 +523,8 @@ TEST(BoundedPairs, PairFileGivesPairVectorsMetricsBitForBit) {
     spilled.push_back(p);
   }
   ASSERT_EQ(spilled.size(), pairs.size());
+  EXPECT_EQ(spilled.spilled(), limit < pairs.size());
+  EXPECT_EQ(spilled.held() != nullptr, limit >= pairs.size());
   for (std::size_t k : {std::size_t{0}, std::size_t{327}, std::size_t{1999}, std::size_t{5}})
     EXPECT_TRUE(same_matrix(spilled.at(k).C_est, pairs[k].C_est) && spilled.at(k).t == pairs[k].t) << k;
   TrajectoryMetricsOptions options;
@@ -543,6 +548,35 @@ TEST(BoundedPairs, PairFileGivesPairVectorsMetricsBitForBit) {
     EXPECT_TRUE(same_bits(a.rpe.lengths[i].translation_m.mean, b.rpe.lengths[i].translation_m.mean));
     EXPECT_TRUE(same_bits(a.rpe.lengths[i].rotation_deg.median, b.rpe.lengths[i].rotation_deg.median));
   }
+}
+}
+
+TEST(BoundedPairs, APairFileMakesItsFileOnlyWhenThePairsOutgrowTheLimit) {
+  const fs::path tmp = fs::temp_directory_path() / fs::unique_path("slvnav-pairs-%%%%-%%%%");
+  fs::create_directories(tmp);
+  const char* before = std::getenv("TMPDIR");
+  const std::string saved = before != nullptr ? before : "";
+  ::setenv("TMPDIR", tmp.string().c_str(), 1);
+  {
+    PairFile pairs(10);
+    PosePair p;
+    for (int k = 0; k < 10; ++k) {
+      p.t = k;
+      pairs.push_back(p);
+    }
+    EXPECT_FALSE(pairs.spilled());
+    EXPECT_EQ(spool_folders(tmp), 0u);  // no file while held
+    p.t = 10;
+    pairs.push_back(p);
+    EXPECT_TRUE(pairs.spilled());
+    EXPECT_EQ(pairs.held(), nullptr);
+    EXPECT_EQ(spool_folders(tmp), 1u);  // "slvnav-spool-<pid>-pairs-....bin"
+    for (std::size_t k = 0; k <= 10; ++k) EXPECT_EQ(pairs.at(k).t, static_cast<Timestamp>(k));
+  }
+  EXPECT_EQ(spool_folders(tmp), 0u);  // removed with the PairFile
+  if (before != nullptr) ::setenv("TMPDIR", saved.c_str(), 1);
+  else ::unsetenv("TMPDIR");
+  fs::remove_all(tmp);
 }
 
 TEST(BoundedPairs, SpilledErrorValuesGiveTheVectorsStatisticsBitForBit) {

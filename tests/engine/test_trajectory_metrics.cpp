@@ -360,7 +360,7 @@ TEST(TrajectoryMetrics, RpeEqualsASearchOfEveryEndBitForBit) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int trial = 0; trial < 6; ++trial) {
     std::vector<PosePair> pairs;
-    PairFile spilled;
+    PairFile spilled(0);  // every pair in the file
     Vec3 p = Vec3::Zero();
     Mat3 C = Mat3::Identity();
     const std::size_t n = 300 + 250 * static_cast<std::size_t>(trial);
@@ -382,6 +382,7 @@ TEST(TrajectoryMetrics, RpeEqualsASearchOfEveryEndBitForBit) {
     o.rpe_length_fractions = {0.001, 0.05, 0.1, 0.3, 0.5, 0.9, 1.5};
     const double scale = trial == 3 ? 1.0 / 1.02 : 1.0;
     const RpeResult got = relative_pose_error(pairs, o, scale);
+    ASSERT_TRUE(spilled.spilled());
     const RpeResult from_file = relative_pose_error(spilled, o, scale);
     std::vector<double> lengths;
     for (const RpeLength& l : got.lengths) lengths.push_back(l.length_m);

@@ -126,27 +126,39 @@ class PairVector final : public PairSequence {
   const std::vector<PosePair>& pairs_;
 };
 
-/// Pairs appended to a file in the system's temporary folder (removed with the object) and read back in blocks
-/// (read(): one seek and one fread a block; the metrics' cursors ask for 256 pairs, 50 KiB, at a time): the
-/// Evaluator of a user's run (comparison.cpp), whose pairs would otherwise grow with the flight (200 bytes a pair).
-/// Appends go through a buffer of 64 KiB. Append all pairs, then read (the first read() flushes).
+/// The pairs of the Evaluator of a user's run (comparison.cpp), whose pairs would otherwise grow with the flight (200
+/// bytes a pair): held in memory up to `held_limit` pairs, then appended to a file in the system's temporary folder
+/// (removed with the object) and read back in blocks (read(): one seek and one fread a block; the metrics' cursors
+/// ask for 256 pairs, 50 KiB, at a time). The first pair beyond the limit moves the held ones to the file; appends
+/// then go through a buffer of 64 KiB. Append all pairs, then read (the first read() flushes).
 class PairFile final : public PairSequence {
  public:
-  PairFile();
+  /// 4096 pairs, 800 KiB: a 300 s flight's 3001 output points at 10 Hz stay in memory, which its metrics then read
+  /// in place, with no file and none of the seeks and reads of their cursors (two system calls a block, each a
+  /// trap of a virtual machine); a block below glibc's mmap threshold, reused by the next method's pairs.
+  static constexpr std::size_t kHeldLimit = 4096;
+  explicit PairFile(std::size_t held_limit = kHeldLimit);
   ~PairFile() override;
   PairFile(const PairFile&) = delete;
   PairFile& operator=(const PairFile&) = delete;
   void push_back(const PosePair& p);
   std::size_t size() const override { return count_; }
   void read(std::size_t first, std::size_t count, PosePair* out) const override;
+  const PosePair* held() const override { return file_ == nullptr ? held_.data() : nullptr; }
+  /// True once the pairs are in the file (more than the limit were appended).
+  bool spilled() const { return file_ != nullptr; }
 
  private:
+  std::size_t held_limit_;
+  std::vector<PosePair> held_;       ///< every pair while not spilled
   std::string path_;
   std::unique_ptr<char[]> pending_;  ///< records not yet written (a full buffer or the first read() writes them)
   mutable std::size_t pending_bytes_ = 0;
   std::FILE* file_ = nullptr;
   std::size_t count_ = 0;
   mutable std::vector<char> bytes_;  ///< the records of the last read()
+  void spill();
+  void append(const PosePair& p);
   void flush() const;
 };
 
