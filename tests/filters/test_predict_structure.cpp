@@ -225,8 +225,14 @@ TEST(FilterUpdateStructure, MatchesDenseOracleOverAFlight) {
     paper.predict(tr);
     Linearization lin;
     lin.dim = 1 + k % kMaxMeasDim;
+    // Every third interval H has the paper's relative pose's pattern, nonzero in the attitude and position columns
+    // only: the update then skips P's other columns (times_transpose_on), which must change nothing.
+    const bool sparse = k % 3 == 2;
     for (int i = 0; i < lin.dim; ++i) {
-      for (int j = 0; j < kErrorDim; ++j) lin.H(i, j) = (j < err::kGyroBias ? 1.0 : 0.1) * n(gen);
+      for (int j = 0; j < kErrorDim; ++j) {
+        const bool kept = !sparse || j < err::kVel || (j >= err::kPos && j < err::kPos + 3);
+        lin.H(i, j) = kept ? (j < err::kGyroBias ? 1.0 : 0.1) * n(gen) : 0.0;
+      }
       for (int j = 0; j < kCloneDim; ++j) lin.H_clone(i, j) = n(gen);
       lin.R(i, i) = 1e-4 * (1.0 + 99.0 * std::abs(n(gen)));
       lin.z(i) = 0.01 * n(gen);

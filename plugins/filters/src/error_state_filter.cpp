@@ -39,6 +39,34 @@ column_product(const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) {
   return c;
 }
 
+/// C = A H^T with the terms A.col(k) H(j, k) of a zero H(j, k) left out: column_product(A, H^T) on the entries a
+/// Jacobian or a transition has, the others added in the same order, so every coefficient is the same sum (x + 0 =
+/// x; only the sign of a sum that is exactly zero could differ, and, with a non-finite A, a NaN that 0 * inf would
+/// have made). The paper's relative pose touches 6 of the 18 states (attitude, position); a transition's attitude
+/// rows 9 of 18. A row of H without a nonzero entry gives a zero column.
+template <typename DA, typename DH>
+Eigen::Matrix<double, DA::RowsAtCompileTime, DH::RowsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
+              DH::MaxRowsAtCompileTime>
+times_transpose_skipping_zeros(const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DH>& h) {
+  using Column = Eigen::Matrix<double, DA::RowsAtCompileTime, 1, 0, DA::MaxRowsAtCompileTime, 1>;
+  Eigen::Matrix<double, DA::RowsAtCompileTime, DH::RowsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
+                DH::MaxRowsAtCompileTime>
+      c(a.rows(), h.rows());
+  for (Eigen::Index j = 0; j < h.rows(); ++j) {
+    Eigen::Index k = 0;
+    while (k < h.cols() && h(j, k) == 0.0) ++k;
+    if (k == h.cols()) {
+      c.col(j).setZero();
+      continue;
+    }
+    Column acc = a.col(k) * h(j, k);
+    for (++k; k < h.cols(); ++k)
+      if (h(j, k) != 0.0) acc += a.col(k) * h(j, k);
+    c.col(j) = acc;
+  }
+  return c;
+}
+
 bool has_diagonal_bias_rows(const ErrorMatrix& Phi) {
   // Rows 9-17 (eps_b, eps_r, nabla) of a transition from eqs 22-25 are diagonal: the biases evolve on their own.
   // Checked on every transition (162 comparisons, a few percent of the dense product it saves) so that a
@@ -106,7 +134,7 @@ void ErrorStateFilter::predict(const ErrorTransition& tr) {
   using NavMatrix = Eigen::Matrix<double, kN, kN>;
   const auto F = tr.Phi.topRows<kN>();
   const Eigen::Matrix<double, kB, 1> d = tr.Phi.bottomRightCorner<kB, kB>().diagonal();
-  const Eigen::Matrix<double, kErrorDim, kN> G = column_product(P_, F.transpose());
+  const Eigen::Matrix<double, kErrorDim, kN> G = times_transpose_skipping_zeros(P_, F);
   const NavMatrix P22 = P_.bottomRightCorner<kB, kB>();
   const NavMatrix T11 = column_product(F, G);
   const NavMatrix T12 = G.bottomRows<kB>().transpose() * d.asDiagonal();
@@ -194,7 +222,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const
   res.dim = m;
   x.setZero();
 
-  const KMatrix PHt = column_product(P, H.transpose());
+  const KMatrix PHt = times_transpose_skipping_zeros(P, H);
   const SMatrix HPHm = H.lazyProduct(PHt);
   MeasMatrix HPH = MeasMatrix::Zero();
   HPH.template topLeftCorner<M, M>(m, m) = HPHm;
@@ -293,7 +321,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const
   // L + (K S - P H^T) K^T (with L H^T = P H^T - K H P H^T): that cancels K S against P H^T, and the 10^4 updates
   // of JosephFormKeepsCovarianceSymmetricPositiveDefinite (P over twelve decades) then lose definiteness.
   const Eigen::Matrix<double, N, N> L = P - column_product(K, PHt.transpose());
-  const KMatrix W = K.lazyProduct(U_m) - column_product(L, H.transpose());
+  const KMatrix W = K.lazyProduct(U_m) - times_transpose_skipping_zeros(L, H);
   const Eigen::Matrix<double, N, N> P_new = L + column_product(W, K.transpose());
   P = 0.5 * (P_new + P_new.transpose());
   ++stats_.accepted;
