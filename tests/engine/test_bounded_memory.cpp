@@ -427,6 +427,34 @@ TEST(BoundedStreams, PoseInterpolatorEqualsTheBinarySearch) {
   }
 }
 
+/// A fresh folder under the system's temporary folder, made $TMPDIR for the scope; then TMPDIR is as it was and the
+/// folder is removed (also when an assertion returns early).
+class ScopedTmpdir {
+ public:
+  explicit ScopedTmpdir(const std::string& pattern)
+      : path_(fs::temp_directory_path() / fs::unique_path(pattern)) {
+    fs::create_directories(path_);
+    const char* before = std::getenv("TMPDIR");
+    had_ = before != nullptr;
+    if (had_) saved_ = before;
+    ::setenv("TMPDIR", path_.string().c_str(), 1);
+  }
+  ~ScopedTmpdir() {
+    if (had_) ::setenv("TMPDIR", saved_.c_str(), 1);
+    else ::unsetenv("TMPDIR");
+    boost::system::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  ScopedTmpdir(const ScopedTmpdir&) = delete;
+  ScopedTmpdir& operator=(const ScopedTmpdir&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+  bool had_ = false;
+  std::string saved_;
+};
+
 /// The number of spool folders under `dir`.
 std::size_t spool_folders(const fs::path& dir) {
   std::size_t n = 0;
@@ -440,11 +468,8 @@ TEST(BoundedStreams, ASpooledScenarioHasTheHeldOnesSamplesAndLeavesNoFolder) {
   Diagnostics d;
   const std::string file = testing::data_file("valid/basic.yaml");  // truth, IMU, fixes; four methods
   const RunPlan plan = build_plan_from_tree(load_config_file(file, d), file, r);
-  const fs::path tmp = fs::temp_directory_path() / fs::unique_path("slvnav-bounded-%%%%-%%%%");
-  fs::create_directories(tmp);
-  const char* before = std::getenv("TMPDIR");
-  const std::string saved = before != nullptr ? before : "";
-  ::setenv("TMPDIR", tmp.string().c_str(), 1);
+  const ScopedTmpdir scoped("slvnav-bounded-%%%%-%%%%");
+  const fs::path& tmp = scoped.path();
   {
     const ScenarioData held = run_scenario(plan, r);
     const ScenarioData spooled = run_scenario(plan, r, true);
@@ -469,17 +494,11 @@ TEST(BoundedStreams, ASpooledScenarioHasTheHeldOnesSamplesAndLeavesNoFolder) {
                               drop.evaluations[m].stats[static_cast<std::size_t>(c)].rmse));
   }
   EXPECT_EQ(spool_folders(tmp), 0u);  // removed with the last ScenarioData
-  if (before != nullptr) ::setenv("TMPDIR", saved.c_str(), 1);
-  else ::unsetenv("TMPDIR");
-  fs::remove_all(tmp);
 }
 
 TEST(BoundedStreams, AKilledRunsSpoolFolderIsRemovedByTheNextRun) {
-  const fs::path tmp = fs::temp_directory_path() / fs::unique_path("slvnav-stale-%%%%-%%%%");
-  fs::create_directories(tmp);
-  const char* before = std::getenv("TMPDIR");
-  const std::string saved = before != nullptr ? before : "";
-  ::setenv("TMPDIR", tmp.string().c_str(), 1);
+  const ScopedTmpdir scoped("slvnav-stale-%%%%-%%%%");
+  const fs::path& tmp = scoped.path();
   const pid_t child = ::fork();  // a process that has ended: its pid names no process
   if (child == 0) std::_Exit(0);
   ASSERT_GT(child, 0);
@@ -499,9 +518,6 @@ TEST(BoundedStreams, AKilledRunsSpoolFolderIsRemovedByTheNextRun) {
     EXPECT_TRUE(fs::exists(alive));  // its process runs: its run is not finished
     EXPECT_TRUE(fs::exists(other));  // not a spool folder's name
   }
-  if (before != nullptr) ::setenv("TMPDIR", saved.c_str(), 1);
-  else ::unsetenv("TMPDIR");
-  fs::remove_all(tmp);
 }
 
 TEST(BoundedPairs, PairFileGivesPairVectorsMetricsBitForBit) {
@@ -552,11 +568,8 @@ TEST(BoundedPairs, PairFileGivesPairVectorsMetricsBitForBit) {
 }
 
 TEST(BoundedPairs, APairFileMakesItsFileOnlyWhenThePairsOutgrowTheLimit) {
-  const fs::path tmp = fs::temp_directory_path() / fs::unique_path("slvnav-pairs-%%%%-%%%%");
-  fs::create_directories(tmp);
-  const char* before = std::getenv("TMPDIR");
-  const std::string saved = before != nullptr ? before : "";
-  ::setenv("TMPDIR", tmp.string().c_str(), 1);
+  const ScopedTmpdir scoped("slvnav-pairs-%%%%-%%%%");
+  const fs::path& tmp = scoped.path();
   {
     PairFile pairs(10);
     PosePair p;
@@ -574,9 +587,6 @@ TEST(BoundedPairs, APairFileMakesItsFileOnlyWhenThePairsOutgrowTheLimit) {
     for (std::size_t k = 0; k <= 10; ++k) EXPECT_EQ(pairs.at(k).t, static_cast<Timestamp>(k));
   }
   EXPECT_EQ(spool_folders(tmp), 0u);  // removed with the PairFile
-  if (before != nullptr) ::setenv("TMPDIR", saved.c_str(), 1);
-  else ::unsetenv("TMPDIR");
-  fs::remove_all(tmp);
 }
 
 TEST(BoundedPairs, SpilledErrorValuesGiveTheVectorsStatisticsBitForBit) {

@@ -226,7 +226,7 @@ TEST(FilterUpdateStructure, MatchesDenseOracleOverAFlight) {
     Linearization lin;
     lin.dim = 1 + k % kMaxMeasDim;
     // Every third interval H has the paper's relative pose's pattern, nonzero in the attitude and position columns
-    // only: the update then skips P's other columns (times_transpose_on), which must change nothing.
+    // only: the update then leaves P's other columns out (column_product<true>), which must change nothing.
     const bool sparse = k % 3 == 2;
     for (int i = 0; i < lin.dim; ++i) {
       for (int j = 0; j < kErrorDim; ++j) {

@@ -17,13 +17,19 @@ void fill_sigmas(const MeasMatrix& HPH, const MeasMatrix& U, int dim, UpdateResu
   }
 }
 
-// C = A B column by column as sums of A's columns, C.col(j) = sum_k A.col(k) B(k, j), k in order. The packets
-// of one column of C stay in registers while k runs: one broadcast of B(k, j) and rows/2 multiply-adds a step.
-// Eigen's lazyProduct runs the k loop once per packet of C, reloading and broadcasting B(k, j) each time (predict
-// took 1.3x the instructions with it, callgrind), and its default product picks the blocked GEMM, whose packing
-// costs more than products of these sizes. A's row count is fixed (9, 18 or 24); its columns and B's may be
-// dynamic (updates of more than 6 rows).
-template <typename DA, typename DB>
+// C = A B column by column as sums of A's columns, C.col(j) = sum_k A.col(k) B(k, j), k in order. The packets of
+// one column of C stay in registers while k runs: one broadcast of B(k, j) and rows/2 multiply-adds a step. Eigen's
+// lazyProduct runs the k loop once per packet of C, reloading and broadcasting B(k, j) each time (predict took 1.3x
+// the instructions with it, callgrind), and its default product picks the blocked GEMM, whose packing costs more
+// than products of these sizes. A's row count is fixed (9, 18 or 24); its columns and B's may be dynamic (updates of
+// more than 6 rows).
+//
+// kSkipZeros, for a B with zero entries (a Jacobian's or a transition's transpose: the paper's relative pose
+// touches 6 of the 18 states, a transition's attitude rows 9 of 18): the terms of a zero B(k, j) are left out,
+// which changes no coefficient (x + 0 = x; only the sign of a sum that is exactly zero could differ, and, with a
+// non-finite A, a NaN that 0 * inf would have made); a column of B without a nonzero entry gives a zero column.
+// Not for dense operands: the test of each entry costs more than it saves there.
+template <bool kSkipZeros = false, typename DA, typename DB>
 Eigen::Matrix<double, DA::RowsAtCompileTime, DB::ColsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
               DB::MaxColsAtCompileTime>
 column_product(const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) {
@@ -32,36 +38,17 @@ column_product(const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) {
                 DB::MaxColsAtCompileTime>
       c(a.rows(), b.cols());
   for (Eigen::Index j = 0; j < b.cols(); ++j) {
-    Column acc = a.col(0) * b(0, j);
-    for (Eigen::Index k = 1; k < a.cols(); ++k) acc += a.col(k) * b(k, j);
-    c.col(j) = acc;
-  }
-  return c;
-}
-
-/// C = A H^T with the terms A.col(k) H(j, k) of a zero H(j, k) left out: column_product(A, H^T) on the entries a
-/// Jacobian or a transition has, the others added in the same order, so every coefficient is the same sum (x + 0 =
-/// x; only the sign of a sum that is exactly zero could differ, and, with a non-finite A, a NaN that 0 * inf would
-/// have made). The paper's relative pose touches 6 of the 18 states (attitude, position); a transition's attitude
-/// rows 9 of 18. A row of H without a nonzero entry gives a zero column.
-template <typename DA, typename DH>
-Eigen::Matrix<double, DA::RowsAtCompileTime, DH::RowsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
-              DH::MaxRowsAtCompileTime>
-times_transpose_skipping_zeros(const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DH>& h) {
-  using Column = Eigen::Matrix<double, DA::RowsAtCompileTime, 1, 0, DA::MaxRowsAtCompileTime, 1>;
-  Eigen::Matrix<double, DA::RowsAtCompileTime, DH::RowsAtCompileTime, 0, DA::MaxRowsAtCompileTime,
-                DH::MaxRowsAtCompileTime>
-      c(a.rows(), h.rows());
-  for (Eigen::Index j = 0; j < h.rows(); ++j) {
     Eigen::Index k = 0;
-    while (k < h.cols() && h(j, k) == 0.0) ++k;
-    if (k == h.cols()) {
-      c.col(j).setZero();
-      continue;
+    if (kSkipZeros) {
+      while (k < a.cols() && b(k, j) == 0.0) ++k;
+      if (k == a.cols()) {
+        c.col(j).setZero();
+        continue;
+      }
     }
-    Column acc = a.col(k) * h(j, k);
-    for (++k; k < h.cols(); ++k)
-      if (h(j, k) != 0.0) acc += a.col(k) * h(j, k);
+    Column acc = a.col(k) * b(k, j);
+    for (++k; k < a.cols(); ++k)
+      if (!kSkipZeros || b(k, j) != 0.0) acc += a.col(k) * b(k, j);
     c.col(j) = acc;
   }
   return c;
@@ -134,7 +121,7 @@ void ErrorStateFilter::predict(const ErrorTransition& tr) {
   using NavMatrix = Eigen::Matrix<double, kN, kN>;
   const auto F = tr.Phi.topRows<kN>();
   const Eigen::Matrix<double, kB, 1> d = tr.Phi.bottomRightCorner<kB, kB>().diagonal();
-  const Eigen::Matrix<double, kErrorDim, kN> G = times_transpose_skipping_zeros(P_, F);
+  const Eigen::Matrix<double, kErrorDim, kN> G = column_product<true>(P_, F.transpose());
   const NavMatrix P22 = P_.bottomRightCorner<kB, kB>();
   const NavMatrix T11 = column_product(F, G);
   const NavMatrix T12 = G.bottomRows<kB>().transpose() * d.asDiagonal();
@@ -222,7 +209,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const
   res.dim = m;
   x.setZero();
 
-  const KMatrix PHt = times_transpose_skipping_zeros(P, H);
+  const KMatrix PHt = column_product<true>(P, H.transpose());
   const SMatrix HPHm = H.lazyProduct(PHt);
   MeasMatrix HPH = MeasMatrix::Zero();
   HPH.template topLeftCorner<M, M>(m, m) = HPHm;
@@ -321,7 +308,7 @@ UpdateResult ErrorStateFilter::update_impl(Eigen::Matrix<double, N, N>& P, const
   // L + (K S - P H^T) K^T (with L H^T = P H^T - K H P H^T): that cancels K S against P H^T, and the 10^4 updates
   // of JosephFormKeepsCovarianceSymmetricPositiveDefinite (P over twelve decades) then lose definiteness.
   const Eigen::Matrix<double, N, N> L = P - column_product(K, PHt.transpose());
-  const KMatrix W = K.lazyProduct(U_m) - times_transpose_skipping_zeros(L, H);
+  const KMatrix W = K.lazyProduct(U_m) - column_product<true>(L, H.transpose());
   const Eigen::Matrix<double, N, N> P_new = L + column_product(W, K.transpose());
   P = 0.5 * (P_new + P_new.transpose());
   ++stats_.accepted;
