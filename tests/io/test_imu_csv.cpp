@@ -96,14 +96,29 @@ TEST(ImuCsv, ReadsGenericColumnsWithDegreesAndG) {
   EXPECT_DOUBLE_EQ(s[2].accel.z(), 1.01 * kStandardGravity);
 }
 
-TEST(ImuCsv, AReadingThatOverflowsInSiUnitsIsAnError) {
-  // 1e308 g is finite in the file and infinite in m/s^2: refused with its line, never emitted as inf.
-  const SourceRun run = read(imu_params("overflow_g.csv", kGenericDegreesAndG));
-  ASSERT_FALSE(run.status);
-  EXPECT_EQ(run.status.message(), data_path("overflow_g.csv") +
-                                      ":3: specific force (ax, ay, az) overflows the double range after the unit "
-                                      "conversion and sensor_to_body: no sensor reads that much");
-  EXPECT_TRUE(run.out.samples.empty());
+TEST(ImuCsv, AReadingThatOverflowsInSiUnitsIsABadRow) {
+  // 1e308 g is finite in the file and infinite in m/s^2: never emitted as inf. A bad row like a NaN: with
+  // on_bad_row: skip (the default) dropped, counted and warned with its line, its step then judged as a gap; with
+  // error, refused with its line.
+  const std::string message = data_path("overflow_g.csv") +
+                              ":3: specific force (ax, ay, az) overflows the double range after the unit "
+                              "conversion and sensor_to_body: no sensor reads that much";
+  const SourceRun skipped = read(imu_params("overflow_g.csv", kGenericDegreesAndG));
+  ASSERT_TRUE(skipped.status) << skipped.status.message();
+  const std::vector<ImuSample> samples = imu_samples(skipped.out);
+  ASSERT_EQ(samples.size(), 5u);  // lines 2 and 4-7
+  for (const ImuSample& s : samples) EXPECT_TRUE(s.gyro.allFinite() && s.accel.allFinite());
+  EXPECT_EQ(samples[1].t - samples[0].t, 20'000'000);
+  EXPECT_EQ(skipped.reporter.counter("rows_rejected_nonfinite"), 1);
+  EXPECT_EQ(skipped.reporter.counter("imu_gaps"), 1);  // the skipped row's 20 ms step, twice the others' 10 ms
+  ASSERT_FALSE(skipped.reporter.warnings.empty());
+  EXPECT_EQ(skipped.reporter.warnings.front(), message + "; row skipped");
+
+  const SourceRun refused =
+      read(imu_params("overflow_g.csv", std::string(kGenericDegreesAndG) + "\non_bad_row: error"));
+  ASSERT_FALSE(refused.status);
+  EXPECT_EQ(refused.status.message(), message + " (on_bad_row: error; use skip to drop such rows)");
+  EXPECT_TRUE(refused.out.samples.empty());
 }
 
 TEST(ImuCsv, GenericWithoutSkippingTheHeaderSaysWhy) {

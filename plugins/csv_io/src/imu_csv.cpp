@@ -129,6 +129,51 @@ Status ImuCsvSource::read(Reporter& reporter, std::vector<ImuSample>& samples) c
   if (!configured_) return Status::error("imu_csv: read() before configure()");
   NumericTable table;
   if (Status s = read_numeric_table(config_.path, config_.layout, reporter, table); !s) return s;
+  // Rotating once per row with fixed-size Eigen: gyro_b = C_sb gyro_s, accel_b = C_sb accel_s.
+  const Mat3 C_gyro = config_.gyro_scale * config_.C_sb;
+  const Mat3 C_accel = config_.accel_scale * config_.C_sb;
+  samples.resize(table.rows());
+  // The table refuses NaN/inf in the file; a finite value near the double range's end (1e308) can still become
+  // infinite through the unit scale or the rotation, which would reach the filters as inf. Such a row is a bad row
+  // like one with a NaN (on_bad_row: skipped and counted, or an error), found before the gap check so that a
+  // skipped row's step is judged as a gap.
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < table.rows(); ++i) {
+    const double* v = table.row(i);
+    ImuSample& s = samples[kept];
+    s.t = table.t[i];
+    s.gyro = C_gyro * Vec3(v[0], v[1], v[2]);
+    s.accel = C_accel * Vec3(v[3], v[4], v[5]);
+    if (!s.gyro.allFinite() || !s.accel.allFinite()) {
+      const int k = s.gyro.allFinite() ? 3 : 0;
+      const std::vector<Column>& c = config_.layout.values;
+      const std::string message = where(config_.path, table.lines[i]) +
+                                  (k == 0 ? "angular rate (" : "specific force (") + c[k].name + ", " +
+                                  c[k + 1].name + ", " + c[k + 2].name +
+                                  ") overflows the double range after the unit conversion and sensor_to_body: no "
+                                  "sensor reads that much";
+      if (config_.layout.bad_rows != BadRowPolicy::kSkip)
+        return Status::error(message + " (on_bad_row: error; use skip to drop such rows)");
+      reporter.count("rows_rejected_nonfinite", 1);
+      reporter.warn(message + "; row skipped");
+      continue;
+    }
+    // The table keeps only the rows kept, so that the gap check and the unit check see the samples' rows.
+    if (kept != i) {
+      const std::size_t width = static_cast<std::size_t>(table.width);
+      const std::size_t texts = static_cast<std::size_t>(table.text_width);
+      table.t[kept] = table.t[i];
+      table.lines[kept] = table.lines[i];
+      std::copy(v, v + width, table.values.begin() + static_cast<std::ptrdiff_t>(kept * width));
+      for (std::size_t k = 0; k < texts; ++k) table.texts[kept * texts + k] = std::move(table.texts[i * texts + k]);
+    }
+    ++kept;
+  }
+  samples.resize(kept);
+  table.t.resize(kept);
+  table.lines.resize(kept);
+  table.values.resize(kept * static_cast<std::size_t>(table.width));
+  table.texts.resize(kept * static_cast<std::size_t>(table.text_width));
   if (Status s = check_sampling_gaps(table, config_.path, config_.gaps, reporter); !s) return s;
   if (!config_.sensor_yaml.empty()) {
     reporter.count("sensor_yaml_applied", 1);
@@ -137,27 +182,6 @@ Status ImuCsvSource::read(Reporter& reporter, std::vector<ImuSample>& samples) c
       std::snprintf(text, sizeof(text), "(%.4g, %.4g, %.4g) m", config_.t_BS.x(), config_.t_BS.y(), config_.t_BS.z());
       reporter.warn(config_.sensor_yaml + ": T_BS translates the IMU by " + text +
                     " from the body origin; its readings are rotated only (no lever-arm correction)");
-    }
-  }
-  samples.resize(table.rows());
-  // Rotating once per row with fixed-size Eigen: gyro_b = C_sb gyro_s, accel_b = C_sb accel_s.
-  const Mat3 C_gyro = config_.gyro_scale * config_.C_sb;
-  const Mat3 C_accel = config_.accel_scale * config_.C_sb;
-  for (std::size_t i = 0; i < table.rows(); ++i) {
-    const double* v = table.row(i);
-    ImuSample& s = samples[i];
-    s.t = table.t[i];
-    s.gyro = C_gyro * Vec3(v[0], v[1], v[2]);
-    s.accel = C_accel * Vec3(v[3], v[4], v[5]);
-    // The table refuses NaN/inf in the file; a finite value near the double range's end (1e308) can still become
-    // infinite through the unit scale or the rotation, which would reach the filters as inf.
-    if (!s.gyro.allFinite() || !s.accel.allFinite()) {
-      const int k = s.gyro.allFinite() ? 3 : 0;
-      const std::vector<Column>& c = config_.layout.values;
-      return Status::error(where(config_.path, table.lines[i]) + (k == 0 ? "angular rate (" : "specific force (") +
-                           c[k].name + ", " + c[k + 1].name + ", " + c[k + 2].name +
-                           ") overflows the double range after the unit conversion and sensor_to_body: no sensor "
-                           "reads that much");
     }
   }
   check_units(samples, table, config_, reporter);
