@@ -4,7 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
+#include <utility>
+#include <vector>
 
 namespace slvnav {
 namespace {
@@ -59,6 +63,23 @@ TEST(EarthModel, MathSpecValuesAt20DegNorth) {
   EXPECT_NEAR(w.z(), 2.4941e-5, 1e-9);
   EXPECT_NEAR(earth::normal_gravity(20.0 * kDegToRad, 0.0), 9.7863, 1e-3);
   EXPECT_NEAR(earth::normal_gravity(0.0, 0.0), 9.7803253359, 1e-9);
+}
+
+TEST(EarthModel, NormalGravityKeepsTheLastLatitudeOnlyForThatLatitude) {
+  // normal_gravity keeps the latitude's part of the last latitude asked: any other latitude (or a NaN) is computed
+  // afresh, and every answer is the formula's, bit for bit, whatever was asked before it.
+  const auto formula = [](double lat, double h) {
+    const double s2 = std::sin(lat) * std::sin(lat);
+    const double g0 = 9.7803253359 * (1.0 + 0.00193185265241 * s2) / std::sqrt(1.0 - earth::kEccentricity2 * s2);
+    return g0 - earth::kFreeAirGradient * h;
+  };
+  const double a = 20.0 * kDegToRad, b = 47.3769 * kDegToRad;
+  for (const auto& [lat, h] : std::vector<std::pair<double, double>>{
+           {a, 10.0}, {a, 12.5}, {b, 450.0}, {a, 0.0}, {-a, 3.0}, {b, 451.0}, {0.0, 0.0}, {a, -2.0}}) {
+    EXPECT_EQ(earth::normal_gravity(lat, h), formula(lat, h)) << lat << " " << h;
+  }
+  EXPECT_TRUE(std::isnan(earth::normal_gravity(std::numeric_limits<double>::quiet_NaN(), 0.0)));
+  EXPECT_EQ(earth::normal_gravity(a, 1.0), formula(a, 1.0));
 }
 
 }  // namespace

@@ -11,13 +11,8 @@ namespace slvnav::paper_sim {
 Vec3 EarthSettings::omega_ie_w() const { return earth_rate ? earth::rotation_rate_enu(latitude) : Vec3::Zero(); }
 
 Vec3 EarthSettings::gravity_w(double height) const {
-  return Vec3(0.0, 0.0, gravity_z(height, constant_gravity ? 0.0 : earth::ellipsoid_gravity(latitude)));
-}
-
-double EarthSettings::gravity_z(double height, double g_ellipsoid) const {
-  // earth::gravity_enu(latitude, reference_height + height).z() with its latitude part given.
-  if (constant_gravity) return -gravity_constant;
-  return -(g_ellipsoid - earth::kFreeAirGradient * (reference_height + height));
+  if (constant_gravity) return Vec3(0.0, 0.0, -gravity_constant);
+  return earth::gravity_enu(latitude, reference_height + height);
 }
 
 Vec3 EarthSettings::gravity_w_per_height() const {
@@ -79,13 +74,11 @@ Status FlightTruth::check_flyable(const char* key) const {
   constexpr int kChecksPerSecond = 100;
   const double t0 = curve_.t_first(), t1 = curve_.t_last();
   const int n = static_cast<int>(std::ceil((t1 - t0) * kChecksPerSecond));
-  // The latitude's part of gravity once, not at each of the 100 checks a second (their sines were most of the cost).
-  const double g_ellipsoid = earth_.constant_gravity ? 0.0 : earth::ellipsoid_gravity(earth_.latitude);
   for (int i = 0; i <= n; ++i) {
     const double t = std::min(t1, t0 + i / static_cast<double>(kChecksPerSecond));
     double z, a_z;
     curve_.vertical(t, z, a_z);  // evaluate(t)'s height and vertical acceleration
-    const double thrust_up = a_z - earth_.gravity_z(z, g_ellipsoid);
+    const double thrust_up = a_z - earth_.gravity_w(z).z();
     if (!(thrust_up > 0.0)) {
       return Status::error(std::string(key) + ": at t = " + std::to_string(t) +
                            " s the path accelerates downward faster than gravity (a_z = " +

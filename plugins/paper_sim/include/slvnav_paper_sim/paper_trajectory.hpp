@@ -56,9 +56,6 @@ struct EarthSettings {
   /// g_w at height `height` (m above the floor) and its derivative with respect to that height.
   Vec3 gravity_w(double height) const;
   Vec3 gravity_w_per_height() const;
-  /// gravity_w(height).z(), bit for bit, given g_ellipsoid = earth::ellipsoid_gravity(latitude) (any value with
-  /// constant gravity): for a caller that evaluates many heights (FlightTruth::check_flyable) and takes it once.
-  double gravity_z(double height, double g_ellipsoid) const;
 };
 
 /// The full truth at any instant: a WaypointCurve turned into a multirotor's pose, rates and specific force.
