@@ -1,12 +1,12 @@
 // The engine's check of a filter's covariance (method_runner.cpp, after every accepted update and at output points
 // where P may have changed; README "Limits"): finite, symmetric to 1e-9 of the largest variance, positive
-// definite. Definiteness is judged by a Cholesky factorisation of the correlation matrix D^-1/2 P D^-1/2, so that
-// variances of 1e-12 beside 1 m^2 do not fail by rounding.
+// definite. Definiteness is judged by a Cholesky (LDL^T) factorisation of the correlation matrix D^-1/2 P D^-1/2,
+// so that variances of 1e-12 beside 1 m^2 do not fail by rounding.
 //
 // One pass over the lower triangle forms the correlations and the asymmetry, and an LDL^T factorisation runs in
 // place on it, stopping at the first pivot that is not positive: the decision of Eigen::LLT on the full correlation
 // matrix (test_covariance_check.cpp holds the two side by side; they may differ only where the matrix is singular
-// up to rounding) at half of its instructions.
+// up to rounding) at two thirds of its instructions (10.1 k against 16 k a call, callgrind on the paper's job).
 #pragma once
 
 #include <slvnav/nav_state.hpp>

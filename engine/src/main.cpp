@@ -1006,8 +1006,9 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 1 << 20);
   // Up to 16 MiB freed at the top of a heap stays there for the next method's buffers, instead of going back to
   // the system above glibc's 128 KiB and being faulted in again page by page (about 500 faults of the five-method
-  // job, 2-5 % of its CPU on this virtual machine; README "CPU of the five-method job"). The peak is not raised:
-  // the memory kept is memory the run held a moment before.
+  // job, 2-5 % of its CPU on this virtual machine; 399 284 -> 5 540 for images.yaml, whose frames were returned and
+  // faulted in again one by one; README "Memory and time over flight length"). The memory kept is memory the run
+  // held a moment before: the peaks rose by 1-2 MiB together with the pose pairs now held (the same table).
   mallopt(M_TRIM_THRESHOLD, 16 << 20);
   const Options o = parse_args(argc, argv);
   // Before any thread or plugin exists: from here on plugin code runs only in the child (supervisor.hpp).
