@@ -331,15 +331,12 @@ class RowParser {
     return Status::ok();
   }
 
-  // A bad row: dropped and reported in skip mode, fatal in error mode.
+  // A bad row: dropped and reported in skip mode, fatal in error mode (csv_io::bad_row), counted for the "no data
+  // rows left" message.
   Status bad_row(const char* counter, const std::string& message) {
-    if (layout_.bad_rows != BadRowPolicy::kSkip) {
-      return Status::error(message + " (on_bad_row: error; use skip to drop such rows)");
-    }
-    ++rejected_;
-    reporter_.count(counter, 1);
-    reporter_.warn(message + "; row skipped");
-    return Status::ok();
+    Status s = csv_io::bad_row(layout_.bad_rows, reporter_, counter, message);
+    if (s) ++rejected_;
+    return s;
   }
 
   const std::string& file_;
@@ -394,6 +391,13 @@ std::string duration_text(Timestamp ns) {
 }
 
 }  // namespace
+
+Status bad_row(BadRowPolicy policy, Reporter& reporter, const char* counter, const std::string& message) {
+  if (policy != BadRowPolicy::kSkip) return Status::error(message + " (on_bad_row: error; use skip to drop such rows)");
+  reporter.count(counter, 1);
+  reporter.warn(message + "; row skipped");
+  return Status::ok();
+}
 
 Status check_sampling_gaps(const NumericTable& table, const std::string& file, const GapPolicy& policy,
                            Reporter& reporter) {

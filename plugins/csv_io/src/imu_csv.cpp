@@ -152,10 +152,8 @@ Status ImuCsvSource::read(Reporter& reporter, std::vector<ImuSample>& samples) c
                                   c[k + 1].name + ", " + c[k + 2].name +
                                   ") overflows the double range after the unit conversion and sensor_to_body: no "
                                   "sensor reads that much";
-      if (config_.layout.bad_rows != BadRowPolicy::kSkip)
-        return Status::error(message + " (on_bad_row: error; use skip to drop such rows)");
-      reporter.count("rows_rejected_nonfinite", 1);
-      reporter.warn(message + "; row skipped");
+      if (Status bad = bad_row(config_.layout.bad_rows, reporter, "rows_rejected_nonfinite", message); !bad)
+        return bad;
       continue;
     }
     // The table keeps only the rows kept, so that the gap check and the unit check see the samples' rows.

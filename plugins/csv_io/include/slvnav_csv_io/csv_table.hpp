@@ -117,6 +117,12 @@ Status parse_numeric_table(std::string_view text, const std::string& file, const
 Status read_numeric_table(const std::string& path, const TableLayout& layout, Reporter& reporter,
                           NumericTable& table);
 
+/// A bad row under `policy` (the bad-row policy above): kSkip counts it under `counter`, warns `message` plus
+/// "; row skipped" and returns ok (the caller drops the row); kError returns the error `message` plus
+/// " (on_bad_row: error; use skip to drop such rows)". Callers: read_numeric_table() for the rows it refuses, and a
+/// reader that refuses a row after the table (imu_csv: a reading that overflows once in SI units).
+Status bad_row(BadRowPolicy policy, Reporter& reporter, const char* counter, const std::string& message);
+
 /// How check_sampling_gaps() judges the steps between accepted rows.
 struct GapPolicy {
   double warn_factor = 1.5;  ///< a step longer than this multiple of the median step is a gap (counted, warned)
